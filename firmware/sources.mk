@@ -1,0 +1,17 @@
+# sources.mk - the flight sources, shared by every build of the firmware.
+# The AVR image adds hal/avr and main_avr.c; the native library adds hal/native.
+# Paths are relative to firmware/src.
+FC_SRCS := \
+	fc.c \
+	config/param.c \
+	drivers/mpu.c \
+	rx/rx.c \
+	flight/attitude.c \
+	flight/pid.c \
+	flight/mixer.c \
+	flight/battery.c \
+	flight/arming.c \
+	flight/failsafe.c
+
+FC_CSTD := -std=c99
+FC_WARN := -Wall -Wextra -Werror -Wshadow -Wdouble-promotion -Wstrict-prototypes -Wmissing-prototypes

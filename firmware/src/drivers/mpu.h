@@ -1,0 +1,58 @@
+/* mpu.h - InvenSense MPU6050 / MPU9250 (+ AK8963 magnetometer) over hal I2C.
+ *
+ * Raw values are in the sensor's own axes (see docs/conventions.md); the flight core maps them to
+ * the body frame. Every bus call is bounded; failures are counted and reported, never waited on.
+ */
+#ifndef MPU_H
+#define MPU_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+enum {
+    MPU_ADDR = 0x68,
+    MPU_AK8963_ADDR = 0x0C,
+    MPU_WHOAMI_6050 = 0x68,
+    MPU_WHOAMI_9250 = 0x71,
+    MPU_WHOAMI_9255 = 0x73,
+    MPU_AK8963_WIA = 0x48,
+    MPU_UNHEALTHY_AFTER = 10 /* consecutive failed reads before the sensor is called unhealthy */
+};
+
+typedef enum { MPU_KIND_NONE = 0, MPU_KIND_6050 = 1, MPU_KIND_9250 = 2 } mpu_kind_t;
+
+typedef enum {
+    MPU_OK = 0,
+    MPU_ERR_ABSENT = 1,     /* no answer at 0x68 */
+    MPU_ERR_WHOAMI = 2,     /* answered with an unknown identity */
+    MPU_ERR_BUS = 3,        /* NACK or timeout during configuration */
+    MPU_ERR_MAG = 4         /* MPU9250 found but its AK8963 did not come up (IMU still usable) */
+} mpu_status_t;
+
+typedef struct {
+    mpu_kind_t kind;
+    uint8_t whoami;
+    bool mag_present;
+    float mag_asa[3];      /* factory sensitivity adjustment factors */
+    int16_t accel[3];      /* raw counts, sensor axes */
+    int16_t gyro[3];
+    int16_t temp;
+    int16_t mag[3];        /* raw counts, AK8963 axes, before ASA */
+    bool mag_fresh;        /* set by a read that got new magnetometer data */
+    bool healthy;
+    uint8_t consecutive_errors;
+    uint32_t reads;
+    uint32_t errors;       /* failed bus transactions of any kind */
+    uint32_t mag_errors;
+    uint32_t mag_overflows;/* AK8963 HOFL: field beyond range, sample dropped */
+} mpu_t;
+
+/* Detects and configures: +-500 deg/s, +-8 g, DLPF ~42 Hz, 1 kHz internal; AK8963 16-bit
+ * continuous 100 Hz through the bypass. */
+mpu_status_t mpu_init(mpu_t *m);
+/* 14-byte burst read of accel, temperature, gyro. False on a bus failure (old values kept). */
+bool mpu_read(mpu_t *m);
+/* Reads the AK8963 when it has data ready. False on a bus failure. */
+bool mpu_read_mag(mpu_t *m);
+
+#endif

@@ -1,0 +1,137 @@
+/* fc.h - the flight core: fc_init() once, fc_tick() once per 4 ms frame.
+ *
+ * All state lives in one fc_t so telemetry, the SIL and tests read the same thing the loop uses.
+ * Time is always passed in; nothing here reads a clock.
+ */
+#ifndef FC_H
+#define FC_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "config/param.h"
+#include "drivers/mpu.h"
+#include "flight/arming.h"
+#include "flight/attitude.h"
+#include "flight/battery.h"
+#include "flight/failsafe.h"
+#include "flight/pid.h"
+#include "rx/rx.h"
+
+typedef enum { FC_MODE_STABILIZE = 0, FC_MODE_OFFBOARD = 1 } fc_mode_t;
+
+typedef enum {
+    FC_LED_CALIBRATING = 0, /* fast blink */
+    FC_LED_READY = 1,       /* slow blink: disarmed, arming possible */
+    FC_LED_ARMED = 2,       /* steady on */
+    FC_LED_LOW_BATTERY = 3, /* double flash */
+    FC_LED_FAULT = 4        /* steady on while disarmed... see fc.c for the pattern table */
+} fc_led_state_t;
+
+/* Sensor bits, same meaning as MAVLink's MAV_SYS_STATUS_SENSOR so telemetry maps them 1:1. */
+enum {
+    FC_SENSOR_GYRO = 0x01,
+    FC_SENSOR_ACCEL = 0x02,
+    FC_SENSOR_MAG = 0x04,
+    FC_SENSOR_RC = 0x10000,
+    FC_SENSOR_BATTERY = 0x2000000
+};
+
+/* Events for the ground station (STATUSTEXT), drained by telemetry. */
+typedef enum {
+    FC_EVT_BOOT = 1,
+    FC_EVT_ARMED = 2,
+    FC_EVT_DISARMED = 3,
+    FC_EVT_ARM_REFUSED = 4,   /* arg: arm_result_t */
+    FC_EVT_FAILSAFE = 5,      /* arg: fs_phase_t */
+    FC_EVT_LOW_BATTERY = 6,
+    FC_EVT_GYRO_CAL_DONE = 7,
+    FC_EVT_GYRO_CAL_RESTART = 8,
+    FC_EVT_IMU_FAULT = 9,     /* arg: mpu_status_t */
+    FC_EVT_PARAM_DEFAULTS = 10, /* arg: param_load_t */
+    FC_EVT_LEVEL_CAL_DONE = 11,
+    FC_EVT_OFFBOARD_LOST = 12
+} fc_event_code_t;
+
+enum { FC_EVENT_QUEUE = 8 };
+
+typedef struct {
+    uint8_t code;
+    uint8_t arg;
+} fc_event_t;
+
+typedef struct {
+    float roll, pitch;  /* rad */
+    float yaw_rate;     /* rad/s */
+    float throttle;     /* us */
+} fc_setpoint_t;
+
+typedef struct {
+    uint32_t now_us;
+    uint32_t last_tick_us;
+    float dt;                 /* s, measured between ticks, clamped */
+    uint32_t ticks;
+
+    /* loop timing, recorded by the entry point (0.5 us timer ticks) */
+    uint32_t overruns;
+    uint16_t busy_last, busy_max;
+    float busy_mean;
+
+    rc_t rc;
+    mpu_t mpu;
+    mpu_status_t imu_status;
+    att_t att;
+    bat_t bat;
+    arm_t arm;
+    fs_t fs;
+    pid_state_t rate_pid[3];
+
+    /* sensors in body FRD, SI units */
+    float gyro[3];       /* rad/s, bias removed */
+    float acc[3];        /* m/s^2 specific force, trimmed */
+    float mag[3];        /* uT, hard/soft iron corrected */
+    float gyro_bias[3];  /* rad/s */
+
+    /* gyro calibration */
+    bool calibrating;
+    uint32_t cal_start_us;
+    float cal_sum[3];
+    float cal_first[3];
+    uint16_t cal_n;
+
+    fc_mode_t mode;
+    fc_setpoint_t sp;
+    float rate_sp[3];     /* rad/s */
+    float motor[4];       /* us, mixed and limited, before battery compensation */
+    uint16_t esc_us[4];   /* what was written */
+    float bat_gain;
+
+    uint32_t sensors_present, sensors_health;
+    fc_led_state_t led_state;
+    bool led_on;
+    param_load_t param_load;
+
+    fc_event_t events[FC_EVENT_QUEUE];
+    uint8_t ev_head, ev_count;
+    uint16_t ev_dropped;
+} fc_t;
+
+void fc_init(uint32_t now_us);
+void fc_tick(uint32_t now_us);
+/* Called by the entry point after each tick with the busy time and frames elapsed. */
+void fc_loop_record(uint16_t busy_ticks, uint8_t frames);
+const fc_t *fc_state(void);
+
+/* Commands (ground station). */
+arm_result_t fc_arm_request(bool arm, uint32_t now_us);
+/* Restarts the start-up gyro calibration; refused (false) while armed. */
+bool fc_gyro_calibrate(uint32_t now_us);
+/* Trims the accelerometer so the current attitude reads level; refused while armed or moving. */
+bool fc_level_calibrate(void);
+/* Re-applies parameters that configure modules (frame, filters); called after a set or load. */
+void fc_params_changed(void);
+
+bool fc_event_pop(fc_event_t *out);
+void fc_event_push(uint8_t code, uint8_t arg);
+
+#endif

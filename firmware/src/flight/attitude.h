@@ -1,0 +1,22 @@
+/* attitude.h - complementary filter for roll and pitch, gyro-integrated yaw. */
+#ifndef ATTITUDE_H
+#define ATTITUDE_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+typedef struct {
+    float roll, pitch, yaw; /* rad, ZYX Euler angles */
+    bool acc_used;          /* the last update applied the accelerometer correction */
+    uint32_t acc_rejected; /* updates where |a| was outside the 1 g window */
+} att_t;
+
+void att_init(att_t *a);
+/* Sets roll and pitch from the accelerometer alone (at rest) and zeroes yaw. */
+void att_reset_from_accel(att_t *a, const float acc[3]);
+/* gyro in rad/s body FRD, acc = specific force in m/s^2 body FRD, dt in s.
+ * tau: time constant of the accelerometer correction; acc_window: allowed | |a|/g - 1 |. */
+void att_update(att_t *a, const float gyro[3], const float acc[3], float dt, float tau,
+                float acc_window);
+
+#endif

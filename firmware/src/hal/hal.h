@@ -1,0 +1,73 @@
+/* hal.h - the only door to hardware.
+ *
+ * One implementation per target: hal/avr (ATmega2560 registers) and hal/native (host, driven by
+ * the SIL). Flight code includes this header and nothing below it. The header is kept free of
+ * macros in declarations so the cffi build can read it after stripping preprocessor lines.
+ */
+#ifndef HAL_H
+#define HAL_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+enum {
+    HAL_ESC_COUNT = 4,
+    HAL_RC_PINS = 5,          /* PB0..PB4 */
+    HAL_TIMER_TICKS_PER_US = 2, /* free-running timer: 0.5 us per tick */
+    HAL_TICK_US = 4000,       /* 250 Hz loop */
+    HAL_EEPROM_SIZE = 4096
+};
+
+typedef enum {
+    HAL_I2C_OK = 0,
+    HAL_I2C_NACK_ADDR = 1,   /* nobody answered the address: device absent */
+    HAL_I2C_NACK_DATA = 2,   /* device stopped acknowledging mid-transfer */
+    HAL_I2C_TIMEOUT = 3,     /* bus did not complete within the bounded wait */
+    HAL_I2C_BUS_ERROR = 4
+} hal_i2c_status_t;
+
+/* One receiver edge as stamped by the pin-change ISR. */
+typedef struct {
+    uint8_t levels;  /* PINB & 0x1F after the change */
+    uint16_t stamp;  /* free-running timer, 0.5 us ticks */
+} hal_rc_edge_t;
+
+void hal_init(void);
+
+/* Time. hal_micros() is monotonic (wraps after 71 min); hal_timer_now() is the 0.5 us timer. */
+uint32_t hal_micros(void);
+uint16_t hal_timer_now(void);
+/* Blocks until the next 4 ms frame starts; returns the frames elapsed since the last call
+ * (1 = on time, >1 = overrun). Only the entry point calls it. */
+uint8_t hal_tick_wait(void);
+/* Bounded busy delay, for driver start-up sequences only. */
+void hal_delay_us(uint16_t us);
+
+/* ESC pulses in microseconds, latched at the next PWM frame (glitch-free). */
+void hal_esc_write(const uint16_t us[HAL_ESC_COUNT]);
+
+/* Receiver edges captured since the last call (oldest first); returns how many were copied. */
+uint8_t hal_rc_read_edges(hal_rc_edge_t *out, uint8_t max);
+/* Edges lost because the capture ring was full. */
+uint16_t hal_rc_dropped(void);
+
+/* I2C master, 7-bit addresses. Every call returns within a bounded time. */
+hal_i2c_status_t hal_i2c_write(uint8_t addr, const uint8_t *data, uint8_t len);
+hal_i2c_status_t hal_i2c_read(uint8_t addr, uint8_t reg, uint8_t *buf, uint8_t len);
+
+/* UART0 (USB), interrupt-driven rings. Neither call blocks. */
+uint16_t hal_uart_read(uint8_t *buf, uint16_t max);
+uint16_t hal_uart_write(const uint8_t *buf, uint16_t len); /* returns bytes accepted */
+uint16_t hal_uart_tx_free(void);
+
+/* Battery divider on A0, raw 10-bit counts of the latest conversion (never waits). */
+uint16_t hal_adc_battery(void);
+
+/* EEPROM. Writes skip bytes that already hold the value (wear, time). */
+void hal_eeprom_read(uint16_t addr, uint8_t *buf, uint16_t len);
+void hal_eeprom_write(uint16_t addr, const uint8_t *buf, uint16_t len);
+
+void hal_led_set(bool on);
+void hal_watchdog_kick(void);
+
+#endif
