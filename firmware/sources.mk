@@ -14,4 +14,7 @@ FC_SRCS := \
 	flight/failsafe.c
 
 FC_CSTD := -std=c99
-FC_WARN := -Wall -Wextra -Werror -Wshadow -Wdouble-promotion -Wstrict-prototypes -Wmissing-prototypes
+FC_WARN := -Wall -Wextra -Werror -Wshadow -Wstrict-prototypes -Wmissing-prototypes
+# Host only: on the AVR double is float, and avr-libc's fabsf/sinf are double functions, so the
+# warning would only flag its own headers there.
+FC_WARN_NATIVE := $(FC_WARN) -Wdouble-promotion

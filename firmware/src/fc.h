@@ -21,11 +21,11 @@
 typedef enum { FC_MODE_STABILIZE = 0, FC_MODE_OFFBOARD = 1 } fc_mode_t;
 
 typedef enum {
-    FC_LED_CALIBRATING = 0, /* fast blink */
-    FC_LED_READY = 1,       /* slow blink: disarmed, arming possible */
+    FC_LED_CALIBRATING = 0, /* 10 Hz blink */
+    FC_LED_READY = 1,       /* 1 Hz blink: disarmed, arming possible */
     FC_LED_ARMED = 2,       /* steady on */
-    FC_LED_LOW_BATTERY = 3, /* double flash */
-    FC_LED_FAULT = 4        /* steady on while disarmed... see fc.c for the pattern table */
+    FC_LED_LOW_BATTERY = 3, /* double flash every second */
+    FC_LED_FAULT = 4        /* 3 Hz blink: sensor fault, arming refused */
 } fc_led_state_t;
 
 /* Sensor bits, same meaning as MAVLink's MAV_SYS_STATUS_SENSOR so telemetry maps them 1:1. */
@@ -128,8 +128,8 @@ arm_result_t fc_arm_request(bool arm, uint32_t now_us);
 bool fc_gyro_calibrate(uint32_t now_us);
 /* Trims the accelerometer so the current attitude reads level; refused while armed or moving. */
 bool fc_level_calibrate(void);
-/* Re-applies parameters that configure modules (frame, filters); called after a set or load. */
-void fc_params_changed(void);
+/* LED pattern of a state at a time: the blink codes in one place. */
+bool fc_led_pattern(fc_led_state_t state, uint32_t now_us);
 
 bool fc_event_pop(fc_event_t *out);
 void fc_event_push(uint8_t code, uint8_t arg);

@@ -1,0 +1,241 @@
+/* param.c - parameter table, validation and the EEPROM image. */
+#include "config/param.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "hal/hal.h"
+#include "hal/hal_rom.h"
+
+typedef struct {
+    char name[PARAM_NAME_LEN]; /* not NUL-terminated when exactly 16 characters */
+    uint8_t type;
+    uint8_t flags;
+    float def, lo, hi;
+} param_def_t;
+
+/* The table lives in flash on the AVR: names alone would cost ~800 B of SRAM. */
+static const param_def_t param_defs[PARAM_COUNT] HAL_ROM = {
+#define PARAM_DEF_ENTRY(id, type, def, lo, hi, flags) {#id, type, flags, def, lo, hi},
+    PARAM_LIST(PARAM_DEF_ENTRY)
+#undef PARAM_DEF_ENTRY
+};
+
+typedef struct {
+    uint16_t magic;
+    uint8_t version;
+    uint8_t count;
+    uint16_t table_hash;
+} param_header_t;
+
+float param_values[PARAM_COUNT];
+static bool param_locked;
+
+static void param_def(uint16_t id, param_def_t *out)
+{
+    hal_rom_read(out, &param_defs[id], sizeof(*out));
+}
+
+void param_init_defaults(void)
+{
+    for (uint16_t i = 0; i < PARAM_COUNT; i++) {
+        param_values[i] = param_default(i);
+    }
+}
+
+param_result_t param_check(uint16_t id, float value)
+{
+    if (id >= PARAM_COUNT) {
+        return PARAM_ERR_UNKNOWN;
+    }
+    if (!isfinite(value)) {
+        return PARAM_ERR_NOT_FINITE;
+    }
+    param_def_t d;
+    param_def(id, &d);
+    if (value < d.lo || value > d.hi) {
+        return PARAM_ERR_RANGE;
+    }
+    if (d.type == PARAM_T_INT && value != floorf(value)) {
+        return PARAM_ERR_NOT_INT;
+    }
+    if ((d.flags & PARAM_F_DISARMED) && param_locked && value != param_values[id]) {
+        return PARAM_ERR_ARMED;
+    }
+    return PARAM_OK;
+}
+
+param_result_t param_set(uint16_t id, float value)
+{
+    param_result_t r = param_check(id, value);
+    if (r == PARAM_OK) {
+        param_values[id] = value;
+    }
+    return r;
+}
+
+int16_t param_find(const char *name)
+{
+    for (uint16_t i = 0; i < PARAM_COUNT; i++) {
+        char n[PARAM_NAME_LEN + 1];
+        param_name(i, n);
+        if (strncmp(n, name, PARAM_NAME_LEN) == 0) {
+            return (int16_t)i;
+        }
+    }
+    return -1;
+}
+
+void param_name(uint16_t id, char *out)
+{
+    memset(out, 0, PARAM_NAME_LEN + 1);
+    if (id < PARAM_COUNT) {
+        hal_rom_read(out, param_defs[id].name, PARAM_NAME_LEN);
+    }
+}
+
+uint8_t param_type(uint16_t id)
+{
+    param_def_t d;
+    if (id >= PARAM_COUNT) {
+        return PARAM_T_FLOAT;
+    }
+    param_def(id, &d);
+    return d.type;
+}
+
+float param_default(uint16_t id)
+{
+    param_def_t d;
+    if (id >= PARAM_COUNT) {
+        return 0.0f;
+    }
+    param_def(id, &d);
+    return d.def;
+}
+
+float param_min(uint16_t id)
+{
+    param_def_t d;
+    if (id >= PARAM_COUNT) {
+        return 0.0f;
+    }
+    param_def(id, &d);
+    return d.lo;
+}
+
+float param_max(uint16_t id)
+{
+    param_def_t d;
+    if (id >= PARAM_COUNT) {
+        return 0.0f;
+    }
+    param_def(id, &d);
+    return d.hi;
+}
+
+const char *param_result_str(param_result_t r)
+{
+    switch (r) {
+    case PARAM_OK:
+        return "ok";
+    case PARAM_ERR_UNKNOWN:
+        return "unknown parameter";
+    case PARAM_ERR_NOT_FINITE:
+        return "not a finite number";
+    case PARAM_ERR_RANGE:
+        return "out of range";
+    case PARAM_ERR_NOT_INT:
+        return "not an integer";
+    case PARAM_ERR_ARMED:
+        return "only while disarmed";
+    }
+    return "?";
+}
+
+void param_set_armed_lock(bool locked)
+{
+    param_locked = locked;
+}
+
+/* CRC-16/CCITT-FALSE, bitwise: small code, and it runs only at load and save. */
+uint16_t param_crc16(uint16_t crc, const uint8_t *data, uint16_t len)
+{
+    while (len--) {
+        crc ^= (uint16_t)((uint16_t)*data++ << 8);
+        for (uint8_t b = 0; b < 8; b++) {
+            crc = (crc & 0x8000u) ? (uint16_t)((crc << 1) ^ 0x1021u) : (uint16_t)(crc << 1);
+        }
+    }
+    return crc;
+}
+
+/* Hash of names and types: a firmware with a different table reads no stale slots. */
+static uint16_t param_table_hash(void)
+{
+    uint16_t crc = 0xFFFFu;
+    for (uint16_t i = 0; i < PARAM_COUNT; i++) {
+        param_def_t d;
+        param_def(i, &d);
+        crc = param_crc16(crc, (const uint8_t *)d.name, PARAM_NAME_LEN);
+        crc = param_crc16(crc, &d.type, 1);
+    }
+    return crc;
+}
+
+uint16_t param_image_size(void)
+{
+    return (uint16_t)(sizeof(param_header_t) + sizeof(param_values) + 2u);
+}
+
+param_load_t param_load(void)
+{
+    param_header_t h;
+    hal_eeprom_read(PARAM_EEPROM_ADDR, (uint8_t *)&h, sizeof(h));
+    if (h.magic != PARAM_MAGIC) {
+        return PARAM_LOAD_BAD_MAGIC;
+    }
+    if (h.version != PARAM_LAYOUT_VERSION || h.count != PARAM_COUNT ||
+        h.table_hash != param_table_hash()) {
+        return PARAM_LOAD_BAD_LAYOUT;
+    }
+    uint16_t crc = param_crc16(0xFFFFu, (const uint8_t *)&h, sizeof(h));
+    uint16_t addr = (uint16_t)(PARAM_EEPROM_ADDR + sizeof(h));
+    for (uint16_t i = 0; i < PARAM_COUNT; i++) {
+        float v;
+        hal_eeprom_read((uint16_t)(addr + i * sizeof(float)), (uint8_t *)&v, sizeof(v));
+        crc = param_crc16(crc, (const uint8_t *)&v, sizeof(v));
+    }
+    uint16_t stored;
+    hal_eeprom_read((uint16_t)(addr + sizeof(param_values)), (uint8_t *)&stored, sizeof(stored));
+    if (stored != crc) {
+        return PARAM_LOAD_BAD_CRC;
+    }
+    /* Validate every value before taking any: a half-applied image is worse than defaults. */
+    for (uint16_t i = 0; i < PARAM_COUNT; i++) {
+        float v;
+        hal_eeprom_read((uint16_t)(addr + i * sizeof(float)), (uint8_t *)&v, sizeof(v));
+        param_result_t r = param_check(i, v);
+        if (r != PARAM_OK && r != PARAM_ERR_ARMED) {
+            return PARAM_LOAD_BAD_VALUE;
+        }
+    }
+    for (uint16_t i = 0; i < PARAM_COUNT; i++) {
+        hal_eeprom_read((uint16_t)(addr + i * sizeof(float)), (uint8_t *)&param_values[i],
+                        sizeof(float));
+    }
+    return PARAM_LOAD_OK;
+}
+
+void param_save(void)
+{
+    param_header_t h = {PARAM_MAGIC, PARAM_LAYOUT_VERSION, PARAM_COUNT, param_table_hash()};
+    uint16_t crc = param_crc16(0xFFFFu, (const uint8_t *)&h, sizeof(h));
+    crc = param_crc16(crc, (const uint8_t *)param_values, sizeof(param_values));
+    uint16_t addr = PARAM_EEPROM_ADDR;
+    hal_eeprom_write(addr, (const uint8_t *)&h, sizeof(h));
+    addr = (uint16_t)(addr + sizeof(h));
+    hal_eeprom_write(addr, (const uint8_t *)param_values, sizeof(param_values));
+    addr = (uint16_t)(addr + sizeof(param_values));
+    hal_eeprom_write(addr, (const uint8_t *)&crc, sizeof(crc));
+}

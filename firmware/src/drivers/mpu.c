@@ -1,0 +1,207 @@
+/* mpu.c - MPU6050 / MPU9250 and AK8963 driver. */
+#include "drivers/mpu.h"
+
+#include <string.h>
+
+#include "hal/hal.h"
+
+enum {
+    REG_SMPLRT_DIV = 0x19,
+    REG_CONFIG = 0x1A,
+    REG_GYRO_CONFIG = 0x1B,
+    REG_ACCEL_CONFIG = 0x1C,
+    REG_ACCEL_CONFIG2 = 0x1D, /* MPU9250 only */
+    REG_INT_PIN_CFG = 0x37,
+    REG_ACCEL_XOUT_H = 0x3B,
+    REG_USER_CTRL = 0x6A,
+    REG_PWR_MGMT_1 = 0x6B,
+    REG_WHO_AM_I = 0x75,
+
+    GYRO_FS_500 = 0x08,
+    ACCEL_FS_8G = 0x10,
+    DLPF_42HZ = 0x03,
+    BYPASS_EN = 0x02,
+    PWR_RESET = 0x80,
+    PWR_CLK_PLL_X = 0x01,
+
+    AK_WIA = 0x00,
+    AK_ST1 = 0x02,
+    AK_CNTL1 = 0x0A,
+    AK_CNTL2 = 0x0B,
+    AK_ASAX = 0x10,
+    AK_ST1_DRDY = 0x01,
+    AK_ST2_HOFL = 0x08,
+    AK_MODE_POWER_DOWN = 0x00,
+    AK_MODE_FUSE_ROM = 0x0F,
+    AK_MODE_CONT2_16BIT = 0x16, /* 100 Hz continuous, 16-bit output */
+    AK_SOFT_RESET = 0x01
+};
+
+static bool mpu_write_reg(mpu_t *m, uint8_t addr, uint8_t reg, uint8_t val)
+{
+    uint8_t buf[2] = {reg, val};
+    if (hal_i2c_write(addr, buf, 2) != HAL_I2C_OK) {
+        m->errors++;
+        return false;
+    }
+    return true;
+}
+
+static bool mpu_read_regs(mpu_t *m, uint8_t addr, uint8_t reg, uint8_t *buf, uint8_t len)
+{
+    if (hal_i2c_read(addr, reg, buf, len) != HAL_I2C_OK) {
+        m->errors++;
+        return false;
+    }
+    return true;
+}
+
+static int16_t mpu_be16(const uint8_t *p)
+{
+    return (int16_t)(((uint16_t)p[0] << 8) | p[1]);
+}
+
+static int16_t mpu_le16(const uint8_t *p)
+{
+    return (int16_t)(((uint16_t)p[1] << 8) | p[0]);
+}
+
+static bool mpu_init_mag(mpu_t *m)
+{
+    uint8_t v;
+    if (!mpu_read_regs(m, MPU_AK8963_ADDR, AK_WIA, &v, 1) || v != MPU_AK8963_WIA) {
+        return false;
+    }
+    if (!mpu_write_reg(m, MPU_AK8963_ADDR, AK_CNTL2, AK_SOFT_RESET)) {
+        return false;
+    }
+    hal_delay_us(1000);
+    /* Sensitivity adjustment values are only readable in fuse-ROM mode. */
+    uint8_t asa[3];
+    if (!mpu_write_reg(m, MPU_AK8963_ADDR, AK_CNTL1, AK_MODE_FUSE_ROM)) {
+        return false;
+    }
+    hal_delay_us(1000);
+    if (!mpu_read_regs(m, MPU_AK8963_ADDR, AK_ASAX, asa, 3)) {
+        return false;
+    }
+    for (int i = 0; i < 3; i++) {
+        m->mag_asa[i] = ((float)asa[i] - 128.0f) / 256.0f + 1.0f;
+    }
+    if (!mpu_write_reg(m, MPU_AK8963_ADDR, AK_CNTL1, AK_MODE_POWER_DOWN)) {
+        return false;
+    }
+    hal_delay_us(1000);
+    if (!mpu_write_reg(m, MPU_AK8963_ADDR, AK_CNTL1, AK_MODE_CONT2_16BIT)) {
+        return false;
+    }
+    hal_delay_us(1000);
+    if (!mpu_read_regs(m, MPU_AK8963_ADDR, AK_CNTL1, &v, 1) || v != AK_MODE_CONT2_16BIT) {
+        return false;
+    }
+    return true;
+}
+
+mpu_status_t mpu_init(mpu_t *m)
+{
+    memset(m, 0, sizeof(*m));
+    m->mag_asa[0] = m->mag_asa[1] = m->mag_asa[2] = 1.0f;
+    uint8_t who;
+    hal_i2c_status_t st = hal_i2c_read(MPU_ADDR, REG_WHO_AM_I, &who, 1);
+    if (st != HAL_I2C_OK) {
+        m->errors++;
+        return (st == HAL_I2C_NACK_ADDR) ? MPU_ERR_ABSENT : MPU_ERR_BUS;
+    }
+    m->whoami = who;
+    if (who == MPU_WHOAMI_6050) {
+        m->kind = MPU_KIND_6050;
+    } else if (who == MPU_WHOAMI_9250 || who == MPU_WHOAMI_9255) {
+        m->kind = MPU_KIND_9250;
+    } else {
+        return MPU_ERR_WHOAMI;
+    }
+    if (!mpu_write_reg(m, MPU_ADDR, REG_PWR_MGMT_1, PWR_RESET)) {
+        return MPU_ERR_BUS;
+    }
+    hal_delay_us(50000); /* datasheet: registers are back to defaults within 100 ms */
+    hal_delay_us(50000);
+    bool ok = mpu_write_reg(m, MPU_ADDR, REG_PWR_MGMT_1, PWR_CLK_PLL_X) &&
+              mpu_write_reg(m, MPU_ADDR, REG_SMPLRT_DIV, 0) &&
+              mpu_write_reg(m, MPU_ADDR, REG_CONFIG, DLPF_42HZ) &&
+              mpu_write_reg(m, MPU_ADDR, REG_GYRO_CONFIG, GYRO_FS_500) &&
+              mpu_write_reg(m, MPU_ADDR, REG_ACCEL_CONFIG, ACCEL_FS_8G);
+    if (ok && m->kind == MPU_KIND_9250) {
+        ok = mpu_write_reg(m, MPU_ADDR, REG_ACCEL_CONFIG2, DLPF_42HZ) &&
+             mpu_write_reg(m, MPU_ADDR, REG_USER_CTRL, 0) &&
+             mpu_write_reg(m, MPU_ADDR, REG_INT_PIN_CFG, BYPASS_EN);
+    }
+    if (!ok) {
+        return MPU_ERR_BUS;
+    }
+    /* Read the ranges back: a scale we did not set would silently corrupt every reading. */
+    uint8_t cfg[2];
+    if (!mpu_read_regs(m, MPU_ADDR, REG_GYRO_CONFIG, cfg, 2) || (cfg[0] & 0x18) != GYRO_FS_500 ||
+        (cfg[1] & 0x18) != ACCEL_FS_8G) {
+        return MPU_ERR_BUS;
+    }
+    m->healthy = true;
+    if (m->kind == MPU_KIND_9250) {
+        m->mag_present = mpu_init_mag(m);
+        if (!m->mag_present) {
+            return MPU_ERR_MAG;
+        }
+    }
+    return MPU_OK;
+}
+
+bool mpu_read(mpu_t *m)
+{
+    uint8_t b[14];
+    if (m->kind == MPU_KIND_NONE) {
+        return false;
+    }
+    if (!mpu_read_regs(m, MPU_ADDR, REG_ACCEL_XOUT_H, b, sizeof(b))) {
+        if (m->consecutive_errors < 255) {
+            m->consecutive_errors++;
+        }
+        if (m->consecutive_errors >= MPU_UNHEALTHY_AFTER) {
+            m->healthy = false;
+        }
+        return false;
+    }
+    for (int i = 0; i < 3; i++) {
+        m->accel[i] = mpu_be16(&b[2 * i]);
+        m->gyro[i] = mpu_be16(&b[8 + 2 * i]);
+    }
+    m->temp = mpu_be16(&b[6]);
+    m->consecutive_errors = 0;
+    m->healthy = true;
+    m->reads++;
+    return true;
+}
+
+bool mpu_read_mag(mpu_t *m)
+{
+    m->mag_fresh = false;
+    if (!m->mag_present) {
+        return false;
+    }
+    /* ST1, six data bytes, ST2 in one transfer: reading ST2 releases the data registers. */
+    uint8_t b[8];
+    if (hal_i2c_read(MPU_AK8963_ADDR, AK_ST1, b, sizeof(b)) != HAL_I2C_OK) {
+        m->mag_errors++;
+        return false;
+    }
+    if (!(b[0] & AK_ST1_DRDY)) {
+        return true;
+    }
+    if (b[7] & AK_ST2_HOFL) {
+        m->mag_overflows++;
+        return true;
+    }
+    for (int i = 0; i < 3; i++) {
+        m->mag[i] = mpu_le16(&b[1 + 2 * i]);
+    }
+    m->mag_fresh = true;
+    return true;
+}

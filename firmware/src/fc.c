@@ -1,0 +1,485 @@
+/* fc.c - one 4 ms loop iteration: sensors, estimate, arming, control, mixer, ESCs. */
+#include "fc.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "flight/mixer.h"
+#include "flight/units.h"
+#include "hal/hal.h"
+
+/* The one flight-core state; global so the HIL harness can find it by symbol. */
+fc_t fc;
+
+#define FC_GYRO_LSB_PER_DPS 65.5f  /* +-500 deg/s */
+#define FC_ACC_LSB_PER_G 4096.0f   /* +-8 g */
+#define FC_MAG_UT_PER_LSB 0.15f    /* AK8963 16-bit */
+#define FC_ESC_OFF_US 1000.0f      /* disarmed, start-up, calibration */
+#define FC_IMU_FAULT_DISARM 25u    /* consecutive failed reads (100 ms) before an armed cut */
+enum { FC_MAG_EVERY = 3, FC_RC_DRAIN_ROUNDS = 4, FC_RC_EDGE_BATCH = 16 };
+
+void fc_event_push(uint8_t code, uint8_t arg)
+{
+    if (fc.ev_count >= FC_EVENT_QUEUE) {
+        fc.ev_dropped++;
+        return;
+    }
+    uint8_t slot = (uint8_t)((fc.ev_head + fc.ev_count) % FC_EVENT_QUEUE);
+    fc.events[slot].code = code;
+    fc.events[slot].arg = arg;
+    fc.ev_count++;
+}
+
+bool fc_event_pop(fc_event_t *out)
+{
+    if (fc.ev_count == 0) {
+        return false;
+    }
+    *out = fc.events[fc.ev_head];
+    fc.ev_head = (uint8_t)((fc.ev_head + 1) % FC_EVENT_QUEUE);
+    fc.ev_count--;
+    return true;
+}
+
+const fc_t *fc_state(void)
+{
+    return &fc;
+}
+
+static float fc_p(param_id_t id)
+{
+    return param_values[id];
+}
+
+static void fc_calibration_start(uint32_t now_us)
+{
+    fc.calibrating = true;
+    fc.cal_start_us = now_us;
+    fc.cal_n = 0;
+    fc.cal_sum[0] = fc.cal_sum[1] = fc.cal_sum[2] = 0.0f;
+}
+
+static void fc_reset_controllers(void)
+{
+    for (int i = 0; i < 3; i++) {
+        pid_reset(&fc.rate_pid[i]);
+    }
+}
+
+void fc_init(uint32_t now_us)
+{
+    memset(&fc, 0, sizeof(fc));
+    fc.now_us = fc.last_tick_us = now_us;
+    param_init_defaults();
+    fc.param_load = param_load();
+    if (fc.param_load != PARAM_LOAD_OK) {
+        param_init_defaults(); /* nothing of a bad image is kept */
+        fc_event_push(FC_EVT_PARAM_DEFAULTS, (uint8_t)fc.param_load);
+    }
+    rc_init(&fc.rc);
+    att_init(&fc.att);
+    bat_init(&fc.bat);
+    arm_init(&fc.arm);
+    fs_init(&fc.fs);
+    fc_reset_controllers();
+    fc.bat_gain = 1.0f;
+    for (int i = 0; i < 4; i++) {
+        fc.esc_us[i] = (uint16_t)FC_ESC_OFF_US;
+        fc.motor[i] = FC_ESC_OFF_US;
+    }
+    hal_esc_write(fc.esc_us);
+
+    fc.imu_status = mpu_init(&fc.mpu);
+    if (fc.imu_status != MPU_OK) {
+        fc_event_push(FC_EVT_IMU_FAULT, (uint8_t)fc.imu_status);
+    }
+    if (fc.mpu.kind != MPU_KIND_NONE && fc.mpu.healthy) {
+        fc_calibration_start(now_us);
+    }
+    fc_event_push(FC_EVT_BOOT, 0);
+}
+
+/* Sensor axes (FLU) -> body FRD, SI units; see docs/conventions.md. */
+static void fc_read_imu(float gyro_raw[3])
+{
+    const mpu_t *m = &fc.mpu;
+    const float g_scale = UNITS_DEG2RAD / FC_GYRO_LSB_PER_DPS;
+    const float a_scale = UNITS_G / FC_ACC_LSB_PER_G;
+    gyro_raw[0] = (float)m->gyro[0] * g_scale;
+    gyro_raw[1] = -(float)m->gyro[1] * g_scale;
+    gyro_raw[2] = -(float)m->gyro[2] * g_scale;
+    for (int i = 0; i < 3; i++) {
+        fc.gyro[i] = gyro_raw[i] - fc.gyro_bias[i];
+    }
+    fc.acc[0] = (float)m->accel[0] * a_scale - fc_p(P_ACC_TRIM_X) * UNITS_G;
+    fc.acc[1] = -(float)m->accel[1] * a_scale - fc_p(P_ACC_TRIM_Y) * UNITS_G;
+    fc.acc[2] = -(float)m->accel[2] * a_scale;
+}
+
+static void fc_read_mag(void)
+{
+    const mpu_t *m = &fc.mpu;
+    float raw[3];
+    for (int i = 0; i < 3; i++) {
+        raw[i] = (float)m->mag[i] * m->mag_asa[i] * FC_MAG_UT_PER_LSB;
+    }
+    /* AK8963 axes: x_b = y_m, y_b = -x_m, z_b = z_m. */
+    float body[3] = {raw[1], -raw[0], raw[2]};
+    fc.mag[0] = (body[0] - fc_p(P_MAG_OFS_X)) * fc_p(P_MAG_SCL_X);
+    fc.mag[1] = (body[1] - fc_p(P_MAG_OFS_Y)) * fc_p(P_MAG_SCL_Y);
+    fc.mag[2] = (body[2] - fc_p(P_MAG_OFS_Z)) * fc_p(P_MAG_SCL_Z);
+}
+
+static void fc_calibration_step(const float gyro_raw[3], uint32_t now_us)
+{
+    if (fc.cal_n == 0) {
+        memcpy(fc.cal_first, gyro_raw, sizeof(fc.cal_first));
+    }
+    float move = fc_p(P_GYRO_CAL_MOVE) * UNITS_DEG2RAD;
+    for (int i = 0; i < 3; i++) {
+        if (fabsf(gyro_raw[i] - fc.cal_first[i]) > move) {
+            fc_event_push(FC_EVT_GYRO_CAL_RESTART, 0); /* board moved: the average is no bias */
+            fc_calibration_start(now_us);
+            return;
+        }
+    }
+    for (int i = 0; i < 3; i++) {
+        fc.cal_sum[i] += gyro_raw[i];
+    }
+    fc.cal_n++;
+    float elapsed = (float)(uint32_t)(now_us - fc.cal_start_us) * 1e-6f;
+    if (elapsed >= fc_p(P_GYRO_CAL_TIME) && fc.cal_n > 0) {
+        for (int i = 0; i < 3; i++) {
+            fc.gyro_bias[i] = fc.cal_sum[i] / (float)fc.cal_n;
+            fc.gyro[i] = gyro_raw[i] - fc.gyro_bias[i];
+        }
+        fc.calibrating = false;
+        att_reset_from_accel(&fc.att, fc.acc);
+        fc_event_push(FC_EVT_GYRO_CAL_DONE, 0);
+    }
+}
+
+static float fc_stick(uint16_t width_us)
+{
+    float d = (float)width_us - 1500.0f;
+    float band = fc_p(P_RC_DEADBAND);
+    if (d > band) {
+        d -= band;
+    } else if (d < -band) {
+        d += band;
+    } else {
+        d = 0.0f;
+    }
+    float s = d / (500.0f - band);
+    return (s > 1.0f) ? 1.0f : ((s < -1.0f) ? -1.0f : s);
+}
+
+static void fc_stick_setpoint(void)
+{
+    const rc_t *rc = &fc.rc;
+    float max_angle = fc_p(P_ANGLE_MAX) * UNITS_DEG2RAD;
+    fc.sp.roll = fc_stick(rc->width_us[RC_CH_ROLL]) * max_angle;
+    fc.sp.pitch = -fc_stick(rc->width_us[RC_CH_PITCH]) * max_angle; /* stick forward: nose down */
+    fc.sp.yaw_rate = fc_stick(rc->width_us[RC_CH_YAW]) * fc_p(P_YAW_RATE_MAX) * UNITS_DEG2RAD;
+    float thr = (float)rc->width_us[RC_CH_THROTTLE];
+    float thr_max = fc_p(P_THR_MAX);
+    fc.sp.throttle = (thr > thr_max) ? thr_max : thr;
+}
+
+static pid_gains_t fc_rate_gains(int axis)
+{
+    pid_gains_t g;
+    bool yaw = (axis == 2);
+    g.kp = fc_p(yaw ? P_RATE_Y_P : P_RATE_RP_P);
+    g.ki = fc_p(yaw ? P_RATE_Y_I : P_RATE_RP_I);
+    g.kd = fc_p(yaw ? P_RATE_Y_D : P_RATE_RP_D);
+    g.i_limit = fc_p(P_RATE_I_MAX);
+    g.out_limit = fc_p(P_RATE_OUT_MAX);
+    g.d_lpf_hz = fc_p(P_RATE_D_LPF);
+    return g;
+}
+
+static float fc_clampf(float v, float lo, float hi)
+{
+    return (v < lo) ? lo : ((v > hi) ? hi : v);
+}
+
+/* Angle loop (P, self-level) -> rate loop (PID) -> mixer -> battery compensation. */
+static void fc_control(void)
+{
+    float rate_max = fc_p(P_ANGLE_RATE_MAX) * UNITS_DEG2RAD;
+    float kp_angle = fc_p(P_ANGLE_P);
+    fc.rate_sp[0] = fc_clampf(kp_angle * (fc.sp.roll - fc.att.roll), -rate_max, rate_max);
+    fc.rate_sp[1] = fc_clampf(kp_angle * (fc.sp.pitch - fc.att.pitch), -rate_max, rate_max);
+    fc.rate_sp[2] = fc.sp.yaw_rate;
+
+    /* On the ground with the throttle down, the integrators would only wind up. */
+    if (fc.sp.throttle < (float)ARM_STICK_LOW) {
+        fc_reset_controllers();
+    }
+    float u[3];
+    for (int i = 0; i < 3; i++) {
+        pid_gains_t g = fc_rate_gains(i);
+        u[i] = pid_update(&fc.rate_pid[i], &g, fc.rate_sp[i] * UNITS_RAD2DEG,
+                          fc.gyro[i] * UNITS_RAD2DEG, fc.dt);
+    }
+    float idle = fc_p(P_ESC_IDLE);
+    float thr = (fc.sp.throttle < idle) ? idle : fc.sp.throttle;
+    mix_frame_t frame = (fc_p(P_FRAME) >= 0.5f) ? MIX_FRAME_PLUS : MIX_FRAME_X;
+    mix_apply(frame, thr, u[0], u[1], u[2], fc.motor);
+    mix_limit(fc.motor, idle, fc_p(P_ESC_MAX));
+
+    fc.bat_gain = 1.0f;
+    if (fc_p(P_BAT_COMP) >= 0.5f) {
+        fc.bat_gain = bat_comp_gain(fc.bat.volts, fc_p(P_BAT_V_REF), fc_p(P_BAT_COMP_MIN),
+                                    fc_p(P_BAT_COMP_MAX));
+    }
+    float limit = fc_p(P_ESC_LIMIT);
+    for (int i = 0; i < 4; i++) {
+        float us = fc_clampf(bat_compensate(fc.motor[i], idle, fc.bat_gain), idle, limit);
+        fc.esc_us[i] = (uint16_t)(us + 0.5f);
+    }
+}
+
+static void fc_update_arming(uint32_t now_us, bool rc_ok)
+{
+    arm_input_t in;
+    in.throttle = fc.rc.width_us[RC_CH_THROTTLE];
+    in.yaw = fc.rc.width_us[RC_CH_YAW];
+    in.rc_ok = rc_ok;
+    in.calibrating = fc.calibrating;
+    in.sensor_ok = fc.mpu.kind != MPU_KIND_NONE && fc.mpu.healthy;
+    in.failsafe = fs_blocks_arming(&fc.fs, now_us);
+    bool was_armed = arm_is_armed(&fc.arm);
+    arm_event_t ev = arm_update(&fc.arm, &in, now_us);
+    if (ev == ARM_EVT_REFUSED) {
+        fc_event_push(FC_EVT_ARM_REFUSED, (uint8_t)fc.arm.last_refusal);
+    }
+    if (arm_is_armed(&fc.arm) && fc.mpu.consecutive_errors >= FC_IMU_FAULT_DISARM) {
+        /* Without attitude the vehicle cannot be flown: stop the motors. */
+        arm_request(&fc.arm, false, &in, now_us);
+        fc_event_push(FC_EVT_IMU_FAULT, (uint8_t)MPU_ERR_BUS);
+    }
+    if (arm_is_armed(&fc.arm) && fc.fs.phase == FS_LANDED) {
+        arm_request(&fc.arm, false, &in, now_us);
+    }
+    bool armed = arm_is_armed(&fc.arm);
+    if (armed && !was_armed) {
+        fc_reset_controllers();
+        att_reset_from_accel(&fc.att, fc.acc);
+        fc.mode = FC_MODE_STABILIZE;
+        fc_event_push(FC_EVT_ARMED, 0);
+    } else if (!armed && was_armed) {
+        fc_event_push(FC_EVT_DISARMED, 0);
+    }
+    param_set_armed_lock(armed);
+}
+
+bool fc_led_pattern(fc_led_state_t state, uint32_t now_us)
+{
+    uint32_t ms = now_us / 1000u;
+    switch (state) {
+    case FC_LED_CALIBRATING:
+        return (ms % 100u) < 50u;
+    case FC_LED_READY:
+        return (ms % 1000u) < 500u;
+    case FC_LED_ARMED:
+        return true;
+    case FC_LED_LOW_BATTERY: {
+        uint32_t t = ms % 1000u;
+        return t < 100u || (t >= 200u && t < 300u);
+    }
+    case FC_LED_FAULT:
+        return (ms % 300u) < 150u;
+    }
+    return false;
+}
+
+static void fc_update_status(bool rc_ok)
+{
+    uint32_t present = 0, health = 0;
+    if (fc.mpu.kind != MPU_KIND_NONE) {
+        present |= FC_SENSOR_GYRO | FC_SENSOR_ACCEL;
+        if (fc.mpu.healthy) {
+            health |= FC_SENSOR_GYRO | FC_SENSOR_ACCEL;
+        }
+    }
+    if (fc.mpu.mag_present) {
+        present |= FC_SENSOR_MAG;
+        if (fc.mpu.mag_errors == 0 || fc.mpu.healthy) {
+            health |= FC_SENSOR_MAG;
+        }
+    }
+    if (fc.rc.pulses > 0) {
+        present |= FC_SENSOR_RC;
+        if (rc_ok) {
+            health |= FC_SENSOR_RC;
+        }
+    }
+    if (fc.bat.volts > 1.0f) {
+        present |= FC_SENSOR_BATTERY;
+        if (!fc.bat.low) {
+            health |= FC_SENSOR_BATTERY;
+        }
+    }
+    fc.sensors_present = present;
+    fc.sensors_health = health;
+
+    bool sensor_ok = fc.mpu.kind != MPU_KIND_NONE && fc.mpu.healthy;
+    if (!sensor_ok) {
+        fc.led_state = FC_LED_FAULT;
+    } else if (fc.calibrating) {
+        fc.led_state = FC_LED_CALIBRATING;
+    } else if (fc.bat.low) {
+        fc.led_state = FC_LED_LOW_BATTERY;
+    } else if (arm_is_armed(&fc.arm)) {
+        fc.led_state = FC_LED_ARMED;
+    } else {
+        fc.led_state = FC_LED_READY;
+    }
+    fc.led_on = fc_led_pattern(fc.led_state, fc.now_us);
+    hal_led_set(fc.led_on);
+}
+
+void fc_tick(uint32_t now_us)
+{
+    uint32_t elapsed = now_us - fc.last_tick_us;
+    /* dt from the real tick, clamped so a stall or the first tick cannot kick the filters. */
+    fc.dt = (fc.ticks == 0) ? (float)HAL_TICK_US * 1e-6f
+                            : fc_clampf((float)elapsed * 1e-6f, 0.001f, 0.02f);
+    fc.now_us = now_us;
+    fc.last_tick_us = now_us;
+    fc.ticks++;
+
+    hal_rc_edge_t edges[FC_RC_EDGE_BATCH];
+    for (uint8_t round = 0; round < FC_RC_DRAIN_ROUNDS; round++) {
+        uint8_t n = hal_rc_read_edges(edges, FC_RC_EDGE_BATCH);
+        for (uint8_t i = 0; i < n; i++) {
+            rc_feed(&fc.rc, edges[i].levels, edges[i].stamp, now_us);
+        }
+        if (n < FC_RC_EDGE_BATCH) {
+            break;
+        }
+    }
+
+    float gyro_raw[3] = {0.0f, 0.0f, 0.0f};
+    if (mpu_read(&fc.mpu)) {
+        fc_read_imu(gyro_raw);
+        if (fc.calibrating) {
+            fc_calibration_step(gyro_raw, now_us);
+        } else {
+            att_update(&fc.att, fc.gyro, fc.acc, fc.dt, fc_p(P_ATT_TAU), fc_p(P_ATT_ACC_WIN));
+        }
+    }
+    if (fc.ticks % FC_MAG_EVERY == 0 && mpu_read_mag(&fc.mpu) && fc.mpu.mag_fresh) {
+        fc_read_mag();
+    }
+
+    bool had_low = fc.bat.low;
+    bat_update(&fc.bat, hal_adc_battery(), fc_p(P_BAT_SCALE), fc_p(P_BAT_LPF), fc_p(P_BAT_LOW),
+               fc.dt);
+    if (fc.bat.low && !had_low) {
+        fc_event_push(FC_EVT_LOW_BATTERY, 0);
+    }
+
+    bool rc_ok = rc_sticks_fresh(&fc.rc, now_us, (uint32_t)(fc_p(P_FS_RX_TIMEOUT) * 1e6f));
+    fs_phase_t before = fc.fs.phase;
+    fs_phase_t phase = fs_update(&fc.fs, rc_ok, arm_is_armed(&fc.arm), now_us,
+                                 fc_p(P_FS_GUARD), fc_p(P_FS_LAND_TIME));
+    if (phase != before && phase != FS_IDLE) {
+        fc_event_push(FC_EVT_FAILSAFE, (uint8_t)phase);
+    }
+    fc_update_arming(now_us, rc_ok);
+
+    if (phase == FS_GUARD || phase == FS_LANDING) {
+        fc.sp.roll = fc.sp.pitch = fc.sp.yaw_rate = 0.0f; /* level; GUARD holds the throttle */
+        if (phase == FS_LANDING) {
+            fc.sp.throttle = fc_p(P_FS_LAND_THR);
+        }
+    } else if (rc_ok) {
+        fc_stick_setpoint();
+    }
+
+    if (arm_is_armed(&fc.arm)) {
+        fc_control();
+    } else {
+        /* Whatever arrived, a disarmed vehicle gets the stop pulse. */
+        for (int i = 0; i < 4; i++) {
+            fc.motor[i] = FC_ESC_OFF_US;
+            fc.esc_us[i] = (uint16_t)FC_ESC_OFF_US;
+        }
+        fc_reset_controllers();
+    }
+    hal_esc_write(fc.esc_us);
+    fc_update_status(rc_ok);
+}
+
+void fc_loop_record(uint16_t busy_ticks, uint8_t frames)
+{
+    if (frames > 1) {
+        fc.overruns += (uint32_t)(frames - 1);
+    }
+    fc.busy_last = busy_ticks;
+    if (busy_ticks > fc.busy_max) {
+        fc.busy_max = busy_ticks;
+    }
+    /* Exponential mean over ~64 ticks: cheap and needs no history. */
+    fc.busy_mean += ((float)busy_ticks - fc.busy_mean) * (1.0f / 64.0f);
+}
+
+arm_result_t fc_arm_request(bool arm, uint32_t now_us)
+{
+    arm_input_t in;
+    bool rc_ok = rc_sticks_fresh(&fc.rc, now_us, (uint32_t)(fc_p(P_FS_RX_TIMEOUT) * 1e6f));
+    in.throttle = fc.rc.width_us[RC_CH_THROTTLE];
+    in.yaw = fc.rc.width_us[RC_CH_YAW];
+    in.rc_ok = rc_ok;
+    in.calibrating = fc.calibrating;
+    in.sensor_ok = fc.mpu.kind != MPU_KIND_NONE && fc.mpu.healthy;
+    in.failsafe = fs_blocks_arming(&fc.fs, now_us);
+    bool was_armed = arm_is_armed(&fc.arm);
+    arm_result_t r = arm_request(&fc.arm, arm, &in, now_us);
+    if (r != ARM_OK) {
+        fc_event_push(FC_EVT_ARM_REFUSED, (uint8_t)r);
+        return r;
+    }
+    if (arm && !was_armed) {
+        fc_reset_controllers();
+        att_reset_from_accel(&fc.att, fc.acc);
+        fc.mode = FC_MODE_STABILIZE;
+        fc_event_push(FC_EVT_ARMED, 0);
+    } else if (!arm && was_armed) {
+        fc_event_push(FC_EVT_DISARMED, 0);
+    }
+    param_set_armed_lock(arm_is_armed(&fc.arm));
+    return r;
+}
+
+bool fc_gyro_calibrate(uint32_t now_us)
+{
+    if (arm_is_armed(&fc.arm) || fc.mpu.kind == MPU_KIND_NONE) {
+        return false;
+    }
+    fc_calibration_start(now_us);
+    return true;
+}
+
+bool fc_level_calibrate(void)
+{
+    if (arm_is_armed(&fc.arm) || fc.calibrating || !fc.mpu.healthy) {
+        return false;
+    }
+    float gmag = sqrtf(fc.gyro[0] * fc.gyro[0] + fc.gyro[1] * fc.gyro[1] +
+                       fc.gyro[2] * fc.gyro[2]);
+    if (gmag > fc_p(P_GYRO_CAL_MOVE) * UNITS_DEG2RAD) {
+        return false;
+    }
+    /* Raw (untrimmed) x/y in g: the trims make them read zero in this attitude. */
+    float tx = (float)fc.mpu.accel[0] / FC_ACC_LSB_PER_G;
+    float ty = -(float)fc.mpu.accel[1] / FC_ACC_LSB_PER_G;
+    if (param_set(P_ACC_TRIM_X, tx) != PARAM_OK || param_set(P_ACC_TRIM_Y, ty) != PARAM_OK) {
+        return false;
+    }
+    fc_event_push(FC_EVT_LEVEL_CAL_DONE, 0);
+    return true;
+}

@@ -1,0 +1,131 @@
+/* arming.c - stick arming state machine (thesis ch. 4 "STRT/STP sequence") with refusals. */
+#include "flight/arming.h"
+
+void arm_init(arm_t *a)
+{
+    a->state = ARM_DISARMED;
+    a->last_refusal = ARM_OK;
+    a->armed_at_us = 0;
+    a->refusals = 0;
+}
+
+arm_result_t arm_check(const arm_input_t *in)
+{
+    if (in->calibrating) {
+        return ARM_REFUSED_CALIBRATING;
+    }
+    if (!in->sensor_ok) {
+        return ARM_REFUSED_SENSOR;
+    }
+    if (in->failsafe) {
+        return ARM_REFUSED_FAILSAFE;
+    }
+    if (!in->rc_ok) {
+        return ARM_REFUSED_RC;
+    }
+    if (in->throttle >= ARM_STICK_LOW) {
+        return ARM_REFUSED_THROTTLE;
+    }
+    return ARM_OK;
+}
+
+static bool arm_throttle_low(const arm_input_t *in)
+{
+    return in->throttle < ARM_STICK_LOW;
+}
+
+arm_event_t arm_update(arm_t *a, const arm_input_t *in, uint32_t now_us)
+{
+    if (!in->rc_ok) {
+        /* A stale stick reading must not complete a gesture; an armed vehicle is left to the
+         * failsafe, which decides when to cut. */
+        if (a->state == ARM_STARTING) {
+            a->state = ARM_DISARMED;
+        }
+        return ARM_EVT_NONE;
+    }
+    bool low = arm_throttle_low(in);
+    switch (a->state) {
+    case ARM_DISARMED:
+        if (low && in->yaw < ARM_STICK_LOW) {
+            a->state = ARM_STARTING;
+        }
+        break;
+    case ARM_STARTING:
+        if (!low) {
+            a->state = ARM_DISARMED; /* throttle raised mid-gesture: start over */
+        } else if (in->yaw >= ARM_YAW_CENTRE_LO && in->yaw <= ARM_YAW_CENTRE_HI) {
+            arm_result_t r = arm_check(in);
+            if (r != ARM_OK) {
+                a->state = ARM_DISARMED;
+                a->last_refusal = r;
+                a->refusals++;
+                return ARM_EVT_REFUSED;
+            }
+            a->state = ARM_ARMED;
+            a->armed_at_us = now_us;
+            return ARM_EVT_ARMED;
+        }
+        break;
+    case ARM_ARMED:
+        if (low && in->yaw > ARM_STICK_HIGH) {
+            a->state = ARM_DISARMED;
+            return ARM_EVT_DISARMED;
+        }
+        break;
+    }
+    return ARM_EVT_NONE;
+}
+
+arm_result_t arm_request(arm_t *a, bool arm, const arm_input_t *in, uint32_t now_us)
+{
+    if (!arm) {
+        a->state = ARM_DISARMED;
+        return ARM_OK;
+    }
+    if (a->state == ARM_ARMED) {
+        return ARM_OK;
+    }
+    /* A ground-station arm needs no receiver, but a receiver that is present must have its
+     * throttle low; every other check is the stick gesture's. */
+    arm_input_t chk = *in;
+    if (!chk.rc_ok) {
+        chk.rc_ok = true;
+        chk.throttle = 0;
+    }
+    arm_result_t r = arm_check(&chk);
+    if (r != ARM_OK) {
+        a->last_refusal = r;
+        a->refusals++;
+        return r;
+    }
+    a->state = ARM_ARMED;
+    a->armed_at_us = now_us;
+    return ARM_OK;
+}
+
+bool arm_is_armed(const arm_t *a)
+{
+    return a->state == ARM_ARMED;
+}
+
+const char *arm_result_str(arm_result_t r)
+{
+    switch (r) {
+    case ARM_OK:
+        return "ok";
+    case ARM_REFUSED_CALIBRATING:
+        return "calibrating";
+    case ARM_REFUSED_SENSOR:
+        return "sensor fault";
+    case ARM_REFUSED_THROTTLE:
+        return "throttle not low";
+    case ARM_REFUSED_RC:
+        return "no rc signal";
+    case ARM_REFUSED_FAILSAFE:
+        return "failsafe";
+    case ARM_REFUSED_BATTERY:
+        return "battery";
+    }
+    return "?";
+}

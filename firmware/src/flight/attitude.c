@@ -1,0 +1,73 @@
+/* attitude.c - complementary filter (thesis ch. 4) done on the full Euler kinematics.
+ *
+ * Gyro rates are integrated through the ZYX Euler-rate relation, which carries the yaw coupling
+ * the thesis's sketch approximates with sin(yaw rate * dt) terms. The accelerometer pulls roll
+ * and pitch towards its gravity direction with time constant tau, but only while the measured
+ * specific force is close to 1 g: during manoeuvres it does not point at gravity.
+ */
+#include "flight/attitude.h"
+
+#include <math.h>
+
+#include "flight/units.h"
+
+static float att_wrap_pi(float a)
+{
+    while (a > UNITS_PI) {
+        a -= 2.0f * UNITS_PI;
+    }
+    while (a < -UNITS_PI) {
+        a += 2.0f * UNITS_PI;
+    }
+    return a;
+}
+
+void att_init(att_t *a)
+{
+    a->roll = a->pitch = a->yaw = 0.0f;
+    a->acc_used = false;
+    a->acc_rejected = 0;
+}
+
+void att_reset_from_accel(att_t *a, const float acc[3])
+{
+    a->roll = atan2f(-acc[1], -acc[2]);
+    a->pitch = atan2f(acc[0], sqrtf(acc[1] * acc[1] + acc[2] * acc[2]));
+    a->yaw = 0.0f;
+}
+
+void att_update(att_t *a, const float gyro[3], const float acc[3], float dt, float tau,
+                float acc_window)
+{
+    if (!(dt > 0.0f) || !isfinite(gyro[0]) || !isfinite(gyro[1]) || !isfinite(gyro[2])) {
+        return;
+    }
+    float sr = sinf(a->roll), cr = cosf(a->roll);
+    float cp = cosf(a->pitch);
+    if (fabsf(cp) < 1e-3f) {
+        cp = (cp < 0.0f) ? -1e-3f : 1e-3f; /* at +-90 deg pitch the Euler rates are singular */
+    }
+    float tp = sinf(a->pitch) / cp;
+    float qr = gyro[1] * sr + gyro[2] * cr;
+    a->roll = att_wrap_pi(a->roll + (gyro[0] + qr * tp) * dt);
+    a->pitch += (gyro[1] * cr - gyro[2] * sr) * dt;
+    a->yaw = att_wrap_pi(a->yaw + (qr / cp) * dt);
+
+    a->acc_used = false;
+    float n2 = acc[0] * acc[0] + acc[1] * acc[1] + acc[2] * acc[2];
+    if (!isfinite(n2)) {
+        a->acc_rejected++;
+        return;
+    }
+    float norm_g = sqrtf(n2) / UNITS_G;
+    if (fabsf(norm_g - 1.0f) > acc_window) {
+        a->acc_rejected++;
+        return;
+    }
+    float roll_acc = atan2f(-acc[1], -acc[2]);
+    float pitch_acc = atan2f(acc[0], sqrtf(acc[1] * acc[1] + acc[2] * acc[2]));
+    float k = dt / (tau + dt);
+    a->roll = att_wrap_pi(a->roll + k * att_wrap_pi(roll_acc - a->roll));
+    a->pitch += k * (pitch_acc - a->pitch);
+    a->acc_used = true;
+}
