@@ -1,0 +1,72 @@
+# firmware/avr.mk - the ATmega2560 image (and the simavr harness that runs it).
+#
+# Included by the top-level Makefile; also works alone from the repo root:
+#   make -f firmware/avr.mk firmware        ELF + HEX in build/avr/, size report, budget check
+#   make -f firmware/avr.mk flash [PORT=/dev/ttyACM0]
+#   make -f firmware/avr.mk sim-hil         build/sim_hil/megafc_hil (libsimavr harness)
+# Sources: $(FC_SRCS) from firmware/sources.mk + hal/avr/*.c + main_avr.c.
+
+AVR_ROOT := $(patsubst %/,%,$(dir $(abspath $(dir $(lastword $(MAKEFILE_LIST))))))
+include $(AVR_ROOT)/firmware/sources.mk
+
+AVR_SRC_DIR := $(AVR_ROOT)/firmware/src
+AVR_BUILD := $(AVR_ROOT)/build/avr
+AVR_ELF := $(AVR_BUILD)/megafc.elf
+AVR_HEX := $(AVR_BUILD)/megafc.hex
+
+AVR_CC := avr-gcc
+AVR_OBJCOPY := avr-objcopy
+AVR_SIZE := avr-size
+AVR_MCU := atmega2560
+AVR_F_CPU := 16000000UL
+AVR_FLASH_MAX := 49152
+AVR_SRAM_MAX := 2048
+
+# simavr's avr_mcu_section.h (tags the ELF with MCU and voltages); only its own folder is put on
+# the path, after the system folders, so no other host header can be picked up by avr-gcc.
+AVR_SIMAVR_INC := $(shell pkg-config --variable=includedir simavr 2>/dev/null)
+AVR_MMCU_INC := $(if $(AVR_SIMAVR_INC),-idirafter $(AVR_SIMAVR_INC)/simavr/avr)
+
+AVR_CFLAGS := -mmcu=$(AVR_MCU) -DF_CPU=$(AVR_F_CPU) -Os -g $(FC_CSTD) $(FC_WARN) \
+	-ffunction-sections -fdata-sections -I$(AVR_SRC_DIR) -isystem $(AVR_ROOT)/build/mavlink \
+	$(AVR_MMCU_INC) -MMD -MP
+AVR_LDFLAGS := -mmcu=$(AVR_MCU) -Wl,--gc-sections \
+	-Wl,--undefined=_mmcu,--section-start=.mmcu=0x910000
+
+AVR_SRCS = $(addprefix $(AVR_SRC_DIR)/,$(FC_SRCS)) \
+	$(sort $(wildcard $(AVR_SRC_DIR)/hal/avr/*.c)) $(AVR_SRC_DIR)/main_avr.c
+AVR_OBJS = $(patsubst $(AVR_SRC_DIR)/%.c,$(AVR_BUILD)/obj/%.o,$(AVR_SRCS))
+
+.PHONY: firmware flash avr-size sim-hil bench-avr
+
+firmware: $(AVR_HEX) avr-size
+
+$(AVR_BUILD)/obj/%.o: $(AVR_SRC_DIR)/%.c
+	@mkdir -p $(dir $@)
+	$(AVR_CC) $(AVR_CFLAGS) -c $< -o $@
+
+$(AVR_ELF): $(AVR_OBJS)
+	$(AVR_CC) $(AVR_LDFLAGS) $^ -o $@ -Wl,-Map,$(AVR_BUILD)/megafc.map
+
+# Only what goes into flash: .mmcu (simavr tags at 0x910000) must not reach the bootloader.
+$(AVR_HEX): $(AVR_ELF)
+	$(AVR_OBJCOPY) -O ihex -j .text -j .data $< $@
+
+# Flash = .text + .data (initialisers), static SRAM = .data + .bss + .noinit.
+avr-size: $(AVR_ELF)
+	@$(AVR_SIZE) -A $< | awk -v fmax=$(AVR_FLASH_MAX) -v smax=$(AVR_SRAM_MAX) ' \
+	  $$1==".text"{t=$$2} $$1==".data"{d=$$2} $$1==".bss"{b=$$2} $$1==".noinit"{n=$$2} \
+	  END { f=t+d; s=d+b+n; \
+	    printf "megafc.elf: flash %d B (%.1f%% of %d budget), static SRAM %d B (.data %d + .bss %d + .noinit %d; %.1f%% of %d budget)\n", \
+	      f, 100*f/fmax, fmax, s, d, b, n, 100*s/smax, smax; \
+	    if (f > fmax) { print "error: flash over budget"; exit 1 } \
+	    if (s > smax) { print "error: static SRAM over budget"; exit 1 } }'
+
+PORT ?= /dev/ttyACM0
+flash: $(AVR_HEX)
+	avrdude -c wiring -p m2560 -b 115200 -P $(PORT) -D -U flash:w:$(AVR_HEX):i
+
+-include $(AVR_OBJS:.o=.d)
+
+# ---- sim_hil: the libsimavr harness ------------------------------------------------------------
+-include $(AVR_ROOT)/sim_hil/sim_hil.mk

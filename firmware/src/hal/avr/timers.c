@@ -1,0 +1,177 @@
+/* timers.c - ESC pulses (Timer3/Timer4 hardware PWM), the 4 ms loop tick, hal_micros(),
+ * the free-running 0.5 us timer (Timer5) and bounded delays. */
+#include <avr/interrupt.h>
+#include <avr/io.h>
+#include <avr/sleep.h>
+#include <avr/wdt.h>
+#include <util/atomic.h>
+
+#include "hal/hal.h"
+#include "hal/avr/hal_avr.h"
+
+#define FRAME_TOP 7999u /* 8000 ticks of 0.5 us = 4 ms */
+#define ESC_MIN_US 1000u
+#define ESC_MAX_US 2000u
+
+/* Fast PWM sets the pin at BOTTOM and clears it on the compare match *after* OCR, so the
+ * pulse lasts OCR + 1 timer ticks: OCR = 2 * us - 1. */
+#define ESC_OCR(us) ((uint16_t)((us) * 2u - 1u))
+
+static volatile uint32_t s_base_us; /* hal_micros() at the start of the current frame */
+static volatile uint8_t s_frames;   /* frames started since boot (wraps) */
+static uint8_t s_frames_seen;       /* s_frames at the last hal_tick_wait() return */
+static uint8_t s_tick_started;
+
+ISR(TIMER3_OVF_vect)
+{
+    /* TOV3 is set at TOP in mode 14: the counter is about to wrap to 0, i.e. a new frame (and
+     * the rising edge of every ESC pulse) begins now. */
+    s_base_us += HAL_TICK_US;
+    s_frames++;
+    hal_avr_adc_start();
+}
+
+void hal_avr_timers_init(void)
+{
+    /* Halt the prescalers so Timer3 and Timer4 start in step (TSM + PSRSYNC). */
+    GTCCR = _BV(TSM) | _BV(PSRSYNC);
+
+    /* ESC pins low and outputs before the compare units take them over. */
+    PORTE &= (uint8_t)~(_BV(PE3) | _BV(PE4) | _BV(PE5));
+    DDRE |= _BV(PE3) | _BV(PE4) | _BV(PE5);
+    PORTH &= (uint8_t)~_BV(PH3);
+    DDRH |= _BV(PH3);
+
+    /* Timer3: mode 14 (WGM33:0 = 1110), non-inverting on A/B/C, /8. */
+    TCCR3A = _BV(COM3A1) | _BV(COM3B1) | _BV(COM3C1) | _BV(WGM31);
+    TCCR3B = _BV(WGM33) | _BV(WGM32);
+    ICR3 = FRAME_TOP;
+    OCR3A = ESC_OCR(ESC_MIN_US);
+    OCR3B = ESC_OCR(ESC_MIN_US);
+    OCR3C = ESC_OCR(ESC_MIN_US);
+    TCNT3 = 0;
+    TIFR3 = 0xFF;
+    TIMSK3 = _BV(TOIE3);
+
+    /* Timer4: same mode and frame, OC4A only. */
+    TCCR4A = _BV(COM4A1) | _BV(WGM41);
+    TCCR4B = _BV(WGM43) | _BV(WGM42);
+    ICR4 = FRAME_TOP;
+    OCR4A = ESC_OCR(ESC_MIN_US);
+    TCNT4 = 0;
+    TIMSK4 = 0;
+
+    /* Timer5: normal mode, free running. */
+    TCCR5A = 0;
+    TCCR5B = 0;
+    TCNT5 = 0;
+    TIMSK5 = 0;
+
+    /* Clocks on (the /8 prescaler is shared by timers 0,1,3,4,5 and is still halted). */
+    TCCR3B |= _BV(CS31);
+    TCCR4B |= _BV(CS41);
+    TCCR5B = _BV(CS51);
+    GTCCR = 0; /* release: all three count from 0 on the same prescaler edge */
+
+    s_base_us = 0;
+    s_frames = 0;
+    s_frames_seen = 0;
+    s_tick_started = 0;
+}
+
+uint16_t hal_avr_t5(void)
+{
+    uint16_t t;
+    ATOMIC_BLOCK(ATOMIC_RESTORESTATE) { t = TCNT5; }
+    return t;
+}
+
+uint16_t hal_timer_now(void)
+{
+    return hal_avr_t5();
+}
+
+uint32_t hal_micros(void)
+{
+    uint32_t base;
+    uint16_t t;
+    ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
+        base = s_base_us;
+        t = TCNT3;
+        /* The frame wrapped but its ISR has not run yet (we hold interrupts off): a small count
+         * with TOV3 pending belongs to the new frame. A count near TOP was read before the wrap. */
+        if ((TIFR3 & _BV(TOV3)) && t < (FRAME_TOP / 2u))
+            base += HAL_TICK_US;
+    }
+    return base + (t >> 1);
+}
+
+uint8_t hal_tick_wait(void)
+{
+    uint8_t now;
+    if (!s_tick_started) {
+        /* First call: whatever start-up took is not an overrun; align to the next frame. */
+        s_tick_started = 1;
+        s_frames_seen = s_frames;
+    }
+    set_sleep_mode(SLEEP_MODE_IDLE); /* timers and UART keep running in idle */
+    for (;;) {
+        cli();
+        now = s_frames;
+        if (now != s_frames_seen) {
+            sei();
+            break;
+        }
+        /* sei; sleep is atomic: the instruction after sei runs before any interrupt, so an
+         * interrupt cannot slip in between the check and the sleep. Any interrupt wakes us; the
+         * Timer3 frame interrupt comes within 4 ms, so this loop is bounded. */
+        sleep_enable();
+        sei();
+        sleep_cpu();
+        sleep_disable();
+    }
+    /* Frames elapsed since the last call: 1 on time, >1 if the previous tick overran (then we
+     * return at once, mid-frame, and the next call realigns to the frame start). */
+    uint8_t frames = (uint8_t)(now - s_frames_seen);
+    s_frames_seen = now;
+    return frames;
+}
+
+void hal_delay_us(uint16_t us)
+{
+    uint32_t left = (uint32_t)us * HAL_TIMER_TICKS_PER_US;
+    uint16_t last = hal_avr_t5();
+    while (left > 0) {
+        uint16_t now = hal_avr_t5();
+        uint16_t step = (uint16_t)(now - last);
+        last = now;
+        left = step >= left ? 0 : left - step;
+        /* Delays belong to driver start-up (e.g. sensor reset waits of 100 ms); keep the
+         * watchdog quiet through them, they are bounded anyway. */
+        wdt_reset();
+    }
+}
+
+void hal_esc_write(const uint16_t us[HAL_ESC_COUNT])
+{
+    uint16_t ocr[HAL_ESC_COUNT];
+    for (uint8_t i = 0; i < HAL_ESC_COUNT; i++) {
+        uint16_t v = us[i];
+        /* Last line of defence: whatever the flight code computed, the pin never leaves the
+         * ESC's range. */
+        if (v < ESC_MIN_US)
+            v = ESC_MIN_US;
+        if (v > ESC_MAX_US)
+            v = ESC_MAX_US;
+        ocr[i] = ESC_OCR(v);
+    }
+    /* Mode 14 double-buffers OCRnx: the values take effect at the next BOTTOM, so a pulse in
+     * flight is never cut short or stretched. Writes are atomic because 16-bit register
+     * access shares the TEMP latch with ISRs. */
+    ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
+        OCR3A = ocr[0];
+        OCR3B = ocr[1];
+        OCR3C = ocr[2];
+        OCR4A = ocr[3];
+    }
+}

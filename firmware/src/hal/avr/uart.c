@@ -1,0 +1,99 @@
+/* uart.c - UART0 (USB) 115200 8N1, interrupt-driven RX and TX rings, never blocking. */
+#include <avr/interrupt.h>
+#include <avr/io.h>
+#include <util/atomic.h>
+
+#include "hal/hal.h"
+#include "hal/avr/hal_avr.h"
+
+/* Ring sizes are powers of two; one slot stays empty, so capacity is size - 1.
+ * RX 128 B holds 11 ms of a saturated 115200 line (the loop drains it every 4 ms);
+ * TX 256 B holds a telemetry burst (a few MAVLink frames) while the line drains ~46 B/tick. */
+#ifndef HAL_UART_RX_SIZE
+#define HAL_UART_RX_SIZE 128u
+#endif
+#ifndef HAL_UART_TX_SIZE
+#define HAL_UART_TX_SIZE 256u
+#endif
+#define RX_MASK (HAL_UART_RX_SIZE - 1u)
+#define TX_MASK (HAL_UART_TX_SIZE - 1u)
+
+typedef uint16_t idx_t;
+
+static volatile uint8_t s_rx[HAL_UART_RX_SIZE];
+static volatile uint8_t s_tx[HAL_UART_TX_SIZE];
+static volatile idx_t s_rx_head, s_rx_tail, s_tx_head, s_tx_tail;
+static volatile uint16_t s_rx_overruns;
+
+ISR(USART0_RX_vect)
+{
+    uint8_t c = UDR0;
+    idx_t next = (idx_t)((s_rx_head + 1u) & RX_MASK);
+    if (next == s_rx_tail) {
+        s_rx_overruns++;
+        return;
+    }
+    s_rx[s_rx_head] = c;
+    s_rx_head = next;
+}
+
+ISR(USART0_UDRE_vect)
+{
+    if (s_tx_tail == s_tx_head) {
+        UCSR0B &= (uint8_t)~_BV(UDRIE0);
+        return;
+    }
+    UDR0 = s_tx[s_tx_tail];
+    s_tx_tail = (idx_t)((s_tx_tail + 1u) & TX_MASK);
+}
+
+void hal_avr_uart_init(void)
+{
+    s_rx_head = s_rx_tail = s_tx_head = s_tx_tail = 0;
+    s_rx_overruns = 0;
+    /* U2X: 16 MHz / (8 * (16 + 1)) = 117.6 kbaud, +2.1 %, the Arduino setting for 115200. */
+    UCSR0A = _BV(U2X0);
+    UBRR0 = 16;
+    UCSR0C = _BV(UCSZ01) | _BV(UCSZ00); /* 8N1 */
+    UCSR0B = _BV(RXCIE0) | _BV(RXEN0) | _BV(TXEN0);
+}
+
+uint16_t hal_uart_read(uint8_t *buf, uint16_t max)
+{
+    /* Indices are 16-bit: read the ISR-written head atomically, then copy without a lock. */
+    idx_t head;
+    ATOMIC_BLOCK(ATOMIC_RESTORESTATE) { head = s_rx_head; }
+    idx_t tail = s_rx_tail;
+    uint16_t n = 0;
+    while (tail != head && n < max) {
+        buf[n++] = s_rx[tail];
+        tail = (idx_t)((tail + 1u) & RX_MASK);
+    }
+    ATOMIC_BLOCK(ATOMIC_RESTORESTATE) { s_rx_tail = tail; }
+    return n;
+}
+
+uint16_t hal_uart_tx_free(void)
+{
+    idx_t tail;
+    ATOMIC_BLOCK(ATOMIC_RESTORESTATE) { tail = s_tx_tail; }
+    return (uint16_t)(TX_MASK - ((s_tx_head - tail) & TX_MASK));
+}
+
+uint16_t hal_uart_write(const uint8_t *buf, uint16_t len)
+{
+    uint16_t free = hal_uart_tx_free();
+    uint16_t n = len < free ? len : free;
+    idx_t head = s_tx_head;
+    for (uint16_t i = 0; i < n; i++) {
+        s_tx[head] = buf[i];
+        head = (idx_t)((head + 1u) & TX_MASK);
+    }
+    if (n > 0) {
+        ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
+            s_tx_head = head;
+            UCSR0B |= _BV(UDRIE0); /* the UDRE ISR drains the ring and turns itself off */
+        }
+    }
+    return n;
+}
