@@ -1,0 +1,399 @@
+"""The quadrotor plant: ESC map, rotors, battery, gusts, rigid body, ground, sensors.
+
+One ``step`` = one fixed plant step (default 1 ms): ESC pulses -> rotor speed commands
+(scaled by the battery's terminal voltage, plus actuator noise) -> exact first-order rotor
+update with separate up/down time constants (forces use the step-average speed) -> battery
+draw -> gust force -> RK4 of the 12 rigid-body states (``rigid_body.rk4_step``) -> ground
+contact and crash checks.
+
+Ground: z = 0 is the ground (altitude = -z). Resting on it the vehicle is held level and
+still (friction, no sinking, no bounce) until the thrust exceeds the weight. A contact at a
+downward speed above ``vehicle.crash_speed``, or a tilt beyond ``vehicle.crash_tilt_deg`` at
+any time, is a crash: ``crashed``/``crash_reason`` are set and the state freezes (time runs on).
+
+Randomness: the generator passed in seeds one child stream per noise source (actuators,
+gusts, sensors), so a given seed always gives the same flight, however often the sensors are
+read.
+
+Speed (Python 3.11, one core of the development container, ``python3 -m
+megafc.plant.bench``): about 6.6 us per 1 ms step with gusts and actuator noise on, via
+``advance(esc, 4)`` (one call per 4 ms firmware tick), 7.3 us per ``step()``;
+``rigid_body.rk4_step`` alone is 3.1 us of that. Sensors are computed only when read.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from .battery import Battery, cell_ocv, terminal_voltage
+from .disturbance import DisturbanceConfig, Gust
+from .esc import hover_pulse_for, rotor_step_factors
+from .noise import NormalPool, child_generators
+from .rigid_body import State, rk4_step, world_to_body
+from .sensors import SensorConfig, adc_counts, ak8963_registers, earth_field_ned, mpu_registers
+from .vehicle import Vehicle, hover_rotor_speed, motor_layout
+
+Vec3 = tuple[float, float, float]
+Quad = tuple[float, float, float, float]
+
+_EMF_REFRESH_STEPS = 100  # the open-circuit voltage moves slowly: recompute every 0.1 s
+_NOISE_BATCH = 4000  # actuator noise samples per numpy call (1000 steps of 4 rotors)
+
+
+def hover_pulse(vehicle: Vehicle, soc: float = 1.0) -> float:
+    """ESC pulse [us] that holds hover speed at state of charge ``soc`` under hover load."""
+    omega = hover_rotor_speed(vehicle)
+    power = 4.0 * vehicle.drag_coeff * omega ** 3 / vehicle.drive_efficiency
+    volt, _ = terminal_voltage(vehicle.cells * cell_ocv(soc), vehicle.r_internal, power,
+                               vehicle.avionics_current)
+    return hover_pulse_for(omega, volt, vehicle)
+
+
+class Quadrotor:
+    """Simulated quadrotor. Start: on the ground at the origin, level, yaw 0, rotors stopped."""
+
+    def __init__(self, vehicle: Vehicle, rng: np.random.Generator,
+                 disturbance: DisturbanceConfig | None = None,
+                 sensors: SensorConfig | None = None, dt: float = 0.001) -> None:
+        if not 0.0 < dt <= 0.001:
+            raise ValueError(f"plant dt must be in (0, 1 ms], got {dt}")
+        self.vehicle = vehicle
+        self.dt = dt
+        self.disturbance = disturbance if disturbance is not None else DisturbanceConfig()
+        self.sensor_config = sensors if sensors is not None else SensorConfig()
+        act_rng, gust_rng, sensor_rng = child_generators(rng, 3)
+        self._act_rng = act_rng
+        self._sensor_pool = NormalPool(sensor_rng, batch=1100)
+        self._gust = Gust(self.disturbance, gust_rng, dt)
+        self._act_sigma = self.disturbance.actuator_noise
+        self._act_buf: list[float] = []
+        self._act_i = 0
+        self._b_ned = earth_field_ned(self.sensor_config.mag)
+        self.battery = Battery(vehicle.cells, vehicle.capacity_mah, vehicle.r_internal,
+                               vehicle.avionics_current)
+        self._precompute()
+        self._steps = 0
+        self._gust_left = self._gust.steps_per_segment
+        self._emf_left = _EMF_REFRESH_STEPS
+        self.crash_reason = ""
+        self.set_state()
+
+    # --- setup --------------------------------------------------------------------------
+    def _precompute(self) -> None:
+        v = self.vehicle
+        layout = motor_layout(v)
+        b, d, j = v.thrust_coeff, v.drag_coeff, v.rotor_inertia
+        # Per-motor gains on Omega^2 (torque / inertia) and on Omega (gyroscopic h_z / inertia).
+        self._roll_k = tuple(-y * b / v.ixx for _, y, _ in layout)
+        self._pitch_k = tuple(x * b / v.iyy for x, _, _ in layout)
+        self._yaw_k = tuple(-s * d / v.izz for _, _, s in layout)  # CW prop -> -d Omega^2
+        self._gyro_p = tuple(-s * j / v.ixx for _, _, s in layout)  # p' += -h_z q / Ixx
+        self._gyro_q = tuple(s * j / v.iyy for _, _, s in layout)  # q' += +h_z p / Iyy
+        self._spins = tuple(s for _, _, s in layout)
+        self._up = rotor_step_factors(v.tau_up, self.dt)
+        self._down = rotor_step_factors(v.tau_down, self.dt)
+        self._rk_consts = ((v.iyy - v.izz) / v.ixx, (v.izz - v.ixx) / v.iyy,
+                           (v.ixx - v.iyy) / v.izz, v.linear_drag / v.mass)
+        self._cos_crash_tilt = math.cos(math.radians(v.crash_tilt_deg))
+
+    def set_state(self, pos: Vec3 = (0.0, 0.0, 0.0), vel: Vec3 = (0.0, 0.0, 0.0),
+                  euler: Vec3 = (0.0, 0.0, 0.0), rates: Vec3 = (0.0, 0.0, 0.0),
+                  rotor_speeds: Quad = (0.0, 0.0, 0.0, 0.0)) -> None:
+        """Place the vehicle. At or below z = 0 it rests on the ground, level and still."""
+        if pos[2] >= 0.0:
+            self._s: State = (pos[0], pos[1], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, euler[2],
+                              0.0, 0.0, 0.0)
+            self.on_ground = True
+        else:
+            self._s = (*pos, *vel, *euler, *rates)
+            self.on_ground = False
+        self._w: Quad = tuple(rotor_speeds)  # type: ignore[assignment]
+        self._cmd: Quad = self._w
+        self.crashed = False
+        self.crash_reason = ""
+
+    # --- stepping -----------------------------------------------------------------------
+    def step(self, esc_us: Sequence[float]) -> None:
+        """Advance one plant step with ESC pulse widths [us] for M1..M4."""
+        self.advance(esc_us, 1)
+
+    def advance(self, esc_us: Sequence[float], n: int) -> None:
+        """Advance ``n`` plant steps holding the pulses (e.g. 4 steps per 4 ms firmware tick)."""
+        v = self.vehicle
+        lo, stop, span = v.esc_min_us, v.esc_stop_us, v.esc_max_us - v.esc_min_us
+        k = v.esc_speed_per_volt
+        gains = []
+        for pulse in esc_us:
+            u = (pulse - lo) / span if pulse >= stop else 0.0  # NaN -> stopped
+            gains.append(k * (1.0 if u > 1.0 else u))
+        self._run(gains[0], gains[1], gains[2], gains[3], True, n)
+
+    def command_rotor_speeds(self, omega_cmd: Sequence[float], n: int = 1) -> None:
+        """Advance ``n`` steps commanding rotor speeds [rad/s] directly (bypasses the ESC map
+        and the battery's effect on it; for tests and model identification)."""
+        self._run(omega_cmd[0], omega_cmd[1], omega_cmd[2], omega_cmd[3], False, n)
+
+    def _run(self, g1: float, g2: float, g3: float, g4: float, by_voltage: bool, n: int
+             ) -> None:
+        if self.crashed:
+            self._steps += n
+            return
+        dt = self.dt
+        v = self.vehicle
+        rk = rk4_step
+        kc = self._rk_consts
+        grav = v.gravity
+        minv = 1.0 / v.mass
+        bm = v.thrust_coeff * minv
+        kp = v.drag_coeff / v.drive_efficiency  # electrical W per (rad/s)^3
+        rx1, rx2, rx3, rx4 = self._roll_k
+        ry1, ry2, ry3, ry4 = self._pitch_k
+        rz1, rz2, rz3, rz4 = self._yaw_k
+        gp1, gp2, gp3, gp4 = self._gyro_p
+        gq1, gq2, gq3, gq4 = self._gyro_q
+        a_up, m_up = self._up
+        a_dn, m_dn = self._down
+        bat = self.battery
+        emf, volt, cur, used = bat.emf, bat.voltage, bat.current, bat.charge_used_mah
+        r_int, i0, cap, cells = bat.r_internal, bat.base_current, bat.capacity_mah, bat.cells
+        dt_mah = dt / 3.6
+        emf_left = self._emf_left
+        gust = self._gust
+        gust_on = gust.active
+        fgx, fgy, fgz = gust.force
+        sgx, sgy, sgz = gust.slope
+        gust_left = self._gust_left
+        sigma = self._act_sigma
+        buf, bi = self._act_buf, self._act_i
+        nbuf = len(buf)
+        crash_speed = v.crash_speed
+        cos_tilt = self._cos_crash_tilt
+        cos = math.cos
+        sqrt = math.sqrt
+        s = self._s
+        w1, w2, w3, w4 = self._w
+        on_ground = self.on_ground
+        c1 = c2 = c3 = c4 = 0.0
+        done = 0
+        while done < n:
+            done += 1
+            # ESC: speed command proportional to throttle and supply voltage.
+            if by_voltage:
+                c1, c2, c3 = g1 * volt, g2 * volt, g3 * volt
+                c4 = g4 * volt
+            else:
+                c1, c2, c3 = g1, g2, g3
+                c4 = g4
+            if sigma > 0.0:
+                if bi + 4 > nbuf:
+                    buf = (sigma * self._act_rng.standard_normal(_NOISE_BATCH)).tolist()
+                    bi, nbuf = 0, _NOISE_BATCH
+                # A stopped motor does not jitter; a spinning one never goes negative.
+                if c1 > 0.0:
+                    c1 = max(0.0, c1 + buf[bi])
+                if c2 > 0.0:
+                    c2 = max(0.0, c2 + buf[bi + 1])
+                if c3 > 0.0:
+                    c3 = max(0.0, c3 + buf[bi + 2])
+                if c4 > 0.0:
+                    c4 = max(0.0, c4 + buf[bi + 3])
+                bi += 4
+            # Rotors: exact first-order step; m* = mean speed over the step for the forces.
+            d = w1 - c1
+            if d > 0.0:
+                w1, m1 = c1 + d * a_dn, c1 + d * m_dn
+            else:
+                w1, m1 = c1 + d * a_up, c1 + d * m_up
+            d = w2 - c2
+            if d > 0.0:
+                w2, m2 = c2 + d * a_dn, c2 + d * m_dn
+            else:
+                w2, m2 = c2 + d * a_up, c2 + d * m_up
+            d = w3 - c3
+            if d > 0.0:
+                w3, m3 = c3 + d * a_dn, c3 + d * m_dn
+            else:
+                w3, m3 = c3 + d * a_up, c3 + d * m_up
+            d = w4 - c4
+            if d > 0.0:
+                w4, m4 = c4 + d * a_dn, c4 + d * m_dn
+            else:
+                w4, m4 = c4 + d * a_up, c4 + d * m_up
+            q1, q2, q3 = m1 * m1, m2 * m2, m3 * m3
+            q4 = m4 * m4
+            # Battery: motor power d Omega^3 / efficiency; V sags with I R, emf with charge.
+            power = kp * (q1 * m1 + q2 * m2 + q3 * m3 + q4 * m4)
+            e_eff = emf - r_int * i0
+            disc = e_eff * e_eff - 4.0 * r_int * power
+            volt = 0.5 * (e_eff + sqrt(disc)) if disc > 0.0 else 0.5 * e_eff
+            cur = (emf - volt) / r_int
+            used += cur * dt_mah
+            emf_left -= 1
+            if emf_left == 0:
+                emf = cells * cell_ocv(1.0 - used / cap)
+                emf_left = _EMF_REFRESH_STEPS
+            # Gust: piecewise-linear force, a new random target every gust period.
+            if gust_on:
+                fgx += sgx
+                fgy += sgy
+                fgz += sgz
+                gust_left -= 1
+                if gust_left == 0:
+                    gust.force = [fgx, fgy, fgz]
+                    gust.retarget()
+                    sgx, sgy, sgz = gust.slope
+                    gust_left = gust.steps_per_segment
+            at = bm * (q1 + q2 + q3 + q4)
+            az = grav + fgz * minv
+            if on_ground:
+                if at <= az:
+                    continue  # resting: the ground carries the rest of the weight
+                on_ground = False
+            s = rk(s, (at, fgx * minv, fgy * minv, az,
+                       rx1 * q1 + rx2 * q2 + rx3 * q3 + rx4 * q4,
+                       ry1 * q1 + ry2 * q2 + ry3 * q3 + ry4 * q4,
+                       rz1 * q1 + rz2 * q2 + rz3 * q3 + rz4 * q4,
+                       gp1 * m1 + gp2 * m2 + gp3 * m3 + gp4 * m4,
+                       gq1 * m1 + gq2 * m2 + gq3 * m3 + gq4 * m4), kc, dt)
+            if s[2] > 0.0:  # touched the ground during this step
+                if s[5] > crash_speed:
+                    self._crash(s, f"hard landing at {s[5]:.2f} m/s "
+                                   f"(limit {crash_speed:.2f} m/s)", on_ground=True)
+                    break
+                s = (s[0], s[1], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s[8], 0.0, 0.0, 0.0)
+                on_ground = True
+                continue
+            if cos(s[6]) * cos(s[7]) < cos_tilt:
+                tilt = math.degrees(math.acos(max(-1.0, min(1.0, cos(s[6]) * cos(s[7])))))
+                self._crash(s, f"tilt {tilt:.0f} deg beyond {v.crash_tilt_deg:.0f} deg",
+                            on_ground=False)
+                break
+            if s[8] > math.pi or s[8] < -math.pi:  # keep yaw in [-pi, pi)
+                s = (*s[:8], (s[8] + math.pi) % (2.0 * math.pi) - math.pi, *s[9:])
+        self._steps += n
+        bat.emf, bat.voltage, bat.current, bat.charge_used_mah = emf, volt, cur, used
+        self._emf_left = emf_left
+        if gust_on:
+            gust.force = [fgx, fgy, fgz]
+            self._gust_left = gust_left
+        self._act_buf, self._act_i = buf, bi
+        if self.crashed:
+            return
+        self._s = s
+        self._w = (w1, w2, w3, w4)
+        self._cmd = (c1, c2, c3, c4)
+        self.on_ground = on_ground
+
+    def _crash(self, s: State, reason: str, on_ground: bool) -> None:
+        """Freeze: keep where it ended up, stop everything moving."""
+        z = 0.0 if on_ground else s[2]
+        self._s = (s[0], s[1], z, 0.0, 0.0, 0.0, s[6], s[7], s[8], 0.0, 0.0, 0.0)
+        self._w = (0.0, 0.0, 0.0, 0.0)
+        self._cmd = self._w
+        self.on_ground = on_ground
+        self.crashed = True
+        self.crash_reason = reason
+
+    # --- true state ---------------------------------------------------------------------
+    @property
+    def time(self) -> float:
+        return self._steps * self.dt
+
+    @property
+    def state(self) -> State:
+        """All 12 states: x, y, z, vx, vy, vz, roll, pitch, yaw, p, q, r."""
+        return self._s
+
+    @property
+    def pos(self) -> Vec3:
+        return self._s[0], self._s[1], self._s[2]
+
+    @property
+    def altitude(self) -> float:
+        return -self._s[2]
+
+    @property
+    def vel(self) -> Vec3:
+        return self._s[3], self._s[4], self._s[5]
+
+    @property
+    def euler(self) -> Vec3:
+        return self._s[6], self._s[7], self._s[8]
+
+    @property
+    def rates(self) -> Vec3:
+        return self._s[9], self._s[10], self._s[11]
+
+    @property
+    def rotor_speeds(self) -> Quad:
+        return self._w
+
+    @property
+    def rotor_commands(self) -> Quad:
+        """Last commanded speeds (after voltage scaling and actuator noise)."""
+        return self._cmd
+
+    @property
+    def rotor_momentum_speed(self) -> float:
+        """Omega_r = sum(CW) - sum(CCW) rotor speeds [rad/s]; h_z = J_TP * Omega_r."""
+        return sum(s * w for s, w in zip(self._spins, self._w, strict=True))
+
+    @property
+    def battery_voltage(self) -> float:
+        return self.battery.voltage
+
+    @property
+    def battery_current(self) -> float:
+        return self.battery.current
+
+    @property
+    def charge_used_mah(self) -> float:
+        return self.battery.charge_used_mah
+
+    @property
+    def gust_force(self) -> Vec3:
+        f = self._gust.force
+        return f[0], f[1], f[2]
+
+    # --- helpers ------------------------------------------------------------------------
+    def hover_rotor_speed(self) -> float:
+        return hover_rotor_speed(self.vehicle)
+
+    def hover_pulse_us(self, soc: float | None = None) -> float:
+        """Pulse that holds hover at ``soc`` (default: the pack's present charge)."""
+        return hover_pulse(self.vehicle, self.battery.soc if soc is None else soc)
+
+    # --- sensors ------------------------------------------------------------------------
+    def specific_force_body(self) -> Vec3:
+        """True a - g in body axes [m/s^2] (what an ideal accelerometer measures)."""
+        vx, vy, vz, ph, th, ps = self._s[3:9]
+        v = self.vehicle
+        if self.on_ground or self.crashed:
+            return world_to_body(ph, th, ps, (0.0, 0.0, -v.gravity))
+        w1, w2, w3, w4 = self._w
+        thrust = v.thrust_coeff * (w1 * w1 + w2 * w2 + w3 * w3 + w4 * w4) / v.mass
+        fg = self._gust.force
+        c = v.linear_drag
+        ext = world_to_body(ph, th, ps, ((fg[0] - c * vx) / v.mass, (fg[1] - c * vy) / v.mass,
+                                         (fg[2] - c * vz) / v.mass))
+        return ext[0], ext[1], ext[2] - thrust
+
+    def magnetic_field_body(self) -> Vec3:
+        """Earth's field in body axes [uT]."""
+        ph, th, ps = self.euler
+        return world_to_body(ph, th, ps, self._b_ned)
+
+    def sensor_bytes(self) -> tuple[bytes, bytes, int]:
+        """(MPU 0x3B..0x48 14 bytes, AK8963 0x03..0x09 7 bytes, battery ADC counts) now."""
+        cfg = self.sensor_config
+        noise = self._sensor_pool.take(11)
+        mpu = mpu_registers(self.specific_force_body(), self.rates, cfg.imu, noise[0:7])
+        mag = ak8963_registers(self.magnetic_field_body(), cfg.mag, noise[7:10])
+        adc = adc_counts(self.battery.voltage, cfg.adc, noise[10])
+        return mpu, mag, adc
+
+
+Plant = Quadrotor
