@@ -1,0 +1,1 @@
+"""Software-in-the-loop: the native firmware build (cffi) and the lockstep session."""

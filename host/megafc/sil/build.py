@@ -1,0 +1,103 @@
+"""cffi build of the native firmware: the flight sources + hal/native as `megafc._fc`.
+
+The source list is firmware/sources.mk's FC_SRCS, the one list the AVR image is built from too,
+so the SIL always flies the same code as the board. Declarations come from preprocessing
+hal/native/sil_api.h, never from a hand-kept copy.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shlex
+import subprocess
+import sys
+from pathlib import Path
+
+from cffi import FFI
+
+HOST = Path(__file__).resolve().parents[2]
+ROOT = HOST.parent
+SRC = ROOT / "firmware" / "src"
+BUILD = ROOT / "build"
+MAVLINK_OUT = BUILD / "mavlink"
+STUBS = Path(__file__).resolve().parent / "cdef_stubs"
+
+
+def fc_sources() -> list[str]:
+    """FC_SRCS from firmware/sources.mk (backslash-continued, whitespace separated)."""
+    text = (ROOT / "firmware" / "sources.mk").read_text()
+    m = re.search(r"^FC_SRCS\s*:?=\s*((?:.*\\\n)*.*)$", text, re.M)
+    if not m:
+        raise RuntimeError("FC_SRCS not found in firmware/sources.mk")
+    return [s for s in m.group(1).replace("\\\n", " ").split() if s.endswith(".c")]
+
+
+def make_var(name: str) -> list[str]:
+    """A flag variable of sources.mk, expanded by make itself (so $(FC_WARN) nests work)."""
+    out = subprocess.run(
+        ["make", "-s", "-f", "-", "print"],
+        input=f"include {ROOT}/firmware/sources.mk\nprint:\n\t@echo $({name})\n",
+        capture_output=True, text=True, check=True,
+    ).stdout
+    return shlex.split(out)
+
+
+def generate_mavlink() -> None:
+    gen = SRC / "telemetry" / "gen_mavlink.py"
+    if gen.exists():
+        subprocess.run([sys.executable, str(gen), str(MAVLINK_OUT), "--quiet"], check=True)
+
+
+def cdef_text() -> str:
+    cc = os.environ.get("CC", "cc")
+    out = subprocess.run(
+        [cc, "-E", "-P", "-nostdinc", "-I", str(STUBS), "-I", str(SRC),
+         str(SRC / "hal" / "native" / "sil_api.h")],
+        capture_output=True, text=True, check=True,
+    ).stdout
+    return out
+
+
+def native_sources() -> list[Path]:
+    srcs = [SRC / s for s in fc_sources()]
+    return srcs + [SRC / "hal" / "native" / n for n in ("hal_native.c", "vbus.c")]
+
+
+def compile_objects() -> list[str]:
+    """Our sources with the project's strict flags (warnings are errors); the cffi glue that
+    links them is generated code and gets the compiler's defaults."""
+    cc = os.environ.get("CC", "cc")
+    flags = [*make_var("FC_CSTD"), *make_var("FC_WARN_NATIVE"), "-O2", "-fPIC",
+             "-I", str(SRC), "-isystem", str(MAVLINK_OUT)]
+    objs = []
+    for src in native_sources():
+        obj = BUILD / "native" / "obj" / src.relative_to(SRC).with_suffix(".o")
+        obj.parent.mkdir(parents=True, exist_ok=True)
+        subprocess.run([cc, *flags, "-c", str(src), "-o", str(obj)], check=True)
+        objs.append(str(obj))
+    return objs
+
+
+def make_builder() -> FFI:
+    generate_mavlink()
+    ffi = FFI()
+    ffi.cdef(cdef_text())
+    ffi.set_source(
+        "megafc._fc",
+        '#include "hal/native/sil_api.h"\n',
+        include_dirs=[str(SRC)],
+        extra_compile_args=["-isystem", str(MAVLINK_OUT)],
+        extra_objects=compile_objects(),
+        libraries=["m"],
+    )
+    return ffi
+
+
+ffibuilder = make_builder()
+
+if __name__ == "__main__":
+    # Direct build into the package folder (what `make native` runs), under the same file name
+    # the editable install uses, so there is never a stale second copy that imports first.
+    ffibuilder.compile(tmpdir=str(BUILD / "cffi"), target=str(HOST / "megafc" / "_fc.abi3.so"),
+                       verbose=False)

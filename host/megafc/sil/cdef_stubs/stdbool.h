@@ -1,0 +1,1 @@
+/* empty: cffi knows the standard types; see build.py */
