@@ -63,6 +63,13 @@ class Battery:
     def refresh_emf(self) -> None:
         self.emf = self.cells * cell_ocv(self.soc)
 
+    def set_charge_used(self, mah: float) -> None:
+        """Start from a partly used pack (e.g. a low-battery scenario); resting voltage."""
+        self.charge_used_mah = mah
+        self.refresh_emf()
+        self.voltage, self.current = terminal_voltage(
+            self.emf, self.r_internal, 0.0, self.base_current)
+
     def update(self, power_w: float, dt: float) -> None:
         """Draw ``power_w`` of motor power for ``dt`` seconds."""
         self.voltage, self.current = terminal_voltage(

@@ -1,0 +1,44 @@
+"""One seeded generator drives all randomness: same seed, same flight."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from megafc.plant import Quadrotor, get_preset
+
+
+def fly(seed: int, read_every: int = 4) -> tuple[list[tuple[float, ...]], list[bytes]]:
+    plant = Quadrotor(get_preset("q450"), np.random.default_rng(seed))
+    w = plant.hover_rotor_speed()
+    plant.set_state(pos=(0.0, 0.0, -20.0), rotor_speeds=(w,) * 4)
+    pulse = plant.hover_pulse_us()
+    states, reads = [], []
+    for i in range(1500):
+        plant.step((pulse,) * 4)
+        if i % read_every == 0:
+            mpu, mag, adc = plant.sensor_bytes()
+            reads.append(mpu + mag + adc.to_bytes(2, "little"))
+        if i % 100 == 0:
+            states.append(plant.state)
+    states.append(plant.state)
+    return states, reads
+
+
+def test_same_seed_identical_run() -> None:
+    assert fly(7) == fly(7)
+
+
+def test_different_seed_different_run() -> None:
+    s7, r7 = fly(7)
+    s8, r8 = fly(8)
+    assert s7[-1] != s8[-1] and r7 != r8
+
+
+def test_gusts_move_the_vehicle() -> None:
+    states, _ = fly(7)
+    x, y = states[-1][0], states[-1][1]
+    assert abs(x) + abs(y) > 1e-3
+
+
+def test_reading_sensors_more_often_does_not_change_the_flight() -> None:
+    assert fly(7, read_every=4)[0] == fly(7, read_every=1)[0]
