@@ -21,7 +21,9 @@ class DisturbanceConfig:
     gust_sigma_z: float = 0.05  # N
     gust_period: float = 0.5  # s between new gust targets ("low feeding rate")
     mean_force: tuple[float, float, float] = (0.0, 0.0, 0.0)  # N, steady wind push, NED
-    actuator_noise: float = 2.0  # rad/s, std dev per rotor per step (~0.3% of hover speed)
+    # rad/s, white per rotor per plant step; through the ~20 ms rotor lag at 1 kHz this is
+    # ~1.7 rad/s of speed jitter (0.3% of hover speed, ~0.6% thrust).
+    actuator_noise: float = 10.0
 
     @classmethod
     def none(cls) -> DisturbanceConfig:

@@ -16,9 +16,11 @@ gusts, sensors), so a given seed always gives the same flight, however often the
 read.
 
 Speed (Python 3.11, one core of the development container, ``python3 -m
-megafc.plant.bench``): about 6.6 us per 1 ms step with gusts and actuator noise on, via
-``advance(esc, 4)`` (one call per 4 ms firmware tick), 7.3 us per ``step()``;
-``rigid_body.rk4_step`` alone is 3.1 us of that. Sensors are computed only when read.
+megafc.plant.bench``, median of 5 runs of 20 simulated seconds, gusts and actuator noise on):
+5.6 us per 1 ms step via ``advance(esc, 4)`` (one call per 4 ms firmware tick, ~180x real
+time for the plant alone), 6.8 us per ``step()``; ``rigid_body.rk4_step`` is 3.1 us of that.
+Sensors are computed only when read: ``sensor_bytes()`` costs about 5 us (250 Hz -> 1.3 ms
+per simulated second).
 """
 
 from __future__ import annotations
@@ -32,7 +34,7 @@ from .battery import Battery, cell_ocv, terminal_voltage
 from .disturbance import DisturbanceConfig, Gust
 from .esc import hover_pulse_for, rotor_step_factors
 from .noise import NormalPool, child_generators
-from .rigid_body import State, rk4_step, world_to_body
+from .rigid_body import Mat3, State, rk4_step, rotation_matrix
 from .sensors import SensorConfig, adc_counts, ak8963_registers, earth_field_ned, mpu_registers
 from .vehicle import Vehicle, hover_rotor_speed, motor_layout
 
@@ -98,6 +100,7 @@ class Quadrotor:
         self._rk_consts = ((v.iyy - v.izz) / v.ixx, (v.izz - v.ixx) / v.iyy,
                            (v.ixx - v.iyy) / v.izz, v.linear_drag / v.mass)
         self._cos_crash_tilt = math.cos(math.radians(v.crash_tilt_deg))
+        self._tilt_precheck = math.acos(math.sqrt(max(0.0, self._cos_crash_tilt)))
 
     def set_state(self, pos: Vec3 = (0.0, 0.0, 0.0), vel: Vec3 = (0.0, 0.0, 0.0),
                   euler: Vec3 = (0.0, 0.0, 0.0), rates: Vec3 = (0.0, 0.0, 0.0),
@@ -171,6 +174,7 @@ class Quadrotor:
         nbuf = len(buf)
         crash_speed = v.crash_speed
         cos_tilt = self._cos_crash_tilt
+        tilt_pre = self._tilt_precheck
         cos = math.cos
         sqrt = math.sqrt
         s = self._s
@@ -266,7 +270,9 @@ class Quadrotor:
                 s = (s[0], s[1], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s[8], 0.0, 0.0, 0.0)
                 on_ground = True
                 continue
-            if cos(s[6]) * cos(s[7]) < cos_tilt:
+            # cos(roll) cos(pitch) < cos(limit) needs one angle beyond tilt_pre: skip the cosines.
+            if (abs(s[6]) > tilt_pre or abs(s[7]) > tilt_pre) and \
+                    cos(s[6]) * cos(s[7]) < cos_tilt:
                 tilt = math.degrees(math.acos(max(-1.0, min(1.0, cos(s[6]) * cos(s[7])))))
                 self._crash(s, f"tilt {tilt:.0f} deg beyond {v.crash_tilt_deg:.0f} deg",
                             on_ground=False)
@@ -369,31 +375,44 @@ class Quadrotor:
     # --- sensors ------------------------------------------------------------------------
     def specific_force_body(self) -> Vec3:
         """True a - g in body axes [m/s^2] (what an ideal accelerometer measures)."""
-        vx, vy, vz, ph, th, ps = self._s[3:9]
+        return self._specific_force(rotation_matrix(*self._s[6:9]))
+
+    def _specific_force(self, rm: Mat3) -> Vec3:
         v = self.vehicle
         if self.on_ground or self.crashed:
-            return world_to_body(ph, th, ps, (0.0, 0.0, -v.gravity))
+            # Resting: the ground's push cancels gravity, the sensor feels -g (world up).
+            return (-v.gravity * rm[2][0], -v.gravity * rm[2][1], -v.gravity * rm[2][2])
+        vx, vy, vz = self._s[3:6]
         w1, w2, w3, w4 = self._w
-        thrust = v.thrust_coeff * (w1 * w1 + w2 * w2 + w3 * w3 + w4 * w4) / v.mass
+        minv = 1.0 / v.mass
+        thrust = v.thrust_coeff * (w1 * w1 + w2 * w2 + w3 * w3 + w4 * w4) * minv
         fg = self._gust.force
         c = v.linear_drag
-        ext = world_to_body(ph, th, ps, ((fg[0] - c * vx) / v.mass, (fg[1] - c * vy) / v.mass,
-                                         (fg[2] - c * vz) / v.mass))
-        return ext[0], ext[1], ext[2] - thrust
+        ex, ey, ez = (fg[0] - c * vx) * minv, (fg[1] - c * vy) * minv, (fg[2] - c * vz) * minv
+        return (rm[0][0] * ex + rm[1][0] * ey + rm[2][0] * ez,
+                rm[0][1] * ex + rm[1][1] * ey + rm[2][1] * ez,
+                rm[0][2] * ex + rm[1][2] * ey + rm[2][2] * ez - thrust)
 
     def magnetic_field_body(self) -> Vec3:
         """Earth's field in body axes [uT]."""
-        ph, th, ps = self.euler
-        return world_to_body(ph, th, ps, self._b_ned)
+        return _transpose_times(rotation_matrix(*self._s[6:9]), self._b_ned)
 
     def sensor_bytes(self) -> tuple[bytes, bytes, int]:
         """(MPU 0x3B..0x48 14 bytes, AK8963 0x03..0x09 7 bytes, battery ADC counts) now."""
         cfg = self.sensor_config
         noise = self._sensor_pool.take(11)
-        mpu = mpu_registers(self.specific_force_body(), self.rates, cfg.imu, noise[0:7])
-        mag = ak8963_registers(self.magnetic_field_body(), cfg.mag, noise[7:10])
+        rm = rotation_matrix(*self._s[6:9])  # shared by accelerometer and magnetometer
+        mpu = mpu_registers(self._specific_force(rm), self._s[9:12], cfg.imu, noise[0:7])
+        mag = ak8963_registers(_transpose_times(rm, self._b_ned), cfg.mag, noise[7:10])
         adc = adc_counts(self.battery.voltage, cfg.adc, noise[10])
         return mpu, mag, adc
+
+
+def _transpose_times(rm: Mat3, v: Vec3) -> Vec3:
+    """R^T v: world vector in body axes."""
+    return (rm[0][0] * v[0] + rm[1][0] * v[1] + rm[2][0] * v[2],
+            rm[0][1] * v[0] + rm[1][1] * v[1] + rm[2][1] * v[2],
+            rm[0][2] * v[0] + rm[1][2] * v[1] + rm[2][2] * v[2])
 
 
 Plant = Quadrotor

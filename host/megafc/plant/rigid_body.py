@@ -138,8 +138,11 @@ def rk4_step(s: State, u: Inputs, k: Consts, h: float) -> State:
     )
 
 
-def rotation_matrix(phi: float, theta: float, psi: float
-                    ) -> tuple[tuple[float, float, float], ...]:
+Vec3 = tuple[float, float, float]
+Mat3 = tuple[Vec3, Vec3, Vec3]
+
+
+def rotation_matrix(phi: float, theta: float, psi: float) -> Mat3:
     """R = Rz(psi) Ry(theta) Rx(phi), body -> world (rows of the matrix)."""
     sph, cph = sin(phi), cos(phi)
     sth, cth = sin(theta), cos(theta)
@@ -151,8 +154,7 @@ def rotation_matrix(phi: float, theta: float, psi: float
     )
 
 
-def world_to_body(phi: float, theta: float, psi: float, v: tuple[float, float, float]
-                  ) -> tuple[float, float, float]:
+def world_to_body(phi: float, theta: float, psi: float, v: Vec3) -> Vec3:
     """R^T v: a world (NED) vector in body (FRD) axes."""
     rm = rotation_matrix(phi, theta, psi)
     return (rm[0][0] * v[0] + rm[1][0] * v[1] + rm[2][0] * v[2],

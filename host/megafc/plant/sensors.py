@@ -150,11 +150,12 @@ def earth_field_ned(cfg: MagConfig) -> Vec3:
 
 def mag_sensed(field_body: Sequence[float], cfg: MagConfig) -> Vec3:
     """Field the AK8963 senses [uT, its axes]: soft iron S, then hard iron h: S b + h."""
-    b = body_to_mag(field_body)
-    s, h = cfg.soft_iron, cfg.hard_iron_ut
-    return (s[0][0] * b[0] + s[0][1] * b[1] + s[0][2] * b[2] + h[0],
-            s[1][0] * b[0] + s[1][1] * b[1] + s[1][2] * b[2] + h[1],
-            s[2][0] * b[0] + s[2][1] * b[1] + s[2][2] * b[2] + h[2])
+    bx, by, bz = -field_body[1], field_body[0], field_body[2]  # body_to_mag, inlined
+    (s00, s01, s02), (s10, s11, s12), (s20, s21, s22) = cfg.soft_iron
+    hx, hy, hz = cfg.hard_iron_ut
+    return (s00 * bx + s01 * by + s02 * bz + hx,
+            s10 * bx + s11 * by + s12 * bz + hy,
+            s20 * bx + s21 * by + s22 * bz + hz)
 
 
 def ak8963_registers(field_body: Sequence[float], cfg: MagConfig, noise: Sequence[float]
@@ -164,14 +165,21 @@ def ak8963_registers(field_body: Sequence[float], cfg: MagConfig, noise: Sequenc
     The chip's raw output is before the firmware's ASA correction, so the sensed field is
     divided by the ASA factor here (adj = raw * factor must give back the field).
     """
-    sensed = mag_sensed(field_body, cfg)
-    raw = [saturate16((sensed[i] + cfg.noise_ut * noise[i])
-                      / (MAG_UT_PER_LSB * asa_factor(cfg.asa[i])), -MAG_LIMIT, MAG_LIMIT)
-           for i in range(3)]
+    sx, sy, sz = mag_sensed(field_body, cfg)
+    n, asa = cfg.noise_ut, cfg.asa
     st2 = ST2_BITM
-    if sum(abs(v) for v in sensed) >= MAG_OVERFLOW_UT:
+    if abs(sx) + abs(sy) + abs(sz) >= MAG_OVERFLOW_UT:
         st2 |= ST2_HOFL
-    return struct.pack("<3hB", raw[0], raw[1], raw[2], st2)
+    return struct.pack(
+        "<3hB",
+        saturate16((sx + n * noise[0]) / (MAG_UT_PER_LSB * asa_factor(asa[0])),
+                   -MAG_LIMIT, MAG_LIMIT),
+        saturate16((sy + n * noise[1]) / (MAG_UT_PER_LSB * asa_factor(asa[1])),
+                   -MAG_LIMIT, MAG_LIMIT),
+        saturate16((sz + n * noise[2]) / (MAG_UT_PER_LSB * asa_factor(asa[2])),
+                   -MAG_LIMIT, MAG_LIMIT),
+        st2,
+    )
 
 
 def adc_counts(voltage: float, cfg: AdcConfig, noise: float) -> int:
