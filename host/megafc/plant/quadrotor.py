@@ -18,7 +18,7 @@ read.
 Speed (Python 3.11, one core of the development container, ``python3 -m
 megafc.plant.bench``, median of 5 runs of 20 simulated seconds, gusts and actuator noise on):
 5.6 us per 1 ms step via ``advance(esc, 4)`` (one call per 4 ms firmware tick, ~180x real
-time for the plant alone), 6.8 us per ``step()``; ``rigid_body.rk4_step`` is 3.1 us of that.
+time for the plant alone), 6.8-7.4 us per ``step()``; ``rigid_body.rk4_step`` is 3.1 us.
 Sensors are computed only when read: ``sensor_bytes()`` costs about 5 us (250 Hz -> 1.3 ms
 per simulated second).
 """
