@@ -1,5 +1,15 @@
-/* i2c.c - TWI master, 400 kHz, polled, every wait bounded by the 0.5 us timer. */
+/* i2c.c - TWI master, 400 kHz. The byte sequencing runs in the TWI interrupt (like Arduino's
+ * Wire); the caller waits for completion, bounded by a per-byte progress timeout on Timer5.
+ *
+ * Why interrupt-driven: besides freeing the CPU per byte, it is what simavr 1.6 models
+ * correctly. Its TWCR write handler leaves TWINT reading 1 after software writes 1 to clear it,
+ * so a polled master sees every step "complete" at once and races ahead of the bus; the TWI
+ * interrupt, in contrast, is raised when the simulated bus step really ends. */
+#include <stddef.h>
+
+#include <avr/interrupt.h>
 #include <avr/io.h>
+#include <util/atomic.h>
 #include <util/twi.h>
 
 #include "hal/hal.h"
@@ -7,8 +17,81 @@
 
 /* SCL = F_CPU / (16 + 2 * TWBR * prescaler) = 16 MHz / (16 + 24) = 400 kHz. */
 #define TWBR_400K 12u
-/* One byte at 400 kHz takes 22.5 us; allow ~1 ms per step (clock stretching, slow parts). */
+/* One byte at 400 kHz takes 22.5 us; a step that makes no progress for ~1 ms has failed. */
 #define STEP_TIMEOUT_TICKS (1000u * HAL_TIMER_TICKS_PER_US)
+
+#define CR_GO (_BV(TWINT) | _BV(TWEN) | _BV(TWIE))
+
+static volatile bool s_busy;
+static volatile uint8_t s_progress; /* bumped by every interrupt: the watchdog of a transfer */
+static volatile uint8_t s_result;   /* hal_i2c_status_t */
+static volatile bool s_addr_phase;  /* the last byte sent was SLA+W/R */
+static uint8_t s_sla;               /* 7-bit address << 1 */
+static const uint8_t *s_wbuf;
+static uint8_t s_wlen, s_widx;
+static uint8_t *s_rbuf;
+static uint8_t s_rlen, s_ridx;
+static uint8_t s_reg; /* register address for reads */
+
+static void twi_done(uint8_t result)
+{
+    s_result = result;
+    TWCR = _BV(TWINT) | _BV(TWEN) | _BV(TWSTO); /* STOP, interrupt off */
+    s_busy = false;
+}
+
+ISR(TWI_vect)
+{
+    uint8_t st = TW_STATUS;
+    s_progress++;
+    switch (st) {
+    case TW_START:
+    case TW_REP_START:
+        /* the first START carries SLA+W (register or data), the repeated one SLA+R */
+        TWDR = (st == TW_START) ? (uint8_t)(s_sla | TW_WRITE) : (uint8_t)(s_sla | TW_READ);
+        s_addr_phase = true;
+        TWCR = CR_GO;
+        break;
+    case TW_MT_SLA_ACK:
+    case TW_MT_DATA_ACK: /* simavr 1.6 also reports an ACKed SLA+W with 0x28 */
+        s_addr_phase = false;
+        if (s_widx < s_wlen) {
+            TWDR = s_wbuf ? s_wbuf[s_widx] : s_reg;
+            s_widx++;
+            TWCR = CR_GO;
+        } else if (s_rlen) {
+            TWCR = CR_GO | _BV(TWSTA); /* repeated START for the read */
+        } else {
+            twi_done(HAL_I2C_OK);
+        }
+        break;
+    case TW_MT_SLA_NACK:
+        twi_done(HAL_I2C_NACK_ADDR);
+        break;
+    case TW_MT_DATA_NACK: /* simavr 1.6 also reports a NACKed SLA+W with 0x30 */
+        twi_done(s_addr_phase ? HAL_I2C_NACK_ADDR : HAL_I2C_NACK_DATA);
+        break;
+    case TW_MR_SLA_ACK:
+        s_addr_phase = false;
+        /* ACK every byte but the last, which is NACKed to end the read */
+        TWCR = (s_rlen > 1) ? (uint8_t)(CR_GO | _BV(TWEA)) : (uint8_t)CR_GO;
+        break;
+    case TW_MR_DATA_ACK:
+        s_rbuf[s_ridx++] = TWDR;
+        TWCR = ((uint8_t)(s_ridx + 1u) < s_rlen) ? (uint8_t)(CR_GO | _BV(TWEA)) : (uint8_t)CR_GO;
+        break;
+    case TW_MR_DATA_NACK:
+        s_rbuf[s_ridx++] = TWDR;
+        twi_done(HAL_I2C_OK);
+        break;
+    case TW_MR_SLA_NACK:
+        twi_done(HAL_I2C_NACK_ADDR);
+        break;
+    default: /* arbitration lost (0x38), bus error (0x00), anything unexpected */
+        twi_done(HAL_I2C_BUS_ERROR);
+        break;
+    }
+}
 
 void hal_avr_i2c_init(void)
 {
@@ -16,116 +99,70 @@ void hal_avr_i2c_init(void)
     TWSR = 0;                     /* prescaler 1 */
     TWBR = TWBR_400K;
     TWCR = _BV(TWEN);
+    s_busy = false;
 }
 
-/* Peripheral reset after a hung transfer: disabling TWEN releases SDA/SCL and clears the
- * state machine. */
+/* Peripheral reset after a hung transfer: dropping TWEN releases SDA/SCL and clears the state
+ * machine (and the interrupt enable). */
 static void twi_reset(void)
 {
-    TWCR = 0;
-    TWCR = _BV(TWEN);
-}
-
-/* Waits for TWINT; false on timeout. */
-static bool twi_wait(void)
-{
-    uint16_t start = hal_avr_t5();
-    while (!(TWCR & _BV(TWINT))) {
-        if ((uint16_t)(hal_avr_t5() - start) > STEP_TIMEOUT_TICKS)
-            return false;
+    ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
+        TWCR = 0;
+        TWCR = _BV(TWEN);
+        s_busy = false;
     }
-    return true;
 }
 
-/* Issues a STOP and waits (bounded) for the bus to finish it. */
-static void twi_stop(void)
+static hal_i2c_status_t twi_run(void)
 {
-    TWCR = _BV(TWINT) | _BV(TWEN) | _BV(TWSTO);
+    /* The previous STOP must be on the bus before a new START (a few us; bounded). */
     uint16_t start = hal_avr_t5();
     while (TWCR & _BV(TWSTO)) {
         if ((uint16_t)(hal_avr_t5() - start) > STEP_TIMEOUT_TICKS) {
             twi_reset();
-            return;
+            return HAL_I2C_TIMEOUT;
         }
     }
+    s_widx = 0;
+    s_ridx = 0;
+    s_addr_phase = false;
+    s_result = HAL_I2C_OK;
+    s_busy = true;
+    TWCR = CR_GO | _BV(TWSTA);
+
+    uint8_t seen = s_progress;
+    start = hal_avr_t5();
+    while (s_busy) {
+        uint8_t p = s_progress;
+        if (p != seen) {
+            seen = p;
+            start = hal_avr_t5();
+        } else if ((uint16_t)(hal_avr_t5() - start) > STEP_TIMEOUT_TICKS) {
+            twi_reset();
+            return HAL_I2C_TIMEOUT;
+        }
+    }
+    return (hal_i2c_status_t)s_result;
 }
 
-/* Ends a transfer with status st: timeouts and bus errors reset the peripheral, the rest
- * release the bus with a STOP. */
-static hal_i2c_status_t twi_end(hal_i2c_status_t st)
-{
-    if (st == HAL_I2C_TIMEOUT || st == HAL_I2C_BUS_ERROR)
-        twi_reset();
-    else
-        twi_stop();
-    return st;
-}
-
-/* START or repeated START, then SLA+R/W. */
-static hal_i2c_status_t twi_start(uint8_t sla)
-{
-    TWCR = _BV(TWINT) | _BV(TWEN) | _BV(TWSTA);
-    if (!twi_wait())
-        return HAL_I2C_TIMEOUT;
-    uint8_t st = TW_STATUS;
-    if (st != TW_START && st != TW_REP_START)
-        return HAL_I2C_BUS_ERROR;
-    TWDR = sla;
-    TWCR = _BV(TWINT) | _BV(TWEN);
-    if (!twi_wait())
-        return HAL_I2C_TIMEOUT;
-    st = TW_STATUS;
-    if (st == TW_MT_SLA_ACK || st == TW_MR_SLA_ACK)
-        return HAL_I2C_OK;
-    if (st == TW_MT_SLA_NACK || st == TW_MR_SLA_NACK)
-        return HAL_I2C_NACK_ADDR;
-    return HAL_I2C_BUS_ERROR; /* arbitration lost or bus error */
-}
-
-static hal_i2c_status_t twi_send(uint8_t b)
-{
-    TWDR = b;
-    TWCR = _BV(TWINT) | _BV(TWEN);
-    if (!twi_wait())
-        return HAL_I2C_TIMEOUT;
-    uint8_t st = TW_STATUS;
-    if (st == TW_MT_DATA_ACK)
-        return HAL_I2C_OK;
-    if (st == TW_MT_DATA_NACK)
-        return HAL_I2C_NACK_DATA;
-    return HAL_I2C_BUS_ERROR;
-}
-
+/* len 0 is an address probe: START, SLA+W, STOP. */
 hal_i2c_status_t hal_i2c_write(uint8_t addr, const uint8_t *data, uint8_t len)
 {
-    hal_i2c_status_t st = twi_start((uint8_t)(addr << 1) | TW_WRITE);
-    for (uint8_t i = 0; st == HAL_I2C_OK && i < len; i++)
-        st = twi_send(data[i]);
-    return twi_end(st);
+    s_sla = (uint8_t)(addr << 1);
+    s_wbuf = data;
+    s_wlen = len;
+    s_rlen = 0;
+    return twi_run();
 }
 
+/* Writes the register address, repeated START, reads len bytes (len 0: just sets the pointer). */
 hal_i2c_status_t hal_i2c_read(uint8_t addr, uint8_t reg, uint8_t *buf, uint8_t len)
 {
-    hal_i2c_status_t st = twi_start((uint8_t)(addr << 1) | TW_WRITE);
-    if (st == HAL_I2C_OK)
-        st = twi_send(reg);
-    if (st == HAL_I2C_OK && len > 0)
-        st = twi_start((uint8_t)(addr << 1) | TW_READ);
-    for (uint8_t i = 0; st == HAL_I2C_OK && i < len; i++) {
-        bool last = (uint8_t)(i + 1u) == len;
-        /* ACK every byte but the last, which is NACKed to end the read. */
-        TWCR = last ? (uint8_t)(_BV(TWINT) | _BV(TWEN))
-                    : (uint8_t)(_BV(TWINT) | _BV(TWEN) | _BV(TWEA));
-        if (!twi_wait()) {
-            st = HAL_I2C_TIMEOUT;
-            break;
-        }
-        uint8_t s = TW_STATUS;
-        if (s != (last ? TW_MR_DATA_NACK : TW_MR_DATA_ACK)) {
-            st = HAL_I2C_BUS_ERROR;
-            break;
-        }
-        buf[i] = TWDR;
-    }
-    return twi_end(st);
+    s_sla = (uint8_t)(addr << 1);
+    s_reg = reg;
+    s_wbuf = NULL; /* send s_reg */
+    s_wlen = 1;
+    s_rbuf = buf;
+    s_rlen = len;
+    return twi_run();
 }

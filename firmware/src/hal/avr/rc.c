@@ -37,7 +37,11 @@ ISR(PCINT0_vect)
 void hal_avr_rc_init(void)
 {
     DDRB &= (uint8_t)~RC_MASK;
-    PORTB |= RC_MASK; /* pull-ups: an unplugged receiver reads steady high, no edges */
+    /* No internal pull-ups: receivers drive push-pull, and a lost or unplugged receiver is caught
+     * by the decoder's range check and freshness timeout. (Also, simavr 1.6 treats a set PORT bit
+     * on an input as a pull-up that overrides the external level on every PORTB write, and the
+     * LED lives on PORTB: pull-ups here would corrupt the simulated receiver.) */
+    PORTB &= (uint8_t)~RC_MASK;
     s_head = s_tail = 0;
     s_dropped = 0;
     PCMSK0 = RC_MASK;

@@ -42,23 +42,29 @@ void hal_avr_timers_init(void)
     PORTH &= (uint8_t)~_BV(PH3);
     DDRH |= _BV(PH3);
 
-    /* Timer3: mode 14 (WGM33:0 = 1110), non-inverting on A/B/C, /8. */
-    TCCR3A = _BV(COM3A1) | _BV(COM3B1) | _BV(COM3C1) | _BV(WGM31);
-    TCCR3B = _BV(WGM33) | _BV(WGM32);
-    ICR3 = FRAME_TOP;
+    /* Compare values first, in normal mode (WGM = 0), where OCRnx is written directly: in
+     * mode 14 it is double-buffered until the next BOTTOM, so the very first frame would run
+     * with OCR = 0 (a 0.5 us runt pulse). */
+    TCCR3A = 0;
+    TCCR3B = 0;
+    TCCR4A = 0;
+    TCCR4B = 0;
     OCR3A = ESC_OCR(ESC_MIN_US);
     OCR3B = ESC_OCR(ESC_MIN_US);
     OCR3C = ESC_OCR(ESC_MIN_US);
+    OCR4A = ESC_OCR(ESC_MIN_US);
+    ICR3 = FRAME_TOP;
+    ICR4 = FRAME_TOP;
     TCNT3 = 0;
-    TIFR3 = 0xFF;
-    TIMSK3 = _BV(TOIE3);
+    TCNT4 = 0;
 
-    /* Timer4: same mode and frame, OC4A only. */
+    /* Timer3: mode 14 (WGM33:0 = 1110), non-inverting on A/B/C; Timer4 the same on OC4A. */
+    TCCR3A = _BV(COM3A1) | _BV(COM3B1) | _BV(COM3C1) | _BV(WGM31);
+    TCCR3B = _BV(WGM33) | _BV(WGM32);
     TCCR4A = _BV(COM4A1) | _BV(WGM41);
     TCCR4B = _BV(WGM43) | _BV(WGM42);
-    ICR4 = FRAME_TOP;
-    OCR4A = ESC_OCR(ESC_MIN_US);
-    TCNT4 = 0;
+    TIFR3 = 0xFF;
+    TIMSK3 = _BV(TOIE3);
     TIMSK4 = 0;
 
     /* Timer5: normal mode, free running. */

@@ -1,0 +1,43 @@
+/* fc_layout.c - compiled with avr-gcc -S only: prints the AVR layout of fc_t for the harness's
+ * users (tests, bench, the Python HIL driver), so nobody hard-codes an offset.
+ * Output lines in the .s file: "@@LAYOUT <field> <offset> <size>". */
+#include <stddef.h>
+
+#include "fc.h"
+
+#define F(name, member)                                                                        \
+    __asm__ volatile("\n@@LAYOUT " name " %0 %1" ::"n"(offsetof(fc_t, member)),              \
+                     "n"(sizeof(((fc_t *)0)->member)))
+
+void fc_layout(void);
+void fc_layout(void)
+{
+    __asm__ volatile("\n@@LAYOUT fc_t 0 %0" ::"n"(sizeof(fc_t)));
+    F("ticks", ticks);
+    F("now_us", now_us);
+    F("overruns", overruns);
+    F("busy_last", busy_last);
+    F("busy_max", busy_max);
+    F("busy_mean", busy_mean);
+    F("rc", rc);
+    F("rc.width_us", rc.width_us);
+    F("rc.last_valid_us", rc.last_valid_us);
+    F("rc.seen", rc.seen);
+    F("rc.pulses", rc.pulses);
+    F("rc.glitches", rc.glitches);
+    F("imu_status", imu_status);
+    F("arm.state", arm.state);
+    F("arm.last_refusal", arm.last_refusal);
+    F("arm.refusals", arm.refusals);
+    F("calibrating", calibrating);
+    F("mode", mode);
+    F("esc_us", esc_us);
+    F("bat_gain", bat_gain);
+    F("sensors_present", sensors_present);
+    F("sensors_health", sensors_health);
+    F("led_state", led_state);
+    F("led_on", led_on);
+    F("att", att);
+    F("gyro", gyro);
+    F("acc", acc);
+}

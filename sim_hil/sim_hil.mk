@@ -1,0 +1,32 @@
+# sim_hil/sim_hil.mk - the simavr harness; included by firmware/avr.mk (AVR_ROOT, AVR_* set there).
+#   build/sim_hil/megafc_hil       host program on libsimavr (+ the lead's vbus for the TWI slave)
+#   build/sim_hil/fc_layout.txt    offsets of fc_t fields as avr-gcc lays them out (name off size)
+
+HIL_BUILD := $(AVR_ROOT)/build/sim_hil
+HIL_BIN := $(HIL_BUILD)/megafc_hil
+HIL_LAYOUT := $(HIL_BUILD)/fc_layout.txt
+HIL_CC ?= cc
+HIL_CFLAGS := -O2 -g -std=gnu99 -Wall -Wextra -Werror $(shell pkg-config --cflags simavr 2>/dev/null) \
+	-I$(AVR_SRC_DIR)
+HIL_LIBS := $(shell pkg-config --libs simavr 2>/dev/null || echo -lsimavr) -lelf
+HIL_SRCS := $(AVR_ROOT)/sim_hil/megafc_hil.c $(AVR_SRC_DIR)/hal/native/vbus.c
+
+.PHONY: sim-hil bench-avr
+sim-hil: $(HIL_BIN) $(HIL_LAYOUT) $(AVR_ELF)
+
+$(HIL_BIN): $(HIL_SRCS) $(AVR_SRC_DIR)/hal/native/vbus.h
+	@mkdir -p $(dir $@)
+	$(HIL_CC) $(HIL_CFLAGS) $(HIL_SRCS) -o $@ $(HIL_LIBS)
+
+# The layout comes from avr-gcc itself (1-byte alignment, 2-byte pointers): offsetof() values are
+# emitted as assembler comments, the Linux asm-offsets trick, and scraped into a text file.
+$(HIL_BUILD)/fc_layout.s: $(AVR_ROOT)/sim_hil/fc_layout.c $(AVR_SRC_DIR)/fc.h
+	@mkdir -p $(dir $@)
+	$(AVR_CC) $(AVR_CFLAGS) -MF $@.d -S $< -o $@
+$(HIL_LAYOUT): $(HIL_BUILD)/fc_layout.s
+	sed -n 's/^[^@]*@@LAYOUT \([A-Za-z0-9_.]*\) \([0-9]*\) \([0-9]*\).*/\1 \2 \3/p' $< > $@
+
+bench-avr: sim-hil
+	python3 $(AVR_ROOT)/sim_hil/bench.py
+
+-include $(HIL_BUILD)/fc_layout.s.d
