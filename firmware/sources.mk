@@ -11,7 +11,9 @@ FC_SRCS := \
 	flight/mixer.c \
 	flight/battery.c \
 	flight/arming.c \
-	flight/failsafe.c
+	flight/failsafe.c \
+	flight/offboard.c \
+	telemetry/mav.c
 
 FC_CSTD := -std=c99
 FC_WARN := -Wall -Wextra -Werror -Wshadow -Wstrict-prototypes -Wmissing-prototypes

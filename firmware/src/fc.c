@@ -7,6 +7,7 @@
 #include "flight/mixer.h"
 #include "flight/units.h"
 #include "hal/hal.h"
+#include "telemetry/mav.h"
 
 /* The one flight-core state; global so the HIL harness can find it by symbol. */
 fc_t fc;
@@ -56,7 +57,9 @@ static void fc_calibration_start(uint32_t now_us)
     fc.calibrating = true;
     fc.cal_start_us = now_us;
     fc.cal_n = 0;
-    fc.cal_sum[0] = fc.cal_sum[1] = fc.cal_sum[2] = 0.0f;
+    for (int i = 0; i < 3; i++) {
+        fc.cal_sum[i] = fc.cal_acc_sum[i] = 0.0f;
+    }
 }
 
 static void fc_reset_controllers(void)
@@ -97,6 +100,7 @@ void fc_init(uint32_t now_us)
         fc_calibration_start(now_us);
     }
     fc_event_push(FC_EVT_BOOT, 0);
+    mav_init(); /* after the parameters: sysid and stream rates come from them */
 }
 
 /* Sensor axes (FLU) -> body FRD, SI units; see docs/conventions.md. */
@@ -145,18 +149,35 @@ static void fc_calibration_step(const float gyro_raw[3], uint32_t now_us)
     }
     for (int i = 0; i < 3; i++) {
         fc.cal_sum[i] += gyro_raw[i];
+        fc.cal_acc_sum[i] += fc.acc[i];
     }
     fc.cal_n++;
     float elapsed = (float)(uint32_t)(now_us - fc.cal_start_us) * 1e-6f;
-    if (elapsed >= fc_p(P_GYRO_CAL_TIME) && fc.cal_n > 0) {
-        for (int i = 0; i < 3; i++) {
-            fc.gyro_bias[i] = fc.cal_sum[i] / (float)fc.cal_n;
-            fc.gyro[i] = gyro_raw[i] - fc.gyro_bias[i];
-        }
-        fc.calibrating = false;
-        att_reset_from_accel(&fc.att, fc.acc);
-        fc_event_push(FC_EVT_GYRO_CAL_DONE, 0);
+    if (elapsed < fc_p(P_GYRO_CAL_TIME)) {
+        return;
     }
+    float acc_mean[3];
+    for (int i = 0; i < 3; i++) {
+        fc.gyro_bias[i] = fc.cal_sum[i] / (float)fc.cal_n;
+        fc.gyro[i] = gyro_raw[i] - fc.gyro_bias[i];
+        acc_mean[i] = fc.cal_acc_sum[i] / (float)fc.cal_n;
+    }
+    fc.calibrating = false;
+    if (fc.cal_level) {
+        /* The mean trimmed x/y should read zero on a level board: fold them into the trims. */
+        float tx = fc_p(P_ACC_TRIM_X) + acc_mean[0] / UNITS_G;
+        float ty = fc_p(P_ACC_TRIM_Y) + acc_mean[1] / UNITS_G;
+        fc.cal_level = false;
+        if (param_set(P_ACC_TRIM_X, tx) == PARAM_OK && param_set(P_ACC_TRIM_Y, ty) == PARAM_OK) {
+            acc_mean[0] = acc_mean[1] = 0.0f;
+            fc_event_push(FC_EVT_LEVEL_CAL_DONE, 0);
+        } else {
+            fc_event_push(FC_EVT_LEVEL_CAL_FAILED, 0);
+        }
+    }
+    /* The averaged accelerometer gives a start attitude without the noise of one sample. */
+    att_reset_from_accel(&fc.att, acc_mean);
+    fc_event_push(FC_EVT_GYRO_CAL_DONE, 0);
 }
 
 static float fc_stick(uint16_t width_us)
@@ -241,6 +262,16 @@ static void fc_control(void)
     }
 }
 
+/* Integrators start from zero and heading from 0. Roll and pitch keep the filter's at-rest
+ * estimate: it is the accelerometer's attitude already, averaged instead of one noisy sample. */
+static void fc_on_armed(void)
+{
+    fc_reset_controllers();
+    fc.att.yaw = 0.0f;
+    fc.mode = FC_MODE_STABILIZE;
+    fc_event_push(FC_EVT_ARMED, 0);
+}
+
 static void fc_update_arming(uint32_t now_us, bool rc_ok)
 {
     arm_input_t in;
@@ -265,10 +296,7 @@ static void fc_update_arming(uint32_t now_us, bool rc_ok)
     }
     bool armed = arm_is_armed(&fc.arm);
     if (armed && !was_armed) {
-        fc_reset_controllers();
-        att_reset_from_accel(&fc.att, fc.acc);
-        fc.mode = FC_MODE_STABILIZE;
-        fc_event_push(FC_EVT_ARMED, 0);
+        fc_on_armed();
     } else if (!armed && was_armed) {
         fc_event_push(FC_EVT_DISARMED, 0);
     }
@@ -368,7 +396,9 @@ void fc_tick(uint32_t now_us)
         if (fc.calibrating) {
             fc_calibration_step(gyro_raw, now_us);
         } else {
-            att_update(&fc.att, fc.gyro, fc.acc, fc.dt, fc_p(P_ATT_TAU), fc_p(P_ATT_ACC_WIN));
+            att_config_t cfg = {fc_p(P_ATT_TAU), fc_p(P_ATT_ACC_WIN),
+                                cosf(fc_p(P_ATT_ACC_TILT) * UNITS_DEG2RAD)};
+            att_update(&fc.att, fc.gyro, fc.acc, fc.dt, &cfg);
         }
     }
     if (fc.ticks % FC_MAG_EVERY == 0 && mpu_read_mag(&fc.mpu) && fc.mpu.mag_fresh) {
@@ -383,8 +413,19 @@ void fc_tick(uint32_t now_us)
     }
 
     bool rc_ok = rc_sticks_fresh(&fc.rc, now_us, (uint32_t)(fc_p(P_FS_RX_TIMEOUT) * 1e6f));
+    /* Offboard (telemetry owner): a fresh setpoint stream counts as the pilot; a stale one ends
+     * offboard mode, so the sticks fly again or, without them, the receiver failsafe levels and
+     * descends. */
+    if (fc.mode == FC_MODE_OFFBOARD &&
+        (!arm_is_armed(&fc.arm) || !offb_fresh(&fc.offb, now_us, fc_p(P_OFFB_TIMEOUT)))) {
+        if (arm_is_armed(&fc.arm)) {
+            fc_event_push(FC_EVT_OFFBOARD_LOST, 0);
+        }
+        fc.mode = FC_MODE_STABILIZE;
+    }
+    bool offboard = fc.mode == FC_MODE_OFFBOARD;
     fs_phase_t before = fc.fs.phase;
-    fs_phase_t phase = fs_update(&fc.fs, rc_ok, arm_is_armed(&fc.arm), now_us,
+    fs_phase_t phase = fs_update(&fc.fs, rc_ok || offboard, arm_is_armed(&fc.arm), now_us,
                                  fc_p(P_FS_GUARD), fc_p(P_FS_LAND_TIME));
     if (phase != before && phase != FS_IDLE) {
         fc_event_push(FC_EVT_FAILSAFE, (uint8_t)phase);
@@ -396,6 +437,11 @@ void fc_tick(uint32_t now_us)
         if (phase == FS_LANDING) {
             fc.sp.throttle = fc_p(P_FS_LAND_THR);
         }
+    } else if (offboard) {
+        (void)offb_setpoint(&fc.offb, fc.att.yaw, fc_p(P_ANGLE_P),
+                            fc_p(P_YAW_RATE_MAX) * UNITS_DEG2RAD, &fc.sp.roll, &fc.sp.pitch,
+                            &fc.sp.yaw_rate, &fc.sp.throttle);
+        fc.sp.throttle = fc_clampf(fc.sp.throttle, FC_ESC_OFF_US, fc_p(P_THR_MAX));
     } else if (rc_ok) {
         fc_stick_setpoint();
     }
@@ -412,6 +458,7 @@ void fc_tick(uint32_t now_us)
     }
     hal_esc_write(fc.esc_us);
     fc_update_status(rc_ok);
+    mav_tick(now_us); /* telemetry last: it reports this tick's state */
 }
 
 void fc_loop_record(uint16_t busy_ticks, uint8_t frames)
@@ -444,10 +491,7 @@ arm_result_t fc_arm_request(bool arm, uint32_t now_us)
         return r;
     }
     if (arm && !was_armed) {
-        fc_reset_controllers();
-        att_reset_from_accel(&fc.att, fc.acc);
-        fc.mode = FC_MODE_STABILIZE;
-        fc_event_push(FC_EVT_ARMED, 0);
+        fc_on_armed();
     } else if (!arm && was_armed) {
         fc_event_push(FC_EVT_DISARMED, 0);
     }
@@ -464,22 +508,34 @@ bool fc_gyro_calibrate(uint32_t now_us)
     return true;
 }
 
-bool fc_level_calibrate(void)
+bool fc_level_calibrate(uint32_t now_us)
 {
-    if (arm_is_armed(&fc.arm) || fc.calibrating || !fc.mpu.healthy) {
+    if (!fc_gyro_calibrate(now_us)) {
         return false;
     }
-    float gmag = sqrtf(fc.gyro[0] * fc.gyro[0] + fc.gyro[1] * fc.gyro[1] +
-                       fc.gyro[2] * fc.gyro[2]);
-    if (gmag > fc_p(P_GYRO_CAL_MOVE) * UNITS_DEG2RAD) {
-        return false;
-    }
-    /* Raw (untrimmed) x/y in g: the trims make them read zero in this attitude. */
-    float tx = (float)fc.mpu.accel[0] / FC_ACC_LSB_PER_G;
-    float ty = -(float)fc.mpu.accel[1] / FC_ACC_LSB_PER_G;
-    if (param_set(P_ACC_TRIM_X, tx) != PARAM_OK || param_set(P_ACC_TRIM_Y, ty) != PARAM_OK) {
-        return false;
-    }
-    fc_event_push(FC_EVT_LEVEL_CAL_DONE, 0);
+    fc.cal_level = true;
     return true;
+}
+
+/* Offboard mode and setpoints, for telemetry (MAVLink DO_SET_MODE / SET_ATTITUDE_TARGET). */
+bool fc_set_mode(fc_mode_t mode, uint32_t now_us)
+{
+    if (mode == FC_MODE_OFFBOARD) {
+        if (!arm_is_armed(&fc.arm)) {
+            return false;
+        }
+        if (fc.mode != FC_MODE_OFFBOARD) {
+            offb_enter(&fc.offb, now_us); /* the watchdog runs from here */
+        }
+    }
+    fc.mode = mode;
+    return true;
+}
+
+offb_result_t fc_offboard_setpoint(const float q[4], const float rates[3], float thrust,
+                                   uint8_t type_mask, uint32_t now_us)
+{
+    return offb_accept(&fc.offb, q, rates, thrust, type_mask, arm_is_armed(&fc.arm),
+                       fc.mode == FC_MODE_OFFBOARD, fc_p(P_OFFB_MAX_TILT) * UNITS_DEG2RAD,
+                       now_us);
 }

@@ -15,6 +15,7 @@
 #include "flight/attitude.h"
 #include "flight/battery.h"
 #include "flight/failsafe.h"
+#include "flight/offboard.h"
 #include "flight/pid.h"
 #include "rx/rx.h"
 
@@ -50,7 +51,8 @@ typedef enum {
     FC_EVT_IMU_FAULT = 9,     /* arg: mpu_status_t */
     FC_EVT_PARAM_DEFAULTS = 10, /* arg: param_load_t */
     FC_EVT_LEVEL_CAL_DONE = 11,
-    FC_EVT_OFFBOARD_LOST = 12
+    FC_EVT_OFFBOARD_LOST = 12,
+    FC_EVT_LEVEL_CAL_FAILED = 13 /* trims out of range: the board was not level */
 } fc_event_code_t;
 
 enum { FC_EVENT_QUEUE = 8 };
@@ -95,11 +97,14 @@ typedef struct {
     /* gyro calibration */
     bool calibrating;
     uint32_t cal_start_us;
+    bool cal_level;       /* this calibration also trims the accelerometer level */
     float cal_sum[3];
+    float cal_acc_sum[3];
     float cal_first[3];
     uint16_t cal_n;
 
     fc_mode_t mode;
+    offb_t offb;          /* offboard setpoints (telemetry: SET_ATTITUDE_TARGET) */
     fc_setpoint_t sp;
     float rate_sp[3];     /* rad/s */
     float motor[4];       /* us, mixed and limited, before battery compensation */
@@ -126,10 +131,17 @@ const fc_t *fc_state(void);
 arm_result_t fc_arm_request(bool arm, uint32_t now_us);
 /* Restarts the start-up gyro calibration; refused (false) while armed. */
 bool fc_gyro_calibrate(uint32_t now_us);
-/* Trims the accelerometer so the current attitude reads level; refused while armed or moving. */
-bool fc_level_calibrate(void);
+/* Starts a calibration that, besides the gyro bias, trims the accelerometer so the board's
+ * present attitude reads level (the board must sit level and still); refused while armed. */
+bool fc_level_calibrate(uint32_t now_us);
 /* LED pattern of a state at a time: the blink codes in one place. */
 bool fc_led_pattern(fc_led_state_t state, uint32_t now_us);
+
+/* Offboard (telemetry owner, see flight/offboard.h): entering FC_MODE_OFFBOARD needs the vehicle
+ * armed; leaving is always allowed. A setpoint is taken only while armed and in offboard mode. */
+bool fc_set_mode(fc_mode_t mode, uint32_t now_us);
+offb_result_t fc_offboard_setpoint(const float q[4], const float rates[3], float thrust,
+                                   uint8_t type_mask, uint32_t now_us);
 
 bool fc_event_pop(fc_event_t *out);
 void fc_event_push(uint8_t code, uint8_t arg);

@@ -13,22 +13,23 @@
 #define PARAM_LIST_H
 
 #define PARAM_LIST(X) \
-    X(RATE_RP_P,     PARAM_T_FLOAT, 1.3f,    0.0f, 20.0f, 0)  /* us per deg/s */           \
+    X(RATE_RP_P,     PARAM_T_FLOAT, 2.0f,    0.0f, 20.0f, 0)  /* us per deg/s */           \
     X(RATE_RP_I,     PARAM_T_FLOAT, 10.0f,   0.0f, 200.0f, 0) /* us per deg */             \
-    X(RATE_RP_D,     PARAM_T_FLOAT, 0.072f,  0.0f, 2.0f, 0)   /* us per deg/s^2 */         \
+    X(RATE_RP_D,     PARAM_T_FLOAT, 0.03f,  0.0f, 2.0f, 0)   /* us per deg/s^2 */         \
     X(RATE_Y_P,      PARAM_T_FLOAT, 4.0f,    0.0f, 20.0f, 0)  /* us per deg/s */           \
     X(RATE_Y_I,      PARAM_T_FLOAT, 5.0f,    0.0f, 200.0f, 0) /* us per deg */             \
     X(RATE_Y_D,      PARAM_T_FLOAT, 0.0f,    0.0f, 2.0f, 0)   /* us per deg/s^2 */         \
     X(RATE_I_MAX,    PARAM_T_FLOAT, 100.0f,  0.0f, 400.0f, 0) /* us, integrator clamp */   \
     X(RATE_OUT_MAX,  PARAM_T_FLOAT, 400.0f,  0.0f, 500.0f, 0) /* us, PID output clamp */   \
     X(RATE_D_LPF,    PARAM_T_FLOAT, 60.0f,   5.0f, 120.0f, 0) /* Hz, derivative filter */  \
-    X(ANGLE_P,       PARAM_T_FLOAT, 5.0f,    0.0f, 40.0f, 0)  /* deg/s per deg */          \
+    X(ANGLE_P,       PARAM_T_FLOAT, 13.0f,    0.0f, 40.0f, 0)  /* deg/s per deg */          \
     X(ANGLE_MAX,     PARAM_T_FLOAT, 33.0f,   5.0f, 60.0f, 0)  /* deg at full stick */      \
     X(ANGLE_RATE_MAX,PARAM_T_FLOAT, 200.0f,  30.0f, 720.0f, 0)/* deg/s, angle loop limit */ \
     X(YAW_RATE_MAX,  PARAM_T_FLOAT, 164.0f,  10.0f, 720.0f, 0)/* deg/s at full stick */    \
     X(RC_DEADBAND,   PARAM_T_INT,   8.0f,    0.0f, 50.0f, 0)  /* us around centre */       \
-    X(ATT_TAU,       PARAM_T_FLOAT, 4.0f,    0.1f, 60.0f, 0)  /* s, accel correction */    \
+    X(ATT_TAU,       PARAM_T_FLOAT, 10.0f,    0.1f, 60.0f, 0)  /* s, accel correction */    \
     X(ATT_ACC_WIN,   PARAM_T_FLOAT, 0.15f,   0.01f, 1.0f, 0)  /* g, |a|-1g gate */         \
+    X(ATT_ACC_TILT,  PARAM_T_FLOAT, 5.0f,    1.0f, 90.0f, 0)  /* deg, accel gate on tilt */\
     X(ESC_IDLE,      PARAM_T_INT,   1100.0f, 1000.0f, 1300.0f, PARAM_F_DISARMED) /* us */  \
     X(ESC_MAX,       PARAM_T_INT,   1800.0f, 1300.0f, 2000.0f, PARAM_F_DISARMED) /* us */  \
     X(ESC_LIMIT,     PARAM_T_INT,   2000.0f, 1300.0f, 2000.0f, PARAM_F_DISARMED) /* us */  \

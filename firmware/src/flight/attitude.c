@@ -3,7 +3,9 @@
  * Gyro rates are integrated through the ZYX Euler-rate relation, which carries the yaw coupling
  * the thesis's sketch approximates with sin(yaw rate * dt) terms. The accelerometer pulls roll
  * and pitch towards its gravity direction with time constant tau, but only while the measured
- * specific force is close to 1 g: during manoeuvres it does not point at gravity.
+ * specific force is close to 1 g, and only while the vehicle is nearly level: a multirotor holding
+ * a tilt accelerates sideways, and its accelerometer then reads the thrust axis ("level") instead
+ * of gravity, which would drag the estimate back towards zero during every manoeuvre.
  */
 #include "flight/attitude.h"
 
@@ -36,8 +38,8 @@ void att_reset_from_accel(att_t *a, const float acc[3])
     a->yaw = 0.0f;
 }
 
-void att_update(att_t *a, const float gyro[3], const float acc[3], float dt, float tau,
-                float acc_window)
+void att_update(att_t *a, const float gyro[3], const float acc[3], float dt,
+                const att_config_t *cfg)
 {
     if (!(dt > 0.0f) || !isfinite(gyro[0]) || !isfinite(gyro[1]) || !isfinite(gyro[2])) {
         return;
@@ -60,13 +62,13 @@ void att_update(att_t *a, const float gyro[3], const float acc[3], float dt, flo
         return;
     }
     float norm_g = sqrtf(n2) / UNITS_G;
-    if (fabsf(norm_g - 1.0f) > acc_window) {
+    if (fabsf(norm_g - 1.0f) > cfg->acc_window || cr * cp < cfg->cos_tilt_max) {
         a->acc_rejected++;
         return;
     }
     float roll_acc = atan2f(-acc[1], -acc[2]);
     float pitch_acc = atan2f(acc[0], sqrtf(acc[1] * acc[1] + acc[2] * acc[2]));
-    float k = dt / (tau + dt);
+    float k = dt / (cfg->tau + dt);
     a->roll = att_wrap_pi(a->roll + k * att_wrap_pi(roll_acc - a->roll));
     a->pitch += k * (pitch_acc - a->pitch);
     a->acc_used = true;

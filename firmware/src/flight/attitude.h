@@ -14,9 +14,14 @@ typedef struct {
 void att_init(att_t *a);
 /* Sets roll and pitch from the accelerometer alone (at rest) and zeroes yaw. */
 void att_reset_from_accel(att_t *a, const float acc[3]);
-/* gyro in rad/s body FRD, acc = specific force in m/s^2 body FRD, dt in s.
- * tau: time constant of the accelerometer correction; acc_window: allowed | |a|/g - 1 |. */
-void att_update(att_t *a, const float gyro[3], const float acc[3], float dt, float tau,
-                float acc_window);
+typedef struct {
+    float tau;          /* s, time constant of the accelerometer correction */
+    float acc_window;   /* allowed | |a|/g - 1 | for a correction */
+    float cos_tilt_max; /* corrections only while cos(roll)cos(pitch) >= this */
+} att_config_t;
+
+/* gyro in rad/s body FRD, acc = specific force in m/s^2 body FRD, dt in s. */
+void att_update(att_t *a, const float gyro[3], const float acc[3], float dt,
+                const att_config_t *cfg);
 
 #endif

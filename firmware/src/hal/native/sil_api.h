@@ -12,5 +12,6 @@
 #include "hal/hal.h"
 #include "hal/native/sim.h"
 #include "hal/native/vbus.h"
+#include "telemetry/mav.h"
 
 #endif

@@ -1,0 +1,108 @@
+/* offboard.c - validation, clamping and the watchdog of host attitude setpoints. */
+#include "flight/offboard.h"
+
+#include <math.h>
+#include <string.h>
+
+#define OFFB_PI 3.14159265f
+
+void offb_init(offb_t *o)
+{
+    memset(o, 0, sizeof(*o));
+}
+
+void offb_enter(offb_t *o, uint32_t now_us)
+{
+    o->have = false;
+    o->last_us = now_us;
+}
+
+static float offb_clampf(float v, float lo, float hi)
+{
+    return (v < lo) ? lo : ((v > hi) ? hi : v);
+}
+
+static float offb_wrap_pi(float a)
+{
+    while (a > OFFB_PI) {
+        a -= 2.0f * OFFB_PI;
+    }
+    while (a < -OFFB_PI) {
+        a += 2.0f * OFFB_PI;
+    }
+    return a;
+}
+
+offb_result_t offb_accept(offb_t *o, const float q[4], const float rates[3], float thrust,
+                          uint8_t type_mask, bool armed, bool offboard, float max_tilt_rad,
+                          uint32_t now_us)
+{
+    offb_result_t r = OFFB_OK;
+    const uint8_t need_set = OFFB_MASK_ROLL_RATE_IGNORE | OFFB_MASK_PITCH_RATE_IGNORE;
+    const uint8_t need_clear =
+        OFFB_MASK_THRUST_BODY_SET | OFFB_MASK_THROTTLE_IGNORE | OFFB_MASK_ATTITUDE_IGNORE;
+    bool track_yaw = (type_mask & OFFB_MASK_YAW_RATE_IGNORE) != 0;
+    if (!armed) {
+        r = OFFB_ERR_NOT_ARMED;
+    } else if (!offboard) {
+        r = OFFB_ERR_NOT_OFFBOARD;
+    } else if ((type_mask & need_set) != need_set || (type_mask & need_clear) != 0) {
+        r = OFFB_ERR_TYPE_MASK;
+    } else if (!isfinite(q[0]) || !isfinite(q[1]) || !isfinite(q[2]) || !isfinite(q[3]) ||
+               !isfinite(thrust) || (!track_yaw && !isfinite(rates[2]))) {
+        r = OFFB_ERR_NOT_FINITE;
+    } else {
+        float n = sqrtf(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+        if (fabsf(n - 1.0f) > OFFB_QUAT_TOL) {
+            r = OFFB_ERR_QUATERNION;
+        }
+    }
+    if (r != OFFB_OK) {
+        o->refused++;
+        return r;
+    }
+    float w = q[0], x = q[1], y = q[2], z = q[3];
+    float roll = atan2f(2.0f * (w * x + y * z), 1.0f - 2.0f * (x * x + y * y));
+    float pitch = asinf(offb_clampf(2.0f * (w * y - z * x), -1.0f, 1.0f));
+    float yaw = atan2f(2.0f * (w * z + x * y), 1.0f - 2.0f * (y * y + z * z));
+    /* Tilt of the body z axis from vertical; scale roll and pitch together so the direction of
+     * the lean is kept when the magnitude is clamped. */
+    float c = cosf(roll) * cosf(pitch);
+    float tilt = acosf(offb_clampf(c, -1.0f, 1.0f));
+    if (tilt > max_tilt_rad && tilt > 0.0f) {
+        float s = max_tilt_rad / tilt;
+        roll *= s;
+        pitch *= s;
+    }
+    o->roll = roll;
+    o->pitch = pitch;
+    o->yaw = yaw;
+    o->yaw_rate = track_yaw ? 0.0f : rates[2];
+    o->thrust = offb_clampf(thrust, 0.0f, 1.0f);
+    o->track_yaw = track_yaw;
+    o->type_mask = type_mask;
+    o->have = true;
+    o->last_us = now_us;
+    o->accepted++;
+    return OFFB_OK;
+}
+
+bool offb_fresh(const offb_t *o, uint32_t now_us, float timeout_s)
+{
+    uint32_t age = now_us - o->last_us;
+    return (float)age * 1e-6f < timeout_s;
+}
+
+bool offb_setpoint(const offb_t *o, float yaw_now, float angle_p, float yaw_rate_max,
+                   float *roll, float *pitch, float *yaw_rate, float *throttle)
+{
+    if (!o->have) {
+        return false;
+    }
+    *roll = o->roll;
+    *pitch = o->pitch;
+    float yr = o->track_yaw ? angle_p * offb_wrap_pi(o->yaw - yaw_now) : o->yaw_rate;
+    *yaw_rate = offb_clampf(yr, -yaw_rate_max, yaw_rate_max);
+    *throttle = 1000.0f + 1000.0f * o->thrust;
+    return true;
+}

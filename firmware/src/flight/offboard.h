@@ -1,0 +1,69 @@
+/* offboard.h - attitude setpoints from a host controller (MAVLink SET_ATTITUDE_TARGET).
+ *
+ * Pure C like the rest of flight/: the telemetry glue decodes the message and calls
+ * offb_accept(); the flight core asks offb_fresh() every tick and, while it holds, takes the
+ * setpoint from offb_setpoint() instead of the sticks. When no setpoint has been accepted for
+ * OFFB_TIMEOUT seconds the flight core leaves offboard mode: the sticks take over when the
+ * receiver is alive, otherwise the receiver failsafe levels the vehicle and descends.
+ *
+ * Supported type masks (ATTITUDE_TARGET_TYPEMASK): roll and pitch body rates ignored (bits 0, 1
+ * set), attitude and throttle used (bits 6, 7 clear), no thrust vector (bit 5 clear). Yaw comes
+ * either from body_yaw_rate (bit 2 clear: the quaternion's yaw is ignored) or from the
+ * quaternion's yaw through the angle gain (bit 2 set).
+ */
+#ifndef OFFBOARD_H
+#define OFFBOARD_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+typedef enum {
+    OFFB_OK = 0,
+    OFFB_ERR_NOT_ARMED = 1,    /* setpoints only while armed ... */
+    OFFB_ERR_NOT_OFFBOARD = 2, /* ... and in offboard mode entered by command */
+    OFFB_ERR_NOT_FINITE = 3,   /* a NaN or infinite field */
+    OFFB_ERR_QUATERNION = 4,   /* | |q| - 1 | > 1e-3 */
+    OFFB_ERR_TYPE_MASK = 5     /* a combination this controller cannot track */
+} offb_result_t;
+
+enum {
+    OFFB_MASK_ROLL_RATE_IGNORE = 1,
+    OFFB_MASK_PITCH_RATE_IGNORE = 2,
+    OFFB_MASK_YAW_RATE_IGNORE = 4,
+    OFFB_MASK_THRUST_BODY_SET = 32,
+    OFFB_MASK_THROTTLE_IGNORE = 64,
+    OFFB_MASK_ATTITUDE_IGNORE = 128
+};
+
+#define OFFB_QUAT_TOL 1e-3f
+
+typedef struct {
+    float roll, pitch, yaw; /* rad, ZYX Euler angles of the (tilt-clamped) target */
+    float yaw_rate;         /* rad/s, used when !track_yaw */
+    float thrust;           /* 0..1 */
+    bool track_yaw;         /* yaw from the quaternion (mask bit 2 set) */
+    uint8_t type_mask;      /* as received */
+    bool have;              /* a setpoint was accepted since offb_enter() */
+    uint32_t last_us;       /* when the last setpoint was accepted (or offboard entered) */
+    uint32_t accepted, refused;
+} offb_t;
+
+void offb_init(offb_t *o);
+/* Entering offboard mode: forgets the old setpoint and starts the watchdog from now_us. */
+void offb_enter(offb_t *o, uint32_t now_us);
+/* Validates, clamps (tilt to max_tilt_rad, thrust to 0..1) and stores one setpoint.
+ * q = (w, x, y, z), body-to-NED; rates in rad/s (only the yaw rate is used). */
+offb_result_t offb_accept(offb_t *o, const float q[4], const float rates[3], float thrust,
+                          uint8_t type_mask, bool armed, bool offboard, float max_tilt_rad,
+                          uint32_t now_us);
+/* The watchdog: true while the last accepted setpoint (or the entry into offboard) is younger
+ * than timeout_s. */
+bool offb_fresh(const offb_t *o, uint32_t now_us, float timeout_s);
+/* The setpoint to track: roll and pitch in rad, yaw rate in rad/s (the yaw error times angle_p
+ * when tracking yaw; either way limited to +-yaw_rate_max), throttle in us (1000 + 1000 * thrust).
+ * False (outputs untouched) before the first setpoint after offb_enter(): the flight core then
+ * keeps the setpoint it had. */
+bool offb_setpoint(const offb_t *o, float yaw_now, float angle_p, float yaw_rate_max,
+                   float *roll, float *pitch, float *yaw_rate, float *throttle);
+
+#endif

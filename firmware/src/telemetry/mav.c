@@ -1,0 +1,1327 @@
+/* mav.c - MAVLink 2 glue over the mavgen-generated headers (build/mavlink, via -isystem).
+ *
+ * Memory plan for the ATmega2560 (8 KB SRAM): one channel, a receive buffer trimmed to the
+ * largest message we accept (MAV_RX_MAX_PAYLOAD), no signing, and a PROGMEM table holding the
+ * CRC extras of only the messages handled here (the generated table would cost 2-3 KB of SRAM).
+ * Frames are written straight into the UART ring by the generated _send functions after a check
+ * that the whole frame fits, so no frame buffer exists and nothing ever waits for the UART.
+ * Every text sent in a STATUSTEXT lives in flash.
+ */
+#include "telemetry/mav.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "fc.h"
+#include "hal/hal.h"
+#include "hal/hal_rom.h"
+
+/* ---- MAVLink configuration (before the generated headers) -------------------------------- */
+#define MAVLINK_HELPER static inline
+#define MAVLINK_COMM_NUM_BUFFERS 1
+/* Largest payload accepted: SET_ATTITUDE_TARGET 39, RC_CHANNELS_OVERRIDE 38, COMMAND_INT 35.
+ * 46 makes the payload area exactly six 64-bit words. Longer frames are counted and skipped. */
+#define MAVLINK_MAX_PAYLOAD_LEN 46
+#define MAVLINK_EXTERNAL_RX_STATUS
+#define MAVLINK_EXTERNAL_RX_BUFFER
+#define MAVLINK_GET_MSG_ENTRY
+#define MAVLINK_NO_SIGN_PACKET
+#define MAVLINK_NO_SIGNATURE_CHECK
+#define MAVLINK_USE_CONVENIENCE_FUNCTIONS
+#define MAVLINK_SEND_UART_BYTES(chan, buf, len) mav_uart_send((buf), (len))
+
+#include "mavlink_types.h"
+
+mavlink_system_t mavlink_system = {1, MAV_COMPID};
+mavlink_status_t m_mavlink_status[MAVLINK_COMM_NUM_BUFFERS];
+mavlink_message_t m_mavlink_buffer[MAVLINK_COMM_NUM_BUFFERS];
+static inline const mavlink_msg_entry_t *mavlink_get_msg_entry(uint32_t msgid);
+static void mav_uart_send(const uint8_t *buf, uint16_t len);
+
+#include "megafc/mavlink.h"
+
+/* ---- message table ---------------------------------------------------------------------- */
+/* Received messages only (sending passes the CRC extra itself). Sorted by id. */
+#define MAV_ENTRY(NAME) \
+    {MAVLINK_MSG_ID_##NAME, MAVLINK_MSG_ID_##NAME##_CRC, MAVLINK_MSG_ID_##NAME##_MIN_LEN, \
+     MAVLINK_MSG_ID_##NAME##_LEN, 0, 0, 0}
+
+static const mavlink_msg_entry_t mav_entries[] HAL_ROM = {
+    MAV_ENTRY(HEARTBEAT),
+    MAV_ENTRY(SET_MODE),
+    MAV_ENTRY(PARAM_REQUEST_READ),
+    MAV_ENTRY(PARAM_REQUEST_LIST),
+    MAV_ENTRY(PARAM_SET),
+    MAV_ENTRY(MISSION_REQUEST_LIST),
+    MAV_ENTRY(REQUEST_DATA_STREAM),
+    MAV_ENTRY(RC_CHANNELS_OVERRIDE),
+    MAV_ENTRY(COMMAND_INT),
+    MAV_ENTRY(COMMAND_LONG),
+    MAV_ENTRY(SET_ATTITUDE_TARGET),
+};
+enum { MAV_ENTRY_COUNT = sizeof(mav_entries) / sizeof(mav_entries[0]) };
+
+static mavlink_msg_entry_t mav_entry_ram; /* the one looked up last, copied out of flash */
+
+static inline const mavlink_msg_entry_t *mavlink_get_msg_entry(uint32_t msgid)
+{
+    for (uint8_t i = 0; i < MAV_ENTRY_COUNT; i++) {
+        hal_rom_read(&mav_entry_ram, &mav_entries[i], sizeof(mav_entry_ram));
+        if (mav_entry_ram.msgid == msgid) {
+            return &mav_entry_ram;
+        }
+    }
+    return NULL;
+}
+
+/* Stream id -> message id, and default rate source. */
+static const uint16_t mav_stream_msgid[MAV_STREAM_COUNT] HAL_ROM = {
+    MAVLINK_MSG_ID_HEARTBEAT,        MAVLINK_MSG_ID_SYS_STATUS,     MAVLINK_MSG_ID_ATTITUDE,
+    MAVLINK_MSG_ID_RAW_IMU,          MAVLINK_MSG_ID_RC_CHANNELS,    MAVLINK_MSG_ID_SERVO_OUTPUT_RAW,
+    MAVLINK_MSG_ID_ATTITUDE_TARGET,
+};
+
+/* One-shot messages beyond the streams (REQUEST_MESSAGE). */
+enum { MAV_ONESHOT_AUTOPILOT_VERSION = MAV_STREAM_COUNT };
+
+/* ---- texts (flash) ---------------------------------------------------------------------- */
+#define MAV_TEXT(name, s) static const char name[] HAL_ROM = s
+MAV_TEXT(mav_s_boot, "megafc booted");
+MAV_TEXT(mav_s_armed, "Armed");
+MAV_TEXT(mav_s_disarmed, "Disarmed");
+MAV_TEXT(mav_s_arm_refused, "Arm refused: ");
+MAV_TEXT(mav_s_ar_cal, "gyro calibrating");
+MAV_TEXT(mav_s_ar_sensor, "IMU not healthy");
+MAV_TEXT(mav_s_ar_throttle, "throttle not low");
+MAV_TEXT(mav_s_ar_rc, "no RC signal");
+MAV_TEXT(mav_s_ar_failsafe, "failsafe active");
+MAV_TEXT(mav_s_ar_battery, "battery low");
+MAV_TEXT(mav_s_failsafe, "Failsafe: ");
+MAV_TEXT(mav_s_fs_idle, "cleared");
+MAV_TEXT(mav_s_fs_guard, "RC lost, levelling");
+MAV_TEXT(mav_s_fs_landing, "landing");
+MAV_TEXT(mav_s_fs_landed, "landed, motors off");
+MAV_TEXT(mav_s_bat_low, "Battery low: ");
+MAV_TEXT(mav_s_volt, " V");
+MAV_TEXT(mav_s_gyro_done, "Gyro calibrated");
+MAV_TEXT(mav_s_gyro_restart, "Gyro calibration restarted: board moved");
+MAV_TEXT(mav_s_imu_fault, "IMU fault: ");
+MAV_TEXT(mav_s_imu_absent, "no MPU at 0x68");
+MAV_TEXT(mav_s_imu_whoami, "unknown WHO_AM_I");
+MAV_TEXT(mav_s_imu_bus, "I2C bus error");
+MAV_TEXT(mav_s_imu_mag, "AK8963 magnetometer missing");
+MAV_TEXT(mav_s_defaults, "Params at defaults: EEPROM ");
+MAV_TEXT(mav_s_ld_magic, "blank");
+MAV_TEXT(mav_s_ld_layout, "of another layout");
+MAV_TEXT(mav_s_ld_crc, "CRC bad");
+MAV_TEXT(mav_s_ld_value, "holds a bad value");
+MAV_TEXT(mav_s_level_done, "Level calibrated");
+MAV_TEXT(mav_s_level_failed, "Level calibration failed: board not level");
+MAV_TEXT(mav_s_offb_lost, "Offboard lost: setpoint timeout");
+MAV_TEXT(mav_s_event, "Event ");
+MAV_TEXT(mav_s_refused, " refused: ");
+MAV_TEXT(mav_s_pr_finite, "not a finite number");
+MAV_TEXT(mav_s_pr_range, "out of range ");
+MAV_TEXT(mav_s_pr_int, "not an integer");
+MAV_TEXT(mav_s_pr_armed, "only while disarmed");
+MAV_TEXT(mav_s_no_param, ": no such parameter");
+MAV_TEXT(mav_s_param_idx, "Param #");
+MAV_TEXT(mav_s_dotdot, "..");
+MAV_TEXT(mav_s_eq, "=");
+MAV_TEXT(mav_s_cal_armed, "Calibration refused: armed");
+MAV_TEXT(mav_s_gyro_refused, "Gyro calibration refused: no IMU");
+MAV_TEXT(mav_s_level_refused, "Level calibration refused: no IMU");
+MAV_TEXT(mav_s_storage_armed, "Storage refused: armed");
+MAV_TEXT(mav_s_saved, "Params saved to EEPROM: ");
+MAV_TEXT(mav_s_save_failed, "EEPROM write verify failed");
+MAV_TEXT(mav_s_loaded, "Params loaded from EEPROM");
+MAV_TEXT(mav_s_load_failed, "EEPROM load failed, values kept: ");
+MAV_TEXT(mav_s_reset, "Params reset to defaults (not saved)");
+MAV_TEXT(mav_s_offb_refused, "Offboard setpoint refused: ");
+MAV_TEXT(mav_s_of_armed, "not armed");
+MAV_TEXT(mav_s_of_mode, "not in offboard mode");
+MAV_TEXT(mav_s_of_finite, "not finite");
+MAV_TEXT(mav_s_of_quat, "quaternion not unit");
+MAV_TEXT(mav_s_of_mask, "type mask unsupported");
+MAV_TEXT(mav_s_mode_refused, "Offboard mode refused: arm first");
+MAV_TEXT(mav_s_mode_offb, "Mode: offboard");
+MAV_TEXT(mav_s_mode_stab, "Mode: stabilize");
+
+/* ---- state ------------------------------------------------------------------------------- */
+enum { MAV_ACK_QUEUE = 4, MAV_PARAM_QUEUE = 8, MAV_NOTE_QUEUE = 4 };
+
+typedef struct {
+    uint16_t command;
+    uint8_t result;
+    uint8_t target_system, target_component;
+    int32_t param2;
+} mav_ack_t;
+
+typedef enum {
+    MAV_NOTE_TEXT = 0,          /* arg: a mav_text_id_t */
+    MAV_NOTE_PARAM_REFUSED = 1, /* id, code: param_result_t, value */
+    MAV_NOTE_PARAM_UNKNOWN = 2, /* the name in mav.unknown_name */
+    MAV_NOTE_PARAM_INDEX = 3,   /* value: the index asked for */
+    MAV_NOTE_OFFBOARD = 4,      /* code: offb_result_t */
+    MAV_NOTE_LOAD_FAILED = 5,   /* code: param_load_t */
+    MAV_NOTE_SAVED = 6          /* value: parameter count */
+} mav_note_kind_t;
+
+typedef enum {
+    MAV_T_CAL_ARMED = 0,
+    MAV_T_GYRO_REFUSED,
+    MAV_T_LEVEL_REFUSED,
+    MAV_T_STORAGE_ARMED,
+    MAV_T_SAVE_FAILED,
+    MAV_T_LOADED,
+    MAV_T_RESET,
+    MAV_T_MODE_REFUSED,
+    MAV_T_MODE_OFFB,
+    MAV_T_MODE_STAB
+} mav_text_id_t;
+
+typedef struct {
+    uint8_t kind, code, id;
+    float value;
+} mav_note_t;
+
+typedef struct {
+    uint32_t interval_us[MAV_STREAM_COUNT];
+    uint32_t next_us[MAV_STREAM_COUNT];
+    uint8_t override_mask; /* streams whose interval a client set */
+    uint16_t oneshot_mask; /* requested single sends (stream bits + MAV_ONESHOT_*) */
+    float rate_att, rate_str;
+
+    mav_ack_t acks[MAV_ACK_QUEUE];
+    uint8_t ack_head, ack_count;
+    uint8_t params[MAV_PARAM_QUEUE];
+    uint8_t param_head, param_count;
+    uint8_t list_next;
+    bool list_active;
+    mav_note_t notes[MAV_NOTE_QUEUE];
+    uint8_t note_head, note_count;
+    char unknown_name[PARAM_NAME_LEN + 1];
+
+    bool mission_count_due;
+    uint8_t mission_target_sys, mission_target_comp, mission_type;
+    bool interval_due;
+    uint16_t interval_msgid;
+    int32_t interval_value;
+
+    uint8_t gcs_sysid, gcs_compid, gcs_seq;
+    bool gcs_seen;
+    uint8_t offb_last_refusal;
+    uint32_t offb_refusal_us;
+
+    uint32_t now_us;
+    uint8_t frames_this_tick;
+    bool deferred_this_tick;
+    mav_stats_t stats;
+} mav_state_t;
+
+static mav_state_t mav;
+
+/* ---- output plumbing -------------------------------------------------------------------- */
+static void mav_uart_send(const uint8_t *buf, uint16_t len)
+{
+    /* mav_room() checked the whole frame fits: this never truncates. */
+    mav.stats.tx_bytes += hal_uart_write(buf, len);
+}
+
+/* True when a frame with this payload length fits into the TX ring now and the tick's frame
+ * budget allows one more. */
+static bool mav_room(uint8_t payload_len)
+{
+    if (mav.frames_this_tick >= MAV_TX_FRAMES_PER_TICK ||
+        hal_uart_tx_free() < (uint16_t)(payload_len + MAVLINK_NUM_NON_PAYLOAD_BYTES)) {
+        mav.deferred_this_tick = true;
+        return false;
+    }
+    mav.frames_this_tick++;
+    mav.stats.tx_frames++;
+    return true;
+}
+
+/* ---- text building ---------------------------------------------------------------------- */
+enum { MAV_TEXT_LEN = 50 };
+
+typedef struct {
+    char s[MAV_TEXT_LEN];
+    uint8_t n;
+} mav_text_t;
+
+static void mav_txt_rom(mav_text_t *t, const char *rom)
+{
+    for (;;) {
+        char c = (char)hal_rom_byte(rom);
+        if (c == '\0' || t->n >= MAV_TEXT_LEN) {
+            return;
+        }
+        t->s[t->n++] = c;
+        rom++;
+    }
+}
+
+static void mav_txt_ram(mav_text_t *t, const char *s, uint8_t max)
+{
+    for (uint8_t i = 0; i < max && s[i] != '\0' && t->n < MAV_TEXT_LEN; i++) {
+        t->s[t->n++] = s[i];
+    }
+}
+
+static void mav_txt_char(mav_text_t *t, char c)
+{
+    if (t->n < MAV_TEXT_LEN) {
+        t->s[t->n++] = c;
+    }
+}
+
+static void mav_txt_uint(mav_text_t *t, uint32_t v, uint8_t min_digits)
+{
+    char d[10];
+    uint8_t k = 0;
+    do {
+        d[k++] = (char)('0' + (v % 10u));
+        v /= 10u;
+    } while (v != 0u && k < sizeof(d));
+    while (k < min_digits && k < sizeof(d)) {
+        d[k++] = '0';
+    }
+    while (k > 0) {
+        mav_txt_char(t, d[--k]);
+    }
+}
+
+/* Up to four decimals, trailing zeros dropped: 0.072, 25, -0.3. No printf on the AVR. */
+static void mav_txt_float(mav_text_t *t, float v)
+{
+    if (isnan(v)) {
+        mav_txt_ram(t, "nan", 3);
+        return;
+    }
+    if (v < 0.0f) {
+        mav_txt_char(t, '-');
+        v = -v;
+    }
+    if (isinf(v) || v >= 1e9f) {
+        mav_txt_ram(t, "inf", 3);
+        return;
+    }
+    if (v >= 1e5f) {
+        mav_txt_uint(t, (uint32_t)(v + 0.5f), 1);
+        return;
+    }
+    uint32_t x = (uint32_t)(v * 10000.0f + 0.5f);
+    mav_txt_uint(t, x / 10000u, 1);
+    uint32_t frac = x % 10000u;
+    if (frac != 0u) {
+        uint8_t digits = 4;
+        while (frac % 10u == 0u) {
+            frac /= 10u;
+            digits--;
+        }
+        mav_txt_char(t, '.');
+        mav_txt_uint(t, frac, digits);
+    }
+}
+
+/* ---- queues ------------------------------------------------------------------------------ */
+static void mav_queue_ack(uint16_t command, uint8_t result, int32_t param2, uint8_t sys,
+                          uint8_t comp)
+{
+    if (mav.ack_count >= MAV_ACK_QUEUE) {
+        mav.stats.tx_dropped++;
+        return;
+    }
+    mav_ack_t *a = &mav.acks[(mav.ack_head + mav.ack_count) % MAV_ACK_QUEUE];
+    a->command = command;
+    a->result = result;
+    a->param2 = param2;
+    a->target_system = sys;
+    a->target_component = comp;
+    mav.ack_count++;
+}
+
+static void mav_queue_param(uint8_t id)
+{
+    for (uint8_t i = 0; i < mav.param_count; i++) {
+        if (mav.params[(mav.param_head + i) % MAV_PARAM_QUEUE] == id) {
+            return; /* already on its way */
+        }
+    }
+    if (mav.param_count >= MAV_PARAM_QUEUE) {
+        mav.stats.tx_dropped++;
+        return;
+    }
+    mav.params[(mav.param_head + mav.param_count) % MAV_PARAM_QUEUE] = id;
+    mav.param_count++;
+}
+
+static void mav_note(uint8_t kind, uint8_t code, uint8_t id, float value)
+{
+    if (mav.note_count >= MAV_NOTE_QUEUE) {
+        mav.stats.tx_dropped++;
+        return;
+    }
+    mav_note_t *n = &mav.notes[(mav.note_head + mav.note_count) % MAV_NOTE_QUEUE];
+    n->kind = kind;
+    n->code = code;
+    n->id = id;
+    n->value = value;
+    mav.note_count++;
+}
+
+/* ---- rates ------------------------------------------------------------------------------- */
+static uint32_t mav_rate_to_interval(float hz)
+{
+    if (!(hz > 0.0f)) {
+        return 0;
+    }
+    float us = 1e6f / hz;
+    if (us < (float)MAV_MIN_INTERVAL_US) {
+        us = (float)MAV_MIN_INTERVAL_US;
+    }
+    return (uint32_t)us;
+}
+
+static uint32_t mav_default_interval(uint8_t s)
+{
+    switch (s) {
+    case MAV_STREAM_HEARTBEAT:
+        return 1000000u;
+    case MAV_STREAM_ATTITUDE:
+        return mav_rate_to_interval(param_values[P_MAV_RATE_ATT]);
+    default:
+        return mav_rate_to_interval(param_values[P_MAV_RATE_STR]);
+    }
+}
+
+static void mav_set_interval(uint8_t s, uint32_t interval_us)
+{
+    bool was_off = mav.interval_us[s] == 0u;
+    mav.interval_us[s] = interval_us;
+    if (was_off || (int32_t)(mav.next_us[s] - (mav.now_us + interval_us)) > 0) {
+        mav.next_us[s] = mav.now_us + interval_us;
+    }
+}
+
+static void mav_apply_param_rates(void)
+{
+    mav.rate_att = param_values[P_MAV_RATE_ATT];
+    mav.rate_str = param_values[P_MAV_RATE_STR];
+    for (uint8_t s = 0; s < MAV_STREAM_COUNT; s++) {
+        if (!(mav.override_mask & (1u << s))) {
+            mav_set_interval(s, mav_default_interval(s));
+        }
+    }
+}
+
+static int8_t mav_stream_of(uint32_t msgid)
+{
+    for (uint8_t s = 0; s < MAV_STREAM_COUNT; s++) {
+        uint16_t id;
+        hal_rom_read(&id, &mav_stream_msgid[s], sizeof(id));
+        if (id == msgid) {
+            return (int8_t)s;
+        }
+    }
+    return -1;
+}
+
+/* ---- init -------------------------------------------------------------------------------- */
+void mav_init(void)
+{
+    memset(&mav, 0, sizeof(mav));
+    memset(m_mavlink_status, 0, sizeof(m_mavlink_status));
+    mavlink_system.sysid = (uint8_t)param_values[P_MAV_SYSID];
+    mavlink_system.compid = MAV_COMPID;
+    mav_apply_param_rates();
+    /* Spread the first sends over one period so the streams do not all fall on one tick. */
+    for (uint8_t s = 0; s < MAV_STREAM_COUNT; s++) {
+        mav.next_us[s] = (mav.interval_us[s] / MAV_STREAM_COUNT) * s;
+    }
+}
+
+const mav_stats_t *mav_stats(void)
+{
+    return &mav.stats;
+}
+
+uint32_t mav_stream_interval(uint8_t stream)
+{
+    return (stream < MAV_STREAM_COUNT) ? mav.interval_us[stream] : 0u;
+}
+
+/* ---- handlers ---------------------------------------------------------------------------- */
+static bool mav_for_us(uint8_t target_system, uint8_t target_component)
+{
+    return (target_system == 0u || target_system == mavlink_system.sysid) &&
+           (target_component == 0u || target_component == MAV_COMPID);
+}
+
+static bool mav_armed(void)
+{
+    return arm_is_armed(&fc_state()->arm);
+}
+
+static void mav_handle_param_set(const mavlink_message_t *msg)
+{
+    mavlink_param_set_t p;
+    mavlink_msg_param_set_decode(msg, &p);
+    if (!mav_for_us(p.target_system, p.target_component)) {
+        return;
+    }
+    char name[PARAM_NAME_LEN + 1];
+    memcpy(name, p.param_id, PARAM_NAME_LEN);
+    name[PARAM_NAME_LEN] = '\0';
+    int16_t id = param_find(name);
+    if (id < 0) {
+        memcpy(mav.unknown_name, name, sizeof(name));
+        mav_note(MAV_NOTE_PARAM_UNKNOWN, 0, 0, 0.0f);
+        return;
+    }
+    /* Values are C-cast into the float field for every type (MAVProxy, ArduPilot style). */
+    param_result_t r = param_set((uint16_t)id, p.param_value);
+    if (r != PARAM_OK) {
+        mav_note(MAV_NOTE_PARAM_REFUSED, (uint8_t)r, (uint8_t)id, p.param_value);
+    }
+    mav_queue_param((uint8_t)id); /* the value now in force, refused or not */
+}
+
+static void mav_handle_param_read(const mavlink_message_t *msg)
+{
+    mavlink_param_request_read_t p;
+    mavlink_msg_param_request_read_decode(msg, &p);
+    if (!mav_for_us(p.target_system, p.target_component)) {
+        return;
+    }
+    if (p.param_index >= 0) {
+        if (p.param_index < (int16_t)PARAM_COUNT) {
+            mav_queue_param((uint8_t)p.param_index);
+        } else {
+            mav_note(MAV_NOTE_PARAM_INDEX, 0, 0, (float)p.param_index);
+        }
+        return;
+    }
+    char name[PARAM_NAME_LEN + 1];
+    memcpy(name, p.param_id, PARAM_NAME_LEN);
+    name[PARAM_NAME_LEN] = '\0';
+    int16_t id = param_find(name);
+    if (id < 0) {
+        memcpy(mav.unknown_name, name, sizeof(name));
+        mav_note(MAV_NOTE_PARAM_UNKNOWN, 0, 0, 0.0f);
+        return;
+    }
+    mav_queue_param((uint8_t)id);
+}
+
+static bool mav_set_mode(uint32_t custom_mode, uint32_t now_us)
+{
+    if (custom_mode > (uint32_t)FC_MODE_OFFBOARD) {
+        return false;
+    }
+    bool ok = fc_set_mode((fc_mode_t)custom_mode, now_us);
+    if (!ok) {
+        mav_note(MAV_NOTE_TEXT, MAV_T_MODE_REFUSED, 0, 0.0f);
+    } else {
+        mav_note(MAV_NOTE_TEXT, custom_mode ? MAV_T_MODE_OFFB : MAV_T_MODE_STAB, 0, 0.0f);
+    }
+    return ok;
+}
+
+typedef struct {
+    uint16_t command;
+    float p[7];
+} mav_cmd_t;
+
+static uint8_t mav_cmd_storage(const mav_cmd_t *c)
+{
+    if (mav_armed()) {
+        mav_note(MAV_NOTE_TEXT, MAV_T_STORAGE_ARMED, 0, 0.0f);
+        return MAV_RESULT_DENIED;
+    }
+    float action = c->p[0];
+    if (action == 0.0f) {
+        param_load_t r = param_load(); /* all or nothing: a bad image changes no value */
+        if (r != PARAM_LOAD_OK) {
+            mav_note(MAV_NOTE_LOAD_FAILED, (uint8_t)r, 0, 0.0f);
+            return MAV_RESULT_FAILED;
+        }
+        mav_note(MAV_NOTE_TEXT, MAV_T_LOADED, 0, 0.0f);
+    } else if (action == 1.0f) {
+        param_save();
+        /* Read back: the image must load and reproduce every value. */
+        float before[PARAM_COUNT];
+        memcpy(before, param_values, sizeof(before));
+        param_load_t r = param_load();
+        if (r != PARAM_LOAD_OK || memcmp(before, param_values, sizeof(before)) != 0) {
+            memcpy(param_values, before, sizeof(before));
+            mav_note(MAV_NOTE_TEXT, MAV_T_SAVE_FAILED, 0, 0.0f);
+            return MAV_RESULT_FAILED;
+        }
+        mav_note(MAV_NOTE_SAVED, 0, 0, (float)PARAM_COUNT);
+    } else if (action == 2.0f) {
+        param_init_defaults();
+        mav_note(MAV_NOTE_TEXT, MAV_T_RESET, 0, 0.0f);
+    } else {
+        return MAV_RESULT_UNSUPPORTED;
+    }
+    mav_apply_param_rates();
+    mavlink_system.sysid = (uint8_t)param_values[P_MAV_SYSID];
+    return MAV_RESULT_ACCEPTED;
+}
+
+static uint8_t mav_cmd_calibration(const mav_cmd_t *c, uint32_t now_us)
+{
+    bool gyro = c->p[0] == 1.0f;
+    bool level = c->p[4] == 2.0f; /* board level (what "level horizon" sends) */
+    bool other = c->p[1] != 0.0f || c->p[2] != 0.0f || c->p[3] != 0.0f ||
+                 (c->p[4] != 0.0f && !level) || c->p[5] != 0.0f || c->p[6] != 0.0f ||
+                 (c->p[0] != 0.0f && !gyro);
+    if (other || (!gyro && !level)) {
+        return MAV_RESULT_UNSUPPORTED;
+    }
+    if (mav_armed()) {
+        mav_note(MAV_NOTE_TEXT, MAV_T_CAL_ARMED, 0, 0.0f);
+        return MAV_RESULT_DENIED;
+    }
+    /* Both run in the background; the result comes as a STATUSTEXT (calibrated / failed). The
+     * level calibration includes the gyro one. */
+    if (level ? !fc_level_calibrate(now_us) : !fc_gyro_calibrate(now_us)) {
+        mav_note(MAV_NOTE_TEXT, level ? MAV_T_LEVEL_REFUSED : MAV_T_GYRO_REFUSED, 0, 0.0f);
+        return MAV_RESULT_DENIED;
+    }
+    return MAV_RESULT_ACCEPTED;
+}
+
+static uint8_t mav_cmd_interval(const mav_cmd_t *c)
+{
+    uint32_t msgid = (uint32_t)c->p[0];
+    int8_t s = (c->p[0] >= 0.0f) ? mav_stream_of(msgid) : -1;
+    if (s < 0) {
+        return MAV_RESULT_UNSUPPORTED;
+    }
+    float us = c->p[1];
+    if (!isfinite(us)) {
+        return MAV_RESULT_DENIED;
+    }
+    if (us < 0.0f) {
+        if (s == MAV_STREAM_HEARTBEAT) {
+            return MAV_RESULT_DENIED; /* without heartbeats the ground station loses us */
+        }
+        mav.override_mask |= (uint8_t)(1u << s);
+        mav_set_interval((uint8_t)s, 0);
+    } else if (us == 0.0f) {
+        mav.override_mask &= (uint8_t)~(1u << s);
+        mav_set_interval((uint8_t)s, mav_default_interval((uint8_t)s));
+    } else {
+        if (us < (float)MAV_MIN_INTERVAL_US) {
+            us = (float)MAV_MIN_INTERVAL_US;
+        }
+        if (us > 60e6f) {
+            us = 60e6f;
+        }
+        mav.override_mask |= (uint8_t)(1u << s);
+        mav_set_interval((uint8_t)s, (uint32_t)us);
+    }
+    return MAV_RESULT_ACCEPTED;
+}
+
+static uint8_t mav_cmd_request(uint32_t msgid)
+{
+    if (msgid == MAVLINK_MSG_ID_AUTOPILOT_VERSION) {
+        mav.oneshot_mask |= (uint16_t)(1u << MAV_ONESHOT_AUTOPILOT_VERSION);
+        return MAV_RESULT_ACCEPTED;
+    }
+    int8_t s = mav_stream_of(msgid);
+    if (s < 0) {
+        return MAV_RESULT_UNSUPPORTED;
+    }
+    mav.oneshot_mask |= (uint16_t)(1u << s);
+    return MAV_RESULT_ACCEPTED;
+}
+
+static void mav_handle_command(const mav_cmd_t *c, uint8_t sys, uint8_t comp)
+{
+    uint32_t now = mav.now_us;
+    uint8_t result = MAV_RESULT_UNSUPPORTED;
+    int32_t param2 = 0;
+    switch (c->command) {
+    case MAV_CMD_COMPONENT_ARM_DISARM: {
+        if (!isfinite(c->p[0]) || (c->p[0] != 0.0f && c->p[0] != 1.0f)) {
+            result = MAV_RESULT_DENIED;
+            break;
+        }
+        arm_result_t r = fc_arm_request(c->p[0] == 1.0f, now); /* refusals push a STATUSTEXT */
+        param2 = (int32_t)r;
+        result = (r == ARM_OK) ? MAV_RESULT_ACCEPTED
+                 : (r == ARM_REFUSED_CALIBRATING) ? MAV_RESULT_TEMPORARILY_REJECTED
+                                                  : MAV_RESULT_DENIED;
+        break;
+    }
+    case MAV_CMD_PREFLIGHT_CALIBRATION:
+        result = mav_cmd_calibration(c, now);
+        break;
+    case MAV_CMD_PREFLIGHT_STORAGE:
+        result = mav_cmd_storage(c);
+        break;
+    case MAV_CMD_REQUEST_MESSAGE:
+        result = (c->p[0] >= 0.0f && isfinite(c->p[0])) ? mav_cmd_request((uint32_t)c->p[0])
+                                                        : MAV_RESULT_DENIED;
+        break;
+    case MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:
+        result = mav_cmd_request(MAVLINK_MSG_ID_AUTOPILOT_VERSION);
+        break;
+    case MAV_CMD_SET_MESSAGE_INTERVAL:
+        result = mav_cmd_interval(c);
+        break;
+    case MAV_CMD_GET_MESSAGE_INTERVAL: {
+        int8_t s = (c->p[0] >= 0.0f) ? mav_stream_of((uint32_t)c->p[0]) : -1;
+        mav.interval_due = true;
+        mav.interval_msgid = (uint16_t)c->p[0];
+        mav.interval_value = (s < 0) ? 0 /* not available */
+                             : (mav.interval_us[s] == 0u) ? -1
+                                                          : (int32_t)mav.interval_us[s];
+        result = MAV_RESULT_ACCEPTED;
+        break;
+    }
+    case MAV_CMD_DO_SET_MODE:
+        result = (isfinite(c->p[1]) && c->p[1] >= 0.0f && mav_set_mode((uint32_t)c->p[1], now))
+                     ? MAV_RESULT_ACCEPTED
+                     : MAV_RESULT_DENIED;
+        break;
+    default:
+        break;
+    }
+    mav_queue_ack(c->command, result, param2, sys, comp);
+}
+
+static void mav_handle_request_data_stream(const mavlink_message_t *msg)
+{
+    mavlink_request_data_stream_t r;
+    mavlink_msg_request_data_stream_decode(msg, &r);
+    if (!mav_for_us(r.target_system, r.target_component)) {
+        return;
+    }
+    uint8_t mask = 0;
+    switch (r.req_stream_id) {
+    case MAV_DATA_STREAM_ALL:
+        mask = (uint8_t)(((1u << MAV_STREAM_COUNT) - 1u) & ~(1u << MAV_STREAM_HEARTBEAT));
+        break;
+    case MAV_DATA_STREAM_RAW_SENSORS:
+        mask = 1u << MAV_STREAM_RAW_IMU;
+        break;
+    case MAV_DATA_STREAM_EXTENDED_STATUS:
+        mask = 1u << MAV_STREAM_SYS_STATUS;
+        break;
+    case MAV_DATA_STREAM_RC_CHANNELS:
+        mask = (1u << MAV_STREAM_RC_CHANNELS) | (1u << MAV_STREAM_SERVO_OUTPUT);
+        break;
+    case MAV_DATA_STREAM_EXTRA1:
+        mask = (1u << MAV_STREAM_ATTITUDE) | (1u << MAV_STREAM_ATTITUDE_TARGET);
+        break;
+    default:
+        return;
+    }
+    uint32_t interval = (r.start_stop && r.req_message_rate > 0)
+                            ? mav_rate_to_interval((float)r.req_message_rate)
+                            : 0u;
+    for (uint8_t s = 0; s < MAV_STREAM_COUNT; s++) {
+        if (mask & (1u << s)) {
+            mav.override_mask |= (uint8_t)(1u << s);
+            mav_set_interval(s, interval);
+        }
+    }
+}
+
+static void mav_handle_attitude_target(const mavlink_message_t *msg)
+{
+    mavlink_set_attitude_target_t t;
+    mavlink_msg_set_attitude_target_decode(msg, &t);
+    if (!mav_for_us(t.target_system, t.target_component)) {
+        return;
+    }
+    float rates[3] = {t.body_roll_rate, t.body_pitch_rate, t.body_yaw_rate};
+    offb_result_t r = fc_offboard_setpoint(t.q, rates, t.thrust, t.type_mask, mav.now_us);
+    if (r != OFFB_OK) {
+        /* A refused stream would flood the link: say it on change, else once a second. */
+        if (r != mav.offb_last_refusal || (uint32_t)(mav.now_us - mav.offb_refusal_us) > 1000000u) {
+            mav_note(MAV_NOTE_OFFBOARD, (uint8_t)r, 0, 0.0f);
+            mav.offb_refusal_us = mav.now_us;
+        }
+    }
+    mav.offb_last_refusal = (uint8_t)r;
+}
+
+static void mav_handle(const mavlink_message_t *msg)
+{
+    mav.stats.rx_frames++;
+    if (mav.gcs_seen && msg->sysid == mav.gcs_sysid && msg->compid == mav.gcs_compid) {
+        uint8_t gap = (uint8_t)(msg->seq - mav.gcs_seq - 1u);
+        if (gap < 128u) {
+            mav.stats.rx_lost = (uint16_t)(mav.stats.rx_lost + gap);
+        }
+    }
+    mav.gcs_seen = true;
+    mav.gcs_sysid = msg->sysid;
+    mav.gcs_compid = msg->compid;
+    mav.gcs_seq = msg->seq;
+
+    switch (msg->msgid) {
+    case MAVLINK_MSG_ID_PARAM_REQUEST_LIST: {
+        mavlink_param_request_list_t p;
+        mavlink_msg_param_request_list_decode(msg, &p);
+        if (mav_for_us(p.target_system, p.target_component)) {
+            mav.list_active = true; /* a new request restarts the download */
+            mav.list_next = 0;
+        }
+        break;
+    }
+    case MAVLINK_MSG_ID_PARAM_REQUEST_READ:
+        mav_handle_param_read(msg);
+        break;
+    case MAVLINK_MSG_ID_PARAM_SET:
+        mav_handle_param_set(msg);
+        break;
+    case MAVLINK_MSG_ID_COMMAND_LONG: {
+        mavlink_command_long_t c;
+        mavlink_msg_command_long_decode(msg, &c);
+        if (mav_for_us(c.target_system, c.target_component)) {
+            mav_cmd_t cmd = {c.command, {c.param1, c.param2, c.param3, c.param4, c.param5,
+                                         c.param6, c.param7}};
+            mav_handle_command(&cmd, msg->sysid, msg->compid);
+        }
+        break;
+    }
+    case MAVLINK_MSG_ID_COMMAND_INT: {
+        mavlink_command_int_t c;
+        mavlink_msg_command_int_decode(msg, &c);
+        if (mav_for_us(c.target_system, c.target_component)) {
+            mav_cmd_t cmd = {c.command, {c.param1, c.param2, c.param3, c.param4, (float)c.x,
+                                         (float)c.y, c.z}};
+            mav_handle_command(&cmd, msg->sysid, msg->compid);
+        }
+        break;
+    }
+    case MAVLINK_MSG_ID_MISSION_REQUEST_LIST: {
+        mavlink_mission_request_list_t m;
+        mavlink_msg_mission_request_list_decode(msg, &m);
+        if (mav_for_us(m.target_system, m.target_component)) {
+            mav.mission_count_due = true;
+            mav.mission_target_sys = msg->sysid;
+            mav.mission_target_comp = msg->compid;
+            mav.mission_type = m.mission_type;
+        }
+        break;
+    }
+    case MAVLINK_MSG_ID_REQUEST_DATA_STREAM:
+        mav_handle_request_data_stream(msg);
+        break;
+    case MAVLINK_MSG_ID_SET_MODE: {
+        mavlink_set_mode_t m;
+        mavlink_msg_set_mode_decode(msg, &m);
+        if (m.target_system == mavlink_system.sysid) {
+            (void)mav_set_mode(m.custom_mode, mav.now_us);
+        }
+        break;
+    }
+    case MAVLINK_MSG_ID_SET_ATTITUDE_TARGET:
+        mav_handle_attitude_target(msg);
+        break;
+    default:
+        /* HEARTBEAT of the ground station, RC_CHANNELS_OVERRIDE (the SIL server takes it before
+         * the firmware sees it; a board has real sticks): nothing to do. */
+        break;
+    }
+}
+
+static void mav_rx(void)
+{
+    uint8_t buf[16];
+    uint16_t total = 0;
+    while (total < MAV_RX_BYTES_PER_TICK) {
+        uint16_t n = hal_uart_read(buf, sizeof(buf));
+        if (n == 0) {
+            break;
+        }
+        total = (uint16_t)(total + n);
+        for (uint16_t i = 0; i < n; i++) {
+            mavlink_status_t rs;
+            uint8_t r = mavlink_frame_char_buffer(&m_mavlink_buffer[0], &m_mavlink_status[0],
+                                                  buf[i], NULL, &rs);
+            if (rs.packet_rx_drop_count != 0) {
+                mav.stats.rx_errors++; /* oversized payload or bad flags */
+            }
+            if (r == MAVLINK_FRAMING_OK) {
+                mav_handle(&m_mavlink_buffer[0]);
+            } else if (r == MAVLINK_FRAMING_BAD_CRC) {
+                if (mavlink_get_msg_entry(m_mavlink_buffer[0].msgid) != NULL) {
+                    mav.stats.rx_crc_errors++;
+                } else {
+                    mav.stats.rx_unknown++; /* no CRC extra here to check it with */
+                }
+            }
+        }
+    }
+}
+
+/* ---- senders ----------------------------------------------------------------------------- */
+static const char *mav_arm_text(uint8_t r)
+{
+    switch (r) {
+    case ARM_REFUSED_CALIBRATING:
+        return mav_s_ar_cal;
+    case ARM_REFUSED_SENSOR:
+        return mav_s_ar_sensor;
+    case ARM_REFUSED_THROTTLE:
+        return mav_s_ar_throttle;
+    case ARM_REFUSED_RC:
+        return mav_s_ar_rc;
+    case ARM_REFUSED_FAILSAFE:
+        return mav_s_ar_failsafe;
+    default:
+        return mav_s_ar_battery;
+    }
+}
+
+static const char *mav_load_text(uint8_t r)
+{
+    switch (r) {
+    case PARAM_LOAD_BAD_MAGIC:
+        return mav_s_ld_magic;
+    case PARAM_LOAD_BAD_LAYOUT:
+        return mav_s_ld_layout;
+    case PARAM_LOAD_BAD_CRC:
+        return mav_s_ld_crc;
+    default:
+        return mav_s_ld_value;
+    }
+}
+
+static uint8_t mav_event_text(const fc_event_t *e, mav_text_t *t)
+{
+    switch (e->code) {
+    case FC_EVT_BOOT:
+        mav_txt_rom(t, mav_s_boot);
+        return MAV_SEVERITY_INFO;
+    case FC_EVT_ARMED:
+        mav_txt_rom(t, mav_s_armed);
+        return MAV_SEVERITY_INFO;
+    case FC_EVT_DISARMED:
+        mav_txt_rom(t, mav_s_disarmed);
+        return MAV_SEVERITY_INFO;
+    case FC_EVT_ARM_REFUSED:
+        mav_txt_rom(t, mav_s_arm_refused);
+        mav_txt_rom(t, mav_arm_text(e->arg));
+        return MAV_SEVERITY_WARNING;
+    case FC_EVT_FAILSAFE: {
+        mav_txt_rom(t, mav_s_failsafe);
+        mav_txt_rom(t, e->arg == FS_GUARD     ? mav_s_fs_guard
+                       : e->arg == FS_LANDING ? mav_s_fs_landing
+                       : e->arg == FS_LANDED  ? mav_s_fs_landed
+                                              : mav_s_fs_idle);
+        return MAV_SEVERITY_CRITICAL;
+    }
+    case FC_EVT_LOW_BATTERY:
+        mav_txt_rom(t, mav_s_bat_low);
+        mav_txt_float(t, (float)(int32_t)(fc_state()->bat.volts * 100.0f) * 0.01f);
+        mav_txt_rom(t, mav_s_volt);
+        return MAV_SEVERITY_WARNING;
+    case FC_EVT_GYRO_CAL_DONE:
+        mav_txt_rom(t, mav_s_gyro_done);
+        return MAV_SEVERITY_INFO;
+    case FC_EVT_GYRO_CAL_RESTART:
+        mav_txt_rom(t, mav_s_gyro_restart);
+        return MAV_SEVERITY_NOTICE;
+    case FC_EVT_IMU_FAULT:
+        mav_txt_rom(t, mav_s_imu_fault);
+        mav_txt_rom(t, e->arg == MPU_ERR_ABSENT   ? mav_s_imu_absent
+                       : e->arg == MPU_ERR_WHOAMI ? mav_s_imu_whoami
+                       : e->arg == MPU_ERR_MAG    ? mav_s_imu_mag
+                                                  : mav_s_imu_bus);
+        return e->arg == MPU_ERR_MAG ? MAV_SEVERITY_WARNING : MAV_SEVERITY_ERROR;
+    case FC_EVT_PARAM_DEFAULTS:
+        mav_txt_rom(t, mav_s_defaults);
+        mav_txt_rom(t, mav_load_text(e->arg));
+        return MAV_SEVERITY_WARNING;
+    case FC_EVT_LEVEL_CAL_DONE:
+        mav_txt_rom(t, mav_s_level_done);
+        return MAV_SEVERITY_INFO;
+    case FC_EVT_LEVEL_CAL_FAILED:
+        mav_txt_rom(t, mav_s_level_failed);
+        return MAV_SEVERITY_WARNING;
+    case FC_EVT_OFFBOARD_LOST:
+        mav_txt_rom(t, mav_s_offb_lost);
+        return MAV_SEVERITY_WARNING;
+    default:
+        mav_txt_rom(t, mav_s_event);
+        mav_txt_uint(t, e->code, 1);
+        return MAV_SEVERITY_INFO;
+    }
+}
+
+static const char *mav_note_rom(uint8_t id)
+{
+    switch (id) {
+    case MAV_T_CAL_ARMED:
+        return mav_s_cal_armed;
+    case MAV_T_GYRO_REFUSED:
+        return mav_s_gyro_refused;
+    case MAV_T_LEVEL_REFUSED:
+        return mav_s_level_refused;
+    case MAV_T_STORAGE_ARMED:
+        return mav_s_storage_armed;
+    case MAV_T_SAVE_FAILED:
+        return mav_s_save_failed;
+    case MAV_T_LOADED:
+        return mav_s_loaded;
+    case MAV_T_RESET:
+        return mav_s_reset;
+    case MAV_T_MODE_REFUSED:
+        return mav_s_mode_refused;
+    case MAV_T_MODE_OFFB:
+        return mav_s_mode_offb;
+    default:
+        return mav_s_mode_stab;
+    }
+}
+
+static const char *mav_offb_text(uint8_t r)
+{
+    switch (r) {
+    case OFFB_ERR_NOT_ARMED:
+        return mav_s_of_armed;
+    case OFFB_ERR_NOT_OFFBOARD:
+        return mav_s_of_mode;
+    case OFFB_ERR_NOT_FINITE:
+        return mav_s_of_finite;
+    case OFFB_ERR_QUATERNION:
+        return mav_s_of_quat;
+    default:
+        return mav_s_of_mask;
+    }
+}
+
+static uint8_t mav_note_text(const mav_note_t *n, mav_text_t *t)
+{
+    char name[PARAM_NAME_LEN + 1];
+    switch (n->kind) {
+    case MAV_NOTE_PARAM_REFUSED:
+        param_name(n->id, name);
+        mav_txt_ram(t, name, PARAM_NAME_LEN);
+        mav_txt_rom(t, mav_s_eq);
+        mav_txt_float(t, n->value);
+        mav_txt_rom(t, mav_s_refused);
+        switch (n->code) {
+        case PARAM_ERR_NOT_FINITE:
+            mav_txt_rom(t, mav_s_pr_finite);
+            break;
+        case PARAM_ERR_RANGE:
+            mav_txt_rom(t, mav_s_pr_range);
+            mav_txt_float(t, param_min(n->id));
+            mav_txt_rom(t, mav_s_dotdot);
+            mav_txt_float(t, param_max(n->id));
+            break;
+        case PARAM_ERR_NOT_INT:
+            mav_txt_rom(t, mav_s_pr_int);
+            break;
+        default:
+            mav_txt_rom(t, mav_s_pr_armed);
+            break;
+        }
+        return MAV_SEVERITY_WARNING;
+    case MAV_NOTE_PARAM_UNKNOWN:
+        mav_txt_ram(t, mav.unknown_name, PARAM_NAME_LEN);
+        mav_txt_rom(t, mav_s_no_param);
+        return MAV_SEVERITY_WARNING;
+    case MAV_NOTE_PARAM_INDEX:
+        mav_txt_rom(t, mav_s_param_idx);
+        mav_txt_float(t, n->value);
+        mav_txt_rom(t, mav_s_no_param);
+        return MAV_SEVERITY_WARNING;
+    case MAV_NOTE_OFFBOARD:
+        mav_txt_rom(t, mav_s_offb_refused);
+        mav_txt_rom(t, mav_offb_text(n->code));
+        return MAV_SEVERITY_WARNING;
+    case MAV_NOTE_LOAD_FAILED:
+        mav_txt_rom(t, mav_s_load_failed);
+        mav_txt_rom(t, mav_load_text(n->code));
+        return MAV_SEVERITY_WARNING;
+    case MAV_NOTE_SAVED:
+        mav_txt_rom(t, mav_s_saved);
+        mav_txt_float(t, n->value);
+        return MAV_SEVERITY_INFO;
+    default:
+        mav_txt_rom(t, mav_note_rom(n->code));
+        return (n->code == MAV_T_LOADED || n->code == MAV_T_RESET || n->code == MAV_T_MODE_OFFB ||
+                n->code == MAV_T_MODE_STAB)
+                   ? MAV_SEVERITY_INFO
+                   : MAV_SEVERITY_WARNING;
+    }
+}
+
+static void mav_send_statustext(uint8_t severity, mav_text_t *t)
+{
+    if (t->n < MAV_TEXT_LEN) {
+        memset(&t->s[t->n], 0, (size_t)(MAV_TEXT_LEN - t->n));
+    }
+    mavlink_msg_statustext_send(MAVLINK_COMM_0, severity, t->s, 0, 0);
+}
+
+static void mav_send_param(uint8_t id)
+{
+    char name[PARAM_NAME_LEN + 1];
+    param_name(id, name);
+    uint8_t type = (param_type(id) == PARAM_T_INT) ? MAV_PARAM_TYPE_INT32 : MAV_PARAM_TYPE_REAL32;
+    mavlink_msg_param_value_send(MAVLINK_COMM_0, name, param_values[id], type, PARAM_COUNT, id);
+}
+
+static uint8_t mav_system_status(const fc_t *f)
+{
+    if (f->calibrating) {
+        return MAV_STATE_CALIBRATING;
+    }
+    if (f->fs.phase == FS_LANDING || f->fs.phase == FS_GUARD) {
+        return MAV_STATE_CRITICAL;
+    }
+    if (f->mpu.kind == MPU_KIND_NONE || !f->mpu.healthy) {
+        return arm_is_armed(&f->arm) ? MAV_STATE_EMERGENCY : MAV_STATE_CRITICAL;
+    }
+    return arm_is_armed(&f->arm) ? MAV_STATE_ACTIVE : MAV_STATE_STANDBY;
+}
+
+static uint16_t mav_u16(uint32_t v)
+{
+    return (v > 0xFFFFu) ? 0xFFFFu : (uint16_t)v;
+}
+
+static int16_t mav_i16(float v)
+{
+    if (!(v == v)) {
+        return 0;
+    }
+    return (v > 32767.0f) ? 32767 : ((v < -32768.0f) ? -32768 : (int16_t)v);
+}
+
+static void mav_euler_to_quat(float roll, float pitch, float yaw, float q[4])
+{
+    float cr = cosf(roll * 0.5f), sr = sinf(roll * 0.5f);
+    float cp = cosf(pitch * 0.5f), sp = sinf(pitch * 0.5f);
+    float cy = cosf(yaw * 0.5f), sy = sinf(yaw * 0.5f);
+    q[0] = cr * cp * cy + sr * sp * sy;
+    q[1] = sr * cp * cy - cr * sp * sy;
+    q[2] = cr * sp * cy + sr * cp * sy;
+    q[3] = cr * cp * sy - sr * sp * cy;
+}
+
+/* Payload length of a stream's message (for the room check). */
+static uint8_t mav_stream_len(uint8_t s)
+{
+    switch (s) {
+    case MAV_STREAM_HEARTBEAT:
+        return MAVLINK_MSG_ID_HEARTBEAT_LEN;
+    case MAV_STREAM_SYS_STATUS:
+        return MAVLINK_MSG_ID_SYS_STATUS_LEN;
+    case MAV_STREAM_ATTITUDE:
+        return MAVLINK_MSG_ID_ATTITUDE_LEN;
+    case MAV_STREAM_RAW_IMU:
+        return MAVLINK_MSG_ID_RAW_IMU_LEN;
+    case MAV_STREAM_RC_CHANNELS:
+        return MAVLINK_MSG_ID_RC_CHANNELS_LEN;
+    case MAV_STREAM_SERVO_OUTPUT:
+        return MAVLINK_MSG_ID_SERVO_OUTPUT_RAW_LEN;
+    case MAV_STREAM_ATTITUDE_TARGET:
+        return MAVLINK_MSG_ID_ATTITUDE_TARGET_LEN;
+    default:
+        return MAVLINK_MSG_ID_AUTOPILOT_VERSION_LEN;
+    }
+}
+
+static void mav_send_stream(uint8_t s)
+{
+    const fc_t *f = fc_state();
+    uint32_t ms = mav.now_us / 1000u;
+    switch (s) {
+    case MAV_STREAM_HEARTBEAT: {
+        bool armed = arm_is_armed(&f->arm);
+        uint8_t base = MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | MAV_MODE_FLAG_STABILIZE_ENABLED;
+        base |= (f->mode == FC_MODE_OFFBOARD) ? MAV_MODE_FLAG_GUIDED_ENABLED
+                                              : MAV_MODE_FLAG_MANUAL_INPUT_ENABLED;
+        if (armed) {
+            base |= MAV_MODE_FLAG_SAFETY_ARMED;
+        }
+        mavlink_msg_heartbeat_send(MAVLINK_COMM_0, MAV_TYPE_QUADROTOR, MAV_AUTOPILOT_GENERIC, base,
+                                   (uint32_t)f->mode, mav_system_status(f));
+        break;
+    }
+    case MAV_STREAM_SYS_STATUS: {
+        const mav_stats_t *st = &mav.stats;
+        /* load in 0.1 %: mean busy time over the 4 ms frame (0.5 us timer ticks) */
+        float frame = (float)HAL_TICK_US * (float)HAL_TIMER_TICKS_PER_US;
+        uint16_t load = mav_u16((uint32_t)(f->busy_mean / frame * 1000.0f));
+        uint32_t bad = (uint32_t)st->rx_crc_errors + st->rx_errors + st->rx_lost;
+        uint32_t all = bad + st->rx_frames;
+        uint16_t drop = (all == 0u) ? 0u : (uint16_t)((bad * 10000u) / all);
+        uint16_t mv = f->bat.valid ? mav_u16((uint32_t)(f->bat.volts * 1000.0f)) : 0xFFFFu;
+        mavlink_msg_sys_status_send(
+            MAVLINK_COMM_0, f->sensors_present, f->sensors_present, f->sensors_health, load, mv,
+            -1, -1, drop, mav_u16(bad), mav_u16(f->overruns), mav_u16(f->mpu.errors),
+            mav_u16(f->rc.glitches), mav_u16((uint32_t)f->ev_dropped + st->tx_dropped), 0, 0, 0);
+        break;
+    }
+    case MAV_STREAM_ATTITUDE:
+        mavlink_msg_attitude_send(MAVLINK_COMM_0, ms, f->att.roll, f->att.pitch, f->att.yaw,
+                                  f->gyro[0], f->gyro[1], f->gyro[2]);
+        break;
+    case MAV_STREAM_RAW_IMU: {
+        /* Body frame, like SCALED_IMU: mG, mrad/s, mGauss (1 uT = 10 mGauss); cdegC. */
+        const float to_mg = 1000.0f / 9.80665f;
+        float temp = (f->mpu.kind == MPU_KIND_9250) ? (float)f->mpu.temp / 333.87f + 21.0f
+                                                    : (float)f->mpu.temp / 340.0f + 36.53f;
+        mavlink_msg_raw_imu_send(MAVLINK_COMM_0, (uint64_t)mav.now_us, mav_i16(f->acc[0] * to_mg),
+                                 mav_i16(f->acc[1] * to_mg), mav_i16(f->acc[2] * to_mg),
+                                 mav_i16(f->gyro[0] * 1000.0f), mav_i16(f->gyro[1] * 1000.0f),
+                                 mav_i16(f->gyro[2] * 1000.0f), mav_i16(f->mag[0] * 10.0f),
+                                 mav_i16(f->mag[1] * 10.0f), mav_i16(f->mag[2] * 10.0f), 0,
+                                 mav_i16(temp * 100.0f));
+        break;
+    }
+    case MAV_STREAM_RC_CHANNELS: {
+        uint16_t ch[RC_CHANNELS];
+        for (uint8_t i = 0; i < RC_CHANNELS; i++) {
+            ch[i] = f->rc.seen[i] ? f->rc.width_us[i] : 0xFFFFu;
+        }
+        const uint16_t none = 0xFFFFu;
+        mavlink_msg_rc_channels_send(MAVLINK_COMM_0, ms, RC_CHANNELS, ch[0], ch[1], ch[2], ch[3],
+                                     ch[4], none, none, none, none, none, none, none, none, none,
+                                     none, none, none, none, 255);
+        break;
+    }
+    case MAV_STREAM_SERVO_OUTPUT:
+        mavlink_msg_servo_output_raw_send(MAVLINK_COMM_0, mav.now_us, 0, f->esc_us[0],
+                                          f->esc_us[1], f->esc_us[2], f->esc_us[3], 0, 0, 0, 0, 0,
+                                          0, 0, 0, 0, 0, 0, 0);
+        break;
+    case MAV_STREAM_ATTITUDE_TARGET: {
+        bool offb = f->mode == FC_MODE_OFFBOARD && f->offb.have;
+        float yaw = (offb && f->offb.track_yaw) ? f->offb.yaw : f->att.yaw;
+        float q[4];
+        mav_euler_to_quat(f->sp.roll, f->sp.pitch, yaw, q);
+        float thrust = (f->sp.throttle - 1000.0f) * 0.001f;
+        thrust = (thrust < 0.0f) ? 0.0f : ((thrust > 1.0f) ? 1.0f : thrust);
+        uint8_t mask = offb ? f->offb.type_mask
+                            : (uint8_t)(OFFB_MASK_ROLL_RATE_IGNORE | OFFB_MASK_PITCH_RATE_IGNORE);
+        mavlink_msg_attitude_target_send(MAVLINK_COMM_0, ms, mask, q, f->rate_sp[0], f->rate_sp[1],
+                                         f->rate_sp[2], thrust);
+        break;
+    }
+    default: {
+        static const uint8_t custom[8] HAL_ROM = {'m', 'e', 'g', 'a', 'f', 'c', 0, 0};
+        uint8_t name[8], zero[8], uid2[18];
+        hal_rom_read(name, custom, sizeof(name));
+        memset(zero, 0, sizeof(zero));
+        memset(uid2, 0, sizeof(uid2));
+        uint64_t caps = (uint64_t)MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT |
+                        (uint64_t)MAV_PROTOCOL_CAPABILITY_MAVLINK2 |
+                        (uint64_t)MAV_PROTOCOL_CAPABILITY_SET_ATTITUDE_TARGET |
+                        (uint64_t)MAV_PROTOCOL_CAPABILITY_COMMAND_INT |
+                        (uint64_t)131072u /* MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST */;
+        mavlink_msg_autopilot_version_send(MAVLINK_COMM_0, caps, MAV_FW_VERSION, 0, 0, 2560u, name,
+                                           zero, zero, 0, 0, 0, uid2);
+        break;
+    }
+    }
+}
+
+static void mav_tx(void)
+{
+    /* 1. command acknowledgements */
+    while (mav.ack_count > 0 && mav_room(MAVLINK_MSG_ID_COMMAND_ACK_LEN)) {
+        const mav_ack_t *a = &mav.acks[mav.ack_head];
+        mavlink_msg_command_ack_send(MAVLINK_COMM_0, a->command, a->result, 0, a->param2,
+                                     a->target_system, a->target_component);
+        mav.ack_head = (uint8_t)((mav.ack_head + 1u) % MAV_ACK_QUEUE);
+        mav.ack_count--;
+    }
+    /* 2. parameter replies to reads and sets */
+    while (mav.param_count > 0 && mav_room(MAVLINK_MSG_ID_PARAM_VALUE_LEN)) {
+        mav_send_param(mav.params[mav.param_head]);
+        mav.param_head = (uint8_t)((mav.param_head + 1u) % MAV_PARAM_QUEUE);
+        mav.param_count--;
+    }
+    /* 3. single replies */
+    if (mav.mission_count_due && mav_room(MAVLINK_MSG_ID_MISSION_COUNT_LEN)) {
+        mavlink_msg_mission_count_send(MAVLINK_COMM_0, mav.mission_target_sys,
+                                       mav.mission_target_comp, 0, mav.mission_type);
+        mav.mission_count_due = false;
+    }
+    if (mav.interval_due && mav_room(MAVLINK_MSG_ID_MESSAGE_INTERVAL_LEN)) {
+        mavlink_msg_message_interval_send(MAVLINK_COMM_0, mav.interval_msgid, mav.interval_value);
+        mav.interval_due = false;
+    }
+    /* 4. status texts: our own notes, then the flight core's events */
+    while (mav.note_count > 0 && mav_room(MAVLINK_MSG_ID_STATUSTEXT_LEN)) {
+        mav_text_t t;
+        t.n = 0;
+        uint8_t sev = mav_note_text(&mav.notes[mav.note_head], &t);
+        mav_send_statustext(sev, &t);
+        mav.note_head = (uint8_t)((mav.note_head + 1u) % MAV_NOTE_QUEUE);
+        mav.note_count--;
+    }
+    while (fc_state()->ev_count > 0 && mav_room(MAVLINK_MSG_ID_STATUSTEXT_LEN)) {
+        fc_event_t e;
+        if (!fc_event_pop(&e)) {
+            break;
+        }
+        mav_text_t t;
+        t.n = 0;
+        uint8_t sev = mav_event_text(&e, &t);
+        mav_send_statustext(sev, &t);
+    }
+    /* 5. one-shot requests and periodic streams; the heartbeat is stream 0 */
+    for (uint8_t s = 0; s <= MAV_ONESHOT_AUTOPILOT_VERSION; s++) {
+        bool oneshot = (mav.oneshot_mask & (1u << s)) != 0u;
+        bool due = s < MAV_STREAM_COUNT && mav.interval_us[s] != 0u &&
+                   (int32_t)(mav.now_us - mav.next_us[s]) >= 0;
+        if (!oneshot && !due) {
+            continue;
+        }
+        if (!mav_room(mav_stream_len(s))) {
+            continue; /* stays due: goes out when the ring has drained */
+        }
+        mav_send_stream(s);
+        mav.oneshot_mask &= (uint16_t)~(1u << s);
+        if (due) {
+            mav.next_us[s] += mav.interval_us[s];
+            if ((int32_t)(mav.now_us - mav.next_us[s]) >= 0) {
+                mav.next_us[s] = mav.now_us + mav.interval_us[s]; /* fell behind: no burst */
+            }
+        }
+    }
+    /* 6. the parameter download fills what is left */
+    while (mav.list_active && mav_room(MAVLINK_MSG_ID_PARAM_VALUE_LEN)) {
+        mav_send_param(mav.list_next);
+        mav.list_next++;
+        if (mav.list_next >= PARAM_COUNT) {
+            mav.list_active = false;
+        }
+    }
+}
+
+void mav_tick(uint32_t now_us)
+{
+    mav.now_us = now_us;
+    mav.frames_this_tick = 0;
+    mav.deferred_this_tick = false;
+    uint8_t sysid = (uint8_t)param_values[P_MAV_SYSID];
+    mavlink_system.sysid = sysid;
+    if (param_values[P_MAV_RATE_ATT] != mav.rate_att ||
+        param_values[P_MAV_RATE_STR] != mav.rate_str) {
+        mav_apply_param_rates();
+    }
+    mav_rx();
+    mav_tx();
+    if (mav.deferred_this_tick) {
+        mav.stats.tx_deferred++;
+    }
+}

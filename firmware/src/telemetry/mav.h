@@ -1,0 +1,56 @@
+/* mav.h - the MAVLink 2 link on UART0: telemetry streams, parameters, commands, offboard.
+ *
+ * fc_init() calls mav_init(); fc_tick() calls mav_tick(now_us) last. One tick reads what the
+ * UART received (bounded), answers it, and sends what is due as long as the TX ring has room:
+ * the link never waits, a full ring only postpones frames to a later tick. Replies go first
+ * (COMMAND_ACK, PARAM_VALUE for reads and sets, MISSION_COUNT, STATUSTEXT), then HEARTBEAT,
+ * requested one-shot messages, the periodic streams, and last the parameter download.
+ *
+ * The generated MAVLink headers are included by mav.c only (they keep per-file state).
+ * The header is free of macros in declarations so the cffi build can read it.
+ */
+#ifndef MAV_H
+#define MAV_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+enum {
+    MAV_COMPID = 1,               /* MAV_COMP_ID_AUTOPILOT1: ground stations want 1 */
+    MAV_RX_BYTES_PER_TICK = 96,   /* 115200 baud delivers 46 per 4 ms: room to catch up */
+    MAV_TX_FRAMES_PER_TICK = 4,   /* bounds the CPU time of one tick */
+    MAV_MIN_INTERVAL_US = 4000,   /* one loop tick: the fastest any stream can go */
+    MAV_FW_VERSION = 0x00010000   /* 0.1.0 dev: major << 24 | minor << 16 | patch << 8 | type */
+};
+
+/* Streams: periodic messages with a rate of their own. */
+typedef enum {
+    MAV_STREAM_HEARTBEAT = 0,       /* 1 Hz */
+    MAV_STREAM_SYS_STATUS = 1,      /* MAV_RATE_STR */
+    MAV_STREAM_ATTITUDE = 2,        /* MAV_RATE_ATT */
+    MAV_STREAM_RAW_IMU = 3,         /* MAV_RATE_STR */
+    MAV_STREAM_RC_CHANNELS = 4,     /* MAV_RATE_STR */
+    MAV_STREAM_SERVO_OUTPUT = 5,    /* MAV_RATE_STR */
+    MAV_STREAM_ATTITUDE_TARGET = 6, /* MAV_RATE_STR */
+    MAV_STREAM_COUNT = 7
+} mav_stream_t;
+
+typedef struct {
+    uint16_t rx_frames;    /* good frames */
+    uint16_t rx_crc_errors;/* frames of a handled message whose CRC failed */
+    uint16_t rx_unknown;   /* frames of messages this firmware does not handle */
+    uint16_t rx_errors;    /* framing errors: oversized payloads, bad flags */
+    uint16_t rx_lost;      /* sequence gaps in the ground station's frames */
+    uint16_t tx_frames;
+    uint16_t tx_deferred;  /* ticks in which something waited for TX room */
+    uint16_t tx_dropped;   /* replies lost to a full reply queue */
+    uint32_t tx_bytes;
+} mav_stats_t;
+
+void mav_init(void);
+void mav_tick(uint32_t now_us);
+const mav_stats_t *mav_stats(void);
+/* Current interval of a stream in us (0 = off). */
+uint32_t mav_stream_interval(uint8_t stream);
+
+#endif

@@ -1,0 +1,1 @@
+"""Scenarios: scripted pilots, the backend-agnostic runner, metrics, report and plot."""

@@ -1,0 +1,62 @@
+"""The report as people read it: a short summary table; and as files: JSON."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+# Goals of the SIL issue; floors, shown next to the measured value.
+GOALS = {
+    "attitude_rms": 0.5,
+    "attitude_peak": 1.15,
+    "estimate_rms": 0.25,
+    "rise_s": 0.12,
+    "overshoot_pct": 8.0,
+    "settle_s": 0.4,
+}
+
+
+def _f(x: Any, fmt: str = "{:.3f}") -> str:
+    return "-" if x is None else fmt.format(x)
+
+
+def summary_table(rep: dict[str, Any]) -> str:
+    rows: list[tuple[str, str, str]] = []
+    att, peak, est = rep["attitude_rms_deg"], rep["attitude_peak_deg"], rep["estimate_error_rms_deg"]
+    rows.append(("scenario / preset / seed", f"{rep['scenario']} / {rep['preset']} / {rep['seed']}",
+                 rep["backend"]))
+    rows.append(("sim time / wall time", f"{rep['sim_seconds']:.1f} s / {rep['wall_seconds']:.2f} s",
+                 f"{_f(rep['realtime_factor'], '{:.0f}')}x real time"))
+    rows.append(("armed / crashed", f"{rep['armed']} / {rep['crashed']}", rep["final_state"]))
+    rows.append(("attitude RMS roll, pitch [deg]", f"{_f(att['roll'])}, {_f(att['pitch'])}",
+                 f"goal <= {GOALS['attitude_rms']}"))
+    rows.append(("attitude peak roll, pitch [deg]", f"{_f(peak['roll'])}, {_f(peak['pitch'])}",
+                 f"goal <= {GOALS['attitude_peak']}"))
+    rows.append(("estimate RMS roll, pitch, yaw [deg]",
+                 f"{_f(est['roll'])}, {_f(est['pitch'])}, {_f(est['yaw'])}",
+                 f"goal <= {GOALS['estimate_rms']} (roll, pitch)"))
+    for ax, st in rep.get("steps", {}).items():
+        if st.get("rise_s") is None and "each" not in st:
+            continue
+        rows.append((f"{ax} step rise / overshoot / settle",
+                     f"{_f(st.get('rise_s'))} s / {_f(st.get('overshoot_pct'), '{:.1f}')} % / "
+                     f"{_f(st.get('settle_s'))} s",
+                     f"goal <= {GOALS['rise_s']} s / {GOALS['overshoot_pct']} % / "
+                     f"{GOALS['settle_s']} s" if ax != "yaw_rate" else "worst of "
+                     f"{len(st.get('each', []))}"))
+    rows.append(("altitude RMS in hover [m]", _f(rep.get("altitude_rms_m")), "pilot by eye"))
+    bat = rep["battery"]
+    rows.append(("battery start / end / min [V]",
+                 f"{_f(bat['start_v'], '{:.2f}')} / {_f(bat['end_v'], '{:.2f}')} / "
+                 f"{_f(bat['min_v'], '{:.2f}')}", f"{bat['charge_used_mah']} mAh used"))
+    rows.append(("max tilt [deg] / loop overruns", f"{rep['max_tilt_deg']:.2f} / "
+                 f"{rep['loop_overruns']}", ""))
+    w0 = max(len(r[0]) for r in rows)
+    w1 = max(len(r[1]) for r in rows)
+    return "\n".join(f"{a:<{w0}}  {b:<{w1}}  {c}".rstrip() for a, b, c in rows)
+
+
+def write_json(rep: dict[str, Any], path: Path) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(rep, indent=2) + "\n")

@@ -1,0 +1,105 @@
+"""The scenario runner: plant and pilot on the host, firmware behind a backend (SIL or HIL).
+
+Lockstep: every 4 ms the plant advances four 1 ms RK4 steps under the pulses the firmware wrote
+at the previous tick; then the pilot moves the sticks, the receiver edges, sensor registers and
+battery ADC are handed to the firmware, and it runs one tick. Same scenario, seed and preset give
+the same flight on either backend.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from megafc.plant import ImuConfig, Quadrotor, SensorConfig, get_preset
+from megafc.scenario import scenarios
+from megafc.scenario.backend import FirmwareBackend
+from megafc.scenario.log import FlightLog
+from megafc.scenario.metrics import build_report
+from megafc.scenario.pilot import Pilot, StickMap
+from megafc.sil.rc import RcEncoder
+
+TICK_US = 4000
+PLANT_STEPS_PER_TICK = 4  # 1 kHz plant under the 250 Hz firmware
+
+ProgressFn = Callable[[float, float], None]
+
+
+@dataclass
+class RunConfig:
+    scenario: str = "hover"
+    preset: str = "thesis"
+    seed: int = 1
+    duration: float | None = None
+    imu: str = "mpu9250"
+    params: dict[str, float] = field(default_factory=dict)
+
+
+@dataclass
+class RunResult:
+    report: dict[str, object]
+    log: FlightLog
+
+
+def run(cfg: RunConfig, backend: FirmwareBackend,
+        progress: ProgressFn | None = None) -> RunResult:
+    scen = scenarios.build(cfg.scenario, cfg.duration)
+    vehicle = get_preset(cfg.preset)
+    rng = np.random.default_rng(cfg.seed)
+    sensors = SensorConfig(imu=ImuConfig(model="mpu9250" if cfg.imu == "mpu9250" else "mpu6050"))
+    plant = Quadrotor(vehicle, rng, disturbance=scen.disturbance, sensors=sensors)
+    if scen.initial_soc < 1.0:
+        plant.battery.set_charge_used(vehicle.capacity_mah * (1.0 - scen.initial_soc))
+
+    backend.boot(cfg.imu, sensors.mag.asa)
+    # The vehicle starts level on the ground: the accelerometer level calibration a user does
+    # once after mounting the board (its trims would be in EEPROM) happens at this first boot.
+    backend.level_calibrate()
+    backend.set_param("FRAME", 0.0 if vehicle.frame == "x" else 1.0)
+    for name, value in cfg.params.items():
+        backend.set_param(name, value)
+    stick_map = StickMap(backend.param("ANGLE_MAX"), backend.param("YAW_RATE_MAX"),
+                         backend.param("RC_DEADBAND"))
+    pilot = Pilot(scen.script, stick_map, hover_guess_us=plant.hover_pulse_us())
+    rc = RcEncoder()
+    log = FlightLog()
+    total = sum(seg.duration for seg in scen.script)
+
+    esc: tuple[int, int, int, int] = (1000, 1000, 1000, 1000)
+    t_us = 0
+    dt = TICK_US * 1e-6
+    rows = log.rows
+    phase_id = log.phase_id
+    wall0 = time.perf_counter()
+    next_progress = 1.0
+    while not pilot.done:
+        plant.advance(esc, PLANT_STEPS_PER_TICK)
+        t_us += TICK_US
+        t = t_us * 1e-6
+        alt = plant.altitude
+        vz = plant.vel[2]
+        sticks = pilot.sticks(t, alt, -vz, plant.on_ground, dt)
+        rc.set(sticks)
+        mpu, mag, adc = plant.sensor_bytes()
+        esc = backend.tick(t_us, mpu, mag, adc, rc.edges_until(t_us))
+        s = backend.sample()
+        ph, th, ps = plant.euler
+        p, q, r = plant.rates
+        rows.append((t, phase_id(pilot.label), ph, th, ps, p, q, r, alt, pilot.target, -vz,
+                     s.roll, s.pitch, s.yaw, s.sp_roll, s.sp_pitch, s.sp_yaw_rate,
+                     esc[0], esc[1], esc[2], esc[3], plant.battery_voltage, s.vbat,
+                     1.0 if s.armed else 0.0, 1.0 if plant.on_ground else 0.0))
+        if plant.crashed:
+            break
+        if progress is not None and t >= next_progress:
+            progress(t, total)
+            next_progress += 1.0
+    wall = time.perf_counter() - wall0
+    log.freeze()
+    report = build_report(cfg, backend, plant, log, wall)
+    report["description"] = scen.description
+    return RunResult(report, log)
+

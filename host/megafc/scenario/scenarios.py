@@ -1,0 +1,89 @@
+"""The named scenarios: scripts plus the disturbance and battery set-up they fly in."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from megafc.plant.disturbance import DisturbanceConfig
+from megafc.scenario.pilot import Segment
+
+STEP_DEG = 10.0
+STEP_YAW_DPS = 90.0
+STEP_HOLD_S = 1.5
+
+
+def _arm() -> list[Segment]:
+    # The LED stops its fast calibration blink after ~2 s; a pilot waits, then does the
+    # chapter-4 gesture: throttle low + yaw left, then yaw back to centre.
+    return [
+        Segment("wait", 3.0),
+        Segment("arm", 0.6, throttle_us=1000.0, yaw_us=1000.0),
+        Segment("arm", 0.6, throttle_us=1000.0, yaw_us=1500.0),
+    ]
+
+
+def _takeoff(alt: float) -> list[Segment]:
+    return [Segment("climb", alt / 0.5, alt=(0.0, alt)), Segment("settle", 2.0, alt=(alt, alt))]
+
+
+def _land(alt: float) -> list[Segment]:
+    return [
+        Segment("land", alt / 0.4 + 4.0, alt=(alt, -0.6 - 0.4 * 4.0), until_ground=True),
+        Segment("disarm", 0.8, throttle_us=1000.0, yaw_us=2000.0),
+        Segment("disarm", 0.5, throttle_us=1000.0, yaw_us=1500.0),
+    ]
+
+
+def _steps(alt: float) -> list[Segment]:
+    segs: list[Segment] = []
+    for axis in ("roll", "pitch"):
+        for amp in (STEP_DEG, -STEP_DEG):
+            kw = {f"{axis}_deg": amp}
+            segs.append(Segment(f"step_{axis}", STEP_HOLD_S, alt=(alt, alt), **kw))  # type: ignore[arg-type]
+            segs.append(Segment(f"step_{axis}", STEP_HOLD_S, alt=(alt, alt)))
+    for amp in (STEP_YAW_DPS, -STEP_YAW_DPS):
+        segs.append(Segment("step_yaw", STEP_HOLD_S, alt=(alt, alt), yaw_dps=amp))
+        segs.append(Segment("step_yaw", STEP_HOLD_S, alt=(alt, alt)))
+    return segs
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    description: str
+    script: list[Segment]
+    disturbance: DisturbanceConfig = field(default_factory=DisturbanceConfig)
+    initial_soc: float = 1.0
+
+
+def build(name: str, duration: float | None = None) -> Scenario:
+    """The scenario by name; `duration` stretches its main phase (hover) in seconds."""
+    alt = 1.5
+    if name == "hover":
+        hold = 20.0 if duration is None else duration
+        script = [*_arm(), *_takeoff(alt), Segment("hover", hold, alt=(alt, alt)), *_land(alt)]
+        return Scenario(name, f"arm, climb to {alt} m, {hold:g} s hover in gusts, land, disarm",
+                        script)
+    if name == "steps":
+        script = [*_arm(), *_takeoff(2.0), *_steps(2.0), *_land(2.0)]
+        return Scenario(name, "10 deg roll and pitch steps, 90 deg/s yaw-rate steps", script,
+                        disturbance=DisturbanceConfig.none())
+    if name == "gusts":
+        hold = 30.0 if duration is None else duration
+        base = DisturbanceConfig()
+        strong = DisturbanceConfig(gust_sigma_xy=4 * base.gust_sigma_xy,
+                                   gust_sigma_z=4 * base.gust_sigma_z,
+                                   gust_period=base.gust_period,
+                                   actuator_noise=base.actuator_noise)
+        script = [*_arm(), *_takeoff(alt), Segment("hover", hold, alt=(alt, alt)), *_land(alt)]
+        return Scenario(name, f"{hold:g} s hover under gusts 4x the default", script,
+                        disturbance=strong)
+    if name == "battery":
+        hold = 240.0 if duration is None else duration
+        script = [*_arm(), *_takeoff(alt), Segment("hover", hold, alt=(alt, alt)), *_land(alt)]
+        return Scenario(name, f"{hold:g} s hover while the battery drains from 60 %", script,
+                        initial_soc=0.6)
+    raise ValueError(f"unknown scenario {name!r}; choose from {', '.join(NAMES)}")
+
+
+NAMES = ("hover", "steps", "gusts", "battery")

@@ -1,0 +1,60 @@
+"""SIL backend: the native firmware build behind the runner's FirmwareBackend interface."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from megafc._fc import lib
+from megafc.scenario.backend import FcSample
+from megafc.sil.native import Firmware
+
+
+class SilBackend:
+    name = "sil"
+
+    def __init__(self) -> None:
+        self.fw: Firmware | None = None
+
+    def boot(self, imu: str, asa: Sequence[int]) -> None:
+        self.fw = Firmware(imu=imu, asa=asa, erase_eeprom=True)
+        self.fw.boot(0)
+        self._state = self.fw.state
+
+    def _firmware(self) -> Firmware:
+        if self.fw is None:
+            raise RuntimeError("backend not booted")
+        return self.fw
+
+    def level_calibrate(self) -> None:
+        fw = self._firmware()
+        if not lib.fc_level_calibrate(fw.now_us):
+            raise RuntimeError("firmware refused the level calibration")
+
+    def set_param(self, name: str, value: float) -> None:
+        self._firmware().set_param(name, value)
+
+    def param(self, name: str) -> float:
+        return self._firmware().param(name)
+
+    def tick(self, now_us: int, mpu: bytes, mag: bytes, adc: int,
+             rc_edges: Sequence[tuple[int, int]]) -> tuple[int, int, int, int]:
+        fw = self._firmware()
+        fw.set_imu_bytes(mpu)
+        fw.set_mag_bytes(mag)
+        fw.hal.adc = adc
+        for levels, stamp in rc_edges:
+            lib.fc_sim_rc_edge(levels, stamp)
+        fw.tick(now_us)
+        e = fw.hal.esc_us
+        return (e[0], e[1], e[2], e[3])
+
+    def sample(self) -> FcSample:
+        s = self._state
+        return FcSample(s.att.roll, s.att.pitch, s.att.yaw, s.sp.roll, s.sp.pitch,
+                        s.sp.yaw_rate, s.arm.state == lib.ARM_ARMED, s.bat.volts)
+
+    def loop_overruns(self) -> int:
+        return int(self._state.overruns)
+
+    def close(self) -> None:
+        self.fw = None

@@ -1,0 +1,162 @@
+"""The native firmware build, as Python sees it: one flight core per process.
+
+The C side keeps its state in globals (exactly as on the board), so `Firmware()` resets and boots
+that one instance; a second Firmware replaces the first.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+from megafc._fc import ffi, lib
+
+MPU_ADDR = 0x68
+AK8963_ADDR = 0x0C
+WHOAMI = {"mpu6050": 0x68, "mpu9250": 0x71}
+REG_ACCEL_XOUT_H = 0x3B
+REG_INT_PIN_CFG = 0x37
+AK_ST1, AK_HXL, AK_ST2, AK_ASAX, AK_WIA = 0x02, 0x03, 0x09, 0x10, 0x00
+TICK_US = 4000
+
+
+class ParamError(ValueError):
+    """A parameter set the firmware refused; the message is the firmware's reason."""
+
+
+class Firmware:
+    """Reset, wire the virtual sensors, boot; then tick in lockstep with a plant."""
+
+    def __init__(self, imu: str = "mpu9250", asa: Sequence[int] = (128, 128, 128),
+                 erase_eeprom: bool = False) -> None:
+        if imu not in (*WHOAMI, "none"):
+            raise ValueError(f"imu must be one of {[*WHOAMI, 'none']}, not {imu!r}")
+        lib.fc_sim_reset()
+        if erase_eeprom:
+            lib.fc_sim_eeprom_erase()
+        self.hal = lib.fc_sim_hal()
+        self.mpu: Any = None
+        self.mag: Any = None
+        if imu != "none":
+            self.mpu = lib.vbus_device(MPU_ADDR)
+            self.mpu.present = True
+            self.mpu.regs[0x75] = WHOAMI[imu]
+            self.mpu.regs[REG_ACCEL_XOUT_H + 5] = 0x10  # +1 g on Z until a plant writes
+        if imu == "mpu9250":
+            self.mag = lib.vbus_device(AK8963_ADDR)
+            self.mag.present = True
+            # Behind the MPU9250's bypass switch, like the real part.
+            self.mag.gate_addr, self.mag.gate_reg, self.mag.gate_mask = MPU_ADDR, REG_INT_PIN_CFG, 2
+            # Reading ST2 ends the sample: DRDY in ST1 clears.
+            self.mag.clear_trigger, self.mag.clear_reg, self.mag.clear_mask = AK_ST2, AK_ST1, 1
+            self.mag.regs[AK_WIA] = 0x48
+            for i, v in enumerate(asa):
+                self.mag.regs[AK_ASAX + i] = v
+        self.state = lib.fc_state()
+        self.now_us = 0
+        self._mpu_regs = self.mpu.regs + REG_ACCEL_XOUT_H if self.mpu is not None else None
+        self._mag_regs = self.mag.regs + AK_ST1 if self.mag is not None else None
+
+    # ---- lifecycle ----
+    def boot(self, now_us: int = 0) -> None:
+        self.now_us = now_us
+        lib.fc_sim_set_time(now_us & 0xFFFFFFFF)
+        lib.fc_init(now_us & 0xFFFFFFFF)
+
+    def tick(self, now_us: int | None = None) -> None:
+        if now_us is None:
+            now_us = self.now_us + TICK_US
+        self.now_us = now_us
+        t = now_us & 0xFFFFFFFF
+        lib.fc_sim_set_time(t)
+        lib.fc_tick(t)
+
+    # ---- inputs ----
+    def set_imu_bytes(self, data: bytes) -> None:
+        """The 14 bytes of ACCEL_XOUT_H..GYRO_ZOUT_L."""
+        if self._mpu_regs is not None:
+            ffi.memmove(self._mpu_regs, data, 14)
+
+    def set_mag_bytes(self, data: bytes) -> None:
+        """HXL..HZH and ST2 (7 bytes); marks a new sample ready (ST1 DRDY)."""
+        if self._mag_regs is not None:
+            ffi.memmove(self._mag_regs + 1, data, 7)
+            self._mag_regs[0] = 1
+
+    def set_adc(self, counts: int) -> None:
+        self.hal.adc = max(0, min(1023, int(counts)))
+
+    def rc_edges(self, edges: Sequence[tuple[int, int]]) -> None:
+        for levels, stamp in edges:
+            lib.fc_sim_rc_edge(levels, stamp)
+
+    def i2c_fault(self, addr: int, kind: str, after: int = 0, count: int = 1) -> None:
+        """Inject a bus fault: 'nack' after `after` bytes, or 'timeout', for `count` transfers;
+        'absent' removes the device, 'present' brings it back."""
+        dev = lib.vbus_device(addr)
+        if kind == "absent":
+            dev.present = False
+        elif kind == "present":
+            dev.present = True
+        elif kind in ("nack", "timeout"):
+            dev.fault = lib.VBUS_FAULT_NACK_DATA if kind == "nack" else lib.VBUS_FAULT_TIMEOUT
+            dev.fault_after, dev.fault_count = after, count
+        else:
+            raise ValueError(f"unknown fault {kind!r}")
+
+    # ---- serial link ----
+    def uart_rx(self, data: bytes) -> int:
+        return lib.fc_sim_uart_rx_push(data, len(data)) if data else 0
+
+    def uart_tx(self, max_bytes: int = 4096) -> bytes:
+        buf = ffi.new("uint8_t[]", max_bytes)
+        n = lib.fc_sim_uart_tx_pop(buf, max_bytes)
+        return bytes(ffi.buffer(buf, n))
+
+    # ---- outputs ----
+    def esc(self) -> tuple[int, int, int, int]:
+        e = self.hal.esc_us
+        return (e[0], e[1], e[2], e[3])
+
+    @property
+    def armed(self) -> bool:
+        return bool(lib.arm_is_armed(ffi.addressof(self.state, "arm")))
+
+    def attitude(self) -> tuple[float, float, float]:
+        a = self.state.att
+        return (a.roll, a.pitch, a.yaw)
+
+    def events(self) -> list[tuple[int, int]]:
+        ev = ffi.new("fc_event_t *")
+        out = []
+        while lib.fc_event_pop(ev):
+            out.append((ev.code, ev.arg))
+        return out
+
+    # ---- parameters and EEPROM ----
+    def param(self, name: str) -> float:
+        idx = lib.param_find(name.encode())
+        if idx < 0:
+            raise KeyError(name)
+        return float(lib.param_values[idx])
+
+    def set_param(self, name: str, value: float) -> None:
+        idx = lib.param_find(name.encode())
+        if idx < 0:
+            raise ParamError(f"{name}: unknown parameter")
+        r = lib.param_set(idx, value)
+        if r != lib.PARAM_OK:
+            raise ParamError(f"{name}={value}: {ffi.string(lib.param_result_str(r)).decode()}")
+
+    def param_names(self) -> list[str]:
+        buf = ffi.new("char[17]")
+        names = []
+        for i in range(lib.PARAM_COUNT):
+            lib.param_name(i, buf)
+            names.append(ffi.string(buf).decode())
+        return names
+
+    @property
+    def eeprom(self) -> Any:
+        """The 4 KB EEPROM as a writable buffer (it survives Firmware() resets, like a board)."""
+        return ffi.buffer(lib.fc_sim_eeprom(), lib.HAL_EEPROM_SIZE)

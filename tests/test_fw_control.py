@@ -1,0 +1,123 @@
+"""PID, mixer and battery compensation as plain functions."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from megafc._fc import ffi, lib
+
+
+def gains(kp=1.0, ki=0.0, kd=0.0, i_limit=100.0, out_limit=400.0, lpf=0.0):
+    g = ffi.new("pid_gains_t *")
+    g.kp, g.ki, g.kd, g.i_limit, g.out_limit, g.d_lpf_hz = kp, ki, kd, i_limit, out_limit, lpf
+    return g
+
+
+def new_pid():
+    s = ffi.new("pid_state_t *")
+    lib.pid_reset(s)
+    return s
+
+
+def test_pid_proportional_sign():
+    s = new_pid()
+    assert lib.pid_update(s, gains(kp=2.0), 10.0, 4.0, 0.004) == pytest.approx(12.0)
+
+
+def test_pid_integral_clamped_and_reset():
+    s, g = new_pid(), gains(kp=0.0, ki=50.0, i_limit=20.0)
+    for _ in range(1000):
+        out = lib.pid_update(s, g, 10.0, 0.0, 0.004)
+    assert out == pytest.approx(20.0)
+    lib.pid_reset(s)
+    assert s.integ == 0.0
+    assert lib.pid_update(s, g, 0.0, 0.0, 0.004) == 0.0
+
+
+def test_pid_output_clamp_and_no_windup():
+    s, g = new_pid(), gains(kp=100.0, ki=10.0, i_limit=1000.0, out_limit=50.0)
+    for _ in range(500):
+        out = lib.pid_update(s, g, 10.0, 0.0, 0.004)
+    assert out == pytest.approx(50.0)
+    # Saturated the whole time: the integrator did not grow behind the clamp.
+    assert s.integ < 1.0
+
+
+def test_pid_derivative_on_measurement_no_setpoint_kick():
+    s, g = new_pid(), gains(kp=0.0, kd=1.0)
+    lib.pid_update(s, g, 0.0, 0.0, 0.004)
+    assert lib.pid_update(s, g, 100.0, 0.0, 0.004) == 0.0  # setpoint step: no kick
+    assert lib.pid_update(s, g, 100.0, 1.0, 0.004) == pytest.approx(-250.0)  # measurement moves
+
+
+def test_pid_rejects_bad_samples():
+    s, g = new_pid(), gains(kp=1.0, ki=1.0)
+    lib.pid_update(s, g, 1.0, 0.0, 0.004)
+    before = s.integ
+    lib.pid_update(s, g, 1.0, math.nan, 0.004)
+    lib.pid_update(s, g, 1.0, 0.0, 0.0)
+    assert s.integ == before
+
+
+def mix(frame, thr, r, p, y):
+    out = ffi.new("float[4]")
+    lib.mix_apply(frame, thr, r, p, y, out)
+    return list(out)
+
+
+# conventions.md: X = M1 FR CCW, M2 RR CW, M3 RL CCW, M4 FL CW; '+' = M1 F CW, M2 R CCW,
+# M3 B CW, M4 L CCW. Positive roll = right down (left motors up), pitch = nose up (front up),
+# yaw = nose right (CCW props up).
+@pytest.mark.parametrize(("frame", "axis", "expect"), [
+    (0, "roll", [-1, -1, 1, 1]),
+    (0, "pitch", [1, -1, -1, 1]),
+    (0, "yaw", [1, -1, 1, -1]),
+    (1, "roll", [0, -1, 0, 1]),
+    (1, "pitch", [1, 0, -1, 0]),
+    (1, "yaw", [-1, 1, -1, 1]),
+])
+def test_mixer_signs(frame, axis, expect):
+    cmd = {"roll": (10, 0, 0), "pitch": (0, 10, 0), "yaw": (0, 0, 10)}[axis]
+    out = mix(frame, 1500.0, *cmd)
+    assert [round((o - 1500) / 10) for o in out] == expect
+
+
+def test_mixer_limit_keeps_differential():
+    out = ffi.new("float[4]", [1850, 1750, 1650, 1750])
+    lib.mix_limit(out, 1100.0, 1800.0)
+    assert list(out) == [1800, 1700, 1600, 1700]
+    out = ffi.new("float[4]", [1000, 1200, 1900, 1300])
+    lib.mix_limit(out, 1100.0, 1800.0)
+    assert list(out) == [1100, 1100, 1800, 1200]
+
+
+def test_battery_compensation_inside_window_only():
+    # 10.0 V inside [9, 13]: gain 12.4 / 10 = 1.24 on the part above idle.
+    g = lib.bat_comp_gain(10.0, 12.4, 9.0, 13.0)
+    assert g == pytest.approx(1.24)
+    assert lib.bat_compensate(1500.0, 1100.0, g) == pytest.approx(1100 + 400 * 1.24)
+    assert lib.bat_compensate(1100.0, 1100.0, g) == 1100.0  # idle untouched
+    # USB power (5 V), no battery (0 V), implausible (16 V): no compensation.
+    for v in (5.0, 0.0, 16.0, math.nan):
+        assert lib.bat_comp_gain(v, 12.4, 9.0, 13.0) == 1.0
+    # A full pack above v_ref never reduces the pulse.
+    assert lib.bat_comp_gain(12.6, 12.4, 9.0, 13.0) == 1.0
+
+
+def test_battery_filter_and_low_warning_debounced():
+    b = ffi.new("bat_t *")
+    lib.bat_init(b)
+    lib.bat_update(b, 700, 0.0163, 1.0, 10.5, 0.004)  # 11.41 V: first sample sets the filter
+    assert b.volts == pytest.approx(700 * 0.0163)
+    for _ in range(250):  # 1 s at 10.0 V: filter follows, warning not yet (2 s debounce)
+        lib.bat_update(b, 613, 0.0163, 1.0, 10.5, 0.004)
+    assert b.volts < 10.1 and not b.low
+    for _ in range(300):
+        lib.bat_update(b, 613, 0.0163, 1.0, 10.5, 0.004)
+    assert b.low
+    lib.bat_init(b)
+    for _ in range(1000):  # USB power only: reads ~0 V, no warning
+        lib.bat_update(b, 3, 0.0163, 1.0, 10.5, 0.004)
+    assert not b.low
