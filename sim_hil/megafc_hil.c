@@ -366,6 +366,10 @@ static avr_twi_t *find_twi(void)
 }
 
 /* ---- run loop --------------------------------------------------------------------------------- */
+/* Profile: cycles spent per flash word while enabled (awake time only), reported per function. */
+static uint64_t *prof;
+static bool prof_on;
+
 static uint16_t sp_min = 0xFFFF;
 static uint64_t resets;
 static bool at_reset = true;
@@ -400,8 +404,11 @@ static int run_cycles(uint64_t n)
     while (avr->cycle < end) {
         int before = avr->state;
         uint64_t c0 = avr->cycle;
+        avr_flashaddr_t pc0 = avr->pc;
         int st = avr_run(avr);
         instr++;
+        if (prof_on && before != cpu_Sleeping && pc0 < avr->flashend)
+            prof[pc0 >> 1] += (avr->state == cpu_Sleeping) ? 1 : avr->cycle - c0;
         if (avr->state == cpu_Sleeping || before == cpu_Sleeping) {
             /* The call that executes SLEEP also skips the sleeping time up to the next timer:
              * only the SLEEP instruction's own cycle is busy. A call that starts asleep is idle
@@ -649,6 +656,51 @@ static int handle(char *line)
                 return reply("err bad length"), 1;
             reply_hex(d->regs + reg, n);
         }
+    } else if (!strcmp(c, "profile")) {
+        if (argc < 2)
+            return reply("err usage: profile on|off|clear|top N"), 1;
+        if (!prof)
+            prof = calloc(avr->flashend / 2 + 1, sizeof *prof);
+        if (!strcmp(argv[1], "on") || !strcmp(argv[1], "off")) {
+            prof_on = argv[1][1] == 'n';
+        } else if (!strcmp(argv[1], "clear")) {
+            memset(prof, 0, (avr->flashend / 2 + 1) * sizeof *prof);
+        } else if (!strcmp(argv[1], "top")) {
+            /* cycles per function symbol (flash symbols with a size), largest first */
+            size_t n = argc > 2 ? strtoul(argv[2], NULL, 0) : 10;
+            uint64_t *acc = calloc(nsyms ? nsyms : 1, sizeof *acc);
+            uint64_t total = 0;
+            for (uint32_t w = 0; w <= avr->flashend / 2; w++) {
+                if (!prof[w])
+                    continue;
+                total += prof[w];
+                for (size_t i = 0; i < nsyms; i++)
+                    if (syms[i].size && syms[i].value < SRAM_BASE && 2 * w >= syms[i].value &&
+                        2 * w < syms[i].value + syms[i].size) {
+                        acc[i] += prof[w];
+                        break;
+                    }
+            }
+            char out[4096];
+            int k = snprintf(out, sizeof out, "ok total=%llu", (unsigned long long)total);
+            for (size_t r = 0; r < n; r++) {
+                size_t best = nsyms;
+                for (size_t i = 0; i < nsyms; i++)
+                    if (acc[i] && (best == nsyms || acc[i] > acc[best]))
+                        best = i;
+                if (best == nsyms || k > (int)sizeof out - 100)
+                    break;
+                k += snprintf(out + k, sizeof out - (size_t)k, " %s=%llu", syms[best].name,
+                              (unsigned long long)acc[best]);
+                acc[best] = 0;
+            }
+            free(acc);
+            reply("%s", out);
+            return 1;
+        } else {
+            return reply("err usage: profile on|off|clear|top N"), 1;
+        }
+        reply("ok");
     } else if (!strcmp(c, "stats")) {
         cmd_stats();
     } else if (!strcmp(c, "stats_reset")) {

@@ -114,17 +114,21 @@ uint32_t hal_micros(void)
 
 uint8_t hal_tick_wait(void)
 {
-    uint8_t now;
     if (!s_tick_started) {
-        /* First call: whatever start-up took is not an overrun; align to the next frame. */
+        /* First call: whatever start-up took is not an overrun. */
         s_tick_started = 1;
         s_frames_seen = s_frames;
     }
+    /* Always wait for a frame to *start* after entry, never return mid-frame: ticks stay aligned
+     * to the ESC frame, and a tick that ran past the next frame start shows up as frames > 1
+     * (returning at once would hide it, the late tick would then look on time). */
+    uint8_t entry = s_frames;
+    uint8_t now;
     set_sleep_mode(SLEEP_MODE_IDLE); /* timers and UART keep running in idle */
     for (;;) {
         cli();
         now = s_frames;
-        if (now != s_frames_seen) {
+        if (now != entry) {
             sei();
             break;
         }
@@ -136,8 +140,6 @@ uint8_t hal_tick_wait(void)
         sleep_cpu();
         sleep_disable();
     }
-    /* Frames elapsed since the last call: 1 on time, >1 if the previous tick overran (then we
-     * return at once, mid-frame, and the next call realigns to the frame start). */
     uint8_t frames = (uint8_t)(now - s_frames_seen);
     s_frames_seen = now;
     return frames;
