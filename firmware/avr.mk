@@ -69,4 +69,4 @@ flash: $(AVR_HEX)
 -include $(AVR_OBJS:.o=.d)
 
 # ---- sim_hil: the libsimavr harness ------------------------------------------------------------
--include $(AVR_ROOT)/sim_hil/sim_hil.mk
+include $(AVR_ROOT)/sim_hil/sim_hil.mk
