@@ -397,15 +397,19 @@ class Quadrotor:
         """Earth's field in body axes [uT]."""
         return _transpose_times(rotation_matrix(*self._s[6:9]), self._b_ned)
 
-    def sensor_bytes(self) -> tuple[bytes, bytes, int]:
-        """(MPU 0x3B..0x48 14 bytes, AK8963 0x03..0x09 7 bytes, battery ADC counts) now."""
+    def sensor_bytes(self, mag: bool = True) -> tuple[bytes, bytes | None, int]:
+        """(MPU 0x3B..0x48 14 bytes, AK8963 0x03..0x09 7 bytes, battery ADC counts) now.
+
+        ``mag=False`` skips the magnetometer (None): the AK8963 samples at 100 Hz, slower than
+        the 250 Hz loop, so callers ask for it only when the chip would have a new sample."""
         cfg = self.sensor_config
         noise = self._sensor_pool.take(11)
         rm = rotation_matrix(*self._s[6:9])  # shared by accelerometer and magnetometer
         mpu = mpu_registers(self._specific_force(rm), self._s[9:12], cfg.imu, noise[0:7])
-        mag = ak8963_registers(_transpose_times(rm, self._b_ned), cfg.mag, noise[7:10])
+        mag_regs = (ak8963_registers(_transpose_times(rm, self._b_ned), cfg.mag, noise[7:10])
+                    if mag else None)
         adc = adc_counts(self.battery.voltage, cfg.adc, noise[10])
-        return mpu, mag, adc
+        return mpu, mag_regs, adc
 
 
 def _transpose_times(rm: Mat3, v: Vec3) -> Vec3:

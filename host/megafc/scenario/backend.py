@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
-from typing import Protocol
+from typing import NamedTuple, Protocol
 
 
-@dataclass
-class FcSample:
-    """What the runner records of the firmware each tick (the firmware's own view)."""
+class FcSample(NamedTuple):
+    """What the runner records of the firmware each tick (the firmware's own view); a tuple
+    because the runner builds 250 of them per simulated second."""
 
     roll: float  # rad, estimate
     pitch: float
@@ -34,9 +33,10 @@ class FirmwareBackend(Protocol):
 
     def param(self, name: str) -> float: ...
 
-    def tick(self, now_us: int, mpu: bytes, mag: bytes, adc: int,
+    def tick(self, now_us: int, mpu: bytes, mag: bytes | None, adc: int,
              rc_edges: Sequence[tuple[int, int]]) -> tuple[int, int, int, int]:
-        """Deliver sensors and receiver edges, run one 4 ms tick, return the ESC pulses."""
+        """Deliver sensors (mag None: no new magnetometer sample) and receiver edges, run one
+        4 ms tick, return the ESC pulses."""
 
     def sample(self) -> FcSample: ...
 

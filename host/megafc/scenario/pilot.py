@@ -21,6 +21,8 @@ class Segment:
     throttle_us: float = 1000.0  # raw throttle when alt is None
     yaw_us: float = 1500.0  # raw yaw when alt is None (arming gestures)
     until_ground: bool = False  # ends early once the vehicle has rested on the ground 0.5 s
+    trim: bool = True  # the pilot keeps re-trimming the throttle (integral action); False:
+    # a steady hand that holds the trim found so far and only corrects what it sees
 
 
 @dataclass(frozen=True)
@@ -89,7 +91,7 @@ class Pilot:
         target = seg.alt[0] + (seg.alt[1] - seg.alt[0]) * frac
         self.target = target
         err = target - altitude
-        if not on_ground:
+        if not on_ground and seg.trim:
             self._integ = max(-300.0, min(300.0, self._integ + self.KI * err * dt))
         thr = self.hover_guess + self.KP * err - self.KD * climb_rate + self._integ
         if on_ground and seg.until_ground:

@@ -24,6 +24,7 @@ from megafc.sil.rc import RcEncoder
 
 TICK_US = 4000
 PLANT_STEPS_PER_TICK = 4  # 1 kHz plant under the 250 Hz firmware
+MAG_PERIOD_US = 10_000  # AK8963 continuous mode 2: 100 Hz
 
 ProgressFn = Callable[[float, float], None]
 
@@ -35,6 +36,7 @@ class RunConfig:
     seed: int = 1
     duration: float | None = None
     imu: str = "mpu9250"
+    frame: str | None = None  # "x" or "plus"; None: the preset's
     params: dict[str, float] = field(default_factory=dict)
 
 
@@ -47,7 +49,7 @@ class RunResult:
 def run(cfg: RunConfig, backend: FirmwareBackend,
         progress: ProgressFn | None = None) -> RunResult:
     scen = scenarios.build(cfg.scenario, cfg.duration)
-    vehicle = get_preset(cfg.preset)
+    vehicle = get_preset(cfg.preset, cfg.frame)
     rng = np.random.default_rng(cfg.seed)
     sensors = SensorConfig(imu=ImuConfig(model="mpu9250" if cfg.imu == "mpu9250" else "mpu6050"))
     plant = Quadrotor(vehicle, rng, disturbance=scen.disturbance, sensors=sensors)
@@ -75,6 +77,7 @@ def run(cfg: RunConfig, backend: FirmwareBackend,
     phase_id = log.phase_id
     wall0 = time.perf_counter()
     next_progress = 1.0
+    next_mag_us = 0
     while not pilot.done:
         plant.advance(esc, PLANT_STEPS_PER_TICK)
         t_us += TICK_US
@@ -83,7 +86,10 @@ def run(cfg: RunConfig, backend: FirmwareBackend,
         vz = plant.vel[2]
         sticks = pilot.sticks(t, alt, -vz, plant.on_ground, dt)
         rc.set(sticks)
-        mpu, mag, adc = plant.sensor_bytes()
+        new_mag = t_us >= next_mag_us
+        if new_mag:
+            next_mag_us += MAG_PERIOD_US
+        mpu, mag, adc = plant.sensor_bytes(mag=new_mag)
         esc = backend.tick(t_us, mpu, mag, adc, rc.edges_until(t_us))
         s = backend.sample()
         ph, th, ps = plant.euler

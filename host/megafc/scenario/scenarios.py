@@ -80,9 +80,12 @@ def build(name: str, duration: float | None = None) -> Scenario:
                         disturbance=strong)
     if name == "battery":
         hold = 240.0 if duration is None else duration
-        script = [*_arm(), *_takeoff(alt), Segment("hover", hold, alt=(alt, alt)), *_land(alt)]
-        return Scenario(name, f"{hold:g} s hover while the battery drains from 60 %", script,
-                        initial_soc=0.6)
+        # The pilot trims the throttle during the climb and settle, then holds the stick with a
+        # steady hand: what keeps the altitude as the pack sags is the firmware's compensation.
+        script = [*_arm(), *_takeoff(alt), Segment("settle", 8.0, alt=(alt, alt)),
+                  Segment("hover", hold, alt=(alt, alt), trim=False), *_land(alt)]
+        return Scenario(name, f"{hold:g} s hover while the battery drains from 60 %, pilot "
+                              "holding the trimmed stick", script, initial_soc=0.6)
     raise ValueError(f"unknown scenario {name!r}; choose from {', '.join(NAMES)}")
 
 

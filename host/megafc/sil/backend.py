@@ -36,11 +36,12 @@ class SilBackend:
     def param(self, name: str) -> float:
         return self._firmware().param(name)
 
-    def tick(self, now_us: int, mpu: bytes, mag: bytes, adc: int,
+    def tick(self, now_us: int, mpu: bytes, mag: bytes | None, adc: int,
              rc_edges: Sequence[tuple[int, int]]) -> tuple[int, int, int, int]:
         fw = self._firmware()
         fw.set_imu_bytes(mpu)
-        fw.set_mag_bytes(mag)
+        if mag is not None:
+            fw.set_mag_bytes(mag)
         fw.hal.adc = adc
         for levels, stamp in rc_edges:
             lib.fc_sim_rc_edge(levels, stamp)

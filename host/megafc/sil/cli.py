@@ -26,6 +26,7 @@ def add_flight_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--preset", default="thesis", choices=("thesis", "q450"))
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--duration", type=float, help="length of the main phase [s]")
+    p.add_argument("--frame", choices=("x", "plus"), help="airframe (default: the preset's)")
     p.add_argument("--imu", default="mpu9250", choices=("mpu9250", "mpu6050"))
     p.add_argument("--param", type=_param, action="append", default=[], metavar="NAME=VALUE",
                    help="firmware parameter for this flight (repeatable)")
@@ -45,6 +46,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     speed = p.add_mutually_exclusive_group()
     speed.add_argument("--realtime", action="store_true", help="with --serve: run at 1x")
     speed.add_argument("--speedup", type=float, help="with --serve: run at this multiple")
+    # telemetry owner (megafc.sil.serve): who holds the sticks while serving
+    p.add_argument("--pilot", choices=("idle", "scenario"), default="idle",
+                   help="with --serve: idle sticks (arm by command) or fly --scenario once")
     p.set_defaults(func=main)
 
 
@@ -66,7 +70,8 @@ def fly(args: argparse.Namespace, backend: object) -> int:
     from megafc.scenario.runner import RunConfig, run
 
     cfg = RunConfig(scenario=args.scenario, preset=args.preset, seed=args.seed,
-                    duration=args.duration, imu=args.imu, params=dict(args.param))
+                    duration=args.duration, imu=args.imu, frame=args.frame,
+                    params=dict(args.param))
     show = progress_printer(args.scenario, args.quiet)
     result = run(cfg, backend, progress=show)  # type: ignore[arg-type]
     if show is not None:

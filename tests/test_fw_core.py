@@ -1,0 +1,187 @@
+"""The flight core as a whole: calibration, arming through the sticks, failsafe, LED, safety."""
+
+from __future__ import annotations
+
+import math
+import random
+import struct
+
+import pytest
+
+from megafc._fc import lib
+from megafc.sil.native import Firmware
+from megafc.sil.rc import RcEncoder
+
+LEVEL = struct.pack(">7h", 0, 0, 4096, 0, 0, 0, 0)
+
+
+class Bench:
+    """A firmware on the bench: level and still, receiver on, time moved by hand."""
+
+    def __init__(self, imu="mpu9250", imu_bytes=LEVEL):
+        self.fw = Firmware(imu=imu, erase_eeprom=True)
+        self.fw.set_imu_bytes(imu_bytes)
+        self.fw.boot(0)
+        self.rc = RcEncoder()
+        self.t = 0
+
+    def run(self, seconds, sticks=None, rc_on=True):
+        if sticks is not None:
+            self.rc.set(sticks)
+        self.rc.enabled = rc_on
+        for _ in range(round(seconds / 0.004)):
+            self.t += 4000
+            self.fw.rc_edges(self.rc.edges_until(self.t))
+            self.fw.tick(self.t)
+
+    def arm(self):
+        self.run(0.3, (1500, 1500, 1000, 1000))
+        self.run(0.3, (1500, 1500, 1000, 1500))
+
+
+def test_boot_calibrates_then_ready():
+    b = Bench()
+    assert b.fw.state.calibrating
+    b.run(1.0)
+    assert b.fw.state.calibrating and b.fw.state.led_state == lib.FC_LED_CALIBRATING
+    assert b.fw.esc() == (1000, 1000, 1000, 1000)
+    b.run(1.2)
+    assert not b.fw.state.calibrating and b.fw.state.led_state == lib.FC_LED_READY
+    assert (lib.FC_EVT_GYRO_CAL_DONE, 0) in b.fw.events()
+
+
+def test_gyro_bias_estimated():
+    b = Bench(imu_bytes=struct.pack(">7h", 0, 0, 4096, 0, 131, -65, 33))
+    b.run(2.5)
+    bias = [math.degrees(x) for x in b.fw.state.gyro_bias]
+    # Sensor FLU -> body FRD: y and z flip sign.
+    assert bias == pytest.approx([131 / 65.5, 65 / 65.5, -33 / 65.5], abs=1e-3)
+    assert all(abs(g) < 1e-6 for g in b.fw.state.gyro)
+
+
+def test_gyro_calibration_restarts_when_board_moves():
+    b = Bench()
+    b.run(1.0)
+    b.fw.set_imu_bytes(struct.pack(">7h", 0, 0, 4096, 0, 655, 0, 0))  # 10 deg/s: moved
+    b.run(0.1)
+    b.fw.set_imu_bytes(LEVEL)
+    b.run(1.5)
+    assert b.fw.state.calibrating  # restarted 1.1 s ago: not done yet
+    assert (lib.FC_EVT_GYRO_CAL_RESTART, 0) in b.fw.events()
+    b.run(0.7)
+    assert not b.fw.state.calibrating
+
+
+def test_level_calibration_trims_accelerometer():
+    tilted = struct.pack(">7h", 82, -41, 4095, 0, 0, 0, 0)  # ~1.1 deg, ~0.6 deg mounting error
+    b = Bench(imu_bytes=tilted)
+    assert lib.fc_level_calibrate(0)
+    b.run(2.5)
+    assert b.fw.param("ACC_TRIM_X") == pytest.approx(82 / 4096, abs=1e-4)
+    assert b.fw.param("ACC_TRIM_Y") == pytest.approx(41 / 4096, abs=1e-4)
+    assert abs(b.fw.state.att.roll) < 1e-3 and abs(b.fw.state.att.pitch) < 1e-3
+
+
+def test_stick_gesture_arms_and_disarms():
+    b = Bench()
+    b.run(2.5)
+    b.arm()
+    assert b.fw.armed and b.fw.esc() == (1100, 1100, 1100, 1100)  # idle
+    assert b.fw.state.led_state == lib.FC_LED_ARMED
+    b.run(0.3, (1500, 1500, 1000, 2000))
+    assert not b.fw.armed and b.fw.esc() == (1000, 1000, 1000, 1000)
+
+
+def test_no_arming_while_calibrating_or_without_imu():
+    b = Bench()
+    b.arm()  # still calibrating
+    assert not b.fw.armed
+    assert (lib.FC_EVT_ARM_REFUSED, lib.ARM_REFUSED_CALIBRATING) in b.fw.events()
+    n = Bench(imu="none")
+    assert n.fw.state.imu_status == lib.MPU_ERR_ABSENT
+    n.run(3.0)
+    n.arm()
+    assert not n.fw.armed and n.fw.state.led_state == lib.FC_LED_FAULT
+    assert n.fw.esc() == (1000, 1000, 1000, 1000)
+
+
+def test_garbage_never_spins_disarmed_motors():
+    """Random edges, sensor bytes, battery and serial bytes: disarmed means 1000 us."""
+    rng = random.Random(11)
+    b = Bench()
+    for k in range(5000):
+        b.t += 4000
+        for _ in range(rng.randrange(0, 6)):
+            b.fw.rc_edges([(rng.randrange(0, 32), rng.randrange(0, 65536))])
+        if rng.random() < 0.3:
+            b.fw.set_imu_bytes(bytes(rng.randrange(256) for _ in range(14)))
+        b.fw.set_adc(rng.randrange(0, 1024))
+        b.fw.uart_rx(bytes(rng.randrange(256) for _ in range(rng.randrange(0, 20))))
+        b.fw.tick(b.t)
+        b.fw.uart_tx()
+        if b.fw.state.arm.state != lib.ARM_ARMED:
+            assert b.fw.esc() == (1000, 1000, 1000, 1000), k
+
+
+def test_receiver_loss_in_flight_levels_descends_then_disarms():
+    b = Bench()
+    b.run(2.5)
+    b.arm()
+    b.run(1.0, (1500, 1500, 1500, 1500))
+    assert b.fw.armed
+    b.run(0.5, rc_on=False)
+    assert b.fw.state.fs.phase == lib.FS_GUARD
+    assert b.fw.state.sp.throttle == 1500  # guard holds the last throttle, level
+    b.run(1.0, rc_on=False)
+    assert b.fw.state.fs.phase == lib.FS_LANDING
+    assert b.fw.state.sp.throttle == b.fw.param("FS_LAND_THR")
+    assert b.fw.state.sp.roll == 0 and b.fw.state.sp.pitch == 0
+    b.run(b.fw.param("FS_LAND_TIME") + 0.1, rc_on=False)
+    assert not b.fw.armed and b.fw.state.fs.phase == lib.FS_LANDED
+    assert b.fw.esc() == (1000, 1000, 1000, 1000)
+    # Signal back: arming stays refused for a second, then works again.
+    b.run(0.5, (1500, 1500, 1000, 1500), rc_on=True)
+    b.arm()
+    assert not b.fw.armed
+    b.run(1.0)
+    b.arm()
+    assert b.fw.armed
+
+
+def test_imu_failure_in_flight_stops_motors():
+    b = Bench()
+    b.run(2.5)
+    b.arm()
+    b.run(0.5, (1500, 1500, 1500, 1500))
+    assert b.fw.armed
+    b.fw.i2c_fault(0x68, "timeout", count=1000)
+    b.run(0.2)
+    assert not b.fw.armed and b.fw.esc() == (1000, 1000, 1000, 1000)
+    assert (lib.FC_EVT_IMU_FAULT, lib.MPU_ERR_BUS) in b.fw.events()
+
+
+def test_low_battery_event_and_led():
+    b = Bench()
+    b.fw.set_adc(round(10.0 / 0.0163))
+    b.run(5.0)
+    assert b.fw.state.bat.low and b.fw.state.led_state == lib.FC_LED_LOW_BATTERY
+    assert (lib.FC_EVT_LOW_BATTERY, 0) in b.fw.events()
+
+
+def test_led_patterns_distinct():
+    def pattern(state):
+        return tuple(lib.fc_led_pattern(state, t * 10_000) for t in range(200))
+
+    pats = {s: pattern(s) for s in (lib.FC_LED_CALIBRATING, lib.FC_LED_READY, lib.FC_LED_ARMED,
+                                    lib.FC_LED_LOW_BATTERY, lib.FC_LED_FAULT)}
+    assert len(set(pats.values())) == 5
+    assert all(pats[lib.FC_LED_ARMED])
+
+
+def test_loop_statistics():
+    b = Bench()
+    lib.fc_loop_record(3000, 1)
+    lib.fc_loop_record(9000, 3)
+    s = b.fw.state
+    assert s.overruns == 2 and s.busy_max == 9000 and s.busy_last == 9000
+    assert 0 < s.busy_mean < 9000
