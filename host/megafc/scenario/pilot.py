@@ -60,6 +60,7 @@ class Pilot:
         self._ground_time = 0.0
         self.done = False
         self.target = 0.0  # altitude the pilot aims at now [m]
+        self._attitude_widths: tuple[float, float, float] | None = None  # of this segment
 
     @property
     def label(self) -> str:
@@ -75,6 +76,7 @@ class Pilot:
             self._i += 1
             self._seg_start = t
             self._ground_time = 0.0
+            self._attitude_widths = None
         self.done = True
         return self.script[-1]
 
@@ -97,9 +99,11 @@ class Pilot:
         if on_ground and seg.until_ground:
             thr = 1000.0  # touched down: throttle off, as a pilot does
         thr = max(1000.0, min(1900.0, thr))
-        roll = m.width(seg.roll_deg / m.angle_max_deg)
-        # Pitch stick forward (wider pulse) commands nose down: a positive pitch (nose up)
-        # command needs the stick pulled back.
-        pitch = m.width(-seg.pitch_deg / m.angle_max_deg)
-        yaw = m.width(seg.yaw_dps / m.yaw_rate_max_dps)
+        if self._attitude_widths is None:  # constant through a segment: computed once
+            # Pitch stick forward (wider pulse) commands nose down: a positive pitch (nose up)
+            # command needs the stick pulled back.
+            self._attitude_widths = (m.width(seg.roll_deg / m.angle_max_deg),
+                                     m.width(-seg.pitch_deg / m.angle_max_deg),
+                                     m.width(seg.yaw_dps / m.yaw_rate_max_dps))
+        roll, pitch, yaw = self._attitude_widths
         return (roll, pitch, thr, yaw, 1000.0)

@@ -82,9 +82,10 @@ def run(cfg: RunConfig, backend: FirmwareBackend,
         plant.advance(esc, PLANT_STEPS_PER_TICK)
         t_us += TICK_US
         t = t_us * 1e-6
-        alt = plant.altitude
-        vz = plant.vel[2]
-        sticks = pilot.sticks(t, alt, -vz, plant.on_ground, dt)
+        st = plant.state  # one read: x y z vx vy vz roll pitch yaw p q r
+        alt, vz = -st[2], st[5]
+        on_ground = plant.on_ground
+        sticks = pilot.sticks(t, alt, -vz, on_ground, dt)
         rc.set(sticks)
         new_mag = t_us >= next_mag_us
         if new_mag:
@@ -92,12 +93,11 @@ def run(cfg: RunConfig, backend: FirmwareBackend,
         mpu, mag, adc = plant.sensor_bytes(mag=new_mag)
         esc = backend.tick(t_us, mpu, mag, adc, rc.edges_until(t_us))
         s = backend.sample()
-        ph, th, ps = plant.euler
-        p, q, r = plant.rates
-        rows.append((t, phase_id(pilot.label), ph, th, ps, p, q, r, alt, pilot.target, -vz,
-                     s.roll, s.pitch, s.yaw, s.sp_roll, s.sp_pitch, s.sp_yaw_rate,
-                     esc[0], esc[1], esc[2], esc[3], plant.battery_voltage, s.vbat,
-                     1.0 if s.armed else 0.0, 1.0 if plant.on_ground else 0.0))
+        st = plant.state  # after this tick's firmware run the plant has not moved: same row
+        rows.append((t, phase_id(pilot.label), st[6], st[7], st[8], st[9], st[10], st[11],
+                     alt, pilot.target, -vz, s[0], s[1], s[2], s[3], s[4], s[5],
+                     esc[0], esc[1], esc[2], esc[3], plant.battery.voltage, s[7],
+                     1.0 if s[6] else 0.0, 1.0 if on_ground else 0.0))
         if plant.crashed:
             break
         if progress is not None and t >= next_progress:
