@@ -10,6 +10,10 @@ import sys
 COMMAND_MODULES = (
     "megafc.sil.cli",
     "megafc.bench",
+    "megafc.tools.telemetry",
+    "megafc.tools.params",
+    "megafc.tools.arm",
+    "megafc.tools.plot",
 )
 
 

@@ -1,0 +1,258 @@
+"""`megafc sil --serve tcp:127.0.0.1:5760`: a simulated vehicle whose UART is a TCP port.
+
+Like ArduPilot's SITL on its first serial port: the plant and the native firmware run in
+lockstep (1 kHz RK4 under the 250 Hz loop), the firmware's UART rings are drained and filled at
+115200 baud (46 bytes per 4 ms tick each way, so link timing is the board's), and every byte the
+firmware sends goes to every connected client. Any MAVLink client can connect: MAVProxy
+(`mavproxy.py --master=tcp:127.0.0.1:5760`), QGroundControl (TCP link), the megafc tools.
+
+The sticks: by default (`--pilot idle`) throttle low and centred sticks, so the vehicle waits on
+the ground to be armed by command; `--pilot scenario` flies the `--scenario` script once and then
+holds the sticks idle. A client's RC_CHANNELS_OVERRIDE replaces the sticks (channels 1-5 =
+roll, pitch, throttle, yaw, aux; 0 and 65535 mean "no change") until no override has arrived for
+one second. The override is taken off the wire here, in the simulated receiver's place: the
+firmware sees the pulses, never the message.
+
+Pacing: `--realtime` (the default) runs at wall-clock speed, `--speedup X` at X times it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import selectors
+import socket
+import sys
+import time
+from typing import Any
+
+os.environ.setdefault("MAVLINK20", "1")
+
+import numpy as np
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
+from megafc.link.uart import BaudPacer
+from megafc.plant import ImuConfig, Quadrotor, SensorConfig, get_preset
+from megafc.sil.native import Firmware
+from megafc.sil.rc import CENTRE, RcEncoder
+
+TICK_US = 4000
+PLANT_STEPS_PER_TICK = 4
+MAG_PERIOD_US = 10_000
+OVERRIDE_HOLD_US = 1_000_000
+CLIENT_BACKLOG_MAX = 64 * 1024  # bytes queued for a slow client before it is dropped
+
+
+def parse_tcp_url(url: str) -> tuple[str, int]:
+    kind, _, rest = url.partition(":")
+    host, _, port = rest.rpartition(":")
+    if kind not in ("tcp", "tcpin") or not host or not port.isdigit():
+        raise ValueError(f"expected tcp:HOST:PORT, got {url!r}")
+    return host, int(port)
+
+
+class SimVehicle:
+    """Plant + native firmware + receiver + UART pacing, one `step()` per 4 ms tick."""
+
+    def __init__(self, preset: str = "thesis", seed: int = 1, imu: str = "mpu9250",
+                 params: dict[str, float] | None = None, baud: int = 115200,
+                 pilot: Any = None) -> None:
+        vehicle = get_preset(preset)
+        rng = np.random.default_rng(seed)
+        sensors = SensorConfig(imu=ImuConfig(model=imu))
+        self.plant = Quadrotor(vehicle, rng, sensors=sensors)
+        self.fw = Firmware(imu=imu, asa=sensors.mag.asa, erase_eeprom=True)
+        self.fw.boot(0)
+        # the one-time level calibration of a freshly mounted board (see scenario.runner)
+        from megafc._fc import lib
+
+        lib.fc_level_calibrate(0)
+        self.fw.set_param("FRAME", 0.0 if vehicle.frame == "x" else 1.0)
+        for name, value in (params or {}).items():
+            self.fw.set_param(name, value)
+        self.rc = RcEncoder()
+        self.rc.set(CENTRE)
+        self.pilot = pilot
+        self.up = BaudPacer(baud)
+        self.down = BaudPacer(baud)
+        self.to_fw = bytearray()
+        self.t_us = 0
+        self.esc: tuple[int, int, int, int] = (1000, 1000, 1000, 1000)
+        self._next_mag_us = 0
+        self.override: list[int] = list(CENTRE)
+        self.override_until_us = -1
+        self._sniff = mavlink2.MAVLink(None)
+        self._sniff.robust_parsing = True
+
+    # ---- link ----
+    def feed(self, data: bytes) -> None:
+        """Bytes from a client towards the firmware's UART (queued, then paced)."""
+        self.to_fw += data
+        for m in self._sniff.parse_buffer(data) or []:
+            if m.get_type() == "RC_CHANNELS_OVERRIDE":
+                self._apply_override(m)
+
+    def _apply_override(self, m: Any) -> None:
+        raw = (m.chan1_raw, m.chan2_raw, m.chan3_raw, m.chan4_raw, m.chan5_raw)
+        for i, v in enumerate(raw):
+            if 0 < v < 65535:
+                self.override[i] = int(v)
+        self.override_until_us = self.t_us + OVERRIDE_HOLD_US
+
+    @property
+    def overridden(self) -> bool:
+        return self.t_us < self.override_until_us
+
+    # ---- one tick ----
+    def step(self) -> bytes:
+        """Advance 4 ms; returns the bytes the firmware's UART sent in that time."""
+        self.plant.advance(self.esc, PLANT_STEPS_PER_TICK)
+        self.t_us += TICK_US
+        if self.overridden:
+            self.rc.set(self.override)
+        elif self.pilot is not None and not self.pilot.done:
+            p = self.plant
+            self.rc.set(self.pilot.sticks(self.t_us * 1e-6, p.altitude, -p.vel[2], p.on_ground,
+                                          TICK_US * 1e-6))
+        else:
+            self.rc.set(CENTRE)
+        new_mag = self.t_us >= self._next_mag_us
+        if new_mag:
+            self._next_mag_us += MAG_PERIOD_US
+        mpu, mag, adc = self.plant.sensor_bytes(mag=new_mag)
+        fw = self.fw
+        fw.set_imu_bytes(mpu)
+        if mag is not None:
+            fw.set_mag_bytes(mag)
+        fw.set_adc(adc)
+        fw.rc_edges(self.rc.edges_until(self.t_us))
+        k = self.up.allow()
+        if self.to_fw and k:
+            chunk = bytes(self.to_fw[:k])
+            del self.to_fw[:k]
+            fw.uart_rx(chunk)
+        fw.tick(self.t_us)
+        self.esc = fw.esc()
+        return fw.uart_tx(self.down.allow())
+
+
+class Server:
+    """TCP listener; every client gets the firmware's bytes and may send to it."""
+
+    def __init__(self, host: str, port: int) -> None:
+        self.sel = selectors.DefaultSelector()
+        self.lsock = socket.create_server((host, port), reuse_port=False)
+        self.lsock.setblocking(False)
+        self.sel.register(self.lsock, selectors.EVENT_READ)
+        self.clients: dict[socket.socket, bytearray] = {}
+        self.address = self.lsock.getsockname()
+
+    def poll(self, vehicle: SimVehicle, log: Any) -> None:
+        for key, _ in self.sel.select(timeout=0):
+            sock = key.fileobj
+            if sock is self.lsock:
+                conn, addr = self.lsock.accept()
+                conn.setblocking(False)
+                conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+                self.sel.register(conn, selectors.EVENT_READ)
+                self.clients[conn] = bytearray()
+                log(f"client connected: {addr[0]}:{addr[1]}")
+                continue
+            assert isinstance(sock, socket.socket)
+            try:
+                data = sock.recv(4096)
+            except (BlockingIOError, InterruptedError):
+                continue
+            except OSError:
+                data = b""
+            if not data:
+                self.drop(sock, log)
+                continue
+            vehicle.feed(data)
+
+    def broadcast(self, data: bytes, log: Any) -> None:
+        for sock, backlog in list(self.clients.items()):
+            backlog += data
+            if not backlog:
+                continue
+            try:
+                sent = sock.send(backlog)
+                del backlog[:sent]
+            except (BlockingIOError, InterruptedError):
+                pass
+            except OSError:
+                self.drop(sock, log)
+                continue
+            if len(backlog) > CLIENT_BACKLOG_MAX:
+                log("client too slow: dropped")
+                self.drop(sock, log)
+
+    def drop(self, sock: socket.socket, log: Any) -> None:
+        self.sel.unregister(sock)
+        self.clients.pop(sock, None)
+        sock.close()
+        log("client disconnected")
+
+    def close(self) -> None:
+        for sock in list(self.clients):
+            sock.close()
+        self.lsock.close()
+
+
+def run_server(url: str, vehicle: SimVehicle, speed: float | None, duration: float | None,
+               quiet: bool = False) -> int:
+    """speed: multiple of real time (None = as fast as possible)."""
+    host, port = parse_tcp_url(url)
+
+    def log(msg: str) -> None:
+        if not quiet:
+            print(f"[sil {vehicle.t_us * 1e-6:8.2f} s] {msg}", file=sys.stderr, flush=True)
+
+    server = Server(host, port)
+    log(f"serving MAVLink on tcp:{server.address[0]}:{server.address[1]} "
+        f"({'max speed' if speed is None else f'{speed:g}x real time'})")
+    wall0 = time.monotonic()
+    sim0 = vehicle.t_us
+    try:
+        while duration is None or (vehicle.t_us - sim0) * 1e-6 < duration:
+            server.poll(vehicle, log)
+            out = vehicle.step()
+            server.broadcast(out, log)
+            if vehicle.plant.crashed:
+                log(f"vehicle crashed: {vehicle.plant.crash_reason}; resetting the plant")
+                vehicle.plant.set_state()
+            if speed is not None:
+                ahead = (vehicle.t_us - sim0) * 1e-6 / speed - (time.monotonic() - wall0)
+                if ahead > 0.002:
+                    time.sleep(ahead)
+    except KeyboardInterrupt:
+        log("stopped")
+    finally:
+        server.close()
+    return 0
+
+
+def serve_main(args: argparse.Namespace) -> int:
+    """Entry from `megafc sil --serve URL` (megafc.sil.cli)."""
+    try:
+        vehicle = SimVehicle(preset=args.preset, seed=args.seed, imu=args.imu,
+                             params=dict(args.param))
+    except ValueError as e:
+        print(f"megafc sil: {e}", file=sys.stderr)
+        return 2
+    if getattr(args, "pilot", "idle") == "scenario":
+        from megafc.scenario import scenarios
+        from megafc.scenario.pilot import Pilot, StickMap
+
+        scen = scenarios.build(args.scenario, args.duration)
+        fw = vehicle.fw
+        sticks = StickMap(fw.param("ANGLE_MAX"), fw.param("YAW_RATE_MAX"), fw.param("RC_DEADBAND"))
+        vehicle.pilot = Pilot(scen.script, sticks, hover_guess_us=vehicle.plant.hover_pulse_us())
+    speed: float | None = 1.0
+    if args.speedup is not None:
+        speed = args.speedup if args.speedup > 0 else None  # --speedup 0: as fast as possible
+    try:
+        return run_server(args.serve, vehicle, speed, None, quiet=args.quiet)
+    except (ValueError, OSError) as e:
+        print(f"megafc sil --serve: {e}", file=sys.stderr)
+        return 2

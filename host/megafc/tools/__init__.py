@@ -1,0 +1,1 @@
+"""The MAVLink tools: telemetry, params, arm/disarm, plot."""

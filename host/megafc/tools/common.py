@@ -1,0 +1,30 @@
+"""Shared bits of the MAVLink tools: the --connect option and opening the link."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from typing import Any
+
+from megafc.link.connection import Connection, LinkError, connect
+
+
+def add_connect_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--connect", "-c", required=True, metavar="URL",
+                   help="/dev/ttyACM0[,115200] | tcp:HOST:PORT | udpin:HOST:PORT | "
+                        "udpout:HOST:PORT (SIL: tcp:127.0.0.1:5760)")
+    p.add_argument("--timeout", type=float, default=10.0,
+                   help="seconds to wait for the vehicle's first HEARTBEAT (default 10)")
+
+
+def open_link(args: argparse.Namespace, tlog: Any = None) -> Connection | None:
+    try:
+        return connect(args.connect, timeout=args.timeout, tlog=tlog)
+    except LinkError as e:
+        print(f"megafc: {e}", file=sys.stderr)
+        return None
+
+
+def print_json(obj: Any) -> None:
+    print(json.dumps(obj, indent=2, sort_keys=False))

@@ -1,0 +1,322 @@
+"""`megafc params --connect URL list|get NAME|set NAME VALUE|save FILE|load FILE|diff FILE`.
+
+Every set is read back (the firmware answers each PARAM_SET with the value now in force, refused
+or not) and retried on silence; a refusal prints the firmware's reason (its STATUSTEXT). `set`
+and `load` then store the parameters in EEPROM (MAV_CMD_PREFLIGHT_STORAGE) unless --no-save.
+Files hold one `NAME VALUE` per line (`#` comments; `NAME,VALUE` is read too), as MAVProxy's
+`param save` writes them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import struct
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from megafc.link.connection import Connection, result_name
+from megafc.tools.common import add_connect_args, open_link, print_json
+
+MAV_PARAM_TYPE_REAL32 = 9
+MAV_PARAM_TYPE_INT32 = 6
+MAV_CMD_PREFLIGHT_STORAGE = 245
+
+
+class ParamError(RuntimeError):
+    pass
+
+
+@dataclass
+class Param:
+    name: str
+    value: float
+    type: int
+    index: int
+
+    @property
+    def is_int(self) -> bool:
+        return self.type != MAV_PARAM_TYPE_REAL32
+
+    def text(self) -> str:
+        return format_value(self.value, self.is_int)
+
+
+def f32(x: float) -> float:
+    """The value as it travels: a 32-bit float."""
+    return struct.unpack("<f", struct.pack("<f", x))[0]
+
+
+def format_value(v: float, is_int: bool = False) -> str:
+    """The shortest text that reads back as the same 32-bit float."""
+    if math.isfinite(v) and v == int(v) and (is_int or abs(v) < 1e7):
+        return str(int(v))
+    for digits in range(6, 10):
+        text = f"{v:.{digits}g}"
+        if f32(float(text)) == f32(v):
+            return text
+    return repr(v)
+
+
+def _about(text: str, name: str) -> bool:
+    """A firmware refusal text about this parameter ("NAME=v refused: ...", "NAME: ...")."""
+    return text.startswith((name + "=", name + ":"))
+
+
+class ParamClient:
+    def __init__(self, conn: Connection) -> None:
+        self.conn = conn
+        self.params: dict[str, Param] = {}
+        self.count = 0
+        self.texts: list[str] = []
+
+    def _take(self, m: Any) -> Param | None:
+        t = m.get_type()
+        if t == "STATUSTEXT":
+            self.texts.append(m.text)
+            return None
+        if t != "PARAM_VALUE" or m.get_srcSystem() != self.conn.target_system:
+            return None
+        p = Param(m.param_id, float(m.param_value), int(m.param_type), int(m.param_index))
+        self.params[p.name] = p
+        self.count = int(m.param_count)
+        return p
+
+    def fetch_all(self, timeout: float = 20.0, progress: bool = False) -> dict[str, Param]:
+        c = self.conn
+        by_index: dict[int, Param] = {}
+        c.send(c.mav.param_request_list_encode(c.target_system, c.target_component))
+        t0 = time.monotonic()
+        end = t0 + timeout
+        last_new = t0
+        while time.monotonic() < end:
+            m = c.recv(timeout=0.1)
+            p = self._take(m) if m is not None else None
+            if p is not None and p.index not in by_index:
+                by_index[p.index] = p
+                last_new = time.monotonic()
+                if progress and sys.stderr.isatty():
+                    print(f"\rparams {len(by_index)}/{self.count}", end="", file=sys.stderr)
+            if self.count and len(by_index) >= self.count:
+                break
+            if time.monotonic() - last_new > 0.5:
+                # the rest went missing: ask for each by index (a few at a time)
+                missing = [i for i in range(self.count or 1) if i not in by_index]
+                if not self.count:
+                    c.send(c.mav.param_request_list_encode(c.target_system, c.target_component))
+                for i in missing[:8]:
+                    c.send(c.mav.param_request_read_encode(c.target_system, c.target_component,
+                                                           b"", i))
+                last_new = time.monotonic()
+        if progress and sys.stderr.isatty():
+            print(file=sys.stderr)
+        if not self.count or len(by_index) < self.count:
+            raise ParamError(f"parameter download incomplete: {len(by_index)}/{self.count}")
+        self.elapsed = time.monotonic() - t0
+        return {p.name: p for p in sorted(by_index.values(), key=lambda q: q.index)}
+
+    def get(self, name: str, retries: int = 3, wait: float = 1.0) -> Param:
+        c = self.conn
+        name = name.upper()
+        for _ in range(retries):
+            self.texts.clear()
+            c.send(c.mav.param_request_read_encode(c.target_system, c.target_component,
+                                                   name.encode(), -1))
+            end = time.monotonic() + wait
+            while time.monotonic() < end:
+                m = c.recv(timeout=0.1)
+                p = self._take(m) if m is not None else None
+                if p is not None and p.name == name:
+                    return p
+                if any(_about(t, name) and "no such parameter" in t for t in self.texts):
+                    raise ParamError(f"{name}: no such parameter")
+        raise ParamError(f"{name}: no answer after {retries} tries")
+
+    def set(self, name: str, value: float, retries: int = 3, wait: float = 1.0) -> Param:
+        """Sets and reads back; raises ParamError with the firmware's reason when refused."""
+        c = self.conn
+        name = name.upper()
+        known = self.params.get(name)
+        ptype = known.type if known else MAV_PARAM_TYPE_REAL32
+        for _ in range(retries):
+            self.texts.clear()
+            c.send(c.mav.param_set_encode(c.target_system, c.target_component, name.encode(),
+                                          float(value), ptype))
+            end = time.monotonic() + wait
+            got: Param | None = None
+            while time.monotonic() < end:
+                m = c.recv(timeout=0.1)
+                p = self._take(m) if m is not None else None
+                if p is not None and p.name == name:
+                    got = p
+                    end = min(end, time.monotonic() + 0.2)  # a refusal text follows closely
+                reason = [t for t in self.texts if _about(t, name)]
+                if got is None and reason and "no such parameter" in reason[0]:
+                    raise ParamError(reason[0])
+            if got is None:
+                continue
+            if got.value == f32(value) or (math.isnan(value) and math.isnan(got.value)):
+                return got
+            reason = [t for t in self.texts if _about(t, name)]
+            why = reason[0] if reason else f"{name} refused: the vehicle kept {got.text()}"
+            raise ParamError(why)
+        raise ParamError(f"{name}: no answer after {retries} tries")
+
+    def save_eeprom(self) -> tuple[bool, str]:
+        ack, texts = self.conn.command_long(MAV_CMD_PREFLIGHT_STORAGE, 1)
+        if ack is None:
+            return False, "no COMMAND_ACK for the EEPROM save"
+        ok = ack.result == 0
+        note = "; ".join(texts) if texts else result_name(ack.result)
+        return ok, note
+
+
+def read_file(path: Path) -> dict[str, float]:
+    out: dict[str, float] = {}
+    for n, line in enumerate(path.read_text().splitlines(), 1):
+        line = line.split("#", 1)[0].strip()
+        if not line:
+            continue
+        parts = line.replace(",", " ").split()
+        if len(parts) < 2:
+            raise ParamError(f"{path}:{n}: expected NAME VALUE")
+        try:
+            out[parts[0].upper()] = float(parts[1])
+        except ValueError as e:
+            raise ParamError(f"{path}:{n}: {parts[1]!r} is not a number") from e
+    return out
+
+
+def write_file(path: Path, params: dict[str, Param]) -> None:
+    lines = [f"{p.name:<16} {p.text()}" for p in params.values()]
+    path.write_text("# megafc parameters\n" + "\n".join(lines) + "\n")
+
+
+def _diff(vehicle: dict[str, Param], file: dict[str, float]) -> list[dict[str, Any]]:
+    rows = []
+    for name, v in file.items():
+        p = vehicle.get(name)
+        if p is None:
+            rows.append({"name": name, "file": v, "vehicle": None})
+        elif f32(v) != p.value:
+            rows.append({"name": name, "file": v, "vehicle": p.value})
+    for name, p in vehicle.items():
+        if name not in file:
+            rows.append({"name": name, "file": None, "vehicle": p.value})
+    return rows
+
+
+def run(args: argparse.Namespace) -> int:
+    conn = open_link(args)
+    if conn is None:
+        return 2
+    try:
+        return _run(args, ParamClient(conn))
+    except ParamError as e:
+        print(f"megafc params: {e}", file=sys.stderr)
+        return 1
+    finally:
+        conn.close()
+
+
+def _persist(args: argparse.Namespace, pc: ParamClient) -> int:
+    if args.no_save:
+        return 0
+    ok, note = pc.save_eeprom()
+    if not args.json:
+        print(f"EEPROM: {note}" if ok else f"EEPROM save failed: {note}")
+    return 0 if ok else 1
+
+
+def _run(args: argparse.Namespace, pc: ParamClient) -> int:
+    op = args.op
+    if op == "list":
+        params = pc.fetch_all(progress=not args.json)
+        if args.json:
+            print_json({"count": len(params), "seconds": round(pc.elapsed, 3),
+                        "params": {n: p.value for n, p in params.items()}})
+        else:
+            for p in params.values():
+                print(f"{p.name:<16} {p.text()}")
+            print(f"{len(params)} parameters in {pc.elapsed:.2f} s", file=sys.stderr)
+        return 0
+    if op == "get":
+        p = pc.get(args.name)
+        print_json({p.name: p.value}) if args.json else print(f"{p.name:<16} {p.text()}")
+        return 0
+    if op == "set":
+        p = pc.set(args.name, args.value)
+        if args.json:
+            print_json({"name": p.name, "value": p.value, "saved": not args.no_save})
+        else:
+            print(f"{p.name:<16} {p.text()} (read back)")
+        return _persist(args, pc)
+    if op == "save":
+        params = pc.fetch_all(progress=not args.json)
+        write_file(args.file, params)
+        if args.json:
+            print_json({"file": str(args.file), "count": len(params)})
+        else:
+            print(f"{len(params)} parameters written to {args.file}")
+        return 0
+    wanted = read_file(args.file)
+    params = pc.fetch_all(progress=not args.json)
+    rows = _diff(params, wanted)
+    if op == "diff":
+        if args.json:
+            print_json({"differences": rows})
+        else:
+            for r in rows:
+                fv = "-" if r["file"] is None else format_value(r["file"])
+                vv = "-" if r["vehicle"] is None else format_value(r["vehicle"])
+                print(f"{r['name']:<16} file {fv:>12}   vehicle {vv:>12}")
+            print(f"{len(rows)} difference(s)", file=sys.stderr)
+        return 0 if not rows else 3
+    # load: set what differs, each read back; unknown names are reported, not fatal
+    failures: list[str] = []
+    changed = 0
+    for r in rows:
+        if r["file"] is None:
+            continue
+        if r["vehicle"] is None:
+            failures.append(f"{r['name']}: no such parameter on the vehicle")
+            continue
+        try:
+            pc.set(r["name"], r["file"])
+            changed += 1
+        except ParamError as e:
+            failures.append(str(e))
+    if args.json:
+        print_json({"changed": changed, "failures": failures})
+    else:
+        print(f"{changed} parameter(s) changed from {args.file}")
+        for f in failures:
+            print(f"refused: {f}")
+    rc = _persist(args, pc) if changed else 0
+    return 1 if failures else rc
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("params", help="list, get, set, save, load or diff vehicle parameters",
+                       description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_connect_args(p)
+    p.add_argument("--json", action="store_true", help="machine-readable output")
+    ops = p.add_subparsers(dest="op", required=True, metavar="OP")
+    ops.add_parser("list", help="download and print every parameter")
+    g = ops.add_parser("get", help="read one parameter")
+    g.add_argument("name")
+    s = ops.add_parser("set", help="set one parameter (read back, then saved to EEPROM)")
+    s.add_argument("name")
+    s.add_argument("value", type=float)
+    s.add_argument("--no-save", action="store_true", help="do not store in EEPROM")
+    sv = ops.add_parser("save", help="write every parameter to FILE")
+    sv.add_argument("file", type=Path)
+    ld = ops.add_parser("load", help="set the parameters of FILE that differ, then save")
+    ld.add_argument("file", type=Path)
+    ld.add_argument("--no-save", action="store_true", help="do not store in EEPROM")
+    df = ops.add_parser("diff", help="compare FILE with the vehicle (exit 3 if they differ)")
+    df.add_argument("file", type=Path)
+    p.set_defaults(func=run)
