@@ -9,10 +9,20 @@ import pytest
 from megafc._fc import ffi, lib
 
 
-def gains(kp=1.0, ki=0.0, kd=0.0, i_limit=100.0, out_limit=400.0, lpf=0.0):
+def gains(kp=1.0, ki=0.0, kd=0.0, i_limit=100.0, out_limit=400.0):
     g = ffi.new("pid_gains_t *")
-    g.kp, g.ki, g.kd, g.i_limit, g.out_limit, g.d_lpf_hz = kp, ki, kd, i_limit, out_limit, lpf
+    g.kp, g.ki, g.kd, g.i_limit, g.out_limit = kp, ki, kd, i_limit, out_limit
     return g
+
+
+def timing(dt=0.004, lpf=0.0):
+    t = ffi.new("pid_timing_t *")
+    assert lib.pid_timing(t, dt, lpf)
+    return t
+
+
+def upd(s, g, sp, meas, dt=0.004, lpf=0.0):
+    return lib.pid_update(s, g, timing(dt, lpf), sp, meas)
 
 
 def new_pid():
@@ -23,23 +33,23 @@ def new_pid():
 
 def test_pid_proportional_sign():
     s = new_pid()
-    assert lib.pid_update(s, gains(kp=2.0), 10.0, 4.0, 0.004) == pytest.approx(12.0)
+    assert upd(s, gains(kp=2.0), 10.0, 4.0) == pytest.approx(12.0)
 
 
 def test_pid_integral_clamped_and_reset():
     s, g = new_pid(), gains(kp=0.0, ki=50.0, i_limit=20.0)
     for _ in range(1000):
-        out = lib.pid_update(s, g, 10.0, 0.0, 0.004)
+        out = upd(s, g, 10.0, 0.0)
     assert out == pytest.approx(20.0)
     lib.pid_reset(s)
     assert s.integ == 0.0
-    assert lib.pid_update(s, g, 0.0, 0.0, 0.004) == 0.0
+    assert upd(s, g, 0.0, 0.0) == 0.0
 
 
 def test_pid_output_clamp_and_no_windup():
     s, g = new_pid(), gains(kp=100.0, ki=10.0, i_limit=1000.0, out_limit=50.0)
     for _ in range(500):
-        out = lib.pid_update(s, g, 10.0, 0.0, 0.004)
+        out = upd(s, g, 10.0, 0.0)
     assert out == pytest.approx(50.0)
     # Saturated the whole time: the integrator did not grow behind the clamp.
     assert s.integ < 1.0
@@ -47,18 +57,30 @@ def test_pid_output_clamp_and_no_windup():
 
 def test_pid_derivative_on_measurement_no_setpoint_kick():
     s, g = new_pid(), gains(kp=0.0, kd=1.0)
-    lib.pid_update(s, g, 0.0, 0.0, 0.004)
-    assert lib.pid_update(s, g, 100.0, 0.0, 0.004) == 0.0  # setpoint step: no kick
-    assert lib.pid_update(s, g, 100.0, 1.0, 0.004) == pytest.approx(-250.0)  # measurement moves
+    upd(s, g, 0.0, 0.0)
+    assert upd(s, g, 100.0, 0.0) == 0.0  # setpoint step: no kick
+    assert upd(s, g, 100.0, 1.0) == pytest.approx(-250.0)  # measurement moves
+
+
+def test_pid_derivative_filter_first_order():
+    """A ramp in the measurement: the filtered derivative approaches it as 1 - exp(-t/RC)."""
+    s, g = new_pid(), gains(kp=0.0, kd=1.0)
+    hz, dt = 20.0, 0.004
+    out = 0.0
+    for k in range(26):  # the first update only primes the derivative
+        out = upd(s, g, 0.0, k * 0.004, dt, hz)  # measurement rising 1 unit/s
+    rc = 1 / (2 * math.pi * hz)
+    assert out == pytest.approx(-(1 - math.exp(-25 * dt / rc)), rel=0.02)
 
 
 def test_pid_rejects_bad_samples():
     s, g = new_pid(), gains(kp=1.0, ki=1.0)
-    lib.pid_update(s, g, 1.0, 0.0, 0.004)
+    upd(s, g, 1.0, 0.0)
     before = s.integ
-    lib.pid_update(s, g, 1.0, math.nan, 0.004)
-    lib.pid_update(s, g, 1.0, 0.0, 0.0)
+    upd(s, g, 1.0, math.nan)
     assert s.integ == before
+    t = ffi.new("pid_timing_t *")
+    assert not lib.pid_timing(t, 0.0, 0.0) and not lib.pid_timing(t, -1.0, 0.0)
 
 
 def mix(frame, thr, r, p, y):

@@ -134,6 +134,17 @@ static void fc_read_mag(void)
     fc.mag[2] = (body[2] - fc_p(P_MAG_OFS_Z)) * fc_p(P_MAG_SCL_Z);
 }
 
+/* cos(ATT_ACC_TILT), recomputed only when the parameter changes (cosf: ~2000 AVR cycles). */
+static float fc_cos_acc_tilt(void)
+{
+    static float deg = -1.0f, cosine = 1.0f;
+    if (fc_p(P_ATT_ACC_TILT) != deg) {
+        deg = fc_p(P_ATT_ACC_TILT);
+        cosine = cosf(deg * UNITS_DEG2RAD);
+    }
+    return cosine;
+}
+
 static void fc_calibration_step(const float gyro_raw[3], uint32_t now_us)
 {
     if (fc.cal_n == 0) {
@@ -180,10 +191,10 @@ static void fc_calibration_step(const float gyro_raw[3], uint32_t now_us)
     fc_event_push(FC_EVT_GYRO_CAL_DONE, 0);
 }
 
-static float fc_stick(uint16_t width_us)
+/* Stick deflection in [-1, 1] outside the deadband; inv_span = 1 / (500 - band). */
+static float fc_stick(uint16_t width_us, float band, float inv_span)
 {
     float d = (float)width_us - 1500.0f;
-    float band = fc_p(P_RC_DEADBAND);
     if (d > band) {
         d -= band;
     } else if (d < -band) {
@@ -191,7 +202,7 @@ static float fc_stick(uint16_t width_us)
     } else {
         d = 0.0f;
     }
-    float s = d / (500.0f - band);
+    float s = d * inv_span;
     return (s > 1.0f) ? 1.0f : ((s < -1.0f) ? -1.0f : s);
 }
 
@@ -199,9 +210,13 @@ static void fc_stick_setpoint(void)
 {
     const rc_t *rc = &fc.rc;
     float max_angle = fc_p(P_ANGLE_MAX) * UNITS_DEG2RAD;
-    fc.sp.roll = fc_stick(rc->width_us[RC_CH_ROLL]) * max_angle;
-    fc.sp.pitch = -fc_stick(rc->width_us[RC_CH_PITCH]) * max_angle; /* stick forward: nose down */
-    fc.sp.yaw_rate = fc_stick(rc->width_us[RC_CH_YAW]) * fc_p(P_YAW_RATE_MAX) * UNITS_DEG2RAD;
+    float band = fc_p(P_RC_DEADBAND);
+    float inv_span = 1.0f / (500.0f - band);
+    fc.sp.roll = fc_stick(rc->width_us[RC_CH_ROLL], band, inv_span) * max_angle;
+    /* stick forward: nose down */
+    fc.sp.pitch = -fc_stick(rc->width_us[RC_CH_PITCH], band, inv_span) * max_angle;
+    fc.sp.yaw_rate = fc_stick(rc->width_us[RC_CH_YAW], band, inv_span) * fc_p(P_YAW_RATE_MAX) *
+                     UNITS_DEG2RAD;
     float thr = (float)rc->width_us[RC_CH_THROTTLE];
     float thr_max = fc_p(P_THR_MAX);
     fc.sp.throttle = (thr > thr_max) ? thr_max : thr;
@@ -216,7 +231,6 @@ static pid_gains_t fc_rate_gains(int axis)
     g.kd = fc_p(yaw ? P_RATE_Y_D : P_RATE_RP_D);
     g.i_limit = fc_p(P_RATE_I_MAX);
     g.out_limit = fc_p(P_RATE_OUT_MAX);
-    g.d_lpf_hz = fc_p(P_RATE_D_LPF);
     return g;
 }
 
@@ -239,10 +253,12 @@ static void fc_control(void)
         fc_reset_controllers();
     }
     float u[3];
+    pid_timing_t timing;
+    pid_timing(&timing, fc.dt, fc_p(P_RATE_D_LPF)); /* fc.dt is clamped positive */
     for (int i = 0; i < 3; i++) {
         pid_gains_t g = fc_rate_gains(i);
-        u[i] = pid_update(&fc.rate_pid[i], &g, fc.rate_sp[i] * UNITS_RAD2DEG,
-                          fc.gyro[i] * UNITS_RAD2DEG, fc.dt);
+        u[i] = pid_update(&fc.rate_pid[i], &g, &timing, fc.rate_sp[i] * UNITS_RAD2DEG,
+                          fc.gyro[i] * UNITS_RAD2DEG);
     }
     float idle = fc_p(P_ESC_IDLE);
     float thr = (fc.sp.throttle < idle) ? idle : fc.sp.throttle;
@@ -303,9 +319,8 @@ static void fc_update_arming(uint32_t now_us, bool rc_ok)
     param_set_armed_lock(armed);
 }
 
-bool fc_led_pattern(fc_led_state_t state, uint32_t now_us)
+bool fc_led_pattern(fc_led_state_t state, uint16_t ms)
 {
-    uint32_t ms = now_us / 1000u;
     switch (state) {
     case FC_LED_CALIBRATING:
         return (ms % 100u) < 50u;
@@ -365,7 +380,10 @@ static void fc_update_status(bool rc_ok)
     } else {
         fc.led_state = FC_LED_READY;
     }
-    fc.led_on = fc_led_pattern(fc.led_state, fc.now_us);
+    /* LED time runs at 4 ms per tick over a 3 s cycle, a multiple of every pattern's period:
+     * 16-bit arithmetic, no 32-bit division in the loop. */
+    fc.led_ms = (uint16_t)((fc.led_ms + HAL_TICK_US / 1000) % FC_LED_CYCLE_MS);
+    fc.led_on = fc_led_pattern(fc.led_state, fc.led_ms);
     hal_led_set(fc.led_on);
 }
 
@@ -396,8 +414,7 @@ void fc_tick(uint32_t now_us)
         if (fc.calibrating) {
             fc_calibration_step(gyro_raw, now_us);
         } else {
-            att_config_t cfg = {fc_p(P_ATT_TAU), fc_p(P_ATT_ACC_WIN),
-                                cosf(fc_p(P_ATT_ACC_TILT) * UNITS_DEG2RAD)};
+            att_config_t cfg = {fc_p(P_ATT_TAU), fc_p(P_ATT_ACC_WIN), fc_cos_acc_tilt()};
             att_update(&fc.att, fc.gyro, fc.acc, fc.dt, &cfg);
         }
     }

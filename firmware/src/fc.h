@@ -114,6 +114,7 @@ typedef struct {
     uint32_t sensors_present, sensors_health;
     fc_led_state_t led_state;
     bool led_on;
+    uint16_t led_ms;      /* LED pattern time, 0..FC_LED_CYCLE_MS */
     param_load_t param_load;
 
     fc_event_t events[FC_EVENT_QUEUE];
@@ -135,7 +136,8 @@ bool fc_gyro_calibrate(uint32_t now_us);
  * present attitude reads level (the board must sit level and still); refused while armed. */
 bool fc_level_calibrate(uint32_t now_us);
 /* LED pattern of a state at a time: the blink codes in one place. */
-bool fc_led_pattern(fc_led_state_t state, uint32_t now_us);
+enum { FC_LED_CYCLE_MS = 3000 };
+bool fc_led_pattern(fc_led_state_t state, uint16_t ms);
 
 /* Offboard (telemetry owner, see flight/offboard.h): entering FC_MODE_OFFBOARD needs the vehicle
  * armed; leaving is always allowed. A setpoint is taken only while armed and in offboard mode. */

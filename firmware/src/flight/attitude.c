@@ -49,11 +49,11 @@ void att_update(att_t *a, const float gyro[3], const float acc[3], float dt,
     if (fabsf(cp) < 1e-3f) {
         cp = (cp < 0.0f) ? -1e-3f : 1e-3f; /* at +-90 deg pitch the Euler rates are singular */
     }
-    float tp = sinf(a->pitch) / cp;
+    float inv_cp = 1.0f / cp;
     float qr = gyro[1] * sr + gyro[2] * cr;
-    a->roll = att_wrap_pi(a->roll + (gyro[0] + qr * tp) * dt);
+    a->roll = att_wrap_pi(a->roll + (gyro[0] + qr * sinf(a->pitch) * inv_cp) * dt);
     a->pitch += (gyro[1] * cr - gyro[2] * sr) * dt;
-    a->yaw = att_wrap_pi(a->yaw + (qr / cp) * dt);
+    a->yaw = att_wrap_pi(a->yaw + qr * inv_cp * dt);
 
     a->acc_used = false;
     float n2 = acc[0] * acc[0] + acc[1] * acc[1] + acc[2] * acc[2];
@@ -61,7 +61,7 @@ void att_update(att_t *a, const float gyro[3], const float acc[3], float dt,
         a->acc_rejected++;
         return;
     }
-    float norm_g = sqrtf(n2) / UNITS_G;
+    float norm_g = sqrtf(n2) * (1.0f / UNITS_G);
     if (fabsf(norm_g - 1.0f) > cfg->acc_window || cr * cp < cfg->cos_tilt_max) {
         a->acc_rejected++;
         return;

@@ -22,8 +22,8 @@ void bat_update(bat_t *b, uint16_t counts, float scale, float lpf_hz, float low_
         b->volts = v;
         b->valid = true;
     } else {
-        float rc = 1.0f / (2.0f * UNITS_PI * lpf_hz);
-        b->volts += (dt / (rc + dt)) * (v - b->volts);
+        float w = 2.0f * UNITS_PI * lpf_hz * dt;
+        b->volts += (w / (1.0f + w)) * (v - b->volts); /* dt / (RC + dt), one division */
     }
     /* Below about 1 V there is no battery (USB power): no warning. */
     if (b->volts > 1.0f && b->volts < low_v) {

@@ -25,38 +25,47 @@ void pid_reset(pid_state_t *s)
     s->p = s->i = s->d = s->out = 0.0f;
 }
 
-float pid_update(pid_state_t *s, const pid_gains_t *g, float setpoint, float measurement,
-                 float dt)
+bool pid_timing(pid_timing_t *t, float dt, float d_lpf_hz)
 {
-    if (!(dt > 0.0f) || !isfinite(setpoint) || !isfinite(measurement)) {
+    if (!(dt > 0.0f)) {
+        return false;
+    }
+    t->dt = dt;
+    t->inv_dt = 1.0f / dt;
+    if (d_lpf_hz > 0.0f) {
+        float w = 2.0f * UNITS_PI * d_lpf_hz * dt;
+        t->d_alpha = w / (1.0f + w); /* exact first-order step: dt / (RC + dt) */
+    } else {
+        t->d_alpha = 1.0f;
+    }
+    return true;
+}
+
+float pid_update(pid_state_t *s, const pid_gains_t *g, const pid_timing_t *t, float setpoint,
+                 float measurement)
+{
+    if (!isfinite(setpoint) || !isfinite(measurement)) {
         return s->out; /* hold: a bad sample must not poison the integrator */
     }
     float err = setpoint - measurement;
     s->p = g->kp * err;
 
     /* Derivative on the measurement: a setpoint step gives no kick. */
-    float d_raw = 0.0f;
-    if (s->has_prev) {
-        d_raw = -(measurement - s->prev_meas) / dt;
-    }
+    float d_raw = s->has_prev ? -(measurement - s->prev_meas) * t->inv_dt : 0.0f;
     s->prev_meas = measurement;
     s->has_prev = true;
-    if (g->d_lpf_hz > 0.0f) {
-        float rc = 1.0f / (2.0f * UNITS_PI * g->d_lpf_hz);
-        s->d_filt += (dt / (rc + dt)) * (d_raw - s->d_filt);
-    } else {
-        s->d_filt = d_raw;
-    }
+    s->d_filt += t->d_alpha * (d_raw - s->d_filt);
     s->d = g->kd * s->d_filt;
 
-    s->integ = pid_clamp(s->integ + g->ki * err * dt, g->i_limit);
+    float di = g->ki * err * t->dt;
+    s->integ = pid_clamp(s->integ + di, g->i_limit);
     s->i = s->integ;
 
     float out = s->p + s->i + s->d;
     float limited = pid_clamp(out, g->out_limit);
     /* Anti-windup: when the output saturates, do not keep integrating into the limit. */
     if (limited != out && ((out > 0.0f) == (err > 0.0f))) {
-        s->integ = pid_clamp(s->integ - g->ki * err * dt, g->i_limit);
+        s->integ = pid_clamp(s->integ - di, g->i_limit);
         s->i = s->integ;
     }
     s->out = limited;
