@@ -397,6 +397,11 @@ void fc_tick(uint32_t now_us)
     fc.last_tick_us = now_us;
     fc.ticks++;
 
+    /* The IMU transfer runs on the bus while the loop does the work that does not need it:
+     * telemetry (about the previous tick), the receiver, the battery. */
+    mpu_read_start(&fc.mpu);
+    mav_tick(now_us);
+
     hal_rc_edge_t edges[FC_RC_EDGE_BATCH];
     for (uint8_t round = 0; round < FC_RC_DRAIN_ROUNDS; round++) {
         uint8_t n = hal_rc_read_edges(edges, FC_RC_EDGE_BATCH);
@@ -408,8 +413,15 @@ void fc_tick(uint32_t now_us)
         }
     }
 
-    float gyro_raw[3] = {0.0f, 0.0f, 0.0f};
-    if (mpu_read(&fc.mpu)) {
+    bool had_low = fc.bat.low;
+    bat_update(&fc.bat, hal_adc_battery(), fc_p(P_BAT_SCALE), fc_p(P_BAT_LPF), fc_p(P_BAT_LOW),
+               fc.dt);
+    if (fc.bat.low && !had_low) {
+        fc_event_push(FC_EVT_LOW_BATTERY, 0);
+    }
+
+    if (mpu_read_finish(&fc.mpu)) {
+        float gyro_raw[3];
         fc_read_imu(gyro_raw);
         if (fc.calibrating) {
             fc_calibration_step(gyro_raw, now_us);
@@ -418,16 +430,11 @@ void fc_tick(uint32_t now_us)
             att_update(&fc.att, fc.gyro, fc.acc, fc.dt, &cfg);
         }
     }
-    if (fc.ticks % FC_MAG_EVERY == 0 && mpu_read_mag(&fc.mpu) && fc.mpu.mag_fresh) {
-        fc_read_mag();
+    /* The magnetometer (100 Hz) is read behind the control computation. */
+    if (++fc.mag_phase >= FC_MAG_EVERY) {
+        fc.mag_phase = 0; /* a byte counter: no 32-bit modulo in the loop */
     }
-
-    bool had_low = fc.bat.low;
-    bat_update(&fc.bat, hal_adc_battery(), fc_p(P_BAT_SCALE), fc_p(P_BAT_LPF), fc_p(P_BAT_LOW),
-               fc.dt);
-    if (fc.bat.low && !had_low) {
-        fc_event_push(FC_EVT_LOW_BATTERY, 0);
-    }
+    bool mag_started = fc.mag_phase == 0 && mpu_read_mag_start(&fc.mpu);
 
     bool rc_ok = rc_sticks_fresh(&fc.rc, now_us, (uint32_t)(fc_p(P_FS_RX_TIMEOUT) * 1e6f));
     /* Offboard (telemetry owner): a fresh setpoint stream counts as the pilot; a stale one ends
@@ -474,8 +481,10 @@ void fc_tick(uint32_t now_us)
         fc_reset_controllers();
     }
     hal_esc_write(fc.esc_us);
+    if (mag_started && mpu_read_mag_finish(&fc.mpu) && fc.mpu.mag_fresh) {
+        fc_read_mag();
+    }
     fc_update_status(rc_ok);
-    mav_tick(now_us); /* telemetry last: it reports this tick's state */
 }
 
 void fc_loop_record(uint16_t busy_ticks, uint8_t frames)

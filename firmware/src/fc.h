@@ -115,6 +115,7 @@ typedef struct {
     fc_led_state_t led_state;
     bool led_on;
     uint16_t led_ms;      /* LED pattern time, 0..FC_LED_CYCLE_MS */
+    uint8_t mag_phase;    /* ticks since the last magnetometer read */
     param_load_t param_load;
 
     fc_event_t events[FC_EVENT_QUEUE];

@@ -154,21 +154,50 @@ mpu_status_t mpu_init(mpu_t *m)
     return MPU_OK;
 }
 
-bool mpu_read(mpu_t *m)
+static void mpu_count_failure(mpu_t *m)
 {
-    uint8_t b[14];
-    if (m->kind == MPU_KIND_NONE) {
+    m->errors++;
+    if (m->consecutive_errors < 255) {
+        m->consecutive_errors++;
+    }
+    if (m->consecutive_errors >= MPU_UNHEALTHY_AFTER) {
+        m->healthy = false;
+    }
+}
+
+/* Waits for the started transfer; bounded by the HAL's per-byte timeout. */
+static hal_i2c_status_t mpu_wait(void)
+{
+    hal_i2c_status_t st;
+    while ((st = hal_i2c_poll()) == HAL_I2C_BUSY) {
+    }
+    return st;
+}
+
+bool mpu_read_start(mpu_t *m)
+{
+    if (m->kind == MPU_KIND_NONE || m->pending != MPU_PENDING_NONE) {
         return false;
     }
-    if (!mpu_read_regs(m, MPU_ADDR, REG_ACCEL_XOUT_H, b, sizeof(b))) {
-        if (m->consecutive_errors < 255) {
-            m->consecutive_errors++;
-        }
-        if (m->consecutive_errors >= MPU_UNHEALTHY_AFTER) {
-            m->healthy = false;
-        }
+    if (hal_i2c_read_start(MPU_ADDR, REG_ACCEL_XOUT_H, m->xfer, 14) != HAL_I2C_OK) {
+        mpu_count_failure(m);
         return false;
     }
+    m->pending = MPU_PENDING_IMU;
+    return true;
+}
+
+bool mpu_read_finish(mpu_t *m)
+{
+    if (m->pending != MPU_PENDING_IMU) {
+        return false;
+    }
+    m->pending = MPU_PENDING_NONE;
+    if (mpu_wait() != HAL_I2C_OK) {
+        mpu_count_failure(m); /* a torn sample is not used: old values stay */
+        return false;
+    }
+    const uint8_t *b = m->xfer;
     for (int i = 0; i < 3; i++) {
         m->accel[i] = mpu_be16(&b[2 * i]);
         m->gyro[i] = mpu_be16(&b[8 + 2 * i]);
@@ -180,18 +209,37 @@ bool mpu_read(mpu_t *m)
     return true;
 }
 
-bool mpu_read_mag(mpu_t *m)
+bool mpu_read(mpu_t *m)
+{
+    return mpu_read_start(m) && mpu_read_finish(m);
+}
+
+bool mpu_read_mag_start(mpu_t *m)
 {
     m->mag_fresh = false;
-    if (!m->mag_present) {
+    if (!m->mag_present || m->pending != MPU_PENDING_NONE) {
         return false;
     }
     /* ST1, six data bytes, ST2 in one transfer: reading ST2 releases the data registers. */
-    uint8_t b[8];
-    if (hal_i2c_read(MPU_AK8963_ADDR, AK_ST1, b, sizeof(b)) != HAL_I2C_OK) {
+    if (hal_i2c_read_start(MPU_AK8963_ADDR, AK_ST1, m->xfer, 8) != HAL_I2C_OK) {
         m->mag_errors++;
         return false;
     }
+    m->pending = MPU_PENDING_MAG;
+    return true;
+}
+
+bool mpu_read_mag_finish(mpu_t *m)
+{
+    if (m->pending != MPU_PENDING_MAG) {
+        return false;
+    }
+    m->pending = MPU_PENDING_NONE;
+    if (mpu_wait() != HAL_I2C_OK) {
+        m->mag_errors++;
+        return false;
+    }
+    const uint8_t *b = m->xfer;
     if (!(b[0] & AK_ST1_DRDY)) {
         return true;
     }
@@ -204,4 +252,9 @@ bool mpu_read_mag(mpu_t *m)
     }
     m->mag_fresh = true;
     return true;
+}
+
+bool mpu_read_mag(mpu_t *m)
+{
+    return mpu_read_mag_start(m) && mpu_read_mag_finish(m);
 }

@@ -45,7 +45,11 @@ typedef struct {
     uint32_t errors;       /* failed bus transactions of any kind */
     uint32_t mag_errors;
     uint32_t mag_overflows;/* AK8963 HOFL: field beyond range, sample dropped */
+    uint8_t xfer[14];      /* bus buffer of a started read */
+    uint8_t pending;       /* MPU_PENDING_* of the started read, 0 if none */
 } mpu_t;
+
+enum { MPU_PENDING_NONE = 0, MPU_PENDING_IMU = 1, MPU_PENDING_MAG = 2 };
 
 /* Detects and configures: +-500 deg/s, +-8 g, DLPF ~42 Hz, 1 kHz internal; AK8963 16-bit
  * continuous 100 Hz through the bypass. */
@@ -54,5 +58,11 @@ mpu_status_t mpu_init(mpu_t *m);
 bool mpu_read(mpu_t *m);
 /* Reads the AK8963 when it has data ready. False on a bus failure. */
 bool mpu_read_mag(mpu_t *m);
+/* The same two reads split so the loop can compute while the bus works: start, do other
+ * work, then finish (which waits, bounded, for the transfer). One read at a time. */
+bool mpu_read_start(mpu_t *m);
+bool mpu_read_finish(mpu_t *m);
+bool mpu_read_mag_start(mpu_t *m);
+bool mpu_read_mag_finish(mpu_t *m);
 
 #endif

@@ -23,7 +23,8 @@ typedef enum {
     HAL_I2C_NACK_ADDR = 1,   /* nobody answered the address: device absent */
     HAL_I2C_NACK_DATA = 2,   /* device stopped acknowledging mid-transfer */
     HAL_I2C_TIMEOUT = 3,     /* bus did not complete within the bounded wait */
-    HAL_I2C_BUS_ERROR = 4
+    HAL_I2C_BUS_ERROR = 4,
+    HAL_I2C_BUSY = 5         /* a started read is still on the bus (hal_i2c_poll) */
 } hal_i2c_status_t;
 
 /* One receiver edge as stamped by the pin-change ISR. */
@@ -54,6 +55,11 @@ uint16_t hal_rc_dropped(void);
 /* I2C master, 7-bit addresses. Every call returns within a bounded time. */
 hal_i2c_status_t hal_i2c_write(uint8_t addr, const uint8_t *data, uint8_t len);
 hal_i2c_status_t hal_i2c_read(uint8_t addr, uint8_t reg, uint8_t *buf, uint8_t len);
+/* The same read without waiting: the loop computes while the bus works (a 14-byte IMU read is
+ * 0.4 ms, a tenth of the tick). buf must stay valid until hal_i2c_poll() stops saying BUSY; the
+ * transfer is bounded by the same per-byte timeout as the blocking calls. */
+hal_i2c_status_t hal_i2c_read_start(uint8_t addr, uint8_t reg, uint8_t *buf, uint8_t len);
+hal_i2c_status_t hal_i2c_poll(void);
 
 /* UART0 (USB), interrupt-driven rings. Neither call blocks. */
 uint16_t hal_uart_read(uint8_t *buf, uint16_t max);

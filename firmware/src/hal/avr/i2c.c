@@ -1,5 +1,6 @@
 /* i2c.c - TWI master, 400 kHz. The byte sequencing runs in the TWI interrupt (like Arduino's
- * Wire); the caller waits for completion, bounded by a per-byte progress timeout on Timer5.
+ * Wire); the caller waits for completion, or starts a read and polls, bounded by a per-byte
+ * progress timeout on Timer5.
  *
  * Why interrupt-driven: besides freeing the CPU per byte, it is what simavr 1.6 models
  * correctly. Its TWCR write handler leaves TWINT reading 1 after software writes 1 to clear it,
@@ -113,8 +114,14 @@ static void twi_reset(void)
     }
 }
 
-static hal_i2c_status_t twi_run(void)
+static uint8_t s_seen;       /* s_progress when the last progress was noticed */
+static uint16_t s_seen_at;   /* Timer5 at that moment */
+
+static hal_i2c_status_t twi_start(void)
 {
+    if (s_busy) {
+        return HAL_I2C_BUSY;
+    }
     /* The previous STOP must be on the bus before a new START (a few us; bounded). */
     uint16_t start = hal_avr_t5();
     while (TWCR & _BV(TWSTO)) {
@@ -128,26 +135,49 @@ static hal_i2c_status_t twi_run(void)
     s_addr_phase = false;
     s_result = HAL_I2C_OK;
     s_busy = true;
+    s_seen = s_progress;
+    s_seen_at = hal_avr_t5();
     TWCR = CR_GO | _BV(TWSTA);
+    return HAL_I2C_OK;
+}
 
-    uint8_t seen = s_progress;
-    start = hal_avr_t5();
-    while (s_busy) {
-        uint8_t p = s_progress;
-        if (p != seen) {
-            seen = p;
-            start = hal_avr_t5();
-        } else if ((uint16_t)(hal_avr_t5() - start) > STEP_TIMEOUT_TICKS) {
-            twi_reset();
-            return HAL_I2C_TIMEOUT;
-        }
+/* Non-blocking: BUSY while the interrupt sequencer runs; a step with no progress for the
+ * timeout ends the transfer. */
+hal_i2c_status_t hal_i2c_poll(void)
+{
+    if (!s_busy) {
+        return (hal_i2c_status_t)s_result;
     }
-    return (hal_i2c_status_t)s_result;
+    uint8_t p = s_progress;
+    if (p != s_seen) {
+        s_seen = p;
+        s_seen_at = hal_avr_t5();
+    } else if ((uint16_t)(hal_avr_t5() - s_seen_at) > STEP_TIMEOUT_TICKS) {
+        twi_reset();
+        s_result = HAL_I2C_TIMEOUT;
+        return HAL_I2C_TIMEOUT;
+    }
+    return HAL_I2C_BUSY;
+}
+
+static hal_i2c_status_t twi_run(void)
+{
+    hal_i2c_status_t st = twi_start();
+    if (st != HAL_I2C_OK) {
+        return st;
+    }
+    while ((st = hal_i2c_poll()) == HAL_I2C_BUSY) {
+        /* bounded: hal_i2c_poll gives up after STEP_TIMEOUT_TICKS without progress */
+    }
+    return st;
 }
 
 /* len 0 is an address probe: START, SLA+W, STOP. */
 hal_i2c_status_t hal_i2c_write(uint8_t addr, const uint8_t *data, uint8_t len)
 {
+    if (s_busy) {
+        return HAL_I2C_BUSY;
+    }
     s_sla = (uint8_t)(addr << 1);
     s_wbuf = data;
     s_wlen = len;
@@ -155,8 +185,7 @@ hal_i2c_status_t hal_i2c_write(uint8_t addr, const uint8_t *data, uint8_t len)
     return twi_run();
 }
 
-/* Writes the register address, repeated START, reads len bytes (len 0: just sets the pointer). */
-hal_i2c_status_t hal_i2c_read(uint8_t addr, uint8_t reg, uint8_t *buf, uint8_t len)
+static void twi_setup_read(uint8_t addr, uint8_t reg, uint8_t *buf, uint8_t len)
 {
     s_sla = (uint8_t)(addr << 1);
     s_reg = reg;
@@ -164,5 +193,23 @@ hal_i2c_status_t hal_i2c_read(uint8_t addr, uint8_t reg, uint8_t *buf, uint8_t l
     s_wlen = 1;
     s_rbuf = buf;
     s_rlen = len;
+}
+
+/* Writes the register address, repeated START, reads len bytes (len 0: just sets the pointer). */
+hal_i2c_status_t hal_i2c_read(uint8_t addr, uint8_t reg, uint8_t *buf, uint8_t len)
+{
+    if (s_busy) {
+        return HAL_I2C_BUSY;
+    }
+    twi_setup_read(addr, reg, buf, len);
     return twi_run();
+}
+
+hal_i2c_status_t hal_i2c_read_start(uint8_t addr, uint8_t reg, uint8_t *buf, uint8_t len)
+{
+    if (s_busy) {
+        return HAL_I2C_BUSY;
+    }
+    twi_setup_read(addr, reg, buf, len);
+    return twi_start();
 }

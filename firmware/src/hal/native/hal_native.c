@@ -150,6 +150,20 @@ hal_i2c_status_t hal_i2c_read(uint8_t addr, uint8_t reg, uint8_t *buf, uint8_t l
     return (hal_i2c_status_t)vbus_read(addr, reg, buf, len);
 }
 
+/* The host bus completes at once: the started read is done before the first poll. */
+static hal_i2c_status_t i2c_last = HAL_I2C_OK;
+
+hal_i2c_status_t hal_i2c_read_start(uint8_t addr, uint8_t reg, uint8_t *buf, uint8_t len)
+{
+    i2c_last = (hal_i2c_status_t)vbus_read(addr, reg, buf, len);
+    return HAL_I2C_OK;
+}
+
+hal_i2c_status_t hal_i2c_poll(void)
+{
+    return i2c_last;
+}
+
 uint16_t hal_uart_read(uint8_t *buf, uint16_t max)
 {
     uint16_t n = 0;
