@@ -1,0 +1,121 @@
+"""The megafc tools, pymavlink's mavlogdump and MAVProxy against the SIL server over TCP."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from megafc._fc import lib
+from sil_server import megafc, sil_server
+
+
+@pytest.fixture(scope="module")
+def url():
+    with sil_server(speedup=2.0) as u:
+        time.sleep(1.5)  # past the start-up calibration (3 s simulated)
+        yield u
+
+
+def test_params_list_json(url):
+    r = megafc("params", "--connect", url, "--json", "list")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["count"] == lib.PARAM_COUNT
+    assert out["params"]["ANGLE_MAX"] == pytest.approx(33.0)
+
+
+def test_params_get_set_refusal(url):
+    r = megafc("params", "--connect", url, "set", "ANGLE_MAX", "99")
+    assert r.returncode == 1
+    assert "ANGLE_MAX=99 refused: out of range 5..60" in r.stderr
+    r = megafc("params", "--connect", url, "set", "NO_SUCH_PARAM", "1")
+    assert r.returncode == 1 and "no such parameter" in r.stderr
+    r = megafc("params", "--connect", url, "set", "ANGLE_MAX", "30")
+    assert r.returncode == 0, r.stderr
+    assert "read back" in r.stdout and "EEPROM" in r.stdout
+    r = megafc("params", "--connect", url, "--json", "get", "ANGLE_MAX")
+    assert json.loads(r.stdout) == {"ANGLE_MAX": 30.0}
+
+
+def test_params_save_diff_load(url, tmp_path: Path):
+    f = tmp_path / "p.parm"
+    assert megafc("params", "--connect", url, "save", str(f)).returncode == 0
+    assert megafc("params", "--connect", url, "diff", str(f)).returncode == 0
+    text = f.read_text().replace("\nANGLE_P ", "\nANGLE_P 6 #").replace("\nRATE_RP_P ",
+                                                                      "\nRATE_RP_P 1.25 #")
+    f.write_text(text)
+    r = megafc("params", "--connect", url, "--json", "diff", str(f))
+    assert r.returncode == 3
+    assert {d["name"] for d in json.loads(r.stdout)["differences"]} == {"ANGLE_P", "RATE_RP_P"}
+    r = megafc("params", "--connect", url, "--json", "load", str(f))
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["changed"] == 2
+    assert megafc("params", "--connect", url, "diff", str(f)).returncode == 0
+
+
+def test_arm_disarm(url):
+    r = megafc("arm", "--connect", url, "--json")
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert json.loads(r.stdout)["result"] == "ACCEPTED"
+    r = megafc("disarm", "--connect", url)
+    assert r.returncode == 0 and "disarm: ACCEPTED" in r.stdout
+
+
+def test_telemetry_log_mavlogdump_and_plot(url, tmp_path: Path):
+    tlog = tmp_path / "flight.tlog"
+    r = megafc("telemetry", "--connect", url, "--duration", "3", "--log", str(tlog), "--json")
+    assert r.returncode == 0, r.stderr
+    s = json.loads(r.stdout)
+    # 2x real time: 50 Hz simulated ATTITUDE arrives at about 100 Hz of wall time
+    assert s["rates_hz"]["ATTITUDE"] > 60
+    assert s["link"]["bad_frames"] == 0 and s["link"]["lost"] == 0
+    assert s["values"]["overruns"] == 0
+    dump = shutil.which("mavlogdump.py") or str(Path(sys.executable).parent / "mavlogdump.py")
+    out = subprocess.run([sys.executable, dump, "--types", "ATTITUDE", str(tlog)],
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.count("ATTITUDE") > 100
+    png = tmp_path / "flight.png"
+    r = megafc("plot", str(tlog), "--out", str(png))
+    assert r.returncode == 0, r.stderr
+    assert png.stat().st_size > 10_000
+
+
+def test_no_vehicle_is_a_clear_error():
+    r = megafc("params", "--connect", "tcp:127.0.0.1:9", "--timeout", "1", "list")
+    assert r.returncode == 2 and "megafc:" in r.stderr
+
+
+@pytest.mark.skipif(importlib.util.find_spec("MAVProxy") is None,
+                    reason="MAVProxy not installed (pip install --no-deps MAVProxy)")
+def test_mavproxy_as_ground_station(url):
+    script = "\n".join(["", "param show ANGLE_MAX", "arm throttle", "", "disarm", "", ""]) + "\n"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "MAVProxy.mavproxy", f"--master={url}", "--no-state",
+         "--default-modules=param,arm,cmdlong"],
+        stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    out = ""
+    try:
+        assert proc.stdin is not None
+        time.sleep(6)  # heartbeat, then MAVProxy's own parameter fetch
+        for line in script.splitlines(keepends=True):
+            proc.stdin.write(line)
+            proc.stdin.flush()
+            time.sleep(1.5)
+        proc.stdin.write("exit\n")
+        proc.stdin.flush()
+        out, _ = proc.communicate(timeout=20)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            out += proc.communicate()[0] or ""
+    assert "Detected vehicle 1:1" in out, out
+    assert f"Received {lib.PARAM_COUNT} parameters" in out, out
+    assert "ANGLE_MAX" in out
+    assert out.count("COMPONENT_ARM_DISARM: ACCEPTED") == 2, out
