@@ -47,4 +47,5 @@ def sil_server(speedup: float = 2.0, extra: tuple[str, ...] = ()) -> Iterator[st
 
 def megafc(*args: str, timeout: float = 60.0) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "megafc", *args], capture_output=True,
-                          text=True, timeout=timeout, env=dict(os.environ, MAVLINK20="1"))
+                          text=True, timeout=timeout, env=dict(os.environ, MAVLINK20="1"),
+                          check=False)

@@ -78,7 +78,7 @@ def test_telemetry_log_mavlogdump_and_plot(url, tmp_path: Path):
     assert s["values"]["overruns"] == 0
     dump = shutil.which("mavlogdump.py") or str(Path(sys.executable).parent / "mavlogdump.py")
     out = subprocess.run([sys.executable, dump, "--types", "ATTITUDE", str(tlog)],
-                         capture_output=True, text=True, timeout=60)
+                         capture_output=True, text=True, timeout=60, check=False)
     assert out.returncode == 0, out.stderr
     assert out.stdout.count("ATTITUDE") > 100
     png = tmp_path / "flight.png"
@@ -95,7 +95,7 @@ def test_no_vehicle_is_a_clear_error():
 @pytest.mark.skipif(importlib.util.find_spec("MAVProxy") is None,
                     reason="MAVProxy not installed (pip install --no-deps MAVProxy)")
 def test_mavproxy_as_ground_station(url):
-    script = "\n".join(["", "param show ANGLE_MAX", "arm throttle", "", "disarm", "", ""]) + "\n"
+    commands = ["", "param show ANGLE_MAX", "arm throttle", "", "disarm", "", ""]
     proc = subprocess.Popen(
         [sys.executable, "-m", "MAVProxy.mavproxy", f"--master={url}", "--no-state",
          "--default-modules=param,arm,cmdlong"],
@@ -104,8 +104,8 @@ def test_mavproxy_as_ground_station(url):
     try:
         assert proc.stdin is not None
         time.sleep(6)  # heartbeat, then MAVProxy's own parameter fetch
-        for line in script.splitlines(keepends=True):
-            proc.stdin.write(line)
+        for line in commands:
+            proc.stdin.write(line + "\n")
             proc.stdin.flush()
             time.sleep(1.5)
         proc.stdin.write("exit\n")
