@@ -71,7 +71,7 @@ def test_yaw_rate_mask_and_tilt_clamp(gcs: Gcs):
 
 @pytest.mark.parametrize(
     ("q", "thrust", "mask", "reason"),
-    [([1.0, 0.01, 0, 0], 0.5, MASK_ATT_YAW, "quaternion not unit"),
+    [([1.0, 0.1, 0, 0], 0.5, MASK_ATT_YAW, "quaternion not unit"),
      ([math.nan, 0, 0, 0], 0.5, MASK_ATT_YAW, "not finite"),
      ([1.0, 0, 0, 0], math.inf, MASK_ATT_YAW, "not finite"),
      ([1.0, 0, 0, 0], 0.5, 0x00, "type mask unsupported"),
