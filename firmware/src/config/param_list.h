@@ -16,7 +16,7 @@
     X(RATE_RP_P,     PARAM_T_FLOAT, 2.0f,    0.0f, 20.0f, 0)  /* us per deg/s */           \
     X(RATE_RP_I,     PARAM_T_FLOAT, 10.0f,   0.0f, 200.0f, 0) /* us per deg */             \
     X(RATE_RP_D,     PARAM_T_FLOAT, 0.03f,  0.0f, 2.0f, 0)   /* us per deg/s^2 */         \
-    X(RATE_Y_P,      PARAM_T_FLOAT, 4.0f,    0.0f, 20.0f, 0)  /* us per deg/s */           \
+    X(RATE_Y_P,      PARAM_T_FLOAT, 8.0f,    0.0f, 20.0f, 0)  /* us per deg/s */           \
     X(RATE_Y_I,      PARAM_T_FLOAT, 5.0f,    0.0f, 200.0f, 0) /* us per deg */             \
     X(RATE_Y_D,      PARAM_T_FLOAT, 0.0f,    0.0f, 2.0f, 0)   /* us per deg/s^2 */         \
     X(RATE_I_MAX,    PARAM_T_FLOAT, 100.0f,  0.0f, 400.0f, 0) /* us, integrator clamp */   \
