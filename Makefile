@@ -37,6 +37,9 @@ $(VENV)/.stamp: $(ROOT)/host/pyproject.toml $(ROOT)/host/setup.py
 	python3 -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip setuptools wheel
 	$(PY) -m pip install -q -e "$(ROOT)/host[test]"
+	# MAVProxy, the independent ground station of the end-to-end tests: without its
+	# dependencies (they pull in vtk and opencv); the modules the tests use need none of them.
+	$(PY) -m pip install -q --no-deps "MAVProxy>=1.8"
 	@touch $@
 
 venv: $(VENV)/.stamp

@@ -118,7 +118,12 @@ class ParamClient:
         self.elapsed = time.monotonic() - t0
         return {p.name: p for p in sorted(by_index.values(), key=lambda q: q.index)}
 
-    def get(self, name: str, retries: int = 3, wait: float = 1.0) -> Param:
+    # An answer either arrives within a few tens of ms or was lost on the link (a damaged frame
+    # makes the parser discard up to a whole frame length after it): many short tries beat a
+    # few long ones.
+    RETRIES, WAIT = 8, 0.4
+
+    def get(self, name: str, retries: int = RETRIES, wait: float = WAIT) -> Param:
         c = self.conn
         name = name.upper()
         for _ in range(retries):
@@ -135,7 +140,7 @@ class ParamClient:
                     raise ParamError(f"{name}: no such parameter")
         raise ParamError(f"{name}: no answer after {retries} tries")
 
-    def set(self, name: str, value: float, retries: int = 3, wait: float = 1.0) -> Param:
+    def set(self, name: str, value: float, retries: int = RETRIES, wait: float = WAIT) -> Param:
         """Sets and reads back; raises ParamError with the firmware's reason when refused."""
         c = self.conn
         name = name.upper()
