@@ -46,8 +46,10 @@ def test_default_stream_rates(gcs: Gcs):
     r = rates(gcs)
     assert r["HEARTBEAT"] == pytest.approx(1.0, abs=0.3)
     assert r["ATTITUDE"] == pytest.approx(50.0, rel=0.03)
-    for name in ("SYS_STATUS", "RAW_IMU", "RC_CHANNELS", "SERVO_OUTPUT_RAW", "ATTITUDE_TARGET"):
+    for name in ("SYS_STATUS", "RAW_IMU", "RC_CHANNELS", "SERVO_OUTPUT_RAW"):
         assert r[name] == pytest.approx(10.0, rel=0.05), name
+    # ATTITUDE_TARGET echoes offboard setpoints: not streamed in stabilize unless asked for.
+    assert r.get("ATTITUDE_TARGET", 0.0) == 0.0
     assert gcs.fw.state.overruns == 0
 
 
@@ -139,6 +141,14 @@ def test_set_message_interval(gcs: Gcs):
     assert ack.result == mav.MAV_RESULT_DENIED
     ack = gcs.command(mav.MAV_CMD_SET_MESSAGE_INTERVAL, mav.MAVLINK_MSG_ID_GPS_RAW_INT, 1e5)
     assert ack.result == mav.MAV_RESULT_UNSUPPORTED
+
+
+def test_attitude_target_streams_in_stabilize_when_asked(gcs: Gcs):
+    ack = gcs.command(mav.MAV_CMD_SET_MESSAGE_INTERVAL, mav.MAVLINK_MSG_ID_ATTITUDE_TARGET, 100000)
+    assert ack.result == mav.MAV_RESULT_ACCEPTED
+    r = rates(gcs)
+    assert r["ATTITUDE_TARGET"] == pytest.approx(10.0, rel=0.05)
+    assert r["ATTITUDE"] == pytest.approx(50.0, rel=0.03)  # one message a tick still keeps rates
 
 
 def test_get_message_interval(gcs: Gcs):

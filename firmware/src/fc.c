@@ -17,7 +17,9 @@ fc_t fc;
 #define FC_MAG_UT_PER_LSB 0.15f    /* AK8963 16-bit */
 #define FC_ESC_OFF_US 1000.0f      /* disarmed, start-up, calibration */
 #define FC_IMU_FAULT_DISARM 25u    /* consecutive failed reads (100 ms) before an armed cut */
-enum { FC_MAG_EVERY = 3, FC_RC_DRAIN_ROUNDS = 4, FC_RC_EDGE_BATCH = 16 };
+/* The magnetometer samples at 100 Hz; the accelerometer correction is a 10 s loop, so 50 Hz
+ * is plenty and saves two atan2f and a sqrtf (~6,000 AVR cycles) on four ticks of five. */
+enum { FC_MAG_EVERY = 3, FC_ACC_EVERY = 5, FC_RC_DRAIN_ROUNDS = 4, FC_RC_EDGE_BATCH = 16 };
 
 void fc_event_push(uint8_t code, uint8_t arg)
 {
@@ -426,8 +428,14 @@ void fc_tick(uint32_t now_us)
         if (fc.calibrating) {
             fc_calibration_step(gyro_raw, now_us);
         } else {
-            att_config_t cfg = {fc_p(P_ATT_TAU), fc_p(P_ATT_ACC_WIN), fc_cos_acc_tilt()};
-            att_update(&fc.att, fc.gyro, fc.acc, fc.dt, &cfg);
+            att_propagate(&fc.att, fc.gyro, fc.dt);
+            fc.acc_dt += fc.dt;
+            if (++fc.acc_phase >= FC_ACC_EVERY) {
+                att_config_t cfg = {fc_p(P_ATT_TAU), fc_p(P_ATT_ACC_WIN), fc_cos_acc_tilt()};
+                att_correct(&fc.att, fc.acc, fc.acc_dt, &cfg);
+                fc.acc_phase = 0;
+                fc.acc_dt = 0.0f;
+            }
         }
     }
     /* The magnetometer (100 Hz) is read behind the control computation. */

@@ -116,6 +116,8 @@ typedef struct {
     bool led_on;
     uint16_t led_ms;      /* LED pattern time, 0..FC_LED_CYCLE_MS */
     uint8_t mag_phase;    /* ticks since the last magnetometer read */
+    uint8_t acc_phase;    /* ticks since the last accelerometer correction */
+    float acc_dt;         /* s since the last accelerometer correction */
     param_load_t param_load;
 
     fc_event_t events[FC_EVENT_QUEUE];

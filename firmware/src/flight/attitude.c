@@ -27,6 +27,7 @@ static float att_wrap_pi(float a)
 void att_init(att_t *a)
 {
     a->roll = a->pitch = a->yaw = 0.0f;
+    a->cos_tilt = 1.0f;
     a->acc_used = false;
     a->acc_rejected = 0;
 }
@@ -38,8 +39,7 @@ void att_reset_from_accel(att_t *a, const float acc[3])
     a->yaw = 0.0f;
 }
 
-void att_update(att_t *a, const float gyro[3], const float acc[3], float dt,
-                const att_config_t *cfg)
+void att_propagate(att_t *a, const float gyro[3], float dt)
 {
     if (!(dt > 0.0f) || !isfinite(gyro[0]) || !isfinite(gyro[1]) || !isfinite(gyro[2])) {
         return;
@@ -54,15 +54,22 @@ void att_update(att_t *a, const float gyro[3], const float acc[3], float dt,
     a->roll = att_wrap_pi(a->roll + (gyro[0] + qr * sinf(a->pitch) * inv_cp) * dt);
     a->pitch += (gyro[1] * cr - gyro[2] * sr) * dt;
     a->yaw = att_wrap_pi(a->yaw + qr * inv_cp * dt);
+    a->cos_tilt = cr * cp;
+}
 
+void att_correct(att_t *a, const float acc[3], float dt, const att_config_t *cfg)
+{
     a->acc_used = false;
+    if (!(dt > 0.0f)) {
+        return;
+    }
     float n2 = acc[0] * acc[0] + acc[1] * acc[1] + acc[2] * acc[2];
     if (!isfinite(n2)) {
         a->acc_rejected++;
         return;
     }
     float norm_g = sqrtf(n2) * (1.0f / UNITS_G);
-    if (fabsf(norm_g - 1.0f) > cfg->acc_window || cr * cp < cfg->cos_tilt_max) {
+    if (fabsf(norm_g - 1.0f) > cfg->acc_window || a->cos_tilt < cfg->cos_tilt_max) {
         a->acc_rejected++;
         return;
     }
@@ -72,4 +79,14 @@ void att_update(att_t *a, const float gyro[3], const float acc[3], float dt,
     a->roll = att_wrap_pi(a->roll + k * att_wrap_pi(roll_acc - a->roll));
     a->pitch += k * (pitch_acc - a->pitch);
     a->acc_used = true;
+}
+
+void att_update(att_t *a, const float gyro[3], const float acc[3], float dt,
+                const att_config_t *cfg)
+{
+    if (!(dt > 0.0f) || !isfinite(gyro[0]) || !isfinite(gyro[1]) || !isfinite(gyro[2])) {
+        return;
+    }
+    att_propagate(a, gyro, dt);
+    att_correct(a, acc, dt, cfg);
 }

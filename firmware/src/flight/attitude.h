@@ -7,6 +7,7 @@
 
 typedef struct {
     float roll, pitch, yaw; /* rad, ZYX Euler angles */
+    float cos_tilt;         /* cos(roll) cos(pitch) at the last propagation */
     bool acc_used;          /* the last update applied the accelerometer correction */
     uint32_t acc_rejected; /* updates where |a| was outside the 1 g window */
 } att_t;
@@ -20,8 +21,14 @@ typedef struct {
     float cos_tilt_max; /* corrections only while cos(roll)cos(pitch) >= this */
 } att_config_t;
 
-/* gyro in rad/s body FRD, acc = specific force in m/s^2 body FRD, dt in s. */
+/* gyro in rad/s body FRD, acc = specific force in m/s^2 body FRD, dt in s.
+ * att_update = att_propagate + att_correct over the same dt. */
 void att_update(att_t *a, const float gyro[3], const float acc[3], float dt,
                 const att_config_t *cfg);
+/* Integrates the body rates through the Euler kinematics (every tick). */
+void att_propagate(att_t *a, const float gyro[3], float dt);
+/* Pulls roll and pitch towards the accelerometer; dt is the time since the last correction, so
+ * the correction may run slower than the loop (it is a 10 s loop: 50 Hz loses nothing). */
+void att_correct(att_t *a, const float acc[3], float dt, const att_config_t *cfg);
 
 #endif

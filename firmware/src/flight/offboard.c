@@ -65,14 +65,16 @@ offb_result_t offb_accept(offb_t *o, const float q[4], const float rates[3], flo
     float roll = atan2f(2.0f * (w * x + y * z), 1.0f - 2.0f * (x * x + y * y));
     float pitch = asinf(offb_clampf(2.0f * (w * y - z * x), -1.0f, 1.0f));
     float yaw = atan2f(2.0f * (w * z + x * y), 1.0f - 2.0f * (y * y + z * z));
-    /* Tilt of the body z axis from vertical; scale roll and pitch together so the direction of
-     * the lean is kept when the magnitude is clamped. */
-    float c = cosf(roll) * cosf(pitch);
-    float tilt = acosf(offb_clampf(c, -1.0f, 1.0f));
+    /* Tilt of the body z axis from vertical, cos(roll) cos(pitch) = 1 - 2 (x^2 + y^2) straight
+     * from the quaternion; scale roll and pitch together so the direction of the lean is kept
+     * when the magnitude is clamped. */
+    float tilt = acosf(offb_clampf(1.0f - 2.0f * (x * x + y * y), -1.0f, 1.0f));
+    memcpy(o->q, q, sizeof(o->q));
     if (tilt > max_tilt_rad && tilt > 0.0f) {
         float s = max_tilt_rad / tilt;
         roll *= s;
         pitch *= s;
+        offb_euler_to_quat(roll, pitch, yaw, o->q);
     }
     o->roll = roll;
     o->pitch = pitch;
@@ -85,6 +87,17 @@ offb_result_t offb_accept(offb_t *o, const float q[4], const float rates[3], flo
     o->last_us = now_us;
     o->accepted++;
     return OFFB_OK;
+}
+
+void offb_euler_to_quat(float roll, float pitch, float yaw, float q[4])
+{
+    float cr = cosf(roll * 0.5f), sr = sinf(roll * 0.5f);
+    float cp = cosf(pitch * 0.5f), sp = sinf(pitch * 0.5f);
+    float cy = cosf(yaw * 0.5f), sy = sinf(yaw * 0.5f);
+    q[0] = cr * cp * cy + sr * sp * sy;
+    q[1] = sr * cp * cy - cr * sp * sy;
+    q[2] = cr * sp * cy + sr * cp * sy;
+    q[3] = cr * cp * sy - sr * sp * cy;
 }
 
 bool offb_fresh(const offb_t *o, uint32_t now_us, float timeout_s)

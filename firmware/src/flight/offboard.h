@@ -39,6 +39,7 @@ enum {
 
 typedef struct {
     float roll, pitch, yaw; /* rad, ZYX Euler angles of the (tilt-clamped) target */
+    float q[4];             /* the same target as a quaternion (w, x, y, z), for the echo */
     float yaw_rate;         /* rad/s, used when !track_yaw */
     float thrust;           /* 0..1 */
     bool track_yaw;         /* yaw from the quaternion (mask bit 2 set) */
@@ -58,6 +59,8 @@ offb_result_t offb_accept(offb_t *o, const float q[4], const float rates[3], flo
                           uint32_t now_us);
 /* The watchdog: true while the last accepted setpoint (or the entry into offboard) is younger
  * than timeout_s. */
+/* ZYX Euler angles -> unit quaternion (w, x, y, z). */
+void offb_euler_to_quat(float roll, float pitch, float yaw, float q[4]);
 bool offb_fresh(const offb_t *o, uint32_t now_us, float timeout_s);
 /* The setpoint to track: roll and pitch in rad, yaw rate in rad/s (the yaw error times angle_p
  * when tracking yaw; either way limited to +-yaw_rate_max), throttle in us (1000 + 1000 * thrust).

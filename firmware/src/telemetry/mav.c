@@ -1103,15 +1103,12 @@ static int16_t mav_i16(float v)
     return (v > 32767.0f) ? 32767 : ((v < -32768.0f) ? -32768 : (int16_t)v);
 }
 
-static void mav_euler_to_quat(float roll, float pitch, float yaw, float q[4])
+/* ATTITUDE_TARGET echoes the offboard door; in stabilize it is sent only when a client asked
+ * for it by interval (its quaternion then costs three sin/cos pairs per message). */
+static bool mav_attitude_target_wanted(void)
 {
-    float cr = cosf(roll * 0.5f), sr = sinf(roll * 0.5f);
-    float cp = cosf(pitch * 0.5f), sp = sinf(pitch * 0.5f);
-    float cy = cosf(yaw * 0.5f), sy = sinf(yaw * 0.5f);
-    q[0] = cr * cp * cy + sr * sp * sy;
-    q[1] = sr * cp * cy - cr * sp * sy;
-    q[2] = cr * sp * cy + sr * cp * sy;
-    q[3] = cr * cp * sy - sr * sp * cy;
+    return fc_state()->mode == FC_MODE_OFFBOARD ||
+           (mav.override_mask & (1u << MAV_STREAM_ATTITUDE_TARGET)) != 0u;
 }
 
 /* Payload length of a stream's message (for the room check). */
@@ -1204,9 +1201,12 @@ static void mav_send_stream(uint8_t s)
         break;
     case MAV_STREAM_ATTITUDE_TARGET: {
         bool offb = f->mode == FC_MODE_OFFBOARD && f->offb.have;
-        float yaw = (offb && f->offb.track_yaw) ? f->offb.yaw : f->att.yaw;
         float q[4];
-        mav_euler_to_quat(f->sp.roll, f->sp.pitch, yaw, q);
+        if (offb) {
+            memcpy(q, f->offb.q, sizeof(q)); /* the tracked target, kept at acceptance */
+        } else {
+            offb_euler_to_quat(f->sp.roll, f->sp.pitch, f->att.yaw, q);
+        }
         float thrust = (f->sp.throttle - 1000.0f) * 0.001f;
         thrust = (thrust < 0.0f) ? 0.0f : ((thrust > 1.0f) ? 1.0f : thrust);
         uint8_t mask = offb ? f->offb.type_mask
@@ -1278,11 +1278,22 @@ static void mav_tx(void)
         uint8_t sev = mav_event_text(&e, &t);
         mav_send_statustext(sev, &t);
     }
-    /* 5. one-shot requests and periodic streams; the heartbeat is stream 0 */
+    /* 5. one-shot requests and periodic streams; the heartbeat is stream 0. At most one
+     * periodic message per tick: a tick that packed several would overrun the AVR's 4 ms (one
+     * ATTITUDE_TARGET alone is ~12,000 cycles of trigonometry); a stream that waits a tick keeps
+     * its schedule, so its rate is unchanged. */
+    bool sent_periodic = false;
     for (uint8_t s = 0; s <= MAV_ONESHOT_AUTOPILOT_VERSION; s++) {
         bool oneshot = (mav.oneshot_mask & (1u << s)) != 0u;
         bool due = s < MAV_STREAM_COUNT && mav.interval_us[s] != 0u &&
                    (int32_t)(mav.now_us - mav.next_us[s]) >= 0;
+        if (due && s == MAV_STREAM_ATTITUDE_TARGET && !mav_attitude_target_wanted()) {
+            mav.next_us[s] = mav.now_us + mav.interval_us[s];
+            due = false;
+        }
+        if (due && s != MAV_STREAM_HEARTBEAT && sent_periodic && !oneshot) {
+            continue;
+        }
         if (!oneshot && !due) {
             continue;
         }
@@ -1291,6 +1302,9 @@ static void mav_tx(void)
         }
         mav_send_stream(s);
         mav.oneshot_mask &= (uint16_t)~(1u << s);
+        if (due && s != MAV_STREAM_HEARTBEAT) {
+            sent_periodic = true;
+        }
         if (due) {
             mav.next_us[s] += mav.interval_us[s];
             if ((int32_t)(mav.now_us - mav.next_us[s]) >= 0) {
