@@ -53,14 +53,14 @@ sil: setup native
 	$(PY) -m megafc sil --scenario hover --preset thesis --seed 1 \
 	  --report $(OUT)/hover.json --plot $(OUT)/hover.png
 
-test: setup native
+test: setup native lint
 	$(PY) -m pytest $(ROOT)/tests -q
 
 bench: setup native firmware
 	$(PY) -m megafc bench
 
 lint: venv
-	$(VENV)/bin/ruff check $(ROOT)/host $(ROOT)/tests
+	$(VENV)/bin/ruff check $(ROOT)/host $(ROOT)/tests $(ROOT)/sim_hil
 
 clean:
 	rm -rf $(ROOT)/build $(OUT) $(ROOT)/host/megafc/_fc*.so

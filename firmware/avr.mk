@@ -37,7 +37,7 @@ AVR_SRCS = $(addprefix $(AVR_SRC_DIR)/,$(FC_SRCS)) \
 	$(sort $(wildcard $(AVR_SRC_DIR)/hal/avr/*.c)) $(AVR_SRC_DIR)/main_avr.c
 AVR_OBJS = $(patsubst $(AVR_SRC_DIR)/%.c,$(AVR_BUILD)/obj/%.o,$(AVR_SRCS))
 
-.PHONY: firmware flash avr-size sim-hil bench-avr
+.PHONY: firmware flash avr-size
 
 firmware: $(AVR_HEX) avr-size
 

@@ -11,7 +11,7 @@ HIL_CFLAGS := -O2 -g -std=gnu99 -Wall -Wextra -Werror $(shell pkg-config --cflag
 HIL_LIBS := $(shell pkg-config --libs simavr 2>/dev/null || echo -lsimavr) -lelf
 HIL_SRCS := $(AVR_ROOT)/sim_hil/megafc_hil.c $(AVR_SRC_DIR)/hal/native/vbus.c
 
-.PHONY: sim-hil bench-avr
+.PHONY: sim-hil
 sim-hil: $(HIL_BIN) $(HIL_LAYOUT) $(AVR_ELF)
 
 $(HIL_BIN): $(HIL_SRCS) $(AVR_SRC_DIR)/hal/native/vbus.h
@@ -26,7 +26,5 @@ $(HIL_BUILD)/fc_layout.s: $(AVR_ROOT)/sim_hil/fc_layout.c $(AVR_SRC_DIR)/fc.h
 $(HIL_LAYOUT): $(HIL_BUILD)/fc_layout.s
 	sed -n 's/^[^@]*@@LAYOUT \([A-Za-z0-9_.]*\) \([0-9]*\) \([0-9]*\).*/\1 \2 \3/p' $< > $@
 
-bench-avr: sim-hil
-	python3 $(AVR_ROOT)/sim_hil/bench.py
 
 -include $(HIL_BUILD)/fc_layout.s.d

@@ -8,10 +8,11 @@ from typing import Any
 
 os.environ.setdefault("MAVLINK20", "1")
 
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
 from megafc._fc import lib
 from megafc.link.uart import BaudPacer
 from megafc.sil.native import Firmware
-from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 TICK_US = 4000
 mav = mavlink2

@@ -2,13 +2,9 @@
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "sim_hil"))
-import harness
+from megafc.hil import harness
 
 FLASH_MAX = 48 * 1024
 SRAM_MAX = 2048

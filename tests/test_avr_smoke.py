@@ -5,13 +5,10 @@ no motor output without an IMU, and with a virtual MPU6050 on TWI the normal arm
 from __future__ import annotations
 
 import struct
-import sys
-from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "sim_hil"))
-import harness
+from megafc.hil import harness
 
 _missing = harness.toolchain_missing()
 pytestmark = pytest.mark.skipif(_missing is not None, reason=f"AVR toolchain absent: {_missing}")
@@ -69,12 +66,12 @@ def test_receiver_pulses_decoded_by_isr(hil: harness.Hil) -> None:
     hil.rc(*widths, 0)
     hil.run_us(300_000)
     got = hil.fc_u16s("rc.width_us")[:4]
-    for want, w in zip(widths, got):
+    for want, w in zip(widths, got, strict=False):
         assert abs(w - want) <= 2, (widths, got)
     hil.rc(1100, 1900, 1500, 1250, 1700)
     hil.run_us(100_000)
     got = hil.fc_u16s("rc.width_us")
-    for want, w in zip((1100, 1900, 1500, 1250, 1700), got):
+    for want, w in zip((1100, 1900, 1500, 1250, 1700), got, strict=False):
         assert abs(w - want) <= 2, got
     assert hil.fc_uint("rc.glitches") == 0
     _assert_alive(hil)
@@ -121,4 +118,4 @@ def test_virtual_imu_on_twi_and_arming_path(hil: harness.Hil) -> None:
     hil.run_us(200_000)
     for s in hil.esc_stats():
         assert s["wmin"] >= 1050.0, s  # idle spin, no longer the stop pulse
-    _assert_alive(hil)  # loop time when armed is a bench figure (sim_hil/bench.py), not a test
+    _assert_alive(hil)  # loop time when armed is a bench figure (megafc bench), not a test

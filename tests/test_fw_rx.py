@@ -37,9 +37,8 @@ def test_decodes_widths_exactly():
 def test_jittered_stream_stays_within_jitter():
     rc = new_rc()
     rng = random.Random(4)
-    t = 0.0
     for frame in range(200):
-        t = feed_frame(rc, [1200, 1400, 1600, 1800, 1000], frame * 20000, frame * 20000 + 12000,
+        feed_frame(rc, [1200, 1400, 1600, 1800, 1000], frame * 20000, frame * 20000 + 12000,
                        jitter=3.0, rng=rng)
         for ch, w in enumerate([1200, 1400, 1600, 1800, 1000]):
             assert abs(rc.width_us[ch] - w) <= 4

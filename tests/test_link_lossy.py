@@ -9,9 +9,10 @@ import threading
 import time
 
 import pytest
+from sil_server import free_port, sil_server
+
 from megafc.link.connection import Connection
 from megafc.tools.params import ParamClient, ParamError
-from sil_server import free_port, sil_server
 
 
 class LossyRelay:

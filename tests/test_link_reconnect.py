@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 
 from mav_harness import mavlink2
+
 from megafc.link.connection import Connection, parse_url
 
 

@@ -6,6 +6,7 @@ import collections
 
 import pytest
 from mav_harness import Gcs, boot, mav, stats
+
 from megafc._fc import lib
 
 
@@ -81,7 +82,7 @@ def test_arm_refused_without_imu():
     ack = g.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1)
     assert ack.result == mav.MAV_RESULT_DENIED
     assert any(t.startswith("IMU fault") for t in g.texts())
-    assert "Arm refused: IMU not healthy" in g.texts() + [g.wait_type("STATUSTEXT").text]
+    assert "Arm refused: IMU not healthy" in [*g.texts(), g.wait_type("STATUSTEXT").text]
 
 
 def test_unknown_command_unsupported(gcs: Gcs):
@@ -204,7 +205,7 @@ def test_calibration_refusals(gcs: Gcs):
     gcs.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1)
     ack = gcs.command(mav.MAV_CMD_PREFLIGHT_CALIBRATION, 1)
     assert ack.result == mav.MAV_RESULT_DENIED
-    assert "Calibration refused: armed" in gcs.texts() + [gcs.wait_type("STATUSTEXT").text]
+    assert "Calibration refused: armed" in [*gcs.texts(), gcs.wait_type("STATUSTEXT").text]
     ack = gcs.command(mav.MAV_CMD_PREFLIGHT_STORAGE, 1)
     assert ack.result == mav.MAV_RESULT_DENIED
 

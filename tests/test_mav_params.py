@@ -6,6 +6,7 @@ import math
 
 import pytest
 from mav_harness import Gcs, boot, mav, stats
+
 from megafc._fc import lib
 
 
@@ -173,8 +174,8 @@ def test_load_from_blank_eeprom_fails_and_keeps_values(gcs: Gcs):
     ack = storage(gcs, 0)
     assert ack.result == mav.MAV_RESULT_FAILED
     assert gcs.fw.param("ANGLE_MAX") == pytest.approx(22.0)
-    assert any("load failed" in t and "blank" in t for t in gcs.texts() + [
-        gcs.wait_type("STATUSTEXT").text])
+    texts = [*gcs.texts(), gcs.wait_type("STATUSTEXT").text]
+    assert any("load failed" in t and "blank" in t for t in texts)
 
 
 def saved_image() -> bytes:

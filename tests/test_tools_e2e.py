@@ -11,8 +11,9 @@ import time
 from pathlib import Path
 
 import pytest
-from megafc._fc import lib
 from sil_server import megafc, sil_server
+
+from megafc._fc import lib
 
 
 @pytest.fixture(scope="module")

@@ -3,7 +3,7 @@
 - SIL real-time factor: simulated seconds per wall second of the `hover` scenario on the `thesis`
   preset, one core, median of several runs in this process.
 - AVR figures (flash, static SRAM, busy cycles per 4 ms tick, stack high-water mark) from
-  sim_hil/bench.py, which runs the real image in simavr.
+  megafc.hil.bench, which runs the real image in simavr.
 """
 
 from __future__ import annotations
@@ -11,12 +11,8 @@ from __future__ import annotations
 import argparse
 import json
 import statistics
-import subprocess
 import sys
-from pathlib import Path
 from typing import Any
-
-ROOT = Path(__file__).resolve().parents[2]
 
 
 def sil_realtime(runs: int) -> dict[str, Any]:
@@ -32,13 +28,14 @@ def sil_realtime(runs: int) -> dict[str, Any]:
             "sim_seconds": rep["sim_seconds"]}
 
 
-def avr_figures() -> dict[str, Any] | None:
-    script = ROOT / "sim_hil" / "bench.py"
-    out = subprocess.run([sys.executable, str(script), "--json"], capture_output=True, text=True)
-    if out.returncode != 0:
-        print(out.stderr, file=sys.stderr)
-        return {"error": f"sim_hil/bench.py failed ({out.returncode})"}
-    return json.loads(out.stdout)
+def avr_figures(seconds: float) -> dict[str, Any]:
+    from megafc.hil import bench, harness
+
+    missing = harness.toolchain_missing()
+    if missing:
+        return {"error": f"AVR figures skipped: {missing}"}
+    print("  avr: simavr run (disarmed and armed phases)", file=sys.stderr)
+    return bench.measure(seconds, build=True)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -46,6 +43,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--runs", type=int, default=5, help="SIL runs for the median")
     p.add_argument("--no-avr", action="store_true", help="skip the simavr figures")
+    p.add_argument("--avr-seconds", type=float, default=2.0,
+                   help="simulated seconds per AVR phase")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=main)
 
@@ -53,7 +52,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def main(args: argparse.Namespace) -> int:
     res: dict[str, Any] = {"sil_realtime_factor": sil_realtime(args.runs)}
     if not args.no_avr:
-        res["avr"] = avr_figures()
+        res["avr"] = avr_figures(args.avr_seconds)
     if args.json:
         print(json.dumps(res, indent=2))
         return 0
@@ -61,7 +60,12 @@ def main(args: argparse.Namespace) -> int:
     print(f"SIL real-time factor (hover, thesis, median of {len(sil['runs'])}): "
           f"{sil['median']:.1f}x  (goal >= {sil['goal_min']:.0f}x; runs "
           f"{', '.join(f'{x:.1f}' for x in sil['runs'])})")
-    if res.get("avr") is not None:
-        print("AVR (simavr):")
-        print(json.dumps(res["avr"], indent=2))
+    avr = res.get("avr")
+    if avr is not None:
+        if "error" in avr:
+            print(avr["error"])
+        else:
+            from megafc.hil.bench import table
+
+            print(table(avr))
     return 0

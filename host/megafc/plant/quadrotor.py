@@ -196,14 +196,19 @@ class Quadrotor:
                     buf = (sigma * self._act_rng.standard_normal(_NOISE_BATCH)).tolist()
                     bi, nbuf = 0, _NOISE_BATCH
                 # A stopped motor does not jitter; a spinning one never goes negative.
+                # (conditional expressions: a builtin max() call per rotor costs more here)
                 if c1 > 0.0:
-                    c1 = max(0.0, c1 + buf[bi])
+                    c1 += buf[bi]
+                    c1 = c1 if c1 > 0.0 else 0.0
                 if c2 > 0.0:
-                    c2 = max(0.0, c2 + buf[bi + 1])
+                    c2 += buf[bi + 1]
+                    c2 = c2 if c2 > 0.0 else 0.0
                 if c3 > 0.0:
-                    c3 = max(0.0, c3 + buf[bi + 2])
+                    c3 += buf[bi + 2]
+                    c3 = c3 if c3 > 0.0 else 0.0
                 if c4 > 0.0:
-                    c4 = max(0.0, c4 + buf[bi + 3])
+                    c4 += buf[bi + 3]
+                    c4 = c4 if c4 > 0.0 else 0.0
                 bi += 4
             # Rotors: exact first-order step; m* = mean speed over the step for the forces.
             d = w1 - c1

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 class Segment:
     label: str  # phase name in the log; "hover" and "step_*" phases are scored
     duration: float  # s; for until_ground segments the upper bound
-    alt: tuple[float, float] | None = None  # target altitude ramp start -> end [m]; None: sticks raw
+    alt: tuple[float, float] | None = None  # altitude ramp start -> end [m]; None: sticks raw
     roll_deg: float = 0.0  # attitude command (stick deflection as the firmware will read it)
     pitch_deg: float = 0.0
     yaw_dps: float = 0.0

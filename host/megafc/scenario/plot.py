@@ -8,10 +8,10 @@ from typing import Any
 import matplotlib
 
 matplotlib.use("Agg")  # files only: no display on CI or over ssh
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from megafc.scenario.log import FlightLog  # noqa: E402
+from megafc.scenario.log import FlightLog
 
 
 def _shade_phases(ax: Any, log: FlightLog) -> None:

@@ -23,10 +23,12 @@ def _f(x: Any, fmt: str = "{:.3f}") -> str:
 
 def summary_table(rep: dict[str, Any]) -> str:
     rows: list[tuple[str, str, str]] = []
-    att, peak, est = rep["attitude_rms_deg"], rep["attitude_peak_deg"], rep["estimate_error_rms_deg"]
+    att, peak = rep["attitude_rms_deg"], rep["attitude_peak_deg"]
+    est = rep["estimate_error_rms_deg"]
     rows.append(("scenario / preset / seed", f"{rep['scenario']} / {rep['preset']} / {rep['seed']}",
                  rep["backend"]))
-    rows.append(("sim time / wall time", f"{rep['sim_seconds']:.1f} s / {rep['wall_seconds']:.2f} s",
+    rows.append(("sim time / wall time",
+                 f"{rep['sim_seconds']:.1f} s / {rep['wall_seconds']:.2f} s",
                  f"{_f(rep['realtime_factor'], '{:.0f}')}x real time"))
     rows.append(("armed / crashed", f"{rep['armed']} / {rep['crashed']}", rep["final_state"]))
     rows.append(("attitude RMS roll, pitch [deg]", f"{_f(att['roll'])}, {_f(att['pitch'])}",

@@ -1,7 +1,7 @@
-"""Minimal Python client for build/sim_hil/megafc_hil (stdlib only).
+"""Client of build/sim_hil/megafc_hil, the simavr harness (line protocol: sim_hil/README.md).
 
-Used by tests/test_avr_*.py and sim_hil/bench.py. The lead's host/megafc/hil/ driver speaks the
-same line protocol (sim_hil/README.md); this file is the reference client, not a framework.
+Used by tests/test_avr_*.py and megafc.hil.bench; the HIL backend of the scenario runner will
+drive the image through it too.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ import struct
 import subprocess
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[3]  # host/megafc/hil/harness.py -> repo
 BUILD = ROOT / "build"
 ELF = BUILD / "avr" / "megafc.elf"
 HIL_BIN = BUILD / "sim_hil" / "megafc_hil"
@@ -102,7 +102,7 @@ class Hil:
                 pass
             self.p.wait(timeout=10)
 
-    def __enter__(self):
+    def __enter__(self) -> Hil:
         return self
 
     def __exit__(self, *exc: object) -> None:

@@ -9,7 +9,7 @@ Two phases, each >= 2 simulated seconds after boot and calibration, with a virtu
            again in hal_tick_wait: the loop's latency, every ISR that ran meanwhile included;
   awake  = cycles the CPU was not asleep in each 4 ms frame (loop + all ISRs);
   fw     = the firmware's own fc.busy_max / fc.busy_mean (Timer5, 0.5 us = 8 cycles).
-Usage: python3 sim_hil/bench.py [--json] [--seconds S] [--no-build]
+Run by `megafc bench` (or: python -m megafc.hil.bench [--json] [--seconds S] [--no-build]).
 """
 
 from __future__ import annotations
@@ -18,10 +18,8 @@ import argparse
 import json
 import struct
 import sys
-from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import harness
+from megafc.hil import harness
 
 
 def _mpu6050(h: harness.Hil) -> None:
@@ -80,8 +78,10 @@ def measure(seconds: float = 2.0, build: bool = True) -> dict[str, object]:
 def table(r: dict[str, object]) -> str:
     lines = [
         "AVR (ATmega2560, simavr 1.6)",
-        f"  flash          {r['flash']:>7} B of {r['flash_budget']} ({100 * r['flash'] / r['flash_budget']:.0f}%)",
-        f"  static SRAM    {r['sram_static']:>7} B of {r['sram_budget']} (.data {r['data']} + .bss {r['bss']})",
+        f"  flash          {r['flash']:>7} B of {r['flash_budget']} "
+        f"({100 * r['flash'] / r['flash_budget']:.0f}%)",
+        f"  static SRAM    {r['sram_static']:>7} B of {r['sram_budget']} "
+        f"(.data {r['data']} + .bss {r['bss']})",
         f"  stack peak     {r['stack_sp']:>7} B (lowest SP; paint says {r['stack_paint']} B)",
         f"  SRAM never used{r['sram_free_min']:>7} B of 8192",
         "  cycles per 4 ms tick (budget 64000):   tick max / mean    awake max / mean   overruns",
