@@ -8,6 +8,8 @@ from megafc._fc import lib
 from megafc.scenario.backend import FcSample
 from megafc.sil.native import Firmware
 
+_ARMED = lib.ARM_ARMED
+
 
 class SilBackend:
     name = "sil"
@@ -38,21 +40,29 @@ class SilBackend:
 
     def tick(self, now_us: int, mpu: bytes, mag: bytes | None, adc: int,
              rc_edges: Sequence[tuple[int, int]]) -> tuple[int, int, int, int]:
+        # The runner's hot path (250 calls per simulated second): the Firmware wrapper's own
+        # methods, inlined.
         fw = self._firmware()
         fw.set_imu_bytes(mpu)
         if mag is not None:
             fw.set_mag_bytes(mag)
-        fw.hal.adc = adc
+        hal = fw.hal
+        hal.adc = adc
+        edge = lib.fc_sim_rc_edge
         for levels, stamp in rc_edges:
-            lib.fc_sim_rc_edge(levels, stamp)
-        fw.tick(now_us)
-        e = fw.hal.esc_us
+            edge(levels, stamp)
+        fw.now_us = now_us
+        t = now_us & 0xFFFFFFFF
+        hal.now_us = t
+        lib.fc_tick(t)
+        e = hal.esc_us
         return (e[0], e[1], e[2], e[3])
 
     def sample(self) -> FcSample:
         s = self._state
-        return FcSample(s.att.roll, s.att.pitch, s.att.yaw, s.sp.roll, s.sp.pitch,
-                        s.sp.yaw_rate, s.arm.state == lib.ARM_ARMED, s.bat.volts)
+        att, sp = s.att, s.sp
+        return FcSample(att.roll, att.pitch, att.yaw, sp.roll, sp.pitch, sp.yaw_rate,
+                        s.arm.state == _ARMED, s.bat.volts)
 
     def loop_overruns(self) -> int:
         return int(self._state.overruns)
