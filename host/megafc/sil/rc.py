@@ -25,12 +25,17 @@ class RcEncoder:
         self._next_frame_us = first_frame_us
         self._levels = 0
         self._pending: deque[tuple[int, int]] = deque()  # (time_us, levels)
+        self._set: Sequence[float] | None = None  # widths set since the last frame started
 
     def set(self, widths: Sequence[float]) -> None:
-        for i, w in enumerate(widths[:RC_CHANNELS]):
-            self.widths[i] = round(w)
+        """Widths for the next frames (rounded to whole microseconds when a frame starts)."""
+        self._set = widths
 
     def _schedule_frame(self, start_us: int) -> None:
+        if self._set is not None:
+            for i, w in enumerate(self._set[:RC_CHANNELS]):
+                self.widths[i] = round(w)
+            self._set = None
         t = start_us
         for ch in range(RC_CHANNELS):
             w = self.widths[ch]
@@ -40,12 +45,14 @@ class RcEncoder:
 
     def edges_until(self, now_us: int) -> list[tuple[int, int]]:
         """Edges with time <= now_us as (levels after the edge, 16-bit 0.5 us stamp)."""
+        pending = self._pending
+        if self._next_frame_us > now_us and (not pending or pending[0][0] > now_us):
+            return []  # most ticks: nothing happened on the pins
         while self._next_frame_us <= now_us:
             if self.enabled:
                 self._schedule_frame(self._next_frame_us)
             self._next_frame_us += self.frame_us
         out: list[tuple[int, int]] = []
-        pending = self._pending
         while pending and pending[0][0] <= now_us:
             t, change = pending.popleft()
             if change > 0:
