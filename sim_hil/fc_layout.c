@@ -38,6 +38,9 @@ void fc_layout(void)
     F("led_state", led_state);
     F("led_on", led_on);
     F("att", att);
+    F("sp", sp);
+    F("bat", bat);
+    F("bat.volts", bat.volts);
     F("gyro", gyro);
     F("acc", acc);
 }

@@ -19,7 +19,13 @@ fc_t fc;
 #define FC_IMU_FAULT_DISARM 25u    /* consecutive failed reads (100 ms) before an armed cut */
 /* The magnetometer samples at 100 Hz; the accelerometer correction is a 10 s loop, so 50 Hz
  * is plenty and saves two atan2f and a sqrtf (~6,000 AVR cycles) on four ticks of five. */
-enum { FC_MAG_EVERY = 3, FC_ACC_EVERY = 5, FC_RC_DRAIN_ROUNDS = 4, FC_RC_EDGE_BATCH = 16 };
+enum {
+    FC_MAG_EVERY = 3,
+    FC_ACC_EVERY = 5,
+    FC_BAT_EVERY = 5,
+    FC_RC_DRAIN_ROUNDS = 4,
+    FC_RC_EDGE_BATCH = 16
+};
 
 void fc_event_push(uint8_t code, uint8_t arg)
 {
@@ -241,6 +247,22 @@ static float fc_clampf(float v, float lo, float hi)
     return (v < lo) ? lo : ((v > hi) ? hi : v);
 }
 
+/* The PID timing for this tick's dt, recomputed only when dt moved by more than 2 us or the
+ * filter parameter changed: the AVR's frames are 4000 +- 1 us apart, and the two divisions
+ * cost ~1,000 cycles. Reusing within 2 us changes the gains by < 0.05 %. */
+static const pid_timing_t *fc_pid_timing(void)
+{
+    static pid_timing_t t;
+    static float dt_done = -1.0f, lpf_done = -1.0f;
+    float lpf = fc_p(P_RATE_D_LPF);
+    if (fabsf(fc.dt - dt_done) > 2e-6f || lpf != lpf_done) {
+        pid_timing(&t, fc.dt, lpf); /* fc.dt is clamped positive */
+        dt_done = fc.dt;
+        lpf_done = lpf;
+    }
+    return &t;
+}
+
 /* Angle loop (P, self-level) -> rate loop (PID) -> mixer -> battery compensation. */
 static void fc_control(void)
 {
@@ -255,11 +277,10 @@ static void fc_control(void)
         fc_reset_controllers();
     }
     float u[3];
-    pid_timing_t timing;
-    pid_timing(&timing, fc.dt, fc_p(P_RATE_D_LPF)); /* fc.dt is clamped positive */
+    const pid_timing_t *timing = fc_pid_timing();
     for (int i = 0; i < 3; i++) {
         pid_gains_t g = fc_rate_gains(i);
-        u[i] = pid_update(&fc.rate_pid[i], &g, &timing, fc.rate_sp[i] * UNITS_RAD2DEG,
+        u[i] = pid_update(&fc.rate_pid[i], &g, timing, fc.rate_sp[i] * UNITS_RAD2DEG,
                           fc.gyro[i] * UNITS_RAD2DEG);
     }
     float idle = fc_p(P_ESC_IDLE);
@@ -268,11 +289,6 @@ static void fc_control(void)
     mix_apply(frame, thr, u[0], u[1], u[2], fc.motor);
     mix_limit(fc.motor, idle, fc_p(P_ESC_MAX));
 
-    fc.bat_gain = 1.0f;
-    if (fc_p(P_BAT_COMP) >= 0.5f) {
-        fc.bat_gain = bat_comp_gain(fc.bat.volts, fc_p(P_BAT_V_REF), fc_p(P_BAT_COMP_MIN),
-                                    fc_p(P_BAT_COMP_MAX));
-    }
     float limit = fc_p(P_ESC_LIMIT);
     for (int i = 0; i < 4; i++) {
         float us = fc_clampf(bat_compensate(fc.motor[i], idle, fc.bat_gain), idle, limit);
@@ -415,11 +431,22 @@ void fc_tick(uint32_t now_us)
         }
     }
 
-    bool had_low = fc.bat.low;
-    bat_update(&fc.bat, hal_adc_battery(), fc_p(P_BAT_SCALE), fc_p(P_BAT_LPF), fc_p(P_BAT_LOW),
-               fc.dt);
-    if (fc.bat.low && !had_low) {
-        fc_event_push(FC_EVT_LOW_BATTERY, 0);
+    /* The battery moves slowly (1 Hz filter): 50 Hz updates of the reading and of the
+     * compensation gain are plenty and keep two divisions off four ticks of five. */
+    fc.bat_dt += fc.dt;
+    if (++fc.bat_phase >= FC_BAT_EVERY) {
+        bool had_low = fc.bat.low;
+        bat_update(&fc.bat, hal_adc_battery(), fc_p(P_BAT_SCALE), fc_p(P_BAT_LPF),
+                   fc_p(P_BAT_LOW), fc.bat_dt);
+        if (fc.bat.low && !had_low) {
+            fc_event_push(FC_EVT_LOW_BATTERY, 0);
+        }
+        fc.bat_gain = (fc_p(P_BAT_COMP) >= 0.5f)
+                          ? bat_comp_gain(fc.bat.volts, fc_p(P_BAT_V_REF), fc_p(P_BAT_COMP_MIN),
+                                          fc_p(P_BAT_COMP_MAX))
+                          : 1.0f;
+        fc.bat_phase = 0;
+        fc.bat_dt = 0.0f;
     }
 
     if (mpu_read_finish(&fc.mpu)) {

@@ -117,6 +117,8 @@ typedef struct {
     uint16_t led_ms;      /* LED pattern time, 0..FC_LED_CYCLE_MS */
     uint8_t mag_phase;    /* ticks since the last magnetometer read */
     uint8_t acc_phase;    /* ticks since the last accelerometer correction */
+    uint8_t bat_phase;    /* ticks since the last battery update */
+    float bat_dt;         /* s since the last battery update */
     float acc_dt;         /* s since the last accelerometer correction */
     param_load_t param_load;
 

@@ -9,6 +9,7 @@ import sys
 # Each module adds its subcommands through register(subparsers); handlers return an exit code.
 COMMAND_MODULES = (
     "megafc.sil.cli",
+    "megafc.hil.cli",
     "megafc.bench",
     "megafc.tools.telemetry",
     "megafc.tools.params",

@@ -1,26 +1,21 @@
 /* mixer.c - motor mixing for X and '+' quadrotors; signs in docs/conventions.md. */
 #include "flight/mixer.h"
 
-/* Rows: M1..M4; columns: roll, pitch, yaw factors. */
-static const float mix_x[MIX_MOTORS][3] = {
-    {-1.0f, +1.0f, +1.0f}, /* M1 front right, CCW */
-    {-1.0f, -1.0f, -1.0f}, /* M2 rear right,  CW  */
-    {+1.0f, -1.0f, +1.0f}, /* M3 rear left,   CCW */
-    {+1.0f, +1.0f, -1.0f}, /* M4 front left,  CW  */
-};
-static const float mix_plus[MIX_MOTORS][3] = {
-    {0.0f, +1.0f, -1.0f},  /* M1 front, CW  */
-    {-1.0f, 0.0f, +1.0f},  /* M2 right, CCW */
-    {0.0f, -1.0f, -1.0f},  /* M3 rear,  CW  */
-    {+1.0f, 0.0f, +1.0f},  /* M4 left,  CCW */
-};
-
+/* Written out rather than as a factor table: on the AVR each float multiplication by +-1 costs
+ * ~150 cycles, twelve of them every tick. Signs per docs/conventions.md. */
 void mix_apply(mix_frame_t frame, float throttle, float roll, float pitch, float yaw,
                float out[MIX_MOTORS])
 {
-    const float(*m)[3] = (frame == MIX_FRAME_PLUS) ? mix_plus : mix_x;
-    for (int i = 0; i < MIX_MOTORS; i++) {
-        out[i] = throttle + m[i][0] * roll + m[i][1] * pitch + m[i][2] * yaw;
+    if (frame == MIX_FRAME_PLUS) {
+        out[0] = throttle + pitch - yaw; /* M1 front, CW  */
+        out[1] = throttle - roll + yaw;  /* M2 right, CCW */
+        out[2] = throttle - pitch - yaw; /* M3 rear,  CW  */
+        out[3] = throttle + roll + yaw;  /* M4 left,  CCW */
+    } else {
+        out[0] = throttle - roll + pitch + yaw; /* M1 front right, CCW */
+        out[1] = throttle - roll - pitch - yaw; /* M2 rear right,  CW  */
+        out[2] = throttle + roll - pitch + yaw; /* M3 rear left,   CCW */
+        out[3] = throttle + roll + pitch - yaw; /* M4 front left,  CW  */
     }
 }
 

@@ -2,9 +2,12 @@
 """AVR figures for `make bench`: flash and static SRAM (avr-size), loop busy cycles per 4 ms tick
 (worst and mean of 64,000) and the stack high-water mark, measured in simavr by sim_hil.
 
-Two phases, each >= 2 simulated seconds after boot and calibration, with a virtual MPU6050 on TWI
-(400 kHz bus timing) and 50 Hz receiver pulses: DISARMED (sticks centred, throttle low) and ARMED
-(after the stick gesture, throttle at 1400 us). Numbers are cycles measured by the harness:
+Phases, with a virtual MPU6050 on TWI (400 kHz bus timing) and 50 Hz receiver pulses:
+DISARMED (>= 2 simulated s after boot and calibration, sticks centred, board level and still),
+ARMED (after the stick gesture, throttle 1400 us, same still sensor data) and FLIGHT: the `hover`
+scenario flown by the HIL backend, so the sensor registers carry the plant's noisy, moving
+values (constant, level data lets the float library take its fast paths and under-reports the
+worst tick by ~10 %); its armed ticks are scored. Numbers are cycles measured by the harness:
   tick   = from the frame start (Timer3 wrap, seen as the M1 rising edge) until the CPU sleeps
            again in hal_tick_wait: the loop's latency, every ISR that ran meanwhile included;
   awake  = cycles the CPU was not asleep in each 4 ms frame (loop + all ISRs);
@@ -46,7 +49,43 @@ def _phase(h: harness.Hil, seconds: float) -> dict[str, float]:
     }
 
 
-def measure(seconds: float = 2.0, build: bool = True) -> dict[str, object]:
+def _flight(hover_s: float) -> dict[str, float]:
+    """Per-tick harness statistics over the armed part of a HIL hover."""
+    from megafc.hil.backend import HilBackend
+    from megafc.scenario.runner import RunConfig, run
+
+    acc = {"ticks": 0, "tick_max": 0, "tick_sum": 0.0, "awake_max": 0, "awake_sum": 0.0,
+           "overruns": 0}
+
+    class Scored(HilBackend):
+        def tick(self, now_us: int, *args: object) -> tuple[int, int, int, int]:
+            h = self._hil()
+            h.stats_reset()
+            esc = super().tick(now_us, *args)  # type: ignore[arg-type]
+            if self.sample().armed:
+                st = h.stats()
+                acc["ticks"] += int(st["ticks"])
+                acc["tick_max"] = max(acc["tick_max"], int(st["tick_max"]))
+                acc["tick_sum"] += float(st["tick_mean"]) * int(st["ticks"])
+                acc["awake_max"] = max(acc["awake_max"], int(st["awake_max"]))
+                acc["awake_sum"] += float(st["awake_mean"]) * int(st["ticks"])
+                acc["overruns"] += int(st["overruns"])
+            return esc
+
+    backend = Scored()
+    try:
+        rep = run(RunConfig(scenario="hover", duration=hover_s, imu="mpu6050"), backend).report
+    finally:
+        backend.close()
+    n = max(1, acc["ticks"])
+    return {"ticks": acc["ticks"], "tick_max": acc["tick_max"],
+            "tick_mean": round(acc["tick_sum"] / n, 1), "awake_max": acc["awake_max"],
+            "awake_mean": round(acc["awake_sum"] / n, 1), "overruns": acc["overruns"],
+            "fw_overruns": int(rep["loop_overruns"]), "final_state": rep["final_state"]}
+
+
+def measure(seconds: float = 2.0, build: bool = True, hover_s: float = 4.0
+            ) -> dict[str, object]:
     if build:
         harness.build()
     size = harness.avr_size()
@@ -72,6 +111,7 @@ def measure(seconds: float = 2.0, build: bool = True) -> dict[str, object]:
         out["stack_paint"] = int(st["stack_paint"])
         out["sram_free_min"] = 8192 - size["sram"] - int(st["stack_sp"])
         out["resets"] = int(st["resets"])
+    out["flight"] = _flight(hover_s)
     return out
 
 
@@ -86,15 +126,16 @@ def table(r: dict[str, object]) -> str:
         f"  SRAM never used{r['sram_free_min']:>7} B of 8192",
         "  cycles per 4 ms tick (budget 64000):   tick max / mean    awake max / mean   overruns",
     ]
-    for name in ("disarmed", "armed"):
+    for name in ("disarmed", "armed", "flight"):
         p = r[name]
         if not p:
             lines.append(f"    {name:<9} (did not arm)")
             continue
+        tail = (f"fw busy max {p['fw_busy_max']} mean {p['fw_busy_mean']:.0f}"
+                if "fw_busy_max" in p else f"{p['ticks']} armed ticks of a HIL hover")
         lines.append(
             f"    {name:<9} {p['tick_max']:>8} / {p['tick_mean']:>8.0f}  {p['awake_max']:>8} / "
-            f"{p['awake_mean']:>8.0f}   {p['overruns']} (fw {p['fw_overruns']}; fw busy max "
-            f"{p['fw_busy_max']} mean {p['fw_busy_mean']:.0f})")
+            f"{p['awake_mean']:>8.0f}   {p['overruns']} (fw {p['fw_overruns']}; {tail})")
     return "\n".join(lines)
 
 

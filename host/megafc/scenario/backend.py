@@ -34,9 +34,10 @@ class FirmwareBackend(Protocol):
     def param(self, name: str) -> float: ...
 
     def tick(self, now_us: int, mpu: bytes, mag: bytes | None, adc: int,
-             rc_edges: Sequence[tuple[int, int]]) -> tuple[int, int, int, int]:
-        """Deliver sensors (mag None: no new magnetometer sample) and receiver edges, run one
-        4 ms tick, return the ESC pulses."""
+             sticks: Sequence[float]) -> tuple[int, int, int, int]:
+        """Deliver sensors (mag None: no new magnetometer sample), battery ADC counts and the
+        receiver's stick widths (roll, pitch, throttle, yaw, aux in us; the backend turns them
+        into the pulses its firmware sees), run one 4 ms tick, return the ESC pulses."""
 
     def sample(self) -> FcSample: ...
 

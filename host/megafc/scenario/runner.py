@@ -20,7 +20,6 @@ from megafc.scenario.backend import FirmwareBackend
 from megafc.scenario.log import FlightLog
 from megafc.scenario.metrics import build_report
 from megafc.scenario.pilot import Pilot, StickMap
-from megafc.sil.rc import RcEncoder
 
 TICK_US = 4000
 PLANT_STEPS_PER_TICK = 4  # 1 kHz plant under the 250 Hz firmware
@@ -66,7 +65,6 @@ def run(cfg: RunConfig, backend: FirmwareBackend,
     stick_map = StickMap(backend.param("ANGLE_MAX"), backend.param("YAW_RATE_MAX"),
                          backend.param("RC_DEADBAND"))
     pilot = Pilot(scen.script, stick_map, hover_guess_us=plant.hover_pulse_us())
-    rc = RcEncoder()
     log = FlightLog()
     total = sum(seg.duration for seg in scen.script)
 
@@ -86,12 +84,11 @@ def run(cfg: RunConfig, backend: FirmwareBackend,
         alt, vz = -st[2], st[5]
         on_ground = plant.on_ground
         sticks = pilot.sticks(t, alt, -vz, on_ground, dt)
-        rc.set(sticks)
         new_mag = t_us >= next_mag_us
         if new_mag:
             next_mag_us += MAG_PERIOD_US
         mpu, mag, adc = plant.sensor_bytes(mag=new_mag)
-        esc = backend.tick(t_us, mpu, mag, adc, rc.edges_until(t_us))
+        esc = backend.tick(t_us, mpu, mag, adc, sticks)
         s = backend.sample()
         st = plant.state  # after this tick's firmware run the plant has not moved: same row
         rows.append((t, phase_id(pilot.label), st[6], st[7], st[8], st[9], st[10], st[11],

@@ -7,6 +7,7 @@ from collections.abc import Sequence
 from megafc._fc import lib
 from megafc.scenario.backend import FcSample
 from megafc.sil.native import Firmware
+from megafc.sil.rc import RcEncoder
 
 _ARMED = lib.ARM_ARMED
 _new_tuple = tuple.__new__
@@ -19,6 +20,7 @@ class SilBackend:
         self.fw: Firmware | None = None
 
     def boot(self, imu: str, asa: Sequence[int]) -> None:
+        self.rc = RcEncoder()  # the receiver: stick widths -> pin-change edges
         self.fw = Firmware(imu=imu, asa=asa, erase_eeprom=True)
         self.fw.boot(0)
         self._state = self.fw.state
@@ -40,7 +42,7 @@ class SilBackend:
         return self._firmware().param(name)
 
     def tick(self, now_us: int, mpu: bytes, mag: bytes | None, adc: int,
-             rc_edges: Sequence[tuple[int, int]]) -> tuple[int, int, int, int]:
+             sticks: Sequence[float]) -> tuple[int, int, int, int]:
         # The runner's hot path (250 calls per simulated second): the Firmware wrapper's own
         # methods, inlined.
         fw = self._firmware()
@@ -49,8 +51,10 @@ class SilBackend:
             fw.set_mag_bytes(mag)
         hal = fw.hal
         hal.adc = adc
+        rc = self.rc
+        rc.set(sticks)
         edge = lib.fc_sim_rc_edge
-        for levels, stamp in rc_edges:
+        for levels, stamp in rc.edges_until(now_us):
             edge(levels, stamp)
         fw.now_us = now_us
         t = now_us & 0xFFFFFFFF

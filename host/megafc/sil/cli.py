@@ -20,14 +20,14 @@ def _param(text: str) -> tuple[str, float]:
         raise argparse.ArgumentTypeError(f"{name}: {value!r} is not a number") from e
 
 
-def add_flight_args(p: argparse.ArgumentParser) -> None:
+def add_flight_args(p: argparse.ArgumentParser, imu_default: str = "mpu9250") -> None:
     """Arguments every scenario backend shares (sil here, hil in megafc.hil.cli)."""
     p.add_argument("--scenario", default="hover", choices=scenarios.NAMES)
     p.add_argument("--preset", default="thesis", choices=("thesis", "q450"))
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--duration", type=float, help="length of the main phase [s]")
     p.add_argument("--frame", choices=("x", "plus"), help="airframe (default: the preset's)")
-    p.add_argument("--imu", default="mpu9250", choices=("mpu9250", "mpu6050"))
+    p.add_argument("--imu", default=imu_default, choices=("mpu9250", "mpu6050"))
     p.add_argument("--param", type=_param, action="append", default=[], metavar="NAME=VALUE",
                    help="firmware parameter for this flight (repeatable)")
     p.add_argument("--report", type=Path, help="write the JSON report here")

@@ -149,6 +149,11 @@ class Firmware:
             raise ParamError(f"{name}={value}: {ffi.string(lib.param_result_str(r)).decode()}")
 
     def param_names(self) -> list[str]:
+        return self.param_names_static()
+
+    @staticmethod
+    def param_names_static() -> list[str]:
+        """The parameter table's names in index order (no firmware instance needed)."""
         buf = ffi.new("char[17]")
         names = []
         for i in range(lib.PARAM_COUNT):

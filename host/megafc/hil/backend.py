@@ -1,0 +1,135 @@
+"""HIL backend: the real AVR image in simavr (sim_hil) behind the runner's backend interface.
+
+Each runner tick writes the plant's sensor registers into the harness's virtual MPU, sets the
+battery voltage and the receiver widths, and runs exactly 64,000 AVR cycles (one 4 ms frame);
+the ESC pulses come back as the harness measured them on the pins. Parameters and the level
+calibration go in the way a ground station sends them: MAVLink frames on the serial port.
+"""
+
+from __future__ import annotations
+
+import struct
+from collections.abc import Sequence
+
+from pymavlink.dialects.v20 import common as mavlink2
+
+from megafc.hil import harness
+from megafc.scenario.backend import FcSample
+
+MPU_ADDR = 0x68
+ADC_REF_MV = 5000.0
+TICK_CYCLES = harness.FRAME_CYCLES
+_new_tuple = tuple.__new__
+
+
+class _Bytes:
+    """File-like sink pymavlink packs frames into."""
+
+    def __init__(self) -> None:
+        self.data = bytearray()
+
+    def write(self, b: bytes) -> None:
+        self.data += b
+
+
+class HilBackend:
+    name = "hil"
+
+    def __init__(self, twi_fast: bool = False) -> None:
+        missing = harness.toolchain_missing()
+        if missing:
+            raise RuntimeError(f"HIL needs the AVR toolchain and simavr: {missing}")
+        harness.build()
+        self.twi_fast = twi_fast
+        self.h: harness.Hil | None = None
+        self._out = _Bytes()
+        self._gcs = mavlink2.MAVLink(self._out, srcSystem=255, srcComponent=190)
+        self._pending_params: dict[str, float] = {}
+        self._defaults = _param_defaults()
+
+    def _hil(self) -> harness.Hil:
+        if self.h is None:
+            raise RuntimeError("backend not booted")
+        return self.h
+
+    def boot(self, imu: str, asa: Sequence[int]) -> None:
+        if imu != "mpu6050":
+            # The harness's TWI slave has no AK8963 behind an MPU9250 bypass switch yet.
+            raise ValueError("HIL flies an MPU6050 (use --imu mpu6050)")
+        del asa
+        self.close()
+        self.h = h = harness.Hil(twi_fast=self.twi_fast)
+        h.i2c_dev(MPU_ADDR)
+        h.i2c_set(MPU_ADDR, 0x75, bytes([0x68]))
+        h.i2c_set(MPU_ADDR, 0x3B, struct.pack(">7h", 0, 0, 4096, 0, 0, 0, 0))
+        self._pending_params.clear()
+        self._lay = h.layout
+        self._att = h.fc_addr + self._lay["att"][0]
+        self._sp = h.fc_addr + self._lay["sp"][0]
+        self._arm = h.fc_addr + self._lay["arm.state"][0]
+        self._volts = h.fc_addr + self._lay["bat.volts"][0]
+
+    def _send(self, msg: object) -> None:
+        self._out.data += msg.pack(self._gcs)  # type: ignore[attr-defined]
+
+    def level_calibrate(self) -> None:
+        self._send(self._gcs.command_long_encode(1, 1, mavlink2.MAV_CMD_PREFLIGHT_CALIBRATION,
+                                                 0, 0, 0, 0, 0, 2, 0, 0))
+
+    def set_param(self, name: str, value: float) -> None:
+        if name not in self._defaults:
+            raise ValueError(f"{name}: unknown parameter")
+        ptype = mavlink2.MAV_PARAM_TYPE_REAL32
+        self._send(self._gcs.param_set_encode(1, 1, name.encode(), float(value), ptype))
+        self._pending_params[name] = float(value)
+
+    def param(self, name: str) -> float:
+        """The value the firmware will fly with: set here, else the table default (the harness
+        starts with an erased EEPROM)."""
+        if name in self._pending_params:
+            return self._pending_params[name]
+        return self._defaults[name]
+
+    def tick(self, now_us: int, mpu: bytes, mag: bytes | None, adc: int,
+             sticks: Sequence[float]) -> tuple[int, int, int, int]:
+        del now_us, mag  # the harness keeps its own clock; no magnetometer on an MPU6050
+        h = self._hil()
+        h.i2c_set(MPU_ADDR, 0x3B, mpu)
+        h.adc(round(adc * ADC_REF_MV / 1024.0))
+        h.rc(*(round(w) for w in sticks))
+        # Like a ground station after the DTR reset, send nothing until the firmware runs its
+        # loop: bytes arriving during start-up (interrupts still off) would be lost.
+        if self._out.data and h.fc_uint("ticks") > 0:
+            h.uart_rx(bytes(self._out.data))
+            self._out.data.clear()
+        h.run(TICK_CYCLES)
+        h.uart_tx()  # telemetry is not read here; drained so the harness does not hoard it
+        w, _ = h.esc()
+        return (round(w[0]), round(w[1]), round(w[2]), round(w[3]))
+
+    def sample(self) -> FcSample:
+        h = self._hil()
+        roll, pitch, yaw = struct.unpack("<3f", h.peek(self._att, 12))
+        sp_roll, sp_pitch, sp_yaw_rate = struct.unpack("<3f", h.peek(self._sp, 12))
+        armed = h.peek(self._arm, 1)[0] == 2  # ARM_ARMED
+        (volts,) = struct.unpack("<f", h.peek(self._volts, 4))
+        return _new_tuple(FcSample, (roll, pitch, yaw, sp_roll, sp_pitch, sp_yaw_rate, armed,
+                                     volts))
+
+    def loop_overruns(self) -> int:
+        return self._hil().fc_uint("overruns")
+
+    def close(self) -> None:
+        if self.h is not None:
+            self.h.close()
+            self.h = None
+
+
+def _param_defaults() -> dict[str, float]:
+    """Names and defaults from the firmware's own table (the native build compiles the same
+    param_list.h the AVR image does)."""
+    from megafc._fc import lib
+    from megafc.sil.native import Firmware
+
+    names = Firmware.param_names_static()
+    return {n: float(lib.param_default(i)) for i, n in enumerate(names)}

@@ -1,0 +1,26 @@
+"""`megafc hil`: fly a scenario against the real AVR image running in simavr."""
+
+from __future__ import annotations
+
+import argparse
+
+from megafc.sil.cli import add_flight_args, fly
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("hil", help="fly a scenario on the AVR image in simavr",
+                       description=__doc__)
+    add_flight_args(p, imu_default="mpu6050")
+    p.add_argument("--twi-fast", action="store_true",
+                   help="simavr's own TWI timing instead of real 400 kHz bus timing")
+    p.set_defaults(func=main)
+
+
+def main(args: argparse.Namespace) -> int:
+    from megafc.hil.backend import HilBackend
+
+    backend = HilBackend(twi_fast=args.twi_fast)
+    try:
+        return fly(args, backend)
+    finally:
+        backend.close()
