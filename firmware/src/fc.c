@@ -306,7 +306,8 @@ static void fc_on_armed(void)
     fc_event_push(FC_EVT_ARMED, 0);
 }
 
-static void fc_update_arming(uint32_t now_us, bool rc_ok)
+/* What the arming checks look at, the same for the sticks and for a ground-station command. */
+static arm_input_t fc_arm_input(uint32_t now_us, bool rc_ok)
 {
     arm_input_t in;
     in.throttle = fc.rc.width_us[RC_CH_THROTTLE];
@@ -315,6 +316,17 @@ static void fc_update_arming(uint32_t now_us, bool rc_ok)
     in.calibrating = fc.calibrating;
     in.sensor_ok = fc.mpu.kind != MPU_KIND_NONE && fc.mpu.healthy;
     in.failsafe = fs_blocks_arming(&fc.fs, now_us);
+    return in;
+}
+
+static uint32_t fc_rx_timeout_us(void)
+{
+    return (uint32_t)(fc_p(P_FS_RX_TIMEOUT) * 1e6f);
+}
+
+static void fc_update_arming(uint32_t now_us, bool rc_ok)
+{
+    arm_input_t in = fc_arm_input(now_us, rc_ok);
     bool was_armed = arm_is_armed(&fc.arm);
     arm_event_t ev = arm_update(&fc.arm, &in, now_us);
     if (ev == ARM_EVT_REFUSED) {
@@ -471,7 +483,7 @@ void fc_tick(uint32_t now_us)
     }
     bool mag_started = fc.mag_phase == 0 && mpu_read_mag_start(&fc.mpu);
 
-    bool rc_ok = rc_sticks_fresh(&fc.rc, now_us, (uint32_t)(fc_p(P_FS_RX_TIMEOUT) * 1e6f));
+    bool rc_ok = rc_sticks_fresh(&fc.rc, now_us, fc_rx_timeout_us());
     /* Offboard (telemetry owner): a fresh setpoint stream counts as the pilot; a stale one ends
      * offboard mode, so the sticks fly again or, without them, the receiver failsafe levels and
      * descends. */
@@ -537,14 +549,7 @@ void fc_loop_record(uint16_t busy_ticks, uint8_t frames)
 
 arm_result_t fc_arm_request(bool arm, uint32_t now_us)
 {
-    arm_input_t in;
-    bool rc_ok = rc_sticks_fresh(&fc.rc, now_us, (uint32_t)(fc_p(P_FS_RX_TIMEOUT) * 1e6f));
-    in.throttle = fc.rc.width_us[RC_CH_THROTTLE];
-    in.yaw = fc.rc.width_us[RC_CH_YAW];
-    in.rc_ok = rc_ok;
-    in.calibrating = fc.calibrating;
-    in.sensor_ok = fc.mpu.kind != MPU_KIND_NONE && fc.mpu.healthy;
-    in.failsafe = fs_blocks_arming(&fc.fs, now_us);
+    arm_input_t in = fc_arm_input(now_us, rc_sticks_fresh(&fc.rc, now_us, fc_rx_timeout_us()));
     bool was_armed = arm_is_armed(&fc.arm);
     arm_result_t r = arm_request(&fc.arm, arm, &in, now_us);
     if (r != ARM_OK) {

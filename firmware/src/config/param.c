@@ -94,44 +94,38 @@ void param_name(uint16_t id, char *out)
     }
 }
 
+/* Copies the table entry of id; false for an unknown id (the accessors then answer 0). */
+static bool param_def_of(uint16_t id, param_def_t *d)
+{
+    if (id >= PARAM_COUNT) {
+        return false;
+    }
+    param_def(id, d);
+    return true;
+}
+
 uint8_t param_type(uint16_t id)
 {
     param_def_t d;
-    if (id >= PARAM_COUNT) {
-        return PARAM_T_FLOAT;
-    }
-    param_def(id, &d);
-    return d.type;
+    return param_def_of(id, &d) ? d.type : (uint8_t)PARAM_T_FLOAT;
 }
 
 float param_default(uint16_t id)
 {
     param_def_t d;
-    if (id >= PARAM_COUNT) {
-        return 0.0f;
-    }
-    param_def(id, &d);
-    return d.def;
+    return param_def_of(id, &d) ? d.def : 0.0f;
 }
 
 float param_min(uint16_t id)
 {
     param_def_t d;
-    if (id >= PARAM_COUNT) {
-        return 0.0f;
-    }
-    param_def(id, &d);
-    return d.lo;
+    return param_def_of(id, &d) ? d.lo : 0.0f;
 }
 
 float param_max(uint16_t id)
 {
     param_def_t d;
-    if (id >= PARAM_COUNT) {
-        return 0.0f;
-    }
-    param_def(id, &d);
-    return d.hi;
+    return param_def_of(id, &d) ? d.hi : 0.0f;
 }
 
 const char *param_result_str(param_result_t r)

@@ -13,17 +13,6 @@
 
 #include "flight/units.h"
 
-static float att_wrap_pi(float a)
-{
-    while (a > UNITS_PI) {
-        a -= 2.0f * UNITS_PI;
-    }
-    while (a < -UNITS_PI) {
-        a += 2.0f * UNITS_PI;
-    }
-    return a;
-}
-
 void att_init(att_t *a)
 {
     a->roll = a->pitch = a->yaw = 0.0f;
@@ -51,9 +40,9 @@ void att_propagate(att_t *a, const float gyro[3], float dt)
     }
     float inv_cp = 1.0f / cp;
     float qr = gyro[1] * sr + gyro[2] * cr;
-    a->roll = att_wrap_pi(a->roll + (gyro[0] + qr * sinf(a->pitch) * inv_cp) * dt);
+    a->roll = units_wrap_pi(a->roll + (gyro[0] + qr * sinf(a->pitch) * inv_cp) * dt);
     a->pitch += (gyro[1] * cr - gyro[2] * sr) * dt;
-    a->yaw = att_wrap_pi(a->yaw + qr * inv_cp * dt);
+    a->yaw = units_wrap_pi(a->yaw + qr * inv_cp * dt);
     a->cos_tilt = cr * cp;
 }
 
@@ -76,7 +65,7 @@ void att_correct(att_t *a, const float acc[3], float dt, const att_config_t *cfg
     float roll_acc = atan2f(-acc[1], -acc[2]);
     float pitch_acc = atan2f(acc[0], sqrtf(acc[1] * acc[1] + acc[2] * acc[2]));
     float k = dt / (cfg->tau + dt);
-    a->roll = att_wrap_pi(a->roll + k * att_wrap_pi(roll_acc - a->roll));
+    a->roll = units_wrap_pi(a->roll + k * units_wrap_pi(roll_acc - a->roll));
     a->pitch += k * (pitch_acc - a->pitch);
     a->acc_used = true;
 }

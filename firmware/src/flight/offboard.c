@@ -4,7 +4,8 @@
 #include <math.h>
 #include <string.h>
 
-#define OFFB_PI 3.14159265f
+#include "flight/units.h"
+
 
 void offb_init(offb_t *o)
 {
@@ -20,17 +21,6 @@ void offb_enter(offb_t *o, uint32_t now_us)
 static float offb_clampf(float v, float lo, float hi)
 {
     return (v < lo) ? lo : ((v > hi) ? hi : v);
-}
-
-static float offb_wrap_pi(float a)
-{
-    while (a > OFFB_PI) {
-        a -= 2.0f * OFFB_PI;
-    }
-    while (a < -OFFB_PI) {
-        a += 2.0f * OFFB_PI;
-    }
-    return a;
 }
 
 offb_result_t offb_accept(offb_t *o, const float q[4], const float rates[3], float thrust,
@@ -114,7 +104,7 @@ bool offb_setpoint(const offb_t *o, float yaw_now, float angle_p, float yaw_rate
     }
     *roll = o->roll;
     *pitch = o->pitch;
-    float yr = o->track_yaw ? angle_p * offb_wrap_pi(o->yaw - yaw_now) : o->yaw_rate;
+    float yr = o->track_yaw ? angle_p * units_wrap_pi(o->yaw - yaw_now) : o->yaw_rate;
     *yaw_rate = offb_clampf(yr, -yaw_rate_max, yaw_rate_max);
     *throttle = 1000.0f + 1000.0f * o->thrust;
     return true;
