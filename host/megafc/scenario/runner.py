@@ -24,6 +24,7 @@ from megafc.scenario.pilot import Pilot, StickMap
 TICK_US = 4000
 PLANT_STEPS_PER_TICK = 4  # 1 kHz plant under the 250 Hz firmware
 MAG_PERIOD_US = 10_000  # AK8963 continuous mode 2: 100 Hz
+RC_FRAME_US = 20_000  # the receiver sends a frame every 20 ms: sticks matter only then
 
 ProgressFn = Callable[[float, float], None]
 
@@ -70,12 +71,14 @@ def run(cfg: RunConfig, backend: FirmwareBackend,
 
     esc: tuple[int, int, int, int] = (1000, 1000, 1000, 1000)
     t_us = 0
-    dt = TICK_US * 1e-6
     rows = log.rows
     phase_id = log.phase_id
     wall0 = time.perf_counter()
     next_progress = 1.0
     next_mag_us = 0
+    next_rc_us = 0
+    sticks: tuple[float, ...] = ()
+    phase = 0
     while not pilot.done:
         plant.advance(esc, PLANT_STEPS_PER_TICK)
         t_us += TICK_US
@@ -83,15 +86,18 @@ def run(cfg: RunConfig, backend: FirmwareBackend,
         st = plant.state  # one read: x y z vx vy vz roll pitch yaw p q r
         alt, vz = -st[2], st[5]
         on_ground = plant.on_ground
-        sticks = pilot.sticks(t, alt, -vz, on_ground, dt)
+        if t_us >= next_rc_us:
+            # The pilot moves the sticks at the receiver's frame rate (a person is slower still).
+            next_rc_us += RC_FRAME_US
+            sticks = pilot.sticks(t, alt, -vz, on_ground, RC_FRAME_US * 1e-6)
+            phase = phase_id(pilot.label)
         new_mag = t_us >= next_mag_us
         if new_mag:
             next_mag_us += MAG_PERIOD_US
         mpu, mag, adc = plant.sensor_bytes(mag=new_mag)
         esc = backend.tick(t_us, mpu, mag, adc, sticks)
-        s = backend.sample()
-        st = plant.state  # after this tick's firmware run the plant has not moved: same row
-        rows.append((t, phase_id(pilot.label), st[6], st[7], st[8], st[9], st[10], st[11],
+        s = backend.sample()  # the plant has not moved since st was read: one row
+        rows.append((t, phase, st[6], st[7], st[8], st[9], st[10], st[11],
                      alt, pilot.target, -vz, s[0], s[1], s[2], s[3], s[4], s[5],
                      esc[0], esc[1], esc[2], esc[3], plant.battery.voltage, s[7],
                      1.0 if s[6] else 0.0, 1.0 if on_ground else 0.0))
