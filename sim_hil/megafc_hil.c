@@ -636,6 +636,21 @@ static int handle(char *line)
             return reply("err bus full"), 1;
         d->present = strtoul(argv[2], NULL, 0) != 0;
         reply("ok");
+    } else if (!strcmp(c, "i2c_wire")) {
+        /* gating and clear-on-read, as vbus.h describes them (the AK8963 behind the MPU9250) */
+        if (argc < 8)
+            return reply("err usage: i2c_wire addr7 gate_addr gate_reg gate_mask clr_trigger "
+                         "clr_reg clr_mask"), 1;
+        vbus_device_t *d = vbus_device((uint8_t)strtoul(argv[1], NULL, 0));
+        if (!d)
+            return reply("err bus full"), 1;
+        d->gate_addr = (uint8_t)strtoul(argv[2], NULL, 0);
+        d->gate_reg = (uint8_t)strtoul(argv[3], NULL, 0);
+        d->gate_mask = (uint8_t)strtoul(argv[4], NULL, 0);
+        d->clear_trigger = (uint8_t)strtoul(argv[5], NULL, 0);
+        d->clear_reg = (uint8_t)strtoul(argv[6], NULL, 0);
+        d->clear_mask = (uint8_t)strtoul(argv[7], NULL, 0);
+        reply("ok");
     } else if (!strcmp(c, "i2c_set") || !strcmp(c, "i2c_get")) {
         if (argc < 4)
             return reply("err usage: %s addr7 reg hex|len", c), 1;

@@ -15,14 +15,14 @@ def gains(kp=1.0, ki=0.0, kd=0.0, i_limit=100.0, out_limit=400.0):
     return g
 
 
-def timing(dt=0.004, lpf=0.0):
-    t = ffi.new("pid_timing_t *")
-    assert lib.pid_timing(t, dt, lpf)
-    return t
+def coeffs(g, dt=0.004, lpf=0.0):
+    c = ffi.new("pid_coeffs_t *")
+    assert lib.pid_coeffs(c, g, dt, lpf)
+    return c
 
 
 def upd(s, g, sp, meas, dt=0.004, lpf=0.0):
-    return lib.pid_update(s, g, timing(dt, lpf), sp, meas)
+    return lib.pid_update(s, coeffs(g, dt, lpf), sp, meas)
 
 
 def new_pid():
@@ -79,8 +79,8 @@ def test_pid_rejects_bad_samples():
     before = s.integ
     upd(s, g, 1.0, math.nan)
     assert s.integ == before
-    t = ffi.new("pid_timing_t *")
-    assert not lib.pid_timing(t, 0.0, 0.0) and not lib.pid_timing(t, -1.0, 0.0)
+    c = ffi.new("pid_coeffs_t *")
+    assert not lib.pid_coeffs(c, g, 0.0, 0.0) and not lib.pid_coeffs(c, g, -1.0, 0.0)
 
 
 def mix(frame, thr, r, p, y):

@@ -242,3 +242,21 @@ def test_unknown_message_not_an_error(gcs: Gcs):
     gcs.run(0.1)
     s = stats()
     assert s.rx_unknown == 1 and s.rx_crc_errors == 0
+
+
+def test_raw_imu_is_the_uncalibrated_reading_in_body_axes():
+    import struct
+
+    fw = boot()
+    fw.set_imu_bytes(struct.pack(">7h", 410, -205, 4055, 340, 655, -131, 66))
+    g = Gcs(fw)
+    for _ in range(60):
+        fw.set_mag_bytes(struct.pack("<3hB", 100, -200, 300, 0x10))
+        g.tick(1)
+    r = g.wait_type("RAW_IMU", timeout=0.5)
+    # sensor FLU -> body FRD: y and z flip; 4096/g -> mG; 65.5/(deg/s) -> mrad/s
+    assert (r.xacc, r.yacc, r.zacc) == (100, 50, -990)
+    assert (r.xgyro, r.ygyro, r.zgyro) == pytest.approx((175, 35, -18), abs=1)
+    # AK8963 -> body: x_b = y_m, y_b = -x_m; 1.5 mGauss per count, ASA 128 (factor 1)
+    assert (r.xmag, r.ymag, r.zmag) == (-300, -150, 450)
+    assert r.temperature == pytest.approx(2202, abs=2)  # MPU9250: raw/333.87 + 21 degC

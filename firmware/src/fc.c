@@ -18,7 +18,8 @@ fc_t fc;
 #define FC_ESC_OFF_US 1000.0f      /* disarmed, start-up, calibration */
 #define FC_IMU_FAULT_DISARM 25u    /* consecutive failed reads (100 ms) before an armed cut */
 /* The magnetometer samples at 100 Hz; the accelerometer correction is a 10 s loop, so 50 Hz
- * is plenty and saves two atan2f and a sqrtf (~6,000 AVR cycles) on four ticks of five. */
+ * is plenty and saves two atan2f and a sqrtf (~6,000 AVR cycles) on four ticks of five; the
+ * battery filter is 1 Hz. */
 enum {
     FC_MAG_EVERY = 3,
     FC_ACC_EVERY = 5,
@@ -230,13 +231,15 @@ static void fc_stick_setpoint(void)
     fc.sp.throttle = (thr > thr_max) ? thr_max : thr;
 }
 
+/* Rate gains per radian: the parameters are per degree (the thesis's units), the loop runs in
+ * radians. */
 static pid_gains_t fc_rate_gains(int axis)
 {
     pid_gains_t g;
     bool yaw = (axis == 2);
-    g.kp = fc_p(yaw ? P_RATE_Y_P : P_RATE_RP_P);
-    g.ki = fc_p(yaw ? P_RATE_Y_I : P_RATE_RP_I);
-    g.kd = fc_p(yaw ? P_RATE_Y_D : P_RATE_RP_D);
+    g.kp = fc_p(yaw ? P_RATE_Y_P : P_RATE_RP_P) * UNITS_RAD2DEG;
+    g.ki = fc_p(yaw ? P_RATE_Y_I : P_RATE_RP_I) * UNITS_RAD2DEG;
+    g.kd = fc_p(yaw ? P_RATE_Y_D : P_RATE_RP_D) * UNITS_RAD2DEG;
     g.i_limit = fc_p(P_RATE_I_MAX);
     g.out_limit = fc_p(P_RATE_OUT_MAX);
     return g;
@@ -247,20 +250,24 @@ static float fc_clampf(float v, float lo, float hi)
     return (v < lo) ? lo : ((v > hi) ? hi : v);
 }
 
-/* The PID timing for this tick's dt, recomputed only when dt moved by more than 2 us or the
- * filter parameter changed: the AVR's frames are 4000 +- 1 us apart, and the two divisions
- * cost ~1,000 cycles. Reusing within 2 us changes the gains by < 0.05 %. */
-static const pid_timing_t *fc_pid_timing(void)
+/* The rate controllers' coefficients, rebuilt only when a parameter changed or the control
+ * period did (it is a whole number of frames): rebuilding costs two divisions and a dozen
+ * multiplications, ~3,000 AVR cycles. */
+static const pid_coeffs_t *fc_rate_coeffs(void)
 {
-    static pid_timing_t t;
-    static float dt_done = -1.0f, lpf_done = -1.0f;
-    float lpf = fc_p(P_RATE_D_LPF);
-    if (fabsf(fc.dt - dt_done) > 2e-6f || lpf != lpf_done) {
-        pid_timing(&t, fc.dt, lpf); /* fc.dt is clamped positive */
-        dt_done = fc.dt;
-        lpf_done = lpf;
+    static pid_coeffs_t c[3];
+    static float dt_done = -1.0f;
+    static uint16_t gen_done;
+    uint16_t gen = param_generation();
+    if (fc.ctrl_dt != dt_done || gen != gen_done) {
+        for (int i = 0; i < 3; i++) {
+            pid_gains_t g = fc_rate_gains(i);
+            pid_coeffs(&c[i], &g, fc.ctrl_dt, fc_p(P_RATE_D_LPF));
+        }
+        dt_done = fc.ctrl_dt;
+        gen_done = gen;
     }
-    return &t;
+    return c;
 }
 
 /* Angle loop (P, self-level) -> rate loop (PID) -> mixer -> battery compensation. */
@@ -277,11 +284,9 @@ static void fc_control(void)
         fc_reset_controllers();
     }
     float u[3];
-    const pid_timing_t *timing = fc_pid_timing();
+    const pid_coeffs_t *coeffs = fc_rate_coeffs();
     for (int i = 0; i < 3; i++) {
-        pid_gains_t g = fc_rate_gains(i);
-        u[i] = pid_update(&fc.rate_pid[i], &g, timing, fc.rate_sp[i] * UNITS_RAD2DEG,
-                          fc.gyro[i] * UNITS_RAD2DEG);
+        u[i] = pid_update(&fc.rate_pid[i], &coeffs[i], fc.rate_sp[i], fc.gyro[i]);
     }
     float idle = fc_p(P_ESC_IDLE);
     float thr = (fc.sp.throttle < idle) ? idle : fc.sp.throttle;
@@ -304,6 +309,23 @@ static void fc_on_armed(void)
     fc.att.yaw = 0.0f;
     fc.mode = FC_MODE_STABILIZE;
     fc_event_push(FC_EVT_ARMED, 0);
+}
+
+/* The battery reading (1 Hz filter) and the compensation gain it gives. */
+static void fc_update_battery(void)
+{
+    bool had_low = fc.bat.low;
+    bat_update(&fc.bat, hal_adc_battery(), fc_p(P_BAT_SCALE), fc_p(P_BAT_LPF), fc_p(P_BAT_LOW),
+               fc.bat_dt);
+    if (fc.bat.low && !had_low) {
+        fc_event_push(FC_EVT_LOW_BATTERY, 0);
+    }
+    fc.bat_gain = (fc_p(P_BAT_COMP) >= 0.5f)
+                      ? bat_comp_gain(fc.bat.volts, fc_p(P_BAT_V_REF), fc_p(P_BAT_COMP_MIN),
+                                      fc_p(P_BAT_COMP_MAX))
+                      : 1.0f;
+    fc.bat_phase = 0;
+    fc.bat_dt = 0.0f;
 }
 
 /* What the arming checks look at, the same for the sticks and for a ground-station command. */
@@ -423,6 +445,12 @@ void fc_tick(uint32_t now_us)
     /* dt from the real tick, clamped so a stall or the first tick cannot kick the filters. */
     fc.dt = (fc.ticks == 0) ? (float)HAL_TICK_US * 1e-6f
                             : fc_clampf((float)elapsed * 1e-6f, 0.001f, 0.02f);
+    /* The controllers run on whole frames: the ESC pulses change exactly at frame starts, and the
+     * few microseconds by which the loop wakes late are not part of the control period. */
+    uint32_t frames = (fc.ticks == 0 || elapsed < HAL_TICK_US * 3u / 2u)
+                          ? 1u
+                          : (elapsed + HAL_TICK_US / 2u) / HAL_TICK_US;
+    fc.ctrl_dt = (frames > 5u) ? 0.02f : (float)frames * ((float)HAL_TICK_US * 1e-6f);
     fc.now_us = now_us;
     fc.last_tick_us = now_us;
     fc.ticks++;
@@ -443,22 +471,20 @@ void fc_tick(uint32_t now_us)
         }
     }
 
-    /* The battery moves slowly (1 Hz filter): 50 Hz updates of the reading and of the
-     * compensation gain are plenty and keep two divisions off four ticks of five. */
+    /* Slow work is spread so no two pieces share a tick: the magnetometer every third tick
+     * (its 100 Hz samples), the accelerometer correction (a 10 s loop) and the battery (1 Hz
+     * filter) at about 50 Hz each, postponed to the next free tick when their turn is taken.
+     * The worst tick then carries one of them, not three. */
+    if (++fc.mag_phase >= FC_MAG_EVERY) {
+        fc.mag_phase = 0; /* byte counters: no 32-bit modulo in the loop */
+    }
+    bool slot_taken = fc.mag_phase == 0 && fc.mpu.mag_present;
+    fc.acc_dt += fc.dt;
     fc.bat_dt += fc.dt;
-    if (++fc.bat_phase >= FC_BAT_EVERY) {
-        bool had_low = fc.bat.low;
-        bat_update(&fc.bat, hal_adc_battery(), fc_p(P_BAT_SCALE), fc_p(P_BAT_LPF),
-                   fc_p(P_BAT_LOW), fc.bat_dt);
-        if (fc.bat.low && !had_low) {
-            fc_event_push(FC_EVT_LOW_BATTERY, 0);
-        }
-        fc.bat_gain = (fc_p(P_BAT_COMP) >= 0.5f)
-                          ? bat_comp_gain(fc.bat.volts, fc_p(P_BAT_V_REF), fc_p(P_BAT_COMP_MIN),
-                                          fc_p(P_BAT_COMP_MAX))
-                          : 1.0f;
-        fc.bat_phase = 0;
-        fc.bat_dt = 0.0f;
+    bool acc_due = ++fc.acc_phase >= FC_ACC_EVERY && !slot_taken;
+    slot_taken = slot_taken || acc_due;
+    if (++fc.bat_phase >= FC_BAT_EVERY && !slot_taken) {
+        fc_update_battery();
     }
 
     if (mpu_read_finish(&fc.mpu)) {
@@ -468,19 +494,17 @@ void fc_tick(uint32_t now_us)
             fc_calibration_step(gyro_raw, now_us);
         } else {
             att_propagate(&fc.att, fc.gyro, fc.dt);
-            fc.acc_dt += fc.dt;
-            if (++fc.acc_phase >= FC_ACC_EVERY) {
+            if (acc_due) {
                 att_config_t cfg = {fc_p(P_ATT_TAU), fc_p(P_ATT_ACC_WIN), fc_cos_acc_tilt()};
                 att_correct(&fc.att, fc.acc, fc.acc_dt, &cfg);
-                fc.acc_phase = 0;
-                fc.acc_dt = 0.0f;
             }
         }
     }
-    /* The magnetometer (100 Hz) is read behind the control computation. */
-    if (++fc.mag_phase >= FC_MAG_EVERY) {
-        fc.mag_phase = 0; /* a byte counter: no 32-bit modulo in the loop */
+    if (acc_due) {
+        fc.acc_phase = 0;
+        fc.acc_dt = 0.0f;
     }
+    /* The magnetometer is read behind the control computation. */
     bool mag_started = fc.mag_phase == 0 && mpu_read_mag_start(&fc.mpu);
 
     bool rc_ok = rc_sticks_fresh(&fc.rc, now_us, fc_rx_timeout_us());

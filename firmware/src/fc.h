@@ -71,7 +71,8 @@ typedef struct {
 typedef struct {
     uint32_t now_us;
     uint32_t last_tick_us;
-    float dt;                 /* s, measured between ticks, clamped */
+    float dt;                 /* s, measured between ticks, clamped (filters) */
+    float ctrl_dt;            /* s, whole frames between ticks (controllers) */
     uint32_t ticks;
 
     /* loop timing, recorded by the entry point (0.5 us timer ticks) */

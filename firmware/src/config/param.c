@@ -30,6 +30,12 @@ typedef struct {
 
 float param_values[PARAM_COUNT];
 static bool param_locked;
+static uint16_t param_gen;
+
+uint16_t param_generation(void)
+{
+    return param_gen;
+}
 
 static void param_def(uint16_t id, param_def_t *out)
 {
@@ -41,6 +47,7 @@ void param_init_defaults(void)
     for (uint16_t i = 0; i < PARAM_COUNT; i++) {
         param_values[i] = param_default(i);
     }
+    param_gen++;
 }
 
 param_result_t param_check(uint16_t id, float value)
@@ -70,6 +77,7 @@ param_result_t param_set(uint16_t id, float value)
     param_result_t r = param_check(id, value);
     if (r == PARAM_OK) {
         param_values[id] = value;
+        param_gen++;
     }
     return r;
 }
@@ -218,6 +226,7 @@ param_load_t param_load(void)
         hal_eeprom_read((uint16_t)(addr + i * sizeof(float)), (uint8_t *)&param_values[i],
                         sizeof(float));
     }
+    param_gen++;
     return PARAM_LOAD_OK;
 }
 

@@ -54,6 +54,10 @@ float param_min(uint16_t id);
 float param_max(uint16_t id);
 const char *param_result_str(param_result_t r);
 
+/* Counts every change of any value (set, defaults, load): users cache what they derive from
+ * parameters and recompute when it moves. */
+uint16_t param_generation(void);
+
 /* While locked (armed), parameters flagged PARAM_F_DISARMED refuse changes. */
 void param_set_armed_lock(bool locked);
 

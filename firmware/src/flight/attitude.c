@@ -33,14 +33,15 @@ void att_propagate(att_t *a, const float gyro[3], float dt)
     if (!(dt > 0.0f) || !isfinite(gyro[0]) || !isfinite(gyro[1]) || !isfinite(gyro[2])) {
         return;
     }
-    float sr = sinf(a->roll), cr = cosf(a->roll);
-    float cp = cosf(a->pitch);
+    float sr, cr, sp, cp;
+    units_sincos(a->roll, &sr, &cr);
+    units_sincos(a->pitch, &sp, &cp);
     if (fabsf(cp) < 1e-3f) {
         cp = (cp < 0.0f) ? -1e-3f : 1e-3f; /* at +-90 deg pitch the Euler rates are singular */
     }
     float inv_cp = 1.0f / cp;
     float qr = gyro[1] * sr + gyro[2] * cr;
-    a->roll = units_wrap_pi(a->roll + (gyro[0] + qr * sinf(a->pitch) * inv_cp) * dt);
+    a->roll = units_wrap_pi(a->roll + (gyro[0] + qr * sp * inv_cp) * dt);
     a->pitch += (gyro[1] * cr - gyro[2] * sr) * dt;
     a->yaw = units_wrap_pi(a->yaw + qr * inv_cp * dt);
     a->cos_tilt = cr * cp;

@@ -25,47 +25,49 @@ void pid_reset(pid_state_t *s)
     s->p = s->i = s->d = s->out = 0.0f;
 }
 
-bool pid_timing(pid_timing_t *t, float dt, float d_lpf_hz)
+bool pid_coeffs(pid_coeffs_t *c, const pid_gains_t *g, float dt, float d_lpf_hz)
 {
     if (!(dt > 0.0f)) {
         return false;
     }
-    t->dt = dt;
-    t->inv_dt = 1.0f / dt;
+    c->kp = g->kp;
+    c->ki_dt = g->ki * dt;
+    c->kd_inv_dt = g->kd / dt;
     if (d_lpf_hz > 0.0f) {
         float w = 2.0f * UNITS_PI * d_lpf_hz * dt;
-        t->d_alpha = w / (1.0f + w); /* exact first-order step: dt / (RC + dt) */
+        c->d_alpha = w / (1.0f + w); /* exact first-order step: dt / (RC + dt) */
     } else {
-        t->d_alpha = 1.0f;
+        c->d_alpha = 1.0f;
     }
+    c->i_limit = g->i_limit;
+    c->out_limit = g->out_limit;
     return true;
 }
 
-float pid_update(pid_state_t *s, const pid_gains_t *g, const pid_timing_t *t, float setpoint,
-                 float measurement)
+float pid_update(pid_state_t *s, const pid_coeffs_t *c, float setpoint, float measurement)
 {
     if (!isfinite(setpoint) || !isfinite(measurement)) {
         return s->out; /* hold: a bad sample must not poison the integrator */
     }
     float err = setpoint - measurement;
-    s->p = g->kp * err;
+    s->p = c->kp * err;
 
     /* Derivative on the measurement: a setpoint step gives no kick. */
-    float d_raw = s->has_prev ? -(measurement - s->prev_meas) * t->inv_dt : 0.0f;
+    float delta = s->has_prev ? s->prev_meas - measurement : 0.0f;
     s->prev_meas = measurement;
     s->has_prev = true;
-    s->d_filt += t->d_alpha * (d_raw - s->d_filt);
-    s->d = g->kd * s->d_filt;
+    s->d_filt += c->d_alpha * (delta - s->d_filt);
+    s->d = c->kd_inv_dt * s->d_filt;
 
-    float di = g->ki * err * t->dt;
-    s->integ = pid_clamp(s->integ + di, g->i_limit);
+    float di = c->ki_dt * err;
+    s->integ = pid_clamp(s->integ + di, c->i_limit);
     s->i = s->integ;
 
     float out = s->p + s->i + s->d;
-    float limited = pid_clamp(out, g->out_limit);
+    float limited = pid_clamp(out, c->out_limit);
     /* Anti-windup: when the output saturates, do not keep integrating into the limit. */
     if (limited != out && ((out > 0.0f) == (err > 0.0f))) {
-        s->integ = pid_clamp(s->integ - di, g->i_limit);
+        s->integ = pid_clamp(s->integ - di, c->i_limit);
         s->i = s->integ;
     }
     s->out = limited;

@@ -11,26 +11,27 @@ typedef struct {
     float out_limit; /* |output| <= out_limit */
 } pid_gains_t;
 
-/* Per-tick timing shared by every controller of the loop: the divisions are done once here,
- * not in each controller (a float division costs ~500 cycles on the AVR). */
+/* What pid_update multiplies by, for one dt: built once when the gains or dt change, so the
+ * loop does four multiplications per controller instead of nine (~150 AVR cycles each). */
 typedef struct {
-    float dt;      /* s */
-    float inv_dt;  /* 1/s */
-    float d_alpha; /* derivative low-pass coefficient for this dt; 1 = unfiltered */
-} pid_timing_t;
+    float kp;
+    float ki_dt;     /* ki * dt */
+    float kd_inv_dt; /* kd / dt */
+    float d_alpha;   /* derivative low-pass coefficient for this dt; 1 = unfiltered */
+    float i_limit, out_limit;
+} pid_coeffs_t;
 
 typedef struct {
     float integ;     /* integral term, output units */
     float prev_meas;
-    float d_filt;
+    float d_filt;    /* low-passed change of the measurement per update */
     bool has_prev;
     float p, i, d, out; /* last terms, for telemetry and tests */
 } pid_state_t;
 
 void pid_reset(pid_state_t *s);
-/* d_lpf_hz <= 0 disables the derivative filter. False (t untouched) when dt is not positive. */
-bool pid_timing(pid_timing_t *t, float dt, float d_lpf_hz);
-float pid_update(pid_state_t *s, const pid_gains_t *g, const pid_timing_t *t, float setpoint,
-                 float measurement);
+/* d_lpf_hz <= 0 disables the derivative filter. False (c untouched) when dt is not positive. */
+bool pid_coeffs(pid_coeffs_t *c, const pid_gains_t *g, float dt, float d_lpf_hz);
+float pid_update(pid_state_t *s, const pid_coeffs_t *c, float setpoint, float measurement);
 
 #endif

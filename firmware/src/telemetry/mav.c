@@ -1103,6 +1103,18 @@ static int16_t mav_i16(float v)
     return (v > 32767.0f) ? 32767 : ((v < -32768.0f) ? -32768 : (int16_t)v);
 }
 
+/* Accelerometer counts (+-8 g: 4096 per g) to mG: x * 1000 / 4096 = x * 125 / 512. */
+static int16_t mav_acc_mg(int32_t counts)
+{
+    return (int16_t)((counts * 125) >> 9);
+}
+
+/* Gyro counts (+-500 deg/s: 65.5 per deg/s) to mrad/s: x * 0.266462 = x * 17463 / 65536. */
+static int16_t mav_gyro_mrad(int32_t counts)
+{
+    return (int16_t)((counts * 17463) >> 16);
+}
+
 /* ATTITUDE_TARGET echoes the offboard door; in stabilize it is sent only when a client asked
  * for it by interval (its quaternion then costs three sin/cos pairs per message). */
 static bool mav_attitude_target_wanted(void)
@@ -1171,16 +1183,24 @@ static void mav_send_stream(uint8_t s)
                                   f->gyro[0], f->gyro[1], f->gyro[2]);
         break;
     case MAV_STREAM_RAW_IMU: {
-        /* Body frame, like SCALED_IMU: mG, mrad/s, mGauss (1 uT = 10 mGauss); cdegC. */
-        const float to_mg = 1000.0f / 9.80665f;
-        float temp = (f->mpu.kind == MPU_KIND_9250) ? (float)f->mpu.temp / 333.87f + 21.0f
-                                                    : (float)f->mpu.temp / 340.0f + 36.53f;
-        mavlink_msg_raw_imu_send(MAVLINK_COMM_0, (uint64_t)mav.now_us, mav_i16(f->acc[0] * to_mg),
-                                 mav_i16(f->acc[1] * to_mg), mav_i16(f->acc[2] * to_mg),
-                                 mav_i16(f->gyro[0] * 1000.0f), mav_i16(f->gyro[1] * 1000.0f),
-                                 mav_i16(f->gyro[2] * 1000.0f), mav_i16(f->mag[0] * 10.0f),
-                                 mav_i16(f->mag[1] * 10.0f), mav_i16(f->mag[2] * 10.0f), 0,
-                                 mav_i16(temp * 100.0f));
+        /* As read, in body axes and SCALED_IMU units: accelerometer and gyro without trims or
+         * bias removal (mG, mrad/s), magnetometer with the factory ASA but before the hard/soft
+         * iron calibration (mGauss) -- what a calibration needs. Integer arithmetic: the float
+         * version of this message cost ~4,000 AVR cycles. */
+        const mpu_t *m = &f->mpu;
+        int16_t a[3] = {mav_acc_mg(m->accel[0]), mav_acc_mg(-m->accel[1]),
+                        mav_acc_mg(-m->accel[2])};
+        int16_t g[3] = {mav_gyro_mrad(m->gyro[0]), mav_gyro_mrad(-m->gyro[1]),
+                        mav_gyro_mrad(-m->gyro[2])};
+        /* AK8963 -> body: x_b = y_m, y_b = -x_m, z_b = z_m; 0.15 uT = 1.5 mGauss per count. */
+        int16_t mg[3] = {mav_i16((float)m->mag[1] * m->mag_asa[1] * 1.5f),
+                         mav_i16(-(float)m->mag[0] * m->mag_asa[0] * 1.5f),
+                         mav_i16((float)m->mag[2] * m->mag_asa[2] * 1.5f)};
+        /* cdegC = raw / 340 * 100 + 3653 (MPU6050) or raw / 333.87 * 100 + 2100 (MPU9250) */
+        int32_t t = (m->kind == MPU_KIND_9250) ? (((int32_t)m->temp * 19629) >> 16) + 2100
+                                               : (((int32_t)m->temp * 19275) >> 16) + 3653;
+        mavlink_msg_raw_imu_send(MAVLINK_COMM_0, (uint64_t)mav.now_us, a[0], a[1], a[2], g[0],
+                                 g[1], g[2], mg[0], mg[1], mg[2], 0, (int16_t)t);
         break;
     }
     case MAV_STREAM_RC_CHANNELS: {

@@ -15,8 +15,8 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from megafc.hil import harness
 from megafc.scenario.backend import FcSample
+from megafc.sil.chips import AK8963_ADDR, AK_ST1, MPU_ADDR, REG_ACCEL_XOUT_H, ST1_DRDY, imu_chips
 
-MPU_ADDR = 0x68
 ADC_REF_MV = 5000.0
 TICK_CYCLES = harness.FRAME_CYCLES
 _new_tuple = tuple.__new__
@@ -53,15 +53,16 @@ class HilBackend:
         return self.h
 
     def boot(self, imu: str, asa: Sequence[int]) -> None:
-        if imu != "mpu6050":
-            # The harness's TWI slave has no AK8963 behind an MPU9250 bypass switch yet.
-            raise ValueError("HIL flies an MPU6050 (use --imu mpu6050)")
-        del asa
+        chips = imu_chips(imu, asa)
         self.close()
         self.h = h = harness.Hil(twi_fast=self.twi_fast)
-        h.i2c_dev(MPU_ADDR)
-        h.i2c_set(MPU_ADDR, 0x75, bytes([0x68]))
-        h.i2c_set(MPU_ADDR, 0x3B, struct.pack(">7h", 0, 0, 4096, 0, 0, 0, 0))
+        for chip in chips:
+            h.i2c_dev(chip.addr)
+            for reg, value in chip.regs.items():
+                h.i2c_set(chip.addr, reg, bytes([value]))
+            if chip.gate or chip.clear:
+                h.i2c_wire(chip.addr, chip.gate, chip.clear)
+        self._has_mag = any(c.addr == AK8963_ADDR for c in chips)
         self._pending_params.clear()
         self._lay = h.layout
         self._att = h.fc_addr + self._lay["att"][0]
@@ -92,9 +93,11 @@ class HilBackend:
 
     def tick(self, now_us: int, mpu: bytes, mag: bytes | None, adc: int,
              sticks: Sequence[float]) -> tuple[int, int, int, int]:
-        del now_us, mag  # the harness keeps its own clock; no magnetometer on an MPU6050
+        del now_us  # the harness keeps its own clock
         h = self._hil()
-        h.i2c_set(MPU_ADDR, 0x3B, mpu)
+        h.i2c_set(MPU_ADDR, REG_ACCEL_XOUT_H, mpu)
+        if mag is not None and self._has_mag:
+            h.i2c_set(AK8963_ADDR, AK_ST1, bytes([ST1_DRDY]) + mag)  # new sample: DRDY
         h.adc(round(adc * ADC_REF_MV / 1024.0))
         h.rc(*(round(w) for w in sticks))
         # Like a ground station after the DTR reset, send nothing until the firmware runs its

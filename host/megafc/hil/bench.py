@@ -2,7 +2,8 @@
 """AVR figures for `make bench`: flash and static SRAM (avr-size), loop busy cycles per 4 ms tick
 (worst and mean of 64,000) and the stack high-water mark, measured in simavr by sim_hil.
 
-Phases, with a virtual MPU6050 on TWI (400 kHz bus timing) and 50 Hz receiver pulses:
+Phases, with a virtual MPU6050 (MPU9250 + AK8963 in FLIGHT) on TWI (400 kHz bus timing) and
+50 Hz receiver pulses:
 DISARMED (>= 2 simulated s after boot and calibration, sticks centred, board level and still),
 ARMED (after the stick gesture, throttle 1400 us, same still sensor data) and FLIGHT: the `hover`
 scenario flown by the HIL backend, so the sensor registers carry the plant's noisy, moving
@@ -54,33 +55,34 @@ def _flight(hover_s: float) -> dict[str, float]:
     from megafc.hil.backend import HilBackend
     from megafc.scenario.runner import RunConfig, run
 
-    acc = {"ticks": 0, "tick_max": 0, "tick_sum": 0.0, "awake_max": 0, "awake_sum": 0.0,
-           "overruns": 0}
+    acc: dict[str, object] = {}
 
     class Scored(HilBackend):
+        """Harness statistics from the first armed tick to the first disarmed one after it
+        (frame-aligned by the harness itself; resetting them per runner tick would cut ticks)."""
+
         def tick(self, now_us: int, *args: object) -> tuple[int, int, int, int]:
-            h = self._hil()
-            h.stats_reset()
             esc = super().tick(now_us, *args)  # type: ignore[arg-type]
-            if self.sample().armed:
-                st = h.stats()
-                acc["ticks"] += int(st["ticks"])
-                acc["tick_max"] = max(acc["tick_max"], int(st["tick_max"]))
-                acc["tick_sum"] += float(st["tick_mean"]) * int(st["ticks"])
-                acc["awake_max"] = max(acc["awake_max"], int(st["awake_max"]))
-                acc["awake_sum"] += float(st["awake_mean"]) * int(st["ticks"])
-                acc["overruns"] += int(st["overruns"])
+            armed = self.sample().armed
+            h = self._hil()
+            if armed and "start" not in acc:
+                h.stats_reset()
+                acc["start"] = now_us
+            elif not armed and "start" in acc and "stats" not in acc:
+                acc["stats"] = h.stats()
             return esc
 
     backend = Scored()
     try:
-        rep = run(RunConfig(scenario="hover", duration=hover_s, imu="mpu6050"), backend).report
+        rep = run(RunConfig(scenario="hover", duration=hover_s), backend).report  # MPU9250
     finally:
         backend.close()
-    n = max(1, acc["ticks"])
-    return {"ticks": acc["ticks"], "tick_max": acc["tick_max"],
-            "tick_mean": round(acc["tick_sum"] / n, 1), "awake_max": acc["awake_max"],
-            "awake_mean": round(acc["awake_sum"] / n, 1), "overruns": acc["overruns"],
+    st: dict[str, str] = acc.get("stats") or {}  # type: ignore[assignment]
+    if not st:
+        raise RuntimeError(f"HIL hover did not arm and disarm: {rep['final_state']}")
+    return {"ticks": int(st["ticks"]), "tick_max": int(st["tick_max"]),
+            "tick_mean": float(st["tick_mean"]), "awake_max": int(st["awake_max"]),
+            "awake_mean": float(st["awake_mean"]), "overruns": int(st["overruns"]),
             "fw_overruns": int(rep["loop_overruns"]), "final_state": rep["final_state"]}
 
 

@@ -10,7 +10,7 @@ from megafc.sil.cli import add_flight_args, fly
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("hil", help="fly a scenario on the AVR image in simavr",
                        description=__doc__)
-    add_flight_args(p, imu_default="mpu6050")
+    add_flight_args(p)
     p.add_argument("--twi-fast", action="store_true",
                    help="simavr's own TWI timing instead of real 400 kHz bus timing")
     p.set_defaults(func=main)

@@ -158,6 +158,12 @@ class Hil:
     def i2c_dev(self, addr: int, present: bool = True) -> None:
         self.cmd(f"i2c_dev {addr} {int(present)}")
 
+    def i2c_wire(self, addr: int, gate: tuple[int, int, int] | None,
+                 clear: tuple[int, int, int] | None) -> None:
+        g = gate or (0, 0, 0)
+        c = clear or (0, 0, 0)
+        self.cmd(f"i2c_wire {addr} {g[0]} {g[1]} {g[2]} {c[0]} {c[1]} {c[2]}")
+
     def i2c_set(self, addr: int, reg: int, data: bytes) -> None:
         self.cmd(f"i2c_set {addr} {reg} {data.hex()}")
 

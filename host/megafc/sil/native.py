@@ -10,13 +10,8 @@ from collections.abc import Sequence
 from typing import Any
 
 from megafc._fc import ffi, lib
+from megafc.sil.chips import AK8963_ADDR, AK_ST1, MPU_ADDR, REG_ACCEL_XOUT_H, imu_chips
 
-MPU_ADDR = 0x68
-AK8963_ADDR = 0x0C
-WHOAMI = {"mpu6050": 0x68, "mpu9250": 0x71}
-REG_ACCEL_XOUT_H = 0x3B
-REG_INT_PIN_CFG = 0x37
-AK_ST1, AK_HXL, AK_ST2, AK_ASAX, AK_WIA = 0x02, 0x03, 0x09, 0x10, 0x00
 TICK_US = 4000
 
 
@@ -29,29 +24,23 @@ class Firmware:
 
     def __init__(self, imu: str = "mpu9250", asa: Sequence[int] = (128, 128, 128),
                  erase_eeprom: bool = False) -> None:
-        if imu not in (*WHOAMI, "none"):
-            raise ValueError(f"imu must be one of {[*WHOAMI, 'none']}, not {imu!r}")
+        chips = imu_chips(imu, asa)  # validates imu
         lib.fc_sim_reset()
         if erase_eeprom:
             lib.fc_sim_eeprom_erase()
         self.hal = lib.fc_sim_hal()
-        self.mpu: Any = None
-        self.mag: Any = None
-        if imu != "none":
-            self.mpu = lib.vbus_device(MPU_ADDR)
-            self.mpu.present = True
-            self.mpu.regs[0x75] = WHOAMI[imu]
-            self.mpu.regs[REG_ACCEL_XOUT_H + 5] = 0x10  # +1 g on Z until a plant writes
-        if imu == "mpu9250":
-            self.mag = lib.vbus_device(AK8963_ADDR)
-            self.mag.present = True
-            # Behind the MPU9250's bypass switch, like the real part.
-            self.mag.gate_addr, self.mag.gate_reg, self.mag.gate_mask = MPU_ADDR, REG_INT_PIN_CFG, 2
-            # Reading ST2 ends the sample: DRDY in ST1 clears.
-            self.mag.clear_trigger, self.mag.clear_reg, self.mag.clear_mask = AK_ST2, AK_ST1, 1
-            self.mag.regs[AK_WIA] = 0x48
-            for i, v in enumerate(asa):
-                self.mag.regs[AK_ASAX + i] = v
+        devs = {}
+        for chip in chips:
+            d = devs[chip.addr] = lib.vbus_device(chip.addr)
+            d.present = True
+            for reg, value in chip.regs.items():
+                d.regs[reg] = value
+            if chip.gate:
+                d.gate_addr, d.gate_reg, d.gate_mask = chip.gate
+            if chip.clear:
+                d.clear_trigger, d.clear_reg, d.clear_mask = chip.clear
+        self.mpu: Any = devs.get(MPU_ADDR)
+        self.mag: Any = devs.get(AK8963_ADDR)
         self.state = lib.fc_state()
         self.now_us = 0
         self._mpu_regs = self.mpu.regs + REG_ACCEL_XOUT_H if self.mpu is not None else None
