@@ -46,6 +46,22 @@ class RunResult:
     log: FlightLog
 
 
+def prepare_backend(backend: FirmwareBackend, imu: str, sensors: SensorConfig, frame: str,
+                    params: dict[str, float]) -> StickMap:
+    """Boot the firmware for this vehicle and say how it reads the sticks.
+
+    The vehicle starts level on the ground: the accelerometer level calibration a user does once
+    after mounting the board (its trims would be in EEPROM) happens at this first boot.
+    """
+    backend.boot(imu, sensors.mag.asa)
+    backend.level_calibrate()
+    backend.set_param("FRAME", 0.0 if frame == "x" else 1.0)
+    for name, value in params.items():
+        backend.set_param(name, value)
+    return StickMap(backend.param("ANGLE_MAX"), backend.param("YAW_RATE_MAX"),
+                    backend.param("RC_DEADBAND"))
+
+
 def run(cfg: RunConfig, backend: FirmwareBackend,
         progress: ProgressFn | None = None) -> RunResult:
     scen = scenarios.build(cfg.scenario, cfg.duration)
@@ -56,15 +72,7 @@ def run(cfg: RunConfig, backend: FirmwareBackend,
     if scen.initial_soc < 1.0:
         plant.battery.set_charge_used(vehicle.capacity_mah * (1.0 - scen.initial_soc))
 
-    backend.boot(cfg.imu, sensors.mag.asa)
-    # The vehicle starts level on the ground: the accelerometer level calibration a user does
-    # once after mounting the board (its trims would be in EEPROM) happens at this first boot.
-    backend.level_calibrate()
-    backend.set_param("FRAME", 0.0 if vehicle.frame == "x" else 1.0)
-    for name, value in cfg.params.items():
-        backend.set_param(name, value)
-    stick_map = StickMap(backend.param("ANGLE_MAX"), backend.param("YAW_RATE_MAX"),
-                         backend.param("RC_DEADBAND"))
+    stick_map = prepare_backend(backend, cfg.imu, sensors, vehicle.frame, cfg.params)
     pilot = Pilot(scen.script, stick_map, hover_guess_us=plant.hover_pulse_us())
     log = FlightLog()
     total = sum(seg.duration for seg in scen.script)

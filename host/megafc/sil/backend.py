@@ -70,6 +70,13 @@ class SilBackend:
         return _new_tuple(FcSample, (att.roll, att.pitch, att.yaw, sp.roll, sp.pitch,
                                      sp.yaw_rate, s.arm.state == _ARMED, s.bat.volts))
 
+    def uart_rx(self, data: bytes) -> int:
+        """Bytes to the firmware's serial port (the SIL server's link)."""
+        return self._firmware().uart_rx(data)
+
+    def uart_tx(self, max_bytes: int) -> bytes:
+        return self._firmware().uart_tx(max_bytes)
+
     def loop_overruns(self) -> int:
         return int(self._state.overruns)
 

@@ -33,12 +33,12 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from megafc.link.uart import BaudPacer
 from megafc.plant import ImuConfig, Quadrotor, SensorConfig, get_preset
-from megafc.sil.native import Firmware
-from megafc.sil.rc import CENTRE, RcEncoder
+from megafc.scenario.runner import MAG_PERIOD_US, prepare_backend
+from megafc.sil.backend import SilBackend
+from megafc.sil.rc import CENTRE
 
 TICK_US = 4000
 PLANT_STEPS_PER_TICK = 4
-MAG_PERIOD_US = 10_000
 OVERRIDE_HOLD_US = 1_000_000
 CLIENT_BACKLOG_MAX = 64 * 1024  # bytes queued for a slow client before it is dropped
 
@@ -61,17 +61,8 @@ class SimVehicle:
         rng = np.random.default_rng(seed)
         sensors = SensorConfig(imu=ImuConfig(model=imu))
         self.plant = Quadrotor(vehicle, rng, sensors=sensors)
-        self.fw = Firmware(imu=imu, asa=sensors.mag.asa, erase_eeprom=True)
-        self.fw.boot(0)
-        # the one-time level calibration of a freshly mounted board (see scenario.runner)
-        from megafc._fc import lib
-
-        lib.fc_level_calibrate(0)
-        self.fw.set_param("FRAME", 0.0 if vehicle.frame == "x" else 1.0)
-        for name, value in (params or {}).items():
-            self.fw.set_param(name, value)
-        self.rc = RcEncoder()
-        self.rc.set(CENTRE)
+        self.backend = SilBackend()
+        self.sticks = prepare_backend(self.backend, imu, sensors, vehicle.frame, params or {})
         self.pilot = pilot
         self.up = BaudPacer(baud)
         self.down = BaudPacer(baud)
@@ -109,31 +100,24 @@ class SimVehicle:
         self.plant.advance(self.esc, PLANT_STEPS_PER_TICK)
         self.t_us += TICK_US
         if self.overridden:
-            self.rc.set(self.override)
+            sticks: tuple[float, ...] = tuple(self.override)
         elif self.pilot is not None and not self.pilot.done:
             p = self.plant
-            self.rc.set(self.pilot.sticks(self.t_us * 1e-6, p.altitude, -p.vel[2], p.on_ground,
-                                          TICK_US * 1e-6))
+            sticks = self.pilot.sticks(self.t_us * 1e-6, p.altitude, -p.vel[2], p.on_ground,
+                                       TICK_US * 1e-6)
         else:
-            self.rc.set(CENTRE)
+            sticks = CENTRE
         new_mag = self.t_us >= self._next_mag_us
         if new_mag:
             self._next_mag_us += MAG_PERIOD_US
         mpu, mag, adc = self.plant.sensor_bytes(mag=new_mag)
-        fw = self.fw
-        fw.set_imu_bytes(mpu)
-        if mag is not None:
-            fw.set_mag_bytes(mag)
-        fw.set_adc(adc)
-        fw.rc_edges(self.rc.edges_until(self.t_us))
         k = self.up.allow()
         if self.to_fw and k:
             chunk = bytes(self.to_fw[:k])
             del self.to_fw[:k]
-            fw.uart_rx(chunk)
-        fw.tick(self.t_us)
-        self.esc = fw.esc()
-        return fw.uart_tx(self.down.allow())
+            self.backend.uart_rx(chunk)
+        self.esc = self.backend.tick(self.t_us, mpu, mag, adc, sticks)
+        return self.backend.uart_tx(self.down.allow())
 
 
 class Server:
@@ -242,12 +226,11 @@ def serve_main(args: argparse.Namespace) -> int:
         return 2
     if getattr(args, "pilot", "idle") == "scenario":
         from megafc.scenario import scenarios
-        from megafc.scenario.pilot import Pilot, StickMap
+        from megafc.scenario.pilot import Pilot
 
         scen = scenarios.build(args.scenario, args.duration)
-        fw = vehicle.fw
-        sticks = StickMap(fw.param("ANGLE_MAX"), fw.param("YAW_RATE_MAX"), fw.param("RC_DEADBAND"))
-        vehicle.pilot = Pilot(scen.script, sticks, hover_guess_us=vehicle.plant.hover_pulse_us())
+        vehicle.pilot = Pilot(scen.script, vehicle.sticks,
+                              hover_guess_us=vehicle.plant.hover_pulse_us())
     speed: float | None = 1.0
     if args.speedup is not None:
         speed = args.speedup if args.speedup > 0 else None  # --speedup 0: as fast as possible
