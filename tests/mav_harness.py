@@ -13,6 +13,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 from megafc._fc import lib
 from megafc.link.uart import BaudPacer
 from megafc.sil.native import Firmware
+from megafc.sil.rc import RcEncoder
 
 TICK_US = 4000
 mav = mavlink2
@@ -27,7 +28,8 @@ def boot(erase: bool = True, imu: str = "mpu9250") -> Firmware:
 class Gcs:
     """Sends MAVLink to the firmware and collects what it answers, tick by tick."""
 
-    def __init__(self, fw: Firmware, baud: int = 115200, sysid: int = 255, compid: int = 190):
+    def __init__(self, fw: Firmware, baud: int = 115200, sysid: int = 255, compid: int = 190,
+                 rc: bool = True):
         self.fw = fw
         self.link = mavlink2.MAVLink(None, srcSystem=sysid, srcComponent=compid)
         self.link.robust_parsing = True
@@ -37,6 +39,9 @@ class Gcs:
         self.msgs: list[Any] = []
         self.bytes_down = 0
         self.tamper: Callable[[bytes], bytes] | None = None
+        # A receiver on the pins (sticks centred, throttle low), as on a bench: ground-station
+        # arming needs a receiver signal like the stick gesture does. None: no receiver.
+        self.rc: RcEncoder | None = RcEncoder() if rc else None
 
     @property
     def t(self) -> float:
@@ -55,6 +60,8 @@ class Gcs:
                 chunk = bytes(self.pending[:k])
                 del self.pending[:k]
                 self.fw.uart_rx(chunk)
+            if self.rc is not None:
+                self.fw.rc_edges(self.rc.edges_until(self.fw.now_us + TICK_US))
             self.fw.tick()
             out = self.fw.uart_tx(self.down.allow())
             if out:

@@ -79,9 +79,10 @@ def test_request_runs_same_checks():
     assert lib.arm_request(a, True, inputs(thr=1500), 0) == lib.ARM_REFUSED_THROTTLE
     assert lib.arm_request(a, True, inputs(calibrating=True), 0) == lib.ARM_REFUSED_CALIBRATING
     assert lib.arm_request(a, True, inputs(sensor_ok=False), 0) == lib.ARM_REFUSED_SENSOR
+    # No receiver: refused too (the receiver failsafe would otherwise start its descent).
+    assert lib.arm_request(a, True, inputs(rc_ok=False), 0) == lib.ARM_REFUSED_RC
     assert not lib.arm_is_armed(a)
-    # No receiver at all: a ground station may arm (nothing says the throttle is up).
-    assert lib.arm_request(a, True, inputs(thr=1900, rc_ok=False), 0) == lib.ARM_OK
+    assert lib.arm_request(a, True, inputs(), 0) == lib.ARM_OK
     assert lib.arm_is_armed(a)
     assert lib.arm_request(a, False, inputs(), 0) == lib.ARM_OK
     assert not lib.arm_is_armed(a)

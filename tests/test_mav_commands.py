@@ -260,3 +260,14 @@ def test_raw_imu_is_the_uncalibrated_reading_in_body_axes():
     # AK8963 -> body: x_b = y_m, y_b = -x_m; 1.5 mGauss per count, ASA 128 (factor 1)
     assert (r.xmag, r.ymag, r.zmag) == (-300, -150, 450)
     assert r.temperature == pytest.approx(2202, abs=2)  # MPU9250: raw/333.87 + 21 degC
+
+
+def test_arm_refused_without_receiver_says_why():
+    g = Gcs(boot(), rc=False)
+    g.run(2.5)  # calibration done
+    ack = g.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    assert ack.result != mav.MAV_RESULT_ACCEPTED
+    assert not g.fw.armed
+    g.run(0.1)
+    assert "Arm refused: no RC signal" in g.texts()
+    assert g.fw.esc() == (1000, 1000, 1000, 1000)

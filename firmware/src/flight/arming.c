@@ -86,14 +86,9 @@ arm_result_t arm_request(arm_t *a, bool arm, const arm_input_t *in, uint32_t now
     if (a->state == ARM_ARMED) {
         return ARM_OK;
     }
-    /* A ground-station arm needs no receiver, but a receiver that is present must have its
-     * throttle low; every other check is the stick gesture's. */
-    arm_input_t chk = *in;
-    if (!chk.rc_ok) {
-        chk.rc_ok = true;
-        chk.throttle = 0;
-    }
-    arm_result_t r = arm_check(&chk);
+    /* The ground station passes the same checks as the sticks, the receiver included: armed
+     * without a receiver, the receiver failsafe would start its descent throttle on the bench. */
+    arm_result_t r = arm_check(in);
     if (r != ARM_OK) {
         a->last_refusal = r;
         a->refusals++;

@@ -17,7 +17,7 @@ typedef enum {
     ARM_REFUSED_CALIBRATING = 1,
     ARM_REFUSED_SENSOR = 2,
     ARM_REFUSED_THROTTLE = 3,
-    ARM_REFUSED_RC = 4,       /* no receiver signal (stick arming only) */
+    ARM_REFUSED_RC = 4,       /* no receiver signal */
     ARM_REFUSED_FAILSAFE = 5,
     ARM_REFUSED_BATTERY = 6   /* reserved for a battery check */
 } arm_result_t;
@@ -51,7 +51,7 @@ void arm_init(arm_t *a);
 arm_result_t arm_check(const arm_input_t *in);
 /* One loop step of the stick machine. */
 arm_event_t arm_update(arm_t *a, const arm_input_t *in, uint32_t now_us);
-/* Arm or disarm on request (ground station); arming runs the same checks. */
+/* Arm or disarm on request (ground station); arming runs the same checks as the gesture. */
 arm_result_t arm_request(arm_t *a, bool arm, const arm_input_t *in, uint32_t now_us);
 bool arm_is_armed(const arm_t *a);
 const char *arm_result_str(arm_result_t r);
