@@ -13,7 +13,8 @@ FC_SRCS := \
 	flight/arming.c \
 	flight/failsafe.c \
 	flight/offboard.c \
-	telemetry/mav.c
+	telemetry/mav.c \
+	telemetry/mav_text.c
 
 FC_CSTD := -std=c99
 FC_WARN := -Wall -Wextra -Werror -Wshadow -Wstrict-prototypes -Wmissing-prototypes

@@ -15,6 +15,7 @@
 #include "fc.h"
 #include "hal/hal.h"
 #include "hal/hal_rom.h"
+#include "telemetry/mav_text.h"
 
 /* ---- MAVLink configuration (before the generated headers) -------------------------------- */
 #define MAVLINK_HELPER static inline
@@ -84,68 +85,15 @@ static const uint16_t mav_stream_msgid[MAV_STREAM_COUNT] HAL_ROM = {
 /* One-shot messages beyond the streams (REQUEST_MESSAGE). */
 enum { MAV_ONESHOT_AUTOPILOT_VERSION = MAV_STREAM_COUNT };
 
-/* ---- texts (flash) ---------------------------------------------------------------------- */
-#define MAV_TEXT(name, s) static const char name[] HAL_ROM = s
-MAV_TEXT(mav_s_boot, "megafc booted");
-MAV_TEXT(mav_s_armed, "Armed");
-MAV_TEXT(mav_s_disarmed, "Disarmed");
-MAV_TEXT(mav_s_arm_refused, "Arm refused: ");
-MAV_TEXT(mav_s_ar_cal, "gyro calibrating");
-MAV_TEXT(mav_s_ar_sensor, "IMU not healthy");
-MAV_TEXT(mav_s_ar_throttle, "throttle not low");
-MAV_TEXT(mav_s_ar_rc, "no RC signal");
-MAV_TEXT(mav_s_ar_failsafe, "failsafe active");
-MAV_TEXT(mav_s_ar_battery, "battery low");
-MAV_TEXT(mav_s_failsafe, "Failsafe: ");
-MAV_TEXT(mav_s_fs_idle, "cleared");
-MAV_TEXT(mav_s_fs_guard, "RC lost, levelling");
-MAV_TEXT(mav_s_fs_landing, "landing");
-MAV_TEXT(mav_s_fs_landed, "landed, motors off");
-MAV_TEXT(mav_s_bat_low, "Battery low: ");
-MAV_TEXT(mav_s_volt, " V");
-MAV_TEXT(mav_s_gyro_done, "Gyro calibrated");
-MAV_TEXT(mav_s_gyro_restart, "Gyro calibration restarted: board moved");
-MAV_TEXT(mav_s_imu_fault, "IMU fault: ");
-MAV_TEXT(mav_s_imu_absent, "no MPU at 0x68");
-MAV_TEXT(mav_s_imu_whoami, "unknown WHO_AM_I");
-MAV_TEXT(mav_s_imu_bus, "I2C bus error");
-MAV_TEXT(mav_s_imu_mag, "AK8963 magnetometer missing");
-MAV_TEXT(mav_s_defaults, "Params at defaults: EEPROM ");
-MAV_TEXT(mav_s_ld_magic, "blank");
-MAV_TEXT(mav_s_ld_layout, "of another layout");
-MAV_TEXT(mav_s_ld_crc, "CRC bad");
-MAV_TEXT(mav_s_ld_value, "holds a bad value");
-MAV_TEXT(mav_s_level_done, "Level calibrated");
-MAV_TEXT(mav_s_level_failed, "Level calibration failed: board not level");
-MAV_TEXT(mav_s_offb_lost, "Offboard lost: setpoint timeout");
-MAV_TEXT(mav_s_event, "Event ");
-MAV_TEXT(mav_s_refused, " refused: ");
-MAV_TEXT(mav_s_pr_finite, "not a finite number");
-MAV_TEXT(mav_s_pr_range, "out of range ");
-MAV_TEXT(mav_s_pr_int, "not an integer");
-MAV_TEXT(mav_s_pr_armed, "only while disarmed");
-MAV_TEXT(mav_s_no_param, ": no such parameter");
-MAV_TEXT(mav_s_param_idx, "Param #");
-MAV_TEXT(mav_s_dotdot, "..");
-MAV_TEXT(mav_s_eq, "=");
-MAV_TEXT(mav_s_cal_armed, "Calibration refused: armed");
-MAV_TEXT(mav_s_gyro_refused, "Gyro calibration refused: no IMU");
-MAV_TEXT(mav_s_level_refused, "Level calibration refused: no IMU");
-MAV_TEXT(mav_s_storage_armed, "Storage refused: armed");
-MAV_TEXT(mav_s_saved, "Params saved to EEPROM: ");
-MAV_TEXT(mav_s_save_failed, "EEPROM write verify failed");
-MAV_TEXT(mav_s_loaded, "Params loaded from EEPROM");
-MAV_TEXT(mav_s_load_failed, "EEPROM load failed, values kept: ");
-MAV_TEXT(mav_s_reset, "Params reset to defaults (not saved)");
-MAV_TEXT(mav_s_offb_refused, "Offboard setpoint refused: ");
-MAV_TEXT(mav_s_of_armed, "not armed");
-MAV_TEXT(mav_s_of_mode, "not in offboard mode");
-MAV_TEXT(mav_s_of_finite, "not finite");
-MAV_TEXT(mav_s_of_quat, "quaternion not unit");
-MAV_TEXT(mav_s_of_mask, "type mask unsupported");
-MAV_TEXT(mav_s_mode_refused, "Offboard mode refused: arm first");
-MAV_TEXT(mav_s_mode_offb, "Mode: offboard");
-MAV_TEXT(mav_s_mode_stab, "Mode: stabilize");
+/* mav_text.h carries MAVLink's severity numbers without the generated headers: keep them equal. */
+typedef char mav_sev_check[((int)MAV_TEXT_SEV_EMERGENCY == (int)MAV_SEVERITY_EMERGENCY &&
+                            (int)MAV_TEXT_SEV_CRITICAL == (int)MAV_SEVERITY_CRITICAL &&
+                            (int)MAV_TEXT_SEV_ERROR == (int)MAV_SEVERITY_ERROR &&
+                            (int)MAV_TEXT_SEV_WARNING == (int)MAV_SEVERITY_WARNING &&
+                            (int)MAV_TEXT_SEV_NOTICE == (int)MAV_SEVERITY_NOTICE &&
+                            (int)MAV_TEXT_SEV_INFO == (int)MAV_SEVERITY_INFO)
+                               ? 1
+                               : -1];
 
 /* ---- state ------------------------------------------------------------------------------- */
 enum { MAV_ACK_QUEUE = 4, MAV_PARAM_QUEUE = 8, MAV_NOTE_QUEUE = 4 };
@@ -156,34 +104,6 @@ typedef struct {
     uint8_t target_system, target_component;
     int32_t param2;
 } mav_ack_t;
-
-typedef enum {
-    MAV_NOTE_TEXT = 0,          /* arg: a mav_text_id_t */
-    MAV_NOTE_PARAM_REFUSED = 1, /* id, code: param_result_t, value */
-    MAV_NOTE_PARAM_UNKNOWN = 2, /* the name in mav.unknown_name */
-    MAV_NOTE_PARAM_INDEX = 3,   /* value: the index asked for */
-    MAV_NOTE_OFFBOARD = 4,      /* code: offb_result_t */
-    MAV_NOTE_LOAD_FAILED = 5,   /* code: param_load_t */
-    MAV_NOTE_SAVED = 6          /* value: parameter count */
-} mav_note_kind_t;
-
-typedef enum {
-    MAV_T_CAL_ARMED = 0,
-    MAV_T_GYRO_REFUSED,
-    MAV_T_LEVEL_REFUSED,
-    MAV_T_STORAGE_ARMED,
-    MAV_T_SAVE_FAILED,
-    MAV_T_LOADED,
-    MAV_T_RESET,
-    MAV_T_MODE_REFUSED,
-    MAV_T_MODE_OFFB,
-    MAV_T_MODE_STAB
-} mav_text_id_t;
-
-typedef struct {
-    uint8_t kind, code, id;
-    float value;
-} mav_note_t;
 
 typedef struct {
     uint32_t interval_us[MAV_STREAM_COUNT];
@@ -240,89 +160,6 @@ static bool mav_room(uint8_t payload_len)
     mav.frames_this_tick++;
     mav.stats.tx_frames++;
     return true;
-}
-
-/* ---- text building ---------------------------------------------------------------------- */
-enum { MAV_TEXT_LEN = 50 };
-
-typedef struct {
-    char s[MAV_TEXT_LEN];
-    uint8_t n;
-} mav_text_t;
-
-static void mav_txt_rom(mav_text_t *t, const char *rom)
-{
-    for (;;) {
-        char c = (char)hal_rom_byte(rom);
-        if (c == '\0' || t->n >= MAV_TEXT_LEN) {
-            return;
-        }
-        t->s[t->n++] = c;
-        rom++;
-    }
-}
-
-static void mav_txt_ram(mav_text_t *t, const char *s, uint8_t max)
-{
-    for (uint8_t i = 0; i < max && s[i] != '\0' && t->n < MAV_TEXT_LEN; i++) {
-        t->s[t->n++] = s[i];
-    }
-}
-
-static void mav_txt_char(mav_text_t *t, char c)
-{
-    if (t->n < MAV_TEXT_LEN) {
-        t->s[t->n++] = c;
-    }
-}
-
-static void mav_txt_uint(mav_text_t *t, uint32_t v, uint8_t min_digits)
-{
-    char d[10];
-    uint8_t k = 0;
-    do {
-        d[k++] = (char)('0' + (v % 10u));
-        v /= 10u;
-    } while (v != 0u && k < sizeof(d));
-    while (k < min_digits && k < sizeof(d)) {
-        d[k++] = '0';
-    }
-    while (k > 0) {
-        mav_txt_char(t, d[--k]);
-    }
-}
-
-/* Up to four decimals, trailing zeros dropped: 0.072, 25, -0.3. No printf on the AVR. */
-static void mav_txt_float(mav_text_t *t, float v)
-{
-    if (isnan(v)) {
-        mav_txt_ram(t, "nan", 3);
-        return;
-    }
-    if (v < 0.0f) {
-        mav_txt_char(t, '-');
-        v = -v;
-    }
-    if (isinf(v) || v >= 1e9f) {
-        mav_txt_ram(t, "inf", 3);
-        return;
-    }
-    if (v >= 1e5f) {
-        mav_txt_uint(t, (uint32_t)(v + 0.5f), 1);
-        return;
-    }
-    uint32_t x = (uint32_t)(v * 10000.0f + 0.5f);
-    mav_txt_uint(t, x / 10000u, 1);
-    uint32_t frac = x % 10000u;
-    if (frac != 0u) {
-        uint8_t digits = 4;
-        while (frac % 10u == 0u) {
-            frac /= 10u;
-            digits--;
-        }
-        mav_txt_char(t, '.');
-        mav_txt_uint(t, frac, digits);
-    }
 }
 
 /* ---- queues ------------------------------------------------------------------------------ */
@@ -866,200 +703,6 @@ static void mav_rx(void)
 }
 
 /* ---- senders ----------------------------------------------------------------------------- */
-static const char *mav_arm_text(uint8_t r)
-{
-    switch (r) {
-    case ARM_REFUSED_CALIBRATING:
-        return mav_s_ar_cal;
-    case ARM_REFUSED_SENSOR:
-        return mav_s_ar_sensor;
-    case ARM_REFUSED_THROTTLE:
-        return mav_s_ar_throttle;
-    case ARM_REFUSED_RC:
-        return mav_s_ar_rc;
-    case ARM_REFUSED_FAILSAFE:
-        return mav_s_ar_failsafe;
-    default:
-        return mav_s_ar_battery;
-    }
-}
-
-static const char *mav_load_text(uint8_t r)
-{
-    switch (r) {
-    case PARAM_LOAD_BAD_MAGIC:
-        return mav_s_ld_magic;
-    case PARAM_LOAD_BAD_LAYOUT:
-        return mav_s_ld_layout;
-    case PARAM_LOAD_BAD_CRC:
-        return mav_s_ld_crc;
-    default:
-        return mav_s_ld_value;
-    }
-}
-
-static uint8_t mav_event_text(const fc_event_t *e, mav_text_t *t)
-{
-    switch (e->code) {
-    case FC_EVT_BOOT:
-        mav_txt_rom(t, mav_s_boot);
-        return MAV_SEVERITY_INFO;
-    case FC_EVT_ARMED:
-        mav_txt_rom(t, mav_s_armed);
-        return MAV_SEVERITY_INFO;
-    case FC_EVT_DISARMED:
-        mav_txt_rom(t, mav_s_disarmed);
-        return MAV_SEVERITY_INFO;
-    case FC_EVT_ARM_REFUSED:
-        mav_txt_rom(t, mav_s_arm_refused);
-        mav_txt_rom(t, mav_arm_text(e->arg));
-        return MAV_SEVERITY_WARNING;
-    case FC_EVT_FAILSAFE: {
-        mav_txt_rom(t, mav_s_failsafe);
-        mav_txt_rom(t, e->arg == FS_GUARD     ? mav_s_fs_guard
-                       : e->arg == FS_LANDING ? mav_s_fs_landing
-                       : e->arg == FS_LANDED  ? mav_s_fs_landed
-                                              : mav_s_fs_idle);
-        return MAV_SEVERITY_CRITICAL;
-    }
-    case FC_EVT_LOW_BATTERY:
-        mav_txt_rom(t, mav_s_bat_low);
-        mav_txt_float(t, (float)(int32_t)(fc_state()->bat.volts * 100.0f) * 0.01f);
-        mav_txt_rom(t, mav_s_volt);
-        return MAV_SEVERITY_WARNING;
-    case FC_EVT_GYRO_CAL_DONE:
-        mav_txt_rom(t, mav_s_gyro_done);
-        return MAV_SEVERITY_INFO;
-    case FC_EVT_GYRO_CAL_RESTART:
-        mav_txt_rom(t, mav_s_gyro_restart);
-        return MAV_SEVERITY_NOTICE;
-    case FC_EVT_IMU_FAULT:
-        mav_txt_rom(t, mav_s_imu_fault);
-        mav_txt_rom(t, e->arg == MPU_ERR_ABSENT   ? mav_s_imu_absent
-                       : e->arg == MPU_ERR_WHOAMI ? mav_s_imu_whoami
-                       : e->arg == MPU_ERR_MAG    ? mav_s_imu_mag
-                                                  : mav_s_imu_bus);
-        return e->arg == MPU_ERR_MAG ? MAV_SEVERITY_WARNING : MAV_SEVERITY_ERROR;
-    case FC_EVT_PARAM_DEFAULTS:
-        mav_txt_rom(t, mav_s_defaults);
-        mav_txt_rom(t, mav_load_text(e->arg));
-        return MAV_SEVERITY_WARNING;
-    case FC_EVT_LEVEL_CAL_DONE:
-        mav_txt_rom(t, mav_s_level_done);
-        return MAV_SEVERITY_INFO;
-    case FC_EVT_LEVEL_CAL_FAILED:
-        mav_txt_rom(t, mav_s_level_failed);
-        return MAV_SEVERITY_WARNING;
-    case FC_EVT_OFFBOARD_LOST:
-        mav_txt_rom(t, mav_s_offb_lost);
-        return MAV_SEVERITY_WARNING;
-    default:
-        mav_txt_rom(t, mav_s_event);
-        mav_txt_uint(t, e->code, 1);
-        return MAV_SEVERITY_INFO;
-    }
-}
-
-static const char *mav_note_rom(uint8_t id)
-{
-    switch (id) {
-    case MAV_T_CAL_ARMED:
-        return mav_s_cal_armed;
-    case MAV_T_GYRO_REFUSED:
-        return mav_s_gyro_refused;
-    case MAV_T_LEVEL_REFUSED:
-        return mav_s_level_refused;
-    case MAV_T_STORAGE_ARMED:
-        return mav_s_storage_armed;
-    case MAV_T_SAVE_FAILED:
-        return mav_s_save_failed;
-    case MAV_T_LOADED:
-        return mav_s_loaded;
-    case MAV_T_RESET:
-        return mav_s_reset;
-    case MAV_T_MODE_REFUSED:
-        return mav_s_mode_refused;
-    case MAV_T_MODE_OFFB:
-        return mav_s_mode_offb;
-    default:
-        return mav_s_mode_stab;
-    }
-}
-
-static const char *mav_offb_text(uint8_t r)
-{
-    switch (r) {
-    case OFFB_ERR_NOT_ARMED:
-        return mav_s_of_armed;
-    case OFFB_ERR_NOT_OFFBOARD:
-        return mav_s_of_mode;
-    case OFFB_ERR_NOT_FINITE:
-        return mav_s_of_finite;
-    case OFFB_ERR_QUATERNION:
-        return mav_s_of_quat;
-    default:
-        return mav_s_of_mask;
-    }
-}
-
-static uint8_t mav_note_text(const mav_note_t *n, mav_text_t *t)
-{
-    char name[PARAM_NAME_LEN + 1];
-    switch (n->kind) {
-    case MAV_NOTE_PARAM_REFUSED:
-        param_name(n->id, name);
-        mav_txt_ram(t, name, PARAM_NAME_LEN);
-        mav_txt_rom(t, mav_s_eq);
-        mav_txt_float(t, n->value);
-        mav_txt_rom(t, mav_s_refused);
-        switch (n->code) {
-        case PARAM_ERR_NOT_FINITE:
-            mav_txt_rom(t, mav_s_pr_finite);
-            break;
-        case PARAM_ERR_RANGE:
-            mav_txt_rom(t, mav_s_pr_range);
-            mav_txt_float(t, param_min(n->id));
-            mav_txt_rom(t, mav_s_dotdot);
-            mav_txt_float(t, param_max(n->id));
-            break;
-        case PARAM_ERR_NOT_INT:
-            mav_txt_rom(t, mav_s_pr_int);
-            break;
-        default:
-            mav_txt_rom(t, mav_s_pr_armed);
-            break;
-        }
-        return MAV_SEVERITY_WARNING;
-    case MAV_NOTE_PARAM_UNKNOWN:
-        mav_txt_ram(t, mav.unknown_name, PARAM_NAME_LEN);
-        mav_txt_rom(t, mav_s_no_param);
-        return MAV_SEVERITY_WARNING;
-    case MAV_NOTE_PARAM_INDEX:
-        mav_txt_rom(t, mav_s_param_idx);
-        mav_txt_float(t, n->value);
-        mav_txt_rom(t, mav_s_no_param);
-        return MAV_SEVERITY_WARNING;
-    case MAV_NOTE_OFFBOARD:
-        mav_txt_rom(t, mav_s_offb_refused);
-        mav_txt_rom(t, mav_offb_text(n->code));
-        return MAV_SEVERITY_WARNING;
-    case MAV_NOTE_LOAD_FAILED:
-        mav_txt_rom(t, mav_s_load_failed);
-        mav_txt_rom(t, mav_load_text(n->code));
-        return MAV_SEVERITY_WARNING;
-    case MAV_NOTE_SAVED:
-        mav_txt_rom(t, mav_s_saved);
-        mav_txt_float(t, n->value);
-        return MAV_SEVERITY_INFO;
-    default:
-        mav_txt_rom(t, mav_note_rom(n->code));
-        return (n->code == MAV_T_LOADED || n->code == MAV_T_RESET || n->code == MAV_T_MODE_OFFB ||
-                n->code == MAV_T_MODE_STAB)
-                   ? MAV_SEVERITY_INFO
-                   : MAV_SEVERITY_WARNING;
-    }
-}
-
 static void mav_send_statustext(uint8_t severity, mav_text_t *t)
 {
     if (t->n < MAV_TEXT_LEN) {
@@ -1283,7 +926,7 @@ static void mav_tx(void)
     while (mav.note_count > 0 && mav_room(MAVLINK_MSG_ID_STATUSTEXT_LEN)) {
         mav_text_t t;
         t.n = 0;
-        uint8_t sev = mav_note_text(&mav.notes[mav.note_head], &t);
+        uint8_t sev = mav_note_text(&mav.notes[mav.note_head], mav.unknown_name, &t);
         mav_send_statustext(sev, &t);
         mav.note_head = (uint8_t)((mav.note_head + 1u) % MAV_NOTE_QUEUE);
         mav.note_count--;

@@ -1,0 +1,62 @@
+/* mav_text.h - STATUSTEXT composition: texts in flash, numbers without printf (telemetry). */
+#ifndef MAV_TEXT_H
+#define MAV_TEXT_H
+
+#include <stdint.h>
+
+#include "fc.h"
+
+enum { MAV_TEXT_LEN = 50 };
+
+typedef struct {
+    char s[MAV_TEXT_LEN];
+    uint8_t n;
+} mav_text_t;
+
+/* MAVLink's MAV_SEVERITY values (mav.c checks they match the generated enum). */
+enum {
+    MAV_TEXT_SEV_EMERGENCY = 0,
+    MAV_TEXT_SEV_ALERT = 1,
+    MAV_TEXT_SEV_CRITICAL = 2,
+    MAV_TEXT_SEV_ERROR = 3,
+    MAV_TEXT_SEV_WARNING = 4,
+    MAV_TEXT_SEV_NOTICE = 5,
+    MAV_TEXT_SEV_INFO = 6,
+    MAV_TEXT_SEV_DEBUG = 7
+};
+
+typedef enum {
+    MAV_NOTE_TEXT = 0,          /* arg: a mav_text_id_t */
+    MAV_NOTE_PARAM_REFUSED = 1, /* id, code: param_result_t, value */
+    MAV_NOTE_PARAM_UNKNOWN = 2, /* the name in mav.unknown_name */
+    MAV_NOTE_PARAM_INDEX = 3,   /* value: the index asked for */
+    MAV_NOTE_OFFBOARD = 4,      /* code: offb_result_t */
+    MAV_NOTE_LOAD_FAILED = 5,   /* code: param_load_t */
+    MAV_NOTE_SAVED = 6          /* value: parameter count */
+} mav_note_kind_t;
+
+typedef enum {
+    MAV_T_CAL_ARMED = 0,
+    MAV_T_GYRO_REFUSED,
+    MAV_T_LEVEL_REFUSED,
+    MAV_T_STORAGE_ARMED,
+    MAV_T_SAVE_FAILED,
+    MAV_T_LOADED,
+    MAV_T_RESET,
+    MAV_T_MODE_REFUSED,
+    MAV_T_MODE_OFFB,
+    MAV_T_MODE_STAB
+} mav_text_id_t;
+
+typedef struct {
+    uint8_t kind, code, id;
+    float value;
+} mav_note_t;
+
+/* A flight-core event as text; returns the severity. */
+uint8_t mav_event_text(const fc_event_t *e, mav_text_t *t);
+/* A telemetry note (refusals, storage results); unknown_name is the parameter name a request
+ * asked for when the note is MAV_NOTE_PARAM_UNKNOWN. Returns the severity. */
+uint8_t mav_note_text(const mav_note_t *n, const char *unknown_name, mav_text_t *t);
+
+#endif
