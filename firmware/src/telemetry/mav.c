@@ -163,20 +163,30 @@ static bool mav_room(uint8_t payload_len)
 }
 
 /* ---- queues ------------------------------------------------------------------------------ */
+/* The three small queues (acks, parameter answers, notes) share one discipline: the slot for a
+ * new entry, or -1 (counted as dropped) when the queue is full. */
+static int8_t mav_ring_push(uint8_t head, uint8_t *count, uint8_t size)
+{
+    if (*count >= size) {
+        mav.stats.tx_dropped++;
+        return -1;
+    }
+    return (int8_t)((head + (*count)++) % size);
+}
+
 static void mav_queue_ack(uint16_t command, uint8_t result, int32_t param2, uint8_t sys,
                           uint8_t comp)
 {
-    if (mav.ack_count >= MAV_ACK_QUEUE) {
-        mav.stats.tx_dropped++;
+    int8_t slot = mav_ring_push(mav.ack_head, &mav.ack_count, MAV_ACK_QUEUE);
+    if (slot < 0) {
         return;
     }
-    mav_ack_t *a = &mav.acks[(mav.ack_head + mav.ack_count) % MAV_ACK_QUEUE];
+    mav_ack_t *a = &mav.acks[slot];
     a->command = command;
     a->result = result;
     a->param2 = param2;
     a->target_system = sys;
     a->target_component = comp;
-    mav.ack_count++;
 }
 
 static void mav_queue_param(uint8_t id)
@@ -186,26 +196,23 @@ static void mav_queue_param(uint8_t id)
             return; /* already on its way */
         }
     }
-    if (mav.param_count >= MAV_PARAM_QUEUE) {
-        mav.stats.tx_dropped++;
-        return;
+    int8_t slot = mav_ring_push(mav.param_head, &mav.param_count, MAV_PARAM_QUEUE);
+    if (slot >= 0) {
+        mav.params[slot] = id;
     }
-    mav.params[(mav.param_head + mav.param_count) % MAV_PARAM_QUEUE] = id;
-    mav.param_count++;
 }
 
 static void mav_note(uint8_t kind, uint8_t code, uint8_t id, float value)
 {
-    if (mav.note_count >= MAV_NOTE_QUEUE) {
-        mav.stats.tx_dropped++;
+    int8_t slot = mav_ring_push(mav.note_head, &mav.note_count, MAV_NOTE_QUEUE);
+    if (slot < 0) {
         return;
     }
-    mav_note_t *n = &mav.notes[(mav.note_head + mav.note_count) % MAV_NOTE_QUEUE];
+    mav_note_t *n = &mav.notes[slot];
     n->kind = kind;
     n->code = code;
     n->id = id;
     n->value = value;
-    mav.note_count++;
 }
 
 /* ---- rates ------------------------------------------------------------------------------- */
