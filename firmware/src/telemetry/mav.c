@@ -308,6 +308,21 @@ static bool mav_armed(void)
     return arm_is_armed(&fc_state()->arm);
 }
 
+/* Index of a parameter named in a message (16 chars, maybe unterminated); an unknown name is
+ * noted for the STATUSTEXT and gives -1. */
+static int16_t mav_param_lookup(const char *param_id)
+{
+    char name[PARAM_NAME_LEN + 1];
+    memcpy(name, param_id, PARAM_NAME_LEN);
+    name[PARAM_NAME_LEN] = '\0';
+    int16_t id = param_find(name);
+    if (id < 0) {
+        memcpy(mav.unknown_name, name, sizeof(name));
+        mav_note(MAV_NOTE_PARAM_UNKNOWN, 0, 0, 0.0f);
+    }
+    return id;
+}
+
 static void mav_handle_param_set(const mavlink_message_t *msg)
 {
     mavlink_param_set_t p;
@@ -315,13 +330,8 @@ static void mav_handle_param_set(const mavlink_message_t *msg)
     if (!mav_for_us(p.target_system, p.target_component)) {
         return;
     }
-    char name[PARAM_NAME_LEN + 1];
-    memcpy(name, p.param_id, PARAM_NAME_LEN);
-    name[PARAM_NAME_LEN] = '\0';
-    int16_t id = param_find(name);
+    int16_t id = mav_param_lookup(p.param_id);
     if (id < 0) {
-        memcpy(mav.unknown_name, name, sizeof(name));
-        mav_note(MAV_NOTE_PARAM_UNKNOWN, 0, 0, 0.0f);
         return;
     }
     /* Values are C-cast into the float field for every type (MAVProxy, ArduPilot style). */
@@ -347,13 +357,8 @@ static void mav_handle_param_read(const mavlink_message_t *msg)
         }
         return;
     }
-    char name[PARAM_NAME_LEN + 1];
-    memcpy(name, p.param_id, PARAM_NAME_LEN);
-    name[PARAM_NAME_LEN] = '\0';
-    int16_t id = param_find(name);
+    int16_t id = mav_param_lookup(p.param_id);
     if (id < 0) {
-        memcpy(mav.unknown_name, name, sizeof(name));
-        mav_note(MAV_NOTE_PARAM_UNKNOWN, 0, 0, 0.0f);
         return;
     }
     mav_queue_param((uint8_t)id);
