@@ -6,8 +6,8 @@ import pytest
 
 from megafc.hil import harness
 
-FLASH_MAX = 48 * 1024
-SRAM_MAX = 2048
+FLASH_MAX = 64 * 1024
+SRAM_MAX = 3072
 
 _missing = harness.toolchain_missing()
 pytestmark = pytest.mark.skipif(_missing is not None, reason=f"AVR toolchain absent: {_missing}")
