@@ -41,6 +41,7 @@ void fc_layout(void)
     F("sp", sp);
     F("bat", bat);
     F("bat.volts", bat.volts);
+    F("fs.phase", fs.phase);
     F("gyro", gyro);
     F("acc", acc);
 }

@@ -14,7 +14,7 @@ from collections.abc import Sequence
 from pymavlink.dialects.v20 import common as mavlink2
 
 from megafc.hil import harness
-from megafc.scenario.backend import FcSample
+from megafc.scenario.backend import FaultUnsupported, FcSample
 from megafc.sil.chips import AK8963_ADDR, AK_ST1, MPU_ADDR, REG_ACCEL_XOUT_H, ST1_DRDY, imu_chips
 
 ADC_REF_MV = 5000.0
@@ -46,6 +46,8 @@ class HilBackend:
         self._gcs = mavlink2.MAVLink(self._out, srcSystem=255, srcComponent=190)
         self._pending_params: dict[str, float] = {}
         self._defaults = _param_defaults()
+        self._rc_on = True
+        self._tx = bytearray()  # what the firmware sent since the last uart_tx()
 
     def _hil(self) -> harness.Hil:
         if self.h is None:
@@ -65,10 +67,18 @@ class HilBackend:
         self._has_mag = any(c.addr == AK8963_ADDR for c in chips)
         self._pending_params.clear()
         self._lay = h.layout
-        self._att = h.fc_addr + self._lay["att"][0]
         self._sp = h.fc_addr + self._lay["sp"][0]
-        self._arm = h.fc_addr + self._lay["arm.state"][0]
-        self._volts = h.fc_addr + self._lay["bat.volts"][0]
+        # att, bat, arm and fs lie close together in fc_t: one peek reads them all each tick.
+        lay = self._lay
+        fields = ("att", "bat.volts", "arm.state", "fs.phase")
+        start = min(lay[f][0] for f in fields)
+        self._blk = h.fc_addr + start
+        self._blk_len = max(lay[f][0] + lay[f][1] for f in fields) - start
+        self._o_att, self._o_volts, self._o_arm, self._o_fs = (lay[f][0] - start for f in fields)
+        self._mode = h.fc_addr + self._lay["mode"][0]
+        self._health = h.fc_addr + self._lay["sensors_health"][0]
+        self._rc_on = True
+        self._tx.clear()
 
     def _send(self, msg: object) -> None:
         self._out.data += msg.pack(self._gcs)  # type: ignore[attr-defined]
@@ -99,25 +109,52 @@ class HilBackend:
         if mag is not None and self._has_mag:
             h.i2c_set(AK8963_ADDR, AK_ST1, bytes([ST1_DRDY]) + mag)  # new sample: DRDY
         h.adc(round(adc * ADC_REF_MV / 1024.0))
-        h.rc(*(round(w) for w in sticks))
+        if self._rc_on:
+            h.rc(*(round(w) for w in sticks))
+        else:
+            h.rc(0, 0, 0, 0, 0)  # width 0: the harness sends no pulses
         # Like a ground station after the DTR reset, send nothing until the firmware runs its
         # loop: bytes arriving during start-up (interrupts still off) would be lost.
         if self._out.data and h.fc_uint("ticks") > 0:
             h.uart_rx(bytes(self._out.data))
             self._out.data.clear()
         h.run(TICK_CYCLES)
-        h.uart_tx()  # telemetry is not read here; drained so the harness does not hoard it
+        self._tx += h.uart_tx()  # kept for uart_tx(); dropped if nobody reads it
+        if len(self._tx) > 65536:
+            del self._tx[:-4096]
         w, _ = h.esc()
         return (round(w[0]), round(w[1]), round(w[2]), round(w[3]))
 
     def sample(self) -> FcSample:
         h = self._hil()
-        roll, pitch, yaw = struct.unpack("<3f", h.peek(self._att, 12))
+        blk = h.peek(self._blk, self._blk_len)
+        roll, pitch, yaw = struct.unpack_from("<3f", blk, self._o_att)
         sp_roll, sp_pitch, sp_yaw_rate = struct.unpack("<3f", h.peek(self._sp, 12))
-        armed = h.peek(self._arm, 1)[0] == 2  # ARM_ARMED
-        (volts,) = struct.unpack("<f", h.peek(self._volts, 4))
+        armed = blk[self._o_arm] == 2  # ARM_ARMED
+        (volts,) = struct.unpack_from("<f", blk, self._o_volts)
+        mode = h.peek(self._mode, 1)[0]
+        health = int.from_bytes(h.peek(self._health, 4), "little")
         return _new_tuple(FcSample, (roll, pitch, yaw, sp_roll, sp_pitch, sp_yaw_rate, armed,
-                                     volts))
+                                     volts, blk[self._o_fs], mode, health))
+
+    # ---- fault injection ----
+    def rc_signal(self, on: bool) -> None:
+        self._rc_on = on
+
+    def imu_fault(self, kind: str) -> None:
+        # The harness's vbus device answers its address or not (i2c_dev A7 0|1); bus errors
+        # inside a transfer are not modelled at the harness's byte level.
+        if kind not in ("absent", "present"):
+            raise FaultUnsupported(f"IMU fault {kind!r} is not injected in HIL")
+        self._hil().i2c_dev(MPU_ADDR, kind == "present")
+
+    def uart_rx(self, data: bytes) -> None:
+        self._out.data += data  # sent with the next tick (the harness paces the line)
+
+    def uart_tx(self) -> bytes:
+        out = bytes(self._tx)
+        self._tx.clear()
+        return out
 
     def loop_overruns(self) -> int:
         return self._hil().fc_uint("overruns")

@@ -70,6 +70,15 @@ class Battery:
         self.voltage, self.current = terminal_voltage(
             self.emf, self.r_internal, 0.0, self.base_current)
 
+    def drain_faster(self, factor: float) -> None:
+        """Fault hook: from now on the charge runs out ``factor`` times faster (a pack with
+        that much less capacity, or a damaged cell), at the present state of charge."""
+        if factor <= 0.0:
+            raise ValueError("factor must be positive")
+        soc = self.soc
+        self.capacity_mah /= factor
+        self.charge_used_mah = self.capacity_mah * (1.0 - soc)
+
     def update(self, power_w: float, dt: float) -> None:
         """Draw ``power_w`` of motor power for ``dt`` seconds."""
         self.voltage, self.current = terminal_voltage(

@@ -117,6 +117,10 @@ class Quadrotor:
         self._cmd: Quad = self._w
         self.crashed = False
         self.crash_reason = ""
+        # Fault-scenario hooks: the downward speed [m/s] and plant time [s] of the latest
+        # ground contact (a hard landing included), None before the first.
+        self.touchdown_speed: float | None = None
+        self.touchdown_time: float | None = None
 
     # --- stepping -----------------------------------------------------------------------
     def step(self, esc_us: Sequence[float]) -> None:
@@ -268,6 +272,8 @@ class Quadrotor:
                        gp1 * m1 + gp2 * m2 + gp3 * m3 + gp4 * m4,
                        gq1 * m1 + gq2 * m2 + gq3 * m3 + gq4 * m4), kc, dt)
             if s[2] > 0.0:  # touched the ground during this step
+                self.touchdown_speed = s[5]
+                self.touchdown_time = (self._steps + done) * dt
                 if s[5] > crash_speed:
                     self._crash(s, f"hard landing at {s[5]:.2f} m/s "
                                    f"(limit {crash_speed:.2f} m/s)", on_ground=True)

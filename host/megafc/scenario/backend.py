@@ -18,6 +18,13 @@ class FcSample(NamedTuple):
     sp_yaw_rate: float  # rad/s
     armed: bool
     vbat: float  # V, the firmware's filtered reading
+    fs_phase: int  # receiver/battery failsafe phase (fs_phase_t; 0 = idle)
+    mode: int  # fc_mode_t: 0 stabilize, 1 offboard
+    health: int  # sensors_health bits (MAV_SYS_STATUS_SENSOR meaning)
+
+
+class FaultUnsupported(RuntimeError):
+    """The backend cannot inject this fault (e.g. bus errors mid-transfer in simavr)."""
 
 
 class FirmwareBackend(Protocol):
@@ -42,5 +49,20 @@ class FirmwareBackend(Protocol):
     def sample(self) -> FcSample: ...
 
     def loop_overruns(self) -> int: ...
+
+    # ---- fault injection (scenario/faults.py); a backend that cannot do one raises
+    # FaultUnsupported ----
+    def rc_signal(self, on: bool) -> None:
+        """Receiver on (pulses every frame) or off (no pulses at all: a dead receiver)."""
+
+    def imu_fault(self, kind: str) -> None:
+        """The MPU on the bus: 'absent' (stops answering: NACK), 'present', or 'nack_once'
+        (the next transfer fails after the address)."""
+
+    def uart_rx(self, data: bytes) -> None:
+        """Bytes to the firmware's serial port (queued; the line paces them at 115200 baud)."""
+
+    def uart_tx(self) -> bytes:
+        """Bytes the firmware sent since the last call, at most what the line carried."""
 
     def close(self) -> None: ...

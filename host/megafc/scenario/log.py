@@ -8,6 +8,7 @@ COLUMNS = (
     "t", "phase", "roll", "pitch", "yaw", "p", "q", "r", "alt", "alt_target", "climb",
     "est_roll", "est_pitch", "est_yaw", "sp_roll", "sp_pitch", "sp_yaw_rate",
     "esc1", "esc2", "esc3", "esc4", "vbat", "fc_vbat", "armed", "on_ground",
+    "fs_phase", "mode", "health",
 )
 
 

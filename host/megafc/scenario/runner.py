@@ -17,6 +17,8 @@ import numpy as np
 from megafc.plant import ImuConfig, Quadrotor, SensorConfig, get_preset
 from megafc.scenario import scenarios
 from megafc.scenario.backend import FirmwareBackend
+from megafc.scenario.fault_report import fault_fields, interventions
+from megafc.scenario.faults import FaultRun
 from megafc.scenario.log import FlightLog
 from megafc.scenario.metrics import build_report
 from megafc.scenario.pilot import Pilot, StickMap
@@ -38,6 +40,7 @@ class RunConfig:
     imu: str = "mpu9250"
     frame: str | None = None  # "x" or "plus"; None: the preset's
     params: dict[str, float] = field(default_factory=dict)
+    soc: float | None = None  # state of charge at the start, 0..1; None: the scenario's
 
 
 @dataclass
@@ -47,16 +50,26 @@ class RunResult:
 
 
 def prepare_backend(backend: FirmwareBackend, imu: str, sensors: SensorConfig, frame: str,
-                    params: dict[str, float]) -> StickMap:
+                    params: dict[str, float], optional: dict[str, float] | None = None,
+                    unknown: list[str] | None = None) -> StickMap:
     """Boot the firmware for this vehicle and say how it reads the sticks.
 
     The vehicle starts level on the ground: the accelerometer level calibration a user does once
     after mounting the board (its trims would be in EEPROM) happens at this first boot.
+    `optional` parameters are set where the firmware has them; the others go to `unknown`.
     """
     backend.boot(imu, sensors.mag.asa)
     backend.level_calibrate()
     backend.set_param("FRAME", 0.0 if frame == "x" else 1.0)
     for name, value in params.items():
+        backend.set_param(name, value)
+    for name, value in (optional or {}).items():
+        try:
+            backend.param(name)
+        except (KeyError, ValueError):
+            if unknown is not None:
+                unknown.append(name)
+            continue
         backend.set_param(name, value)
     return StickMap(backend.param("ANGLE_MAX"), backend.param("YAW_RATE_MAX"),
                     backend.param("RC_DEADBAND"))
@@ -69,10 +82,15 @@ def run(cfg: RunConfig, backend: FirmwareBackend,
     rng = np.random.default_rng(cfg.seed)
     sensors = SensorConfig(imu=ImuConfig(model="mpu9250" if cfg.imu == "mpu9250" else "mpu6050"))
     plant = Quadrotor(vehicle, rng, disturbance=scen.disturbance, sensors=sensors)
-    if scen.initial_soc < 1.0:
-        plant.battery.set_charge_used(vehicle.capacity_mah * (1.0 - scen.initial_soc))
+    soc = scen.initial_soc if cfg.soc is None else cfg.soc
+    if soc < 1.0:
+        plant.battery.set_charge_used(vehicle.capacity_mah * (1.0 - soc))
 
-    stick_map = prepare_backend(backend, cfg.imu, sensors, vehicle.frame, cfg.params)
+    optional = {k: v for k, v in scen.params_if_known.items() if k not in cfg.params}
+    unknown: list[str] = []
+    stick_map = prepare_backend(backend, cfg.imu, sensors, vehicle.frame, cfg.params,
+                                optional, unknown)
+    faults = FaultRun(scen.actions, backend, plant) if scen.actions else None
     pilot = Pilot(scen.script, stick_map, hover_guess_us=plant.hover_pulse_us())
     log = FlightLog()
     total = sum(seg.duration for seg in scen.script)
@@ -103,13 +121,22 @@ def run(cfg: RunConfig, backend: FirmwareBackend,
         if new_mag:
             next_mag_us += MAG_PERIOD_US
         mpu, mag, adc = plant.sensor_bytes(mag=new_mag)
-        esc = backend.tick(t_us, mpu, mag, adc, sticks)
+        if faults is not None:
+            mpu, adc = faults.sensors(mpu, adc)
+            esc = backend.tick(t_us, mpu, mag, adc, faults.sticks(sticks))
+        else:
+            esc = backend.tick(t_us, mpu, mag, adc, sticks)
         s = backend.sample()  # the plant has not moved since st was read: one row
         rows.append((t, phase, st[6], st[7], st[8], st[9], st[10], st[11],
                      alt, pilot.target, -vz, s[0], s[1], s[2], s[3], s[4], s[5],
                      esc[0], esc[1], esc[2], esc[3], plant.battery.voltage, s[7],
-                     1.0 if s[6] else 0.0, 1.0 if on_ground else 0.0))
-        if plant.crashed:
+                     1.0 if s[6] else 0.0, 1.0 if on_ground else 0.0, s[8], s[9], s[10]))
+        if faults is not None:
+            faults.after_tick(t, pilot.label, alt, s)
+            esc = faults.esc(esc)  # what reaches the motors (the log keeps what was sent)
+            if faults.finished(t):
+                break
+        elif plant.crashed:
             break
         if progress is not None and t >= next_progress:
             progress(t, total)
@@ -118,5 +145,10 @@ def run(cfg: RunConfig, backend: FirmwareBackend,
     log.freeze()
     report = build_report(cfg, backend, plant, log, wall)
     report["description"] = scen.description
+    report["interventions"] = interventions(log)
+    if faults is not None:
+        report.update(fault_fields(faults, log, str(report["final_state"])))
+        if unknown:
+            report["params_unknown"] = unknown
     return RunResult(report, log)
 

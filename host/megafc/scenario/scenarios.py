@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from megafc.plant.disturbance import DisturbanceConfig
+from megafc.scenario.faults import Action
 from megafc.scenario.pilot import Segment
 
 STEP_DEG = 10.0
@@ -12,12 +13,12 @@ STEP_YAW_DPS = 90.0
 STEP_HOLD_S = 1.5
 
 
-def _arm() -> list[Segment]:
+def _arm(hold: float = 0.6) -> list[Segment]:
     # The LED stops its fast calibration blink after ~2 s; a pilot waits, then does the
     # chapter-4 gesture: throttle low + yaw left, then yaw back to centre.
     return [
         Segment("wait", 3.0),
-        Segment("arm", 0.6, throttle_us=1000.0, yaw_us=1000.0),
+        Segment("arm", hold, throttle_us=1000.0, yaw_us=1000.0),
         Segment("arm", 0.6, throttle_us=1000.0, yaw_us=1500.0),
     ]
 
@@ -26,10 +27,10 @@ def _takeoff(alt: float) -> list[Segment]:
     return [Segment("climb", alt / 0.5, alt=(0.0, alt)), Segment("settle", 2.0, alt=(alt, alt))]
 
 
-def _land(alt: float) -> list[Segment]:
+def _land(alt: float, hold: float = 0.8) -> list[Segment]:
     return [
         Segment("land", alt / 0.4 + 4.0, alt=(alt, -0.6 - 0.4 * 4.0), until_ground=True),
-        Segment("disarm", 0.8, throttle_us=1000.0, yaw_us=2000.0),
+        Segment("disarm", hold, throttle_us=1000.0, yaw_us=2000.0),
         Segment("disarm", 0.5, throttle_us=1000.0, yaw_us=1500.0),
     ]
 
@@ -54,10 +55,16 @@ class Scenario:
     script: list[Segment]
     disturbance: DisturbanceConfig = field(default_factory=DisturbanceConfig)
     initial_soc: float = 1.0
+    actions: list[Action] = field(default_factory=list)  # faults and scripted MAVLink peers
+    params_if_known: dict[str, float] = field(default_factory=dict)  # set where they exist
 
 
 def build(name: str, duration: float | None = None) -> Scenario:
     """The scenario by name; `duration` stretches its main phase (hover) in seconds."""
+    from megafc.scenario import fault_scenarios
+
+    if name in fault_scenarios.NAMES:
+        return fault_scenarios.build(name, duration)
     alt = 1.5
     if name == "hover":
         hold = 20.0 if duration is None else duration
@@ -89,4 +96,8 @@ def build(name: str, duration: float | None = None) -> Scenario:
     raise ValueError(f"unknown scenario {name!r}; choose from {', '.join(NAMES)}")
 
 
-NAMES = ("hover", "steps", "gusts", "battery")
+NOMINAL = ("hover", "steps", "gusts", "battery")
+FAULTS = ("rx-loss", "rx-loss-high", "rx-loss-offboard", "imu-intermittent", "imu-frozen",
+          "imu-fail", "low-battery", "sense-lead", "stick-glitch", "gcs-disarm", "peer-takeover",
+          "motor-fail")
+NAMES = NOMINAL + FAULTS

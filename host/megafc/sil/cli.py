@@ -28,6 +28,8 @@ def add_flight_args(p: argparse.ArgumentParser, imu_default: str = "mpu9250") ->
     p.add_argument("--duration", type=float, help="length of the main phase [s]")
     p.add_argument("--frame", choices=("x", "plus"), help="airframe (default: the preset's)")
     p.add_argument("--imu", default=imu_default, choices=("mpu9250", "mpu6050"))
+    p.add_argument("--soc", type=float, metavar="0..1",
+                   help="battery state of charge at the start (default: the scenario's)")
     p.add_argument("--param", type=_param, action="append", default=[], metavar="NAME=VALUE",
                    help="firmware parameter for this flight (repeatable)")
     p.add_argument("--report", type=Path, help="write the JSON report here")
@@ -71,7 +73,7 @@ def fly(args: argparse.Namespace, backend: object) -> int:
 
     cfg = RunConfig(scenario=args.scenario, preset=args.preset, seed=args.seed,
                     duration=args.duration, imu=args.imu, frame=args.frame,
-                    params=dict(args.param))
+                    params=dict(args.param), soc=args.soc)
     show = progress_printer(args.scenario, args.quiet)
     result = run(cfg, backend, progress=show)  # type: ignore[arg-type]
     if show is not None:
