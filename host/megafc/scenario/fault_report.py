@@ -70,9 +70,14 @@ def _fault_record(f: Any, events: list[FwEvent], log: FlightLog, fr: FaultRun,
     if hit is not None:
         rec["detected_ms"] = _ms(hit.t - t0)
         rec["detected_by"] = hit.what
-    shown = [f"+{_ms(e.t - t0)} ms {e.what}" for e in after if e.kind not in ("param",)]
+    # Each kind of reaction once, at its first time (a flapping health bit would fill it).
+    seen: dict[str, FwEvent] = {}
+    for e in after:
+        seen.setdefault(e.what, e)
+    firsts = sorted(seen.values(), key=lambda e: e.t)
+    shown = [f"+{_ms(e.t - t0)} ms {e.what}" for e in firsts if e.kind != "param"]
     rec["action"] = "; ".join(shown[:6]) if shown else "none"
-    rec["events"] = [{"ms": _ms(e.t - t0), "what": e.what} for e in after[:EVENTS_KEPT]]
+    rec["events"] = [{"ms": _ms(e.t - t0), "what": e.what} for e in firsts[:EVENTS_KEPT]]
     extra = f.outcome(fr.ctx)
     rec["outcome"] = final_state + (f"; {extra}" if extra else "")
     if isinstance(f, BatteryDrain):
@@ -110,6 +115,8 @@ def fault_fields(fr: FaultRun, log: FlightLog, final_state: str) -> dict[str, An
         "faults": [_fault_record(f, events, log, fr, final_state) for f in faults],
         "touchdown_speed_mps": None, "touchdown_s": None, "motors_off_after_touchdown_s": None,
         "injection_alt_m": None, "max_alt_above_injection_m": None,
+        "mode_at_injection": None,
+        "armed_at_end": bool(log["armed"][-1] > 0.5) if log["t"].size else False,
     }
     t0 = fr.first_inject_s
     if t0 is None:
@@ -118,6 +125,7 @@ def fault_fields(fr: FaultRun, log: FlightLog, final_state: str) -> dict[str, An
     first = next(f for f in faults if f.injected_s == t0)
     after = t >= t0
     out["injection_alt_m"] = round(float(first.inject_alt), 3)
+    out["mode_at_injection"] = int(log["mode"][after][0])
     out["max_alt_above_injection_m"] = round(float(np.max(log["alt"][after]) - first.inject_alt),
                                              3)
     if fr.touchdown is not None:

@@ -54,9 +54,25 @@ def summary_table(rep: dict[str, Any]) -> str:
                  f"{_f(bat['min_v'], '{:.2f}')}", f"{bat['charge_used_mah']} mAh used"))
     rows.append(("max tilt [deg] / loop overruns", f"{rep['max_tilt_deg']:.2f} / "
                  f"{rep['loop_overruns']}", ""))
+    rows.extend(_fault_rows(rep))
     w0 = max(len(r[0]) for r in rows)
     w1 = max(len(r[1]) for r in rows)
     return "\n".join(f"{a:<{w0}}  {b:<{w1}}  {c}".rstrip() for a, b, c in rows)
+
+
+def _fault_rows(rep: dict[str, Any]) -> list[tuple[str, str, str]]:
+    if "faults" not in rep:
+        return []
+    rows = []
+    for f in rep["faults"]:
+        det = "-" if f["detected_ms"] is None else f"{f['detected_ms']} ms ({f['detected_by']})"
+        rows.append((f"fault {f['fault']}", f"at {_f(f['injected_s'], '{:.2f}')} s, "
+                     f"{_f(f['inject_alt_m'], '{:.2f}')} m", f"detected {det}"))
+        rows.append(("  firmware did", "", f["action"] or "-"))
+    rows.append(("touchdown speed [m/s] / motors off [s]",
+                 f"{_f(rep['touchdown_speed_mps'])} / {_f(rep['motors_off_after_touchdown_s'])}",
+                 f"climb above injection {_f(rep['max_alt_above_injection_m'])} m"))
+    return rows
 
 
 def write_json(rep: dict[str, Any], path: Path) -> None:

@@ -92,6 +92,8 @@ def fly(args: argparse.Namespace, backend: object) -> int:
         for label, path in (("report", args.report), ("plot", args.plot)):
             if path:
                 print(f"{label}: {path}")
+    if "faults" in rep:
+        return 0  # a fault scenario's outcome, crash or not, is what its report records
     return 0 if rep["armed"] and not rep["crashed"] else 1
 
 
