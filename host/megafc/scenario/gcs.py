@@ -135,6 +135,11 @@ class TelemetryReader:
                     continue
                 m = Message(t, msgid, _fields(msg))
                 out.append(m)
+            elif n > j + flen and buf[j + flen] != STX_V2:
+                # Unchecked, and no frame follows it: a false start (0xFD in a payload or
+                # line noise), so look for the next start byte instead of skipping.
+                i = j + 1
+                continue
             i = j + flen
         del buf[:i]
         self.messages.extend(out)
