@@ -67,6 +67,12 @@ def plot_flight(log: FlightLog, report: dict[str, Any], path: Path) -> None:
     ax.set_xlabel("time [s]")
     ax.legend(loc="upper right", fontsize=8)
     ax.grid(alpha=0.3)
+    for f in report.get("faults", []):
+        if f.get("injected_s") is not None:  # a fault scenario: mark when it struck
+            for ax in axes:
+                ax.axvline(f["injected_s"], color="tab:red", lw=1.0, ls=":")
+            axes[0].annotate(f["fault"], (f["injected_s"], 1.0), xycoords=("data", "axes fraction"),
+                             color="tab:red", fontsize=8, ha="left", va="top")
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=90)

@@ -68,6 +68,7 @@ def progress_printer(name: str, quiet: bool) -> object:
 
 
 def fly(args: argparse.Namespace, backend: object) -> int:
+    from megafc.scenario.backend import FaultUnsupported
     from megafc.scenario.report import summary_table, write_json
     from megafc.scenario.runner import RunConfig, run
 
@@ -75,7 +76,12 @@ def fly(args: argparse.Namespace, backend: object) -> int:
                     duration=args.duration, imu=args.imu, frame=args.frame,
                     params=dict(args.param), soc=args.soc)
     show = progress_printer(args.scenario, args.quiet)
-    result = run(cfg, backend, progress=show)  # type: ignore[arg-type]
+    try:
+        result = run(cfg, backend, progress=show)  # type: ignore[arg-type]
+    except FaultUnsupported as e:
+        print(f"\n{args.scenario}: {e} on the {getattr(backend, 'name', '?')} backend",
+              file=sys.stderr)
+        return 2
     if show is not None:
         print(file=sys.stderr)
     rep = result.report
