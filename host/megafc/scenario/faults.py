@@ -440,7 +440,11 @@ class FaultRun:
 
 
 # ---- what the firmware did ------------------------------------------------------------------
-FS_PHASES = {0: "idle", 1: "guard", 2: "landing", 3: "landed"}
+def fs_phase_name(phase: int) -> str:
+    """The firmware's own name of a failsafe phase (both builds compile the same table)."""
+    from megafc._fc import ffi, lib
+
+    return ffi.string(lib.fs_phase_str(phase)).decode()
 
 
 @dataclass(frozen=True)
@@ -478,7 +482,7 @@ def firmware_events(cols: EventColumns, messages: Sequence[Message]) -> list[FwE
             v, prev = int(col[i]), int(col[i - 1])
             if name == "fs":
                 out.append(FwEvent(float(t[i]), "failsafe" if v else "failsafe-end",
-                                   f"failsafe {FS_PHASES.get(v, v)}"))
+                                   f"failsafe {fs_phase_name(v)}"))
             elif name == "armed":
                 out.append(FwEvent(float(t[i]), "armed" if v else "disarmed",
                                    "armed" if v else "disarmed"))
