@@ -185,8 +185,8 @@ def test_reader_agrees_with_pymavlink_on_the_firmware_stream() -> None:
             super().__init__()
             self.raw = bytearray()
 
-        def uart_tx(self) -> bytes:
-            out = super().uart_tx()
+        def uart_tx(self, max_bytes: int) -> bytes:
+            out = super().uart_tx(max_bytes)
             self.raw += out
             return out
 

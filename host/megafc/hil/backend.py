@@ -148,12 +148,16 @@ class HilBackend:
             raise FaultUnsupported(f"IMU fault {kind!r} is not injected in HIL")
         self._hil().i2c_dev(MPU_ADDR, kind == "present")
 
-    def uart_rx(self, data: bytes) -> None:
-        self._out.data += data  # sent with the next tick (the harness paces the line)
+    def uart_rx(self, data: bytes) -> int:
+        """Bytes to the firmware's UART, sent with the next tick (the harness paces them at the
+        line's byte time)."""
+        self._out.data += data
+        return len(data)
 
-    def uart_tx(self) -> bytes:
-        out = bytes(self._tx)
-        self._tx.clear()
+    def uart_tx(self, max_bytes: int) -> bytes:
+        """What the firmware's UART sent (the emulated line itself paces it)."""
+        out = bytes(self._tx[:max_bytes])
+        del self._tx[:max_bytes]
         return out
 
     def loop_overruns(self) -> int:

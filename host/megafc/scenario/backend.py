@@ -59,10 +59,9 @@ class FirmwareBackend(Protocol):
         """The MPU on the bus: 'absent' (stops answering: NACK), 'present', or 'nack_once'
         (the next transfer fails after the address)."""
 
-    def uart_rx(self, data: bytes) -> None:
-        """Bytes to the firmware's serial port (queued; the line paces them at 115200 baud)."""
+    def uart_rx(self, data: bytes) -> int:
+        """Bytes to the firmware's serial port now (the caller paces them like the line);
+        returns how many were taken."""
 
-    def uart_tx(self) -> bytes:
-        """Bytes the firmware sent since the last call, at most what the line carried."""
-
-    def close(self) -> None: ...
+    def uart_tx(self, max_bytes: int) -> bytes:
+        """At most max_bytes of what the firmware sent."""

@@ -18,6 +18,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
+from megafc.link.uart import BaudPacer
 from megafc.scenario.gcs import (
     MSG_COMMAND_ACK,
     MSG_STATUSTEXT,
@@ -82,22 +83,31 @@ class Ctx:
 
 
 class Link:
-    """The serial line in a fault scenario: the ground station's heartbeat and telemetry."""
+    """The serial line in a fault scenario, at 115200 baud both ways: what the ground station
+    and other peers send (queued, then as many bytes per tick as the line carries), the
+    ground station's 1 Hz heartbeat, and the firmware's telemetry read back."""
 
     def __init__(self, backend: FirmwareBackend) -> None:
         self.backend = backend
         self.gcs = Peer()
         self.reader = TelemetryReader()
         self._next_hb = 0.0
+        self._up, self._down = BaudPacer(), BaudPacer()
+        self._pending = bytearray()
 
     def send(self, data: bytes) -> None:
-        self.backend.uart_rx(data)
+        self._pending += data
 
     def tick(self, t: float) -> list[Message]:
         if t >= self._next_hb:
             self._next_hb += HEARTBEAT_PERIOD_S
             self.send(self.gcs.heartbeat())
-        return self.reader.feed(self.backend.uart_tx(), t)
+        if self._pending:
+            n = self._up.allow()
+            if n:
+                taken = self.backend.uart_rx(bytes(self._pending[:n]))
+                del self._pending[:taken]
+        return self.reader.feed(self.backend.uart_tx(self._down.allow()), t)
 
 
 class Action:

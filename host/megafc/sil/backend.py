@@ -4,8 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from megafc._fc import ffi, lib
-from megafc.link.uart import BaudPacer
+from megafc._fc import lib
 from megafc.scenario.backend import FaultUnsupported, FcSample
 from megafc.sil.chips import MPU_ADDR
 from megafc.sil.native import Firmware
@@ -18,20 +17,14 @@ _new_tuple = tuple.__new__
 class SilBackend:
     name = "sil"
 
-    def __init__(self, baud: int = 115200) -> None:
+    def __init__(self) -> None:
         self.fw: Firmware | None = None
-        self.baud = baud
 
     def boot(self, imu: str, asa: Sequence[int]) -> None:
         self.rc = RcEncoder()  # the receiver: stick widths -> pin-change edges
         self.fw = Firmware(imu=imu, asa=asa, erase_eeprom=True)
         self.fw.boot(0)
         self._state = self.fw.state
-        # The serial line, used only by scenarios with a ground station on it: paced like the
-        # 115200 baud link in both directions.
-        self._rx_pending = bytearray()
-        self._up, self._down = BaudPacer(self.baud), BaudPacer(self.baud)
-        self._tx_buf = ffi.new("uint8_t[]", int(self.baud * 0.0004) + 64)  # > 4 ms of line
 
     def _firmware(self) -> Firmware:
         if self.fw is None:
@@ -64,11 +57,6 @@ class SilBackend:
         edge = lib.fc_sim_rc_edge
         for levels, stamp in rc.edges_until(now_us):
             edge(levels, stamp)
-        if self._rx_pending:
-            n = self._up.allow()
-            if n:
-                fw.uart_rx(bytes(self._rx_pending[:n]))
-                del self._rx_pending[:n]
         fw.now_us = now_us
         t = now_us & 0xFFFFFFFF
         hal.now_us = t
@@ -97,17 +85,12 @@ class SilBackend:
         else:
             raise FaultUnsupported(f"IMU fault {kind!r}")
 
-    def uart_rx(self, data: bytes) -> None:
-        """Queues bytes for the firmware's serial port; each tick delivers what the line
-        carries in 4 ms."""
-        self._firmware()
-        self._rx_pending += data
+    def uart_rx(self, data: bytes) -> int:
+        """Bytes to the firmware's serial port (the caller paces them like the line)."""
+        return self._firmware().uart_rx(data)
 
-    def uart_tx(self) -> bytes:
-        """What the firmware sent, at most one tick's worth of the line (call once per tick)."""
-        self._firmware()
-        n = lib.fc_sim_uart_tx_pop(self._tx_buf, self._down.allow())
-        return bytes(ffi.buffer(self._tx_buf, n)) if n else b""
+    def uart_tx(self, max_bytes: int) -> bytes:
+        return self._firmware().uart_tx(max_bytes)
 
     def loop_overruns(self) -> int:
         return int(self._state.overruns)

@@ -31,6 +31,7 @@ os.environ.setdefault("MAVLINK20", "1")
 import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
+from megafc.link.uart import BaudPacer
 from megafc.plant import ImuConfig, Quadrotor, SensorConfig, get_preset
 from megafc.scenario.runner import MAG_PERIOD_US, prepare_backend
 from megafc.sil.backend import SilBackend
@@ -60,9 +61,12 @@ class SimVehicle:
         rng = np.random.default_rng(seed)
         sensors = SensorConfig(imu=ImuConfig(model=imu))
         self.plant = Quadrotor(vehicle, rng, sensors=sensors)
-        self.backend = SilBackend(baud=baud)  # paces the UART both ways
+        self.backend = SilBackend()
         self.sticks = prepare_backend(self.backend, imu, sensors, vehicle.frame, params or {})
         self.pilot = pilot
+        self.up = BaudPacer(baud)
+        self.down = BaudPacer(baud)
+        self.to_fw = bytearray()
         self.t_us = 0
         self.esc: tuple[int, int, int, int] = (1000, 1000, 1000, 1000)
         self._next_mag_us = 0
@@ -74,7 +78,7 @@ class SimVehicle:
     # ---- link ----
     def feed(self, data: bytes) -> None:
         """Bytes from a client towards the firmware's UART (queued, then paced)."""
-        self.backend.uart_rx(data)
+        self.to_fw += data
         for m in self._sniff.parse_buffer(data) or []:
             if m.get_type() == "RC_CHANNELS_OVERRIDE":
                 self._apply_override(m)
@@ -107,8 +111,13 @@ class SimVehicle:
         if new_mag:
             self._next_mag_us += MAG_PERIOD_US
         mpu, mag, adc = self.plant.sensor_bytes(mag=new_mag)
+        k = self.up.allow()
+        if self.to_fw and k:
+            chunk = bytes(self.to_fw[:k])
+            del self.to_fw[:k]
+            self.backend.uart_rx(chunk)
         self.esc = self.backend.tick(self.t_us, mpu, mag, adc, sticks)
-        return self.backend.uart_tx()
+        return self.backend.uart_tx(self.down.allow())
 
 
 class Server:
