@@ -293,7 +293,10 @@ class PeerTakeover(Fault):
 
     def inject(self, ctx: Ctx) -> None:
         for name, _ in PEER_PARAMS:
-            self.params_before[name] = ctx.backend.param(name)
+            try:
+                self.params_before[name] = ctx.backend.param(name)
+            except (KeyError, ValueError):
+                self.notes.append(f"{name}: not a parameter of this firmware")
         p = self.peer
         ctx.link.send(p.heartbeat() + p.set_mode_offboard()
                       + b"".join(p.param_set(n, v) for n, v in PEER_PARAMS))
@@ -312,8 +315,8 @@ class PeerTakeover(Fault):
             ctx.link.send(p.attitude_target(0.35, 0.0, 0.0, 0.9))
 
     def outcome(self, ctx: Ctx) -> str:
-        changed = [f"{n} {self.params_before[n]:g}->{ctx.backend.param(n):g}"
-                   for n, _ in PEER_PARAMS if ctx.backend.param(n) != self.params_before[n]]
+        changed = [f"{n} {v:g}->{ctx.backend.param(n):g}"
+                   for n, v in self.params_before.items() if ctx.backend.param(n) != v]
         return "params changed: " + ", ".join(changed) if changed else "no parameter changed"
 
 
