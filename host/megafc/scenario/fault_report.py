@@ -21,6 +21,7 @@ if TYPE_CHECKING:
 
 EVENTS_KEPT = 12  # per fault, in the report
 PILOT_DISARM_PHASE = "disarm"
+PILOT_LAND_PHASE = "land"
 
 
 def _cols(log: FlightLog) -> EventColumns:
@@ -28,16 +29,22 @@ def _cols(log: FlightLog) -> EventColumns:
 
 
 def interventions(log: FlightLog) -> dict[str, Any]:
-    """Failsafes, mode changes and disarms the firmware made on its own (the pilot's disarm
-    gesture excluded): the no-false-positive figures of a nominal flight."""
+    """Failsafes and disarms the firmware made on its own (not the pilot's disarm gesture, not
+    on the ground after the pilot's landing), IMU health drops: the no-false-positive figures
+    of a nominal flight."""
     if not log["t"].size:
         return {"failsafes": 0, "failsafe_s": 0.0, "disarms_by_firmware": 0, "health_lost": 0}
     fs = log["fs_phase"]
     engaged = int(np.sum((fs[1:] != 0) & (fs[:-1] == 0)) + (fs[0] != 0))
     armed = log["armed"] > 0.5
     drops = np.nonzero(armed[:-1] & ~armed[1:])[0] + 1
-    disarm_ids = [log.phase_id(p) for p in log.phases if p == PILOT_DISARM_PHASE]
-    by_fw = int(sum(1 for i in drops if int(log["phase"][i]) not in disarm_ids))
+    # The pilot's own: the disarm gesture, or a disarm on the ground after the pilot landed
+    # (a firmware that disarms itself once landed is not intervening).
+    disarm_ids = {log.phase_id(p) for p in log.phases if p == PILOT_DISARM_PHASE}
+    land_ids = {log.phase_id(p) for p in log.phases if p == PILOT_LAND_PHASE}
+    ph, ground = log["phase"], log["on_ground"] > 0.5
+    by_fw = int(sum(1 for i in drops if int(ph[i]) not in disarm_ids
+                    and not (int(ph[i]) in land_ids and ground[i])))
     health = log["health"].astype(np.int64)
     imu_lost = ((health[:-1] & 0x03) == 0x03) & ((health[1:] & 0x03) != 0x03)
     return {"failsafes": engaged, "failsafe_s": round(float(np.sum(fs != 0)) * 0.004, 3),
