@@ -50,7 +50,10 @@ LOW_BAT_DRAIN = 10.0
 
 
 def _flight(alt: float, after_s: float) -> list[Segment]:
-    return [*_arm(ARM_HOLD_S), *_takeoff(alt), Segment("hover", BEFORE_S + after_s, alt=(alt, alt)),
+    # Above the default 1.5 m the pilot climbs at 1 m/s (the 10 m run is 10 s shorter).
+    climb = _takeoff(alt) if alt <= ALT else [Segment("climb", alt, alt=(0.0, alt)),
+                                               Segment("settle", 3.0, alt=(alt, alt))]
+    return [*_arm(ARM_HOLD_S), *climb, Segment("hover", BEFORE_S + after_s, alt=(alt, alt)),
             *_land(alt, DISARM_HOLD_S), Segment("wait", 3.0)]
 
 
