@@ -201,3 +201,12 @@ def test_reader_agrees_with_pymavlink_on_the_firmware_stream() -> None:
     assert len(b.raw) > 20_000 and len(want) >= 5
     assert [m.get_msgId() for m in want] == [m.msgid for m in got]
     assert res.report["faults"][0]["detected_ms"] is not None
+
+
+def test_faults_command_prints_a_row_per_flight(capsys: pytest.CaptureFixture[str]) -> None:
+    from megafc.cli import main
+
+    assert main(["faults", "--scenario", "sense-lead", "--preset", "q450", "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert [(r["scenario"], r["preset"]) for r in rows] == [("sense-lead", "q450")]
+    assert set(rows[0]) >= {"crashed", "touchdown_speed_mps", "final_state", "detected_ms"}
