@@ -6,14 +6,14 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from megafc.scenario.faults import (
-    BatteryDrain,
+from megafc.scenario.fault_events import (
     EventColumns,
-    FaultRun,
     FwEvent,
     counts_as_detection,
     firmware_events,
 )
+from megafc.scenario.fault_run import FaultRun
+from megafc.scenario.faults import BatteryDrain
 from megafc.scenario.log import FlightLog
 
 if TYPE_CHECKING:

@@ -9,19 +9,17 @@ that cannot inject one says so (`FaultUnsupported`).
 
 What the firmware made of it is read from the firmware itself: its failsafe phase, arming state,
 mode and sensor-health bits (logged every tick) and the STATUSTEXT / COMMAND_ACK / PARAM_VALUE
-frames it sends on the line. `FaultRun.records` turns that into the report's `faults` list.
+frames it sends on the line (fault_events.py); fault_report.py turns that into the report's
+`faults` list. fault_run.py drives the actions from the runner.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from megafc.link.uart import BaudPacer
 from megafc.scenario.gcs import (
-    MSG_COMMAND_ACK,
-    MSG_STATUSTEXT,
     Message,
     Peer,
     TelemetryReader,
@@ -371,158 +369,3 @@ class OffboardClient(Action):
         us = self.hover_us + self.KP * err - self.KD * climb + self._integ
         thrust = max(0.0, min(1.0, (us - 1000.0) / 1000.0))
         ctx.link.send(ctx.link.gcs.attitude_target(0.0, 0.0, 0.0, thrust))
-
-
-# ---- running them -------------------------------------------------------------------------
-class FaultRun:
-    """The scenario's actions, driven by the runner once per tick."""
-
-    def __init__(self, actions: Sequence[Action], backend: FirmwareBackend, plant: Quadrotor
-                 ) -> None:
-        self.actions = list(actions)
-        self.pending = list(actions)
-        self.active: list[Action] = []
-        self.ctx = Ctx(backend, plant, Link(backend))
-        self._phase = ""
-        self._phase_start = 0.0
-        self._ground_since: float | None = None
-        self.crash_t: float | None = None
-        self.first_inject_s: float | None = None
-        self.touchdown: tuple[float, float] | None = None  # (time, speed) after the fault
-        self._td_seen: float | None = None
-
-    @property
-    def faults(self) -> list[Action]:
-        return [a for a in self.actions if a.recorded]
-
-    def sticks(self, sticks: Sticks) -> Sticks:
-        for a in self.active:
-            sticks = a.sticks(sticks)
-        return sticks
-
-    def sensors(self, mpu: bytes, adc: int) -> tuple[bytes, int]:
-        for a in self.active:
-            mpu, adc = a.sensors(mpu, adc)
-        return mpu, adc
-
-    def esc(self, esc: Esc) -> Esc:
-        for a in self.active:
-            esc = a.esc(esc)
-        return esc
-
-    def after_tick(self, t: float, phase: str, alt: float, sample: FcSample) -> None:
-        ctx = self.ctx
-        ctx.t, ctx.alt, ctx.sample = t, alt, sample
-        ctx.link.tick(t)
-        if phase != self._phase:
-            self._phase, self._phase_start = phase, t
-        for a in self.active:
-            a.tick(ctx)
-        for a in list(self.pending):
-            if a.trigger.due(t, phase, t - self._phase_start, alt):
-                self.pending.remove(a)
-                a.injected_s, a.inject_alt = t, alt
-                a.inject(ctx)
-                self.active.append(a)
-                if a.recorded and self.first_inject_s is None:
-                    self.first_inject_s = t
-                    self._td_seen = ctx.plant.touchdown_time
-        plant = ctx.plant
-        if self.first_inject_s is not None and self.touchdown is None and \
-                plant.touchdown_time is not None and plant.touchdown_time != self._td_seen:
-            self.touchdown = (plant.touchdown_time, float(plant.touchdown_speed or 0.0))
-        if plant.crashed and self.crash_t is None:
-            self.crash_t = t
-        resting = (plant.on_ground or plant.crashed) and not sample.armed
-        if resting and self.first_inject_s is not None and not self.pending:
-            if self._ground_since is None:
-                self._ground_since = t
-        else:
-            self._ground_since = None
-
-    def finished(self, t: float) -> bool:
-        """Every fault happened and the vehicle has rested disarmed for END_HOLD_S, or the
-        plant crashed POST_CRASH_S ago."""
-        if self._ground_since is not None and t - self._ground_since >= END_HOLD_S:
-            return True
-        return self.crash_t is not None and t - self.crash_t >= POST_CRASH_S
-
-    @property
-    def messages(self) -> list[Message]:
-        return self.ctx.link.reader.messages
-
-
-# ---- what the firmware did ------------------------------------------------------------------
-def fs_phase_name(phase: int) -> str:
-    """The firmware's own name of a failsafe phase (both builds compile the same table)."""
-    from megafc._fc import ffi, lib
-
-    return ffi.string(lib.fs_phase_str(phase)).decode()
-
-
-@dataclass(frozen=True)
-class FwEvent:
-    t: float
-    kind: str  # failsafe | disarmed | armed | mode | health | text | ack | param
-    what: str
-    severity: int = 8  # STATUSTEXT severity (8: not a text)
-
-
-@dataclass
-class EventColumns:
-    t: Any
-    fs: Any
-    armed: Any
-    mode: Any
-    health: Any = field(default=None)
-
-
-IMU_BITS = 0x03  # gyro | accel
-BATTERY_BIT = 0x2000000
-
-
-def firmware_events(cols: EventColumns, messages: Sequence[Message]) -> list[FwEvent]:
-    """The firmware's reactions in time order: changes of failsafe phase, arming state, mode
-    and the IMU / battery health bits (from the per-tick log), and the frames it sent."""
-    import numpy as np
-
-    out: list[FwEvent] = []
-    t = cols.t
-    for name, col in (("fs", cols.fs), ("armed", cols.armed), ("mode", cols.mode),
-                      ("health", cols.health)):
-        idx = np.nonzero(np.diff(col))[0] + 1
-        for i in idx:
-            v, prev = int(col[i]), int(col[i - 1])
-            if name == "fs":
-                out.append(FwEvent(float(t[i]), "failsafe" if v else "failsafe-end",
-                                   f"failsafe {fs_phase_name(v)}"))
-            elif name == "armed":
-                out.append(FwEvent(float(t[i]), "armed" if v else "disarmed",
-                                   "armed" if v else "disarmed"))
-            elif name == "mode":
-                out.append(FwEvent(float(t[i]), "mode", "mode offboard" if v == 1 else
-                                   "mode stabilize" if v == 0 else f"mode {v}"))
-            else:
-                lost = prev & ~v
-                back = v & ~prev
-                for bits, label in ((IMU_BITS, "IMU"), (BATTERY_BIT, "battery")):
-                    if lost & bits:
-                        out.append(FwEvent(float(t[i]), "health", f"{label} unhealthy"))
-                    elif back & bits:
-                        out.append(FwEvent(float(t[i]), "health-back", f"{label} healthy"))
-    for m in messages:
-        if m.msgid == MSG_STATUSTEXT:
-            out.append(FwEvent(m.t, "text", m.describe(), int(m.fields["severity"])))
-        elif m.msgid == MSG_COMMAND_ACK:
-            out.append(FwEvent(m.t, "ack", m.describe()))
-        else:
-            out.append(FwEvent(m.t, "param", m.describe()))
-    out.sort(key=lambda e: e.t)
-    return out
-
-
-def counts_as_detection(fault: Action, ev: FwEvent) -> bool:
-    if ev.kind not in fault.detects:
-        return False
-    # A text counts when it warns (an informational "Armed" is no detection).
-    return ev.kind != "text" or ev.severity <= SEVERITY_WARNING

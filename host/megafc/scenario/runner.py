@@ -18,7 +18,7 @@ from megafc.plant import ImuConfig, Quadrotor, SensorConfig, get_preset
 from megafc.scenario import scenarios
 from megafc.scenario.backend import FirmwareBackend
 from megafc.scenario.fault_report import fault_fields, interventions
-from megafc.scenario.faults import FaultRun
+from megafc.scenario.fault_run import FaultRun
 from megafc.scenario.log import FlightLog
 from megafc.scenario.metrics import build_report
 from megafc.scenario.pilot import Pilot, StickMap
