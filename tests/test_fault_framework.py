@@ -210,3 +210,13 @@ def test_faults_command_prints_a_row_per_flight(capsys: pytest.CaptureFixture[st
     rows = json.loads(capsys.readouterr().out)
     assert [(r["scenario"], r["preset"]) for r in rows] == [("sense-lead", "q450")]
     assert set(rows[0]) >= {"crashed", "touchdown_speed_mps", "final_state", "detected_ms"}
+
+
+def test_a_fault_the_backend_cannot_inject_stops_before_the_flight() -> None:
+    from megafc.scenario.backend import FaultUnsupported
+
+    class NoBusErrors(SilBackend):
+        imu_faults = frozenset({"absent", "present"})
+
+    with pytest.raises(FaultUnsupported, match="nack_once"):
+        run(RunConfig(scenario="imu-intermittent"), NoBusErrors())

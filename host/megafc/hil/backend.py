@@ -34,6 +34,9 @@ class _Bytes:
 
 class HilBackend:
     name = "hil"
+    # The harness's vbus device answers its address or not (i2c_dev A7 0|1); bus errors inside
+    # a transfer are not modelled at the harness's byte level.
+    imu_faults = frozenset({"absent", "present"})
 
     def __init__(self, twi_fast: bool = False) -> None:
         missing = harness.toolchain_missing()
@@ -142,9 +145,7 @@ class HilBackend:
         self._rc_on = on
 
     def imu_fault(self, kind: str) -> None:
-        # The harness's vbus device answers its address or not (i2c_dev A7 0|1); bus errors
-        # inside a transfer are not modelled at the harness's byte level.
-        if kind not in ("absent", "present"):
+        if kind not in self.imu_faults:
             raise FaultUnsupported(f"IMU fault {kind!r} is not injected in HIL")
         self._hil().i2c_dev(MPU_ADDR, kind == "present")
 

@@ -29,6 +29,7 @@ class FaultUnsupported(RuntimeError):
 
 class FirmwareBackend(Protocol):
     name: str  # "sil" | "hil"
+    imu_faults: frozenset[str]  # the imu_fault kinds this backend can inject
 
     def boot(self, imu: str, asa: Sequence[int]) -> None:
         """Reset and start the firmware at time 0 with the given IMU on its bus."""

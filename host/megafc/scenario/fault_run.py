@@ -6,6 +6,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
+from megafc.scenario.backend import FaultUnsupported
 from megafc.scenario.faults import END_HOLD_S, POST_CRASH_S, Action, Ctx, Esc, Link, Sticks
 from megafc.scenario.gcs import Message
 
@@ -19,6 +20,10 @@ class FaultRun:
 
     def __init__(self, actions: Sequence[Action], backend: FirmwareBackend, plant: Quadrotor
                  ) -> None:
+        for a in actions:
+            if a.imu_fault is not None and a.imu_fault not in backend.imu_faults:
+                raise FaultUnsupported(f"{a.name}: IMU fault {a.imu_fault!r} is not injected "
+                                       f"by the {backend.name} backend")
         self.actions = list(actions)
         self.pending = list(actions)
         self.active: list[Action] = []

@@ -114,6 +114,7 @@ class Action:
 
     name = "action"
     recorded = False
+    imu_fault: str | None = None  # the backend's imu_fault kind this needs (checked up front)
     # Kinds of firmware events (see `firmware_events`) that count as this fault detected.
     detects: frozenset[str] = frozenset()
 
@@ -163,6 +164,7 @@ class ImuGone(Fault):
 
     name = "imu-fail"
     detects = frozenset({"health", "text", "disarmed", "failsafe"})
+    imu_fault = "absent"
 
     def inject(self, ctx: Ctx) -> None:
         ctx.backend.imu_fault("absent")
@@ -173,6 +175,7 @@ class ImuIntermittent(Fault):
 
     name = "imu-intermittent"
     detects = ImuGone.detects
+    imu_fault = "nack_once"
 
     def __init__(self, trigger: Trigger, period: int = 16) -> None:
         super().__init__(trigger)

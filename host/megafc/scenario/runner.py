@@ -86,11 +86,11 @@ def run(cfg: RunConfig, backend: FirmwareBackend,
     if soc < 1.0:
         plant.battery.set_charge_used(vehicle.capacity_mah * (1.0 - soc))
 
+    faults = FaultRun(scen.actions, backend, plant) if scen.actions else None
     optional = {k: v for k, v in scen.params_if_known.items() if k not in cfg.params}
     unknown: list[str] = []
     stick_map = prepare_backend(backend, cfg.imu, sensors, vehicle.frame, cfg.params,
                                 optional, unknown)
-    faults = FaultRun(scen.actions, backend, plant) if scen.actions else None
     pilot = Pilot(scen.script, stick_map, hover_guess_us=plant.hover_pulse_us())
     log = FlightLog()
     total = sum(seg.duration for seg in scen.script)

@@ -16,6 +16,7 @@ _new_tuple = tuple.__new__
 
 class SilBackend:
     name = "sil"
+    imu_faults = frozenset({"absent", "present", "nack_once"})
 
     def __init__(self) -> None:
         self.fw: Firmware | None = None

@@ -79,8 +79,7 @@ def fly(args: argparse.Namespace, backend: object) -> int:
     try:
         result = run(cfg, backend, progress=show)  # type: ignore[arg-type]
     except FaultUnsupported as e:
-        print(f"\n{args.scenario}: {e} on the {getattr(backend, 'name', '?')} backend",
-              file=sys.stderr)
+        print(e, file=sys.stderr)
         return 2
     if show is not None:
         print(file=sys.stderr)
