@@ -22,7 +22,7 @@ def fs_phase_name(phase: int) -> str:
 @dataclass(frozen=True)
 class FwEvent:
     t: float
-    kind: str  # failsafe | disarmed | armed | mode | health | text | ack | param
+    kind: str  # failsafe | disarmed | pilot-disarmed | armed | mode | health | text | ack | param
     what: str
     severity: int = 8  # STATUSTEXT severity (8: not a text)
 
@@ -36,6 +36,7 @@ class EventColumns:
     armed: np.ndarray
     mode: np.ndarray
     health: np.ndarray
+    pilot_disarm: np.ndarray  # True where a disarm is the pilot's doing (gesture, landed)
 
 
 IMU_BITS = 0x03  # gyro | accel
@@ -56,8 +57,12 @@ def firmware_events(cols: EventColumns, messages: Sequence[Message]) -> list[FwE
                 out.append(FwEvent(float(t[i]), "failsafe" if v else "failsafe-end",
                                    f"failsafe {fs_phase_name(v)}"))
             elif name == "armed":
-                out.append(FwEvent(float(t[i]), "armed" if v else "disarmed",
-                                   "armed" if v else "disarmed"))
+                if v:
+                    out.append(FwEvent(float(t[i]), "armed", "armed"))
+                elif cols.pilot_disarm[i]:
+                    out.append(FwEvent(float(t[i]), "pilot-disarmed", "disarmed by the pilot"))
+                else:
+                    out.append(FwEvent(float(t[i]), "disarmed", "disarmed"))
             elif name == "mode":
                 out.append(FwEvent(float(t[i]), "mode", "mode offboard" if v == 1 else
                                    "mode stabilize" if v == 0 else f"mode {v}"))

@@ -24,8 +24,17 @@ PILOT_DISARM_PHASE = "disarm"
 PILOT_LAND_PHASE = "land"
 
 
+def _pilot_disarm(log: FlightLog) -> np.ndarray:
+    """Ticks where a disarm is the pilot's: the disarm gesture, or on the ground after the
+    pilot landed (a firmware that disarms itself once landed is not intervening)."""
+    gesture = log.mask(PILOT_DISARM_PHASE)
+    landed = log.mask(PILOT_LAND_PHASE) & (log["on_ground"] > 0.5)
+    return gesture | landed
+
+
 def _cols(log: FlightLog) -> EventColumns:
-    return EventColumns(log["t"], log["fs_phase"], log["armed"], log["mode"], log["health"])
+    return EventColumns(log["t"], log["fs_phase"], log["armed"], log["mode"], log["health"],
+                        _pilot_disarm(log))
 
 
 def interventions(log: FlightLog) -> dict[str, Any]:
@@ -38,13 +47,7 @@ def interventions(log: FlightLog) -> dict[str, Any]:
     engaged = int(np.sum((fs[1:] != 0) & (fs[:-1] == 0)) + (fs[0] != 0))
     armed = log["armed"] > 0.5
     drops = np.nonzero(armed[:-1] & ~armed[1:])[0] + 1
-    # The pilot's own: the disarm gesture, or a disarm on the ground after the pilot landed
-    # (a firmware that disarms itself once landed is not intervening).
-    disarm_ids = {log.phase_id(p) for p in log.phases if p == PILOT_DISARM_PHASE}
-    land_ids = {log.phase_id(p) for p in log.phases if p == PILOT_LAND_PHASE}
-    ph, ground = log["phase"], log["on_ground"] > 0.5
-    by_fw = int(sum(1 for i in drops if int(ph[i]) not in disarm_ids
-                    and not (int(ph[i]) in land_ids and ground[i])))
+    by_fw = int(np.sum(~_pilot_disarm(log)[drops]))
     health = log["health"].astype(np.int64)
     imu_lost = ((health[:-1] & 0x03) == 0x03) & ((health[1:] & 0x03) != 0x03)
     return {"failsafes": engaged, "failsafe_s": round(float(np.sum(fs != 0)) * 0.004, 3),
