@@ -88,6 +88,8 @@ def _fault_record(f: Any, events: list[FwEvent], log: FlightLog, fr: FaultRun,
     shown = [f"+{_ms(e.t - t0)} ms {e.what}" for e in firsts if e.kind != "param"]
     rec["action"] = "; ".join(shown[:6]) if shown else "none"
     rec["events"] = [{"ms": _ms(e.t - t0), "what": e.what} for e in firsts[:EVENTS_KEPT]]
+    if f.notes:
+        rec["notes"] = list(f.notes)
     extra = f.outcome(fr.ctx)
     rec["outcome"] = final_state + (f"; {extra}" if extra else "")
     if isinstance(f, BatteryDrain):
