@@ -3,6 +3,7 @@
 # Paths are relative to firmware/src.
 FC_SRCS := \
 	fc.c \
+	fc_safety.c \
 	config/param.c \
 	drivers/mpu.c \
 	rx/rx.c \
@@ -12,6 +13,9 @@ FC_SRCS := \
 	flight/battery.c \
 	flight/arming.c \
 	flight/failsafe.c \
+	flight/vertical.c \
+	flight/land.c \
+	flight/crash.c \
 	flight/offboard.c \
 	telemetry/mav.c \
 	telemetry/mav_text.c

@@ -4,6 +4,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "fc_safety.h"
 #include "flight/mixer.h"
 #include "flight/units.h"
 #include "hal/hal.h"
@@ -24,6 +25,7 @@ enum {
     FC_MAG_EVERY = 3,
     FC_ACC_EVERY = 5,
     FC_BAT_EVERY = 5,
+    FC_SAFE_EVERY = 5,
     FC_RC_DRAIN_ROUNDS = 4,
     FC_RC_EDGE_BATCH = 16
 };
@@ -93,6 +95,7 @@ void fc_init(uint32_t now_us)
     bat_init(&fc.bat);
     arm_init(&fc.arm);
     fs_init(&fc.fs);
+    fc_safety_init(&fc);
     fc_reset_controllers();
     fc.bat_gain = 1.0f;
     for (int i = 0; i < 4; i++) {
@@ -311,19 +314,10 @@ static void fc_on_armed(void)
     fc_event_push(FC_EVT_ARMED, 0);
 }
 
-/* The battery reading (1 Hz filter) and the compensation gain it gives. */
+/* The battery reading (1 Hz filter), its states and the compensation gain (fc_safety.c). */
 static void fc_update_battery(void)
 {
-    bool had_low = fc.bat.low;
-    bat_update(&fc.bat, hal_adc_battery(), fc_p(P_BAT_SCALE), fc_p(P_BAT_LPF), fc_p(P_BAT_LOW),
-               fc.bat_dt);
-    if (fc.bat.low && !had_low) {
-        fc_event_push(FC_EVT_LOW_BATTERY, 0);
-    }
-    fc.bat_gain = (fc_p(P_BAT_COMP) >= 0.5f)
-                      ? bat_comp_gain(fc.bat.volts, fc_p(P_BAT_V_REF), fc_p(P_BAT_COMP_MIN),
-                                      fc_p(P_BAT_COMP_MAX))
-                      : 1.0f;
+    fc_safety_battery(&fc, fc.bat_dt);
     fc.bat_phase = 0;
     fc.bat_dt = 0.0f;
 }
@@ -338,6 +332,9 @@ static arm_input_t fc_arm_input(uint32_t now_us, bool rc_ok)
     in.calibrating = fc.calibrating;
     in.sensor_ok = fc.mpu.kind != MPU_KIND_NONE && fc.mpu.healthy;
     in.failsafe = fs_blocks_arming(&fc.fs, now_us);
+    in.battery_low = fc.bat.low || (fc.bat.volts > 1.0f && fc.bat.volts < fc_p(P_BAT_LOW));
+    in.landed = fc.land.landed || !arm_is_armed(&fc.arm);
+    in.hold_us = fc_safety_config()->arm_hold_us;
     return in;
 }
 
@@ -353,14 +350,17 @@ static void fc_update_arming(uint32_t now_us, bool rc_ok)
     arm_event_t ev = arm_update(&fc.arm, &in, now_us);
     if (ev == ARM_EVT_REFUSED) {
         fc_event_push(FC_EVT_ARM_REFUSED, (uint8_t)fc.arm.last_refusal);
+    } else if (ev == ARM_EVT_DISARM_REFUSED) {
+        fc_event_push(FC_EVT_DISARM_REFUSED, 0);
     }
     if (arm_is_armed(&fc.arm) && fc.mpu.consecutive_errors >= FC_IMU_FAULT_DISARM) {
         /* Without attitude the vehicle cannot be flown: stop the motors. */
-        arm_request(&fc.arm, false, &in, now_us);
+        arm_disarm(&fc.arm);
         fc_event_push(FC_EVT_IMU_FAULT, (uint8_t)MPU_ERR_BUS);
     }
-    if (arm_is_armed(&fc.arm) && fc.fs.phase == FS_LANDED) {
-        arm_request(&fc.arm, false, &in, now_us);
+    /* The failsafe landed, or the crash check tripped: motors off. */
+    if (arm_is_armed(&fc.arm) && (fc.fs.phase == FS_LANDED || fc.crash_kind != CRASH_NONE)) {
+        arm_disarm(&fc.arm);
     }
     bool armed = arm_is_armed(&fc.arm);
     if (armed && !was_armed) {
@@ -481,11 +481,15 @@ void fc_tick(uint32_t now_us)
     bool slot_taken = fc.mag_phase == 0 && fc.mpu.mag_present;
     fc.acc_dt += fc.dt;
     fc.bat_dt += fc.dt;
+    fc.safe_dt += fc.dt;
     bool acc_due = ++fc.acc_phase >= FC_ACC_EVERY && !slot_taken;
     slot_taken = slot_taken || acc_due;
-    if (++fc.bat_phase >= FC_BAT_EVERY && !slot_taken) {
+    bool bat_due = ++fc.bat_phase >= FC_BAT_EVERY && !slot_taken;
+    if (bat_due) {
         fc_update_battery();
     }
+    slot_taken = slot_taken || bat_due;
+    bool safe_due = ++fc.safe_phase >= FC_SAFE_EVERY && !slot_taken;
 
     if (mpu_read_finish(&fc.mpu)) {
         float gyro_raw[3];
@@ -494,6 +498,7 @@ void fc_tick(uint32_t now_us)
             fc_calibration_step(gyro_raw, now_us);
         } else {
             att_propagate(&fc.att, fc.gyro, fc.dt);
+            vert_accumulate(&fc.vert, fc.acc);
             if (acc_due) {
                 att_config_t cfg = {fc_p(P_ATT_TAU), fc_p(P_ATT_ACC_WIN), fc_cos_acc_tilt()};
                 att_correct(&fc.att, fc.acc, fc.acc_dt, &cfg);
@@ -503,6 +508,11 @@ void fc_tick(uint32_t now_us)
     if (acc_due) {
         fc.acc_phase = 0;
         fc.acc_dt = 0.0f;
+    }
+    if (safe_due) {
+        fc_safety_step(&fc, fc.safe_dt);
+        fc.safe_phase = 0;
+        fc.safe_dt = 0.0f;
     }
     /* The magnetometer is read behind the control computation. */
     bool mag_started = fc.mag_phase == 0 && mpu_read_mag_start(&fc.mpu);
@@ -520,17 +530,24 @@ void fc_tick(uint32_t now_us)
     }
     bool offboard = fc.mode == FC_MODE_OFFBOARD;
     fs_phase_t before = fc.fs.phase;
-    fs_phase_t phase = fs_update(&fc.fs, rc_ok || offboard, arm_is_armed(&fc.arm), now_us,
-                                 fc_p(P_FS_GUARD), fc_p(P_FS_LAND_TIME));
-    if (phase != before && phase != FS_IDLE) {
-        fc_event_push(FC_EVT_FAILSAFE, (uint8_t)phase);
+    fs_input_t fsi = {rc_ok || offboard, arm_is_armed(&fc.arm), fc.bat.crit, fc.land.landed,
+                      fc.vert.acc_up_lpf};
+    fs_phase_t phase = fs_update(&fc.fs, &fsi, now_us, &fc_safety_config()->fs);
+    if (phase != before) {
+        fc_event_push(FC_EVT_FAILSAFE, FC_EVT_FS_ARG(phase, fc.fs.cause));
     }
     fc_update_arming(now_us, rc_ok);
 
-    if (phase == FS_GUARD || phase == FS_LANDING) {
-        fc.sp.roll = fc.sp.pitch = fc.sp.yaw_rate = 0.0f; /* level; GUARD holds the throttle */
-        if (phase == FS_LANDING) {
-            fc.sp.throttle = fc_p(P_FS_LAND_THR);
+    if (phase != FS_IDLE && phase != FS_LANDED) {
+        /* Level; GUARD holds the throttle. A battery landing leaves the pilot roll, pitch and
+         * yaw while the receiver works (to steer clear of obstacles). */
+        if (fc.fs.cause == FS_CAUSE_BATTERY && rc_ok && !offboard) {
+            fc_stick_setpoint();
+        } else {
+            fc.sp.roll = fc.sp.pitch = fc.sp.yaw_rate = 0.0f;
+        }
+        if (fs_owns_throttle(&fc.fs)) {
+            fc.sp.throttle = fc.fs.throttle_us;
         }
     } else if (offboard) {
         (void)offb_setpoint(&fc.offb, fc.att.yaw, fc_p(P_ANGLE_P),
@@ -571,11 +588,15 @@ void fc_loop_record(uint16_t busy_ticks, uint8_t frames)
     fc.busy_mean += ((float)busy_ticks - fc.busy_mean) * (1.0f / 64.0f);
 }
 
-arm_result_t fc_arm_request(bool arm, uint32_t now_us)
+arm_result_t fc_arm_request(bool arm, float param2, uint32_t now_us)
 {
     arm_input_t in = fc_arm_input(now_us, rc_sticks_fresh(&fc.rc, now_us, fc_rx_timeout_us()));
     bool was_armed = arm_is_armed(&fc.arm);
-    arm_result_t r = arm_request(&fc.arm, arm, &in, now_us);
+    arm_result_t r = arm_request(&fc.arm, arm, param2, &in, now_us);
+    if (r == ARM_REFUSED_FLYING) {
+        fc_event_push(FC_EVT_DISARM_REFUSED, 1);
+        return r;
+    }
     if (r != ARM_OK) {
         fc_event_push(FC_EVT_ARM_REFUSED, (uint8_t)r);
         return r;

@@ -14,9 +14,12 @@
 #include "flight/arming.h"
 #include "flight/attitude.h"
 #include "flight/battery.h"
+#include "flight/crash.h"
 #include "flight/failsafe.h"
+#include "flight/land.h"
 #include "flight/offboard.h"
 #include "flight/pid.h"
+#include "flight/vertical.h"
 #include "rx/rx.h"
 
 typedef enum { FC_MODE_STABILIZE = 0, FC_MODE_OFFBOARD = 1 } fc_mode_t;
@@ -52,8 +55,17 @@ typedef enum {
     FC_EVT_PARAM_DEFAULTS = 10, /* arg: param_load_t */
     FC_EVT_LEVEL_CAL_DONE = 11,
     FC_EVT_OFFBOARD_LOST = 12,
-    FC_EVT_LEVEL_CAL_FAILED = 13 /* trims out of range: the board was not level */
+    FC_EVT_LEVEL_CAL_FAILED = 13, /* trims out of range: the board was not level */
+    /* failsafes and guards (fc_safety.c) */
+    FC_EVT_CRASH = 20,          /* arg: crash_kind_t; motors off */
+    FC_EVT_DISARM_REFUSED = 21, /* arg: 0 sticks, 1 ground station; not landed */
+    FC_EVT_BATTERY_CRIT = 22,
+    FC_EVT_BATTERY_BAD = 23,    /* implausible reading in flight: compensation fades */
+    FC_EVT_BATTERY_OK = 24      /* low warning cleared (above BAT_LOW + BAT_HYST) */
 } fc_event_code_t;
+
+/* FC_EVT_FAILSAFE arg: the phase in the low nibble, the cause (fs_cause_t) in the high one. */
+#define FC_EVT_FS_ARG(phase, cause) ((uint8_t)((unsigned)(phase) | ((unsigned)(cause) << 4)))
 
 enum { FC_EVENT_QUEUE = 8 };
 
@@ -87,6 +99,10 @@ typedef struct {
     bat_t bat;
     arm_t arm;
     fs_t fs;
+    vert_t vert;          /* vertical acceleration/speed, learned hover (fc_safety.c) */
+    land_t land;          /* land detector */
+    crash_t crash;
+    crash_kind_t crash_kind; /* set by the crash check: the core disarms */
     pid_state_t rate_pid[3];
 
     /* sensors in body FRD, SI units */
@@ -121,6 +137,8 @@ typedef struct {
     uint8_t bat_phase;    /* ticks since the last battery update */
     float bat_dt;         /* s since the last battery update */
     float acc_dt;         /* s since the last accelerometer correction */
+    uint8_t safe_phase;   /* ticks since the last safety step (fc_safety.c) */
+    float safe_dt;        /* s since the last safety step */
     param_load_t param_load;
 
     fc_event_t events[FC_EVENT_QUEUE];
@@ -135,7 +153,8 @@ void fc_loop_record(uint16_t busy_ticks, uint8_t frames);
 const fc_t *fc_state(void);
 
 /* Commands (ground station). */
-arm_result_t fc_arm_request(bool arm, uint32_t now_us);
+/* param2: MAV_CMD_COMPONENT_ARM_DISARM's; ARM_FORCE_CODE forces a disarm in flight. */
+arm_result_t fc_arm_request(bool arm, float param2, uint32_t now_us);
 /* Restarts the start-up gyro calibration; refused (false) while armed. */
 bool fc_gyro_calibrate(uint32_t now_us);
 /* Starts a calibration that, besides the gyro bias, trims the accelerometer so the board's

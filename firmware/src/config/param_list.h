@@ -44,8 +44,31 @@
     X(BAT_LOW,       PARAM_T_FLOAT, 10.5f,   3.0f, 26.0f, 0)  /* V, low-battery warning */ \
     X(FS_RX_TIMEOUT, PARAM_T_FLOAT, 0.2f,    0.05f, 2.0f, 0)  /* s without valid pulses */ \
     X(FS_GUARD,      PARAM_T_FLOAT, 1.0f,    0.0f, 10.0f, 0)  /* s level+hold before land */\
-    X(FS_LAND_THR,   PARAM_T_INT,   1400.0f, 1000.0f, 1800.0f, 0) /* us descent throttle */ \
-    X(FS_LAND_TIME,  PARAM_T_FLOAT, 10.0f,   0.0f, 60.0f, 0)  /* s of descent, then off */ \
+    /* failsafe landing, land detector, crash check, disarm guards, battery failsafe */        \
+    X(FS_LAND_RATE,  PARAM_T_FLOAT, 0.5f,    0.2f, 2.0f, 0)   /* m/s failsafe descent */    \
+    X(FS_VZ_P,       PARAM_T_FLOAT, 200.0f,  10.0f, 500.0f, 0)/* us per m/s speed error */  \
+    X(FS_VZ_I,       PARAM_T_FLOAT, 100.0f,  0.0f, 500.0f, 0) /* us per m/s per s */       \
+    X(FS_PROBE,      PARAM_T_FLOAT, 0.5f,    0.1f, 5.0f, 0)   /* s between ground probes */ \
+    X(FS_SINK,       PARAM_T_FLOAT, 0.0f,    0.0f, 50.0f, 0)  /* us below the speed loop */ \
+    X(FS_IDLE_TIME,  PARAM_T_FLOAT, 0.3f,    0.0f, 5.0f, 0)   /* s idle after touchdown */  \
+    X(HOVER_THR,     PARAM_T_FLOAT, 1500.0f, 1200.0f, 1800.0f, 0) /* us hover seed, band */ \
+    X(HOVER_LEARN,   PARAM_T_INT,   1.0f,    0.0f, 1.0f, 0)   /* learn hover in flight */   \
+    X(HOVER_TC,      PARAM_T_FLOAT, 10.0f,   1.0f, 60.0f, 0)  /* s hover learning filter */ \
+    X(VZ_TAU,        PARAM_T_FLOAT, 8.0f,    1.0f, 60.0f, 0)  /* s vertical speed leak */   \
+    X(LAND_FLOOR,    PARAM_T_FLOAT, 40.0f,   10.0f, 300.0f, 0)/* us below hover: low */     \
+    X(LAND_ACC,      PARAM_T_FLOAT, 0.5f,    0.1f, 3.0f, 0)   /* m/s^2 counts as 1 g */     \
+    X(LAND_RATE,     PARAM_T_FLOAT, 15.0f,   1.0f, 90.0f, 0)  /* deg/s counts as still */   \
+    X(LAND_TIME,     PARAM_T_FLOAT, 0.25f,   0.05f, 5.0f, 0)  /* s conditions held */       \
+    X(CRASH_CHECK,   PARAM_T_INT,   1.0f,    0.0f, 1.0f, 0)   /* crash check on/off */      \
+    X(CRASH_ANGLE,   PARAM_T_FLOAT, 30.0f,   10.0f, 90.0f, 0) /* deg attitude error */      \
+    X(CRASH_TIME,    PARAM_T_FLOAT, 2.0f,    0.1f, 10.0f, 0)  /* s beyond CRASH_ANGLE */    \
+    X(CRASH_INV_TIME,PARAM_T_FLOAT, 0.5f,    0.0f, 5.0f, 0)   /* s inverted */              \
+    X(ARM_HOLD,      PARAM_T_FLOAT, 1.0f,    0.2f, 5.0f, 0)   /* s stick gesture hold */    \
+    X(BAT_CRIT,      PARAM_T_FLOAT, 9.9f,    3.0f, 26.0f, 0)  /* V: failsafe landing */     \
+    X(BAT_HYST,      PARAM_T_FLOAT, 0.3f,    0.0f, 2.0f, 0)   /* V low/crit hysteresis */   \
+    X(BAT_TIME,      PARAM_T_FLOAT, 1.5f,    0.1f, 10.0f, 0)  /* s low/crit debounce */     \
+    X(BAT_COMP_TAPER,PARAM_T_FLOAT, 0.5f,    0.05f, 3.0f, 0)  /* V taper beyond window */   \
+    X(BAT_FADE,      PARAM_T_FLOAT, 2.0f,    0.1f, 10.0f, 0)  /* s gain fade, bad reading */\
     X(GYRO_CAL_TIME, PARAM_T_FLOAT, 2.0f,    0.5f, 10.0f, 0)  /* s of samples averaged */  \
     X(GYRO_CAL_MOVE, PARAM_T_FLOAT, 3.0f,    0.5f, 20.0f, 0)  /* deg/s: moving, restart */ \
     X(ACC_TRIM_X,    PARAM_T_FLOAT, 0.0f,    -0.3f, 0.3f, 0)  /* g, level calibration */   \

@@ -1,4 +1,5 @@
-/* arming.c - stick arming state machine (thesis ch. 4 "STRT/STP sequence") with refusals. */
+/* arming.c - stick arming state machine (thesis ch. 4 "STRT/STP sequence") with refusals,
+ * gesture hold times and disarm guards. */
 #include "flight/arming.h"
 
 void arm_init(arm_t *a)
@@ -7,6 +8,9 @@ void arm_init(arm_t *a)
     a->last_refusal = ARM_OK;
     a->armed_at_us = 0;
     a->refusals = 0;
+    a->gesture_since_us = 0;
+    a->gesture_held = false;
+    a->disarm_refused = false;
 }
 
 arm_result_t arm_check(const arm_input_t *in)
@@ -20,6 +24,9 @@ arm_result_t arm_check(const arm_input_t *in)
     if (in->failsafe) {
         return ARM_REFUSED_FAILSAFE;
     }
+    if (in->battery_low) {
+        return ARM_REFUSED_BATTERY;
+    }
     if (!in->rc_ok) {
         return ARM_REFUSED_RC;
     }
@@ -29,9 +36,19 @@ arm_result_t arm_check(const arm_input_t *in)
     return ARM_OK;
 }
 
-static bool arm_throttle_low(const arm_input_t *in)
+/* True once `active` has held without a break for hold_us. */
+static bool arm_held(arm_t *a, bool active, const arm_input_t *in, uint32_t now_us)
 {
-    return in->throttle < ARM_STICK_LOW;
+    if (!active) {
+        a->gesture_held = false;
+        a->disarm_refused = false;
+        return false;
+    }
+    if (!a->gesture_held) {
+        a->gesture_held = true;
+        a->gesture_since_us = now_us;
+    }
+    return (uint32_t)(now_us - a->gesture_since_us) >= in->hold_us;
 }
 
 arm_event_t arm_update(arm_t *a, const arm_input_t *in, uint32_t now_us)
@@ -42,13 +59,15 @@ arm_event_t arm_update(arm_t *a, const arm_input_t *in, uint32_t now_us)
         if (a->state == ARM_STARTING) {
             a->state = ARM_DISARMED;
         }
+        a->gesture_held = false;
         return ARM_EVT_NONE;
     }
-    bool low = arm_throttle_low(in);
+    bool low = in->throttle < ARM_STICK_LOW;
     switch (a->state) {
     case ARM_DISARMED:
-        if (low && in->yaw < ARM_STICK_LOW) {
+        if (arm_held(a, low && in->yaw < ARM_STICK_LOW, in, now_us)) {
             a->state = ARM_STARTING;
+            a->gesture_held = false;
         }
         break;
     case ARM_STARTING:
@@ -68,26 +87,39 @@ arm_event_t arm_update(arm_t *a, const arm_input_t *in, uint32_t now_us)
         }
         break;
     case ARM_ARMED:
-        if (low && in->yaw > ARM_STICK_HIGH) {
-            a->state = ARM_DISARMED;
-            return ARM_EVT_DISARMED;
+        if (arm_held(a, low && in->yaw > ARM_STICK_HIGH, in, now_us)) {
+            if (in->landed) {
+                arm_disarm(a);
+                return ARM_EVT_DISARMED;
+            }
+            if (!a->disarm_refused) {
+                a->disarm_refused = true; /* said once per held gesture */
+                a->last_refusal = ARM_REFUSED_FLYING;
+                return ARM_EVT_DISARM_REFUSED;
+            }
         }
         break;
     }
     return ARM_EVT_NONE;
 }
 
-arm_result_t arm_request(arm_t *a, bool arm, const arm_input_t *in, uint32_t now_us)
+arm_result_t arm_request(arm_t *a, bool arm, float param2, const arm_input_t *in,
+                         uint32_t now_us)
 {
     if (!arm) {
-        a->state = ARM_DISARMED;
+        if (a->state == ARM_ARMED && !in->landed && param2 != ARM_FORCE_CODE) {
+            a->last_refusal = ARM_REFUSED_FLYING;
+            a->refusals++;
+            return ARM_REFUSED_FLYING;
+        }
+        arm_disarm(a);
         return ARM_OK;
     }
     if (a->state == ARM_ARMED) {
         return ARM_OK;
     }
     /* The ground station passes the same checks as the sticks, the receiver included: armed
-     * without a receiver, the receiver failsafe would start its descent throttle on the bench. */
+     * without a receiver, the receiver failsafe would start its landing on the bench. */
     arm_result_t r = arm_check(in);
     if (r != ARM_OK) {
         a->last_refusal = r;
@@ -96,7 +128,15 @@ arm_result_t arm_request(arm_t *a, bool arm, const arm_input_t *in, uint32_t now
     }
     a->state = ARM_ARMED;
     a->armed_at_us = now_us;
+    a->gesture_held = false;
     return ARM_OK;
+}
+
+void arm_disarm(arm_t *a)
+{
+    a->state = ARM_DISARMED;
+    a->gesture_held = false;
+    a->disarm_refused = false;
 }
 
 bool arm_is_armed(const arm_t *a)
@@ -120,7 +160,9 @@ const char *arm_result_str(arm_result_t r)
     case ARM_REFUSED_FAILSAFE:
         return "failsafe";
     case ARM_REFUSED_BATTERY:
-        return "battery";
+        return "battery low";
+    case ARM_REFUSED_FLYING:
+        return "not landed";
     }
     return "?";
 }

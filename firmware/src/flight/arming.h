@@ -1,8 +1,10 @@
-/* arming.h - the chapter-4 start/stop Moore machine plus refusals.
+/* arming.h - the chapter-4 start/stop Moore machine plus refusals and disarm guards.
  *
- * DISARMED --(throttle low, yaw left)--> STARTING --(throttle low, yaw centre)--> ARMED
- * ARMED --(throttle low, yaw right)--> DISARMED. The same checks guard an arm command from the
- * ground station.
+ * DISARMED --(throttle low, yaw left, held ARM_HOLD)--> STARTING --(throttle low, yaw centre)-->
+ * ARMED --(throttle low, yaw right, held ARM_HOLD, landed)--> DISARMED. A one-frame glitch of
+ * either gesture does nothing. The same checks guard an arm command from the ground station; a
+ * ground-station disarm in flight is refused unless the vehicle is landed or the command carries
+ * the MAVLink force code (param2 = 21196).
  */
 #ifndef ARMING_H
 #define ARMING_H
@@ -19,18 +21,23 @@ typedef enum {
     ARM_REFUSED_THROTTLE = 3,
     ARM_REFUSED_RC = 4,       /* no receiver signal */
     ARM_REFUSED_FAILSAFE = 5,
-    ARM_REFUSED_BATTERY = 6   /* reserved for a battery check */
+    ARM_REFUSED_BATTERY = 6,  /* battery below BAT_LOW */
+    ARM_REFUSED_FLYING = 7    /* disarm refused: not landed (force code absent) */
 } arm_result_t;
 
 typedef enum {
     ARM_EVT_NONE = 0,
     ARM_EVT_ARMED = 1,
     ARM_EVT_DISARMED = 2,
-    ARM_EVT_REFUSED = 3       /* gesture completed but a check failed: see last_refusal */
+    ARM_EVT_REFUSED = 3,      /* gesture completed but a check failed: see last_refusal */
+    ARM_EVT_DISARM_REFUSED = 4 /* disarm gesture held in flight: ignored */
 } arm_event_t;
 
 enum { ARM_STICK_LOW = 1050, ARM_STICK_HIGH = 1950, ARM_YAW_CENTRE_LO = 1450,
        ARM_YAW_CENTRE_HI = 1550 };
+
+/* MAV_CMD_COMPONENT_ARM_DISARM param2 that forces a disarm in flight (MAVLink). */
+#define ARM_FORCE_CODE 21196.0f
 
 typedef struct {
     uint16_t throttle, yaw; /* us */
@@ -38,6 +45,9 @@ typedef struct {
     bool calibrating;
     bool sensor_ok;
     bool failsafe;
+    bool battery_low;       /* filtered voltage below BAT_LOW (a battery is present) */
+    bool landed;            /* land detector */
+    uint32_t hold_us;       /* ARM_HOLD: how long a stick gesture must be held */
 } arm_input_t;
 
 typedef struct {
@@ -45,14 +55,21 @@ typedef struct {
     arm_result_t last_refusal;
     uint32_t armed_at_us;
     uint16_t refusals;
+    uint32_t gesture_since_us; /* start of the gesture being held */
+    bool gesture_held;         /* a gesture is being held (since gesture_since_us) */
+    bool disarm_refused;       /* this held disarm gesture was already refused */
 } arm_t;
 
 void arm_init(arm_t *a);
 arm_result_t arm_check(const arm_input_t *in);
 /* One loop step of the stick machine. */
 arm_event_t arm_update(arm_t *a, const arm_input_t *in, uint32_t now_us);
-/* Arm or disarm on request (ground station); arming runs the same checks as the gesture. */
-arm_result_t arm_request(arm_t *a, bool arm, const arm_input_t *in, uint32_t now_us);
+/* Arm or disarm on request (ground station); arming runs the same checks as the gesture.
+ * Disarming while armed needs in->landed or param2 == ARM_FORCE_CODE. */
+arm_result_t arm_request(arm_t *a, bool arm, float param2, const arm_input_t *in,
+                         uint32_t now_us);
+/* Disarm unconditionally (the core's own safety cuts: failsafe landed, crash, IMU loss). */
+void arm_disarm(arm_t *a);
 bool arm_is_armed(const arm_t *a);
 const char *arm_result_str(arm_result_t r);
 

@@ -1,54 +1,114 @@
-/* battery.c - voltage filter, low warning and ESC compensation (thesis ch. 4). */
+/* battery.c - voltage filter, low/critical detection, plausibility and ESC compensation
+ * (thesis ch. 4). */
 #include "flight/battery.h"
 
 #include <math.h>
 
 #include "flight/units.h"
 
-#define BAT_LOW_DEBOUNCE_S 2.0f /* sag during a punch must not trigger the warning */
+#define BAT_PRESENT_V 1.0f   /* below: no battery (USB power), no warnings */
+#define BAT_BAD_TIME_S 0.1f  /* implausible readings this long: the reading is not a battery */
 
 void bat_init(bat_t *b)
 {
-    b->volts = 0.0f;
+    b->volts = b->raw = 0.0f;
     b->valid = false;
-    b->low = false;
-    b->low_timer = 0.0f;
+    b->low = b->crit = b->implausible = false;
+    b->low_timer = b->crit_timer = b->bad_timer = 0.0f;
 }
 
-void bat_update(bat_t *b, uint16_t counts, float scale, float lpf_hz, float low_v, float dt)
+/* A debounced threshold with hysteresis: the state flips after `time_s` of contradiction. */
+static bool bat_level(bool state, float *timer, float volts, float thr, float hyst,
+                      float time_s, float dt)
 {
-    float v = (float)counts * scale;
+    bool contradicted = state ? (volts > thr + hyst) : (volts < thr);
+    if (!contradicted) {
+        *timer = 0.0f;
+        return state;
+    }
+    *timer += dt;
+    if (*timer >= time_s) {
+        *timer = 0.0f;
+        return !state;
+    }
+    return state;
+}
+
+void bat_update(bat_t *b, uint16_t counts, bool armed, const bat_config_t *cfg, float dt)
+{
+    float v = (float)counts * cfg->scale;
+    b->raw = v;
     if (!b->valid) {
         b->volts = v;
         b->valid = true;
-    } else {
-        float w = 2.0f * UNITS_PI * lpf_hz * dt;
-        b->volts += (w / (1.0f + w)) * (v - b->volts); /* dt / (RC + dt), one division */
     }
-    /* Below about 1 V there is no battery (USB power): no warning. */
-    if (b->volts > 1.0f && b->volts < low_v) {
-        b->low_timer += dt;
-        if (b->low_timer >= BAT_LOW_DEBOUNCE_S) {
-            b->low = true;
+    if (!armed) {
+        b->implausible = false;
+        b->bad_timer = 0.0f;
+    } else if (!b->implausible && b->volts > BAT_PRESENT_V) {
+        bool bad = v < 0.5f * b->volts || v > 1.5f * b->volts;
+        b->bad_timer = bad ? b->bad_timer + dt : 0.0f;
+        if (b->bad_timer >= BAT_BAD_TIME_S) {
+            b->implausible = true;
         }
-    } else {
-        b->low_timer = 0.0f;
-        b->low = false;
+        if (bad) {
+            return; /* never filter a suspect reading in */
+        }
     }
+    if (b->implausible) {
+        return; /* hold the last plausible value */
+    }
+    float w = 2.0f * UNITS_PI * cfg->lpf_hz * dt;
+    b->volts += (w / (1.0f + w)) * (v - b->volts); /* dt / (RC + dt), one division */
+
+    if (!(b->volts > BAT_PRESENT_V)) {
+        b->low = b->crit = false; /* no battery (USB power): no warning */
+        b->low_timer = b->crit_timer = 0.0f;
+        return;
+    }
+    b->low = bat_level(b->low, &b->low_timer, b->volts, cfg->low_v, cfg->hyst_v, cfg->time_s,
+                       dt);
+    bool crit = bat_level(b->crit, &b->crit_timer, b->volts, cfg->crit_v, cfg->hyst_v,
+                          cfg->time_s, dt);
+    /* In flight a critical battery stays critical: the landing it started is committed. */
+    b->crit = crit || (armed && b->crit);
 }
 
-float bat_comp_gain(float volts, float v_ref, float v_min, float v_max)
+float bat_comp_gain(float volts, float v_ref, float v_min, float v_max, float taper)
 {
-    if (!(volts >= v_min && volts <= v_max) || !(volts > 0.0f)) {
+    if (!(volts > 0.0f) || !(v_max > v_min)) {
         return 1.0f;
     }
-    float g = v_ref / volts;
-    if (g < 1.0f) {
-        g = 1.0f;
-    } else if (g > 1.5f) {
-        g = 1.5f;
+    float edge = (volts < v_min) ? v_min : (volts > v_max) ? v_max : volts;
+    float g = v_ref / edge;
+    g = (g < 1.0f) ? 1.0f : (g > 1.5f) ? 1.5f : g;
+    float beyond = (volts < v_min) ? v_min - volts : (volts > v_max) ? volts - v_max : 0.0f;
+    if (beyond <= 0.0f) {
+        return g;
     }
-    return g;
+    if (!(taper > 0.0f) || beyond >= taper) {
+        return 1.0f;
+    }
+    return g + (1.0f - g) * (beyond / taper);
+}
+
+float bat_gain_step(const bat_t *b, float gain_now, float target, float fade_s, float dt)
+{
+    if (!b->implausible) {
+        return target;
+    }
+    if (!(fade_s > dt)) {
+        return 1.0f;
+    }
+    /* Linear to 1 over fade_s from the largest gain allowed (1.5): at most 0.5 per fade_s. */
+    float step = 0.5f * dt / fade_s;
+    if (gain_now > 1.0f + step) {
+        return gain_now - step;
+    }
+    if (gain_now < 1.0f - step) {
+        return gain_now + step;
+    }
+    return 1.0f;
 }
 
 float bat_compensate(float pulse_us, float idle_us, float gain)

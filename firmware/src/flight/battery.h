@@ -1,4 +1,13 @@
-/* battery.h - battery voltage filter, low-battery detection, ESC compensation. */
+/* battery.h - battery voltage filter, low/critical detection, plausibility, ESC compensation.
+ *
+ * low: below BAT_LOW for BAT_TIME (warning); crit: below BAT_CRIT for BAT_TIME (the failsafe
+ * lands). Both clear only above their threshold + BAT_HYST for BAT_TIME, so sag under load and
+ * recovery at low throttle do not flicker; crit stays latched while armed (the landing is
+ * committed). implausible: while armed, a raw reading below half or above 1.5 times the filtered
+ * voltage for 0.1 s (a sense lead come off reads 0 V; a real pack cannot halve under load). The
+ * filter then holds its last plausible value, and the compensation fades to 1 over BAT_FADE;
+ * the flag clears when disarmed.
+ */
 #ifndef BATTERY_H
 #define BATTERY_H
 
@@ -6,18 +15,34 @@
 #include <stdint.h>
 
 typedef struct {
+    float scale;      /* V per ADC count */
+    float lpf_hz;     /* filter cut-off */
+    float low_v, crit_v, hyst_v; /* thresholds, V */
+    float time_s;     /* debounce */
+} bat_config_t;
+
+typedef struct {
     float volts;        /* low-pass filtered */
+    float raw;          /* last raw reading, V */
     bool valid;         /* has been initialised from a sample */
-    bool low;           /* below the low threshold for a while (debounced) */
-    float low_timer;    /* s spent below the threshold */
+    bool low;           /* below the low threshold for a while (debounced, hysteresis) */
+    bool crit;          /* below the critical threshold for a while */
+    bool implausible;   /* the reading cannot be a battery (armed): held, compensation fades */
+    float low_timer;    /* s the low state has been contradicted */
+    float crit_timer;
+    float bad_timer;    /* s of implausible raw readings */
 } bat_t;
 
 void bat_init(bat_t *b);
-/* counts: raw ADC; scale: V per count; lpf_hz: filter cut-off; low_v: warning threshold. */
-void bat_update(bat_t *b, uint16_t counts, float scale, float lpf_hz, float low_v, float dt);
+/* counts: raw ADC; armed: plausibility is judged in flight only. */
+void bat_update(bat_t *b, uint16_t counts, bool armed, const bat_config_t *cfg, float dt);
 /* Gain applied to the part of each pulse above idle: v_ref / volts inside [v_min, v_max],
- * 1 outside (no battery, USB power, implausible reading). Bounded to [1, 1.5]. */
-float bat_comp_gain(float volts, float v_ref, float v_min, float v_max);
+ * bounded to [1, 1.5], tapering linearly to 1 over `taper` volts beyond each edge of the window
+ * (no battery, USB power, an implausible reading: 1). Continuous in volts: no step anywhere. */
+float bat_comp_gain(float volts, float v_ref, float v_min, float v_max, float taper);
+/* The gain actually applied: follows `target`, except that an implausible reading fades the
+ * present gain to 1 over fade_s (linearly, from where it was). */
+float bat_gain_step(const bat_t *b, float gain_now, float target, float fade_s, float dt);
 float bat_compensate(float pulse_us, float idle_us, float gain);
 
 #endif

@@ -501,7 +501,7 @@ static void mav_handle_command(const mav_cmd_t *c, uint8_t sys, uint8_t comp)
             result = MAV_RESULT_DENIED;
             break;
         }
-        arm_result_t r = fc_arm_request(c->p[0] == 1.0f, now); /* refusals push a STATUSTEXT */
+        arm_result_t r = fc_arm_request(c->p[0] == 1.0f, c->p[1], now); /* refusals: STATUSTEXT */
         param2 = (int32_t)r;
         result = (r == ARM_OK) ? MAV_RESULT_ACCEPTED
                  : (r == ARM_REFUSED_CALIBRATING) ? MAV_RESULT_TEMPORARILY_REJECTED
@@ -736,7 +736,7 @@ static uint8_t mav_system_status(const fc_t *f)
     if (f->calibrating) {
         return MAV_STATE_CALIBRATING;
     }
-    if (f->fs.phase == FS_LANDING || f->fs.phase == FS_GUARD) {
+    if (fs_owns_throttle(&f->fs) || f->fs.phase == FS_GUARD) {
         return MAV_STATE_CRITICAL;
     }
     if (f->mpu.kind == MPU_KIND_NONE || !f->mpu.healthy) {

@@ -24,7 +24,18 @@ MAV_TEXT(mav_s_failsafe, "Failsafe: ");
 MAV_TEXT(mav_s_fs_idle, "cleared");
 MAV_TEXT(mav_s_fs_guard, "RC lost, levelling");
 MAV_TEXT(mav_s_fs_landing, "landing");
+MAV_TEXT(mav_s_fs_touchdown, "touchdown, motors idle");
 MAV_TEXT(mav_s_fs_landed, "landed, motors off");
+MAV_TEXT(mav_s_fs_rx, " (RC lost)");
+MAV_TEXT(mav_s_fs_bat, " (battery critical)");
+MAV_TEXT(mav_s_crash, "Crash: motors off, disarmed: ");
+MAV_TEXT(mav_s_crash_att, "attitude error");
+MAV_TEXT(mav_s_crash_inv, "inverted");
+MAV_TEXT(mav_s_disarm_refused, "Disarm refused: not landed");
+MAV_TEXT(mav_s_disarm_force, " (force: param2 21196)");
+MAV_TEXT(mav_s_bat_crit, "Battery critical: landing at ");
+MAV_TEXT(mav_s_bat_bad, "Battery reading implausible: compensation fading out");
+MAV_TEXT(mav_s_bat_ok, "Battery above low again: ");
 MAV_TEXT(mav_s_bat_low, "Battery low: ");
 MAV_TEXT(mav_s_volt, " V");
 MAV_TEXT(mav_s_gyro_done, "Gyro calibrated");
@@ -160,6 +171,8 @@ static const char *mav_arm_text(uint8_t r)
         return mav_s_ar_rc;
     case ARM_REFUSED_FAILSAFE:
         return mav_s_ar_failsafe;
+    case ARM_REFUSED_FLYING:
+        return mav_s_disarm_refused;
     default:
         return mav_s_ar_battery;
     }
@@ -196,13 +209,42 @@ uint8_t mav_event_text(const fc_event_t *e, mav_text_t *t)
         mav_txt_rom(t, mav_arm_text(e->arg));
         return MAV_TEXT_SEV_WARNING;
     case FC_EVT_FAILSAFE: {
+        uint8_t phase = e->arg & 0x0Fu;
+        uint8_t cause = (uint8_t)(e->arg >> 4);
         mav_txt_rom(t, mav_s_failsafe);
-        mav_txt_rom(t, e->arg == FS_GUARD     ? mav_s_fs_guard
-                       : e->arg == FS_LANDING ? mav_s_fs_landing
-                       : e->arg == FS_LANDED  ? mav_s_fs_landed
-                                              : mav_s_fs_idle);
-        return MAV_TEXT_SEV_CRITICAL;
+        mav_txt_rom(t, phase == FS_GUARD       ? mav_s_fs_guard
+                       : phase == FS_LANDING   ? mav_s_fs_landing
+                       : phase == FS_TOUCHDOWN ? mav_s_fs_touchdown
+                       : phase == FS_LANDED    ? mav_s_fs_landed
+                                               : mav_s_fs_idle);
+        if (phase == FS_LANDING) {
+            mav_txt_rom(t, cause == FS_CAUSE_BATTERY ? mav_s_fs_bat : mav_s_fs_rx);
+        }
+        return phase == FS_IDLE ? MAV_TEXT_SEV_NOTICE : MAV_TEXT_SEV_CRITICAL;
     }
+    case FC_EVT_CRASH:
+        mav_txt_rom(t, mav_s_crash);
+        mav_txt_rom(t, e->arg == CRASH_INVERTED ? mav_s_crash_inv : mav_s_crash_att);
+        return MAV_TEXT_SEV_EMERGENCY;
+    case FC_EVT_DISARM_REFUSED:
+        mav_txt_rom(t, mav_s_disarm_refused);
+        if (e->arg == 1u) {
+            mav_txt_rom(t, mav_s_disarm_force);
+        }
+        return MAV_TEXT_SEV_WARNING;
+    case FC_EVT_BATTERY_CRIT:
+        mav_txt_rom(t, mav_s_bat_crit);
+        mav_txt_float(t, (float)(int32_t)(fc_state()->bat.volts * 100.0f) * 0.01f);
+        mav_txt_rom(t, mav_s_volt);
+        return MAV_TEXT_SEV_CRITICAL;
+    case FC_EVT_BATTERY_BAD:
+        mav_txt_rom(t, mav_s_bat_bad);
+        return MAV_TEXT_SEV_WARNING;
+    case FC_EVT_BATTERY_OK:
+        mav_txt_rom(t, mav_s_bat_ok);
+        mav_txt_float(t, (float)(int32_t)(fc_state()->bat.volts * 100.0f) * 0.01f);
+        mav_txt_rom(t, mav_s_volt);
+        return MAV_TEXT_SEV_INFO;
     case FC_EVT_LOW_BATTERY:
         mav_txt_rom(t, mav_s_bat_low);
         mav_txt_float(t, (float)(int32_t)(fc_state()->bat.volts * 100.0f) * 0.01f);

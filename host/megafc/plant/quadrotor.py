@@ -7,7 +7,10 @@ draw -> gust force -> RK4 of the 12 rigid-body states (``rigid_body.rk4_step``) 
 contact and crash checks.
 
 Ground: z = 0 is the ground (altitude = -z). Resting on it the vehicle is held level and
-still (friction, no sinking, no bounce) until the thrust exceeds the weight. A contact at a
+still (friction, no sinking, no bounce) until the thrust exceeds the weight. The stop at a
+contact is a real specific force the accelerometer feels: its impulse (the speed lost) reaches
+the sensor spread over ``CONTACT_TAU`` (landing-gear compliance and the MPU's low-pass filter),
+so the integral of what the sensor reads across a landing is the speed change, as on a board. A contact at a
 downward speed above ``vehicle.crash_speed``, or a tilt beyond ``vehicle.crash_tilt_deg`` at
 any time, is a crash: ``crashed``/``crash_reason`` are set and the state freezes (time runs on).
 
@@ -43,6 +46,8 @@ Quad = tuple[float, float, float, float]
 
 _EMF_REFRESH_STEPS = 100  # the open-circuit voltage moves slowly: recompute every 0.1 s
 _NOISE_BATCH = 4000  # actuator noise samples per numpy call (1000 steps of 4 rotors)
+CONTACT_TAU = 0.010  # s: a ground contact's deceleration, as the accelerometer sees it
+_CONTACT_KEEP = 10.0 * CONTACT_TAU  # s: after this a contact has no effect left
 
 
 def hover_pulse(vehicle: Vehicle, soc: float = 1.0) -> float:
@@ -81,6 +86,8 @@ class Quadrotor:
         self._gust_left = self._gust.steps_per_segment
         self._emf_left = _EMF_REFRESH_STEPS
         self.crash_reason = ""
+        self._contacts: list[tuple[float, float]] = []  # (time [s], speed lost [m/s])
+        self._sense_t: float | None = None  # time of the last sensor read
         self.set_state()
 
     # --- setup --------------------------------------------------------------------------
@@ -272,6 +279,7 @@ class Quadrotor:
                     self._crash(s, f"hard landing at {s[5]:.2f} m/s "
                                    f"(limit {crash_speed:.2f} m/s)", on_ground=True)
                     break
+                self._contacts.append(((self._steps + done) * dt, s[5]))
                 s = (s[0], s[1], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s[8], 0.0, 0.0, 0.0)
                 on_ground = True
                 continue
@@ -398,6 +406,21 @@ class Quadrotor:
                 rm[0][1] * ex + rm[1][1] * ey + rm[2][1] * ez,
                 rm[0][2] * ex + rm[1][2] * ey + rm[2][2] * ez - thrust)
 
+    def _contact_accel(self, t1: float) -> float:
+        """Mean upward deceleration [m/s^2] of recent ground contacts over the sensor's last
+        sample period (up to t1): each contact's speed loss as (dv / tau) exp(-(t - tc) / tau),
+        integrated exactly over the period, so consecutive reads add up to dv."""
+        t0 = self._sense_t if self._sense_t is not None and self._sense_t < t1 else t1 - 0.004
+        self._sense_t = t1
+        self._contacts = [c for c in self._contacts if t1 - c[0] < _CONTACT_KEEP]
+        total = 0.0
+        for tc, dv in self._contacts:
+            lo = t0 if t0 > tc else tc
+            if t1 <= lo:
+                continue
+            total += dv * (math.exp(-(lo - tc) / CONTACT_TAU) - math.exp(-(t1 - tc) / CONTACT_TAU))
+        return total / (t1 - t0)
+
     def magnetic_field_body(self) -> Vec3:
         """Earth's field in body axes [uT]."""
         return _transpose_times(rotation_matrix(*self._s[6:9]), self._b_ned)
@@ -410,7 +433,14 @@ class Quadrotor:
         cfg = self.sensor_config
         noise = self._sensor_pool.take(11)
         rm = rotation_matrix(*self._s[6:9])  # shared by accelerometer and magnetometer
-        mpu = mpu_registers(self._specific_force(rm), self._s[9:12], cfg.imu, noise[0:7])
+        force = self._specific_force(rm)
+        if self._contacts:  # a landing's stop: specific force along world up (NED -z)
+            up = self._contact_accel(self.time)
+            force = (force[0] - up * rm[2][0], force[1] - up * rm[2][1],
+                     force[2] - up * rm[2][2])
+        else:
+            self._sense_t = self.time
+        mpu = mpu_registers(force, self._s[9:12], cfg.imu, noise[0:7])
         mag_regs = (ak8963_registers(_transpose_times(rm, self._b_ned), cfg.mag, noise[7:10])
                     if mag else None)
         adc = adc_counts(self.battery.voltage, cfg.adc, noise[10])

@@ -17,7 +17,8 @@ def _arm() -> list[Segment]:
     # chapter-4 gesture: throttle low + yaw left, then yaw back to centre.
     return [
         Segment("wait", 3.0),
-        Segment("arm", 0.6, throttle_us=1000.0, yaw_us=1000.0),
+        # the firmware wants the gesture held for ARM_HOLD (1 s by default)
+        Segment("arm", 1.3, throttle_us=1000.0, yaw_us=1000.0),
         Segment("arm", 0.6, throttle_us=1000.0, yaw_us=1500.0),
     ]
 
@@ -29,7 +30,7 @@ def _takeoff(alt: float) -> list[Segment]:
 def _land(alt: float) -> list[Segment]:
     return [
         Segment("land", alt / 0.4 + 4.0, alt=(alt, -0.6 - 0.4 * 4.0), until_ground=True),
-        Segment("disarm", 0.8, throttle_us=1000.0, yaw_us=2000.0),
+        Segment("disarm", 1.5, throttle_us=1000.0, yaw_us=2000.0),
         Segment("disarm", 0.5, throttle_us=1000.0, yaw_us=1500.0),
     ]
 

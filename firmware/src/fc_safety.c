@@ -1,0 +1,131 @@
+/* fc_safety.c - failsafes and guards of the flight core (see fc_safety.h, README "Failsafes"). */
+#include "fc_safety.h"
+
+#include <math.h>
+
+#include "flight/units.h"
+#include "hal/hal.h"
+
+static float fcs_p(param_id_t id)
+{
+    return param_values[id];
+}
+
+/* Divisions and trigonometry happen here, once per parameter change, not in the loop. */
+const fc_safety_cfg_t *fc_safety_config(void)
+{
+    static fc_safety_cfg_t c;
+    static bool done;
+    static uint16_t gen_done;
+    uint16_t gen = param_generation();
+    if (done && gen == gen_done) {
+        return &c;
+    }
+    c.vert.inv_tau = 1.0f / fcs_p(P_VZ_TAU);
+    c.vert.inv_hover_tc = (fcs_p(P_HOVER_LEARN) >= 0.5f) ? 1.0f / fcs_p(P_HOVER_TC) : 0.0f;
+    c.vert.hover_min_us = param_min(P_HOVER_THR);
+    c.vert.hover_max_us = param_max(P_HOVER_THR);
+    c.vert.cos_level = cosf(5.0f * UNITS_DEG2RAD); /* ArduPilot learns within 5 deg of level */
+    c.land.acc_max = fcs_p(P_LAND_ACC);
+    c.land.rate_max = fcs_p(P_LAND_RATE) * UNITS_DEG2RAD;
+    c.land.time_s = fcs_p(P_LAND_TIME);
+    c.crash.angle = fcs_p(P_CRASH_ANGLE) * UNITS_DEG2RAD;
+    c.crash.time_s = fcs_p(P_CRASH_TIME);
+    c.crash.inv_time_s = fcs_p(P_CRASH_INV_TIME);
+    c.fs.guard_s = fcs_p(P_FS_GUARD);
+    c.fs.idle_s = fcs_p(P_FS_IDLE_TIME);
+    c.fs.land_rate = fcs_p(P_FS_LAND_RATE);
+    c.fs.vz_p = fcs_p(P_FS_VZ_P);
+    c.fs.vz_i = fcs_p(P_FS_VZ_I);
+    c.fs.probe_every = fcs_p(P_FS_PROBE);
+    c.fs.probe_depth = fcs_p(P_LAND_FLOOR) + 15.0f; /* clearly past the floor on the ground */
+    c.fs.probe_resp = fcs_p(P_LAND_ACC);
+    c.fs.sink_us = fcs_p(P_FS_SINK);
+    c.fs.inv_tau = c.vert.inv_tau;
+    c.fs.thr_min = fcs_p(P_ESC_IDLE);
+    c.fs.thr_max = fcs_p(P_THR_MAX);
+    c.bat.scale = fcs_p(P_BAT_SCALE);
+    c.bat.lpf_hz = fcs_p(P_BAT_LPF);
+    c.bat.low_v = fcs_p(P_BAT_LOW);
+    c.bat.crit_v = fcs_p(P_BAT_CRIT);
+    c.bat.hyst_v = fcs_p(P_BAT_HYST);
+    c.bat.time_s = fcs_p(P_BAT_TIME);
+    c.arm_hold_us = (uint32_t)(fcs_p(P_ARM_HOLD) * 1e6f);
+    done = true;
+    gen_done = gen;
+    return &c;
+}
+
+void fc_safety_init(fc_t *f)
+{
+    vert_init(&f->vert, fcs_p(P_HOVER_THR));
+    land_init(&f->land, true);
+    crash_init(&f->crash);
+    f->crash_kind = CRASH_NONE;
+}
+
+float fc_safety_floor_us(const fc_t *f)
+{
+    return f->vert.hover_us - fcs_p(P_LAND_FLOOR);
+}
+
+static float fcs_max_rate(const float g[3])
+{
+    float m = fabsf(g[0]);
+    float y = fabsf(g[1]);
+    float z = fabsf(g[2]);
+    m = (y > m) ? y : m;
+    return (z > m) ? z : m;
+}
+
+void fc_safety_step(fc_t *f, float dt)
+{
+    const fc_safety_cfg_t *c = fc_safety_config();
+    bool armed = arm_is_armed(&f->arm);
+    bool in_failsafe = f->fs.phase != FS_IDLE;
+    vert_update(&f->vert, f->att.roll, f->att.pitch, f->att.cos_tilt, !armed,
+                armed && !in_failsafe && !f->land.landed, &c->vert, dt);
+    if (!armed) {
+        land_init(&f->land, true);
+        crash_init(&f->crash);
+        f->crash_kind = CRASH_NONE;
+        return;
+    }
+    float collective = f->sp.throttle;
+    land_update(&f->land, collective, fc_safety_floor_us(f), f->vert.acc_up_lpf,
+                fcs_max_rate(f->gyro), &c->land, dt);
+    (void)vert_learn_hover(&f->vert, collective, f->att.cos_tilt,
+                           !in_failsafe && !f->land.landed, &c->vert, dt);
+    crash_kind_t k = crash_update(&f->crash, fcs_p(P_CRASH_CHECK) >= 0.5f && !f->land.landed,
+                                  f->sp.roll - f->att.roll, f->sp.pitch - f->att.pitch,
+                                  f->att.cos_tilt, &c->crash, dt);
+    if (k != CRASH_NONE && f->crash_kind == CRASH_NONE) {
+        f->crash_kind = k;
+        fc_event_push(FC_EVT_CRASH, (uint8_t)k);
+    }
+    fs_landing_step(&f->fs, f->vert.vz, f->vert.acc_up, f->vert.hover_us, &c->fs, dt);
+}
+
+void fc_safety_battery(fc_t *f, float dt)
+{
+    const fc_safety_cfg_t *c = fc_safety_config();
+    bat_t *b = &f->bat;
+    bool had_low = b->low, had_crit = b->crit, had_bad = b->implausible;
+    bat_update(b, hal_adc_battery(), arm_is_armed(&f->arm), &c->bat, dt);
+    if (b->low && !had_low) {
+        fc_event_push(FC_EVT_LOW_BATTERY, 0);
+    } else if (!b->low && had_low) {
+        fc_event_push(FC_EVT_BATTERY_OK, 0);
+    }
+    if (b->crit && !had_crit) {
+        fc_event_push(FC_EVT_BATTERY_CRIT, 0);
+    }
+    if (b->implausible && !had_bad) {
+        fc_event_push(FC_EVT_BATTERY_BAD, 0);
+    }
+    float target = (fcs_p(P_BAT_COMP) >= 0.5f)
+                       ? bat_comp_gain(b->volts, fcs_p(P_BAT_V_REF), fcs_p(P_BAT_COMP_MIN),
+                                       fcs_p(P_BAT_COMP_MAX), fcs_p(P_BAT_COMP_TAPER))
+                       : 1.0f;
+    f->bat_gain = bat_gain_step(b, f->bat_gain, target, fcs_p(P_BAT_FADE), dt);
+}

@@ -1,0 +1,32 @@
+/* crash.c - crash check on the attitude error and on inversion. */
+#include "flight/crash.h"
+
+#include <math.h>
+
+void crash_init(crash_t *c)
+{
+    c->timer = c->inv_timer = 0.0f;
+}
+
+crash_kind_t crash_update(crash_t *c, bool active, float err_roll, float err_pitch,
+                          float cos_tilt, const crash_config_t *cfg, float dt)
+{
+    if (!active) {
+        crash_init(c);
+        return CRASH_NONE;
+    }
+    float err = fabsf(err_roll);
+    float ep = fabsf(err_pitch);
+    if (ep > err) {
+        err = ep;
+    }
+    c->timer = (err > cfg->angle) ? c->timer + dt : 0.0f;
+    c->inv_timer = (cos_tilt < 0.0f) ? c->inv_timer + dt : 0.0f;
+    if (cos_tilt < 0.0f && c->inv_timer >= cfg->inv_time_s) {
+        return CRASH_INVERTED;
+    }
+    if (c->timer >= cfg->time_s) {
+        return CRASH_ATTITUDE;
+    }
+    return CRASH_NONE;
+}

@@ -1,0 +1,83 @@
+/* vertical.c - vertical acceleration, leaky vertical speed, hover-throttle learning. */
+#include "flight/vertical.h"
+
+#include <math.h>
+
+#include "flight/units.h"
+
+#define VERT_ACC_LPF_K 0.33f     /* acc_up_lpf: ~40 ms at 50 Hz (dt / (tau + dt)) */
+#define VERT_BIAS_REST_TAU 1.0f  /* s: at rest the bias settles in seconds */
+#define VERT_BIAS_FLIGHT_TAU 30.0f /* s: in flight only the long-run mean is zero */
+#define VERT_LEARN_VZ 0.6f       /* m/s: ArduPilot learns hover below 60 cm/s climb */
+#define VERT_LEARN_ACC 0.5f      /* m/s^2: and unaccelerated */
+
+/* 1/n for the few sample counts a slow period holds: no division in the loop. */
+static const float vert_inv_n[9] = {0.0f, 1.0f, 0.5f, 1.0f / 3.0f, 0.25f, 0.2f,
+                                    1.0f / 6.0f, 1.0f / 7.0f, 0.125f};
+
+void vert_init(vert_t *v, float hover_seed_us)
+{
+    for (int i = 0; i < 3; i++) {
+        v->acc_sum[i] = 0.0f;
+    }
+    v->n = 0;
+    v->acc_up = v->acc_up_lpf = v->vz = v->bias = 0.0f;
+    v->hover_us = hover_seed_us;
+    v->learn_steps = 0;
+}
+
+void vert_accumulate(vert_t *v, const float acc[3])
+{
+    if (v->n >= 8u) {
+        return; /* a stalled slow step: the mean of the first eight is as good */
+    }
+    v->acc_sum[0] += acc[0];
+    v->acc_sum[1] += acc[1];
+    v->acc_sum[2] += acc[2];
+    v->n++;
+}
+
+void vert_update(vert_t *v, float roll, float pitch, float cos_tilt, bool at_rest,
+                 bool bias_learn, const vert_config_t *cfg, float dt)
+{
+    if (v->n == 0u || !(dt > 0.0f)) {
+        return;
+    }
+    float k = vert_inv_n[v->n];
+    /* Body down axis in body coordinates is (-sin p, sin r cos p, cos r cos p). The horizontal
+     * body components of the specific force are small (drag, gusts), so sin p ~ p and
+     * sin r cos p ~ r cost nothing measurable; cos_tilt comes from the attitude filter. */
+    float f_down = (-pitch * v->acc_sum[0] + roll * v->acc_sum[1] + cos_tilt * v->acc_sum[2]) * k;
+    v->acc_sum[0] = v->acc_sum[1] = v->acc_sum[2] = 0.0f;
+    v->n = 0;
+    /* Specific force = a - g: along the down axis it reads -g at rest; up is minus down. */
+    float raw = -f_down - UNITS_G;
+    if (!isfinite(raw)) {
+        return;
+    }
+    if (at_rest) {
+        v->bias += (raw - v->bias) * (dt * (1.0f / VERT_BIAS_REST_TAU));
+        v->vz = 0.0f;
+    } else if (bias_learn) {
+        v->bias += (raw - v->bias) * (dt * (1.0f / VERT_BIAS_FLIGHT_TAU));
+    }
+    v->acc_up = raw - v->bias;
+    v->acc_up_lpf += (v->acc_up - v->acc_up_lpf) * VERT_ACC_LPF_K;
+    if (!at_rest) {
+        v->vz += (v->acc_up - v->vz * cfg->inv_tau) * dt;
+    }
+}
+
+bool vert_learn_hover(vert_t *v, float collective_us, float cos_tilt, bool learn,
+                      const vert_config_t *cfg, float dt)
+{
+    if (!learn || cfg->inv_hover_tc <= 0.0f || cos_tilt < cfg->cos_level ||
+        fabsf(v->vz) > VERT_LEARN_VZ || fabsf(v->acc_up_lpf) > VERT_LEARN_ACC) {
+        return false;
+    }
+    float h = v->hover_us + (collective_us - v->hover_us) * (dt * cfg->inv_hover_tc);
+    v->hover_us = (h < cfg->hover_min_us) ? cfg->hover_min_us
+                  : (h > cfg->hover_max_us) ? cfg->hover_max_us : h;
+    v->learn_steps++;
+    return true;
+}
