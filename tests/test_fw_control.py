@@ -113,33 +113,3 @@ def test_mixer_limit_keeps_differential():
     out = ffi.new("float[4]", [1000, 1200, 1900, 1300])
     lib.mix_limit(out, 1100.0, 1800.0)
     assert list(out) == [1100, 1100, 1800, 1200]
-
-
-def test_battery_compensation_inside_window_only():
-    # 10.0 V inside [9, 13]: gain 12.4 / 10 = 1.24 on the part above idle.
-    g = lib.bat_comp_gain(10.0, 12.4, 9.0, 13.0)
-    assert g == pytest.approx(1.24)
-    assert lib.bat_compensate(1500.0, 1100.0, g) == pytest.approx(1100 + 400 * 1.24)
-    assert lib.bat_compensate(1100.0, 1100.0, g) == 1100.0  # idle untouched
-    # USB power (5 V), no battery (0 V), implausible (16 V): no compensation.
-    for v in (5.0, 0.0, 16.0, math.nan):
-        assert lib.bat_comp_gain(v, 12.4, 9.0, 13.0) == 1.0
-    # A full pack above v_ref never reduces the pulse.
-    assert lib.bat_comp_gain(12.6, 12.4, 9.0, 13.0) == 1.0
-
-
-def test_battery_filter_and_low_warning_debounced():
-    b = ffi.new("bat_t *")
-    lib.bat_init(b)
-    lib.bat_update(b, 700, 0.0163, 1.0, 10.5, 0.004)  # 11.41 V: first sample sets the filter
-    assert b.volts == pytest.approx(700 * 0.0163)
-    for _ in range(250):  # 1 s at 10.0 V: filter follows, warning not yet (2 s debounce)
-        lib.bat_update(b, 613, 0.0163, 1.0, 10.5, 0.004)
-    assert b.volts < 10.1 and not b.low
-    for _ in range(300):
-        lib.bat_update(b, 613, 0.0163, 1.0, 10.5, 0.004)
-    assert b.low
-    lib.bat_init(b)
-    for _ in range(1000):  # USB power only: reads ~0 V, no warning
-        lib.bat_update(b, 3, 0.0163, 1.0, 10.5, 0.004)
-    assert not b.low

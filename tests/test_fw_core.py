@@ -35,7 +35,8 @@ class Bench:
             self.fw.tick(self.t)
 
     def arm(self):
-        self.run(0.3, (1500, 1500, 1000, 1000))
+        """The chapter-4 gesture, held past ARM_HOLD."""
+        self.run(1.2, (1500, 1500, 1000, 1000))
         self.run(0.3, (1500, 1500, 1000, 1500))
 
 
@@ -88,7 +89,9 @@ def test_stick_gesture_arms_and_disarms():
     b.arm()
     assert b.fw.armed and b.fw.esc() == (1100, 1100, 1100, 1100)  # idle
     assert b.fw.state.led_state == lib.FC_LED_ARMED
-    b.run(0.3, (1500, 1500, 1000, 2000))
+    b.run(0.8, (1500, 1500, 1000, 2000))
+    assert b.fw.armed  # held shorter than ARM_HOLD
+    b.run(0.4, (1500, 1500, 1000, 2000))
     assert not b.fw.armed and b.fw.esc() == (1000, 1000, 1000, 1000)
 
 
@@ -123,29 +126,89 @@ def test_garbage_never_spins_disarmed_motors():
             assert b.fw.esc() == (1000, 1000, 1000, 1000), k
 
 
-def test_receiver_loss_in_flight_levels_descends_then_disarms():
+def test_receiver_loss_levels_lands_on_the_probe_then_disarms():
+    """On the bench the board sits still: the landing's ground probe gets no answer, the land
+    detector confirms, the motors idle and stop."""
     b = Bench()
     b.run(2.5)
     b.arm()
     b.run(1.0, (1500, 1500, 1500, 1500))
-    assert b.fw.armed
+    assert b.fw.armed and not b.fw.state.land.landed
     b.run(0.5, rc_on=False)
     assert b.fw.state.fs.phase == lib.FS_GUARD
     assert b.fw.state.sp.throttle == 1500  # guard holds the last throttle, level
-    b.run(1.0, rc_on=False)
+    b.run(0.8, rc_on=False)
     assert b.fw.state.fs.phase == lib.FS_LANDING
-    assert b.fw.state.sp.throttle == b.fw.param("FS_LAND_THR")
     assert b.fw.state.sp.roll == 0 and b.fw.state.sp.pitch == 0
-    b.run(b.fw.param("FS_LAND_TIME") + 0.1, rc_on=False)
-    assert not b.fw.armed and b.fw.state.fs.phase == lib.FS_LANDED
-    assert b.fw.esc() == (1000, 1000, 1000, 1000)
+    assert abs(b.fw.state.sp.throttle - b.fw.param("HOVER_THR")) < 30  # around the hover
+    phases = []
+    for _ in range(60):
+        b.run(0.05, rc_on=False)
+        phases.append(b.fw.state.fs.phase)
+    assert lib.FS_TOUCHDOWN in phases and phases[-1] == lib.FS_LANDED
+    assert not b.fw.armed and b.fw.esc() == (1000, 1000, 1000, 1000)
+    texts = [e for e in b.fw.events() if e[0] == lib.FC_EVT_FAILSAFE]
+    assert [a & 15 for _, a in texts] == [lib.FS_GUARD, lib.FS_LANDING, lib.FS_TOUCHDOWN,
+                                          lib.FS_LANDED]
     # Signal back: arming stays refused for a second, then works again.
     b.run(0.5, (1500, 1500, 1000, 1500), rc_on=True)
     b.arm()
-    assert not b.fw.armed
-    b.run(1.0)
+    assert b.fw.armed  # the gesture itself lasts 1.5 s
+
+
+def test_stick_glitch_in_flight_does_nothing_and_disarm_needs_the_ground():
+    b = Bench()
+    b.run(2.5)
     b.arm()
+    b.run(1.0, (1500, 1500, 1500, 1500))
+    b.run(0.02, (1500, 1500, 1000, 2000))  # one receiver frame of the disarm gesture
+    b.run(1.0, (1500, 1500, 1500, 1500))
     assert b.fw.armed
+    b.run(2.0, (1500, 1500, 1000, 2000))  # held: on the bench the land detector says landed
+    assert not b.fw.armed
+
+
+def test_ground_station_disarm_in_flight_refused_without_the_force_code():
+    b = Bench()
+    b.run(2.5)
+    b.arm()
+    b.run(1.0, (1500, 1500, 1500, 1500))
+    b.fw.events()
+    assert lib.fc_arm_request(False, 0.0, b.t) == lib.ARM_REFUSED_FLYING
+    assert b.fw.armed and (lib.FC_EVT_DISARM_REFUSED, 1) in b.fw.events()
+    assert lib.fc_arm_request(False, 21196.0, b.t) == lib.ARM_OK
+    assert not b.fw.armed
+    # On the ground (throttle low, still) a plain disarm is fine.
+    b.run(0.5, (1500, 1500, 1000, 1500))
+    assert lib.fc_arm_request(True, 0.0, b.t) == lib.ARM_OK
+    b.run(0.5, (1500, 1500, 1000, 1500))
+    assert lib.fc_arm_request(False, 0.0, b.t) == lib.ARM_OK
+
+
+def test_arming_refused_below_bat_low_with_the_reason():
+    b = Bench()
+    b.fw.set_adc(round(10.2 / 0.0163))
+    b.run(2.5)
+    b.arm()
+    assert not b.fw.armed
+    assert (lib.FC_EVT_ARM_REFUSED, lib.ARM_REFUSED_BATTERY) in b.fw.events()
+    assert lib.fc_arm_request(True, 0.0, b.t) == lib.ARM_REFUSED_BATTERY
+
+
+def test_crash_check_stops_the_motors():
+    b = Bench()
+    b.run(2.5)
+    b.arm()
+    b.run(1.0, (1500, 1500, 1500, 1500))
+    # Rolling at 60 deg/s, the estimate goes past 30 deg from the level setpoint and stays.
+    b.fw.set_imu_bytes(struct.pack(">7h", 0, 0, 4096, 0, round(60 * 65.5), 0, 0))
+    b.run(1.0)
+    b.fw.set_imu_bytes(LEVEL)  # beyond 30 deg since ~0.5 s of rolling
+    b.run(0.9)
+    assert b.fw.armed
+    b.run(0.2)
+    assert not b.fw.armed and b.fw.esc() == (1000, 1000, 1000, 1000)
+    assert any(e[0] == lib.FC_EVT_CRASH for e in b.fw.events())
 
 
 def test_imu_failure_in_flight_stops_motors():

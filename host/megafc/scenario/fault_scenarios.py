@@ -88,7 +88,7 @@ def _specs() -> dict[str, Spec]:
         "gcs-disarm": ("COMMAND_LONG DISARM without the force code from the ground station",
                        ALT, 5.0, one(GcsDisarm), GCS_SETUP),
         "peer-takeover": ("sysid 77 sends DO_SET_MODE offboard, 20 deg full-thrust setpoints and "
-                          "PARAM_SETs (RATE_RP_P=0, THR_MAX=1200, FS_LAND_TIME=0, MAV_SYSID=42) "
+                          "PARAM_SETs (RATE_RP_P=0, THR_MAX=1200, FS_LAND_RATE=2, MAV_SYSID=42) "
                           "for 3 s", ALT, 6.0, one(PeerTakeover), GCS_SETUP),
         "motor-fail": ("motor 1 stops (its ESC pulse cut to 1000 us)", ALT, 6.0,
                        one(MotorFail), {}),

@@ -261,7 +261,7 @@ class GcsDisarm(Fault):
 
 
 # Parameter writes a hostile peer tries; each would make the vehicle unflyable or deaf.
-PEER_PARAMS = (("RATE_RP_P", 0.0), ("THR_MAX", 1200.0), ("FS_LAND_TIME", 0.0),
+PEER_PARAMS = (("RATE_RP_P", 0.0), ("THR_MAX", 1200.0), ("FS_LAND_RATE", 2.0),
                ("MAV_SYSID", 42.0))
 
 
