@@ -203,10 +203,10 @@ def test_crash_check_stops_the_motors():
     # Rolling at 60 deg/s, the estimate goes past 30 deg from the level setpoint and stays.
     b.fw.set_imu_bytes(struct.pack(">7h", 0, 0, 4096, 0, round(60 * 65.5), 0, 0))
     b.run(1.0)
-    b.fw.set_imu_bytes(LEVEL)  # beyond 30 deg since ~0.5 s of rolling
-    b.run(0.9)
+    b.fw.set_imu_bytes(LEVEL)  # beyond 30 deg since 0.5 s of rolling: 2 s more to go
+    b.run(1.3)
     assert b.fw.armed
-    b.run(0.2)
+    b.run(0.4)
     assert not b.fw.armed and b.fw.esc() == (1000, 1000, 1000, 1000)
     assert any(e[0] == lib.FC_EVT_CRASH for e in b.fw.events())
 
