@@ -61,12 +61,19 @@ def vert_cfg(tau=8.0, hover_tc=10.0, lo=1200.0, hi=1800.0):
     return c
 
 
+LSB = 4096.0 / G  # counts per m/s^2 (+-8 g)
+SCALE = ffi.new("float[3]", [1.0 / LSB] * 3)  # body axes = sensor axes here
+OFFSET = ffi.new("float[3]", [0.0] * 3)
+
+
 def vstep(v, acc, cfg, roll=0.0, pitch=0.0, at_rest=False, bias_learn=False, n=5):
-    a = ffi.new("float[3]", acc)
-    for _ in range(n):
-        lib.vert_accumulate(v, a)
-    lib.vert_update(v, roll, pitch, math.cos(roll) * math.cos(pitch), at_rest, bias_learn, cfg,
-                    DT)
+    """n samples of the specific force `acc` (m/s^2), then one slow step. The samples are
+    dithered by one count so their mean carries the fraction a real, noisy sensor's does."""
+    for k in range(n):
+        raw = ffi.new("int16_t[3]", [math.floor(x * LSB + (k + 0.5) / n) for x in acc])
+        lib.vert_accumulate(v, raw)
+    lib.vert_update(v, SCALE, OFFSET, roll, pitch, math.cos(roll) * math.cos(pitch), at_rest,
+                    bias_learn, cfg, DT)
 
 
 def new_vert(seed=1500.0):

@@ -332,7 +332,7 @@ static arm_input_t fc_arm_input(uint32_t now_us, bool rc_ok)
     in.calibrating = fc.calibrating;
     in.sensor_ok = fc.mpu.kind != MPU_KIND_NONE && fc.mpu.healthy;
     in.failsafe = fs_blocks_arming(&fc.fs, now_us);
-    in.battery_low = fc.bat.low || (fc.bat.volts > 1.0f && fc.bat.volts < fc_p(P_BAT_LOW));
+    in.battery_low = fc.bat.low || fc.bat.under_low;
     in.landed = fc.land.landed || !arm_is_armed(&fc.arm);
     in.hold_us = fc_safety_config()->arm_hold_us;
     return in;
@@ -498,7 +498,7 @@ void fc_tick(uint32_t now_us)
             fc_calibration_step(gyro_raw, now_us);
         } else {
             att_propagate(&fc.att, fc.gyro, fc.dt);
-            vert_accumulate(&fc.vert, fc.acc);
+            vert_accumulate(&fc.vert, fc.mpu.accel);
             if (acc_due) {
                 att_config_t cfg = {fc_p(P_ATT_TAU), fc_p(P_ATT_ACC_WIN), fc_cos_acc_tilt()};
                 att_correct(&fc.att, fc.acc, fc.acc_dt, &cfg);

@@ -83,7 +83,11 @@ void fc_safety_step(fc_t *f, float dt)
     const fc_safety_cfg_t *c = fc_safety_config();
     bool armed = arm_is_armed(&f->arm);
     bool in_failsafe = f->fs.phase != FS_IDLE;
-    vert_update(&f->vert, f->att.roll, f->att.pitch, f->att.cos_tilt, !armed,
+    /* The raw counts to body FRD m/s^2 as fc_read_imu does it: sensor FLU, +-8 g, trimmed. */
+    const float a = UNITS_G / 4096.0f;
+    const float scale[3] = {a, -a, -a};
+    const float offset[3] = {fcs_p(P_ACC_TRIM_X) * UNITS_G, fcs_p(P_ACC_TRIM_Y) * UNITS_G, 0.0f};
+    vert_update(&f->vert, scale, offset, f->att.roll, f->att.pitch, f->att.cos_tilt, !armed,
                 armed && !in_failsafe && !f->land.landed, &c->vert, dt);
     if (!armed) {
         land_init(&f->land, true);

@@ -13,7 +13,7 @@ void bat_init(bat_t *b)
 {
     b->volts = b->raw = 0.0f;
     b->valid = false;
-    b->low = b->crit = b->implausible = false;
+    b->low = b->crit = b->implausible = b->under_low = false;
     b->low_timer = b->crit_timer = b->bad_timer = 0.0f;
 }
 
@@ -61,6 +61,7 @@ void bat_update(bat_t *b, uint16_t counts, bool armed, const bat_config_t *cfg, 
     float w = 2.0f * UNITS_PI * cfg->lpf_hz * dt;
     b->volts += (w / (1.0f + w)) * (v - b->volts); /* dt / (RC + dt), one division */
 
+    b->under_low = b->volts > BAT_PRESENT_V && b->volts < cfg->low_v;
     if (!(b->volts > BAT_PRESENT_V)) {
         b->low = b->crit = false; /* no battery (USB power): no warning */
         b->low_timer = b->crit_timer = 0.0f;

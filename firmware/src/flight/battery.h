@@ -28,6 +28,7 @@ typedef struct {
     bool low;           /* below the low threshold for a while (debounced, hysteresis) */
     bool crit;          /* below the critical threshold for a while */
     bool implausible;   /* the reading cannot be a battery (armed): held, compensation fades */
+    bool under_low;     /* a battery is present and the filtered voltage is below low_v now */
     float low_timer;    /* s the low state has been contradicted */
     float crit_timer;
     float bad_timer;    /* s of implausible raw readings */

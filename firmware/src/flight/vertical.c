@@ -18,7 +18,7 @@ static const float vert_inv_n[9] = {0.0f, 1.0f, 0.5f, 1.0f / 3.0f, 0.25f, 0.2f,
 void vert_init(vert_t *v, float hover_seed_us)
 {
     for (int i = 0; i < 3; i++) {
-        v->acc_sum[i] = 0.0f;
+        v->raw_sum[i] = 0;
     }
     v->n = 0;
     v->acc_up = v->acc_up_lpf = v->vz = v->bias = 0.0f;
@@ -26,30 +26,35 @@ void vert_init(vert_t *v, float hover_seed_us)
     v->learn_steps = 0;
 }
 
-void vert_accumulate(vert_t *v, const float acc[3])
+void vert_accumulate(vert_t *v, const int16_t raw[3])
 {
     if (v->n >= 8u) {
         return; /* a stalled slow step: the mean of the first eight is as good */
     }
-    v->acc_sum[0] += acc[0];
-    v->acc_sum[1] += acc[1];
-    v->acc_sum[2] += acc[2];
+    v->raw_sum[0] += raw[0];
+    v->raw_sum[1] += raw[1];
+    v->raw_sum[2] += raw[2];
     v->n++;
 }
 
-void vert_update(vert_t *v, float roll, float pitch, float cos_tilt, bool at_rest,
-                 bool bias_learn, const vert_config_t *cfg, float dt)
+void vert_update(vert_t *v, const float scale[3], const float offset[3], float roll,
+                 float pitch, float cos_tilt, bool at_rest, bool bias_learn,
+                 const vert_config_t *cfg, float dt)
 {
     if (v->n == 0u || !(dt > 0.0f)) {
         return;
     }
     float k = vert_inv_n[v->n];
+    float f[3];
+    for (int i = 0; i < 3; i++) {
+        f[i] = (float)v->raw_sum[i] * k * scale[i] - offset[i];
+        v->raw_sum[i] = 0;
+    }
+    v->n = 0;
     /* Body down axis in body coordinates is (-sin p, sin r cos p, cos r cos p). The horizontal
      * body components of the specific force are small (drag, gusts), so sin p ~ p and
      * sin r cos p ~ r cost nothing measurable; cos_tilt comes from the attitude filter. */
-    float f_down = (-pitch * v->acc_sum[0] + roll * v->acc_sum[1] + cos_tilt * v->acc_sum[2]) * k;
-    v->acc_sum[0] = v->acc_sum[1] = v->acc_sum[2] = 0.0f;
-    v->n = 0;
+    float f_down = -pitch * f[0] + roll * f[1] + cos_tilt * f[2];
     /* Specific force = a - g: along the down axis it reads -g at rest; up is minus down. */
     float raw = -f_down - UNITS_G;
     if (!isfinite(raw)) {
