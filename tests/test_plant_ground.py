@@ -81,3 +81,21 @@ def test_tilt_beyond_limit_is_a_crash() -> None:
     plant.command_rotor_speeds((w,) * 4, 400)
     assert plant.crashed and "tilt" in plant.crash_reason
     assert abs(plant.euler[0]) == pytest.approx(1.396, abs=0.01)  # stopped right at ~80 deg
+
+
+def test_accelerometer_feels_the_stop_of_a_landing() -> None:
+    """Integrated over a landing, the accelerometer's vertical reading gives the speed lost at
+    the contact (as a board's does): an estimator that integrates it sees the vehicle stop."""
+    plant = make()
+    plant.set_state(pos=(0.0, 0.0, -0.05), vel=(0.0, 0.0, 0.6))
+    g = plant.vehicle.gravity
+    dv_seen, v_before = 0.0, 0.6
+    for _ in range(60):  # 4 ms sensor reads, 240 ms
+        plant.advance((1400.0,) * 4, 4)  # below hover: it lands and stays
+        if not plant.on_ground:
+            v_before = plant.vel[2]
+        mpu, _, _ = plant.sensor_bytes(mag=False)
+        az = int.from_bytes(mpu[4:6], "big", signed=True) / 4096.0 * g  # sensor z up (FLU)
+        dv_seen += (az - g) * 0.004 if plant.on_ground else 0.0
+    assert plant.on_ground and not plant.crashed
+    assert dv_seen == pytest.approx(v_before, rel=0.1)
