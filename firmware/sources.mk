@@ -3,6 +3,7 @@
 # Paths are relative to firmware/src.
 FC_SRCS := \
 	fc.c \
+	fc_imu.c \
 	config/param.c \
 	drivers/mpu.c \
 	rx/rx.c \
@@ -13,6 +14,7 @@ FC_SRCS := \
 	flight/arming.c \
 	flight/failsafe.c \
 	flight/offboard.c \
+	flight/imu_health.c \
 	telemetry/mav.c \
 	telemetry/mav_text.c
 

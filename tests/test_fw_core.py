@@ -157,7 +157,8 @@ def test_imu_failure_in_flight_stops_motors():
     b.fw.i2c_fault(0x68, "timeout", count=1000)
     b.run(0.2)
     assert not b.fw.armed and b.fw.esc() == (1000, 1000, 1000, 1000)
-    assert (lib.FC_EVT_IMU_FAULT, lib.MPU_ERR_BUS) in b.fw.events()
+    cut = (lib.FC_IMU_REPORTED_CUT << 4) | lib.IMUH_CAUSE_BUS
+    assert (lib.FC_EVT_IMU_HEALTH, cut) in b.fw.events()
 
 
 def test_low_battery_event_and_led():

@@ -4,6 +4,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "fc_imu.h"
 #include "flight/mixer.h"
 #include "flight/units.h"
 #include "hal/hal.h"
@@ -16,7 +17,6 @@ fc_t fc;
 #define FC_ACC_LSB_PER_G 4096.0f   /* +-8 g */
 #define FC_MAG_UT_PER_LSB 0.15f    /* AK8963 16-bit */
 #define FC_ESC_OFF_US 1000.0f      /* disarmed, start-up, calibration */
-#define FC_IMU_FAULT_DISARM 25u    /* consecutive failed reads (100 ms) before an armed cut */
 /* The magnetometer samples at 100 Hz; the accelerometer correction is a 10 s loop, so 50 Hz
  * is plenty and saves two atan2f and a sqrtf (~6,000 AVR cycles) on four ticks of five; the
  * battery filter is 1 Hz. */
@@ -61,7 +61,7 @@ static float fc_p(param_id_t id)
     return param_values[id];
 }
 
-static void fc_calibration_start(uint32_t now_us)
+void fc_calibration_start(uint32_t now_us)
 {
     fc.calibrating = true;
     fc.cal_start_us = now_us;
@@ -102,6 +102,7 @@ void fc_init(uint32_t now_us)
     hal_esc_write(fc.esc_us);
 
     fc.imu_status = mpu_init(&fc.mpu);
+    imuh_init(&fc.imuh, now_us);
     if (fc.imu_status != MPU_OK) {
         fc_event_push(FC_EVT_IMU_FAULT, (uint8_t)fc.imu_status);
     }
@@ -250,6 +251,14 @@ static float fc_clampf(float v, float lo, float hi)
     return (v < lo) ? lo : ((v > hi) ? hi : v);
 }
 
+/* A degraded IMU delivers a usable sample only every few frames and the controllers then run
+ * at that period: loop gain times period must stay well below 2, so proportional and derivative
+ * gains shrink with the period (1 up to two frames; 1/8 at one sample in 16). */
+static float fc_gain_scale(void)
+{
+    return (fc.ctrl_dt > 0.0081f) ? 0.008f / fc.ctrl_dt : 1.0f;
+}
+
 /* The rate controllers' coefficients, rebuilt only when a parameter changed or the control
  * period did (it is a whole number of frames): rebuilding costs two divisions and a dozen
  * multiplications, ~3,000 AVR cycles. */
@@ -260,8 +269,11 @@ static const pid_coeffs_t *fc_rate_coeffs(void)
     static uint16_t gen_done;
     uint16_t gen = param_generation();
     if (fc.ctrl_dt != dt_done || gen != gen_done) {
+        float scale = fc_gain_scale();
         for (int i = 0; i < 3; i++) {
             pid_gains_t g = fc_rate_gains(i);
+            g.kp *= scale;
+            g.kd *= scale;
             pid_coeffs(&c[i], &g, fc.ctrl_dt, fc_p(P_RATE_D_LPF));
         }
         dt_done = fc.ctrl_dt;
@@ -270,11 +282,13 @@ static const pid_coeffs_t *fc_rate_coeffs(void)
     return c;
 }
 
+static void fc_output(float throttle, const float u[3]);
+
 /* Angle loop (P, self-level) -> rate loop (PID) -> mixer -> battery compensation. */
 static void fc_control(void)
 {
     float rate_max = fc_p(P_ANGLE_RATE_MAX) * UNITS_DEG2RAD;
-    float kp_angle = fc_p(P_ANGLE_P);
+    float kp_angle = fc_p(P_ANGLE_P) * fc_gain_scale();
     fc.rate_sp[0] = fc_clampf(kp_angle * (fc.sp.roll - fc.att.roll), -rate_max, rate_max);
     fc.rate_sp[1] = fc_clampf(kp_angle * (fc.sp.pitch - fc.att.pitch), -rate_max, rate_max);
     fc.rate_sp[2] = fc.sp.yaw_rate;
@@ -288,8 +302,14 @@ static void fc_control(void)
     for (int i = 0; i < 3; i++) {
         u[i] = pid_update(&fc.rate_pid[i], &coeffs[i], fc.rate_sp[i], fc.gyro[i]);
     }
+    fc_output(fc.sp.throttle, u);
+}
+
+/* Collective and the three axis commands (us) -> mixer -> battery compensation -> pulses. */
+static void fc_output(float throttle, const float u[3])
+{
     float idle = fc_p(P_ESC_IDLE);
-    float thr = (fc.sp.throttle < idle) ? idle : fc.sp.throttle;
+    float thr = (throttle < idle) ? idle : throttle;
     mix_frame_t frame = (fc_p(P_FRAME) >= 0.5f) ? MIX_FRAME_PLUS : MIX_FRAME_X;
     mix_apply(frame, thr, u[0], u[1], u[2], fc.motor);
     mix_limit(fc.motor, idle, fc_p(P_ESC_MAX));
@@ -336,7 +356,7 @@ static arm_input_t fc_arm_input(uint32_t now_us, bool rc_ok)
     in.yaw = fc.rc.width_us[RC_CH_YAW];
     in.rc_ok = rc_ok;
     in.calibrating = fc.calibrating;
-    in.sensor_ok = fc.mpu.kind != MPU_KIND_NONE && fc.mpu.healthy;
+    in.sensor_ok = fc_imu_ok();
     in.failsafe = fs_blocks_arming(&fc.fs, now_us);
     return in;
 }
@@ -354,10 +374,9 @@ static void fc_update_arming(uint32_t now_us, bool rc_ok)
     if (ev == ARM_EVT_REFUSED) {
         fc_event_push(FC_EVT_ARM_REFUSED, (uint8_t)fc.arm.last_refusal);
     }
-    if (arm_is_armed(&fc.arm) && fc.mpu.consecutive_errors >= FC_IMU_FAULT_DISARM) {
+    if (arm_is_armed(&fc.arm) && fc_imu_cut(now_us)) {
         /* Without attitude the vehicle cannot be flown: stop the motors. */
         arm_request(&fc.arm, false, &in, now_us);
-        fc_event_push(FC_EVT_IMU_FAULT, (uint8_t)MPU_ERR_BUS);
     }
     if (arm_is_armed(&fc.arm) && fc.fs.phase == FS_LANDED) {
         arm_request(&fc.arm, false, &in, now_us);
@@ -395,13 +414,13 @@ static void fc_update_status(bool rc_ok)
     uint32_t present = 0, health = 0;
     if (fc.mpu.kind != MPU_KIND_NONE) {
         present |= FC_SENSOR_GYRO | FC_SENSOR_ACCEL;
-        if (fc.mpu.healthy) {
+        if (fc_imu_ok()) {
             health |= FC_SENSOR_GYRO | FC_SENSOR_ACCEL;
         }
     }
     if (fc.mpu.mag_present) {
         present |= FC_SENSOR_MAG;
-        if (fc.mpu.mag_errors == 0 || fc.mpu.healthy) {
+        if (fc.mpu.mag_errors == 0 || fc_imu_ok()) {
             health |= FC_SENSOR_MAG;
         }
     }
@@ -420,8 +439,7 @@ static void fc_update_status(bool rc_ok)
     fc.sensors_present = present;
     fc.sensors_health = health;
 
-    bool sensor_ok = fc.mpu.kind != MPU_KIND_NONE && fc.mpu.healthy;
-    if (!sensor_ok) {
+    if (!fc_imu_ok()) {
         fc.led_state = FC_LED_FAULT;
     } else if (fc.calibrating) {
         fc.led_state = FC_LED_CALIBRATING;
@@ -457,7 +475,7 @@ void fc_tick(uint32_t now_us)
 
     /* The IMU transfer runs on the bus while the loop does the work that does not need it:
      * telemetry (about the previous tick), the receiver, the battery. */
-    mpu_read_start(&fc.mpu);
+    bool imu_reading = fc_imu_read_start();
     mav_tick(now_us);
 
     hal_rc_edge_t edges[FC_RC_EDGE_BATCH];
@@ -487,20 +505,22 @@ void fc_tick(uint32_t now_us)
         fc_update_battery();
     }
 
-    if (mpu_read_finish(&fc.mpu)) {
+    fc.imu_fresh = imu_reading && fc_imu_read_finish(now_us);
+    if (fc.imu_fresh) {
         float gyro_raw[3];
         fc_read_imu(gyro_raw);
         if (fc.calibrating) {
             fc_calibration_step(gyro_raw, now_us);
         } else {
-            att_propagate(&fc.att, fc.gyro, fc.dt);
+            /* The real time since the last usable sample: a missed read loses no rotation. */
+            att_propagate(&fc.att, fc.gyro, fc_clampf(fc.imuh.gap_s, 0.001f, FC_IMU_GAP_MAX_S));
             if (acc_due) {
                 att_config_t cfg = {fc_p(P_ATT_TAU), fc_p(P_ATT_ACC_WIN), fc_cos_acc_tilt()};
                 att_correct(&fc.att, fc.acc, fc.acc_dt, &cfg);
             }
         }
     }
-    if (acc_due) {
+    if (acc_due && fc.imu_fresh) { /* else the correction is due again next tick */
         fc.acc_phase = 0;
         fc.acc_dt = 0.0f;
     }
@@ -541,9 +561,22 @@ void fc_tick(uint32_t now_us)
         fc_stick_setpoint();
     }
 
-    if (arm_is_armed(&fc.arm)) {
-        fc_control();
+    /* The controllers run on usable samples only, over the frames since they last ran: a
+     * missed read holds the pulses instead of feeding the PID a stale gyro. */
+    fc.ctrl_held_dt += fc.ctrl_dt;
+    if (arm_is_armed(&fc.arm) && fc.imu_blind) {
+        /* No attitude at all: hold the integrators' trims and sink (fc_imu.c). */
+        float trim[3] = {fc.rate_pid[0].integ, fc.rate_pid[1].integ, fc.rate_pid[2].integ};
+        fc_output(fc.imu_blind_thr, trim);
+    } else if (arm_is_armed(&fc.arm)) {
+        if (fc.imu_fresh) {
+            fc.ctrl_dt = (fc.ctrl_held_dt > FC_IMU_GAP_MAX_S) ? FC_IMU_GAP_MAX_S : fc.ctrl_held_dt;
+            fc.ctrl_held_dt = 0.0f;
+            fc_control();
+        }
     } else {
+        fc_imu_disarmed(now_us);
+        fc.ctrl_held_dt = 0.0f;
         /* Whatever arrived, a disarmed vehicle gets the stop pulse. */
         for (int i = 0; i < 4; i++) {
             fc.motor[i] = FC_ESC_OFF_US;

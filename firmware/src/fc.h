@@ -15,6 +15,7 @@
 #include "flight/attitude.h"
 #include "flight/battery.h"
 #include "flight/failsafe.h"
+#include "flight/imu_health.h"
 #include "flight/offboard.h"
 #include "flight/pid.h"
 #include "rx/rx.h"
@@ -52,7 +53,9 @@ typedef enum {
     FC_EVT_PARAM_DEFAULTS = 10, /* arg: param_load_t */
     FC_EVT_LEVEL_CAL_DONE = 11,
     FC_EVT_OFFBOARD_LOST = 12,
-    FC_EVT_LEVEL_CAL_FAILED = 13 /* trims out of range: the board was not level */
+    FC_EVT_LEVEL_CAL_FAILED = 13, /* trims out of range: the board was not level */
+    FC_EVT_IMU_HEALTH = 14,   /* arg: FC_IMU_REPORTED_* << 4 | imuh_cause_t */
+    FC_EVT_IMU_RECOVERED = 15 /* a re-initialised IMU read good data: fault cleared */
 } fc_event_code_t;
 
 enum { FC_EVENT_QUEUE = 8 };
@@ -83,6 +86,16 @@ typedef struct {
     rc_t rc;
     mpu_t mpu;
     mpu_status_t imu_status;
+    imuh_t imuh;              /* IMU health (fc_imu.c) */
+    bool imu_started;         /* this tick's read was started */
+    bool imu_fresh;           /* this tick brought a usable sample */
+    uint8_t imu_reported;     /* FC_IMU_REPORTED_* of the present episode */
+    uint8_t imu_reinit_stage; /* 0 = none, else a staged re-initialisation runs */
+    uint32_t imu_reinit_at_us;/* next re-initialisation step or attempt */
+    bool imu_blind;           /* blind descent (frozen or implausible data in flight) */
+    uint32_t imu_blind_since_us;
+    float imu_blind_thr;      /* us, collective of the blind descent */
+    float ctrl_held_dt;       /* s of frames since the controllers last ran */
     att_t att;
     bat_t bat;
     arm_t arm;

@@ -10,13 +10,14 @@
 typedef struct {
     char name[PARAM_NAME_LEN]; /* not NUL-terminated when exactly 16 characters */
     uint8_t type;
-    uint8_t flags;
     float def, lo, hi;
+    uint8_t rule;              /* PARAM_FL_*: what may change while armed */
+    float flo, fhi;            /* in-flight bounds of a PARAM_FL_RANGE row */
 } param_def_t;
 
 /* The table lives in flash on the AVR: names alone would cost ~800 B of SRAM. */
 static const param_def_t param_defs[PARAM_COUNT] HAL_ROM = {
-#define PARAM_DEF_ENTRY(id, type, def, lo, hi, flags) {#id, type, flags, def, lo, hi},
+#define PARAM_DEF_ENTRY(id, type, def, lo, hi, rule) {#id, type, def, lo, hi, rule},
     PARAM_LIST(PARAM_DEF_ENTRY)
 #undef PARAM_DEF_ENTRY
 };
@@ -66,8 +67,13 @@ param_result_t param_check(uint16_t id, float value)
     if (d.type == PARAM_T_INT && value != floorf(value)) {
         return PARAM_ERR_NOT_INT;
     }
-    if ((d.flags & PARAM_F_DISARMED) && param_locked && value != param_values[id]) {
-        return PARAM_ERR_ARMED;
+    if (param_locked && value != param_values[id]) {
+        if (d.rule == PARAM_FL_GROUND) {
+            return PARAM_ERR_ARMED;
+        }
+        if (d.rule == PARAM_FL_RANGE && (value < d.flo || value > d.fhi)) {
+            return PARAM_ERR_FLIGHT_RANGE;
+        }
     }
     return PARAM_OK;
 }
@@ -136,6 +142,24 @@ float param_max(uint16_t id)
     return param_def_of(id, &d) ? d.hi : 0.0f;
 }
 
+uint8_t param_flight_rule(uint16_t id)
+{
+    param_def_t d;
+    return param_def_of(id, &d) ? d.rule : (uint8_t)PARAM_FL_GROUND;
+}
+
+float param_flight_min(uint16_t id)
+{
+    param_def_t d;
+    return param_def_of(id, &d) ? d.flo : 0.0f;
+}
+
+float param_flight_max(uint16_t id)
+{
+    param_def_t d;
+    return param_def_of(id, &d) ? d.fhi : 0.0f;
+}
+
 const char *param_result_str(param_result_t r)
 {
     switch (r) {
@@ -151,6 +175,8 @@ const char *param_result_str(param_result_t r)
         return "not an integer";
     case PARAM_ERR_ARMED:
         return "only while disarmed";
+    case PARAM_ERR_FLIGHT_RANGE:
+        return "outside the in-flight bounds";
     }
     return "?";
 }
@@ -218,7 +244,7 @@ param_load_t param_load(void)
         float v;
         hal_eeprom_read((uint16_t)(addr + i * sizeof(float)), (uint8_t *)&v, sizeof(v));
         param_result_t r = param_check(i, v);
-        if (r != PARAM_OK && r != PARAM_ERR_ARMED) {
+        if (r != PARAM_OK && r != PARAM_ERR_ARMED && r != PARAM_ERR_FLIGHT_RANGE) {
             return PARAM_LOAD_BAD_VALUE;
         }
     }

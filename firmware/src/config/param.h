@@ -8,11 +8,15 @@
 #include "config/param_list.h"
 
 enum { PARAM_T_FLOAT = 0, PARAM_T_INT = 1 };
-enum { PARAM_F_DISARMED = 1 }; /* may only change while disarmed */
+/* What a row allows while armed (param_list.h's last column expands to rule, lo, hi). */
+enum { PARAM_FL_ANY = 0, PARAM_FL_GROUND = 1, PARAM_FL_RANGE = 2 };
+#define PARAM_FLIGHT PARAM_FL_ANY, 0.0f, 0.0f
+#define PARAM_GROUND PARAM_FL_GROUND, 0.0f, 0.0f
+#define PARAM_FLIGHT_IN(lo, hi) PARAM_FL_RANGE, lo, hi
 enum { PARAM_NAME_LEN = 16 };
 
 typedef enum {
-#define PARAM_ENUM_ENTRY(id, type, def, lo, hi, flags) P_##id,
+#define PARAM_ENUM_ENTRY(id, type, def, lo, hi, rule) P_##id,
     PARAM_LIST(PARAM_ENUM_ENTRY)
 #undef PARAM_ENUM_ENTRY
     PARAM_COUNT
@@ -24,7 +28,8 @@ typedef enum {
     PARAM_ERR_NOT_FINITE = 2,/* NaN or infinity */
     PARAM_ERR_RANGE = 3,     /* outside [min, max] */
     PARAM_ERR_NOT_INT = 4,   /* integer parameter given a fraction */
-    PARAM_ERR_ARMED = 5      /* only while disarmed */
+    PARAM_ERR_ARMED = 5,     /* ground-only row while armed */
+    PARAM_ERR_FLIGHT_RANGE = 6 /* armed: outside the row's in-flight bounds */
 } param_result_t;
 
 typedef enum {
@@ -58,8 +63,13 @@ const char *param_result_str(param_result_t r);
  * parameters and recompute when it moves. */
 uint16_t param_generation(void);
 
-/* While locked (armed), parameters flagged PARAM_F_DISARMED refuse changes. */
+/* While locked (armed), PARAM_GROUND rows refuse changes and PARAM_FLIGHT_IN rows refuse values
+ * outside their in-flight bounds. */
 void param_set_armed_lock(bool locked);
+/* The row's rule (PARAM_FL_*) and in-flight bounds (meaningful for PARAM_FL_RANGE). */
+uint8_t param_flight_rule(uint16_t id);
+float param_flight_min(uint16_t id);
+float param_flight_max(uint16_t id);
 
 /* EEPROM image: magic, layout version, count, table hash, values, CRC16. */
 param_load_t param_load(void);

@@ -1,7 +1,10 @@
 /* param_list.h - the one parameter table: protocol, validation and EEPROM image all come from it.
  *
- * X(ID, type, default, min, max, flags)  -- the MAVLink name is the ID spelled as a string
- * (16 characters at most). Units are in the comments at the right. Adding, removing or reordering
+ * X(ID, type, default, min, max, in_flight)  -- the MAVLink name is the ID spelled as a string
+ * (16 characters at most). Units are in the comments at the right. in_flight says what may
+ * change while armed: PARAM_GROUND (nothing: frame, ids, sensor calibration, ESC range, failsafe
+ * configuration, storage layout), PARAM_FLIGHT (any value of the range) or
+ * PARAM_FLIGHT_IN(lo, hi) (tuning, only within bounds that keep the vehicle flyable). Adding, removing or reordering
  * an entry changes the table hash stored in EEPROM, so an old image falls back to defaults instead
  * of being read into the wrong slots.
  *
@@ -13,53 +16,62 @@
 #define PARAM_LIST_H
 
 #define PARAM_LIST(X) \
-    X(RATE_RP_P,     PARAM_T_FLOAT, 2.0f,    0.0f, 20.0f, 0)  /* us per deg/s */           \
-    X(RATE_RP_I,     PARAM_T_FLOAT, 10.0f,   0.0f, 200.0f, 0) /* us per deg */             \
-    X(RATE_RP_D,     PARAM_T_FLOAT, 0.03f,  0.0f, 2.0f, 0)   /* us per deg/s^2 */         \
-    X(RATE_Y_P,      PARAM_T_FLOAT, 8.0f,    0.0f, 20.0f, 0)  /* us per deg/s */           \
-    X(RATE_Y_I,      PARAM_T_FLOAT, 5.0f,    0.0f, 200.0f, 0) /* us per deg */             \
-    X(RATE_Y_D,      PARAM_T_FLOAT, 0.0f,    0.0f, 2.0f, 0)   /* us per deg/s^2 */         \
-    X(RATE_I_MAX,    PARAM_T_FLOAT, 100.0f,  0.0f, 400.0f, 0) /* us, integrator clamp */   \
-    X(RATE_OUT_MAX,  PARAM_T_FLOAT, 400.0f,  0.0f, 500.0f, 0) /* us, PID output clamp */   \
-    X(RATE_D_LPF,    PARAM_T_FLOAT, 60.0f,   5.0f, 120.0f, 0) /* Hz, derivative filter */  \
-    X(ANGLE_P,       PARAM_T_FLOAT, 13.0f,    0.0f, 40.0f, 0)  /* deg/s per deg */          \
-    X(ANGLE_MAX,     PARAM_T_FLOAT, 33.0f,   5.0f, 60.0f, 0)  /* deg at full stick */      \
-    X(ANGLE_RATE_MAX,PARAM_T_FLOAT, 200.0f,  30.0f, 720.0f, 0)/* deg/s, angle loop limit */ \
-    X(YAW_RATE_MAX,  PARAM_T_FLOAT, 164.0f,  10.0f, 720.0f, 0)/* deg/s at full stick */    \
-    X(RC_DEADBAND,   PARAM_T_INT,   8.0f,    0.0f, 50.0f, 0)  /* us around centre */       \
-    X(ATT_TAU,       PARAM_T_FLOAT, 10.0f,    0.1f, 60.0f, 0)  /* s, accel correction */    \
-    X(ATT_ACC_WIN,   PARAM_T_FLOAT, 0.15f,   0.01f, 1.0f, 0)  /* g, |a|-1g gate */         \
-    X(ATT_ACC_TILT,  PARAM_T_FLOAT, 5.0f,    1.0f, 90.0f, 0)  /* deg, accel gate on tilt */\
-    X(ESC_IDLE,      PARAM_T_INT,   1100.0f, 1000.0f, 1300.0f, PARAM_F_DISARMED) /* us */  \
-    X(ESC_MAX,       PARAM_T_INT,   1800.0f, 1300.0f, 2000.0f, PARAM_F_DISARMED) /* us */  \
-    X(ESC_LIMIT,     PARAM_T_INT,   2000.0f, 1300.0f, 2000.0f, PARAM_F_DISARMED) /* us */  \
-    X(THR_MAX,       PARAM_T_INT,   1700.0f, 1200.0f, 2000.0f, 0) /* us, throttle cap */   \
-    X(FRAME,         PARAM_T_INT,   0.0f,    0.0f, 1.0f, PARAM_F_DISARMED) /* 0 X, 1 + */  \
-    X(BAT_SCALE,     PARAM_T_FLOAT, 0.0163f, 0.001f, 0.1f, 0) /* V per ADC count */        \
-    X(BAT_LPF,       PARAM_T_FLOAT, 1.0f,    0.05f, 20.0f, 0) /* Hz, voltage filter */     \
-    X(BAT_COMP,      PARAM_T_INT,   1.0f,    0.0f, 1.0f, 0)   /* compensation on/off */    \
-    X(BAT_V_REF,     PARAM_T_FLOAT, 12.4f,   5.0f, 26.0f, 0)  /* V, no compensation here */\
-    X(BAT_COMP_MIN,  PARAM_T_FLOAT, 9.0f,    3.0f, 26.0f, 0)  /* V, plausible window low */\
-    X(BAT_COMP_MAX,  PARAM_T_FLOAT, 13.0f,   3.0f, 26.0f, 0)  /* V, plausible window high*/\
-    X(BAT_LOW,       PARAM_T_FLOAT, 10.5f,   3.0f, 26.0f, 0)  /* V, low-battery warning */ \
-    X(FS_RX_TIMEOUT, PARAM_T_FLOAT, 0.2f,    0.05f, 2.0f, 0)  /* s without valid pulses */ \
-    X(FS_GUARD,      PARAM_T_FLOAT, 1.0f,    0.0f, 10.0f, 0)  /* s level+hold before land */\
-    X(FS_LAND_THR,   PARAM_T_INT,   1400.0f, 1000.0f, 1800.0f, 0) /* us descent throttle */ \
-    X(FS_LAND_TIME,  PARAM_T_FLOAT, 10.0f,   0.0f, 60.0f, 0)  /* s of descent, then off */ \
-    X(GYRO_CAL_TIME, PARAM_T_FLOAT, 2.0f,    0.5f, 10.0f, 0)  /* s of samples averaged */  \
-    X(GYRO_CAL_MOVE, PARAM_T_FLOAT, 3.0f,    0.5f, 20.0f, 0)  /* deg/s: moving, restart */ \
-    X(ACC_TRIM_X,    PARAM_T_FLOAT, 0.0f,    -0.3f, 0.3f, 0)  /* g, level calibration */   \
-    X(ACC_TRIM_Y,    PARAM_T_FLOAT, 0.0f,    -0.3f, 0.3f, 0)  /* g */                      \
-    X(MAG_OFS_X,     PARAM_T_FLOAT, 0.0f,    -500.0f, 500.0f, 0) /* uT hard iron */        \
-    X(MAG_OFS_Y,     PARAM_T_FLOAT, 0.0f,    -500.0f, 500.0f, 0)                           \
-    X(MAG_OFS_Z,     PARAM_T_FLOAT, 0.0f,    -500.0f, 500.0f, 0)                           \
-    X(MAG_SCL_X,     PARAM_T_FLOAT, 1.0f,    0.2f, 5.0f, 0)   /* soft iron, diagonal */    \
-    X(MAG_SCL_Y,     PARAM_T_FLOAT, 1.0f,    0.2f, 5.0f, 0)                                \
-    X(MAG_SCL_Z,     PARAM_T_FLOAT, 1.0f,    0.2f, 5.0f, 0)                                \
-    X(OFFB_TIMEOUT,  PARAM_T_FLOAT, 0.5f,    0.1f, 5.0f, 0)   /* s setpoint watchdog */    \
-    X(OFFB_MAX_TILT, PARAM_T_FLOAT, 30.0f,   5.0f, 60.0f, 0)  /* deg clamp */              \
-    X(MAV_SYSID,     PARAM_T_INT,   1.0f,    1.0f, 250.0f, 0)                              \
-    X(MAV_RATE_ATT,  PARAM_T_FLOAT, 50.0f,   0.0f, 100.0f, 0) /* Hz ATTITUDE */            \
-    X(MAV_RATE_STR,  PARAM_T_FLOAT, 10.0f,   0.0f, 50.0f, 0)  /* Hz other streams */
+    X(RATE_RP_P,     PARAM_T_FLOAT, 2.0f,    0.0f, 20.0f, PARAM_FLIGHT_IN(0.5f, 5.0f))  /* us per deg/s */           \
+    X(RATE_RP_I,     PARAM_T_FLOAT, 10.0f,   0.0f, 200.0f, PARAM_FLIGHT_IN(0.0f, 50.0f)) /* us per deg */             \
+    X(RATE_RP_D,     PARAM_T_FLOAT, 0.03f,  0.0f, 2.0f, PARAM_FLIGHT_IN(0.0f, 0.1f))   /* us per deg/s^2 */         \
+    X(RATE_Y_P,      PARAM_T_FLOAT, 8.0f,    0.0f, 20.0f, PARAM_FLIGHT_IN(1.0f, 16.0f))  /* us per deg/s */           \
+    X(RATE_Y_I,      PARAM_T_FLOAT, 5.0f,    0.0f, 200.0f, PARAM_FLIGHT_IN(0.0f, 50.0f)) /* us per deg */             \
+    X(RATE_Y_D,      PARAM_T_FLOAT, 0.0f,    0.0f, 2.0f, PARAM_FLIGHT_IN(0.0f, 0.1f))   /* us per deg/s^2 */         \
+    X(RATE_I_MAX,    PARAM_T_FLOAT, 100.0f,  0.0f, 400.0f, PARAM_FLIGHT_IN(0.0f, 200.0f)) /* us, integrator clamp */   \
+    X(RATE_OUT_MAX,  PARAM_T_FLOAT, 400.0f,  0.0f, 500.0f, PARAM_FLIGHT_IN(200.0f, 500.0f)) /* us, PID output clamp */   \
+    X(RATE_D_LPF,    PARAM_T_FLOAT, 60.0f,   5.0f, 120.0f, PARAM_FLIGHT_IN(20.0f, 120.0f)) /* Hz, derivative filter */  \
+    X(ANGLE_P,       PARAM_T_FLOAT, 13.0f,    0.0f, 40.0f, PARAM_FLIGHT_IN(4.0f, 25.0f))  /* deg/s per deg */          \
+    X(ANGLE_MAX,     PARAM_T_FLOAT, 33.0f,   5.0f, 60.0f, PARAM_FLIGHT_IN(5.0f, 45.0f))  /* deg at full stick */      \
+    X(ANGLE_RATE_MAX,PARAM_T_FLOAT, 200.0f,  30.0f, 720.0f, PARAM_FLIGHT_IN(60.0f, 720.0f))/* deg/s, angle loop limit */ \
+    X(YAW_RATE_MAX,  PARAM_T_FLOAT, 164.0f,  10.0f, 720.0f, PARAM_FLIGHT_IN(10.0f, 360.0f))/* deg/s at full stick */    \
+    X(RC_DEADBAND,   PARAM_T_INT,   8.0f,    0.0f, 50.0f, PARAM_GROUND)  /* us around centre */       \
+    X(ATT_TAU,       PARAM_T_FLOAT, 10.0f,    0.1f, 60.0f, PARAM_FLIGHT_IN(2.0f, 30.0f))  /* s, accel correction */    \
+    X(ATT_ACC_WIN,   PARAM_T_FLOAT, 0.15f,   0.01f, 1.0f, PARAM_FLIGHT_IN(0.05f, 0.5f))  /* g, |a|-1g gate */         \
+    X(ATT_ACC_TILT,  PARAM_T_FLOAT, 5.0f,    1.0f, 90.0f, PARAM_FLIGHT_IN(2.0f, 20.0f))  /* deg, accel gate on tilt */\
+    X(ESC_IDLE,      PARAM_T_INT,   1100.0f, 1000.0f, 1300.0f, PARAM_GROUND) /* us */  \
+    X(ESC_MAX,       PARAM_T_INT,   1800.0f, 1300.0f, 2000.0f, PARAM_GROUND) /* us */  \
+    X(ESC_LIMIT,     PARAM_T_INT,   2000.0f, 1300.0f, 2000.0f, PARAM_GROUND) /* us */  \
+    X(THR_MAX,       PARAM_T_INT,   1700.0f, 1200.0f, 2000.0f, PARAM_FLIGHT_IN(1650.0f, 2000.0f)) /* us, throttle cap */   \
+    X(FRAME,         PARAM_T_INT,   0.0f,    0.0f, 1.0f, PARAM_GROUND) /* 0 X, 1 + */  \
+    X(BAT_SCALE,     PARAM_T_FLOAT, 0.0163f, 0.001f, 0.1f, PARAM_GROUND) /* V per ADC count */        \
+    X(BAT_LPF,       PARAM_T_FLOAT, 1.0f,    0.05f, 20.0f, PARAM_FLIGHT_IN(0.2f, 5.0f)) /* Hz, voltage filter */     \
+    X(BAT_COMP,      PARAM_T_INT,   1.0f,    0.0f, 1.0f, PARAM_GROUND)   /* compensation on/off */    \
+    X(BAT_V_REF,     PARAM_T_FLOAT, 12.4f,   5.0f, 26.0f, PARAM_GROUND)  /* V, no compensation here */\
+    X(BAT_COMP_MIN,  PARAM_T_FLOAT, 9.0f,    3.0f, 26.0f, PARAM_GROUND)  /* V, plausible window low */\
+    X(BAT_COMP_MAX,  PARAM_T_FLOAT, 13.0f,   3.0f, 26.0f, PARAM_GROUND)  /* V, plausible window high*/\
+    X(BAT_LOW,       PARAM_T_FLOAT, 10.5f,   3.0f, 26.0f, PARAM_GROUND)  /* V, low-battery warning */ \
+    X(FS_RX_TIMEOUT, PARAM_T_FLOAT, 0.2f,    0.05f, 2.0f, PARAM_GROUND)  /* s without valid pulses */ \
+    X(FS_GUARD,      PARAM_T_FLOAT, 1.0f,    0.0f, 10.0f, PARAM_GROUND)  /* s level+hold before land */\
+    X(FS_LAND_THR,   PARAM_T_INT,   1400.0f, 1000.0f, 1800.0f, PARAM_GROUND) /* us descent throttle */ \
+    X(FS_LAND_TIME,  PARAM_T_FLOAT, 10.0f,   0.0f, 60.0f, PARAM_GROUND)  /* s of descent, then off */ \
+    X(GYRO_CAL_TIME, PARAM_T_FLOAT, 2.0f,    0.5f, 10.0f, PARAM_GROUND)  /* s of samples averaged */  \
+    X(GYRO_CAL_MOVE, PARAM_T_FLOAT, 3.0f,    0.5f, 20.0f, PARAM_GROUND)  /* deg/s: moving, restart */ \
+    X(ACC_TRIM_X,    PARAM_T_FLOAT, 0.0f,    -0.3f, 0.3f, PARAM_GROUND)  /* g, level calibration */   \
+    X(ACC_TRIM_Y,    PARAM_T_FLOAT, 0.0f,    -0.3f, 0.3f, PARAM_GROUND)  /* g */                      \
+    X(MAG_OFS_X,     PARAM_T_FLOAT, 0.0f,    -500.0f, 500.0f, PARAM_GROUND) /* uT hard iron */        \
+    X(MAG_OFS_Y,     PARAM_T_FLOAT, 0.0f,    -500.0f, 500.0f, PARAM_GROUND)                           \
+    X(MAG_OFS_Z,     PARAM_T_FLOAT, 0.0f,    -500.0f, 500.0f, PARAM_GROUND)                           \
+    X(MAG_SCL_X,     PARAM_T_FLOAT, 1.0f,    0.2f, 5.0f, PARAM_GROUND)   /* soft iron, diagonal */    \
+    X(MAG_SCL_Y,     PARAM_T_FLOAT, 1.0f,    0.2f, 5.0f, PARAM_GROUND)                                \
+    X(MAG_SCL_Z,     PARAM_T_FLOAT, 1.0f,    0.2f, 5.0f, PARAM_GROUND)                                \
+    X(OFFB_TIMEOUT,  PARAM_T_FLOAT, 0.5f,    0.1f, 5.0f, PARAM_GROUND)   /* s setpoint watchdog */    \
+    X(OFFB_MAX_TILT, PARAM_T_FLOAT, 30.0f,   5.0f, 60.0f, PARAM_GROUND)  /* deg clamp */              \
+    X(MAV_SYSID,     PARAM_T_INT,   1.0f,    1.0f, 250.0f, PARAM_GROUND)                              \
+    X(MAV_RATE_ATT,  PARAM_T_FLOAT, 50.0f,   0.0f, 100.0f, PARAM_FLIGHT) /* Hz ATTITUDE */            \
+    X(MAV_RATE_STR,  PARAM_T_FLOAT, 10.0f,   0.0f, 50.0f, PARAM_FLIGHT)  /* Hz other streams */ \
+    /* IMU health, who may command, offboard hand-back (fc_imu.c, mav_auth.c, offboard.c) */   \
+    X(IMU_FAIL_RATE, PARAM_T_FLOAT, 0.25f,   0.05f, 1.0f, PARAM_GROUND)  /* of 32 reads: degraded */ \
+    X(IMU_LOST_TIME, PARAM_T_FLOAT, 0.1f,    0.02f, 0.5f, PARAM_GROUND)  /* s no usable sample */  \
+    X(IMU_BLIND_DROP,PARAM_T_INT,   15.0f,   0.0f, 200.0f, PARAM_GROUND) /* us below collective */ \
+    X(IMU_BLIND_TIME,PARAM_T_FLOAT, 6.0f,    0.0f, 30.0f, PARAM_GROUND)  /* s blind, then off */   \
+    X(MAV_GCS_SYSID, PARAM_T_INT,   0.0f,    0.0f, 255.0f, PARAM_GROUND) /* 0: anyone commands */ \
+    X(OFFB_STICK_BAND,PARAM_T_INT,  50.0f,   10.0f, 300.0f, PARAM_GROUND)/* us: pilot takes over */\
+    X(OFFB_RC_LOSS,  PARAM_T_INT,   0.0f,    0.0f, 1.0f, PARAM_GROUND)   /* 1: keep while fresh */ \
+    X(OFFB_GCS_TIMEOUT,PARAM_T_FLOAT,3.0f,   0.5f, 30.0f, PARAM_GROUND)  /* s GCS heartbeat */
 
 #endif

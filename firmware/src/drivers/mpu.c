@@ -102,29 +102,35 @@ static bool mpu_init_mag(mpu_t *m)
     return true;
 }
 
-mpu_status_t mpu_init(mpu_t *m)
+/* One stage of the configuration; MPU_IN_PROGRESS with *wait_us = how long to wait before the
+ * next stage. Staged so the loop can re-initialise a faulted IMU without blocking for the 100 ms
+ * the chip reset takes. */
+mpu_status_t mpu_setup_step(mpu_t *m, uint32_t *wait_us)
 {
-    memset(m, 0, sizeof(*m));
-    m->mag_asa[0] = m->mag_asa[1] = m->mag_asa[2] = 1.0f;
-    uint8_t who;
-    hal_i2c_status_t st = hal_i2c_read(MPU_ADDR, REG_WHO_AM_I, &who, 1);
-    if (st != HAL_I2C_OK) {
-        m->errors++;
-        return (st == HAL_I2C_NACK_ADDR) ? MPU_ERR_ABSENT : MPU_ERR_BUS;
+    *wait_us = 0;
+    if (m->setup_stage == MPU_SETUP_RESET) {
+        uint8_t who;
+        hal_i2c_status_t st = hal_i2c_read(MPU_ADDR, REG_WHO_AM_I, &who, 1);
+        if (st != HAL_I2C_OK) {
+            m->errors++;
+            return (st == HAL_I2C_NACK_ADDR) ? MPU_ERR_ABSENT : MPU_ERR_BUS;
+        }
+        m->whoami = who;
+        if (who == MPU_WHOAMI_6050) {
+            m->kind = MPU_KIND_6050;
+        } else if (who == MPU_WHOAMI_9250 || who == MPU_WHOAMI_9255) {
+            m->kind = MPU_KIND_9250;
+        } else {
+            return MPU_ERR_WHOAMI;
+        }
+        if (!mpu_write_reg(m, MPU_ADDR, REG_PWR_MGMT_1, PWR_RESET)) {
+            return MPU_ERR_BUS;
+        }
+        m->setup_stage = MPU_SETUP_CONFIGURE;
+        *wait_us = 100000u; /* datasheet: registers are back to defaults within 100 ms */
+        return MPU_IN_PROGRESS;
     }
-    m->whoami = who;
-    if (who == MPU_WHOAMI_6050) {
-        m->kind = MPU_KIND_6050;
-    } else if (who == MPU_WHOAMI_9250 || who == MPU_WHOAMI_9255) {
-        m->kind = MPU_KIND_9250;
-    } else {
-        return MPU_ERR_WHOAMI;
-    }
-    if (!mpu_write_reg(m, MPU_ADDR, REG_PWR_MGMT_1, PWR_RESET)) {
-        return MPU_ERR_BUS;
-    }
-    hal_delay_us(50000); /* datasheet: registers are back to defaults within 100 ms */
-    hal_delay_us(50000);
+    m->setup_stage = MPU_SETUP_RESET; /* whatever follows, a new setup starts from the top */
     bool ok = mpu_write_reg(m, MPU_ADDR, REG_PWR_MGMT_1, PWR_CLK_PLL_X) &&
               mpu_write_reg(m, MPU_ADDR, REG_SMPLRT_DIV, 0) &&
               mpu_write_reg(m, MPU_ADDR, REG_CONFIG, DLPF_42HZ) &&
@@ -145,6 +151,7 @@ mpu_status_t mpu_init(mpu_t *m)
         return MPU_ERR_BUS;
     }
     m->healthy = true;
+    m->consecutive_errors = 0;
     if (m->kind == MPU_KIND_9250) {
         m->mag_present = mpu_init_mag(m);
         if (!m->mag_present) {
@@ -152,6 +159,33 @@ mpu_status_t mpu_init(mpu_t *m)
         }
     }
     return MPU_OK;
+}
+
+mpu_status_t mpu_init(mpu_t *m)
+{
+    memset(m, 0, sizeof(*m));
+    m->mag_asa[0] = m->mag_asa[1] = m->mag_asa[2] = 1.0f;
+    for (;;) {
+        uint32_t wait_us;
+        mpu_status_t st = mpu_setup_step(m, &wait_us);
+        if (st != MPU_IN_PROGRESS) {
+            return st;
+        }
+        while (wait_us > 0u) { /* bounded: one reset wait */
+            uint16_t d = (wait_us > 50000u) ? 50000u : (uint16_t)wait_us;
+            hal_delay_us(d);
+            wait_us -= d;
+        }
+    }
+}
+
+void mpu_reinit_begin(mpu_t *m)
+{
+    hal_i2c_recover(); /* a slave stuck mid-byte would NACK everything that follows */
+    m->pending = MPU_PENDING_NONE;
+    m->healthy = false;
+    m->setup_stage = MPU_SETUP_RESET;
+    m->reinits++;
 }
 
 static void mpu_count_failure(mpu_t *m)

@@ -26,8 +26,11 @@ typedef enum {
     MPU_ERR_ABSENT = 1,     /* no answer at 0x68 */
     MPU_ERR_WHOAMI = 2,     /* answered with an unknown identity */
     MPU_ERR_BUS = 3,        /* NACK or timeout during configuration */
-    MPU_ERR_MAG = 4         /* MPU9250 found but its AK8963 did not come up (IMU still usable) */
+    MPU_ERR_MAG = 4,        /* MPU9250 found but its AK8963 did not come up (IMU still usable) */
+    MPU_IN_PROGRESS = 5     /* mpu_setup_step: call again after the wait */
 } mpu_status_t;
+
+enum { MPU_SETUP_RESET = 0, MPU_SETUP_CONFIGURE = 1 };
 
 typedef struct {
     mpu_kind_t kind;
@@ -47,6 +50,8 @@ typedef struct {
     uint32_t mag_overflows;/* AK8963 HOFL: field beyond range, sample dropped */
     uint8_t xfer[14];      /* bus buffer of a started read */
     uint8_t pending;       /* MPU_PENDING_* of the started read, 0 if none */
+    uint8_t setup_stage;   /* MPU_SETUP_* of a staged (re-)initialisation */
+    uint16_t reinits;      /* re-initialisations started after a fault */
 } mpu_t;
 
 enum { MPU_PENDING_NONE = 0, MPU_PENDING_IMU = 1, MPU_PENDING_MAG = 2 };
@@ -54,6 +59,11 @@ enum { MPU_PENDING_NONE = 0, MPU_PENDING_IMU = 1, MPU_PENDING_MAG = 2 };
 /* Detects and configures: +-500 deg/s, +-8 g, DLPF ~42 Hz, 1 kHz internal; AK8963 16-bit
  * continuous 100 Hz through the bypass. */
 mpu_status_t mpu_init(mpu_t *m);
+/* The same configuration in stages for a running loop: mpu_reinit_begin() recovers the bus and
+ * keeps the counters; then mpu_setup_step() until it stops answering MPU_IN_PROGRESS, waiting
+ * *wait_us between calls (the chip reset needs 100 ms). The AK8963 part blocks ~4 ms. */
+void mpu_reinit_begin(mpu_t *m);
+mpu_status_t mpu_setup_step(mpu_t *m, uint32_t *wait_us);
 /* 14-byte burst read of accel, temperature, gyro. False on a bus failure (old values kept). */
 bool mpu_read(mpu_t *m);
 /* Reads the AK8963 when it has data ready. False on a bus failure. */

@@ -60,6 +60,9 @@ hal_i2c_status_t hal_i2c_read(uint8_t addr, uint8_t reg, uint8_t *buf, uint8_t l
  * transfer is bounded by the same per-byte timeout as the blocking calls. */
 hal_i2c_status_t hal_i2c_read_start(uint8_t addr, uint8_t reg, uint8_t *buf, uint8_t len);
 hal_i2c_status_t hal_i2c_poll(void);
+/* Bus recovery for a slave that holds SDA low (reset mid-byte): the controller lets go of the
+ * bus, clocks SCL nine times with SDA released, sends a STOP and starts again. About 50 us. */
+void hal_i2c_recover(void);
 
 /* UART0 (USB), interrupt-driven rings. Neither call blocks. */
 uint16_t hal_uart_read(uint8_t *buf, uint16_t max);

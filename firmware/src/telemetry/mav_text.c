@@ -7,6 +7,7 @@
 #include <math.h>
 
 #include "fc.h"
+#include "fc_imu.h"
 #include "hal/hal_rom.h"
 
 #define MAV_TEXT(name, s) static const char name[] HAL_ROM = s
@@ -70,6 +71,16 @@ MAV_TEXT(mav_s_of_mask, "type mask unsupported");
 MAV_TEXT(mav_s_mode_refused, "Offboard mode refused: arm first");
 MAV_TEXT(mav_s_mode_offb, "Mode: offboard");
 MAV_TEXT(mav_s_mode_stab, "Mode: stabilize");
+MAV_TEXT(mav_s_pr_flight, "in flight only ");
+MAV_TEXT(mav_s_imu, "IMU ");
+MAV_TEXT(mav_s_imu_degraded, "degraded, flying on good samples: ");
+MAV_TEXT(mav_s_imu_lost, "lost: ");
+MAV_TEXT(mav_s_imu_blind, "blind descent: ");
+MAV_TEXT(mav_s_imu_cut, "motors stopped: ");
+MAV_TEXT(mav_s_imu_c_bus, "reads fail");
+MAV_TEXT(mav_s_imu_c_frozen, "data frozen");
+MAV_TEXT(mav_s_imu_c_bad, "data implausible");
+MAV_TEXT(mav_s_imu_recovered, "IMU recovered after re-init");
 
 
 static void mav_txt_rom(mav_text_t *t, const char *rom)
@@ -234,6 +245,21 @@ uint8_t mav_event_text(const fc_event_t *e, mav_text_t *t)
     case FC_EVT_OFFBOARD_LOST:
         mav_txt_rom(t, mav_s_offb_lost);
         return MAV_TEXT_SEV_WARNING;
+    case FC_EVT_IMU_HEALTH: {
+        uint8_t what = (uint8_t)(e->arg >> 4), cause = (uint8_t)(e->arg & 0x0Fu);
+        mav_txt_rom(t, mav_s_imu);
+        mav_txt_rom(t, what == FC_IMU_REPORTED_DEGRADED ? mav_s_imu_degraded
+                       : what == FC_IMU_REPORTED_LOST   ? mav_s_imu_lost
+                       : what == FC_IMU_REPORTED_BLIND  ? mav_s_imu_blind
+                                                        : mav_s_imu_cut);
+        mav_txt_rom(t, cause == IMUH_CAUSE_FROZEN        ? mav_s_imu_c_frozen
+                       : cause == IMUH_CAUSE_IMPLAUSIBLE ? mav_s_imu_c_bad
+                                                         : mav_s_imu_c_bus);
+        return what == FC_IMU_REPORTED_DEGRADED ? MAV_TEXT_SEV_WARNING : MAV_TEXT_SEV_CRITICAL;
+    }
+    case FC_EVT_IMU_RECOVERED:
+        mav_txt_rom(t, mav_s_imu_recovered);
+        return MAV_TEXT_SEV_NOTICE;
     default:
         mav_txt_rom(t, mav_s_event);
         mav_txt_uint(t, e->code, 1);
@@ -305,6 +331,12 @@ uint8_t mav_note_text(const mav_note_t *n, const char *unknown_name, mav_text_t 
             break;
         case PARAM_ERR_NOT_INT:
             mav_txt_rom(t, mav_s_pr_int);
+            break;
+        case PARAM_ERR_FLIGHT_RANGE:
+            mav_txt_rom(t, mav_s_pr_flight);
+            mav_txt_float(t, param_flight_min(n->id));
+            mav_txt_rom(t, mav_s_dotdot);
+            mav_txt_float(t, param_flight_max(n->id));
             break;
         default:
             mav_txt_rom(t, mav_s_pr_armed);

@@ -23,7 +23,7 @@ class Firmware:
     """Reset, wire the virtual sensors, boot; then tick in lockstep with a plant."""
 
     def __init__(self, imu: str = "mpu9250", asa: Sequence[int] = (128, 128, 128),
-                 erase_eeprom: bool = False) -> None:
+                 erase_eeprom: bool = False, temp_noise: bool = True) -> None:
         chips = imu_chips(imu, asa)  # validates imu
         lib.fc_sim_reset()
         if erase_eeprom:
@@ -43,6 +43,7 @@ class Firmware:
         self.mag: Any = devs.get(AK8963_ADDR)
         self.state = lib.fc_state()
         self.now_us = 0
+        self.temp_noise = temp_noise  # tick() only; the scenario backend writes plant bytes
         self._mpu_regs = self.mpu.regs + REG_ACCEL_XOUT_H if self.mpu is not None else None
         self._mag_regs = self.mag.regs + AK_ST1 if self.mag is not None else None
 
@@ -56,6 +57,10 @@ class Firmware:
         if now_us is None:
             now_us = self.now_us + TICK_US
         self.now_us = now_us
+        if self.temp_noise and self._mpu_regs is not None:
+            # A real MPU's temperature reading carries a count of noise: a bench board whose
+            # other bytes stand still must not read as frozen (the firmware's IMU health check).
+            self._mpu_regs[7] ^= 1
         t = now_us & 0xFFFFFFFF
         lib.fc_sim_set_time(t)
         lib.fc_tick(t)

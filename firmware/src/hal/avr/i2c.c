@@ -213,3 +213,26 @@ hal_i2c_status_t hal_i2c_read_start(uint8_t addr, uint8_t reg, uint8_t *buf, uin
     twi_setup_read(addr, reg, buf, len);
     return twi_start();
 }
+
+/* Nine SCL pulses with SDA released finish whatever byte a slave was sending when it lost
+ * sync; then a STOP (SDA rising while SCL is high) and the TWI restarts. The pins are driven
+ * open-drain style: output low, or input with the pull-up. */
+void hal_i2c_recover(void)
+{
+    ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
+        TWCR = 0; /* the TWI lets go of SDA/SCL: the port pins take over */
+        s_busy = false;
+    }
+    DDRD &= (uint8_t)~_BV(PD1); /* SDA released (pull-up) */
+    for (uint8_t i = 0; i < 9; i++) {
+        DDRD |= _BV(PD0); /* SCL low */
+        hal_delay_us(3);
+        DDRD &= (uint8_t)~_BV(PD0); /* SCL high */
+        hal_delay_us(3);
+    }
+    DDRD |= _BV(PD1); /* SDA low while SCL is high ... */
+    hal_delay_us(3);
+    DDRD &= (uint8_t)~_BV(PD1); /* ... then released: STOP */
+    hal_delay_us(3);
+    hal_avr_i2c_init();
+}

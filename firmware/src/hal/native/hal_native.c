@@ -164,6 +164,13 @@ hal_i2c_status_t hal_i2c_poll(void)
     return i2c_last;
 }
 
+/* The virtual bus cannot hang: counting the recoveries is what tests look at. */
+void hal_i2c_recover(void)
+{
+    sim.i2c_recoveries++;
+    i2c_last = HAL_I2C_OK;
+}
+
 uint16_t hal_uart_read(uint8_t *buf, uint16_t max)
 {
     uint16_t n = 0;

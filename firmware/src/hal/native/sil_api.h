@@ -8,6 +8,7 @@
 #define SIL_API_H
 
 #include "fc.h"
+#include "fc_imu.h"
 #include "flight/mixer.h"
 #include "hal/hal.h"
 #include "hal/native/sim.h"
