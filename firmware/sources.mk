@@ -16,7 +16,8 @@ FC_SRCS := \
 	flight/offboard.c \
 	flight/imu_health.c \
 	telemetry/mav.c \
-	telemetry/mav_text.c
+	telemetry/mav_text.c \
+	telemetry/mav_auth.c
 
 FC_CSTD := -std=c99
 FC_WARN := -Wall -Wextra -Werror -Wshadow -Wstrict-prototypes -Wmissing-prototypes

@@ -457,6 +457,23 @@ static void fc_update_status(bool rc_ok)
     hal_led_set(fc.led_on);
 }
 
+static offb_watch_t fc_offb_watch(bool rc_ok)
+{
+    offb_watch_t w;
+    w.armed = arm_is_armed(&fc.arm);
+    w.rc_ok = rc_ok;
+    w.roll_us = fc.rc.width_us[RC_CH_ROLL];
+    w.pitch_us = fc.rc.width_us[RC_CH_PITCH];
+    w.yaw_us = fc.rc.width_us[RC_CH_YAW];
+    w.aux_seen = fc.rc.seen[RC_CH_AUX];
+    w.aux_us = fc.rc.width_us[RC_CH_AUX];
+    w.stick_band_us = fc_p(P_OFFB_STICK_BAND);
+    w.setpoint_timeout_s = fc_p(P_OFFB_TIMEOUT);
+    w.gcs_timeout_s = fc_p(P_OFFB_GCS_TIMEOUT);
+    w.keep_on_rc_loss = fc_p(P_OFFB_RC_LOSS) >= 0.5f;
+    return w;
+}
+
 void fc_tick(uint32_t now_us)
 {
     uint32_t elapsed = now_us - fc.last_tick_us;
@@ -528,15 +545,18 @@ void fc_tick(uint32_t now_us)
     bool mag_started = fc.mag_phase == 0 && mpu_read_mag_start(&fc.mpu);
 
     bool rc_ok = rc_sticks_fresh(&fc.rc, now_us, fc_rx_timeout_us());
-    /* Offboard (telemetry owner): a fresh setpoint stream counts as the pilot; a stale one ends
-     * offboard mode, so the sticks fly again or, without them, the receiver failsafe levels and
-     * descends. */
-    if (fc.mode == FC_MODE_OFFBOARD &&
-        (!arm_is_armed(&fc.arm) || !offb_fresh(&fc.offb, now_us, fc_p(P_OFFB_TIMEOUT)))) {
-        if (arm_is_armed(&fc.arm)) {
-            fc_event_push(FC_EVT_OFFBOARD_LOST, 0);
+    /* Offboard (telemetry owner): the pilot always wins (sticks, aux switch); a lost receiver
+     * hands over to the receiver failsafe (unless OFFB_RC_LOSS keeps a fresh stream flying); a
+     * stale stream or a silent commanding station ends it too. */
+    if (fc.mode == FC_MODE_OFFBOARD) {
+        offb_watch_t w = fc_offb_watch(rc_ok);
+        offb_exit_t why = offb_check(&fc.offb, &w, now_us);
+        if (why != OFFB_STAY) {
+            if (why != OFFB_EXIT_DISARMED) {
+                fc_event_push(FC_EVT_OFFBOARD_LOST, (uint8_t)why);
+            }
+            fc.mode = FC_MODE_STABILIZE;
         }
-        fc.mode = FC_MODE_STABILIZE;
     }
     bool offboard = fc.mode == FC_MODE_OFFBOARD;
     fs_phase_t before = fc.fs.phase;
@@ -641,24 +661,37 @@ bool fc_level_calibrate(uint32_t now_us)
 }
 
 /* Offboard mode and setpoints, for telemetry (MAVLink DO_SET_MODE / SET_ATTITUDE_TARGET). */
-bool fc_set_mode(fc_mode_t mode, uint32_t now_us)
+fc_mode_result_t fc_set_mode(fc_mode_t mode, uint8_t sysid, uint32_t now_us)
 {
     if (mode == FC_MODE_OFFBOARD) {
+        uint8_t gcs = (uint8_t)fc_p(P_MAV_GCS_SYSID);
         if (!arm_is_armed(&fc.arm)) {
-            return false;
+            return FC_MODE_REFUSED_DISARMED;
+        }
+        if (gcs != 0u && sysid != gcs) {
+            return FC_MODE_REFUSED_NOT_GCS;
+        }
+        if (fc.mode == FC_MODE_OFFBOARD && sysid != fc.offb.owner) {
+            return FC_MODE_REFUSED_OWNED; /* one client at a time */
         }
         if (fc.mode != FC_MODE_OFFBOARD) {
-            offb_enter(&fc.offb, now_us); /* the watchdog runs from here */
+            offb_enter(&fc.offb, sysid, fc.rc.seen[RC_CH_AUX], fc.rc.width_us[RC_CH_AUX],
+                       now_us); /* the watchdogs run from here */
         }
     }
     fc.mode = mode;
-    return true;
+    return FC_MODE_OK;
 }
 
 offb_result_t fc_offboard_setpoint(const float q[4], const float rates[3], float thrust,
-                                   uint8_t type_mask, uint32_t now_us)
+                                   uint8_t type_mask, uint8_t sysid, uint32_t now_us)
 {
     return offb_accept(&fc.offb, q, rates, thrust, type_mask, arm_is_armed(&fc.arm),
-                       fc.mode == FC_MODE_OFFBOARD, fc_p(P_OFFB_MAX_TILT) * UNITS_DEG2RAD,
+                       fc.mode == FC_MODE_OFFBOARD, fc_p(P_OFFB_MAX_TILT) * UNITS_DEG2RAD, sysid,
                        now_us);
+}
+
+void fc_gcs_heartbeat(uint8_t sysid, uint32_t now_us)
+{
+    offb_heartbeat(&fc.offb, sysid, now_us);
 }

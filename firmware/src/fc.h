@@ -52,7 +52,7 @@ typedef enum {
     FC_EVT_IMU_FAULT = 9,     /* arg: mpu_status_t */
     FC_EVT_PARAM_DEFAULTS = 10, /* arg: param_load_t */
     FC_EVT_LEVEL_CAL_DONE = 11,
-    FC_EVT_OFFBOARD_LOST = 12,
+    FC_EVT_OFFBOARD_LOST = 12,   /* arg: offb_exit_t */
     FC_EVT_LEVEL_CAL_FAILED = 13, /* trims out of range: the board was not level */
     FC_EVT_IMU_HEALTH = 14,   /* arg: FC_IMU_REPORTED_* << 4 | imuh_cause_t */
     FC_EVT_IMU_RECOVERED = 15 /* a re-initialised IMU read good data: fault cleared */
@@ -159,10 +159,20 @@ enum { FC_LED_CYCLE_MS = 3000 };
 bool fc_led_pattern(fc_led_state_t state, uint16_t ms);
 
 /* Offboard (telemetry owner, see flight/offboard.h): entering FC_MODE_OFFBOARD needs the vehicle
- * armed; leaving is always allowed. A setpoint is taken only while armed and in offboard mode. */
-bool fc_set_mode(fc_mode_t mode, uint32_t now_us);
+ * armed and the request from MAV_GCS_SYSID (when set); the sender becomes the owner, and while
+ * it flies nobody else may enter. Leaving is always allowed. A setpoint is taken only while
+ * armed, in offboard mode and from the owner. */
+typedef enum {
+    FC_MODE_OK = 0,
+    FC_MODE_REFUSED_DISARMED = 1,
+    FC_MODE_REFUSED_NOT_GCS = 2,
+    FC_MODE_REFUSED_OWNED = 3
+} fc_mode_result_t;
+fc_mode_result_t fc_set_mode(fc_mode_t mode, uint8_t sysid, uint32_t now_us);
 offb_result_t fc_offboard_setpoint(const float q[4], const float rates[3], float thrust,
-                                   uint8_t type_mask, uint32_t now_us);
+                                   uint8_t type_mask, uint8_t sysid, uint32_t now_us);
+/* A HEARTBEAT from a peer (the offboard owner's keeps offboard alive). */
+void fc_gcs_heartbeat(uint8_t sysid, uint32_t now_us);
 
 bool fc_event_pop(fc_event_t *out);
 void fc_event_push(uint8_t code, uint8_t arg);

@@ -69,7 +69,7 @@
     X(IMU_LOST_TIME, PARAM_T_FLOAT, 0.1f,    0.02f, 0.5f, PARAM_GROUND)  /* s no usable sample */  \
     X(IMU_BLIND_DROP,PARAM_T_INT,   15.0f,   0.0f, 200.0f, PARAM_GROUND) /* us below collective */ \
     X(IMU_BLIND_TIME,PARAM_T_FLOAT, 6.0f,    0.0f, 30.0f, PARAM_GROUND)  /* s blind, then off */   \
-    X(MAV_GCS_SYSID, PARAM_T_INT,   0.0f,    0.0f, 255.0f, PARAM_GROUND) /* 0: anyone commands */ \
+    X(MAV_GCS_SYSID, PARAM_T_INT,   255.0f,  0.0f, 255.0f, PARAM_GROUND) /* 0: anyone commands */ \
     X(OFFB_STICK_BAND,PARAM_T_INT,  50.0f,   10.0f, 300.0f, PARAM_GROUND)/* us: pilot takes over */\
     X(OFFB_RC_LOSS,  PARAM_T_INT,   0.0f,    0.0f, 1.0f, PARAM_GROUND)   /* 1: keep while fresh */ \
     X(OFFB_GCS_TIMEOUT,PARAM_T_FLOAT,3.0f,   0.5f, 30.0f, PARAM_GROUND)  /* s GCS heartbeat */

@@ -12,10 +12,61 @@ void offb_init(offb_t *o)
     memset(o, 0, sizeof(*o));
 }
 
-void offb_enter(offb_t *o, uint32_t now_us)
+void offb_enter(offb_t *o, uint8_t owner, bool aux_seen, uint16_t aux_us, uint32_t now_us)
 {
     o->have = false;
     o->last_us = now_us;
+    o->owner = owner;
+    o->hb_seen = false;
+    o->aux_known = aux_seen;
+    o->aux_ref_us = aux_us;
+}
+
+void offb_heartbeat(offb_t *o, uint8_t sysid, uint32_t now_us)
+{
+    if (sysid == o->owner) {
+        o->hb_seen = true;
+        o->hb_us = now_us;
+    }
+}
+
+static bool offb_beyond(uint16_t width_us, float band_us)
+{
+    float d = (float)width_us - 1500.0f;
+    return d > band_us || d < -band_us;
+}
+
+offb_exit_t offb_check(offb_t *o, const offb_watch_t *w, uint32_t now_us)
+{
+    if (!w->armed) {
+        return OFFB_EXIT_DISARMED;
+    }
+    if (w->rc_ok) {
+        if (offb_beyond(w->roll_us, w->stick_band_us) ||
+            offb_beyond(w->pitch_us, w->stick_band_us) ||
+            offb_beyond(w->yaw_us, w->stick_band_us)) {
+            return OFFB_EXIT_STICKS;
+        }
+        if (w->aux_seen) {
+            if (!o->aux_known) {
+                o->aux_known = true; /* fitted after entry: this is where it stands */
+                o->aux_ref_us = w->aux_us;
+            }
+            int32_t moved = (int32_t)w->aux_us - (int32_t)o->aux_ref_us;
+            if (moved > OFFB_AUX_MOVE_US || moved < -OFFB_AUX_MOVE_US) {
+                return OFFB_EXIT_AUX;
+            }
+        }
+    } else if (!w->keep_on_rc_loss) {
+        return OFFB_EXIT_RC_LOST;
+    }
+    if (o->hb_seen && (float)(uint32_t)(now_us - o->hb_us) * 1e-6f >= w->gcs_timeout_s) {
+        return OFFB_EXIT_GCS_LOST;
+    }
+    if (!offb_fresh(o, now_us, w->setpoint_timeout_s)) {
+        return OFFB_EXIT_TIMEOUT;
+    }
+    return OFFB_STAY;
 }
 
 static float offb_clampf(float v, float lo, float hi)
@@ -25,7 +76,7 @@ static float offb_clampf(float v, float lo, float hi)
 
 offb_result_t offb_accept(offb_t *o, const float q[4], const float rates[3], float thrust,
                           uint8_t type_mask, bool armed, bool offboard, float max_tilt_rad,
-                          uint32_t now_us)
+                          uint8_t sysid, uint32_t now_us)
 {
     offb_result_t r = OFFB_OK;
     const uint8_t need_set = OFFB_MASK_ROLL_RATE_IGNORE | OFFB_MASK_PITCH_RATE_IGNORE;
@@ -36,6 +87,8 @@ offb_result_t offb_accept(offb_t *o, const float q[4], const float rates[3], flo
         r = OFFB_ERR_NOT_ARMED;
     } else if (!offboard) {
         r = OFFB_ERR_NOT_OFFBOARD;
+    } else if (sysid != o->owner) {
+        r = OFFB_ERR_NOT_OWNER;
     } else if ((type_mask & need_set) != need_set || (type_mask & need_clear) != 0) {
         r = OFFB_ERR_TYPE_MASK;
     } else if (!isfinite(q[0]) || !isfinite(q[1]) || !isfinite(q[2]) || !isfinite(q[3]) ||

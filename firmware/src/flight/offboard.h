@@ -23,8 +23,35 @@ typedef enum {
     OFFB_ERR_NOT_OFFBOARD = 2, /* ... and in offboard mode entered by command */
     OFFB_ERR_NOT_FINITE = 3,   /* a NaN or infinite field */
     OFFB_ERR_QUATERNION = 4,   /* | |q| - 1 | > 1e-3 */
-    OFFB_ERR_TYPE_MASK = 5     /* a combination this controller cannot track */
+    OFFB_ERR_TYPE_MASK = 5,    /* a combination this controller cannot track */
+    OFFB_ERR_NOT_OWNER = 6     /* from a peer other than the one that entered offboard */
 } offb_result_t;
+
+/* Why offboard ends (offb_check); the pilot always wins. */
+typedef enum {
+    OFFB_STAY = 0,
+    OFFB_EXIT_DISARMED = 1,
+    OFFB_EXIT_TIMEOUT = 2,  /* no setpoint for OFFB_TIMEOUT */
+    OFFB_EXIT_STICKS = 3,   /* roll, pitch or yaw stick beyond OFFB_STICK_BAND */
+    OFFB_EXIT_AUX = 4,      /* the aux switch (channel 5) was moved */
+    OFFB_EXIT_RC_LOST = 5,  /* receiver lost: the receiver failsafe flies (OFFB_RC_LOSS 0) */
+    OFFB_EXIT_GCS_LOST = 6  /* the commanding peer's HEARTBEAT stopped for OFFB_GCS_TIMEOUT */
+} offb_exit_t;
+
+enum { OFFB_AUX_MOVE_US = 250 }; /* an aux change this large is a switch flip, not jitter */
+
+/* What offb_check looks at every tick. */
+typedef struct {
+    bool armed;
+    bool rc_ok;                        /* receiver fresh; the stick widths are valid then */
+    uint16_t roll_us, pitch_us, yaw_us;
+    bool aux_seen;                     /* channel 5 fitted (pulses seen) */
+    uint16_t aux_us;
+    float stick_band_us;               /* OFFB_STICK_BAND */
+    float setpoint_timeout_s;          /* OFFB_TIMEOUT */
+    float gcs_timeout_s;               /* OFFB_GCS_TIMEOUT */
+    bool keep_on_rc_loss;              /* OFFB_RC_LOSS = 1 */
+} offb_watch_t;
 
 enum {
     OFFB_MASK_ROLL_RATE_IGNORE = 1,
@@ -47,16 +74,26 @@ typedef struct {
     bool have;              /* a setpoint was accepted since offb_enter() */
     uint32_t last_us;       /* when the last setpoint was accepted (or offboard entered) */
     uint32_t accepted, refused;
+    uint8_t owner;          /* sysid that entered offboard: only its setpoints are taken */
+    bool hb_seen;           /* the owner's HEARTBEAT arrived since entry: its watchdog runs */
+    uint32_t hb_us;
+    bool aux_known;         /* aux position at entry (or when first seen) */
+    uint16_t aux_ref_us;
 } offb_t;
 
 void offb_init(offb_t *o);
-/* Entering offboard mode: forgets the old setpoint and starts the watchdog from now_us. */
-void offb_enter(offb_t *o, uint32_t now_us);
+/* Entering offboard mode for peer owner: forgets the old setpoint, starts the watchdog from
+ * now_us and notes the aux switch position (aux_seen: channel 5 fitted). */
+void offb_enter(offb_t *o, uint8_t owner, bool aux_seen, uint16_t aux_us, uint32_t now_us);
+/* A HEARTBEAT from sysid (the owner's keeps its link watchdog alive). */
+void offb_heartbeat(offb_t *o, uint8_t sysid, uint32_t now_us);
+/* Every tick in offboard: OFFB_STAY, or why offboard must end now. */
+offb_exit_t offb_check(offb_t *o, const offb_watch_t *w, uint32_t now_us);
 /* Validates, clamps (tilt to max_tilt_rad, thrust to 0..1) and stores one setpoint.
  * q = (w, x, y, z), body-to-NED; rates in rad/s (only the yaw rate is used). */
 offb_result_t offb_accept(offb_t *o, const float q[4], const float rates[3], float thrust,
                           uint8_t type_mask, bool armed, bool offboard, float max_tilt_rad,
-                          uint32_t now_us);
+                          uint8_t sysid, uint32_t now_us);
 /* The watchdog: true while the last accepted setpoint (or the entry into offboard) is younger
  * than timeout_s. */
 /* ZYX Euler angles -> unit quaternion (w, x, y, z). */

@@ -15,6 +15,7 @@
 #include "fc.h"
 #include "hal/hal.h"
 #include "hal/hal_rom.h"
+#include "telemetry/mav_auth.h"
 #include "telemetry/mav_text.h"
 
 /* ---- MAVLink configuration (before the generated headers) -------------------------------- */
@@ -94,6 +95,24 @@ typedef char mav_sev_check[((int)MAV_TEXT_SEV_EMERGENCY == (int)MAV_SEVERITY_EME
                             (int)MAV_TEXT_SEV_INFO == (int)MAV_SEVERITY_INFO)
                                ? 1
                                : -1];
+
+/* mav_auth.h spells the ids it needs without the generated headers: keep them equal. */
+typedef char mav_auth_id_check[((int)MAV_AUTH_MSG_HEARTBEAT == MAVLINK_MSG_ID_HEARTBEAT &&
+                                (int)MAV_AUTH_MSG_PARAM_REQUEST_READ ==
+                                    MAVLINK_MSG_ID_PARAM_REQUEST_READ &&
+                                (int)MAV_AUTH_MSG_PARAM_REQUEST_LIST ==
+                                    MAVLINK_MSG_ID_PARAM_REQUEST_LIST &&
+                                (int)MAV_AUTH_MSG_MISSION_REQUEST_LIST ==
+                                    MAVLINK_MSG_ID_MISSION_REQUEST_LIST &&
+                                (int)MAV_AUTH_MSG_COMMAND_INT == MAVLINK_MSG_ID_COMMAND_INT &&
+                                (int)MAV_AUTH_MSG_COMMAND_LONG == MAVLINK_MSG_ID_COMMAND_LONG &&
+                                (int)MAV_AUTH_CMD_GET_MESSAGE_INTERVAL ==
+                                    MAV_CMD_GET_MESSAGE_INTERVAL &&
+                                (int)MAV_AUTH_CMD_REQUEST_MESSAGE == MAV_CMD_REQUEST_MESSAGE &&
+                                (int)MAV_AUTH_CMD_REQUEST_AUTOPILOT_CAPABILITIES ==
+                                    MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES)
+                                   ? 1
+                                   : -1];
 
 /* ---- state ------------------------------------------------------------------------------- */
 enum { MAV_ACK_QUEUE = 4, MAV_PARAM_QUEUE = 8, MAV_NOTE_QUEUE = 4 };
@@ -277,6 +296,7 @@ void mav_init(void)
 {
     memset(&mav, 0, sizeof(mav));
     memset(m_mavlink_status, 0, sizeof(m_mavlink_status));
+    mav_auth_init();
     mavlink_system.sysid = (uint8_t)param_values[P_MAV_SYSID];
     mavlink_system.compid = MAV_COMPID;
     mav_apply_param_rates();
@@ -364,14 +384,19 @@ static void mav_handle_param_read(const mavlink_message_t *msg)
     mav_queue_param((uint8_t)id);
 }
 
-static bool mav_set_mode(uint32_t custom_mode, uint32_t now_us)
+static bool mav_set_mode(uint32_t custom_mode, uint8_t sysid, uint32_t now_us)
 {
     if (custom_mode > (uint32_t)FC_MODE_OFFBOARD) {
         return false;
     }
-    bool ok = fc_set_mode((fc_mode_t)custom_mode, now_us);
+    fc_mode_result_t r = fc_set_mode((fc_mode_t)custom_mode, sysid, now_us);
+    bool ok = r == FC_MODE_OK;
     if (!ok) {
-        mav_note(MAV_NOTE_TEXT, MAV_T_MODE_REFUSED, 0, 0.0f);
+        mav_note(MAV_NOTE_TEXT,
+                 r == FC_MODE_REFUSED_DISARMED ? MAV_T_MODE_REFUSED
+                 : r == FC_MODE_REFUSED_OWNED  ? MAV_T_MODE_OWNED
+                                               : MAV_T_MODE_NOT_GCS,
+                 0, 0.0f);
     } else {
         mav_note(MAV_NOTE_TEXT, custom_mode ? MAV_T_MODE_OFFB : MAV_T_MODE_STAB, 0, 0.0f);
     }
@@ -535,7 +560,8 @@ static void mav_handle_command(const mav_cmd_t *c, uint8_t sys, uint8_t comp)
         break;
     }
     case MAV_CMD_DO_SET_MODE:
-        result = (isfinite(c->p[1]) && c->p[1] >= 0.0f && mav_set_mode((uint32_t)c->p[1], now))
+        result = (isfinite(c->p[1]) && c->p[1] >= 0.0f &&
+                  mav_set_mode((uint32_t)c->p[1], sys, now))
                      ? MAV_RESULT_ACCEPTED
                      : MAV_RESULT_DENIED;
         break;
@@ -591,7 +617,8 @@ static void mav_handle_attitude_target(const mavlink_message_t *msg)
         return;
     }
     float rates[3] = {t.body_roll_rate, t.body_pitch_rate, t.body_yaw_rate};
-    offb_result_t r = fc_offboard_setpoint(t.q, rates, t.thrust, t.type_mask, mav.now_us);
+    offb_result_t r =
+        fc_offboard_setpoint(t.q, rates, t.thrust, t.type_mask, msg->sysid, mav.now_us);
     if (r != OFFB_OK) {
         /* A refused stream would flood the link: say it on change, else once a second. */
         if (r != mav.offb_last_refusal || (uint32_t)(mav.now_us - mav.offb_refusal_us) > 1000000u) {
@@ -600,6 +627,38 @@ static void mav_handle_attitude_target(const mavlink_message_t *msg)
         }
     }
     mav.offb_last_refusal = (uint8_t)r;
+}
+
+/* A state-changing message from a peer that is not the commanding ground station: commands
+ * are acknowledged DENIED, a PARAM_SET is answered with the unchanged value, and a STATUSTEXT
+ * (at most once a second) says why. */
+static void mav_refuse(const mavlink_message_t *msg, const mav_auth_msg_t *am)
+{
+    if (msg->msgid == MAVLINK_MSG_ID_COMMAND_LONG || msg->msgid == MAVLINK_MSG_ID_COMMAND_INT) {
+        uint8_t ts = (msg->msgid == MAVLINK_MSG_ID_COMMAND_LONG)
+                         ? mavlink_msg_command_long_get_target_system(msg)
+                         : mavlink_msg_command_int_get_target_system(msg);
+        uint8_t tc = (msg->msgid == MAVLINK_MSG_ID_COMMAND_LONG)
+                         ? mavlink_msg_command_long_get_target_component(msg)
+                         : mavlink_msg_command_int_get_target_component(msg);
+        if (!mav_for_us(ts, tc)) {
+            return;
+        }
+        mav_queue_ack(am->command, MAV_RESULT_DENIED, 0, msg->sysid, msg->compid);
+    } else if (msg->msgid == MAVLINK_MSG_ID_PARAM_SET) {
+        mavlink_param_set_t p;
+        mavlink_msg_param_set_decode(msg, &p);
+        if (!mav_for_us(p.target_system, p.target_component)) {
+            return;
+        }
+        int16_t id = mav_param_lookup(p.param_id);
+        if (id >= 0) {
+            mav_queue_param((uint8_t)id); /* the value in force, unchanged */
+        }
+    }
+    if (mav_auth_should_say(msg->sysid, mav.now_us)) {
+        mav_note(MAV_NOTE_AUTH, 0, msg->sysid, (float)mav_auth_gcs());
+    }
 }
 
 static void mav_handle(const mavlink_message_t *msg)
@@ -615,6 +674,17 @@ static void mav_handle(const mavlink_message_t *msg)
     mav.gcs_sysid = msg->sysid;
     mav.gcs_compid = msg->compid;
     mav.gcs_seq = msg->seq;
+
+    mav_auth_msg_t am = {msg->msgid, 0, msg->sysid, msg->compid};
+    if (msg->msgid == MAVLINK_MSG_ID_COMMAND_LONG) {
+        am.command = mavlink_msg_command_long_get_command(msg);
+    } else if (msg->msgid == MAVLINK_MSG_ID_COMMAND_INT) {
+        am.command = mavlink_msg_command_int_get_command(msg);
+    }
+    if (!mav_auth_allows(&am)) {
+        mav_refuse(msg, &am);
+        return;
+    }
 
     switch (msg->msgid) {
     case MAVLINK_MSG_ID_PARAM_REQUEST_LIST: {
@@ -670,16 +740,19 @@ static void mav_handle(const mavlink_message_t *msg)
         mavlink_set_mode_t m;
         mavlink_msg_set_mode_decode(msg, &m);
         if (m.target_system == mavlink_system.sysid) {
-            (void)mav_set_mode(m.custom_mode, mav.now_us);
+            (void)mav_set_mode(m.custom_mode, msg->sysid, mav.now_us);
         }
         break;
     }
     case MAVLINK_MSG_ID_SET_ATTITUDE_TARGET:
         mav_handle_attitude_target(msg);
         break;
+    case MAVLINK_MSG_ID_HEARTBEAT:
+        fc_gcs_heartbeat(msg->sysid, mav.now_us); /* the offboard owner's link watchdog */
+        break;
     default:
-        /* HEARTBEAT of the ground station, RC_CHANNELS_OVERRIDE (the SIL server takes it before
-         * the firmware sees it; a board has real sticks): nothing to do. */
+        /* RC_CHANNELS_OVERRIDE (the SIL server takes it before the firmware sees it; a board
+         * has real sticks): nothing to do. */
         break;
     }
 }

@@ -72,6 +72,16 @@ MAV_TEXT(mav_s_mode_refused, "Offboard mode refused: arm first");
 MAV_TEXT(mav_s_mode_offb, "Mode: offboard");
 MAV_TEXT(mav_s_mode_stab, "Mode: stabilize");
 MAV_TEXT(mav_s_pr_flight, "in flight only ");
+MAV_TEXT(mav_s_mode_owned, "Offboard mode refused: another client flies");
+MAV_TEXT(mav_s_mode_not_gcs, "Offboard mode refused: not MAV_GCS_SYSID");
+MAV_TEXT(mav_s_of_owner, "not the client that entered offboard");
+MAV_TEXT(mav_s_offb_end, "Offboard ended: ");
+MAV_TEXT(mav_s_oe_sticks, "pilot sticks");
+MAV_TEXT(mav_s_oe_aux, "pilot aux switch");
+MAV_TEXT(mav_s_oe_rc, "RC lost, failsafe");
+MAV_TEXT(mav_s_oe_gcs, "GCS heartbeat lost");
+MAV_TEXT(mav_s_auth, "Refused sysid ");
+MAV_TEXT(mav_s_auth_gcs, ": commands only from MAV_GCS_SYSID ");
 MAV_TEXT(mav_s_imu, "IMU ");
 MAV_TEXT(mav_s_imu_degraded, "degraded, flying on good samples: ");
 MAV_TEXT(mav_s_imu_lost, "lost: ");
@@ -243,7 +253,15 @@ uint8_t mav_event_text(const fc_event_t *e, mav_text_t *t)
         mav_txt_rom(t, mav_s_level_failed);
         return MAV_TEXT_SEV_WARNING;
     case FC_EVT_OFFBOARD_LOST:
-        mav_txt_rom(t, mav_s_offb_lost);
+        if (e->arg == OFFB_EXIT_TIMEOUT) {
+            mav_txt_rom(t, mav_s_offb_lost);
+        } else {
+            mav_txt_rom(t, mav_s_offb_end);
+            mav_txt_rom(t, e->arg == OFFB_EXIT_STICKS ? mav_s_oe_sticks
+                           : e->arg == OFFB_EXIT_AUX  ? mav_s_oe_aux
+                           : e->arg == OFFB_EXIT_RC_LOST ? mav_s_oe_rc
+                                                         : mav_s_oe_gcs);
+        }
         return MAV_TEXT_SEV_WARNING;
     case FC_EVT_IMU_HEALTH: {
         uint8_t what = (uint8_t)(e->arg >> 4), cause = (uint8_t)(e->arg & 0x0Fu);
@@ -288,6 +306,10 @@ static const char *mav_note_rom(uint8_t id)
         return mav_s_mode_refused;
     case MAV_T_MODE_OFFB:
         return mav_s_mode_offb;
+    case MAV_T_MODE_OWNED:
+        return mav_s_mode_owned;
+    case MAV_T_MODE_NOT_GCS:
+        return mav_s_mode_not_gcs;
     default:
         return mav_s_mode_stab;
     }
@@ -304,6 +326,8 @@ static const char *mav_offb_text(uint8_t r)
         return mav_s_of_finite;
     case OFFB_ERR_QUATERNION:
         return mav_s_of_quat;
+    case OFFB_ERR_NOT_OWNER:
+        return mav_s_of_owner;
     default:
         return mav_s_of_mask;
     }
@@ -359,6 +383,12 @@ uint8_t mav_note_text(const mav_note_t *n, const char *unknown_name, mav_text_t 
     case MAV_NOTE_LOAD_FAILED:
         mav_txt_rom(t, mav_s_load_failed);
         mav_txt_rom(t, mav_load_text(n->code));
+        return MAV_TEXT_SEV_WARNING;
+    case MAV_NOTE_AUTH:
+        mav_txt_rom(t, mav_s_auth);
+        mav_txt_uint(t, n->id, 1);
+        mav_txt_rom(t, mav_s_auth_gcs);
+        mav_txt_float(t, n->value);
         return MAV_TEXT_SEV_WARNING;
     case MAV_NOTE_SAVED:
         mav_txt_rom(t, mav_s_saved);

@@ -32,7 +32,8 @@ typedef enum {
     MAV_NOTE_PARAM_INDEX = 3,   /* value: the index asked for */
     MAV_NOTE_OFFBOARD = 4,      /* code: offb_result_t */
     MAV_NOTE_LOAD_FAILED = 5,   /* code: param_load_t */
-    MAV_NOTE_SAVED = 6          /* value: parameter count */
+    MAV_NOTE_SAVED = 6,         /* value: parameter count */
+    MAV_NOTE_AUTH = 7           /* id: refused sender's sysid, value: MAV_GCS_SYSID */
 } mav_note_kind_t;
 
 typedef enum {
@@ -45,7 +46,9 @@ typedef enum {
     MAV_T_RESET,
     MAV_T_MODE_REFUSED,
     MAV_T_MODE_OFFB,
-    MAV_T_MODE_STAB
+    MAV_T_MODE_STAB,
+    MAV_T_MODE_OWNED,
+    MAV_T_MODE_NOT_GCS
 } mav_text_id_t;
 
 typedef struct {
