@@ -651,6 +651,15 @@ static int handle(char *line)
         d->clear_reg = (uint8_t)strtoul(argv[6], NULL, 0);
         d->clear_mask = (uint8_t)strtoul(argv[7], NULL, 0);
         reply("ok");
+    } else if (!strcmp(c, "i2c_noise")) {
+        /* a register whose bit 0 flips after each read: a still sensor still has noise */
+        if (argc < 3)
+            return reply("err usage: i2c_noise addr7 reg (0 = off)"), 1;
+        vbus_device_t *d = vbus_device((uint8_t)strtoul(argv[1], NULL, 0));
+        if (!d)
+            return reply("err bus full"), 1;
+        d->noise_reg = (uint8_t)strtoul(argv[2], NULL, 0);
+        reply("ok");
     } else if (!strcmp(c, "i2c_set") || !strcmp(c, "i2c_get")) {
         if (argc < 4)
             return reply("err usage: %s addr7 reg hex|len", c), 1;

@@ -46,6 +46,7 @@ def gcs():
     h.i2c_dev(0x68)
     h.i2c_set(0x68, 0x75, bytes([0x68]))
     h.i2c_set(0x68, 0x3B, struct.pack(">7h", 0, 0, 4096, 0, 0, 0, 0))
+    h.i2c_noise(0x68, 0x42)  # TEMP_OUT_L: not frozen
     h.rc(1500, 1500, 1000, 1500)
     g = AvrGcs(h)
     g.run(2.5)  # boot, calibration; the ground station sends nothing before the first HEARTBEAT

@@ -61,18 +61,24 @@ def test_loop_keeps_ticking_without_crash(hil: harness.Hil) -> None:
     assert int(st["overruns"]) == hil.fc_uint("overruns"), st
 
 
+# The pin-change ISR stamps an edge when it runs: another ISR in progress (the UART's, ~100
+# cycles) delays the stamp by up to ~6 us. Which edge that hits moves with the code layout (the
+# 50 Hz ATTITUDE stream is locked to the 20 ms receiver frame), so the bound is the latency.
+RC_STAMP_TOL_US = 8
+
+
 def test_receiver_pulses_decoded_by_isr(hil: harness.Hil) -> None:
     widths = (1200, 1400, 1600, 1800)
     hil.rc(*widths, 0)
     hil.run_us(300_000)
     got = hil.fc_u16s("rc.width_us")[:4]
     for want, w in zip(widths, got, strict=False):
-        assert abs(w - want) <= 2, (widths, got)
+        assert abs(w - want) <= RC_STAMP_TOL_US, (widths, got)
     hil.rc(1100, 1900, 1500, 1250, 1700)
     hil.run_us(100_000)
     got = hil.fc_u16s("rc.width_us")
     for want, w in zip((1100, 1900, 1500, 1250, 1700), got, strict=False):
-        assert abs(w - want) <= 2, got
+        assert abs(w - want) <= RC_STAMP_TOL_US, got
     assert hil.fc_uint("rc.glitches") == 0
     _assert_alive(hil)
 
@@ -100,6 +106,7 @@ def _virtual_mpu6050(h: harness.Hil) -> None:
     h.i2c_set(0x68, 0x75, bytes([0x68]))  # WHO_AM_I
     # ACCEL_XOUT_H..GYRO_ZOUT_L, big-endian: ax ay az temp gx gy gz
     h.i2c_set(0x68, 0x3B, struct.pack(">7h", 0, 0, 4096, 0, 0, 0, 0))
+    h.i2c_noise(0x68, 0x42)  # TEMP_OUT_L: not frozen
 
 
 def test_virtual_imu_on_twi_and_arming_path(hil: harness.Hil) -> None:

@@ -674,6 +674,10 @@ fc_mode_result_t fc_set_mode(fc_mode_t mode, uint8_t sysid, uint32_t now_us)
         if (fc.mode == FC_MODE_OFFBOARD && sysid != fc.offb.owner) {
             return FC_MODE_REFUSED_OWNED; /* one client at a time */
         }
+        bool rc_ok = rc_sticks_fresh(&fc.rc, now_us, fc_rx_timeout_us());
+        if (fc.fs.phase != FS_IDLE || (!rc_ok && fc_p(P_OFFB_RC_LOSS) < 0.5f)) {
+            return FC_MODE_REFUSED_FAILSAFE; /* the receiver failsafe flies until landed */
+        }
         if (fc.mode != FC_MODE_OFFBOARD) {
             offb_enter(&fc.offb, sysid, fc.rc.seen[RC_CH_AUX], fc.rc.width_us[RC_CH_AUX],
                        now_us); /* the watchdogs run from here */

@@ -166,7 +166,8 @@ typedef enum {
     FC_MODE_OK = 0,
     FC_MODE_REFUSED_DISARMED = 1,
     FC_MODE_REFUSED_NOT_GCS = 2,
-    FC_MODE_REFUSED_OWNED = 3
+    FC_MODE_REFUSED_OWNED = 3,
+    FC_MODE_REFUSED_FAILSAFE = 4 /* receiver failsafe engaged, or no receiver (OFFB_RC_LOSS 0) */
 } fc_mode_result_t;
 fc_mode_result_t fc_set_mode(fc_mode_t mode, uint8_t sysid, uint32_t now_us);
 offb_result_t fc_offboard_setpoint(const float q[4], const float rates[3], float thrust,

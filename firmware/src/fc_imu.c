@@ -106,7 +106,8 @@ void fc_imu_disarmed(uint32_t now_us)
         }
         return;
     }
-    if (!fc.imuh.fault && fc.mpu.kind != MPU_KIND_NONE) {
+    if (!fc.imuh.fault || fc.mpu.kind == MPU_KIND_NONE) {
+        /* healthy; or no chip at boot: a wiring matter, no bus traffic for nobody */
         fc.imu_reinit_at_us = now_us + FC_IMU_REINIT_HOLDOFF_US;
         return;
     }

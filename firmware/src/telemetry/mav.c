@@ -393,9 +393,10 @@ static bool mav_set_mode(uint32_t custom_mode, uint8_t sysid, uint32_t now_us)
     bool ok = r == FC_MODE_OK;
     if (!ok) {
         mav_note(MAV_NOTE_TEXT,
-                 r == FC_MODE_REFUSED_DISARMED ? MAV_T_MODE_REFUSED
-                 : r == FC_MODE_REFUSED_OWNED  ? MAV_T_MODE_OWNED
-                                               : MAV_T_MODE_NOT_GCS,
+                 r == FC_MODE_REFUSED_DISARMED   ? MAV_T_MODE_REFUSED
+                 : r == FC_MODE_REFUSED_OWNED    ? MAV_T_MODE_OWNED
+                 : r == FC_MODE_REFUSED_FAILSAFE ? MAV_T_MODE_FAILSAFE
+                                                 : MAV_T_MODE_NOT_GCS,
                  0, 0.0f);
     } else {
         mav_note(MAV_NOTE_TEXT, custom_mode ? MAV_T_MODE_OFFB : MAV_T_MODE_STAB, 0, 0.0f);

@@ -74,6 +74,7 @@ MAV_TEXT(mav_s_mode_stab, "Mode: stabilize");
 MAV_TEXT(mav_s_pr_flight, "in flight only ");
 MAV_TEXT(mav_s_mode_owned, "Offboard mode refused: another client flies");
 MAV_TEXT(mav_s_mode_not_gcs, "Offboard mode refused: not MAV_GCS_SYSID");
+MAV_TEXT(mav_s_mode_failsafe, "Offboard mode refused: RC failsafe");
 MAV_TEXT(mav_s_of_owner, "not the client that entered offboard");
 MAV_TEXT(mav_s_offb_end, "Offboard ended: ");
 MAV_TEXT(mav_s_oe_sticks, "pilot sticks");
@@ -310,6 +311,8 @@ static const char *mav_note_rom(uint8_t id)
         return mav_s_mode_owned;
     case MAV_T_MODE_NOT_GCS:
         return mav_s_mode_not_gcs;
+    case MAV_T_MODE_FAILSAFE:
+        return mav_s_mode_failsafe;
     default:
         return mav_s_mode_stab;
     }

@@ -48,7 +48,8 @@ typedef enum {
     MAV_T_MODE_OFFB,
     MAV_T_MODE_STAB,
     MAV_T_MODE_OWNED,
-    MAV_T_MODE_NOT_GCS
+    MAV_T_MODE_NOT_GCS,
+    MAV_T_MODE_FAILSAFE
 } mav_text_id_t;
 
 typedef struct {

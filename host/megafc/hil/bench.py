@@ -30,6 +30,7 @@ def _mpu6050(h: harness.Hil) -> None:
     h.i2c_dev(0x68)
     h.i2c_set(0x68, 0x75, bytes([0x68]))
     h.i2c_set(0x68, 0x3B, struct.pack(">7h", 0, 0, 4096, 0, 0, 0, 0))
+    h.i2c_noise(0x68, 0x42)  # TEMP_OUT_L: not frozen
 
 
 def _phase(h: harness.Hil, seconds: float) -> dict[str, float]:

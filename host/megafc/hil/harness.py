@@ -164,6 +164,11 @@ class Hil:
         c = clear or (0, 0, 0)
         self.cmd(f"i2c_wire {addr} {g[0]} {g[1]} {g[2]} {c[0]} {c[1]} {c[2]}")
 
+    def i2c_noise(self, addr: int, reg: int) -> None:
+        """Bit 0 of `reg` flips after each read (0 = off): a still board's sensor noise, without
+        which the firmware calls the data frozen."""
+        self.cmd(f"i2c_noise {addr} {reg}")
+
     def i2c_set(self, addr: int, reg: int, data: bytes) -> None:
         self.cmd(f"i2c_set {addr} {reg} {data.hex()}")
 

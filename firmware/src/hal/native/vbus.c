@@ -128,6 +128,9 @@ uint8_t vbus_byte_read(uint8_t addr)
     if (d->clear_mask && reg == d->clear_trigger) {
         d->regs[d->clear_reg] &= (uint8_t)~d->clear_mask;
     }
+    if (d->noise_reg && reg == d->noise_reg) {
+        d->regs[reg] ^= 1u;
+    }
     d->reads++;
     return v;
 }

@@ -28,6 +28,9 @@ typedef struct {
     uint8_t gate_addr, gate_reg, gate_mask;
     /* reading register clear_trigger clears clear_mask in clear_reg (AK8963: ST2 ends DRDY) */
     uint8_t clear_trigger, clear_reg, clear_mask;
+    /* nonzero: bit 0 of this register flips after each read of it -- the count of ADC noise a
+     * real sensor's reading never lacks, for a bench board whose registers are set once */
+    uint8_t noise_reg;
     uint8_t fault, fault_after;
     uint16_t fault_count;
     uint8_t ptr;
