@@ -82,6 +82,7 @@ void fc_init(uint32_t now_us)
 {
     memset(&fc, 0, sizeof(fc));
     fc.now_us = fc.last_tick_us = now_us;
+    param_set_armed_lock(false); /* boots disarmed */
     param_init_defaults();
     fc.param_load = param_load();
     if (fc.param_load != PARAM_LOAD_OK) {

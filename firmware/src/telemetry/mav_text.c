@@ -75,14 +75,15 @@ MAV_TEXT(mav_s_pr_flight, "in flight only ");
 MAV_TEXT(mav_s_mode_owned, "Offboard mode refused: another client flies");
 MAV_TEXT(mav_s_mode_not_gcs, "Offboard mode refused: not MAV_GCS_SYSID");
 MAV_TEXT(mav_s_mode_failsafe, "Offboard mode refused: RC failsafe");
-MAV_TEXT(mav_s_of_owner, "not the client that entered offboard");
+MAV_TEXT(mav_s_of_owner, "not the offboard owner");
 MAV_TEXT(mav_s_offb_end, "Offboard ended: ");
 MAV_TEXT(mav_s_oe_sticks, "pilot sticks");
 MAV_TEXT(mav_s_oe_aux, "pilot aux switch");
 MAV_TEXT(mav_s_oe_rc, "RC lost, failsafe");
 MAV_TEXT(mav_s_oe_gcs, "GCS heartbeat lost");
 MAV_TEXT(mav_s_auth, "Refused sysid ");
-MAV_TEXT(mav_s_auth_gcs, ": commands only from MAV_GCS_SYSID ");
+MAV_TEXT(mav_s_auth_gcs, ": only MAV_GCS_SYSID ");
+MAV_TEXT(mav_s_auth_cmds, " commands");
 MAV_TEXT(mav_s_imu, "IMU ");
 MAV_TEXT(mav_s_imu_degraded, "degraded, flying on good samples: ");
 MAV_TEXT(mav_s_imu_lost, "lost: ");
@@ -392,6 +393,7 @@ uint8_t mav_note_text(const mav_note_t *n, const char *unknown_name, mav_text_t 
         mav_txt_uint(t, n->id, 1);
         mav_txt_rom(t, mav_s_auth_gcs);
         mav_txt_float(t, n->value);
+        mav_txt_rom(t, mav_s_auth_cmds);
         return MAV_TEXT_SEV_WARNING;
     case MAV_NOTE_SAVED:
         mav_txt_rom(t, mav_s_saved);

@@ -14,5 +14,6 @@
 #include "hal/native/sim.h"
 #include "hal/native/vbus.h"
 #include "telemetry/mav.h"
+#include "telemetry/mav_auth.h"
 
 #endif
