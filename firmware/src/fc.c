@@ -349,6 +349,15 @@ static void fc_update_battery(void)
     fc.bat_dt = 0.0f;
 }
 
+/* The integrators averaged over ~2 s: the torque trims the airframe needs (CG offset, motor
+ * spread) without the transients of a correction in progress. A blind descent holds them. */
+static void fc_update_trim(void)
+{
+    for (int i = 0; i < 3; i++) {
+        fc.trim[i] += (fc.rate_pid[i].integ - fc.trim[i]) * 0.01f;
+    }
+}
+
 /* What the arming checks look at, the same for the sticks and for a ground-station command. */
 static arm_input_t fc_arm_input(uint32_t now_us, bool rc_ok)
 {
@@ -521,6 +530,7 @@ void fc_tick(uint32_t now_us)
     slot_taken = slot_taken || acc_due;
     if (++fc.bat_phase >= FC_BAT_EVERY && !slot_taken) {
         fc_update_battery();
+        fc_update_trim();
     }
 
     fc.imu_fresh = imu_reading && fc_imu_read_finish(now_us);
@@ -587,8 +597,7 @@ void fc_tick(uint32_t now_us)
     fc.ctrl_held_dt += fc.ctrl_dt;
     if (arm_is_armed(&fc.arm) && fc.imu_blind) {
         /* No attitude at all: hold the integrators' trims and sink (fc_imu.c). */
-        float trim[3] = {fc.rate_pid[0].integ, fc.rate_pid[1].integ, fc.rate_pid[2].integ};
-        fc_output(fc.imu_blind_thr, trim);
+        fc_output(fc.imu_blind_thr, fc.trim);
     } else if (arm_is_armed(&fc.arm)) {
         if (fc.imu_fresh) {
             fc.ctrl_dt = (fc.ctrl_held_dt > FC_IMU_GAP_MAX_S) ? FC_IMU_GAP_MAX_S : fc.ctrl_held_dt;

@@ -95,6 +95,7 @@ typedef struct {
     bool imu_blind;           /* blind descent (frozen or implausible data in flight) */
     uint32_t imu_blind_since_us;
     float imu_blind_thr;      /* us, collective of the blind descent */
+    float trim[3];            /* us, rate integrators averaged over ~2 s (held when blind) */
     float ctrl_held_dt;       /* s of frames since the controllers last ran */
     att_t att;
     bat_t bat;

@@ -2,11 +2,11 @@
  * fault means armed and disarmed, and the re-initialisation of a faulted IMU on the ground.
  *
  * Armed: a DEGRADED IMU (usable samples still arrive, too few of them) keeps flying on the
- * samples it gets and the vehicle is told to land; a LOST IMU whose bus has gone silent stops
- * the motors (nothing to fly on, and a silent chip is not coming back in the air); a LOST IMU
- * that answers with frozen or implausible data starts a blind descent: level on the last
- * integrator trims, a fixed pulse below the hover collective, then motors off after
- * IMU_BLIND_TIME (a fall from hover height breaks the airframe, a slow sink does not).
+ * samples it gets; a LOST IMU whose bus has gone silent stops the motors (IMU_LOST_ACT 0: the
+ * chip is not coming back in the air) or sinks blind like frozen data (IMU_LOST_ACT 1); a LOST
+ * IMU that answers with frozen or implausible data starts a blind descent: the averaged
+ * integrator trims, IMU_BLIND_DROP below the collective, then motors off after IMU_BLIND_TIME
+ * (a fall from hover height breaks the airframe, a quick sink does not).
  * Disarmed: a latched fault is re-initialised (bus recovery, WHO_AM_I, reset, configuration) and
  * cleared only by a second of good data after that; the gyro calibration then runs again.
  */
@@ -69,7 +69,7 @@ bool fc_imu_cut(uint32_t now_us)
     if (fc.imuh.level != IMUH_LOST && !fc.imu_blind) {
         return false;
     }
-    if (!fc.imu_blind && fc_imu_data_fault()) {
+    if (!fc.imu_blind && (fc_imu_data_fault() || param_values[P_IMU_LOST_ACT] >= 0.5f)) {
         fc.imu_blind = true;
         fc.imu_blind_since_us = now_us;
         fc.imu_blind_thr = fc.sp.throttle - param_values[P_IMU_BLIND_DROP];

@@ -67,8 +67,9 @@
     /* IMU health, who may command, offboard hand-back (fc_imu.c, mav_auth.c, offboard.c) */   \
     X(IMU_FAIL_RATE, PARAM_T_FLOAT, 0.25f,   0.05f, 1.0f, PARAM_GROUND)  /* of 32 reads: degraded */ \
     X(IMU_LOST_TIME, PARAM_T_FLOAT, 0.1f,    0.02f, 0.5f, PARAM_GROUND)  /* s no usable sample */  \
-    X(IMU_BLIND_DROP,PARAM_T_INT,   15.0f,   0.0f, 200.0f, PARAM_GROUND) /* us below collective */ \
-    X(IMU_BLIND_TIME,PARAM_T_FLOAT, 6.0f,    0.0f, 30.0f, PARAM_GROUND)  /* s blind, then off */   \
+    X(IMU_BLIND_DROP,PARAM_T_INT,   25.0f,   0.0f, 200.0f, PARAM_GROUND) /* us below collective */ \
+    X(IMU_BLIND_TIME,PARAM_T_FLOAT, 4.0f,    0.0f, 30.0f, PARAM_GROUND)  /* s blind, then off */   \
+    X(IMU_LOST_ACT,  PARAM_T_INT,   0.0f,    0.0f, 1.0f, PARAM_GROUND)   /* bus lost: 0 off, 1 sink*/\
     X(MAV_GCS_SYSID, PARAM_T_INT,   255.0f,  0.0f, 255.0f, PARAM_GROUND) /* 0: anyone commands */ \
     X(OFFB_STICK_BAND,PARAM_T_INT,  50.0f,   10.0f, 300.0f, PARAM_GROUND)/* us: pilot takes over */\
     X(OFFB_RC_LOSS,  PARAM_T_INT,   0.0f,    0.0f, 1.0f, PARAM_GROUND)   /* 1: keep while fresh */ \

@@ -85,7 +85,7 @@ MAV_TEXT(mav_s_auth, "Refused sysid ");
 MAV_TEXT(mav_s_auth_gcs, ": only MAV_GCS_SYSID ");
 MAV_TEXT(mav_s_auth_cmds, " commands");
 MAV_TEXT(mav_s_imu, "IMU ");
-MAV_TEXT(mav_s_imu_degraded, "degraded, flying on good samples: ");
+MAV_TEXT(mav_s_imu_degraded, "degraded: ");
 MAV_TEXT(mav_s_imu_lost, "lost: ");
 MAV_TEXT(mav_s_imu_blind, "blind descent: ");
 MAV_TEXT(mav_s_imu_cut, "motors stopped: ");
