@@ -32,7 +32,8 @@ class Health:
     def step(self, ok: bool = True, raw: bytes | None = None) -> bool:
         self.t += TICK
         data = raw if raw is not None else noisy(self.rng)
-        return bool(lib.imuh_update(self.h, ok, data, self.t, RATE, LOST))
+        return bool(lib.imuh_update(self.h, ok, data, self.t, lib.imuh_fail_limit(RATE),
+                                    int(LOST * 1e6)))
 
 
 def test_good_samples_ok_and_gap_is_one_tick():
@@ -40,7 +41,7 @@ def test_good_samples_ok_and_gap_is_one_tick():
     for _ in range(50):
         assert h.step()
     assert h.h.level == lib.IMUH_OK and not h.h.fault
-    assert h.h.gap_s == pytest.approx(0.004)
+    assert h.h.gap_us == 4000
 
 
 def test_failure_rate_not_only_consecutive_failures():
@@ -54,7 +55,11 @@ def test_failure_rate_not_only_consecutive_failures():
     assert h.h.level == lib.IMUH_DEGRADED and h.h.fault
     assert h.h.cause == lib.IMUH_CAUSE_BUS
     assert lib.imuh_fail_percent(h.h) >= 90
-    assert h.h.gap_s == pytest.approx(16 * 0.004)  # the real time since the last usable one
+    assert h.h.gap_us == 16 * 4000  # the real time since the last usable one
+
+
+def test_fail_limit_rounds_up():
+    assert [lib.imuh_fail_limit(r) for r in (0.25, 0.2, 0.05, 1.0, 0.0)] == [8, 7, 2, 32, 1]
 
 
 def test_below_rate_stays_ok():

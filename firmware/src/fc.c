@@ -349,12 +349,20 @@ static void fc_update_battery(void)
     fc.bat_dt = 0.0f;
 }
 
-/* The integrators averaged over ~2 s: the torque trims the airframe needs (CG offset, motor
- * spread) without the transients of a correction in progress. A blind descent holds them. */
+/* The integrators averaged over the last ~1.3 s (64 battery ticks): the torque trims the
+ * airframe needs (CG offset, motor spread) without the transients of a correction in progress.
+ * A blind descent holds them. A sum and one scaling per block: three additions per call. */
 static void fc_update_trim(void)
 {
     for (int i = 0; i < 3; i++) {
-        fc.trim[i] += (fc.rate_pid[i].integ - fc.trim[i]) * 0.01f;
+        fc.trim_sum[i] += fc.rate_pid[i].integ;
+    }
+    if (++fc.trim_n >= 64u) {
+        for (int i = 0; i < 3; i++) {
+            fc.trim[i] = fc.trim_sum[i] * (1.0f / 64.0f);
+            fc.trim_sum[i] = 0.0f;
+        }
+        fc.trim_n = 0;
     }
 }
 
@@ -496,6 +504,7 @@ void fc_tick(uint32_t now_us)
                           ? 1u
                           : (elapsed + HAL_TICK_US / 2u) / HAL_TICK_US;
     fc.ctrl_dt = (frames > 5u) ? 0.02f : (float)frames * ((float)HAL_TICK_US * 1e-6f);
+    fc.ctrl_held_frames = (uint8_t)(fc.ctrl_held_frames + ((frames > 25u) ? 25u : frames));
     fc.now_us = now_us;
     fc.last_tick_us = now_us;
     fc.ticks++;
@@ -530,7 +539,9 @@ void fc_tick(uint32_t now_us)
     slot_taken = slot_taken || acc_due;
     if (++fc.bat_phase >= FC_BAT_EVERY && !slot_taken) {
         fc_update_battery();
-        fc_update_trim();
+        if (arm_is_armed(&fc.arm)) {
+            fc_update_trim();
+        }
     }
 
     fc.imu_fresh = imu_reading && fc_imu_read_finish(now_us);
@@ -541,7 +552,10 @@ void fc_tick(uint32_t now_us)
             fc_calibration_step(gyro_raw, now_us);
         } else {
             /* The real time since the last usable sample: a missed read loses no rotation. */
-            att_propagate(&fc.att, fc.gyro, fc_clampf(fc.imuh.gap_s, 0.001f, FC_IMU_GAP_MAX_S));
+            float gap = (fc.imuh.gap_us <= HAL_TICK_US * 3u / 2u)
+                            ? fc.dt
+                            : fc_clampf((float)fc.imuh.gap_us * 1e-6f, 0.001f, FC_IMU_GAP_MAX_S);
+            att_propagate(&fc.att, fc.gyro, gap);
             if (acc_due) {
                 att_config_t cfg = {fc_p(P_ATT_TAU), fc_p(P_ATT_ACC_WIN), fc_cos_acc_tilt()};
                 att_correct(&fc.att, fc.acc, fc.acc_dt, &cfg);
@@ -594,19 +608,22 @@ void fc_tick(uint32_t now_us)
 
     /* The controllers run on usable samples only, over the frames since they last ran: a
      * missed read holds the pulses instead of feeding the PID a stale gyro. */
-    fc.ctrl_held_dt += fc.ctrl_dt;
     if (arm_is_armed(&fc.arm) && fc.imu_blind) {
         /* No attitude at all: hold the integrators' trims and sink (fc_imu.c). */
         fc_output(fc.imu_blind_thr, fc.trim);
     } else if (arm_is_armed(&fc.arm)) {
         if (fc.imu_fresh) {
-            fc.ctrl_dt = (fc.ctrl_held_dt > FC_IMU_GAP_MAX_S) ? FC_IMU_GAP_MAX_S : fc.ctrl_held_dt;
-            fc.ctrl_held_dt = 0.0f;
+            if (fc.ctrl_held_frames > 1u) { /* reads were missed: the period since the last run */
+                uint8_t n = (fc.ctrl_held_frames > FC_IMU_GAP_MAX_FRAMES) ? FC_IMU_GAP_MAX_FRAMES
+                                                                         : fc.ctrl_held_frames;
+                fc.ctrl_dt = (float)n * ((float)HAL_TICK_US * 1e-6f);
+            }
+            fc.ctrl_held_frames = 0;
             fc_control();
         }
     } else {
         fc_imu_disarmed(now_us);
-        fc.ctrl_held_dt = 0.0f;
+        fc.ctrl_held_frames = 0;
         /* Whatever arrived, a disarmed vehicle gets the stop pulse. */
         for (int i = 0; i < 4; i++) {
             fc.motor[i] = FC_ESC_OFF_US;

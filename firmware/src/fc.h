@@ -95,8 +95,10 @@ typedef struct {
     bool imu_blind;           /* blind descent (frozen or implausible data in flight) */
     uint32_t imu_blind_since_us;
     float imu_blind_thr;      /* us, collective of the blind descent */
-    float trim[3];            /* us, rate integrators averaged over ~2 s (held when blind) */
-    float ctrl_held_dt;       /* s of frames since the controllers last ran */
+    float trim[3];            /* us, rate integrators averaged over ~1.3 s (held when blind) */
+    float trim_sum[3];
+    uint8_t trim_n;
+    uint8_t ctrl_held_frames; /* frames since the controllers last ran */
     att_t att;
     bat_t bat;
     arm_t arm;

@@ -9,25 +9,50 @@ void imuh_init(imuh_t *h, uint32_t now_us)
     h->last_good_us = now_us; /* the LOST timer runs from boot */
 }
 
-/* All zero (a chip that reset: data registers read 0), all ones (nobody drives the bus) or
- * every axis at a rail: no moving or resting vehicle reads like that. The temperature word is
- * left out of the zero and rail tests (it may legitimately sit anywhere). */
-static imuh_cause_t imuh_check_data(const uint8_t *raw)
+/* Every axis at a rail (+32767 or -32768): checked only when the first axis is (rare). */
+static bool imuh_all_rails(const uint8_t *raw)
 {
-    uint8_t or_all = 0, and_all = 0xFF, rails = 0;
     for (uint8_t i = 0; i < IMUH_SAMPLE_LEN; i += 2) {
-        uint8_t hi = raw[i], lo = raw[i + 1];
-        and_all &= (uint8_t)(hi & lo);
         if (i == 6) {
             continue; /* temperature */
         }
-        or_all |= (uint8_t)(hi | lo);
-        if ((hi == 0x7F && lo == 0xFF) || (hi == 0x80 && lo == 0x00)) {
-            rails++;
+        bool top = raw[i] == 0x7F && raw[i + 1] == 0xFF;
+        bool bottom = raw[i] == 0x80 && raw[i + 1] == 0x00;
+        if (!top && !bottom) {
+            return false;
         }
     }
-    return (or_all == 0 || and_all == 0xFF || rails == 6) ? IMUH_CAUSE_IMPLAUSIBLE
-                                                          : IMUH_CAUSE_NONE;
+    return true;
+}
+
+/* One pass over the sample: compared with the previous one (frozen), copied, and tested for
+ * all zero (a chip that reset: data registers read 0), all ones (nobody drives the bus) or every
+ * axis at a rail. The temperature word is left out of the zero test (it may sit anywhere). */
+static imuh_cause_t imuh_check(imuh_t *h, const uint8_t *raw)
+{
+    uint8_t diff = 0, or_data = 0, and_all = 0xFF;
+    uint8_t *last = h->last;
+    for (uint8_t i = 0; i < IMUH_SAMPLE_LEN; i++) { /* branch-free: ~20 AVR cycles a byte */
+        uint8_t b = raw[i];
+        diff |= (uint8_t)(b ^ last[i]);
+        last[i] = b;
+        and_all &= b;
+        or_data |= b;
+    }
+    if (or_data == (uint8_t)(raw[6] | raw[7]) && (raw[6] | raw[7]) != 0) {
+        /* only the temperature has bits: recompute without it */
+        or_data = 0;
+        for (uint8_t i = 0; i < IMUH_SAMPLE_LEN; i++) {
+            or_data |= (i == 6 || i == 7) ? 0u : raw[i];
+        }
+    }
+    bool had_last = h->have_last;
+    h->have_last = true;
+    if (or_data == 0 || and_all == 0xFF ||
+        ((raw[0] == 0x7F || raw[0] == 0x80) && imuh_all_rails(raw))) {
+        return IMUH_CAUSE_IMPLAUSIBLE;
+    }
+    return (had_last && diff == 0) ? IMUH_CAUSE_FROZEN : IMUH_CAUSE_NONE;
 }
 
 static void imuh_push(imuh_t *h, bool bad)
@@ -41,23 +66,23 @@ static void imuh_push(imuh_t *h, bool bad)
     }
 }
 
-bool imuh_update(imuh_t *h, bool read_ok, const uint8_t *raw, uint32_t now_us, float fail_rate,
-                 float lost_s)
+uint8_t imuh_fail_limit(float fail_rate)
 {
-    imuh_cause_t why = IMUH_CAUSE_BUS;
-    if (read_ok) {
-        why = imuh_check_data(raw);
-        if (why == IMUH_CAUSE_NONE && h->have_last &&
-            memcmp(raw, h->last, IMUH_SAMPLE_LEN) == 0) {
-            why = IMUH_CAUSE_FROZEN;
-        }
-        memcpy(h->last, raw, IMUH_SAMPLE_LEN);
-        h->have_last = true;
+    float n = fail_rate * (float)IMUH_WINDOW + 0.999f;
+    if (!(n >= 1.0f)) {
+        return 1u;
     }
+    return (n >= (float)IMUH_WINDOW) ? (uint8_t)IMUH_WINDOW : (uint8_t)n;
+}
+
+bool imuh_update(imuh_t *h, bool read_ok, const uint8_t *raw, uint32_t now_us, uint8_t fail_limit,
+                 uint32_t lost_us)
+{
+    imuh_cause_t why = read_ok ? imuh_check(h, raw) : IMUH_CAUSE_BUS;
     bool usable = why == IMUH_CAUSE_NONE;
     imuh_push(h, !usable);
     if (usable) {
-        h->gap_s = h->have_good ? (float)(uint32_t)(now_us - h->last_good_us) * 1e-6f : 0.004f;
+        h->gap_us = h->have_good ? (uint32_t)(now_us - h->last_good_us) : IMUH_TICK_US;
         h->last_good_us = now_us;
         h->have_good = true;
         if (h->good_run < 0xFFFFu) {
@@ -71,15 +96,9 @@ bool imuh_update(imuh_t *h, bool read_ok, const uint8_t *raw, uint32_t now_us, f
         h->good_run = 0;
     }
 
-    float silent_s = (float)(uint32_t)(now_us - h->last_good_us) * 1e-6f;
-    /* fail_rate * window, rounded up: 0.25 -> 8 of 32 */
-    uint8_t limit = (uint8_t)(fail_rate * (float)IMUH_WINDOW + 0.999f);
-    if (limit < 1u) {
-        limit = 1u;
-    }
-    if (silent_s >= lost_s) {
+    if ((uint32_t)(now_us - h->last_good_us) >= lost_us) {
         h->level = IMUH_LOST;
-    } else if (h->bad_in_window >= limit) {
+    } else if (h->bad_in_window >= fail_limit) {
         h->level = IMUH_DEGRADED;
     } else {
         h->level = IMUH_OK;

@@ -30,7 +30,8 @@ typedef enum {
 enum {
     IMUH_SAMPLE_LEN = 14,
     IMUH_WINDOW = 32,       /* reads in the failure-rate window: 128 ms at 250 Hz */
-    IMUH_CLEAR_GOOD = 250   /* usable samples in a row (1 s) that clear a re-armed fault */
+    IMUH_CLEAR_GOOD = 250,  /* usable samples in a row (1 s) that clear a re-armed fault */
+    IMUH_TICK_US = 4000     /* the gap of a first sample */
 };
 
 typedef struct {
@@ -40,7 +41,7 @@ typedef struct {
     bool have_last;
     bool have_good;
     uint32_t last_good_us;  /* when the last usable sample arrived */
-    float gap_s;            /* time since the usable sample before this one (valid if usable) */
+    uint32_t gap_us;        /* time since the usable sample before this one (valid if usable) */
     imuh_cause_t last_cause;/* why the latest unusable read was unusable */
     imuh_level_t level;     /* now */
     imuh_cause_t cause;     /* of the latched fault */
@@ -52,12 +53,15 @@ typedef struct {
 } imuh_t;
 
 void imuh_init(imuh_t *h, uint32_t now_us);
-/* One read: read_ok = the bus delivered raw (14 bytes; ignored otherwise). fail_rate is the
- * fraction of the window that makes DEGRADED, lost_s the time without a usable sample that makes
- * LOST. Returns true when this sample is usable; then h->gap_s is the time since the previous
- * usable one (what the attitude must integrate over). */
-bool imuh_update(imuh_t *h, bool read_ok, const uint8_t *raw, uint32_t now_us, float fail_rate,
-                 float lost_s);
+/* One read: read_ok = the bus delivered raw (14 bytes; ignored otherwise). fail_limit is the
+ * number of unusable reads in the window that makes DEGRADED (imuh_fail_limit), lost_us the time
+ * without a usable sample that makes LOST. Integer work only: it runs every tick on the AVR.
+ * Returns true when this sample is usable; then h->gap_us is the time since the previous usable
+ * one (what the attitude must integrate over). */
+bool imuh_update(imuh_t *h, bool read_ok, const uint8_t *raw, uint32_t now_us, uint8_t fail_limit,
+                 uint32_t lost_us);
+/* IMU_FAIL_RATE as a count of the window, rounded up (0.25 -> 8 of 32), at least 1. */
+uint8_t imuh_fail_limit(float fail_rate);
 /* The chip has been re-initialised: from now on IMUH_CLEAR_GOOD usable samples in a row clear
  * the latched fault (they are also what a re-initialisation must produce). */
 void imuh_rearm(imuh_t *h, uint32_t now_us);
