@@ -4,6 +4,7 @@
 FC_SRCS := \
 	fc.c \
 	fc_imu.c \
+	fc_safety.c \
 	config/param.c \
 	drivers/mpu.c \
 	rx/rx.c \
@@ -13,6 +14,9 @@ FC_SRCS := \
 	flight/battery.c \
 	flight/arming.c \
 	flight/failsafe.c \
+	flight/vertical.c \
+	flight/land.c \
+	flight/crash.c \
 	flight/offboard.c \
 	flight/imu_health.c \
 	telemetry/mav.c \

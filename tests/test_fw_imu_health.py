@@ -267,7 +267,9 @@ def test_faulted_imu_refuses_arming():
     b.fw.events()
     b.arm()
     assert not b.fw.armed
-    assert (lib.FC_EVT_ARM_REFUSED, lib.ARM_REFUSED_SENSOR) in b.fw.events()
+    # the sensor fault, or (once the re-initialisation ran) the gyro calibration it restarts
+    refusals = [arg for code, arg in b.fw.events() if code == lib.FC_EVT_ARM_REFUSED]
+    assert refusals and set(refusals) <= {lib.ARM_REFUSED_SENSOR, lib.ARM_REFUSED_CALIBRATING}
 
 
 def test_reinit_retried_while_the_data_stays_frozen():

@@ -10,9 +10,10 @@ from megafc._fc import lib
 from megafc.sil.native import Firmware
 
 GROUND_ONLY = ("FRAME", "MAV_SYSID", "ESC_IDLE", "ESC_MAX", "ESC_LIMIT", "FS_RX_TIMEOUT",
-               "FS_GUARD", "FS_LAND_THR", "FS_LAND_TIME", "ACC_TRIM_X", "MAG_OFS_X", "BAT_SCALE",
-               "BAT_LOW", "GYRO_CAL_TIME", "IMU_FAIL_RATE", "IMU_BLIND_TIME", "MAV_GCS_SYSID",
-               "OFFB_TIMEOUT", "OFFB_RC_LOSS", "RC_DEADBAND")
+               "FS_GUARD", "FS_LAND_RATE", "FS_IDLE_TIME", "HOVER_THR", "CRASH_ANGLE",
+               "BAT_CRIT", "ACC_TRIM_X", "MAG_OFS_X", "BAT_SCALE", "BAT_LOW", "GYRO_CAL_TIME",
+               "IMU_FAIL_RATE", "IMU_BLIND_TIME", "MAV_GCS_SYSID", "OFFB_TIMEOUT",
+               "OFFB_RC_LOSS", "RC_DEADBAND")
 
 
 @pytest.fixture()
@@ -44,7 +45,7 @@ def test_every_row_has_a_rule_and_flight_bounds_inside_the_range():
 
 def test_disarmed_anything_in_range(fw: Firmware):
     lib.param_set_armed_lock(False)
-    for name, v in (("RATE_RP_P", 0.0), ("THR_MAX", 1200.0), ("FS_LAND_TIME", 0.0),
+    for name, v in (("RATE_RP_P", 0.0), ("THR_MAX", 1200.0), ("FS_LAND_RATE", 2.0),
                     ("MAV_SYSID", 42.0), ("FRAME", 1.0)):
         assert check(name, v) == lib.PARAM_OK, name
 
@@ -96,7 +97,8 @@ def armed_gcs() -> Gcs:
 @pytest.mark.parametrize(("name", "value", "text"), [
     ("RATE_RP_P", 0.0, "RATE_RP_P=0 refused: in flight only 0.5..5"),
     ("THR_MAX", 1200.0, "THR_MAX=1200 refused: in flight only 1650..2000"),
-    ("FS_LAND_TIME", 0.0, "FS_LAND_TIME=0 refused: only while disarmed"),
+    ("FS_LAND_RATE", 2.0, "FS_LAND_RATE=2 refused: only while disarmed"),
+    ("FS_IDLE_TIME", 0.0, "FS_IDLE_TIME=0 refused: only while disarmed"),
     ("MAV_SYSID", 42.0, "MAV_SYSID=42 refused: only while disarmed"),
 ])
 def test_param_set_in_flight_refused_with_reason(name, value, text):

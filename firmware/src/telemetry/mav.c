@@ -13,6 +13,7 @@
 #include <string.h>
 
 #include "fc.h"
+#include "fc_imu.h"
 #include "hal/hal.h"
 #include "hal/hal_rom.h"
 #include "telemetry/mav_auth.h"
@@ -527,7 +528,7 @@ static void mav_handle_command(const mav_cmd_t *c, uint8_t sys, uint8_t comp)
             result = MAV_RESULT_DENIED;
             break;
         }
-        arm_result_t r = fc_arm_request(c->p[0] == 1.0f, now); /* refusals push a STATUSTEXT */
+        arm_result_t r = fc_arm_request(c->p[0] == 1.0f, c->p[1], now); /* refusals: STATUSTEXT */
         param2 = (int32_t)r;
         result = (r == ARM_OK) ? MAV_RESULT_ACCEPTED
                  : (r == ARM_REFUSED_CALIBRATING) ? MAV_RESULT_TEMPORARILY_REJECTED
@@ -810,10 +811,10 @@ static uint8_t mav_system_status(const fc_t *f)
     if (f->calibrating) {
         return MAV_STATE_CALIBRATING;
     }
-    if (f->fs.phase == FS_LANDING || f->fs.phase == FS_GUARD) {
+    if (fs_owns_throttle(&f->fs) || f->fs.phase == FS_GUARD) {
         return MAV_STATE_CRITICAL;
     }
-    if (f->mpu.kind == MPU_KIND_NONE || !f->mpu.healthy) {
+    if (!fc_imu_ok()) { /* no chip, a latched health fault, or being re-initialised */
         return arm_is_armed(&f->arm) ? MAV_STATE_EMERGENCY : MAV_STATE_CRITICAL;
     }
     return arm_is_armed(&f->arm) ? MAV_STATE_ACTIVE : MAV_STATE_STANDBY;

@@ -13,9 +13,10 @@ STEP_YAW_DPS = 90.0
 STEP_HOLD_S = 1.5
 
 
-def _arm(hold: float = 0.6) -> list[Segment]:
+def _arm(hold: float = 1.3) -> list[Segment]:
     # The LED stops its fast calibration blink after ~2 s; a pilot waits, then does the
-    # chapter-4 gesture: throttle low + yaw left, then yaw back to centre.
+    # chapter-4 gesture: throttle low + yaw left, then yaw back to centre. The firmware wants
+    # each gesture held for ARM_HOLD (1 s by default).
     return [
         Segment("wait", 3.0),
         Segment("arm", hold, throttle_us=1000.0, yaw_us=1000.0),
@@ -27,7 +28,7 @@ def _takeoff(alt: float) -> list[Segment]:
     return [Segment("climb", alt / 0.5, alt=(0.0, alt)), Segment("settle", 2.0, alt=(alt, alt))]
 
 
-def _land(alt: float, hold: float = 0.8) -> list[Segment]:
+def _land(alt: float, hold: float = 1.5) -> list[Segment]:
     return [
         Segment("land", alt / 0.4 + 4.0, alt=(alt, -0.6 - 0.4 * 4.0), until_ground=True),
         Segment("disarm", hold, throttle_us=1000.0, yaw_us=2000.0),
