@@ -26,6 +26,10 @@ void fc_layout(void)
     F("rc.pulses", rc.pulses);
     F("rc.glitches", rc.glitches);
     F("imu_status", imu_status);
+    F("imuh.fault", imuh.fault);
+    F("imuh.level", imuh.level);
+    F("mpu.reinits", mpu.reinits);
+    F("imu_blind", imu_blind);
     F("arm.state", arm.state);
     F("arm.last_refusal", arm.last_refusal);
     F("arm.refusals", arm.refusals);

@@ -164,6 +164,11 @@ class Hil:
         c = clear or (0, 0, 0)
         self.cmd(f"i2c_wire {addr} {g[0]} {g[1]} {g[2]} {c[0]} {c[1]} {c[2]}")
 
+    def i2c_get(self, addr: int, reg: int, n: int) -> bytes:
+        """What a register file holds (what the firmware wrote)."""
+        r = self.cmd(f"i2c_get {addr} {reg} {n}")
+        return bytes.fromhex(r[0]) if r else b""
+
     def i2c_noise(self, addr: int, reg: int) -> None:
         """Bit 0 of `reg` flips after each read (0 = off): a still board's sensor noise, without
         which the firmware calls the data frozen."""
