@@ -12,10 +12,11 @@ ROOT := $(patsubst %/,%,$(dir $(abspath $(lastword $(MAKEFILE_LIST)))))
 VENV := $(ROOT)/.venv
 PY := $(VENV)/bin/python
 OUT := $(ROOT)/out
-APT_PKGS := gcc-avr avr-libc binutils-avr avrdude simavr libsimavr-dev libelf-dev pkg-config make gcc
+APT_PKGS := gcc-avr avr-libc binutils-avr avrdude simavr libsimavr-dev libelf-dev pkg-config make gcc \
+	arduino-core-avr
 
 .DEFAULT_GOAL := help
-.PHONY: help setup deps venv native sil test bench lint clean
+.PHONY: help setup deps venv native sil test bench lint clean flash-emulated
 
 help:
 	@sed -n '3,8p' $(ROOT)/Makefile | sed 's/^# \{0,1\}//'
@@ -59,8 +60,12 @@ test: setup native lint
 bench: setup native firmware
 	$(PY) -m megafc bench
 
+# avrdude programs an emulated Mega (stock bootloader) with `make flash`, then its HEARTBEAT.
+flash-emulated: setup firmware board
+	$(PY) -m megafc flash-emulated
+
 lint: venv
-	$(VENV)/bin/ruff check $(ROOT)/host $(ROOT)/tests $(ROOT)/sim_hil
+	$(VENV)/bin/ruff check $(ROOT)/host $(ROOT)/tests $(ROOT)/sim_hil $(ROOT)/firmware/tools
 
 clean:
 	rm -rf $(ROOT)/build $(OUT) $(ROOT)/host/megafc/_fc*.so

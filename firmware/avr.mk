@@ -50,7 +50,9 @@ $(AVR_ELF): $(AVR_OBJS)
 
 # Only what goes into flash: .mmcu (simavr tags at 0x910000) must not reach the bootloader.
 $(AVR_HEX): $(AVR_ELF)
-	$(AVR_OBJCOPY) -O ihex -j .text -j .data $< $@
+	$(AVR_OBJCOPY) -O ihex -j .text -j .data $< $@.tmp
+	@python3 $(AVR_ROOT)/firmware/tools/hex_check.py $@.tmp $(AVR_BOOT_START) || { rm -f $@.tmp; exit 1; }
+	@mv $@.tmp $@
 
 # Flash = .text + .data (initialisers), static SRAM = .data + .bss + .noinit.
 avr-size: $(AVR_ELF)
@@ -62,9 +64,15 @@ avr-size: $(AVR_ELF)
 	    if (f > fmax) { print "error: flash over budget"; exit 1 } \
 	    if (s > smax) { print "error: static SRAM over budget"; exit 1 } }'
 
+# The Mega's stock stk500v2 bootloader: -c wiring (stk500v2 with the DTR reset), 115200 baud,
+# -D because the bootloader erases each page as it writes it (a chip erase would also clear
+# EEPROM on a board without EESAVE). avrdude verifies what it wrote by reading it back.
 PORT ?= /dev/ttyACM0
-flash: $(AVR_HEX)
-	avrdude -c wiring -p m2560 -b 115200 -P $(PORT) -D -U flash:w:$(AVR_HEX):i
+FLASH_HEX ?= $(AVR_HEX)
+AVR_BOOT_START := 0x3E000
+flash: $(FLASH_HEX)
+	@python3 $(AVR_ROOT)/firmware/tools/hex_check.py $(FLASH_HEX) $(AVR_BOOT_START)
+	avrdude -c wiring -p m2560 -b 115200 -P $(PORT) -D -U flash:w:$(FLASH_HEX):i
 
 -include $(AVR_OBJS:.o=.d)
 

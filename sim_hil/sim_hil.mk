@@ -1,5 +1,6 @@
 # sim_hil/sim_hil.mk - the simavr harness; included by firmware/avr.mk (AVR_ROOT, AVR_* set there).
 #   build/sim_hil/megafc_hil       host program on libsimavr (+ the lead's vbus for the TWI slave)
+#   build/sim_hil/megafc_board     an emulated Mega 2560: stock bootloader, pty UART0 (make flash-emulated)
 #   build/sim_hil/fc_layout.txt    offsets of fc_t fields as avr-gcc lays them out (name off size)
 
 HIL_BUILD := $(AVR_ROOT)/build/sim_hil
@@ -11,7 +12,16 @@ HIL_CFLAGS := -O2 -g -std=gnu99 -Wall -Wextra -Werror $(shell pkg-config --cflag
 HIL_LIBS := $(shell pkg-config --libs simavr 2>/dev/null || echo -lsimavr) -lelf
 HIL_SRCS := $(AVR_ROOT)/sim_hil/megafc_hil.c $(AVR_SRC_DIR)/hal/native/vbus.c
 
-.PHONY: sim-hil
+BOARD_BIN := $(HIL_BUILD)/megafc_board
+
+.PHONY: sim-hil board
+board: $(BOARD_BIN)
+
+# The emulated Mega of the flash path (bootloader, pty serial port, persistent flash/EEPROM).
+$(BOARD_BIN): $(AVR_ROOT)/sim_hil/mega_board.c
+	@mkdir -p $(dir $@)
+	$(HIL_CC) $(HIL_CFLAGS) $< -o $@ $(HIL_LIBS)
+
 sim-hil: $(HIL_BIN) $(HIL_LAYOUT) $(AVR_ELF)
 
 $(HIL_BIN): $(HIL_SRCS) $(AVR_SRC_DIR)/hal/native/vbus.h

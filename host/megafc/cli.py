@@ -11,6 +11,7 @@ import sys
 COMMAND_MODULES = (
     "megafc.sil.cli",
     "megafc.hil.cli",
+    "megafc.hil.flash",
     "megafc.bench",
     "megafc.tools.telemetry",
     "megafc.tools.params",
