@@ -4,6 +4,7 @@
 #   make test       set up, run every test
 #   make firmware   ATmega2560 ELF + HEX with size report      make flash PORT=/dev/ttyACM0
 #   make native     the cffi extension of the megafc package    make bench   speed and size figures
+#   make flash-emulated   make flash against an emulated Mega (stock bootloader), then its HEARTBEAT
 #
 # Set-up is part of every target: Debian packages (as root, only when missing) and a venv in
 # .venv with the host package installed editable.
@@ -19,7 +20,7 @@ APT_PKGS := gcc-avr avr-libc binutils-avr avrdude simavr libsimavr-dev libelf-de
 .PHONY: help setup deps venv native sil test bench lint clean flash-emulated
 
 help:
-	@sed -n '3,8p' $(ROOT)/Makefile | sed 's/^# \{0,1\}//'
+	@sed -n '3,9p' $(ROOT)/Makefile | sed 's/^# \{0,1\}//'
 
 include $(ROOT)/firmware/avr.mk
 
