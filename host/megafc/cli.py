@@ -17,6 +17,7 @@ COMMAND_MODULES = (
     "megafc.tools.params",
     "megafc.tools.arm",
     "megafc.tools.plot",
+    "megafc.lab.cli",
 )
 
 

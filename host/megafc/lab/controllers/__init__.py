@@ -1,0 +1,27 @@
+"""Lab controllers: each a small module with the same interface (see base.py)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from megafc.lab.controllers.base import Controller, ThrustModel
+from megafc.lab.controllers.ibs import Ibs
+from megafc.lab.controllers.lqr import Lqg, Lqr
+from megafc.lab.controllers.pid import Pid
+from megafc.lab.controllers.se3 import Se3
+
+FACTORIES: dict[str, Callable[[ThrustModel], Controller]] = {
+    "pid": Pid,
+    "ibs": Ibs,
+    "lqr": Lqr,
+    "lqg": Lqg,
+    "se3": Se3,
+}
+NAMES = tuple(FACTORIES)
+
+
+def build(name: str, model: ThrustModel) -> Controller:
+    try:
+        return FACTORIES[name](model)
+    except KeyError:
+        raise ValueError(f"unknown controller {name!r} (one of {', '.join(NAMES)})") from None

@@ -1,0 +1,179 @@
+"""LQR tracking and LQG (LQR + Kalman estimator with a disturbance state), thesis ch. 3.4 / 5.3.
+
+Per axis, the translational dynamics seen through the firmware's attitude loop are a double
+integrator behind a first-order lag: the acceleration follows the command with time constant
+`tau` (the attitude loop's response). The error state is (int e, e, de/dt, a - a_ref) with
+e = p_ref - p; the gain comes from the discrete Riccati equation at the controller's rate. The
+thesis re-solves the Riccati equation around the current linearisation; for this translational
+model the linearisation does not change with the operating point (thrust and tilt enter only
+through the exact force-to-attitude map of base.py), so it is solved once per controller.
+
+LQG adds the thesis's Kalman estimator: position feedback only (the estimator builds its own
+velocity), and an extra state per axis for the unknown acceleration that wind and thrust error
+apply, which the control law cancels. That is where the "adaptive" part of adaptive LQG lives:
+the disturbance estimate adapts the feed-forward to the conditions.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from megafc.lab.controllers.base import Setpoint, State, ThrustModel, setpoint_from_accel
+from megafc.lab.trajectory import Ref
+
+
+def dlqr(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray,
+         iters: int = 5000, tol: float = 1e-10) -> np.ndarray:
+    """Gain K of u = -K x for x' = A x + B u, by iterating the discrete Riccati equation."""
+    p = q.copy()
+    for _ in range(iters):
+        bp = b.T @ p
+        k = np.linalg.solve(r + bp @ b, bp @ a)
+        p_new = q + a.T @ p @ (a - b @ k)
+        if np.max(np.abs(p_new - p)) < tol * max(1.0, float(np.max(np.abs(p)))):
+            p = p_new
+            break
+        p = p_new
+    bp = b.T @ p
+    return np.linalg.solve(r + bp @ b, bp @ a)
+
+
+def axis_model(dt: float, tau: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact discretisation of (int e, e, de, da) with de' = -da, da' = (u - da) / tau."""
+    ac = np.array([[0.0, 1.0, 0.0, 0.0],
+                   [0.0, 0.0, 1.0, 0.0],
+                   [0.0, 0.0, 0.0, -1.0],
+                   [0.0, 0.0, 0.0, -1.0 / tau]])
+    bc = np.array([[0.0], [0.0], [0.0], [1.0 / tau]])
+    # Van Loan: expm of the augmented matrix by scaling and squaring of a Taylor series.
+    n = 4
+    m = np.zeros((n + 1, n + 1))
+    m[:n, :n] = ac * dt
+    m[:n, n:] = bc * dt
+    e = _expm(m)
+    return e[:n, :n], e[:n, n:]
+
+
+def _expm(m: np.ndarray) -> np.ndarray:
+    s = max(0, math.ceil(math.log2(max(float(np.max(np.abs(m))), 1e-12))) + 4)
+    a = m / (2**s)
+    out = np.eye(m.shape[0])
+    term = np.eye(m.shape[0])
+    for k in range(1, 14):
+        term = term @ a / k
+        out = out + term
+    for _ in range(s):
+        out = out @ out
+    return out
+
+
+class Lqr:
+    name = "lqr"
+
+    def __init__(self, model: ThrustModel, rate_hz: float = 100.0, tau: float = 0.06,
+                 tau_z: float = 0.02,
+                 q: tuple[float, float, float, float] = (3000.0, 1000.0, 30.0, 0.1),
+                 r: float = 1.0, i_max: float = 1.0) -> None:
+        self.model = model
+        self.rate_hz = rate_hz
+        # Horizontal acceleration follows the attitude loop (~60 ms); vertical follows the
+        # rotors' speed (12-25 ms time constants), a faster lag.
+        self.tau = np.array([tau, tau, tau_z])
+        gains = []
+        for t_ax in self.tau:
+            a, b = axis_model(1.0 / rate_hz, float(t_ax))
+            gains.append(dlqr(a, b, np.diag(q), np.array([[r]]))[0])
+        self.k = np.array(gains).T  # rows (k_int, k_e, k_de, k_da), one column per axis
+        self.i_max = i_max
+        self.reset()
+
+    def reset(self) -> None:
+        self.integ = np.zeros(3)
+        self.a_est = np.zeros(3)  # the lagged acceleration the last commands produce
+        self.a_cmd = np.zeros(3)
+
+    def _law(self, e: np.ndarray, de: np.ndarray, ref: Ref, dt: float,
+             extra: np.ndarray | None = None) -> Setpoint:
+        if extra is None:  # with a disturbance estimate, that estimate is the integral action
+            self.integ = np.clip(self.integ + e * dt, -self.i_max, self.i_max)
+        da = self.a_est - ref.a
+        k = self.k
+        # du = -K x, x = (int e, e, de, da), the acceleration on top of the reference's; K comes
+        # out negative in e (a vehicle behind its reference, e > 0, must accelerate).
+        du = -(k[0] * self.integ + k[1] * e + k[2] * de + k[3] * da)
+        acc = ref.a + self.tau * ref.j + du
+        if extra is not None:
+            acc = acc + extra
+        sp = setpoint_from_accel(acc, ref.yaw, self.model)
+        self.a_cmd = np.array(sp.accel)
+        self.a_est += (self.a_cmd - self.a_est) * (1.0 - np.exp(-dt / self.tau))
+        return sp
+
+    def update(self, state: State, ref: Ref, dt: float) -> Setpoint:
+        return self._law(ref.p - state.p, ref.v - state.v, ref, dt)
+
+
+class Lqg(Lqr):
+    """LQR on the state of its own Kalman filter (position in; velocity and wind estimated)."""
+
+    name = "lqg"
+
+    def __init__(self, model: ThrustModel, rate_hz: float = 100.0, pos_sigma: float = 1e-3,
+                 accel_sigma: float = 0.5, dist_sigma: float = 2.0, **kw: float) -> None:
+        super().__init__(model, rate_hz=rate_hz, **kw)
+        self.pos_sigma = pos_sigma
+        self.q_acc = accel_sigma**2
+        self.q_dist = dist_sigma**2
+        self.reset()
+
+    def reset(self) -> None:
+        super().reset()
+        self.x: np.ndarray | None = None  # per axis: position, velocity, disturbance accel
+        self.p_cov = np.tile(np.diag([1e-4, 1.0, 1.0]), (3, 1, 1))
+        self.t_x = 0.0  # time of the estimate in x
+        self.u_hist: list[tuple[float, np.ndarray]] = []  # (from time, lagged accel) since t_x
+        self.ground_z = 0.0
+
+    def _predict(self, x: np.ndarray, pc: np.ndarray | None, dt: float,
+                 u: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        f = np.array([[1.0, dt, dt * dt / 2], [0.0, 1.0, dt], [0.0, 0.0, 1.0]])
+        b = np.array([dt * dt / 2, dt, 0.0])
+        x = x @ f.T + np.outer(u, b)
+        if pc is not None:
+            qm = np.diag([0.0, self.q_acc * dt, self.q_dist * dt])
+            pc = f @ pc @ f.T + qm
+        return x, pc
+
+    def _estimate(self, state: State) -> np.ndarray:
+        """The raw, late measurements fused at their own time stamps; the estimate then run
+        forward to now with the commands sent since (the latency of the sensor is known)."""
+        if state.p_meas is None:
+            raise ValueError("lqg needs raw position measurements")
+        if self.x is None:
+            self.x = np.zeros((3, 3))
+            self.x[:, 0] = state.p_meas
+            self.t_x = state.t_meas
+            self.ground_z = float(state.p_meas[2])
+        elif state.t_meas > self.t_x + 1e-9:
+            x, pc = self._predict(self.x, self.p_cov, state.t_meas - self.t_x, self.a_est_at_meas)
+            r = self.pos_sigma**2
+            s = pc[:, 0, 0] + r
+            k = pc[:, :, 0] / s[:, None]
+            x = x + k * (state.p_meas - x[:, 0])[:, None]
+            pc = pc - k[:, :, None] * pc[:, None, 0, :]
+            # On the ground the rotors push against the floor: what the commands do not explain
+            # is the floor, not wind, so the disturbance is learned only once airborne.
+            if state.p_meas[2] > self.ground_z - 0.2:
+                x[:, 2] = 0.0
+            self.x, self.p_cov, self.t_x = x, pc, state.t_meas
+        self.a_est_at_meas = self.a_est.copy()
+        now, _ = self._predict(self.x, None, max(state.t - self.t_x, 0.0), self.a_est)
+        return now
+
+    def update(self, state: State, ref: Ref, dt: float) -> Setpoint:
+        x = self._estimate(state)
+        e = ref.p - x[:, 0]
+        de = ref.v - x[:, 1]
+        return self._law(e, de, ref, dt, extra=-x[:, 2])
