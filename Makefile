@@ -4,6 +4,7 @@
 #   make test       set up, run every test
 #   make firmware   ATmega2560 ELF + HEX with size report      make flash PORT=/dev/ttyACM0
 #   make native     the cffi extension of the megafc package    make bench   speed and size figures
+#   make flash-emulated   make flash against an emulated Mega (stock bootloader), then its HEARTBEAT
 #
 # Set-up is part of every target: Debian packages (as root, only when missing) and a venv in
 # .venv with the host package installed editable.
@@ -12,13 +13,14 @@ ROOT := $(patsubst %/,%,$(dir $(abspath $(lastword $(MAKEFILE_LIST)))))
 VENV := $(ROOT)/.venv
 PY := $(VENV)/bin/python
 OUT := $(ROOT)/out
-APT_PKGS := gcc-avr avr-libc binutils-avr avrdude simavr libsimavr-dev libelf-dev pkg-config make gcc
+APT_PKGS := gcc-avr avr-libc binutils-avr avrdude simavr libsimavr-dev libelf-dev pkg-config make gcc \
+	arduino-core-avr
 
 .DEFAULT_GOAL := help
-.PHONY: help setup deps venv native sil test bench lint clean
+.PHONY: help setup deps venv native sil test bench lint clean flash-emulated
 
 help:
-	@sed -n '3,8p' $(ROOT)/Makefile | sed 's/^# \{0,1\}//'
+	@sed -n '3,9p' $(ROOT)/Makefile | sed 's/^# \{0,1\}//'
 
 include $(ROOT)/firmware/avr.mk
 
@@ -59,8 +61,12 @@ test: setup native lint
 bench: setup native firmware
 	$(PY) -m megafc bench
 
+# avrdude programs an emulated Mega (stock bootloader) with `make flash`, then its HEARTBEAT.
+flash-emulated: setup firmware board
+	$(PY) -m megafc flash-emulated
+
 lint: venv
-	$(VENV)/bin/ruff check $(ROOT)/host $(ROOT)/tests $(ROOT)/sim_hil
+	$(VENV)/bin/ruff check $(ROOT)/host $(ROOT)/tests $(ROOT)/sim_hil $(ROOT)/firmware/tools
 
 clean:
 	rm -rf $(ROOT)/build $(OUT) $(ROOT)/host/megafc/_fc*.so
