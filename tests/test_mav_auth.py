@@ -114,3 +114,16 @@ def test_gate_function_directly():
     assert not lib.mav_auth_allows(m)
     m.sysid = 200
     assert lib.mav_auth_allows(m)
+
+
+def test_sil_server_takes_rc_override_only_from_the_ground_station():
+    """The SIL server plays the receiver for RC_CHANNELS_OVERRIDE: the same gate applies."""
+    from megafc.sil.serve import SimVehicle
+
+    v = SimVehicle()
+    gcs = mav.MAVLink(None, srcSystem=255, srcComponent=190)
+    peer = mav.MAVLink(None, srcSystem=PEER, srcComponent=190)
+    v.feed(peer.rc_channels_override_encode(1, 1, 1900, 1900, 1900, 1900, 0, 0, 0, 0).pack(peer))
+    assert not v.overridden
+    v.feed(gcs.rc_channels_override_encode(1, 1, 1600, 1500, 1300, 1500, 0, 0, 0, 0).pack(gcs))
+    assert v.overridden and v.override[:3] == [1600, 1500, 1300]

@@ -84,6 +84,11 @@ class SimVehicle:
                 self._apply_override(m)
 
     def _apply_override(self, m: Any) -> None:
+        # The same rule as the firmware's command gate (telemetry/mav_auth.c): with
+        # MAV_GCS_SYSID set, only that ground station's override moves the sticks.
+        gcs = int(self.backend.param("MAV_GCS_SYSID"))
+        if gcs and m.get_srcSystem() != gcs:
+            return
         raw = (m.chan1_raw, m.chan2_raw, m.chan3_raw, m.chan4_raw, m.chan5_raw)
         for i, v in enumerate(raw):
             if 0 < v < 65535:
