@@ -4,6 +4,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "fc_imu.h"
 #include "fc_safety.h"
 #include "flight/mixer.h"
 #include "flight/units.h"
@@ -17,7 +18,6 @@ fc_t fc;
 #define FC_ACC_LSB_PER_G 4096.0f   /* +-8 g */
 #define FC_MAG_UT_PER_LSB 0.15f    /* AK8963 16-bit */
 #define FC_ESC_OFF_US 1000.0f      /* disarmed, start-up, calibration */
-#define FC_IMU_FAULT_DISARM 25u    /* consecutive failed reads (100 ms) before an armed cut */
 /* The magnetometer samples at 100 Hz; the accelerometer correction is a 10 s loop, so 50 Hz
  * is plenty and saves two atan2f and a sqrtf (~6,000 AVR cycles) on four ticks of five; the
  * battery filter is 1 Hz. */
@@ -63,7 +63,7 @@ static float fc_p(param_id_t id)
     return param_values[id];
 }
 
-static void fc_calibration_start(uint32_t now_us)
+void fc_calibration_start(uint32_t now_us)
 {
     fc.calibrating = true;
     fc.cal_start_us = now_us;
@@ -84,6 +84,7 @@ void fc_init(uint32_t now_us)
 {
     memset(&fc, 0, sizeof(fc));
     fc.now_us = fc.last_tick_us = now_us;
+    param_set_armed_lock(false); /* boots disarmed */
     param_init_defaults();
     fc.param_load = param_load();
     if (fc.param_load != PARAM_LOAD_OK) {
@@ -105,6 +106,7 @@ void fc_init(uint32_t now_us)
     hal_esc_write(fc.esc_us);
 
     fc.imu_status = mpu_init(&fc.mpu);
+    imuh_init(&fc.imuh, now_us);
     if (fc.imu_status != MPU_OK) {
         fc_event_push(FC_EVT_IMU_FAULT, (uint8_t)fc.imu_status);
     }
@@ -253,6 +255,14 @@ static float fc_clampf(float v, float lo, float hi)
     return (v < lo) ? lo : ((v > hi) ? hi : v);
 }
 
+/* A degraded IMU delivers a usable sample only every few frames and the controllers then run
+ * at that period: loop gain times period must stay well below 2, so proportional and derivative
+ * gains shrink with the period (1 up to two frames; 1/8 at one sample in 16). */
+static float fc_gain_scale(void)
+{
+    return (fc.ctrl_dt > 0.0081f) ? 0.008f / fc.ctrl_dt : 1.0f;
+}
+
 /* The rate controllers' coefficients, rebuilt only when a parameter changed or the control
  * period did (it is a whole number of frames): rebuilding costs two divisions and a dozen
  * multiplications, ~3,000 AVR cycles. */
@@ -263,8 +273,11 @@ static const pid_coeffs_t *fc_rate_coeffs(void)
     static uint16_t gen_done;
     uint16_t gen = param_generation();
     if (fc.ctrl_dt != dt_done || gen != gen_done) {
+        float scale = fc_gain_scale();
         for (int i = 0; i < 3; i++) {
             pid_gains_t g = fc_rate_gains(i);
+            g.kp *= scale;
+            g.kd *= scale;
             pid_coeffs(&c[i], &g, fc.ctrl_dt, fc_p(P_RATE_D_LPF));
         }
         dt_done = fc.ctrl_dt;
@@ -273,11 +286,13 @@ static const pid_coeffs_t *fc_rate_coeffs(void)
     return c;
 }
 
+static void fc_output(float throttle, const float u[3]);
+
 /* Angle loop (P, self-level) -> rate loop (PID) -> mixer -> battery compensation. */
 static void fc_control(void)
 {
     float rate_max = fc_p(P_ANGLE_RATE_MAX) * UNITS_DEG2RAD;
-    float kp_angle = fc_p(P_ANGLE_P);
+    float kp_angle = fc_p(P_ANGLE_P) * fc_gain_scale();
     fc.rate_sp[0] = fc_clampf(kp_angle * (fc.sp.roll - fc.att.roll), -rate_max, rate_max);
     fc.rate_sp[1] = fc_clampf(kp_angle * (fc.sp.pitch - fc.att.pitch), -rate_max, rate_max);
     fc.rate_sp[2] = fc.sp.yaw_rate;
@@ -291,8 +306,14 @@ static void fc_control(void)
     for (int i = 0; i < 3; i++) {
         u[i] = pid_update(&fc.rate_pid[i], &coeffs[i], fc.rate_sp[i], fc.gyro[i]);
     }
+    fc_output(fc.sp.throttle, u);
+}
+
+/* Collective and the three axis commands (us) -> mixer -> battery compensation -> pulses. */
+static void fc_output(float throttle, const float u[3])
+{
     float idle = fc_p(P_ESC_IDLE);
-    float thr = (fc.sp.throttle < idle) ? idle : fc.sp.throttle;
+    float thr = (throttle < idle) ? idle : throttle;
     mix_frame_t frame = (fc_p(P_FRAME) >= 0.5f) ? MIX_FRAME_PLUS : MIX_FRAME_X;
     mix_apply(frame, thr, u[0], u[1], u[2], fc.motor);
     mix_limit(fc.motor, idle, fc_p(P_ESC_MAX));
@@ -322,6 +343,23 @@ static void fc_update_battery(void)
     fc.bat_dt = 0.0f;
 }
 
+/* The integrators averaged over the last ~1.3 s (64 battery ticks): the torque trims the
+ * airframe needs (CG offset, motor spread) without the transients of a correction in progress.
+ * A blind descent holds them. A sum and one scaling per block: three additions per call. */
+static void fc_update_trim(void)
+{
+    for (int i = 0; i < 3; i++) {
+        fc.trim_sum[i] += fc.rate_pid[i].integ;
+    }
+    if (++fc.trim_n >= 64u) {
+        for (int i = 0; i < 3; i++) {
+            fc.trim[i] = fc.trim_sum[i] * (1.0f / 64.0f);
+            fc.trim_sum[i] = 0.0f;
+        }
+        fc.trim_n = 0;
+    }
+}
+
 /* What the arming checks look at, the same for the sticks and for a ground-station command. */
 static arm_input_t fc_arm_input(uint32_t now_us, bool rc_ok)
 {
@@ -330,7 +368,7 @@ static arm_input_t fc_arm_input(uint32_t now_us, bool rc_ok)
     in.yaw = fc.rc.width_us[RC_CH_YAW];
     in.rc_ok = rc_ok;
     in.calibrating = fc.calibrating;
-    in.sensor_ok = fc.mpu.kind != MPU_KIND_NONE && fc.mpu.healthy;
+    in.sensor_ok = fc_imu_ok();
     in.failsafe = fs_blocks_arming(&fc.fs, now_us);
     in.battery_low = fc.bat.low || fc.bat.under_low;
     in.landed = fc.land.landed || !arm_is_armed(&fc.arm);
@@ -353,10 +391,9 @@ static void fc_update_arming(uint32_t now_us, bool rc_ok)
     } else if (ev == ARM_EVT_DISARM_REFUSED) {
         fc_event_push(FC_EVT_DISARM_REFUSED, 0);
     }
-    if (arm_is_armed(&fc.arm) && fc.mpu.consecutive_errors >= FC_IMU_FAULT_DISARM) {
+    if (arm_is_armed(&fc.arm) && fc_imu_cut(now_us)) {
         /* Without attitude the vehicle cannot be flown: stop the motors. */
         arm_disarm(&fc.arm);
-        fc_event_push(FC_EVT_IMU_FAULT, (uint8_t)MPU_ERR_BUS);
     }
     /* The failsafe landed, or the crash check tripped: motors off. */
     if (arm_is_armed(&fc.arm) && (fc.fs.phase == FS_LANDED || fc.crash_kind != CRASH_NONE)) {
@@ -395,13 +432,13 @@ static void fc_update_status(bool rc_ok)
     uint32_t present = 0, health = 0;
     if (fc.mpu.kind != MPU_KIND_NONE) {
         present |= FC_SENSOR_GYRO | FC_SENSOR_ACCEL;
-        if (fc.mpu.healthy) {
+        if (fc_imu_ok()) {
             health |= FC_SENSOR_GYRO | FC_SENSOR_ACCEL;
         }
     }
     if (fc.mpu.mag_present) {
         present |= FC_SENSOR_MAG;
-        if (fc.mpu.mag_errors == 0 || fc.mpu.healthy) {
+        if (fc.mpu.mag_errors == 0 || fc_imu_ok()) {
             health |= FC_SENSOR_MAG;
         }
     }
@@ -420,8 +457,7 @@ static void fc_update_status(bool rc_ok)
     fc.sensors_present = present;
     fc.sensors_health = health;
 
-    bool sensor_ok = fc.mpu.kind != MPU_KIND_NONE && fc.mpu.healthy;
-    if (!sensor_ok) {
+    if (!fc_imu_ok()) {
         fc.led_state = FC_LED_FAULT;
     } else if (fc.calibrating) {
         fc.led_state = FC_LED_CALIBRATING;
@@ -439,6 +475,23 @@ static void fc_update_status(bool rc_ok)
     hal_led_set(fc.led_on);
 }
 
+static offb_watch_t fc_offb_watch(bool rc_ok)
+{
+    offb_watch_t w;
+    w.armed = arm_is_armed(&fc.arm);
+    w.rc_ok = rc_ok;
+    w.roll_us = fc.rc.width_us[RC_CH_ROLL];
+    w.pitch_us = fc.rc.width_us[RC_CH_PITCH];
+    w.yaw_us = fc.rc.width_us[RC_CH_YAW];
+    w.aux_seen = fc.rc.seen[RC_CH_AUX];
+    w.aux_us = fc.rc.width_us[RC_CH_AUX];
+    w.stick_band_us = fc_p(P_OFFB_STICK_BAND);
+    w.setpoint_timeout_s = fc_p(P_OFFB_TIMEOUT);
+    w.gcs_timeout_s = fc_p(P_OFFB_GCS_TIMEOUT);
+    w.keep_on_rc_loss = fc_p(P_OFFB_RC_LOSS) >= 0.5f;
+    return w;
+}
+
 void fc_tick(uint32_t now_us)
 {
     uint32_t elapsed = now_us - fc.last_tick_us;
@@ -451,13 +504,14 @@ void fc_tick(uint32_t now_us)
                           ? 1u
                           : (elapsed + HAL_TICK_US / 2u) / HAL_TICK_US;
     fc.ctrl_dt = (frames > 5u) ? 0.02f : (float)frames * ((float)HAL_TICK_US * 1e-6f);
+    fc.ctrl_held_frames = (uint8_t)(fc.ctrl_held_frames + ((frames > 25u) ? 25u : frames));
     fc.now_us = now_us;
     fc.last_tick_us = now_us;
     fc.ticks++;
 
     /* The IMU transfer runs on the bus while the loop does the work that does not need it:
      * telemetry (about the previous tick), the receiver, the battery. */
-    mpu_read_start(&fc.mpu);
+    bool imu_reading = fc_imu_read_start();
     mav_tick(now_us);
 
     hal_rc_edge_t edges[FC_RC_EDGE_BATCH];
@@ -487,17 +541,25 @@ void fc_tick(uint32_t now_us)
     bool bat_due = ++fc.bat_phase >= FC_BAT_EVERY && !slot_taken;
     if (bat_due) {
         fc_update_battery();
+        if (arm_is_armed(&fc.arm)) {
+            fc_update_trim();
+        }
     }
     slot_taken = slot_taken || bat_due;
     bool safe_due = ++fc.safe_phase >= FC_SAFE_EVERY && !slot_taken;
 
-    if (mpu_read_finish(&fc.mpu)) {
+    fc.imu_fresh = imu_reading && fc_imu_read_finish(now_us);
+    if (fc.imu_fresh) {
         float gyro_raw[3];
         fc_read_imu(gyro_raw);
         if (fc.calibrating) {
             fc_calibration_step(gyro_raw, now_us);
         } else {
-            att_propagate(&fc.att, fc.gyro, fc.dt);
+            /* The real time since the last usable sample: a missed read loses no rotation. */
+            float gap = (fc.imuh.gap_us <= HAL_TICK_US * 3u / 2u)
+                            ? fc.dt
+                            : fc_clampf((float)fc.imuh.gap_us * 1e-6f, 0.001f, FC_IMU_GAP_MAX_S);
+            att_propagate(&fc.att, fc.gyro, gap);
             vert_accumulate(&fc.vert, fc.mpu.accel);
             if (acc_due) {
                 att_config_t cfg = {fc_p(P_ATT_TAU), fc_p(P_ATT_ACC_WIN), fc_cos_acc_tilt()};
@@ -505,7 +567,7 @@ void fc_tick(uint32_t now_us)
             }
         }
     }
-    if (acc_due) {
+    if (acc_due && fc.imu_fresh) { /* else the correction is due again next tick */
         fc.acc_phase = 0;
         fc.acc_dt = 0.0f;
     }
@@ -518,15 +580,18 @@ void fc_tick(uint32_t now_us)
     bool mag_started = fc.mag_phase == 0 && mpu_read_mag_start(&fc.mpu);
 
     bool rc_ok = rc_sticks_fresh(&fc.rc, now_us, fc_rx_timeout_us());
-    /* Offboard (telemetry owner): a fresh setpoint stream counts as the pilot; a stale one ends
-     * offboard mode, so the sticks fly again or, without them, the receiver failsafe levels and
-     * descends. */
-    if (fc.mode == FC_MODE_OFFBOARD &&
-        (!arm_is_armed(&fc.arm) || !offb_fresh(&fc.offb, now_us, fc_p(P_OFFB_TIMEOUT)))) {
-        if (arm_is_armed(&fc.arm)) {
-            fc_event_push(FC_EVT_OFFBOARD_LOST, 0);
+    /* Offboard (telemetry owner): the pilot always wins (sticks, aux switch); a lost receiver
+     * hands over to the receiver failsafe (unless OFFB_RC_LOSS keeps a fresh stream flying); a
+     * stale stream or a silent commanding station ends it too. */
+    if (fc.mode == FC_MODE_OFFBOARD) {
+        offb_watch_t w = fc_offb_watch(rc_ok);
+        offb_exit_t why = offb_check(&fc.offb, &w, now_us);
+        if (why != OFFB_STAY) {
+            if (why != OFFB_EXIT_DISARMED) {
+                fc_event_push(FC_EVT_OFFBOARD_LOST, (uint8_t)why);
+            }
+            fc.mode = FC_MODE_STABILIZE;
         }
-        fc.mode = FC_MODE_STABILIZE;
     }
     bool offboard = fc.mode == FC_MODE_OFFBOARD;
     fs_phase_t before = fc.fs.phase;
@@ -558,9 +623,24 @@ void fc_tick(uint32_t now_us)
         fc_stick_setpoint();
     }
 
-    if (arm_is_armed(&fc.arm)) {
-        fc_control();
+    /* The controllers run on usable samples only, over the frames since they last ran: a
+     * missed read holds the pulses instead of feeding the PID a stale gyro. */
+    if (arm_is_armed(&fc.arm) && fc.imu_blind) {
+        /* No attitude at all: hold the integrators' trims and sink (fc_imu.c). */
+        fc_output(fc.imu_blind_thr, fc.trim);
+    } else if (arm_is_armed(&fc.arm)) {
+        if (fc.imu_fresh) {
+            if (fc.ctrl_held_frames > 1u) { /* reads were missed: the period since the last run */
+                uint8_t n = (fc.ctrl_held_frames > FC_IMU_GAP_MAX_FRAMES) ? FC_IMU_GAP_MAX_FRAMES
+                                                                         : fc.ctrl_held_frames;
+                fc.ctrl_dt = (float)n * ((float)HAL_TICK_US * 1e-6f);
+            }
+            fc.ctrl_held_frames = 0;
+            fc_control();
+        }
     } else {
+        fc_imu_disarmed(now_us);
+        fc.ctrl_held_frames = 0;
         /* Whatever arrived, a disarmed vehicle gets the stop pulse. */
         for (int i = 0; i < 4; i++) {
             fc.motor[i] = FC_ESC_OFF_US;
@@ -629,24 +709,41 @@ bool fc_level_calibrate(uint32_t now_us)
 }
 
 /* Offboard mode and setpoints, for telemetry (MAVLink DO_SET_MODE / SET_ATTITUDE_TARGET). */
-bool fc_set_mode(fc_mode_t mode, uint32_t now_us)
+fc_mode_result_t fc_set_mode(fc_mode_t mode, uint8_t sysid, uint32_t now_us)
 {
     if (mode == FC_MODE_OFFBOARD) {
+        uint8_t gcs = (uint8_t)fc_p(P_MAV_GCS_SYSID);
         if (!arm_is_armed(&fc.arm)) {
-            return false;
+            return FC_MODE_REFUSED_DISARMED;
+        }
+        if (gcs != 0u && sysid != gcs) {
+            return FC_MODE_REFUSED_NOT_GCS;
+        }
+        if (fc.mode == FC_MODE_OFFBOARD && sysid != fc.offb.owner) {
+            return FC_MODE_REFUSED_OWNED; /* one client at a time */
+        }
+        bool rc_ok = rc_sticks_fresh(&fc.rc, now_us, fc_rx_timeout_us());
+        if (fc.fs.phase != FS_IDLE || (!rc_ok && fc_p(P_OFFB_RC_LOSS) < 0.5f)) {
+            return FC_MODE_REFUSED_FAILSAFE; /* the receiver failsafe flies until landed */
         }
         if (fc.mode != FC_MODE_OFFBOARD) {
-            offb_enter(&fc.offb, now_us); /* the watchdog runs from here */
+            offb_enter(&fc.offb, sysid, fc.rc.seen[RC_CH_AUX], fc.rc.width_us[RC_CH_AUX],
+                       now_us); /* the watchdogs run from here */
         }
     }
     fc.mode = mode;
-    return true;
+    return FC_MODE_OK;
 }
 
 offb_result_t fc_offboard_setpoint(const float q[4], const float rates[3], float thrust,
-                                   uint8_t type_mask, uint32_t now_us)
+                                   uint8_t type_mask, uint8_t sysid, uint32_t now_us)
 {
     return offb_accept(&fc.offb, q, rates, thrust, type_mask, arm_is_armed(&fc.arm),
-                       fc.mode == FC_MODE_OFFBOARD, fc_p(P_OFFB_MAX_TILT) * UNITS_DEG2RAD,
+                       fc.mode == FC_MODE_OFFBOARD, fc_p(P_OFFB_MAX_TILT) * UNITS_DEG2RAD, sysid,
                        now_us);
+}
+
+void fc_gcs_heartbeat(uint8_t sysid, uint32_t now_us)
+{
+    offb_heartbeat(&fc.offb, sysid, now_us);
 }
