@@ -5,9 +5,11 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from megafc.lab.controllers.base import Controller, ThrustModel
+from megafc.lab.controllers.flc import Flc
 from megafc.lab.controllers.ibs import Ibs
 from megafc.lab.controllers.lqr import Lqg, Lqr
 from megafc.lab.controllers.pid import Pid
+from megafc.lab.controllers.rbfnn import Rbfnn
 from megafc.lab.controllers.se3 import Se3
 
 FACTORIES: dict[str, Callable[[ThrustModel], Controller]] = {
@@ -15,6 +17,8 @@ FACTORIES: dict[str, Callable[[ThrustModel], Controller]] = {
     "ibs": Ibs,
     "lqr": Lqr,
     "lqg": Lqg,
+    "flc": Flc,
+    "rbfnn": Rbfnn,
     "se3": Se3,
 }
 NAMES = tuple(FACTORIES)
