@@ -3,6 +3,8 @@
 # Paths are relative to firmware/src.
 FC_SRCS := \
 	fc.c \
+	fc_imu.c \
+	fc_safety.c \
 	config/param.c \
 	drivers/mpu.c \
 	rx/rx.c \
@@ -12,9 +14,14 @@ FC_SRCS := \
 	flight/battery.c \
 	flight/arming.c \
 	flight/failsafe.c \
+	flight/vertical.c \
+	flight/land.c \
+	flight/crash.c \
 	flight/offboard.c \
+	flight/imu_health.c \
 	telemetry/mav.c \
-	telemetry/mav_text.c
+	telemetry/mav_text.c \
+	telemetry/mav_auth.c
 
 FC_CSTD := -std=c99
 FC_WARN := -Wall -Wextra -Werror -Wshadow -Wstrict-prototypes -Wmissing-prototypes
