@@ -101,4 +101,7 @@ def test_wrong_frame_parameter_crashes():
 
     r = runner.run(RunConfig(scenario="hover", duration=5.0, frame="plus"), WrongFrame()).report
     assert get_preset("thesis", "plus").frame == "plus"
-    assert r["crashed"] or r["max_tilt_deg"] > 20.0
+    # It crashes, or at best wobbles many times worse than the right mixer flies (SIL seeds
+    # 1-6: crashes in three, 0.4-1.1 deg RMS in the others against 0.05-0.08 deg).
+    assert r["crashed"] or r["max_tilt_deg"] > 20.0 or \
+        max(r["attitude_rms_deg"]["roll"], r["attitude_rms_deg"]["pitch"]) > 0.3
