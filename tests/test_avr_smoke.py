@@ -71,8 +71,11 @@ def test_receiver_pulses_decoded_by_isr(hil: harness.Hil) -> None:
     hil.rc(1100, 1900, 1500, 1250, 1700)
     hil.run_us(100_000)
     got = hil.fc_u16s("rc.width_us")
+    # An edge whose pin-change interrupt waits behind a TWI interrupt (the magnetometer read
+    # runs behind the control work, so where it falls moves with the loop's length) is stamped
+    # up to ~50 cycles (3 us) late.
     for want, w in zip((1100, 1900, 1500, 1250, 1700), got, strict=False):
-        assert abs(w - want) <= 2, got
+        assert abs(w - want) <= 4, got
     assert hil.fc_uint("rc.glitches") == 0
     _assert_alive(hil)
 
@@ -110,7 +113,7 @@ def test_virtual_imu_on_twi_and_arming_path(hil: harness.Hil) -> None:
     hil.run_us(5_000_000)  # gyro calibration at start-up
     assert hil.fc_uint("calibrating") == 0
     hil.rc(1500, 1500, 1000, 1000)
-    hil.run_us(1_000_000)
+    hil.run_us(1_300_000)  # held past ARM_HOLD
     hil.rc(1500, 1500, 1000, 1500)
     hil.run_us(1_000_000)
     assert hil.fc_uint("arm.state") == ARM_ARMED
