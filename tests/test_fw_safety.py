@@ -29,7 +29,9 @@ def test_land_detector_needs_all_conditions_for_the_whole_time():
     for _ in range(12):  # 0.24 s: not yet
         assert not lib.land_update(ld, 1000.0, 1460.0, 0.1, 0.01, c, DT)
     assert lib.land_update(ld, 1000.0, 1460.0, 0.1, 0.01, c, DT)
-    # Each condition alone breaks it and restarts the time.
+    # Landed, a bump does not undo it (only the throttle does).
+    assert lib.land_update(ld, 1000.0, 1460.0, 3.0, 1.0, c, DT)
+    # Before that, each condition alone breaks it and restarts the time.
     for coll, acc, rate in ((1000.0, -0.8, 0.01), (1000.0, 0.0, math.radians(30))):
         lib.land_init(ld, False)
         for k in range(30):
@@ -345,7 +347,7 @@ def test_compensation_fades_linearly_after_an_implausible_reading():
         seq.append(g)
     steps = [a - b_ for a, b_ in itertools.pairwise(seq) if a != b_]
     assert seq[-1] == 1.0 and max(steps) <= 0.5 * DT / 2.0 + 1e-6
-    assert seq[49] > 1.0  # not a step: still above 1 after 1 s
+    assert seq[44] > 1.0  # not a step: 0.24 of gain takes 0.96 s at 0.5 per 2 s
     b.implausible = False
     assert lib.bat_gain_step(b, 1.0, 1.3, 2.0, DT) == pytest.approx(1.3)
 

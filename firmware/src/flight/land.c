@@ -17,6 +17,9 @@ bool land_update(land_t *l, float collective_us, float floor_us, float acc_up, f
         l->timer = 0.0f;
         return false;
     }
+    if (l->landed) {
+        return true; /* a bump on the ground at idle does not make it fly: only the throttle */
+    }
     if (fabsf(acc_up) <= cfg->acc_max && rate <= cfg->rate_max) {
         l->timer += dt;
         if (l->timer >= cfg->time_s) {
@@ -24,7 +27,6 @@ bool land_update(land_t *l, float collective_us, float floor_us, float acc_up, f
         }
     } else {
         l->timer = 0.0f;
-        l->landed = false;
     }
     return l->landed;
 }

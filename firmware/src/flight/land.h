@@ -3,8 +3,9 @@
  * Landed when, for `time_s` without a break: the collective is at or below the descent floor
  * (hover minus LAND_FLOOR: in the air that collective would make it sink, so an unaccelerated
  * vehicle at it is carried by the ground), the vertical acceleration is near zero (the
- * accelerometer reads 1 g) and the body rates are small. A collective above the floor ends
- * "landed" at once (taking off). Disarmed counts as landed. Used by the failsafe landing
+ * accelerometer reads 1 g) and the body rates are small. Once landed it stays landed until the
+ * collective rises above the floor (taking off), as ArduPilot's does: a bump on the ground at
+ * idle is no take-off. Disarmed counts as landed. Used by the failsafe landing
  * (touchdown), the disarm guards, and the crash check (not on the ground).
  */
 #ifndef LAND_H
