@@ -62,7 +62,7 @@ def test_loop_keeps_ticking_without_crash(hil: harness.Hil) -> None:
 
 
 # The pin-change ISR stamps an edge when it runs: another ISR in progress (the UART's, ~100
-# cycles) delays the stamp by up to ~6 us. Which edge that hits moves with the code layout (the
+# cycles; the TWI's, ~50) delays the stamp by up to ~6 us. Which edge that hits moves with the code layout (the
 # 50 Hz ATTITUDE stream is locked to the 20 ms receiver frame), so the bound is the latency.
 RC_STAMP_TOL_US = 8
 
@@ -117,7 +117,7 @@ def test_virtual_imu_on_twi_and_arming_path(hil: harness.Hil) -> None:
     hil.run_us(5_000_000)  # gyro calibration at start-up
     assert hil.fc_uint("calibrating") == 0
     hil.rc(1500, 1500, 1000, 1000)
-    hil.run_us(1_000_000)
+    hil.run_us(1_300_000)  # held past ARM_HOLD
     hil.rc(1500, 1500, 1000, 1500)
     hil.run_us(1_000_000)
     assert hil.fc_uint("arm.state") == ARM_ARMED
