@@ -62,8 +62,9 @@ def test_loop_keeps_ticking_without_crash(hil: harness.Hil) -> None:
 
 
 # The pin-change ISR stamps an edge when it runs: another ISR in progress (the UART's, ~100
-# cycles; the TWI's, ~50) delays the stamp by up to ~6 us. Which edge that hits moves with the code layout (the
-# 50 Hz ATTITUDE stream is locked to the 20 ms receiver frame), so the bound is the latency.
+# cycles; the TWI's, ~50) delays the stamp by up to ~6 us. Which edge that hits moves with the
+# code layout (the 50 Hz ATTITUDE stream is locked to the 20 ms receiver frame), so the bound
+# is the latency.
 RC_STAMP_TOL_US = 8
 
 
