@@ -32,6 +32,7 @@
 #include <unistd.h>
 
 #include "avr_eeprom.h"
+#include "avr_extint.h"
 #include "avr_uart.h"
 #include "sim_avr.h"
 #include "sim_irq.h"
@@ -114,9 +115,20 @@ static double now_s(void)
     return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
 }
 
+/* simavr 1.6 polls a low INTn pin every cycle while ISCn selects level triggering (the reset
+ * value); PE4/PE5 are ESC outputs, low most of each frame, so a sleeping CPU could never skip
+ * ahead (the harness measured 0.9x -> 41x). Neither the bootloader nor the application uses
+ * external interrupts; every reset turns the polling back on, so it goes off after each. */
+static void extint_poll_off(void)
+{
+    for (uint8_t i = 0; i < 8; i++)
+        avr_extint_set_strict_lvl_trig(avr, i, 0);
+}
+
 static void board_reset(const char *why)
 {
     avr_reset(avr);
+    extint_poll_off();
     rx_head = rx_tail = 0; /* the USB chip's buffer does not survive the reset either */
     rx_timer_on = false;   /* avr_reset cancelled the cycle timers */
     printf("reset %s at %.3f s\n", why, now_s());
@@ -358,6 +370,8 @@ int main(int argc, char **argv)
     while (!stop) {
         uint64_t until = avr->cycle + CHUNK_CYCLES;
         while (avr->cycle < until) {
+            if (avr->pc == BOOT_START)
+                extint_poll_off(); /* also after a watchdog reset inside simavr */
             int st = avr_run(avr);
             if (st == cpu_Crashed || st == cpu_Done) {
                 /* Erased words are not valid opcodes for simavr; a real chip runs over them into
