@@ -55,6 +55,7 @@
 static avr_t *avr;
 static volatile sig_atomic_t stop;
 static int pty_master = -1;
+static bool port_open; /* a program holds the serial port open */
 
 /* host -> firmware bytes, fed one per byte time of the UART's current baud rate */
 static uint8_t rx_q[4096];
@@ -103,8 +104,9 @@ static void uart_out(struct avr_irq_t *irq, uint32_t value, void *param)
     (void)param;
     uint8_t b = (uint8_t)value;
     tx_count++;
-    /* Nobody listening (port closed) drops the byte, as a USB serial chip does. */
-    if (pty_master >= 0 && write(pty_master, &b, 1) < 0 && errno != EAGAIN && errno != EIO)
+    /* Nobody listening (port closed) drops the byte, as a USB serial chip does; so does a
+     * reader that does not keep up (the pty's buffer is full). */
+    if (port_open && write(pty_master, &b, 1) < 0 && errno != EAGAIN && errno != EIO)
         perror("pty write");
 }
 
@@ -247,8 +249,9 @@ static void sleep_noop(avr_t *a, avr_cycle_count_t howlong)
 
 static int open_pty(const char *link)
 {
-    int m = posix_openpt(O_RDWR | O_NOCTTY | O_NONBLOCK);
-    if (m < 0 || grantpt(m) < 0 || unlockpt(m) < 0)
+    int m = posix_openpt(O_RDWR | O_NOCTTY);
+    if (m < 0 || grantpt(m) < 0 || unlockpt(m) < 0 ||
+        fcntl(m, F_SETFL, fcntl(m, F_GETFL) | O_NONBLOCK) < 0)
         return -1;
     struct termios t;
     if (tcgetattr(m, &t) == 0) {
@@ -404,7 +407,7 @@ int main(int argc, char **argv)
                 p += sizeof *ev + ev->len;
             }
         }
-        bool port_open = openers > 0;
+        port_open = openers > 0;
         if (port_open) {
             while ((rx_head + 1u) % sizeof rx_q != rx_tail) {
                 uint8_t b;
