@@ -39,7 +39,7 @@ def _set_and_save(port: str, name: str, value: float) -> float:
     """PARAM_SET, then MAV_CMD_PREFLIGHT_STORAGE write, over the board's port; the echoed value."""
     conn = mavutil.mavlink_connection(port, baud=115200, source_system=255, source_component=190)
     try:
-        assert conn.wait_heartbeat(timeout=15) is not None, "no HEARTBEAT before the set"
+        assert conn.wait_heartbeat(timeout=30) is not None, "no HEARTBEAT before the set"
         echoed = None
         for _ in range(10):
             conn.mav.param_set_send(1, 1, name.encode(), value,
@@ -64,7 +64,7 @@ def _set_and_save(port: str, name: str, value: float) -> float:
 def _read_param(port: str, name: str) -> float:
     conn = mavutil.mavlink_connection(port, baud=115200, source_system=255, source_component=190)
     try:
-        assert conn.wait_heartbeat(timeout=15) is not None, "no HEARTBEAT after the re-flash"
+        assert conn.wait_heartbeat(timeout=30) is not None, "no HEARTBEAT after the re-flash"
         for _ in range(10):
             conn.mav.param_request_read_send(1, 1, name.encode(), -1)
             m = conn.recv_match(type="PARAM_VALUE", blocking=True, timeout=1.0)

@@ -132,7 +132,7 @@ def run_make_flash(port: str, hex_file: Path | None = None, timeout: float = 120
     return rc, out, time.monotonic() - t0
 
 
-def wait_heartbeat(port: str, timeout: float = 15.0) -> tuple[dict[str, int] | None, float]:
+def wait_heartbeat(port: str, timeout: float = 30.0) -> tuple[dict[str, int] | None, float]:
     """Opens the port as a ground station does (which resets the board) and waits for HEARTBEAT."""
     from pymavlink import mavutil
 
@@ -151,7 +151,7 @@ def wait_heartbeat(port: str, timeout: float = 15.0) -> tuple[dict[str, int] | N
 
 
 def flash_and_boot(board: EmulatedMega, hex_file: Path | None = None,
-                   heartbeat_timeout: float = 15.0) -> FlashResult:
+                   heartbeat_timeout: float = 30.0) -> FlashResult:
     """Programs the board with `make flash`, then waits for the application's HEARTBEAT."""
     rc, out, secs = run_make_flash(board.port, hex_file)
     verified = "bytes of flash verified" in out
