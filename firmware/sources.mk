@@ -6,6 +6,7 @@ FC_SRCS := \
 	config/param.c \
 	drivers/mpu.c \
 	rx/rx.c \
+	rx/rc_map.c \
 	flight/attitude.c \
 	flight/pid.c \
 	flight/mixer.c \
@@ -13,8 +14,11 @@ FC_SRCS := \
 	flight/arming.c \
 	flight/failsafe.c \
 	flight/offboard.c \
+	flight/accel_cal.c \
+	flight/motor_test.c \
 	telemetry/mav.c \
-	telemetry/mav_text.c
+	telemetry/mav_text.c \
+	telemetry/mav_setup.c
 
 FC_CSTD := -std=c99
 FC_WARN := -Wall -Wextra -Werror -Wshadow -Wstrict-prototypes -Wmissing-prototypes

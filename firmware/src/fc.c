@@ -4,16 +4,18 @@
 #include <math.h>
 #include <string.h>
 
+#include "flight/accel_cal.h"
 #include "flight/mixer.h"
 #include "flight/units.h"
 #include "hal/hal.h"
+#include "rx/rc_map.h"
 #include "telemetry/mav.h"
+#include "telemetry/mav_setup.h"
 
 /* The one flight-core state; global so the HIL harness can find it by symbol. */
 fc_t fc;
 
 #define FC_GYRO_LSB_PER_DPS 65.5f  /* +-500 deg/s */
-#define FC_ACC_LSB_PER_G 4096.0f   /* +-8 g */
 #define FC_MAG_UT_PER_LSB 0.15f    /* AK8963 16-bit */
 #define FC_ESC_OFF_US 1000.0f      /* disarmed, start-up, calibration */
 #define FC_IMU_FAULT_DISARM 25u    /* consecutive failed reads (100 ms) before an armed cut */
@@ -117,16 +119,22 @@ static void fc_read_imu(float gyro_raw[3])
 {
     const mpu_t *m = &fc.mpu;
     const float g_scale = UNITS_DEG2RAD / FC_GYRO_LSB_PER_DPS;
-    const float a_scale = UNITS_G / FC_ACC_LSB_PER_G;
     gyro_raw[0] = (float)m->gyro[0] * g_scale;
     gyro_raw[1] = -(float)m->gyro[1] * g_scale;
     gyro_raw[2] = -(float)m->gyro[2] * g_scale;
     for (int i = 0; i < 3; i++) {
         fc.gyro[i] = gyro_raw[i] - fc.gyro_bias[i];
     }
-    fc.acc[0] = (float)m->accel[0] * a_scale - fc_p(P_ACC_TRIM_X) * UNITS_G;
-    fc.acc[1] = -(float)m->accel[1] * a_scale - fc_p(P_ACC_TRIM_Y) * UNITS_G;
-    fc.acc[2] = -(float)m->accel[2] * a_scale;
+    /* six-position calibration and level trims, folded into k * counts - c per parameter
+     * generation (accel_cal.h) */
+    static acal_coeffs_t acc_k;
+    static uint16_t acc_gen = 0xFFFFu;
+    if (param_generation() != acc_gen) {
+        acc_gen = param_generation();
+        acal_coeffs(&acc_k, &param_values[P_ACC_OFS_X], &param_values[P_ACC_SCL_X],
+                    &param_values[P_ACC_TRIM_X]);
+    }
+    acal_apply(&acc_k, m->accel, fc.acc);
 }
 
 static void fc_read_mag(void)
@@ -215,18 +223,29 @@ static float fc_stick(uint16_t width_us, float band, float inv_span)
     return (s > 1.0f) ? 1.0f : ((s < -1.0f) ? -1.0f : s);
 }
 
+/* Receiver width of a stick channel after the endpoint/centre calibration (rx/rc_map.h). */
+uint16_t fc_rc_us(uint8_t ch)
+{
+    static rcmap_t map;
+    static uint16_t gen = 0xFFFFu;
+    if (param_generation() != gen) {
+        gen = param_generation();
+        rcmap_build(&map, &param_values[P_RC_ROLL_MIN]);
+    }
+    return rcmap_us(&map, ch, fc.rc.width_us[ch]);
+}
+
 static void fc_stick_setpoint(void)
 {
-    const rc_t *rc = &fc.rc;
     float max_angle = fc_p(P_ANGLE_MAX) * UNITS_DEG2RAD;
     float band = fc_p(P_RC_DEADBAND);
     float inv_span = 1.0f / (500.0f - band);
-    fc.sp.roll = fc_stick(rc->width_us[RC_CH_ROLL], band, inv_span) * max_angle;
+    fc.sp.roll = fc_stick(fc_rc_us(RC_CH_ROLL), band, inv_span) * max_angle;
     /* stick forward: nose down */
-    fc.sp.pitch = -fc_stick(rc->width_us[RC_CH_PITCH], band, inv_span) * max_angle;
-    fc.sp.yaw_rate = fc_stick(rc->width_us[RC_CH_YAW], band, inv_span) * fc_p(P_YAW_RATE_MAX) *
+    fc.sp.pitch = -fc_stick(fc_rc_us(RC_CH_PITCH), band, inv_span) * max_angle;
+    fc.sp.yaw_rate = fc_stick(fc_rc_us(RC_CH_YAW), band, inv_span) * fc_p(P_YAW_RATE_MAX) *
                      UNITS_DEG2RAD;
-    float thr = (float)rc->width_us[RC_CH_THROTTLE];
+    float thr = (float)fc_rc_us(RC_CH_THROTTLE);
     float thr_max = fc_p(P_THR_MAX);
     fc.sp.throttle = (thr > thr_max) ? thr_max : thr;
 }
@@ -332,10 +351,10 @@ static void fc_update_battery(void)
 static arm_input_t fc_arm_input(uint32_t now_us, bool rc_ok)
 {
     arm_input_t in;
-    in.throttle = fc.rc.width_us[RC_CH_THROTTLE];
-    in.yaw = fc.rc.width_us[RC_CH_YAW];
+    in.throttle = fc_rc_us(RC_CH_THROTTLE);
+    in.yaw = fc_rc_us(RC_CH_YAW);
     in.rc_ok = rc_ok;
-    in.calibrating = fc.calibrating;
+    in.calibrating = fc.calibrating || mav_setup_calibrating();
     in.sensor_ok = fc.mpu.kind != MPU_KIND_NONE && fc.mpu.healthy;
     in.failsafe = fs_blocks_arming(&fc.fs, now_us);
     return in;
@@ -549,6 +568,9 @@ void fc_tick(uint32_t now_us)
             fc.motor[i] = FC_ESC_OFF_US;
             fc.esc_us[i] = (uint16_t)FC_ESC_OFF_US;
         }
+        /* The one exception, behind its own guards: a motor test or ESC calibration that a
+         * ground station started and confirmed (flight/motor_test.h). */
+        (void)mav_setup_motor_output(fc.esc_us, now_us);
         fc_reset_controllers();
     }
     hal_esc_write(fc.esc_us);

@@ -141,6 +141,9 @@ bool fc_gyro_calibrate(uint32_t now_us);
 /* Starts a calibration that, besides the gyro bias, trims the accelerometer so the board's
  * present attitude reads level (the board must sit level and still); refused while armed. */
 bool fc_level_calibrate(uint32_t now_us);
+/* A stick channel's receiver width after the endpoint/centre calibration and reversal (RC_*
+ * parameters), what setpoints and the arming checks use; 0 before the first pulse. */
+uint16_t fc_rc_us(uint8_t ch);
 /* LED pattern of a state at a time: the blink codes in one place. */
 enum { FC_LED_CYCLE_MS = 3000 };
 bool fc_led_pattern(fc_led_state_t state, uint16_t ms);

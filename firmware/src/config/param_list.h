@@ -50,6 +50,26 @@
     X(GYRO_CAL_MOVE, PARAM_T_FLOAT, 3.0f,    0.5f, 20.0f, 0)  /* deg/s: moving, restart */ \
     X(ACC_TRIM_X,    PARAM_T_FLOAT, 0.0f,    -0.3f, 0.3f, 0)  /* g, level calibration */   \
     X(ACC_TRIM_Y,    PARAM_T_FLOAT, 0.0f,    -0.3f, 0.3f, 0)  /* g */                      \
+    /* setup: six-position accelerometer calibration, receiver endpoints, motor test */     \
+    X(ACC_OFS_X,     PARAM_T_FLOAT, 0.0f,    -0.5f, 0.5f, 0)  /* g, body axes, sensor bias */\
+    X(ACC_OFS_Y,     PARAM_T_FLOAT, 0.0f,    -0.5f, 0.5f, 0)  /* g */                      \
+    X(ACC_OFS_Z,     PARAM_T_FLOAT, 0.0f,    -0.5f, 0.5f, 0)  /* g */                      \
+    X(ACC_SCL_X,     PARAM_T_FLOAT, 1.0f,    0.8f, 1.2f, 0)   /* sensor scale correction */\
+    X(ACC_SCL_Y,     PARAM_T_FLOAT, 1.0f,    0.8f, 1.2f, 0)                                \
+    X(ACC_SCL_Z,     PARAM_T_FLOAT, 1.0f,    0.8f, 1.2f, 0)                                \
+    X(RC_ROLL_MIN,   PARAM_T_INT,   1000.0f, 900.0f, 1350.0f, 0) /* us, receiver endpoint */\
+    X(RC_ROLL_CTR,   PARAM_T_INT,   1500.0f, 1400.0f, 1600.0f, 0) /* us, stick centre */   \
+    X(RC_ROLL_MAX,   PARAM_T_INT,   2000.0f, 1650.0f, 2200.0f, 0) /* us */                 \
+    X(RC_PITCH_MIN,  PARAM_T_INT,   1000.0f, 900.0f, 1350.0f, 0)                           \
+    X(RC_PITCH_CTR,  PARAM_T_INT,   1500.0f, 1400.0f, 1600.0f, 0)                          \
+    X(RC_PITCH_MAX,  PARAM_T_INT,   2000.0f, 1650.0f, 2200.0f, 0)                          \
+    X(RC_YAW_MIN,    PARAM_T_INT,   1000.0f, 900.0f, 1350.0f, 0)                           \
+    X(RC_YAW_CTR,    PARAM_T_INT,   1500.0f, 1400.0f, 1600.0f, 0)                          \
+    X(RC_YAW_MAX,    PARAM_T_INT,   2000.0f, 1650.0f, 2200.0f, 0)                          \
+    X(RC_THR_MIN,    PARAM_T_INT,   1000.0f, 900.0f, 1300.0f, PARAM_F_DISARMED) /* us */   \
+    X(RC_THR_MAX,    PARAM_T_INT,   2000.0f, 1700.0f, 2200.0f, PARAM_F_DISARMED) /* us */  \
+    X(RC_REV,        PARAM_T_INT,   0.0f,    0.0f, 15.0f, PARAM_F_DISARMED) /* bits: R P T Y */\
+    X(MOT_TEST_MAX,  PARAM_T_INT,   15.0f,   0.0f, 50.0f, 0)  /* %, motor test ceiling */  \
     X(MAG_OFS_X,     PARAM_T_FLOAT, 0.0f,    -500.0f, 500.0f, 0) /* uT hard iron */        \
     X(MAG_OFS_Y,     PARAM_T_FLOAT, 0.0f,    -500.0f, 500.0f, 0)                           \
     X(MAG_OFS_Z,     PARAM_T_FLOAT, 0.0f,    -500.0f, 500.0f, 0)                           \

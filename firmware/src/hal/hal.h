@@ -75,5 +75,8 @@ void hal_eeprom_write(uint16_t addr, const uint8_t *buf, uint16_t len);
 
 void hal_led_set(bool on);
 void hal_watchdog_kick(void);
+/* Restarts the board (the AVR through the watchdog; it does not return there). The native HAL
+ * counts the request and returns: the SIL then boots the flight core again. */
+void hal_reboot(void);
 
 #endif

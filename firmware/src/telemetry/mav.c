@@ -15,6 +15,7 @@
 #include "fc.h"
 #include "hal/hal.h"
 #include "hal/hal_rom.h"
+#include "telemetry/mav_setup.h"
 #include "telemetry/mav_text.h"
 
 /* ---- MAVLink configuration (before the generated headers) -------------------------------- */
@@ -58,6 +59,7 @@ static const mavlink_msg_entry_t mav_entries[] HAL_ROM = {
     MAV_ENTRY(RC_CHANNELS_OVERRIDE),
     MAV_ENTRY(COMMAND_INT),
     MAV_ENTRY(COMMAND_LONG),
+    MAV_ENTRY(COMMAND_ACK), /* the ground station's answers in the accelerometer calibration */
     MAV_ENTRY(SET_ATTITUDE_TARGET),
 };
 enum { MAV_ENTRY_COUNT = sizeof(mav_entries) / sizeof(mav_entries[0]) };
@@ -94,6 +96,15 @@ typedef char mav_sev_check[((int)MAV_TEXT_SEV_EMERGENCY == (int)MAV_SEVERITY_EME
                             (int)MAV_TEXT_SEV_INFO == (int)MAV_SEVERITY_INFO)
                                ? 1
                                : -1];
+/* mav_setup.c uses MAVLink's numbers without the generated headers: keep them equal. */
+typedef char mav_setup_check[(MAV_SETUP_CMD_ACCELCAL_POS == 42429 &&
+                              MAV_CMD_DO_MOTOR_TEST == 209 &&
+                              MAV_CMD_PREFLIGHT_CALIBRATION == 241 &&
+                              MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN == 246 &&
+                              MAV_RESULT_TEMPORARILY_REJECTED == 1 && MAV_RESULT_DENIED == 2 &&
+                              MAV_RESULT_UNSUPPORTED == 3)
+                                 ? 1
+                                 : -1];
 
 /* ---- state ------------------------------------------------------------------------------- */
 enum { MAV_ACK_QUEUE = 4, MAV_PARAM_QUEUE = 8, MAV_NOTE_QUEUE = 4 };
@@ -279,6 +290,7 @@ void mav_init(void)
     memset(m_mavlink_status, 0, sizeof(m_mavlink_status));
     mavlink_system.sysid = (uint8_t)param_values[P_MAV_SYSID];
     mavlink_system.compid = MAV_COMPID;
+    mav_setup_init();
     mav_apply_param_rates();
     /* Spread the first sends over one period so the streams do not all fall on one tick. */
     for (uint8_t s = 0; s < MAV_STREAM_COUNT; s++) {
@@ -420,8 +432,12 @@ static uint8_t mav_cmd_storage(const mav_cmd_t *c)
     return MAV_RESULT_ACCEPTED;
 }
 
-static uint8_t mav_cmd_calibration(const mav_cmd_t *c, uint32_t now_us)
+static uint8_t mav_cmd_calibration(const mav_cmd_t *c, uint32_t now_us, int32_t *param2)
 {
+    uint8_t setup_result;
+    if (mav_setup_command(c->command, c->p, now_us, &setup_result, param2)) {
+        return setup_result; /* six-position accelerometer, ESC calibration */
+    }
     bool gyro = c->p[0] == 1.0f;
     bool level = c->p[4] == 2.0f; /* board level (what "level horizon" sends) */
     bool other = c->p[1] != 0.0f || c->p[2] != 0.0f || c->p[3] != 0.0f ||
@@ -501,6 +517,9 @@ static void mav_handle_command(const mav_cmd_t *c, uint8_t sys, uint8_t comp)
             result = MAV_RESULT_DENIED;
             break;
         }
+        if (c->p[0] == 1.0f) {
+            mav_setup_arming_attempt(); /* a motor test or ESC calibration stops here */
+        }
         arm_result_t r = fc_arm_request(c->p[0] == 1.0f, now); /* refusals push a STATUSTEXT */
         param2 = (int32_t)r;
         result = (r == ARM_OK) ? MAV_RESULT_ACCEPTED
@@ -509,7 +528,7 @@ static void mav_handle_command(const mav_cmd_t *c, uint8_t sys, uint8_t comp)
         break;
     }
     case MAV_CMD_PREFLIGHT_CALIBRATION:
-        result = mav_cmd_calibration(c, now);
+        result = mav_cmd_calibration(c, now, &param2);
         break;
     case MAV_CMD_PREFLIGHT_STORAGE:
         result = mav_cmd_storage(c);
@@ -540,6 +559,7 @@ static void mav_handle_command(const mav_cmd_t *c, uint8_t sys, uint8_t comp)
                      : MAV_RESULT_DENIED;
         break;
     default:
+        (void)mav_setup_command(c->command, c->p, now, &result, &param2);
         break;
     }
     mav_queue_ack(c->command, result, param2, sys, comp);
@@ -677,8 +697,17 @@ static void mav_handle(const mavlink_message_t *msg)
     case MAVLINK_MSG_ID_SET_ATTITUDE_TARGET:
         mav_handle_attitude_target(msg);
         break;
+    case MAVLINK_MSG_ID_HEARTBEAT:
+        mav_setup_heartbeat(mav.now_us); /* the ground-station link, for the motor procedures */
+        break;
+    case MAVLINK_MSG_ID_COMMAND_ACK: {
+        mavlink_command_ack_t a;
+        mavlink_msg_command_ack_decode(msg, &a);
+        mav_setup_gcs_ack(a.command, a.result, mav.now_us);
+        break;
+    }
     default:
-        /* HEARTBEAT of the ground station, RC_CHANNELS_OVERRIDE (the SIL server takes it before
+        /* RC_CHANNELS_OVERRIDE (the SIL server takes it before
          * the firmware sees it; a board has real sticks): nothing to do. */
         break;
     }
@@ -943,6 +972,19 @@ static void mav_tx(void)
         mav.note_head = (uint8_t)((mav.note_head + 1u) % MAV_NOTE_QUEUE);
         mav.note_count--;
     }
+    while (mav_setup_text_pending() && mav_room(MAVLINK_MSG_ID_STATUSTEXT_LEN)) {
+        mav_text_t t;
+        t.n = 0;
+        uint8_t sev = mav_setup_text_pop(&t);
+        mav_send_statustext(sev, &t);
+    }
+    float pos;
+    if (mav_setup_pos_due(mav.now_us, &pos) && mav_room(MAVLINK_MSG_ID_COMMAND_LONG_LEN)) {
+        /* the accelerometer calibration asks the ground station for a vehicle position */
+        mavlink_msg_command_long_send(MAVLINK_COMM_0, mav.gcs_sysid, mav.gcs_compid,
+                                      MAV_SETUP_CMD_ACCELCAL_POS, 0, pos, 0, 0, 0, 0, 0, 0);
+        mav_setup_pos_sent(mav.now_us);
+    }
     while (fc_state()->ev_count > 0 && mav_room(MAVLINK_MSG_ID_STATUSTEXT_LEN)) {
         fc_event_t e;
         if (!fc_event_pop(&e)) {
@@ -1008,6 +1050,7 @@ void mav_tick(uint32_t now_us)
         param_values[P_MAV_RATE_STR] != mav.rate_str) {
         mav_apply_param_rates();
     }
+    mav_setup_tick(now_us);
     mav_rx();
     mav_tx();
     if (mav.deferred_this_tick) {

@@ -341,3 +341,13 @@ uint8_t mav_note_text(const mav_note_t *n, const char *unknown_name, mav_text_t 
     }
 }
 
+
+void mav_text_add_rom(mav_text_t *t, const char *rom)
+{
+    mav_txt_rom(t, rom);
+}
+
+void mav_text_add_float(mav_text_t *t, float v)
+{
+    mav_txt_float(t, v);
+}

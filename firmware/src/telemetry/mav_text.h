@@ -59,4 +59,9 @@ uint8_t mav_event_text(const fc_event_t *e, mav_text_t *t);
  * asked for when the note is MAV_NOTE_PARAM_UNKNOWN. Returns the severity. */
 uint8_t mav_note_text(const mav_note_t *n, const char *unknown_name, mav_text_t *t);
 
+/* Building blocks for texts composed elsewhere (telemetry/mav_setup.c): a flash string, a
+ * number as mav_note_text prints them. */
+void mav_text_add_rom(mav_text_t *t, const char *rom);
+void mav_text_add_float(mav_text_t *t, float v);
+
 #endif

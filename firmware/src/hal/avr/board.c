@@ -57,6 +57,16 @@ void hal_watchdog_kick(void)
     wdt_reset();
 }
 
+/* The shortest watchdog period, interrupts off, wait: a full reset, the bootloader included.
+ * The ESC timer keeps its last pulses until the reset: the caller has them at 1000 us. */
+void hal_reboot(void)
+{
+    cli();
+    wdt_enable(WDTO_15MS);
+    for (;;) {
+    }
+}
+
 void hal_led_set(bool on)
 {
     if (on)

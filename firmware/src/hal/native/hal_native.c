@@ -228,3 +228,8 @@ void hal_watchdog_kick(void)
 {
     sim.watchdog_kicks++;
 }
+
+void hal_reboot(void)
+{
+    sim.reboots++;
+}

@@ -25,6 +25,7 @@ typedef struct {
     uint16_t uart_tx_capacity;  /* like the board's TX ring: the link can back up */
     uint32_t uart_rx_dropped;
     uint32_t eeprom_writes;     /* bytes actually changed */
+    uint32_t reboots;           /* hal_reboot() requests: the SIL re-initialises on a change */
 } fc_sim_hal_t;
 
 /* Clears HAL state and the virtual bus; the EEPROM keeps its content (it is non-volatile). */

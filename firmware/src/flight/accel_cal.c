@@ -1,0 +1,204 @@
+/* accel_cal.c - six-position accelerometer calibration (see accel_cal.h). */
+#include "flight/accel_cal.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "flight/units.h"
+
+#define ACAL_LSB_PER_G 4096.0f  /* +-8 g */
+#define ACAL_STILL_G 0.05f      /* a sample this far from the first one means the vehicle moved */
+#define ACAL_STILL_RAD 0.35f    /* ~20 deg/s on any gyro axis: moving */
+#define ACAL_ON_AXIS_G 0.8f     /* the asked-for axis must read at least this (tilt < ~37 deg) */
+#define ACAL_OFS_MAX 0.5f       /* the parameter ranges */
+#define ACAL_SCL_MIN 0.8f
+#define ACAL_SCL_MAX 1.2f
+#define ACAL_TRIM_MAX 0.3f
+
+/* Axis and sign the specific force points along in each position (body FRD: at rest the
+ * accelerometer reads "up"): level -z, left side down +y, right -y, nose down -x, nose up +x,
+ * on its back +z. */
+static const uint8_t acal_axis[ACAL_POSITIONS] = {2, 1, 1, 0, 0, 2};
+static const int8_t acal_sign[ACAL_POSITIONS] = {-1, 1, -1, -1, 1, 1};
+
+static void acal_phase(acal_t *a, acal_phase_t p, uint32_t now_us)
+{
+    a->phase = p;
+    a->phase_us = now_us;
+    a->n = 0;
+    a->sum[0] = a->sum[1] = a->sum[2] = 0.0f;
+}
+
+void acal_start(acal_t *a, uint32_t now_us)
+{
+    memset(a, 0, sizeof(*a));
+    a->pos = ACAL_LEVEL;
+    acal_phase(a, ACAL_WAITING, now_us);
+}
+
+void acal_cancel(acal_t *a)
+{
+    if (acal_active(a)) {
+        a->phase = ACAL_FAILED;
+        a->fail = ACAL_FAIL_CANCELLED;
+    }
+}
+
+bool acal_active(const acal_t *a)
+{
+    return a->phase == ACAL_WAITING || a->phase == ACAL_SAMPLING;
+}
+
+bool acal_in_place(acal_t *a, uint8_t pos, uint32_t now_us)
+{
+    if (a->phase != ACAL_WAITING || pos != a->pos) {
+        return false;
+    }
+    acal_phase(a, ACAL_SAMPLING, now_us);
+    return true;
+}
+
+static bool acal_fail(acal_t *a, acal_fail_t why, uint32_t now_us)
+{
+    acal_phase(a, ACAL_FAILED, now_us);
+    a->fail = (uint8_t)why;
+    return true;
+}
+
+/* Per axis: offset and scale from the two opposite positions, where the expected on-axis
+ * reading is not 1 g but what is left of it after the (calibrated) tilt seen on the other two
+ * axes. A few passes converge: the tilt terms are second order. */
+static bool acal_solve(acal_t *a)
+{
+    float expect[ACAL_POSITIONS];
+    for (uint8_t k = 0; k < ACAL_POSITIONS; k++) {
+        expect[k] = (float)acal_sign[k];
+    }
+    for (uint8_t pass = 0; pass <= ACAL_REFINE; pass++) {
+        for (uint8_t i = 0; i < 3; i++) {
+            /* positions with axis i up (+) and down (-) */
+            uint8_t kp = 0, km = 0;
+            for (uint8_t k = 0; k < ACAL_POSITIONS; k++) {
+                if (acal_axis[k] == i) {
+                    if (acal_sign[k] > 0) {
+                        kp = k;
+                    } else {
+                        km = k;
+                    }
+                }
+            }
+            float span = a->mean[kp][i] - a->mean[km][i];
+            if (!(span > 0.5f)) {
+                return false;
+            }
+            a->scl[i] = (expect[kp] - expect[km]) / span;
+            a->ofs[i] = a->mean[kp][i] - expect[kp] / a->scl[i];
+        }
+        for (uint8_t k = 0; k < ACAL_POSITIONS; k++) {
+            uint8_t i = acal_axis[k];
+            float off = 0.0f;
+            for (uint8_t j = 0; j < 3; j++) {
+                if (j != i) {
+                    float v = (a->mean[k][j] - a->ofs[j]) * a->scl[j];
+                    off += v * v;
+                }
+            }
+            expect[k] = (float)acal_sign[k] * sqrtf((off < 1.0f) ? 1.0f - off : 0.0f);
+        }
+    }
+    a->worst_g = 0.0f;
+    for (uint8_t k = 0; k < ACAL_POSITIONS; k++) {
+        float m2 = 0.0f;
+        for (uint8_t j = 0; j < 3; j++) {
+            float v = (a->mean[k][j] - a->ofs[j]) * a->scl[j];
+            m2 += v * v;
+        }
+        float err = fabsf(sqrtf(m2) - 1.0f);
+        if (err > a->worst_g) {
+            a->worst_g = err;
+        }
+    }
+    for (uint8_t i = 0; i < 2; i++) {
+        a->trim[i] = (a->mean[ACAL_LEVEL][i] - a->ofs[i]) * a->scl[i];
+        if (fabsf(a->trim[i]) > ACAL_TRIM_MAX) {
+            return false;
+        }
+    }
+    for (uint8_t i = 0; i < 3; i++) {
+        if (!(fabsf(a->ofs[i]) <= ACAL_OFS_MAX && a->scl[i] >= ACAL_SCL_MIN &&
+              a->scl[i] <= ACAL_SCL_MAX)) {
+            return false;
+        }
+    }
+    return true;
+}
+
+bool acal_update(acal_t *a, const float acc_g[3], const float gyro[3], uint32_t now_us)
+{
+    uint32_t elapsed = now_us - a->phase_us;
+    if (a->phase == ACAL_WAITING) {
+        return (elapsed > ACAL_WAIT_US) ? acal_fail(a, ACAL_FAIL_TIMEOUT, now_us) : false;
+    }
+    if (a->phase != ACAL_SAMPLING) {
+        return false;
+    }
+    if (a->n == 0) {
+        memcpy(a->first, acc_g, sizeof(a->first));
+    }
+    for (uint8_t i = 0; i < 3; i++) {
+        if (fabsf(acc_g[i] - a->first[i]) > ACAL_STILL_G || fabsf(gyro[i]) > ACAL_STILL_RAD) {
+            a->restarts++; /* still being put down: the average starts again */
+            acal_phase(a, ACAL_SAMPLING, now_us);
+            return false;
+        }
+    }
+    for (uint8_t i = 0; i < 3; i++) {
+        a->sum[i] += acc_g[i];
+    }
+    a->n++;
+    if (elapsed < ACAL_SAMPLE_US) {
+        return false;
+    }
+    float *m = a->mean[a->pos];
+    for (uint8_t i = 0; i < 3; i++) {
+        m[i] = a->sum[i] / (float)a->n;
+    }
+    if (m[acal_axis[a->pos]] * (float)acal_sign[a->pos] < ACAL_ON_AXIS_G) {
+        return acal_fail(a, ACAL_FAIL_POSITION, now_us);
+    }
+    if (a->pos + 1u < ACAL_POSITIONS) {
+        a->pos++;
+        acal_phase(a, ACAL_WAITING, now_us);
+        return true;
+    }
+    if (!acal_solve(a)) {
+        return acal_fail(a, ACAL_FAIL_FIT, now_us);
+    }
+    acal_phase(a, ACAL_SUCCESS, now_us);
+    return true;
+}
+
+void acal_coeffs(acal_coeffs_t *c, const float ofs[3], const float scl[3], const float trim[2])
+{
+    /* sensor FLU -> body FRD: y and z flip */
+    static const float sign[3] = {1.0f, -1.0f, -1.0f};
+    for (uint8_t i = 0; i < 3; i++) {
+        float t = (i < 2) ? trim[i] : 0.0f;
+        c->k[i] = sign[i] * scl[i] * (UNITS_G / ACAL_LSB_PER_G);
+        c->c[i] = (ofs[i] * scl[i] + t) * UNITS_G;
+    }
+}
+
+void acal_apply(const acal_coeffs_t *c, const int16_t counts[3], float out[3])
+{
+    for (uint8_t i = 0; i < 3; i++) {
+        out[i] = (float)counts[i] * c->k[i] - c->c[i];
+    }
+}
+
+void acal_body_g(const int16_t counts[3], float out[3])
+{
+    out[0] = (float)counts[0] * (1.0f / ACAL_LSB_PER_G);
+    out[1] = -(float)counts[1] * (1.0f / ACAL_LSB_PER_G);
+    out[2] = -(float)counts[2] * (1.0f / ACAL_LSB_PER_G);
+}

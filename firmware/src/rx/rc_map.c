@@ -1,0 +1,53 @@
+/* rc_map.c - receiver endpoint/centre calibration and reversal (see rc_map.h). */
+#include "rx/rc_map.h"
+
+#include "rx/rx.h"
+
+/* Q16 slope mapping an input span onto an output span (spans are >= 50 us by the parameter
+ * ranges, so no division by zero). */
+static int32_t rcmap_slope(int32_t out_span, float in_span)
+{
+    int32_t in = (int32_t)(in_span + 0.5f);
+    if (in < 1) {
+        in = 1;
+    }
+    return (out_span * 65536L) / in;
+}
+
+void rcmap_build(rcmap_t *m, const float p[RCMAP_PARAMS])
+{
+    /* parameter triple of each stick channel: roll 0, pitch 3, yaw 6 */
+    static const uint8_t stick_ch[3] = {RC_CH_ROLL, RC_CH_PITCH, RC_CH_YAW};
+    for (uint8_t i = 0; i < 3; i++) {
+        const float *t = &p[i * 3u];
+        uint8_t ch = stick_ch[i];
+        m->ctr[ch] = (int16_t)(t[1] + 0.5f);
+        m->k_lo[ch] = rcmap_slope(500, t[1] - t[0]);
+        m->k_hi[ch] = rcmap_slope(500, t[2] - t[1]);
+    }
+    m->ctr[RC_CH_THROTTLE] = (int16_t)(p[9] + 0.5f);
+    m->k_hi[RC_CH_THROTTLE] = rcmap_slope(1000, p[10] - p[9]);
+    m->k_lo[RC_CH_THROTTLE] = m->k_hi[RC_CH_THROTTLE];
+    m->rev = (uint8_t)((int16_t)(p[11] + 0.5f) & 0x0F);
+}
+
+uint16_t rcmap_us(const rcmap_t *m, uint8_t ch, uint16_t raw_us)
+{
+    if (raw_us == 0u || ch >= RCMAP_CHANNELS) {
+        return raw_us;
+    }
+    int32_t d = (int32_t)raw_us - m->ctr[ch];
+    int32_t out;
+    if (ch == RC_CH_THROTTLE) {
+        out = 1000L + ((d * m->k_hi[ch] + 32768L) >> 16);
+    } else {
+        int32_t k = (d < 0) ? m->k_lo[ch] : m->k_hi[ch];
+        /* arithmetic shift of a negative product rounds towards -inf: add half first */
+        out = 1500L + ((d * k + 32768L) >> 16);
+    }
+    out = (out < 1000L) ? 1000L : ((out > 2000L) ? 2000L : out);
+    if (m->rev & (1u << ch)) {
+        out = 3000L - out;
+    }
+    return (uint16_t)out;
+}

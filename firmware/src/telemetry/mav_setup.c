@@ -1,0 +1,590 @@
+/* mav_setup.c - setup commands: accelerometer calibration, ESC calibration, motor test, reboot.
+ *
+ * Kept apart from mav.c (framing, parameters, streams): mav.c hands over the commands, the
+ * ground station's HEARTBEATs and COMMAND_ACKs, and sends what this module queues (texts and the
+ * accelerometer position requests). The generated MAVLink headers are not included here: the
+ * few numbers needed are MAVLink's own, and mav.c checks them against the headers.
+ */
+#include "telemetry/mav_setup.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "config/param.h"
+#include "fc.h"
+#include "hal/hal.h"
+#include "hal/hal_rom.h"
+
+/* MAVLink numbers (common.xml / ardupilotmega.xml); mav.c asserts they match. */
+enum {
+    SETUP_RESULT_ACCEPTED = 0,
+    SETUP_RESULT_TEMPORARILY_REJECTED = 1,
+    SETUP_RESULT_DENIED = 2,
+    SETUP_RESULT_UNSUPPORTED = 3,
+    SETUP_CMD_DO_MOTOR_TEST = 209,
+    SETUP_CMD_PREFLIGHT_CALIBRATION = 241,
+    SETUP_CMD_REBOOT = 246
+};
+#define SETUP_POS_SUCCESS 16777215.0f
+#define SETUP_POS_FAILED 16777216.0f
+
+/* Text codes of the queue. */
+enum {
+    ST_PLACE = 0,        /* arg: position */
+    ST_ACAL_OK = 1,      /* value: worst |a| error, g */
+    ST_ACAL_FAILED = 2,  /* arg: acal_fail_t */
+    ST_ACAL_REFUSED = 3, /* arg: refusal */
+    ST_MOT_REFUSED = 4,  /* arg: mtest_result_t */
+    ST_ESC_REFUSED = 5,  /* arg: mtest_result_t */
+    ST_MOT_START = 6,    /* arg: motor (1-based), value: pulse */
+    ST_MOT_END = 7,      /* arg: mtest_end_t */
+    ST_ESC_ASK = 8,
+    ST_ESC_HIGH = 9,     /* value: pulse */
+    ST_ESC_LOW = 10,
+    ST_ESC_END = 11,     /* arg: mtest_end_t */
+    ST_REBOOT = 12,
+    ST_REBOOT_REFUSED = 13,
+    ST_POS_WRONG = 14    /* value: position given */
+};
+
+/* Refusals of the accelerometer calibration (ST_ACAL_REFUSED). */
+enum { SR_ARMED = 0, SR_NO_IMU = 1, SR_GYRO = 2, SR_BUSY = 3 };
+
+static mav_setup_t setup;
+
+#define SETUP_TEXT(name, s) static const char name[] HAL_ROM = s
+SETUP_TEXT(st_place, "Place vehicle ");
+SETUP_TEXT(st_press, " and press any key.");
+SETUP_TEXT(st_p_level, "level");
+SETUP_TEXT(st_p_left, "on its LEFT side");
+SETUP_TEXT(st_p_right, "on its RIGHT side");
+SETUP_TEXT(st_p_down, "nose DOWN");
+SETUP_TEXT(st_p_up, "nose UP");
+SETUP_TEXT(st_p_back, "on its BACK");
+SETUP_TEXT(st_acal_ok, "Accel calibrated and saved; worst error g ");
+SETUP_TEXT(st_acal_failed, "Accel calibration FAILED: ");
+SETUP_TEXT(st_af_timeout, "no answer to the position request");
+SETUP_TEXT(st_af_position, "vehicle not in the position asked for");
+SETUP_TEXT(st_af_fit, "result out of bounds");
+SETUP_TEXT(st_af_cancel, "cancelled");
+SETUP_TEXT(st_acal_refused, "Accel calibration refused: ");
+SETUP_TEXT(st_armed, "armed");
+SETUP_TEXT(st_no_imu, "no IMU");
+SETUP_TEXT(st_gyro_cal, "gyro calibrating");
+SETUP_TEXT(st_busy, "motor test running");
+SETUP_TEXT(st_mot_refused, "Motor test refused: ");
+SETUP_TEXT(st_esc_refused, "ESC calibration refused: ");
+SETUP_TEXT(st_mr_motor, "motor number out of range");
+SETUP_TEXT(st_mr_type, "throttle type unsupported");
+SETUP_TEXT(st_mr_thr, "throttle above MOT_TEST_MAX");
+SETUP_TEXT(st_mr_time, "timeout out of range");
+SETUP_TEXT(st_mr_link, "no ground station heartbeat");
+SETUP_TEXT(st_mr_rc, "throttle not low");
+SETUP_TEXT(st_mr_busy, "other motor procedure running");
+SETUP_TEXT(st_mr_confirm, "no matching request");
+SETUP_TEXT(st_mot_start, "Motor test: motor ");
+SETUP_TEXT(st_at, " at ");
+SETUP_TEXT(st_us, " us");
+SETUP_TEXT(st_battery, " us, connect battery");
+SETUP_TEXT(st_mot_end, "Motor test ended: ");
+SETUP_TEXT(st_esc_end, "ESC calibration ended: ");
+SETUP_TEXT(st_e_done, "done, 1000 us");
+SETUP_TEXT(st_e_link, "link lost, 1000 us");
+SETUP_TEXT(st_e_arming, "arming attempt, 1000 us");
+SETUP_TEXT(st_e_rc, "throttle raised, 1000 us");
+SETUP_TEXT(st_e_abort, "stopped, 1000 us");
+SETUP_TEXT(st_e_confirm, "not confirmed");
+SETUP_TEXT(st_esc_ask, "ESC calibration: props off? Confirm within 15 s");
+SETUP_TEXT(st_esc_high, "ESC calibration: high ");
+SETUP_TEXT(st_esc_low, "ESC calibration: low pulse");
+SETUP_TEXT(st_reboot, "Rebooting");
+SETUP_TEXT(st_reboot_refused, "Reboot refused: armed");
+SETUP_TEXT(st_pos_wrong, "Accel calibration: not waiting for position ");
+
+static void setup_text(uint8_t code, uint8_t arg, float value)
+{
+    if (setup.text_count >= MAV_SETUP_TEXTS) {
+        return; /* a full queue drops the newest: the ACK still carries the result */
+    }
+    mav_setup_text_t *s = &setup.texts[(setup.text_head + setup.text_count) % MAV_SETUP_TEXTS];
+    s->code = code;
+    s->arg = arg;
+    s->value = value;
+    setup.text_count++;
+}
+
+void mav_setup_init(void)
+{
+    memset(&setup, 0, sizeof(setup));
+    mtest_init(&setup.mtest);
+}
+
+const mav_setup_t *mav_setup_state(void)
+{
+    return &setup;
+}
+
+bool mav_setup_calibrating(void)
+{
+    return acal_active(&setup.acal);
+}
+
+static bool setup_link_ok(uint32_t now_us)
+{
+    return setup.gcs_seen && (uint32_t)(now_us - setup.gcs_heartbeat_us) < MAV_SETUP_LINK_US;
+}
+
+static mtest_guard_t setup_guard(uint32_t now_us)
+{
+    const fc_t *f = fc_state();
+    mtest_guard_t g;
+    g.disarmed = f->arm.state == ARM_DISARMED;
+    uint32_t rx_timeout = (uint32_t)(param_values[P_FS_RX_TIMEOUT] * 1e6f);
+    bool rc = rc_fresh(&f->rc, RC_CH_THROTTLE, now_us, rx_timeout);
+    g.throttle_low = !rc || fc_rc_us(RC_CH_THROTTLE) < ARM_STICK_LOW;
+    g.link_ok = setup_link_ok(now_us);
+    return g;
+}
+
+static void setup_ask_position(uint8_t pos)
+{
+    setup_text(ST_PLACE, pos, 0.0f);
+    setup.pos_value = (float)(pos + 1u);
+    setup.pos_due = true;
+    setup.pos_repeat = true;
+}
+
+static void setup_acal_finished(void)
+{
+    acal_t *a = &setup.acal;
+    setup.pos_repeat = false;
+    setup.pos_due = true;
+    if (a->phase == ACAL_SUCCESS) {
+        for (uint8_t i = 0; i < 3; i++) {
+            (void)param_set((uint16_t)(P_ACC_OFS_X + i), a->ofs[i]);
+            (void)param_set((uint16_t)(P_ACC_SCL_X + i), a->scl[i]);
+        }
+        (void)param_set(P_ACC_TRIM_X, a->trim[0]);
+        (void)param_set(P_ACC_TRIM_Y, a->trim[1]);
+        param_save(); /* disarmed: the EEPROM write may skip frames, the ESCs stay at 1000 */
+        setup.pos_value = SETUP_POS_SUCCESS;
+        setup_text(ST_ACAL_OK, 0, a->worst_g);
+    } else {
+        setup.pos_value = SETUP_POS_FAILED;
+        setup_text(ST_ACAL_FAILED, a->fail, 0.0f);
+    }
+}
+
+void mav_setup_tick(uint32_t now_us)
+{
+    const fc_t *f = fc_state();
+    if (acal_active(&setup.acal)) {
+        if (f->arm.state != ARM_DISARMED) {
+            acal_cancel(&setup.acal);
+            setup_acal_finished();
+        } else {
+            float acc[3];
+            acal_body_g(f->mpu.accel, acc);
+            if (acal_update(&setup.acal, acc, f->gyro, now_us)) {
+                if (acal_active(&setup.acal)) {
+                    setup_ask_position(setup.acal.pos);
+                } else {
+                    setup_acal_finished();
+                }
+            }
+        }
+    }
+    if (mtest_active(&setup.mtest)) {
+        bool esc = setup.mtest.phase != MTEST_RUN;
+        mtest_guard_t g = setup_guard(now_us);
+        mtest_phase_t before = setup.mtest.phase;
+        mtest_end_t end = mtest_update(&setup.mtest, &g, now_us);
+        if (end != MTEST_END_NONE) {
+            setup_text(esc ? ST_ESC_END : ST_MOT_END, (uint8_t)end, 0.0f);
+        } else if (before == MTEST_ESC_HIGH && setup.mtest.phase == MTEST_ESC_LOW) {
+            setup_text(ST_ESC_LOW, 0, 0.0f);
+        }
+    }
+    if (setup.reboot_due && (int32_t)(now_us - setup.reboot_at_us) >= 0) {
+        setup.reboot_due = false;
+        if (f->arm.state == ARM_DISARMED) {
+            setup.reboots++;
+            hal_reboot(); /* the board does not come back from here; the SIL re-initialises */
+        }
+    }
+}
+
+static uint8_t setup_mtest_result(mtest_result_t r)
+{
+    switch (r) {
+    case MTEST_OK:
+        return SETUP_RESULT_ACCEPTED;
+    case MTEST_ERR_TYPE:
+        return SETUP_RESULT_UNSUPPORTED;
+    case MTEST_ERR_LINK:
+    case MTEST_ERR_RC:
+    case MTEST_ERR_BUSY:
+        return SETUP_RESULT_TEMPORARILY_REJECTED;
+    default:
+        return SETUP_RESULT_DENIED;
+    }
+}
+
+static uint8_t setup_motor_test(const float p[7], uint32_t now_us)
+{
+    if (acal_active(&setup.acal)) {
+        setup_text(ST_MOT_REFUSED, MTEST_ERR_BUSY, 0.0f);
+        return SETUP_RESULT_TEMPORARILY_REJECTED;
+    }
+    mtest_guard_t g = setup_guard(now_us);
+    mtest_result_t r = mtest_start(&setup.mtest, &g, p[0], p[1], p[2], p[3], p[4],
+                                   param_values[P_MOT_TEST_MAX], now_us);
+    if (r != MTEST_OK) {
+        setup_text(ST_MOT_REFUSED, (uint8_t)r, 0.0f);
+    } else {
+        setup_text(ST_MOT_START, (uint8_t)(setup.mtest.motor + 1u), (float)setup.mtest.pulse_us);
+    }
+    return setup_mtest_result(r);
+}
+
+/* PREFLIGHT_CALIBRATION param7 = 1: request (param6 = 0) or confirmation (param6 = number). */
+static uint8_t setup_esc_cal(const float p[7], uint32_t now_us, int32_t *param2)
+{
+    if (acal_active(&setup.acal)) {
+        setup_text(ST_ESC_REFUSED, MTEST_ERR_BUSY, 0.0f);
+        return SETUP_RESULT_TEMPORARILY_REJECTED;
+    }
+    mtest_guard_t g = setup_guard(now_us);
+    mtest_result_t r;
+    if (p[5] == 0.0f) {
+        uint16_t nonce = 0;
+        r = mtest_esc_request(&setup.mtest, &g, now_us, &nonce);
+        if (r == MTEST_OK) {
+            *param2 = (int32_t)nonce;
+            setup_text(ST_ESC_ASK, 0, 0.0f);
+        }
+    } else {
+        mtest_phase_t before = setup.mtest.phase;
+        uint16_t high = (uint16_t)param_values[P_ESC_LIMIT];
+        r = mtest_esc_confirm(&setup.mtest, &g, p[5], high, now_us);
+        if (r == MTEST_OK) {
+            if (before == MTEST_ESC_PENDING) {
+                setup_text(ST_ESC_HIGH, 0, (float)high);
+            } else {
+                setup_text(ST_ESC_LOW, 0, 0.0f);
+            }
+        }
+    }
+    if (r != MTEST_OK) {
+        setup_text(ST_ESC_REFUSED, (uint8_t)r, 0.0f);
+    }
+    return setup_mtest_result(r);
+}
+
+static uint8_t setup_accel_cal(uint32_t now_us)
+{
+    const fc_t *f = fc_state();
+    uint8_t why = 0xFF, result = SETUP_RESULT_DENIED;
+    if (f->arm.state != ARM_DISARMED) {
+        why = SR_ARMED;
+    } else if (f->mpu.kind == MPU_KIND_NONE || !f->mpu.healthy) {
+        why = SR_NO_IMU;
+    } else if (f->calibrating) {
+        why = SR_GYRO;
+        result = SETUP_RESULT_TEMPORARILY_REJECTED;
+    } else if (mtest_active(&setup.mtest)) {
+        why = SR_BUSY;
+        result = SETUP_RESULT_TEMPORARILY_REJECTED;
+    }
+    if (why != 0xFF) {
+        setup_text(ST_ACAL_REFUSED, why, 0.0f);
+        return result;
+    }
+    acal_start(&setup.acal, now_us); /* a new start replaces a running calibration */
+    setup_ask_position(setup.acal.pos);
+    return SETUP_RESULT_ACCEPTED;
+}
+
+static bool setup_zero(const float *p, uint8_t n)
+{
+    for (uint8_t i = 0; i < n; i++) {
+        if (p[i] != 0.0f) {
+            return false;
+        }
+    }
+    return true;
+}
+
+static uint8_t setup_reboot(const float p[7], uint32_t now_us)
+{
+    if (p[0] == 0.0f) {
+        return SETUP_RESULT_ACCEPTED; /* "do nothing" for the autopilot */
+    }
+    if (p[0] != 1.0f) {
+        return SETUP_RESULT_UNSUPPORTED; /* shutdown, bootloader: not on this board */
+    }
+    if (fc_state()->arm.state != ARM_DISARMED) {
+        setup_text(ST_REBOOT_REFUSED, 0, 0.0f);
+        return SETUP_RESULT_DENIED;
+    }
+    mtest_stop(&setup.mtest, MTEST_END_ABORT);
+    acal_cancel(&setup.acal);
+    setup.reboot_due = true;
+    setup.reboot_at_us = now_us + MAV_SETUP_REBOOT_DELAY_US;
+    setup_text(ST_REBOOT, 0, 0.0f);
+    return SETUP_RESULT_ACCEPTED;
+}
+
+bool mav_setup_command(uint16_t command, const float p[7], uint32_t now_us, uint8_t *result,
+                       int32_t *param2)
+{
+    switch (command) {
+    case SETUP_CMD_DO_MOTOR_TEST:
+        *result = setup_motor_test(p, now_us);
+        return true;
+    case SETUP_CMD_REBOOT:
+        *result = setup_reboot(p, now_us);
+        return true;
+    case MAV_SETUP_CMD_ACCELCAL_POS: {
+        float pos = p[0];
+        bool ok = isfinite(pos) && pos >= 1.0f && pos <= (float)ACAL_POSITIONS &&
+                  acal_in_place(&setup.acal, (uint8_t)(pos - 1.0f), now_us);
+        if (ok) {
+            setup.pos_repeat = false;
+        } else {
+            setup_text(ST_POS_WRONG, 0, pos);
+        }
+        *result = ok ? SETUP_RESULT_ACCEPTED : SETUP_RESULT_DENIED;
+        return true;
+    }
+    case SETUP_CMD_PREFLIGHT_CALIBRATION:
+        /* accelerometer six-position: param5 = 1, nothing else */
+        if (p[4] == 1.0f && setup_zero(p, 4) && setup_zero(&p[5], 2)) {
+            *result = setup_accel_cal(now_us);
+            return true;
+        }
+        /* ESC calibration: param7 = 1, param6 the confirmation number, nothing else */
+        if (p[6] == 1.0f && setup_zero(p, 5)) {
+            *result = setup_esc_cal(p, now_us, param2);
+            return true;
+        }
+        return false;
+    default:
+        return false;
+    }
+}
+
+void mav_setup_heartbeat(uint32_t now_us)
+{
+    setup.gcs_seen = true;
+    setup.gcs_heartbeat_us = now_us;
+}
+
+void mav_setup_gcs_ack(uint16_t command, uint8_t result, uint32_t now_us)
+{
+    (void)command; /* MAVProxy puts its own step counter here */
+    /* ArduPilot's convention: result 1 (TEMPORARILY_REJECTED) means "vehicle in place". */
+    if (result == SETUP_RESULT_TEMPORARILY_REJECTED &&
+        acal_in_place(&setup.acal, setup.acal.pos, now_us)) {
+        setup.pos_repeat = false;
+    }
+}
+
+void mav_setup_arming_attempt(void)
+{
+    if (mtest_active(&setup.mtest)) {
+        bool esc = setup.mtest.phase != MTEST_RUN;
+        mtest_stop(&setup.mtest, MTEST_END_ARMING);
+        setup_text(esc ? ST_ESC_END : ST_MOT_END, MTEST_END_ARMING, 0.0f);
+    }
+}
+
+bool mav_setup_motor_output(uint16_t esc[4], uint32_t now_us)
+{
+    if (fc_state()->arm.state != ARM_DISARMED) {
+        return false;
+    }
+    return mtest_output(&setup.mtest, now_us, esc);
+}
+
+bool mav_setup_pos_due(uint32_t now_us, float *pos)
+{
+    if (!setup.pos_due && !(setup.pos_repeat && acal_active(&setup.acal) &&
+                            setup.acal.phase == ACAL_WAITING &&
+                            (int32_t)(now_us - setup.pos_next_us) >= 0)) {
+        return false;
+    }
+    *pos = setup.pos_value;
+    return true;
+}
+
+void mav_setup_pos_sent(uint32_t now_us)
+{
+    setup.pos_due = false;
+    setup.pos_next_us = now_us + MAV_SETUP_POS_REPEAT_US;
+}
+
+bool mav_setup_text_pending(void)
+{
+    return setup.text_count > 0;
+}
+
+static const char *setup_position_text(uint8_t pos)
+{
+    switch (pos) {
+    case ACAL_LEVEL:
+        return st_p_level;
+    case ACAL_LEFT:
+        return st_p_left;
+    case ACAL_RIGHT:
+        return st_p_right;
+    case ACAL_NOSEDOWN:
+        return st_p_down;
+    case ACAL_NOSEUP:
+        return st_p_up;
+    default:
+        return st_p_back;
+    }
+}
+
+static const char *setup_mtest_text(uint8_t r)
+{
+    switch (r) {
+    case MTEST_ERR_ARMED:
+        return st_armed;
+    case MTEST_ERR_MOTOR:
+        return st_mr_motor;
+    case MTEST_ERR_TYPE:
+        return st_mr_type;
+    case MTEST_ERR_THROTTLE:
+        return st_mr_thr;
+    case MTEST_ERR_TIME:
+        return st_mr_time;
+    case MTEST_ERR_LINK:
+        return st_mr_link;
+    case MTEST_ERR_RC:
+        return st_mr_rc;
+    case MTEST_ERR_BUSY:
+        return st_mr_busy;
+    default:
+        return st_mr_confirm;
+    }
+}
+
+static const char *setup_end_text(uint8_t e)
+{
+    switch (e) {
+    case MTEST_END_LINK:
+        return st_e_link;
+    case MTEST_END_ARMING:
+        return st_e_arming;
+    case MTEST_END_RC:
+        return st_e_rc;
+    case MTEST_END_ABORT:
+        return st_e_abort;
+    case MTEST_END_CONFIRM:
+        return st_e_confirm;
+    default:
+        return st_e_done;
+    }
+}
+
+static const char *setup_acal_fail_text(uint8_t f)
+{
+    switch (f) {
+    case ACAL_FAIL_TIMEOUT:
+        return st_af_timeout;
+    case ACAL_FAIL_POSITION:
+        return st_af_position;
+    case ACAL_FAIL_FIT:
+        return st_af_fit;
+    default:
+        return st_af_cancel;
+    }
+}
+
+static const char *setup_acal_refusal_text(uint8_t r)
+{
+    switch (r) {
+    case SR_ARMED:
+        return st_armed;
+    case SR_NO_IMU:
+        return st_no_imu;
+    case SR_GYRO:
+        return st_gyro_cal;
+    default:
+        return st_busy;
+    }
+}
+
+uint8_t mav_setup_text_pop(mav_text_t *t)
+{
+    const mav_setup_text_t *s = &setup.texts[setup.text_head];
+    setup.text_head = (uint8_t)((setup.text_head + 1u) % MAV_SETUP_TEXTS);
+    setup.text_count--;
+    uint8_t sev = MAV_TEXT_SEV_WARNING;
+    switch (s->code) {
+    case ST_PLACE:
+        mav_text_add_rom(t, st_place);
+        mav_text_add_rom(t, setup_position_text(s->arg));
+        mav_text_add_rom(t, st_press);
+        sev = MAV_TEXT_SEV_INFO;
+        break;
+    case ST_ACAL_OK:
+        mav_text_add_rom(t, st_acal_ok);
+        mav_text_add_float(t, s->value);
+        sev = MAV_TEXT_SEV_INFO;
+        break;
+    case ST_ACAL_FAILED:
+        mav_text_add_rom(t, st_acal_failed);
+        mav_text_add_rom(t, setup_acal_fail_text(s->arg));
+        break;
+    case ST_ACAL_REFUSED:
+        mav_text_add_rom(t, st_acal_refused);
+        mav_text_add_rom(t, setup_acal_refusal_text(s->arg));
+        break;
+    case ST_MOT_REFUSED:
+    case ST_ESC_REFUSED:
+        mav_text_add_rom(t, s->code == ST_MOT_REFUSED ? st_mot_refused : st_esc_refused);
+        mav_text_add_rom(t, setup_mtest_text(s->arg));
+        break;
+    case ST_MOT_START:
+        mav_text_add_rom(t, st_mot_start);
+        mav_text_add_float(t, (float)s->arg);
+        mav_text_add_rom(t, st_at);
+        mav_text_add_float(t, s->value);
+        mav_text_add_rom(t, st_us);
+        sev = MAV_TEXT_SEV_NOTICE;
+        break;
+    case ST_MOT_END:
+    case ST_ESC_END:
+        mav_text_add_rom(t, s->code == ST_MOT_END ? st_mot_end : st_esc_end);
+        mav_text_add_rom(t, setup_end_text(s->arg));
+        sev = (s->arg == MTEST_END_DONE) ? MAV_TEXT_SEV_INFO : MAV_TEXT_SEV_WARNING;
+        break;
+    case ST_ESC_ASK:
+        mav_text_add_rom(t, st_esc_ask);
+        break;
+    case ST_ESC_HIGH:
+        mav_text_add_rom(t, st_esc_high);
+        mav_text_add_float(t, s->value);
+        mav_text_add_rom(t, st_battery);
+        break;
+    case ST_ESC_LOW:
+        mav_text_add_rom(t, st_esc_low);
+        sev = MAV_TEXT_SEV_NOTICE;
+        break;
+    case ST_REBOOT:
+        mav_text_add_rom(t, st_reboot);
+        sev = MAV_TEXT_SEV_NOTICE;
+        break;
+    case ST_REBOOT_REFUSED:
+        mav_text_add_rom(t, st_reboot_refused);
+        break;
+    default:
+        mav_text_add_rom(t, st_pos_wrong);
+        mav_text_add_float(t, s->value);
+        break;
+    }
+    return sev;
+}
