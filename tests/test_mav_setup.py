@@ -176,6 +176,9 @@ def test_esc_calibration_high_then_low(gcs: SetupGcs):
     assert esc_confirm(gcs, ack.result_param2 ^ 1).result == mav.MAV_RESULT_DENIED
     gcs.run(0.2)
     assert gcs.fw.esc() == OFF
+    assert "ESC calibration ended: stopped, 1000 us" in gcs.texts()  # a wrong number ends it
+    assert esc_confirm(gcs, ack.result_param2).result == mav.MAV_RESULT_DENIED
+    ack = esc_request(gcs)
     assert esc_confirm(gcs, ack.result_param2).result == mav.MAV_RESULT_ACCEPTED
     gcs.run(0.2)
     assert gcs.fw.esc() == (2000, 2000, 2000, 2000)  # ESC_LIMIT
@@ -188,6 +191,17 @@ def test_esc_calibration_high_then_low(gcs: SetupGcs):
     gcs.run(4.1)
     assert "ESC calibration ended: done, 1000 us" in gcs.texts()
     assert lib.mav_setup_state().mtest.phase == lib.MTEST_IDLE
+
+
+def test_esc_calibration_abort(gcs: SetupGcs):
+    ack = esc_request(gcs)
+    esc_confirm(gcs, ack.result_param2)
+    gcs.run(0.5)
+    assert gcs.fw.esc() == (2000, 2000, 2000, 2000)
+    assert esc_confirm(gcs, -1).result == mav.MAV_RESULT_ACCEPTED
+    gcs.run(0.05)
+    assert gcs.fw.esc() == OFF
+    assert "ESC calibration ended: stopped, 1000 us" in gcs.texts()
 
 
 def test_esc_calibration_high_phase_times_out_to_1000(gcs: SetupGcs):

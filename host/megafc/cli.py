@@ -16,6 +16,12 @@ COMMAND_MODULES = (
     "megafc.tools.params",
     "megafc.tools.arm",
     "megafc.tools.plot",
+    # setup of a new build: receiver, ESCs, accelerometer, motor test, reboot
+    "megafc.tools.radio",
+    "megafc.tools.esc_calibrate",
+    "megafc.tools.calibrate",
+    "megafc.tools.motor_test",
+    "megafc.tools.reboot",
 )
 
 

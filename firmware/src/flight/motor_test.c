@@ -113,6 +113,8 @@ mtest_result_t mtest_esc_confirm(mtest_t *m, const mtest_guard_t *g, float nonce
         return MTEST_ERR_CONFIRM;
     }
     if (!mtest_whole(nonce) || nonce != (float)m->nonce) {
+        /* a wrong number mid-way (a confused or stale client, or an abort: -1) ends it */
+        mtest_stop(m, MTEST_END_ABORT);
         return MTEST_ERR_CONFIRM;
     }
     mtest_result_t r = mtest_guard(g);

@@ -86,7 +86,8 @@ mtest_result_t mtest_start(mtest_t *m, const mtest_guard_t *g, float motor, floa
 /* ESC calibration request; *nonce is the confirmation number to give to the ground station. */
 mtest_result_t mtest_esc_request(mtest_t *m, const mtest_guard_t *g, uint32_t now_us,
                                  uint16_t *nonce);
-/* With the request's number: pending -> high pulse (high_us); high -> low pulse. */
+/* With the request's number: pending -> high pulse (high_us); high -> low pulse. Any other
+ * number while pending or running stops the procedure (-1 is the ground station's abort). */
 mtest_result_t mtest_esc_confirm(mtest_t *m, const mtest_guard_t *g, float nonce,
                                  uint16_t high_us, uint32_t now_us);
 void mtest_stop(mtest_t *m, mtest_end_t why);

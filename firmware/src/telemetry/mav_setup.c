@@ -273,6 +273,9 @@ static uint8_t setup_esc_cal(const float p[7], uint32_t now_us, int32_t *param2)
             } else {
                 setup_text(ST_ESC_LOW, 0, 0.0f);
             }
+        } else if (before != MTEST_IDLE && !mtest_active(&setup.mtest)) {
+            setup_text(ST_ESC_END, MTEST_END_ABORT, 0.0f);
+            return (p[5] == -1.0f) ? SETUP_RESULT_ACCEPTED : SETUP_RESULT_DENIED; /* abort */
         }
     }
     if (r != MTEST_OK) {

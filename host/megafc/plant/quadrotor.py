@@ -118,6 +118,15 @@ class Quadrotor:
         self.crashed = False
         self.crash_reason = ""
 
+    def rest_at(self, euler: Vec3) -> None:
+        """Put the vehicle down at rest in any attitude (held or propped up by a person, as in an
+        accelerometer calibration): no motion, the accelerometer feels the ground's push. It
+        stays there while the motors are too weak to lift it."""
+        self._s = (self._s[0], self._s[1], 0.0, 0.0, 0.0, 0.0, *euler, 0.0, 0.0, 0.0)
+        self.on_ground = True
+        self.crashed = False
+        self.crash_reason = ""
+
     # --- stepping -----------------------------------------------------------------------
     def step(self, esc_us: Sequence[float]) -> None:
         """Advance one plant step with ESC pulse widths [us] for M1..M4."""

@@ -47,8 +47,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     speed.add_argument("--realtime", action="store_true", help="with --serve: run at 1x")
     speed.add_argument("--speedup", type=float, help="with --serve: run at this multiple")
     # telemetry owner (megafc.sil.serve): who holds the sticks while serving
-    p.add_argument("--pilot", choices=("idle", "scenario"), default="idle",
-                   help="with --serve: idle sticks (arm by command) or fly --scenario once")
+    p.add_argument("--pilot", choices=("idle", "scenario", "accelcal"), default="idle",
+                   help="with --serve: idle sticks (arm by command), fly --scenario once, or "
+                        "accelcal: rest the vehicle in each position the accelerometer "
+                        "calibration asks for")
     p.set_defaults(func=main)
 
 

@@ -13,6 +13,12 @@ roll, pitch, throttle, yaw, aux; 0 and 65535 mean "no change") until no override
 one second. The override is taken off the wire here, in the simulated receiver's place: the
 firmware sees the pulses, never the message.
 
+`--pilot accelcal` rests the disarmed vehicle in each position the six-position accelerometer
+calibration asks for (megafc.sil.placer). A reboot command (PREFLIGHT_REBOOT_SHUTDOWN) boots the
+flight core again with the EEPROM kept, as the board's watchdog reset does; the server's
+start-up set-up (level calibration, frame, --param values) is saved to the EEPROM once the
+first calibration ends, so it survives that reboot like a configured board's would.
+
 Pacing: `--realtime` (the default) runs at wall-clock speed, `--speedup X` at X times it.
 """
 
@@ -31,6 +37,7 @@ os.environ.setdefault("MAVLINK20", "1")
 import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
+from megafc._fc import lib
 from megafc.link.uart import BaudPacer
 from megafc.plant import ImuConfig, Quadrotor, SensorConfig, get_preset
 from megafc.scenario.runner import MAG_PERIOD_US, prepare_backend
@@ -74,6 +81,9 @@ class SimVehicle:
         self.override_until_us = -1
         self._sniff = mavlink2.MAVLink(None)
         self._sniff.robust_parsing = True
+        self._reboots = 0
+        self._setup_saved = False
+        self.log: Any = None
 
     # ---- link ----
     def feed(self, data: bytes) -> None:
@@ -117,7 +127,27 @@ class SimVehicle:
             del self.to_fw[:k]
             self.backend.uart_rx(chunk)
         self.esc = self.backend.tick(self.t_us, mpu, mag, adc, sticks)
-        return self.backend.uart_tx(self.down.allow())
+        out = self.backend.uart_tx(self.down.allow())
+        self._after_tick(out)
+        return out
+
+    def _after_tick(self, out: bytes) -> None:
+        """Setup-command side effects: placement, the first EEPROM save, reboots."""
+        watch = getattr(self.pilot, "watch", None)
+        if watch is not None:
+            watch(out, self.t_us * 1e-6)
+            self.pilot.place(self.plant, self.t_us * 1e-6)
+        fw = self.backend.fw
+        if fw is None:
+            return
+        if not self._setup_saved and not fw.state.calibrating:
+            self._setup_saved = True
+            lib.param_save()
+        if fw.hal.reboots != self._reboots:
+            self._reboots = fw.hal.reboots
+            fw.boot(self.t_us)  # fc_init: parameters from the EEPROM, gyro calibration
+            if self.log is not None:
+                self.log("firmware rebooted (PREFLIGHT_REBOOT_SHUTDOWN)")
 
 
 class Server:
@@ -193,6 +223,7 @@ def run_server(url: str, vehicle: SimVehicle, speed: float | None, duration: flo
             print(f"[sil {vehicle.t_us * 1e-6:8.2f} s] {msg}", file=sys.stderr, flush=True)
 
     server = Server(host, port)
+    vehicle.log = log
     log(f"serving MAVLink on tcp:{server.address[0]}:{server.address[1]} "
         f"({'max speed' if speed is None else f'{speed:g}x real time'})")
     wall0 = time.monotonic()
@@ -224,7 +255,11 @@ def serve_main(args: argparse.Namespace) -> int:
     except ValueError as e:
         print(f"megafc sil: {e}", file=sys.stderr)
         return 2
-    if getattr(args, "pilot", "idle") == "scenario":
+    if getattr(args, "pilot", "idle") == "accelcal":
+        from megafc.sil.placer import AccelCalPlacer
+
+        vehicle.pilot = AccelCalPlacer()
+    elif getattr(args, "pilot", "idle") == "scenario":
         from megafc.scenario import scenarios
         from megafc.scenario.pilot import Pilot
 
