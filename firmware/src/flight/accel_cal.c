@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "flight/units.h"
+#include "hal/hal_rom.h"
 
 #define ACAL_LSB_PER_G 4096.0f  /* +-8 g */
 #define ACAL_STILL_G 0.05f      /* a sample this far from the first one means the vehicle moved */
@@ -18,8 +19,18 @@
 /* Axis and sign the specific force points along in each position (body FRD: at rest the
  * accelerometer reads "up"): level -z, left side down +y, right -y, nose down -x, nose up +x,
  * on its back +z. */
-static const uint8_t acal_axis[ACAL_POSITIONS] = {2, 1, 1, 0, 0, 2};
-static const int8_t acal_sign[ACAL_POSITIONS] = {-1, 1, -1, -1, 1, 1};
+static const uint8_t acal_axes[ACAL_POSITIONS] HAL_ROM = {2, 1, 1, 0, 0, 2};
+static const int8_t acal_signs[ACAL_POSITIONS] HAL_ROM = {-1, 1, -1, -1, 1, 1};
+
+static uint8_t acal_axis(uint8_t k)
+{
+    return hal_rom_byte(&acal_axes[k]);
+}
+
+static int8_t acal_sign(uint8_t k)
+{
+    return (int8_t)hal_rom_byte(&acal_signs[k]);
+}
 
 static void acal_phase(acal_t *a, acal_phase_t p, uint32_t now_us)
 {
@@ -65,6 +76,25 @@ static bool acal_fail(acal_t *a, acal_fail_t why, uint32_t now_us)
     return true;
 }
 
+/* Calibrated axis j of the mean of position k (g); out of line: it is used in three places. */
+static float __attribute__((noinline)) acal_cal(const acal_t *a, uint8_t k, uint8_t j)
+{
+    return (a->mean[k][j] - a->ofs[j]) * a->scl[j];
+}
+
+/* Squared calibrated length of position k's mean, without axis `skip` (3: all axes). */
+static float acal_len2(const acal_t *a, uint8_t k, uint8_t skip)
+{
+    float sum = 0.0f;
+    for (uint8_t j = 0; j < 3; j++) {
+        if (j != skip) {
+            float v = acal_cal(a, k, j);
+            sum += v * v;
+        }
+    }
+    return sum;
+}
+
 /* Per axis: offset and scale from the two opposite positions, where the expected on-axis
  * reading is not 1 g but what is left of it after the (calibrated) tilt seen on the other two
  * axes. A few passes converge: the tilt terms are second order. */
@@ -72,21 +102,14 @@ static bool acal_solve(acal_t *a)
 {
     float expect[ACAL_POSITIONS];
     for (uint8_t k = 0; k < ACAL_POSITIONS; k++) {
-        expect[k] = (float)acal_sign[k];
+        expect[k] = (float)acal_sign(k);
     }
     for (uint8_t pass = 0; pass <= ACAL_REFINE; pass++) {
         for (uint8_t i = 0; i < 3; i++) {
-            /* positions with axis i up (+) and down (-) */
-            uint8_t kp = 0, km = 0;
-            for (uint8_t k = 0; k < ACAL_POSITIONS; k++) {
-                if (acal_axis[k] == i) {
-                    if (acal_sign[k] > 0) {
-                        kp = k;
-                    } else {
-                        km = k;
-                    }
-                }
-            }
+            /* positions with axis i up (+) and down (-): x nose up/down, y left/right,
+             * z back/level */
+            uint8_t kp = (i == 0) ? ACAL_NOSEUP : ((i == 1) ? ACAL_LEFT : ACAL_BACK);
+            uint8_t km = (i == 0) ? ACAL_NOSEDOWN : ((i == 1) ? ACAL_RIGHT : ACAL_LEVEL);
             float span = a->mean[kp][i] - a->mean[km][i];
             if (!(span > 0.5f)) {
                 return false;
@@ -95,31 +118,19 @@ static bool acal_solve(acal_t *a)
             a->ofs[i] = a->mean[kp][i] - expect[kp] / a->scl[i];
         }
         for (uint8_t k = 0; k < ACAL_POSITIONS; k++) {
-            uint8_t i = acal_axis[k];
-            float off = 0.0f;
-            for (uint8_t j = 0; j < 3; j++) {
-                if (j != i) {
-                    float v = (a->mean[k][j] - a->ofs[j]) * a->scl[j];
-                    off += v * v;
-                }
-            }
-            expect[k] = (float)acal_sign[k] * sqrtf((off < 1.0f) ? 1.0f - off : 0.0f);
+            float off = acal_len2(a, k, acal_axis(k));
+            expect[k] = (float)acal_sign(k) * sqrtf((off < 1.0f) ? 1.0f - off : 0.0f);
         }
     }
     a->worst_g = 0.0f;
     for (uint8_t k = 0; k < ACAL_POSITIONS; k++) {
-        float m2 = 0.0f;
-        for (uint8_t j = 0; j < 3; j++) {
-            float v = (a->mean[k][j] - a->ofs[j]) * a->scl[j];
-            m2 += v * v;
-        }
-        float err = fabsf(sqrtf(m2) - 1.0f);
+        float err = fabsf(sqrtf(acal_len2(a, k, 3)) - 1.0f);
         if (err > a->worst_g) {
             a->worst_g = err;
         }
     }
     for (uint8_t i = 0; i < 2; i++) {
-        a->trim[i] = (a->mean[ACAL_LEVEL][i] - a->ofs[i]) * a->scl[i];
+        a->trim[i] = acal_cal(a, ACAL_LEVEL, i);
         if (fabsf(a->trim[i]) > ACAL_TRIM_MAX) {
             return false;
         }
@@ -163,7 +174,7 @@ bool acal_update(acal_t *a, const float acc_g[3], const float gyro[3], uint32_t 
     for (uint8_t i = 0; i < 3; i++) {
         m[i] = a->sum[i] / (float)a->n;
     }
-    if (m[acal_axis[a->pos]] * (float)acal_sign[a->pos] < ACAL_ON_AXIS_G) {
+    if (m[acal_axis(a->pos)] * (float)acal_sign(a->pos) < ACAL_ON_AXIS_G) {
         return acal_fail(a, ACAL_FAIL_POSITION, now_us);
     }
     if (a->pos + 1u < ACAL_POSITIONS) {
@@ -180,11 +191,10 @@ bool acal_update(acal_t *a, const float acc_g[3], const float gyro[3], uint32_t 
 
 void acal_coeffs(acal_coeffs_t *c, const float ofs[3], const float scl[3], const float trim[2])
 {
-    /* sensor FLU -> body FRD: y and z flip */
-    static const float sign[3] = {1.0f, -1.0f, -1.0f};
     for (uint8_t i = 0; i < 3; i++) {
         float t = (i < 2) ? trim[i] : 0.0f;
-        c->k[i] = sign[i] * scl[i] * (UNITS_G / ACAL_LSB_PER_G);
+        float sign = (i == 0) ? 1.0f : -1.0f; /* sensor FLU -> body FRD: y and z flip */
+        c->k[i] = sign * scl[i] * (UNITS_G / ACAL_LSB_PER_G);
         c->c[i] = (ofs[i] * scl[i] + t) * UNITS_G;
     }
 }

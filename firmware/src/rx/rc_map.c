@@ -16,11 +16,10 @@ static int32_t rcmap_slope(int32_t out_span, float in_span)
 
 void rcmap_build(rcmap_t *m, const float p[RCMAP_PARAMS])
 {
-    /* parameter triple of each stick channel: roll 0, pitch 3, yaw 6 */
-    static const uint8_t stick_ch[3] = {RC_CH_ROLL, RC_CH_PITCH, RC_CH_YAW};
+    /* parameter triples: roll, pitch, yaw */
     for (uint8_t i = 0; i < 3; i++) {
         const float *t = &p[i * 3u];
-        uint8_t ch = stick_ch[i];
+        uint8_t ch = (i == 2u) ? (uint8_t)RC_CH_YAW : i; /* roll 0, pitch 1 */
         m->ctr[ch] = (int16_t)(t[1] + 0.5f);
         m->k_lo[ch] = rcmap_slope(500, t[1] - t[0]);
         m->k_hi[ch] = rcmap_slope(500, t[2] - t[1]);

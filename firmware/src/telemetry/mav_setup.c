@@ -432,93 +432,36 @@ bool mav_setup_text_pending(void)
     return setup.text_count > 0;
 }
 
-static const char *setup_position_text(uint8_t pos)
+/* Text choices as tables in flash (a switch would become a pointer table in SRAM). */
+static const char *const setup_pos_texts[ACAL_POSITIONS] HAL_ROM = {
+    st_p_level, st_p_left, st_p_right, st_p_down, st_p_up, st_p_back};
+/* by mtest_result_t, from MTEST_ERR_ARMED */
+static const char *const setup_mtest_texts[] HAL_ROM = {
+    st_armed, st_mr_motor, st_mr_type, st_mr_thr, st_mr_time, st_mr_link, st_mr_rc,
+    st_mr_busy, st_mr_confirm};
+/* by mtest_end_t, from MTEST_END_DONE */
+static const char *const setup_end_texts[] HAL_ROM = {
+    st_e_done, st_e_link, st_e_arming, st_e_rc, st_e_abort, st_e_confirm};
+/* by acal_fail_t, from ACAL_FAIL_TIMEOUT */
+static const char *const setup_fail_texts[] HAL_ROM = {
+    st_af_timeout, st_af_position, st_af_fit, st_af_cancel};
+/* by SR_* */
+static const char *const setup_refusal_texts[] HAL_ROM = {st_armed, st_no_imu, st_gyro_cal,
+                                                          st_busy};
+
+/* Entry i of a flash table of n texts (the last one for anything out of range). */
+static const char *setup_pick(const char *const *table, uint8_t n, int16_t i)
 {
-    switch (pos) {
-    case ACAL_LEVEL:
-        return st_p_level;
-    case ACAL_LEFT:
-        return st_p_left;
-    case ACAL_RIGHT:
-        return st_p_right;
-    case ACAL_NOSEDOWN:
-        return st_p_down;
-    case ACAL_NOSEUP:
-        return st_p_up;
-    default:
-        return st_p_back;
+    if (i < 0 || i >= (int16_t)n) {
+        i = (int16_t)(n - 1u);
     }
+    const char *p;
+    hal_rom_read(&p, &table[i], sizeof(p));
+    return p;
 }
 
-static const char *setup_mtest_text(uint8_t r)
-{
-    switch (r) {
-    case MTEST_ERR_ARMED:
-        return st_armed;
-    case MTEST_ERR_MOTOR:
-        return st_mr_motor;
-    case MTEST_ERR_TYPE:
-        return st_mr_type;
-    case MTEST_ERR_THROTTLE:
-        return st_mr_thr;
-    case MTEST_ERR_TIME:
-        return st_mr_time;
-    case MTEST_ERR_LINK:
-        return st_mr_link;
-    case MTEST_ERR_RC:
-        return st_mr_rc;
-    case MTEST_ERR_BUSY:
-        return st_mr_busy;
-    default:
-        return st_mr_confirm;
-    }
-}
-
-static const char *setup_end_text(uint8_t e)
-{
-    switch (e) {
-    case MTEST_END_LINK:
-        return st_e_link;
-    case MTEST_END_ARMING:
-        return st_e_arming;
-    case MTEST_END_RC:
-        return st_e_rc;
-    case MTEST_END_ABORT:
-        return st_e_abort;
-    case MTEST_END_CONFIRM:
-        return st_e_confirm;
-    default:
-        return st_e_done;
-    }
-}
-
-static const char *setup_acal_fail_text(uint8_t f)
-{
-    switch (f) {
-    case ACAL_FAIL_TIMEOUT:
-        return st_af_timeout;
-    case ACAL_FAIL_POSITION:
-        return st_af_position;
-    case ACAL_FAIL_FIT:
-        return st_af_fit;
-    default:
-        return st_af_cancel;
-    }
-}
-
-static const char *setup_acal_refusal_text(uint8_t r)
-{
-    switch (r) {
-    case SR_ARMED:
-        return st_armed;
-    case SR_NO_IMU:
-        return st_no_imu;
-    case SR_GYRO:
-        return st_gyro_cal;
-    default:
-        return st_busy;
-    }
-}
+#define SETUP_PICK(table, i) \
+    setup_pick((table), (uint8_t)(sizeof(table) / sizeof((table)[0])), (int16_t)(i))
 
 uint8_t mav_setup_text_pop(mav_text_t *t)
 {
@@ -529,7 +472,7 @@ uint8_t mav_setup_text_pop(mav_text_t *t)
     switch (s->code) {
     case ST_PLACE:
         mav_text_add_rom(t, st_place);
-        mav_text_add_rom(t, setup_position_text(s->arg));
+        mav_text_add_rom(t, SETUP_PICK(setup_pos_texts, s->arg));
         mav_text_add_rom(t, st_press);
         sev = MAV_TEXT_SEV_INFO;
         break;
@@ -540,16 +483,16 @@ uint8_t mav_setup_text_pop(mav_text_t *t)
         break;
     case ST_ACAL_FAILED:
         mav_text_add_rom(t, st_acal_failed);
-        mav_text_add_rom(t, setup_acal_fail_text(s->arg));
+        mav_text_add_rom(t, SETUP_PICK(setup_fail_texts, s->arg - ACAL_FAIL_TIMEOUT));
         break;
     case ST_ACAL_REFUSED:
         mav_text_add_rom(t, st_acal_refused);
-        mav_text_add_rom(t, setup_acal_refusal_text(s->arg));
+        mav_text_add_rom(t, SETUP_PICK(setup_refusal_texts, s->arg));
         break;
     case ST_MOT_REFUSED:
     case ST_ESC_REFUSED:
         mav_text_add_rom(t, s->code == ST_MOT_REFUSED ? st_mot_refused : st_esc_refused);
-        mav_text_add_rom(t, setup_mtest_text(s->arg));
+        mav_text_add_rom(t, SETUP_PICK(setup_mtest_texts, s->arg - MTEST_ERR_ARMED));
         break;
     case ST_MOT_START:
         mav_text_add_rom(t, st_mot_start);
@@ -562,7 +505,7 @@ uint8_t mav_setup_text_pop(mav_text_t *t)
     case ST_MOT_END:
     case ST_ESC_END:
         mav_text_add_rom(t, s->code == ST_MOT_END ? st_mot_end : st_esc_end);
-        mav_text_add_rom(t, setup_end_text(s->arg));
+        mav_text_add_rom(t, SETUP_PICK(setup_end_texts, s->arg - MTEST_END_DONE));
         sev = (s->arg == MTEST_END_DONE) ? MAV_TEXT_SEV_INFO : MAV_TEXT_SEV_WARNING;
         break;
     case ST_ESC_ASK:
