@@ -223,16 +223,24 @@ static float fc_stick(uint16_t width_us, float band, float inv_span)
     return (s > 1.0f) ? 1.0f : ((s < -1.0f) ? -1.0f : s);
 }
 
-/* Receiver width of a stick channel after the endpoint/centre calibration (rx/rc_map.h). */
+/* Receiver width of a stick channel after the endpoint/centre calibration (rx/rc_map.h),
+ * mapped once per received pulse (50 Hz), not per call. */
 uint16_t fc_rc_us(uint8_t ch)
 {
     static rcmap_t map;
-    static uint16_t gen = 0xFFFFu;
-    if (param_generation() != gen) {
-        gen = param_generation();
-        rcmap_build(&map, &param_values[P_RC_ROLL_MIN]);
+    static uint16_t gen = 0xFFFFu, mapped[RCMAP_CHANNELS];
+    static uint32_t pulses = 0xFFFFFFFFu;
+    if (param_generation() != gen || fc.rc.pulses != pulses) {
+        if (param_generation() != gen) {
+            gen = param_generation();
+            rcmap_build(&map, &param_values[P_RC_ROLL_MIN]);
+        }
+        pulses = fc.rc.pulses;
+        for (uint8_t i = 0; i < RCMAP_CHANNELS; i++) {
+            mapped[i] = rcmap_us(&map, i, fc.rc.width_us[i]);
+        }
     }
-    return rcmap_us(&map, ch, fc.rc.width_us[ch]);
+    return (ch < RCMAP_CHANNELS) ? mapped[ch] : fc.rc.width_us[ch];
 }
 
 static void fc_stick_setpoint(void)
