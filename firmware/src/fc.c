@@ -14,6 +14,7 @@
 
 /* The one flight-core state; global so the HIL harness can find it by symbol. */
 fc_t fc;
+static uint16_t fc_rc_mapped[RCMAP_CHANNELS]; /* stick widths after rx/rc_map.h, per tick */
 
 #define FC_GYRO_LSB_PER_DPS 65.5f  /* +-500 deg/s */
 #define FC_MAG_UT_PER_LSB 0.15f    /* AK8963 16-bit */
@@ -83,6 +84,7 @@ static void fc_reset_controllers(void)
 void fc_init(uint32_t now_us)
 {
     memset(&fc, 0, sizeof(fc));
+    memset(fc_rc_mapped, 0, sizeof(fc_rc_mapped));
     fc.now_us = fc.last_tick_us = now_us;
     param_init_defaults();
     fc.param_load = param_load();
@@ -223,24 +225,31 @@ static float fc_stick(uint16_t width_us, float band, float inv_span)
     return (s > 1.0f) ? 1.0f : ((s < -1.0f) ? -1.0f : s);
 }
 
-/* Receiver width of a stick channel after the endpoint/centre calibration (rx/rc_map.h),
- * mapped once per received pulse (50 Hz), not per call. */
-uint16_t fc_rc_us(uint8_t ch)
+/* Stick widths after the endpoint/centre calibration (rx/rc_map.h), updated once per tick
+ * after the receiver edges, and per channel only when a new pulse arrived on it (50 Hz): one
+ * mapping is ~300 AVR cycles. */
+static void fc_rc_map_update(void)
 {
     static rcmap_t map;
-    static uint16_t gen = 0xFFFFu, mapped[RCMAP_CHANNELS];
-    static uint32_t pulses = 0xFFFFFFFFu;
-    if (param_generation() != gen || fc.rc.pulses != pulses) {
-        if (param_generation() != gen) {
-            gen = param_generation();
-            rcmap_build(&map, &param_values[P_RC_ROLL_MIN]);
-        }
-        pulses = fc.rc.pulses;
-        for (uint8_t i = 0; i < RCMAP_CHANNELS; i++) {
-            mapped[i] = rcmap_us(&map, i, fc.rc.width_us[i]);
+    static uint16_t gen = 0xFFFFu;
+    static uint32_t stamp[RCMAP_CHANNELS];
+    bool rebuild = param_generation() != gen;
+    if (rebuild) {
+        gen = param_generation();
+        rcmap_build(&map, &param_values[P_RC_ROLL_MIN]);
+    }
+    for (uint8_t ch = 0; ch < RCMAP_CHANNELS; ch++) {
+        uint32_t t = fc.rc.last_valid_us[ch];
+        if (rebuild || t != stamp[ch] || fc.rc.width_us[ch] == 0u) {
+            stamp[ch] = t;
+            fc_rc_mapped[ch] = rcmap_us(&map, ch, fc.rc.width_us[ch]);
         }
     }
-    return (ch < RCMAP_CHANNELS) ? mapped[ch] : fc.rc.width_us[ch];
+}
+
+uint16_t fc_rc_us(uint8_t ch)
+{
+    return (ch < RCMAP_CHANNELS) ? fc_rc_mapped[ch] : fc.rc.width_us[ch];
 }
 
 static void fc_stick_setpoint(void)
@@ -497,6 +506,7 @@ void fc_tick(uint32_t now_us)
             break;
         }
     }
+    fc_rc_map_update();
 
     /* Slow work is spread so no two pieces share a tick: the magnetometer every third tick
      * (its 100 Hz samples), the accelerometer correction (a 10 s loop) and the battery (1 Hz

@@ -3,15 +3,16 @@
 
 #include "rx/rx.h"
 
-/* Q16 slope mapping an input span onto an output span (spans are >= 50 us by the parameter
- * ranges, so no division by zero). */
-static int32_t rcmap_slope(int32_t out_span, float in_span)
+/* Q8 slope mapping an input span onto an output span, rounded away from zero so the measured
+ * ends reach 1000/2000 us (then clamped exactly there). Spans are >= 50 us by the parameter
+ * ranges: slopes stay below 20 * 256. */
+static int16_t rcmap_slope(int32_t out_span, float in_span)
 {
     int32_t in = (int32_t)(in_span + 0.5f);
     if (in < 1) {
         in = 1;
     }
-    return (out_span * 65536L) / in;
+    return (int16_t)((out_span * 256L + in - 1) / in);
 }
 
 void rcmap_build(rcmap_t *m, const float p[RCMAP_PARAMS])
@@ -35,14 +36,14 @@ uint16_t rcmap_us(const rcmap_t *m, uint8_t ch, uint16_t raw_us)
     if (raw_us == 0u || ch >= RCMAP_CHANNELS) {
         return raw_us;
     }
-    int32_t d = (int32_t)raw_us - m->ctr[ch];
+    int16_t d = (int16_t)((int16_t)raw_us - m->ctr[ch]); /* raw <= 2200: fits */
     int32_t out;
     if (ch == RC_CH_THROTTLE) {
-        out = 1000L + ((d * m->k_hi[ch] + 32768L) >> 16);
+        out = 1000L + (((int32_t)d * m->k_hi[ch] + 128L) >> 8);
     } else {
-        int32_t k = (d < 0) ? m->k_lo[ch] : m->k_hi[ch];
+        int16_t k = (d < 0) ? m->k_lo[ch] : m->k_hi[ch];
         /* arithmetic shift of a negative product rounds towards -inf: add half first */
-        out = 1500L + ((d * k + 32768L) >> 16);
+        out = 1500L + (((int32_t)d * k + 128L) >> 8);
     }
     out = (out < 1000L) ? 1000L : ((out > 2000L) ? 2000L : out);
     if (m->rev & (1u << ch)) {

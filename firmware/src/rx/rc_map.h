@@ -5,8 +5,9 @@
  * onto 1000..1500..2000, the throttle linearly from RC_THR_MIN..RC_THR_MAX onto 1000..2000, then
  * reversed where RC_REV says so. Everything that reads the sticks (setpoints, the arming gesture,
  * the throttle checks) reads the mapped widths; telemetry (RC_CHANNELS) keeps the raw ones, which
- * is what a calibration measures. Integer arithmetic: four channels cost a few hundred AVR
- * cycles.
+ * is what a calibration measures. 16 x 16 -> 32-bit products with Q8 slopes (a byte shift on
+ * the AVR): within 1 us between centre and ends, exact at both. The flight core maps a channel
+ * only when a new pulse arrived on it.
  */
 #ifndef RC_MAP_H
 #define RC_MAP_H
@@ -19,8 +20,8 @@ enum {
 };
 
 typedef struct {
-    int32_t k_lo[RCMAP_CHANNELS]; /* output us per input us below the centre, Q16 */
-    int32_t k_hi[RCMAP_CHANNELS]; /* above the centre, Q16 (throttle: the one slope) */
+    int16_t k_lo[RCMAP_CHANNELS]; /* output us per input us below the centre, Q8 */
+    int16_t k_hi[RCMAP_CHANNELS]; /* above the centre, Q8 (throttle: the one slope) */
     int16_t ctr[RCMAP_CHANNELS];  /* input centre (throttle: input minimum) */
     uint8_t rev;                  /* bit per channel */
 } rcmap_t;
