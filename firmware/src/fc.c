@@ -127,12 +127,14 @@ static void fc_read_imu(float gyro_raw[3])
     for (int i = 0; i < 3; i++) {
         fc.gyro[i] = gyro_raw[i] - fc.gyro_bias[i];
     }
-    /* six-position calibration and level trims, folded into k * counts - c per parameter
-     * generation (accel_cal.h) */
+    /* six-position calibration and level trims folded into k * counts - c (accel_cal.h);
+     * their parameters change only while disarmed, so an armed tick never pays the rebuild */
     static acal_coeffs_t acc_k;
-    static uint16_t acc_gen = 0xFFFFu;
-    if (param_generation() != acc_gen) {
+    static uint16_t acc_gen;
+    static bool acc_built;
+    if (!acc_built || (param_generation() != acc_gen && !arm_is_armed(&fc.arm))) {
         acc_gen = param_generation();
+        acc_built = true;
         acal_coeffs(&acc_k, &param_values[P_ACC_OFS_X], &param_values[P_ACC_SCL_X],
                     &param_values[P_ACC_TRIM_X]);
     }
@@ -231,10 +233,14 @@ static float fc_stick(uint16_t width_us, float band, float inv_span)
 static void fc_rc_map_update(void)
 {
     static rcmap_t map;
-    static uint16_t gen = 0xFFFFu;
+    static uint16_t gen;
+    static bool built;
     static uint32_t stamp[RCMAP_CHANNELS];
-    bool rebuild = param_generation() != gen;
+    /* the RC_* parameters change only while disarmed: an armed tick never rebuilds (~5,000
+     * AVR cycles of divisions) */
+    bool rebuild = !built || (param_generation() != gen && !arm_is_armed(&fc.arm));
     if (rebuild) {
+        built = true;
         gen = param_generation();
         rcmap_build(&map, &param_values[P_RC_ROLL_MIN]);
     }

@@ -48,24 +48,24 @@
     X(FS_LAND_TIME,  PARAM_T_FLOAT, 10.0f,   0.0f, 60.0f, 0)  /* s of descent, then off */ \
     X(GYRO_CAL_TIME, PARAM_T_FLOAT, 2.0f,    0.5f, 10.0f, 0)  /* s of samples averaged */  \
     X(GYRO_CAL_MOVE, PARAM_T_FLOAT, 3.0f,    0.5f, 20.0f, 0)  /* deg/s: moving, restart */ \
-    X(ACC_TRIM_X,    PARAM_T_FLOAT, 0.0f,    -0.3f, 0.3f, 0)  /* g, level calibration */   \
-    X(ACC_TRIM_Y,    PARAM_T_FLOAT, 0.0f,    -0.3f, 0.3f, 0)  /* g */                      \
+    X(ACC_TRIM_X,    PARAM_T_FLOAT, 0.0f,    -0.3f, 0.3f, PARAM_F_DISARMED) /* g, level cal. */\
+    X(ACC_TRIM_Y,    PARAM_T_FLOAT, 0.0f,    -0.3f, 0.3f, PARAM_F_DISARMED) /* g */        \
     /* setup: six-position accelerometer calibration, receiver endpoints, motor test */     \
-    X(ACC_OFS_X,     PARAM_T_FLOAT, 0.0f,    -0.5f, 0.5f, 0)  /* g, body axes, sensor bias */\
-    X(ACC_OFS_Y,     PARAM_T_FLOAT, 0.0f,    -0.5f, 0.5f, 0)  /* g */                      \
-    X(ACC_OFS_Z,     PARAM_T_FLOAT, 0.0f,    -0.5f, 0.5f, 0)  /* g */                      \
-    X(ACC_SCL_X,     PARAM_T_FLOAT, 1.0f,    0.8f, 1.2f, 0)   /* sensor scale correction */\
-    X(ACC_SCL_Y,     PARAM_T_FLOAT, 1.0f,    0.8f, 1.2f, 0)                                \
-    X(ACC_SCL_Z,     PARAM_T_FLOAT, 1.0f,    0.8f, 1.2f, 0)                                \
-    X(RC_ROLL_MIN,   PARAM_T_INT,   1000.0f, 900.0f, 1350.0f, 0) /* us, receiver endpoint */\
-    X(RC_ROLL_CTR,   PARAM_T_INT,   1500.0f, 1400.0f, 1600.0f, 0) /* us, stick centre */   \
-    X(RC_ROLL_MAX,   PARAM_T_INT,   2000.0f, 1650.0f, 2200.0f, 0) /* us */                 \
-    X(RC_PITCH_MIN,  PARAM_T_INT,   1000.0f, 900.0f, 1350.0f, 0)                           \
-    X(RC_PITCH_CTR,  PARAM_T_INT,   1500.0f, 1400.0f, 1600.0f, 0)                          \
-    X(RC_PITCH_MAX,  PARAM_T_INT,   2000.0f, 1650.0f, 2200.0f, 0)                          \
-    X(RC_YAW_MIN,    PARAM_T_INT,   1000.0f, 900.0f, 1350.0f, 0)                           \
-    X(RC_YAW_CTR,    PARAM_T_INT,   1500.0f, 1400.0f, 1600.0f, 0)                          \
-    X(RC_YAW_MAX,    PARAM_T_INT,   2000.0f, 1650.0f, 2200.0f, 0)                          \
+    X(ACC_OFS_X,     PARAM_T_FLOAT, 0.0f,    -0.5f, 0.5f, PARAM_F_DISARMED)  /* g, body axes, sensor bias */\
+    X(ACC_OFS_Y,     PARAM_T_FLOAT, 0.0f,    -0.5f, 0.5f, PARAM_F_DISARMED)  /* g */                      \
+    X(ACC_OFS_Z,     PARAM_T_FLOAT, 0.0f,    -0.5f, 0.5f, PARAM_F_DISARMED)  /* g */                      \
+    X(ACC_SCL_X,     PARAM_T_FLOAT, 1.0f,    0.8f, 1.2f, PARAM_F_DISARMED)   /* sensor scale correction */\
+    X(ACC_SCL_Y,     PARAM_T_FLOAT, 1.0f,    0.8f, 1.2f, PARAM_F_DISARMED)                                \
+    X(ACC_SCL_Z,     PARAM_T_FLOAT, 1.0f,    0.8f, 1.2f, PARAM_F_DISARMED)                                \
+    X(RC_ROLL_MIN,   PARAM_T_INT,   1000.0f, 900.0f, 1350.0f, PARAM_F_DISARMED) /* us, receiver endpoint */\
+    X(RC_ROLL_CTR,   PARAM_T_INT,   1500.0f, 1400.0f, 1600.0f, PARAM_F_DISARMED) /* us, stick centre */   \
+    X(RC_ROLL_MAX,   PARAM_T_INT,   2000.0f, 1650.0f, 2200.0f, PARAM_F_DISARMED) /* us */                 \
+    X(RC_PITCH_MIN,  PARAM_T_INT,   1000.0f, 900.0f, 1350.0f, PARAM_F_DISARMED)                           \
+    X(RC_PITCH_CTR,  PARAM_T_INT,   1500.0f, 1400.0f, 1600.0f, PARAM_F_DISARMED)                          \
+    X(RC_PITCH_MAX,  PARAM_T_INT,   2000.0f, 1650.0f, 2200.0f, PARAM_F_DISARMED)                          \
+    X(RC_YAW_MIN,    PARAM_T_INT,   1000.0f, 900.0f, 1350.0f, PARAM_F_DISARMED)                           \
+    X(RC_YAW_CTR,    PARAM_T_INT,   1500.0f, 1400.0f, 1600.0f, PARAM_F_DISARMED)                          \
+    X(RC_YAW_MAX,    PARAM_T_INT,   2000.0f, 1650.0f, 2200.0f, PARAM_F_DISARMED)                          \
     X(RC_THR_MIN,    PARAM_T_INT,   1000.0f, 900.0f, 1300.0f, PARAM_F_DISARMED) /* us */   \
     X(RC_THR_MAX,    PARAM_T_INT,   2000.0f, 1700.0f, 2200.0f, PARAM_F_DISARMED) /* us */  \
     X(RC_REV,        PARAM_T_INT,   0.0f,    0.0f, 15.0f, PARAM_F_DISARMED) /* bits: R P T Y */\

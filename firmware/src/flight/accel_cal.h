@@ -8,7 +8,7 @@
  * degrees off), and the level position gives the level trims. No sample buffer: one running sum.
  *
  * The correction applied every tick is one multiply and one subtract per axis:
- * a_body = counts * k - c, with k and c folded from offset, scale and trim (acal_coeffs).
+ * a_body = counts * k - c, with k and c folded from offset, scale and level trim (acal_coeffs).
  */
 #ifndef ACCEL_CAL_H
 #define ACCEL_CAL_H
@@ -81,7 +81,8 @@ bool acal_update(acal_t *a, const float acc_g[3], const float gyro[3], uint32_t 
 
 /* Folds offsets (g), scales and level trims (g, x/y) into per-axis coefficients. */
 void acal_coeffs(acal_coeffs_t *c, const float ofs[3], const float scl[3], const float trim[2]);
-/* MPU counts (sensor axes FLU, +-8 g) -> calibrated specific force in body FRD, m/s^2. */
+/* MPU counts (sensor axes FLU, +-8 g) -> calibrated, trimmed specific force in body FRD,
+ * m/s^2. */
 void acal_apply(const acal_coeffs_t *c, const int16_t counts[3], float out[3]);
 /* MPU counts -> uncalibrated body-axis g, what the calibration samples. */
 void acal_body_g(const int16_t counts[3], float out[3]);
