@@ -3,6 +3,8 @@
 # Paths are relative to firmware/src.
 FC_SRCS := \
 	fc.c \
+	fc_imu.c \
+	fc_safety.c \
 	config/param.c \
 	drivers/mpu.c \
 	rx/rx.c \
@@ -13,11 +15,16 @@ FC_SRCS := \
 	flight/battery.c \
 	flight/arming.c \
 	flight/failsafe.c \
+	flight/vertical.c \
+	flight/land.c \
+	flight/crash.c \
 	flight/offboard.c \
+	flight/imu_health.c \
 	flight/accel_cal.c \
 	flight/motor_test.c \
 	telemetry/mav.c \
 	telemetry/mav_text.c \
+	telemetry/mav_auth.c \
 	telemetry/mav_setup.c
 
 FC_CSTD := -std=c99

@@ -30,6 +30,7 @@ def _mpu6050(h: harness.Hil) -> None:
     h.i2c_dev(0x68)
     h.i2c_set(0x68, 0x75, bytes([0x68]))
     h.i2c_set(0x68, 0x3B, struct.pack(">7h", 0, 0, 4096, 0, 0, 0, 0))
+    h.i2c_noise(0x68, 0x42)  # TEMP_OUT_L: not frozen
 
 
 def _phase(h: harness.Hil, seconds: float) -> dict[str, float]:
@@ -101,7 +102,7 @@ def measure(seconds: float = 2.0, build: bool = True, hover_s: float = 4.0
         h.run_us(6_000_000)  # boot + gyro calibration
         out["disarmed"] = _phase(h, seconds)
         h.rc(1500, 1500, 1000, 1000)
-        h.run_us(1_000_000)
+        h.run_us(1_300_000)  # the gesture held past ARM_HOLD
         h.rc(1500, 1500, 1000, 1500)
         h.run_us(1_000_000)
         armed = h.fc_uint("arm.state") == 2
