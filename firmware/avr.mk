@@ -27,7 +27,10 @@ AVR_SRAM_MAX := 3072
 AVR_SIMAVR_INC := $(shell pkg-config --variable=includedir simavr 2>/dev/null)
 AVR_MMCU_INC := $(if $(AVR_SIMAVR_INC),-idirafter $(AVR_SIMAVR_INC)/simavr/avr)
 
-AVR_CFLAGS := -mmcu=$(AVR_MCU) -DF_CPU=$(AVR_F_CPU) -Os -g $(FC_CSTD) $(FC_WARN) \
+# -mcall-prologues: register saves and restores through one shared routine instead of inline
+# push/pop sequences in every function: 2.8 KB less flash for about 1,000 cycles on the worst
+# 4 ms tick (measured in simavr, `make bench`).
+AVR_CFLAGS := -mmcu=$(AVR_MCU) -DF_CPU=$(AVR_F_CPU) -Os -g -mcall-prologues $(FC_CSTD) $(FC_WARN) \
 	-ffunction-sections -fdata-sections -I$(AVR_SRC_DIR) -isystem $(AVR_ROOT)/build/mavlink \
 	$(AVR_MMCU_INC) -MMD -MP
 AVR_LDFLAGS := -mmcu=$(AVR_MCU) -Wl,--gc-sections \

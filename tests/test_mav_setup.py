@@ -73,15 +73,15 @@ def test_motor_test_sequence_and_pwm_type(gcs: SetupGcs):
 
 
 @pytest.mark.parametrize("params,result,reason", [
-    ((5, 0, 10, 1, 0, 0), "DENIED", "motor number out of range"),
-    ((0, 0, 10, 1, 0, 0), "DENIED", "motor number out of range"),
-    ((3, 0, 10, 1, 3, 0), "DENIED", "motor number out of range"),  # 3..5: past motor 4
+    ((5, 0, 10, 1, 0, 0), "DENIED", "bad motor number"),
+    ((0, 0, 10, 1, 0, 0), "DENIED", "bad motor number"),
+    ((3, 0, 10, 1, 3, 0), "DENIED", "bad motor number"),  # 3..5: past motor 4
     ((1, 0, 16, 1, 0, 0), "DENIED", "throttle above MOT_TEST_MAX"),
     ((1, 1, 1200, 1, 0, 0), "DENIED", "throttle above MOT_TEST_MAX"),
     ((1, 0, -5, 1, 0, 0), "DENIED", "throttle above MOT_TEST_MAX"),
-    ((1, 2, 0, 1, 0, 0), "UNSUPPORTED", "throttle type unsupported"),
-    ((1, 0, 10, 0, 0, 0), "DENIED", "timeout out of range"),
-    ((1, 0, 10, 31, 0, 0), "DENIED", "timeout out of range"),
+    ((1, 2, 0, 1, 0, 0), "UNSUPPORTED", "throttle type"),
+    ((1, 0, 10, 0, 0, 0), "DENIED", "bad timeout"),
+    ((1, 0, 10, 31, 0, 0), "DENIED", "bad timeout"),
 ])
 def test_motor_test_refusals(gcs: SetupGcs, params, result, reason):
     ack = gcs.command(mav.MAV_CMD_DO_MOTOR_TEST, *params)
@@ -106,7 +106,7 @@ def test_motor_test_refused_armed_without_link_and_with_throttle(gcs: SetupGcs):
     g.run(2.5)
     ack = g.command(mav.MAV_CMD_DO_MOTOR_TEST, 1, 0, 10, 1, 0, 0)
     assert ack.result == mav.MAV_RESULT_TEMPORARILY_REJECTED
-    assert "Motor test refused: no ground station heartbeat" in texts_after(g)
+    assert "Motor test refused: no GCS heartbeat" in texts_after(g)
 
 
 def test_motor_test_stops_on_link_loss(gcs: SetupGcs):
@@ -172,24 +172,24 @@ def test_esc_calibration_high_then_low(gcs: SetupGcs):
     assert ack.result == mav.MAV_RESULT_ACCEPTED and ack.result_param2 != 0
     gcs.run(0.5)
     assert gcs.fw.esc() == OFF  # nothing before the confirmation
-    assert "ESC calibration: props off? Confirm within 15 s" in gcs.texts()
+    assert "ESC cal: props off? Confirm within 15 s" in gcs.texts()
     assert esc_confirm(gcs, ack.result_param2 ^ 1).result == mav.MAV_RESULT_DENIED
     gcs.run(0.2)
     assert gcs.fw.esc() == OFF
-    assert "ESC calibration ended: stopped, 1000 us" in gcs.texts()  # a wrong number ends it
+    assert "ESC cal ended: stopped, 1000 us" in gcs.texts()  # a wrong number ends it
     assert esc_confirm(gcs, ack.result_param2).result == mav.MAV_RESULT_DENIED
     ack = esc_request(gcs)
     assert esc_confirm(gcs, ack.result_param2).result == mav.MAV_RESULT_ACCEPTED
     gcs.run(0.2)
     assert gcs.fw.esc() == (2000, 2000, 2000, 2000)  # ESC_LIMIT
-    assert "ESC calibration: high 2000 us, connect battery" in gcs.texts()
+    assert "ESC cal: high 2000 us, connect battery" in gcs.texts()
     gcs.run(3.0)
     assert gcs.fw.esc() == (2000, 2000, 2000, 2000)
     assert esc_confirm(gcs, ack.result_param2).result == mav.MAV_RESULT_ACCEPTED
     gcs.run(0.1)
     assert gcs.fw.esc() == OFF
     gcs.run(4.1)
-    assert "ESC calibration ended: done, 1000 us" in gcs.texts()
+    assert "ESC cal ended: done, 1000 us" in gcs.texts()
     assert lib.mav_setup_state().mtest.phase == lib.MTEST_IDLE
 
 
@@ -201,7 +201,7 @@ def test_esc_calibration_abort(gcs: SetupGcs):
     assert esc_confirm(gcs, -1).result == mav.MAV_RESULT_ACCEPTED
     gcs.run(0.05)
     assert gcs.fw.esc() == OFF
-    assert "ESC calibration ended: stopped, 1000 us" in gcs.texts()
+    assert "ESC cal ended: stopped, 1000 us" in gcs.texts()
 
 
 def test_esc_calibration_high_phase_times_out_to_1000(gcs: SetupGcs):
@@ -211,13 +211,13 @@ def test_esc_calibration_high_phase_times_out_to_1000(gcs: SetupGcs):
     assert gcs.fw.esc() == (2000, 2000, 2000, 2000)
     gcs.run(1.2)
     assert gcs.fw.esc() == OFF  # never longer than MTEST_ESC_HIGH_US
-    assert "ESC calibration: low pulse" in gcs.texts()
+    assert "ESC cal: low pulse" in gcs.texts()
 
 
 def test_esc_calibration_unconfirmed_request_lapses(gcs: SetupGcs):
     ack = esc_request(gcs)
     gcs.run(15.2)
-    assert "ESC calibration ended: not confirmed" in gcs.texts()
+    assert "ESC cal ended: not confirmed" in gcs.texts()
     assert esc_confirm(gcs, ack.result_param2).result == mav.MAV_RESULT_DENIED
     gcs.run(0.5)
     assert gcs.fw.esc() == OFF
@@ -248,22 +248,22 @@ def test_esc_calibration_aborts_on_throttle_link_and_arming(gcs: SetupGcs):
             gcs.run(0.1)
             want = "arming attempt"
         assert gcs.fw.esc() == OFF, abort
-        assert f"ESC calibration ended: {want}, 1000 us" in gcs.texts(), abort
+        assert f"ESC cal ended: {want}, 1000 us" in gcs.texts(), abort
 
 
 def test_esc_calibration_refusals(gcs: SetupGcs):
     gcs.rc.set((1500, 1500, 1200, 1500, 1000))
     gcs.run(0.1)
     assert esc_request(gcs).result == mav.MAV_RESULT_TEMPORARILY_REJECTED
-    assert "ESC calibration refused: throttle not low" in texts_after(gcs)
+    assert "ESC cal refused: throttle not low" in texts_after(gcs)
     gcs.rc.set((1500, 1500, 1000, 1500, 1000))
     gcs.run(0.1)
     gcs.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1)
     assert esc_request(gcs).result == mav.MAV_RESULT_DENIED
-    assert "ESC calibration refused: armed" in texts_after(gcs)
+    assert "ESC cal refused: armed" in texts_after(gcs)
     gcs.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 0)
     assert esc_confirm(gcs, 1234).result == mav.MAV_RESULT_DENIED  # nothing pending
-    assert "ESC calibration refused: no matching request" in texts_after(gcs)
+    assert "ESC cal refused: no matching request" in texts_after(gcs)
 
 
 # ---- accelerometer calibration ----------------------------------------------------------------
@@ -327,7 +327,7 @@ def test_accelcal_six_positions_recover_offset_and_scale(gcs: SetupGcs, answer, 
     texts = gcs.texts()
     assert "Place vehicle level and press any key." in texts
     assert "Place vehicle on its BACK and press any key." in texts
-    assert any(t.startswith("Accel calibrated and saved") for t in texts), texts
+    assert any(t.startswith("Accel calibrated, saved") for t in texts), texts
     for i, axis in enumerate("XYZ"):
         assert gcs.fw.param(f"ACC_OFS_{axis}") == pytest.approx(BIAS[i], abs=2e-3), axis
         # a calibrated reading = (raw - ofs) * scl: scl undoes the sensor gain
@@ -352,13 +352,13 @@ def test_accelcal_wrong_position_fails(gcs: SetupGcs):
     gcs.send(gcs.link.command_ack_encode(2, 1))  # "left side" but still level
     m = gcs.wait(lambda m: m.get_type() == "COMMAND_LONG" and m.param1 > 6, 3.0)
     assert m.param1 == 16777216
-    assert "Accel calibration FAILED: wrong position" in texts_after(gcs)
+    assert "Accel cal FAILED: wrong position" in texts_after(gcs)
     assert gcs.fw.param("ACC_SCL_X") == 1.0
 
 
 def test_accelcal_refusals_and_arming_blocked(gcs: SetupGcs):
     assert gcs.command(ACCELCAL_POS, 1).result == mav.MAV_RESULT_DENIED  # not calibrating
-    assert "Accel calibration: not waiting for position 1" in texts_after(gcs)
+    assert "Accel cal: not waiting for position 1" in texts_after(gcs)
     gcs.command(mav.MAV_CMD_PREFLIGHT_CALIBRATION, 0, 0, 0, 0, 1, 0, 0)
     ack = gcs.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1)
     assert ack.result == mav.MAV_RESULT_TEMPORARILY_REJECTED  # calibrating
@@ -369,7 +369,7 @@ def test_accelcal_refusals_and_arming_blocked(gcs: SetupGcs):
     g.run(0.5)  # start-up gyro calibration still running
     ack = g.command(mav.MAV_CMD_PREFLIGHT_CALIBRATION, 0, 0, 0, 0, 1, 0, 0)
     assert ack.result == mav.MAV_RESULT_TEMPORARILY_REJECTED
-    assert "Accel calibration refused: gyro calibrating" in texts_after(g)
+    assert "Accel cal refused: gyro calibrating" in texts_after(g)
 
 
 def test_accelcal_times_out_without_answers(gcs: SetupGcs):
@@ -378,7 +378,7 @@ def test_accelcal_times_out_without_answers(gcs: SetupGcs):
     n = sum(1 for m in gcs.of_type("COMMAND_LONG") if m.param1 == 1)
     assert 50 <= n <= 62  # repeated about once a second while unanswered
     gcs.run(1.5)
-    assert "Accel calibration FAILED: position not confirmed" in gcs.texts()
+    assert "Accel cal FAILED: timeout" in gcs.texts()
 
 
 # ---- receiver map -----------------------------------------------------------------------------

@@ -31,10 +31,11 @@ def url() -> Iterator[str]:
 
 
 class Client:
-    """A second ground station on the server: reads outputs, moves the sticks (override)."""
+    """A second ground-station component (sysid 255, the one MAV_GCS_SYSID lets command): reads
+    outputs, moves the sticks (RC_CHANNELS_OVERRIDE)."""
 
     def __init__(self, url: str) -> None:
-        self.m = mavutil.mavlink_connection(url, source_system=254, source_component=191,
+        self.m = mavutil.mavlink_connection(url, source_system=255, source_component=191,
                                             dialect="ardupilotmega")
         self.m.wait_heartbeat(timeout=10)
         self._stop = threading.Event()
@@ -130,7 +131,7 @@ def test_esc_calibrate_high_then_low(url):
     assert r.returncode == 0, r.stdout + r.stderr
     out = json.loads(r.stdout)
     assert out["high_us"] == [2000, 2000, 2000, 2000]
-    assert out["final_us"] == OFF and out["text"] == "ESC calibration ended: done, 1000 us"
+    assert out["final_us"] == OFF and out["text"] == "ESC cal ended: done, 1000 us"
 
 
 def test_esc_calibrate_needs_confirmation(url):
@@ -182,7 +183,7 @@ def test_esc_calibrate_refused_with_throttle_up(url):
         outs = c.outputs()
         c.release()
     assert r.returncode == 1, r.stdout + r.stderr
-    assert "ESC calibration refused: throttle not low" in r.stderr
+    assert "ESC cal refused: throttle not low" in r.stderr
     assert outs == OFF
 
 
@@ -253,7 +254,7 @@ def test_calibrate_accel_six_positions(url):
     r = megafc("calibrate", "accel", "--connect", url, "--auto", "1.2", "--json", timeout=120)
     assert r.returncode == 0, r.stdout + r.stderr
     out = json.loads(r.stdout)
-    assert out["result"] == "DONE" and out["text"].startswith("Accel calibrated and saved")
+    assert out["result"] == "DONE" and out["text"].startswith("Accel calibrated, saved")
     p = out["params"]
     # the plant's accelerometer bias (0.015, -0.010, 0.020) g in sensor axes = (0.015, 0.010,
     # -0.020) g in body axes; its scale is exact
@@ -271,7 +272,7 @@ def test_calibrate_accel_refused_while_armed(url):
         r = megafc("calibrate", "accel", "--connect", url, "--auto", "1")
     finally:
         megafc("disarm", "--connect", url)
-    assert r.returncode == 1 and "Accel calibration refused: armed" in r.stderr
+    assert r.returncode == 1 and "Accel cal refused: armed" in r.stderr
 
 
 def mavproxy(url: str, commands: list[tuple[str, float]], modules: str) -> str:
@@ -309,7 +310,7 @@ def test_mavproxy_accelcal_motortest_reboot(url):
     out = mavproxy(url, steps, "param,cmdlong,calibration,relay,misc")
     assert "Place vehicle level and press any key." in out, out
     assert "Place vehicle on its BACK and press any key." in out, out
-    assert "Accel calibrated and saved" in out, out
+    assert "Accel calibrated, saved" in out, out
     assert "Motor test: motor 1 at 1100 us" in out, out
     assert "Motor test ended: done, 1000 us" in out, out
     assert "Rebooting" in out and "megafc booted" in out, out

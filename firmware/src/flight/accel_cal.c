@@ -8,8 +8,8 @@
 #include "hal/hal_rom.h"
 
 #define ACAL_LSB_PER_G 4096.0f  /* +-8 g */
-#define ACAL_STILL_G 0.05f      /* a sample this far from the first one means the vehicle moved */
-#define ACAL_STILL_RAD 0.35f    /* ~20 deg/s on any gyro axis: moving */
+#define ACAL_STILL_COUNTS 205   /* 0.05 g from the first sample: the vehicle moved */
+#define ACAL_STILL_GYRO 1310    /* 20 deg/s (65.5 counts per deg/s) on any gyro axis: moving */
 #define ACAL_ON_AXIS_G 0.8f     /* the asked-for axis must read at least this (tilt < ~37 deg) */
 #define ACAL_OFS_MAX 0.5f       /* the parameter ranges */
 #define ACAL_SCL_MIN 0.8f
@@ -37,7 +37,7 @@ static void acal_phase(acal_t *a, acal_phase_t p, uint32_t now_us)
     a->phase = p;
     a->phase_us = now_us;
     a->n = 0;
-    a->sum[0] = a->sum[1] = a->sum[2] = 0.0f;
+    a->sum[0] = a->sum[1] = a->sum[2] = 0;
 }
 
 void acal_start(acal_t *a, uint32_t now_us)
@@ -98,7 +98,7 @@ static float acal_len2(const acal_t *a, uint8_t k, uint8_t skip)
 /* Per axis: offset and scale from the two opposite positions, where the expected on-axis
  * reading is not 1 g but what is left of it after the (calibrated) tilt seen on the other two
  * axes. A few passes converge: the tilt terms are second order. */
-static bool acal_solve(acal_t *a)
+static bool __attribute__((noinline)) acal_solve(acal_t *a)
 {
     float expect[ACAL_POSITIONS];
     for (uint8_t k = 0; k < ACAL_POSITIONS; k++) {
@@ -144,7 +144,12 @@ static bool acal_solve(acal_t *a)
     return true;
 }
 
-bool acal_update(acal_t *a, const float acc_g[3], const float gyro[3], uint32_t now_us)
+static int16_t acal_abs16(int16_t v)
+{
+    return (v < 0) ? (int16_t)-v : v;
+}
+
+bool acal_update(acal_t *a, const int16_t acc[3], const int16_t gyro[3], uint32_t now_us)
 {
     uint32_t elapsed = now_us - a->phase_us;
     if (a->phase == ACAL_WAITING) {
@@ -153,26 +158,28 @@ bool acal_update(acal_t *a, const float acc_g[3], const float gyro[3], uint32_t 
     if (a->phase != ACAL_SAMPLING) {
         return false;
     }
+    /* sensor FLU -> body FRD: y and z flip (saturated counts stay in range) */
+    int16_t b[3] = {acc[0], (int16_t)-acc[1], (int16_t)-acc[2]};
     if (a->n == 0) {
-        memcpy(a->first, acc_g, sizeof(a->first));
+        memcpy(a->first, b, sizeof(a->first));
     }
     for (uint8_t i = 0; i < 3; i++) {
-        if (fabsf(acc_g[i] - a->first[i]) > ACAL_STILL_G || fabsf(gyro[i]) > ACAL_STILL_RAD) {
+        if (acal_abs16((int16_t)(b[i] - a->first[i])) > ACAL_STILL_COUNTS ||
+            acal_abs16(gyro[i]) > ACAL_STILL_GYRO) {
             a->restarts++; /* still being put down: the average starts again */
             acal_phase(a, ACAL_SAMPLING, now_us);
             return false;
         }
-    }
-    for (uint8_t i = 0; i < 3; i++) {
-        a->sum[i] += acc_g[i];
+        a->sum[i] += b[i];
     }
     a->n++;
     if (elapsed < ACAL_SAMPLE_US) {
         return false;
     }
     float *m = a->mean[a->pos];
+    float k = 1.0f / ((float)a->n * ACAL_LSB_PER_G);
     for (uint8_t i = 0; i < 3; i++) {
-        m[i] = a->sum[i] / (float)a->n;
+        m[i] = (float)a->sum[i] * k;
     }
     if (m[acal_axis(a->pos)] * (float)acal_sign(a->pos) < ACAL_ON_AXIS_G) {
         return acal_fail(a, ACAL_FAIL_POSITION, now_us);
@@ -204,11 +211,4 @@ void acal_apply(const acal_coeffs_t *c, const int16_t counts[3], float out[3])
     for (uint8_t i = 0; i < 3; i++) {
         out[i] = (float)counts[i] * c->k[i] - c->c[i];
     }
-}
-
-void acal_body_g(const int16_t counts[3], float out[3])
-{
-    out[0] = (float)counts[0] * (1.0f / ACAL_LSB_PER_G);
-    out[1] = -(float)counts[1] * (1.0f / ACAL_LSB_PER_G);
-    out[2] = -(float)counts[2] * (1.0f / ACAL_LSB_PER_G);
 }

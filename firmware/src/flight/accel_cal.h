@@ -55,8 +55,8 @@ typedef struct {
     uint8_t fail;           /* acal_fail_t */
     uint8_t restarts;       /* samplings restarted because the vehicle moved */
     uint32_t phase_us;      /* when the present phase started */
-    float sum[3];           /* g, body axes */
-    float first[3];
+    int32_t sum[3];         /* counts, body axes */
+    int16_t first[3];
     uint16_t n;
     float mean[ACAL_POSITIONS][3];
     float ofs[3], scl[3];   /* the result, g and factor */
@@ -75,16 +75,15 @@ bool acal_active(const acal_t *a);
 /* The ground station says the vehicle is in position `pos` (0-based); false when the
  * calibration is not waiting for exactly that position. */
 bool acal_in_place(acal_t *a, uint8_t pos, uint32_t now_us);
-/* One accelerometer sample in body axes (g) and the gyro (rad/s) during sampling. Returns true
- * when the phase changed (next position asked, success, failure). */
-bool acal_update(acal_t *a, const float acc_g[3], const float gyro[3], uint32_t now_us);
+/* One sample: MPU accelerometer and gyro counts (sensor axes). Integer work only until a
+ * position's average is taken. Returns true when the phase changed (next position asked,
+ * success, failure). */
+bool acal_update(acal_t *a, const int16_t acc[3], const int16_t gyro[3], uint32_t now_us);
 
 /* Folds offsets (g), scales and level trims (g, x/y) into per-axis coefficients. */
 void acal_coeffs(acal_coeffs_t *c, const float ofs[3], const float scl[3], const float trim[2]);
 /* MPU counts (sensor axes FLU, +-8 g) -> calibrated, trimmed specific force in body FRD,
  * m/s^2. */
 void acal_apply(const acal_coeffs_t *c, const int16_t counts[3], float out[3]);
-/* MPU counts -> uncalibrated body-axis g, what the calibration samples. */
-void acal_body_g(const int16_t counts[3], float out[3]);
 
 #endif

@@ -1,8 +1,6 @@
 /* motor_test.c - motor test and ESC calibration state machine (see motor_test.h). */
 #include "flight/motor_test.h"
 
-#include <math.h>
-
 void mtest_init(mtest_t *m)
 {
     m->phase = MTEST_IDLE;
@@ -32,13 +30,8 @@ static mtest_result_t mtest_guard(const mtest_guard_t *g)
     return MTEST_OK;
 }
 
-static bool mtest_whole(float v)
-{
-    return isfinite(v) && v == floorf(v);
-}
-
-mtest_result_t mtest_start(mtest_t *m, const mtest_guard_t *g, float motor, float type,
-                           float value, float timeout_s, float count, float limit_pct,
+mtest_result_t mtest_start(mtest_t *m, const mtest_guard_t *g, int16_t motor, int16_t type,
+                           int16_t pulse_us, uint32_t time_us, int16_t count, int16_t top_us,
                            uint32_t now_us)
 {
     mtest_result_t r = mtest_guard(g);
@@ -48,37 +41,25 @@ mtest_result_t mtest_start(mtest_t *m, const mtest_guard_t *g, float motor, floa
     if (m->phase != MTEST_IDLE && m->phase != MTEST_RUN) {
         return MTEST_ERR_BUSY; /* ESC calibration running: a motor test would cut into it */
     }
-    if (!mtest_whole(motor) || !mtest_whole(count) || motor < 1.0f || count < 0.0f) {
+    int16_t n = (count < 1) ? 1 : count;
+    if (motor < 1 || count == MTEST_BAD || motor + n - 1 > MTEST_MOTORS) {
         return MTEST_ERR_MOTOR;
     }
-    float n = (count < 1.0f) ? 1.0f : count;
-    if (motor + n - 1.0f > (float)MTEST_MOTORS) {
-        return MTEST_ERR_MOTOR;
-    }
-    if (!isfinite(value) || !isfinite(type)) {
-        return MTEST_ERR_THROTTLE;
-    }
-    float top = (float)MTEST_OFF_US + limit_pct * 10.0f;
-    float pulse;
-    if (type == 0.0f) {
-        pulse = (float)MTEST_OFF_US + value * 10.0f; /* percent of 1000..2000 us */
-    } else if (type == 1.0f) {
-        pulse = value;
-    } else {
+    if (type != 0 && type != 1) {
         return MTEST_ERR_TYPE;
     }
-    if (!(pulse >= (float)MTEST_OFF_US && pulse <= top)) {
-        return MTEST_ERR_THROTTLE;
+    if (pulse_us < MTEST_OFF_US || pulse_us > top_us) {
+        return MTEST_ERR_THROTTLE; /* MTEST_BAD is below 1000 */
     }
-    if (!(timeout_s > 0.0f && timeout_s <= (float)MTEST_MAX_TIME_S)) {
+    if (time_us == 0u) {
         return MTEST_ERR_TIME;
     }
     m->phase = MTEST_RUN;
-    m->motor = (uint8_t)(motor - 1.0f);
-    m->last = (uint8_t)(m->motor + (uint8_t)n - 1u);
-    m->pulse_us = (uint16_t)(pulse + 0.5f);
-    m->step_us = (uint32_t)(timeout_s * 1e6f);
-    m->until_us = now_us + m->step_us;
+    m->motor = (uint8_t)(motor - 1);
+    m->last = (uint8_t)(motor + n - 2);
+    m->pulse_us = (uint16_t)pulse_us;
+    m->step_us = time_us;
+    m->until_us = now_us + time_us;
     m->end = MTEST_END_NONE;
     return MTEST_OK;
 }
@@ -106,13 +87,13 @@ mtest_result_t mtest_esc_request(mtest_t *m, const mtest_guard_t *g, uint32_t no
     return MTEST_OK;
 }
 
-mtest_result_t mtest_esc_confirm(mtest_t *m, const mtest_guard_t *g, float nonce,
+mtest_result_t mtest_esc_confirm(mtest_t *m, const mtest_guard_t *g, int32_t nonce,
                                  uint16_t high_us, uint32_t now_us)
 {
     if (m->phase != MTEST_ESC_PENDING && m->phase != MTEST_ESC_HIGH) {
         return MTEST_ERR_CONFIRM;
     }
-    if (!mtest_whole(nonce) || nonce != (float)m->nonce) {
+    if (nonce != (int32_t)m->nonce) {
         /* a wrong number mid-way (a confused or stale client, or an abort: -1) ends it */
         mtest_stop(m, MTEST_END_ABORT);
         return MTEST_ERR_CONFIRM;

@@ -78,17 +78,20 @@ typedef struct {
 
 void mtest_init(mtest_t *m);
 bool mtest_active(const mtest_t *m);
-/* DO_MOTOR_TEST: motor 1-based, type 0 percent / 1 PWM / 2 pilot, value, timeout s, count (0 or
- * 1: one motor), limit_pct = MOT_TEST_MAX. */
-mtest_result_t mtest_start(mtest_t *m, const mtest_guard_t *g, float motor, float type,
-                           float value, float timeout_s, float count, float limit_pct,
+/* DO_MOTOR_TEST in whole numbers (the caller converts MAVLink's floats; MTEST_BAD for one
+ * that is not a whole number): motor 1-based, type 0 percent / 1 PWM / 2 pilot, pulse_us (the
+ * percent already turned into a pulse), time_us per motor (0 = out of range), count (0 or 1:
+ * one motor), top_us the MOT_TEST_MAX ceiling as a pulse. */
+enum { MTEST_BAD = -32768 };
+mtest_result_t mtest_start(mtest_t *m, const mtest_guard_t *g, int16_t motor, int16_t type,
+                           int16_t pulse_us, uint32_t time_us, int16_t count, int16_t top_us,
                            uint32_t now_us);
 /* ESC calibration request; *nonce is the confirmation number to give to the ground station. */
 mtest_result_t mtest_esc_request(mtest_t *m, const mtest_guard_t *g, uint32_t now_us,
                                  uint16_t *nonce);
 /* With the request's number: pending -> high pulse (high_us); high -> low pulse. Any other
  * number while pending or running stops the procedure (-1 is the ground station's abort). */
-mtest_result_t mtest_esc_confirm(mtest_t *m, const mtest_guard_t *g, float nonce,
+mtest_result_t mtest_esc_confirm(mtest_t *m, const mtest_guard_t *g, int32_t nonce,
                                  uint16_t high_us, uint32_t now_us);
 void mtest_stop(mtest_t *m, mtest_end_t why);
 /* Per tick: guards and deadlines. Returns the reason when this call ended the procedure. */

@@ -61,45 +61,44 @@ SETUP_TEXT(st_p_right, "on its RIGHT side");
 SETUP_TEXT(st_p_down, "nose DOWN");
 SETUP_TEXT(st_p_up, "nose UP");
 SETUP_TEXT(st_p_back, "on its BACK");
-SETUP_TEXT(st_acal_ok, "Accel calibrated and saved; worst error g ");
-SETUP_TEXT(st_acal_failed, "Accel calibration FAILED: ");
-SETUP_TEXT(st_af_timeout, "position not confirmed");
+SETUP_TEXT(st_acal_ok, "Accel calibrated, saved; error g ");
+SETUP_TEXT(st_acal_failed, "Accel cal FAILED: ");
+SETUP_TEXT(st_af_timeout, "timeout");
 SETUP_TEXT(st_af_position, "wrong position");
-SETUP_TEXT(st_af_fit, "result out of bounds");
+SETUP_TEXT(st_af_fit, "out of bounds");
 SETUP_TEXT(st_af_cancel, "cancelled");
-SETUP_TEXT(st_acal_refused, "Accel calibration refused: ");
+SETUP_TEXT(st_acal_refused, "Accel cal refused: ");
 SETUP_TEXT(st_armed, "armed");
 SETUP_TEXT(st_no_imu, "no IMU");
 SETUP_TEXT(st_gyro_cal, "gyro calibrating");
-SETUP_TEXT(st_busy, "motor test running");
+SETUP_TEXT(st_busy, "busy");
 SETUP_TEXT(st_mot_refused, "Motor test refused: ");
-SETUP_TEXT(st_esc_refused, "ESC calibration refused: ");
-SETUP_TEXT(st_mr_motor, "motor number out of range");
-SETUP_TEXT(st_mr_type, "throttle type unsupported");
+SETUP_TEXT(st_esc_refused, "ESC cal refused: ");
+SETUP_TEXT(st_mr_motor, "bad motor number");
+SETUP_TEXT(st_mr_type, "throttle type");
 SETUP_TEXT(st_mr_thr, "throttle above MOT_TEST_MAX");
-SETUP_TEXT(st_mr_time, "timeout out of range");
-SETUP_TEXT(st_mr_link, "no ground station heartbeat");
+SETUP_TEXT(st_mr_time, "bad timeout");
+SETUP_TEXT(st_mr_link, "no GCS heartbeat");
 SETUP_TEXT(st_mr_rc, "throttle not low");
-SETUP_TEXT(st_mr_busy, "other motor procedure running");
 SETUP_TEXT(st_mr_confirm, "no matching request");
 SETUP_TEXT(st_mot_start, "Motor test: motor ");
 SETUP_TEXT(st_at, " at ");
 SETUP_TEXT(st_us, " us");
 SETUP_TEXT(st_battery, " us, connect battery");
 SETUP_TEXT(st_mot_end, "Motor test ended: ");
-SETUP_TEXT(st_esc_end, "ESC calibration ended: ");
+SETUP_TEXT(st_esc_end, "ESC cal ended: ");
 SETUP_TEXT(st_e_done, "done, 1000 us");
 SETUP_TEXT(st_e_link, "link lost, 1000 us");
 SETUP_TEXT(st_e_arming, "arming attempt, 1000 us");
 SETUP_TEXT(st_e_rc, "throttle raised, 1000 us");
 SETUP_TEXT(st_e_abort, "stopped, 1000 us");
 SETUP_TEXT(st_e_confirm, "not confirmed");
-SETUP_TEXT(st_esc_ask, "ESC calibration: props off? Confirm within 15 s");
-SETUP_TEXT(st_esc_high, "ESC calibration: high ");
-SETUP_TEXT(st_esc_low, "ESC calibration: low pulse");
+SETUP_TEXT(st_esc_ask, "ESC cal: props off? Confirm within 15 s");
+SETUP_TEXT(st_esc_high, "ESC cal: high ");
+SETUP_TEXT(st_esc_low, "ESC cal: low pulse");
 SETUP_TEXT(st_reboot, "Rebooting");
 SETUP_TEXT(st_reboot_refused, "Reboot refused: armed");
-SETUP_TEXT(st_pos_wrong, "Accel calibration: not waiting for position ");
+SETUP_TEXT(st_pos_wrong, "Accel cal: not waiting for position ");
 
 static void setup_text(uint8_t code, uint8_t arg, float value)
 {
@@ -138,7 +137,8 @@ static mtest_guard_t setup_guard(uint32_t now_us)
 {
     const fc_t *f = fc_state();
     mtest_guard_t g;
-    g.disarmed = f->arm.state == ARM_DISARMED;
+    /* an arming gesture being held counts as an arming attempt already */
+    g.disarmed = f->arm.state == ARM_DISARMED && !f->arm.gesture_held;
     uint32_t rx_timeout = (uint32_t)(param_values[P_FS_RX_TIMEOUT] * 1e6f);
     bool rc = rc_fresh(&f->rc, RC_CH_THROTTLE, now_us, rx_timeout);
     g.throttle_low = !rc || fc_rc_us(RC_CH_THROTTLE) < ARM_STICK_LOW;
@@ -183,9 +183,7 @@ void mav_setup_tick(uint32_t now_us)
             acal_cancel(&setup.acal);
             setup_acal_finished();
         } else {
-            float acc[3];
-            acal_body_g(f->mpu.accel, acc);
-            if (acal_update(&setup.acal, acc, f->gyro, now_us)) {
+            if (acal_update(&setup.acal, f->mpu.accel, f->mpu.gyro, now_us)) {
                 if (acal_active(&setup.acal)) {
                     setup_ask_position(setup.acal.pos);
                 } else {
@@ -230,6 +228,21 @@ static uint8_t setup_mtest_result(mtest_result_t r)
     }
 }
 
+/* A MAVLink float parameter rounded to a whole number; MTEST_BAD for NaN, infinity or beyond
+ * +-30000 (so a pulse from it fails its range check). */
+static int16_t setup_round(float v)
+{
+    return (v >= -30000.0f && v <= 30000.0f) ? (int16_t)(v + ((v < 0.0f) ? -0.5f : 0.5f))
+                                             : (int16_t)MTEST_BAD;
+}
+
+/* The same for a parameter that must already be whole (motor number, count, type). */
+static int16_t setup_whole(float v)
+{
+    int16_t k = setup_round(v);
+    return ((float)k == v) ? k : (int16_t)MTEST_BAD;
+}
+
 static uint8_t setup_motor_test(const float p[7], uint32_t now_us)
 {
     if (acal_active(&setup.acal)) {
@@ -237,8 +250,14 @@ static uint8_t setup_motor_test(const float p[7], uint32_t now_us)
         return SETUP_RESULT_TEMPORARILY_REJECTED;
     }
     mtest_guard_t g = setup_guard(now_us);
-    mtest_result_t r = mtest_start(&setup.mtest, &g, p[0], p[1], p[2], p[3], p[4],
-                                   param_values[P_MOT_TEST_MAX], now_us);
+    int16_t type = setup_whole(p[1]);
+    /* percent of the 1000..2000 us range, or a pulse width */
+    int16_t pulse = setup_round((type == 0) ? 1000.0f + p[2] * 10.0f : p[2]);
+    uint32_t time_us = (p[3] > 0.0f && p[3] <= (float)MTEST_MAX_TIME_S)
+                           ? (uint32_t)(p[3] * 1e6f) : 0u;
+    int16_t top = (int16_t)(MTEST_OFF_US + 10 * (int16_t)param_values[P_MOT_TEST_MAX]);
+    mtest_result_t r = mtest_start(&setup.mtest, &g, setup_whole(p[0]), type, pulse, time_us,
+                                   setup_whole(p[4]), top, now_us);
     if (r != MTEST_OK) {
         setup_text(ST_MOT_REFUSED, (uint8_t)r, 0.0f);
     } else {
@@ -266,7 +285,12 @@ static uint8_t setup_esc_cal(const float p[7], uint32_t now_us, int32_t *param2)
     } else {
         mtest_phase_t before = setup.mtest.phase;
         uint16_t high = (uint16_t)param_values[P_ESC_LIMIT];
-        r = mtest_esc_confirm(&setup.mtest, &g, p[5], high, now_us);
+        /* the number is below 65536; -1 aborts; anything else is a wrong number */
+        int32_t nonce = (p[5] >= -1.0f && p[5] <= 65535.0f) ? (int32_t)p[5] : -2;
+        if ((float)nonce != p[5]) {
+            nonce = -2;
+        }
+        r = mtest_esc_confirm(&setup.mtest, &g, nonce, high, now_us);
         if (r == MTEST_OK) {
             if (before == MTEST_ESC_PENDING) {
                 setup_text(ST_ESC_HIGH, 0, (float)high);
@@ -438,7 +462,7 @@ static const char *const setup_pos_texts[ACAL_POSITIONS] HAL_ROM = {
 /* by mtest_result_t, from MTEST_ERR_ARMED */
 static const char *const setup_mtest_texts[] HAL_ROM = {
     st_armed, st_mr_motor, st_mr_type, st_mr_thr, st_mr_time, st_mr_link, st_mr_rc,
-    st_mr_busy, st_mr_confirm};
+    st_busy, st_mr_confirm};
 /* by mtest_end_t, from MTEST_END_DONE */
 static const char *const setup_end_texts[] HAL_ROM = {
     st_e_done, st_e_link, st_e_arming, st_e_rc, st_e_abort, st_e_confirm};
@@ -460,77 +484,63 @@ static const char *setup_pick(const char *const *table, uint8_t n, int16_t i)
     return p;
 }
 
-#define SETUP_PICK(table, i) \
-    setup_pick((table), (uint8_t)(sizeof(table) / sizeof((table)[0])), (int16_t)(i))
+/* How each queued text is put together: prefix, then a choice picked by arg (arg - first), then
+ * the value as a number, then a suffix; in flash. */
+typedef struct {
+    const char *prefix;
+    const char *const *choices;
+    uint8_t n_choices, first;
+    uint8_t value; /* print the value */
+    const char *suffix;
+    uint8_t sev;
+} setup_text_def_t;
+
+#define SETUP_CHOICES(t) (t), (uint8_t)(sizeof(t) / sizeof((t)[0]))
+static const setup_text_def_t setup_text_defs[] HAL_ROM = {
+    [ST_PLACE] = {st_place, SETUP_CHOICES(setup_pos_texts), 0, 0, st_press, MAV_TEXT_SEV_INFO},
+    [ST_ACAL_OK] = {st_acal_ok, NULL, 0, 0, 1, NULL, MAV_TEXT_SEV_INFO},
+    [ST_ACAL_FAILED] = {st_acal_failed, SETUP_CHOICES(setup_fail_texts), ACAL_FAIL_TIMEOUT, 0,
+                        NULL, MAV_TEXT_SEV_WARNING},
+    [ST_ACAL_REFUSED] = {st_acal_refused, SETUP_CHOICES(setup_refusal_texts), 0, 0, NULL,
+                         MAV_TEXT_SEV_WARNING},
+    [ST_MOT_REFUSED] = {st_mot_refused, SETUP_CHOICES(setup_mtest_texts), MTEST_ERR_ARMED, 0,
+                        NULL, MAV_TEXT_SEV_WARNING},
+    [ST_ESC_REFUSED] = {st_esc_refused, SETUP_CHOICES(setup_mtest_texts), MTEST_ERR_ARMED, 0,
+                        NULL, MAV_TEXT_SEV_WARNING},
+    [ST_MOT_START] = {st_mot_start, NULL, 0, 0, 1, st_us, MAV_TEXT_SEV_NOTICE},
+    [ST_MOT_END] = {st_mot_end, SETUP_CHOICES(setup_end_texts), MTEST_END_DONE, 0, NULL,
+                    MAV_TEXT_SEV_WARNING},
+    [ST_ESC_ASK] = {st_esc_ask, NULL, 0, 0, 0, NULL, MAV_TEXT_SEV_WARNING},
+    [ST_ESC_HIGH] = {st_esc_high, NULL, 0, 0, 1, st_battery, MAV_TEXT_SEV_WARNING},
+    [ST_ESC_LOW] = {st_esc_low, NULL, 0, 0, 0, NULL, MAV_TEXT_SEV_NOTICE},
+    [ST_ESC_END] = {st_esc_end, SETUP_CHOICES(setup_end_texts), MTEST_END_DONE, 0, NULL,
+                    MAV_TEXT_SEV_WARNING},
+    [ST_REBOOT] = {st_reboot, NULL, 0, 0, 0, NULL, MAV_TEXT_SEV_NOTICE},
+    [ST_REBOOT_REFUSED] = {st_reboot_refused, NULL, 0, 0, 0, NULL, MAV_TEXT_SEV_WARNING},
+    [ST_POS_WRONG] = {st_pos_wrong, NULL, 0, 0, 1, NULL, MAV_TEXT_SEV_WARNING},
+};
 
 uint8_t mav_setup_text_pop(mav_text_t *t)
 {
-    const mav_setup_text_t *s = &setup.texts[setup.text_head];
+    mav_setup_text_t s = setup.texts[setup.text_head];
     setup.text_head = (uint8_t)((setup.text_head + 1u) % MAV_SETUP_TEXTS);
     setup.text_count--;
-    uint8_t sev = MAV_TEXT_SEV_WARNING;
-    switch (s->code) {
-    case ST_PLACE:
-        mav_text_add_rom(t, st_place);
-        mav_text_add_rom(t, SETUP_PICK(setup_pos_texts, s->arg));
-        mav_text_add_rom(t, st_press);
-        sev = MAV_TEXT_SEV_INFO;
-        break;
-    case ST_ACAL_OK:
-        mav_text_add_rom(t, st_acal_ok);
-        mav_text_add_float(t, s->value);
-        sev = MAV_TEXT_SEV_INFO;
-        break;
-    case ST_ACAL_FAILED:
-        mav_text_add_rom(t, st_acal_failed);
-        mav_text_add_rom(t, SETUP_PICK(setup_fail_texts, s->arg - ACAL_FAIL_TIMEOUT));
-        break;
-    case ST_ACAL_REFUSED:
-        mav_text_add_rom(t, st_acal_refused);
-        mav_text_add_rom(t, SETUP_PICK(setup_refusal_texts, s->arg));
-        break;
-    case ST_MOT_REFUSED:
-    case ST_ESC_REFUSED:
-        mav_text_add_rom(t, s->code == ST_MOT_REFUSED ? st_mot_refused : st_esc_refused);
-        mav_text_add_rom(t, SETUP_PICK(setup_mtest_texts, s->arg - MTEST_ERR_ARMED));
-        break;
-    case ST_MOT_START:
-        mav_text_add_rom(t, st_mot_start);
-        mav_text_add_float(t, (float)s->arg);
-        mav_text_add_rom(t, st_at);
-        mav_text_add_float(t, s->value);
-        mav_text_add_rom(t, st_us);
-        sev = MAV_TEXT_SEV_NOTICE;
-        break;
-    case ST_MOT_END:
-    case ST_ESC_END:
-        mav_text_add_rom(t, s->code == ST_MOT_END ? st_mot_end : st_esc_end);
-        mav_text_add_rom(t, SETUP_PICK(setup_end_texts, s->arg - MTEST_END_DONE));
-        sev = (s->arg == MTEST_END_DONE) ? MAV_TEXT_SEV_INFO : MAV_TEXT_SEV_WARNING;
-        break;
-    case ST_ESC_ASK:
-        mav_text_add_rom(t, st_esc_ask);
-        break;
-    case ST_ESC_HIGH:
-        mav_text_add_rom(t, st_esc_high);
-        mav_text_add_float(t, s->value);
-        mav_text_add_rom(t, st_battery);
-        break;
-    case ST_ESC_LOW:
-        mav_text_add_rom(t, st_esc_low);
-        sev = MAV_TEXT_SEV_NOTICE;
-        break;
-    case ST_REBOOT:
-        mav_text_add_rom(t, st_reboot);
-        sev = MAV_TEXT_SEV_NOTICE;
-        break;
-    case ST_REBOOT_REFUSED:
-        mav_text_add_rom(t, st_reboot_refused);
-        break;
-    default:
-        mav_text_add_rom(t, st_pos_wrong);
-        mav_text_add_float(t, s->value);
-        break;
+    setup_text_def_t d;
+    hal_rom_read(&d, &setup_text_defs[s.code], sizeof(d));
+    mav_text_add_rom(t, d.prefix);
+    if (d.choices != NULL) {
+        mav_text_add_rom(t, setup_pick(d.choices, d.n_choices, (int16_t)(s.arg - d.first)));
     }
-    return sev;
+    if (s.code == ST_MOT_START) {
+        mav_text_add_float(t, (float)s.arg); /* the motor, then the pulse */
+        mav_text_add_rom(t, st_at);
+    }
+    if (d.value) {
+        mav_text_add_float(t, s.value);
+    }
+    if (d.suffix != NULL) {
+        mav_text_add_rom(t, d.suffix);
+    }
+    bool done = (s.code == ST_MOT_END || s.code == ST_ESC_END) && s.arg == MTEST_END_DONE;
+    return done ? (uint8_t)MAV_TEXT_SEV_INFO : d.sev;
 }

@@ -109,7 +109,7 @@ def _accel(gcs: Gcs, args: argparse.Namespace, console: Console) -> int:
             continue
         ok = pos == POS_SUCCESS
         gcs.pump(0.5)
-        reason = next((t for t in reversed(gcs.texts) if t.startswith("Accel calib")), None)
+        reason = next((t for t in reversed(gcs.texts) if t.startswith("Accel cal")), None)
         result.update(result="DONE" if ok else "FAILED", text=reason)
         if ok:
             result["params"] = {n: gcs.param(n) for n in ACC_PARAMS}

@@ -95,7 +95,7 @@ def run(args: argparse.Namespace) -> int:
         limit = args.high_seconds if args.high_seconds else HIGH_MAX_S
         while time.monotonic() - start < limit:
             gcs.pump(0.05)
-            if any(t.startswith("ESC calibration ended") for t in gcs.texts):
+            if any(t.startswith("ESC cal ended") for t in gcs.texts):
                 return refusal(word, None, [t for t in gcs.texts if "ended" in t], args.json)
             if _enter_pressed(0.05):
                 break
@@ -105,7 +105,7 @@ def run(args: argparse.Namespace) -> int:
         if not accepted(ack) and not any("low pulse" in t for t in gcs.texts):
             return refusal(word, ack, texts, args.json)
         say("Low pulse 1000 us: the ESCs store the range (second beeps).")
-        done = gcs.wait_text(("ESC calibration ended",), LOW_S + 3.0)
+        done = gcs.wait_text(("ESC cal ended",), LOW_S + 3.0)
         final = gcs.servo_outputs(timeout=1.0)
         ok = done is not None and "done" in done and final is not None and \
             all(v == OFF_US for v in final)
