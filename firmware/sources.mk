@@ -8,6 +8,7 @@ FC_SRCS := \
 	config/param.c \
 	drivers/mpu.c \
 	rx/rx.c \
+	rx/rc_map.c \
 	flight/attitude.c \
 	flight/pid.c \
 	flight/mixer.c \
@@ -19,9 +20,12 @@ FC_SRCS := \
 	flight/crash.c \
 	flight/offboard.c \
 	flight/imu_health.c \
+	flight/accel_cal.c \
+	flight/motor_test.c \
 	telemetry/mav.c \
 	telemetry/mav_text.c \
-	telemetry/mav_auth.c
+	telemetry/mav_auth.c \
+	telemetry/mav_setup.c
 
 FC_CSTD := -std=c99
 FC_WARN := -Wall -Wextra -Werror -Wshadow -Wstrict-prototypes -Wmissing-prototypes

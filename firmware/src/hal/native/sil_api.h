@@ -15,5 +15,7 @@
 #include "hal/native/vbus.h"
 #include "telemetry/mav.h"
 #include "telemetry/mav_auth.h"
+#include "telemetry/mav_setup.h"
+#include "rx/rc_map.h"
 
 #endif
