@@ -14,7 +14,10 @@ FC_SRCS := \
 	flight/failsafe.c \
 	flight/offboard.c \
 	telemetry/mav.c \
-	telemetry/mav_text.c
+	telemetry/mav_text.c \
+	telemetry/mav_auth.c \
+	telemetry/mav_linkq.c \
+	crypto/sha256.c
 
 FC_CSTD := -std=c99
 FC_WARN := -Wall -Wextra -Werror -Wshadow -Wstrict-prototypes -Wmissing-prototypes

@@ -104,8 +104,19 @@ class Gcs:
     def texts(self) -> list[str]:
         return [m.text for m in self.of_type("STATUSTEXT")]
 
-    def param_set(self, name: str, value: float, ptype: int = mav.MAV_PARAM_TYPE_REAL32) -> None:
+    def param_set(self, name: str, value: float, ptype: int | None = None) -> None:
+        """PARAM_SET with the parameter's own type (INT32 / REAL32) unless ptype is given."""
+        if ptype is None:
+            ptype = param_mav_type(name)
         self.send(self.link.param_set_encode(1, 1, name.encode(), value, ptype))
+
+
+def param_mav_type(name: str) -> int:
+    """The MAV_PARAM_TYPE the firmware announces for a name (REAL32 for unknown names)."""
+    idx = lib.param_find(name.encode())
+    if idx >= 0 and lib.param_type(idx) == lib.PARAM_T_INT:
+        return mav.MAV_PARAM_TYPE_INT32
+    return mav.MAV_PARAM_TYPE_REAL32
 
 
 def stats() -> Any:

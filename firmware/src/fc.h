@@ -52,7 +52,8 @@ typedef enum {
     FC_EVT_PARAM_DEFAULTS = 10, /* arg: param_load_t */
     FC_EVT_LEVEL_CAL_DONE = 11,
     FC_EVT_OFFBOARD_LOST = 12,
-    FC_EVT_LEVEL_CAL_FAILED = 13 /* trims out of range: the board was not level */
+    FC_EVT_LEVEL_CAL_FAILED = 13, /* trims out of range: the board was not level */
+    FC_EVT_PARAM_PARTIAL = 14     /* arg: values at default (new, missing or out of range) */
 } fc_event_code_t;
 
 enum { FC_EVENT_QUEUE = 8 };

@@ -151,6 +151,8 @@ const char *param_result_str(param_result_t r)
         return "not an integer";
     case PARAM_ERR_ARMED:
         return "only while disarmed";
+    case PARAM_ERR_TYPE:
+        return "param_type does not match";
     }
     return "?";
 }

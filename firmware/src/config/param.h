@@ -24,7 +24,8 @@ typedef enum {
     PARAM_ERR_NOT_FINITE = 2,/* NaN or infinity */
     PARAM_ERR_RANGE = 3,     /* outside [min, max] */
     PARAM_ERR_NOT_INT = 4,   /* integer parameter given a fraction */
-    PARAM_ERR_ARMED = 5      /* only while disarmed */
+    PARAM_ERR_ARMED = 5,     /* only while disarmed */
+    PARAM_ERR_TYPE = 6       /* the set named another type than the parameter has */
 } param_result_t;
 
 typedef enum {

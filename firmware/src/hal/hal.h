@@ -72,6 +72,9 @@ uint16_t hal_adc_battery(void);
 /* EEPROM. Writes skip bytes that already hold the value (wear, time). */
 void hal_eeprom_read(uint16_t addr, uint8_t *buf, uint16_t len);
 void hal_eeprom_write(uint16_t addr, const uint8_t *buf, uint16_t len);
+/* One byte without waiting: false while the EEPROM is still busy with the previous byte (the
+ * caller tries again next tick); true once the byte holds the value or its write has started. */
+bool hal_eeprom_try_write(uint16_t addr, uint8_t value);
 
 void hal_led_set(bool on);
 void hal_watchdog_kick(void);

@@ -1,8 +1,9 @@
 /* mav.c - MAVLink 2 glue over the mavgen-generated headers (build/mavlink, via -isystem).
  *
  * Memory plan for the ATmega2560 (8 KB SRAM): one channel, a receive buffer trimmed to the
- * largest message we accept (MAV_RX_MAX_PAYLOAD), no signing, and a PROGMEM table holding the
- * CRC extras of only the messages handled here (the generated table would cost 2-3 KB of SRAM).
+ * largest message we accept (mav_config.h), signatures checked by mav_auth.c, and a PROGMEM
+ * table holding the CRC extras of only the messages handled here (the generated table would cost
+ * 2-3 KB of SRAM).
  * Frames are written straight into the UART ring by the generated _send functions after a check
  * that the whole frame fits, so no frame buffer exists and nothing ever waits for the UART.
  * Every text sent in a STATUSTEXT lives in flash.
@@ -15,23 +16,13 @@
 #include "fc.h"
 #include "hal/hal.h"
 #include "hal/hal_rom.h"
+#include "telemetry/mav_auth.h"
+#include "telemetry/mav_linkq.h"
 #include "telemetry/mav_text.h"
 
 /* ---- MAVLink configuration (before the generated headers) -------------------------------- */
-#define MAVLINK_HELPER static inline
-#define MAVLINK_COMM_NUM_BUFFERS 1
-/* Largest payload accepted: SET_ATTITUDE_TARGET 39, RC_CHANNELS_OVERRIDE 38, COMMAND_INT 35.
- * 46 makes the payload area exactly six 64-bit words. Longer frames are counted and skipped. */
-#define MAVLINK_MAX_PAYLOAD_LEN 46
-#define MAVLINK_EXTERNAL_RX_STATUS
-#define MAVLINK_EXTERNAL_RX_BUFFER
-#define MAVLINK_GET_MSG_ENTRY
-#define MAVLINK_NO_SIGN_PACKET
-#define MAVLINK_NO_SIGNATURE_CHECK
-#define MAVLINK_USE_CONVENIENCE_FUNCTIONS
+#include "telemetry/mav_config.h"
 #define MAVLINK_SEND_UART_BYTES(chan, buf, len) mav_uart_send((buf), (len))
-
-#include "mavlink_types.h"
 
 mavlink_system_t mavlink_system = {1, MAV_COMPID};
 mavlink_status_t m_mavlink_status[MAVLINK_COMM_NUM_BUFFERS];
@@ -59,6 +50,7 @@ static const mavlink_msg_entry_t mav_entries[] HAL_ROM = {
     MAV_ENTRY(COMMAND_INT),
     MAV_ENTRY(COMMAND_LONG),
     MAV_ENTRY(SET_ATTITUDE_TARGET),
+    MAV_ENTRY(SETUP_SIGNING),
 };
 enum { MAV_ENTRY_COUNT = sizeof(mav_entries) / sizeof(mav_entries[0]) };
 
@@ -95,6 +87,15 @@ typedef char mav_sev_check[((int)MAV_TEXT_SEV_EMERGENCY == (int)MAV_SEVERITY_EME
                                ? 1
                                : -1];
 
+typedef char mav_auth_id_check[(MAV_AUTH_ID_HEARTBEAT == MAVLINK_MSG_ID_HEARTBEAT &&
+                                MAV_AUTH_ID_PARAM_REQUEST_READ == MAVLINK_MSG_ID_PARAM_REQUEST_READ &&
+                                MAV_AUTH_ID_PARAM_REQUEST_LIST == MAVLINK_MSG_ID_PARAM_REQUEST_LIST &&
+                                MAV_AUTH_ID_MISSION_REQUEST_LIST ==
+                                    MAVLINK_MSG_ID_MISSION_REQUEST_LIST &&
+                                MAV_AUTH_ID_SETUP_SIGNING == MAVLINK_MSG_ID_SETUP_SIGNING)
+                                   ? 1
+                                   : -1];
+
 /* ---- state ------------------------------------------------------------------------------- */
 enum { MAV_ACK_QUEUE = 4, MAV_PARAM_QUEUE = 8, MAV_NOTE_QUEUE = 4 };
 
@@ -128,8 +129,10 @@ typedef struct {
     uint16_t interval_msgid;
     int32_t interval_value;
 
-    uint8_t gcs_sysid, gcs_compid, gcs_seq;
-    bool gcs_seen;
+    uint8_t refused_more;  /* refusals whose text found the note queue full */
+    uint8_t auth_more;     /* signing refusals since the last signing note */
+    uint32_t auth_note_us;
+    uint16_t reply_credit; /* bytes the replies may still use (per-tick budget) */
     uint8_t offb_last_refusal;
     uint32_t offb_refusal_us;
 
@@ -140,6 +143,14 @@ typedef struct {
 } mav_state_t;
 
 static mav_state_t mav;
+
+/* Counters saturate instead of wrapping: a long flood must not read as a clean link. */
+static void mav_inc(uint32_t *c)
+{
+    if (*c != 0xFFFFFFFFu) {
+        (*c)++;
+    }
+}
 
 /* ---- output plumbing -------------------------------------------------------------------- */
 static void mav_uart_send(const uint8_t *buf, uint16_t len)
@@ -158,7 +169,23 @@ static bool mav_room(uint8_t payload_len)
         return false;
     }
     mav.frames_this_tick++;
-    mav.stats.tx_frames++;
+    mav_inc(&mav.stats.tx_frames);
+    return true;
+}
+
+/* mav_room for a reply (acks, parameter answers, texts): also within the reply budget, so a
+ * flood of requests cannot take the line from the periodic streams. */
+static bool mav_reply_room(uint8_t payload_len)
+{
+    uint16_t frame = (uint16_t)(payload_len + MAVLINK_NUM_NON_PAYLOAD_BYTES);
+    if (mav.reply_credit < frame) {
+        mav.deferred_this_tick = true;
+        return false;
+    }
+    if (!mav_room(payload_len)) {
+        return false;
+    }
+    mav.reply_credit = (uint16_t)(mav.reply_credit - frame);
     return true;
 }
 
@@ -168,7 +195,7 @@ static bool mav_room(uint8_t payload_len)
 static int8_t mav_ring_push(uint8_t head, uint8_t *count, uint8_t size)
 {
     if (*count >= size) {
-        mav.stats.tx_dropped++;
+        mav_inc(&mav.stats.tx_dropped);
         return -1;
     }
     return (int8_t)((head + (*count)++) % size);
@@ -206,6 +233,10 @@ static void mav_note(uint8_t kind, uint8_t code, uint8_t id, float value)
 {
     int8_t slot = mav_ring_push(mav.note_head, &mav.note_count, MAV_NOTE_QUEUE);
     if (slot < 0) {
+        if (kind != MAV_NOTE_TEXT && kind != MAV_NOTE_SAVED && kind != MAV_NOTE_SIGNING &&
+            mav.refused_more < 255u) {
+            mav.refused_more++; /* said later as "N more refused" */
+        }
         return;
     }
     mav_note_t *n = &mav.notes[slot];
@@ -216,16 +247,52 @@ static void mav_note(uint8_t kind, uint8_t code, uint8_t id, float value)
 }
 
 /* ---- rates ------------------------------------------------------------------------------- */
-static uint32_t mav_rate_to_interval(float hz)
+/* Interval bounds per stream, us: the heartbeat stays 0.5-10 Hz (ground stations drop a vehicle
+ * without it, and faster only costs link time); ATTITUDE up to 100 Hz, the rest up to 50 Hz;
+ * nothing slower than once per 10 s except "off". */
+static void mav_interval_bounds(uint8_t s, uint32_t *lo, uint32_t *hi)
 {
-    if (!(hz > 0.0f)) {
-        return 0;
+    if (s == MAV_STREAM_HEARTBEAT) {
+        *lo = 100000u;
+        *hi = 2000000u;
+    } else {
+        *lo = (s == MAV_STREAM_ATTITUDE) ? 10000u : 20000u;
+        *hi = 10000000u;
     }
-    float us = 1e6f / hz;
-    if (us < (float)MAV_MIN_INTERVAL_US) {
-        us = (float)MAV_MIN_INTERVAL_US;
+}
+
+/* An untrusted interval in us (finite and positive) into the stream's bounds, before any cast. */
+static uint32_t mav_clamp_interval(uint8_t s, float us)
+{
+    uint32_t lo, hi;
+    mav_interval_bounds(s, &lo, &hi);
+    if (!(us >= (float)lo)) {
+        return lo;
+    }
+    if (!(us <= (float)hi)) {
+        return hi;
     }
     return (uint32_t)us;
+}
+
+/* A rate in Hz (parameter or REQUEST_DATA_STREAM) as an interval; not above 0: off. */
+static uint32_t mav_rate_to_interval(uint8_t s, float hz)
+{
+    if (!(hz > 0.0f) || !isfinite(hz)) {
+        return 0;
+    }
+    return mav_clamp_interval(s, (hz < 1e-3f) ? 1e9f : 1e6f / hz);
+}
+
+/* An untrusted float that must be a whole number in [0, max]: checked before the cast, so both
+ * builds give the same answer for the same bytes (a cast of NaN or 1e10 is undefined in C). */
+static bool mav_whole(float v, uint32_t max, uint32_t *out)
+{
+    if (!(v >= 0.0f) || !(v <= (float)max) || v != floorf(v)) {
+        return false;
+    }
+    *out = (uint32_t)v;
+    return true;
 }
 
 static uint32_t mav_default_interval(uint8_t s)
@@ -234,9 +301,9 @@ static uint32_t mav_default_interval(uint8_t s)
     case MAV_STREAM_HEARTBEAT:
         return 1000000u;
     case MAV_STREAM_ATTITUDE:
-        return mav_rate_to_interval(param_values[P_MAV_RATE_ATT]);
+        return mav_rate_to_interval(s, param_values[P_MAV_RATE_ATT]);
     default:
-        return mav_rate_to_interval(param_values[P_MAV_RATE_STR]);
+        return mav_rate_to_interval(s, param_values[P_MAV_RATE_STR]);
     }
 }
 
@@ -277,6 +344,9 @@ void mav_init(void)
 {
     memset(&mav, 0, sizeof(mav));
     memset(m_mavlink_status, 0, sizeof(m_mavlink_status));
+    mav_auth_init(0);
+    mav_linkq_init();
+    mav.reply_credit = MAV_REPLY_BURST;
     mavlink_system.sysid = (uint8_t)param_values[P_MAV_SYSID];
     mavlink_system.compid = MAV_COMPID;
     mav_apply_param_rates();
@@ -334,8 +404,12 @@ static void mav_handle_param_set(const mavlink_message_t *msg)
     if (id < 0) {
         return;
     }
-    /* Values are C-cast into the float field for every type (MAVProxy, ArduPilot style). */
-    param_result_t r = param_set((uint16_t)id, p.param_value);
+    /* Values are C-cast into the float field for every type (MAVProxy, ArduPilot style); the
+     * type named must be the parameter's own (INT32 for integers, REAL32 for the rest). */
+    uint8_t want = (param_type((uint16_t)id) == PARAM_T_INT) ? MAV_PARAM_TYPE_INT32
+                                                              : MAV_PARAM_TYPE_REAL32;
+    param_result_t r = (p.param_type == want) ? param_set((uint16_t)id, p.param_value)
+                                              : PARAM_ERR_TYPE;
     if (r != PARAM_OK) {
         mav_note(MAV_NOTE_PARAM_REFUSED, (uint8_t)r, (uint8_t)id, p.param_value);
     }
@@ -445,8 +519,11 @@ static uint8_t mav_cmd_calibration(const mav_cmd_t *c, uint32_t now_us)
 
 static uint8_t mav_cmd_interval(const mav_cmd_t *c)
 {
-    uint32_t msgid = (uint32_t)c->p[0];
-    int8_t s = (c->p[0] >= 0.0f) ? mav_stream_of(msgid) : -1;
+    uint32_t msgid;
+    if (!mav_whole(c->p[0], 0xFFFFFFu, &msgid)) {
+        return MAV_RESULT_DENIED; /* NaN, negative, fractional or beyond 24 bits */
+    }
+    int8_t s = mav_stream_of(msgid);
     if (s < 0) {
         return MAV_RESULT_UNSUPPORTED;
     }
@@ -464,14 +541,8 @@ static uint8_t mav_cmd_interval(const mav_cmd_t *c)
         mav.override_mask &= (uint8_t)~(1u << s);
         mav_set_interval((uint8_t)s, mav_default_interval((uint8_t)s));
     } else {
-        if (us < (float)MAV_MIN_INTERVAL_US) {
-            us = (float)MAV_MIN_INTERVAL_US;
-        }
-        if (us > 60e6f) {
-            us = 60e6f;
-        }
         mav.override_mask |= (uint8_t)(1u << s);
-        mav_set_interval((uint8_t)s, (uint32_t)us);
+        mav_set_interval((uint8_t)s, mav_clamp_interval((uint8_t)s, us));
     }
     return MAV_RESULT_ACCEPTED;
 }
@@ -514,10 +585,12 @@ static void mav_handle_command(const mav_cmd_t *c, uint8_t sys, uint8_t comp)
     case MAV_CMD_PREFLIGHT_STORAGE:
         result = mav_cmd_storage(c);
         break;
-    case MAV_CMD_REQUEST_MESSAGE:
-        result = (c->p[0] >= 0.0f && isfinite(c->p[0])) ? mav_cmd_request((uint32_t)c->p[0])
+    case MAV_CMD_REQUEST_MESSAGE: {
+        uint32_t msgid;
+        result = mav_whole(c->p[0], 0xFFFFFFu, &msgid) ? mav_cmd_request(msgid)
                                                         : MAV_RESULT_DENIED;
         break;
+    }
     case MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:
         result = mav_cmd_request(MAVLINK_MSG_ID_AUTOPILOT_VERSION);
         break;
@@ -525,20 +598,27 @@ static void mav_handle_command(const mav_cmd_t *c, uint8_t sys, uint8_t comp)
         result = mav_cmd_interval(c);
         break;
     case MAV_CMD_GET_MESSAGE_INTERVAL: {
-        int8_t s = (c->p[0] >= 0.0f) ? mav_stream_of((uint32_t)c->p[0]) : -1;
+        uint32_t msgid;
+        if (!mav_whole(c->p[0], 0xFFFFu, &msgid)) { /* MESSAGE_INTERVAL has a 16-bit id */
+            result = MAV_RESULT_DENIED;
+            break;
+        }
+        int8_t s = mav_stream_of(msgid);
         mav.interval_due = true;
-        mav.interval_msgid = (uint16_t)c->p[0];
+        mav.interval_msgid = (uint16_t)msgid;
         mav.interval_value = (s < 0) ? 0 /* not available */
                              : (mav.interval_us[s] == 0u) ? -1
                                                           : (int32_t)mav.interval_us[s];
         result = MAV_RESULT_ACCEPTED;
         break;
     }
-    case MAV_CMD_DO_SET_MODE:
-        result = (isfinite(c->p[1]) && c->p[1] >= 0.0f && mav_set_mode((uint32_t)c->p[1], now))
+    case MAV_CMD_DO_SET_MODE: {
+        uint32_t mode;
+        result = (mav_whole(c->p[1], (uint32_t)FC_MODE_OFFBOARD, &mode) && mav_set_mode(mode, now))
                      ? MAV_RESULT_ACCEPTED
                      : MAV_RESULT_DENIED;
         break;
+    }
     default:
         break;
     }
@@ -572,13 +652,12 @@ static void mav_handle_request_data_stream(const mavlink_message_t *msg)
     default:
         return;
     }
-    uint32_t interval = (r.start_stop && r.req_message_rate > 0)
-                            ? mav_rate_to_interval((float)r.req_message_rate)
-                            : 0u;
     for (uint8_t s = 0; s < MAV_STREAM_COUNT; s++) {
         if (mask & (1u << s)) {
             mav.override_mask |= (uint8_t)(1u << s);
-            mav_set_interval(s, interval);
+            mav_set_interval(s, (r.start_stop && r.req_message_rate > 0)
+                                    ? mav_rate_to_interval(s, (float)r.req_message_rate)
+                                    : 0u);
         }
     }
 }
@@ -602,20 +681,24 @@ static void mav_handle_attitude_target(const mavlink_message_t *msg)
     mav.offb_last_refusal = (uint8_t)r;
 }
 
+static void mav_handle_setup_signing(const mavlink_message_t *msg)
+{
+    mavlink_setup_signing_t m;
+    mavlink_msg_setup_signing_decode(msg, &m);
+    if (m.target_system != mavlink_system.sysid ||
+        (m.target_component != 0u && m.target_component != MAV_COMPID)) {
+        return;
+    }
+    mav_auth_setup_t r = mav_auth_setup(m.secret_key, m.initial_timestamp);
+    mav_note(MAV_NOTE_SIGNING,
+             r == MAV_AUTH_SETUP_SET       ? MAV_SIGN_SET
+             : r == MAV_AUTH_SETUP_CLEARED ? MAV_SIGN_CLEARED
+                                           : MAV_SIGN_ARMED,
+             0, 0.0f);
+}
+
 static void mav_handle(const mavlink_message_t *msg)
 {
-    mav.stats.rx_frames++;
-    if (mav.gcs_seen && msg->sysid == mav.gcs_sysid && msg->compid == mav.gcs_compid) {
-        uint8_t gap = (uint8_t)(msg->seq - mav.gcs_seq - 1u);
-        if (gap < 128u) {
-            mav.stats.rx_lost = (uint16_t)(mav.stats.rx_lost + gap);
-        }
-    }
-    mav.gcs_seen = true;
-    mav.gcs_sysid = msg->sysid;
-    mav.gcs_compid = msg->compid;
-    mav.gcs_seq = msg->seq;
-
     switch (msg->msgid) {
     case MAVLINK_MSG_ID_PARAM_REQUEST_LIST: {
         mavlink_param_request_list_t p;
@@ -677,11 +760,37 @@ static void mav_handle(const mavlink_message_t *msg)
     case MAVLINK_MSG_ID_SET_ATTITUDE_TARGET:
         mav_handle_attitude_target(msg);
         break;
+    case MAVLINK_MSG_ID_SETUP_SIGNING:
+        mav_handle_setup_signing(msg);
+        break;
     default:
         /* HEARTBEAT of the ground station, RC_CHANNELS_OVERRIDE (the SIL server takes it before
          * the firmware sees it; a board has real sticks): nothing to do. */
         break;
     }
+}
+
+/* What the authorisation gate said about a frame: handle it, leave it to the verifier, or
+ * refuse it with a STATUSTEXT at most once a second ("(+N more)" counts the rest). */
+static void mav_gate(const mavlink_message_t *m, mav_auth_verdict_t v)
+{
+    if (v == MAV_AUTH_ALLOW) {
+        mav_handle(m);
+        return;
+    }
+    if (v == MAV_AUTH_PENDING) {
+        return;
+    }
+    mav_inc(&mav.stats.rx_refused);
+    if (mav.auth_note_us != 0u && (uint32_t)(mav.now_us - mav.auth_note_us) < 1000000u) {
+        if (mav.auth_more < 255u) {
+            mav.auth_more++;
+        }
+        return;
+    }
+    mav.auth_note_us = mav.now_us | 1u; /* 0 means "never" */
+    mav_note(MAV_NOTE_AUTH, (uint8_t)v, mav.auth_more, (float)m->msgid);
+    mav.auth_more = 0;
 }
 
 static void mav_rx(void)
@@ -698,16 +807,24 @@ static void mav_rx(void)
             mavlink_status_t rs;
             uint8_t r = mavlink_frame_char_buffer(&m_mavlink_buffer[0], &m_mavlink_status[0],
                                                   buf[i], NULL, &rs);
+            const mavlink_message_t *m = &m_mavlink_buffer[0];
             if (rs.packet_rx_drop_count != 0) {
-                mav.stats.rx_errors++; /* oversized payload or bad flags */
+                mav_inc(&mav.stats.rx_errors); /* oversized payload or bad flags */
+                mav_linkq_error(mav.now_us);
             }
             if (r == MAVLINK_FRAMING_OK) {
-                mav_handle(&m_mavlink_buffer[0]);
+                mav_inc(&mav.stats.rx_frames);
+                mav_linkq_frame(m->sysid, m->compid, m->seq, mav.now_us);
+                mav_gate(m, mav_auth_allows(m));
             } else if (r == MAVLINK_FRAMING_BAD_CRC) {
-                if (mavlink_get_msg_entry(m_mavlink_buffer[0].msgid) != NULL) {
-                    mav.stats.rx_crc_errors++;
+                if (mavlink_get_msg_entry(m->msgid) != NULL) {
+                    mav_inc(&mav.stats.rx_crc_errors);
+                    mav_linkq_error(mav.now_us);
                 } else {
-                    mav.stats.rx_unknown++; /* no CRC extra here to check it with */
+                    /* Outside the dialect: no CRC extra to check it with, but its sequence
+                     * number is the sender's, so it is not loss. */
+                    mav_inc(&mav.stats.rx_unknown);
+                    mav_linkq_frame(m->sysid, m->compid, m->seq, mav.now_us);
                 }
             }
         }
@@ -823,9 +940,8 @@ static void mav_send_stream(uint8_t s)
         /* load in 0.1 %: mean busy time over the 4 ms frame (0.5 us timer ticks) */
         float frame = (float)HAL_TICK_US * (float)HAL_TIMER_TICKS_PER_US;
         uint16_t load = mav_u16((uint32_t)(f->busy_mean / frame * 1000.0f));
-        uint32_t bad = (uint32_t)st->rx_crc_errors + st->rx_errors + st->rx_lost;
-        uint32_t all = bad + st->rx_frames;
-        uint16_t drop = (all == 0u) ? 0u : (uint16_t)((bad * 10000u) / all);
+        uint32_t bad = st->rx_crc_errors + st->rx_errors + mav_linkq_lost(mav.now_us);
+        uint16_t drop = mav_linkq_drop_permyriad(mav.now_us); /* last 5 s, not lifetime */
         uint16_t mv = f->bat.valid ? mav_u16((uint32_t)(f->bat.volts * 1000.0f)) : 0xFFFFu;
         mavlink_msg_sys_status_send(
             MAVLINK_COMM_0, f->sensors_present, f->sensors_present, f->sensors_health, load, mv,
@@ -911,7 +1027,7 @@ static void mav_send_stream(uint8_t s)
 static void mav_tx(void)
 {
     /* 1. command acknowledgements */
-    while (mav.ack_count > 0 && mav_room(MAVLINK_MSG_ID_COMMAND_ACK_LEN)) {
+    while (mav.ack_count > 0 && mav_reply_room(MAVLINK_MSG_ID_COMMAND_ACK_LEN)) {
         const mav_ack_t *a = &mav.acks[mav.ack_head];
         mavlink_msg_command_ack_send(MAVLINK_COMM_0, a->command, a->result, 0, a->param2,
                                      a->target_system, a->target_component);
@@ -919,23 +1035,23 @@ static void mav_tx(void)
         mav.ack_count--;
     }
     /* 2. parameter replies to reads and sets */
-    while (mav.param_count > 0 && mav_room(MAVLINK_MSG_ID_PARAM_VALUE_LEN)) {
+    while (mav.param_count > 0 && mav_reply_room(MAVLINK_MSG_ID_PARAM_VALUE_LEN)) {
         mav_send_param(mav.params[mav.param_head]);
         mav.param_head = (uint8_t)((mav.param_head + 1u) % MAV_PARAM_QUEUE);
         mav.param_count--;
     }
     /* 3. single replies */
-    if (mav.mission_count_due && mav_room(MAVLINK_MSG_ID_MISSION_COUNT_LEN)) {
+    if (mav.mission_count_due && mav_reply_room(MAVLINK_MSG_ID_MISSION_COUNT_LEN)) {
         mavlink_msg_mission_count_send(MAVLINK_COMM_0, mav.mission_target_sys,
                                        mav.mission_target_comp, 0, mav.mission_type);
         mav.mission_count_due = false;
     }
-    if (mav.interval_due && mav_room(MAVLINK_MSG_ID_MESSAGE_INTERVAL_LEN)) {
+    if (mav.interval_due && mav_reply_room(MAVLINK_MSG_ID_MESSAGE_INTERVAL_LEN)) {
         mavlink_msg_message_interval_send(MAVLINK_COMM_0, mav.interval_msgid, mav.interval_value);
         mav.interval_due = false;
     }
     /* 4. status texts: our own notes, then the flight core's events */
-    while (mav.note_count > 0 && mav_room(MAVLINK_MSG_ID_STATUSTEXT_LEN)) {
+    while (mav.note_count > 0 && mav_reply_room(MAVLINK_MSG_ID_STATUSTEXT_LEN)) {
         mav_text_t t;
         t.n = 0;
         uint8_t sev = mav_note_text(&mav.notes[mav.note_head], mav.unknown_name, &t);
@@ -943,7 +1059,12 @@ static void mav_tx(void)
         mav.note_head = (uint8_t)((mav.note_head + 1u) % MAV_NOTE_QUEUE);
         mav.note_count--;
     }
-    while (fc_state()->ev_count > 0 && mav_room(MAVLINK_MSG_ID_STATUSTEXT_LEN)) {
+    if (mav.refused_more != 0u && mav.note_count < MAV_NOTE_QUEUE) {
+        uint8_t more = mav.refused_more;
+        mav.refused_more = 0;
+        mav_note(MAV_NOTE_MORE_REFUSED, 0, 0, (float)more); /* goes out next tick */
+    }
+    while (fc_state()->ev_count > 0 && mav_reply_room(MAVLINK_MSG_ID_STATUSTEXT_LEN)) {
         fc_event_t e;
         if (!fc_event_pop(&e)) {
             break;
@@ -1007,6 +1128,17 @@ void mav_tick(uint32_t now_us)
     if (param_values[P_MAV_RATE_ATT] != mav.rate_att ||
         param_values[P_MAV_RATE_STR] != mav.rate_str) {
         mav_apply_param_rates();
+    }
+    if (mav.reply_credit < MAV_REPLY_BURST) {
+        mav.reply_credit = (uint16_t)(mav.reply_credit + MAV_REPLY_BYTES_PER_TICK);
+    }
+    mav_auth_verdict_t v = MAV_AUTH_ALLOW;
+    const mavlink_message_t *verified = mav_auth_poll(now_us, &v);
+    if (verified != NULL) {
+        mav_gate(verified, v);
+    }
+    if (mav_auth_take_gesture_clear()) {
+        mav_note(MAV_NOTE_SIGNING, MAV_SIGN_CLEARED_STICKS, 0, 0.0f);
     }
     mav_rx();
     mav_tx();

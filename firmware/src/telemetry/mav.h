@@ -20,6 +20,8 @@ enum {
     MAV_RX_BYTES_PER_TICK = 96,   /* 115200 baud delivers 46 per 4 ms: room to catch up */
     MAV_TX_FRAMES_PER_TICK = 4,   /* bounds the CPU time of one tick */
     MAV_MIN_INTERVAL_US = 4000,   /* one loop tick: the fastest any stream can go */
+    MAV_REPLY_BYTES_PER_TICK = 20,/* replies may use ~5 kB/s of the 11.5: streams keep the rest */
+    MAV_REPLY_BURST = 160,        /* reply credit can save up to this many bytes */
     MAV_FW_VERSION = 0x00010000   /* 0.1.0 dev: major << 24 | minor << 16 | patch << 8 | type */
 };
 
@@ -35,15 +37,17 @@ typedef enum {
     MAV_STREAM_COUNT = 7
 } mav_stream_t;
 
+/* Counters saturate at 2^32 - 1: none wraps back to a clean-looking value. */
 typedef struct {
-    uint16_t rx_frames;    /* good frames */
-    uint16_t rx_crc_errors;/* frames of a handled message whose CRC failed */
-    uint16_t rx_unknown;   /* frames of messages this firmware does not handle */
-    uint16_t rx_errors;    /* framing errors: oversized payloads, bad flags */
-    uint16_t rx_lost;      /* sequence gaps in the ground station's frames */
-    uint16_t tx_frames;
-    uint16_t tx_deferred;  /* ticks in which something waited for TX room */
-    uint16_t tx_dropped;   /* replies lost to a full reply queue */
+    uint32_t rx_frames;    /* good frames */
+    uint32_t rx_crc_errors;/* frames of a handled message whose CRC failed */
+    uint32_t rx_unknown;   /* frames of messages outside this firmware's dialect (not loss) */
+    uint32_t rx_errors;    /* framing errors: oversized payloads, bad flags */
+    uint32_t rx_lost;      /* sequence gaps in the senders' frames (lifetime) */
+    uint32_t rx_refused;   /* frames the authorisation gate refused */
+    uint32_t tx_frames;
+    uint32_t tx_deferred;  /* ticks in which something waited for TX room */
+    uint32_t tx_dropped;   /* replies lost to a full reply queue */
     uint32_t tx_bytes;
 } mav_stats_t;
 

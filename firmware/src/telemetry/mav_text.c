@@ -70,6 +70,21 @@ MAV_TEXT(mav_s_of_mask, "type mask unsupported");
 MAV_TEXT(mav_s_mode_refused, "Offboard mode refused: arm first");
 MAV_TEXT(mav_s_mode_offb, "Mode: offboard");
 MAV_TEXT(mav_s_mode_stab, "Mode: stabilize");
+MAV_TEXT(mav_s_pr_type, "param_type does not match");
+MAV_TEXT(mav_s_kept, "Params loaded, at default: ");
+MAV_TEXT(mav_s_more, " more refused");
+MAV_TEXT(mav_s_plus, " (+");
+MAV_TEXT(mav_s_close, ")");
+MAV_TEXT(mav_s_auth_msg, "Signing: msg ");
+MAV_TEXT(mav_s_auth_unsigned, "unsigned");
+MAV_TEXT(mav_s_auth_bad, "bad signature");
+MAV_TEXT(mav_s_auth_replay, "old timestamp");
+MAV_TEXT(mav_s_auth_busy, "verifier busy");
+MAV_TEXT(mav_s_auth_nokey, "signed, no key set");
+MAV_TEXT(mav_s_sign_set, "Signing key set");
+MAV_TEXT(mav_s_sign_cleared, "Signing key cleared");
+MAV_TEXT(mav_s_sign_sticks, "Signing key cleared by stick gesture");
+MAV_TEXT(mav_s_sign_armed, "Signing setup refused: armed");
 
 
 static void mav_txt_rom(mav_text_t *t, const char *rom)
@@ -95,6 +110,15 @@ static void mav_txt_char(mav_text_t *t, char c)
 {
     if (t->n < MAV_TEXT_LEN) {
         t->s[t->n++] = c;
+    }
+}
+
+/* Bytes a peer sent: printable ASCII as is, anything else (escape sequences) as '?'. */
+static void mav_txt_peer(mav_text_t *t, const char *s, uint8_t max)
+{
+    for (uint8_t i = 0; i < max && s[i] != '\0'; i++) {
+        unsigned char c = (unsigned char)s[i];
+        mav_txt_char(t, (c >= 0x20u && c <= 0x7Eu) ? (char)c : '?');
     }
 }
 
@@ -133,11 +157,14 @@ static void mav_txt_float(mav_text_t *t, float v)
         mav_txt_uint(t, (uint32_t)(v + 0.5f), 1);
         return;
     }
-    uint32_t x = (uint32_t)(v * 10000.0f + 0.5f);
-    mav_txt_uint(t, x / 10000u, 1);
-    uint32_t frac = x % 10000u;
+    /* Scaled so the product stays below 2^24, where a float is still exact: 32767 must not come
+     * out as 32767.0016. */
+    uint32_t scale = (v < 1000.0f) ? 10000u : 10u;
+    uint8_t digits = (v < 1000.0f) ? 4u : 1u;
+    uint32_t x = (uint32_t)(v * (float)scale + 0.5f);
+    mav_txt_uint(t, x / scale, 1);
+    uint32_t frac = x % scale;
     if (frac != 0u) {
-        uint8_t digits = 4;
         while (frac % 10u == 0u) {
             frac /= 10u;
             digits--;
@@ -225,6 +252,10 @@ uint8_t mav_event_text(const fc_event_t *e, mav_text_t *t)
         mav_txt_rom(t, mav_s_defaults);
         mav_txt_rom(t, mav_load_text(e->arg));
         return MAV_TEXT_SEV_WARNING;
+    case FC_EVT_PARAM_PARTIAL:
+        mav_txt_rom(t, mav_s_kept);
+        mav_txt_uint(t, e->arg, 1);
+        return MAV_TEXT_SEV_NOTICE;
     case FC_EVT_LEVEL_CAL_DONE:
         mav_txt_rom(t, mav_s_level_done);
         return MAV_TEXT_SEV_INFO;
@@ -306,18 +337,21 @@ uint8_t mav_note_text(const mav_note_t *n, const char *unknown_name, mav_text_t 
         case PARAM_ERR_NOT_INT:
             mav_txt_rom(t, mav_s_pr_int);
             break;
+        case PARAM_ERR_TYPE:
+            mav_txt_rom(t, mav_s_pr_type);
+            break;
         default:
             mav_txt_rom(t, mav_s_pr_armed);
             break;
         }
         return MAV_TEXT_SEV_WARNING;
     case MAV_NOTE_PARAM_UNKNOWN:
-        mav_txt_ram(t, unknown_name, PARAM_NAME_LEN);
+        mav_txt_peer(t, unknown_name, PARAM_NAME_LEN);
         mav_txt_rom(t, mav_s_no_param);
         return MAV_TEXT_SEV_WARNING;
     case MAV_NOTE_PARAM_INDEX:
         mav_txt_rom(t, mav_s_param_idx);
-        mav_txt_float(t, n->value);
+        mav_txt_uint(t, (uint32_t)(int32_t)n->value, 1); /* an int16 index: exact in a float */
         mav_txt_rom(t, mav_s_no_param);
         return MAV_TEXT_SEV_WARNING;
     case MAV_NOTE_OFFBOARD:
@@ -332,6 +366,32 @@ uint8_t mav_note_text(const mav_note_t *n, const char *unknown_name, mav_text_t 
         mav_txt_rom(t, mav_s_saved);
         mav_txt_float(t, n->value);
         return MAV_TEXT_SEV_INFO;
+    case MAV_NOTE_AUTH:
+        mav_txt_rom(t, mav_s_auth_msg);
+        mav_txt_uint(t, (uint32_t)n->value, 1);
+        mav_txt_rom(t, mav_s_refused);
+        mav_txt_rom(t, n->code == 2   ? mav_s_auth_unsigned
+                       : n->code == 3 ? mav_s_auth_bad
+                       : n->code == 4 ? mav_s_auth_replay
+                       : n->code == 5 ? mav_s_auth_busy
+                                      : mav_s_auth_nokey);
+        if (n->id != 0u) {
+            mav_txt_rom(t, mav_s_plus);
+            mav_txt_uint(t, n->id, 1);
+            mav_txt_rom(t, mav_s_more);
+            mav_txt_rom(t, mav_s_close);
+        }
+        return MAV_TEXT_SEV_WARNING;
+    case MAV_NOTE_MORE_REFUSED:
+        mav_txt_uint(t, (uint32_t)n->value, 1);
+        mav_txt_rom(t, mav_s_more);
+        return MAV_TEXT_SEV_WARNING;
+    case MAV_NOTE_SIGNING:
+        mav_txt_rom(t, n->code == MAV_SIGN_SET       ? mav_s_sign_set
+                       : n->code == MAV_SIGN_CLEARED ? mav_s_sign_cleared
+                       : n->code == MAV_SIGN_ARMED   ? mav_s_sign_armed
+                                                     : mav_s_sign_sticks);
+        return n->code == MAV_SIGN_SET ? MAV_TEXT_SEV_NOTICE : MAV_TEXT_SEV_WARNING;
     default:
         mav_txt_rom(t, mav_note_rom(n->code));
         return (n->code == MAV_T_LOADED || n->code == MAV_T_RESET || n->code == MAV_T_MODE_OFFB ||

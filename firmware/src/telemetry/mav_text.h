@@ -32,8 +32,18 @@ typedef enum {
     MAV_NOTE_PARAM_INDEX = 3,   /* value: the index asked for */
     MAV_NOTE_OFFBOARD = 4,      /* code: offb_result_t */
     MAV_NOTE_LOAD_FAILED = 5,   /* code: param_load_t */
-    MAV_NOTE_SAVED = 6          /* value: parameter count */
+    MAV_NOTE_SAVED = 6,         /* value: parameter count */
+    MAV_NOTE_AUTH = 7,          /* code: mav_auth_verdict_t, value: message id, id: more refused */
+    MAV_NOTE_MORE_REFUSED = 8,  /* value: refusals whose own text found no room */
+    MAV_NOTE_SIGNING = 9        /* code: mav_sign_note_t */
 } mav_note_kind_t;
+
+typedef enum {
+    MAV_SIGN_SET = 0,
+    MAV_SIGN_CLEARED = 1,
+    MAV_SIGN_CLEARED_STICKS = 2,
+    MAV_SIGN_ARMED = 3
+} mav_sign_note_t;
 
 typedef enum {
     MAV_T_CAL_ARMED = 0,
@@ -56,7 +66,8 @@ typedef struct {
 /* A flight-core event as text; returns the severity. */
 uint8_t mav_event_text(const fc_event_t *e, mav_text_t *t);
 /* A telemetry note (refusals, storage results); unknown_name is the parameter name a request
- * asked for when the note is MAV_NOTE_PARAM_UNKNOWN. Returns the severity. */
+ * asked for when the note is MAV_NOTE_PARAM_UNKNOWN (peer bytes: only printable ASCII is quoted,
+ * anything else becomes '?'). Returns the severity. */
 uint8_t mav_note_text(const mav_note_t *n, const char *unknown_name, mav_text_t *t);
 
 #endif

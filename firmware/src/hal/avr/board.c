@@ -90,3 +90,17 @@ void hal_eeprom_write(uint16_t addr, const uint8_t *buf, uint16_t len)
         wdt_reset();
     }
 }
+
+/* The same write as eeprom_update_byte, but the wait for the previous byte becomes a "busy"
+ * answer: the loop never stalls for the 3.4 ms a byte takes. */
+bool hal_eeprom_try_write(uint16_t addr, uint8_t value)
+{
+    if (addr >= HAL_EEPROM_SIZE)
+        return true;
+    if (EECR & _BV(EEPE))
+        return false;
+    if (eeprom_read_byte((const uint8_t *)addr) == value)
+        return true;
+    eeprom_write_byte((uint8_t *)addr, value); /* EEPE was clear: this starts it and returns */
+    return true;
+}

@@ -219,6 +219,12 @@ void hal_eeprom_write(uint16_t addr, const uint8_t *buf, uint16_t len)
     }
 }
 
+bool hal_eeprom_try_write(uint16_t addr, uint8_t value)
+{
+    hal_eeprom_write(addr, &value, 1);
+    return true;
+}
+
 void hal_led_set(bool on)
 {
     sim.led = on;

@@ -13,5 +13,7 @@
 #include "hal/native/sim.h"
 #include "hal/native/vbus.h"
 #include "telemetry/mav.h"
+#include "telemetry/mav_auth.h"
+#include "crypto/sha256.h"
 
 #endif

@@ -1,0 +1,491 @@
+/* mav_auth.c - the authorisation gate: MAVLink 2 signing verified over several loop ticks.
+ *
+ * EEPROM (config/eeprom_map.h): the key record (magic, 32 key bytes, CRC16, magic again) and
+ * eight timestamp slots written in turn (each 6 timestamp bytes, a counter, a check byte), so
+ * one byte is rewritten about every 80 s of signed traffic at most. Every EEPROM write goes
+ * through hal_eeprom_try_write, one byte per tick: the loop never waits the 3.4 ms a byte takes.
+ */
+#include "telemetry/mav_auth.h"
+
+#include <string.h>
+
+#include "config/eeprom_map.h"
+#include "config/param.h"
+#include "crypto/sha256.h"
+#include "fc.h"
+#include "hal/hal.h"
+#include "telemetry/mav_config.h"
+
+enum {
+    MAV_AUTH_KEY_MAGIC = 0x4B,       /* 'K' */
+    MAV_AUTH_SIG_OFS_TS = 1,         /* signature block: link id, timestamp (6), signature (6) */
+    MAV_AUTH_SIG_OFS_MAC = 7,
+    MAV_AUTH_HDR_LEN = 10
+};
+#define MAV_AUTH_SAVE_EVERY_US 10000000u     /* timestamp persisted at most every 10 s */
+#define MAV_AUTH_GESTURE_WINDOW_US 60000000u /* the clearing gesture works in the first minute */
+#define MAV_AUTH_GESTURE_HOLD_US 5000000u
+
+/* 1 minute in 10 us units: how far behind the board's clock a new stream may start. */
+#define MAV_AUTH_NEW_STREAM_WINDOW 6000000ull
+
+typedef struct {
+    uint8_t sysid, compid, link;
+    uint64_t ts;
+} mav_auth_stream_t;
+
+typedef struct {
+    uint8_t key[MAV_AUTH_KEY_LEN];
+    bool have_key;
+
+    /* clock */
+    uint64_t ts;          /* board clock */
+    uint64_t floor_ts;    /* persisted before boot: nothing at or below it is accepted */
+    uint64_t saved_ts;    /* last value written to a slot */
+    uint32_t clock_us;    /* now_us the clock was last advanced to */
+    uint32_t saved_us;
+    uint8_t ts_slot, ts_count;
+
+    mav_auth_stream_t streams[MAV_AUTH_STREAMS];
+
+    /* verifier */
+    mavlink_message_t queue[MAV_AUTH_QUEUE];
+    uint8_t queued;
+    bool handed_out;      /* queue[0] was returned by the last poll: drop it on the next */
+    sha256_block_t sha;
+    uint8_t block, blocks;
+    bool hashing;
+
+    /* background EEPROM writes: the key record, then a timestamp slot */
+    uint8_t key_write;    /* next step of the key record write; 0 = none */
+    uint8_t ts_write;     /* next byte of the slot write + 1; 0 = none */
+    uint8_t ts_image[EEMAP_SIGN_TS_LEN];
+    uint16_t ts_addr;
+
+    /* clearing gesture */
+    uint32_t boot_us, gesture_since_us;
+    bool gesture_on, gesture_cleared;
+
+    mav_auth_stats_t stats;
+} mav_auth_state_t;
+
+static mav_auth_state_t auth;
+
+/* ---- EEPROM images ---------------------------------------------------------------------- */
+static uint8_t mav_auth_check8(const uint8_t *p, uint8_t n)
+{
+    return (uint8_t)(param_crc16(0x5A5Au, p, n) ^ 0xA5u);
+}
+
+static uint64_t mav_auth_get48(const uint8_t *p)
+{
+    uint64_t v = 0;
+    for (uint8_t i = 6; i-- > 0;) {
+        v = (v << 8) | p[i];
+    }
+    return v;
+}
+
+static void mav_auth_put48(uint8_t *p, uint64_t v)
+{
+    for (uint8_t i = 0; i < 6; i++) {
+        p[i] = (uint8_t)(v >> (8u * i));
+    }
+}
+
+/* Byte i of the key record: magic, key, CRC16 (little-endian), magic again. */
+static uint8_t mav_auth_key_byte(uint8_t i)
+{
+    if (i == 0u || i == EEMAP_SIGN_KEY_LEN - 1u) {
+        return auth.have_key ? (uint8_t)MAV_AUTH_KEY_MAGIC : 0u;
+    }
+    if (i <= MAV_AUTH_KEY_LEN) {
+        return auth.have_key ? auth.key[i - 1u] : 0u;
+    }
+    uint16_t crc = param_crc16(0xFFFFu, auth.key, MAV_AUTH_KEY_LEN);
+    return (uint8_t)((i == MAV_AUTH_KEY_LEN + 1u) ? crc : (crc >> 8));
+}
+
+static void mav_auth_load(void)
+{
+    uint8_t rec[EEMAP_SIGN_KEY_LEN];
+    hal_eeprom_read(EEMAP_SIGN_KEY, rec, sizeof(rec));
+    uint16_t crc = param_crc16(0xFFFFu, &rec[1], MAV_AUTH_KEY_LEN);
+    auth.have_key = rec[0] == MAV_AUTH_KEY_MAGIC && rec[EEMAP_SIGN_KEY_LEN - 1u] == MAV_AUTH_KEY_MAGIC &&
+                    rec[MAV_AUTH_KEY_LEN + 1u] == (uint8_t)crc &&
+                    rec[MAV_AUTH_KEY_LEN + 2u] == (uint8_t)(crc >> 8);
+    if (auth.have_key) {
+        memcpy(auth.key, &rec[1], MAV_AUTH_KEY_LEN);
+    }
+    /* The newest valid timestamp slot. */
+    for (uint8_t s = 0; s < EEMAP_SIGN_TS_SLOTS; s++) {
+        uint8_t img[EEMAP_SIGN_TS_LEN];
+        hal_eeprom_read((uint16_t)(EEMAP_SIGN_TS + s * EEMAP_SIGN_TS_LEN), img, sizeof(img));
+        if (mav_auth_check8(img, EEMAP_SIGN_TS_LEN - 1u) != img[EEMAP_SIGN_TS_LEN - 1u]) {
+            continue;
+        }
+        uint64_t ts = mav_auth_get48(img);
+        if (ts >= auth.floor_ts) {
+            auth.floor_ts = ts;
+            auth.ts_slot = s;
+            auth.ts_count = img[6];
+        }
+    }
+    auth.ts = auth.saved_ts = auth.floor_ts;
+}
+
+/* Starts writing the current clock into the next slot (older slots stay valid meanwhile). */
+static void mav_auth_save_ts(void)
+{
+    auth.ts_slot = (uint8_t)((auth.ts_slot + 1u) % EEMAP_SIGN_TS_SLOTS);
+    auth.ts_count++;
+    mav_auth_put48(auth.ts_image, auth.ts);
+    auth.ts_image[6] = auth.ts_count;
+    auth.ts_image[7] = mav_auth_check8(auth.ts_image, EEMAP_SIGN_TS_LEN - 1u);
+    auth.ts_addr = (uint16_t)(EEMAP_SIGN_TS + auth.ts_slot * EEMAP_SIGN_TS_LEN);
+    /* The check byte goes first as its complement: a torn slot never reads as valid. */
+    auth.ts_write = 1;
+    auth.saved_ts = auth.ts;
+    auth.stats.ts_saves++;
+}
+
+/* One EEPROM byte per tick at most. Key record order: invalidate the first magic, key and CRC,
+ * final magic, then the first magic; a torn write leaves a record that does not load. */
+static void mav_auth_eeprom_step(void)
+{
+    if (auth.key_write != 0u) {
+        uint8_t step = (uint8_t)(auth.key_write - 1u);
+        uint16_t addr;
+        uint8_t value;
+        if (step == 0u) {
+            addr = EEMAP_SIGN_KEY;
+            value = 0xFFu;
+        } else if (step < EEMAP_SIGN_KEY_LEN) {
+            addr = (uint16_t)(EEMAP_SIGN_KEY + step);
+            value = mav_auth_key_byte(step);
+        } else {
+            addr = EEMAP_SIGN_KEY;
+            value = mav_auth_key_byte(0);
+        }
+        if (hal_eeprom_try_write(addr, value)) {
+            auth.key_write = (step + 1u >= EEMAP_SIGN_KEY_LEN + 1u) ? 0u : (uint8_t)(step + 2u);
+        }
+        return;
+    }
+    if (auth.ts_write != 0u) {
+        uint8_t i = (uint8_t)(auth.ts_write - 1u);
+        uint16_t addr;
+        uint8_t value;
+        if (i == 0u) {
+            addr = (uint16_t)(auth.ts_addr + EEMAP_SIGN_TS_LEN - 1u);
+            value = (uint8_t)~auth.ts_image[EEMAP_SIGN_TS_LEN - 1u];
+        } else {
+            addr = (uint16_t)(auth.ts_addr + (i - 1u));
+            value = auth.ts_image[i - 1u];
+        }
+        if (hal_eeprom_try_write(addr, value)) {
+            auth.ts_write = (i >= EEMAP_SIGN_TS_LEN) ? 0u : (uint8_t)(i + 2u);
+        }
+    }
+}
+
+/* ---- clock ------------------------------------------------------------------------------- */
+static void mav_auth_clock(uint32_t now_us)
+{
+    uint32_t d = now_us - auth.clock_us;
+    if (d >= 100000u) { /* 0.1 s steps: one 32-bit division per step, not per tick */
+        uint32_t units = d / 10u;
+        auth.ts += units;
+        auth.clock_us += units * 10u;
+    }
+}
+
+/* ---- which messages need a signature ------------------------------------------------------ */
+static bool mav_auth_read_only(uint32_t msgid)
+{
+    switch (msgid) {
+    case MAV_AUTH_ID_HEARTBEAT:
+    case MAV_AUTH_ID_PARAM_REQUEST_READ:
+    case MAV_AUTH_ID_PARAM_REQUEST_LIST:
+    case MAV_AUTH_ID_MISSION_REQUEST_LIST:
+        return true;
+    default:
+        return false; /* everything else changes state (or may, in a later firmware) */
+    }
+}
+
+static bool mav_auth_signed(const mavlink_message_t *m)
+{
+    return (m->incompat_flags & MAVLINK_IFLAG_SIGNED) != 0u;
+}
+
+static mav_auth_stream_t *mav_auth_stream(const mavlink_message_t *m)
+{
+    for (uint8_t i = 0; i < MAV_AUTH_STREAMS; i++) {
+        mav_auth_stream_t *s = &auth.streams[i];
+        if (s->ts != 0u && s->sysid == m->sysid && s->compid == m->compid &&
+            s->link == m->signature[0]) {
+            return s;
+        }
+    }
+    return NULL;
+}
+
+/* Freshness of a frame's timestamp; the stream's window moves only after a good signature. */
+static bool mav_auth_fresh(const mavlink_message_t *m)
+{
+    uint64_t ts = mav_auth_get48(&m->signature[MAV_AUTH_SIG_OFS_TS]);
+    const mav_auth_stream_t *s = mav_auth_stream(m);
+    if (s != NULL) {
+        return ts > s->ts;
+    }
+    if (ts <= auth.floor_ts || ts + MAV_AUTH_NEW_STREAM_WINDOW < auth.ts) {
+        return false;
+    }
+    for (uint8_t i = 0; i < MAV_AUTH_STREAMS; i++) {
+        if (auth.streams[i].ts == 0u) {
+            return true; /* room for a new stream */
+        }
+    }
+    return false;
+}
+
+static void mav_auth_accept(const mavlink_message_t *m)
+{
+    uint64_t ts = mav_auth_get48(&m->signature[MAV_AUTH_SIG_OFS_TS]);
+    mav_auth_stream_t *s = mav_auth_stream(m);
+    for (uint8_t i = 0; s == NULL && i < MAV_AUTH_STREAMS; i++) {
+        if (auth.streams[i].ts == 0u) {
+            s = &auth.streams[i];
+            s->sysid = m->sysid;
+            s->compid = m->compid;
+            s->link = m->signature[0];
+        }
+    }
+    if (s != NULL) {
+        s->ts = ts;
+    }
+    if (ts > auth.ts) {
+        auth.ts = ts;
+    }
+    auth.stats.verified++;
+}
+
+/* ---- the gate ---------------------------------------------------------------------------- */
+static mav_auth_verdict_t mav_auth_refuse(mav_auth_verdict_t v)
+{
+    auth.stats.refused[v]++;
+    return v;
+}
+
+mav_auth_verdict_t mav_auth_allows(const mavlink_message_t *msg)
+{
+    if (msg->msgid == MAV_AUTH_ID_SETUP_SIGNING && !auth.have_key) {
+        /* No key yet: the first key comes over an unsigned link (the spec's bootstrap). A signed
+         * one cannot be checked against anything. */
+        return mav_auth_signed(msg) ? mav_auth_refuse(MAV_AUTH_NO_KEY) : MAV_AUTH_ALLOW;
+    }
+    if (!auth.have_key || mav_auth_read_only(msg->msgid)) {
+        return MAV_AUTH_ALLOW;
+    }
+    if (!mav_auth_signed(msg)) {
+        return mav_auth_refuse(MAV_AUTH_UNSIGNED);
+    }
+    if (!mav_auth_fresh(msg)) {
+        return mav_auth_refuse(MAV_AUTH_REPLAY); /* cheap, before any hashing */
+    }
+    /* A frame handed out by the last poll keeps its slot until the next poll. */
+    uint8_t slot = auth.queued;
+    if (slot >= MAV_AUTH_QUEUE) {
+        return mav_auth_refuse(MAV_AUTH_BUSY);
+    }
+    memcpy(&auth.queue[slot], msg, sizeof(mavlink_message_t));
+    auth.queued++;
+    return MAV_AUTH_PENDING;
+}
+
+/* ---- the verifier ------------------------------------------------------------------------ */
+/* Byte k of what is hashed: key, header as sent, payload, CRC, link id, timestamp. */
+static uint8_t mav_auth_msg_byte(const mavlink_message_t *m, uint8_t k)
+{
+    if (k < MAV_AUTH_KEY_LEN) {
+        return auth.key[k];
+    }
+    k = (uint8_t)(k - MAV_AUTH_KEY_LEN);
+    if (k < MAV_AUTH_HDR_LEN) {
+        const uint8_t hdr[MAV_AUTH_HDR_LEN] = {
+            m->magic, m->len, m->incompat_flags, m->compat_flags, m->seq, m->sysid, m->compid,
+            (uint8_t)m->msgid, (uint8_t)(m->msgid >> 8), (uint8_t)(m->msgid >> 16)};
+        return hdr[k];
+    }
+    k = (uint8_t)(k - MAV_AUTH_HDR_LEN);
+    if (k < m->len) {
+        return (uint8_t)_MAV_PAYLOAD(m)[k];
+    }
+    k = (uint8_t)(k - m->len);
+    if (k < 2u) {
+        return m->ck[k];
+    }
+    return m->signature[k - 2u];
+}
+
+static void mav_auth_begin_block(const mavlink_message_t *m)
+{
+    uint8_t total = (uint8_t)(MAV_AUTH_KEY_LEN + MAV_AUTH_HDR_LEN + m->len + 2u + 7u);
+    uint8_t buf[SHA256_BLOCK_LEN];
+    uint8_t base = (uint8_t)(auth.block * SHA256_BLOCK_LEN);
+    uint8_t last = (uint8_t)(auth.blocks - 1u);
+    for (uint8_t i = 0; i < SHA256_BLOCK_LEN; i++) {
+        uint8_t k = (uint8_t)(base + i);
+        buf[i] = (k < total) ? mav_auth_msg_byte(m, k) : (k == total) ? 0x80u : 0u;
+    }
+    if (auth.block == last) {
+        uint16_t bits = (uint16_t)(total * 8u);
+        buf[SHA256_BLOCK_LEN - 2u] = (uint8_t)(bits >> 8);
+        buf[SHA256_BLOCK_LEN - 1u] = (uint8_t)bits;
+    }
+    sha256_block_begin(&auth.sha, buf);
+    auth.stats.blocks++;
+}
+
+static mav_auth_verdict_t mav_auth_finish(const mavlink_message_t *m)
+{
+    uint8_t mac[6];
+    sha256_digest(&auth.sha, mac, sizeof(mac));
+    uint8_t diff = 0;
+    for (uint8_t i = 0; i < sizeof(mac); i++) {
+        diff |= (uint8_t)(mac[i] ^ m->signature[MAV_AUTH_SIG_OFS_MAC + i]);
+    }
+    if (diff != 0u) {
+        return mav_auth_refuse(MAV_AUTH_BAD_SIGNATURE);
+    }
+    if (!mav_auth_fresh(m)) {
+        return mav_auth_refuse(MAV_AUTH_REPLAY); /* an earlier queued frame moved the window */
+    }
+    mav_auth_accept(m);
+    return MAV_AUTH_ALLOW;
+}
+
+static void mav_auth_gesture(uint32_t now_us)
+{
+    const fc_t *f = fc_state();
+    const rc_t *rc = &f->rc;
+    bool held = auth.have_key && !arm_is_armed(&f->arm) &&
+                (uint32_t)(now_us - auth.boot_us) < MAV_AUTH_GESTURE_WINDOW_US &&
+                rc_sticks_fresh(rc, now_us, 100000u) && rc->width_us[2] < 1100u &&
+                rc->width_us[3] > 1900u && rc->width_us[0] < 1100u && rc->width_us[1] > 1900u;
+    if (!held) {
+        auth.gesture_on = false;
+        return;
+    }
+    if (!auth.gesture_on) {
+        auth.gesture_on = true;
+        auth.gesture_since_us = now_us;
+    } else if ((uint32_t)(now_us - auth.gesture_since_us) >= MAV_AUTH_GESTURE_HOLD_US) {
+        static const uint8_t zero[MAV_AUTH_KEY_LEN] = {0};
+        (void)mav_auth_setup(zero, 0);
+        auth.gesture_on = false;
+        auth.gesture_cleared = true;
+    }
+}
+
+const mavlink_message_t *mav_auth_poll(uint32_t now_us, mav_auth_verdict_t *verdict)
+{
+    mav_auth_clock(now_us);
+    mav_auth_eeprom_step();
+    mav_auth_gesture(now_us);
+    if (auth.have_key && auth.ts > auth.saved_ts && auth.ts_write == 0u &&
+        auth.stats.verified != 0u && (uint32_t)(now_us - auth.saved_us) >= MAV_AUTH_SAVE_EVERY_US) {
+        auth.saved_us = now_us;
+        mav_auth_save_ts();
+    }
+    if (auth.handed_out) {
+        auth.handed_out = false;
+        auth.queued--;
+        memmove(&auth.queue[0], &auth.queue[1], auth.queued * sizeof(mavlink_message_t));
+    }
+    if (auth.queued == 0u) {
+        return NULL;
+    }
+    mavlink_message_t *m = &auth.queue[0];
+    if (!auth.have_key) {
+        *verdict = mav_auth_refuse(MAV_AUTH_BAD_SIGNATURE); /* key cleared while it waited */
+        auth.handed_out = true;
+        return m;
+    }
+    if (!auth.hashing) {
+        uint8_t total = (uint8_t)(MAV_AUTH_KEY_LEN + MAV_AUTH_HDR_LEN + m->len + 2u + 7u);
+        auth.blocks = (total + 9u > SHA256_BLOCK_LEN) ? 2u : 1u;
+        auth.block = 0;
+        sha256_reset(&auth.sha);
+        mav_auth_begin_block(m);
+        auth.hashing = true;
+    }
+    if (!sha256_block_rounds(&auth.sha, MAV_AUTH_ROUNDS_PER_TICK)) {
+        return NULL;
+    }
+    if (++auth.block < auth.blocks) {
+        mav_auth_begin_block(m); /* the next block starts next tick */
+        return NULL;
+    }
+    auth.hashing = false;
+    *verdict = mav_auth_finish(m);
+    auth.handed_out = true;
+    return m;
+}
+
+/* ---- key management ---------------------------------------------------------------------- */
+mav_auth_setup_t mav_auth_setup(const uint8_t key[MAV_AUTH_KEY_LEN], uint64_t initial_ts)
+{
+    if (arm_is_armed(&fc_state()->arm)) {
+        return MAV_AUTH_SETUP_ARMED;
+    }
+    uint8_t any = 0;
+    for (uint8_t i = 0; i < MAV_AUTH_KEY_LEN; i++) {
+        any |= key[i];
+    }
+    auth.have_key = any != 0u;
+    memcpy(auth.key, key, MAV_AUTH_KEY_LEN);
+    memset(auth.streams, 0, sizeof(auth.streams));
+    auth.hashing = false;
+    if (initial_ts > auth.ts) {
+        auth.ts = initial_ts;
+    }
+    auth.key_write = 1;
+    if (auth.have_key) {
+        auth.ts_write = 0;
+        mav_auth_save_ts(); /* behind the key record */
+        auth.saved_us = auth.clock_us;
+    }
+    return auth.have_key ? MAV_AUTH_SETUP_SET : MAV_AUTH_SETUP_CLEARED;
+}
+
+/* ---- misc -------------------------------------------------------------------------------- */
+void mav_auth_init(uint32_t now_us)
+{
+    memset(&auth, 0, sizeof(auth));
+    auth.clock_us = auth.boot_us = auth.saved_us = now_us;
+    mav_auth_load();
+}
+
+bool mav_auth_key_set(void)
+{
+    return auth.have_key;
+}
+
+bool mav_auth_take_gesture_clear(void)
+{
+    bool c = auth.gesture_cleared;
+    auth.gesture_cleared = false;
+    return c;
+}
+
+uint64_t mav_auth_timestamp(void)
+{
+    return auth.ts;
+}
+
+const mav_auth_stats_t *mav_auth_stats(void)
+{
+    return &auth.stats;
+}
