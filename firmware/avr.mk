@@ -45,6 +45,9 @@ $(AVR_BUILD)/obj/%.o: $(AVR_SRC_DIR)/%.c
 	@mkdir -p $(dir $@)
 	$(AVR_CC) $(AVR_CFLAGS) -c $< -o $@
 
+# SHA-256 is the one hot loop the loop budget feels (MAVLink signing): speed over size there.
+$(AVR_BUILD)/obj/crypto/sha256.o: AVR_CFLAGS += -O2
+
 $(AVR_ELF): $(AVR_OBJS)
 	$(AVR_CC) $(AVR_LDFLAGS) $^ -o $@ -Wl,-Map,$(AVR_BUILD)/megafc.map
 

@@ -556,6 +556,7 @@ void fc_tick(uint32_t now_us)
         fc_read_mag();
     }
     fc_update_status(rc_ok);
+    mav_idle(); /* last: signature hashing in what the tick leaves over */
 }
 
 void fc_loop_record(uint16_t busy_ticks, uint8_t frames)

@@ -2,9 +2,8 @@
  *
  * Plain C for both builds. The round constants live in flash on the AVR (256 B of SRAM saved);
  * the schedule is the 16-word rolling form, so one block needs 64 B of schedule, not 256.
- * Rotations are written as rotate-by-bytes plus a short bit rotate: avr-gcc turns a 32-bit
- * rotate by a multiple of 8 into byte moves and a rotate by 1..3 into a few shift pairs, which is
- * what the AVR can do cheaply (it has no barrel shifter).
+ * Rotations are built from byte rotates and one-bit rotates, the two the AVR does cheaply (it
+ * has no barrel shifter).
  */
 #include "crypto/sha256.h"
 
@@ -30,41 +29,63 @@ static const uint32_t sha256_iv[8] HAL_ROM = {
     0x510e527fu, 0x9b05688cu, 0x1f83d9abu, 0x5be0cd19u,
 };
 
-static inline uint32_t sha256_ror(uint32_t x, uint8_t n)
+/* Rotates the AVR does well: by whole bytes (register moves) and by one bit (a shift chain
+ * and a carry). avr-gcc recognises both patterns; a rotate by 2..7 bits written as two shifts
+ * becomes two shift loops (up to 29 iterations), ~10x slower. */
+static inline uint32_t sha256_ror8(uint32_t x)
 {
-    return (x >> n) | (x << (32u - n));
+    return (x >> 8) | (x << 24);
 }
 
-/* Sigma functions: each rotate split into a byte part and a 1..3 bit part. */
+static inline uint32_t sha256_ror16(uint32_t x)
+{
+    return (x >> 16) | (x << 16);
+}
+
+static inline uint32_t sha256_rol8(uint32_t x)
+{
+    return (x << 8) | (x >> 24);
+}
+
+static inline uint32_t sha256_ror1(uint32_t x)
+{
+    return (x >> 1) | (x << 31);
+}
+
+static inline uint32_t sha256_rol1(uint32_t x)
+{
+    return (x << 1) | (x >> 31);
+}
+
 static inline uint32_t sha256_big0(uint32_t x) /* ror 2 ^ ror 13 ^ ror 22 */
 {
-    uint32_t r8 = sha256_ror(x, 8);
-    uint32_t r16 = sha256_ror(x, 16);
-    uint32_t r24 = sha256_ror(x, 24);
-    (void)r8;
-    return sha256_ror(x, 2) ^ sha256_ror(r16, 32u - 3u) /* ror 13 = ror 16, rol 3 */ ^
-           sha256_ror(r24, 32u - 2u);                   /* ror 22 = ror 24, rol 2 */
+    uint32_t r2 = sha256_ror1(sha256_ror1(x));
+    uint32_t r13 = sha256_rol1(sha256_rol1(sha256_rol1(sha256_ror16(x)))); /* ror 16, rol 3 */
+    uint32_t r22 = sha256_rol1(sha256_rol1(sha256_rol8(x)));                /* ror 24, rol 2 */
+    return r2 ^ r13 ^ r22;
 }
 
 static inline uint32_t sha256_big1(uint32_t x) /* ror 6 ^ ror 11 ^ ror 25 */
 {
-    uint32_t r8 = sha256_ror(x, 8);
-    uint32_t r24 = sha256_ror(x, 24);
-    return sha256_ror(r8, 32u - 2u) /* ror 6 = ror 8, rol 2 */ ^
-           sha256_ror(r8, 3) /* ror 11 = ror 8, ror 3 */ ^ sha256_ror(r24, 1);
+    uint32_t r8 = sha256_ror8(x);
+    uint32_t r6 = sha256_rol1(sha256_rol1(r8));                /* ror 8, rol 2 */
+    uint32_t r11 = sha256_ror1(sha256_ror1(sha256_ror1(r8)));  /* ror 8, ror 3 */
+    uint32_t r25 = sha256_ror1(sha256_rol8(x));                /* ror 24, ror 1 */
+    return r6 ^ r11 ^ r25;
 }
 
 static inline uint32_t sha256_small0(uint32_t x) /* ror 7 ^ ror 18 ^ shr 3 */
 {
-    uint32_t r8 = sha256_ror(x, 8);
-    uint32_t r16 = sha256_ror(x, 16);
-    return sha256_ror(r8, 32u - 1u) ^ sha256_ror(r16, 2) ^ (x >> 3);
+    uint32_t r7 = sha256_rol1(sha256_ror8(x));
+    uint32_t r18 = sha256_ror1(sha256_ror1(sha256_ror16(x)));
+    return r7 ^ r18 ^ (((x >> 1) >> 1) >> 1);
 }
 
 static inline uint32_t sha256_small1(uint32_t x) /* ror 17 ^ ror 19 ^ shr 10 */
 {
-    uint32_t r16 = sha256_ror(x, 16);
-    return sha256_ror(r16, 1) ^ sha256_ror(r16, 3) ^ ((x >> 8) >> 2);
+    uint32_t r17 = sha256_ror1(sha256_ror16(x));
+    uint32_t r19 = sha256_ror1(sha256_ror1(r17));
+    return r17 ^ r19 ^ (((x >> 8) >> 1) >> 1);
 }
 
 static uint32_t sha256_be32(const uint8_t *p)
@@ -98,14 +119,18 @@ bool sha256_block_rounds(sha256_block_t *b, uint8_t n)
             w[j] += sha256_small1(w[(j + 14u) & 15u]) + w[(j + 9u) & 15u] +
                     sha256_small0(w[(j + 1u) & 15u]);
         }
-        uint32_t k;
-        hal_rom_read(&k, &sha256_k[t], sizeof(k));
+        uint32_t k = hal_rom_u32(&sha256_k[t]);
         uint32_t e = v[4];
         uint32_t t1 = v[7] + sha256_big1(e) + ((e & v[5]) ^ (~e & v[6])) + k + w[j];
         uint32_t a = v[0];
         uint32_t t2 = sha256_big0(a) + ((a & v[1]) ^ (a & v[2]) ^ (v[1] & v[2]));
-        memmove(&v[1], &v[0], 7u * sizeof(uint32_t));
-        v[4] += t1;
+        v[7] = v[6];
+        v[6] = v[5];
+        v[5] = e;
+        v[4] = v[3] + t1;
+        v[3] = v[2];
+        v[2] = v[1];
+        v[1] = a;
         v[0] = t1 + t2;
         b->round = (uint8_t)(t + 1u);
     }

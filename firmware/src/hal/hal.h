@@ -41,6 +41,10 @@ uint16_t hal_timer_now(void);
 /* Blocks until the next 4 ms frame starts; returns the frames elapsed since the last call
  * (1 = on time, >1 = overrun). Only the entry point calls it. */
 uint8_t hal_tick_wait(void);
+/* Microseconds since the current 4 ms frame started (HAL_TICK_US once the next frame has begun):
+ * lets optional work (signature hashing) use only what the tick leaves over. The native build
+ * answers 0: the host has no frame to run out of. */
+uint16_t hal_frame_elapsed_us(void);
 /* Bounded busy delay, for driver start-up sequences only. */
 void hal_delay_us(uint16_t us);
 

@@ -15,10 +15,12 @@
 #define HAL_ROM PROGMEM
 #define hal_rom_read(dst, src, n) memcpy_P((dst), (src), (n))
 #define hal_rom_byte(p) pgm_read_byte(p)
+#define hal_rom_u32(p) pgm_read_dword(p)
 #else
 #define HAL_ROM
 #define hal_rom_read(dst, src, n) memcpy((dst), (src), (n))
 #define hal_rom_byte(p) (*(const uint8_t *)(p))
+#define hal_rom_u32(p) (*(const uint32_t *)(p))
 #endif
 
 #endif

@@ -1146,3 +1146,8 @@ void mav_tick(uint32_t now_us)
         mav.stats.tx_deferred++;
     }
 }
+
+void mav_idle(void)
+{
+    mav_auth_work();
+}

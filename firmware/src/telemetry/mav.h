@@ -56,5 +56,8 @@ void mav_tick(uint32_t now_us);
 const mav_stats_t *mav_stats(void);
 /* Current interval of a stream in us (0 = off). */
 uint32_t mav_stream_interval(uint8_t stream);
+/* The end of every fc_tick: work that may only use what the tick leaves over (signature
+ * hashing, bounded by hal_frame_elapsed_us). */
+void mav_idle(void);
 
 #endif

@@ -66,10 +66,11 @@ typedef struct {
     uint32_t boot_us, gesture_since_us;
     bool gesture_on, gesture_cleared;
 
-    mav_auth_stats_t stats;
 } mav_auth_state_t;
 
 static mav_auth_state_t auth;
+/* Separate from auth so the AVR bench finds the counters by symbol. */
+static mav_auth_stats_t auth_stats;
 
 /* ---- EEPROM images ---------------------------------------------------------------------- */
 static uint8_t mav_auth_check8(const uint8_t *p, uint8_t n)
@@ -146,7 +147,7 @@ static void mav_auth_save_ts(void)
     /* The check byte goes first as its complement: a torn slot never reads as valid. */
     auth.ts_write = 1;
     auth.saved_ts = auth.ts;
-    auth.stats.ts_saves++;
+    auth_stats.ts_saves++;
 }
 
 /* One EEPROM byte per tick at most. Key record order: invalidate the first magic, key and CRC,
@@ -268,13 +269,13 @@ static void mav_auth_accept(const mavlink_message_t *m)
     if (ts > auth.ts) {
         auth.ts = ts;
     }
-    auth.stats.verified++;
+    auth_stats.verified++;
 }
 
 /* ---- the gate ---------------------------------------------------------------------------- */
 static mav_auth_verdict_t mav_auth_refuse(mav_auth_verdict_t v)
 {
-    auth.stats.refused[v]++;
+    auth_stats.refused[v]++;
     return v;
 }
 
@@ -345,8 +346,10 @@ static void mav_auth_begin_block(const mavlink_message_t *m)
         buf[SHA256_BLOCK_LEN - 1u] = (uint8_t)bits;
     }
     sha256_block_begin(&auth.sha, buf);
-    auth.stats.blocks++;
+    auth_stats.blocks++;
 }
+
+static void mav_auth_pop(void);
 
 static mav_auth_verdict_t mav_auth_finish(const mavlink_message_t *m)
 {
@@ -395,43 +398,63 @@ const mavlink_message_t *mav_auth_poll(uint32_t now_us, mav_auth_verdict_t *verd
     mav_auth_eeprom_step();
     mav_auth_gesture(now_us);
     if (auth.have_key && auth.ts > auth.saved_ts && auth.ts_write == 0u &&
-        auth.stats.verified != 0u && (uint32_t)(now_us - auth.saved_us) >= MAV_AUTH_SAVE_EVERY_US) {
+        auth_stats.verified != 0u && (uint32_t)(now_us - auth.saved_us) >= MAV_AUTH_SAVE_EVERY_US) {
         auth.saved_us = now_us;
         mav_auth_save_ts();
     }
-    if (auth.handed_out) {
-        auth.handed_out = false;
-        auth.queued--;
-        memmove(&auth.queue[0], &auth.queue[1], auth.queued * sizeof(mavlink_message_t));
-    }
+    mav_auth_pop();
     if (auth.queued == 0u) {
         return NULL;
     }
     mavlink_message_t *m = &auth.queue[0];
     if (!auth.have_key) {
         *verdict = mav_auth_refuse(MAV_AUTH_BAD_SIGNATURE); /* key cleared while it waited */
+        auth.hashing = false;
         auth.handed_out = true;
         return m;
     }
-    if (!auth.hashing) {
-        uint8_t total = (uint8_t)(MAV_AUTH_KEY_LEN + MAV_AUTH_HDR_LEN + m->len + 2u + 7u);
-        auth.blocks = (total + 9u > SHA256_BLOCK_LEN) ? 2u : 1u;
-        auth.block = 0;
-        sha256_reset(&auth.sha);
-        mav_auth_begin_block(m);
-        auth.hashing = true;
+    if (auth.hashing && auth.block >= auth.blocks) {
+        auth.hashing = false;
+        *verdict = mav_auth_finish(m);
+        auth.handed_out = true;
+        return m;
     }
-    if (!sha256_block_rounds(&auth.sha, MAV_AUTH_ROUNDS_PER_TICK)) {
-        return NULL;
+    return NULL;
+}
+
+/* Drops the frame the last poll handed out (its handler has run by now). */
+static void mav_auth_pop(void)
+{
+    if (auth.handed_out) {
+        auth.handed_out = false;
+        auth.queued--;
+        memmove(&auth.queue[0], &auth.queue[1], auth.queued * sizeof(mavlink_message_t));
     }
-    if (++auth.block < auth.blocks) {
-        mav_auth_begin_block(m); /* the next block starts next tick */
-        return NULL;
+}
+
+void mav_auth_work(void)
+{
+    mav_auth_pop();
+    uint8_t budget = MAV_AUTH_ROUNDS_PER_TICK;
+    mavlink_message_t *m = &auth.queue[0];
+    while (budget > 0u && auth.queued > 0u && auth.have_key &&
+           hal_frame_elapsed_us() < MAV_AUTH_DEADLINE_US) {
+        if (!auth.hashing) {
+            uint8_t total = (uint8_t)(MAV_AUTH_KEY_LEN + MAV_AUTH_HDR_LEN + m->len + 2u + 7u);
+            auth.blocks = (total + 9u > SHA256_BLOCK_LEN) ? 2u : 1u;
+            auth.block = 0;
+            sha256_reset(&auth.sha);
+            mav_auth_begin_block(m);
+            auth.hashing = true;
+        }
+        if (auth.block >= auth.blocks) {
+            return; /* decided: mav_auth_poll hands it out next tick */
+        }
+        budget = (uint8_t)(budget - MAV_AUTH_ROUND_CHUNK);
+        if (sha256_block_rounds(&auth.sha, MAV_AUTH_ROUND_CHUNK) && ++auth.block < auth.blocks) {
+            mav_auth_begin_block(m); /* counts as part of the next chunk's time */
+        }
     }
-    auth.hashing = false;
-    *verdict = mav_auth_finish(m);
-    auth.handed_out = true;
-    return m;
 }
 
 /* ---- key management ---------------------------------------------------------------------- */
@@ -464,6 +487,7 @@ mav_auth_setup_t mav_auth_setup(const uint8_t key[MAV_AUTH_KEY_LEN], uint64_t in
 void mav_auth_init(uint32_t now_us)
 {
     memset(&auth, 0, sizeof(auth));
+    memset(&auth_stats, 0, sizeof(auth_stats));
     auth.clock_us = auth.boot_us = auth.saved_us = now_us;
     mav_auth_load();
 }
@@ -487,5 +511,5 @@ uint64_t mav_auth_timestamp(void)
 
 const mav_auth_stats_t *mav_auth_stats(void)
 {
-    return &auth.stats;
+    return &auth_stats;
 }

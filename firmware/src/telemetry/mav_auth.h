@@ -5,9 +5,11 @@
  * kept in EEPROM) a state-changing message is handled only when its signature is valid and its
  * timestamp fresh; read-only requests (HEARTBEAT, parameter and mission reads) pass unsigned.
  *
- * Hashing is spread over loop ticks: allows() only queues a signed frame (PENDING), and
- * mav_auth_poll(), called once per tick, runs MAV_AUTH_ROUNDS_PER_TICK SHA-256 rounds and hands a
- * frame back once it is decided. Signed frames cost two compression blocks (128 rounds).
+ * Hashing is spread over loop ticks: allows() only queues a signed frame (PENDING);
+ * mav_auth_work(), the last thing of every tick, runs SHA-256 rounds in chunks while the frame
+ * has time left (hal_frame_elapsed_us() below MAV_AUTH_DEADLINE_US), and mav_auth_poll() at the
+ * start of the next tick hands the frame back once it is decided. A signed frame costs two
+ * compression blocks (128 rounds).
  *
  * Replay: the last timestamp per (sysid, compid, link id) stream; a new stream must be newer
  * than the timestamp persisted before the last reboot and within a minute of the board's clock.
@@ -29,7 +31,9 @@ enum {
     MAV_AUTH_KEY_LEN = 32,
     MAV_AUTH_QUEUE = 2,           /* signed frames waiting for (or in) verification */
     MAV_AUTH_STREAMS = 8,         /* replay windows kept; a ninth new stream is refused */
-    MAV_AUTH_ROUNDS_PER_TICK = 16 /* SHA-256 rounds per 4 ms tick: 8 ticks per signed frame */
+    MAV_AUTH_ROUND_CHUNK = 4,       /* rounds between two looks at the clock (~1,800 AVR cycles) */
+    MAV_AUTH_ROUNDS_PER_TICK = 64,  /* at most one block per tick */
+    MAV_AUTH_DEADLINE_US = 3200     /* no new chunk after 80 % of the 4 ms frame */
 };
 
 /* Message ids the gate needs (mav.c checks them against the generated headers). */
@@ -69,11 +73,13 @@ void mav_auth_init(uint32_t now_us);
 bool mav_auth_key_set(void);
 /* The gate: what to do with a frame the parser accepted (CRC good). */
 mav_auth_verdict_t mav_auth_allows(const struct __mavlink_message *msg);
-/* One step of the verifier (once per tick). Returns a queued frame once it is decided, with the
- * verdict (ALLOW: handle it; otherwise refused), or NULL. The frame stays valid until the next
- * call. Also advances the clock, writes EEPROM in the background and watches the stick gesture
- * that clears the key. */
+/* Once per tick, first: returns a queued frame once it is decided, with the verdict (ALLOW:
+ * handle it; otherwise refused), or NULL. The frame stays valid until mav_auth_work(). Also
+ * advances the clock, writes EEPROM in the background and watches the stick gesture that clears
+ * the key. */
 const struct __mavlink_message *mav_auth_poll(uint32_t now_us, mav_auth_verdict_t *verdict);
+/* Once per tick, last: hashing in what the tick leaves over. */
+void mav_auth_work(void);
 /* SETUP_SIGNING that passed the gate: an all-zero key clears signing. */
 mav_auth_setup_t mav_auth_setup(const uint8_t key[MAV_AUTH_KEY_LEN], uint64_t initial_ts);
 /* True once per key clearing by the stick gesture (for the STATUSTEXT). */

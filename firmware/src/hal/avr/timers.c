@@ -21,6 +21,7 @@ static volatile uint32_t s_base_us; /* hal_micros() at the start of the current 
 static volatile uint8_t s_frames;   /* frames started since boot (wraps) */
 static uint8_t s_frames_seen;       /* s_frames at the last hal_tick_wait() return */
 static uint8_t s_tick_started;
+static uint16_t s_tick_t5;          /* Timer5 when hal_tick_wait last returned */
 
 ISR(TIMER3_OVF_vect)
 {
@@ -112,6 +113,16 @@ uint32_t hal_micros(void)
     return base + (t >> 1);
 }
 
+/* Timer5 rather than TCNT3: simavr 1.6 returns a wrong TCNT3 in mode 14 (measured: 259 us
+ * read at 1,600 us into the frame), and the tick starts when hal_tick_wait returns anyway. */
+uint16_t hal_frame_elapsed_us(void)
+{
+    if (s_frames != s_frames_seen)
+        return HAL_TICK_US; /* the tick already runs into the next frame */
+    uint16_t d = (uint16_t)(hal_avr_t5() - s_tick_t5);
+    return (d >= 2u * HAL_TICK_US) ? HAL_TICK_US : (uint16_t)(d >> 1);
+}
+
 uint8_t hal_tick_wait(void)
 {
     if (!s_tick_started) {
@@ -142,6 +153,7 @@ uint8_t hal_tick_wait(void)
     }
     uint8_t frames = (uint8_t)(now - s_frames_seen);
     s_frames_seen = now;
+    s_tick_t5 = hal_avr_t5();
     return frames;
 }
 

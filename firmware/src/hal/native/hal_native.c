@@ -105,6 +105,11 @@ uint16_t hal_timer_now(void)
     return (uint16_t)(sim.now_us * HAL_TIMER_TICKS_PER_US);
 }
 
+uint16_t hal_frame_elapsed_us(void)
+{
+    return 0;
+}
+
 uint8_t hal_tick_wait(void)
 {
     return 1; /* the SIL calls fc_tick itself, in lockstep */
