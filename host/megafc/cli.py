@@ -15,6 +15,7 @@ COMMAND_MODULES = (
     "megafc.tools.telemetry",
     "megafc.tools.params",
     "megafc.tools.arm",
+    "megafc.tools.signing",
     "megafc.tools.plot",
 )
 

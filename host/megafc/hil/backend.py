@@ -80,7 +80,11 @@ class HilBackend:
     def set_param(self, name: str, value: float) -> None:
         if name not in self._defaults:
             raise ValueError(f"{name}: unknown parameter")
-        ptype = mavlink2.MAV_PARAM_TYPE_REAL32
+        from megafc._fc import lib
+
+        idx = list(self._defaults).index(name)  # table order: the same table as the image
+        ptype = (mavlink2.MAV_PARAM_TYPE_INT32 if lib.param_type(idx) == lib.PARAM_T_INT
+                 else mavlink2.MAV_PARAM_TYPE_REAL32)
         self._send(self._gcs.param_set_encode(1, 1, name.encode(), float(value), ptype))
         self._pending_params[name] = float(value)
 

@@ -33,7 +33,7 @@ LINE_PER_100MS = 24   # 24 x 48 B per 100 ms = the whole 115200 baud line
 def _counters(h: harness.Hil) -> dict[str, int]:
     addr, size = h.sym("auth_stats")
     vals = struct.unpack(f"<{size // 4}I", h.peek(addr, size))
-    return dict(zip(STATS_FIELDS, vals))
+    return dict(zip(STATS_FIELDS, vals, strict=True))
 
 
 def _flood(h: harness.Hil, link: Any, seconds: float, per_100ms: int) -> dict[str, Any]:

@@ -9,10 +9,16 @@ A pulled USB cable makes pymavlink's reads raise (serial or OS errors that its o
 `autoreconnect` does not cover): `recv()` then closes the port, says so on the log stream,
 reopens it every half second and resumes after the next HEARTBEAT. Bad frames (CRC or framing)
 and lost frames (gaps in the vehicle's sequence numbers) are counted in `stats`.
+
+Signing: with a key (`load_signing_key`: a file of 32 raw bytes, or a passphrase hashed with
+SHA-256 as MAVProxy does) every frame sent is signed (MAVLink 2 message signing, timestamp from
+the clock, link id 0). The board's telemetry is unsigned by design (README, Security), so
+unsigned frames from it are accepted.
 """
 
 from __future__ import annotations
 
+import hashlib
 import os
 import sys
 import time
@@ -35,6 +41,33 @@ DIALECT = "ardupilotmega"  # a superset of the firmware's dialect (common + mag-
 
 class LinkError(RuntimeError):
     """The link could not be opened, or no vehicle answered in time."""
+
+
+SIGNING_KEY_LEN = 32
+
+
+def passphrase_key(passphrase: str) -> bytes:
+    """MAVProxy's `signing setup PASSPHRASE`: the key is SHA-256 of the passphrase."""
+    return hashlib.sha256(passphrase.encode("ascii")).digest()
+
+
+def load_signing_key(path: Path | str) -> bytes:
+    """A key file: exactly 32 bytes is the raw key; anything else is a passphrase (one line,
+    trailing newline ignored), hashed with SHA-256 like MAVProxy."""
+    try:
+        data = Path(path).read_bytes()
+    except OSError as e:
+        raise LinkError(f"cannot read signing key {path}: {e}") from e
+    if len(data) == SIGNING_KEY_LEN:
+        return data
+    text = data.decode("ascii", errors="strict").strip("\r\n") if data.isascii() else ""
+    if not text:
+        raise LinkError(f"{path}: neither 32 raw key bytes nor an ASCII passphrase")
+    return passphrase_key(text)
+
+
+def _allow_unsigned(_mav: Any, _msgid: int) -> bool:
+    return True  # the board signs none of its telemetry (README, Security)
 
 
 @dataclass
@@ -78,8 +111,10 @@ class Connection:
 
     def __init__(self, url: str, *, tlog: Path | str | None = None,
                  log: Callable[[str], None] | None = _stderr,
-                 source_system: int = GCS_SYSID, source_component: int = GCS_COMPID) -> None:
+                 source_system: int = GCS_SYSID, source_component: int = GCS_COMPID,
+                 signing_key: bytes | None = None) -> None:
         self.url = url
+        self.signing_key = signing_key
         self.device, self.baud, self.serial = parse_url(url)
         self.source_system = source_system
         self.source_component = source_component
@@ -104,6 +139,19 @@ class Connection:
             kwargs["autoreconnect"] = True
         self.master = mavutil.mavlink_connection(self.device, **kwargs)
         self._bad_base = 0
+        if self.signing_key is not None:
+            self.sign_with(self.signing_key)
+
+    def sign_with(self, key: bytes | None) -> None:
+        """Sign everything sent from now on with key (None: stop signing)."""
+        self.signing_key = key
+        if key is None:
+            self.master.disable_signing()
+            return
+        if len(key) != SIGNING_KEY_LEN:
+            raise LinkError("a signing key has 32 bytes")
+        self.master.setup_signing(key, sign_outgoing=True,
+                                  allow_unsigned_callback=_allow_unsigned)
 
     def open(self, timeout: float = 10.0) -> Connection:
         """Connect and wait for the vehicle's first HEARTBEAT."""
@@ -261,8 +309,9 @@ def result_name(result: int) -> str:
 
 
 def connect(url: str, timeout: float = 10.0, tlog: Path | str | None = None,
-            log: Callable[[str], None] | None = _stderr) -> Connection:
-    return Connection(url, tlog=tlog, log=log).open(timeout)
+            log: Callable[[str], None] | None = _stderr,
+            signing_key: bytes | None = None) -> Connection:
+    return Connection(url, tlog=tlog, log=log, signing_key=signing_key).open(timeout)
 
 
 def progress(stream: TextIO, text: str) -> None:

@@ -145,7 +145,11 @@ class ParamClient:
         c = self.conn
         name = name.upper()
         known = self.params.get(name)
-        ptype = known.type if known else MAV_PARAM_TYPE_REAL32
+        if known is None:
+            # The board refuses a set that names another type than the parameter's own: learn
+            # it first (one read; an unknown name raises here with the board's reason).
+            known = self.get(name, retries=retries, wait=wait)
+        ptype = known.type
         for _ in range(retries):
             self.texts.clear()
             c.send(c.mav.param_set_encode(c.target_system, c.target_component, name.encode(),
