@@ -4,6 +4,7 @@
 FC_SRCS := \
 	fc.c \
 	config/param.c \
+	config/param_store.c \
 	drivers/mpu.c \
 	rx/rx.c \
 	flight/attitude.c \

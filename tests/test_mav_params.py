@@ -188,8 +188,7 @@ def saved_image() -> bytes:
 
 @pytest.mark.parametrize(
     ("offset", "reason"),
-    [(0, "blank"), (2, "another layout"), (4, "another layout"), (12, "CRC bad"),
-     (-1, "CRC bad")],
+    [(0, "blank"), (2, "CRC bad"), (4, "CRC bad"), (12, "CRC bad"), (-1, "CRC bad")],
 )
 def test_corrupt_image_falls_back_to_defaults_with_text(offset, reason):
     img = bytearray(saved_image())
@@ -204,6 +203,29 @@ def test_corrupt_image_falls_back_to_defaults_with_text(offset, reason):
     texts = [t for t in g.texts() if "defaults" in t]
     assert texts and reason in texts[0], g.texts()
     assert g.of_type("STATUSTEXT")[0].severity <= mav.MAV_SEVERITY_WARNING
+
+
+def test_old_layout_image_says_so():
+    f = boot()
+    f.eeprom[0:2] = (0x4D46).to_bytes(2, "little")  # the index-based image of firmware <= 0.1
+    f = boot(erase=False)
+    g = Gcs(f)
+    g.run(0.3)
+    assert any("of another layout" in t for t in g.texts()), g.texts()
+
+
+def test_identical_save_not_rewritten_and_rate_limited(gcs: Gcs):
+    assert storage(gcs, 1).result == mav.MAV_RESULT_ACCEPTED
+    writes = gcs.fw.hal.eeprom_writes
+    assert storage(gcs, 1).result == mav.MAV_RESULT_ACCEPTED
+    assert gcs.fw.hal.eeprom_writes == writes
+    assert "Params unchanged: EEPROM not rewritten" in [*gcs.texts(),
+                                                        gcs.wait_type("STATUSTEXT").text]
+    gcs.param_set("ANGLE_MAX", 23.0)
+    gcs.run(0.1)
+    assert storage(gcs, 1).result == mav.MAV_RESULT_TEMPORARILY_REJECTED  # < 2 s after a write
+    gcs.run(2.0)
+    assert storage(gcs, 1).result == mav.MAV_RESULT_ACCEPTED
 
 
 def test_no_frames_lost_or_bad(gcs: Gcs):

@@ -83,8 +83,12 @@ void fc_init(uint32_t now_us)
     memset(&fc, 0, sizeof(fc));
     fc.now_us = fc.last_tick_us = now_us;
     param_init_defaults();
+    param_store_init();
     fc.param_load = param_load();
-    if (fc.param_load != PARAM_LOAD_OK) {
+    if (fc.param_load == PARAM_LOAD_PARTIAL) {
+        /* an update added rows or changed ranges: the rest of the tune is kept */
+        fc_event_push(FC_EVT_PARAM_PARTIAL, param_load_defaulted());
+    } else if (fc.param_load != PARAM_LOAD_OK) {
         param_init_defaults(); /* nothing of a bad image is kept */
         fc_event_push(FC_EVT_PARAM_DEFAULTS, (uint8_t)fc.param_load);
     }

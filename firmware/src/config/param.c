@@ -1,4 +1,4 @@
-/* param.c - parameter table, validation and the EEPROM image. */
+/* param.c - parameter table and validation (the EEPROM store is config/param_store.c). */
 #include "config/param.h"
 
 #include <math.h>
@@ -21,13 +21,6 @@ static const param_def_t param_defs[PARAM_COUNT] HAL_ROM = {
 #undef PARAM_DEF_ENTRY
 };
 
-typedef struct {
-    uint16_t magic;
-    uint8_t version;
-    uint8_t count;
-    uint16_t table_hash;
-} param_header_t;
-
 float param_values[PARAM_COUNT];
 static bool param_locked;
 static uint16_t param_gen;
@@ -35,6 +28,11 @@ static uint16_t param_gen;
 uint16_t param_generation(void)
 {
     return param_gen;
+}
+
+void param_touch(void)
+{
+    param_gen++;
 }
 
 static void param_def(uint16_t id, param_def_t *out)
@@ -172,75 +170,4 @@ uint16_t param_crc16(uint16_t crc, const uint8_t *data, uint16_t len)
         }
     }
     return crc;
-}
-
-/* Hash of names and types: a firmware with a different table reads no stale slots. */
-static uint16_t param_table_hash(void)
-{
-    uint16_t crc = 0xFFFFu;
-    for (uint16_t i = 0; i < PARAM_COUNT; i++) {
-        param_def_t d;
-        param_def(i, &d);
-        crc = param_crc16(crc, (const uint8_t *)d.name, PARAM_NAME_LEN);
-        crc = param_crc16(crc, &d.type, 1);
-    }
-    return crc;
-}
-
-uint16_t param_image_size(void)
-{
-    return (uint16_t)(sizeof(param_header_t) + sizeof(param_values) + 2u);
-}
-
-param_load_t param_load(void)
-{
-    param_header_t h;
-    hal_eeprom_read(PARAM_EEPROM_ADDR, (uint8_t *)&h, sizeof(h));
-    if (h.magic != PARAM_MAGIC) {
-        return PARAM_LOAD_BAD_MAGIC;
-    }
-    if (h.version != PARAM_LAYOUT_VERSION || h.count != PARAM_COUNT ||
-        h.table_hash != param_table_hash()) {
-        return PARAM_LOAD_BAD_LAYOUT;
-    }
-    uint16_t crc = param_crc16(0xFFFFu, (const uint8_t *)&h, sizeof(h));
-    uint16_t addr = (uint16_t)(PARAM_EEPROM_ADDR + sizeof(h));
-    for (uint16_t i = 0; i < PARAM_COUNT; i++) {
-        float v;
-        hal_eeprom_read((uint16_t)(addr + i * sizeof(float)), (uint8_t *)&v, sizeof(v));
-        crc = param_crc16(crc, (const uint8_t *)&v, sizeof(v));
-    }
-    uint16_t stored;
-    hal_eeprom_read((uint16_t)(addr + sizeof(param_values)), (uint8_t *)&stored, sizeof(stored));
-    if (stored != crc) {
-        return PARAM_LOAD_BAD_CRC;
-    }
-    /* Validate every value before taking any: a half-applied image is worse than defaults. */
-    for (uint16_t i = 0; i < PARAM_COUNT; i++) {
-        float v;
-        hal_eeprom_read((uint16_t)(addr + i * sizeof(float)), (uint8_t *)&v, sizeof(v));
-        param_result_t r = param_check(i, v);
-        if (r != PARAM_OK && r != PARAM_ERR_ARMED) {
-            return PARAM_LOAD_BAD_VALUE;
-        }
-    }
-    for (uint16_t i = 0; i < PARAM_COUNT; i++) {
-        hal_eeprom_read((uint16_t)(addr + i * sizeof(float)), (uint8_t *)&param_values[i],
-                        sizeof(float));
-    }
-    param_gen++;
-    return PARAM_LOAD_OK;
-}
-
-void param_save(void)
-{
-    param_header_t h = {PARAM_MAGIC, PARAM_LAYOUT_VERSION, PARAM_COUNT, param_table_hash()};
-    uint16_t crc = param_crc16(0xFFFFu, (const uint8_t *)&h, sizeof(h));
-    crc = param_crc16(crc, (const uint8_t *)param_values, sizeof(param_values));
-    uint16_t addr = PARAM_EEPROM_ADDR;
-    hal_eeprom_write(addr, (const uint8_t *)&h, sizeof(h));
-    addr = (uint16_t)(addr + sizeof(h));
-    hal_eeprom_write(addr, (const uint8_t *)param_values, sizeof(param_values));
-    addr = (uint16_t)(addr + sizeof(param_values));
-    hal_eeprom_write(addr, (const uint8_t *)&crc, sizeof(crc));
 }

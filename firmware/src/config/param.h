@@ -29,14 +29,23 @@ typedef enum {
 } param_result_t;
 
 typedef enum {
-    PARAM_LOAD_OK = 0,
-    PARAM_LOAD_BAD_MAGIC = 1,
-    PARAM_LOAD_BAD_LAYOUT = 2, /* version or table hash differs: written by other firmware */
-    PARAM_LOAD_BAD_CRC = 3,
-    PARAM_LOAD_BAD_VALUE = 4   /* a stored value fails validation */
+    PARAM_LOAD_OK = 0,         /* every row came from EEPROM */
+    PARAM_LOAD_BAD_MAGIC = 1,  /* blank: no copy was ever written */
+    PARAM_LOAD_BAD_LAYOUT = 2, /* only an image of the old, index-based layout (version 1) */
+    PARAM_LOAD_BAD_CRC = 3,    /* copies exist but none is intact */
+    PARAM_LOAD_BAD_VALUE = 4,  /* unused since the keyed store: bad values default one by one */
+    PARAM_LOAD_PARTIAL = 5     /* loaded; param_load_defaulted() rows are at their default */
 } param_load_t;
 
-enum { PARAM_EEPROM_ADDR = 0, PARAM_LAYOUT_VERSION = 1, PARAM_MAGIC = 0x4D46 /* "MF" */ };
+typedef enum {
+    PARAM_SAVE_OK = 0,
+    PARAM_SAVE_UNCHANGED = 1, /* the newest copy already holds exactly this: nothing written */
+    PARAM_SAVE_TOO_SOON = 2,  /* within PARAM_SAVE_MIN_GAP_US of the last write: refused */
+    PARAM_SAVE_FULL = 3       /* more rows than a copy holds */
+} param_save_t;
+
+enum { PARAM_STORE_VERSION = 2, PARAM_STORE_MAGIC = 0x5350 /* "PS" */, PARAM_V1_MAGIC = 0x4D46 };
+#define PARAM_SAVE_MIN_GAP_US 2000000u /* EEPROM endurance: one write per 2 s at most */
 
 /* Current values, indexed by param_id_t. Read directly in the loop; written only by param_set. */
 extern float param_values[PARAM_COUNT];
@@ -58,13 +67,22 @@ const char *param_result_str(param_result_t r);
 /* Counts every change of any value (set, defaults, load): users cache what they derive from
  * parameters and recompute when it moves. */
 uint16_t param_generation(void);
+/* Moves the generation after values changed in place (a load). */
+void param_touch(void);
 
 /* While locked (armed), parameters flagged PARAM_F_DISARMED refuse changes. */
 void param_set_armed_lock(bool locked);
 
-/* EEPROM image: magic, layout version, count, table hash, values, CRC16. */
+/* EEPROM store (config/param_store.c): two copies, each a list of (hash of name and type,
+ * value) records; see param_store.c. Load takes every row whose name and type the newest intact
+ * copy holds with a valid value and defaults the rest; with no intact copy nothing changes. */
+/* Boot: forgets the last save time (the rate limit counts within one run). */
+void param_store_init(void);
 param_load_t param_load(void);
-void param_save(void);
+uint8_t param_load_defaulted(void);
+param_save_t param_save(uint32_t now_us);
+/* Record key of a row: FNV-1a (32 bit) of the 16-byte name and the type. */
+uint32_t param_key(uint16_t id);
 uint16_t param_image_size(void);
 
 uint16_t param_crc16(uint16_t crc, const uint8_t *data, uint16_t len);

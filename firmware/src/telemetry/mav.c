@@ -465,24 +465,34 @@ static uint8_t mav_cmd_storage(const mav_cmd_t *c)
     }
     float action = c->p[0];
     if (action == 0.0f) {
-        param_load_t r = param_load(); /* all or nothing: a bad image changes no value */
-        if (r != PARAM_LOAD_OK) {
+        param_load_t r = param_load(); /* with no intact copy no value changes */
+        if (r != PARAM_LOAD_OK && r != PARAM_LOAD_PARTIAL) {
             mav_note(MAV_NOTE_LOAD_FAILED, (uint8_t)r, 0, 0.0f);
             return MAV_RESULT_FAILED;
         }
         mav_note(MAV_NOTE_TEXT, MAV_T_LOADED, 0, 0.0f);
     } else if (action == 1.0f) {
-        param_save();
+        param_save_t s = param_save(mav.now_us);
+        if (s == PARAM_SAVE_TOO_SOON || s == PARAM_SAVE_FULL) {
+            mav_note(MAV_NOTE_TEXT, s == PARAM_SAVE_FULL ? MAV_T_SAVE_FAILED : MAV_T_SAVE_SOON,
+                     0, 0.0f);
+            return s == PARAM_SAVE_FULL ? MAV_RESULT_FAILED : MAV_RESULT_TEMPORARILY_REJECTED;
+        }
         /* Read back: the image must load and reproduce every value. */
         float before[PARAM_COUNT];
         memcpy(before, param_values, sizeof(before));
         param_load_t r = param_load();
         if (r != PARAM_LOAD_OK || memcmp(before, param_values, sizeof(before)) != 0) {
             memcpy(param_values, before, sizeof(before));
+            param_touch();
             mav_note(MAV_NOTE_TEXT, MAV_T_SAVE_FAILED, 0, 0.0f);
             return MAV_RESULT_FAILED;
         }
-        mav_note(MAV_NOTE_SAVED, 0, 0, (float)PARAM_COUNT);
+        if (s == PARAM_SAVE_UNCHANGED) {
+            mav_note(MAV_NOTE_TEXT, MAV_T_SAVE_SAME, 0, 0.0f);
+        } else {
+            mav_note(MAV_NOTE_SAVED, 0, 0, (float)PARAM_COUNT);
+        }
     } else if (action == 2.0f) {
         param_init_defaults();
         mav_note(MAV_NOTE_TEXT, MAV_T_RESET, 0, 0.0f);

@@ -70,6 +70,8 @@ MAV_TEXT(mav_s_of_mask, "type mask unsupported");
 MAV_TEXT(mav_s_mode_refused, "Offboard mode refused: arm first");
 MAV_TEXT(mav_s_mode_offb, "Mode: offboard");
 MAV_TEXT(mav_s_mode_stab, "Mode: stabilize");
+MAV_TEXT(mav_s_save_soon, "Save refused: one EEPROM write per 2 s");
+MAV_TEXT(mav_s_save_same, "Params unchanged: EEPROM not rewritten");
 MAV_TEXT(mav_s_pr_type, "param_type does not match");
 MAV_TEXT(mav_s_kept, "Params loaded, at default: ");
 MAV_TEXT(mav_s_more, " more refused");
@@ -293,6 +295,10 @@ static const char *mav_note_rom(uint8_t id)
         return mav_s_mode_refused;
     case MAV_T_MODE_OFFB:
         return mav_s_mode_offb;
+    case MAV_T_SAVE_SOON:
+        return mav_s_save_soon;
+    case MAV_T_SAVE_SAME:
+        return mav_s_save_same;
     default:
         return mav_s_mode_stab;
     }
@@ -395,7 +401,7 @@ uint8_t mav_note_text(const mav_note_t *n, const char *unknown_name, mav_text_t 
     default:
         mav_txt_rom(t, mav_note_rom(n->code));
         return (n->code == MAV_T_LOADED || n->code == MAV_T_RESET || n->code == MAV_T_MODE_OFFB ||
-                n->code == MAV_T_MODE_STAB)
+                n->code == MAV_T_MODE_STAB || n->code == MAV_T_SAVE_SAME)
                    ? MAV_TEXT_SEV_INFO
                    : MAV_TEXT_SEV_WARNING;
     }

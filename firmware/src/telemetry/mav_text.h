@@ -55,7 +55,9 @@ typedef enum {
     MAV_T_RESET,
     MAV_T_MODE_REFUSED,
     MAV_T_MODE_OFFB,
-    MAV_T_MODE_STAB
+    MAV_T_MODE_STAB,
+    MAV_T_SAVE_SOON,
+    MAV_T_SAVE_SAME
 } mav_text_id_t;
 
 typedef struct {
