@@ -10,7 +10,10 @@ AVR_ROOT := $(patsubst %/,%,$(dir $(abspath $(dir $(lastword $(MAKEFILE_LIST))))
 include $(AVR_ROOT)/firmware/sources.mk
 
 AVR_SRC_DIR := $(AVR_ROOT)/firmware/src
-AVR_BUILD := $(AVR_ROOT)/build/avr
+# A test build of another parameter table (tests/param_variants.py) sets both:
+#   make -f firmware/avr.mk firmware AVR_BUILD=build/avr_X AVR_EXTRA_INC=-Ibuild/variants/X
+AVR_BUILD ?= $(AVR_ROOT)/build/avr
+AVR_EXTRA_INC ?=
 AVR_ELF := $(AVR_BUILD)/megafc.elf
 AVR_HEX := $(AVR_BUILD)/megafc.hex
 
@@ -28,7 +31,8 @@ AVR_SIMAVR_INC := $(shell pkg-config --variable=includedir simavr 2>/dev/null)
 AVR_MMCU_INC := $(if $(AVR_SIMAVR_INC),-idirafter $(AVR_SIMAVR_INC)/simavr/avr)
 
 AVR_CFLAGS := -mmcu=$(AVR_MCU) -DF_CPU=$(AVR_F_CPU) -Os -g $(FC_CSTD) $(FC_WARN) \
-	-ffunction-sections -fdata-sections -I$(AVR_SRC_DIR) -isystem $(AVR_ROOT)/build/mavlink \
+	-ffunction-sections -fdata-sections $(AVR_EXTRA_INC) -I$(AVR_SRC_DIR) \
+	-isystem $(AVR_ROOT)/build/mavlink \
 	$(AVR_MMCU_INC) -MMD -MP
 AVR_LDFLAGS := -mmcu=$(AVR_MCU) -Wl,--gc-sections \
 	-Wl,--undefined=_mmcu,--section-start=.mmcu=0x910000

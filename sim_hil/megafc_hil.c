@@ -26,6 +26,7 @@
 #include <unistd.h>
 
 #include "avr_adc.h"
+#include "avr_eeprom.h"
 #include "avr_ioport.h"
 #include "avr_twi.h"
 #include "avr_uart.h"
@@ -628,6 +629,23 @@ static int handle(char *line)
             return reply("err bad address or data"), 1;
         memcpy(avr->data + a, b, (size_t)n);
         reply("ok");
+    } else if (!strcmp(c, "eeprom_get") || !strcmp(c, "eeprom_set")) {
+        /* The image's EEPROM, to carry it across a "firmware update" (a new harness with
+         * another ELF): eeprom_get OFF LEN -> hex; eeprom_set OFF HEX. */
+        static uint8_t b[4096];
+        bool set = c[7] == 's';
+        long off = argc > 2 ? strtol(argv[1], NULL, 0) : -1;
+        long n = argc > 2 ? (set ? parse_hex(argv[2], b, sizeof b) : strtol(argv[2], NULL, 0)) : -1;
+        if (off < 0 || n <= 0 || off + n > (long)sizeof b)
+            return reply("err usage: eeprom_get OFF LEN | eeprom_set OFF HEX"), 1;
+        avr_eeprom_desc_t d = {.ee = b, .offset = (uint16_t)off, .size = (uint32_t)n};
+        /* simavr 1.6 answers -1 even when it did the copy: the result is not checked (the
+         * client reads back what it set). */
+        (void)avr_ioctl(avr, set ? AVR_IOCTL_EEPROM_SET : AVR_IOCTL_EEPROM_GET, &d);
+        if (set)
+            reply("ok");
+        else
+            reply_hex(b, (size_t)n);
     } else if (!strcmp(c, "i2c_dev")) {
         if (argc < 3)
             return reply("err usage: i2c_dev addr7 0|1"), 1;

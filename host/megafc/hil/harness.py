@@ -72,7 +72,8 @@ class HilError(RuntimeError):
 class Hil:
     """One simulated board. Every method is one protocol command and waits for its reply."""
 
-    def __init__(self, elf: Path = ELF, twi_fast: bool = False) -> None:
+    def __init__(self, elf: Path = ELF, twi_fast: bool = False,
+                 layout: Path = LAYOUT) -> None:
         args = [str(HIL_BIN)] + (["--twi-fast"] if twi_fast else []) + [str(elf)]
         self.p = subprocess.Popen(args, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                   stderr=subprocess.DEVNULL, text=True, bufsize=1,
@@ -80,7 +81,7 @@ class Hil:
         ready = self.p.stdout.readline().split()
         if not ready or ready[0] != "ready":
             raise HilError(f"harness did not start: {ready}")
-        self.layout = load_layout() if LAYOUT.exists() else {}
+        self.layout = load_layout(layout) if layout.exists() else {}
         self.fc_addr = self.sym("fc")[0]
 
     # -- protocol -----------------------------------------------------------------------------
@@ -148,6 +149,12 @@ class Hil:
     def peek(self, addr: int | str, n: int) -> bytes:
         h = self.cmd(f"peek {addr} {n}")[0]
         return b"" if h == "-" else bytes.fromhex(h)
+
+    def eeprom_get(self, offset: int = 0, length: int = 4096) -> bytes:
+        return bytes.fromhex(self.cmd(f"eeprom_get {offset} {length}")[0])
+
+    def eeprom_set(self, data: bytes, offset: int = 0) -> None:
+        self.cmd(f"eeprom_set {offset} {data.hex()}")
 
     def stats(self) -> dict[str, str]:
         return dict(kv.split("=", 1) for kv in self.cmd("stats"))

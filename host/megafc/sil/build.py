@@ -3,6 +3,10 @@
 The source list is firmware/sources.mk's FC_SRCS, the one list the AVR image is built from too,
 so the SIL always flies the same code as the board. Declarations come from preprocessing
 hal/native/sil_api.h, never from a hand-kept copy.
+
+Test builds of another parameter table (tests/param_variants.py): with MEGAFC_VARIANT=TAG and
+MEGAFC_VARIANT_INC=DIR (holding config/param_list.h) the same sources become the module `_fc_TAG`
+in build/variants/TAG/, DIR searched before firmware/src.
 """
 
 from __future__ import annotations
@@ -22,6 +26,11 @@ SRC = ROOT / "firmware" / "src"
 BUILD = ROOT / "build"
 MAVLINK_OUT = BUILD / "mavlink"
 STUBS = Path(__file__).resolve().parent / "cdef_stubs"
+VARIANT = os.environ.get("MEGAFC_VARIANT", "")
+VARIANT_INC = os.environ.get("MEGAFC_VARIANT_INC", "")
+EXTRA_INC = ["-I", VARIANT_INC] if VARIANT and VARIANT_INC else []
+MODULE = f"_fc_{VARIANT}" if VARIANT else "megafc._fc"
+OBJ_DIR = BUILD / "variants" / VARIANT / "obj" if VARIANT else BUILD / "native" / "obj"
 
 
 def fc_sources() -> list[str]:
@@ -52,7 +61,7 @@ def generate_mavlink() -> None:
 def cdef_text() -> str:
     cc = os.environ.get("CC", "cc")
     out = subprocess.run(
-        [cc, "-E", "-P", "-nostdinc", "-I", str(STUBS), "-I", str(SRC),
+        [cc, "-E", "-P", "-nostdinc", "-I", str(STUBS), *EXTRA_INC, "-I", str(SRC),
          str(SRC / "hal" / "native" / "sil_api.h")],
         capture_output=True, text=True, check=True,
     ).stdout
@@ -69,10 +78,10 @@ def compile_objects() -> list[str]:
     links them is generated code and gets the compiler's defaults."""
     cc = os.environ.get("CC", "cc")
     flags = [*make_var("FC_CSTD"), *make_var("FC_WARN_NATIVE"), "-O2", "-fPIC",
-             "-I", str(SRC), "-isystem", str(MAVLINK_OUT)]
+             *EXTRA_INC, "-I", str(SRC), "-isystem", str(MAVLINK_OUT)]
     objs = []
     for src in native_sources():
-        obj = BUILD / "native" / "obj" / src.relative_to(SRC).with_suffix(".o")
+        obj = OBJ_DIR / src.relative_to(SRC).with_suffix(".o")
         obj.parent.mkdir(parents=True, exist_ok=True)
         subprocess.run([cc, *flags, "-c", str(src), "-o", str(obj)], check=True)
         objs.append(str(obj))
@@ -84,9 +93,9 @@ def make_builder() -> FFI:
     ffi = FFI()
     ffi.cdef(cdef_text())
     ffi.set_source(
-        "megafc._fc",
+        MODULE,
         '#include "hal/native/sil_api.h"\n',
-        include_dirs=[str(SRC)],
+        include_dirs=[*([VARIANT_INC] if EXTRA_INC else []), str(SRC)],
         extra_compile_args=["-isystem", str(MAVLINK_OUT)],
         extra_objects=compile_objects(),
         libraries=["m"],
@@ -99,5 +108,10 @@ ffibuilder = make_builder()
 if __name__ == "__main__":
     # Direct build into the package folder (what `make native` runs), under the same file name
     # the editable install uses, so there is never a stale second copy that imports first.
-    ffibuilder.compile(tmpdir=str(BUILD / "cffi"), target=str(HOST / "megafc" / "_fc.abi3.so"),
-                       verbose=False)
+    if VARIANT:
+        out = BUILD / "variants" / VARIANT
+        ffibuilder.compile(tmpdir=str(out / "cffi"), target=str(out / f"{MODULE}.abi3.so"),
+                           verbose=False)
+    else:
+        ffibuilder.compile(tmpdir=str(BUILD / "cffi"),
+                           target=str(HOST / "megafc" / "_fc.abi3.so"), verbose=False)
