@@ -4,6 +4,7 @@
 #   make test       set up, run every test
 #   make firmware   ATmega2560 ELF + HEX with size report      make flash PORT=/dev/ttyACM0
 #   make native     the cffi extension of the megafc package    make bench   speed and size figures
+#   make fuzz SECONDS=N   libFuzzer targets (clang 14, ASan + UBSan): executions, coverage, crashes
 #
 # Set-up is part of every target: Debian packages (as root, only when missing) and a venv in
 # .venv with the host package installed editable.
@@ -18,9 +19,10 @@ APT_PKGS := gcc-avr avr-libc binutils-avr avrdude simavr libsimavr-dev libelf-de
 .PHONY: help setup deps venv native sil test bench lint clean
 
 help:
-	@sed -n '3,8p' $(ROOT)/Makefile | sed 's/^# \{0,1\}//'
+	@sed -n '3,9p' $(ROOT)/Makefile | sed 's/^# \{0,1\}//'
 
 include $(ROOT)/firmware/avr.mk
+include $(ROOT)/firmware/fuzz/fuzz.mk
 
 setup: deps venv
 
@@ -53,7 +55,8 @@ sil: setup native
 	$(PY) -m megafc sil --scenario hover --preset thesis --seed 1 \
 	  --report $(OUT)/hover.json --plot $(OUT)/hover.png
 
-test: setup native lint
+# The fuzz smoke (tests/test_fuzz_smoke.py) needs clang 14 and libFuzzer: fuzz-deps installs them.
+test: setup fuzz-deps native lint
 	$(PY) -m pytest $(ROOT)/tests -q
 
 bench: setup native firmware

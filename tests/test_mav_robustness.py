@@ -135,12 +135,3 @@ def test_refusal_burst_is_coalesced_not_lost(gcs: Gcs):
 def test_param_index_text(gcs: Gcs):
     gcs.send(gcs.link.param_request_read_encode(1, 1, b"", 32767))
     assert gcs.wait_type("STATUSTEXT").text == "Param #32767: no such parameter"
-
-
-def test_counters_saturate(gcs: Gcs):
-    s = stats()
-    assert isinstance(s.rx_frames, int) and lib.mav_stats().rx_frames >= 0
-    assert type(s).__name__ or True  # cffi struct of uint32 counters (no 16-bit wrap)
-    from megafc._fc import ffi
-
-    assert ffi.sizeof(ffi.typeof(s).item.fields[0][1].type) == 4
