@@ -63,7 +63,7 @@ bench: setup native firmware
 	$(PY) -m megafc bench
 
 lint: venv
-	$(VENV)/bin/ruff check $(ROOT)/host $(ROOT)/tests $(ROOT)/sim_hil
+	$(VENV)/bin/ruff check $(ROOT)/host $(ROOT)/tests $(ROOT)/sim_hil $(ROOT)/firmware
 
 clean:
 	rm -rf $(ROOT)/build $(OUT) $(ROOT)/host/megafc/_fc*.so

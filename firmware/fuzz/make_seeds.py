@@ -10,7 +10,7 @@ import sys
 from pathlib import Path
 
 os.environ.setdefault("MAVLINK20", "1")
-from pymavlink.dialects.v20 import ardupilotmega as mavlink2  # noqa: E402
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 FUZZ_KEY = bytes([0x6D, 0x65, 0x67, 0x61, 0x66, 0x63, 0x2D, 0x66, 0x75, 0x7A, 0x7A, 0x2D, 0x6B,
                   0x65, 0x79, 0x21, *range(16)])
