@@ -3,6 +3,8 @@
 # Paths are relative to firmware/src.
 FC_SRCS := \
 	fc.c \
+	fc_imu.c \
+	fc_safety.c \
 	config/param.c \
 	config/param_store.c \
 	drivers/mpu.c \
@@ -13,7 +15,11 @@ FC_SRCS := \
 	flight/battery.c \
 	flight/arming.c \
 	flight/failsafe.c \
+	flight/vertical.c \
+	flight/land.c \
+	flight/crash.c \
 	flight/offboard.c \
+	flight/imu_health.c \
 	telemetry/mav.c \
 	telemetry/mav_text.c \
 	telemetry/mav_auth.c \

@@ -23,12 +23,13 @@ from types import ModuleType
 ROOT = Path(__file__).resolve().parents[1]
 SRC = ROOT / "firmware" / "src"
 VARIANTS = ROOT / "build" / "variants"
-ROW = re.compile(r"X\((\w+),\s*(PARAM_T_\w+),\s*([^,]+),\s*([^,]+),\s*([^,]+),\s*([^)]+)\)")
+ROW = re.compile(r"X\((\w+),\s*(PARAM_T_\w+),\s*([^,]+),\s*([^,]+),\s*([^,]+),"
+                 r"\s*(PARAM_FLIGHT_IN\([^)]*\)|\w+)\)")
 
-GONE = [("OLD_GONE_F", "PARAM_T_FLOAT", "1.0f", "0.0f", "10.0f", "0"),
-        ("OLD_GONE_I", "PARAM_T_INT", "3.0f", "0.0f", "9.0f", "0")]
-NEW = [("NEW_IN_B_F", "PARAM_T_FLOAT", "0.5f", "0.0f", "1.0f", "0"),
-       ("NEW_IN_B_I", "PARAM_T_INT", "7.0f", "0.0f", "9.0f", "0")]
+GONE = [("OLD_GONE_F", "PARAM_T_FLOAT", "1.0f", "0.0f", "10.0f", "PARAM_FLIGHT"),
+        ("OLD_GONE_I", "PARAM_T_INT", "3.0f", "0.0f", "9.0f", "PARAM_GROUND")]
+NEW = [("NEW_IN_B_F", "PARAM_T_FLOAT", "0.5f", "0.0f", "1.0f", "PARAM_FLIGHT"),
+       ("NEW_IN_B_I", "PARAM_T_INT", "7.0f", "0.0f", "9.0f", "PARAM_GROUND")]
 NARROWED = "ANGLE_MAX"      # 5..60 in A, 5..40 in B
 RETYPED = "RC_DEADBAND"     # INT in A, FLOAT in B
 
@@ -45,7 +46,7 @@ def variant_rows(tag: str) -> list[tuple[str, ...]]:
     for r in reversed(base):
         name, typ, d, lo, hi, flags = r
         if name == NARROWED:
-            hi = "40.0f"
+            hi, flags = "40.0f", "PARAM_FLIGHT"
         if name == RETYPED:
             typ = "PARAM_T_FLOAT"
         out.append((name, typ, d, lo, hi, flags))

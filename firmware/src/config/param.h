@@ -8,11 +8,15 @@
 #include "config/param_list.h"
 
 enum { PARAM_T_FLOAT = 0, PARAM_T_INT = 1 };
-enum { PARAM_F_DISARMED = 1 }; /* may only change while disarmed */
+/* What a row allows while armed (param_list.h's last column expands to rule, lo, hi). */
+enum { PARAM_FL_ANY = 0, PARAM_FL_GROUND = 1, PARAM_FL_RANGE = 2 };
+#define PARAM_FLIGHT PARAM_FL_ANY, 0.0f, 0.0f
+#define PARAM_GROUND PARAM_FL_GROUND, 0.0f, 0.0f
+#define PARAM_FLIGHT_IN(lo, hi) PARAM_FL_RANGE, lo, hi
 enum { PARAM_NAME_LEN = 16 };
 
 typedef enum {
-#define PARAM_ENUM_ENTRY(id, type, def, lo, hi, flags) P_##id,
+#define PARAM_ENUM_ENTRY(id, type, def, lo, hi, rule) P_##id,
     PARAM_LIST(PARAM_ENUM_ENTRY)
 #undef PARAM_ENUM_ENTRY
     PARAM_COUNT
@@ -24,8 +28,9 @@ typedef enum {
     PARAM_ERR_NOT_FINITE = 2,/* NaN or infinity */
     PARAM_ERR_RANGE = 3,     /* outside [min, max] */
     PARAM_ERR_NOT_INT = 4,   /* integer parameter given a fraction */
-    PARAM_ERR_ARMED = 5,     /* only while disarmed */
-    PARAM_ERR_TYPE = 6       /* the set named another type than the parameter has */
+    PARAM_ERR_ARMED = 5,     /* ground-only row while armed */
+    PARAM_ERR_FLIGHT_RANGE = 6,/* armed: outside the row's in-flight bounds */
+    PARAM_ERR_TYPE = 7       /* the set named another type than the parameter has */
 } param_result_t;
 
 typedef enum {
@@ -70,8 +75,13 @@ uint16_t param_generation(void);
 /* Moves the generation after values changed in place (a load). */
 void param_touch(void);
 
-/* While locked (armed), parameters flagged PARAM_F_DISARMED refuse changes. */
+/* While locked (armed), PARAM_GROUND rows refuse changes and PARAM_FLIGHT_IN rows refuse values
+ * outside their in-flight bounds. */
 void param_set_armed_lock(bool locked);
+/* The row's rule (PARAM_FL_*) and in-flight bounds (meaningful for PARAM_FL_RANGE). */
+uint8_t param_flight_rule(uint16_t id);
+float param_flight_min(uint16_t id);
+float param_flight_max(uint16_t id);
 
 /* EEPROM store (config/param_store.c): two copies, each a list of (hash of name and type,
  * value) records; see param_store.c. Load takes every row whose name and type the newest intact

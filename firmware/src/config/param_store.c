@@ -151,7 +151,7 @@ param_load_t param_load(void)
         if (param_store_find(base, h.count, id, param_key(id), &v)) {
             r = param_check(id, v);
         }
-        if (r == PARAM_OK || r == PARAM_ERR_ARMED) {
+        if (r == PARAM_OK || r == PARAM_ERR_ARMED || r == PARAM_ERR_FLIGHT_RANGE) {
             param_values[id] = v;
         } else {
             param_values[id] = param_default(id);

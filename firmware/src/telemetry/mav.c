@@ -14,6 +14,7 @@
 #include <string.h>
 
 #include "fc.h"
+#include "fc_imu.h"
 #include "hal/hal.h"
 #include "hal/hal_rom.h"
 #include "telemetry/mav_auth.h"
@@ -87,12 +88,22 @@ typedef char mav_sev_check[((int)MAV_TEXT_SEV_EMERGENCY == (int)MAV_SEVERITY_EME
                                ? 1
                                : -1];
 
-typedef char mav_auth_id_check[(MAV_AUTH_ID_HEARTBEAT == MAVLINK_MSG_ID_HEARTBEAT &&
-                                MAV_AUTH_ID_PARAM_REQUEST_READ == MAVLINK_MSG_ID_PARAM_REQUEST_READ &&
-                                MAV_AUTH_ID_PARAM_REQUEST_LIST == MAVLINK_MSG_ID_PARAM_REQUEST_LIST &&
-                                MAV_AUTH_ID_MISSION_REQUEST_LIST ==
+/* mav_auth.h spells the ids it needs without the generated headers: keep them equal. */
+typedef char mav_auth_id_check[((int)MAV_AUTH_MSG_HEARTBEAT == MAVLINK_MSG_ID_HEARTBEAT &&
+                                (int)MAV_AUTH_MSG_PARAM_REQUEST_READ ==
+                                    MAVLINK_MSG_ID_PARAM_REQUEST_READ &&
+                                (int)MAV_AUTH_MSG_PARAM_REQUEST_LIST ==
+                                    MAVLINK_MSG_ID_PARAM_REQUEST_LIST &&
+                                (int)MAV_AUTH_MSG_MISSION_REQUEST_LIST ==
                                     MAVLINK_MSG_ID_MISSION_REQUEST_LIST &&
-                                MAV_AUTH_ID_SETUP_SIGNING == MAVLINK_MSG_ID_SETUP_SIGNING)
+                                (int)MAV_AUTH_MSG_COMMAND_INT == MAVLINK_MSG_ID_COMMAND_INT &&
+                                (int)MAV_AUTH_MSG_COMMAND_LONG == MAVLINK_MSG_ID_COMMAND_LONG &&
+                                (int)MAV_AUTH_CMD_GET_MESSAGE_INTERVAL ==
+                                    MAV_CMD_GET_MESSAGE_INTERVAL &&
+                                (int)MAV_AUTH_CMD_REQUEST_MESSAGE == MAV_CMD_REQUEST_MESSAGE &&
+                                (int)MAV_AUTH_CMD_REQUEST_AUTOPILOT_CAPABILITIES ==
+                                    MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES &&
+                                (int)MAV_AUTH_MSG_SETUP_SIGNING == MAVLINK_MSG_ID_SETUP_SIGNING)
                                    ? 1
                                    : -1];
 
@@ -344,7 +355,7 @@ void mav_init(void)
 {
     memset(&mav, 0, sizeof(mav));
     memset(m_mavlink_status, 0, sizeof(m_mavlink_status));
-    mav_auth_init(0);
+    mav_auth_init();
     mav_linkq_init();
     mav.reply_credit = MAV_REPLY_BURST;
     mavlink_system.sysid = (uint8_t)param_values[P_MAV_SYSID];
@@ -438,14 +449,20 @@ static void mav_handle_param_read(const mavlink_message_t *msg)
     mav_queue_param((uint8_t)id);
 }
 
-static bool mav_set_mode(uint32_t custom_mode, uint32_t now_us)
+static bool mav_set_mode(uint32_t custom_mode, uint8_t sysid, uint32_t now_us)
 {
     if (custom_mode > (uint32_t)FC_MODE_OFFBOARD) {
         return false;
     }
-    bool ok = fc_set_mode((fc_mode_t)custom_mode, now_us);
+    fc_mode_result_t r = fc_set_mode((fc_mode_t)custom_mode, sysid, now_us);
+    bool ok = r == FC_MODE_OK;
     if (!ok) {
-        mav_note(MAV_NOTE_TEXT, MAV_T_MODE_REFUSED, 0, 0.0f);
+        mav_note(MAV_NOTE_TEXT,
+                 r == FC_MODE_REFUSED_DISARMED   ? MAV_T_MODE_REFUSED
+                 : r == FC_MODE_REFUSED_OWNED    ? MAV_T_MODE_OWNED
+                 : r == FC_MODE_REFUSED_FAILSAFE ? MAV_T_MODE_FAILSAFE
+                                                 : MAV_T_MODE_NOT_GCS,
+                 0, 0.0f);
     } else {
         mav_note(MAV_NOTE_TEXT, custom_mode ? MAV_T_MODE_OFFB : MAV_T_MODE_STAB, 0, 0.0f);
     }
@@ -582,7 +599,7 @@ static void mav_handle_command(const mav_cmd_t *c, uint8_t sys, uint8_t comp)
             result = MAV_RESULT_DENIED;
             break;
         }
-        arm_result_t r = fc_arm_request(c->p[0] == 1.0f, now); /* refusals push a STATUSTEXT */
+        arm_result_t r = fc_arm_request(c->p[0] == 1.0f, c->p[1], now); /* refusals: STATUSTEXT */
         param2 = (int32_t)r;
         result = (r == ARM_OK) ? MAV_RESULT_ACCEPTED
                  : (r == ARM_REFUSED_CALIBRATING) ? MAV_RESULT_TEMPORARILY_REJECTED
@@ -624,7 +641,7 @@ static void mav_handle_command(const mav_cmd_t *c, uint8_t sys, uint8_t comp)
     }
     case MAV_CMD_DO_SET_MODE: {
         uint32_t mode;
-        result = (mav_whole(c->p[1], (uint32_t)FC_MODE_OFFBOARD, &mode) && mav_set_mode(mode, now))
+        result = (mav_whole(c->p[1], (uint32_t)FC_MODE_OFFBOARD, &mode) && mav_set_mode(mode, sys, now))
                      ? MAV_RESULT_ACCEPTED
                      : MAV_RESULT_DENIED;
         break;
@@ -680,7 +697,8 @@ static void mav_handle_attitude_target(const mavlink_message_t *msg)
         return;
     }
     float rates[3] = {t.body_roll_rate, t.body_pitch_rate, t.body_yaw_rate};
-    offb_result_t r = fc_offboard_setpoint(t.q, rates, t.thrust, t.type_mask, mav.now_us);
+    offb_result_t r =
+        fc_offboard_setpoint(t.q, rates, t.thrust, t.type_mask, msg->sysid, mav.now_us);
     if (r != OFFB_OK) {
         /* A refused stream would flood the link: say it on change, else once a second. */
         if (r != mav.offb_last_refusal || (uint32_t)(mav.now_us - mav.offb_refusal_us) > 1000000u) {
@@ -705,6 +723,38 @@ static void mav_handle_setup_signing(const mavlink_message_t *msg)
              : r == MAV_AUTH_SETUP_CLEARED ? MAV_SIGN_CLEARED
                                            : MAV_SIGN_ARMED,
              0, 0.0f);
+}
+
+/* A state-changing message from a peer that is not the commanding ground station: commands
+ * are acknowledged DENIED, a PARAM_SET is answered with the unchanged value, and a STATUSTEXT
+ * (at most once a second) says why. */
+static void mav_refuse(const mavlink_message_t *msg, const mav_auth_msg_t *am)
+{
+    if (msg->msgid == MAVLINK_MSG_ID_COMMAND_LONG || msg->msgid == MAVLINK_MSG_ID_COMMAND_INT) {
+        uint8_t ts = (msg->msgid == MAVLINK_MSG_ID_COMMAND_LONG)
+                         ? mavlink_msg_command_long_get_target_system(msg)
+                         : mavlink_msg_command_int_get_target_system(msg);
+        uint8_t tc = (msg->msgid == MAVLINK_MSG_ID_COMMAND_LONG)
+                         ? mavlink_msg_command_long_get_target_component(msg)
+                         : mavlink_msg_command_int_get_target_component(msg);
+        if (!mav_for_us(ts, tc)) {
+            return;
+        }
+        mav_queue_ack(am->command, MAV_RESULT_DENIED, 0, msg->sysid, msg->compid);
+    } else if (msg->msgid == MAVLINK_MSG_ID_PARAM_SET) {
+        mavlink_param_set_t p;
+        mavlink_msg_param_set_decode(msg, &p);
+        if (!mav_for_us(p.target_system, p.target_component)) {
+            return;
+        }
+        int16_t id = mav_param_lookup(p.param_id);
+        if (id >= 0) {
+            mav_queue_param((uint8_t)id); /* the value in force, unchanged */
+        }
+    }
+    if (mav_auth_should_say(msg->sysid, mav.now_us)) {
+        mav_note(MAV_NOTE_AUTH, 0, msg->sysid, (float)mav_auth_gcs());
+    }
 }
 
 static void mav_handle(const mavlink_message_t *msg)
@@ -763,7 +813,7 @@ static void mav_handle(const mavlink_message_t *msg)
         mavlink_set_mode_t m;
         mavlink_msg_set_mode_decode(msg, &m);
         if (m.target_system == mavlink_system.sysid) {
-            (void)mav_set_mode(m.custom_mode, mav.now_us);
+            (void)mav_set_mode(m.custom_mode, msg->sysid, mav.now_us);
         }
         break;
     }
@@ -773,16 +823,34 @@ static void mav_handle(const mavlink_message_t *msg)
     case MAVLINK_MSG_ID_SETUP_SIGNING:
         mav_handle_setup_signing(msg);
         break;
+    case MAVLINK_MSG_ID_HEARTBEAT:
+        fc_gcs_heartbeat(msg->sysid, mav.now_us); /* the offboard owner's link watchdog */
+        break;
     default:
-        /* HEARTBEAT of the ground station, RC_CHANNELS_OVERRIDE (the SIL server takes it before
-         * the firmware sees it; a board has real sticks): nothing to do. */
+        /* RC_CHANNELS_OVERRIDE (the SIL server takes it before the firmware sees it; a board
+         * has real sticks): nothing to do. */
         break;
     }
 }
 
+/* What the gate looks at in a frame. */
+static void mav_auth_describe(const mavlink_message_t *msg, mav_auth_msg_t *am)
+{
+    am->msgid = msg->msgid;
+    am->command = 0;
+    am->sysid = msg->sysid;
+    am->compid = msg->compid;
+    if (msg->msgid == MAVLINK_MSG_ID_COMMAND_LONG) {
+        am->command = mavlink_msg_command_long_get_command(msg);
+    } else if (msg->msgid == MAVLINK_MSG_ID_COMMAND_INT) {
+        am->command = mavlink_msg_command_int_get_command(msg);
+    }
+}
+
 /* What the authorisation gate said about a frame: handle it, leave it to the verifier, or
- * refuse it with a STATUSTEXT at most once a second ("(+N more)" counts the rest). */
-static void mav_gate(const mavlink_message_t *m, mav_auth_verdict_t v)
+ * refuse it. A sender that is not MAV_GCS_SYSID gets DENIED / the unchanged value (mav_refuse);
+ * a signing refusal gets a STATUSTEXT at most once a second ("(+N more)" counts the rest). */
+static void mav_gate(const mavlink_message_t *m, const mav_auth_msg_t *am, mav_auth_verdict_t v)
 {
     if (v == MAV_AUTH_ALLOW) {
         mav_handle(m);
@@ -792,6 +860,10 @@ static void mav_gate(const mavlink_message_t *m, mav_auth_verdict_t v)
         return;
     }
     mav_inc(&mav.stats.rx_refused);
+    if (v == MAV_AUTH_NOT_GCS) {
+        mav_refuse(m, am);
+        return;
+    }
     if (mav.auth_note_us != 0u && (uint32_t)(mav.now_us - mav.auth_note_us) < 1000000u) {
         if (mav.auth_more < 255u) {
             mav.auth_more++;
@@ -799,7 +871,7 @@ static void mav_gate(const mavlink_message_t *m, mav_auth_verdict_t v)
         return;
     }
     mav.auth_note_us = mav.now_us | 1u; /* 0 means "never" */
-    mav_note(MAV_NOTE_AUTH, (uint8_t)v, mav.auth_more, (float)m->msgid);
+    mav_note(MAV_NOTE_SIGN_REFUSED, (uint8_t)v, mav.auth_more, (float)m->msgid);
     mav.auth_more = 0;
 }
 
@@ -825,7 +897,9 @@ static void mav_rx(void)
             if (r == MAVLINK_FRAMING_OK) {
                 mav_inc(&mav.stats.rx_frames);
                 mav_linkq_frame(m->sysid, m->compid, m->seq, mav.now_us);
-                mav_gate(m, mav_auth_allows(m));
+                mav_auth_msg_t am;
+                mav_auth_describe(m, &am);
+                mav_gate(m, &am, mav_auth_gate(m, &am));
             } else if (r == MAVLINK_FRAMING_BAD_CRC) {
                 if (mavlink_get_msg_entry(m->msgid) != NULL) {
                     mav_inc(&mav.stats.rx_crc_errors);
@@ -863,10 +937,10 @@ static uint8_t mav_system_status(const fc_t *f)
     if (f->calibrating) {
         return MAV_STATE_CALIBRATING;
     }
-    if (f->fs.phase == FS_LANDING || f->fs.phase == FS_GUARD) {
+    if (fs_owns_throttle(&f->fs) || f->fs.phase == FS_GUARD) {
         return MAV_STATE_CRITICAL;
     }
-    if (f->mpu.kind == MPU_KIND_NONE || !f->mpu.healthy) {
+    if (!fc_imu_ok()) { /* no chip, a latched health fault, or being re-initialised */
         return arm_is_armed(&f->arm) ? MAV_STATE_EMERGENCY : MAV_STATE_CRITICAL;
     }
     return arm_is_armed(&f->arm) ? MAV_STATE_ACTIVE : MAV_STATE_STANDBY;
@@ -1143,9 +1217,10 @@ void mav_tick(uint32_t now_us)
         mav.reply_credit = (uint16_t)(mav.reply_credit + MAV_REPLY_BYTES_PER_TICK);
     }
     mav_auth_verdict_t v = MAV_AUTH_ALLOW;
-    const mavlink_message_t *verified = mav_auth_poll(now_us, &v);
+    mav_auth_msg_t am;
+    const mavlink_message_t *verified = mav_auth_poll(now_us, &v, &am);
     if (verified != NULL) {
-        mav_gate(verified, v);
+        mav_gate(verified, &am, v);
     }
     if (mav_auth_take_gesture_clear()) {
         mav_note(MAV_NOTE_SIGNING, MAV_SIGN_CLEARED_STICKS, 0, 0.0f);

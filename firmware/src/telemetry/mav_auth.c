@@ -1,4 +1,5 @@
-/* mav_auth.c - the authorisation gate: MAVLink 2 signing verified over several loop ticks.
+/* mav_auth.c - the authorisation gate: the commanding sender (MAV_GCS_SYSID) and MAVLink 2
+ * signing, verified over several loop ticks.
  *
  * EEPROM (config/eeprom_map.h): the key record (magic, 32 key bytes, CRC16, magic again) and
  * eight timestamp slots written in turn (each 6 timestamp bytes, a counter, a check byte), so
@@ -50,6 +51,7 @@ typedef struct {
 
     /* verifier */
     mavlink_message_t queue[MAV_AUTH_QUEUE];
+    mav_auth_msg_t queue_am[MAV_AUTH_QUEUE];
     uint8_t queued;
     bool handed_out;      /* queue[0] was returned by the last poll: drop it on the next */
     sha256_block_t sha;
@@ -66,6 +68,11 @@ typedef struct {
     uint32_t boot_us, gesture_since_us;
     bool gesture_on, gesture_cleared;
 
+
+    /* refusal texts of the sender check */
+    uint32_t said_us;
+    uint8_t said_sysid;
+    bool said;
 } mav_auth_state_t;
 
 static mav_auth_state_t auth;
@@ -201,18 +208,47 @@ static void mav_auth_clock(uint32_t now_us)
     }
 }
 
-/* ---- which messages need a signature ------------------------------------------------------ */
-static bool mav_auth_read_only(uint32_t msgid)
+/* ---- who may change state ------------------------------------------------------------- */
+uint8_t mav_auth_gcs(void)
 {
-    switch (msgid) {
-    case MAV_AUTH_ID_HEARTBEAT:
-    case MAV_AUTH_ID_PARAM_REQUEST_READ:
-    case MAV_AUTH_ID_PARAM_REQUEST_LIST:
-    case MAV_AUTH_ID_MISSION_REQUEST_LIST:
+    return (uint8_t)param_values[P_MAV_GCS_SYSID];
+}
+
+/* Messages and commands that only read: open to every peer, signed or not. */
+static bool mav_auth_read_only(const mav_auth_msg_t *m)
+{
+    switch (m->msgid) {
+    case MAV_AUTH_MSG_HEARTBEAT:
+    case MAV_AUTH_MSG_PARAM_REQUEST_READ:
+    case MAV_AUTH_MSG_PARAM_REQUEST_LIST:
+    case MAV_AUTH_MSG_MISSION_REQUEST_LIST:
         return true;
+    case MAV_AUTH_MSG_COMMAND_INT:
+    case MAV_AUTH_MSG_COMMAND_LONG:
+        return m->command == MAV_AUTH_CMD_REQUEST_MESSAGE ||
+               m->command == MAV_AUTH_CMD_REQUEST_AUTOPILOT_CAPABILITIES ||
+               m->command == MAV_AUTH_CMD_GET_MESSAGE_INTERVAL;
     default:
-        return false; /* everything else changes state (or may, in a later firmware) */
+        return false; /* a message this firmware acts on changes something */
     }
+}
+
+bool mav_auth_allows(const mav_auth_msg_t *msg)
+{
+    uint8_t gcs = mav_auth_gcs();
+    return gcs == 0u || msg->sysid == gcs || mav_auth_read_only(msg);
+}
+
+bool mav_auth_should_say(uint8_t sysid, uint32_t now_us)
+{
+    if (auth.said && sysid == auth.said_sysid &&
+        (uint32_t)(now_us - auth.said_us) < 1000000u) {
+        return false;
+    }
+    auth.said = true;
+    auth.said_sysid = sysid;
+    auth.said_us = now_us;
+    return true;
 }
 
 static bool mav_auth_signed(const mavlink_message_t *m)
@@ -279,14 +315,20 @@ static mav_auth_verdict_t mav_auth_refuse(mav_auth_verdict_t v)
     return v;
 }
 
-mav_auth_verdict_t mav_auth_allows(const mavlink_message_t *msg)
+mav_auth_verdict_t mav_auth_gate(const mavlink_message_t *msg, const mav_auth_msg_t *am)
 {
-    if (msg->msgid == MAV_AUTH_ID_SETUP_SIGNING && !auth.have_key) {
+    if (mav_auth_read_only(am)) {
+        return MAV_AUTH_ALLOW;
+    }
+    if (!mav_auth_allows(am)) {
+        return mav_auth_refuse(MAV_AUTH_NOT_GCS); /* before any hashing */
+    }
+    if (msg->msgid == MAV_AUTH_MSG_SETUP_SIGNING && !auth.have_key) {
         /* No key yet: the first key comes over an unsigned link (the spec's bootstrap). A signed
          * one cannot be checked against anything. */
         return mav_auth_signed(msg) ? mav_auth_refuse(MAV_AUTH_NO_KEY) : MAV_AUTH_ALLOW;
     }
-    if (!auth.have_key || mav_auth_read_only(msg->msgid)) {
+    if (!auth.have_key) {
         return MAV_AUTH_ALLOW;
     }
     if (!mav_auth_signed(msg)) {
@@ -301,6 +343,7 @@ mav_auth_verdict_t mav_auth_allows(const mavlink_message_t *msg)
         return mav_auth_refuse(MAV_AUTH_BUSY);
     }
     memcpy(&auth.queue[slot], msg, sizeof(mavlink_message_t));
+    auth.queue_am[slot] = *am;
     auth.queued++;
     return MAV_AUTH_PENDING;
 }
@@ -392,7 +435,8 @@ static void mav_auth_gesture(uint32_t now_us)
     }
 }
 
-const mavlink_message_t *mav_auth_poll(uint32_t now_us, mav_auth_verdict_t *verdict)
+const mavlink_message_t *mav_auth_poll(uint32_t now_us, mav_auth_verdict_t *verdict,
+                                       mav_auth_msg_t *am)
 {
     mav_auth_clock(now_us);
     mav_auth_eeprom_step();
@@ -407,6 +451,7 @@ const mavlink_message_t *mav_auth_poll(uint32_t now_us, mav_auth_verdict_t *verd
         return NULL;
     }
     mavlink_message_t *m = &auth.queue[0];
+    *am = auth.queue_am[0];
     if (!auth.have_key) {
         *verdict = mav_auth_refuse(MAV_AUTH_BAD_SIGNATURE); /* key cleared while it waited */
         auth.hashing = false;
@@ -429,6 +474,7 @@ static void mav_auth_pop(void)
         auth.handed_out = false;
         auth.queued--;
         memmove(&auth.queue[0], &auth.queue[1], auth.queued * sizeof(mavlink_message_t));
+        memmove(&auth.queue_am[0], &auth.queue_am[1], auth.queued * sizeof(mav_auth_msg_t));
     }
 }
 
@@ -484,11 +530,10 @@ mav_auth_setup_t mav_auth_setup(const uint8_t key[MAV_AUTH_KEY_LEN], uint64_t in
 }
 
 /* ---- misc -------------------------------------------------------------------------------- */
-void mav_auth_init(uint32_t now_us)
+void mav_auth_init(void)
 {
     memset(&auth, 0, sizeof(auth));
     memset(&auth_stats, 0, sizeof(auth_stats));
-    auth.clock_us = auth.boot_us = auth.saved_us = now_us;
     mav_auth_load();
 }
 

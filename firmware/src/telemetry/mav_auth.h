@@ -1,9 +1,13 @@
-/* mav_auth.h - the one authorisation gate of the MAVLink link: MAVLink 2 message signing.
+/* mav_auth.h - who may change the vehicle's state over MAVLink: the one gate.
  *
- * Every frame the parser accepts passes mav_auth_allows() before any handler sees it. Without a
- * key everything is allowed (an unsigned board, as before). With a key (set by SETUP_SIGNING,
- * kept in EEPROM) a state-changing message is handled only when its signature is valid and its
- * timestamp fresh; read-only requests (HEARTBEAT, parameter and mission reads) pass unsigned.
+ * mav.c fills a mav_auth_msg_t for every frame the parser accepts and asks mav_auth_gate()
+ * before any handler sees it. Reading is open to everyone (HEARTBEAT, parameter reads and lists,
+ * mission list, message requests). Everything that changes state (arming, modes, PARAM_SET,
+ * setpoints, RC override, calibration, storage, stream rates, SETUP_SIGNING: every other
+ * message and COMMAND_LONG/INT) must pass two checks:
+ *   - the sender is MAV_GCS_SYSID (any sender while it is 0): mav_auth_allows();
+ *   - with a signing key set (SETUP_SIGNING, kept in EEPROM), the frame carries a valid MAVLink 2
+ *     signature with a fresh timestamp. Without a key this check is off (an unsigned board).
  *
  * Hashing is spread over loop ticks: allows() only queues a signed frame (PENDING);
  * mav_auth_work(), the last thing of every tick, runs SHA-256 rounds in chunks while the frame
@@ -27,6 +31,13 @@
 
 struct __mavlink_message;
 
+/* What the sender check looks at: the frame's header and, for commands, the command id. */
+typedef struct {
+    uint32_t msgid;
+    uint16_t command; /* COMMAND_LONG / COMMAND_INT only, else 0 */
+    uint8_t sysid, compid;
+} mav_auth_msg_t;
+
 enum {
     MAV_AUTH_KEY_LEN = 32,
     MAV_AUTH_QUEUE = 2,           /* signed frames waiting for (or in) verification */
@@ -36,13 +47,18 @@ enum {
     MAV_AUTH_DEADLINE_US = 3200     /* no new chunk after 80 % of the 4 ms frame */
 };
 
-/* Message ids the gate needs (mav.c checks them against the generated headers). */
+/* MAVLink ids the gate knows (equal to the generated ones; mav.c checks). */
 enum {
-    MAV_AUTH_ID_HEARTBEAT = 0,
-    MAV_AUTH_ID_PARAM_REQUEST_READ = 20,
-    MAV_AUTH_ID_PARAM_REQUEST_LIST = 21,
-    MAV_AUTH_ID_MISSION_REQUEST_LIST = 43,
-    MAV_AUTH_ID_SETUP_SIGNING = 256
+    MAV_AUTH_MSG_HEARTBEAT = 0,
+    MAV_AUTH_MSG_PARAM_REQUEST_READ = 20,
+    MAV_AUTH_MSG_PARAM_REQUEST_LIST = 21,
+    MAV_AUTH_MSG_MISSION_REQUEST_LIST = 43,
+    MAV_AUTH_MSG_COMMAND_INT = 75,
+    MAV_AUTH_MSG_COMMAND_LONG = 76,
+    MAV_AUTH_MSG_SETUP_SIGNING = 256,
+    MAV_AUTH_CMD_GET_MESSAGE_INTERVAL = 510,
+    MAV_AUTH_CMD_REQUEST_MESSAGE = 512,
+    MAV_AUTH_CMD_REQUEST_AUTOPILOT_CAPABILITIES = 520
 };
 
 typedef enum {
@@ -52,12 +68,13 @@ typedef enum {
     MAV_AUTH_BAD_SIGNATURE = 3, /* refused: signature does not match the key */
     MAV_AUTH_REPLAY = 4,        /* refused: timestamp not newer than the stream's, or too old */
     MAV_AUTH_BUSY = 5,          /* dropped: verification queue full (senders retry) */
-    MAV_AUTH_NO_KEY = 6         /* refused: signed SETUP_SIGNING while the board has no key */
+    MAV_AUTH_NO_KEY = 6,        /* refused: signed SETUP_SIGNING while the board has no key */
+    MAV_AUTH_NOT_GCS = 7        /* refused: state-changing and not from MAV_GCS_SYSID */
 } mav_auth_verdict_t;
 
 typedef struct {
     uint32_t verified;      /* signed frames accepted */
-    uint32_t refused[7];    /* by verdict (index = mav_auth_verdict_t; ALLOW/PENDING unused) */
+    uint32_t refused[8];    /* by verdict (index = mav_auth_verdict_t; ALLOW/PENDING unused) */
     uint32_t blocks;        /* SHA-256 blocks compressed */
     uint32_t ts_saves;      /* timestamp slots written */
 } mav_auth_stats_t;
@@ -69,15 +86,23 @@ typedef enum {
 } mav_auth_setup_t;
 
 /* Loads the key and the persisted timestamp from EEPROM. */
-void mav_auth_init(uint32_t now_us);
+void mav_auth_init(void);
 bool mav_auth_key_set(void);
-/* The gate: what to do with a frame the parser accepted (CRC good). */
-mav_auth_verdict_t mav_auth_allows(const struct __mavlink_message *msg);
+/* The gate: what to do with a frame the parser accepted (CRC good); am describes it. */
+mav_auth_verdict_t mav_auth_gate(const struct __mavlink_message *msg, const mav_auth_msg_t *am);
+/* The sender check alone (read-only messages pass; MAV_GCS_SYSID 0 lets anyone command). */
+bool mav_auth_allows(const mav_auth_msg_t *msg);
+/* A refusal is said at most once a second (and at once for a new sender): true when this one
+ * should be. */
+bool mav_auth_should_say(uint8_t sysid, uint32_t now_us);
+/* The sysid that may command (MAV_GCS_SYSID), 0 = anyone. */
+uint8_t mav_auth_gcs(void);
 /* Once per tick, first: returns a queued frame once it is decided, with the verdict (ALLOW:
- * handle it; otherwise refused), or NULL. The frame stays valid until mav_auth_work(). Also
- * advances the clock, writes EEPROM in the background and watches the stick gesture that clears
- * the key. */
-const struct __mavlink_message *mav_auth_poll(uint32_t now_us, mav_auth_verdict_t *verdict);
+ * handle it; otherwise refused) and its description, or NULL. The frame stays valid until
+ * mav_auth_work(). Also advances the clock, writes EEPROM in the background and watches the
+ * stick gesture that clears the key. */
+const struct __mavlink_message *mav_auth_poll(uint32_t now_us, mav_auth_verdict_t *verdict,
+                                              mav_auth_msg_t *am);
 /* Once per tick, last: hashing in what the tick leaves over. */
 void mav_auth_work(void);
 /* SETUP_SIGNING that passed the gate: an all-zero key clears signing. */

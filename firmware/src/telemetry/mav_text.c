@@ -7,6 +7,7 @@
 #include <math.h>
 
 #include "fc.h"
+#include "fc_imu.h"
 #include "hal/hal_rom.h"
 
 #define MAV_TEXT(name, s) static const char name[] HAL_ROM = s
@@ -24,7 +25,18 @@ MAV_TEXT(mav_s_failsafe, "Failsafe: ");
 MAV_TEXT(mav_s_fs_idle, "cleared");
 MAV_TEXT(mav_s_fs_guard, "RC lost, levelling");
 MAV_TEXT(mav_s_fs_landing, "landing");
+MAV_TEXT(mav_s_fs_touchdown, "touchdown, motors idle");
 MAV_TEXT(mav_s_fs_landed, "landed, motors off");
+MAV_TEXT(mav_s_fs_rx, " (RC lost)");
+MAV_TEXT(mav_s_fs_bat, " (battery critical)");
+MAV_TEXT(mav_s_crash, "Crash: motors off, disarmed: ");
+MAV_TEXT(mav_s_crash_att, "attitude error");
+MAV_TEXT(mav_s_crash_inv, "inverted");
+MAV_TEXT(mav_s_disarm_refused, "Disarm refused: not landed");
+MAV_TEXT(mav_s_disarm_force, " (force: param2 21196)");
+MAV_TEXT(mav_s_bat_crit, "Battery critical: landing at ");
+MAV_TEXT(mav_s_bat_bad, "Battery reading implausible: compensation fading out");
+MAV_TEXT(mav_s_bat_ok, "Battery above low again: ");
 MAV_TEXT(mav_s_bat_low, "Battery low: ");
 MAV_TEXT(mav_s_volt, " V");
 MAV_TEXT(mav_s_gyro_done, "Gyro calibrated");
@@ -87,6 +99,28 @@ MAV_TEXT(mav_s_sign_set, "Signing key set");
 MAV_TEXT(mav_s_sign_cleared, "Signing key cleared");
 MAV_TEXT(mav_s_sign_sticks, "Signing key cleared by stick gesture");
 MAV_TEXT(mav_s_sign_armed, "Signing setup refused: armed");
+MAV_TEXT(mav_s_pr_flight, "in flight only ");
+MAV_TEXT(mav_s_mode_owned, "Offboard mode refused: another client flies");
+MAV_TEXT(mav_s_mode_not_gcs, "Offboard mode refused: not MAV_GCS_SYSID");
+MAV_TEXT(mav_s_mode_failsafe, "Offboard mode refused: RC failsafe");
+MAV_TEXT(mav_s_of_owner, "not the offboard owner");
+MAV_TEXT(mav_s_offb_end, "Offboard ended: ");
+MAV_TEXT(mav_s_oe_sticks, "pilot sticks");
+MAV_TEXT(mav_s_oe_aux, "pilot aux switch");
+MAV_TEXT(mav_s_oe_rc, "RC lost, failsafe");
+MAV_TEXT(mav_s_oe_gcs, "GCS heartbeat lost");
+MAV_TEXT(mav_s_auth, "Refused sysid ");
+MAV_TEXT(mav_s_auth_gcs, ": only MAV_GCS_SYSID ");
+MAV_TEXT(mav_s_auth_cmds, " commands");
+MAV_TEXT(mav_s_imu, "IMU ");
+MAV_TEXT(mav_s_imu_degraded, "degraded: ");
+MAV_TEXT(mav_s_imu_lost, "lost: ");
+MAV_TEXT(mav_s_imu_blind, "blind descent: ");
+MAV_TEXT(mav_s_imu_cut, "motors stopped: ");
+MAV_TEXT(mav_s_imu_c_bus, "reads fail");
+MAV_TEXT(mav_s_imu_c_frozen, "data frozen");
+MAV_TEXT(mav_s_imu_c_bad, "data implausible");
+MAV_TEXT(mav_s_imu_recovered, "IMU recovered after re-init");
 
 
 static void mav_txt_rom(mav_text_t *t, const char *rom)
@@ -189,6 +223,8 @@ static const char *mav_arm_text(uint8_t r)
         return mav_s_ar_rc;
     case ARM_REFUSED_FAILSAFE:
         return mav_s_ar_failsafe;
+    case ARM_REFUSED_FLYING:
+        return mav_s_disarm_refused;
     default:
         return mav_s_ar_battery;
     }
@@ -225,13 +261,42 @@ uint8_t mav_event_text(const fc_event_t *e, mav_text_t *t)
         mav_txt_rom(t, mav_arm_text(e->arg));
         return MAV_TEXT_SEV_WARNING;
     case FC_EVT_FAILSAFE: {
+        uint8_t phase = e->arg & 0x0Fu;
+        uint8_t cause = (uint8_t)(e->arg >> 4);
         mav_txt_rom(t, mav_s_failsafe);
-        mav_txt_rom(t, e->arg == FS_GUARD     ? mav_s_fs_guard
-                       : e->arg == FS_LANDING ? mav_s_fs_landing
-                       : e->arg == FS_LANDED  ? mav_s_fs_landed
-                                              : mav_s_fs_idle);
-        return MAV_TEXT_SEV_CRITICAL;
+        mav_txt_rom(t, phase == FS_GUARD       ? mav_s_fs_guard
+                       : phase == FS_LANDING   ? mav_s_fs_landing
+                       : phase == FS_TOUCHDOWN ? mav_s_fs_touchdown
+                       : phase == FS_LANDED    ? mav_s_fs_landed
+                                               : mav_s_fs_idle);
+        if (phase == FS_LANDING) {
+            mav_txt_rom(t, cause == FS_CAUSE_BATTERY ? mav_s_fs_bat : mav_s_fs_rx);
+        }
+        return phase == FS_IDLE ? MAV_TEXT_SEV_NOTICE : MAV_TEXT_SEV_CRITICAL;
     }
+    case FC_EVT_CRASH:
+        mav_txt_rom(t, mav_s_crash);
+        mav_txt_rom(t, e->arg == CRASH_INVERTED ? mav_s_crash_inv : mav_s_crash_att);
+        return MAV_TEXT_SEV_EMERGENCY;
+    case FC_EVT_DISARM_REFUSED:
+        mav_txt_rom(t, mav_s_disarm_refused);
+        if (e->arg == 1u) {
+            mav_txt_rom(t, mav_s_disarm_force);
+        }
+        return MAV_TEXT_SEV_WARNING;
+    case FC_EVT_BATTERY_CRIT:
+        mav_txt_rom(t, mav_s_bat_crit);
+        mav_txt_float(t, (float)(int32_t)(fc_state()->bat.volts * 100.0f) * 0.01f);
+        mav_txt_rom(t, mav_s_volt);
+        return MAV_TEXT_SEV_CRITICAL;
+    case FC_EVT_BATTERY_BAD:
+        mav_txt_rom(t, mav_s_bat_bad);
+        return MAV_TEXT_SEV_WARNING;
+    case FC_EVT_BATTERY_OK:
+        mav_txt_rom(t, mav_s_bat_ok);
+        mav_txt_float(t, (float)(int32_t)(fc_state()->bat.volts * 100.0f) * 0.01f);
+        mav_txt_rom(t, mav_s_volt);
+        return MAV_TEXT_SEV_INFO;
     case FC_EVT_LOW_BATTERY:
         mav_txt_rom(t, mav_s_bat_low);
         mav_txt_float(t, (float)(int32_t)(fc_state()->bat.volts * 100.0f) * 0.01f);
@@ -265,8 +330,31 @@ uint8_t mav_event_text(const fc_event_t *e, mav_text_t *t)
         mav_txt_rom(t, mav_s_level_failed);
         return MAV_TEXT_SEV_WARNING;
     case FC_EVT_OFFBOARD_LOST:
-        mav_txt_rom(t, mav_s_offb_lost);
+        if (e->arg == OFFB_EXIT_TIMEOUT) {
+            mav_txt_rom(t, mav_s_offb_lost);
+        } else {
+            mav_txt_rom(t, mav_s_offb_end);
+            mav_txt_rom(t, e->arg == OFFB_EXIT_STICKS ? mav_s_oe_sticks
+                           : e->arg == OFFB_EXIT_AUX  ? mav_s_oe_aux
+                           : e->arg == OFFB_EXIT_RC_LOST ? mav_s_oe_rc
+                                                         : mav_s_oe_gcs);
+        }
         return MAV_TEXT_SEV_WARNING;
+    case FC_EVT_IMU_HEALTH: {
+        uint8_t what = (uint8_t)(e->arg >> 4), cause = (uint8_t)(e->arg & 0x0Fu);
+        mav_txt_rom(t, mav_s_imu);
+        mav_txt_rom(t, what == FC_IMU_REPORTED_DEGRADED ? mav_s_imu_degraded
+                       : what == FC_IMU_REPORTED_LOST   ? mav_s_imu_lost
+                       : what == FC_IMU_REPORTED_BLIND  ? mav_s_imu_blind
+                                                        : mav_s_imu_cut);
+        mav_txt_rom(t, cause == IMUH_CAUSE_FROZEN        ? mav_s_imu_c_frozen
+                       : cause == IMUH_CAUSE_IMPLAUSIBLE ? mav_s_imu_c_bad
+                                                         : mav_s_imu_c_bus);
+        return what == FC_IMU_REPORTED_DEGRADED ? MAV_TEXT_SEV_WARNING : MAV_TEXT_SEV_CRITICAL;
+    }
+    case FC_EVT_IMU_RECOVERED:
+        mav_txt_rom(t, mav_s_imu_recovered);
+        return MAV_TEXT_SEV_NOTICE;
     default:
         mav_txt_rom(t, mav_s_event);
         mav_txt_uint(t, e->code, 1);
@@ -299,6 +387,12 @@ static const char *mav_note_rom(uint8_t id)
         return mav_s_save_soon;
     case MAV_T_SAVE_SAME:
         return mav_s_save_same;
+    case MAV_T_MODE_OWNED:
+        return mav_s_mode_owned;
+    case MAV_T_MODE_NOT_GCS:
+        return mav_s_mode_not_gcs;
+    case MAV_T_MODE_FAILSAFE:
+        return mav_s_mode_failsafe;
     default:
         return mav_s_mode_stab;
     }
@@ -315,6 +409,8 @@ static const char *mav_offb_text(uint8_t r)
         return mav_s_of_finite;
     case OFFB_ERR_QUATERNION:
         return mav_s_of_quat;
+    case OFFB_ERR_NOT_OWNER:
+        return mav_s_of_owner;
     default:
         return mav_s_of_mask;
     }
@@ -346,6 +442,12 @@ uint8_t mav_note_text(const mav_note_t *n, const char *unknown_name, mav_text_t 
         case PARAM_ERR_TYPE:
             mav_txt_rom(t, mav_s_pr_type);
             break;
+        case PARAM_ERR_FLIGHT_RANGE:
+            mav_txt_rom(t, mav_s_pr_flight);
+            mav_txt_float(t, param_flight_min(n->id));
+            mav_txt_rom(t, mav_s_dotdot);
+            mav_txt_float(t, param_flight_max(n->id));
+            break;
         default:
             mav_txt_rom(t, mav_s_pr_armed);
             break;
@@ -368,11 +470,18 @@ uint8_t mav_note_text(const mav_note_t *n, const char *unknown_name, mav_text_t 
         mav_txt_rom(t, mav_s_load_failed);
         mav_txt_rom(t, mav_load_text(n->code));
         return MAV_TEXT_SEV_WARNING;
+    case MAV_NOTE_AUTH:
+        mav_txt_rom(t, mav_s_auth);
+        mav_txt_uint(t, n->id, 1);
+        mav_txt_rom(t, mav_s_auth_gcs);
+        mav_txt_float(t, n->value);
+        mav_txt_rom(t, mav_s_auth_cmds);
+        return MAV_TEXT_SEV_WARNING;
     case MAV_NOTE_SAVED:
         mav_txt_rom(t, mav_s_saved);
         mav_txt_float(t, n->value);
         return MAV_TEXT_SEV_INFO;
-    case MAV_NOTE_AUTH:
+    case MAV_NOTE_SIGN_REFUSED:
         mav_txt_rom(t, mav_s_auth_msg);
         mav_txt_uint(t, (uint32_t)n->value, 1);
         mav_txt_rom(t, mav_s_refused);

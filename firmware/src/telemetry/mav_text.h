@@ -33,9 +33,10 @@ typedef enum {
     MAV_NOTE_OFFBOARD = 4,      /* code: offb_result_t */
     MAV_NOTE_LOAD_FAILED = 5,   /* code: param_load_t */
     MAV_NOTE_SAVED = 6,         /* value: parameter count */
-    MAV_NOTE_AUTH = 7,          /* code: mav_auth_verdict_t, value: message id, id: more refused */
-    MAV_NOTE_MORE_REFUSED = 8,  /* value: refusals whose own text found no room */
-    MAV_NOTE_SIGNING = 9        /* code: mav_sign_note_t */
+    MAV_NOTE_AUTH = 7,          /* id: refused sender's sysid, value: MAV_GCS_SYSID */
+    MAV_NOTE_SIGN_REFUSED = 8,  /* code: mav_auth_verdict_t, value: message id, id: more refused */
+    MAV_NOTE_MORE_REFUSED = 9,  /* value: refusals whose own text found no room */
+    MAV_NOTE_SIGNING = 10       /* code: mav_sign_note_t */
 } mav_note_kind_t;
 
 typedef enum {
@@ -57,7 +58,10 @@ typedef enum {
     MAV_T_MODE_OFFB,
     MAV_T_MODE_STAB,
     MAV_T_SAVE_SOON,
-    MAV_T_SAVE_SAME
+    MAV_T_SAVE_SAME,
+    MAV_T_MODE_OWNED,
+    MAV_T_MODE_NOT_GCS,
+    MAV_T_MODE_FAILSAFE
 } mav_text_id_t;
 
 typedef struct {

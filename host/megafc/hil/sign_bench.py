@@ -11,6 +11,7 @@ checks) per verified frame.
 from __future__ import annotations
 
 import hashlib
+import json
 import os
 import struct
 import time
@@ -55,15 +56,13 @@ def _flood(h: harness.Hil, link: Any, seconds: float, per_100ms: int) -> dict[st
     prof = dict(kv.split("=", 1) for kv in h.cmd("profile top 400")[1:])
     after = _counters(h)
     d = {k: after[k] - before[k] for k in after}
-    d["fw_overruns"] = h.fc_uint("overruns")
     sha = sum(int(v) for k, v in prof.items() if k.startswith("sha256_"))
     auth = sum(int(v) for k, v in prof.items() if k.startswith(("sha256_", "mav_auth_")))
     return {"ticks": int(st["ticks"]), "tick_max": int(st["tick_max"]),
             "tick_mean": float(st["tick_mean"]), "overruns": int(st["overruns"]),
             "verified_per_s": d["verified"] / seconds, "busy_per_s": d[f"refused{BUSY}"] / seconds,
             "blocks": d["blocks"], "sha_cycles_per_block": sha / d["blocks"] if d["blocks"] else 0,
-            "cycles_per_frame": auth / d["verified"] if d["verified"] else 0, "counters": d,
-            "top": list(prof.items())[:12]}
+            "cycles_per_frame": auth / d["verified"] if d["verified"] else 0, "counters": d}
 
 
 def measure(seconds: float = 2.0, build: bool = True, signed: bool = True) -> dict[str, Any]:
@@ -120,5 +119,4 @@ if __name__ == "__main__":
     import sys
 
     r = measure(signed="--unsigned" not in sys.argv)
-    print(table(r))
-    print(r)
+    print(json.dumps(r, indent=2) if "--json" in sys.argv else table(r))
