@@ -3,6 +3,7 @@ crash check, the failsafe landing collective and its ground probe, battery state
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import pytest
@@ -335,7 +336,7 @@ def test_compensation_fades_linearly_after_an_implausible_reading():
     for _ in range(150):
         g = lib.bat_gain_step(b, g, 1.0, 2.0, DT)
         seq.append(g)
-    steps = [a - b_ for a, b_ in zip(seq, seq[1:], strict=False) if a != b_]
+    steps = [a - b_ for a, b_ in itertools.pairwise(seq) if a != b_]
     assert seq[-1] == 1.0 and max(steps) <= 0.5 * DT / 2.0 + 1e-6
     assert seq[int(0.24 / 0.25 * 50) - 1] > 1.0  # not a step: still above 1 after ~1 s
     b.implausible = False

@@ -103,6 +103,7 @@ def test_avr_update_keeps_every_surviving_value():
         h.i2c_dev(0x68)
         h.i2c_set(0x68, 0x75, bytes([0x68]))
         h.i2c_set(0x68, 0x3B, struct.pack(">7h", 0, 0, 4096, 0, 0, 0, 0))
+        h.i2c_noise(0x68, 0x42)  # TEMP_OUT_L moves: the IMU is not frozen
         h.rc(1500, 1500, 1000, 1500)
         return h
 
@@ -111,8 +112,9 @@ def test_avr_update_keeps_every_surviving_value():
     with board(elf_a, None) as h:
         run(h, 2.5, msgs)
         for n, r in rows.items():
-            # MAV_SYSID stays 1: the rest of the exchange addresses system 1
-            v = 50.0 if n == NARROWED else 1.0 if n == "MAV_SYSID" else value_for(r)
+            # the ids stay: the rest of the exchange is system 255 talking to system 1
+            keep_ids = {"MAV_SYSID": 1.0, "MAV_GCS_SYSID": 255.0}
+            v = 50.0 if n == NARROWED else keep_ids.get(n, value_for(r))
             want[n] = v
             t = mavlink2.MAV_PARAM_TYPE_INT32 if r[1] == "PARAM_T_INT" else \
                 mavlink2.MAV_PARAM_TYPE_REAL32

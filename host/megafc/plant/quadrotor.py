@@ -10,9 +10,10 @@ Ground: z = 0 is the ground (altitude = -z). Resting on it the vehicle is held l
 still (friction, no sinking, no bounce) until the thrust exceeds the weight. The stop at a
 contact is a real specific force the accelerometer feels: its impulse (the speed lost) reaches
 the sensor spread over ``CONTACT_TAU`` (landing-gear compliance and the MPU's low-pass filter),
-so the integral of what the sensor reads across a landing is the speed change, as on a board. A contact at a
-downward speed above ``vehicle.crash_speed``, or a tilt beyond ``vehicle.crash_tilt_deg`` at
-any time, is a crash: ``crashed``/``crash_reason`` are set and the state freezes (time runs on).
+so the integral of what the sensor reads across a landing is the speed change, as on a board. A
+contact at a downward speed above ``vehicle.crash_speed``, or a tilt beyond
+``vehicle.crash_tilt_deg`` at any time, is a crash: ``crashed``/``crash_reason`` are set and
+the state freezes (time runs on).
 
 Randomness: the generator passed in seeds one child stream per noise source (actuators,
 gusts, sensors), so a given seed always gives the same flight, however often the sensors are
