@@ -6,6 +6,7 @@ FC_SRCS := \
 	fc_imu.c \
 	fc_safety.c \
 	config/param.c \
+	config/param_store.c \
 	drivers/mpu.c \
 	rx/rx.c \
 	rx/rc_map.c \
@@ -25,7 +26,9 @@ FC_SRCS := \
 	telemetry/mav.c \
 	telemetry/mav_text.c \
 	telemetry/mav_auth.c \
-	telemetry/mav_setup.c
+	telemetry/mav_setup.c \
+	telemetry/mav_linkq.c \
+	crypto/sha256.c
 
 FC_CSTD := -std=c99
 FC_WARN := -Wall -Wextra -Werror -Wshadow -Wstrict-prototypes -Wmissing-prototypes

@@ -90,8 +90,12 @@ void fc_init(uint32_t now_us)
     fc.now_us = fc.last_tick_us = now_us;
     param_set_armed_lock(false); /* boots disarmed */
     param_init_defaults();
+    param_store_init();
     fc.param_load = param_load();
-    if (fc.param_load != PARAM_LOAD_OK) {
+    if (fc.param_load == PARAM_LOAD_PARTIAL) {
+        /* an update added rows or changed ranges: the rest of the tune is kept */
+        fc_event_push(FC_EVT_PARAM_PARTIAL, param_load_defaulted());
+    } else if (fc.param_load != PARAM_LOAD_OK) {
         param_init_defaults(); /* nothing of a bad image is kept */
         fc_event_push(FC_EVT_PARAM_DEFAULTS, (uint8_t)fc.param_load);
     }
@@ -699,6 +703,7 @@ void fc_tick(uint32_t now_us)
         fc_read_mag();
     }
     fc_update_status(rc_ok);
+    mav_idle(); /* last: signature hashing in what the tick leaves over */
 }
 
 void fc_loop_record(uint16_t busy_ticks, uint8_t frames)

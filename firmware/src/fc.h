@@ -59,6 +59,7 @@ typedef enum {
     FC_EVT_LEVEL_CAL_FAILED = 13, /* trims out of range: the board was not level */
     FC_EVT_IMU_HEALTH = 14,   /* arg: FC_IMU_REPORTED_* << 4 | imuh_cause_t */
     FC_EVT_IMU_RECOVERED = 15, /* a re-initialised IMU read good data: fault cleared */
+    FC_EVT_PARAM_PARTIAL = 16, /* arg: values at default (new, missing or out of range) */
     /* failsafes and guards (fc_safety.c) */
     FC_EVT_CRASH = 20,          /* arg: crash_kind_t; motors off */
     FC_EVT_DISARM_REFUSED = 21, /* arg: 0 sticks, 1 ground station; not landed */

@@ -17,6 +17,7 @@ COMMAND_MODULES = (
     "megafc.tools.telemetry",
     "megafc.tools.params",
     "megafc.tools.arm",
+    "megafc.tools.signing",
     "megafc.tools.plot",
     "megafc.lab.cli",
     # setup of a new build: receiver, ESCs, accelerometer, motor test, reboot

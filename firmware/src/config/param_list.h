@@ -4,9 +4,9 @@
  * (16 characters at most). Units are in the comments at the right. in_flight says what may
  * change while armed: PARAM_GROUND (nothing: frame, ids, sensor calibration, ESC range, failsafe
  * configuration, storage layout), PARAM_FLIGHT (any value of the range) or
- * PARAM_FLIGHT_IN(lo, hi) (tuning, only within bounds that keep the vehicle flyable). Adding, removing or reordering
- * an entry changes the table hash stored in EEPROM, so an old image falls back to defaults instead
- * of being read into the wrong slots.
+ * PARAM_FLIGHT_IN(lo, hi) (tuning, only within bounds that keep the vehicle flyable). Rows may
+ * be added, removed or reordered: the EEPROM store (param_store.c) keys every value by a hash
+ * of its name and type, so an update keeps every value whose row still exists and is in range.
  *
  * Defaults: chapter 4 of the thesis (YMFC-style loop: PID outputs in microseconds of ESC pulse,
  * 1800 us maximum, self-level from the accelerometer), converted from per-tick to per-second gains

@@ -17,5 +17,6 @@
 #include "telemetry/mav_auth.h"
 #include "telemetry/mav_setup.h"
 #include "rx/rc_map.h"
+#include "crypto/sha256.h"
 
 #endif
