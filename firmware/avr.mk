@@ -22,8 +22,8 @@ AVR_OBJCOPY := avr-objcopy
 AVR_SIZE := avr-size
 AVR_MCU := atmega2560
 AVR_F_CPU := 16000000UL
-AVR_FLASH_MAX := 65536
-AVR_SRAM_MAX := 3072
+AVR_FLASH_MAX := 98304
+AVR_SRAM_MAX := 4096
 
 # simavr's avr_mcu_section.h (tags the ELF with MCU and voltages); only its own folder is put on
 # the path, after the system folders, so no other host header can be picked up by avr-gcc.

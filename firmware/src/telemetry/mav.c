@@ -158,6 +158,8 @@ typedef struct {
     uint8_t offb_last_refusal;
     uint32_t offb_refusal_us;
 
+    uint8_t gcs_sysid, gcs_compid; /* the last sender of a handled command (its answers' address) */
+
     uint32_t now_us;
     uint8_t frames_this_tick;
     bool deferred_this_tick;
@@ -607,6 +609,8 @@ static uint8_t mav_cmd_request(uint32_t msgid)
 static void mav_handle_command(const mav_cmd_t *c, uint8_t sys, uint8_t comp)
 {
     uint32_t now = mav.now_us;
+    mav.gcs_sysid = sys;
+    mav.gcs_compid = comp;
     uint8_t result = MAV_RESULT_UNSUPPORTED;
     int32_t param2 = 0;
     switch (c->command) {

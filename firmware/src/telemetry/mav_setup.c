@@ -166,7 +166,9 @@ static void setup_acal_finished(void)
         }
         (void)param_set(P_ACC_TRIM_X, a->trim[0]);
         (void)param_set(P_ACC_TRIM_Y, a->trim[1]);
-        param_save(); /* disarmed: the EEPROM write may skip frames, the ESCs stay at 1000 */
+        /* Disarmed: the EEPROM write may skip frames, the ESCs stay at 1000. Saves are rate
+         * limited (EEPROM endurance): one refused as too soon is retried each tick. */
+        setup.save_pending = true;
         setup.pos_value = SETUP_POS_SUCCESS;
         setup_text(ST_ACAL_OK, 0, a->worst_g);
     } else {
@@ -178,6 +180,9 @@ static void setup_acal_finished(void)
 void mav_setup_tick(uint32_t now_us)
 {
     const fc_t *f = fc_state();
+    if (setup.save_pending && param_save(now_us) != PARAM_SAVE_TOO_SOON) {
+        setup.save_pending = false;
+    }
     if (acal_active(&setup.acal)) {
         if (f->arm.state != ARM_DISARMED) {
             acal_cancel(&setup.acal);

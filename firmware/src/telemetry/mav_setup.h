@@ -40,6 +40,7 @@ typedef struct {
     uint32_t gcs_heartbeat_us;
     bool gcs_seen;
     bool reboot_due;
+    bool save_pending; /* a calibration result waits for the EEPROM save rate limit */
     uint32_t reboot_at_us;
     uint16_t reboots;       /* reboot requests carried out (the native HAL returns) */
     bool pos_due;           /* an ACCELCAL_VEHICLE_POS to send */
