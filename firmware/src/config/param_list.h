@@ -4,9 +4,9 @@
  * (16 characters at most). Units are in the comments at the right. in_flight says what may
  * change while armed: PARAM_GROUND (nothing: frame, ids, sensor calibration, ESC range, failsafe
  * configuration, storage layout), PARAM_FLIGHT (any value of the range) or
- * PARAM_FLIGHT_IN(lo, hi) (tuning, only within bounds that keep the vehicle flyable). Adding, removing or reordering
- * an entry changes the table hash stored in EEPROM, so an old image falls back to defaults instead
- * of being read into the wrong slots.
+ * PARAM_FLIGHT_IN(lo, hi) (tuning, only within bounds that keep the vehicle flyable). Rows may
+ * be added, removed or reordered: the EEPROM store (param_store.c) keys every value by a hash
+ * of its name and type, so an update keeps every value whose row still exists and is in range.
  *
  * Defaults: chapter 4 of the thesis (YMFC-style loop: PID outputs in microseconds of ESC pulse,
  * 1800 us maximum, self-level from the accelerometer), converted from per-tick to per-second gains
@@ -76,6 +76,26 @@
     X(GYRO_CAL_MOVE, PARAM_T_FLOAT, 3.0f,    0.5f, 20.0f, PARAM_GROUND)  /* deg/s: moving, restart */ \
     X(ACC_TRIM_X,    PARAM_T_FLOAT, 0.0f,    -0.3f, 0.3f, PARAM_GROUND)  /* g, level calibration */   \
     X(ACC_TRIM_Y,    PARAM_T_FLOAT, 0.0f,    -0.3f, 0.3f, PARAM_GROUND)  /* g */                      \
+    /* setup: six-position accelerometer calibration, receiver endpoints, motor test */     \
+    X(ACC_OFS_X,     PARAM_T_FLOAT, 0.0f,    -0.5f, 0.5f, PARAM_GROUND)  /* g, body axes, sensor bias */\
+    X(ACC_OFS_Y,     PARAM_T_FLOAT, 0.0f,    -0.5f, 0.5f, PARAM_GROUND)  /* g */                      \
+    X(ACC_OFS_Z,     PARAM_T_FLOAT, 0.0f,    -0.5f, 0.5f, PARAM_GROUND)  /* g */                      \
+    X(ACC_SCL_X,     PARAM_T_FLOAT, 1.0f,    0.8f, 1.2f, PARAM_GROUND)   /* sensor scale correction */\
+    X(ACC_SCL_Y,     PARAM_T_FLOAT, 1.0f,    0.8f, 1.2f, PARAM_GROUND)                                \
+    X(ACC_SCL_Z,     PARAM_T_FLOAT, 1.0f,    0.8f, 1.2f, PARAM_GROUND)                                \
+    X(RC_ROLL_MIN,   PARAM_T_INT,   1000.0f, 900.0f, 1350.0f, PARAM_GROUND) /* us, receiver endpoint */\
+    X(RC_ROLL_CTR,   PARAM_T_INT,   1500.0f, 1400.0f, 1600.0f, PARAM_GROUND) /* us, stick centre */   \
+    X(RC_ROLL_MAX,   PARAM_T_INT,   2000.0f, 1650.0f, 2200.0f, PARAM_GROUND) /* us */                 \
+    X(RC_PITCH_MIN,  PARAM_T_INT,   1000.0f, 900.0f, 1350.0f, PARAM_GROUND)                           \
+    X(RC_PITCH_CTR,  PARAM_T_INT,   1500.0f, 1400.0f, 1600.0f, PARAM_GROUND)                          \
+    X(RC_PITCH_MAX,  PARAM_T_INT,   2000.0f, 1650.0f, 2200.0f, PARAM_GROUND)                          \
+    X(RC_YAW_MIN,    PARAM_T_INT,   1000.0f, 900.0f, 1350.0f, PARAM_GROUND)                           \
+    X(RC_YAW_CTR,    PARAM_T_INT,   1500.0f, 1400.0f, 1600.0f, PARAM_GROUND)                          \
+    X(RC_YAW_MAX,    PARAM_T_INT,   2000.0f, 1650.0f, 2200.0f, PARAM_GROUND)                          \
+    X(RC_THR_MIN,    PARAM_T_INT,   1000.0f, 900.0f, 1300.0f, PARAM_GROUND) /* us */   \
+    X(RC_THR_MAX,    PARAM_T_INT,   2000.0f, 1700.0f, 2200.0f, PARAM_GROUND) /* us */  \
+    X(RC_REV,        PARAM_T_INT,   0.0f,    0.0f, 15.0f, PARAM_GROUND) /* bits: R P T Y */\
+    X(MOT_TEST_MAX,  PARAM_T_INT,   15.0f,   0.0f, 50.0f, PARAM_GROUND)  /* %, motor test ceiling */  \
     X(MAG_OFS_X,     PARAM_T_FLOAT, 0.0f,    -500.0f, 500.0f, PARAM_GROUND) /* uT hard iron */        \
     X(MAG_OFS_Y,     PARAM_T_FLOAT, 0.0f,    -500.0f, 500.0f, PARAM_GROUND)                           \
     X(MAG_OFS_Z,     PARAM_T_FLOAT, 0.0f,    -500.0f, 500.0f, PARAM_GROUND)                           \

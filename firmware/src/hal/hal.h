@@ -41,6 +41,10 @@ uint16_t hal_timer_now(void);
 /* Blocks until the next 4 ms frame starts; returns the frames elapsed since the last call
  * (1 = on time, >1 = overrun). Only the entry point calls it. */
 uint8_t hal_tick_wait(void);
+/* Microseconds since the current 4 ms frame started (HAL_TICK_US once the next frame has begun):
+ * lets optional work (signature hashing) use only what the tick leaves over. The native build
+ * answers 0: the host has no frame to run out of. */
+uint16_t hal_frame_elapsed_us(void);
 /* Bounded busy delay, for driver start-up sequences only. */
 void hal_delay_us(uint16_t us);
 
@@ -75,8 +79,14 @@ uint16_t hal_adc_battery(void);
 /* EEPROM. Writes skip bytes that already hold the value (wear, time). */
 void hal_eeprom_read(uint16_t addr, uint8_t *buf, uint16_t len);
 void hal_eeprom_write(uint16_t addr, const uint8_t *buf, uint16_t len);
+/* One byte without waiting: false while the EEPROM is still busy with the previous byte (the
+ * caller tries again next tick); true once the byte holds the value or its write has started. */
+bool hal_eeprom_try_write(uint16_t addr, uint8_t value);
 
 void hal_led_set(bool on);
 void hal_watchdog_kick(void);
+/* Restarts the board (the AVR through the watchdog; it does not return there). The native HAL
+ * counts the request and returns: the SIL then boots the flight core again. */
+void hal_reboot(void);
 
 #endif

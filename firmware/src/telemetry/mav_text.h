@@ -33,8 +33,18 @@ typedef enum {
     MAV_NOTE_OFFBOARD = 4,      /* code: offb_result_t */
     MAV_NOTE_LOAD_FAILED = 5,   /* code: param_load_t */
     MAV_NOTE_SAVED = 6,         /* value: parameter count */
-    MAV_NOTE_AUTH = 7           /* id: refused sender's sysid, value: MAV_GCS_SYSID */
+    MAV_NOTE_AUTH = 7,          /* id: refused sender's sysid, value: MAV_GCS_SYSID */
+    MAV_NOTE_SIGN_REFUSED = 8,  /* code: mav_auth_verdict_t, value: message id, id: more refused */
+    MAV_NOTE_MORE_REFUSED = 9,  /* value: refusals whose own text found no room */
+    MAV_NOTE_SIGNING = 10       /* code: mav_sign_note_t */
 } mav_note_kind_t;
+
+typedef enum {
+    MAV_SIGN_SET = 0,
+    MAV_SIGN_CLEARED = 1,
+    MAV_SIGN_CLEARED_STICKS = 2,
+    MAV_SIGN_ARMED = 3
+} mav_sign_note_t;
 
 typedef enum {
     MAV_T_CAL_ARMED = 0,
@@ -47,6 +57,8 @@ typedef enum {
     MAV_T_MODE_REFUSED,
     MAV_T_MODE_OFFB,
     MAV_T_MODE_STAB,
+    MAV_T_SAVE_SOON,
+    MAV_T_SAVE_SAME,
     MAV_T_MODE_OWNED,
     MAV_T_MODE_NOT_GCS,
     MAV_T_MODE_FAILSAFE
@@ -60,7 +72,13 @@ typedef struct {
 /* A flight-core event as text; returns the severity. */
 uint8_t mav_event_text(const fc_event_t *e, mav_text_t *t);
 /* A telemetry note (refusals, storage results); unknown_name is the parameter name a request
- * asked for when the note is MAV_NOTE_PARAM_UNKNOWN. Returns the severity. */
+ * asked for when the note is MAV_NOTE_PARAM_UNKNOWN (peer bytes: only printable ASCII is quoted,
+ * anything else becomes '?'). Returns the severity. */
 uint8_t mav_note_text(const mav_note_t *n, const char *unknown_name, mav_text_t *t);
+
+/* Building blocks for texts composed elsewhere (telemetry/mav_setup.c): a flash string, a
+ * number as mav_note_text prints them. */
+void mav_text_add_rom(mav_text_t *t, const char *rom);
+void mav_text_add_float(mav_text_t *t, float v);
 
 #endif

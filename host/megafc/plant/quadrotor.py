@@ -10,8 +10,8 @@ Ground: z = 0 is the ground (altitude = -z). Resting on it the vehicle is held l
 still (friction, no sinking, no bounce) until the thrust exceeds the weight. The stop at a
 contact is a real specific force the accelerometer feels: its impulse (the speed lost) reaches
 the sensor spread over ``CONTACT_TAU`` (landing-gear compliance and the MPU's low-pass filter),
-so the integral of what the sensor reads across a landing is the speed change, as on a board.
-A contact at a downward speed above ``vehicle.crash_speed``, or a tilt beyond
+so the integral of what the sensor reads across a landing is the speed change, as on a board. A
+contact at a downward speed above ``vehicle.crash_speed``, or a tilt beyond
 ``vehicle.crash_tilt_deg`` at any time, is a crash: ``crashed``/``crash_reason`` are set and
 the state freezes (time runs on).
 
@@ -129,6 +129,15 @@ class Quadrotor:
         # ground contact (a hard landing included), None before the first.
         self.touchdown_speed: float | None = None
         self.touchdown_time: float | None = None
+
+    def rest_at(self, euler: Vec3) -> None:
+        """Put the vehicle down at rest in any attitude (held or propped up by a person, as in an
+        accelerometer calibration): no motion, the accelerometer feels the ground's push. It
+        stays there while the motors are too weak to lift it."""
+        self._s = (self._s[0], self._s[1], 0.0, 0.0, 0.0, 0.0, *euler, 0.0, 0.0, 0.0)
+        self.on_ground = True
+        self.crashed = False
+        self.crash_reason = ""
 
     # --- stepping -----------------------------------------------------------------------
     def step(self, esc_us: Sequence[float]) -> None:

@@ -105,6 +105,11 @@ uint16_t hal_timer_now(void)
     return (uint16_t)(sim.now_us * HAL_TIMER_TICKS_PER_US);
 }
 
+uint16_t hal_frame_elapsed_us(void)
+{
+    return 0;
+}
+
 uint8_t hal_tick_wait(void)
 {
     return 1; /* the SIL calls fc_tick itself, in lockstep */
@@ -226,6 +231,12 @@ void hal_eeprom_write(uint16_t addr, const uint8_t *buf, uint16_t len)
     }
 }
 
+bool hal_eeprom_try_write(uint16_t addr, uint8_t value)
+{
+    hal_eeprom_write(addr, &value, 1);
+    return true;
+}
+
 void hal_led_set(bool on)
 {
     sim.led = on;
@@ -234,4 +245,9 @@ void hal_led_set(bool on)
 void hal_watchdog_kick(void)
 {
     sim.watchdog_kicks++;
+}
+
+void hal_reboot(void)
+{
+    sim.reboots++;
 }
