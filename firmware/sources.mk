@@ -3,6 +3,7 @@
 # Paths are relative to firmware/src.
 FC_SRCS := \
 	fc.c \
+	fc_imu.c \
 	fc_safety.c \
 	config/param.c \
 	drivers/mpu.c \
@@ -17,8 +18,10 @@ FC_SRCS := \
 	flight/land.c \
 	flight/crash.c \
 	flight/offboard.c \
+	flight/imu_health.c \
 	telemetry/mav.c \
-	telemetry/mav_text.c
+	telemetry/mav_text.c \
+	telemetry/mav_auth.c
 
 FC_CSTD := -std=c99
 FC_WARN := -Wall -Wextra -Werror -Wshadow -Wstrict-prototypes -Wmissing-prototypes

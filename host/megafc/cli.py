@@ -11,11 +11,14 @@ import sys
 COMMAND_MODULES = (
     "megafc.sil.cli",
     "megafc.hil.cli",
+    "megafc.hil.flash",
+    "megafc.scenario.fault_cli",
     "megafc.bench",
     "megafc.tools.telemetry",
     "megafc.tools.params",
     "megafc.tools.arm",
     "megafc.tools.plot",
+    "megafc.lab.cli",
 )
 
 

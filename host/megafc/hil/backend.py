@@ -34,6 +34,9 @@ class _Bytes:
 
 class HilBackend:
     name = "hil"
+    # The harness's vbus device answers its address or not (i2c_dev A7 0|1); bus errors inside
+    # a transfer are not modelled at the harness's byte level.
+    imu_faults = frozenset({"absent", "present"})
 
     def __init__(self, twi_fast: bool = False) -> None:
         missing = harness.toolchain_missing()
@@ -142,18 +145,20 @@ class HilBackend:
         self._rc_on = on
 
     def imu_fault(self, kind: str) -> None:
-        # The harness's vbus device answers its address or not (i2c_dev A7 0|1); bus errors
-        # inside a transfer are not modelled at the harness's byte level.
-        if kind not in ("absent", "present"):
+        if kind not in self.imu_faults:
             raise FaultUnsupported(f"IMU fault {kind!r} is not injected in HIL")
         self._hil().i2c_dev(MPU_ADDR, kind == "present")
 
-    def uart_rx(self, data: bytes) -> None:
-        self._out.data += data  # sent with the next tick (the harness paces the line)
+    def uart_rx(self, data: bytes) -> int:
+        """Bytes to the firmware's UART, sent with the next tick (the harness paces them at the
+        line's byte time)."""
+        self._out.data += data
+        return len(data)
 
-    def uart_tx(self) -> bytes:
-        out = bytes(self._tx)
-        self._tx.clear()
+    def uart_tx(self, max_bytes: int) -> bytes:
+        """What the firmware's UART sent (the emulated line itself paces it)."""
+        out = bytes(self._tx[:max_bytes])
+        del self._tx[:max_bytes]
         return out
 
     def loop_overruns(self) -> int:
