@@ -117,7 +117,7 @@ def test_virtual_imu_on_twi_and_arming_path(hil: harness.Hil) -> None:
     hil.run_us(5_000_000)  # gyro calibration at start-up
     assert hil.fc_uint("calibrating") == 0
     hil.rc(1500, 1500, 1000, 1000)
-    hil.run_us(1_000_000)
+    hil.run_us(1_500_000)  # longer than ARM_HOLD (1 s)
     hil.rc(1500, 1500, 1000, 1500)
     hil.run_us(1_000_000)
     assert hil.fc_uint("arm.state") == ARM_ARMED

@@ -349,42 +349,45 @@ mav_auth_verdict_t mav_auth_gate(const mavlink_message_t *msg, const mav_auth_ms
 }
 
 /* ---- the verifier ------------------------------------------------------------------------ */
-/* Byte k of what is hashed: key, header as sent, payload, CRC, link id, timestamp. */
-static uint8_t mav_auth_msg_byte(const mavlink_message_t *m, uint8_t k)
-{
-    if (k < MAV_AUTH_KEY_LEN) {
-        return auth.key[k];
-    }
-    k = (uint8_t)(k - MAV_AUTH_KEY_LEN);
-    if (k < MAV_AUTH_HDR_LEN) {
-        const uint8_t hdr[MAV_AUTH_HDR_LEN] = {
-            m->magic, m->len, m->incompat_flags, m->compat_flags, m->seq, m->sysid, m->compid,
-            (uint8_t)m->msgid, (uint8_t)(m->msgid >> 8), (uint8_t)(m->msgid >> 16)};
-        return hdr[k];
-    }
-    k = (uint8_t)(k - MAV_AUTH_HDR_LEN);
-    if (k < m->len) {
-        return (uint8_t)_MAV_PAYLOAD(m)[k];
-    }
-    k = (uint8_t)(k - m->len);
-    if (k < 2u) {
-        return m->ck[k];
-    }
-    return m->signature[k - 2u];
-}
-
+/* Block `auth.block` of what is hashed (key, header as sent, payload, CRC, link id,
+ * timestamp; then the FIPS padding), copied piecewise: no per-byte call. */
 static void mav_auth_begin_block(const mavlink_message_t *m)
 {
-    uint8_t total = (uint8_t)(MAV_AUTH_KEY_LEN + MAV_AUTH_HDR_LEN + m->len + 2u + 7u);
+    uint8_t msg[MAV_AUTH_KEY_LEN + MAV_AUTH_HDR_LEN + MAVLINK_MAX_PAYLOAD_LEN + 2u + 7u];
+    uint8_t n = 0;
+    memcpy(msg, auth.key, MAV_AUTH_KEY_LEN);
+    n = MAV_AUTH_KEY_LEN;
+    msg[n++] = m->magic;
+    msg[n++] = m->len;
+    msg[n++] = m->incompat_flags;
+    msg[n++] = m->compat_flags;
+    msg[n++] = m->seq;
+    msg[n++] = m->sysid;
+    msg[n++] = m->compid;
+    msg[n++] = (uint8_t)m->msgid;
+    msg[n++] = (uint8_t)(m->msgid >> 8);
+    msg[n++] = (uint8_t)(m->msgid >> 16);
+    uint8_t len = m->len <= MAVLINK_MAX_PAYLOAD_LEN ? m->len : MAVLINK_MAX_PAYLOAD_LEN;
+    memcpy(&msg[n], _MAV_PAYLOAD(m), len);
+    n = (uint8_t)(n + len);
+    msg[n++] = m->ck[0];
+    msg[n++] = m->ck[1];
+    memcpy(&msg[n], m->signature, 7); /* link id, timestamp */
+    n = (uint8_t)(n + 7u);
+
     uint8_t buf[SHA256_BLOCK_LEN];
     uint8_t base = (uint8_t)(auth.block * SHA256_BLOCK_LEN);
-    uint8_t last = (uint8_t)(auth.blocks - 1u);
-    for (uint8_t i = 0; i < SHA256_BLOCK_LEN; i++) {
-        uint8_t k = (uint8_t)(base + i);
-        buf[i] = (k < total) ? mav_auth_msg_byte(m, k) : (k == total) ? 0x80u : 0u;
+    uint8_t take = (n > base) ? (uint8_t)(n - base) : 0u;
+    if (take > SHA256_BLOCK_LEN) {
+        take = SHA256_BLOCK_LEN;
     }
-    if (auth.block == last) {
-        uint16_t bits = (uint16_t)(total * 8u);
+    memcpy(buf, &msg[base], take);
+    memset(&buf[take], 0, (size_t)(SHA256_BLOCK_LEN - take));
+    if (take < SHA256_BLOCK_LEN && base + take == n) {
+        buf[take] = 0x80u; /* the padding starts in this block */
+    }
+    if (auth.block == auth.blocks - 1u) {
+        uint16_t bits = (uint16_t)(n * 8u);
         buf[SHA256_BLOCK_LEN - 2u] = (uint8_t)(bits >> 8);
         buf[SHA256_BLOCK_LEN - 1u] = (uint8_t)bits;
     }
@@ -483,6 +486,7 @@ void mav_auth_work(void)
     mav_auth_pop();
     uint8_t budget = MAV_AUTH_ROUNDS_PER_TICK;
     mavlink_message_t *m = &auth.queue[0];
+    /* One step per look at the clock: starting a block, or a chunk of rounds. */
     while (budget > 0u && auth.queued > 0u && auth.have_key &&
            hal_frame_elapsed_us() < MAV_AUTH_DEADLINE_US) {
         if (!auth.hashing) {
@@ -492,13 +496,15 @@ void mav_auth_work(void)
             sha256_reset(&auth.sha);
             mav_auth_begin_block(m);
             auth.hashing = true;
-        }
-        if (auth.block >= auth.blocks) {
+        } else if (auth.block >= auth.blocks) {
             return; /* decided: mav_auth_poll hands it out next tick */
-        }
-        budget = (uint8_t)(budget - MAV_AUTH_ROUND_CHUNK);
-        if (sha256_block_rounds(&auth.sha, MAV_AUTH_ROUND_CHUNK) && ++auth.block < auth.blocks) {
-            mav_auth_begin_block(m); /* counts as part of the next chunk's time */
+        } else if (auth.sha.round >= SHA256_ROUNDS) {
+            mav_auth_begin_block(m); /* the previous block is folded in */
+        } else {
+            budget = (uint8_t)(budget - MAV_AUTH_ROUND_CHUNK);
+            if (sha256_block_rounds(&auth.sha, MAV_AUTH_ROUND_CHUNK)) {
+                auth.block++;
+            }
         }
     }
 }

@@ -102,7 +102,7 @@ def measure(seconds: float = 2.0, build: bool = True, hover_s: float = 4.0
         h.run_us(6_000_000)  # boot + gyro calibration
         out["disarmed"] = _phase(h, seconds)
         h.rc(1500, 1500, 1000, 1000)
-        h.run_us(1_000_000)
+        h.run_us(1_500_000)  # longer than ARM_HOLD (1 s)
         h.rc(1500, 1500, 1000, 1500)
         h.run_us(1_000_000)
         armed = h.fc_uint("arm.state") == 2

@@ -1,11 +1,13 @@
 """AVR figures of MAVLink signing for `make bench`, measured in simavr on the real image.
 
-With a key set (SETUP_SIGNING), a pymavlink ground station floods signed PARAM_SETs at the full
-115200 baud line rate (48-byte frames, ~240 per second: more than any host tool sends), first
-disarmed, then armed at 1400 us throttle. Reported per phase: ticks, tick max/mean, overruns,
-signed frames verified per second and dropped as "verifier busy"; and, from the harness's
-per-function profile, SHA-256 cycles per compression block and all signing work (gate, hashing,
-checks) per verified frame.
+With a key set (SETUP_SIGNING), a pymavlink ground station sends signed COMMAND_LONGs
+(SET_MESSAGE_INTERVAL of ATTITUDE: a cheap handler, so what is measured is the signing) at 20 per
+second (more than `megafc` tools or MAVProxy send) and then at the full 115200 baud line rate
+(~180 per second), disarmed and armed at 1400 us throttle. Reported per phase: ticks, tick
+max/mean, overruns, signed frames verified per second and dropped as "verifier busy"; and, from
+the harness's per-function profile, SHA-256 cycles per compression block and all signing work
+(gate, hashing, checks) per verified frame. `--unsigned` sends the same frames unsigned to a
+board without a key: the difference is what signing costs.
 """
 
 from __future__ import annotations
@@ -25,10 +27,10 @@ from megafc.hil import harness
 
 KEY = hashlib.sha256(b"megafc bench").digest()
 EPOCH_2015 = 1420070400
-STATS_FIELDS = ["verified", *[f"refused{i}" for i in range(7)], "blocks", "ts_saves"]
+STATS_FIELDS = ["verified", *[f"refused{i}" for i in range(8)], "blocks", "ts_saves"]
 BUSY = 5
 TOOLS_PER_100MS = 2   # 20 signed commands/s: above what `megafc params set` or MAVProxy send
-LINE_PER_100MS = 24   # 24 x 48 B per 100 ms = the whole 115200 baud line
+LINE_PER_100MS = 18   # 18 x 58 B per 100 ms: the whole 115200 baud line
 
 
 def _counters(h: harness.Hil) -> dict[str, int]:
@@ -45,9 +47,9 @@ def _flood(h: harness.Hil, link: Any, seconds: float, per_100ms: int) -> dict[st
     h.cmd("profile on")
     steps = int(seconds / 0.1)
     for _ in range(steps):
-        data = b"".join(link.param_set_encode(1, 1, b"ANGLE_P", 12.0,
-                                              mavlink2.MAV_PARAM_TYPE_REAL32).pack(link)
-                        for _ in range(per_100ms))
+        data = b"".join(link.command_long_encode(
+            1, 1, mavlink2.MAV_CMD_SET_MESSAGE_INTERVAL, 0, mavlink2.MAVLINK_MSG_ID_ATTITUDE,
+            20000, 0, 0, 0, 0, 0).pack(link) for _ in range(per_100ms))
         h.uart_rx(data)
         h.run_us(100_000)
         h.uart_tx()
@@ -72,9 +74,9 @@ def measure(seconds: float = 2.0, build: bool = True, signed: bool = True) -> di
     ts = int((time.time() - EPOCH_2015) * 1e5)
     out: dict[str, Any] = {}
     with harness.Hil() as h:
-        h.i2c_dev(0x68)
-        h.i2c_set(0x68, 0x75, bytes([0x68]))
-        h.i2c_set(0x68, 0x3B, struct.pack(">7h", 0, 0, 4096, 0, 0, 0, 0))
+        from megafc.hil.bench import _mpu6050
+
+        _mpu6050(h)  # level, still, TEMP_OUT_L moving (not a frozen IMU)
         h.rc(1500, 1500, 1000, 1500)
         h.run_us(6_000_000)  # boot + gyro calibration
         if signed:
@@ -86,8 +88,8 @@ def measure(seconds: float = 2.0, build: bool = True, signed: bool = True) -> di
             link.signing.timestamp = ts + 1
         out["disarmed_tools"] = _flood(h, link, seconds, TOOLS_PER_100MS)
         out["disarmed_line"] = _flood(h, link, seconds, LINE_PER_100MS)
-        h.rc(1500, 1500, 1000, 1000)  # arming gesture
-        h.run_us(1_000_000)
+        h.rc(1500, 1500, 1000, 1000)  # arming gesture, longer than ARM_HOLD (1 s)
+        h.run_us(1_500_000)
         h.rc(1500, 1500, 1000, 1500)
         h.run_us(1_000_000)
         if h.fc_uint("arm.state") == 2:
@@ -101,7 +103,7 @@ def measure(seconds: float = 2.0, build: bool = True, signed: bool = True) -> di
 
 
 def table(r: dict[str, Any]) -> str:
-    lines = ["MAVLink signing on the AVR (signed PARAM_SETs: 20/s = tools, 240/s = line rate)"]
+    lines = ["MAVLink signing on the AVR (signed COMMAND_LONGs: 20/s = tools, 180/s = line rate)"]
     for name in ("disarmed_tools", "disarmed_line", "armed_tools", "armed_line"):
         p = r.get(name)
         if not p:
