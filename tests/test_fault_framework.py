@@ -185,8 +185,8 @@ def test_reader_agrees_with_pymavlink_on_the_firmware_stream() -> None:
             super().__init__()
             self.raw = bytearray()
 
-        def uart_tx(self) -> bytes:
-            out = super().uart_tx()
+        def uart_tx(self, max_bytes: int) -> bytes:
+            out = super().uart_tx(max_bytes)
             self.raw += out
             return out
 
@@ -201,3 +201,22 @@ def test_reader_agrees_with_pymavlink_on_the_firmware_stream() -> None:
     assert len(b.raw) > 20_000 and len(want) >= 5
     assert [m.get_msgId() for m in want] == [m.msgid for m in got]
     assert res.report["faults"][0]["detected_ms"] is not None
+
+
+def test_faults_command_prints_a_row_per_flight(capsys: pytest.CaptureFixture[str]) -> None:
+    from megafc.cli import main
+
+    assert main(["faults", "--scenario", "sense-lead", "--preset", "q450", "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert [(r["scenario"], r["preset"]) for r in rows] == [("sense-lead", "q450")]
+    assert set(rows[0]) >= {"crashed", "touchdown_speed_mps", "final_state", "detected_ms"}
+
+
+def test_a_fault_the_backend_cannot_inject_stops_before_the_flight() -> None:
+    from megafc.scenario.backend import FaultUnsupported
+
+    class NoBusErrors(SilBackend):
+        imu_faults = frozenset({"absent", "present"})
+
+    with pytest.raises(FaultUnsupported, match="nack_once"):
+        run(RunConfig(scenario="imu-intermittent"), NoBusErrors())

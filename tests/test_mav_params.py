@@ -219,7 +219,7 @@ def test_identical_save_not_rewritten_and_rate_limited(gcs: Gcs):
     writes = gcs.fw.hal.eeprom_writes
     assert storage(gcs, 1).result == mav.MAV_RESULT_ACCEPTED
     assert gcs.fw.hal.eeprom_writes == writes
-    assert "Params unchanged: EEPROM not rewritten" in [*gcs.texts(),
+    assert "Params unchanged, not rewritten" in [*gcs.texts(),
                                                         gcs.wait_type("STATUSTEXT").text]
     gcs.param_set("ANGLE_MAX", 23.0)
     gcs.run(0.1)

@@ -240,7 +240,7 @@ def test_setup_refused_while_armed(gcs: Gcs) -> None:
     ack = gcs.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1)
     assert ack.result == mav.MAV_RESULT_ACCEPTED
     gcs.send(gcs.link.setup_signing_encode(1, 1, [0] * 32, 0))
-    gcs.wait(lambda m: m.get_type() == "STATUSTEXT" and m.text == "Signing setup refused: armed")
+    gcs.wait(lambda m: m.get_type() == "STATUSTEXT" and m.text == "Signing refused: armed")
     assert lib.mav_auth_key_set()
 
 
@@ -255,7 +255,7 @@ def test_stick_gesture_clears_the_key(gcs: Gcs) -> None:
     assert lib.mav_auth_key_set()  # 5 s hold needed
     g2.run(3.0)
     assert not lib.mav_auth_key_set()
-    assert "Signing key cleared by stick gesture" in g2.texts()
+    assert "Signing key cleared (sticks)" in g2.texts()
 
 
 def test_verification_keeps_the_loop_and_streams(gcs: Gcs) -> None:

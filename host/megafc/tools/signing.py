@@ -51,7 +51,7 @@ def _answers_command(conn: Connection) -> bool:
 def _setup_signing(conn: Connection, key: bytes, timeout: float) -> list[str]:
     conn.send(conn.mav.setup_signing_encode(conn.target_system, conn.target_component, list(key),
                                             signing_timestamp()))
-    return _texts_until(conn, ("Signing key", "Signing setup refused", "Signing: msg"), timeout)
+    return _texts_until(conn, ("Signing key", "Signing refused", "Signing: msg"), timeout)
 
 
 def run(args: argparse.Namespace) -> int:
