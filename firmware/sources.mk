@@ -9,6 +9,7 @@ FC_SRCS := \
 	config/param_store.c \
 	drivers/mpu.c \
 	rx/rx.c \
+	rx/rc_map.c \
 	flight/attitude.c \
 	flight/pid.c \
 	flight/mixer.c \
@@ -20,9 +21,12 @@ FC_SRCS := \
 	flight/crash.c \
 	flight/offboard.c \
 	flight/imu_health.c \
+	flight/accel_cal.c \
+	flight/motor_test.c \
 	telemetry/mav.c \
 	telemetry/mav_text.c \
 	telemetry/mav_auth.c \
+	telemetry/mav_setup.c \
 	telemetry/mav_linkq.c \
 	crypto/sha256.c
 

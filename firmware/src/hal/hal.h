@@ -85,5 +85,8 @@ bool hal_eeprom_try_write(uint16_t addr, uint8_t value);
 
 void hal_led_set(bool on);
 void hal_watchdog_kick(void);
+/* Restarts the board (the AVR through the watchdog; it does not return there). The native HAL
+ * counts the request and returns: the SIL then boots the flight core again. */
+void hal_reboot(void);
 
 #endif

@@ -18,6 +18,7 @@
 #include "hal/hal.h"
 #include "hal/hal_rom.h"
 #include "telemetry/mav_auth.h"
+#include "telemetry/mav_setup.h"
 #include "telemetry/mav_linkq.h"
 #include "telemetry/mav_text.h"
 
@@ -50,6 +51,7 @@ static const mavlink_msg_entry_t mav_entries[] HAL_ROM = {
     MAV_ENTRY(RC_CHANNELS_OVERRIDE),
     MAV_ENTRY(COMMAND_INT),
     MAV_ENTRY(COMMAND_LONG),
+    MAV_ENTRY(COMMAND_ACK), /* the ground station's answers in the accelerometer calibration */
     MAV_ENTRY(SET_ATTITUDE_TARGET),
     MAV_ENTRY(SETUP_SIGNING),
 };
@@ -87,6 +89,15 @@ typedef char mav_sev_check[((int)MAV_TEXT_SEV_EMERGENCY == (int)MAV_SEVERITY_EME
                             (int)MAV_TEXT_SEV_INFO == (int)MAV_SEVERITY_INFO)
                                ? 1
                                : -1];
+/* mav_setup.c uses MAVLink's numbers without the generated headers: keep them equal. */
+typedef char mav_setup_check[(MAV_SETUP_CMD_ACCELCAL_POS == 42429 &&
+                              MAV_CMD_DO_MOTOR_TEST == 209 &&
+                              MAV_CMD_PREFLIGHT_CALIBRATION == 241 &&
+                              MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN == 246 &&
+                              MAV_RESULT_TEMPORARILY_REJECTED == 1 && MAV_RESULT_DENIED == 2 &&
+                              MAV_RESULT_UNSUPPORTED == 3)
+                                 ? 1
+                                 : -1];
 
 /* mav_auth.h spells the ids it needs without the generated headers: keep them equal. */
 typedef char mav_auth_id_check[((int)MAV_AUTH_MSG_HEARTBEAT == MAVLINK_MSG_ID_HEARTBEAT &&
@@ -146,6 +157,8 @@ typedef struct {
     uint16_t reply_credit; /* bytes the replies may still use (per-tick budget) */
     uint8_t offb_last_refusal;
     uint32_t offb_refusal_us;
+
+    uint8_t gcs_sysid, gcs_compid; /* the last sender of a handled command (its answers' address) */
 
     uint32_t now_us;
     uint8_t frames_this_tick;
@@ -360,6 +373,7 @@ void mav_init(void)
     mav.reply_credit = MAV_REPLY_BURST;
     mavlink_system.sysid = (uint8_t)param_values[P_MAV_SYSID];
     mavlink_system.compid = MAV_COMPID;
+    mav_setup_init();
     mav_apply_param_rates();
     /* Spread the first sends over one period so the streams do not all fall on one tick. */
     for (uint8_t s = 0; s < MAV_STREAM_COUNT; s++) {
@@ -521,8 +535,12 @@ static uint8_t mav_cmd_storage(const mav_cmd_t *c)
     return MAV_RESULT_ACCEPTED;
 }
 
-static uint8_t mav_cmd_calibration(const mav_cmd_t *c, uint32_t now_us)
+static uint8_t mav_cmd_calibration(const mav_cmd_t *c, uint32_t now_us, int32_t *param2)
 {
+    uint8_t setup_result;
+    if (mav_setup_command(c->command, c->p, now_us, &setup_result, param2)) {
+        return setup_result; /* six-position accelerometer, ESC calibration */
+    }
     bool gyro = c->p[0] == 1.0f;
     bool level = c->p[4] == 2.0f; /* board level (what "level horizon" sends) */
     bool other = c->p[1] != 0.0f || c->p[2] != 0.0f || c->p[3] != 0.0f ||
@@ -591,6 +609,8 @@ static uint8_t mav_cmd_request(uint32_t msgid)
 static void mav_handle_command(const mav_cmd_t *c, uint8_t sys, uint8_t comp)
 {
     uint32_t now = mav.now_us;
+    mav.gcs_sysid = sys;
+    mav.gcs_compid = comp;
     uint8_t result = MAV_RESULT_UNSUPPORTED;
     int32_t param2 = 0;
     switch (c->command) {
@@ -598,6 +618,9 @@ static void mav_handle_command(const mav_cmd_t *c, uint8_t sys, uint8_t comp)
         if (!isfinite(c->p[0]) || (c->p[0] != 0.0f && c->p[0] != 1.0f)) {
             result = MAV_RESULT_DENIED;
             break;
+        }
+        if (c->p[0] == 1.0f) {
+            mav_setup_arming_attempt(); /* a motor test or ESC calibration stops here */
         }
         arm_result_t r = fc_arm_request(c->p[0] == 1.0f, c->p[1], now); /* refusals: STATUSTEXT */
         param2 = (int32_t)r;
@@ -607,7 +630,7 @@ static void mav_handle_command(const mav_cmd_t *c, uint8_t sys, uint8_t comp)
         break;
     }
     case MAV_CMD_PREFLIGHT_CALIBRATION:
-        result = mav_cmd_calibration(c, now);
+        result = mav_cmd_calibration(c, now, &param2);
         break;
     case MAV_CMD_PREFLIGHT_STORAGE:
         result = mav_cmd_storage(c);
@@ -647,6 +670,7 @@ static void mav_handle_command(const mav_cmd_t *c, uint8_t sys, uint8_t comp)
         break;
     }
     default:
+        (void)mav_setup_command(c->command, c->p, now, &result, &param2);
         break;
     }
     mav_queue_ack(c->command, result, param2, sys, comp);
@@ -825,7 +849,16 @@ static void mav_handle(const mavlink_message_t *msg)
         break;
     case MAVLINK_MSG_ID_HEARTBEAT:
         fc_gcs_heartbeat(msg->sysid, mav.now_us); /* the offboard owner's link watchdog */
+        if (mav_auth_gcs() == 0u || msg->sysid == mav_auth_gcs()) {
+            mav_setup_heartbeat(mav.now_us); /* the commanding station's link: motor procedures */
+        }
         break;
+    case MAVLINK_MSG_ID_COMMAND_ACK: {
+        mavlink_command_ack_t a;
+        mavlink_msg_command_ack_decode(msg, &a);
+        mav_setup_gcs_ack(a.command, a.result, mav.now_us);
+        break;
+    }
     default:
         /* RC_CHANNELS_OVERRIDE (the SIL server takes it before the firmware sees it; a board
          * has real sticks): nothing to do. */
@@ -1143,6 +1176,19 @@ static void mav_tx(void)
         mav.note_head = (uint8_t)((mav.note_head + 1u) % MAV_NOTE_QUEUE);
         mav.note_count--;
     }
+    while (mav_setup_text_pending() && mav_room(MAVLINK_MSG_ID_STATUSTEXT_LEN)) {
+        mav_text_t t;
+        t.n = 0;
+        uint8_t sev = mav_setup_text_pop(&t);
+        mav_send_statustext(sev, &t);
+    }
+    float pos;
+    if (mav_setup_pos_due(mav.now_us, &pos) && mav_room(MAVLINK_MSG_ID_COMMAND_LONG_LEN)) {
+        /* the accelerometer calibration asks the ground station for a vehicle position */
+        mavlink_msg_command_long_send(MAVLINK_COMM_0, mav.gcs_sysid, mav.gcs_compid,
+                                      MAV_SETUP_CMD_ACCELCAL_POS, 0, pos, 0, 0, 0, 0, 0, 0);
+        mav_setup_pos_sent(mav.now_us);
+    }
     if (mav.refused_more != 0u && mav.note_count < MAV_NOTE_QUEUE) {
         uint8_t more = mav.refused_more;
         mav.refused_more = 0;
@@ -1213,6 +1259,7 @@ void mav_tick(uint32_t now_us)
         param_values[P_MAV_RATE_STR] != mav.rate_str) {
         mav_apply_param_rates();
     }
+    mav_setup_tick(now_us);
     if (mav.reply_credit < MAV_REPLY_BURST) {
         mav.reply_credit = (uint16_t)(mav.reply_credit + MAV_REPLY_BYTES_PER_TICK);
     }

@@ -26,6 +26,7 @@ typedef struct {
     uint32_t uart_rx_dropped;
     uint32_t eeprom_writes;     /* bytes actually changed */
     uint32_t i2c_recoveries;    /* hal_i2c_recover() calls (IMU re-initialisation) */
+    uint32_t reboots;           /* hal_reboot() requests: the SIL re-initialises on a change */
 } fc_sim_hal_t;
 
 /* Clears HAL state and the virtual bus; the EEPROM keeps its content (it is non-volatile). */
