@@ -55,13 +55,6 @@ $(AVR_BUILD)/obj/%.o: $(AVR_SRC_DIR)/%.c
 # SHA-256 is the one hot loop the loop budget feels (MAVLink signing): speed over size there.
 $(AVR_BUILD)/obj/crypto/sha256.o: AVR_CFLAGS += -O2
 
-# Telemetry, texts, the parameter table and store and key management trade a few cycles per
-# call for shared prologues (measured: -970 B): the image must stay inside its flash budget.
-AVR_SMALL_OBJS := telemetry/mav.o telemetry/mav_text.o config/param.o config/param_store.o \
-	telemetry/mav_auth.o \
-	telemetry/mav_linkq.o crypto/sha256.o
-$(addprefix $(AVR_BUILD)/obj/,$(AVR_SMALL_OBJS)): AVR_CFLAGS += -mcall-prologues
-
 $(AVR_ELF): $(AVR_OBJS)
 	$(AVR_CC) $(AVR_LDFLAGS) $^ -o $@ -Wl,-Map,$(AVR_BUILD)/megafc.map
 
