@@ -21,7 +21,7 @@ APT_PKGS := gcc-avr avr-libc binutils-avr avrdude simavr libsimavr-dev libelf-de
 .PHONY: help setup deps venv native sil test bench lint clean flash-emulated
 
 help:
-	@sed -n '3,9p' $(ROOT)/Makefile | sed 's/^# \{0,1\}//'
+	@sed -n '3,8p' $(ROOT)/Makefile | sed 's/^# \{0,1\}//'
 
 include $(ROOT)/firmware/avr.mk
 include $(ROOT)/firmware/fuzz/fuzz.mk
