@@ -26,6 +26,7 @@
 #include <unistd.h>
 
 #include "avr_adc.h"
+#include "avr_extint.h"
 #include "avr_ioport.h"
 #include "avr_twi.h"
 #include "avr_uart.h"
@@ -381,6 +382,18 @@ static void sleep_noop(avr_t *a, avr_cycle_count_t howlong)
     (void)howlong; /* no wall-clock sleeping: run as fast as the host allows */
 }
 
+/* simavr 1.6 polls a low INTn pin every cycle while ISCn selects level triggering (the reset
+ * value), enabled or not. PE4/PE5 (INT4/INT5) are ESC outputs, low for most of each frame: the
+ * poll is a cycle timer due every cycle, so a sleeping CPU could never skip ahead and every
+ * cycle cost an ioctl walk (measured: 0.9x real time for a plain avr_run loop on this image,
+ * 41x without). The firmware uses no external interrupts; level polling goes off after each
+ * reset (avr_reset turns it back on). */
+static void extint_poll_off(void)
+{
+    for (uint8_t i = 0; i < 8; i++)
+        avr_extint_set_strict_lvl_trig(avr, i, 0);
+}
+
 static uint16_t read_sp(void)
 {
     return (uint16_t)(avr->data[0x5D] | (avr->data[0x5E] << 8));
@@ -434,8 +447,10 @@ static int run_cycles(uint64_t n)
         if (sp < sp_min && sp > 0x200)
             sp_min = sp;
         if (avr->pc == 0) {
-            if (!at_reset)
+            if (!at_reset) {
                 resets++;
+                extint_poll_off();
+            }
             at_reset = true;
         } else {
             at_reset = false;
@@ -778,6 +793,7 @@ int main(int argc, char **argv)
     avr_load_firmware(avr, &fw);
     avr->log = LOG_WARNING;
     avr->sleep = sleep_noop;
+    extint_poll_off();
 
     uint32_t flags = 0;
     avr_ioctl(avr, AVR_IOCTL_UART_GET_FLAGS('0'), &flags);
