@@ -7,10 +7,12 @@
 #include "flight/mixer.h"
 #include "flight/units.h"
 #include "hal/hal.h"
+#include "loop_stage.h"
 #include "telemetry/mav.h"
 
 /* The one flight-core state; global so the HIL harness can find it by symbol. */
 fc_t fc;
+volatile uint8_t fc_stage; /* loop_stage.h: for the simavr profiler */
 
 #define FC_GYRO_LSB_PER_DPS 65.5f  /* +-500 deg/s */
 #define FC_ACC_LSB_PER_G 4096.0f   /* +-8 g */
@@ -288,6 +290,7 @@ static void fc_control(void)
     for (int i = 0; i < 3; i++) {
         u[i] = pid_update(&fc.rate_pid[i], &coeffs[i], fc.rate_sp[i], fc.gyro[i]);
     }
+    FC_STAGE(MIXER);
     float idle = fc_p(P_ESC_IDLE);
     float thr = (fc.sp.throttle < idle) ? idle : fc.sp.throttle;
     mix_frame_t frame = (fc_p(P_FRAME) >= 0.5f) ? MIX_FRAME_PLUS : MIX_FRAME_X;
@@ -457,8 +460,11 @@ void fc_tick(uint32_t now_us)
 
     /* The IMU transfer runs on the bus while the loop does the work that does not need it:
      * telemetry (about the previous tick), the receiver, the battery. */
+    FC_STAGE(SENSOR);
     mpu_read_start(&fc.mpu);
+    FC_STAGE(MAVLINK);
     mav_tick(now_us);
+    FC_STAGE(RECEIVER);
 
     hal_rc_edge_t edges[FC_RC_EDGE_BATCH];
     for (uint8_t round = 0; round < FC_RC_DRAIN_ROUNDS; round++) {
@@ -484,17 +490,21 @@ void fc_tick(uint32_t now_us)
     bool acc_due = ++fc.acc_phase >= FC_ACC_EVERY && !slot_taken;
     slot_taken = slot_taken || acc_due;
     if (++fc.bat_phase >= FC_BAT_EVERY && !slot_taken) {
+        FC_STAGE(BATTERY);
         fc_update_battery();
     }
 
+    FC_STAGE(SENSOR);
     if (mpu_read_finish(&fc.mpu)) {
         float gyro_raw[3];
         fc_read_imu(gyro_raw);
+        FC_STAGE(ESTIMATE);
         if (fc.calibrating) {
             fc_calibration_step(gyro_raw, now_us);
         } else {
             att_propagate(&fc.att, fc.gyro, fc.dt);
             if (acc_due) {
+                FC_STAGE(SLOW);
                 att_config_t cfg = {fc_p(P_ATT_TAU), fc_p(P_ATT_ACC_WIN), fc_cos_acc_tilt()};
                 att_correct(&fc.att, fc.acc, fc.acc_dt, &cfg);
             }
@@ -505,8 +515,10 @@ void fc_tick(uint32_t now_us)
         fc.acc_dt = 0.0f;
     }
     /* The magnetometer is read behind the control computation. */
+    FC_STAGE(SLOW);
     bool mag_started = fc.mag_phase == 0 && mpu_read_mag_start(&fc.mpu);
 
+    FC_STAGE(CONTROL);
     bool rc_ok = rc_sticks_fresh(&fc.rc, now_us, fc_rx_timeout_us());
     /* Offboard (telemetry owner): a fresh setpoint stream counts as the pilot; a stale one ends
      * offboard mode, so the sticks fly again or, without them, the receiver failsafe levels and
@@ -551,11 +563,15 @@ void fc_tick(uint32_t now_us)
         }
         fc_reset_controllers();
     }
+    FC_STAGE(ESC);
     hal_esc_write(fc.esc_us);
+    FC_STAGE(SLOW);
     if (mag_started && mpu_read_mag_finish(&fc.mpu) && fc.mpu.mag_fresh) {
         fc_read_mag();
     }
+    FC_STAGE(STATUS);
     fc_update_status(rc_ok);
+    FC_STAGE(LOOP);
 }
 
 void fc_loop_record(uint16_t busy_ticks, uint8_t frames)

@@ -3,13 +3,16 @@
 
 #include "fc.h"
 #include "hal/hal.h"
+#include "loop_stage.h"
 
 int main(void)
 {
     hal_init();
     fc_init(hal_micros());
     for (;;) {
+        FC_STAGE(IDLE); /* the harness ends a tick at the first sleep in this stage */
         uint8_t frames = hal_tick_wait();
+        FC_STAGE(LOOP);
         uint16_t t0 = hal_timer_now();
         fc_tick(hal_micros());
         /* Timer5 runs during ISRs, so interrupt time inside the tick is included. */

@@ -1,25 +1,38 @@
 """HIL backend: the real AVR image in simavr (sim_hil) behind the runner's backend interface.
 
-Each runner tick writes the plant's sensor registers into the harness's virtual MPU, sets the
-battery voltage and the receiver widths, and runs exactly 64,000 AVR cycles (one 4 ms frame);
-the ESC pulses come back as the harness measured them on the pins. Parameters and the level
-calibration go in the way a ground station sends them: MAVLink frames on the serial port.
+Each runner tick is one binary exchange with the harness: the plant's sensor registers for the
+virtual MPU (and AK8963), the battery voltage, the receiver widths and any serial bytes go in,
+exactly 64,000 AVR cycles (one 4 ms frame) run, and the ESC pulses as measured on the pins, the
+firmware fields the runner samples and the firmware's serial output come back. Parameters and
+the level calibration go in the way a ground station sends them: MAVLink frames on the serial
+port; a parameter set waits for the firmware's PARAM_VALUE and raises when it was refused, as
+the SIL does. Field offsets, types and enum values come from the image's own layout export
+(build/sim_hil/fc_layout.txt), never from numbers typed here.
 """
 
 from __future__ import annotations
 
 import struct
+import time
 from collections.abc import Sequence
+from typing import Any
 
 from pymavlink.dialects.v20 import common as mavlink2
 
 from megafc.hil import harness
 from megafc.scenario.backend import FcSample
 from megafc.sil.chips import AK8963_ADDR, AK_ST1, MPU_ADDR, REG_ACCEL_XOUT_H, ST1_DRDY, imu_chips
+from megafc.sil.native import ParamError
 
 ADC_REF_MV = 5000.0
 TICK_CYCLES = harness.FRAME_CYCLES
+BOOT_LIMIT_TICKS = 500  # 2 s: the image reaches its loop after ~0.12 s (IMU reset waits)
+PARAM_REPLY_TICKS = 100  # 0.4 s for a PARAM_VALUE (the link carries one in ~1 ms)
 _new_tuple = tuple.__new__
+
+# What sample() reads each tick, in this order (fields of fc_t, decoded by their C type).
+SAMPLE_FIELDS = ("att.roll", "att.pitch", "att.yaw", "sp.roll", "sp.pitch", "sp.yaw_rate",
+                 "arm.state", "bat.volts", "ticks", "overruns")
 
 
 class _Bytes:
@@ -44,8 +57,21 @@ class HilBackend:
         self.h: harness.Hil | None = None
         self._out = _Bytes()
         self._gcs = mavlink2.MAVLink(self._out, srcSystem=255, srcComponent=190)
-        self._pending_params: dict[str, float] = {}
+        self._rx = mavlink2.MAVLink(None)
+        self._rx.robust_parsing = True
+        self._params: dict[str, float] = {}
         self._defaults = _param_defaults()
+        self._cal_due = False
+        self._tx = bytearray()  # firmware serial output not yet taken by uart_tx
+        self._keep_tx = False
+        self._writes: list[tuple[int, int, bytes]] = []
+        self._adc_mv: int | None = None
+        self._rc: tuple[int, ...] = ()
+        self._vals: tuple[Any, ...] = ()
+        self.last: harness.TickReply | None = None
+        self._flying = False
+        self._wall0 = 0.0
+        self._cycle0 = 0
 
     def _hil(self) -> harness.Hil:
         if self.h is None:
@@ -53,6 +79,8 @@ class HilBackend:
         return self.h
 
     def boot(self, imu: str, asa: Sequence[int]) -> None:
+        """Starts the image and runs it until its loop ticks (the sensors read level and still
+        meanwhile), so parameter sets can be answered before the flight starts."""
         chips = imu_chips(imu, asa)
         self.close()
         self.h = h = harness.Hil(twi_fast=self.twi_fast)
@@ -63,64 +91,141 @@ class HilBackend:
             if chip.gate or chip.clear:
                 h.i2c_wire(chip.addr, chip.gate, chip.clear)
         self._has_mag = any(c.addr == AK8963_ADDR for c in chips)
-        self._pending_params.clear()
-        self._lay = h.layout
-        self._att = h.fc_addr + self._lay["att"][0]
-        self._sp = h.fc_addr + self._lay["sp"][0]
-        self._arm = h.fc_addr + self._lay["arm.state"][0]
-        self._volts = h.fc_addr + self._lay["bat.volts"][0]
+        self._params.clear()
+        self._armed = h.enums["ARM_ARMED"]
+        for f in SAMPLE_FIELDS:
+            h.watch_field(f)
+        self._tx.clear()
+        self._flying = False
+        for _ in range(BOOT_LIMIT_TICKS):
+            self._step()
+            if self._vals[8] > 0:  # fc.ticks
+                break
+        else:
+            raise RuntimeError("the AVR image did not reach its loop in 2 s")
+
+    def _step(self) -> harness.TickReply:
+        h = self._hil()
+        r = h.tick(TICK_CYCLES, self._adc_mv, self._rc, tuple(self._writes),
+                   bytes(self._out.data))
+        self._out.data.clear()
+        self._writes.clear()
+        self._vals = h.watched_values(r)
+        if r.uart and self._keep_tx:
+            self._tx += r.uart
+        self.last = r
+        return r
 
     def _send(self, msg: object) -> None:
         self._out.data += msg.pack(self._gcs)  # type: ignore[attr-defined]
 
     def level_calibrate(self) -> None:
-        self._send(self._gcs.command_long_encode(1, 1, mavlink2.MAV_CMD_PREFLIGHT_CALIBRATION,
-                                                 0, 0, 0, 0, 0, 2, 0, 0))
+        """Sent with the first flight tick: the calibration averages the plant's sensors."""
+        self._cal_due = True
 
     def set_param(self, name: str, value: float) -> None:
+        """PARAM_SET, then the firmware's PARAM_VALUE: a refused set raises ParamError (the
+        firmware answers a refusal with the value it kept)."""
         if name not in self._defaults:
-            raise ValueError(f"{name}: unknown parameter")
+            raise ParamError(f"{name}: unknown parameter")
         ptype = mavlink2.MAV_PARAM_TYPE_REAL32
-        self._send(self._gcs.param_set_encode(1, 1, name.encode(), float(value), ptype))
-        self._pending_params[name] = float(value)
+        want = struct.unpack("<f", struct.pack("<f", float(value)))[0]
+        self._send(self._gcs.param_set_encode(1, 1, name.encode(), want, ptype))
+        why = ""
+        for _ in range(PARAM_REPLY_TICKS):
+            r = self._step()
+            for m in self._rx.parse_buffer(r.uart) or []:
+                t = m.get_type()
+                if t == "STATUSTEXT":
+                    why = m.text
+                elif t == "PARAM_VALUE" and m.param_id == name:
+                    if m.param_value != want:
+                        raise ParamError(f"{name}={value:g} refused by the firmware "
+                                         f"({why or 'no reason given'}); it keeps "
+                                         f"{m.param_value:g}")
+                    self._params[name] = want
+                    return
+        raise ParamError(f"{name}: no PARAM_VALUE from the firmware in "
+                         f"{PARAM_REPLY_TICKS * 4} ms")
 
     def param(self, name: str) -> float:
-        """The value the firmware will fly with: set here, else the table default (the harness
+        """The value the firmware flies with: set here, else the table default (the harness
         starts with an erased EEPROM)."""
-        if name in self._pending_params:
-            return self._pending_params[name]
+        if name in self._params:
+            return self._params[name]
         return self._defaults[name]
 
     def tick(self, now_us: int, mpu: bytes, mag: bytes | None, adc: int,
              sticks: Sequence[float]) -> tuple[int, int, int, int]:
         del now_us  # the harness keeps its own clock
-        h = self._hil()
-        h.i2c_set(MPU_ADDR, REG_ACCEL_XOUT_H, mpu)
+        if not self._flying:
+            self._flying = True
+            self.stats_reset()  # the board figures cover the flight, not the boot
+        w = self._writes
+        w.append((MPU_ADDR, REG_ACCEL_XOUT_H, mpu))
         if mag is not None and self._has_mag:
-            h.i2c_set(AK8963_ADDR, AK_ST1, bytes([ST1_DRDY]) + mag)  # new sample: DRDY
-        h.adc(round(adc * ADC_REF_MV / 1024.0))
-        h.rc(*(round(w) for w in sticks))
-        # Like a ground station after the DTR reset, send nothing until the firmware runs its
-        # loop: bytes arriving during start-up (interrupts still off) would be lost.
-        if self._out.data and h.fc_uint("ticks") > 0:
-            h.uart_rx(bytes(self._out.data))
-            self._out.data.clear()
-        h.run(TICK_CYCLES)
-        h.uart_tx()  # telemetry is not read here; drained so the harness does not hoard it
-        w, _ = h.esc()
-        return (round(w[0]), round(w[1]), round(w[2]), round(w[3]))
+            w.append((AK8963_ADDR, AK_ST1, bytes([ST1_DRDY]) + mag))  # new sample: DRDY
+        self._adc_mv = round(adc * ADC_REF_MV / 1024.0)
+        self._rc = tuple(round(s) for s in sticks)
+        if self._cal_due:
+            self._cal_due = False
+            self._send(self._gcs.command_long_encode(
+                1, 1, mavlink2.MAV_CMD_PREFLIGHT_CALIBRATION, 0, 0, 0, 0, 0, 2, 0, 0))
+        e = self._step().esc_us
+        return (round(e[0]), round(e[1]), round(e[2]), round(e[3]))
 
     def sample(self) -> FcSample:
-        h = self._hil()
-        roll, pitch, yaw = struct.unpack("<3f", h.peek(self._att, 12))
-        sp_roll, sp_pitch, sp_yaw_rate = struct.unpack("<3f", h.peek(self._sp, 12))
-        armed = h.peek(self._arm, 1)[0] == 2  # ARM_ARMED
-        (volts,) = struct.unpack("<f", h.peek(self._volts, 4))
-        return _new_tuple(FcSample, (roll, pitch, yaw, sp_roll, sp_pitch, sp_yaw_rate, armed,
-                                     volts))
+        v = self._vals
+        return _new_tuple(FcSample, (v[0], v[1], v[2], v[3], v[4], v[5], v[6] == self._armed,
+                                     v[7]))
 
     def loop_overruns(self) -> int:
-        return self._hil().fc_uint("overruns")
+        return int(self._vals[9]) if self._vals else 0
+
+    # ---- the serial link (megafc hil --serve) ----
+    def uart_rx(self, data: bytes) -> int:
+        """Bytes to the firmware's UART, sent with the next tick (the harness paces them at the
+        line's byte time)."""
+        self._out.data += data
+        return len(data)
+
+    def uart_tx(self, max_bytes: int) -> bytes:
+        """What the firmware's UART sent (the emulated line itself paces it)."""
+        self._keep_tx = True
+        out = bytes(self._tx[:max_bytes])
+        del self._tx[:max_bytes]
+        return out
+
+    # ---- board figures for the report ----
+    def stats_reset(self) -> None:
+        h = self._hil()
+        h.stats_reset()
+        self._wall0 = time.perf_counter()
+        self._cycle0 = self.last.cycle if self.last else 0
+
+    def board_figures(self) -> dict[str, Any]:
+        """Loop cycles, CPU load, free stack, ESC frame jitter and the emulated clock since the
+        last stats_reset (boot otherwise), as the harness measured them."""
+        h = self._hil()
+        st = h.stats()
+        ticks = int(st["ticks"])
+        mean, worst = float(st["tick_mean"]), int(st["tick_max"])
+        awake_mean, awake_max = float(st["awake_mean"]), int(st["awake_max"])
+        # between the end of static data and the lowest SP ever seen (RAMEND - stack_sp)
+        free_stack = (harness.RAMEND - int(st["stack_sp"])) - h.sym("__heap_start")[0]
+        wall = time.perf_counter() - self._wall0
+        cycles = int(st["cycle"]) - self._cycle0
+        return {
+            "loop_cycles": {"mean": round(mean, 1), "max": worst, "ticks": ticks,
+                            "budget": harness.FRAME_CYCLES, "overruns": int(st["overruns"])},
+            "cpu_load_pct": {"mean": round(100.0 * awake_mean / harness.FRAME_CYCLES, 2),
+                             "max": round(100.0 * awake_max / harness.FRAME_CYCLES, 2)},
+            "stack_free_min_bytes": free_stack,
+            # largest deviation of an ESC frame from 4 ms, rising edge to rising edge
+            "esc_period_jitter_us": int(st["esc_dev_max"]) / harness.CYCLES_PER_US,
+            # the emulator's speed: AVR cycles per wall-clock second (the board runs 16 MHz)
+            "emulated_mhz": round(cycles / wall / 1e6, 2) if wall > 0 else None,
+        }
 
     def close(self) -> None:
         if self.h is not None:

@@ -1,7 +1,8 @@
-"""Client of build/sim_hil/megafc_hil, the simavr harness (line protocol: sim_hil/README.md).
+"""Client of build/sim_hil/megafc_hil, the simavr harness (protocol: sim_hil/README.md).
 
-Used by tests/test_avr_*.py and megafc.hil.bench; the HIL backend of the scenario runner will
-drive the image through it too.
+Used by tests/test_avr_*.py, megafc.hil.bench and the HIL backend. The client switches the
+harness to binary framing at start: every text command travels in a frame, and a lockstep
+driver exchanges one `tick` frame pair per 4 ms loop tick.
 """
 
 from __future__ import annotations
@@ -10,15 +11,18 @@ import os
 import shutil
 import struct
 import subprocess
+from dataclasses import dataclass
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[3]  # host/megafc/hil/harness.py -> repo
 BUILD = ROOT / "build"
 ELF = BUILD / "avr" / "megafc.elf"
 HIL_BIN = BUILD / "sim_hil" / "megafc_hil"
+BUSY_ELF = BUILD / "sim_hil" / "busy_loop.elf"
 LAYOUT = BUILD / "sim_hil" / "fc_layout.txt"
 CYCLES_PER_US = 16
 FRAME_CYCLES = 64000
+RAMEND = 0x21FF  # ATmega2560: 8 KB of SRAM from 0x200
 
 
 def toolchain_missing() -> str | None:
@@ -58,41 +62,170 @@ def avr_size(elf: Path = ELF) -> dict[str, int]:
 
 def load_layout(path: Path = LAYOUT) -> dict[str, tuple[int, int]]:
     """fc_t field -> (offset, size), as avr-gcc lays it out."""
+    return {name: (off, size) for name, (off, size, _) in load_fields(path).items()}
+
+
+def load_fields(path: Path = LAYOUT) -> dict[str, tuple[int, int, str]]:
+    """fc_t field -> (offset, size, kind): kind "f" float, "i" signed, "u" anything else."""
     lay = {}
     for line in path.read_text().splitlines():
-        name, off, size = line.split()
-        lay[name] = (int(off), int(size))
+        parts = line.split()
+        if len(parts) == 4:
+            lay[parts[0]] = (int(parts[1]), int(parts[2]), chr(int(parts[3])))
     return lay
+
+
+def load_enums(path: Path = LAYOUT) -> dict[str, int]:
+    """Enum constants of the firmware (ARM_ARMED, FS_LANDING, ...) with their C values."""
+    out = {}
+    for line in path.read_text().splitlines():
+        if line.startswith("="):
+            name, value = line[1:].split()
+            out[name] = int(value)
+    return out
+
+
+def field_format(size: int, kind: str) -> str:
+    """struct format of one little-endian AVR field."""
+    if kind == "f" and size == 4:
+        return "f"
+    code = {1: "b", 2: "h", 4: "i", 8: "q"}.get(size)
+    if code is None:
+        return f"{size}s"
+    return code if kind == "i" else code.upper()
+
+
+@dataclass(frozen=True)
+class TickReply:
+    """What one binary tick returns: ESC widths and periods in us, the loop's last tick in
+    cycles, the watched SRAM bytes (in `watch` order) and the firmware's serial output."""
+
+    cycle: int
+    state: int
+    esc_us: tuple[float, float, float, float]
+    period_us: tuple[float, float, float, float]
+    tick_cycles: int
+    overruns: int
+    watched: bytes
+    uart: bytes
+
+
+_TICK_HEAD = struct.Struct("<QB4I4III")
 
 
 class HilError(RuntimeError):
     pass
 
 
+def bare_speed(seconds: float = 2.0, elf: Path = BUSY_ELF) -> dict[str, float]:
+    """Real-time factors of a plain simavr loop and of the harness's run loop (profiler off and
+    on) on the busy-loop image, measured now in one process: the reference for the HIL's speed
+    and the cost of the harness's per-instruction bookkeeping."""
+    out = subprocess.run([str(HIL_BIN), "--bare", str(elf), str(seconds)], check=True,
+                         capture_output=True, text=True).stdout
+    return {k: float(v) for k, v in (kv.split("=") for kv in out.split())}
+
+
 class Hil:
-    """One simulated board. Every method is one protocol command and waits for its reply."""
+    """One simulated board. Every method is one protocol exchange and waits for its reply."""
 
     def __init__(self, elf: Path = ELF, twi_fast: bool = False) -> None:
         args = [str(HIL_BIN)] + (["--twi-fast"] if twi_fast else []) + [str(elf)]
         self.p = subprocess.Popen(args, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                  stderr=subprocess.DEVNULL, text=True, bufsize=1,
-                                  env=dict(os.environ))
-        ready = self.p.stdout.readline().split()
-        if not ready or ready[0] != "ready":
+                                  stderr=subprocess.DEVNULL, bufsize=0, env=dict(os.environ))
+        self._in = self.p.stdin
+        self._out = self.p.stdout
+        ready = self._out.readline().split()
+        if not ready or ready[0] != b"ready":
             raise HilError(f"harness did not start: {ready}")
-        self.layout = load_layout() if LAYOUT.exists() else {}
+        self._in.write(b"binary\n")
+        if self._out.readline().split()[:2] != [b"ok", b"binary"]:
+            raise HilError("harness did not switch to binary framing")
+        self.fields = load_fields() if LAYOUT.exists() else {}
+        self.layout = {k: (off, size) for k, (off, size, _) in self.fields.items()}
+        self.enums = load_enums() if LAYOUT.exists() else {}
         self.fc_addr = self.sym("fc")[0]
+        self._watch_fmt = "<"
 
     # -- protocol -----------------------------------------------------------------------------
+    def _read_exact(self, n: int) -> bytes:
+        buf = self._out.read(n)
+        while buf is not None and len(buf) < n:
+            more = self._out.read(n - len(buf))
+            if not more:
+                break
+            buf += more
+        if buf is None or len(buf) < n:
+            raise HilError("harness closed its output")
+        return buf
+
+    def _exchange(self, op: bytes, payload: bytes) -> tuple[bytes, bytes]:
+        try:
+            self._in.write(op + struct.pack("<I", len(payload)) + payload)
+        except (BrokenPipeError, OSError) as e:
+            raise HilError(f"harness gone: {e}") from e
+        head = self._read_exact(5)
+        (n,) = struct.unpack_from("<I", head, 1)
+        return head[:1], self._read_exact(n)
+
     def cmd(self, line: str) -> list[str]:
-        self.p.stdin.write(line + "\n")
-        self.p.stdin.flush()
-        reply = self.p.stdout.readline().split()
-        if not reply:
-            raise HilError(f"harness died on {line!r}")
+        op, body = self._exchange(b"C", line.encode())
+        reply = body.decode().split()
+        if op != b"C" or not reply:
+            raise HilError(f"harness failed on {line!r}: {body!r}")
         if reply[0] != "ok":
             raise HilError(" ".join(reply))
         return reply[1:]
+
+    def watch(self, addr: int | str, n: int, fmt: str | None = None) -> None:
+        """Adds SRAM bytes to what every tick returns; fmt (struct code) decodes them in
+        `watched_values`."""
+        self.cmd(f"watch {addr} {n}")
+        self._watch_fmt += fmt if fmt else f"{n}s"
+
+    def watch_field(self, field: str) -> None:
+        off, size, kind = self.fields[field]
+        self.watch(self.fc_addr + off, size, field_format(size, kind))
+
+    def watched_values(self, reply: TickReply) -> tuple[object, ...]:
+        return struct.unpack(self._watch_fmt, reply.watched)
+
+    def tick(self, cycles: int, adc_mv: int | None = None, rc: tuple[int, ...] = (),
+             writes: tuple[tuple[int, int, bytes], ...] = (), uart: bytes = b"") -> TickReply:
+        """One binary exchange: set the inputs, run `cycles`, read the outputs."""
+        parts = [struct.pack("<IHB", cycles, 0xFFFF if adc_mv is None else adc_mv, len(rc)),
+                 struct.pack(f"<{len(rc)}H", *rc), bytes([len(writes)])]
+        for addr, reg, data in writes:
+            parts.append(bytes((addr, reg, len(data))) + data)
+        parts.append(struct.pack("<H", len(uart)) + uart)
+        op, body = self._exchange(b"T", b"".join(parts))
+        if op != b"T":
+            raise HilError(body.decode(errors="replace"))
+        h = _TICK_HEAD.unpack_from(body)
+        off = _TICK_HEAD.size
+        (nw,) = struct.unpack_from("<H", body, off)
+        watched = body[off + 2:off + 2 + nw]
+        off += 2 + nw
+        (nu,) = struct.unpack_from("<H", body, off)
+        uart_out = body[off + 2:off + 2 + nu]
+        return TickReply(h[0], h[1], tuple(c / CYCLES_PER_US for c in h[2:6]),  # type: ignore[arg-type]
+                         tuple(c / CYCLES_PER_US for c in h[6:10]),  # type: ignore[arg-type]
+                         h[10], h[11], watched, uart_out)
+
+    def profile(self, on: bool) -> None:
+        self.cmd("profile on" if on else "profile off")
+
+    def profile_table(self, what: str) -> tuple[dict[str, int], dict[str, int]]:
+        """("funcs" or "stages") -> (window figures, name -> cycles)."""
+        head: dict[str, int] = {}
+        rows: dict[str, int] = {}
+        for kv in self.cmd(f"profile {what}"):
+            k, v = kv.rsplit("=", 1)
+            if k in ("total", "busy", "in_tick", "tick_sum", "ticks"):
+                head[k] = int(v)
+            else:
+                rows[k] = int(v)
+        return head, rows
 
     def close(self) -> None:
         if self.p.poll() is None:
@@ -100,7 +233,11 @@ class Hil:
                 self.cmd("quit")
             except (HilError, BrokenPipeError, OSError):
                 pass
-            self.p.wait(timeout=10)
+            try:
+                self.p.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                self.p.kill()
+                self.p.wait()
 
     def __enter__(self) -> Hil:
         return self

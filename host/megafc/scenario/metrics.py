@@ -104,6 +104,10 @@ def _clean(obj: Any) -> Any:
     return obj
 
 
+BOARD_KEYS = ("loop_cycles", "cpu_load_pct", "stack_free_min_bytes", "esc_period_jitter_us",
+              "emulated_mhz")
+
+
 def build_report(cfg: RunConfig, backend: FirmwareBackend, plant: Quadrotor, log: FlightLog,
                  wall_s: float) -> dict[str, Any]:
     t = log["t"]
@@ -162,4 +166,9 @@ def build_report(cfg: RunConfig, backend: FirmwareBackend, plant: Quadrotor, log
         "flight_seconds": round(float(np.sum(airborne)) * 0.004, 2),
         "final_state": final_state(plant, log),
     }
+    # The board's own figures, measured by the HIL harness; None where there is no board (SIL).
+    board = getattr(backend, "board_figures", None)
+    figures = board() if board is not None else {}
+    for key in BOARD_KEYS:
+        report[key] = figures.get(key)
     return _clean(report)
