@@ -95,17 +95,19 @@ void hil_extint_poll_off(void);
 double hil_run_bare(const char *elf, double seconds, bool harness); /* real-time factor */
 
 /* ---- hil_prof.c ---- */
-enum { HIL_STAGES = 16, HIL_VECTORS = 57 };
+enum { HIL_STAGES = 16, HIL_VECTORS = 57, HIL_PROF_KEYS = HIL_STAGES + HIL_VECTORS };
 extern bool hil_prof_on;
 extern uint64_t *hil_prof_pc;          /* cycles per flash word */
 extern uint64_t hil_prof_stage[HIL_STAGES];
 extern uint64_t hil_prof_vec[HIL_VECTORS];
 extern uint64_t hil_prof_total, hil_prof_in_tick;
+extern uint64_t hil_prof_tick[HIL_PROF_KEYS]; /* this tick's cycles: stages, then vectors */
 extern long hil_stage_addr;            /* SRAM address of fc_stage, -1 without one */
 extern volatile uint8_t hil_cur_vec;   /* interrupt vector running now, 0 = none */
 
 void hil_prof_init(void);
 void hil_prof_clear(void);
+void hil_prof_tick_end(uint64_t len); /* a tick of this latency ended */
 int hil_prof_funcs(char *out, size_t cap, size_t top);
 int hil_prof_stages(char *out, size_t cap);
 

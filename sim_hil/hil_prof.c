@@ -13,6 +13,10 @@ uint64_t *hil_prof_pc;
 uint64_t hil_prof_stage[HIL_STAGES];
 uint64_t hil_prof_vec[HIL_VECTORS];
 uint64_t hil_prof_total, hil_prof_in_tick;
+uint64_t hil_prof_tick[HIL_PROF_KEYS];  /* the tick running now, by key */
+uint64_t hil_prof_worst[HIL_PROF_KEYS]; /* the tick with the longest latency, by key */
+uint64_t hil_prof_key_max[HIL_PROF_KEYS]; /* each key's largest share of one tick */
+uint64_t hil_prof_worst_len;
 long hil_stage_addr = -1;
 volatile uint8_t hil_cur_vec;
 
@@ -47,6 +51,22 @@ void hil_prof_clear(void)
     memset(hil_prof_stage, 0, sizeof hil_prof_stage);
     memset(hil_prof_vec, 0, sizeof hil_prof_vec);
     hil_prof_total = hil_prof_in_tick = 0;
+    memset(hil_prof_tick, 0, sizeof hil_prof_tick);
+    memset(hil_prof_worst, 0, sizeof hil_prof_worst);
+    memset(hil_prof_key_max, 0, sizeof hil_prof_key_max);
+    hil_prof_worst_len = 0;
+}
+
+void hil_prof_tick_end(uint64_t len)
+{
+    for (int i = 0; i < HIL_PROF_KEYS; i++)
+        if (hil_prof_tick[i] > hil_prof_key_max[i])
+            hil_prof_key_max[i] = hil_prof_tick[i];
+    if (len > hil_prof_worst_len) {
+        hil_prof_worst_len = len;
+        memcpy(hil_prof_worst, hil_prof_tick, sizeof hil_prof_worst);
+    }
+    memset(hil_prof_tick, 0, sizeof hil_prof_tick);
 }
 
 /* The window's own figures first, so a reader can check the tables against them:
@@ -86,8 +106,9 @@ int hil_prof_funcs(char *out, size_t cap, size_t top)
     return k;
 }
 
-/* "stage:<label>=cycles" for each loop stage, "isr:<VECTOR>=cycles" for each vector that ran;
- * labels use '_' for spaces. */
+/* "stage:<label>=cycles/max/worst" for each loop stage, "isr:<VECTOR>=..." for each vector that
+ * ran (labels use '_' for spaces): cycles in the window, the most in one tick, and the share of
+ * the tick with the longest latency (worst_tick=its length). */
 int hil_prof_stages(char *out, size_t cap)
 {
     int k = prof_header(out, cap);
@@ -99,12 +120,18 @@ int hil_prof_stages(char *out, size_t cap)
         for (char *c = label; *c; c++)
             if (*c == ' ')
                 *c = '_';
-        k += snprintf(out + k, cap - (size_t)k, " stage:%s=%llu", label,
-                      (unsigned long long)hil_prof_stage[i]);
+        k += snprintf(out + k, cap - (size_t)k, " stage:%s=%llu/%llu/%llu", label,
+                      (unsigned long long)hil_prof_stage[i],
+                      (unsigned long long)hil_prof_key_max[i],
+                      (unsigned long long)hil_prof_worst[i]);
     }
     for (int v = 1; v < HIL_VECTORS; v++)
         if (hil_prof_vec[v])
-            k += snprintf(out + k, cap - (size_t)k, " isr:%s=%llu", vec_names[v],
-                          (unsigned long long)hil_prof_vec[v]);
+            k += snprintf(out + k, cap - (size_t)k, " isr:%s=%llu/%llu/%llu", vec_names[v],
+                          (unsigned long long)hil_prof_vec[v],
+                          (unsigned long long)hil_prof_key_max[HIL_STAGES + v],
+                          (unsigned long long)hil_prof_worst[HIL_STAGES + v]);
+    k += snprintf(out + k, cap - (size_t)k, " worst_tick=%llu",
+                  (unsigned long long)hil_prof_worst_len);
     return k;
 }

@@ -112,6 +112,8 @@ static void went_to_sleep(uint64_t c0)
         lt->tick_last = d;
         if (d > lt->tick_max)
             lt->tick_max = d;
+        if (hil_prof_on)
+            hil_prof_tick_end(d);
     }
     lt->tick_pending = false;
 }
@@ -143,13 +145,16 @@ static void went_to_sleep(uint64_t c0)
         if (PROFILE && busy) {                                                                 \
             if (pc0 < avr->flashend)                                                           \
                 hil_prof_pc[pc0 >> 1] += busy;                                                 \
+            unsigned key = vec ? HIL_STAGES + vec : (stage < HIL_STAGES ? stage : HIL_STAGES - 1); \
             if (vec)                                                                           \
                 hil_prof_vec[vec] += busy;                                                     \
             else                                                                               \
-                hil_prof_stage[stage < HIL_STAGES ? stage : HIL_STAGES - 1] += busy;           \
+                hil_prof_stage[key] += busy;                                                   \
             hil_prof_total += busy;                                                            \
-            if (hil_lt.tick_pending)                                                           \
+            if (hil_lt.tick_pending) {                                                         \
                 hil_prof_in_tick += busy;                                                      \
+                hil_prof_tick[key] += busy;                                                    \
+            }                                                                                  \
         }                                                                                      \
         if (busy == 1 && avr->state == cpu_Sleeping)                                           \
             went_to_sleep(c0);                                                                 \

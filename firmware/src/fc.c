@@ -97,9 +97,10 @@ void fc_init(uint32_t now_us)
     fs_init(&fc.fs);
     fc_reset_controllers();
     fc.bat_gain = 1.0f;
+    fc.bat_gain_q14 = BAT_GAIN_Q14_ONE;
     for (int i = 0; i < 4; i++) {
         fc.esc_us[i] = (uint16_t)FC_ESC_OFF_US;
-        fc.motor[i] = FC_ESC_OFF_US;
+        fc.motor[i] = (int32_t)FC_ESC_OFF_US * MIX_Q_ONE;
     }
     hal_esc_write(fc.esc_us);
 
@@ -217,20 +218,40 @@ static float fc_stick(uint16_t width_us, float band, float inv_span)
     return (s > 1.0f) ? 1.0f : ((s < -1.0f) ? -1.0f : s);
 }
 
+/* What the stick mapping needs of the parameters, rebuilt when one changed (a division and
+ * four multiplications a tick otherwise). */
+typedef struct {
+    float band, inv_span, max_angle, max_yaw_rate, thr_max;
+} fc_stick_scale_t;
+
+static const fc_stick_scale_t *fc_stick_scale(void)
+{
+    static fc_stick_scale_t k;
+    static uint16_t gen_done;
+    static bool done;
+    uint16_t gen = param_generation();
+    if (!done || gen != gen_done) {
+        k.band = fc_p(P_RC_DEADBAND);
+        k.inv_span = 1.0f / (500.0f - k.band);
+        k.max_angle = fc_p(P_ANGLE_MAX) * UNITS_DEG2RAD;
+        k.max_yaw_rate = fc_p(P_YAW_RATE_MAX) * UNITS_DEG2RAD;
+        k.thr_max = fc_p(P_THR_MAX);
+        gen_done = gen;
+        done = true;
+    }
+    return &k;
+}
+
 static void fc_stick_setpoint(void)
 {
     const rc_t *rc = &fc.rc;
-    float max_angle = fc_p(P_ANGLE_MAX) * UNITS_DEG2RAD;
-    float band = fc_p(P_RC_DEADBAND);
-    float inv_span = 1.0f / (500.0f - band);
-    fc.sp.roll = fc_stick(rc->width_us[RC_CH_ROLL], band, inv_span) * max_angle;
+    const fc_stick_scale_t *k = fc_stick_scale();
+    fc.sp.roll = fc_stick(rc->width_us[RC_CH_ROLL], k->band, k->inv_span) * k->max_angle;
     /* stick forward: nose down */
-    fc.sp.pitch = -fc_stick(rc->width_us[RC_CH_PITCH], band, inv_span) * max_angle;
-    fc.sp.yaw_rate = fc_stick(rc->width_us[RC_CH_YAW], band, inv_span) * fc_p(P_YAW_RATE_MAX) *
-                     UNITS_DEG2RAD;
+    fc.sp.pitch = -fc_stick(rc->width_us[RC_CH_PITCH], k->band, k->inv_span) * k->max_angle;
+    fc.sp.yaw_rate = fc_stick(rc->width_us[RC_CH_YAW], k->band, k->inv_span) * k->max_yaw_rate;
     float thr = (float)rc->width_us[RC_CH_THROTTLE];
-    float thr_max = fc_p(P_THR_MAX);
-    fc.sp.throttle = (thr > thr_max) ? thr_max : thr;
+    fc.sp.throttle = (thr > k->thr_max) ? k->thr_max : thr;
 }
 
 /* Rate gains per radian: the parameters are per degree (the thesis's units), the loop runs in
@@ -272,6 +293,37 @@ static const pid_coeffs_t *fc_rate_coeffs(void)
     return c;
 }
 
+/* A pulse in us as 1/16 us (inputs are pulses and PID outputs, |v| < 4000 us). ldexpf scales by
+ * the exponent alone, and truncation errs by less than 1/16 us: a multiplication, an addition
+ * and a comparison less per value than rounding would cost. */
+static int32_t fc_q4(float us)
+{
+    return (int32_t)ldexpf(us, MIX_Q_SHIFT);
+}
+
+typedef struct {
+    int32_t idle, max, limit; /* ESC_IDLE, ESC_MAX, ESC_LIMIT in 1/16 us */
+    mix_frame_t frame;
+} fc_mix_limits_t;
+
+/* The mixer's parameters as integers, rebuilt when a parameter changed. */
+static const fc_mix_limits_t *fc_mix_limits(void)
+{
+    static fc_mix_limits_t m;
+    static uint16_t gen_done;
+    static bool done;
+    uint16_t gen = param_generation();
+    if (!done || gen != gen_done) {
+        m.idle = fc_q4(fc_p(P_ESC_IDLE));
+        m.max = fc_q4(fc_p(P_ESC_MAX));
+        m.limit = fc_q4(fc_p(P_ESC_LIMIT));
+        m.frame = (fc_p(P_FRAME) >= 0.5f) ? MIX_FRAME_PLUS : MIX_FRAME_X;
+        gen_done = gen;
+        done = true;
+    }
+    return &m;
+}
+
 /* Angle loop (P, self-level) -> rate loop (PID) -> mixer -> battery compensation. */
 static void fc_control(void)
 {
@@ -290,17 +342,20 @@ static void fc_control(void)
     for (int i = 0; i < 3; i++) {
         u[i] = pid_update(&fc.rate_pid[i], &coeffs[i], fc.rate_sp[i], fc.gyro[i]);
     }
+    /* Mixer and battery compensation in 1/16 us integers (mixer.h): four float-to-integer
+     * conversions instead of ~40 float operations. */
     FC_STAGE(MIXER);
-    float idle = fc_p(P_ESC_IDLE);
-    float thr = (fc.sp.throttle < idle) ? idle : fc.sp.throttle;
-    mix_frame_t frame = (fc_p(P_FRAME) >= 0.5f) ? MIX_FRAME_PLUS : MIX_FRAME_X;
-    mix_apply(frame, thr, u[0], u[1], u[2], fc.motor);
-    mix_limit(fc.motor, idle, fc_p(P_ESC_MAX));
-
-    float limit = fc_p(P_ESC_LIMIT);
+    const fc_mix_limits_t *lim = fc_mix_limits();
+    int32_t thr = fc_q4(fc.sp.throttle);
+    if (thr < lim->idle) {
+        thr = lim->idle;
+    }
+    mix_apply_q(lim->frame, thr, fc_q4(u[0]), fc_q4(u[1]), fc_q4(u[2]), fc.motor);
+    mix_limit_q(fc.motor, lim->idle, lim->max);
     for (int i = 0; i < 4; i++) {
-        float us = fc_clampf(bat_compensate(fc.motor[i], idle, fc.bat_gain), idle, limit);
-        fc.esc_us[i] = (uint16_t)(us + 0.5f);
+        int32_t q = bat_compensate_q(fc.motor[i], lim->idle, fc.bat_gain_q14);
+        q = (q < lim->idle) ? lim->idle : ((q > lim->limit) ? lim->limit : q);
+        fc.esc_us[i] = (uint16_t)((q + MIX_Q_ONE / 2) >> MIX_Q_SHIFT);
     }
 }
 
@@ -327,6 +382,7 @@ static void fc_update_battery(void)
                       ? bat_comp_gain(fc.bat.volts, fc_p(P_BAT_V_REF), fc_p(P_BAT_COMP_MIN),
                                       fc_p(P_BAT_COMP_MAX))
                       : 1.0f;
+    fc.bat_gain_q14 = bat_comp_gain_q14(fc.bat_gain);
     fc.bat_phase = 0;
     fc.bat_dt = 0.0f;
 }
@@ -346,7 +402,16 @@ static arm_input_t fc_arm_input(uint32_t now_us, bool rc_ok)
 
 static uint32_t fc_rx_timeout_us(void)
 {
-    return (uint32_t)(fc_p(P_FS_RX_TIMEOUT) * 1e6f);
+    static uint32_t us;
+    static uint16_t gen_done;
+    static bool done;
+    uint16_t gen = param_generation();
+    if (!done || gen != gen_done) { /* a float multiplication and conversion, once */
+        us = (uint32_t)(fc_p(P_FS_RX_TIMEOUT) * 1e6f);
+        gen_done = gen;
+        done = true;
+    }
+    return us;
 }
 
 static void fc_update_arming(uint32_t now_us, bool rc_ok)
@@ -458,11 +523,27 @@ void fc_tick(uint32_t now_us)
     fc.last_tick_us = now_us;
     fc.ticks++;
 
+    /* Slow work is spread so no two pieces share a tick: the magnetometer every third tick
+     * (its 100 Hz samples), the accelerometer correction (a 10 s loop) and the battery (1 Hz
+     * filter) at about 50 Hz each, postponed to the next free tick when their turn is taken.
+     * The worst tick then carries one of them, not three; and telemetry's periodic messages
+     * wait a tick when it carries the correction or the battery (mav_hold_streams). */
+    if (++fc.mag_phase >= FC_MAG_EVERY) {
+        fc.mag_phase = 0; /* byte counters: no 32-bit modulo in the loop */
+    }
+    bool slot_taken = fc.mag_phase == 0 && fc.mpu.mag_present;
+    fc.acc_dt += fc.dt;
+    fc.bat_dt += fc.dt;
+    bool acc_due = ++fc.acc_phase >= FC_ACC_EVERY && !slot_taken;
+    slot_taken = slot_taken || acc_due;
+    bool bat_due = ++fc.bat_phase >= FC_BAT_EVERY && !slot_taken;
+
     /* The IMU transfer runs on the bus while the loop does the work that does not need it:
      * telemetry (about the previous tick), the receiver, the battery. */
     FC_STAGE(SENSOR);
     mpu_read_start(&fc.mpu);
     FC_STAGE(MAVLINK);
+    mav_hold_streams(acc_due || bat_due);
     mav_tick(now_us);
     FC_STAGE(RECEIVER);
 
@@ -477,19 +558,7 @@ void fc_tick(uint32_t now_us)
         }
     }
 
-    /* Slow work is spread so no two pieces share a tick: the magnetometer every third tick
-     * (its 100 Hz samples), the accelerometer correction (a 10 s loop) and the battery (1 Hz
-     * filter) at about 50 Hz each, postponed to the next free tick when their turn is taken.
-     * The worst tick then carries one of them, not three. */
-    if (++fc.mag_phase >= FC_MAG_EVERY) {
-        fc.mag_phase = 0; /* byte counters: no 32-bit modulo in the loop */
-    }
-    bool slot_taken = fc.mag_phase == 0 && fc.mpu.mag_present;
-    fc.acc_dt += fc.dt;
-    fc.bat_dt += fc.dt;
-    bool acc_due = ++fc.acc_phase >= FC_ACC_EVERY && !slot_taken;
-    slot_taken = slot_taken || acc_due;
-    if (++fc.bat_phase >= FC_BAT_EVERY && !slot_taken) {
+    if (bat_due) {
         FC_STAGE(BATTERY);
         fc_update_battery();
     }
@@ -558,7 +627,7 @@ void fc_tick(uint32_t now_us)
     } else {
         /* Whatever arrived, a disarmed vehicle gets the stop pulse. */
         for (int i = 0; i < 4; i++) {
-            fc.motor[i] = FC_ESC_OFF_US;
+            fc.motor[i] = (int32_t)FC_ESC_OFF_US * MIX_Q_ONE;
             fc.esc_us[i] = (uint16_t)FC_ESC_OFF_US;
         }
         fc_reset_controllers();

@@ -108,9 +108,10 @@ typedef struct {
     offb_t offb;          /* offboard setpoints (telemetry: SET_ATTITUDE_TARGET) */
     fc_setpoint_t sp;
     float rate_sp[3];     /* rad/s */
-    float motor[4];       /* us, mixed and limited, before battery compensation */
+    int32_t motor[4];     /* 1/16 us (MIX_Q_ONE), mixed and limited, before battery compensation */
     uint16_t esc_us[4];   /* what was written */
     float bat_gain;
+    uint16_t bat_gain_q14; /* bat_gain for the integer mixer path (16384 = 1) */
 
     uint32_t sensors_present, sensors_health;
     fc_led_state_t led_state;

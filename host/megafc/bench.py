@@ -28,14 +28,14 @@ def sil_realtime(runs: int) -> dict[str, Any]:
             "sim_seconds": rep["sim_seconds"]}
 
 
-def avr_figures(seconds: float) -> dict[str, Any]:
+def avr_figures(seconds: float, profile: bool = False) -> dict[str, Any]:
     from megafc.hil import bench, harness
 
     missing = harness.toolchain_missing()
     if missing:
         return {"error": f"AVR figures skipped: {missing}"}
     print("  avr: simavr run (disarmed and armed phases)", file=sys.stderr)
-    return bench.measure(seconds, build=True)
+    return bench.measure(seconds, build=True, profile=profile)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -45,6 +45,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--no-avr", action="store_true", help="skip the simavr figures")
     p.add_argument("--avr-seconds", type=float, default=2.0,
                    help="simulated seconds per AVR phase")
+    p.add_argument("--profile", action="store_true",
+                   help="profile the armed HIL hover: cycles per loop stage, interrupt vector "
+                        "and function")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=main)
 
@@ -52,7 +55,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def main(args: argparse.Namespace) -> int:
     res: dict[str, Any] = {"sil_realtime_factor": sil_realtime(args.runs)}
     if not args.no_avr:
-        res["avr"] = avr_figures(args.avr_seconds)
+        res["avr"] = avr_figures(args.avr_seconds, args.profile)
     if args.json:
         print(json.dumps(res, indent=2))
         return 0

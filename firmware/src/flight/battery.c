@@ -58,3 +58,23 @@ float bat_compensate(float pulse_us, float idle_us, float gain)
     }
     return idle_us + (pulse_us - idle_us) * gain;
 }
+
+uint16_t bat_comp_gain_q14(float gain)
+{
+    if (!(gain >= 1.0f)) {
+        return BAT_GAIN_Q14_ONE;
+    }
+    if (gain > 1.5f) {
+        gain = 1.5f;
+    }
+    return (uint16_t)(gain * (float)BAT_GAIN_Q14_ONE + 0.5f);
+}
+
+int32_t bat_compensate_q(int32_t pulse, int32_t idle, uint16_t gain_q14)
+{
+    if (pulse <= idle) {
+        return pulse;
+    }
+    /* (2000 - 1000) us in 1/16 us times 1.5 in Q14: 16000 * 24576 < 2^31 */
+    return idle + (int32_t)(((pulse - idle) * (int32_t)gain_q14 + (BAT_GAIN_Q14_ONE / 2)) >> 14);
+}

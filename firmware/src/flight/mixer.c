@@ -41,3 +41,34 @@ void mix_limit(float out[MIX_MOTORS], float lo, float hi)
         }
     }
 }
+
+void mix_apply_q(mix_frame_t frame, int32_t throttle, int32_t roll, int32_t pitch, int32_t yaw,
+                 int32_t out[MIX_MOTORS])
+{
+    if (frame == MIX_FRAME_PLUS) {
+        out[0] = throttle + pitch - yaw;
+        out[1] = throttle - roll + yaw;
+        out[2] = throttle - pitch - yaw;
+        out[3] = throttle + roll + yaw;
+    } else {
+        out[0] = throttle - roll + pitch + yaw;
+        out[1] = throttle - roll - pitch - yaw;
+        out[2] = throttle + roll - pitch + yaw;
+        out[3] = throttle + roll + pitch - yaw;
+    }
+}
+
+void mix_limit_q(int32_t out[MIX_MOTORS], int32_t lo, int32_t hi)
+{
+    int32_t top = out[0];
+    for (int i = 1; i < MIX_MOTORS; i++) {
+        if (out[i] > top) {
+            top = out[i];
+        }
+    }
+    int32_t shift = (top > hi) ? top - hi : 0;
+    for (int i = 0; i < MIX_MOTORS; i++) {
+        int32_t v = out[i] - shift;
+        out[i] = (v > hi) ? hi : ((v < lo) ? lo : v);
+    }
+}

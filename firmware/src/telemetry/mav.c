@@ -136,6 +136,7 @@ typedef struct {
     uint32_t now_us;
     uint8_t frames_this_tick;
     bool deferred_this_tick;
+    bool hold_streams; /* this tick carries the flight core's slow work */
     mav_stats_t stats;
 } mav_state_t;
 
@@ -958,6 +959,9 @@ static void mav_tx(void)
      * ATTITUDE_TARGET alone is ~12,000 cycles of trigonometry); a stream that waits a tick keeps
      * its schedule, so its rate is unchanged. */
     bool sent_periodic = false;
+    if (mav.hold_streams) {
+        return; /* 5. and 6. next tick: this one carries slow work (mav_hold_streams) */
+    }
     for (uint8_t s = 0; s <= MAV_ONESHOT_AUTOPILOT_VERSION; s++) {
         bool oneshot = (mav.oneshot_mask & (1u << s)) != 0u;
         bool due = s < MAV_STREAM_COUNT && mav.interval_us[s] != 0u &&
@@ -995,6 +999,11 @@ static void mav_tx(void)
             mav.list_active = false;
         }
     }
+}
+
+void mav_hold_streams(bool hold)
+{
+    mav.hold_streams = hold;
 }
 
 void mav_tick(uint32_t now_us)

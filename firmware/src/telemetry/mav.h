@@ -49,6 +49,10 @@ typedef struct {
 
 void mav_init(void);
 void mav_tick(uint32_t now_us);
+/* The flight core's tick scheduler: true for the next mav_tick() when that tick carries slow
+ * work (the accelerometer correction, the battery). Periodic streams and the parameter download
+ * then wait one tick (their schedules and rates stay); replies and status texts still go. */
+void mav_hold_streams(bool hold);
 const mav_stats_t *mav_stats(void);
 /* Current interval of a stream in us (0 = off). */
 uint32_t mav_stream_interval(uint8_t stream);

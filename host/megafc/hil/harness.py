@@ -215,16 +215,17 @@ class Hil:
     def profile(self, on: bool) -> None:
         self.cmd("profile on" if on else "profile off")
 
-    def profile_table(self, what: str) -> tuple[dict[str, int], dict[str, int]]:
-        """("funcs" or "stages") -> (window figures, name -> cycles)."""
+    def profile_table(self, what: str) -> tuple[dict[str, int], dict[str, list[int]]]:
+        """("funcs" or "stages") -> (window figures, name -> [cycles] for a function,
+        [cycles, most in one tick, share of the worst tick] for a stage or vector)."""
         head: dict[str, int] = {}
-        rows: dict[str, int] = {}
+        rows: dict[str, list[int]] = {}
         for kv in self.cmd(f"profile {what}"):
             k, v = kv.rsplit("=", 1)
-            if k in ("total", "busy", "in_tick", "tick_sum", "ticks"):
+            if k in ("total", "busy", "in_tick", "tick_sum", "ticks", "worst_tick"):
                 head[k] = int(v)
             else:
-                rows[k] = int(v)
+                rows[k] = [int(x) for x in v.split("/")]
         return head, rows
 
     def close(self) -> None:
