@@ -115,6 +115,22 @@ void fc_init(uint32_t now_us)
     mav_init(); /* after the parameters: sysid and stream rates come from them */
 }
 
+/* The accelerometer trims in m/s^2, rebuilt when a parameter changed. */
+static const float *fc_acc_trim(void)
+{
+    static float trim[2];
+    static uint16_t gen_done;
+    static bool done;
+    uint16_t gen = param_generation();
+    if (!done || gen != gen_done) {
+        trim[0] = fc_p(P_ACC_TRIM_X) * UNITS_G;
+        trim[1] = fc_p(P_ACC_TRIM_Y) * UNITS_G;
+        gen_done = gen;
+        done = true;
+    }
+    return trim;
+}
+
 /* Sensor axes (FLU) -> body FRD, SI units; see docs/conventions.md. */
 static void fc_read_imu(float gyro_raw[3])
 {
@@ -127,8 +143,9 @@ static void fc_read_imu(float gyro_raw[3])
     for (int i = 0; i < 3; i++) {
         fc.gyro[i] = gyro_raw[i] - fc.gyro_bias[i];
     }
-    fc.acc[0] = (float)m->accel[0] * a_scale - fc_p(P_ACC_TRIM_X) * UNITS_G;
-    fc.acc[1] = -(float)m->accel[1] * a_scale - fc_p(P_ACC_TRIM_Y) * UNITS_G;
+    const float *trim = fc_acc_trim();
+    fc.acc[0] = (float)m->accel[0] * a_scale - trim[0];
+    fc.acc[1] = -(float)m->accel[1] * a_scale - trim[1];
     fc.acc[2] = -(float)m->accel[2] * a_scale;
 }
 
@@ -511,14 +528,19 @@ void fc_tick(uint32_t now_us)
 {
     uint32_t elapsed = now_us - fc.last_tick_us;
     /* dt from the real tick, clamped so a stall or the first tick cannot kick the filters. */
-    fc.dt = (fc.ticks == 0) ? (float)HAL_TICK_US * 1e-6f
-                            : fc_clampf((float)elapsed * 1e-6f, 0.001f, 0.02f);
+    /* (clamped in integers: two float comparisons less) */
+    fc.dt = (fc.ticks == 0 || elapsed == HAL_TICK_US) ? (float)HAL_TICK_US * 1e-6f
+            : (elapsed < 1000u)                      ? 0.001f
+            : (elapsed > 20000u)                     ? 0.02f
+                                                     : (float)elapsed * 1e-6f;
     /* The controllers run on whole frames: the ESC pulses change exactly at frame starts, and the
      * few microseconds by which the loop wakes late are not part of the control period. */
     uint32_t frames = (fc.ticks == 0 || elapsed < HAL_TICK_US * 3u / 2u)
                           ? 1u
                           : (elapsed + HAL_TICK_US / 2u) / HAL_TICK_US;
-    fc.ctrl_dt = (frames > 5u) ? 0.02f : (float)frames * ((float)HAL_TICK_US * 1e-6f);
+    fc.ctrl_dt = (frames == 1u) ? (float)HAL_TICK_US * 1e-6f
+                 : (frames > 5u) ? 0.02f
+                                 : (float)frames * ((float)HAL_TICK_US * 1e-6f);
     fc.now_us = now_us;
     fc.last_tick_us = now_us;
     fc.ticks++;

@@ -30,7 +30,8 @@ void att_reset_from_accel(att_t *a, const float acc[3])
 
 void att_propagate(att_t *a, const float gyro[3], float dt)
 {
-    if (!(dt > 0.0f) || !isfinite(gyro[0]) || !isfinite(gyro[1]) || !isfinite(gyro[2])) {
+    if (!(dt > 0.0f) || !units_finite(gyro[0]) || !units_finite(gyro[1]) ||
+        !units_finite(gyro[2])) {
         return;
     }
     float sr, cr, sp, cp;

@@ -5,15 +5,13 @@
 
 #include "flight/units.h"
 
+/* Limits are parameters >= 0 and v is finite here, so the bit tests of units.h apply. */
 static float pid_clamp(float v, float lim)
 {
-    if (v > lim) {
-        return lim;
+    if (!units_abs_above(v, lim)) {
+        return v;
     }
-    if (v < -lim) {
-        return -lim;
-    }
-    return v;
+    return (units_bits(v) >> 31) ? -lim : lim;
 }
 
 void pid_reset(pid_state_t *s)
@@ -46,7 +44,7 @@ bool pid_coeffs(pid_coeffs_t *c, const pid_gains_t *g, float dt, float d_lpf_hz)
 
 float pid_update(pid_state_t *s, const pid_coeffs_t *c, float setpoint, float measurement)
 {
-    if (!isfinite(setpoint) || !isfinite(measurement)) {
+    if (!units_finite(setpoint) || !units_finite(measurement)) {
         return s->out; /* hold: a bad sample must not poison the integrator */
     }
     float err = setpoint - measurement;
@@ -64,9 +62,11 @@ float pid_update(pid_state_t *s, const pid_coeffs_t *c, float setpoint, float me
     s->i = s->integ;
 
     float out = s->p + s->i + s->d;
+    bool saturated = units_abs_above(out, c->out_limit);
     float limited = pid_clamp(out, c->out_limit);
-    /* Anti-windup: when the output saturates, do not keep integrating into the limit. */
-    if (limited != out && ((out > 0.0f) == (err > 0.0f))) {
+    /* Anti-windup: when the output saturates, do not keep integrating into the limit. (Signs by
+     * bit: a saturated output is not zero, and with err == 0 there is nothing to undo.) */
+    if (saturated && (units_bits(out) >> 31) == (units_bits(err) >> 31)) {
         s->integ = pid_clamp(s->integ - di, c->i_limit);
         s->i = s->integ;
     }
