@@ -1,4 +1,5 @@
-"""Starts `megafc sil --serve` on a free local port for end-to-end tests."""
+"""Starts `megafc sil --serve` (or `megafc hil --serve`, the AVR image in simavr) on a free local
+port for end-to-end tests."""
 
 from __future__ import annotations
 
@@ -18,22 +19,23 @@ def free_port() -> int:
 
 
 @contextlib.contextmanager
-def sil_server(speedup: float = 2.0, extra: tuple[str, ...] = ()) -> Iterator[str]:
+def sil_server(speedup: float = 2.0, extra: tuple[str, ...] = (),
+               backend: str = "sil") -> Iterator[str]:
     port = free_port()
     env = dict(os.environ, MAVLINK20="1")
     proc = subprocess.Popen(
-        [sys.executable, "-m", "megafc", "sil", "--serve", f"tcp:127.0.0.1:{port}",
+        [sys.executable, "-m", "megafc", backend, "--serve", f"tcp:127.0.0.1:{port}",
          "--speedup", str(speedup), "--quiet", *extra],
         env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     try:
         end = time.monotonic() + 20
         while True:
             if proc.poll() is not None:
-                raise RuntimeError(f"sil server died: {proc.stderr.read().decode()}")
+                raise RuntimeError(f"{backend} server died: {proc.stderr.read().decode()}")
             with contextlib.suppress(OSError), socket.create_connection(("127.0.0.1", port), 0.2):
                 break
             if time.monotonic() > end:
-                raise RuntimeError("sil server did not start")
+                raise RuntimeError(f"{backend} server did not start")
             time.sleep(0.1)
         yield f"tcp:127.0.0.1:{port}"
     finally:

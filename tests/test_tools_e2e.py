@@ -16,11 +16,30 @@ from sil_server import megafc, sil_server
 from megafc._fc import lib
 
 
-@pytest.fixture(scope="module")
-def url():
-    with sil_server(speedup=2.0) as u:
-        time.sleep(1.5)  # past the start-up calibration (3 s simulated)
-        yield u
+def _hil_missing() -> str | None:
+    from megafc.hil import harness
+
+    return harness.toolchain_missing()
+
+
+# The same tools against the native build's server and against the AVR image's (simavr: the
+# flashed code's own MAVLink handling, float conversions and timing), paced in real time.
+SPEEDUP = {"sil": 2.0, "hil": 1.0}
+
+
+@pytest.fixture(scope="module", params=list(SPEEDUP))
+def server(request):
+    if request.param == "hil" and _hil_missing():
+        pytest.skip(f"AVR toolchain or simavr missing: {_hil_missing()}")
+    speedup = SPEEDUP[request.param]
+    with sil_server(speedup=speedup, backend=request.param) as u:
+        time.sleep(3.0 / speedup + 0.5)  # past the start-up calibration (2 s simulated)
+        yield u, speedup
+
+
+@pytest.fixture
+def url(server):
+    return server[0]
 
 
 def test_params_list_json(url):
@@ -68,15 +87,23 @@ def test_arm_disarm(url):
     assert r.returncode == 0 and "disarm: ACCEPTED" in r.stdout
 
 
-def test_telemetry_log_mavlogdump_and_plot(url, tmp_path: Path):
+def test_telemetry_log_mavlogdump_and_plot(server, tmp_path: Path):
+    url, speedup = server
     tlog = tmp_path / "flight.tlog"
     r = megafc("telemetry", "--connect", url, "--duration", "3", "--log", str(tlog), "--json")
     assert r.returncode == 0, r.stderr
     s = json.loads(r.stdout)
-    # 2x real time: 50 Hz simulated ATTITUDE arrives at about 100 Hz of wall time
-    assert s["rates_hz"]["ATTITUDE"] > 60
+    # 50 Hz simulated ATTITUDE arrives at about 50 Hz per unit of speedup of wall time
+    assert s["rates_hz"]["ATTITUDE"] > 30 * speedup
     assert s["link"]["bad_frames"] == 0 and s["link"]["lost"] == 0
-    assert s["values"]["overruns"] == 0
+    if speedup == SPEEDUP["sil"]:
+        assert s["values"]["overruns"] == 0
+    else:
+        # The AVR image's EEPROM writes block its loop (~3.4 ms a byte, as on the real chip):
+        # each `params set` or `load` earlier in this module stores to EEPROM and costs a few
+        # overruns (measured: 5 for one set). Streaming itself adds none.
+        r2 = megafc("telemetry", "--connect", url, "--duration", "1", "--json")
+        assert json.loads(r2.stdout)["values"]["overruns"] == s["values"]["overruns"]
     dump = shutil.which("mavlogdump.py") or str(Path(sys.executable).parent / "mavlogdump.py")
     out = subprocess.run([sys.executable, dump, "--types", "ATTITUDE", str(tlog)],
                          capture_output=True, text=True, timeout=60, check=False)

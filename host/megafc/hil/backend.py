@@ -190,10 +190,14 @@ class HilBackend:
         return len(data)
 
     def uart_tx(self, max_bytes: int) -> bytes:
-        """What the firmware's UART sent (the emulated line itself paces it)."""
+        """The whole MAVLink frames the firmware's UART has sent (the emulated line itself paces
+        them, so max_bytes is not needed to keep the line rate): a client that connects between
+        two calls starts at a frame, as it does on the SIL server."""
+        del max_bytes
         self._keep_tx = True
-        out = bytes(self._tx[:max_bytes])
-        del self._tx[:max_bytes]
+        n = _whole_frames(self._tx)
+        out = bytes(self._tx[:n])
+        del self._tx[:n]
         return out
 
     # ---- board figures for the report ----
@@ -231,6 +235,28 @@ class HilBackend:
         if self.h is not None:
             self.h.close()
             self.h = None
+
+
+def _whole_frames(buf: bytearray) -> int:
+    """Length of the leading run of complete MAVLink frames (v2 0xFD, v1 0xFE; a stray byte
+    counts as complete on its own, so garbage never blocks the stream)."""
+    i, n = 0, len(buf)
+    while i < n:
+        stx = buf[i]
+        if stx == 0xFD:
+            if i + 3 > n:
+                break
+            size = 12 + buf[i + 1] + (13 if buf[i + 2] & 0x01 else 0)
+        elif stx == 0xFE:
+            if i + 2 > n:
+                break
+            size = 8 + buf[i + 1]
+        else:
+            size = 1
+        if i + size > n:
+            break
+        i += size
+    return i
 
 
 def _param_defaults() -> dict[str, float]:

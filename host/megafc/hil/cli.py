@@ -1,16 +1,18 @@
-"""`megafc hil`: fly a scenario against the real AVR image running in simavr."""
+"""`megafc hil`: fly a scenario against the real AVR image running in simavr, or serve its
+UART0 as a MAVLink link (`--serve tcp:HOST:PORT`), like `megafc sil --serve`."""
 
 from __future__ import annotations
 
 import argparse
 
-from megafc.sil.cli import add_flight_args, fly
+from megafc.scenario.cli import add_flight_args, add_serve_args, fly
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("hil", help="fly a scenario on the AVR image in simavr",
+    p = sub.add_parser("hil", help="fly a scenario on the AVR image in simavr, or serve it",
                        description=__doc__)
     add_flight_args(p)
+    add_serve_args(p)
     p.add_argument("--twi-fast", action="store_true",
                    help="simavr's own TWI timing instead of real 400 kHz bus timing")
     p.set_defaults(func=main)
@@ -21,6 +23,10 @@ def main(args: argparse.Namespace) -> int:
 
     backend = HilBackend(twi_fast=args.twi_fast)
     try:
+        if args.serve:
+            from megafc.sil.serve import serve_main
+
+            return serve_main(args, backend)
         return fly(args, backend)
     finally:
         backend.close()

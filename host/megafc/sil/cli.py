@@ -3,94 +3,16 @@
 from __future__ import annotations
 
 import argparse
-import json
-import sys
-from pathlib import Path
 
-from megafc.scenario import scenarios
-
-
-def _param(text: str) -> tuple[str, float]:
-    name, sep, value = text.partition("=")
-    if not sep:
-        raise argparse.ArgumentTypeError(f"expected NAME=VALUE, got {text!r}")
-    try:
-        return name.strip().upper(), float(value)
-    except ValueError as e:
-        raise argparse.ArgumentTypeError(f"{name}: {value!r} is not a number") from e
-
-
-def add_flight_args(p: argparse.ArgumentParser, imu_default: str = "mpu9250") -> None:
-    """Arguments every scenario backend shares (sil here, hil in megafc.hil.cli)."""
-    p.add_argument("--scenario", default="hover", choices=scenarios.NAMES)
-    p.add_argument("--preset", default="thesis", choices=("thesis", "q450"))
-    p.add_argument("--seed", type=int, default=1)
-    p.add_argument("--duration", type=float, help="length of the main phase [s]")
-    p.add_argument("--frame", choices=("x", "plus"), help="airframe (default: the preset's)")
-    p.add_argument("--imu", default=imu_default, choices=("mpu9250", "mpu6050"))
-    p.add_argument("--param", type=_param, action="append", default=[], metavar="NAME=VALUE",
-                   help="firmware parameter for this flight (repeatable)")
-    p.add_argument("--report", type=Path, help="write the JSON report here")
-    p.add_argument("--plot", type=Path, help="write the PNG plot here")
-    p.add_argument("--json", action="store_true", help="print the report as JSON")
-    p.add_argument("--quiet", action="store_true", help="no progress display")
+from megafc.scenario.cli import add_flight_args, add_serve_args, fly
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("sil", help="software-in-the-loop flight or MAVLink server",
                        description=__doc__)
     add_flight_args(p)
-    p.add_argument("--serve", metavar="URL",
-                   help="keep a simulated vehicle alive and serve its MAVLink link "
-                        "(e.g. tcp:127.0.0.1:5760)")
-    speed = p.add_mutually_exclusive_group()
-    speed.add_argument("--realtime", action="store_true", help="with --serve: run at 1x")
-    speed.add_argument("--speedup", type=float, help="with --serve: run at this multiple")
-    # telemetry owner (megafc.sil.serve): who holds the sticks while serving
-    p.add_argument("--pilot", choices=("idle", "scenario"), default="idle",
-                   help="with --serve: idle sticks (arm by command) or fly --scenario once")
+    add_serve_args(p)
     p.set_defaults(func=main)
-
-
-def progress_printer(name: str, quiet: bool) -> object:
-    if quiet or not sys.stderr.isatty():
-        return None
-
-    def show(t: float, total: float) -> None:
-        frac = min(1.0, t / total) if total > 0 else 1.0
-        bar = "#" * int(frac * 30)
-        print(f"\r[{name}] {bar:<30} {t:6.1f}/{total:.0f} s sim", end="", file=sys.stderr,
-              flush=True)
-
-    return show
-
-
-def fly(args: argparse.Namespace, backend: object) -> int:
-    from megafc.scenario.report import summary_table, write_json
-    from megafc.scenario.runner import RunConfig, run
-
-    cfg = RunConfig(scenario=args.scenario, preset=args.preset, seed=args.seed,
-                    duration=args.duration, imu=args.imu, frame=args.frame,
-                    params=dict(args.param))
-    show = progress_printer(args.scenario, args.quiet)
-    result = run(cfg, backend, progress=show)  # type: ignore[arg-type]
-    if show is not None:
-        print(file=sys.stderr)
-    rep = result.report
-    if args.report:
-        write_json(rep, args.report)
-    if args.plot:
-        from megafc.scenario.plot import plot_flight
-
-        plot_flight(result.log, rep, args.plot)
-    if args.json:
-        print(json.dumps(rep, indent=2))
-    else:
-        print(summary_table(rep))
-        for label, path in (("report", args.report), ("plot", args.plot)):
-            if path:
-                print(f"{label}: {path}")
-    return 0 if rep["armed"] and not rep["crashed"] else 1
 
 
 def main(args: argparse.Namespace) -> int:

@@ -56,12 +56,13 @@ class SimVehicle:
 
     def __init__(self, preset: str = "thesis", seed: int = 1, imu: str = "mpu9250",
                  params: dict[str, float] | None = None, baud: int = 115200,
-                 pilot: Any = None) -> None:
+                 pilot: Any = None, backend: Any = None) -> None:
         vehicle = get_preset(preset)
         rng = np.random.default_rng(seed)
         sensors = SensorConfig(imu=ImuConfig(model=imu))
         self.plant = Quadrotor(vehicle, rng, sensors=sensors)
-        self.backend = SilBackend()
+        # the native build, or another backend with the same link calls (megafc hil --serve)
+        self.backend = backend if backend is not None else SilBackend()
         self.sticks = prepare_backend(self.backend, imu, sensors, vehicle.frame, params or {})
         self.pilot = pilot
         self.up = BaudPacer(baud)
@@ -187,10 +188,11 @@ def run_server(url: str, vehicle: SimVehicle, speed: float | None, duration: flo
                quiet: bool = False) -> int:
     """speed: multiple of real time (None = as fast as possible)."""
     host, port = parse_tcp_url(url)
+    name = getattr(vehicle.backend, "name", "sil")
 
     def log(msg: str) -> None:
         if not quiet:
-            print(f"[sil {vehicle.t_us * 1e-6:8.2f} s] {msg}", file=sys.stderr, flush=True)
+            print(f"[{name} {vehicle.t_us * 1e-6:8.2f} s] {msg}", file=sys.stderr, flush=True)
 
     server = Server(host, port)
     log(f"serving MAVLink on tcp:{server.address[0]}:{server.address[1]} "
@@ -216,13 +218,15 @@ def run_server(url: str, vehicle: SimVehicle, speed: float | None, duration: flo
     return 0
 
 
-def serve_main(args: argparse.Namespace) -> int:
-    """Entry from `megafc sil --serve URL` (megafc.sil.cli)."""
+def serve_main(args: argparse.Namespace, backend: Any = None) -> int:
+    """Entry from `megafc sil --serve URL` (megafc.sil.cli) and, with the HIL backend, from
+    `megafc hil --serve URL` (megafc.hil.cli)."""
+    cmd = f"megafc {getattr(backend, 'name', 'sil')}"
     try:
         vehicle = SimVehicle(preset=args.preset, seed=args.seed, imu=args.imu,
-                             params=dict(args.param))
+                             params=dict(args.param), backend=backend)
     except ValueError as e:
-        print(f"megafc sil: {e}", file=sys.stderr)
+        print(f"{cmd}: {e}", file=sys.stderr)
         return 2
     if getattr(args, "pilot", "idle") == "scenario":
         from megafc.scenario import scenarios
@@ -237,5 +241,5 @@ def serve_main(args: argparse.Namespace) -> int:
     try:
         return run_server(args.serve, vehicle, speed, None, quiet=args.quiet)
     except (ValueError, OSError) as e:
-        print(f"megafc sil --serve: {e}", file=sys.stderr)
+        print(f"{cmd} --serve: {e}", file=sys.stderr)
         return 2
