@@ -20,7 +20,7 @@ from typing import Any
 from pymavlink.dialects.v20 import common as mavlink2
 
 from megafc.hil import harness
-from megafc.scenario.backend import FcSample
+from megafc.scenario.backend import FaultUnsupported, FcSample
 from megafc.sil.chips import AK8963_ADDR, AK_ST1, MPU_ADDR, REG_ACCEL_XOUT_H, ST1_DRDY, imu_chips
 from megafc.sil.native import ParamError
 
@@ -32,7 +32,10 @@ _new_tuple = tuple.__new__
 
 # What sample() reads each tick, in this order (fields of fc_t, decoded by their C type).
 SAMPLE_FIELDS = ("att.roll", "att.pitch", "att.yaw", "sp.roll", "sp.pitch", "sp.yaw_rate",
-                 "arm.state", "bat.volts", "ticks", "overruns")
+                 "arm.state", "bat.volts", "fs.phase", "mode", "sensors_health", "ticks",
+                 "overruns")
+_TICKS, _OVERRUNS = SAMPLE_FIELDS.index("ticks"), SAMPLE_FIELDS.index("overruns")
+TX_KEEP = 65536  # serial output kept for uart_tx() when nobody reads it
 
 
 class _Bytes:
@@ -63,7 +66,7 @@ class HilBackend:
         self._defaults = _param_defaults()
         self._cal_due = False
         self._tx = bytearray()  # firmware serial output not yet taken by uart_tx
-        self._keep_tx = False
+        self._rc_on = True
         self._writes: list[tuple[int, int, bytes]] = []
         self._adc_mv: int | None = None
         self._rc: tuple[int, ...] = ()
@@ -96,10 +99,11 @@ class HilBackend:
         for f in SAMPLE_FIELDS:
             h.watch_field(f)
         self._tx.clear()
+        self._rc_on = True
         self._flying = False
         for _ in range(BOOT_LIMIT_TICKS):
             self._step()
-            if self._vals[8] > 0:  # fc.ticks
+            if self._vals[_TICKS] > 0:
                 break
         else:
             raise RuntimeError("the AVR image did not reach its loop in 2 s")
@@ -111,8 +115,10 @@ class HilBackend:
         self._out.data.clear()
         self._writes.clear()
         self._vals = h.watched_values(r)
-        if r.uart and self._keep_tx:
+        if r.uart:
             self._tx += r.uart
+            if len(self._tx) > TX_KEEP:  # nobody reads it: keep the newest
+                del self._tx[:-4096]
         self.last = r
         return r
 
@@ -161,12 +167,14 @@ class HilBackend:
         if not self._flying:
             self._flying = True
             self.stats_reset()  # the board figures cover the flight, not the boot
+            self._tx.clear()  # the parameter replies of the set-up are not the flight's
         w = self._writes
         w.append((MPU_ADDR, REG_ACCEL_XOUT_H, mpu))
         if mag is not None and self._has_mag:
             w.append((AK8963_ADDR, AK_ST1, bytes([ST1_DRDY]) + mag))  # new sample: DRDY
         self._adc_mv = round(adc * ADC_REF_MV / 1024.0)
-        self._rc = tuple(round(s) for s in sticks)
+        # width 0: the harness sends no pulses (a dead receiver, rc_signal(False))
+        self._rc = tuple(round(s) for s in sticks) if self._rc_on else (0, 0, 0, 0, 0)
         if self._cal_due:
             self._cal_due = False
             self._send(self._gcs.command_long_encode(
@@ -177,24 +185,32 @@ class HilBackend:
     def sample(self) -> FcSample:
         v = self._vals
         return _new_tuple(FcSample, (v[0], v[1], v[2], v[3], v[4], v[5], v[6] == self._armed,
-                                     v[7]))
+                                     v[7], v[8], v[9], v[10]))
 
     def loop_overruns(self) -> int:
-        return int(self._vals[9]) if self._vals else 0
+        return int(self._vals[_OVERRUNS]) if self._vals else 0
+
+    # ---- fault injection (scenario/faults.py) ----
+    def rc_signal(self, on: bool) -> None:
+        self._rc_on = on
+
+    def imu_fault(self, kind: str) -> None:
+        # The harness's vbus device answers its address or not (i2c_dev A7 0|1); bus errors
+        # inside a transfer are not modelled at the harness's byte level.
+        if kind not in ("absent", "present"):
+            raise FaultUnsupported(f"IMU fault {kind!r} is not injected in HIL")
+        self._hil().i2c_dev(MPU_ADDR, kind == "present")
 
     # ---- the serial link (megafc hil --serve) ----
-    def uart_rx(self, data: bytes) -> int:
+    def uart_rx(self, data: bytes) -> None:
         """Bytes to the firmware's UART, sent with the next tick (the harness paces them at the
         line's byte time)."""
         self._out.data += data
-        return len(data)
 
-    def uart_tx(self, max_bytes: int) -> bytes:
+    def uart_tx(self) -> bytes:
         """The whole MAVLink frames the firmware's UART has sent (the emulated line itself paces
-        them, so max_bytes is not needed to keep the line rate): a client that connects between
-        two calls starts at a frame, as it does on the SIL server."""
-        del max_bytes
-        self._keep_tx = True
+        them): a client that connects between two calls starts at a frame, as on the SIL
+        server."""
         n = _whole_frames(self._tx)
         out = bytes(self._tx[:n])
         del self._tx[:n]
