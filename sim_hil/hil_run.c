@@ -176,10 +176,16 @@ static void went_to_sleep(uint64_t c0)
 
 int hil_run_cycles(uint64_t n)
 {
+    /* Runs end at an instruction boundary, up to a few cycles late: the next run's end counts
+     * from where this one was meant to end, so a lockstep driver's clock never drifts. */
+    static uint64_t target;
     avr_t *avr = hil_avr;
-    uint64_t end = avr->cycle + n;
-    if (n)
-        avr_cycle_timer_register(avr, n > 1 ? n - 1 : n, run_end_timer, NULL);
+    if (avr->cycle < target || avr->cycle > target + 64)
+        target = avr->cycle; /* first run, or another avr (the --bare reference) */
+    uint64_t end = target + n;
+    target = end;
+    if (end > avr->cycle + 1)
+        avr_cycle_timer_register(avr, end - avr->cycle - 1, run_end_timer, NULL);
     if (hil_prof_on) {
         RUN_LOOP(1)
     } else {

@@ -143,3 +143,40 @@ def test_battery_filter_and_low_warning_debounced():
     for _ in range(1000):  # USB power only: reads ~0 V, no warning
         lib.bat_update(b, 3, 0.0163, 1.0, 10.5, 0.004)
     assert not b.low
+
+
+def _mix_q(frame, thr, r, p, y, lo, hi):
+    out = ffi.new("int32_t[4]")
+    q = lib.MIX_Q_ONE
+    lib.mix_apply_q(frame, int(thr * q), int(r * q), int(p * q), int(y * q), out)
+    lib.mix_limit_q(out, int(lo * q), int(hi * q))
+    return [v / q for v in out]
+
+
+@pytest.mark.parametrize("frame", [0, 1])
+def test_integer_mixer_matches_the_float_one(frame):
+    # The loop flies the 1/16 us integer path; it must give the float mixer's pulses.
+    import random
+
+    rnd = random.Random(7)
+    for _ in range(300):
+        thr = rnd.uniform(1000, 1900)
+        r, p, y = (rnd.uniform(-400, 400) for _ in range(3))
+        ref = ffi.new("float[4]")
+        lib.mix_apply(frame, thr, r, p, y, ref)
+        lib.mix_limit(ref, 1100.0, 1800.0)
+        got = _mix_q(frame, thr, r, p, y, 1100.0, 1800.0)
+        for a, b in zip(got, ref, strict=True):
+            assert abs(a - b) <= 4.0 / lib.MIX_Q_ONE  # four truncated 1/16 us terms at most
+
+
+def test_integer_battery_compensation_matches_the_float_one():
+    q = lib.MIX_Q_ONE
+    for gain in (1.0, 1.07, 1.24, 1.5, 2.0, math.nan):
+        gq = lib.bat_comp_gain_q14(gain)
+        g = min(gain, 1.5) if gain >= 1.0 else 1.0
+        assert gq == round(g * lib.BAT_GAIN_Q14_ONE)
+        for pulse in (1000.0, 1100.0, 1100.5, 1500.0, 1800.0):
+            ref = lib.bat_compensate(pulse, 1100.0, g)
+            got = lib.bat_compensate_q(int(pulse * q), 1100 * q, gq) / q
+            assert got == pytest.approx(ref, abs=1.0 / q)
