@@ -36,7 +36,7 @@ def profiled():
 
 
 def test_every_busy_cycle_is_attributed_once(profiled):
-    (head, funcs), (shead, stages), st = profiled
+    (head, funcs), (_, stages), st = profiled
     busy = head["busy"]
     assert busy > 0 and head["ticks"] >= 249
     # Flash is partitioned by symbol: the function table sums to exactly what was counted, and
