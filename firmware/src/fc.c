@@ -239,6 +239,7 @@ static float fc_stick(uint16_t width_us, float band, float inv_span)
  * four multiplications a tick otherwise). */
 typedef struct {
     float band, inv_span, max_angle, max_yaw_rate, thr_max;
+    float rate_max; /* ANGLE_RATE_MAX in rad/s: the angle loop's limit */
 } fc_stick_scale_t;
 
 static const fc_stick_scale_t *fc_stick_scale(void)
@@ -253,6 +254,7 @@ static const fc_stick_scale_t *fc_stick_scale(void)
         k.max_angle = fc_p(P_ANGLE_MAX) * UNITS_DEG2RAD;
         k.max_yaw_rate = fc_p(P_YAW_RATE_MAX) * UNITS_DEG2RAD;
         k.thr_max = fc_p(P_THR_MAX);
+        k.rate_max = fc_p(P_ANGLE_RATE_MAX) * UNITS_DEG2RAD;
         gen_done = gen;
         done = true;
     }
@@ -288,6 +290,15 @@ static pid_gains_t fc_rate_gains(int axis)
 static float fc_clampf(float v, float lo, float hi)
 {
     return (v < lo) ? lo : ((v > hi) ? hi : v);
+}
+
+/* v into [-lim, lim] for lim >= 0, by bit tests (units.h); NaN becomes +-lim. */
+static float fc_clamp_sym(float v, float lim)
+{
+    if (!units_abs_above(v, lim)) {
+        return v;
+    }
+    return (units_bits(v) >> 31) ? -lim : lim;
 }
 
 /* The rate controllers' coefficients, rebuilt only when a parameter changed or the control
@@ -344,10 +355,10 @@ static const fc_mix_limits_t *fc_mix_limits(void)
 /* Angle loop (P, self-level) -> rate loop (PID) -> mixer -> battery compensation. */
 static void fc_control(void)
 {
-    float rate_max = fc_p(P_ANGLE_RATE_MAX) * UNITS_DEG2RAD;
+    float rate_max = fc_stick_scale()->rate_max;
     float kp_angle = fc_p(P_ANGLE_P);
-    fc.rate_sp[0] = fc_clampf(kp_angle * (fc.sp.roll - fc.att.roll), -rate_max, rate_max);
-    fc.rate_sp[1] = fc_clampf(kp_angle * (fc.sp.pitch - fc.att.pitch), -rate_max, rate_max);
+    fc.rate_sp[0] = fc_clamp_sym(kp_angle * (fc.sp.roll - fc.att.roll), rate_max);
+    fc.rate_sp[1] = fc_clamp_sym(kp_angle * (fc.sp.pitch - fc.att.pitch), rate_max);
     fc.rate_sp[2] = fc.sp.yaw_rate;
 
     /* On the ground with the throttle down, the integrators would only wind up. */
@@ -674,8 +685,12 @@ void fc_loop_record(uint16_t busy_ticks, uint8_t frames)
     if (busy_ticks > fc.busy_max) {
         fc.busy_max = busy_ticks;
     }
-    /* Exponential mean over ~64 ticks: cheap and needs no history. */
-    fc.busy_mean += ((float)busy_ticks - fc.busy_mean) * (1.0f / 64.0f);
+    /* Exponential mean over ~64 ticks, kept in 1/64 timer ticks as an integer (three float
+     * operations a tick otherwise); the float copy telemetry reads is refreshed every 16th. */
+    fc.busy_acc += (uint32_t)busy_ticks - (fc.busy_acc >> 6);
+    if ((fc.ticks & 15u) == 0u) {
+        fc.busy_mean = ldexpf((float)fc.busy_acc, -6);
+    }
 }
 
 arm_result_t fc_arm_request(bool arm, uint32_t now_us)

@@ -79,6 +79,7 @@ typedef struct {
     uint32_t overruns;
     uint16_t busy_last, busy_max;
     float busy_mean;
+    uint32_t busy_acc;        /* busy_mean * 64, the integer the loop updates */
 
     rc_t rc;
     mpu_t mpu;

@@ -50,12 +50,19 @@ float pid_update(pid_state_t *s, const pid_coeffs_t *c, float setpoint, float me
     float err = setpoint - measurement;
     s->p = c->kp * err;
 
-    /* Derivative on the measurement: a setpoint step gives no kick. */
-    float delta = s->has_prev ? s->prev_meas - measurement : 0.0f;
+    /* Derivative on the measurement: a setpoint step gives no kick. Without a D gain (yaw's
+     * default) its filter is skipped (five float operations) and starts from zero when a gain
+     * is set. */
+    if (units_bits(c->kd_inv_dt) << 1) { /* kd != +-0 */
+        float delta = s->has_prev ? s->prev_meas - measurement : 0.0f;
+        s->d_filt += c->d_alpha * (delta - s->d_filt);
+        s->d = c->kd_inv_dt * s->d_filt;
+    } else {
+        s->d_filt = 0.0f;
+        s->d = 0.0f;
+    }
     s->prev_meas = measurement;
     s->has_prev = true;
-    s->d_filt += c->d_alpha * (delta - s->d_filt);
-    s->d = c->kd_inv_dt * s->d_filt;
 
     float di = c->ki_dt * err;
     s->integ = pid_clamp(s->integ + di, c->i_limit);

@@ -36,6 +36,9 @@ static inline bool units_abs_above(float v, float lim)
 /* Angle into [-pi, pi]. (Internal header, not part of the SIL's cdef: inline is fine here.) */
 static inline float units_wrap_pi(float a)
 {
+    if (!units_abs_above(a, UNITS_PI)) {
+        return a; /* the usual case, decided without a float comparison (NaN goes on) */
+    }
     while (a > UNITS_PI) {
         a -= 2.0f * UNITS_PI;
     }
