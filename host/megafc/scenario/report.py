@@ -54,10 +54,27 @@ def summary_table(rep: dict[str, Any]) -> str:
                  f"{_f(bat['min_v'], '{:.2f}')}", f"{bat['charge_used_mah']} mAh used"))
     rows.append(("max tilt [deg] / loop overruns", f"{rep['max_tilt_deg']:.2f} / "
                  f"{rep['loop_overruns']}", ""))
+    rows.extend(_board_rows(rep))
     rows.extend(_fault_rows(rep))
     w0 = max(len(r[0]) for r in rows)
     w1 = max(len(r[1]) for r in rows)
     return "\n".join(f"{a:<{w0}}  {b:<{w1}}  {c}".rstrip() for a, b, c in rows)
+
+
+def _board_rows(rep: dict[str, Any]) -> list[tuple[str, str, str]]:
+    """The board's own figures (HIL: measured in simavr); none in SIL."""
+    loop = rep.get("loop_cycles")
+    if not loop:
+        return []
+    load = rep["cpu_load_pct"]
+    return [
+        ("loop cycles max / mean", f"{loop['max']} / {loop['mean']:.0f}",
+         f"of {loop['budget']} per 4 ms tick"),
+        ("CPU load max / mean [%]", f"{load['max']:.1f} / {load['mean']:.1f}", ""),
+        ("free stack [B] / ESC jitter [us]",
+         f"{rep['stack_free_min_bytes']} / {rep['esc_period_jitter_us']:.4f}",
+         f"emulated at {_f(rep['emulated_mhz'], '{:.1f}')} MHz (board 16)"),
+    ]
 
 
 def _fault_rows(rep: dict[str, Any]) -> list[tuple[str, str, str]]:
