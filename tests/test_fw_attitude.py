@@ -96,3 +96,36 @@ def test_nan_gyro_and_zero_dt_ignored():
     lib.att_update(a, ffi.new("float[3]", [math.nan, 0, 0]), accel_for(0, 0), 0.004, cfg())
     lib.att_update(a, ffi.new("float[3]", [1, 0, 0]), accel_for(0, 0), 0.0, cfg())
     assert a.roll == pytest.approx(0.1)
+
+
+def _wrap(x):
+    return (x + math.pi) % (2 * math.pi) - math.pi
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_correction_matches_the_atan2_formula(seed):
+    """The correction step is the textbook one, roll += k * wrap(atan2(-ay, -az) - roll),
+    pitch += k * (atan2(ax, hypot(ay, az)) - pitch), k = dt / (tau + dt), for small and large
+    errors and an estimate moved since the last propagation (a reference for any cheaper form
+    of the correction)."""
+    import random
+
+    rnd = random.Random(seed)
+    gyro = ffi.new("float[3]")
+    for _ in range(200):
+        a = new_att()
+        a.roll, a.pitch = rnd.uniform(-0.5, 0.5), rnd.uniform(-0.5, 0.5)
+        gyro[0], gyro[1], gyro[2] = (rnd.uniform(-3, 3) for _ in range(3))
+        lib.att_propagate(a, gyro, 0.004)
+        a.roll += rnd.uniform(-0.05, 0.05)  # moved since (a reset, a second propagation)
+        big = rnd.random() < 0.3
+        span = 1.2 if big else 0.15
+        acc = accel_for(a.roll + rnd.uniform(-span, span), a.pitch + rnd.uniform(-span, span))
+        roll0, pitch0 = a.roll, a.pitch
+        k = 0.02 / (1.0 + 0.02)
+        want_roll = _wrap(roll0 + k * _wrap(math.atan2(-acc[1], -acc[2]) - roll0))
+        want_pitch = pitch0 + k * (math.atan2(acc[0], math.hypot(acc[1], acc[2])) - pitch0)
+        lib.att_correct(a, acc, 0.02, cfg(tau=1.0, tilt_deg=90.0))
+        assert a.acc_used
+        assert a.roll == pytest.approx(want_roll, abs=2e-6)
+        assert a.pitch == pytest.approx(want_pitch, abs=2e-6)
