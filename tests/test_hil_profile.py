@@ -46,7 +46,9 @@ def test_every_busy_cycle_is_attributed_once(profiled):
     assert abs(head["total"] - busy) <= 0.01 * busy
     # The cycles counted while a tick ran are the ticks' measured latencies.
     assert abs(head["in_tick"] - head["tick_sum"]) <= 0.01 * head["tick_sum"]
-    assert head["tick_sum"] == pytest.approx(float(st["tick_mean"]) * int(st["ticks"]), rel=1e-6)
+    # (tick_mean is printed to 0.1 cycle)
+    assert head["tick_sum"] == pytest.approx(float(st["tick_mean"]) * int(st["ticks"]),
+                                             abs=0.05 * int(st["ticks"]) + 1)
 
 
 def test_stages_and_vectors_are_named(profiled):
@@ -83,9 +85,9 @@ def test_binary_tick_carries_inputs_and_outputs():
         ticks, widths = h.watched_values(r)
         assert ticks > 200
         assert list(struct.unpack("<5H", widths))[:4] == [1234, 1500, 1000, 1600]
-        # disarmed; the pins are sampled to the cycle (1/16 us)
-        assert r.esc_us == pytest.approx((1000.0,) * 4, abs=0.1)
-        assert r.period_us == pytest.approx((4000.0,) * 4, abs=0.1)
+        # disarmed; simavr moves a compare output at an instruction boundary (<= 4 cycles)
+        assert r.esc_us == pytest.approx((1000.0,) * 4, abs=0.26)
+        assert r.period_us == pytest.approx((4000.0,) * 4, abs=0.26)
         # runs end on an instruction boundary; the next one makes up for it: no drift
         assert 0 <= r.cycle - 300 * harness.FRAME_CYCLES < 8
 

@@ -179,7 +179,7 @@ def measure(seconds: float = 2.0, build: bool = True, hover_s: float | None = No
         h.run_us(1_000_000)
         h.rc(1500, 1500, 1000, 1500)
         h.run_us(1_000_000)
-        armed = h.fc_uint("arm.state") == 2
+        armed = h.fc_uint("arm.state") == h.enums["ARM_ARMED"]
         h.rc(1500, 1500, 1400, 1500)
         h.run_us(200_000)
         out["armed"] = _phase(h, seconds) if armed else None

@@ -22,7 +22,12 @@ static volatile uint8_t s_frames;   /* frames started since boot (wraps) */
 static uint8_t s_frames_seen;       /* s_frames at the last hal_tick_wait() return */
 static uint8_t s_tick_started;
 
-ISR(TIMER3_OVF_vect)
+/* Interrupts stay enabled inside (ISR_NOBLOCK): the receiver's pin-change ISR stamps its edges
+ * with Timer5 on entry, and this ISR (~120 cycles: a 32-bit add, a counter, the ADC start) would
+ * otherwise delay a stamp by up to 7.5 us whenever a receiver edge falls on a frame start
+ * (measured in simavr: a 1400 us pulse read as 1392). TOV3 is cleared on entry, so it cannot
+ * nest with itself; hal_micros reads s_base_us with interrupts off. */
+ISR(TIMER3_OVF_vect, ISR_NOBLOCK)
 {
     /* TOV3 is set at TOP in mode 14: the counter is about to wrap to 0, i.e. a new frame (and
      * the rising edge of every ESC pulse) begins now. */
