@@ -1,5 +1,6 @@
 # sim_hil/sim_hil.mk - the simavr harness; included by firmware/avr.mk (AVR_ROOT, AVR_* set there).
 #   build/sim_hil/megafc_hil       host program on libsimavr (+ vbus, the virtual I2C bus, for the TWI slave)
+#   build/sim_hil/megafc_board     an emulated Mega 2560: stock bootloader, pty UART0 (make flash-emulated)
 #   build/sim_hil/busy_loop.elf    reference image for `megafc_hil --bare`
 #   build/sim_hil/fc_layout.txt    fc_t fields as avr-gcc lays them out (name off size kind: ASCII f/i/u), enums (=NAME value)
 
@@ -15,7 +16,16 @@ HIL_SRCS := $(addprefix $(AVR_ROOT)/sim_hil/,megafc_hil.c hil_cmd.c hil_elf.c hi
 HIL_HDRS := $(AVR_ROOT)/sim_hil/hil.h $(AVR_SRC_DIR)/hal/native/vbus.h $(AVR_SRC_DIR)/loop_stage.h
 HIL_BUSY := $(HIL_BUILD)/busy_loop.elf
 
-.PHONY: sim-hil
+BOARD_BIN := $(HIL_BUILD)/megafc_board
+
+.PHONY: sim-hil board
+board: $(BOARD_BIN)
+
+# The emulated Mega of the flash path (bootloader, pty serial port, persistent flash/EEPROM).
+$(BOARD_BIN): $(AVR_ROOT)/sim_hil/mega_board.c
+	@mkdir -p $(dir $@)
+	$(HIL_CC) $(HIL_CFLAGS) $< -o $@ $(HIL_LIBS)
+
 sim-hil: $(HIL_BIN) $(HIL_LAYOUT) $(AVR_ELF) $(HIL_BUSY)
 
 $(HIL_BIN): $(HIL_SRCS) $(HIL_HDRS)

@@ -11,11 +11,13 @@ import sys
 COMMAND_MODULES = (
     "megafc.sil.cli",
     "megafc.hil.cli",
+    "megafc.hil.flash",
     "megafc.bench",
     "megafc.tools.telemetry",
     "megafc.tools.params",
     "megafc.tools.arm",
     "megafc.tools.plot",
+    "megafc.lab.cli",
 )
 
 
