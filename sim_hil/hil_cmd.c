@@ -219,6 +219,18 @@ static int c_i2c_wire(int argc, char **argv)
     return reply("ok");
 }
 
+static int c_i2c_noise(int argc, char **argv)
+{
+    /* a register whose bit 0 flips after each read: a still sensor still has noise */
+    if (argc < 3)
+        return reply("err usage: i2c_noise addr7 reg (0 = off)");
+    vbus_device_t *d = vbus_device((uint8_t)num(argv[1]));
+    if (!d)
+        return reply("err bus full");
+    d->noise_reg = (uint8_t)num(argv[2]);
+    return reply("ok");
+}
+
 static int c_i2c_reg(int argc, char **argv)
 {
     if (argc < 4)
@@ -335,7 +347,8 @@ static const struct {
     { "esc", c_esc },           { "esc_stats", c_esc_stats }, { "uart_rx", c_uart_rx },
     { "uart_tx", c_uart_tx },   { "sym", c_sym },             { "peek", c_peek },
     { "poke", c_poke },         { "i2c_dev", c_i2c_dev },     { "i2c_wire", c_i2c_wire },
-    { "i2c_set", c_i2c_reg },   { "i2c_get", c_i2c_reg },     { "profile", c_profile },
+    { "i2c_set", c_i2c_reg },   { "i2c_get", c_i2c_reg },     { "i2c_noise", c_i2c_noise },
+    { "profile", c_profile },
     { "stats", c_stats },       { "stats_reset", c_stats_reset }, { "watch", c_watch },
     { "binary", c_binary },     { "quit", c_quit },
 };

@@ -12,6 +12,7 @@ COMMAND_MODULES = (
     "megafc.sil.cli",
     "megafc.hil.cli",
     "megafc.hil.flash",
+    "megafc.scenario.fault_cli",
     "megafc.bench",
     "megafc.tools.telemetry",
     "megafc.tools.params",

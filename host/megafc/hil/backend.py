@@ -50,6 +50,9 @@ class _Bytes:
 
 class HilBackend:
     name = "hil"
+    # The harness's vbus device answers its address or not (i2c_dev A7 0|1); bus errors inside
+    # a transfer are not modelled at the harness's byte level.
+    imu_faults = frozenset({"absent", "present"})
 
     def __init__(self, twi_fast: bool = False) -> None:
         missing = harness.toolchain_missing()
@@ -195,22 +198,23 @@ class HilBackend:
         self._rc_on = on
 
     def imu_fault(self, kind: str) -> None:
-        # The harness's vbus device answers its address or not (i2c_dev A7 0|1); bus errors
-        # inside a transfer are not modelled at the harness's byte level.
-        if kind not in ("absent", "present"):
+        if kind not in self.imu_faults:
             raise FaultUnsupported(f"IMU fault {kind!r} is not injected in HIL")
         self._hil().i2c_dev(MPU_ADDR, kind == "present")
 
     # ---- the serial link (megafc hil --serve) ----
-    def uart_rx(self, data: bytes) -> None:
-        """Bytes to the firmware's UART, sent with the next tick (the harness paces them at the
-        line's byte time)."""
+    def uart_rx(self, data: bytes) -> int:
+        """Bytes to the firmware's UART, sent with the next tick (the harness also paces them at
+        the line's byte time); all are taken."""
         self._out.data += data
+        return len(data)
 
-    def uart_tx(self) -> bytes:
-        """The whole MAVLink frames the firmware's UART has sent (the emulated line itself paces
-        them): a client that connects between two calls starts at a frame, as on the SIL
-        server."""
+    def uart_tx(self, max_bytes: int) -> bytes:
+        """The whole MAVLink frames the firmware's UART has sent. The emulated UART already
+        sends at its real 117.6 kbaud, so max_bytes (the caller's 115200-baud pacing) is not
+        applied: cutting frames to it would fall behind the firmware. Whole frames mean a client
+        that connects between two calls starts at a frame, as on the SIL server."""
+        del max_bytes
         n = _whole_frames(self._tx)
         out = bytes(self._tx[:n])
         del self._tx[:n]

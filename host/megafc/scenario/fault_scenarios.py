@@ -50,7 +50,10 @@ LOW_BAT_DRAIN = 10.0
 
 
 def _flight(alt: float, after_s: float) -> list[Segment]:
-    return [*_arm(ARM_HOLD_S), *_takeoff(alt), Segment("hover", BEFORE_S + after_s, alt=(alt, alt)),
+    # Above the default 1.5 m the pilot climbs at 1 m/s (the 10 m run is 10 s shorter).
+    climb = _takeoff(alt) if alt <= ALT else [Segment("climb", alt, alt=(0.0, alt)),
+                                               Segment("settle", 3.0, alt=(alt, alt))]
+    return [*_arm(ARM_HOLD_S), *climb, Segment("hover", BEFORE_S + after_s, alt=(alt, alt)),
             *_land(alt, DISARM_HOLD_S), Segment("wait", 3.0)]
 
 
@@ -88,7 +91,7 @@ def _specs() -> dict[str, Spec]:
         "gcs-disarm": ("COMMAND_LONG DISARM without the force code from the ground station",
                        ALT, 5.0, one(GcsDisarm), GCS_SETUP),
         "peer-takeover": ("sysid 77 sends DO_SET_MODE offboard, 20 deg full-thrust setpoints and "
-                          "PARAM_SETs (RATE_RP_P=0, THR_MAX=1200, FS_LAND_TIME=0, MAV_SYSID=42) "
+                          "PARAM_SETs (RATE_RP_P=0, THR_MAX=1200, FS_LAND_RATE=2, MAV_SYSID=42) "
                           "for 3 s", ALT, 6.0, one(PeerTakeover), GCS_SETUP),
         "motor-fail": ("motor 1 stops (its ESC pulse cut to 1000 us)", ALT, 6.0,
                        one(MotorFail), {}),

@@ -31,6 +31,7 @@ os.environ.setdefault("MAVLINK20", "1")
 import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
+from megafc.link.uart import BaudPacer
 from megafc.plant import ImuConfig, Quadrotor, SensorConfig, get_preset
 from megafc.scenario.runner import MAG_PERIOD_US, prepare_backend
 from megafc.sil.backend import SilBackend
@@ -61,9 +62,12 @@ class SimVehicle:
         sensors = SensorConfig(imu=ImuConfig(model=imu))
         self.plant = Quadrotor(vehicle, rng, sensors=sensors)
         # the native build, or another backend with the same link calls (megafc hil --serve)
-        self.backend = backend if backend is not None else SilBackend(baud=baud)
+        self.backend = backend if backend is not None else SilBackend()
         self.sticks = prepare_backend(self.backend, imu, sensors, vehicle.frame, params or {})
         self.pilot = pilot
+        self.up = BaudPacer(baud)
+        self.down = BaudPacer(baud)
+        self.to_fw = bytearray()
         self.t_us = 0
         self.esc: tuple[int, int, int, int] = (1000, 1000, 1000, 1000)
         self._next_mag_us = 0
@@ -75,12 +79,17 @@ class SimVehicle:
     # ---- link ----
     def feed(self, data: bytes) -> None:
         """Bytes from a client towards the firmware's UART (queued, then paced)."""
-        self.backend.uart_rx(data)
+        self.to_fw += data
         for m in self._sniff.parse_buffer(data) or []:
             if m.get_type() == "RC_CHANNELS_OVERRIDE":
                 self._apply_override(m)
 
     def _apply_override(self, m: Any) -> None:
+        # The same rule as the firmware's command gate (telemetry/mav_auth.c): with
+        # MAV_GCS_SYSID set, only that ground station's override moves the sticks.
+        gcs = int(self.backend.param("MAV_GCS_SYSID"))
+        if gcs and m.get_srcSystem() != gcs:
+            return
         raw = (m.chan1_raw, m.chan2_raw, m.chan3_raw, m.chan4_raw, m.chan5_raw)
         for i, v in enumerate(raw):
             if 0 < v < 65535:
@@ -108,8 +117,13 @@ class SimVehicle:
         if new_mag:
             self._next_mag_us += MAG_PERIOD_US
         mpu, mag, adc = self.plant.sensor_bytes(mag=new_mag)
+        k = self.up.allow()
+        if self.to_fw and k:
+            chunk = bytes(self.to_fw[:k])
+            del self.to_fw[:k]
+            self.backend.uart_rx(chunk)
         self.esc = self.backend.tick(self.t_us, mpu, mag, adc, sticks)
-        return self.backend.uart_tx()
+        return self.backend.uart_tx(self.down.allow())
 
 
 class Server:
