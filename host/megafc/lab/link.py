@@ -29,6 +29,7 @@ class LabLink:
         self.mav = mavlink2.MAVLink(None, srcSystem=sysid, srcComponent=compid)
         self.mav.robust_parsing = True
         self.up = BaudPacer()
+        self.down = BaudPacer()
         self.pending = bytearray()
         self.received: list[Any] = []
         self.dropped_setpoints = 0
@@ -55,16 +56,13 @@ class LabLink:
         self.send(self.mav.command_long_encode(1, 1, cmd, 0, *p))
 
     def before_tick(self) -> None:
-        # The backend queues what it is given and paces it at the line rate itself; handing it
-        # only a line's worth per tick keeps the newest-setpoint-wins rule above.
         k = self.up.allow()
         if self.pending and k:
-            chunk = bytes(self.pending[:k])
-            self.backend.uart_rx(chunk)
-            del self.pending[:len(chunk)]
+            n = self.backend.uart_rx(bytes(self.pending[:k]))
+            del self.pending[:n]
 
     def after_tick(self) -> list[Any]:
-        out = self.backend.uart_tx()  # at most one tick's worth of the line
+        out = self.backend.uart_tx(self.down.allow())
         msgs = list(self.mav.parse_buffer(out) or []) if out else []
         self.received.extend(m for m in msgs if m.get_type() in ("COMMAND_ACK", "STATUSTEXT"))
         return msgs
