@@ -26,6 +26,7 @@ def profiled():
         h.i2c_dev(MPU_ADDR)
         h.i2c_set(MPU_ADDR, 0x75, bytes([0x68]))
         h.i2c_set(MPU_ADDR, REG_ACCEL_XOUT_H, LEVEL)
+        h.i2c_noise(MPU_ADDR, 0x42)  # TEMP_OUT_L flips: a still sensor, not a frozen one
         h.rc(1500, 1500, 1000, 1500)
         h.run_us(3_000_000)
         h.stats_reset()
