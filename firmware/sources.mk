@@ -6,8 +6,10 @@ FC_SRCS := \
 	fc_imu.c \
 	fc_safety.c \
 	config/param.c \
+	config/param_store.c \
 	drivers/mpu.c \
 	rx/rx.c \
+	rx/rc_map.c \
 	flight/attitude.c \
 	flight/pid.c \
 	flight/mixer.c \
@@ -19,9 +21,14 @@ FC_SRCS := \
 	flight/crash.c \
 	flight/offboard.c \
 	flight/imu_health.c \
+	flight/accel_cal.c \
+	flight/motor_test.c \
 	telemetry/mav.c \
 	telemetry/mav_text.c \
-	telemetry/mav_auth.c
+	telemetry/mav_auth.c \
+	telemetry/mav_setup.c \
+	telemetry/mav_linkq.c \
+	crypto/sha256.c
 
 FC_CSTD := -std=c99
 FC_WARN := -Wall -Wextra -Werror -Wshadow -Wstrict-prototypes -Wmissing-prototypes

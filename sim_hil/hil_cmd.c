@@ -7,6 +7,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "avr_eeprom.h"
+
 #include "hal/native/vbus.h"
 #include "hil.h"
 
@@ -190,6 +192,25 @@ static int c_poke(int argc, char **argv)
     return reply("ok");
 }
 
+static int c_eeprom(int argc, char **argv)
+{
+    /* The image's EEPROM, to carry it across a "firmware update" (a new harness with another
+     * ELF): eeprom_get OFF LEN -> hex; eeprom_set OFF HEX. */
+    static uint8_t b[4096];
+    bool set = argv[0][7] == 's';
+    long off = argc > 2 ? strtol(argv[1], NULL, 0) : -1;
+    long n = argc > 2 ? (set ? parse_hex(argv[2], b, sizeof b) : strtol(argv[2], NULL, 0)) : -1;
+    if (off < 0 || n <= 0 || off + n > (long)sizeof b)
+        return reply("err usage: eeprom_get OFF LEN | eeprom_set OFF HEX");
+    avr_eeprom_desc_t d = { .ee = b, .offset = (uint16_t)off, .size = (uint32_t)n };
+    /* simavr 1.6 answers -1 even when it did the copy: the result is not checked (the client
+     * reads back what it set). */
+    (void)avr_ioctl(hil_avr, set ? AVR_IOCTL_EEPROM_SET : AVR_IOCTL_EEPROM_GET, &d);
+    if (set)
+        return reply("ok");
+    return reply_hex(b, (size_t)n);
+}
+
 static int c_i2c_dev(int argc, char **argv)
 {
     if (argc < 3)
@@ -347,6 +368,7 @@ static const struct {
     { "esc", c_esc },           { "esc_stats", c_esc_stats }, { "uart_rx", c_uart_rx },
     { "uart_tx", c_uart_tx },   { "sym", c_sym },             { "peek", c_peek },
     { "poke", c_poke },         { "i2c_dev", c_i2c_dev },     { "i2c_wire", c_i2c_wire },
+    { "eeprom_get", c_eeprom }, { "eeprom_set", c_eeprom },
     { "i2c_set", c_i2c_reg },   { "i2c_get", c_i2c_reg },     { "i2c_noise", c_i2c_noise },
     { "profile", c_profile },
     { "stats", c_stats },       { "stats_reset", c_stats_reset }, { "watch", c_watch },

@@ -6,18 +6,21 @@
 
 #include "fc_imu.h"
 #include "fc_safety.h"
+#include "flight/accel_cal.h"
 #include "flight/mixer.h"
 #include "flight/units.h"
 #include "hal/hal.h"
 #include "loop_stage.h"
+#include "rx/rc_map.h"
 #include "telemetry/mav.h"
+#include "telemetry/mav_setup.h"
 
 /* The one flight-core state; global so the HIL harness can find it by symbol. */
 fc_t fc;
 volatile uint8_t fc_stage; /* loop_stage.h: for the simavr profiler */
+static uint16_t fc_rc_mapped[RCMAP_CHANNELS]; /* stick widths after rx/rc_map.h, per tick */
 
 #define FC_GYRO_LSB_PER_DPS 65.5f  /* +-500 deg/s */
-#define FC_ACC_LSB_PER_G 4096.0f   /* +-8 g */
 #define FC_MAG_UT_PER_LSB 0.15f    /* AK8963 16-bit */
 #define FC_ESC_OFF_US 1000.0f      /* disarmed, start-up, calibration */
 /* The magnetometer samples at 100 Hz; the accelerometer correction is a 10 s loop, so 50 Hz
@@ -85,11 +88,16 @@ static void fc_reset_controllers(void)
 void fc_init(uint32_t now_us)
 {
     memset(&fc, 0, sizeof(fc));
+    memset(fc_rc_mapped, 0, sizeof(fc_rc_mapped));
     fc.now_us = fc.last_tick_us = now_us;
     param_set_armed_lock(false); /* boots disarmed */
     param_init_defaults();
+    param_store_init();
     fc.param_load = param_load();
-    if (fc.param_load != PARAM_LOAD_OK) {
+    if (fc.param_load == PARAM_LOAD_PARTIAL) {
+        /* an update added rows or changed ranges: the rest of the tune is kept */
+        fc_event_push(FC_EVT_PARAM_PARTIAL, param_load_defaulted());
+    } else if (fc.param_load != PARAM_LOAD_OK) {
         param_init_defaults(); /* nothing of a bad image is kept */
         fc_event_push(FC_EVT_PARAM_DEFAULTS, (uint8_t)fc.param_load);
     }
@@ -120,38 +128,29 @@ void fc_init(uint32_t now_us)
     mav_init(); /* after the parameters: sysid and stream rates come from them */
 }
 
-/* The accelerometer trims in m/s^2, rebuilt when a parameter changed. */
-static const float *fc_acc_trim(void)
-{
-    static float trim[2];
-    static uint16_t gen_done;
-    static bool done;
-    uint16_t gen = param_generation();
-    if (!done || gen != gen_done) {
-        trim[0] = fc_p(P_ACC_TRIM_X) * UNITS_G;
-        trim[1] = fc_p(P_ACC_TRIM_Y) * UNITS_G;
-        gen_done = gen;
-        done = true;
-    }
-    return trim;
-}
-
 /* Sensor axes (FLU) -> body FRD, SI units; see docs/conventions.md. */
 static void fc_read_imu(float gyro_raw[3])
 {
     const mpu_t *m = &fc.mpu;
     const float g_scale = UNITS_DEG2RAD / FC_GYRO_LSB_PER_DPS;
-    const float a_scale = UNITS_G / FC_ACC_LSB_PER_G;
     gyro_raw[0] = (float)m->gyro[0] * g_scale;
     gyro_raw[1] = -(float)m->gyro[1] * g_scale;
     gyro_raw[2] = -(float)m->gyro[2] * g_scale;
     for (int i = 0; i < 3; i++) {
         fc.gyro[i] = gyro_raw[i] - fc.gyro_bias[i];
     }
-    const float *trim = fc_acc_trim();
-    fc.acc[0] = (float)m->accel[0] * a_scale - trim[0];
-    fc.acc[1] = -(float)m->accel[1] * a_scale - trim[1];
-    fc.acc[2] = -(float)m->accel[2] * a_scale;
+    /* six-position calibration and level trims folded into k * counts - c (accel_cal.h);
+     * their parameters change only while disarmed, so an armed tick never pays the rebuild */
+    static acal_coeffs_t acc_k;
+    static uint16_t acc_gen;
+    static bool acc_built;
+    if (!acc_built || (param_generation() != acc_gen && !arm_is_armed(&fc.arm))) {
+        acc_gen = param_generation();
+        acc_built = true;
+        acal_coeffs(&acc_k, &param_values[P_ACC_OFS_X], &param_values[P_ACC_SCL_X],
+                    &param_values[P_ACC_TRIM_X]);
+    }
+    acal_apply(&acc_k, m->accel, fc.acc);
 }
 
 static void fc_read_mag(void)
@@ -240,6 +239,37 @@ static float fc_stick(uint16_t width_us, float band, float inv_span)
     return (s > 1.0f) ? 1.0f : ((s < -1.0f) ? -1.0f : s);
 }
 
+/* Stick widths after the endpoint/centre calibration (rx/rc_map.h), updated once per tick
+ * after the receiver edges, and per channel only when a new pulse arrived on it (50 Hz): one
+ * mapping is ~300 AVR cycles. */
+static void fc_rc_map_update(void)
+{
+    static rcmap_t map;
+    static uint16_t gen;
+    static bool built;
+    static uint32_t stamp[RCMAP_CHANNELS];
+    /* the RC_* parameters change only while disarmed: an armed tick never rebuilds (~5,000
+     * AVR cycles of divisions) */
+    bool rebuild = !built || (param_generation() != gen && !arm_is_armed(&fc.arm));
+    if (rebuild) {
+        built = true;
+        gen = param_generation();
+        rcmap_build(&map, &param_values[P_RC_ROLL_MIN]);
+    }
+    for (uint8_t ch = 0; ch < RCMAP_CHANNELS; ch++) {
+        uint32_t t = fc.rc.last_valid_us[ch];
+        if (rebuild || t != stamp[ch] || fc.rc.width_us[ch] == 0u) {
+            stamp[ch] = t;
+            fc_rc_mapped[ch] = rcmap_us(&map, ch, fc.rc.width_us[ch]);
+        }
+    }
+}
+
+uint16_t fc_rc_us(uint8_t ch)
+{
+    return (ch < RCMAP_CHANNELS) ? fc_rc_mapped[ch] : fc.rc.width_us[ch];
+}
+
 /* What the stick mapping needs of the parameters, rebuilt when one changed (a division and
  * four multiplications a tick otherwise). */
 typedef struct {
@@ -268,13 +298,12 @@ static const fc_stick_scale_t *fc_stick_scale(void)
 
 static void fc_stick_setpoint(void)
 {
-    const rc_t *rc = &fc.rc;
     const fc_stick_scale_t *k = fc_stick_scale();
-    fc.sp.roll = fc_stick(rc->width_us[RC_CH_ROLL], k->band, k->inv_span) * k->max_angle;
+    fc.sp.roll = fc_stick(fc_rc_us(RC_CH_ROLL), k->band, k->inv_span) * k->max_angle;
     /* stick forward: nose down */
-    fc.sp.pitch = -fc_stick(rc->width_us[RC_CH_PITCH], k->band, k->inv_span) * k->max_angle;
-    fc.sp.yaw_rate = fc_stick(rc->width_us[RC_CH_YAW], k->band, k->inv_span) * k->max_yaw_rate;
-    float thr = (float)rc->width_us[RC_CH_THROTTLE];
+    fc.sp.pitch = -fc_stick(fc_rc_us(RC_CH_PITCH), k->band, k->inv_span) * k->max_angle;
+    fc.sp.yaw_rate = fc_stick(fc_rc_us(RC_CH_YAW), k->band, k->inv_span) * k->max_yaw_rate;
+    float thr = (float)fc_rc_us(RC_CH_THROTTLE);
     fc.sp.throttle = (thr > k->thr_max) ? k->thr_max : thr;
 }
 
@@ -451,10 +480,10 @@ static void fc_update_trim(void)
 static arm_input_t fc_arm_input(uint32_t now_us, bool rc_ok)
 {
     arm_input_t in;
-    in.throttle = fc.rc.width_us[RC_CH_THROTTLE];
-    in.yaw = fc.rc.width_us[RC_CH_YAW];
+    in.throttle = fc_rc_us(RC_CH_THROTTLE);
+    in.yaw = fc_rc_us(RC_CH_YAW);
     in.rc_ok = rc_ok;
-    in.calibrating = fc.calibrating;
+    in.calibrating = fc.calibrating || mav_setup_calibrating();
     in.sensor_ok = fc_imu_ok();
     in.failsafe = fs_blocks_arming(&fc.fs, now_us);
     in.battery_low = fc.bat.low || fc.bat.under_low;
@@ -576,9 +605,9 @@ static offb_watch_t fc_offb_watch(bool rc_ok)
     offb_watch_t w;
     w.armed = arm_is_armed(&fc.arm);
     w.rc_ok = rc_ok;
-    w.roll_us = fc.rc.width_us[RC_CH_ROLL];
-    w.pitch_us = fc.rc.width_us[RC_CH_PITCH];
-    w.yaw_us = fc.rc.width_us[RC_CH_YAW];
+    w.roll_us = fc_rc_us(RC_CH_ROLL); /* calibrated, like every stick reader */
+    w.pitch_us = fc_rc_us(RC_CH_PITCH);
+    w.yaw_us = fc_rc_us(RC_CH_YAW);
     w.aux_seen = fc.rc.seen[RC_CH_AUX];
     w.aux_us = fc.rc.width_us[RC_CH_AUX];
     w.stick_band_us = fc_p(P_OFFB_STICK_BAND);
@@ -647,6 +676,7 @@ void fc_tick(uint32_t now_us)
             break;
         }
     }
+    fc_rc_map_update();
 
     if (bat_due) {
         FC_STAGE(BATTERY);
@@ -760,6 +790,9 @@ void fc_tick(uint32_t now_us)
             fc.motor[i] = (int32_t)FC_ESC_OFF_US * MIX_Q_ONE;
             fc.esc_us[i] = (uint16_t)FC_ESC_OFF_US;
         }
+        /* The one exception, behind its own guards: a motor test or ESC calibration that a
+         * ground station started and confirmed (flight/motor_test.h). */
+        (void)mav_setup_motor_output(fc.esc_us, now_us);
         fc_reset_controllers();
     }
     FC_STAGE(ESC);
@@ -770,6 +803,8 @@ void fc_tick(uint32_t now_us)
     }
     FC_STAGE(STATUS);
     fc_update_status(rc_ok);
+    FC_STAGE(MAVLINK);
+    mav_idle(); /* last: signature hashing in what the tick leaves over */
     FC_STAGE(LOOP);
 }
 

@@ -137,7 +137,11 @@ class HilBackend:
         firmware answers a refusal with the value it kept)."""
         if name not in self._defaults:
             raise ParamError(f"{name}: unknown parameter")
-        ptype = mavlink2.MAV_PARAM_TYPE_REAL32
+        from megafc._fc import lib
+
+        idx = list(self._defaults).index(name)  # table order: the same table as the image
+        ptype = (mavlink2.MAV_PARAM_TYPE_INT32 if lib.param_type(idx) == lib.PARAM_T_INT
+                 else mavlink2.MAV_PARAM_TYPE_REAL32)
         want = struct.unpack("<f", struct.pack("<f", float(value)))[0]
         self._send(self._gcs.param_set_encode(1, 1, name.encode(), want, ptype))
         why = ""

@@ -129,7 +129,8 @@ def bare_speed(seconds: float = 2.0, elf: Path = BUSY_ELF) -> dict[str, float]:
 class Hil:
     """One simulated board. Every method is one protocol exchange and waits for its reply."""
 
-    def __init__(self, elf: Path = ELF, twi_fast: bool = False) -> None:
+    def __init__(self, elf: Path = ELF, twi_fast: bool = False,
+                 layout: Path = LAYOUT) -> None:
         args = [str(HIL_BIN)] + (["--twi-fast"] if twi_fast else []) + [str(elf)]
         self.p = subprocess.Popen(args, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                   stderr=subprocess.DEVNULL, bufsize=0, env=dict(os.environ))
@@ -141,9 +142,9 @@ class Hil:
         self._in.write(b"binary\n")
         if self._out.readline().split()[:2] != [b"ok", b"binary"]:
             raise HilError("harness did not switch to binary framing")
-        self.fields = load_fields() if LAYOUT.exists() else {}
+        self.fields = load_fields(layout) if layout.exists() else {}
         self.layout = {k: (off, size) for k, (off, size, _) in self.fields.items()}
-        self.enums = load_enums() if LAYOUT.exists() else {}
+        self.enums = load_enums(layout) if layout.exists() else {}
         self.fc_addr = self.sym("fc")[0]
         self._watch_fmt = "<"
 
@@ -286,6 +287,12 @@ class Hil:
     def peek(self, addr: int | str, n: int) -> bytes:
         h = self.cmd(f"peek {addr} {n}")[0]
         return b"" if h == "-" else bytes.fromhex(h)
+
+    def eeprom_get(self, offset: int = 0, length: int = 4096) -> bytes:
+        return bytes.fromhex(self.cmd(f"eeprom_get {offset} {length}")[0])
+
+    def eeprom_set(self, data: bytes, offset: int = 0) -> None:
+        self.cmd(f"eeprom_set {offset} {data.hex()}")
 
     def stats(self) -> dict[str, str]:
         return dict(kv.split("=", 1) for kv in self.cmd("stats"))
