@@ -4,9 +4,11 @@
 #   make test       set up, run every test
 #   make firmware   ATmega2560 ELF + HEX with size report      make flash PORT=/dev/ttyACM0
 #   make native     the cffi extension of the megafc package    make bench   speed and size figures
+#   make lint       ruff and mypy over host/ and tests/         make sim-hil the simavr harness
 #
 # Set-up is part of every target: Debian packages (as root, only when missing) and a venv in
 # .venv with the host package installed editable.
+# (help prints the block above: from line 3 to the first line that is not a comment)
 
 ROOT := $(patsubst %/,%,$(dir $(abspath $(lastword $(MAKEFILE_LIST)))))
 VENV := $(ROOT)/.venv
@@ -18,7 +20,7 @@ APT_PKGS := gcc-avr avr-libc binutils-avr avrdude simavr libsimavr-dev libelf-de
 .PHONY: help setup deps venv native sil test bench lint clean
 
 help:
-	@sed -n '3,8p' $(ROOT)/Makefile | sed 's/^# \{0,1\}//'
+	@sed -n '3,/^[^#]/p' $(ROOT)/Makefile | sed -n '/^#/p' | grep -v '^# (help' | sed 's/^# \{0,1\}//'
 
 include $(ROOT)/firmware/avr.mk
 

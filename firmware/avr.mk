@@ -64,7 +64,7 @@ avr-size: $(AVR_ELF)
 
 PORT ?= /dev/ttyACM0
 flash: $(AVR_HEX)
-	avrdude -c wiring -p m2560 -b 115200 -P $(PORT) -D -U flash:w:$(AVR_HEX):i
+	@sh $(AVR_ROOT)/firmware/flash.sh $(PORT) $(AVR_HEX)
 
 -include $(AVR_OBJS:.o=.d)
 

@@ -14,6 +14,8 @@ import statistics
 import sys
 from typing import Any
 
+from megafc import args as a
+
 
 def sil_realtime(runs: int) -> dict[str, Any]:
     from megafc.scenario.runner import RunConfig, run
@@ -40,10 +42,10 @@ def avr_figures(seconds: float) -> dict[str, Any]:
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("bench", help="speed and size figures (SIL real-time factor, AVR)",
-                       description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--runs", type=int, default=5, help="SIL runs for the median")
+                       description=__doc__)
+    p.add_argument("--runs", type=a.positive_int, default=5, help="SIL runs for the median")
     p.add_argument("--no-avr", action="store_true", help="skip the simavr figures")
-    p.add_argument("--avr-seconds", type=float, default=2.0,
+    p.add_argument("--avr-seconds", type=a.duration, default=2.0,
                    help="simulated seconds per AVR phase")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=main)

@@ -1,4 +1,4 @@
-"""`megafc`: one command, a subcommand per tool."""
+"""megafc: one command, a subcommand per tool."""
 
 from __future__ import annotations
 
@@ -7,7 +7,11 @@ import importlib
 import os
 import sys
 
+from megafc import __version__
+from megafc.args import Parser, UsageError, add_subcommands, check_required, one_line
+
 # Each module adds its subcommands through register(subparsers); handlers return an exit code.
+# User errors follow megafc.args: one line, exit status 2, found before any work starts.
 COMMAND_MODULES = (
     "megafc.sil.cli",
     "megafc.hil.cli",
@@ -20,8 +24,9 @@ COMMAND_MODULES = (
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="megafc", description=__doc__)
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    parser = Parser(prog="megafc", description=__doc__)
+    parser.add_argument("--version", action="version", version=f"megafc {__version__}")
+    sub = add_subcommands(parser, dest="command", required=True, metavar="COMMAND")
     for name in COMMAND_MODULES:
         importlib.import_module(name).register(sub)
     return parser
@@ -30,8 +35,13 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    prog = f"megafc {args.command}"
     try:
+        check_required(args)
         return int(args.func(args))
+    except UsageError as e:
+        print(f"{prog}: {one_line(str(e))}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130

@@ -13,17 +13,33 @@ import numpy as np
 
 from megafc.scenario.log import FlightLog
 
+BAND_LABEL = "scored phase (hover, steps)"
+ESC_STYLE = (("tab:red", "-"), ("tab:blue", "--"), ("tab:green", "-."), ("tab:purple", ":"))
+
 
 def _shade_phases(ax: Any, log: FlightLog) -> None:
-    """Grey bands where the scored phases (hover, steps) run."""
+    """Grey bands where the scored phases (hover, steps) run; one legend entry for them."""
     t = log["t"]
-    for label in log.phases:
-        if label != "hover" and not label.startswith("step_"):
+    label: str | None = BAND_LABEL
+    for name in log.phases:
+        if name != "hover" and not name.startswith("step_"):
             continue
-        m = log.mask(label)
+        m = log.mask(name)
         idx = np.nonzero(m)[0]
         if idx.size:
-            ax.axvspan(t[idx[0]], t[idx[-1]], color="0.92", zorder=0)
+            ax.axvspan(t[idx[0]], t[idx[-1]], color="0.92", zorder=0, label=label)
+            label = None
+
+
+def _clip_to(ax: Any, *series: Any, valid: tuple[float, float], pad: float) -> None:
+    """Y range of the plausible samples only: the firmware's battery filter starts at 0 V and
+    would flatten a 12.6 -> 12.0 V sag into a line."""
+    data = np.concatenate([np.asarray(x, dtype=float) for x in series])
+    good = data[np.isfinite(data) & (data >= valid[0]) & (data <= valid[1])]
+    if good.size:
+        lo, hi = float(good.min()), float(good.max())
+        margin = max(pad, 0.05 * (hi - lo))
+        ax.set_ylim(lo - margin, hi + margin)
 
 
 def plot_flight(log: FlightLog, report: dict[str, Any], path: Path) -> None:
@@ -55,14 +71,18 @@ def plot_flight(log: FlightLog, report: dict[str, Any], path: Path) -> None:
     ax.legend(loc="upper right", fontsize=8)
     ax.grid(alpha=0.3)
     ax = axes[3]
-    for i, color in enumerate(("tab:red", "tab:purple", "tab:brown", "tab:cyan"), start=1):
-        ax.plot(t, log[f"esc{i}"], color=color, lw=0.7, label=f"M{i}")
+    _shade_phases(ax, log)
+    for i, (color, ls) in enumerate(ESC_STYLE, start=1):
+        ax.plot(t, log[f"esc{i}"], color=color, ls=ls, lw=0.9, label=f"M{i}")
+    _clip_to(ax, *(log[f"esc{i}"] for i in range(1, 5)), valid=(800.0, 2200.0), pad=20.0)
     ax.set_ylabel("ESC pulse [us]")
-    ax.legend(loc="upper right", fontsize=8, ncol=4)
+    ax.legend(loc="lower center", fontsize=8, ncol=5)
     ax.grid(alpha=0.3)
     ax = axes[4]
+    _shade_phases(ax, log)
     ax.plot(t, log["vbat"], color="tab:olive", lw=1.0, label="battery (true)")
     ax.plot(t, log["fc_vbat"], color="k", lw=0.8, ls=":", label="firmware reading")
+    _clip_to(ax, log["vbat"], log["fc_vbat"], valid=(1.0, 60.0), pad=0.05)
     ax.set_ylabel("battery [V]")
     ax.set_xlabel("time [s]")
     ax.legend(loc="upper right", fontsize=8)

@@ -21,6 +21,13 @@ def _f(x: Any, fmt: str = "{:.3f}") -> str:
     return "-" if x is None else fmt.format(x)
 
 
+def speed_text(factor: float | None) -> str:
+    """Real-time factor as read: one decimal below 10x (0.6x, not "1x"), whole numbers above."""
+    if factor is None:
+        return "-"
+    return f"{factor:.1f}x" if factor < 10.0 else f"{factor:.0f}x"
+
+
 def summary_table(rep: dict[str, Any]) -> str:
     rows: list[tuple[str, str, str]] = []
     att, peak = rep["attitude_rms_deg"], rep["attitude_peak_deg"]
@@ -29,7 +36,7 @@ def summary_table(rep: dict[str, Any]) -> str:
                  rep["backend"]))
     rows.append(("sim time / wall time",
                  f"{rep['sim_seconds']:.1f} s / {rep['wall_seconds']:.2f} s",
-                 f"{_f(rep['realtime_factor'], '{:.0f}')}x real time"))
+                 f"{speed_text(rep['realtime_factor'])} real time"))
     rows.append(("armed / crashed", f"{rep['armed']} / {rep['crashed']}", rep["final_state"]))
     rows.append(("attitude RMS roll, pitch [deg]", f"{_f(att['roll'])}, {_f(att['pitch'])}",
                  f"goal <= {GOALS['attitude_rms']}"))

@@ -1,37 +1,76 @@
-"""`megafc sil`: fly a scenario against the native firmware build, or serve it over MAVLink."""
+"""megafc sil: fly a scenario against the native firmware build, or serve it over MAVLink."""
+
+# The flight options and the flight itself (add_flight_args, fly) are shared with megafc hil.
 
 from __future__ import annotations
 
 import argparse
 import json
 import sys
-from pathlib import Path
+from collections.abc import Callable
+from typing import TYPE_CHECKING
 
+from megafc import args as a
+from megafc.plant.vehicle import PRESETS
 from megafc.scenario import scenarios
 
+if TYPE_CHECKING:
+    from megafc.scenario.backend import FirmwareBackend
 
-def _param(text: str) -> tuple[str, float]:
+IMUS = ("mpu9250", "mpu6050")
+
+
+def flight_param(text: str) -> tuple[str, float]:
+    """NAME=VALUE for --param, checked against the firmware's own parameter table."""
     name, sep, value = text.partition("=")
     if not sep:
-        raise argparse.ArgumentTypeError(f"expected NAME=VALUE, got {text!r}")
+        raise argparse.ArgumentTypeError(f"expected NAME=VALUE, got {a.ascii_text(text)!r}")
+    name = a.param_name(name)
     try:
-        return name.strip().upper(), float(value)
-    except ValueError as e:
-        raise argparse.ArgumentTypeError(f"{name}: {value!r} is not a number") from e
+        x = a.float32(value)
+    except argparse.ArgumentTypeError as e:
+        raise argparse.ArgumentTypeError(f"{name}: {e}") from None
+    why = firmware_param_check(name, x)
+    if why:
+        raise argparse.ArgumentTypeError(why)
+    return name, x
+
+
+def firmware_param_check(name: str, value: float) -> str:
+    """Why the firmware's table refuses NAME=value ("" when it accepts it)."""
+    from megafc._fc import ffi, lib
+
+    idx = lib.param_find(name.encode())
+    if idx < 0:
+        return f"{name}: no such parameter"
+    r = lib.param_check(idx, value)
+    if r == lib.PARAM_OK:
+        return ""
+    why = ffi.string(lib.param_result_str(r)).decode()
+    if r == lib.PARAM_ERR_RANGE:
+        why += f" {lib.param_min(idx):g}..{lib.param_max(idx):g}"
+    return f"{name}={value:g} refused: {why}"
 
 
 def add_flight_args(p: argparse.ArgumentParser, imu_default: str = "mpu9250") -> None:
     """Arguments every scenario backend shares (sil here, hil in megafc.hil.cli)."""
-    p.add_argument("--scenario", default="hover", choices=scenarios.NAMES)
-    p.add_argument("--preset", default="thesis", choices=("thesis", "q450"))
-    p.add_argument("--seed", type=int, default=1)
-    p.add_argument("--duration", type=float, help="length of the main phase [s]")
+    p.add_argument("--scenario", default="hover", choices=scenarios.NAMES, metavar="NAME",
+                   help=a.choices_help("scripted flight", scenarios.NAMES))
+    p.add_argument("--preset", default="thesis", choices=tuple(PRESETS), metavar="NAME",
+                   help=a.choices_help("vehicle", tuple(PRESETS)))
+    p.add_argument("--seed", type=a.seed, default=1,
+                   help="seed of the gusts and the sensor noise, 0..2^32-1")
+    p.add_argument("--duration", type=a.duration, metavar="S",
+                   help="length of the main phase [s] (default: the scenario's)")
     p.add_argument("--frame", choices=("x", "plus"), help="airframe (default: the preset's)")
-    p.add_argument("--imu", default=imu_default, choices=("mpu9250", "mpu6050"))
-    p.add_argument("--param", type=_param, action="append", default=[], metavar="NAME=VALUE",
-                   help="firmware parameter for this flight (repeatable)")
-    p.add_argument("--report", type=Path, help="write the JSON report here")
-    p.add_argument("--plot", type=Path, help="write the PNG plot here")
+    p.add_argument("--imu", default=imu_default, choices=IMUS, metavar="CHIP",
+                   help=a.choices_help("IMU on the bus", IMUS))
+    p.add_argument("--param", type=flight_param, action="append", default=[],
+                   metavar="NAME=VALUE", help="firmware parameter for this flight (repeatable)")
+    p.add_argument("--report", type=a.output_file, metavar="FILE.json",
+                   help="write the JSON report here")
+    p.add_argument("--plot", type=a.output_file, metavar="FILE.png",
+                   help="write the PNG plot here")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.add_argument("--quiet", action="store_true", help="no progress display")
 
@@ -40,19 +79,49 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("sil", help="software-in-the-loop flight or MAVLink server",
                        description=__doc__)
     add_flight_args(p)
-    p.add_argument("--serve", metavar="URL",
-                   help="keep a simulated vehicle alive and serve its MAVLink link "
-                        "(e.g. tcp:127.0.0.1:5760)")
-    speed = p.add_mutually_exclusive_group()
-    speed.add_argument("--realtime", action="store_true", help="with --serve: run at 1x")
-    speed.add_argument("--speedup", type=float, help="with --serve: run at this multiple")
-    # telemetry owner (megafc.sil.serve): who holds the sticks while serving
-    p.add_argument("--pilot", choices=("idle", "scenario"), default="idle",
-                   help="with --serve: idle sticks (arm by command) or fly --scenario once")
+    serve = p.add_argument_group("serving (with --serve)")
+    serve.add_argument("--serve", metavar="URL", type=serve_url,
+                       help="keep a simulated vehicle alive and serve its MAVLink link on a "
+                            "TCP port (e.g. tcp:127.0.0.1:5760)")
+    serve.add_argument("--out", metavar="udp:HOST:PORT", type=udp_url, action="append",
+                       default=[], help="also send the link to this UDP address and take "
+                                        "its replies (QGroundControl: udp:127.0.0.1:14550; "
+                                        "repeatable)")
+    speed = serve.add_mutually_exclusive_group()
+    speed.add_argument("--realtime", action="store_true",
+                       help="run at 1x real time (the default when serving)")
+    speed.add_argument("--speedup", type=a.speedup, metavar="X",
+                       help="run at X times real time (0: as fast as possible)")
+    serve.add_argument("--pilot", choices=("idle", "scenario"), default="idle",
+                       help="who holds the sticks: idle sticks (arm by command, fly by RC "
+                            "override) or the --scenario script, once")
+    serve.add_argument("--start-now", action="store_true",
+                       help="with --pilot scenario: fly at once instead of waiting for the "
+                            "first client")
     p.set_defaults(func=main)
 
 
-def progress_printer(name: str, quiet: bool) -> object:
+def serve_url(text: str) -> str:
+    from megafc.sil.serve import parse_tcp_url
+
+    try:
+        parse_tcp_url(text)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+    return text
+
+
+def udp_url(text: str) -> str:
+    from megafc.sil.serve import parse_udp_url
+
+    try:
+        parse_udp_url(text)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+    return text
+
+
+def progress_printer(name: str, quiet: bool) -> Callable[[float, float], None] | None:
     if quiet or not sys.stderr.isatty():
         return None
 
@@ -65,7 +134,7 @@ def progress_printer(name: str, quiet: bool) -> object:
     return show
 
 
-def fly(args: argparse.Namespace, backend: object) -> int:
+def fly(args: argparse.Namespace, backend: FirmwareBackend) -> int:
     from megafc.scenario.report import summary_table, write_json
     from megafc.scenario.runner import RunConfig, run
 
@@ -73,7 +142,7 @@ def fly(args: argparse.Namespace, backend: object) -> int:
                     duration=args.duration, imu=args.imu, frame=args.frame,
                     params=dict(args.param))
     show = progress_printer(args.scenario, args.quiet)
-    result = run(cfg, backend, progress=show)  # type: ignore[arg-type]
+    result = run(cfg, backend, progress=show)
     if show is not None:
         print(file=sys.stderr)
     rep = result.report
@@ -93,7 +162,23 @@ def fly(args: argparse.Namespace, backend: object) -> int:
     return 0 if rep["armed"] and not rep["crashed"] else 1
 
 
+def check_serve_options(args: argparse.Namespace) -> None:
+    """Options that only mean something with --serve (user errors without it)."""
+    if args.serve:
+        if args.start_now and args.pilot != "scenario":
+            raise a.UsageError("--start-now needs --pilot scenario")
+        return
+    given = [opt for opt, on in (("--realtime", args.realtime),
+                                 ("--speedup", args.speedup is not None),
+                                 ("--out", bool(args.out)),
+                                 ("--pilot", args.pilot != "idle"),
+                                 ("--start-now", args.start_now)) if on]
+    if given:
+        raise a.UsageError(f"{', '.join(given)} only with --serve URL")
+
+
 def main(args: argparse.Namespace) -> int:
+    check_serve_options(args)
     if args.serve:
         from megafc.sil.serve import serve_main
 

@@ -7,14 +7,24 @@ import json
 import sys
 from typing import Any
 
-from megafc.link.connection import Connection, LinkError, connect
+from megafc import args as a
+from megafc.link.connection import Connection, LinkError, connect, parse_url
+
+
+def link_url(text: str) -> str:
+    """--connect URL, checked for its form while parsing (no port is opened here)."""
+    try:
+        parse_url(text)
+    except LinkError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+    return text
 
 
 def add_connect_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--connect", "-c", required=True, metavar="URL",
+    p.add_argument("--connect", "-c", required=True, metavar="URL", type=link_url,
                    help="/dev/ttyACM0[,115200] | tcp:HOST:PORT | udpin:HOST:PORT | "
                         "udpout:HOST:PORT (SIL: tcp:127.0.0.1:5760)")
-    p.add_argument("--timeout", type=float, default=10.0,
+    p.add_argument("--timeout", type=a.timeout, default=10.0,
                    help="seconds to wait for the vehicle's first HEARTBEAT (default 10)")
 
 

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from megafc import args as a
 from megafc.link.connection import Connection, result_name
 from megafc.tools.common import add_connect_args, open_link, print_json
 
@@ -189,9 +190,10 @@ def read_file(path: Path) -> dict[str, float]:
         if len(parts) < 2:
             raise ParamError(f"{path}:{n}: expected NAME VALUE")
         try:
-            out[parts[0].upper()] = float(parts[1])
-        except ValueError as e:
-            raise ParamError(f"{path}:{n}: {parts[1]!r} is not a number") from e
+            name = a.param_name(parts[0])
+            out[name] = a.float32(parts[1])
+        except argparse.ArgumentTypeError as e:
+            raise ParamError(f"{path}:{n}: {e}") from None
     return out
 
 
@@ -215,6 +217,11 @@ def _diff(vehicle: dict[str, Param], file: dict[str, float]) -> list[dict[str, A
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.op in ("load", "diff"):
+        try:
+            args.wanted = read_file(args.file)  # a bad file is a user error: before the link
+        except ParamError as e:
+            raise a.UsageError(str(e)) from None
     conn = open_link(args)
     if conn is None:
         return 2
@@ -267,7 +274,7 @@ def _run(args: argparse.Namespace, pc: ParamClient) -> int:
         else:
             print(f"{len(params)} parameters written to {args.file}")
         return 0
-    wanted = read_file(args.file)
+    wanted = args.wanted
     params = pc.fetch_all(progress=not args.json)
     rows = _diff(params, wanted)
     if op == "diff":
@@ -306,22 +313,24 @@ def _run(args: argparse.Namespace, pc: ParamClient) -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("params", help="list, get, set, save, load or diff vehicle parameters",
-                       description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+                       description=__doc__)
     add_connect_args(p)
     p.add_argument("--json", action="store_true", help="machine-readable output")
-    ops = p.add_subparsers(dest="op", required=True, metavar="OP")
-    ops.add_parser("list", help="download and print every parameter")
+    ops = a.add_subcommands(p, dest="op", required=True, metavar="OP")
+    children = [ops.add_parser("list", help="download and print every parameter")]
     g = ops.add_parser("get", help="read one parameter")
-    g.add_argument("name")
+    g.add_argument("name", type=a.param_name)
     s = ops.add_parser("set", help="set one parameter (read back, then saved to EEPROM)")
-    s.add_argument("name")
-    s.add_argument("value", type=float)
+    s.add_argument("name", type=a.param_name)
+    s.add_argument("value", type=a.float32, help="a number (negative ones need no --)")
     s.add_argument("--no-save", action="store_true", help="do not store in EEPROM")
     sv = ops.add_parser("save", help="write every parameter to FILE")
-    sv.add_argument("file", type=Path)
+    sv.add_argument("file", type=a.output_file)
     ld = ops.add_parser("load", help="set the parameters of FILE that differ, then save")
-    ld.add_argument("file", type=Path)
+    ld.add_argument("file", type=a.text_file)
     ld.add_argument("--no-save", action="store_true", help="do not store in EEPROM")
     df = ops.add_parser("diff", help="compare FILE with the vehicle (exit 3 if they differ)")
-    df.add_argument("file", type=Path)
+    df.add_argument("file", type=a.text_file)
+    children += [g, s, sv, ld, df]
+    a.repeat_options(p, children)
     p.set_defaults(func=run)

@@ -13,9 +13,9 @@ import math
 import sys
 import time
 from collections import deque
-from pathlib import Path
 from typing import Any
 
+from megafc import args as a
 from megafc.link.connection import Connection
 from megafc.tools.common import add_connect_args, open_link, print_json
 
@@ -149,9 +149,9 @@ def run(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("telemetry", help="live telemetry view and .tlog recorder",
-                       description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+                       description=__doc__)
     add_connect_args(p)
-    p.add_argument("--log", type=Path, metavar="FILE.tlog", help="record a .tlog")
-    p.add_argument("--duration", type=float, metavar="S", help="stop after S seconds")
+    p.add_argument("--log", type=a.output_file, metavar="FILE.tlog", help="record a .tlog")
+    p.add_argument("--duration", type=a.duration, metavar="S", help="stop after S seconds")
     p.add_argument("--json", action="store_true", help="print a JSON summary at the end")
     p.set_defaults(func=run)
