@@ -6,9 +6,13 @@ HEARTBEAT of an autopilot (compid 1, sysid != 0) before it sends anything: openi
 port resets the board (DTR), and bytes sent into its bootloader are lost.
 
 A pulled USB cable makes pymavlink's reads raise (serial or OS errors that its own
-`autoreconnect` does not cover): `recv()` then closes the port, says so on the log stream,
-reopens it every half second and resumes after the next HEARTBEAT. Bad frames (CRC or framing)
-and lost frames (gaps in the vehicle's sequence numbers) are counted in `stats`.
+`autoreconnect` does not cover), and a TCP peer that goes away (a SIL server restart) ends the
+stream: `recv()` then closes the link, says so on the log stream, tries to reopen it every half
+second (returning None meanwhile, so callers keep drawing and keep their deadlines) and counts a
+reconnect at the next vehicle HEARTBEAT; nothing is sent in between (opening the Mega's port
+resets it). A UDP link has no connection to lose: silence of more than `SILENT_S` is said, and
+so is the vehicle's return. `status` says the same in a few words for a live screen. Bad frames
+(CRC or framing) and lost frames (gaps in the vehicle's sequence numbers) are counted in `stats`.
 """
 
 from __future__ import annotations
@@ -31,6 +35,13 @@ DEFAULT_BAUD = 115200
 GCS_SYSID = 255
 GCS_COMPID = 190  # MAV_COMP_ID_MISSIONPLANNER: what ground stations use
 DIALECT = "ardupilotmega"  # a superset of the firmware's dialect (common + mag-cal)
+REOPEN_PERIOD_S = 0.5
+SILENT_S = 3.0
+
+
+class _LinkDown(Exception):
+    """The TCP peer closed or reset the connection (raised from pymavlink's EOF hooks, which
+    would otherwise print to stdout and spin)."""
 
 
 class LinkError(RuntimeError):
@@ -92,6 +103,12 @@ class Connection:
         self._tlog = TlogWriter(tlog) if tlog else None
         self._last_seq: dict[tuple[int, int], int] = {}
         self._bad_base = 0
+        self._down_since: float | None = None  # link closed, being reopened
+        self._next_try = 0.0
+        self._awaiting_hb = False  # reopened, vehicle not heard yet: send nothing
+        self._last_rx = time.monotonic()
+        self._silent = False
+        self.on_reconnect: Callable[[], None] | None = None  # e.g. ask for the streams again
 
     # ---- opening ----
     def _connect(self) -> None:
@@ -100,9 +117,12 @@ class Connection:
                                   "dialect": DIALECT, "robust_parsing": True}
         if self.serial:
             kwargs["baud"] = self.baud
-        else:
-            kwargs["autoreconnect"] = True
-        self.master = mavutil.mavlink_connection(self.device, **kwargs)
+        elif self.device.startswith("tcp:"):
+            kwargs["retries"] = 0  # one attempt, no "sleeping" prints: recv() retries
+        master = mavutil.mavlink_connection(self.device, **kwargs)
+        if self.device.startswith("tcp:"):
+            master.handle_eof = master.handle_disconnect = _raise_down
+        self.master = master
         self._bad_base = 0
 
     def open(self, timeout: float = 10.0) -> Connection:
@@ -149,16 +169,21 @@ class Connection:
         """The next message from the vehicle (or any sender before it is known), or None."""
         end = time.monotonic() + timeout
         while True:
+            if self._down_since is not None:
+                self._try_reopen(end)
+                if self._down_since is not None:
+                    return None
             try:
                 m = self.master.recv_match(blocking=True, timeout=max(0.0, end - time.monotonic()))
-            except OSError as e:
+            except (OSError, _LinkDown) as e:
                 # pyserial's SerialException is an OSError: the device node went away.
-                if not self.serial or not _reopen:
-                    raise LinkError(f"link {self.url} failed: {e}") from e
-                self._reopen(e)
-                return None
+                if not _reopen:
+                    raise LinkError(f"link {self.url} failed: {_describe(e)}") from e
+                self._lost(e)
+                continue
             self._count_bad()
             if m is None:
+                self._check_silence()
                 return None
             if m.get_type() == "BAD_DATA":
                 if time.monotonic() >= end:
@@ -166,6 +191,49 @@ class Connection:
                 continue
             self._account(m)
             return m
+
+    @property
+    def status(self) -> str:
+        """The link in a few words, for a live screen."""
+        now = time.monotonic()
+        if self._down_since is not None:
+            return f"LOST {now - self._down_since:.0f} s, reconnecting"
+        if self._awaiting_hb:
+            return "reopened, waiting for HEARTBEAT"
+        if self._silent:
+            return f"SILENT {now - self._last_rx:.0f} s"
+        return "up"
+
+    def _lost(self, err: BaseException) -> None:
+        self.log(f"link lost ({_describe(err)}); reopening {self.device}")
+        try:
+            self.master.close()
+        except (OSError, AttributeError, TypeError):
+            pass
+        self._down_since = time.monotonic()
+        self._next_try = self._down_since + REOPEN_PERIOD_S
+
+    def _try_reopen(self, end: float) -> None:
+        now = time.monotonic()
+        if now < self._next_try:
+            time.sleep(max(0.0, min(end, self._next_try) - now))
+            if time.monotonic() < self._next_try:
+                return
+        self._next_try = time.monotonic() + REOPEN_PERIOD_S
+        try:
+            self._connect()
+        except Exception:  # the device node or the server is not back yet
+            return
+        self._awaiting_hb = True
+        self._reopened_after = time.monotonic() - (self._down_since or 0.0)
+        self._down_since = None
+        self._last_seq.clear()
+
+    def _check_silence(self) -> None:
+        if not self._silent and self.target_system and \
+                time.monotonic() - self._last_rx > SILENT_S:
+            self._silent = True
+            self.log(f"link silent for {SILENT_S:g} s on {self.url}; waiting for the vehicle")
 
     def _count_bad(self) -> None:
         mav = getattr(self.master, "mav", None)
@@ -185,37 +253,28 @@ class Connection:
             if gap < 128:
                 self.stats.lost += gap
         self._last_seq[key] = seq
+        self._last_rx = time.monotonic()
+        if self._silent:
+            self._silent = False
+            self.log(f"link back: the vehicle is heard again on {self.url}")
         if self._is_vehicle_heartbeat(m):
             if not self.target_system:
                 self.target_system = m.get_srcSystem()
                 self.target_component = m.get_srcComponent()
             self.last_heartbeat = m
+            if self._awaiting_hb:
+                self._awaiting_hb = False
+                self.stats.reconnects += 1
+                self.log(f"link back: {self.device} reopened after {self._reopened_after:.1f} s,"
+                         f" vehicle heard")
+                if self.on_reconnect is not None:
+                    self.on_reconnect()
         if key[0] == self.target_system or not self.target_system:
             self.stats.received += 1
             t = m.get_type()
             self.stats.by_type[t] = self.stats.by_type.get(t, 0) + 1
         if self._tlog is not None:
             self._tlog.write(m.get_msgbuf())
-
-    def _reopen(self, err: BaseException) -> None:
-        self.log(f"link lost ({err.__class__.__name__}: {err}); reopening {self.device}")
-        try:
-            self.master.close()
-        except (OSError, AttributeError, TypeError):
-            pass
-        t0 = time.monotonic()
-        while True:
-            time.sleep(0.5)
-            try:
-                self._connect()
-            except Exception:  # the device node is not back yet
-                continue
-            break
-        self.stats.reconnects += 1
-        self._last_seq.clear()
-        hb = self.wait_heartbeat(30.0)
-        state = "vehicle heard" if hb is not None else "no HEARTBEAT yet"
-        self.log(f"link back: {self.device} reopened after {time.monotonic() - t0:.1f} s, {state}")
 
     # ---- sending ----
     @property
@@ -224,6 +283,8 @@ class Connection:
         return self.master.mav
 
     def send(self, msg: Any) -> None:
+        if self._down_since is not None or self._awaiting_hb:
+            return  # nothing into a closed link or a board that is still starting
         self.master.mav.send(msg)
         if self._tlog is not None:
             self._tlog.write(msg.get_msgbuf())
@@ -253,6 +314,14 @@ class Connection:
                             texts.append(t.text)
                     return m, texts
         return None, texts
+
+
+def _raise_down() -> None:
+    raise _LinkDown("connection closed by the peer")
+
+
+def _describe(err: BaseException) -> str:
+    return f"{err.__class__.__name__}: {err}" if not isinstance(err, _LinkDown) else str(err)
 
 
 def result_name(result: int) -> str:

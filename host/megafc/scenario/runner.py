@@ -1,9 +1,8 @@
 """The scenario runner: plant and pilot on the host, firmware behind a backend (SIL or HIL).
 
-Lockstep: every 4 ms the plant advances four 1 ms RK4 steps under the pulses the firmware wrote
-at the previous tick; then the pilot moves the sticks, the receiver edges, sensor registers and
-battery ADC are handed to the firmware, and it runs one tick. Same scenario, seed and preset give
-the same flight on either backend.
+The plant and the firmware run in the lockstep of `scenario.lockstep` (shared with the SIL
+server); the pilot moves the sticks at the receiver's frame rate and every tick becomes a row of
+the flight log. Same scenario, seed and preset give the same flight on either backend.
 """
 
 from __future__ import annotations
@@ -17,13 +16,11 @@ import numpy as np
 from megafc.plant import ImuConfig, Quadrotor, SensorConfig, get_preset
 from megafc.scenario import scenarios
 from megafc.scenario.backend import FirmwareBackend
+from megafc.scenario.lockstep import Lockstep
 from megafc.scenario.log import FlightLog
 from megafc.scenario.metrics import build_report
 from megafc.scenario.pilot import Pilot, StickMap
 
-TICK_US = 4000
-PLANT_STEPS_PER_TICK = 4  # 1 kHz plant under the 250 Hz firmware
-MAG_PERIOD_US = 10_000  # AK8963 continuous mode 2: 100 Hz
 RC_FRAME_US = 20_000  # the receiver sends a frame every 20 ms: sticks matter only then
 
 ProgressFn = Callable[[float, float], None]
@@ -77,38 +74,32 @@ def run(cfg: RunConfig, backend: FirmwareBackend,
     log = FlightLog()
     total = sum(seg.duration for seg in scen.script)
 
-    esc: tuple[int, int, int, int] = (1000, 1000, 1000, 1000)
-    t_us = 0
+    lock = Lockstep(plant, backend)
     rows = log.rows
     phase_id = log.phase_id
     wall0 = time.perf_counter()
     next_progress = 1.0
-    next_mag_us = 0
-    next_rc_us = 0
-    sticks: tuple[float, ...] = ()
-    phase = 0
-    while not pilot.done:
-        plant.advance(esc, PLANT_STEPS_PER_TICK)
-        t_us += TICK_US
-        t = t_us * 1e-6
-        st = plant.state  # one read: x y z vx vy vz roll pitch yaw p q r
-        alt, vz = -st[2], st[5]
-        on_ground = plant.on_ground
-        if t_us >= next_rc_us:
+    rc = {"next_us": 0, "sticks": (), "phase": 0}
+
+    def sticks(t_us: int) -> tuple[float, ...]:
+        if t_us >= rc["next_us"]:
             # The pilot moves the sticks at the receiver's frame rate (a person is slower still).
-            next_rc_us += RC_FRAME_US
-            sticks = pilot.sticks(t, alt, -vz, on_ground, RC_FRAME_US * 1e-6)
-            phase = phase_id(pilot.label)
-        new_mag = t_us >= next_mag_us
-        if new_mag:
-            next_mag_us += MAG_PERIOD_US
-        mpu, mag, adc = plant.sensor_bytes(mag=new_mag)
-        esc = backend.tick(t_us, mpu, mag, adc, sticks)
-        s = backend.sample()  # the plant has not moved since st was read: one row
-        rows.append((t, phase, st[6], st[7], st[8], st[9], st[10], st[11],
-                     alt, pilot.target, -vz, s[0], s[1], s[2], s[3], s[4], s[5],
+            rc["next_us"] += RC_FRAME_US
+            st = plant.state
+            rc["sticks"] = pilot.sticks(t_us * 1e-6, -st[2], -st[5], plant.on_ground,
+                                        RC_FRAME_US * 1e-6)
+            rc["phase"] = phase_id(pilot.label)
+        return rc["sticks"]
+
+    while not pilot.done:
+        esc = lock.step(sticks)
+        t = lock.t_us * 1e-6
+        st = plant.state  # x y z vx vy vz roll pitch yaw p q r; unchanged by the firmware tick
+        s = backend.sample()
+        rows.append((t, rc["phase"], st[6], st[7], st[8], st[9], st[10], st[11],
+                     -st[2], pilot.target, -st[5], s[0], s[1], s[2], s[3], s[4], s[5],
                      esc[0], esc[1], esc[2], esc[3], plant.battery.voltage, s[7],
-                     1.0 if s[6] else 0.0, 1.0 if on_ground else 0.0))
+                     1.0 if s[6] else 0.0, 1.0 if plant.on_ground else 0.0))
         if plant.crashed:
             break
         if progress is not None and t >= next_progress:

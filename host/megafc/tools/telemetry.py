@@ -4,6 +4,10 @@ Shows attitude, rates, RC inputs, ESC pulses, battery, loop load, link quality a
 redrawn four times a second on a terminal (a line a second when the output is not a terminal).
 `--log` records every frame to a standard .tlog (`megafc plot`, `mavlogdump.py`, MAVProxy read
 it); `--json` prints one summary object at the end (latest values, message rates, link counts).
+It asks the vehicle for the default rate of every stream it shows (another ground station may
+have slowed them), again after each reconnect; a lost serial or TCP link is reopened and a
+silent UDP link waited for, and the screen says which. Status texts are shown in printable
+ASCII only.
 """
 
 from __future__ import annotations
@@ -15,6 +19,8 @@ import time
 from collections import deque
 from typing import Any
 
+from pymavlink import mavutil
+
 from megafc import args as a
 from megafc.link.connection import Connection
 from megafc.tools.common import add_connect_args, open_link, print_json
@@ -22,7 +28,19 @@ from megafc.tools.common import add_connect_args, open_link, print_json
 SEVERITY = ("EMERG", "ALERT", "CRIT", "ERROR", "WARN", "NOTICE", "INFO", "DEBUG")
 STATE = {0: "uninit", 1: "boot", 2: "calibrating", 3: "standby", 4: "active", 5: "critical",
          6: "emergency", 7: "poweroff", 8: "terminating"}
-MODES = {0: "stabilize", 1: "offboard"}
+_M = mavutil.mavlink
+# The streams on the screen; an interval of 0 asks for the vehicle's default rate.
+SHOWN_STREAMS = (_M.MAVLINK_MSG_ID_ATTITUDE, _M.MAVLINK_MSG_ID_SYS_STATUS,
+                 _M.MAVLINK_MSG_ID_RC_CHANNELS, _M.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW,
+                 _M.MAVLINK_MSG_ID_RAW_IMU, _M.MAVLINK_MSG_ID_ATTITUDE_TARGET)
+
+
+def request_streams(conn: Connection) -> None:
+    """SET_MESSAGE_INTERVAL(msg, 0) for every shown stream: the vehicle's defaults again."""
+    for msgid in SHOWN_STREAMS:
+        conn.send(conn.mav.command_long_encode(
+            conn.target_system, conn.target_component, _M.MAV_CMD_SET_MESSAGE_INTERVAL, 0,
+            float(msgid), 0.0, 0, 0, 0, 0, 0))
 
 
 class View:
@@ -47,7 +65,7 @@ class View:
                                                             m.yawspeed))
         elif t == "HEARTBEAT" and m.get_srcComponent() == 1:
             v["armed"] = bool(m.base_mode & 128)
-            v["mode"] = MODES.get(m.custom_mode, str(m.custom_mode))
+            v["mode"] = mavutil.mode_string_v10(m)
             v["state"] = STATE.get(m.system_status, str(m.system_status))
         elif t == "SYS_STATUS":
             v["battery_v"] = None if m.voltage_battery == 65535 else m.voltage_battery / 1000.0
@@ -66,8 +84,9 @@ class View:
             v["thrust"] = m.thrust
         elif t == "STATUSTEXT":
             sev = SEVERITY[m.severity] if m.severity < len(SEVERITY) else str(m.severity)
-            self.texts.append(f"{sev:<6} {m.text}")
-            self.all_texts.append({"severity": sev, "text": m.text})
+            text = a.ascii_text(str(m.text))  # peer bytes: never raw escapes on a terminal
+            self.texts.append(f"{sev:<6} {text}")
+            self.all_texts.append({"severity": sev, "text": text})
 
     def rates(self) -> dict[str, float]:
         dt = max(1e-3, time.monotonic() - self.t0)
@@ -95,7 +114,8 @@ class View:
             f"ESC out   {lst('esc_us')}  us (M1..M4)",
             f"battery   {f('battery_v', '{:6.2f}')} V   load {f('load_percent')} %   "
             f"overruns {v.get('overruns', '-')}",
-            f"link      {s.received} frames  {s.lost} lost ({s.loss_percent:.1f} %)  "
+            f"link      {conn.status}  {s.received} frames  {s.lost} lost "
+            f"({s.loss_percent:.1f} %)  "
             f"{s.bad_frames} bad  {s.reconnects} reconnects   "
             f"ATTITUDE {self.rates().get('ATTITUDE', 0):.0f} Hz",
             "messages:",
@@ -117,6 +137,8 @@ def run(args: argparse.Namespace) -> int:
     view = View()
     if conn.last_heartbeat is not None:
         view.update(conn.last_heartbeat)
+    request_streams(conn)
+    conn.on_reconnect = lambda: request_streams(conn)
     tty = sys.stdout.isatty() and not args.json
     end = None if args.duration is None else time.monotonic() + args.duration
     next_draw = time.monotonic()
@@ -134,7 +156,8 @@ def run(args: argparse.Namespace) -> int:
                     v = view.values
                     print(f"t={now - view.t0:6.1f}s roll={v.get('roll_deg', 0):6.1f} "
                           f"pitch={v.get('pitch_deg', 0):6.1f} armed={v.get('armed')} "
-                          f"frames={conn.stats.received} lost={conn.stats.lost}", flush=True)
+                          f"frames={conn.stats.received} lost={conn.stats.lost} "
+                          f"link={conn.status}", flush=True)
                     next_draw = now + 1.0
     except KeyboardInterrupt:
         pass
