@@ -24,7 +24,8 @@ each new client is told so in a STATUSTEXT from that component.
 
 The sticks: by default (--pilot idle) throttle low and centred sticks, so the vehicle waits on
 the ground to be armed by command; --pilot scenario flies the --scenario script once, from the
-first client's connection (--start-now: from the start), then holds the sticks idle. A client's
+first MAVLink frame a client sends (a ground station's first HEARTBEAT; a port probe does not
+count; --start-now: from the start), then holds the sticks idle. A client's
 RC_CHANNELS_OVERRIDE replaces the sticks (channels 1-5 = roll, pitch, throttle, yaw, aux; 0
 and 65535 mean "no change") until no override has arrived for one second. The override is taken
 off the wire here, in the simulated receiver's place: the firmware sees the pulses, never the
@@ -151,7 +152,7 @@ class Peer:
         self.name = name
         self.sock = sock
         self.addr = addr  # UDP: where its output goes
-        self.framer = Framer()
+        self.framer = Framer(check=True)
         self.queue: collections.deque[bytes] = collections.deque()
         self.queued = 0
         self.backlog = bytearray()
@@ -222,6 +223,9 @@ class Server:
                 self.drop(peer, "disconnected")
                 continue
             peer.take(data, vehicle)
+            if peer.queue and vehicle.pilot is not None and vehicle.pilot_t0_us is None:
+                vehicle.start_pilot()
+                self.log(f"pilot: {peer.name} is the first client to speak: flying the scenario")
             if not peer.udp and peer.queued >= CLIENT_QUEUE_MAX - 300:
                 self.sel.unregister(peer.sock)  # throttled: TCP slows the sender down
                 peer.paused = True
@@ -248,7 +252,6 @@ class Server:
         self.clients_seen += 1
         self.log(f"client connected: {peer.name}")
         peer.backlog += truth_notice(vehicle)
-        vehicle.start_pilot()
 
     # ---- the serial line towards the firmware ----
     def uplink(self, vehicle: SimVehicle) -> None:
