@@ -271,3 +271,41 @@ def test_arm_refused_without_receiver_says_why():
     g.run(0.1)
     assert "Arm refused: no RC signal" in g.texts()
     assert g.fw.esc() == (1000, 1000, 1000, 1000)
+
+
+def test_sys_status_bits_as_ground_stations_read_them(gcs: Gcs):
+    st = gcs.wait_type("SYS_STATUS", timeout=1.5)
+    loops = (mav.MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL
+             | mav.MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION
+             | mav.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS)
+    assert st.onboard_control_sensors_present & loops == loops
+    assert st.onboard_control_sensors_enabled & loops == loops
+    # no fence: never breached (MAVProxy's "fence breach" reads a missing health bit)
+    assert st.onboard_control_sensors_health & mav.MAV_SYS_STATUS_GEOFENCE
+    assert not st.onboard_control_sensors_present & mav.MAV_SYS_STATUS_GEOFENCE
+    assert st.onboard_control_sensors_health & mav.MAV_SYS_STATUS_PREARM_CHECK  # calibrated
+
+
+def test_prearm_bit_is_unhealthy_while_calibrating():
+    g = Gcs(boot())
+    st = g.wait_type("SYS_STATUS", timeout=1.5)
+    assert st.onboard_control_sensors_present & mav.MAV_SYS_STATUS_PREARM_CHECK
+    assert not st.onboard_control_sensors_health & mav.MAV_SYS_STATUS_PREARM_CHECK
+
+
+def test_arming_check_parameter_says_all_checks_on(gcs: Gcs):
+    gcs.send(gcs.link.param_request_read_encode(1, 1, b"ARMING_CHECK", -1))
+    pv = gcs.wait_type("PARAM_VALUE", param_id="ARMING_CHECK")
+    assert pv.param_value == 1.0  # MAVProxy: "all"; no "Arming checks disabled"
+    gcs.param_set("ARMING_CHECK", 0.0)
+    pv = gcs.wait_type("PARAM_VALUE", param_id="ARMING_CHECK")
+    assert pv.param_value == 1.0  # fixed
+
+
+def test_mode_numbers_decode_to_ardupilot_names(gcs: Gcs):
+    from pymavlink import mavutil
+
+    hb = gcs.wait_type("HEARTBEAT", timeout=1.5)
+    assert mavutil.mode_string_v10(hb) == "STABILIZE"
+    ack = gcs.command(mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 1)
+    assert ack.result == mav.MAV_RESULT_DENIED  # 1 is ArduCopter's ACRO: not a megafc mode

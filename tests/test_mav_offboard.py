@@ -7,6 +7,8 @@ import math
 import pytest
 from mav_harness import Gcs, boot, mav
 
+from megafc._fc import lib
+
 MASK_ATT_YAW = 0x07  # roll/pitch rates ignored, yaw from the quaternion
 MASK_YAW_RATE = 0x03  # roll/pitch rates ignored, body yaw rate used
 
@@ -33,21 +35,22 @@ def gcs() -> Gcs:
 
 def enter(g: Gcs) -> None:
     assert g.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1).result == mav.MAV_RESULT_ACCEPTED
-    ack = g.command(mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 1)
+    ack = g.command(mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+                    lib.FC_MODE_OFFBOARD)
     assert ack.result == mav.MAV_RESULT_ACCEPTED
 
 
 def test_refused_while_disarmed(gcs: Gcs):
     setpoint(gcs, quat(0.1, 0, 0))
     assert gcs.wait_type("STATUSTEXT").text == "Offboard setpoint refused: not armed"
-    ack = gcs.command(mav.MAV_CMD_DO_SET_MODE, 1, 1)
+    ack = gcs.command(mav.MAV_CMD_DO_SET_MODE, 1, lib.FC_MODE_OFFBOARD)
     assert ack.result == mav.MAV_RESULT_DENIED
 
 
 def test_tracks_setpoint_and_reports_mode(gcs: Gcs):
     enter(gcs)
     hb = gcs.wait_type("HEARTBEAT", timeout=1.5)
-    assert hb.custom_mode == 1
+    assert hb.custom_mode == lib.FC_MODE_OFFBOARD == 20  # ArduCopter GUIDED_NOGPS
     for _ in range(10):
         setpoint(gcs, quat(math.radians(10), math.radians(-5), 0), thrust=0.4)
         gcs.tick(5)
@@ -90,7 +93,7 @@ def test_watchdog_hands_back(gcs: Gcs):
     enter(gcs)
     setpoint(gcs, quat(0.1, 0, 0))
     gcs.run(0.3)
-    assert gcs.fw.state.mode == 1
+    assert gcs.fw.state.mode == lib.FC_MODE_OFFBOARD
     gcs.run(0.4)  # OFFB_TIMEOUT 0.5 s without a setpoint
-    assert gcs.fw.state.mode == 0
+    assert gcs.fw.state.mode == lib.FC_MODE_STABILIZE
     assert "Offboard lost: setpoint timeout" in gcs.texts()

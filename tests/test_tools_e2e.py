@@ -99,7 +99,7 @@ def test_mavproxy_as_ground_station(url):
     commands = ["", "param show ANGLE_MAX", "arm throttle", "", "disarm", "", ""]
     proc = subprocess.Popen(
         [sys.executable, "-m", "MAVProxy.mavproxy", f"--master={url}", "--no-state",
-         "--default-modules=param,arm,cmdlong"],
+         "--default-modules=param,arm,cmdlong,fence"],
         stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     out = ""
     try:
@@ -120,3 +120,6 @@ def test_mavproxy_as_ground_station(url):
     assert f"Received {lib.PARAM_COUNT} parameters" in out, out
     assert "ANGLE_MAX" in out
     assert out.count("COMPONENT_ARM_DISARM: ACCEPTED") == 2, out
+    # ground-station conventions: the health bits and arming checks as MAVProxy reads them
+    assert "fence breach" not in out, out
+    assert "Arming checks disabled" not in out, out

@@ -19,7 +19,9 @@
 #include "flight/pid.h"
 #include "rx/rx.h"
 
-typedef enum { FC_MODE_STABILIZE = 0, FC_MODE_OFFBOARD = 1 } fc_mode_t;
+/* Values are ArduCopter's custom_mode numbers (STABILIZE 0, GUIDED_NOGPS 20), so ground stations
+ * that decode a quadrotor's HEARTBEAT (pymavlink, MAVProxy, QGroundControl) name them right. */
+typedef enum { FC_MODE_STABILIZE = 0, FC_MODE_OFFBOARD = 20 } fc_mode_t;
 
 typedef enum {
     FC_LED_CALIBRATING = 0, /* 10 Hz blink */

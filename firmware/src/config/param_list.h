@@ -60,6 +60,9 @@
     X(OFFB_MAX_TILT, PARAM_T_FLOAT, 30.0f,   5.0f, 60.0f, 0)  /* deg clamp */              \
     X(MAV_SYSID,     PARAM_T_INT,   1.0f,    1.0f, 250.0f, 0)                              \
     X(MAV_RATE_ATT,  PARAM_T_FLOAT, 50.0f,   0.0f, 100.0f, 0) /* Hz ATTITUDE */            \
-    X(MAV_RATE_STR,  PARAM_T_FLOAT, 10.0f,   0.0f, 50.0f, 0)  /* Hz other streams */
+    X(MAV_RATE_STR,  PARAM_T_FLOAT, 10.0f,   0.0f, 50.0f, 0)  /* Hz other streams */       \
+    /* Ground-station conventions: every arming check is always on; ARMING_CHECK = 1 ("all")  \
+     * says so the way ArduPilot's ground stations read it, and cannot be changed. */         \
+    X(ARMING_CHECK,  PARAM_T_INT,   1.0f,    1.0f, 1.0f, 0)   /* 1 = all checks, fixed */
 
 #endif

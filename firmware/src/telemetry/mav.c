@@ -366,7 +366,7 @@ static void mav_handle_param_read(const mavlink_message_t *msg)
 
 static bool mav_set_mode(uint32_t custom_mode, uint32_t now_us)
 {
-    if (custom_mode > (uint32_t)FC_MODE_OFFBOARD) {
+    if (custom_mode != (uint32_t)FC_MODE_STABILIZE && custom_mode != (uint32_t)FC_MODE_OFFBOARD) {
         return false;
     }
     bool ok = fc_set_mode((fc_mode_t)custom_mode, now_us);
@@ -827,8 +827,19 @@ static void mav_send_stream(uint8_t s)
         uint32_t all = bad + st->rx_frames;
         uint16_t drop = (all == 0u) ? 0u : (uint16_t)((bad * 10000u) / all);
         uint16_t mv = f->bat.valid ? mav_u16((uint32_t)(f->bat.volts * 1000.0f)) : 0xFFFFu;
+        /* As ground stations read the bits: the control loops are present, enabled and healthy;
+         * there is no fence, so it is never breached (MAVProxy says "fence breach" for a
+         * missing GEOFENCE health bit); the pre-arm bit is healthy while arming is possible. */
+        uint32_t loops = MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL |
+                         MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION |
+                         MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS | MAV_SYS_STATUS_PREARM_CHECK;
+        uint32_t present = f->sensors_present | loops;
+        uint32_t health = f->sensors_health | loops | MAV_SYS_STATUS_GEOFENCE;
+        if (f->calibrating || f->led_state == FC_LED_FAULT) {
+            health &= ~(uint32_t)MAV_SYS_STATUS_PREARM_CHECK;
+        }
         mavlink_msg_sys_status_send(
-            MAVLINK_COMM_0, f->sensors_present, f->sensors_present, f->sensors_health, load, mv,
+            MAVLINK_COMM_0, present, present, health, load, mv,
             -1, -1, drop, mav_u16(bad), mav_u16(f->overruns), mav_u16(f->mpu.errors),
             mav_u16(f->rc.glitches), mav_u16((uint32_t)f->ev_dropped + st->tx_dropped), 0, 0, 0);
         break;
