@@ -15,7 +15,7 @@ from megafc.link.uart import BaudPacer
 from megafc.sil.native import Firmware
 from megafc.sil.rc import RcEncoder
 
-TICK_US = 4000
+TICK_US: int = lib.HAL_TICK_US
 mav = mavlink2
 
 

@@ -60,6 +60,26 @@ def test_params_save_diff_load(url, tmp_path: Path):
     assert megafc("params", "--connect", url, "diff", str(f)).returncode == 0
 
 
+def test_params_diff_compares_as_the_board_stores_values(url, tmp_path: Path):
+    import numpy as np
+
+    from megafc.tools.params import same_on_board
+
+    board = float(np.float32(0.015001))
+    neighbour = float(np.nextafter(np.float32(board), np.float32(1.0)))
+    assert board != neighbour and same_on_board(0.015001, 0.015000999)
+    assert same_on_board(board, neighbour) and not same_on_board(0.015, 0.0151)
+    assert megafc("params", "--connect", url, "set", "RATE_RP_D", "0.015001").returncode == 0
+    f = tmp_path / "p.parm"
+    assert megafc("params", "--connect", url, "save", str(f)).returncode == 0
+    f.write_text(f.read_text().replace("\nRATE_RP_D ", "\nRATE_RP_D 0.015000999 #"))
+    r = megafc("params", "--connect", url, "--json", "load", str(f))
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["changed"] == 0  # nothing rewritten to EEPROM
+    assert megafc("params", "--connect", url, "diff", str(f)).returncode == 0
+    assert megafc("params", "--connect", url, "set", "RATE_RP_D", "0.03").returncode == 0
+
+
 def test_arm_disarm(url):
     r = megafc("arm", "--connect", url, "--json")
     assert r.returncode == 0, r.stdout + r.stderr

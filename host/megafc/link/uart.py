@@ -8,7 +8,9 @@ are those of the real link.
 
 from __future__ import annotations
 
-TICK_S = 0.004
+from megafc._fc import lib
+
+TICK_S = lib.HAL_TICK_US * 1e-6  # the firmware's loop period, from its own build
 
 
 class BaudPacer:

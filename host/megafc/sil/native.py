@@ -12,7 +12,7 @@ from typing import Any
 from megafc._fc import ffi, lib
 from megafc.sil.chips import AK8963_ADDR, AK_ST1, MPU_ADDR, REG_ACCEL_XOUT_H, imu_chips
 
-TICK_US = 4000
+TICK_US: int = lib.HAL_TICK_US
 
 
 class ParamError(ValueError):

@@ -8,11 +8,12 @@ from __future__ import annotations
 
 import argparse
 
+from pymavlink import mavutil
+
 from megafc.link.connection import result_name
 from megafc.tools.common import add_connect_args, open_link, print_json
 
-MAV_CMD_COMPONENT_ARM_DISARM = 400
-MAV_MODE_FLAG_SAFETY_ARMED = 128
+_M = mavutil.mavlink
 
 
 def run(args: argparse.Namespace) -> int:
@@ -21,7 +22,7 @@ def run(args: argparse.Namespace) -> int:
     if conn is None:
         return 2
     try:
-        ack, texts = conn.command_long(MAV_CMD_COMPONENT_ARM_DISARM, 1.0 if arm else 0.0)
+        ack, texts = conn.command_long(_M.MAV_CMD_COMPONENT_ARM_DISARM, 1.0 if arm else 0.0)
         word = "arm" if arm else "disarm"
         if ack is None:
             if args.json:
@@ -30,7 +31,8 @@ def run(args: argparse.Namespace) -> int:
                 print(f"{word}: no COMMAND_ACK from the vehicle")
             return 1
         result = result_name(ack.result)
-        reason = [t for t in texts if "refused" in t.lower()]
+        # the ACK's result decides; the vehicle's texts around it are shown as the reason
+        reason = texts if ack.result != _M.MAV_RESULT_ACCEPTED else []
         if args.json:
             print_json({"command": word, "result": result, "texts": texts})
         else:
@@ -38,7 +40,7 @@ def run(args: argparse.Namespace) -> int:
             if reason:
                 line += f" ({reason[0]})"
             print(line)
-        return 0 if ack.result == 0 else 1
+        return 0 if ack.result == _M.MAV_RESULT_ACCEPTED else 1
     finally:
         conn.close()
 

@@ -18,13 +18,15 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+from pymavlink import mavutil
+
 from megafc import args as a
 from megafc.link.connection import Connection, result_name
 from megafc.tools.common import add_connect_args, open_link, print_json
 
-MAV_PARAM_TYPE_REAL32 = 9
-MAV_PARAM_TYPE_INT32 = 6
-MAV_CMD_PREFLIGHT_STORAGE = 245
+_M = mavutil.mavlink
+MAV_PARAM_TYPE_REAL32 = _M.MAV_PARAM_TYPE_REAL32
 
 
 class ParamError(RuntimeError):
@@ -48,7 +50,19 @@ class Param:
 
 def f32(x: float) -> float:
     """The value as it travels: a 32-bit float."""
-    return struct.unpack("<f", struct.pack("<f", x))[0]
+    return float(struct.unpack("<f", struct.pack("<f", x))[0])
+
+
+def same_on_board(a_value: float, b_value: float) -> bool:
+    """Equal as the board stores them: 32-bit floats within two units in the last place (a
+    file written with 8 or 9 digits, 0.015000999 for 0.015001, lands on a neighbour)."""
+    if math.isnan(a_value) or math.isnan(b_value):
+        return math.isnan(a_value) and math.isnan(b_value)
+    x, y = f32(a_value), f32(b_value)
+    if x == y:
+        return True
+    ulp = float(np.spacing(np.float32(max(abs(x), abs(y)))))
+    return abs(x - y) <= 2.0 * ulp
 
 
 def format_value(v: float, is_int: bool = False) -> str:
@@ -63,7 +77,8 @@ def format_value(v: float, is_int: bool = False) -> str:
 
 
 def _about(text: str, name: str) -> bool:
-    """A firmware refusal text about this parameter ("NAME=v refused: ...", "NAME: ...")."""
+    """A firmware text naming this parameter: shown to the user as the reason of a refusal
+    (whether a set was refused is decided by the value read back, never by the text)."""
     return text.startswith((name + "=", name + ":"))
 
 
@@ -127,7 +142,7 @@ class ParamClient:
     def get(self, name: str, retries: int = RETRIES, wait: float = WAIT) -> Param:
         c = self.conn
         name = name.upper()
-        for _ in range(retries):
+        for attempt in range(retries):
             self.texts.clear()
             c.send(c.mav.param_request_read_encode(c.target_system, c.target_component,
                                                    name.encode(), -1))
@@ -137,9 +152,19 @@ class ParamClient:
                 p = self._take(m) if m is not None else None
                 if p is not None and p.name == name:
                     return p
-                if any(_about(t, name) and "no such parameter" in t for t in self.texts):
-                    raise ParamError(f"{name}: no such parameter")
+            if attempt == 1:
+                self._check_exists(name)
         raise ParamError(f"{name}: no answer after {retries} tries")
+
+    def _check_exists(self, name: str) -> None:
+        """No answer to a name: the vehicle's own table (count and names, from the parameter
+        protocol) tells an unknown name from a lossy link."""
+        try:
+            table = self.fetch_all(timeout=5.0)
+        except ParamError:
+            return  # the link is the problem: keep trying
+        if name not in table:
+            raise ParamError(f"{name}: no such parameter on the vehicle")
 
     def set(self, name: str, value: float, retries: int = RETRIES, wait: float = WAIT) -> Param:
         """Sets and reads back; raises ParamError with the firmware's reason when refused."""
@@ -147,7 +172,7 @@ class ParamClient:
         name = name.upper()
         known = self.params.get(name)
         ptype = known.type if known else MAV_PARAM_TYPE_REAL32
-        for _ in range(retries):
+        for attempt in range(retries):
             self.texts.clear()
             c.send(c.mav.param_set_encode(c.target_system, c.target_component, name.encode(),
                                           float(value), ptype))
@@ -159,12 +184,11 @@ class ParamClient:
                 if p is not None and p.name == name:
                     got = p
                     end = min(end, time.monotonic() + 0.2)  # a refusal text follows closely
-                reason = [t for t in self.texts if _about(t, name)]
-                if got is None and reason and "no such parameter" in reason[0]:
-                    raise ParamError(reason[0])
             if got is None:
+                if attempt == 1 and known is None:
+                    self._check_exists(name)
                 continue
-            if got.value == f32(value) or (math.isnan(value) and math.isnan(got.value)):
+            if same_on_board(got.value, value):
                 return got
             reason = [t for t in self.texts if _about(t, name)]
             why = reason[0] if reason else f"{name} refused: the vehicle kept {got.text()}"
@@ -172,10 +196,10 @@ class ParamClient:
         raise ParamError(f"{name}: no answer after {retries} tries")
 
     def save_eeprom(self) -> tuple[bool, str]:
-        ack, texts = self.conn.command_long(MAV_CMD_PREFLIGHT_STORAGE, 1)
+        ack, texts = self.conn.command_long(_M.MAV_CMD_PREFLIGHT_STORAGE, 1)
         if ack is None:
             return False, "no COMMAND_ACK for the EEPROM save"
-        ok = ack.result == 0
+        ok = ack.result == _M.MAV_RESULT_ACCEPTED
         note = "; ".join(texts) if texts else result_name(ack.result)
         return ok, note
 
@@ -208,7 +232,7 @@ def _diff(vehicle: dict[str, Param], file: dict[str, float]) -> list[dict[str, A
         p = vehicle.get(name)
         if p is None:
             rows.append({"name": name, "file": v, "vehicle": None})
-        elif f32(v) != p.value:
+        elif not same_on_board(v, p.value):
             rows.append({"name": name, "file": v, "vehicle": p.value})
     for name, p in vehicle.items():
         if name not in file:

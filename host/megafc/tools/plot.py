@@ -70,6 +70,8 @@ def read_tlog(path: Path) -> dict[str, list[tuple[float, Any]]]:
 
 def armed_changes(s: dict[str, list[tuple[float, Any]]]) -> list[tuple[float, bool]]:
     """(time, armed) at each arming event: the vehicle's own texts, else HEARTBEAT changes."""
+    from pymavlink import mavutil
+
     events = []
     for t, m in s.get("STATUSTEXT", []):
         text = str(m.text).strip().lower()
@@ -79,7 +81,7 @@ def armed_changes(s: dict[str, list[tuple[float, Any]]]) -> list[tuple[float, bo
         return events
     last = None
     for t, m in s.get("HEARTBEAT", []):
-        on = bool(m.base_mode & 128)
+        on = bool(m.base_mode & mavutil.mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
         if on != last:
             events.append((t, on))
             last = on

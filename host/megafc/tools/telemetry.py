@@ -64,7 +64,7 @@ class View:
                                                   for x in (m.rollspeed, m.pitchspeed,
                                                             m.yawspeed))
         elif t == "HEARTBEAT" and m.get_srcComponent() == 1:
-            v["armed"] = bool(m.base_mode & 128)
+            v["armed"] = bool(m.base_mode & _M.MAV_MODE_FLAG_SAFETY_ARMED)
             v["mode"] = mavutil.mode_string_v10(m)
             v["state"] = STATE.get(m.system_status, str(m.system_status))
         elif t == "SYS_STATUS":
