@@ -12,6 +12,8 @@ import math
 
 # Per-cell resting voltage vs state of charge of a typical LiPo (own approximation of common
 # discharge curves): steep at both ends, a flat plateau around 3.8 V.
+EMF_REFRESH_STEPS = 100  # update() calls between open-circuit voltage updates (0.1 s at 1 kHz)
+
 _SOC = (0.0, 0.05, 0.10, 0.20, 0.30, 0.40, 0.50, 0.60, 0.70, 0.80, 0.90, 1.00)
 _OCV = (3.30, 3.60, 3.68, 3.73, 3.77, 3.80, 3.84, 3.88, 3.93, 3.99, 4.08, 4.20)
 
@@ -54,6 +56,7 @@ class Battery:
         self.charge_used_mah = charge_used_mah
         self.emf = cells * cell_ocv(self.soc)
         self.voltage, self.current = terminal_voltage(self.emf, r_internal, 0.0, base_current)
+        self._emf_left = EMF_REFRESH_STEPS
 
     @property
     def soc(self) -> float:
@@ -70,8 +73,15 @@ class Battery:
         self.voltage, self.current = terminal_voltage(
             self.emf, self.r_internal, 0.0, self.base_current)
 
-    def update(self, power_w: float, dt: float) -> None:
-        """Draw ``power_w`` of motor power for ``dt`` seconds."""
-        self.voltage, self.current = terminal_voltage(
-            self.emf, self.r_internal, power_w, self.base_current)
-        self.charge_used_mah += self.current * dt / 3.6  # A s -> mAh
+    def update(self, power_w: float, dt: float) -> float:
+        """Draw ``power_w`` of motor power for ``dt`` seconds; returns the terminal voltage.
+        The open-circuit voltage follows the charge every ``EMF_REFRESH_STEPS`` calls (it
+        moves slowly)."""
+        volt, cur = terminal_voltage(self.emf, self.r_internal, power_w, self.base_current)
+        self.voltage, self.current = volt, cur
+        self.charge_used_mah += cur * dt / 3.6  # A s -> mAh
+        self._emf_left -= 1
+        if self._emf_left == 0:
+            self._emf_left = EMF_REFRESH_STEPS
+            self.refresh_emf()
+        return volt

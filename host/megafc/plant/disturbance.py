@@ -40,9 +40,32 @@ class Gust:
         self.steps_per_segment = max(1, round(cfg.gust_period / dt))
         self.force = list(cfg.mean_force)
         self.slope = [0.0, 0.0, 0.0]  # N per step
+        self._left = self.steps_per_segment  # steps to the end of this segment
         self.active = cfg.gust_sigma_xy > 0.0 or cfg.gust_sigma_z > 0.0
         if self.active:
             self.retarget()
+
+    def advance(self, n: int) -> list[tuple[float, float, float]]:
+        """The force [N] of each of the next ``n`` steps (it moves along the slope, a new
+        target at the end of every segment); the plant asks once per firmware tick."""
+        fx, fy, fz = self.force
+        sx, sy, sz = self.slope
+        left = self._left
+        out = []
+        for _ in range(n):
+            fx += sx
+            fy += sy
+            fz += sz
+            out.append((fx, fy, fz))
+            left -= 1
+            if left == 0:
+                self.force = [fx, fy, fz]
+                self.retarget()
+                sx, sy, sz = self.slope
+                left = self.steps_per_segment
+        self.force = [fx, fy, fz]
+        self._left = left
+        return out
 
     def retarget(self) -> None:
         """Draw the next target and set the per-step slope that reaches it."""

@@ -23,9 +23,15 @@ def esc_throttle(pulse_us: float, vehicle: Vehicle) -> float:
     return 1.0 if u > 1.0 else u
 
 
+def esc_gain(pulse_us: float, vehicle: Vehicle) -> float:
+    """Commanded rotor speed per volt of supply [rad/s/V] for a pulse width: the plant holds
+    it for a whole firmware tick and multiplies by the voltage of each step."""
+    return esc_throttle(pulse_us, vehicle) * vehicle.esc_speed_per_volt
+
+
 def esc_speed_command(pulse_us: float, voltage: float, vehicle: Vehicle) -> float:
     """Commanded rotor speed [rad/s] for a pulse width at a battery terminal voltage."""
-    return esc_throttle(pulse_us, vehicle) * vehicle.esc_speed_per_volt * voltage
+    return esc_gain(pulse_us, vehicle) * voltage
 
 
 def hover_pulse_for(omega: float, voltage: float, vehicle: Vehicle) -> float:

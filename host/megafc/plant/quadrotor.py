@@ -15,10 +15,17 @@ Randomness: the generator passed in seeds one child stream per noise source (act
 gusts, sensors), so a given seed always gives the same flight, however often the sensors are
 read.
 
+One implementation per model: the ESC map (``esc.esc_gain``), the battery (``Battery.update``)
+and the gusts (``Gust.advance``, once per call) are called from the inner step, not copied
+into it; the rotor and rigid-body arithmetic is unrolled here for speed and checked against
+the reference functions to 1e-12 by tests/test_plant_reference.py.
+
 Speed (Python 3.11, one core of the development container, ``python3 -m
 megafc.plant.bench``, median of 5 runs of 20 simulated seconds, gusts and actuator noise on):
 5.6 us per 1 ms step via ``advance(esc, 4)`` (one call per 4 ms firmware tick, ~180x real
 time for the plant alone), 6.8-7.4 us per ``step()``; ``rigid_body.rk4_step`` is 3.1 us.
+Calling the battery and gust models instead of inlined copies cost 3 % of the step time
+(best of 15 alternating runs: 6.17 against 5.99 us).
 Sensors are computed only when read: ``sensor_bytes()`` costs about 5 us (250 Hz -> 1.3 ms
 per simulated second).
 """
@@ -32,7 +39,7 @@ import numpy as np
 
 from .battery import Battery, cell_ocv, terminal_voltage
 from .disturbance import DisturbanceConfig, Gust
-from .esc import hover_pulse_for, rotor_step_factors
+from .esc import esc_gain, hover_pulse_for, rotor_step_factors
 from .noise import NormalPool, child_generators
 from .rigid_body import Mat3, State, rk4_step, rotation_matrix
 from .sensors import SensorConfig, adc_counts, ak8963_registers, earth_field_ned, mpu_registers
@@ -41,7 +48,6 @@ from .vehicle import Vehicle, hover_rotor_speed, motor_layout
 Vec3 = tuple[float, float, float]
 Quad = tuple[float, float, float, float]
 
-_EMF_REFRESH_STEPS = 100  # the open-circuit voltage moves slowly: recompute every 0.1 s
 _NOISE_BATCH = 4000  # actuator noise samples per numpy call (1000 steps of 4 rotors)
 
 
@@ -78,8 +84,6 @@ class Quadrotor:
                                vehicle.avionics_current)
         self._precompute()
         self._steps = 0
-        self._gust_left = self._gust.steps_per_segment
-        self._emf_left = _EMF_REFRESH_STEPS
         self.crash_reason = ""
         self.set_state()
 
@@ -126,13 +130,8 @@ class Quadrotor:
     def advance(self, esc_us: Sequence[float], n: int) -> None:
         """Advance ``n`` plant steps holding the pulses (e.g. 4 steps per 4 ms firmware tick)."""
         v = self.vehicle
-        lo, stop, span = v.esc_min_us, v.esc_stop_us, v.esc_max_us - v.esc_min_us
-        k = v.esc_speed_per_volt
-        gains = []
-        for pulse in esc_us:
-            u = (pulse - lo) / span if pulse >= stop else 0.0  # NaN -> stopped
-            gains.append(k * (1.0 if u > 1.0 else u))
-        self._run(gains[0], gains[1], gains[2], gains[3], True, n)
+        g = [esc_gain(pulse, v) for pulse in esc_us]
+        self._run(g[0], g[1], g[2], g[3], True, n)
 
     def command_rotor_speeds(self, omega_cmd: Sequence[float], n: int = 1) -> None:
         """Advance ``n`` steps commanding rotor speeds [rad/s] directly (bypasses the ESC map
@@ -160,15 +159,11 @@ class Quadrotor:
         a_up, m_up = self._up
         a_dn, m_dn = self._down
         bat = self.battery
-        emf, volt, cur, used = bat.emf, bat.voltage, bat.current, bat.charge_used_mah
-        r_int, i0, cap, cells = bat.r_internal, bat.base_current, bat.capacity_mah, bat.cells
-        dt_mah = dt / 3.6
-        emf_left = self._emf_left
+        bat_update = bat.update
+        volt = bat.voltage
         gust = self._gust
-        gust_on = gust.active
+        forces = gust.advance(n) if gust.active else None
         fgx, fgy, fgz = gust.force
-        sgx, sgy, sgz = gust.slope
-        gust_left = self._gust_left
         sigma = self._act_sigma
         buf, bi = self._act_buf, self._act_i
         nbuf = len(buf)
@@ -176,7 +171,6 @@ class Quadrotor:
         cos_tilt = self._cos_crash_tilt
         tilt_pre = self._tilt_precheck
         cos = math.cos
-        sqrt = math.sqrt
         s = self._s
         w1, w2, w3, w4 = self._w
         on_ground = self.on_ground
@@ -184,7 +178,7 @@ class Quadrotor:
         done = 0
         while done < n:
             done += 1
-            # ESC: speed command proportional to throttle and supply voltage.
+            # ESC: esc_speed_command = esc_gain(pulse) * supply voltage (the gain is per tick).
             if by_voltage:
                 c1, c2, c3 = g1 * volt, g2 * volt, g3 * volt
                 c4 = g4 * volt
@@ -234,27 +228,9 @@ class Quadrotor:
             q1, q2, q3 = m1 * m1, m2 * m2, m3 * m3
             q4 = m4 * m4
             # Battery: motor power d Omega^3 / efficiency; V sags with I R, emf with charge.
-            power = kp * (q1 * m1 + q2 * m2 + q3 * m3 + q4 * m4)
-            e_eff = emf - r_int * i0
-            disc = e_eff * e_eff - 4.0 * r_int * power
-            volt = 0.5 * (e_eff + sqrt(disc)) if disc > 0.0 else 0.5 * e_eff
-            cur = (emf - volt) / r_int
-            used += cur * dt_mah
-            emf_left -= 1
-            if emf_left == 0:
-                emf = cells * cell_ocv(1.0 - used / cap)
-                emf_left = _EMF_REFRESH_STEPS
-            # Gust: piecewise-linear force, a new random target every gust period.
-            if gust_on:
-                fgx += sgx
-                fgy += sgy
-                fgz += sgz
-                gust_left -= 1
-                if gust_left == 0:
-                    gust.force = [fgx, fgy, fgz]
-                    gust.retarget()
-                    sgx, sgy, sgz = gust.slope
-                    gust_left = gust.steps_per_segment
+            volt = bat_update(kp * (q1 * m1 + q2 * m2 + q3 * m3 + q4 * m4), dt)
+            if forces is not None:  # gusts: the force of this step (Gust.advance)
+                fgx, fgy, fgz = forces[done - 1]
             at = bm * (q1 + q2 + q3 + q4)
             az = grav + fgz * minv
             if on_ground:
@@ -285,11 +261,6 @@ class Quadrotor:
             if s[8] > math.pi or s[8] < -math.pi:  # keep yaw in [-pi, pi)
                 s = (*s[:8], (s[8] + math.pi) % (2.0 * math.pi) - math.pi, *s[9:])
         self._steps += n
-        bat.emf, bat.voltage, bat.current, bat.charge_used_mah = emf, volt, cur, used
-        self._emf_left = emf_left
-        if gust_on:
-            gust.force = [fgx, fgy, fgz]
-            self._gust_left = gust_left
         self._act_buf, self._act_i = buf, bi
         if self.crashed:
             return
