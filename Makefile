@@ -63,6 +63,7 @@ bench: setup native firmware
 
 lint: venv
 	$(VENV)/bin/ruff check $(ROOT)/host $(ROOT)/tests $(ROOT)/sim_hil
+	cd $(ROOT)/host && $(VENV)/bin/mypy
 
 clean:
 	rm -rf $(ROOT)/build $(OUT) $(ROOT)/host/megafc/_fc*.so

@@ -38,6 +38,7 @@ class Gcs:
         self.pending = bytearray()
         self.msgs: list[Any] = []
         self.bytes_down = 0
+        self.download_s = 0.0  # set by the parameter download tests
         self.tamper: Callable[[bytes], bytes] | None = None
         # A receiver on the pins (sticks centred, throttle low), as on a bench: ground-station
         # arming needs a receiver signal like the stick gesture does. None: no receiver.

@@ -27,7 +27,7 @@ def download(g: Gcs, timeout: float = 3.0) -> dict[int, object]:
         g.tick()
         for m in g.of_type("PARAM_VALUE"):
             got[m.param_index] = m
-    g.download_s = g.t - t0  # type: ignore[attr-defined]
+    g.download_s = g.t - t0
     return got
 
 

@@ -33,9 +33,9 @@ def gravity_in_body(roll: float, pitch: float) -> tuple[float, float, float]:
     return world_to_body(roll, pitch, 0.3, (0.0, 0.0, -G))
 
 
-def plant(**kw: object) -> Quadrotor:
+def plant(sensors: SensorConfig = IDEAL) -> Quadrotor:
     return Quadrotor(get_preset("q450"), np.random.default_rng(0), DisturbanceConfig.none(),
-                     kw.get("sensors", IDEAL))  # type: ignore[arg-type]
+                     sensors)
 
 
 def test_level_at_rest_reads_plus_one_g_on_sensor_z() -> None:

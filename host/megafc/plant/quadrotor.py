@@ -117,7 +117,7 @@ class Quadrotor:
         else:
             self._s = (*pos, *vel, *euler, *rates)
             self.on_ground = False
-        self._w: Quad = tuple(rotor_speeds)  # type: ignore[assignment]
+        self._w: Quad = (rotor_speeds[0], rotor_speeds[1], rotor_speeds[2], rotor_speeds[3])
         self._cmd: Quad = self._w
         self.crashed = False
         self.crash_reason = ""

@@ -10,6 +10,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -39,7 +40,7 @@ class RunConfig:
 
 @dataclass
 class RunResult:
-    report: dict[str, object]
+    report: dict[str, Any]
     log: FlightLog
 
 
@@ -79,24 +80,27 @@ def run(cfg: RunConfig, backend: FirmwareBackend,
     phase_id = log.phase_id
     wall0 = time.perf_counter()
     next_progress = 1.0
-    rc = {"next_us": 0, "sticks": (), "phase": 0}
+    next_rc_us = 0
+    widths: tuple[float, ...] = ()
+    phase = 0
 
     def sticks(t_us: int) -> tuple[float, ...]:
-        if t_us >= rc["next_us"]:
+        nonlocal next_rc_us, widths, phase
+        if t_us >= next_rc_us:
             # The pilot moves the sticks at the receiver's frame rate (a person is slower still).
-            rc["next_us"] += RC_FRAME_US
+            next_rc_us += RC_FRAME_US
             st = plant.state
-            rc["sticks"] = pilot.sticks(t_us * 1e-6, -st[2], -st[5], plant.on_ground,
-                                        RC_FRAME_US * 1e-6)
-            rc["phase"] = phase_id(pilot.label)
-        return rc["sticks"]
+            widths = pilot.sticks(t_us * 1e-6, -st[2], -st[5], plant.on_ground,
+                                  RC_FRAME_US * 1e-6)
+            phase = phase_id(pilot.label)
+        return widths
 
     while not pilot.done:
         esc = lock.step(sticks)
         t = lock.t_us * 1e-6
         st = plant.state  # x y z vx vy vz roll pitch yaw p q r; unchanged by the firmware tick
         s = backend.sample()
-        rows.append((t, rc["phase"], st[6], st[7], st[8], st[9], st[10], st[11],
+        rows.append((t, phase, st[6], st[7], st[8], st[9], st[10], st[11],
                      -st[2], pilot.target, -st[5], s[0], s[1], s[2], s[3], s[4], s[5],
                      esc[0], esc[1], esc[2], esc[3], plant.battery.voltage, s[7],
                      1.0 if s[6] else 0.0, 1.0 if plant.on_ground else 0.0))

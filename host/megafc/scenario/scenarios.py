@@ -38,8 +38,9 @@ def _steps(alt: float) -> list[Segment]:
     segs: list[Segment] = []
     for axis in ("roll", "pitch"):
         for amp in (STEP_DEG, -STEP_DEG):
-            kw = {f"{axis}_deg": amp}
-            segs.append(Segment(f"step_{axis}", STEP_HOLD_S, alt=(alt, alt), **kw))  # type: ignore[arg-type]
+            roll, pitch = (amp, 0.0) if axis == "roll" else (0.0, amp)
+            segs.append(Segment(f"step_{axis}", STEP_HOLD_S, alt=(alt, alt), roll_deg=roll,
+                                pitch_deg=pitch))
             segs.append(Segment(f"step_{axis}", STEP_HOLD_S, alt=(alt, alt)))
     for amp in (STEP_YAW_DPS, -STEP_YAW_DPS):
         segs.append(Segment("step_yaw", STEP_HOLD_S, alt=(alt, alt), yaw_dps=amp))

@@ -152,7 +152,8 @@ def plot(path: Path, out: Path) -> int:
     t_end = max(v[-1][0] for v in s.values() if v) - t0
     for axis in ax:
         axis.grid(True, alpha=0.3)
-        start, label = None, "armed"
+        start: float | None = None
+        label: str | None = "armed"
         for t, on in [*changes, (t_end + t0, False)]:
             if on and start is None:
                 start = t - t0
