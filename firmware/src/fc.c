@@ -508,7 +508,7 @@ void fc_tick(uint32_t now_us)
     bool mag_started = fc.mag_phase == 0 && mpu_read_mag_start(&fc.mpu);
 
     bool rc_ok = rc_sticks_fresh(&fc.rc, now_us, fc_rx_timeout_us());
-    /* Offboard (telemetry owner): a fresh setpoint stream counts as the pilot; a stale one ends
+    /* Offboard: a fresh setpoint stream counts as the pilot; a stale one ends
      * offboard mode, so the sticks fly again or, without them, the receiver failsafe levels and
      * descends. */
     if (fc.mode == FC_MODE_OFFBOARD &&

@@ -147,7 +147,7 @@ bool fc_level_calibrate(uint32_t now_us);
 enum { FC_LED_CYCLE_MS = 3000 };
 bool fc_led_pattern(fc_led_state_t state, uint16_t ms);
 
-/* Offboard (telemetry owner, see flight/offboard.h): entering FC_MODE_OFFBOARD needs the vehicle
+/* Offboard (see flight/offboard.h): entering FC_MODE_OFFBOARD needs the vehicle
  * armed; leaving is always allowed. A setpoint is taken only while armed and in offboard mode. */
 bool fc_set_mode(fc_mode_t mode, uint32_t now_us);
 offb_result_t fc_offboard_setpoint(const float q[4], const float rates[3], float thrust,

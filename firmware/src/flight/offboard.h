@@ -57,10 +57,10 @@ void offb_enter(offb_t *o, uint32_t now_us);
 offb_result_t offb_accept(offb_t *o, const float q[4], const float rates[3], float thrust,
                           uint8_t type_mask, bool armed, bool offboard, float max_tilt_rad,
                           uint32_t now_us);
-/* The watchdog: true while the last accepted setpoint (or the entry into offboard) is younger
- * than timeout_s. */
 /* ZYX Euler angles -> unit quaternion (w, x, y, z). */
 void offb_euler_to_quat(float roll, float pitch, float yaw, float q[4]);
+/* The watchdog: true while the last accepted setpoint (or the entry into offboard) is younger
+ * than timeout_s. */
 bool offb_fresh(const offb_t *o, uint32_t now_us, float timeout_s);
 /* The setpoint to track: roll and pitch in rad, yaw rate in rad/s (the yaw error times angle_p
  * when tracking yaw; either way limited to +-yaw_rate_max), throttle in us (1000 + 1000 * thrust).

@@ -1,7 +1,9 @@
 /* mav.h - the MAVLink 2 link on UART0: telemetry streams, parameters, commands, offboard.
  *
- * fc_init() calls mav_init(); fc_tick() calls mav_tick(now_us) last. One tick reads what the
- * UART received (bounded), answers it, and sends what is due as long as the TX ring has room:
+ * fc_init() calls mav_init(); fc_tick() calls mav_tick(now_us) second, right after starting the
+ * IMU read, so the link's work overlaps the bus transfer (the streams carry the state of the
+ * previous tick). One tick reads what the UART received (bounded), answers it, and sends what
+ * is due as long as the TX ring has room:
  * the link never waits, a full ring only postpones frames to a later tick. Replies go first
  * (COMMAND_ACK, PARAM_VALUE for reads and sets, MISSION_COUNT, STATUSTEXT), then HEARTBEAT,
  * requested one-shot messages, the periodic streams, and last the parameter download.
