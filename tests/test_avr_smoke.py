@@ -95,7 +95,7 @@ def test_no_imu_motors_stay_off_through_arming_gesture(hil: harness.Hil) -> None
 
 
 def _virtual_mpu6050(h: harness.Hil) -> None:
-    """A level, still MPU6050 as a register file on the native HAL's vbus (reads: accel z = +1 g)."""
+    """A level, still MPU6050 on the native HAL's register-file bus (reads: accel z = +1 g)."""
     h.i2c_dev(0x68)
     h.i2c_set(0x68, 0x75, bytes([0x68]))  # WHO_AM_I
     # ACCEL_XOUT_H..GYRO_ZOUT_L, big-endian: ax ay az temp gx gy gz

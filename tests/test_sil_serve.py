@@ -238,3 +238,18 @@ def test_telemetry_prints_peer_text_as_printable_ascii():
     v = View()
     v.update(mav.decode(msg.get_msgbuf()))
     assert v.all_texts[-1]["text"] == "NAME?[2J?=1 refused"
+
+
+def test_rc_override_and_manual_control_move_the_simulated_sticks():
+    from megafc.sil.serve import SimVehicle
+
+    v = SimVehicle()
+    mav = M.MAVLink(None, srcSystem=255, srcComponent=190)
+    v.take_override(bytes(mav.rc_channels_override_encode(1, 1, 0, 0, 1500, 65535, 0, 0, 0, 0)
+                          .pack(mav)))
+    assert v.overridden and v.override[2] == 1500 and v.override[0] == 1500
+    v.take_override(bytes(mav.manual_control_encode(1, 400, -1000, 250, 1000, 0).pack(mav)))
+    assert v.override[:4] == [1000, 1700, 1250, 2000]  # roll left, pitch forward, yaw right
+    for _ in range(300):  # 1.2 s without an override: the sticks go back
+        v.step()
+    assert not v.overridden

@@ -27,7 +27,9 @@ the ground to be armed by command; --pilot scenario flies the --scenario script 
 first MAVLink frame a client sends (a ground station's first HEARTBEAT; a port probe does not
 count; --start-now: from the start), then holds the sticks idle. A client's
 RC_CHANNELS_OVERRIDE replaces the sticks (channels 1-5 = roll, pitch, throttle, yaw, aux; 0
-and 65535 mean "no change") until no override has arrived for one second. The override is taken
+and 65535 mean "no change"; MAVProxy's rc 3 1500) or MANUAL_CONTROL (QGroundControl's joystick:
+x, y, r +-1000 and z 0..1000 become 1000..2000 us) replaces the sticks until no override has
+arrived for one second. The override is taken
 off the wire here, in the simulated receiver's place: the firmware sees the pulses, never the
 message.
 
@@ -116,8 +118,10 @@ class SimVehicle:
             self.pilot_t0_us = self.t_us
 
     def take_override(self, frame: bytes) -> None:
-        """A client's frame on its way to the firmware: RC_CHANNELS_OVERRIDE moves the sticks."""
-        if msgid(frame) != mavlink2.MAVLINK_MSG_ID_RC_CHANNELS_OVERRIDE:
+        """A client's frame on its way to the firmware: RC_CHANNELS_OVERRIDE (MAVProxy's rc
+        command) or MANUAL_CONTROL (QGroundControl's joystick) moves the sticks."""
+        if msgid(frame) not in (mavlink2.MAVLINK_MSG_ID_RC_CHANNELS_OVERRIDE,
+                                mavlink2.MAVLINK_MSG_ID_MANUAL_CONTROL):
             return
         for m in self._sniff.parse_buffer(frame) or []:
             if m.get_type() == "RC_CHANNELS_OVERRIDE":
@@ -125,6 +129,13 @@ class SimVehicle:
                 for i, v in enumerate(raw):
                     if 0 < v < 65535:
                         self.override[i] = int(v)
+                self.override_until_us = self.t_us + OVERRIDE_HOLD_US
+            elif m.get_type() == "MANUAL_CONTROL":
+                # x forward (nose down), y right, z thrust 0..1000, r yaw right; +-1000 = full
+                self.override[0] = _stick(1500 + m.y // 2)
+                self.override[1] = _stick(1500 + m.x // 2)
+                self.override[2] = _stick(1000 + m.z)
+                self.override[3] = _stick(1500 + m.r // 2)
                 self.override_until_us = self.t_us + OVERRIDE_HOLD_US
 
     @property
@@ -365,6 +376,10 @@ class Truth:
                              int(throttle), -z, -vz),
         )
         return b"".join(bytes(msg.pack(m)) for msg in msgs)
+
+
+def _stick(us: int) -> int:
+    return max(1000, min(2000, int(us)))
 
 
 def _cm(v: float) -> int:
