@@ -118,3 +118,11 @@ def test_make_help_is_not_cut_off():
                        timeout=20, check=False)
     assert r.returncode == 0
     assert r.stdout.rstrip().endswith("installed editable."), r.stdout
+
+
+def test_real_time_factor_keeps_a_decimal_below_10x():
+    from megafc.scenario.report import speed_text
+
+    assert speed_text(0.6) == "0.6x" and speed_text(0.64) == "0.6x"
+    assert speed_text(9.94) == "9.9x" and speed_text(102.4) == "102x"
+    assert speed_text(None) == "-"

@@ -78,3 +78,50 @@ def test_reopens_after_cable_pulled(tmp_path: Path):
     finally:
         board.stop.set()
         conn.close()
+
+
+def test_udp_silence_is_said_and_the_return_too():
+    import socket
+
+    from megafc.link import connection
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    said: list[str] = []
+    conn = Connection(f"udpin:127.0.0.1:{port}", log=said.append)
+    board = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    link = mavlink2.MAVLink(None, srcSystem=1, srcComponent=1)
+    stop = threading.Event()
+    paused = threading.Event()
+
+    def beat() -> None:
+        while not stop.is_set():
+            if not paused.is_set():
+                hb = link.heartbeat_encode(mavlink2.MAV_TYPE_QUADROTOR,
+                                           mavlink2.MAV_AUTOPILOT_GENERIC, 0, 0, 3)
+                board.sendto(hb.pack(link), ("127.0.0.1", port))
+            time.sleep(0.05)
+
+    threading.Thread(target=beat, daemon=True).start()
+    old = connection.SILENT_S
+    connection.SILENT_S = 0.5
+    try:
+        conn.open(timeout=5)
+        paused.set()
+        end = time.monotonic() + 3
+        while not any("silent" in s for s in said) and time.monotonic() < end:
+            conn.recv(timeout=0.1)
+        assert any("silent" in s for s in said), said
+        assert conn.status.startswith("SILENT")
+        paused.clear()
+        end = time.monotonic() + 3
+        while not any("heard again" in s for s in said) and time.monotonic() < end:
+            conn.recv(timeout=0.1)
+        assert any("heard again" in s for s in said), said
+        assert conn.status == "up"
+    finally:
+        connection.SILENT_S = old
+        stop.set()
+        board.close()
+        conn.close()
