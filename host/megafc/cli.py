@@ -15,6 +15,7 @@ from megafc.args import Parser, UsageError, add_subcommands, check_required, one
 COMMAND_MODULES = (
     "megafc.sil.cli",
     "megafc.hil.cli",
+    "megafc.hil.flash",
     "megafc.bench",
     "megafc.tools.telemetry",
     "megafc.tools.params",
