@@ -108,6 +108,28 @@ def test_telemetry_log_mavlogdump_and_plot(url, tmp_path: Path):
     assert png.stat().st_size > 10_000
 
 
+def test_telemetry_asks_for_its_own_stream_rates(url):
+    """After a ground station slowed the streams (MAVProxy asks for 4 Hz), the viewer asks for
+    the vehicle's defaults again."""
+    from pymavlink import mavutil
+
+    gcs = mavutil.mavlink_connection(url, source_system=254, dialect="ardupilotmega")
+    try:
+        gcs.wait_heartbeat(timeout=10)
+        gcs.mav.request_data_stream_send(1, 1, mavutil.mavlink.MAV_DATA_STREAM_ALL, 4, 1)
+        time.sleep(1.0)
+        n, end = 0, time.monotonic() + 2.0
+        while time.monotonic() < end:
+            m = gcs.recv_match(type="ATTITUDE", blocking=True, timeout=0.2)
+            n += m is not None
+        assert n < 40  # 4 Hz simulated (about 8 Hz of wall time at 2x), not 50
+    finally:
+        gcs.close()
+    r = megafc("telemetry", "--connect", url, "--duration", "3", "--json")
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["rates_hz"]["ATTITUDE"] > 60
+
+
 def test_no_vehicle_is_a_clear_error():
     r = megafc("params", "--connect", "tcp:127.0.0.1:9", "--timeout", "1", "list")
     assert r.returncode == 2 and "megafc:" in r.stderr

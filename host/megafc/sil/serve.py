@@ -307,9 +307,10 @@ class Server:
         for peer in list(self.peers):
             if peer.udp:
                 try:
-                    peer.sock.sendto(data, peer.addr)
+                    peer.sock.sendto(bytes(peer.backlog) + data, peer.addr)
                 except OSError:
                     pass  # nobody listening there (yet): UDP does not care
+                peer.backlog.clear()  # (the truth notice, sent once)
                 continue
             peer.backlog += data
             try:
@@ -404,6 +405,8 @@ def run_server(url: str, vehicle: SimVehicle, speed: float | None, duration: flo
             print(f"[sil {vehicle.t_us * 1e-6:8.2f} s] {msg}", file=sys.stderr, flush=True)
 
     server = Server(host, port, [parse_udp_url(u) for u in outs or []], log)
+    for peer in server.peers:
+        peer.backlog += truth_notice(vehicle)
     log(f"serving MAVLink on tcp:{server.address[0]}:{server.address[1]}"
         f"{''.join(f', {p.name}' for p in server.peers)} "
         f"({'max speed' if speed is None else f'{speed:g}x real time'})")
