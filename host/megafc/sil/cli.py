@@ -167,6 +167,10 @@ def check_serve_options(args: argparse.Namespace) -> None:
     if args.serve:
         if args.start_now and args.pilot != "scenario":
             raise a.UsageError("--start-now needs --pilot scenario")
+        flight_only = [opt for opt, on in (("--report", args.report), ("--plot", args.plot),
+                                           ("--json", args.json)) if on]
+        if flight_only:
+            raise a.UsageError(f"{', '.join(flight_only)} only for a flight, not with --serve")
         return
     given = [opt for opt, on in (("--realtime", args.realtime),
                                  ("--speedup", args.speedup is not None),

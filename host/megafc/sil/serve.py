@@ -74,16 +74,16 @@ TICK_S = TICK_US * 1e-6
 Log = Callable[[str], None]
 
 
-def _host_port(url: str, kinds: tuple[str, ...], form: str) -> tuple[str, int]:
+def _host_port(url: str, kinds: tuple[str, ...], form: str, lowest: int = 1) -> tuple[str, int]:
     kind, _, rest = url.partition(":")
     host, _, port = rest.rpartition(":")
-    if kind not in kinds or not host or not port.isdigit() or not 0 < int(port) < 65536:
+    if kind not in kinds or not host or not port.isdigit() or not lowest <= int(port) < 65536:
         raise ValueError(f"expected {form}, got {url!r}")
     return host, int(port)
 
 
 def parse_tcp_url(url: str) -> tuple[str, int]:
-    return _host_port(url, ("tcp", "tcpin"), "tcp:HOST:PORT")
+    return _host_port(url, ("tcp", "tcpin"), "tcp:HOST:PORT", lowest=0)  # 0: any free port
 
 
 def parse_udp_url(url: str) -> tuple[str, int]:
