@@ -285,7 +285,11 @@ class Connection:
     def send(self, msg: Any) -> None:
         if self._down_since is not None or self._awaiting_hb:
             return  # nothing into a closed link or a board that is still starting
-        self.master.mav.send(msg)
+        try:
+            self.master.mav.send(msg)
+        except (OSError, _LinkDown) as e:  # the peer went away while we wrote
+            self._lost(e)
+            return
         if self._tlog is not None:
             self._tlog.write(msg.get_msgbuf())
 
