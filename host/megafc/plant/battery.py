@@ -47,6 +47,10 @@ def terminal_voltage(emf: float, r_internal: float, power_w: float, base_current
 class Battery:
     """State of one pack. ``update`` is called by the plant once per step (it is cheap)."""
 
+    # Fixed attributes: faster to read and write in the plant's 1 kHz step.
+    __slots__ = ("cells", "capacity_mah", "r_internal", "base_current", "charge_used_mah", "emf",
+                 "voltage", "current", "_emf_left")
+
     def __init__(self, cells: int, capacity_mah: float, r_internal: float,
                  base_current: float, charge_used_mah: float = 0.0) -> None:
         self.cells = cells
