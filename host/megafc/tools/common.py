@@ -24,7 +24,7 @@ def add_connect_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--connect", "-c", required=True, metavar="URL", type=link_url,
                    help="/dev/ttyACM0[,115200] | tcp:HOST:PORT | udpin:HOST:PORT | "
                         "udpout:HOST:PORT (SIL: tcp:127.0.0.1:5760)")
-    p.add_argument("--timeout", type=a.timeout, default=10.0,
+    p.add_argument("--timeout", type=a.timeout, default=10.0, metavar="S",
                    help="seconds to wait for the vehicle's first HEARTBEAT (default 10)")
 
 
