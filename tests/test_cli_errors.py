@@ -31,6 +31,7 @@ CASES = [
     ("sil --serve udp:127.0.0.1:5760", "expected tcp:HOST:PORT"),
     ("sil --serve tcp:127.0.0.1:0 --start-now", "--start-now needs --pilot scenario"),
     ("sil --serve tcp:127.0.0.1:0 --json", "--json only for a flight"),
+    ("sil --serve tcp:127.0.0.1:0 --duration 5", "needs --pilot scenario"),
     ("sil --serve tcp:127.0.0.1:5760 --out tcp:x:1", "expected udp:HOST:PORT"),
     ("sil --report /proc/nope/r.json", "cannot write"),
     ("sil --plot /proc/nope/p.png", "cannot write"),

@@ -48,8 +48,17 @@ class Battery:
     """State of one pack. ``update`` is called by the plant once per step (it is cheap)."""
 
     # Fixed attributes: faster to read and write in the plant's 1 kHz step.
-    __slots__ = ("cells", "capacity_mah", "r_internal", "base_current", "charge_used_mah", "emf",
-                 "voltage", "current", "_emf_left")
+    __slots__ = (
+        "_emf_left",
+        "base_current",
+        "capacity_mah",
+        "cells",
+        "charge_used_mah",
+        "current",
+        "emf",
+        "r_internal",
+        "voltage",
+    )
 
     def __init__(self, cells: int, capacity_mah: float, r_internal: float,
                  base_current: float, charge_used_mah: float = 0.0) -> None:

@@ -171,6 +171,9 @@ def check_serve_options(args: argparse.Namespace) -> None:
                                            ("--json", args.json)) if on]
         if flight_only:
             raise a.UsageError(f"{', '.join(flight_only)} only for a flight, not with --serve")
+        if args.duration is not None and args.pilot != "scenario":
+            raise a.UsageError("--duration with --serve needs --pilot scenario (the server "
+                               "runs until stopped)")
         return
     given = [opt for opt, on in (("--realtime", args.realtime),
                                  ("--speedup", args.speedup is not None),
