@@ -21,6 +21,7 @@ COMMAND_MODULES = (
     "megafc.tools.params",
     "megafc.tools.arm",
     "megafc.tools.plot",
+    "megafc.lab.cli",
 )
 
 
