@@ -150,7 +150,7 @@ def test_firmware_takes_back_when_setpoints_stop() -> None:
     fw = backend.fw
     assert fw is not None
     run(1.0, True)
-    assert fw.state.mode == 1 and fw.state.offb.accepted >= 40
+    assert fw.state.mode == OFFBOARD_MODE and fw.state.offb.accepted >= 40
     run(0.7, False)  # OFFB_TIMEOUT 0.5 s without a setpoint
     assert fw.state.mode == 0
 

@@ -15,12 +15,13 @@ os.environ.setdefault("MAVLINK20", "1")
 
 from pymavlink.dialects.v20 import common as mavlink2
 
+from megafc._fc import lib
 from megafc.link.uart import BaudPacer
 
 mav = mavlink2
 # SET_ATTITUDE_TARGET: body roll/pitch rates ignored, attitude, yaw from the quaternion, throttle.
 MASK_ATTITUDE = 0x07
-OFFBOARD_MODE = 1  # the firmware's custom mode number of offboard
+OFFBOARD_MODE: int = lib.FC_MODE_OFFBOARD  # the firmware's custom mode (GUIDED_NOGPS, 20)
 
 
 class LabLink:
