@@ -138,10 +138,11 @@ def test_no_vehicle_is_a_clear_error():
 @pytest.mark.skipif(importlib.util.find_spec("MAVProxy") is None,
                     reason="MAVProxy not installed (pip install --no-deps MAVProxy)")
 def test_mavproxy_as_ground_station(url):
-    commands = ["", "param show ANGLE_MAX", "arm throttle", "", "disarm", "", ""]
+    commands = ["", "param show ANGLE_MAX", "arm throttle", "mode GUIDED_NOGPS", "",
+                "mode STABILIZE", "disarm", "", ""]
     proc = subprocess.Popen(
         [sys.executable, "-m", "MAVProxy.mavproxy", f"--master={url}", "--no-state",
-         "--default-modules=param,arm,cmdlong,fence"],
+         "--default-modules=param,arm,cmdlong,fence,mode"],
         stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     out = ""
     try:
@@ -164,4 +165,8 @@ def test_mavproxy_as_ground_station(url):
     assert out.count("COMPONENT_ARM_DISARM: ACCEPTED") == 2, out
     # ground-station conventions: the health bits and arming checks as MAVProxy reads them
     assert "fence breach" not in out, out
+    # MAVProxy's "mode GUIDED_NOGPS" maps to the firmware's offboard mode (it times out after
+    # OFFB_TIMEOUT without setpoints, often before the next HEARTBEAT shows the name)
+    assert out.count("DO_SET_MODE: ACCEPTED") == 2 and "Mode: offboard" in out, out
+    assert "SIM truth on compid 25" in out, out
     assert "Arming checks disabled" not in out, out

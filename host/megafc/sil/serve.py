@@ -390,8 +390,8 @@ def _cm(v: float) -> int:
 def truth_notice(vehicle: SimVehicle) -> bytes:
     m = mavlink2.MAVLink(None, srcSystem=int(vehicle.backend.param("MAV_SYSID")),
                          srcComponent=SIM_COMPID)
-    text = f"SIM: component {SIM_COMPID} sends simulator truth, not the board's estimate"
-    msg = m.statustext_encode(mavlink2.MAV_SEVERITY_INFO, text[:50].encode())
+    text = f"SIM truth on compid {SIM_COMPID}, not the board's"  # STATUSTEXT holds 50
+    msg = m.statustext_encode(mavlink2.MAV_SEVERITY_INFO, text.encode())
     return bytes(msg.pack(m))
 
 
