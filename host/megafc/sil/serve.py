@@ -176,8 +176,8 @@ class Peer:
 
     def take(self, data: bytes, vehicle: SimVehicle) -> None:
         for frame in self.framer.feed(data):
-            if self.queued + len(frame) > CLIENT_QUEUE_MAX:
-                self.dropped += 1  # only a UDP peer gets here: TCP is paused before
+            if self.udp and self.queued + len(frame) > CLIENT_QUEUE_MAX:
+                self.dropped += 1  # UDP cannot be slowed down: the excess goes
                 continue
             vehicle.take_override(frame)
             self.queue.append(frame)
@@ -222,8 +222,8 @@ class Server:
             try:
                 if peer.udp:
                     data, _src = peer.sock.recvfrom(65536)
-                else:
-                    data = peer.sock.recv(4096)
+                else:  # never more than its queue can take: nothing of a TCP client is dropped
+                    data = peer.sock.recv(max(1, CLIENT_QUEUE_MAX - peer.queued))
             except (BlockingIOError, InterruptedError):
                 continue
             except OSError:
