@@ -19,14 +19,19 @@ PLANT_STEPS_PER_TICK = 4  # 1 kHz plant under the 250 Hz firmware
 MAG_PERIOD_US = 10_000  # AK8963 continuous mode 2: 100 Hz
 
 SticksFn = Callable[[int], Sequence[float]]
+SensorsFn = Callable[[bytes, int], tuple[bytes, int]]  # (MPU bytes, ADC) -> what the firmware reads
 
 
 class Lockstep:
-    """One plant and one firmware backend, stepped together; time starts at 0."""
+    """One plant and one firmware backend, stepped together; time starts at 0. ``sensors``
+    may change what the firmware reads (fault injection); ``esc`` is what the plant flies next
+    and may be replaced between steps (a failed motor)."""
 
-    def __init__(self, plant: Quadrotor, backend: FirmwareBackend) -> None:
+    def __init__(self, plant: Quadrotor, backend: FirmwareBackend,
+                 sensors: SensorsFn | None = None) -> None:
         self.plant = plant
         self.backend = backend
+        self.sensors = sensors
         self.t_us = 0
         self.esc: tuple[int, int, int, int] = (1000, 1000, 1000, 1000)
         self._next_mag_us = 0
@@ -42,5 +47,7 @@ class Lockstep:
         if new_mag:
             self._next_mag_us += MAG_PERIOD_US
         mpu, mag, adc = plant.sensor_bytes(mag=new_mag)
+        if self.sensors is not None:
+            mpu, adc = self.sensors(mpu, adc)
         esc = self.esc = self.backend.tick(t_us, mpu, mag, adc, widths)
         return esc

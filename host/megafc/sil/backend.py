@@ -5,7 +5,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from megafc._fc import lib
-from megafc.scenario.backend import FcSample
+from megafc.scenario.backend import FaultUnsupported, FcSample
+from megafc.sil.chips import MPU_ADDR
 from megafc.sil.native import Firmware
 from megafc.sil.rc import RcEncoder
 
@@ -15,6 +16,7 @@ _new_tuple = tuple.__new__
 
 class SilBackend:
     name = "sil"
+    imu_faults = frozenset({"absent", "present", "nack_once"})
 
     def __init__(self) -> None:
         self.fw: Firmware | None = None
@@ -68,10 +70,24 @@ class SilBackend:
         att, sp = s.att, s.sp
         # tuple.__new__ skips the NamedTuple constructor's argument handling (3x faster).
         return _new_tuple(FcSample, (att.roll, att.pitch, att.yaw, sp.roll, sp.pitch,
-                                     sp.yaw_rate, s.arm.state == _ARMED, s.bat.volts))
+                                     sp.yaw_rate, s.arm.state == _ARMED, s.bat.volts,
+                                     s.fs.phase, s.mode, s.sensors_health))
+
+    # ---- fault injection ----
+    def rc_signal(self, on: bool) -> None:
+        self.rc.enabled = on
+
+    def imu_fault(self, kind: str) -> None:
+        fw = self._firmware()
+        if kind == "nack_once":
+            fw.i2c_fault(MPU_ADDR, "nack", after=0, count=1)
+        elif kind in ("absent", "present"):
+            fw.i2c_fault(MPU_ADDR, kind)
+        else:
+            raise FaultUnsupported(f"IMU fault {kind!r}")
 
     def uart_rx(self, data: bytes) -> int:
-        """Bytes to the firmware's serial port (the SIL server's link)."""
+        """Bytes to the firmware's serial port (the caller paces them like the line)."""
         return self._firmware().uart_rx(data)
 
     def uart_tx(self, max_bytes: int) -> bytes:

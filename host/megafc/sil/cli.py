@@ -65,6 +65,9 @@ def add_flight_args(p: argparse.ArgumentParser, imu_default: str = "mpu9250") ->
     p.add_argument("--frame", choices=("x", "plus"), help="airframe (default: the preset's)")
     p.add_argument("--imu", default=imu_default, choices=IMUS, metavar="CHIP",
                    help=a.choices_help("IMU on the bus", IMUS))
+    p.add_argument("--soc", type=a.bounded_float(0.0, 1.0, what="state of charge"),
+                   metavar="0..1",
+                   help="battery state of charge at the start (default: the scenario's)")
     p.add_argument("--param", type=flight_param, action="append", default=[],
                    metavar="NAME=VALUE", help="firmware parameter for this flight (repeatable)")
     p.add_argument("--report", type=a.output_file, metavar="FILE.json",
@@ -135,14 +138,18 @@ def progress_printer(name: str, quiet: bool) -> Callable[[float, float], None] |
 
 
 def fly(args: argparse.Namespace, backend: FirmwareBackend) -> int:
+    from megafc.scenario.backend import FaultUnsupported
     from megafc.scenario.report import summary_table, write_json
     from megafc.scenario.runner import RunConfig, run
 
     cfg = RunConfig(scenario=args.scenario, preset=args.preset, seed=args.seed,
                     duration=args.duration, imu=args.imu, frame=args.frame,
-                    params=dict(args.param))
+                    params=dict(args.param), soc=args.soc)
     show = progress_printer(args.scenario, args.quiet)
-    result = run(cfg, backend, progress=show)
+    try:
+        result = run(cfg, backend, progress=show)
+    except FaultUnsupported as e:  # a fault this backend cannot inject: a user error
+        raise a.UsageError(str(e)) from None
     if show is not None:
         print(file=sys.stderr)
     rep = result.report
@@ -159,6 +166,8 @@ def fly(args: argparse.Namespace, backend: FirmwareBackend) -> int:
         for label, path in (("report", args.report), ("plot", args.plot)):
             if path:
                 print(f"{label}: {path}")
+    if "faults" in rep:
+        return 0  # a fault scenario's outcome, crash or not, is what its report records
     return 0 if rep["armed"] and not rep["crashed"] else 1
 
 

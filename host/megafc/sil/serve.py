@@ -123,7 +123,12 @@ class SimVehicle:
         if msgid(frame) not in (mavlink2.MAVLINK_MSG_ID_RC_CHANNELS_OVERRIDE,
                                 mavlink2.MAVLINK_MSG_ID_MANUAL_CONTROL):
             return
+        # The same rule as the firmware's command gate (telemetry/mav_auth.c): with
+        # MAV_GCS_SYSID set, only that ground station's override moves the sticks.
+        gcs = int(self.backend.param("MAV_GCS_SYSID"))
         for m in self._sniff.parse_buffer(frame) or []:
+            if gcs and m.get_srcSystem() != gcs:
+                continue
             if m.get_type() == "RC_CHANNELS_OVERRIDE":
                 raw = (m.chan1_raw, m.chan2_raw, m.chan3_raw, m.chan4_raw, m.chan5_raw)
                 for i, v in enumerate(raw):

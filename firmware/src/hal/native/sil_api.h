@@ -8,10 +8,12 @@
 #define SIL_API_H
 
 #include "fc.h"
+#include "fc_imu.h"
 #include "flight/mixer.h"
 #include "hal/hal.h"
 #include "hal/native/sim.h"
 #include "hal/native/vbus.h"
 #include "telemetry/mav.h"
+#include "telemetry/mav_auth.h"
 
 #endif
