@@ -136,10 +136,11 @@ def fault_fields(fr: FaultRun, log: FlightLog, final_state: str) -> dict[str, An
     t = log["t"]
     first = next(f for f in faults if f.injected_s == t0)
     after = t >= t0
-    out["injection_alt_m"] = round(float(first.inject_alt), 3)
+    inject_alt = first.inject_alt
+    assert inject_alt is not None  # set together with injected_s
+    out["injection_alt_m"] = round(float(inject_alt), 3)
     out["mode_at_injection"] = int(log["mode"][after][0])
-    out["max_alt_above_injection_m"] = round(float(np.max(log["alt"][after]) - first.inject_alt),
-                                             3)
+    out["max_alt_above_injection_m"] = round(float(np.max(log["alt"][after]) - inject_alt), 3)
     if fr.touchdown is not None:
         td_t, td_v = fr.touchdown
         out["touchdown_s"] = round(td_t, 3)
