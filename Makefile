@@ -5,6 +5,7 @@
 #   make firmware   ATmega2560 ELF + HEX with size report      make flash PORT=/dev/ttyACM0
 #   make native     the cffi extension of the megafc package    make bench   speed and size figures
 #   make flash-emulated   make flash against an emulated Mega (stock bootloader), then its HEARTBEAT
+#   make fuzz SECONDS=N   libFuzzer targets (clang 14, ASan + UBSan): executions, coverage, crashes
 #   make lint       ruff, and mypy over host/                   make sim-hil the simavr harness
 #
 # Set-up is part of every target: Debian packages (as root, only when missing) and a venv in
@@ -25,6 +26,7 @@ help:
 	@sed -n '3,/^[^#]/p' $(ROOT)/Makefile | sed -n '/^#/p' | grep -v '^# (help' | sed 's/^# \{0,1\}//'
 
 include $(ROOT)/firmware/avr.mk
+include $(ROOT)/firmware/fuzz/fuzz.mk
 
 setup: deps venv
 
@@ -57,7 +59,8 @@ sil: setup native
 	$(PY) -m megafc sil --scenario hover --preset thesis --seed 1 \
 	  --report $(OUT)/hover.json --plot $(OUT)/hover.png
 
-test: setup native lint
+# The fuzz smoke (tests/test_fuzz_smoke.py) needs clang 14 and libFuzzer: fuzz-deps installs them.
+test: setup fuzz-deps native lint
 	$(PY) -m pytest $(ROOT)/tests -q
 
 bench: setup native firmware
@@ -68,7 +71,7 @@ flash-emulated: setup firmware board
 	$(PY) -m megafc flash-emulated
 
 lint: venv
-	$(VENV)/bin/ruff check $(ROOT)/host $(ROOT)/tests $(ROOT)/sim_hil $(ROOT)/firmware/tools
+	$(VENV)/bin/ruff check $(ROOT)/host $(ROOT)/tests $(ROOT)/sim_hil $(ROOT)/firmware
 	cd $(ROOT)/host && $(VENV)/bin/mypy
 
 clean:

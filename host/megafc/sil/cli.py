@@ -95,9 +95,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                        help="run at 1x real time (the default when serving)")
     speed.add_argument("--speedup", type=a.speedup, metavar="X",
                        help="run at X times real time (0: as fast as possible)")
-    serve.add_argument("--pilot", choices=("idle", "scenario"), default="idle",
+    serve.add_argument("--pilot", choices=("idle", "scenario", "accelcal"), default="idle",
                        help="who holds the sticks: idle sticks (arm by command, fly by RC "
-                            "override) or the --scenario script, once")
+                            "override), the --scenario script, once, or accelcal: rest the "
+                            "vehicle in each position the accelerometer calibration asks for")
     serve.add_argument("--start-now", action="store_true",
                        help="with --pilot scenario: fly at once instead of waiting for the "
                             "first client")

@@ -33,6 +33,12 @@ arrived for one second. The override is taken
 off the wire here, in the simulated receiver's place: the firmware sees the pulses, never the
 message.
 
+--pilot accelcal rests the disarmed vehicle in each position the six-position accelerometer
+calibration asks for (megafc.sil.placer). A reboot command (PREFLIGHT_REBOOT_SHUTDOWN) boots the
+flight core again with the EEPROM kept, as the board's watchdog reset does; the server's
+start-up set-up (level calibration, frame, --param values) is saved to the EEPROM once the
+first calibration ends, so it survives that reboot like a configured board's would.
+
 Pacing: --realtime (the default) runs at wall-clock speed, --speedup X at X times it.
 """
 
@@ -54,6 +60,7 @@ os.environ.setdefault("MAVLINK20", "1")
 import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
+from megafc._fc import lib
 from megafc.link.frames import Framer, msgid
 from megafc.link.uart import BaudPacer
 from megafc.plant import ImuConfig, Quadrotor, SensorConfig, get_preset
@@ -108,6 +115,9 @@ class SimVehicle:
         self.override_until_us = -1
         self._sniff = mavlink2.MAVLink(None)
         self._sniff.robust_parsing = True
+        self._reboots = 0
+        self._setup_saved = False
+        self.log: Any = None
 
     @property
     def t_us(self) -> int:
@@ -159,6 +169,24 @@ class SimVehicle:
 
     def step(self) -> None:
         self.lock.step(self._sticks)
+
+    def after_tick(self, out: bytes) -> None:
+        """Setup-command side effects: placement, the first EEPROM save, reboots."""
+        watch = getattr(self.pilot, "watch", None)  # the firmware's bytes of this tick
+        if watch is not None:
+            watch(out, self.t_us * 1e-6)
+            self.pilot.place(self.plant, self.t_us * 1e-6)
+        fw = self.backend.fw
+        if fw is None:
+            return
+        if not self._setup_saved and not fw.state.calibrating:
+            self._setup_saved = True
+            lib.param_save()
+        if fw.hal.reboots != self._reboots:
+            self._reboots = fw.hal.reboots
+            fw.boot(self.t_us)  # fc_init: parameters from the EEPROM, gyro calibration
+            if self.log is not None:
+                self.log("firmware rebooted (PREFLIGHT_REBOOT_SHUTDOWN)")
 
 
 class Peer:
@@ -303,6 +331,7 @@ class Server:
     # ---- output ----
     def downlink(self, vehicle: SimVehicle, extra: bytes = b"") -> None:
         data = vehicle.backend.uart_tx(self.down.allow())
+        vehicle.after_tick(data)
         frames = self._fw_out.feed(data) if data else []
         out = b"".join(frames) + extra
         if out:
@@ -412,6 +441,7 @@ def run_server(url: str, vehicle: SimVehicle, speed: float | None, duration: flo
     server = Server(host, port, [parse_udp_url(u) for u in outs or []], log)
     for peer in server.peers:
         peer.backlog += truth_notice(vehicle)
+    vehicle.log = log
     log(f"serving MAVLink on tcp:{server.address[0]}:{server.address[1]}"
         f"{''.join(f', {p.name}' for p in server.peers)} "
         f"({'max speed' if speed is None else f'{speed:g}x real time'})")
@@ -444,7 +474,12 @@ def serve_main(args: argparse.Namespace) -> int:
     """Entry from megafc sil --serve URL (megafc.sil.cli)."""
     vehicle = SimVehicle(preset=args.preset, seed=args.seed, imu=args.imu,
                          params=dict(args.param))
-    if args.pilot == "scenario":
+    if args.pilot == "accelcal":
+        from megafc.sil.placer import AccelCalPlacer
+
+        vehicle.pilot = AccelCalPlacer()
+        vehicle.start_pilot()  # it rests the vehicle from the start, whoever connects
+    elif args.pilot == "scenario":
         from megafc.scenario import scenarios
         from megafc.scenario.pilot import Pilot
 

@@ -171,8 +171,12 @@ class ParamClient:
         c = self.conn
         name = name.upper()
         known = self.params.get(name)
-        ptype = known.type if known else MAV_PARAM_TYPE_REAL32
-        for attempt in range(retries):
+        if known is None:
+            # The board refuses a set that names another type than the parameter's own: learn
+            # it first (one read; an unknown name raises here, found in the vehicle's table).
+            known = self.get(name, retries=retries, wait=wait)
+        ptype = known.type
+        for _ in range(retries):
             self.texts.clear()
             c.send(c.mav.param_set_encode(c.target_system, c.target_component, name.encode(),
                                           float(value), ptype))
@@ -185,8 +189,6 @@ class ParamClient:
                     got = p
                     end = min(end, time.monotonic() + 0.2)  # a refusal text follows closely
             if got is None:
-                if attempt == 1 and known is None:
-                    self._check_exists(name)
                 continue
             if same_on_board(got.value, value):
                 return got
