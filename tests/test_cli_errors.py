@@ -104,7 +104,10 @@ def test_version_and_help_show_defaults_and_names():
     assert r.returncode == 0
     assert "hover, steps, gusts, battery" in r.stdout and "thesis, q450" in r.stdout
     assert "(default: 1)" in r.stdout and "(default: mpu9250)" in r.stdout
-    for cmd in ("sil", "hil", "params", "telemetry", "plot", "arm", "bench"):
+    from megafc.cli import build_parser
+
+    sub = next(a for a in build_parser()._actions if a.dest == "command")
+    for cmd in sub.choices:  # every subcommand, those added later too
         r = megafc(cmd, "--help")
         assert r.returncode == 0 and "`" not in r.stdout, cmd
 

@@ -59,7 +59,11 @@ class Parser(argparse.ArgumentParser):
     """argparse with megafc's error rule: one line, exit status 2."""
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
-        kwargs.setdefault("formatter_class", HelpFormatter)
+        # argparse's own formatters (asked for by name in some modules) become megafc's, which
+        # is a RawDescriptionHelpFormatter too
+        if kwargs.get("formatter_class") in (None, argparse.HelpFormatter,
+                                             argparse.RawDescriptionHelpFormatter):
+            kwargs["formatter_class"] = HelpFormatter
         super().__init__(*args, **kwargs)
         self._negative_number_matcher = _NEGATIVE_NUMBER
 

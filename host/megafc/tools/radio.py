@@ -113,6 +113,10 @@ class Recorder:
         return self.sum[i] / self.n[i] if self.n[i] else None
 
 
+def _round1(x: float | None) -> float | None:
+    return None if x is None else round(x, 1)
+
+
 def _step(gcs: Gcs, rec: Recorder, p: dict[str, float], seconds: float | None,
           console: Console, live_on: bool) -> None:
     """Records RC_CHANNELS until Enter (or for `seconds`)."""
@@ -151,7 +155,7 @@ def check(gcs: Gcs, args: argparse.Namespace, console: Console) -> int:
     except KeyboardInterrupt:
         pass
     summary = {ch: {"min": rec.lo[i] if rec.n[i] else None, "max": rec.hi[i] or None,
-                    "mean": round(rec.mean(i), 1) if rec.n[i] else None,
+                    "mean": _round1(rec.mean(i)),
                     "flown_as": mapped(ch, rec.last[i], p) if rec.n[i] else None}
                for i, ch in enumerate(CHANNELS)}
     if args.json:
