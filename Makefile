@@ -6,9 +6,11 @@
 #   make native     the cffi extension of the megafc package    make bench   speed and size figures
 #   make flash-emulated   make flash against an emulated Mega (stock bootloader), then its HEARTBEAT
 #   make fuzz SECONDS=N   libFuzzer targets (clang 14, ASan + UBSan): executions, coverage, crashes
+#   make lint       ruff, and mypy over host/                   make sim-hil the simavr harness
 #
 # Set-up is part of every target: Debian packages (as root, only when missing) and a venv in
 # .venv with the host package installed editable.
+# (help prints the block above: from line 3 to the first line that is not a comment)
 
 ROOT := $(patsubst %/,%,$(dir $(abspath $(lastword $(MAKEFILE_LIST)))))
 VENV := $(ROOT)/.venv
@@ -21,7 +23,7 @@ APT_PKGS := gcc-avr avr-libc binutils-avr avrdude simavr libsimavr-dev libelf-de
 .PHONY: help setup deps venv native sil test bench lint clean flash-emulated
 
 help:
-	@sed -n '3,8p' $(ROOT)/Makefile | sed 's/^# \{0,1\}//'
+	@sed -n '3,/^[^#]/p' $(ROOT)/Makefile | sed -n '/^#/p' | grep -v '^# (help' | sed 's/^# \{0,1\}//'
 
 include $(ROOT)/firmware/avr.mk
 include $(ROOT)/firmware/fuzz/fuzz.mk
@@ -70,6 +72,7 @@ flash-emulated: setup firmware board
 
 lint: venv
 	$(VENV)/bin/ruff check $(ROOT)/host $(ROOT)/tests $(ROOT)/sim_hil $(ROOT)/firmware
+	cd $(ROOT)/host && $(VENV)/bin/mypy
 
 clean:
 	rm -rf $(ROOT)/build $(OUT) $(ROOT)/host/megafc/_fc*.so

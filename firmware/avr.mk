@@ -80,9 +80,11 @@ avr-size: $(AVR_ELF)
 PORT ?= /dev/ttyACM0
 FLASH_HEX ?= $(AVR_HEX)
 AVR_BOOT_START := 0x3E000
+# flash.sh checks the port first and bounds avrdude with a timeout (a missing board made avrdude
+# spin forever), with advice on what to do.
 flash: $(FLASH_HEX)
 	@python3 $(AVR_ROOT)/firmware/tools/hex_check.py $(FLASH_HEX) $(AVR_BOOT_START)
-	avrdude -c wiring -p m2560 -b 115200 -P $(PORT) -D -U flash:w:$(FLASH_HEX):i
+	@sh $(AVR_ROOT)/firmware/flash.sh $(PORT) $(FLASH_HEX)
 
 -include $(AVR_OBJS:.o=.d)
 

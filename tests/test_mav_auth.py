@@ -37,7 +37,7 @@ def test_default_is_the_usual_ground_station_sysid():
 
 @pytest.mark.parametrize(("command", "params"), [
     (mav.MAV_CMD_COMPONENT_ARM_DISARM, (1,)),
-    (mav.MAV_CMD_DO_SET_MODE, (1, 1)),
+    (mav.MAV_CMD_DO_SET_MODE, (1, lib.FC_MODE_OFFBOARD)),
     (mav.MAV_CMD_PREFLIGHT_CALIBRATION, (1,)),
     (mav.MAV_CMD_PREFLIGHT_STORAGE, (2,)),
     (mav.MAV_CMD_SET_MESSAGE_INTERVAL, (30, -1)),

@@ -24,7 +24,8 @@ def enter(g: Gcs) -> None:
     assert g.rc is not None
     g.rc.set(HOVER)
     g.run(0.1)
-    ack = g.command(mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 1)
+    ack = g.command(mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+                    lib.FC_MODE_OFFBOARD)
     assert ack.result == mav.MAV_RESULT_ACCEPTED
     fly(g, 0.2)
     assert g.fw.state.mode == lib.FC_MODE_OFFBOARD
@@ -73,7 +74,8 @@ def test_receiver_loss_in_offboard_runs_the_receiver_failsafe(gcs: Gcs):
     st = gcs.fw.state
     assert st.mode == lib.FC_MODE_STABILIZE and st.fs.phase != lib.FS_IDLE  # failsafe engaged
     assert "Offboard ended: RC lost, failsafe" in gcs.texts()
-    ack = gcs.command(mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 1)
+    ack = gcs.command(mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+                    lib.FC_MODE_OFFBOARD)
     assert ack.result == mav.MAV_RESULT_DENIED  # no way back into offboard mid-failsafe
 
 

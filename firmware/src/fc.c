@@ -724,7 +724,7 @@ void fc_tick(uint32_t now_us)
 
     FC_STAGE(CONTROL);
     bool rc_ok = rc_sticks_fresh(&fc.rc, now_us, fc_rx_timeout_us());
-    /* Offboard (telemetry owner): the pilot always wins (sticks, aux switch); a lost receiver
+    /* Offboard: the pilot always wins (sticks, aux switch); a lost receiver
      * hands over to the receiver failsafe (unless OFFB_RC_LOSS keeps a fresh stream flying); a
      * stale stream or a silent commanding station ends it too. */
     if (fc.mode == FC_MODE_OFFBOARD) {

@@ -23,7 +23,9 @@
 #include "flight/vertical.h"
 #include "rx/rx.h"
 
-typedef enum { FC_MODE_STABILIZE = 0, FC_MODE_OFFBOARD = 1 } fc_mode_t;
+/* Values are ArduCopter's custom_mode numbers (STABILIZE 0, GUIDED_NOGPS 20), so ground stations
+ * that decode a quadrotor's HEARTBEAT (pymavlink, MAVProxy, QGroundControl) name them right. */
+typedef enum { FC_MODE_STABILIZE = 0, FC_MODE_OFFBOARD = 20 } fc_mode_t;
 
 typedef enum {
     FC_LED_CALIBRATING = 0, /* 10 Hz blink */
@@ -186,7 +188,7 @@ uint16_t fc_rc_us(uint8_t ch);
 enum { FC_LED_CYCLE_MS = 3000 };
 bool fc_led_pattern(fc_led_state_t state, uint16_t ms);
 
-/* Offboard (telemetry owner, see flight/offboard.h): entering FC_MODE_OFFBOARD needs the vehicle
+/* Offboard (see flight/offboard.h): entering FC_MODE_OFFBOARD needs the vehicle
  * armed and the request from MAV_GCS_SYSID (when set); the sender becomes the owner, and while
  * it flies nobody else may enter. Leaving is always allowed. A setpoint is taken only while
  * armed, in offboard mode and from the owner. */

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import argparse
 
-from megafc.scenario.cli import add_flight_args, add_serve_args, fly
+from megafc.scenario.cli import add_flight_args, add_serve_args, check_serve_options, fly
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -21,6 +21,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def main(args: argparse.Namespace) -> int:
     from megafc.hil.backend import HilBackend
 
+    check_serve_options(args)
     backend = HilBackend(twi_fast=args.twi_fast)
     try:
         if args.serve:

@@ -18,6 +18,8 @@ os.environ.setdefault("MAVLINK20", "1")
 
 from pymavlink.dialects.v20 import common as mavlink2
 
+from megafc._fc import lib
+
 mav = mavlink2
 GCS_SYSID = 255
 GCS_COMPID = 190
@@ -61,8 +63,9 @@ class Peer:
                                                    mav.MAV_PARAM_TYPE_REAL32))
 
     def set_mode_offboard(self) -> bytes:
-        """DO_SET_MODE with the custom mode 1 (offboard), as test_mav_offboard sends it."""
-        return self.command(mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 1)
+        """DO_SET_MODE with the firmware's offboard mode (ArduCopter's GUIDED_NOGPS, 20)."""
+        return self.command(mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+                            lib.FC_MODE_OFFBOARD)
 
     def attitude_target(self, roll: float, pitch: float, yaw_rate: float, thrust: float
                         ) -> bytes:

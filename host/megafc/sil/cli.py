@@ -1,10 +1,12 @@
-"""`megafc sil`: fly a scenario against the native firmware build, or serve it over MAVLink."""
+"""megafc sil: fly a scenario against the native firmware build, or serve it over MAVLink."""
+
+# The flight options and the flight itself (add_flight_args, fly) are shared with megafc hil.
 
 from __future__ import annotations
 
 import argparse
 
-from megafc.scenario.cli import add_flight_args, add_serve_args, fly
+from megafc.scenario.cli import add_flight_args, add_serve_args, check_serve_options, fly
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -16,6 +18,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
+    check_serve_options(args)
     if args.serve:
         from megafc.sil.serve import serve_main
 
