@@ -111,6 +111,8 @@ def value_for(row: tuple[str, ...]) -> float:
     """A value inside the row's A range, away from its default."""
     _, typ, d, lo, hi, _ = row
     lo_f, hi_f, d_f = (float(x.rstrip("f")) for x in (lo, hi, d))
+    if lo_f == hi_f:
+        return lo_f  # a fixed row (ARMING_CHECK): its one value
     v = lo_f + 0.37 * (hi_f - lo_f)
     if typ == "PARAM_T_INT":
         v = float(round(v))

@@ -17,7 +17,7 @@ from megafc.lab.controllers.base import ThrustModel, setpoint_from_accel
 from megafc.lab.feedback import Mocap
 from megafc.lab.link import OFFBOARD_MODE, LabLink, mav
 from megafc.lab.runner import LabConfig, fly
-from megafc.plant import SensorConfig, get_preset
+from megafc.plant import Quadrotor, SensorConfig, get_preset
 from megafc.scenario.runner import prepare_backend
 from megafc.sil.backend import SilBackend
 
@@ -127,7 +127,9 @@ def test_firmware_takes_back_when_setpoints_stop() -> None:
     backend = SilBackend()
     prepare_backend(backend, "mpu9250", SensorConfig(), vehicle.frame, {})
     link = LabLink(backend)
-    mpu = bytes(4) + (4096).to_bytes(2, "big", signed=True) + bytes(8)  # 1 g on z, still
+    # A still board on the ground: the plant's sensor bytes carry their noise (identical bytes
+    # every read would be a frozen IMU, and the firmware refuses to arm on one).
+    plant = Quadrotor(vehicle, np.random.default_rng(5))
     t_us = 0
 
     def run(seconds: float, setpoints: bool) -> None:
@@ -136,8 +138,9 @@ def test_firmware_takes_back_when_setpoints_stop() -> None:
             t_us += 4000
             if setpoints and t_us % 20_000 == 0:
                 link.setpoint(t_us // 1000, (1.0, 0.0, 0.0, 0.0), 0.2)
+            mpu, mag, adc = plant.sensor_bytes(mag=t_us % 12_000 == 0)
             link.before_tick()
-            backend.tick(t_us, mpu, None, 0, (1500, 1500, 1000, 1500))
+            backend.tick(t_us, mpu, mag, adc, (1500, 1500, 1000, 1500))
             link.after_tick()
 
     run(3.0, False)

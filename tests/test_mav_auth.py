@@ -123,7 +123,9 @@ def test_sil_server_takes_rc_override_only_from_the_ground_station():
     v = SimVehicle()
     gcs = mav.MAVLink(None, srcSystem=255, srcComponent=190)
     peer = mav.MAVLink(None, srcSystem=PEER, srcComponent=190)
-    v.feed(peer.rc_channels_override_encode(1, 1, 1900, 1900, 1900, 1900, 0, 0, 0, 0).pack(peer))
+    v.take_override(peer.rc_channels_override_encode(1, 1, 1900, 1900, 1900, 1900, 0, 0, 0, 0)
+                    .pack(peer))
     assert not v.overridden
-    v.feed(gcs.rc_channels_override_encode(1, 1, 1600, 1500, 1300, 1500, 0, 0, 0, 0).pack(gcs))
+    v.take_override(gcs.rc_channels_override_encode(1, 1, 1600, 1500, 1300, 1500, 0, 0, 0, 0)
+                    .pack(gcs))
     assert v.overridden and v.override[:3] == [1600, 1500, 1300]

@@ -143,6 +143,7 @@ def fly(cfg: LabConfig, progress: ProgressFn | None = None) -> tuple[dict[str, o
     total = t_land1
     wall0 = time.perf_counter()
     touchdown: float | None = None
+    next_disarm = math.inf
     phase = "takeoff"
     next_progress = 1.0
     while True:
@@ -177,7 +178,12 @@ def fly(cfg: LabConfig, progress: ProgressFn | None = None) -> tuple[dict[str, o
         log.phase.append(phase)
         if phase == "land" and touchdown is None and plant.on_ground:
             touchdown = t
+            next_disarm = t
+        # The firmware disarms on command only once its land detector agrees (zero thrust on
+        # the ground for a moment): ask again every half second until it has.
+        if touchdown is not None and t >= next_disarm and backend.sample().armed:
             link.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 0)
+            next_disarm = t + 0.5
         if plant.crashed or t >= t_land1:
             break
         if progress is not None and t >= next_progress:
