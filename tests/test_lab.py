@@ -126,7 +126,8 @@ def test_firmware_takes_back_when_setpoints_stop() -> None:
     backend = SilBackend()
     prepare_backend(backend, "mpu9250", SensorConfig(), vehicle.frame, {})
     link = LabLink(backend)
-    mpu = bytes(4) + (4096).to_bytes(2, "big", signed=True) + bytes(8)  # 1 g on z, still
+    # 1 g on z, still, with one count of noise: identical bytes every read are a frozen IMU
+    still = [bytes(4) + (4096 + k).to_bytes(2, "big", signed=True) + bytes(8) for k in (0, 1)]
     t_us = 0
 
     def run(seconds: float, setpoints: bool) -> None:
@@ -136,7 +137,7 @@ def test_firmware_takes_back_when_setpoints_stop() -> None:
             if setpoints and t_us % 20_000 == 0:
                 link.setpoint(t_us // 1000, (1.0, 0.0, 0.0, 0.0), 0.2)
             link.before_tick()
-            backend.tick(t_us, mpu, None, 0, (1500, 1500, 1000, 1500))
+            backend.tick(t_us, still[(t_us // 4000) % 2], None, 0, (1500, 1500, 1000, 1500))
             link.after_tick()
 
     run(3.0, False)

@@ -142,6 +142,7 @@ def fly(cfg: LabConfig, progress: ProgressFn | None = None) -> tuple[dict[str, o
     total = t_land1
     wall0 = time.perf_counter()
     touchdown: float | None = None
+    next_disarm = 0.0
     phase = "takeoff"
     next_progress = 1.0
     while True:
@@ -175,8 +176,12 @@ def fly(cfg: LabConfig, progress: ProgressFn | None = None) -> tuple[dict[str, o
                                                               math.cos(st[7]))))))
         log.phase.append(phase)
         if phase == "land" and touchdown is None and plant.on_ground:
-            touchdown = t
+            touchdown = next_disarm = t
+        if touchdown is not None and t >= next_disarm and backend.sample().armed:
+            # The firmware refuses a DISARM until its land detector agrees (LAND_TIME after
+            # the thrust went down): ask again, as a ground station's user would.
             link.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 0)
+            next_disarm = t + 0.25
         if plant.crashed or t >= t_land1:
             break
         if progress is not None and t >= next_progress:
