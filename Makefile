@@ -5,6 +5,7 @@
 #   make firmware   ATmega2560 ELF + HEX with size report      make flash PORT=/dev/ttyACM0
 #   make native     the cffi extension of the megafc package    make bench   speed and size figures
 #   make flash-emulated   make flash against an emulated Mega (stock bootloader), then its HEARTBEAT
+#   make fuzz SECONDS=N   libFuzzer targets (clang 14, ASan + UBSan): executions, coverage, crashes
 #
 # Set-up is part of every target: Debian packages (as root, only when missing) and a venv in
 # .venv with the host package installed editable.
@@ -23,6 +24,7 @@ help:
 	@sed -n '3,9p' $(ROOT)/Makefile | sed 's/^# \{0,1\}//'
 
 include $(ROOT)/firmware/avr.mk
+include $(ROOT)/firmware/fuzz/fuzz.mk
 
 setup: deps venv
 
@@ -55,7 +57,8 @@ sil: setup native
 	$(PY) -m megafc sil --scenario hover --preset thesis --seed 1 \
 	  --report $(OUT)/hover.json --plot $(OUT)/hover.png
 
-test: setup native lint
+# The fuzz smoke (tests/test_fuzz_smoke.py) needs clang 14 and libFuzzer: fuzz-deps installs them.
+test: setup fuzz-deps native lint
 	$(PY) -m pytest $(ROOT)/tests -q
 
 bench: setup native firmware
@@ -66,7 +69,7 @@ flash-emulated: setup firmware board
 	$(PY) -m megafc flash-emulated
 
 lint: venv
-	$(VENV)/bin/ruff check $(ROOT)/host $(ROOT)/tests $(ROOT)/sim_hil $(ROOT)/firmware/tools
+	$(VENV)/bin/ruff check $(ROOT)/host $(ROOT)/tests $(ROOT)/sim_hil $(ROOT)/firmware
 
 clean:
 	rm -rf $(ROOT)/build $(OUT) $(ROOT)/host/megafc/_fc*.so
