@@ -11,13 +11,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from megafc._fc import lib
 from megafc.lab import controllers, trajectory
 from megafc.lab.controllers.base import ThrustModel, setpoint_from_accel
 from megafc.lab.feedback import Mocap
 from megafc.lab.link import OFFBOARD_MODE, LabLink, mav
 from megafc.lab.runner import LabConfig, fly
-from megafc.plant import Quadrotor, SensorConfig, get_preset
+from megafc.plant import SensorConfig, get_preset
 from megafc.scenario.runner import prepare_backend
 from megafc.sil.backend import SilBackend
 
@@ -127,9 +126,8 @@ def test_firmware_takes_back_when_setpoints_stop() -> None:
     backend = SilBackend()
     prepare_backend(backend, "mpu9250", SensorConfig(), vehicle.frame, {})
     link = LabLink(backend)
-    # A still board on the ground: the plant's sensor bytes carry their noise (identical bytes
-    # every read would be a frozen IMU, and the firmware refuses to arm on one).
-    plant = Quadrotor(vehicle, np.random.default_rng(5))
+    # 1 g on z, still, with one count of noise: identical bytes every read are a frozen IMU
+    still = [bytes(4) + (4096 + k).to_bytes(2, "big", signed=True) + bytes(8) for k in (0, 1)]
     t_us = 0
 
     def run(seconds: float, setpoints: bool) -> None:
@@ -138,9 +136,8 @@ def test_firmware_takes_back_when_setpoints_stop() -> None:
             t_us += 4000
             if setpoints and t_us % 20_000 == 0:
                 link.setpoint(t_us // 1000, (1.0, 0.0, 0.0, 0.0), 0.2)
-            mpu, mag, adc = plant.sensor_bytes(mag=t_us % 12_000 == 0)
             link.before_tick()
-            backend.tick(t_us, mpu, mag, adc, (1500, 1500, 1000, 1500))
+            backend.tick(t_us, still[(t_us // 4000) % 2], None, 0, (1500, 1500, 1000, 1500))
             link.after_tick()
 
     run(3.0, False)
@@ -154,9 +151,9 @@ def test_firmware_takes_back_when_setpoints_stop() -> None:
     fw = backend.fw
     assert fw is not None
     run(1.0, True)
-    assert fw.state.mode == OFFBOARD_MODE and fw.state.offb.accepted >= 40
+    assert fw.state.mode == 1 and fw.state.offb.accepted >= 40
     run(0.7, False)  # OFFB_TIMEOUT 0.5 s without a setpoint
-    assert fw.state.mode == lib.FC_MODE_STABILIZE
+    assert fw.state.mode == 0
 
 
 def test_cli_single_run_and_bad_arguments(tmp_path: Path) -> None:

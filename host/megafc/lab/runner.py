@@ -22,8 +22,7 @@ from megafc.lab.feedback import FEEDBACK
 from megafc.lab.link import OFFBOARD_MODE, LabLink, mav
 from megafc.plant import Quadrotor, SensorConfig, get_preset
 from megafc.plant.disturbance import DisturbanceConfig
-from megafc.scenario.lockstep import PLANT_STEPS_PER_TICK, TICK_US
-from megafc.scenario.runner import prepare_backend
+from megafc.scenario.runner import PLANT_STEPS_PER_TICK, TICK_US, prepare_backend
 from megafc.sil.backend import SilBackend
 
 STICKS = (1500.0, 1500.0, 1000.0, 1500.0)  # receiver present, sticks centred, throttle low
@@ -143,7 +142,7 @@ def fly(cfg: LabConfig, progress: ProgressFn | None = None) -> tuple[dict[str, o
     total = t_land1
     wall0 = time.perf_counter()
     touchdown: float | None = None
-    next_disarm = math.inf
+    next_disarm = 0.0
     phase = "takeoff"
     next_progress = 1.0
     while True:
@@ -177,13 +176,12 @@ def fly(cfg: LabConfig, progress: ProgressFn | None = None) -> tuple[dict[str, o
                                                               math.cos(st[7]))))))
         log.phase.append(phase)
         if phase == "land" and touchdown is None and plant.on_ground:
-            touchdown = t
-            next_disarm = t
-        # The firmware disarms on command only once its land detector agrees (zero thrust on
-        # the ground for a moment): ask again every half second until it has.
+            touchdown = next_disarm = t
         if touchdown is not None and t >= next_disarm and backend.sample().armed:
+            # The firmware refuses a DISARM until its land detector agrees (LAND_TIME after
+            # the thrust went down): ask again, as a ground station's user would.
             link.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 0)
-            next_disarm = t + 0.5
+            next_disarm = t + 0.25
         if plant.crashed or t >= t_land1:
             break
         if progress is not None and t >= next_progress:
