@@ -126,7 +126,10 @@ def test_firmware_takes_back_when_setpoints_stop() -> None:
     backend = SilBackend()
     prepare_backend(backend, "mpu9250", SensorConfig(), vehicle.frame, {})
     link = LabLink(backend)
-    mpu = bytes(4) + (4096).to_bytes(2, "big", signed=True) + bytes(8)  # 1 g on z, still
+    still = bytes(4) + (4096).to_bytes(2, "big", signed=True) + bytes(8)  # 1 g on z, still
+    # a still MPU still has a count of noise (the temperature's lowest bit here): a register
+    # file that never changes is frozen data to the firmware's IMU health check
+    noisy = (still, still[:7] + b"\x01" + still[8:])
     t_us = 0
 
     def run(seconds: float, setpoints: bool) -> None:
@@ -136,7 +139,7 @@ def test_firmware_takes_back_when_setpoints_stop() -> None:
             if setpoints and t_us % 20_000 == 0:
                 link.setpoint(t_us // 1000, (1.0, 0.0, 0.0, 0.0), 0.2)
             link.before_tick()
-            backend.tick(t_us, mpu, None, 0, (1500, 1500, 1000, 1500))
+            backend.tick(t_us, noisy[(t_us // 4000) % 2], None, 0, (1500, 1500, 1000, 1500))
             link.after_tick()
 
     run(3.0, False)
