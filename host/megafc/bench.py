@@ -4,6 +4,8 @@
   preset, one core, median of several runs in this process.
 - AVR figures (flash, static SRAM, busy cycles per 4 ms tick, stack high-water mark) from
   megafc.hil.bench, which runs the real image in simavr.
+- MAVLink signing on the AVR (megafc.hil.sign_bench): SHA-256 cycles per compression block and
+  per signed frame, verified frames per second and loop overruns under signed traffic.
 """
 
 from __future__ import annotations
@@ -35,7 +37,12 @@ def avr_figures(seconds: float) -> dict[str, Any]:
     if missing:
         return {"error": f"AVR figures skipped: {missing}"}
     print("  avr: simavr run (disarmed and armed phases)", file=sys.stderr)
-    return bench.measure(seconds, build=True)
+    out = bench.measure(seconds, build=True)
+    from megafc.hil import sign_bench
+
+    print("  avr: signed traffic (simavr)", file=sys.stderr)
+    out["signing"] = sign_bench.measure(seconds, build=False)
+    return out
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -65,7 +72,9 @@ def main(args: argparse.Namespace) -> int:
         if "error" in avr:
             print(avr["error"])
         else:
+            from megafc.hil import sign_bench
             from megafc.hil.bench import table
 
             print(table(avr))
+            print(sign_bench.table(avr["signing"]))
     return 0
