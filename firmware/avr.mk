@@ -27,10 +27,7 @@ AVR_SRAM_MAX := 3072
 AVR_SIMAVR_INC := $(shell pkg-config --variable=includedir simavr 2>/dev/null)
 AVR_MMCU_INC := $(if $(AVR_SIMAVR_INC),-idirafter $(AVR_SIMAVR_INC)/simavr/avr)
 
-# -mcall-prologues: register saves and restores through one shared routine instead of inline
-# push/pop sequences in every function: 2.8 KB less flash for about 1,000 cycles on the worst
-# 4 ms tick (measured in simavr, `make bench`).
-AVR_CFLAGS := -mmcu=$(AVR_MCU) -DF_CPU=$(AVR_F_CPU) -Os -g -mcall-prologues $(FC_CSTD) $(FC_WARN) \
+AVR_CFLAGS := -mmcu=$(AVR_MCU) -DF_CPU=$(AVR_F_CPU) -Os -g $(FC_CSTD) $(FC_WARN) \
 	-ffunction-sections -fdata-sections -I$(AVR_SRC_DIR) -isystem $(AVR_ROOT)/build/mavlink \
 	$(AVR_MMCU_INC) -MMD -MP
 AVR_LDFLAGS := -mmcu=$(AVR_MCU) -Wl,--gc-sections \
@@ -39,6 +36,13 @@ AVR_LDFLAGS := -mmcu=$(AVR_MCU) -Wl,--gc-sections \
 AVR_SRCS = $(addprefix $(AVR_SRC_DIR)/,$(FC_SRCS)) \
 	$(sort $(wildcard $(AVR_SRC_DIR)/hal/avr/*.c)) $(AVR_SRC_DIR)/main_avr.c
 AVR_OBJS = $(patsubst $(AVR_SRC_DIR)/%.c,$(AVR_BUILD)/obj/%.o,$(AVR_SRCS))
+# -mcall-prologues (register saves and restores through one shared routine instead of inline
+# push/pop sequences) on the sources whose functions run a few times a tick at most: about
+# 2.4 KB less flash. The files called many times per tick (per receiver edge, per axis) keep
+# the inline sequences, which are faster.
+AVR_HOT_SRCS := fc.c rx/rx.c flight/pid.c flight/mixer.c drivers/mpu.c
+AVR_SMALL_OBJS = $(patsubst %.c,$(AVR_BUILD)/obj/%.o,$(filter-out $(AVR_HOT_SRCS),$(FC_SRCS)))
+$(AVR_SMALL_OBJS): AVR_CFLAGS += -mcall-prologues
 
 .PHONY: firmware flash avr-size
 
