@@ -143,12 +143,12 @@ class SimVehicle:
         if watch is not None:
             watch(out, self.t_us * 1e-6)
             self.pilot.place(self.plant, self.t_us * 1e-6)
-        fw = self.backend.fw
+        fw = getattr(self.backend, "fw", None)  # the native build only (not the HIL's)
         if fw is None:
             return
         if not self._setup_saved and not fw.state.calibrating:
             self._setup_saved = True
-            lib.param_save()
+            lib.param_save(self.t_us & 0xFFFFFFFF)
         if fw.hal.reboots != self._reboots:
             self._reboots = fw.hal.reboots
             fw.boot(self.t_us)  # fc_init: parameters from the EEPROM, gyro calibration
