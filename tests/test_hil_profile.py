@@ -85,7 +85,9 @@ def test_binary_tick_carries_inputs_and_outputs():
         assert r is not None
         ticks, widths = h.watched_values(r)
         assert ticks > 200
-        assert list(struct.unpack("<5H", widths))[:4] == [1234, 1500, 1000, 1600]
+        # decoded within the receiver ISR's latency (a TWI interrupt in progress: ~6 us)
+        got = list(struct.unpack("<5H", widths))[:4]
+        assert all(abs(g - w) <= 8 for g, w in zip(got, (1234, 1500, 1000, 1600), strict=True))
         # disarmed; simavr moves a compare output at an instruction boundary (<= 4 cycles)
         assert r.esc_us == pytest.approx((1000.0,) * 4, abs=0.26)
         assert r.period_us == pytest.approx((4000.0,) * 4, abs=0.26)
