@@ -10,6 +10,7 @@ from typing import Any
 
 import pytest
 
+from megafc._fc import lib
 from megafc.plant.battery import Battery
 from megafc.scenario.faults import MotorFail, Trigger
 from megafc.scenario.gcs import MSG_COMMAND_ACK, MSG_STATUSTEXT, Peer, TelemetryReader, mav
@@ -157,7 +158,7 @@ def test_mavlink_faults_reach_the_firmware() -> None:
 def test_offboard_client_flies_the_vehicle() -> None:
     res, _ = fly("rx-loss-offboard", duration=8.0)
     log = res.log
-    offb = log["mode"] == 1
+    offb = log["mode"] == lib.FC_MODE_OFFBOARD
     assert offb.any()
     alt = log["alt"][offb]
     assert abs(float(alt.mean()) - 1.5) < 0.3  # the client holds its altitude
