@@ -15,6 +15,7 @@ from typing import Any
 
 import pytest
 
+from megafc._fc import lib
 from megafc.scenario.runner import RunConfig, run
 from megafc.sil.backend import SilBackend
 
@@ -149,4 +150,4 @@ def test_offboard_client_had_the_controls_when_the_receiver_died(preset: str) ->
     assert rep["injection_alt_m"] == pytest.approx(1.5, abs=0.2)
     assert rec["injected_s"] > 12.0
     # the mode the firmware reported in the tick of the loss
-    assert rep["mode_at_injection"] == 1, story(rep)
+    assert rep["mode_at_injection"] == lib.FC_MODE_OFFBOARD, story(rep)

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from megafc._fc import lib
 from megafc.scenario.faults import SEVERITY_WARNING, Action
 from megafc.scenario.gcs import MSG_COMMAND_ACK, MSG_STATUSTEXT, Message
 
@@ -64,8 +65,10 @@ def firmware_events(cols: EventColumns, messages: Sequence[Message]) -> list[FwE
                 else:
                     out.append(FwEvent(float(t[i]), "disarmed", "disarmed"))
             elif name == "mode":
-                out.append(FwEvent(float(t[i]), "mode", "mode offboard" if v == 1 else
-                                   "mode stabilize" if v == 0 else f"mode {v}"))
+                out.append(FwEvent(float(t[i]), "mode",
+                                   "mode offboard" if v == lib.FC_MODE_OFFBOARD else
+                                   "mode stabilize" if v == lib.FC_MODE_STABILIZE
+                                   else f"mode {v}"))
             else:
                 lost = prev & ~v
                 back = v & ~prev
