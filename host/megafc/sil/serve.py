@@ -147,7 +147,7 @@ class SimVehicle:
             return
         if not self._setup_saved and not fw.state.calibrating:
             self._setup_saved = True
-            lib.param_save()
+            lib.param_save(self.t_us & 0xFFFFFFFF)  # the firmware clock (its save rate limit)
         if fw.hal.reboots != self._reboots:
             self._reboots = fw.hal.reboots
             fw.boot(self.t_us)  # fc_init: parameters from the EEPROM, gyro calibration
