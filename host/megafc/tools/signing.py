@@ -3,11 +3,11 @@
 setup  sends SETUP_SIGNING with the key of --key FILE (32 raw bytes or a passphrase, as
        --signing-key). A board without a key takes it over the unsigned link; a board that has
        one takes a new key only when the request is signed with the current key (--signing-key).
-       The new key is then tried: a signed REQUEST_MESSAGE must be answered.
+       The new key is then tried: a signed command must be answered.
 clear  sends SETUP_SIGNING with an all-zero key (what MAVProxy's `signing remove` sends), signed
        with --signing-key; the board then accepts unsigned commands again.
-check  tells whether the board demands signatures: an unsigned REQUEST_MESSAGE is sent and, with
-       --signing-key, a signed one.
+check  tells whether the board demands signatures: an unsigned SET_MESSAGE_INTERVAL (HEARTBEAT
+       back to its default: changes nothing) is sent and, with --signing-key, a signed one.
 Without the key the board can still be cleared by hand: see README, Security.
 """
 
@@ -21,8 +21,8 @@ from megafc.link.connection import Connection, LinkError, load_signing_key
 from megafc.tools.common import add_connect_args, open_link, print_json
 
 EPOCH_2015 = 1420070400
-MAV_CMD_REQUEST_MESSAGE = 512
-MSG_AUTOPILOT_VERSION = 148
+MAV_CMD_SET_MESSAGE_INTERVAL = 511
+MSG_HEARTBEAT = 0
 
 
 def signing_timestamp() -> int:
@@ -43,7 +43,9 @@ def _texts_until(conn: Connection, wanted: tuple[str, ...], timeout: float) -> l
 
 
 def _answers_command(conn: Connection) -> bool:
-    ack, _ = conn.command_long(MAV_CMD_REQUEST_MESSAGE, MSG_AUTOPILOT_VERSION, timeout=1.0,
+    """A state-changing command that changes nothing: the HEARTBEAT interval back to its
+    default. Read-only requests would pass the board's gate unsigned and prove nothing."""
+    ack, _ = conn.command_long(MAV_CMD_SET_MESSAGE_INTERVAL, MSG_HEARTBEAT, 0, timeout=1.0,
                                retries=1)
     return ack is not None
 
