@@ -62,8 +62,9 @@ def test_loop_keeps_ticking_without_crash(hil: harness.Hil) -> None:
 
 
 # The pin-change ISR stamps an edge when it runs: another ISR in progress (the UART's, ~100
-# cycles) delays the stamp by up to ~6 us. Which edge that hits moves with the code layout (the
-# 50 Hz ATTITUDE stream is locked to the 20 ms receiver frame), so the bound is the latency.
+# cycles; the TWI's, ~50) delays the stamp by up to ~6 us. Which edge that hits moves with the
+# code layout (the 50 Hz ATTITUDE stream is locked to the 20 ms receiver frame), so the bound
+# is the latency.
 RC_STAMP_TOL_US = 8
 
 
@@ -101,7 +102,7 @@ def test_no_imu_motors_stay_off_through_arming_gesture(hil: harness.Hil) -> None
 
 
 def _virtual_mpu6050(h: harness.Hil) -> None:
-    """A level, still MPU6050 as a register file on the lead's vbus (reads: accel z = +1 g)."""
+    """A level, still MPU6050 on the native HAL's register-file bus (reads: accel z = +1 g)."""
     h.i2c_dev(0x68)
     h.i2c_set(0x68, 0x75, bytes([0x68]))  # WHO_AM_I
     # ACCEL_XOUT_H..GYRO_ZOUT_L, big-endian: ax ay az temp gx gy gz

@@ -10,12 +10,14 @@
 #include "flight/mixer.h"
 #include "flight/units.h"
 #include "hal/hal.h"
+#include "loop_stage.h"
 #include "rx/rc_map.h"
 #include "telemetry/mav.h"
 #include "telemetry/mav_setup.h"
 
 /* The one flight-core state; global so the HIL harness can find it by symbol. */
 fc_t fc;
+volatile uint8_t fc_stage; /* loop_stage.h: for the simavr profiler */
 static uint16_t fc_rc_mapped[RCMAP_CHANNELS]; /* stick widths after rx/rc_map.h, per tick */
 
 #define FC_GYRO_LSB_PER_DPS 65.5f  /* +-500 deg/s */
@@ -107,9 +109,10 @@ void fc_init(uint32_t now_us)
     fc_safety_init(&fc);
     fc_reset_controllers();
     fc.bat_gain = 1.0f;
+    fc.bat_gain_q14 = BAT_GAIN_Q14_ONE;
     for (int i = 0; i < 4; i++) {
         fc.esc_us[i] = (uint16_t)FC_ESC_OFF_US;
-        fc.motor[i] = FC_ESC_OFF_US;
+        fc.motor[i] = (int32_t)FC_ESC_OFF_US * MIX_Q_ONE;
     }
     hal_esc_write(fc.esc_us);
 
@@ -267,19 +270,41 @@ uint16_t fc_rc_us(uint8_t ch)
     return (ch < RCMAP_CHANNELS) ? fc_rc_mapped[ch] : fc.rc.width_us[ch];
 }
 
+/* What the stick mapping needs of the parameters, rebuilt when one changed (a division and
+ * four multiplications a tick otherwise). */
+typedef struct {
+    float band, inv_span, max_angle, max_yaw_rate, thr_max;
+    float rate_max; /* ANGLE_RATE_MAX in rad/s: the angle loop's limit */
+} fc_stick_scale_t;
+
+static const fc_stick_scale_t *fc_stick_scale(void)
+{
+    static fc_stick_scale_t k;
+    static uint16_t gen_done;
+    static bool done;
+    uint16_t gen = param_generation();
+    if (!done || gen != gen_done) {
+        k.band = fc_p(P_RC_DEADBAND);
+        k.inv_span = 1.0f / (500.0f - k.band);
+        k.max_angle = fc_p(P_ANGLE_MAX) * UNITS_DEG2RAD;
+        k.max_yaw_rate = fc_p(P_YAW_RATE_MAX) * UNITS_DEG2RAD;
+        k.thr_max = fc_p(P_THR_MAX);
+        k.rate_max = fc_p(P_ANGLE_RATE_MAX) * UNITS_DEG2RAD;
+        gen_done = gen;
+        done = true;
+    }
+    return &k;
+}
+
 static void fc_stick_setpoint(void)
 {
-    float max_angle = fc_p(P_ANGLE_MAX) * UNITS_DEG2RAD;
-    float band = fc_p(P_RC_DEADBAND);
-    float inv_span = 1.0f / (500.0f - band);
-    fc.sp.roll = fc_stick(fc_rc_us(RC_CH_ROLL), band, inv_span) * max_angle;
+    const fc_stick_scale_t *k = fc_stick_scale();
+    fc.sp.roll = fc_stick(fc_rc_us(RC_CH_ROLL), k->band, k->inv_span) * k->max_angle;
     /* stick forward: nose down */
-    fc.sp.pitch = -fc_stick(fc_rc_us(RC_CH_PITCH), band, inv_span) * max_angle;
-    fc.sp.yaw_rate = fc_stick(fc_rc_us(RC_CH_YAW), band, inv_span) * fc_p(P_YAW_RATE_MAX) *
-                     UNITS_DEG2RAD;
+    fc.sp.pitch = -fc_stick(fc_rc_us(RC_CH_PITCH), k->band, k->inv_span) * k->max_angle;
+    fc.sp.yaw_rate = fc_stick(fc_rc_us(RC_CH_YAW), k->band, k->inv_span) * k->max_yaw_rate;
     float thr = (float)fc_rc_us(RC_CH_THROTTLE);
-    float thr_max = fc_p(P_THR_MAX);
-    fc.sp.throttle = (thr > thr_max) ? thr_max : thr;
+    fc.sp.throttle = (thr > k->thr_max) ? k->thr_max : thr;
 }
 
 /* Rate gains per radian: the parameters are per degree (the thesis's units), the loop runs in
@@ -299,6 +324,15 @@ static pid_gains_t fc_rate_gains(int axis)
 static float fc_clampf(float v, float lo, float hi)
 {
     return (v < lo) ? lo : ((v > hi) ? hi : v);
+}
+
+/* v into [-lim, lim] for lim >= 0, by bit tests (units.h); NaN becomes +-lim. */
+static float fc_clamp_sym(float v, float lim)
+{
+    if (!units_abs_above(v, lim)) {
+        return v;
+    }
+    return (units_bits(v) >> 31) ? -lim : lim;
 }
 
 /* A degraded IMU delivers a usable sample only every few frames and the controllers then run
@@ -332,15 +366,46 @@ static const pid_coeffs_t *fc_rate_coeffs(void)
     return c;
 }
 
+/* A pulse in us as 1/16 us (inputs are pulses and PID outputs, |v| < 4000 us). ldexpf scales by
+ * the exponent alone, and truncation errs by less than 1/16 us: a multiplication, an addition
+ * and a comparison less per value than rounding would cost. */
+static int32_t fc_q4(float us)
+{
+    return (int32_t)ldexpf(us, MIX_Q_SHIFT);
+}
+
+typedef struct {
+    int32_t idle, max, limit; /* ESC_IDLE, ESC_MAX, ESC_LIMIT in 1/16 us */
+    mix_frame_t frame;
+} fc_mix_limits_t;
+
+/* The mixer's parameters as integers, rebuilt when a parameter changed. */
+static const fc_mix_limits_t *fc_mix_limits(void)
+{
+    static fc_mix_limits_t m;
+    static uint16_t gen_done;
+    static bool done;
+    uint16_t gen = param_generation();
+    if (!done || gen != gen_done) {
+        m.idle = fc_q4(fc_p(P_ESC_IDLE));
+        m.max = fc_q4(fc_p(P_ESC_MAX));
+        m.limit = fc_q4(fc_p(P_ESC_LIMIT));
+        m.frame = (fc_p(P_FRAME) >= 0.5f) ? MIX_FRAME_PLUS : MIX_FRAME_X;
+        gen_done = gen;
+        done = true;
+    }
+    return &m;
+}
+
 static void fc_output(float throttle, const float u[3]);
 
 /* Angle loop (P, self-level) -> rate loop (PID) -> mixer -> battery compensation. */
 static void fc_control(void)
 {
-    float rate_max = fc_p(P_ANGLE_RATE_MAX) * UNITS_DEG2RAD;
+    float rate_max = fc_stick_scale()->rate_max;
     float kp_angle = fc_p(P_ANGLE_P) * fc_gain_scale();
-    fc.rate_sp[0] = fc_clampf(kp_angle * (fc.sp.roll - fc.att.roll), -rate_max, rate_max);
-    fc.rate_sp[1] = fc_clampf(kp_angle * (fc.sp.pitch - fc.att.pitch), -rate_max, rate_max);
+    fc.rate_sp[0] = fc_clamp_sym(kp_angle * (fc.sp.roll - fc.att.roll), rate_max);
+    fc.rate_sp[1] = fc_clamp_sym(kp_angle * (fc.sp.pitch - fc.att.pitch), rate_max);
     fc.rate_sp[2] = fc.sp.yaw_rate;
 
     /* On the ground with the throttle down, the integrators would only wind up. */
@@ -358,16 +423,20 @@ static void fc_control(void)
 /* Collective and the three axis commands (us) -> mixer -> battery compensation -> pulses. */
 static void fc_output(float throttle, const float u[3])
 {
-    float idle = fc_p(P_ESC_IDLE);
-    float thr = (throttle < idle) ? idle : throttle;
-    mix_frame_t frame = (fc_p(P_FRAME) >= 0.5f) ? MIX_FRAME_PLUS : MIX_FRAME_X;
-    mix_apply(frame, thr, u[0], u[1], u[2], fc.motor);
-    mix_limit(fc.motor, idle, fc_p(P_ESC_MAX));
-
-    float limit = fc_p(P_ESC_LIMIT);
+    /* Mixer and battery compensation in 1/16 us integers (mixer.h): four float-to-integer
+     * conversions instead of ~40 float operations. */
+    FC_STAGE(MIXER);
+    const fc_mix_limits_t *lim = fc_mix_limits();
+    int32_t thr = fc_q4(throttle);
+    if (thr < lim->idle) {
+        thr = lim->idle;
+    }
+    mix_apply_q(lim->frame, thr, fc_q4(u[0]), fc_q4(u[1]), fc_q4(u[2]), fc.motor);
+    mix_limit_q(fc.motor, lim->idle, lim->max);
     for (int i = 0; i < 4; i++) {
-        float us = fc_clampf(bat_compensate(fc.motor[i], idle, fc.bat_gain), idle, limit);
-        fc.esc_us[i] = (uint16_t)(us + 0.5f);
+        int32_t q = bat_compensate_q(fc.motor[i], lim->idle, fc.bat_gain_q14);
+        q = (q < lim->idle) ? lim->idle : ((q > lim->limit) ? lim->limit : q);
+        fc.esc_us[i] = (uint16_t)((q + MIX_Q_ONE / 2) >> MIX_Q_SHIFT);
     }
 }
 
@@ -385,6 +454,7 @@ static void fc_on_armed(void)
 static void fc_update_battery(void)
 {
     fc_safety_battery(&fc, fc.bat_dt);
+    fc.bat_gain_q14 = bat_comp_gain_q14(fc.bat_gain);
     fc.bat_phase = 0;
     fc.bat_dt = 0.0f;
 }
@@ -424,7 +494,16 @@ static arm_input_t fc_arm_input(uint32_t now_us, bool rc_ok)
 
 static uint32_t fc_rx_timeout_us(void)
 {
-    return (uint32_t)(fc_p(P_FS_RX_TIMEOUT) * 1e6f);
+    static uint32_t us;
+    static uint16_t gen_done;
+    static bool done;
+    uint16_t gen = param_generation();
+    if (!done || gen != gen_done) { /* a float multiplication and conversion, once */
+        us = (uint32_t)(fc_p(P_FS_RX_TIMEOUT) * 1e6f);
+        gen_done = gen;
+        done = true;
+    }
+    return us;
 }
 
 static void fc_update_arming(uint32_t now_us, bool rc_ok)
@@ -542,23 +621,50 @@ void fc_tick(uint32_t now_us)
 {
     uint32_t elapsed = now_us - fc.last_tick_us;
     /* dt from the real tick, clamped so a stall or the first tick cannot kick the filters. */
-    fc.dt = (fc.ticks == 0) ? (float)HAL_TICK_US * 1e-6f
-                            : fc_clampf((float)elapsed * 1e-6f, 0.001f, 0.02f);
+    /* (clamped in integers: two float comparisons less) */
+    fc.dt = (fc.ticks == 0 || elapsed == HAL_TICK_US) ? (float)HAL_TICK_US * 1e-6f
+            : (elapsed < 1000u)                      ? 0.001f
+            : (elapsed > 20000u)                     ? 0.02f
+                                                     : (float)elapsed * 1e-6f;
     /* The controllers run on whole frames: the ESC pulses change exactly at frame starts, and the
      * few microseconds by which the loop wakes late are not part of the control period. */
     uint32_t frames = (fc.ticks == 0 || elapsed < HAL_TICK_US * 3u / 2u)
                           ? 1u
                           : (elapsed + HAL_TICK_US / 2u) / HAL_TICK_US;
-    fc.ctrl_dt = (frames > 5u) ? 0.02f : (float)frames * ((float)HAL_TICK_US * 1e-6f);
+    fc.ctrl_dt = (frames == 1u) ? (float)HAL_TICK_US * 1e-6f
+                 : (frames > 5u) ? 0.02f
+                                 : (float)frames * ((float)HAL_TICK_US * 1e-6f);
     fc.ctrl_held_frames = (uint8_t)(fc.ctrl_held_frames + ((frames > 25u) ? 25u : frames));
     fc.now_us = now_us;
     fc.last_tick_us = now_us;
     fc.ticks++;
 
+    /* Slow work is spread so no two pieces share a tick: the magnetometer every third tick
+     * (its 100 Hz samples), the accelerometer correction (a 10 s loop), the battery (1 Hz
+     * filter) and the safety checks at about 50 Hz each, postponed to the next free tick when
+     * their turn is taken. The worst tick then carries one of them, not several; and
+     * telemetry's periodic messages wait a tick when it carries one (mav_hold_streams). */
+    if (++fc.mag_phase >= FC_MAG_EVERY) {
+        fc.mag_phase = 0; /* byte counters: no 32-bit modulo in the loop */
+    }
+    bool slot_taken = fc.mag_phase == 0 && fc.mpu.mag_present;
+    fc.acc_dt += fc.dt;
+    fc.bat_dt += fc.dt;
+    fc.safe_dt += fc.dt;
+    bool acc_due = ++fc.acc_phase >= FC_ACC_EVERY && !slot_taken;
+    slot_taken = slot_taken || acc_due;
+    bool bat_due = ++fc.bat_phase >= FC_BAT_EVERY && !slot_taken;
+    slot_taken = slot_taken || bat_due;
+    bool safe_due = ++fc.safe_phase >= FC_SAFE_EVERY && !slot_taken;
+
     /* The IMU transfer runs on the bus while the loop does the work that does not need it:
      * telemetry (about the previous tick), the receiver, the battery. */
+    FC_STAGE(SENSOR);
     bool imu_reading = fc_imu_read_start();
+    FC_STAGE(MAVLINK);
+    mav_hold_streams(acc_due || bat_due || safe_due);
     mav_tick(now_us);
+    FC_STAGE(RECEIVER);
 
     hal_rc_edge_t edges[FC_RC_EDGE_BATCH];
     for (uint8_t round = 0; round < FC_RC_DRAIN_ROUNDS; round++) {
@@ -572,33 +678,20 @@ void fc_tick(uint32_t now_us)
     }
     fc_rc_map_update();
 
-    /* Slow work is spread so no two pieces share a tick: the magnetometer every third tick
-     * (its 100 Hz samples), the accelerometer correction (a 10 s loop) and the battery (1 Hz
-     * filter) at about 50 Hz each, postponed to the next free tick when their turn is taken.
-     * The worst tick then carries one of them, not three. */
-    if (++fc.mag_phase >= FC_MAG_EVERY) {
-        fc.mag_phase = 0; /* byte counters: no 32-bit modulo in the loop */
-    }
-    bool slot_taken = fc.mag_phase == 0 && fc.mpu.mag_present;
-    fc.acc_dt += fc.dt;
-    fc.bat_dt += fc.dt;
-    fc.safe_dt += fc.dt;
-    bool acc_due = ++fc.acc_phase >= FC_ACC_EVERY && !slot_taken;
-    slot_taken = slot_taken || acc_due;
-    bool bat_due = ++fc.bat_phase >= FC_BAT_EVERY && !slot_taken;
     if (bat_due) {
+        FC_STAGE(BATTERY);
         fc_update_battery();
         if (arm_is_armed(&fc.arm)) {
             fc_update_trim();
         }
     }
-    slot_taken = slot_taken || bat_due;
-    bool safe_due = ++fc.safe_phase >= FC_SAFE_EVERY && !slot_taken;
 
+    FC_STAGE(SENSOR);
     fc.imu_fresh = imu_reading && fc_imu_read_finish(now_us);
     if (fc.imu_fresh) {
         float gyro_raw[3];
         fc_read_imu(gyro_raw);
+        FC_STAGE(ESTIMATE);
         if (fc.calibrating) {
             fc_calibration_step(gyro_raw, now_us);
         } else {
@@ -609,6 +702,7 @@ void fc_tick(uint32_t now_us)
             att_propagate(&fc.att, fc.gyro, gap);
             vert_accumulate(&fc.vert, fc.mpu.accel);
             if (acc_due) {
+                FC_STAGE(SLOW);
                 att_config_t cfg = {fc_p(P_ATT_TAU), fc_p(P_ATT_ACC_WIN), fc_cos_acc_tilt()};
                 att_correct(&fc.att, fc.acc, fc.acc_dt, &cfg);
             }
@@ -619,15 +713,18 @@ void fc_tick(uint32_t now_us)
         fc.acc_dt = 0.0f;
     }
     if (safe_due) {
+        FC_STAGE(SLOW);
         fc_safety_step(&fc, fc.safe_dt);
         fc.safe_phase = 0;
         fc.safe_dt = 0.0f;
     }
     /* The magnetometer is read behind the control computation. */
+    FC_STAGE(SLOW);
     bool mag_started = fc.mag_phase == 0 && mpu_read_mag_start(&fc.mpu);
 
+    FC_STAGE(CONTROL);
     bool rc_ok = rc_sticks_fresh(&fc.rc, now_us, fc_rx_timeout_us());
-    /* Offboard (telemetry owner): the pilot always wins (sticks, aux switch); a lost receiver
+    /* Offboard: the pilot always wins (sticks, aux switch); a lost receiver
      * hands over to the receiver failsafe (unless OFFB_RC_LOSS keeps a fresh stream flying); a
      * stale stream or a silent commanding station ends it too. */
     if (fc.mode == FC_MODE_OFFBOARD) {
@@ -690,7 +787,7 @@ void fc_tick(uint32_t now_us)
         fc.ctrl_held_frames = 0;
         /* Whatever arrived, a disarmed vehicle gets the stop pulse. */
         for (int i = 0; i < 4; i++) {
-            fc.motor[i] = FC_ESC_OFF_US;
+            fc.motor[i] = (int32_t)FC_ESC_OFF_US * MIX_Q_ONE;
             fc.esc_us[i] = (uint16_t)FC_ESC_OFF_US;
         }
         /* The one exception, behind its own guards: a motor test or ESC calibration that a
@@ -698,12 +795,17 @@ void fc_tick(uint32_t now_us)
         (void)mav_setup_motor_output(fc.esc_us, now_us);
         fc_reset_controllers();
     }
+    FC_STAGE(ESC);
     hal_esc_write(fc.esc_us);
+    FC_STAGE(SLOW);
     if (mag_started && mpu_read_mag_finish(&fc.mpu) && fc.mpu.mag_fresh) {
         fc_read_mag();
     }
+    FC_STAGE(STATUS);
     fc_update_status(rc_ok);
+    FC_STAGE(MAVLINK);
     mav_idle(); /* last: signature hashing in what the tick leaves over */
+    FC_STAGE(LOOP);
 }
 
 void fc_loop_record(uint16_t busy_ticks, uint8_t frames)
@@ -715,8 +817,12 @@ void fc_loop_record(uint16_t busy_ticks, uint8_t frames)
     if (busy_ticks > fc.busy_max) {
         fc.busy_max = busy_ticks;
     }
-    /* Exponential mean over ~64 ticks: cheap and needs no history. */
-    fc.busy_mean += ((float)busy_ticks - fc.busy_mean) * (1.0f / 64.0f);
+    /* Exponential mean over ~64 ticks, kept in 1/64 timer ticks as an integer (three float
+     * operations a tick otherwise); the float copy telemetry reads is refreshed every 16th. */
+    fc.busy_acc += (uint32_t)busy_ticks - (fc.busy_acc >> 6);
+    if ((fc.ticks & 15u) == 0u) {
+        fc.busy_mean = ldexpf((float)fc.busy_acc, -6);
+    }
 }
 
 arm_result_t fc_arm_request(bool arm, float param2, uint32_t now_us)

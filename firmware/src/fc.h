@@ -23,7 +23,9 @@
 #include "flight/vertical.h"
 #include "rx/rx.h"
 
-typedef enum { FC_MODE_STABILIZE = 0, FC_MODE_OFFBOARD = 1 } fc_mode_t;
+/* Values are ArduCopter's custom_mode numbers (STABILIZE 0, GUIDED_NOGPS 20), so ground stations
+ * that decode a quadrotor's HEARTBEAT (pymavlink, MAVProxy, QGroundControl) name them right. */
+typedef enum { FC_MODE_STABILIZE = 0, FC_MODE_OFFBOARD = 20 } fc_mode_t;
 
 typedef enum {
     FC_LED_CALIBRATING = 0, /* 10 Hz blink */
@@ -95,6 +97,7 @@ typedef struct {
     uint32_t overruns;
     uint16_t busy_last, busy_max;
     float busy_mean;
+    uint32_t busy_acc;        /* busy_mean * 64, the integer the loop updates */
 
     rc_t rc;
     mpu_t mpu;
@@ -141,9 +144,10 @@ typedef struct {
     offb_t offb;          /* offboard setpoints (telemetry: SET_ATTITUDE_TARGET) */
     fc_setpoint_t sp;
     float rate_sp[3];     /* rad/s */
-    float motor[4];       /* us, mixed and limited, before battery compensation */
+    int32_t motor[4];     /* 1/16 us (MIX_Q_ONE), mixed and limited, before battery compensation */
     uint16_t esc_us[4];   /* what was written */
     float bat_gain;
+    uint16_t bat_gain_q14; /* bat_gain for the integer mixer path (16384 = 1) */
 
     uint32_t sensors_present, sensors_health;
     fc_led_state_t led_state;
@@ -184,7 +188,7 @@ uint16_t fc_rc_us(uint8_t ch);
 enum { FC_LED_CYCLE_MS = 3000 };
 bool fc_led_pattern(fc_led_state_t state, uint16_t ms);
 
-/* Offboard (telemetry owner, see flight/offboard.h): entering FC_MODE_OFFBOARD needs the vehicle
+/* Offboard (see flight/offboard.h): entering FC_MODE_OFFBOARD needs the vehicle
  * armed and the request from MAV_GCS_SYSID (when set); the sender becomes the owner, and while
  * it flies nobody else may enter. Leaving is always allowed. A setpoint is taken only while
  * armed, in offboard mode and from the owner. */

@@ -16,6 +16,8 @@ import statistics
 import sys
 from typing import Any
 
+from megafc import args as a
+
 
 def sil_realtime(runs: int) -> dict[str, Any]:
     from megafc.scenario.runner import RunConfig, run
@@ -30,14 +32,14 @@ def sil_realtime(runs: int) -> dict[str, Any]:
             "sim_seconds": rep["sim_seconds"]}
 
 
-def avr_figures(seconds: float) -> dict[str, Any]:
+def avr_figures(seconds: float, profile: bool = False) -> dict[str, Any]:
     from megafc.hil import bench, harness
 
     missing = harness.toolchain_missing()
     if missing:
         return {"error": f"AVR figures skipped: {missing}"}
     print("  avr: simavr run (disarmed and armed phases)", file=sys.stderr)
-    out = bench.measure(seconds, build=True)
+    out = bench.measure(seconds, build=True, profile=profile)
     from megafc.hil import sign_bench
 
     print("  avr: signed traffic (simavr)", file=sys.stderr)
@@ -47,11 +49,14 @@ def avr_figures(seconds: float) -> dict[str, Any]:
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("bench", help="speed and size figures (SIL real-time factor, AVR)",
-                       description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--runs", type=int, default=5, help="SIL runs for the median")
+                       description=__doc__)
+    p.add_argument("--runs", type=a.positive_int, default=5, help="SIL runs for the median")
     p.add_argument("--no-avr", action="store_true", help="skip the simavr figures")
-    p.add_argument("--avr-seconds", type=float, default=2.0,
+    p.add_argument("--avr-seconds", type=a.duration, default=2.0,
                    help="simulated seconds per AVR phase")
+    p.add_argument("--profile", action="store_true",
+                   help="profile the armed HIL hover: cycles per loop stage, interrupt vector "
+                        "and function")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=main)
 
@@ -59,7 +64,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def main(args: argparse.Namespace) -> int:
     res: dict[str, Any] = {"sil_realtime_factor": sil_realtime(args.runs)}
     if not args.no_avr:
-        res["avr"] = avr_figures(args.avr_seconds)
+        res["avr"] = avr_figures(args.avr_seconds, args.profile)
     if args.json:
         print(json.dumps(res, indent=2))
         return 0

@@ -116,6 +116,9 @@
     X(MAV_GCS_SYSID, PARAM_T_INT,   255.0f,  0.0f, 255.0f, PARAM_GROUND) /* 0: anyone commands */ \
     X(OFFB_STICK_BAND,PARAM_T_INT,  50.0f,   10.0f, 300.0f, PARAM_GROUND)/* us: pilot takes over */\
     X(OFFB_RC_LOSS,  PARAM_T_INT,   0.0f,    0.0f, 1.0f, PARAM_GROUND)   /* 1: keep while fresh */ \
-    X(OFFB_GCS_TIMEOUT,PARAM_T_FLOAT,3.0f,   0.5f, 30.0f, PARAM_GROUND)  /* s GCS heartbeat */
+    X(OFFB_GCS_TIMEOUT,PARAM_T_FLOAT,3.0f,   0.5f, 30.0f, PARAM_GROUND)  /* s GCS heartbeat */ \
+    /* Ground-station conventions: every arming check is always on; ARMING_CHECK = 1 ("all")  \
+     * says so the way ArduPilot's ground stations read it, and cannot be changed. */         \
+    X(ARMING_CHECK,  PARAM_T_INT,   1.0f,    1.0f, 1.0f, PARAM_GROUND)   /* 1 = all, fixed */
 
 #endif

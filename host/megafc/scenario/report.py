@@ -21,6 +21,13 @@ def _f(x: Any, fmt: str = "{:.3f}") -> str:
     return "-" if x is None else fmt.format(x)
 
 
+def speed_text(factor: float | None) -> str:
+    """Real-time factor as read: one decimal below 10x (0.6x, not "1x"), whole numbers above."""
+    if factor is None:
+        return "-"
+    return f"{factor:.1f}x" if factor < 10.0 else f"{factor:.0f}x"
+
+
 def summary_table(rep: dict[str, Any]) -> str:
     rows: list[tuple[str, str, str]] = []
     att, peak = rep["attitude_rms_deg"], rep["attitude_peak_deg"]
@@ -29,7 +36,7 @@ def summary_table(rep: dict[str, Any]) -> str:
                  rep["backend"]))
     rows.append(("sim time / wall time",
                  f"{rep['sim_seconds']:.1f} s / {rep['wall_seconds']:.2f} s",
-                 f"{_f(rep['realtime_factor'], '{:.0f}')}x real time"))
+                 f"{speed_text(rep['realtime_factor'])} real time"))
     rows.append(("armed / crashed", f"{rep['armed']} / {rep['crashed']}", rep["final_state"]))
     rows.append(("attitude RMS roll, pitch [deg]", f"{_f(att['roll'])}, {_f(att['pitch'])}",
                  f"goal <= {GOALS['attitude_rms']}"))
@@ -54,10 +61,27 @@ def summary_table(rep: dict[str, Any]) -> str:
                  f"{_f(bat['min_v'], '{:.2f}')}", f"{bat['charge_used_mah']} mAh used"))
     rows.append(("max tilt [deg] / loop overruns", f"{rep['max_tilt_deg']:.2f} / "
                  f"{rep['loop_overruns']}", ""))
+    rows.extend(_board_rows(rep))
     rows.extend(_fault_rows(rep))
     w0 = max(len(r[0]) for r in rows)
     w1 = max(len(r[1]) for r in rows)
     return "\n".join(f"{a:<{w0}}  {b:<{w1}}  {c}".rstrip() for a, b, c in rows)
+
+
+def _board_rows(rep: dict[str, Any]) -> list[tuple[str, str, str]]:
+    """The board's own figures (HIL: measured in simavr); none in SIL."""
+    loop = rep.get("loop_cycles")
+    if not loop:
+        return []
+    load = rep["cpu_load_pct"]
+    return [
+        ("loop cycles max / mean", f"{loop['max']} / {loop['mean']:.0f}",
+         f"of {loop['budget']} per 4 ms tick"),
+        ("CPU load max / mean [%]", f"{load['max']:.1f} / {load['mean']:.1f}", ""),
+        ("free stack [B] / ESC jitter [us]",
+         f"{rep['stack_free_min_bytes']} / {rep['esc_period_jitter_us']:.4f}",
+         f"emulated at {_f(rep['emulated_mhz'], '{:.1f}')} MHz (board 16)"),
+    ]
 
 
 def _fault_rows(rep: dict[str, Any]) -> list[tuple[str, str, str]]:

@@ -18,12 +18,15 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+from pymavlink import mavutil
+
+from megafc import args as a
 from megafc.link.connection import Connection, result_name
 from megafc.tools.common import add_connect_args, open_link, print_json
 
-MAV_PARAM_TYPE_REAL32 = 9
-MAV_PARAM_TYPE_INT32 = 6
-MAV_CMD_PREFLIGHT_STORAGE = 245
+_M = mavutil.mavlink
+MAV_PARAM_TYPE_REAL32 = _M.MAV_PARAM_TYPE_REAL32
 
 
 class ParamError(RuntimeError):
@@ -47,7 +50,19 @@ class Param:
 
 def f32(x: float) -> float:
     """The value as it travels: a 32-bit float."""
-    return struct.unpack("<f", struct.pack("<f", x))[0]
+    return float(struct.unpack("<f", struct.pack("<f", x))[0])
+
+
+def same_on_board(a_value: float, b_value: float) -> bool:
+    """Equal as the board stores them: 32-bit floats within two units in the last place (a
+    file written with 8 or 9 digits, 0.015000999 for 0.015001, lands on a neighbour)."""
+    if math.isnan(a_value) or math.isnan(b_value):
+        return math.isnan(a_value) and math.isnan(b_value)
+    x, y = f32(a_value), f32(b_value)
+    if x == y:
+        return True
+    ulp = float(np.spacing(np.float32(max(abs(x), abs(y)))))
+    return abs(x - y) <= 2.0 * ulp
 
 
 def format_value(v: float, is_int: bool = False) -> str:
@@ -62,7 +77,8 @@ def format_value(v: float, is_int: bool = False) -> str:
 
 
 def _about(text: str, name: str) -> bool:
-    """A firmware refusal text about this parameter ("NAME=v refused: ...", "NAME: ...")."""
+    """A firmware text naming this parameter: shown to the user as the reason of a refusal
+    (whether a set was refused is decided by the value read back, never by the text)."""
     return text.startswith((name + "=", name + ":"))
 
 
@@ -126,7 +142,7 @@ class ParamClient:
     def get(self, name: str, retries: int = RETRIES, wait: float = WAIT) -> Param:
         c = self.conn
         name = name.upper()
-        for _ in range(retries):
+        for attempt in range(retries):
             self.texts.clear()
             c.send(c.mav.param_request_read_encode(c.target_system, c.target_component,
                                                    name.encode(), -1))
@@ -136,9 +152,19 @@ class ParamClient:
                 p = self._take(m) if m is not None else None
                 if p is not None and p.name == name:
                     return p
-                if any(_about(t, name) and "no such parameter" in t for t in self.texts):
-                    raise ParamError(f"{name}: no such parameter")
+            if attempt == 1:
+                self._check_exists(name)
         raise ParamError(f"{name}: no answer after {retries} tries")
+
+    def _check_exists(self, name: str) -> None:
+        """No answer to a name: the vehicle's own table (count and names, from the parameter
+        protocol) tells an unknown name from a lossy link."""
+        try:
+            table = self.fetch_all(timeout=5.0)
+        except ParamError:
+            return  # the link is the problem: keep trying
+        if name not in table:
+            raise ParamError(f"{name}: no such parameter on the vehicle")
 
     def set(self, name: str, value: float, retries: int = RETRIES, wait: float = WAIT) -> Param:
         """Sets and reads back; raises ParamError with the firmware's reason when refused."""
@@ -147,7 +173,7 @@ class ParamClient:
         known = self.params.get(name)
         if known is None:
             # The board refuses a set that names another type than the parameter's own: learn
-            # it first (one read; an unknown name raises here with the board's reason).
+            # it first (one read; an unknown name raises here, found in the vehicle's table).
             known = self.get(name, retries=retries, wait=wait)
         ptype = known.type
         for _ in range(retries):
@@ -162,12 +188,9 @@ class ParamClient:
                 if p is not None and p.name == name:
                     got = p
                     end = min(end, time.monotonic() + 0.2)  # a refusal text follows closely
-                reason = [t for t in self.texts if _about(t, name)]
-                if got is None and reason and "no such parameter" in reason[0]:
-                    raise ParamError(reason[0])
             if got is None:
                 continue
-            if got.value == f32(value) or (math.isnan(value) and math.isnan(got.value)):
+            if same_on_board(got.value, value):
                 return got
             reason = [t for t in self.texts if _about(t, name)]
             why = reason[0] if reason else f"{name} refused: the vehicle kept {got.text()}"
@@ -175,10 +198,10 @@ class ParamClient:
         raise ParamError(f"{name}: no answer after {retries} tries")
 
     def save_eeprom(self) -> tuple[bool, str]:
-        ack, texts = self.conn.command_long(MAV_CMD_PREFLIGHT_STORAGE, 1)
+        ack, texts = self.conn.command_long(_M.MAV_CMD_PREFLIGHT_STORAGE, 1)
         if ack is None:
             return False, "no COMMAND_ACK for the EEPROM save"
-        ok = ack.result == 0
+        ok = ack.result == _M.MAV_RESULT_ACCEPTED
         note = "; ".join(texts) if texts else result_name(ack.result)
         return ok, note
 
@@ -193,9 +216,10 @@ def read_file(path: Path) -> dict[str, float]:
         if len(parts) < 2:
             raise ParamError(f"{path}:{n}: expected NAME VALUE")
         try:
-            out[parts[0].upper()] = float(parts[1])
-        except ValueError as e:
-            raise ParamError(f"{path}:{n}: {parts[1]!r} is not a number") from e
+            name = a.param_name(parts[0])
+            out[name] = a.float32(parts[1])
+        except argparse.ArgumentTypeError as e:
+            raise ParamError(f"{path}:{n}: {e}") from None
     return out
 
 
@@ -210,7 +234,7 @@ def _diff(vehicle: dict[str, Param], file: dict[str, float]) -> list[dict[str, A
         p = vehicle.get(name)
         if p is None:
             rows.append({"name": name, "file": v, "vehicle": None})
-        elif f32(v) != p.value:
+        elif not same_on_board(v, p.value):
             rows.append({"name": name, "file": v, "vehicle": p.value})
     for name, p in vehicle.items():
         if name not in file:
@@ -219,6 +243,11 @@ def _diff(vehicle: dict[str, Param], file: dict[str, float]) -> list[dict[str, A
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.op in ("load", "diff"):
+        try:
+            args.wanted = read_file(args.file)  # a bad file is a user error: before the link
+        except ParamError as e:
+            raise a.UsageError(str(e)) from None
     conn = open_link(args)
     if conn is None:
         return 2
@@ -271,7 +300,7 @@ def _run(args: argparse.Namespace, pc: ParamClient) -> int:
         else:
             print(f"{len(params)} parameters written to {args.file}")
         return 0
-    wanted = read_file(args.file)
+    wanted = args.wanted
     params = pc.fetch_all(progress=not args.json)
     rows = _diff(params, wanted)
     if op == "diff":
@@ -310,22 +339,24 @@ def _run(args: argparse.Namespace, pc: ParamClient) -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("params", help="list, get, set, save, load or diff vehicle parameters",
-                       description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+                       description=__doc__)
     add_connect_args(p)
     p.add_argument("--json", action="store_true", help="machine-readable output")
-    ops = p.add_subparsers(dest="op", required=True, metavar="OP")
-    ops.add_parser("list", help="download and print every parameter")
+    ops = a.add_subcommands(p, dest="op", required=True, metavar="OP")
+    children = [ops.add_parser("list", help="download and print every parameter")]
     g = ops.add_parser("get", help="read one parameter")
-    g.add_argument("name")
+    g.add_argument("name", type=a.param_name)
     s = ops.add_parser("set", help="set one parameter (read back, then saved to EEPROM)")
-    s.add_argument("name")
-    s.add_argument("value", type=float)
+    s.add_argument("name", type=a.param_name)
+    s.add_argument("value", type=a.float32, help="a number (negative ones need no --)")
     s.add_argument("--no-save", action="store_true", help="do not store in EEPROM")
     sv = ops.add_parser("save", help="write every parameter to FILE")
-    sv.add_argument("file", type=Path)
+    sv.add_argument("file", type=a.output_file)
     ld = ops.add_parser("load", help="set the parameters of FILE that differ, then save")
-    ld.add_argument("file", type=Path)
+    ld.add_argument("file", type=a.text_file)
     ld.add_argument("--no-save", action="store_true", help="do not store in EEPROM")
     df = ops.add_parser("diff", help="compare FILE with the vehicle (exit 3 if they differ)")
-    df.add_argument("file", type=Path)
+    df.add_argument("file", type=a.text_file)
+    children += [g, s, sv, ld, df]
+    a.repeat_options(p, children)
     p.set_defaults(func=run)
