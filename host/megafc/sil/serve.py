@@ -178,12 +178,12 @@ class SimVehicle:
         if watch is not None:
             watch(out, self.t_us * 1e-6)
             self.pilot.place(self.plant, self.t_us * 1e-6)
-        fw = getattr(self.backend, "fw", None)  # the native build only (not the HIL's)
+        fw = self.backend.fw
         if fw is None:
             return
         if not self._setup_saved and not fw.state.calibrating:
             self._setup_saved = True
-            lib.param_save(self.t_us & 0xFFFFFFFF)
+            lib.param_save(self.t_us & 0xFFFFFFFF)  # the firmware clock (its save rate limit)
         if fw.hal.reboots != self._reboots:
             self._reboots = fw.hal.reboots
             fw.boot(self.t_us)  # fc_init: parameters from the EEPROM, gyro calibration
