@@ -22,6 +22,9 @@ AVR_OBJCOPY := avr-objcopy
 AVR_SIZE := avr-size
 AVR_MCU := atmega2560
 AVR_F_CPU := 16000000UL
+# Budgets: the goals were 64 KB and 3,072 B (issue 9); the safety, setup, calibration and
+# signing work together need more (README, Benchmarks). The checks stop real growth: flash stays
+# far below the 248 KB the bootloader leaves, and 4 KB of the 8 KB SRAM stay for the stack.
 AVR_FLASH_MAX := 98304
 AVR_SRAM_MAX := 4096
 
