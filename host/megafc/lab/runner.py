@@ -22,7 +22,8 @@ from megafc.lab.feedback import FEEDBACK
 from megafc.lab.link import OFFBOARD_MODE, LabLink, mav
 from megafc.plant import Quadrotor, SensorConfig, get_preset
 from megafc.plant.disturbance import DisturbanceConfig
-from megafc.scenario.runner import PLANT_STEPS_PER_TICK, TICK_US, prepare_backend
+from megafc.scenario.lockstep import PLANT_STEPS_PER_TICK, TICK_US
+from megafc.scenario.runner import prepare_backend
 from megafc.sil.backend import SilBackend
 
 STICKS = (1500.0, 1500.0, 1000.0, 1500.0)  # receiver present, sticks centred, throttle low
