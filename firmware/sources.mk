@@ -13,8 +13,12 @@ FC_SRCS := \
 	flight/arming.c \
 	flight/failsafe.c \
 	flight/offboard.c \
+	flight/heading.c \
+	sensors/compass.c \
+	sensors/magcal.c \
 	telemetry/mav.c \
-	telemetry/mav_text.c
+	telemetry/mav_text.c \
+	telemetry/mav_magcal.c
 
 FC_CSTD := -std=c99
 FC_WARN := -Wall -Wextra -Werror -Wshadow -Wstrict-prototypes -Wmissing-prototypes

@@ -14,7 +14,6 @@ fc_t fc;
 
 #define FC_GYRO_LSB_PER_DPS 65.5f  /* +-500 deg/s */
 #define FC_ACC_LSB_PER_G 4096.0f   /* +-8 g */
-#define FC_MAG_UT_PER_LSB 0.15f    /* AK8963 16-bit */
 #define FC_ESC_OFF_US 1000.0f      /* disarmed, start-up, calibration */
 #define FC_IMU_FAULT_DISARM 25u    /* consecutive failed reads (100 ms) before an armed cut */
 /* The magnetometer samples at 100 Hz; the accelerometer correction is a 10 s loop, so 50 Hz
@@ -56,6 +55,11 @@ const fc_t *fc_state(void)
     return &fc;
 }
 
+compass_t *fc_compass(void)
+{
+    return &fc.compass;
+}
+
 static float fc_p(param_id_t id)
 {
     return param_values[id];
@@ -90,6 +94,7 @@ void fc_init(uint32_t now_us)
     }
     rc_init(&fc.rc);
     att_init(&fc.att);
+    compass_init(&fc.compass);
     bat_init(&fc.bat);
     arm_init(&fc.arm);
     fs_init(&fc.fs);
@@ -127,20 +132,6 @@ static void fc_read_imu(float gyro_raw[3])
     fc.acc[0] = (float)m->accel[0] * a_scale - fc_p(P_ACC_TRIM_X) * UNITS_G;
     fc.acc[1] = -(float)m->accel[1] * a_scale - fc_p(P_ACC_TRIM_Y) * UNITS_G;
     fc.acc[2] = -(float)m->accel[2] * a_scale;
-}
-
-static void fc_read_mag(void)
-{
-    const mpu_t *m = &fc.mpu;
-    float raw[3];
-    for (int i = 0; i < 3; i++) {
-        raw[i] = (float)m->mag[i] * m->mag_asa[i] * FC_MAG_UT_PER_LSB;
-    }
-    /* AK8963 axes: x_b = y_m, y_b = -x_m, z_b = z_m. */
-    float body[3] = {raw[1], -raw[0], raw[2]};
-    fc.mag[0] = (body[0] - fc_p(P_MAG_OFS_X)) * fc_p(P_MAG_SCL_X);
-    fc.mag[1] = (body[1] - fc_p(P_MAG_OFS_Y)) * fc_p(P_MAG_SCL_Y);
-    fc.mag[2] = (body[2] - fc_p(P_MAG_OFS_Z)) * fc_p(P_MAG_SCL_Z);
 }
 
 /* cos(ATT_ACC_TILT), recomputed only when the parameter changes (cosf: ~2000 AVR cycles). */
@@ -197,6 +188,7 @@ static void fc_calibration_step(const float gyro_raw[3], uint32_t now_us)
     }
     /* The averaged accelerometer gives a start attitude without the noise of one sample. */
     att_reset_from_accel(&fc.att, acc_mean);
+    compass_heading_reset(&fc.compass);
     fc_event_push(FC_EVT_GYRO_CAL_DONE, 0);
 }
 
@@ -301,12 +293,16 @@ static void fc_control(void)
     }
 }
 
-/* Integrators start from zero and heading from 0. Roll and pitch keep the filter's at-rest
- * estimate: it is the accelerometer's attitude already, averaged instead of one noisy sample. */
+/* Integrators start from zero and, without a magnetic heading, heading from 0. Roll and pitch
+ * keep the filter's at-rest estimate: it is the accelerometer's attitude already, averaged
+ * instead of one noisy sample. A calibration by hand cannot go on in flight. */
 static void fc_on_armed(void)
 {
     fc_reset_controllers();
-    fc.att.yaw = 0.0f;
+    if (!fc.compass.use) {
+        fc.att.yaw = 0.0f;
+    }
+    compass_cal_cancel(&fc.compass);
     fc.mode = FC_MODE_STABILIZE;
     fc_event_push(FC_EVT_ARMED, 0);
 }
@@ -392,16 +388,19 @@ bool fc_led_pattern(fc_led_state_t state, uint16_t ms)
 
 static void fc_update_status(bool rc_ok)
 {
-    uint32_t present = 0, health = 0;
+    uint32_t present = 0, enabled, health = 0;
     if (fc.mpu.kind != MPU_KIND_NONE) {
         present |= FC_SENSOR_GYRO | FC_SENSOR_ACCEL;
         if (fc.mpu.healthy) {
             health |= FC_SENSOR_GYRO | FC_SENSOR_ACCEL;
         }
     }
+    /* The magnetometer is enabled when calibrated and used for the heading; healthy when it
+     * reads and its last sample was inside the field window. */
+    bool mag_reads = fc.mpu.mag_present && (fc.mpu.mag_errors == 0 || fc.mpu.healthy);
     if (fc.mpu.mag_present) {
         present |= FC_SENSOR_MAG;
-        if (fc.mpu.mag_errors == 0 || fc.mpu.healthy) {
+        if (mag_reads && (!fc.compass.use || fc.compass.healthy)) {
             health |= FC_SENSOR_MAG;
         }
     }
@@ -417,7 +416,12 @@ static void fc_update_status(bool rc_ok)
             health |= FC_SENSOR_BATTERY;
         }
     }
+    enabled = present & ~(uint32_t)FC_SENSOR_MAG;
+    if (fc.mpu.mag_present && fc.compass.use) {
+        enabled |= FC_SENSOR_MAG;
+    }
     fc.sensors_present = present;
+    fc.sensors_enabled = enabled;
     fc.sensors_health = health;
 
     bool sensor_ok = fc.mpu.kind != MPU_KIND_NONE && fc.mpu.healthy;
@@ -483,9 +487,12 @@ void fc_tick(uint32_t now_us)
     fc.bat_dt += fc.dt;
     bool acc_due = ++fc.acc_phase >= FC_ACC_EVERY && !slot_taken;
     slot_taken = slot_taken || acc_due;
-    if (++fc.bat_phase >= FC_BAT_EVERY && !slot_taken) {
+    bool bat_now = ++fc.bat_phase >= FC_BAT_EVERY && !slot_taken;
+    if (bat_now) {
         fc_update_battery();
     }
+    /* The heading (and a calibration's solve) takes a tick none of those use. */
+    bool free_tick = fc.mag_phase != 0 && !acc_due && !bat_now;
 
     if (mpu_read_finish(&fc.mpu)) {
         float gyro_raw[3];
@@ -498,7 +505,13 @@ void fc_tick(uint32_t now_us)
                 att_config_t cfg = {fc_p(P_ATT_TAU), fc_p(P_ATT_ACC_WIN), fc_cos_acc_tilt()};
                 att_correct(&fc.att, fc.acc, fc.acc_dt, &cfg);
             }
+            if (free_tick) {
+                compass_heading(&fc.compass, &fc.att);
+            }
         }
+    }
+    if (free_tick) {
+        compass_tick(&fc.compass);
     }
     if (acc_due) {
         fc.acc_phase = 0;
@@ -553,7 +566,7 @@ void fc_tick(uint32_t now_us)
     }
     hal_esc_write(fc.esc_us);
     if (mag_started && mpu_read_mag_finish(&fc.mpu) && fc.mpu.mag_fresh) {
-        fc_read_mag();
+        compass_sample(&fc.compass, &fc.mpu);
     }
     fc_update_status(rc_ok);
 }

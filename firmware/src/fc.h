@@ -18,6 +18,7 @@
 #include "flight/offboard.h"
 #include "flight/pid.h"
 #include "rx/rx.h"
+#include "sensors/compass.h"
 
 typedef enum { FC_MODE_STABILIZE = 0, FC_MODE_OFFBOARD = 1 } fc_mode_t;
 
@@ -92,7 +93,7 @@ typedef struct {
     /* sensors in body FRD, SI units */
     float gyro[3];       /* rad/s, bias removed */
     float acc[3];        /* m/s^2 specific force, trimmed */
-    float mag[3];        /* uT, hard/soft iron corrected */
+    compass_t compass;   /* magnetometer: calibration, heading, on-board calibration */
     float gyro_bias[3];  /* rad/s */
 
     /* gyro calibration */
@@ -112,7 +113,7 @@ typedef struct {
     uint16_t esc_us[4];   /* what was written */
     float bat_gain;
 
-    uint32_t sensors_present, sensors_health;
+    uint32_t sensors_present, sensors_enabled, sensors_health;
     fc_led_state_t led_state;
     bool led_on;
     uint16_t led_ms;      /* LED pattern time, 0..FC_LED_CYCLE_MS */
@@ -133,6 +134,8 @@ void fc_tick(uint32_t now_us);
 /* Called by the entry point after each tick with the busy time and frames elapsed. */
 void fc_loop_record(uint16_t busy_ticks, uint8_t frames);
 const fc_t *fc_state(void);
+/* The magnetometer, for the calibration protocol (telemetry/mav_magcal.c). */
+compass_t *fc_compass(void);
 
 /* Commands (ground station). */
 arm_result_t fc_arm_request(bool arm, uint32_t now_us);

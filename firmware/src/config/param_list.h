@@ -50,12 +50,19 @@
     X(GYRO_CAL_MOVE, PARAM_T_FLOAT, 3.0f,    0.5f, 20.0f, 0)  /* deg/s: moving, restart */ \
     X(ACC_TRIM_X,    PARAM_T_FLOAT, 0.0f,    -0.3f, 0.3f, 0)  /* g, level calibration */   \
     X(ACC_TRIM_Y,    PARAM_T_FLOAT, 0.0f,    -0.3f, 0.3f, 0)  /* g */                      \
-    X(MAG_OFS_X,     PARAM_T_FLOAT, 0.0f,    -500.0f, 500.0f, 0) /* uT hard iron */        \
-    X(MAG_OFS_Y,     PARAM_T_FLOAT, 0.0f,    -500.0f, 500.0f, 0)                           \
-    X(MAG_OFS_Z,     PARAM_T_FLOAT, 0.0f,    -500.0f, 500.0f, 0)                           \
-    X(MAG_SCL_X,     PARAM_T_FLOAT, 1.0f,    0.2f, 5.0f, 0)   /* soft iron, diagonal */    \
-    X(MAG_SCL_Y,     PARAM_T_FLOAT, 1.0f,    0.2f, 5.0f, 0)                                \
-    X(MAG_SCL_Z,     PARAM_T_FLOAT, 1.0f,    0.2f, 5.0f, 0)                                \
+    X(MAG_OFS_X,     PARAM_T_FLOAT, 0.0f,    -3000.0f, 3000.0f, 0) /* mG hard iron, body */\
+    X(MAG_OFS_Y,     PARAM_T_FLOAT, 0.0f,    -3000.0f, 3000.0f, 0) /* mG */                \
+    X(MAG_OFS_Z,     PARAM_T_FLOAT, 0.0f,    -3000.0f, 3000.0f, 0) /* mG */                \
+    X(MAG_SI_XX,     PARAM_T_FLOAT, 1.0f,    0.2f, 5.0f, 0)   /* soft iron W, symmetric */ \
+    X(MAG_SI_YY,     PARAM_T_FLOAT, 1.0f,    0.2f, 5.0f, 0)                                \
+    X(MAG_SI_ZZ,     PARAM_T_FLOAT, 1.0f,    0.2f, 5.0f, 0)                                \
+    X(MAG_SI_XY,     PARAM_T_FLOAT, 0.0f,    -1.0f, 1.0f, 0)                               \
+    X(MAG_SI_XZ,     PARAM_T_FLOAT, 0.0f,    -1.0f, 1.0f, 0)                               \
+    X(MAG_SI_YZ,     PARAM_T_FLOAT, 0.0f,    -1.0f, 1.0f, 0)                               \
+    X(MAG_FIELD,     PARAM_T_FLOAT, 0.0f,    0.0f, 2000.0f, 0) /* mG calibrated; 0 none */ \
+    X(MAG_FIELD_WIN, PARAM_T_FLOAT, 0.15f,   0.02f, 1.0f, 0) /* reject | |m|/field-1 | > */\
+    X(MAG_TAU,       PARAM_T_FLOAT, 2.0f,    0.0f, 100.0f, 0) /* s heading fusion; 0 off */\
+    X(MAG_DECL,      PARAM_T_FLOAT, 0.0f,    -180.0f, 180.0f, 0) /* deg declination, E+ */ \
     X(OFFB_TIMEOUT,  PARAM_T_FLOAT, 0.5f,    0.1f, 5.0f, 0)   /* s setpoint watchdog */    \
     X(OFFB_MAX_TILT, PARAM_T_FLOAT, 30.0f,   5.0f, 60.0f, 0)  /* deg clamp */              \
     X(MAV_SYSID,     PARAM_T_INT,   1.0f,    1.0f, 250.0f, 0)                              \

@@ -17,6 +17,8 @@ void att_init(att_t *a)
 {
     a->roll = a->pitch = a->yaw = 0.0f;
     a->cos_tilt = 1.0f;
+    a->sr = a->sp = 0.0f;
+    a->cr = a->cp = 1.0f;
     a->acc_used = false;
     a->acc_rejected = 0;
 }
@@ -45,6 +47,10 @@ void att_propagate(att_t *a, const float gyro[3], float dt)
     a->pitch += (gyro[1] * cr - gyro[2] * sr) * dt;
     a->yaw = units_wrap_pi(a->yaw + qr * inv_cp * dt);
     a->cos_tilt = cr * cp;
+    a->sr = sr;
+    a->cr = cr;
+    a->sp = sp;
+    a->cp = cp;
 }
 
 void att_correct(att_t *a, const float acc[3], float dt, const att_config_t *cfg)

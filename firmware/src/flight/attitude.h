@@ -8,6 +8,8 @@
 typedef struct {
     float roll, pitch, yaw; /* rad, ZYX Euler angles */
     float cos_tilt;         /* cos(roll) cos(pitch) at the last propagation */
+    float sr, cr, sp, cp;   /* sin/cos of roll and pitch at the last propagation (the heading
+                             * reuses them: no trigonometry of its own) */
     bool acc_used;          /* the last update applied the accelerometer correction */
     uint32_t acc_rejected; /* updates where |a| was outside the 1 g window */
 } att_t;

@@ -14,7 +14,9 @@
 
 #include "fc.h"
 #include "hal/hal.h"
+#include "flight/units.h"
 #include "hal/hal_rom.h"
+#include "telemetry/mav_magcal.h"
 #include "telemetry/mav_text.h"
 
 /* ---- MAVLink configuration (before the generated headers) -------------------------------- */
@@ -79,7 +81,7 @@ static inline const mavlink_msg_entry_t *mavlink_get_msg_entry(uint32_t msgid)
 static const uint16_t mav_stream_msgid[MAV_STREAM_COUNT] HAL_ROM = {
     MAVLINK_MSG_ID_HEARTBEAT,        MAVLINK_MSG_ID_SYS_STATUS,     MAVLINK_MSG_ID_ATTITUDE,
     MAVLINK_MSG_ID_RAW_IMU,          MAVLINK_MSG_ID_RC_CHANNELS,    MAVLINK_MSG_ID_SERVO_OUTPUT_RAW,
-    MAVLINK_MSG_ID_ATTITUDE_TARGET,
+    MAVLINK_MSG_ID_ATTITUDE_TARGET,  MAVLINK_MSG_ID_SCALED_IMU,
 };
 
 /* One-shot messages beyond the streams (REQUEST_MESSAGE). */
@@ -94,6 +96,16 @@ typedef char mav_sev_check[((int)MAV_TEXT_SEV_EMERGENCY == (int)MAV_SEVERITY_EME
                             (int)MAV_TEXT_SEV_INFO == (int)MAV_SEVERITY_INFO)
                                ? 1
                                : -1];
+/* mav_magcal.h carries MAV_RESULT / MAG_CAL_STATUS numbers the same way. */
+typedef char mav_magcal_check[((int)MAV_MAGCAL_RES_ACCEPTED == (int)MAV_RESULT_ACCEPTED &&
+                               (int)MAV_MAGCAL_RES_DENIED == (int)MAV_RESULT_DENIED &&
+                               (int)MAV_MAGCAL_RES_FAILED == (int)MAV_RESULT_FAILED &&
+                               (int)MAV_MAGCAL_ST_RUNNING_ONE == (int)MAG_CAL_RUNNING_STEP_ONE &&
+                               (int)MAV_MAGCAL_ST_SUCCESS == (int)MAG_CAL_SUCCESS &&
+                               (int)MAV_MAGCAL_CMD_START == (int)MAV_CMD_DO_START_MAG_CAL &&
+                               (int)MAV_MAGCAL_CMD_CANCEL == (int)MAV_CMD_DO_CANCEL_MAG_CAL)
+                                  ? 1
+                                  : -1];
 
 /* ---- state ------------------------------------------------------------------------------- */
 enum { MAV_ACK_QUEUE = 4, MAV_PARAM_QUEUE = 8, MAV_NOTE_QUEUE = 4 };
@@ -280,6 +292,7 @@ void mav_init(void)
     mavlink_system.sysid = (uint8_t)param_values[P_MAV_SYSID];
     mavlink_system.compid = MAV_COMPID;
     mav_apply_param_rates();
+    mav_magcal_reset();
     /* Spread the first sends over one period so the streams do not all fall on one tick. */
     for (uint8_t s = 0; s < MAV_STREAM_COUNT; s++) {
         mav.next_us[s] = (mav.interval_us[s] / MAV_STREAM_COUNT) * s;
@@ -540,6 +553,7 @@ static void mav_handle_command(const mav_cmd_t *c, uint8_t sys, uint8_t comp)
                      : MAV_RESULT_DENIED;
         break;
     default:
+        (void)mav_magcal_command(c->command, c->p, now, &result); /* compass calibration */
         break;
     }
     mav_queue_ack(c->command, result, param2, sys, comp);
@@ -558,7 +572,7 @@ static void mav_handle_request_data_stream(const mavlink_message_t *msg)
         mask = (uint8_t)(((1u << MAV_STREAM_COUNT) - 1u) & ~(1u << MAV_STREAM_HEARTBEAT));
         break;
     case MAV_DATA_STREAM_RAW_SENSORS:
-        mask = 1u << MAV_STREAM_RAW_IMU;
+        mask = (1u << MAV_STREAM_RAW_IMU) | (1u << MAV_STREAM_SCALED_IMU);
         break;
     case MAV_DATA_STREAM_EXTENDED_STATUS:
         mask = 1u << MAV_STREAM_SYS_STATUS;
@@ -796,6 +810,8 @@ static uint8_t mav_stream_len(uint8_t s)
         return MAVLINK_MSG_ID_SERVO_OUTPUT_RAW_LEN;
     case MAV_STREAM_ATTITUDE_TARGET:
         return MAVLINK_MSG_ID_ATTITUDE_TARGET_LEN;
+    case MAV_STREAM_SCALED_IMU:
+        return MAVLINK_MSG_ID_SCALED_IMU_LEN;
     default:
         return MAVLINK_MSG_ID_AUTOPILOT_VERSION_LEN;
     }
@@ -828,7 +844,7 @@ static void mav_send_stream(uint8_t s)
         uint16_t drop = (all == 0u) ? 0u : (uint16_t)((bad * 10000u) / all);
         uint16_t mv = f->bat.valid ? mav_u16((uint32_t)(f->bat.volts * 1000.0f)) : 0xFFFFu;
         mavlink_msg_sys_status_send(
-            MAVLINK_COMM_0, f->sensors_present, f->sensors_present, f->sensors_health, load, mv,
+            MAVLINK_COMM_0, f->sensors_present, f->sensors_enabled, f->sensors_health, load, mv,
             -1, -1, drop, mav_u16(bad), mav_u16(f->overruns), mav_u16(f->mpu.errors),
             mav_u16(f->rc.glitches), mav_u16((uint32_t)f->ev_dropped + st->tx_dropped), 0, 0, 0);
         break;
@@ -888,6 +904,18 @@ static void mav_send_stream(uint8_t s)
                             : (uint8_t)(OFFB_MASK_ROLL_RATE_IGNORE | OFFB_MASK_PITCH_RATE_IGNORE);
         mavlink_msg_attitude_target_send(MAVLINK_COMM_0, ms, mask, q, f->rate_sp[0], f->rate_sp[1],
                                          f->rate_sp[2], thrust);
+        break;
+    }
+    case MAV_STREAM_SCALED_IMU: {
+        /* Calibrated: accelerometer trimmed, gyro without bias, magnetometer W (m - b), in the
+         * same units as RAW_IMU (mG, mrad/s, mG). */
+        const float kg = 1000.0f / UNITS_G;
+        const float *mc = f->compass.cal;
+        mavlink_msg_scaled_imu_send(MAVLINK_COMM_0, ms, mav_i16(f->acc[0] * kg),
+                                    mav_i16(f->acc[1] * kg), mav_i16(f->acc[2] * kg),
+                                    mav_i16(f->gyro[0] * 1000.0f), mav_i16(f->gyro[1] * 1000.0f),
+                                    mav_i16(f->gyro[2] * 1000.0f), mav_i16(mc[0]),
+                                    mav_i16(mc[1]), mav_i16(mc[2]), 0);
         break;
     }
     default: {
@@ -952,6 +980,24 @@ static void mav_tx(void)
         t.n = 0;
         uint8_t sev = mav_event_text(&e, &t);
         mav_send_statustext(sev, &t);
+    }
+    /* 4b. compass calibration progress and report (telemetry/mav_magcal.c times them) */
+    uint8_t cal = mav_magcal_due(mav.now_us);
+    if (cal == MAV_MAGCAL_SEND_PROGRESS && mav_room(MAVLINK_MSG_ID_MAG_CAL_PROGRESS_LEN)) {
+        const magcal_t *m = &fc_state()->compass.cal_run;
+        uint8_t mask[MAGCAL_MASK_BYTES];
+        magcal_mask(m, mask);
+        mavlink_msg_mag_cal_progress_send(MAVLINK_COMM_0, 0, 1, mav_magcal_status(), 1,
+                                          magcal_completion(m), mask, m->dir[0], m->dir[1],
+                                          m->dir[2]);
+        mav_magcal_sent(cal, mav.now_us);
+    } else if (cal == MAV_MAGCAL_SEND_REPORT && mav_room(MAVLINK_MSG_ID_MAG_CAL_REPORT_LEN)) {
+        const magcal_result_t *r = &fc_state()->compass.cal_run.res;
+        mavlink_msg_mag_cal_report_send(MAVLINK_COMM_0, 0, 1, mav_magcal_status(),
+                                        mav_magcal_autosaved() ? 1 : 0, r->fitness, r->ofs[0],
+                                        r->ofs[1], r->ofs[2], r->w[0], r->w[1], r->w[2], r->w[3],
+                                        r->w[4], r->w[5], 0.0f, 0, 0, 1.0f);
+        mav_magcal_sent(cal, mav.now_us);
     }
     /* 5. one-shot requests and periodic streams; the heartbeat is stream 0. At most one
      * periodic message per tick: a tick that packed several would overrun the AVR's 4 ms (one

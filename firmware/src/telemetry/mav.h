@@ -32,7 +32,8 @@ typedef enum {
     MAV_STREAM_RC_CHANNELS = 4,     /* MAV_RATE_STR */
     MAV_STREAM_SERVO_OUTPUT = 5,    /* MAV_RATE_STR */
     MAV_STREAM_ATTITUDE_TARGET = 6, /* MAV_RATE_STR */
-    MAV_STREAM_COUNT = 7
+    MAV_STREAM_SCALED_IMU = 7,      /* MAV_RATE_STR: calibrated sensors (mag: m_cal in mG) */
+    MAV_STREAM_COUNT = 8
 } mav_stream_t;
 
 typedef struct {

@@ -1,0 +1,47 @@
+/* heading.h - magnetic heading fused into the gyro-integrated yaw (complementary filter).
+ *
+ * The calibrated field in body FRD axes is rotated into the horizontal plane with the attitude's
+ * roll and pitch (tilt compensation), its direction gives the magnetic heading, the declination
+ * makes it true heading, and yaw is pulled towards it with time constant tau. The first accepted
+ * sample after a reset sets yaw outright, so the heading is right from the start rather than
+ * converging from 0. A sample is rejected (yaw stays gyro-only for it) while the field strength
+ * is outside the window around the calibrated strength (a motor current, a steel table) or the
+ * horizontal part of the field is too small for a direction (nose near vertical).
+ */
+#ifndef HEADING_H
+#define HEADING_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "flight/attitude.h"
+
+typedef struct {
+    bool aligned;       /* yaw was set from the magnetometer since the last reset */
+    bool used;          /* the last sample corrected yaw */
+    float heading;      /* rad, true heading of the last accepted sample */
+    uint32_t accepted;  /* samples that corrected yaw */
+    uint32_t rejected;  /* samples refused (field strength or geometry) */
+} hdg_t;
+
+typedef struct {
+    float field2_lo, field2_hi; /* accepted |m|^2 range, (mG)^2 */
+    float horiz2_min;           /* smallest usable horizontal |m|^2, (mG)^2 */
+    float gain;                 /* fraction of the error removed per sample: dt / tau */
+    float decl;                 /* rad, declination (east positive) */
+} hdg_config_t;
+
+void hdg_reset(hdg_t *h);
+/* Builds the configuration from the parameters' values: calibrated field strength [mG], window
+ * (fraction), time constant [s], declination [deg], and the magnetometer's sample period [s].
+ * Called only when a parameter changed (it divides). False when the magnetometer is not to be
+ * used (uncalibrated: field 0, or tau 0). */
+bool hdg_configure(hdg_config_t *c, float field_mg, float window, float tau_s, float decl_deg,
+                   float period_s);
+/* One calibrated sample m [mG, body FRD]: corrects a->yaw; true when it was used. */
+bool hdg_update(hdg_t *h, att_t *a, const float m[3], const hdg_config_t *c);
+/* atan2 by octant reduction and a minimax polynomial (error < 2e-5 rad): a third of
+ * avr-libc's atan2f on the AVR. */
+float hdg_atan2(float y, float x);
+
+#endif

@@ -1,0 +1,54 @@
+/* compass.h - the flight core's magnetometer: calibration applied, heading fused, on-board
+ * calibration fed.
+ *
+ * Units: milligauss (mG) everywhere, body FRD axes, the units of RAW_IMU/SCALED_IMU's mag
+ * fields (1 mG = 0.1 uT). Calibration: m_cal = W (m_raw - b), b = MAG_OFS_*, W the symmetric
+ * MAG_SI_* matrix; MAG_FIELD is the calibrated field strength |m_cal| and 0 means "not
+ * calibrated": the heading then stays gyro-only, as it does with MAG_TAU = 0 or no magnetometer.
+ */
+#ifndef COMPASS_H
+#define COMPASS_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "drivers/mpu.h"
+#include "flight/attitude.h"
+#include "flight/heading.h"
+#include "sensors/magcal.h"
+
+typedef struct {
+    float raw[3];        /* mG, body axes, factory ASA applied, before calibration */
+    float cal[3];        /* mG, calibrated */
+    bool fresh;          /* raw/cal hold a sample the heading has not used yet */
+    bool use;            /* calibrated and enabled: the heading may use the magnetometer */
+    bool healthy;        /* the last samples were inside the field window */
+    float ofs[3];        /* cached parameters */
+    float w[6];
+    hdg_config_t hcfg;
+    uint16_t gen;        /* parameter generation of the cache */
+    bool cached;
+    hdg_t hdg;
+    magcal_t cal_run;    /* on-board calibration */
+    bool cal_autosave;
+} compass_t;
+
+void compass_init(compass_t *c);
+/* A new AK8963 sample: raw counts to mG body axes, the calibration, and (collecting) the
+ * on-board calibration's sample. */
+void compass_sample(compass_t *c, const mpu_t *m);
+/* Fuses the last fresh sample into yaw (call on a tick of its own, see fc.c). */
+void compass_heading(compass_t *c, att_t *a);
+/* Yaw was reset (gyro calibration): the next sample sets it outright. */
+void compass_heading_reset(compass_t *c);
+/* One bounded step of an on-board calibration solve, when one is running. */
+void compass_tick(compass_t *c);
+
+/* On-board calibration (telemetry: MAV_CMD_DO_START/ACCEPT/CANCEL_MAG_CAL). */
+bool compass_cal_start(compass_t *c, bool present, bool autosave);
+void compass_cal_cancel(compass_t *c);
+/* Writes a successful result into the parameters (not yet to EEPROM); false if there is none
+ * or a value is refused. */
+bool compass_cal_apply(compass_t *c);
+
+#endif

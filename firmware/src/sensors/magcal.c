@@ -1,0 +1,341 @@
+/* magcal.c - ellipsoid fit by streamed normal equations, solved in bounded steps. */
+#include "sensors/magcal.h"
+
+#include <math.h>
+#include <string.h>
+
+/* Accumulated coordinates are (m - c0) / 512 mG: values near 1, exact scaling (power of 2). */
+#define MAGCAL_SCALE (1.0f / 512.0f)
+#define MAGCAL_UNSCALE 512.0f
+
+enum {
+    MAGCAL_STEP_SUBST = 9,
+    MAGCAL_STEP_CENTRE = 10,
+    MAGCAL_STEP_JACOBI = 11,
+    MAGCAL_STEP_FINISH = MAGCAL_STEP_JACOBI + MAGCAL_JACOBI_ROTATIONS
+};
+
+static uint8_t magcal_idx(uint8_t i, uint8_t j)
+{
+    return (i >= j) ? (uint8_t)(i * (i + 1u) / 2u + j) : (uint8_t)(j * (j + 1u) / 2u + i);
+}
+
+/* xx yy zz xy xz yz storage of a symmetric 3x3 */
+static uint8_t magcal_sym(uint8_t i, uint8_t j)
+{
+    static const uint8_t map[3][3] = {{0, 3, 4}, {3, 1, 5}, {4, 5, 2}};
+    return map[i][j];
+}
+
+void magcal_start(magcal_t *c, const float c0[3], float min_dist_mg)
+{
+    memset(c, 0, sizeof(*c));
+    for (uint8_t i = 0; i < 3; i++) {
+        c->c0[i] = c0[i];
+        c->lo[i] = c->hi[i] = c0[i];
+    }
+    c->min_dist2 = min_dist_mg * min_dist_mg;
+    c->state = MAGCAL_COLLECTING;
+}
+
+void magcal_cancel(magcal_t *c)
+{
+    c->state = MAGCAL_IDLE;
+}
+
+uint8_t magcal_sector(const float u[3])
+{
+    static const float t2[4] = {0.04f, 0.16f, 0.36f, 0.64f}; /* band edges 0.2..0.8, squared */
+    float n2 = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
+    float z2 = u[2] * u[2];
+    uint8_t above = 0;
+    for (uint8_t i = 0; i < 4; i++) {
+        if (z2 > t2[i] * n2) {
+            above++;
+        }
+    }
+    uint8_t band = (u[2] >= 0.0f) ? (uint8_t)(5u + above) : (uint8_t)(4u - above);
+    uint8_t oct = (uint8_t)(((u[0] < 0.0f) ? 4u : 0u) | ((u[1] < 0.0f) ? 2u : 0u) |
+                            ((fabsf(u[1]) > fabsf(u[0])) ? 1u : 0u));
+    return (uint8_t)(band * 8u + oct);
+}
+
+uint8_t magcal_completion(const magcal_t *c)
+{
+    if (c->state == MAGCAL_SUCCESS) {
+        return 100;
+    }
+    uint16_t a = (uint16_t)((uint16_t)c->visited * 100u / MAGCAL_DONE_SECTORS);
+    uint16_t b = (uint16_t)((uint32_t)c->n * 100u / MAGCAL_MIN_SAMPLES);
+    uint16_t p = (a < b) ? a : b;
+    return (uint8_t)((p > 100u) ? 100u : p);
+}
+
+void magcal_mask(const magcal_t *c, uint8_t mask[MAGCAL_MASK_BYTES])
+{
+    memset(mask, 0, MAGCAL_MASK_BYTES);
+    for (uint8_t i = 0; i < MAGCAL_SECTORS; i++) {
+        if (c->sector_n[i] != 0u) {
+            mask[i >> 3] |= (uint8_t)(1u << (i & 7u));
+        }
+    }
+}
+
+bool magcal_add(magcal_t *c, const float m[3])
+{
+    if (c->state != MAGCAL_COLLECTING) {
+        return false;
+    }
+    c->offered++;
+    if (!isfinite(m[0]) || !isfinite(m[1]) || !isfinite(m[2])) {
+        return false;
+    }
+    float d[3], u[3];
+    for (uint8_t i = 0; i < 3; i++) {
+        d[i] = m[i] - c->last[i];
+        u[i] = m[i] - 0.5f * (c->lo[i] + c->hi[i]);
+    }
+    if (c->n > 0u && d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < c->min_dist2) {
+        return false; /* too close to the last one: the board is still or turning slowly */
+    }
+    uint8_t s = magcal_sector(u);
+    if (c->sector_n[s] >= MAGCAL_SECTOR_CAP) {
+        return false;
+    }
+    if (c->sector_n[s]++ == 0u) {
+        c->visited++;
+    }
+    float n2 = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
+    float inv = (n2 > 0.0f) ? 1.0f / sqrtf(n2) : 0.0f;
+    for (uint8_t i = 0; i < 3; i++) {
+        c->dir[i] = u[i] * inv;
+        c->last[i] = m[i];
+        if (c->n == 0u || m[i] < c->lo[i]) {
+            c->lo[i] = m[i];
+        }
+        if (c->n == 0u || m[i] > c->hi[i]) {
+            c->hi[i] = m[i];
+        }
+    }
+    c->n++;
+
+    float x = (m[0] - c->c0[0]) * MAGCAL_SCALE;
+    float y = (m[1] - c->c0[1]) * MAGCAL_SCALE;
+    float z = (m[2] - c->c0[2]) * MAGCAL_SCALE;
+    float phi[9] = {x * x, y * y, z * z, 2.0f * x * y, 2.0f * x * z, 2.0f * y * z,
+                    2.0f * x, 2.0f * y, 2.0f * z};
+    uint8_t k = 0;
+    for (uint8_t i = 0; i < 9; i++) {
+        for (uint8_t j = 0; j <= i; j++) {
+            c->nm[k++] += phi[i] * phi[j];
+        }
+        c->rhs[i] += phi[i];
+    }
+    if (c->visited >= MAGCAL_DONE_SECTORS && c->n >= MAGCAL_MIN_SAMPLES) {
+        c->state = MAGCAL_SOLVING;
+        c->step = 0;
+    }
+    return true;
+}
+
+static bool magcal_fail(magcal_t *c, magcal_fail_t why)
+{
+    c->state = MAGCAL_FAILED;
+    c->fail = (uint8_t)why;
+    return true;
+}
+
+/* Column j of the in-place LDL^T factorisation (d on the diagonal, L below it). */
+static bool magcal_ldl_column(magcal_t *c, uint8_t j)
+{
+    float *a = c->nm;
+    float dj = a[magcal_idx(j, j)];
+    for (uint8_t k = 0; k < j; k++) {
+        float l = a[magcal_idx(j, k)];
+        dj -= l * l * a[magcal_idx(k, k)];
+    }
+    /* Relative pivot test: a direction the samples never excited leaves nothing. */
+    if (!(dj > 1e-7f * a[magcal_idx(j, j)]) || !(dj > 0.0f)) {
+        return false;
+    }
+    a[magcal_idx(j, j)] = dj;
+    float inv = 1.0f / dj;
+    for (uint8_t i = (uint8_t)(j + 1u); i < 9; i++) {
+        float s = a[magcal_idx(i, j)];
+        for (uint8_t k = 0; k < j; k++) {
+            s -= a[magcal_idx(i, k)] * a[magcal_idx(j, k)] * a[magcal_idx(k, k)];
+        }
+        a[magcal_idx(i, j)] = s * inv;
+    }
+    return true;
+}
+
+static void magcal_substitute(magcal_t *c)
+{
+    const float *a = c->nm;
+    float *p = c->p;
+    for (uint8_t i = 0; i < 9; i++) {
+        float s = c->rhs[i];
+        for (uint8_t k = 0; k < i; k++) {
+            s -= a[magcal_idx(i, k)] * p[k];
+        }
+        p[i] = s;
+    }
+    for (uint8_t i = 0; i < 9; i++) {
+        p[i] /= a[magcal_idx(i, i)];
+    }
+    for (int8_t i = 7; i >= 0; i--) {
+        float s = p[i];
+        for (uint8_t k = (uint8_t)(i + 1); k < 9; k++) {
+            s -= a[magcal_idx(k, (uint8_t)i)] * p[k];
+        }
+        p[i] = s;
+    }
+    /* At the least-squares optimum sum (phi p - 1)^2 = n - p . rhs. */
+    float pr = 0.0f;
+    for (uint8_t i = 0; i < 9; i++) {
+        pr += p[i] * c->rhs[i];
+    }
+    c->sse = (float)c->n - pr;
+}
+
+/* Centre uc = -A^-1 g of the quadric u'Au + 2g'u = 1, and A normalised to (u-uc)'A(u-uc) = 1. */
+static bool magcal_centre(magcal_t *c)
+{
+    const float *p = c->p;
+    float a00 = p[0], a11 = p[1], a22 = p[2], a01 = p[3], a02 = p[4], a12 = p[5];
+    float c00 = a11 * a22 - a12 * a12;
+    float c01 = a02 * a12 - a01 * a22;
+    float c02 = a01 * a12 - a02 * a11;
+    float det = a00 * c00 + a01 * c01 + a02 * c02;
+    if (!(det > 0.0f)) {
+        return false;
+    }
+    float c11 = a00 * a22 - a02 * a02;
+    float c12 = a01 * a02 - a00 * a12;
+    float c22 = a00 * a11 - a01 * a01;
+    float inv = 1.0f / det;
+    float g0 = p[6], g1 = p[7], g2 = p[8];
+    float uc[3] = {-(c00 * g0 + c01 * g1 + c02 * g2) * inv,
+                   -(c01 * g0 + c11 * g1 + c12 * g2) * inv,
+                   -(c02 * g0 + c12 * g1 + c22 * g2) * inv};
+    float k = 1.0f - (uc[0] * g0 + uc[1] * g1 + uc[2] * g2);
+    if (!(k > 0.0f)) {
+        return false;
+    }
+    c->k = k;
+    float ik = 1.0f / k;
+    for (uint8_t i = 0; i < 6; i++) {
+        c->q[i] = p[i] * ik;
+    }
+    memset(c->v, 0, sizeof(c->v));
+    for (uint8_t i = 0; i < 3; i++) {
+        c->v[i * 4u] = 1.0f;
+        c->res.ofs[i] = c->c0[i] + uc[i] * MAGCAL_UNSCALE;
+    }
+    return true;
+}
+
+/* One Jacobi rotation zeroing q[r][s] of the cycle (0,1), (0,2), (1,2). */
+static void magcal_jacobi(magcal_t *c, uint8_t n)
+{
+    static const uint8_t pairs[3][3] = {{0, 1, 2}, {0, 2, 1}, {1, 2, 0}};
+    uint8_t r = pairs[n % 3u][0], s = pairs[n % 3u][1], o = pairs[n % 3u][2];
+    float *q = c->q;
+    float ars = q[magcal_sym(r, s)];
+    float arr = q[magcal_sym(r, r)], ass = q[magcal_sym(s, s)];
+    if (fabsf(ars) <= 1e-9f * (fabsf(arr) + fabsf(ass))) {
+        return;
+    }
+    float theta = (ass - arr) / (2.0f * ars);
+    float t = 1.0f / (fabsf(theta) + sqrtf(theta * theta + 1.0f));
+    if (theta < 0.0f) {
+        t = -t;
+    }
+    float cs = 1.0f / sqrtf(t * t + 1.0f);
+    float sn = t * cs;
+    q[magcal_sym(r, r)] = arr - t * ars;
+    q[magcal_sym(s, s)] = ass + t * ars;
+    q[magcal_sym(r, s)] = 0.0f;
+    float aor = q[magcal_sym(o, r)], aos = q[magcal_sym(o, s)];
+    q[magcal_sym(o, r)] = cs * aor - sn * aos;
+    q[magcal_sym(o, s)] = sn * aor + cs * aos;
+    for (uint8_t i = 0; i < 3; i++) {
+        float vr = c->v[i * 3u + r], vs = c->v[i * 3u + s];
+        c->v[i * 3u + r] = cs * vr - sn * vs;
+        c->v[i * 3u + s] = sn * vr + cs * vs;
+    }
+}
+
+static bool magcal_finish(magcal_t *c)
+{
+    float sig[3];
+    for (uint8_t i = 0; i < 3; i++) {
+        float l = c->q[magcal_sym(i, i)];
+        if (!(l > 0.0f)) {
+            return magcal_fail(c, MAGCAL_FAIL_SINGULAR);
+        }
+        sig[i] = sqrtf(l);
+    }
+    /* det W = 1: divide by the geometric mean of the axis gains. */
+    float g = cbrtf(sig[0] * sig[1] * sig[2]);
+    for (uint8_t i = 0; i < 3; i++) {
+        sig[i] /= g;
+    }
+    static const uint8_t rr[6] = {0, 1, 2, 0, 0, 1}, ss[6] = {0, 1, 2, 1, 2, 2};
+    for (uint8_t e = 0; e < 6; e++) {
+        float w = 0.0f;
+        for (uint8_t k = 0; k < 3; k++) {
+            w += c->v[rr[e] * 3u + k] * sig[k] * c->v[ss[e] * 3u + k];
+        }
+        c->res.w[e] = w;
+    }
+    c->res.field = MAGCAL_UNSCALE / g;
+    float mse = (c->sse > 0.0f) ? c->sse / (float)c->n : 0.0f;
+    c->res.fitness = c->res.field * sqrtf(mse) / (2.0f * c->k);
+
+    /* Sanity bounds, as ArduPilot bounds its compass fit. */
+    if (!(c->res.field >= 150.0f && c->res.field <= 950.0f)) {
+        return magcal_fail(c, MAGCAL_FAIL_RADIUS);
+    }
+    for (uint8_t i = 0; i < 3; i++) {
+        if (!(fabsf(c->res.ofs[i]) <= 1800.0f)) {
+            return magcal_fail(c, MAGCAL_FAIL_OFFSETS);
+        }
+        if (!(c->res.w[i] >= 0.2f && c->res.w[i] <= 5.0f) || !(fabsf(c->res.w[3 + i]) <= 1.0f)) {
+            return magcal_fail(c, MAGCAL_FAIL_MATRIX);
+        }
+    }
+    if (!(c->res.fitness <= MAGCAL_FITNESS_MAX)) {
+        return magcal_fail(c, MAGCAL_FAIL_RESIDUALS);
+    }
+    c->state = MAGCAL_SUCCESS;
+    c->fail = MAGCAL_FAIL_NONE;
+    return true;
+}
+
+bool magcal_step(magcal_t *c)
+{
+    if (c->state != MAGCAL_SOLVING) {
+        return c->state == MAGCAL_SUCCESS || c->state == MAGCAL_FAILED;
+    }
+    uint8_t s = c->step++;
+    if (s < MAGCAL_STEP_SUBST) {
+        if (!magcal_ldl_column(c, s)) {
+            return magcal_fail(c, MAGCAL_FAIL_SINGULAR);
+        }
+        return false;
+    }
+    if (s == MAGCAL_STEP_SUBST) {
+        magcal_substitute(c);
+        return false;
+    }
+    if (s == MAGCAL_STEP_CENTRE) {
+        return magcal_centre(c) ? false : magcal_fail(c, MAGCAL_FAIL_SINGULAR);
+    }
+    if (s < MAGCAL_STEP_FINISH) {
+        magcal_jacobi(c, (uint8_t)(s - MAGCAL_STEP_JACOBI));
+        return false;
+    }
+    return magcal_finish(c);
+}
