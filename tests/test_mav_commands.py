@@ -88,7 +88,7 @@ def test_arm_refused_without_imu():
 def test_unknown_command_unsupported(gcs: Gcs):
     ack = gcs.command(mav.MAV_CMD_NAV_TAKEOFF)
     assert ack.result == mav.MAV_RESULT_UNSUPPORTED
-    ack = gcs.command(mav.MAV_CMD_DO_START_MAG_CAL)
+    ack = gcs.command(mav.MAV_CMD_DO_FENCE_ENABLE)
     assert ack.result == mav.MAV_RESULT_UNSUPPORTED
 
 

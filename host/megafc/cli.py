@@ -16,6 +16,7 @@ COMMAND_MODULES = (
     "megafc.tools.params",
     "megafc.tools.arm",
     "megafc.tools.plot",
+    "megafc.tools.magcal",
 )
 
 

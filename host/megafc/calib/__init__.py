@@ -1,0 +1,1 @@
+"""Magnetometer calibration on the host: the fit (`fit`), sample files (`samples`)."""
