@@ -28,7 +28,7 @@ enum {
     MAGCAL_SECTORS = 80,
     MAGCAL_MASK_BYTES = 10,
     MAGCAL_SECTOR_CAP = 12,
-    MAGCAL_DONE_SECTORS = 72, /* 90 % of the sphere */
+    MAGCAL_DONE_SECTORS = 68, /* 85 % of the sphere */
     MAGCAL_MIN_SAMPLES = 200,
     MAGCAL_NM = 45,           /* packed lower triangle of the 9x9 normal matrix */
     MAGCAL_JACOBI_ROTATIONS = 18

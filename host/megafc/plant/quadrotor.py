@@ -118,6 +118,16 @@ class Quadrotor:
         self.crashed = False
         self.crash_reason = ""
 
+    def hold(self, euler: Vec3, rates: Vec3, steps: int = 4) -> None:
+        """Held in a hand (scenario/handheld.py): placed at this attitude turning at these body
+        rates, still in space; the accelerometer feels the hand holding it up (as on the
+        ground), rotors stopped. Time runs on by `steps` plant steps without the dynamics."""
+        self._s = (self._s[0], self._s[1], -1.0, 0.0, 0.0, 0.0, *euler, *rates)
+        self.on_ground = True
+        self._w = (0.0, 0.0, 0.0, 0.0)
+        self._cmd = self._w
+        self._steps += steps
+
     # --- stepping -----------------------------------------------------------------------
     def step(self, esc_us: Sequence[float]) -> None:
         """Advance one plant step with ESC pulse widths [us] for M1..M4."""

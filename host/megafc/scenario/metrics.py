@@ -132,6 +132,15 @@ def build_report(cfg: RunConfig, backend: FirmwareBackend, plant: Quadrotor, log
         found = find_steps(log, log["sp_yaw_rate"], log["r"], "step_yaw")
         steps["yaw_rate"] = {**worst(found), "each": found}
 
+    heading: dict[str, Any] = {}
+    turn = log.mask("yaw_turn")
+    if turn.any():
+        # Absolute: with the magnetometer the firmware's yaw is true heading, not "since arming".
+        err = wrap_pi(log["est_yaw"][turn] - log["yaw"][turn])
+        heading = {"rms_deg": rms_deg(err), "max_deg": peak_deg(err),
+                   "turned_deg": float(np.degrees(np.sum(np.abs(np.diff(np.unwrap(
+                       log["yaw"][turn]))))))}
+
     alt_err = log["alt"][hover] - log["alt_target"][hover]
     report: dict[str, Any] = {
         "scenario": cfg.scenario,
@@ -150,6 +159,7 @@ def build_report(cfg: RunConfig, backend: FirmwareBackend, plant: Quadrotor, log
         "attitude_peak_deg": {ax: peak_deg(e) for ax, e in att_err.items()},
         "estimate_error_rms_deg": est,
         "steps": steps,
+        "heading_error": heading,
         "altitude_rms_m": float(np.sqrt(np.mean(alt_err ** 2))) if alt_err.size else None,
         "loop_overruns": backend.loop_overruns(),
         "max_tilt_deg": float(np.max(tilt_deg(log["roll"], log["pitch"]))) if t.size else 0.0,

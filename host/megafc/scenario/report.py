@@ -47,6 +47,11 @@ def summary_table(rep: dict[str, Any]) -> str:
                      f"goal <= {GOALS['rise_s']} s / {GOALS['overshoot_pct']} % / "
                      f"{GOALS['settle_s']} s" if ax != "yaw_rate" else "worst of "
                      f"{len(st.get('each', []))}"))
+    hd = rep.get("heading_error") or {}
+    if hd:
+        rows.append(("heading error RMS / max [deg]", f"{_f(hd.get('rms_deg'))} / "
+                     f"{_f(hd.get('max_deg'))}", f"over a {_f(hd.get('turned_deg'), '{:.0f}')} "
+                     "deg yaw turn, goal <= 1 RMS"))
     rows.append(("altitude RMS in hover [m]", _f(rep.get("altitude_rms_m")), "pilot by eye"))
     bat = rep["battery"]
     rows.append(("battery start / end / min [V]",

@@ -8,6 +8,7 @@ the same flight on either backend.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -15,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from megafc.plant import ImuConfig, Quadrotor, SensorConfig, get_preset
+from megafc.plant.sensors import MagConfig
 from megafc.scenario import scenarios
 from megafc.scenario.backend import FirmwareBackend
 from megafc.scenario.log import FlightLog
@@ -38,6 +40,7 @@ class RunConfig:
     imu: str = "mpu9250"
     frame: str | None = None  # "x" or "plus"; None: the preset's
     params: dict[str, float] = field(default_factory=dict)
+    mag: MagConfig | None = None  # another magnetometer distortion; None: the plant's
 
 
 @dataclass
@@ -68,7 +71,11 @@ def run(cfg: RunConfig, backend: FirmwareBackend,
     vehicle = get_preset(cfg.preset, cfg.frame)
     rng = np.random.default_rng(cfg.seed)
     sensors = SensorConfig(imu=ImuConfig(model="mpu9250" if cfg.imu == "mpu9250" else "mpu6050"))
+    if cfg.mag is not None:
+        sensors = SensorConfig(imu=sensors.imu, mag=cfg.mag)
     plant = Quadrotor(vehicle, rng, disturbance=scen.disturbance, sensors=sensors)
+    if scen.initial_yaw_deg:
+        plant.set_state(euler=(0.0, 0.0, math.radians(scen.initial_yaw_deg)))
     if scen.initial_soc < 1.0:
         plant.battery.set_charge_used(vehicle.capacity_mah * (1.0 - scen.initial_soc))
 

@@ -54,6 +54,7 @@ class Scenario:
     script: list[Segment]
     disturbance: DisturbanceConfig = field(default_factory=DisturbanceConfig)
     initial_soc: float = 1.0
+    initial_yaw_deg: float = 0.0  # where the vehicle faces on the ground (true heading)
 
 
 def build(name: str, duration: float | None = None) -> Scenario:
@@ -86,7 +87,22 @@ def build(name: str, duration: float | None = None) -> Scenario:
                   Segment("hover", hold, alt=(alt, alt), trim=False), *_land(alt)]
         return Scenario(name, f"{hold:g} s hover while the battery drains from 60 %, pilot "
                               "holding the trimmed stick", script, initial_soc=0.6)
+    if name == "heading":
+        # Placed facing 40 deg (gyro-only yaw would start at 0), it hovers, yaws through a full
+        # turn at 30 deg/s and hovers again: the "yaw_turn" phase scores the heading.
+        turn = 360.0 / HEADING_TURN_DPS
+        script = [*_arm(), *_takeoff(alt), Segment("hover", 3.0, alt=(alt, alt)),
+                  Segment("yaw_turn", turn, alt=(alt, alt), yaw_dps=HEADING_TURN_DPS),
+                  Segment("hover", 3.0, alt=(alt, alt)), *_land(alt)]
+        return Scenario(name, f"hover and yaw through a full turn at {HEADING_TURN_DPS:g} deg/s "
+                              "from a 40 deg start heading", script,
+                        disturbance=DisturbanceConfig.none(), initial_yaw_deg=40.0)
+    if name == "magcal":
+        # Served only (megafc sil --scenario magcal --serve URL): scenario.handheld turns it.
+        return Scenario(name, "the disarmed vehicle turned by hand for a magnetometer "
+                              "calibration", [Segment("wait", 1.0)])
     raise ValueError(f"unknown scenario {name!r}; choose from {', '.join(NAMES)}")
 
 
-NAMES = ("hover", "steps", "gusts", "battery")
+HEADING_TURN_DPS = 30.0
+NAMES = ("hover", "steps", "gusts", "battery", "heading", "magcal")

@@ -34,6 +34,12 @@ def add_flight_args(p: argparse.ArgumentParser, imu_default: str = "mpu9250") ->
     p.add_argument("--plot", type=Path, help="write the PNG plot here")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.add_argument("--quiet", action="store_true", help="no progress display")
+    p.add_argument("--mag-distortion", type=Path, metavar="FILE.json",
+                   help='magnetometer distortion {"hard_iron_ut": [3], "soft_iron": [[3]x3]}')
+    p.add_argument("--mag-seed", type=int, metavar="N",
+                   help="random magnetometer distortion from this seed")
+    p.add_argument("--mag-cal", type=Path, metavar="REPORT.json",
+                   help="fly with the calibration of a `megafc magcal` report")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -69,9 +75,23 @@ def fly(args: argparse.Namespace, backend: object) -> int:
     from megafc.scenario.report import summary_table, write_json
     from megafc.scenario.runner import RunConfig, run
 
+    from megafc.scenario import handheld
+
+    if args.scenario == "magcal":
+        print("megafc sil: the magcal scenario is a vehicle turned by hand for a ground station: "
+              "use it with --serve URL and run `megafc magcal --connect URL`", file=sys.stderr)
+        return 2
+    params = dict(args.param)
+    mag = None
+    if args.mag_distortion is not None or args.mag_seed is not None:
+        from megafc.plant.sensors import SensorConfig
+
+        mag = handheld.distortion(SensorConfig().mag, args.mag_distortion, args.mag_seed)
+    if args.mag_cal is not None:
+        params = {**handheld.report_params(args.mag_cal), **params}
     cfg = RunConfig(scenario=args.scenario, preset=args.preset, seed=args.seed,
                     duration=args.duration, imu=args.imu, frame=args.frame,
-                    params=dict(args.param))
+                    params=params, mag=mag)
     show = progress_printer(args.scenario, args.quiet)
     result = run(cfg, backend, progress=show)  # type: ignore[arg-type]
     if show is not None:

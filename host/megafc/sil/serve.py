@@ -56,10 +56,13 @@ class SimVehicle:
 
     def __init__(self, preset: str = "thesis", seed: int = 1, imu: str = "mpu9250",
                  params: dict[str, float] | None = None, baud: int = 115200,
-                 pilot: Any = None) -> None:
+                 pilot: Any = None, mag: Any = None, hand: Any = None) -> None:
         vehicle = get_preset(preset)
         rng = np.random.default_rng(seed)
         sensors = SensorConfig(imu=ImuConfig(model=imu))
+        if mag is not None:  # another magnetometer distortion (megafc.scenario.handheld)
+            sensors = SensorConfig(imu=sensors.imu, mag=mag)
+        self.hand = hand  # turns the disarmed vehicle by hand instead of flying it
         self.plant = Quadrotor(vehicle, rng, sensors=sensors)
         self.backend = SilBackend()
         self.sticks = prepare_backend(self.backend, imu, sensors, vehicle.frame, params or {})
@@ -97,7 +100,10 @@ class SimVehicle:
     # ---- one tick ----
     def step(self) -> bytes:
         """Advance 4 ms; returns the bytes the firmware's UART sent in that time."""
-        self.plant.advance(self.esc, PLANT_STEPS_PER_TICK)
+        if self.hand is not None:
+            self.hand.move(self.plant, (self.t_us + TICK_US) * 1e-6)
+        else:
+            self.plant.advance(self.esc, PLANT_STEPS_PER_TICK)
         self.t_us += TICK_US
         if self.overridden:
             sticks: tuple[float, ...] = tuple(self.override)
@@ -219,8 +225,10 @@ def run_server(url: str, vehicle: SimVehicle, speed: float | None, duration: flo
 def serve_main(args: argparse.Namespace) -> int:
     """Entry from `megafc sil --serve URL` (megafc.sil.cli)."""
     try:
+        from megafc.scenario import handheld
+
         vehicle = SimVehicle(preset=args.preset, seed=args.seed, imu=args.imu,
-                             params=dict(args.param))
+                             params=dict(args.param), **handheld.serve_options(args))
     except ValueError as e:
         print(f"megafc sil: {e}", file=sys.stderr)
         return 2

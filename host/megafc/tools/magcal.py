@@ -34,7 +34,7 @@ from megafc.calib import fit as calfit
 from megafc.calib.samples import SampleError, load
 
 LIVE_MIN_DIST_MG = 15.0
-LIVE_DONE_COVERAGE = 90.0
+LIVE_DONE_COVERAGE = 85.0
 LIVE_DONE_SAMPLES = 300
 LIVE_RATE_HZ = 50.0
 MSG_RAW_IMU, MSG_SCALED_IMU = 27, 26
