@@ -122,15 +122,18 @@ bool magcal_add(magcal_t *c, const float m[3])
     float x = (m[0] - c->c0[0]) * MAGCAL_SCALE;
     float y = (m[1] - c->c0[1]) * MAGCAL_SCALE;
     float z = (m[2] - c->c0[2]) * MAGCAL_SCALE;
-    float phi[9] = {x * x, y * y, z * z, 2.0f * x * y, 2.0f * x * z, 2.0f * y * z,
-                    2.0f * x, 2.0f * y, 2.0f * z};
+    float x2 = x * x, y2 = y * y, z2 = z * z;
+    float dsq = x2 + y2 + z2;
+    float phi[9] = {x2 + y2 - 2.0f * z2, x2 + z2 - 2.0f * y2, 2.0f * x * y, 2.0f * x * z,
+                    2.0f * y * z, 2.0f * x, 2.0f * y, 2.0f * z, 1.0f};
     uint8_t k = 0;
     for (uint8_t i = 0; i < 9; i++) {
         for (uint8_t j = 0; j <= i; j++) {
             c->nm[k++] += phi[i] * phi[j];
         }
-        c->rhs[i] += phi[i];
+        c->rhs[i] += phi[i] * dsq;
     }
+    c->dd += dsq * dsq;
     if (c->visited >= MAGCAL_DONE_SECTORS && c->n >= MAGCAL_MIN_SAMPLES) {
         c->state = MAGCAL_SOLVING;
         c->step = 0;
@@ -191,43 +194,52 @@ static void magcal_substitute(magcal_t *c)
         }
         p[i] = s;
     }
-    /* At the least-squares optimum sum (phi p - 1)^2 = n - p . rhs. */
+    /* At the least-squares optimum sum (d - phi p)^2 = sum d^2 - p . rhs. */
     float pr = 0.0f;
     for (uint8_t i = 0; i < 9; i++) {
         pr += p[i] * c->rhs[i];
     }
-    c->sse = (float)c->n - pr;
+    c->sse = c->dd - pr;
 }
 
-/* Centre uc = -A^-1 g of the quadric u'Au + 2g'u = 1, and A normalised to (u-uc)'A(u-uc) = 1. */
+/* The quadric of the parameters: 0 = u'Au + 2g'u + h with A's diagonal (p0 + p1 - 1,
+ * p0 - 2 p1 - 1, p1 - 2 p0 - 1) (trace -3: the normalisation that keeps the problem linear),
+ * off-diagonal p2..p4, g = p5..p7, h = p8. Centre uc = -A^-1 g; then
+ * (u - uc)' M (u - uc) = 1 with M = A / s, s = uc'A uc - h. Unlike the "= 1" form this one
+ * stays determined wherever the coordinates' origin lies relative to the ellipsoid. */
 static bool magcal_centre(magcal_t *c)
 {
     const float *p = c->p;
-    float a00 = p[0], a11 = p[1], a22 = p[2], a01 = p[3], a02 = p[4], a12 = p[5];
+    float a00 = p[0] + p[1] - 1.0f, a11 = p[0] - 2.0f * p[1] - 1.0f;
+    float a22 = p[1] - 2.0f * p[0] - 1.0f;
+    float a01 = p[2], a02 = p[3], a12 = p[4];
     float c00 = a11 * a22 - a12 * a12;
     float c01 = a02 * a12 - a01 * a22;
     float c02 = a01 * a12 - a02 * a11;
     float det = a00 * c00 + a01 * c01 + a02 * c02;
-    if (!(det > 0.0f)) {
+    if (!(fabsf(det) > 1e-12f)) {
         return false;
     }
     float c11 = a00 * a22 - a02 * a02;
     float c12 = a01 * a02 - a00 * a12;
     float c22 = a00 * a11 - a01 * a01;
     float inv = 1.0f / det;
-    float g0 = p[6], g1 = p[7], g2 = p[8];
+    float g0 = p[5], g1 = p[6], g2 = p[7];
     float uc[3] = {-(c00 * g0 + c01 * g1 + c02 * g2) * inv,
                    -(c01 * g0 + c11 * g1 + c12 * g2) * inv,
                    -(c02 * g0 + c12 * g1 + c22 * g2) * inv};
-    float k = 1.0f - (uc[0] * g0 + uc[1] * g1 + uc[2] * g2);
-    if (!(k > 0.0f)) {
+    float sq = -(uc[0] * g0 + uc[1] * g1 + uc[2] * g2) - p[8]; /* A uc = -g */
+    if (!(fabsf(sq) > 1e-12f)) {
         return false;
     }
-    c->k = k;
-    float ik = 1.0f / k;
-    for (uint8_t i = 0; i < 6; i++) {
-        c->q[i] = p[i] * ik;
-    }
+    c->k = fabsf(sq);
+    float is = 1.0f / sq;
+    c->q[0] = a00 * is;
+    c->q[1] = a11 * is;
+    c->q[2] = a22 * is;
+    c->q[3] = a01 * is;
+    c->q[4] = a02 * is;
+    c->q[5] = a12 * is;
     memset(c->v, 0, sizeof(c->v));
     for (uint8_t i = 0; i < 3; i++) {
         c->v[i * 4u] = 1.0f;
@@ -291,6 +303,8 @@ static bool magcal_finish(magcal_t *c)
         c->res.w[e] = w;
     }
     c->res.field = MAGCAL_UNSCALE / g;
+    /* Algebraic residual e = d - phi p is s (1 - (u-uc)'M(u-uc)): the radial error is about
+     * e / (2 |s|) of the radius. */
     float mse = (c->sse > 0.0f) ? c->sse / (float)c->n : 0.0f;
     c->res.fitness = c->res.field * sqrtf(mse) / (2.0f * c->k);
 

@@ -2,10 +2,12 @@
  * m_cal = W (m_raw - b) lies on a sphere (the thesis's Eq. 5.9 with W symmetric).
  *
  * No sample buffer: each accepted sample adds its row of the algebraic ellipsoid fit
- *   a x^2 + b y^2 + c z^2 + 2d xy + 2e xz + 2f yz + 2g x + 2h y + 2i z = 1
- * to the 9x9 normal equations (packed, 45 + 9 floats), in coordinates centred on a fixed point
- * and scaled by 1/512 so float32 keeps the precision (measured against a float64 fit: the same
- * offsets to 1e-4 of the field). The solve runs once, when the coverage is complete, as a
+ *   x^2 + y^2 + z^2 = p0 (x^2 + y^2 - 2 z^2) + p1 (x^2 + z^2 - 2 y^2) + 2 p2 xy + 2 p3 xz
+ *                     + 2 p4 yz + 2 p5 x + 2 p6 y + 2 p7 z + p8
+ * (a general quadric with the trace of its quadratic part fixed) to the 9x9 normal equations
+ * (packed, 45 + 9 floats + the sum of d^2 for the residual), in coordinates centred on a fixed
+ * point and scaled by 1/512 so float32 keeps the precision (compared with the host's float64
+ * fit on the same samples in tests/test_magcal_onboard.py). The solve runs once, when the coverage is complete, as a
  * sequence of short steps (one per call, a few thousand AVR cycles each) so no loop tick
  * overruns: LDL^T factorisation column by column, substitution, the centre, a Jacobi
  * eigen-decomposition of the 3x3 quadric (one rotation per step), and W = its square root,
@@ -29,7 +31,7 @@ enum {
     MAGCAL_MASK_BYTES = 10,
     MAGCAL_SECTOR_CAP = 12,
     MAGCAL_DONE_SECTORS = 68, /* 85 % of the sphere */
-    MAGCAL_MIN_SAMPLES = 200,
+    MAGCAL_MIN_SAMPLES = 300,
     MAGCAL_NM = 45,           /* packed lower triangle of the 9x9 normal matrix */
     MAGCAL_JACOBI_ROTATIONS = 18
 };
@@ -74,10 +76,11 @@ typedef struct {
     float min_dist2;    /* (mG)^2 */
     float nm[MAGCAL_NM];/* normal matrix, then its LDL^T factor in place */
     float rhs[9];
-    float p[9];         /* algebraic parameters, then scratch */
+    float p[9];         /* algebraic parameters */
     float q[6];         /* the 3x3 quadric being diagonalised: xx yy zz xy xz yz */
     float v[9];         /* its eigenvectors, row-major, columns are vectors */
-    float k;            /* quadric normalisation */
+    float k;            /* |s| of the quadric normalisation */
+    float dd;           /* sum of d^2 = |u|^4 */
     float sse;          /* algebraic residual sum of squares */
     magcal_result_t res;
 } magcal_t;

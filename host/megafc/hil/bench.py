@@ -73,8 +73,14 @@ def _flight(hover_s: float) -> dict[str, float]:
             return esc
 
     backend = Scored()
+    # Calibrated compass: the heading fusion runs in the measured ticks as it does on a board.
+    from megafc.plant.sensors import MagConfig
+    from megafc.scenario.handheld import calibration_params, true_calibration
+
+    params = calibration_params(true_calibration(MagConfig()))
     try:
-        rep = run(RunConfig(scenario="hover", duration=hover_s), backend).report  # MPU9250
+        rep = run(RunConfig(scenario="hover", duration=hover_s, params=params),
+                  backend).report  # MPU9250
     finally:
         backend.close()
     st: dict[str, str] = acc.get("stats") or {}  # type: ignore[assignment]

@@ -87,7 +87,7 @@ def true_calibration(cfg: MagConfig) -> dict[str, object]:
     w = np.linalg.inv(s)
     g = np.linalg.det(w) ** (1.0 / 3.0)
     return {"offset_mG": b.tolist(), "soft_iron": (w / g).tolist(),
-            "field_mG": cfg.field_ut * 10.0 / g}
+            "field_mG": float(cfg.field_ut * 10.0 / g)}
 
 
 def serve_options(args: object) -> dict[str, object]:
@@ -110,7 +110,12 @@ def report_params(path: Path) -> dict[str, float]:
     rep = json.loads(Path(path).read_text())
     if not rep.get("accepted"):
         raise ValueError(f"{path}: the calibration was refused ({rep.get('reason')})")
-    o, w = rep["offset_mG"], rep["soft_iron"]
+    return calibration_params(rep)
+
+
+def calibration_params(rep: dict[str, object]) -> dict[str, float]:
+    """MAG_* parameters of a calibration {offset_mG, soft_iron, field_mG}."""
+    o, w = rep["offset_mG"], rep["soft_iron"]  # type: ignore[index]
     return {"MAG_OFS_X": o[0], "MAG_OFS_Y": o[1], "MAG_OFS_Z": o[2], "MAG_SI_XX": w[0][0],
             "MAG_SI_YY": w[1][1], "MAG_SI_ZZ": w[2][2], "MAG_SI_XY": w[0][1],
-            "MAG_SI_XZ": w[0][2], "MAG_SI_YZ": w[1][2], "MAG_FIELD": rep["field_mG"]}
+            "MAG_SI_XZ": w[0][2], "MAG_SI_YZ": w[1][2], "MAG_FIELD": float(rep["field_mG"])}
