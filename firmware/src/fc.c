@@ -395,6 +395,7 @@ static void fc_update_status(bool rc_ok)
             health |= FC_SENSOR_GYRO | FC_SENSOR_ACCEL;
         }
     }
+    compass_refresh(&fc.compass);
     /* The magnetometer is enabled when calibrated and used for the heading; healthy when it
      * reads and its last sample was inside the field window. */
     bool mag_reads = fc.mpu.mag_present && (fc.mpu.mag_errors == 0 || fc.mpu.healthy);

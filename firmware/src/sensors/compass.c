@@ -12,13 +12,7 @@
 /* Samples closer than this to the last one taken add little to a calibration. */
 #define COMPASS_CAL_MIN_DIST_MG 20.0f
 
-void compass_init(compass_t *c)
-{
-    memset(c, 0, sizeof(*c));
-    hdg_reset(&c->hdg);
-}
-
-static void compass_refresh(compass_t *c)
+void compass_refresh(compass_t *c)
 {
     uint16_t gen = param_generation();
     if (c->cached && gen == c->gen) {
@@ -42,6 +36,13 @@ static void compass_refresh(compass_t *c)
     }
     c->gen = gen;
     c->cached = true;
+}
+
+void compass_init(compass_t *c)
+{
+    memset(c, 0, sizeof(*c));
+    hdg_reset(&c->hdg);
+    compass_refresh(c);
 }
 
 void compass_sample(compass_t *c, const mpu_t *m)

@@ -33,7 +33,10 @@ typedef struct {
     bool cal_autosave;
 } compass_t;
 
+/* After the parameters are loaded. */
 void compass_init(compass_t *c);
+/* Re-reads the MAG_* parameters when any parameter changed (a generation compare otherwise). */
+void compass_refresh(compass_t *c);
 /* A new AK8963 sample: raw counts to mG body axes, the calibration, and (collecting) the
  * on-board calibration's sample. */
 void compass_sample(compass_t *c, const mpu_t *m);
