@@ -115,7 +115,7 @@ def _write_tlog(path: Path, m: np.ndarray) -> None:
 
 
 def test_csv_and_tlog_give_the_same_answer(tmp_path: Path):
-    m, b, wt = samples(14)
+    m, _b, _wt = samples(14)
     m = np.round(m)  # RAW_IMU carries whole mG
     save_csv(tmp_path / "s.csv", m)
     _write_tlog(tmp_path / "s.tlog", m)

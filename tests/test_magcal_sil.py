@@ -61,7 +61,7 @@ def test_live_calibration_recovers_the_distortion(calibrated):
 
 
 def test_heading_in_a_hovering_yaw_turn(calibrated):
-    rep, mag, path = calibrated
+    _rep, mag, path = calibrated
     params = handheld.report_params(path)
     with_cal = run(RunConfig(scenario="heading", params=params, mag=mag), SilBackend()).report
     assert not with_cal["crashed"]
@@ -83,7 +83,7 @@ def test_heading_command_line(calibrated, tmp_path: Path):
 
 
 def test_parameters_survive_save_and_reboot(calibrated):
-    rep, _, path = calibrated
+    _rep, _, path = calibrated
     params = handheld.report_params(path)
     g = Gcs(boot(erase=True))
     g.run(2.5)

@@ -1,4 +1,4 @@
-"""Hard- and soft-iron fit of magnetometer samples: sphere, then ellipsoid, then geometric refinement.
+"""Hard- and soft-iron fit of magnetometer samples: sphere, ellipsoid, geometric refinement.
 
 Model (the firmware's): m_cal = W (m_raw - b), W symmetric positive definite, |m_cal| = field.
 The field strength and W's overall scale cannot both be observed from the shape of the samples,
@@ -235,7 +235,7 @@ def fit(m_in: np.ndarray, limits: Limits | None = None, min_dist: float = 0.0) -
     m = np.asarray(m_in, dtype=float)
     reason = validate(m, limits)
     if reason:
-        return FitResult(False, reason, samples=int(len(m)) if m.ndim == 2 else 0,
+        return FitResult(False, reason, samples=len(m) if m.ndim == 2 else 0,
                          fit_ms=(time.perf_counter() - t0) * 1e3)
     if min_dist > 0.0:
         m = m[select_spread(m, min_dist)]

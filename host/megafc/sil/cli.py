@@ -72,10 +72,9 @@ def progress_printer(name: str, quiet: bool) -> object:
 
 
 def fly(args: argparse.Namespace, backend: object) -> int:
+    from megafc.scenario import handheld
     from megafc.scenario.report import summary_table, write_json
     from megafc.scenario.runner import RunConfig, run
-
-    from megafc.scenario import handheld
 
     if args.scenario == "magcal":
         print("megafc sil: the magcal scenario is a vehicle turned by hand for a ground station: "

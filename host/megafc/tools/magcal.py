@@ -288,7 +288,7 @@ def run(args: argparse.Namespace) -> int:
             m = np.zeros((0, 3))
         else:
             res = calfit.fit(m, limits, min_dist=args.min_dist)
-        rep = {"source": str(path), "samples_read": int(len(m)), **res.as_dict()}
+        rep = {"source": str(path), "samples_read": len(m), **res.as_dict()}
     else:
         from megafc.tools.common import open_link
 
