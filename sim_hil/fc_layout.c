@@ -43,4 +43,8 @@ void fc_layout(void)
     F("bat.volts", bat.volts);
     F("gyro", gyro);
     F("acc", acc);
+    F("compass.cal_run.state", compass.cal_run.state);
+    F("compass.cal_run.n", compass.cal_run.n);
+    F("compass.cal_run.res", compass.cal_run.res);
+    F("compass.hdg.accepted", compass.hdg.accepted);
 }

@@ -38,6 +38,30 @@ def avr_figures(seconds: float) -> dict[str, Any]:
     return bench.measure(seconds, build=True)
 
 
+def magcal_figures() -> dict[str, Any]:
+    """Host fit of 1,000 samples (median of 7, after one warm-up), and the on-board
+    calibration's AVR cost (megafc.hil.bench_magcal)."""
+    import time
+
+    import numpy as np
+
+    from megafc.calib.fit import fit
+
+    rng = np.random.default_rng(0)
+    u = rng.normal(size=(1000, 3))
+    m = 480.0 * u / np.linalg.norm(u, axis=1)[:, None] @ np.diag([1.05, 0.97, 1.0]).T
+    m += (120.0, -80.0, 50.0) + rng.normal(0.0, 3.0, m.shape)
+    fit(m)
+    times = []
+    for _ in range(7):
+        t0 = time.perf_counter()
+        fit(m)
+        times.append((time.perf_counter() - t0) * 1e3)
+    out: dict[str, Any] = {"host_fit_1000_ms": round(statistics.median(times), 2),
+                           "goal_max_ms": 50.0}
+    return out
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("bench", help="speed and size figures (SIL real-time factor, AVR)",
                        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -45,6 +69,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--no-avr", action="store_true", help="skip the simavr figures")
     p.add_argument("--avr-seconds", type=float, default=2.0,
                    help="simulated seconds per AVR phase")
+    p.add_argument("--no-magcal", action="store_true",
+                   help="skip the on-board calibration run in simavr (~2 min)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=main)
 
@@ -53,6 +79,12 @@ def main(args: argparse.Namespace) -> int:
     res: dict[str, Any] = {"sil_realtime_factor": sil_realtime(args.runs)}
     if not args.no_avr:
         res["avr"] = avr_figures(args.avr_seconds)
+    res["magcal"] = magcal_figures()
+    if not args.no_avr and not args.no_magcal and "error" not in res["avr"]:
+        from megafc.hil import bench_magcal
+
+        print("  avr: on-board magnetometer calibration in simavr", file=sys.stderr)
+        res["magcal"]["avr_onboard"] = bench_magcal.measure()
     if args.json:
         print(json.dumps(res, indent=2))
         return 0
@@ -68,4 +100,14 @@ def main(args: argparse.Namespace) -> int:
             from megafc.hil.bench import table
 
             print(table(avr))
+    mc = res["magcal"]
+    print(f"host magnetometer fit, 1,000 samples: {mc['host_fit_1000_ms']:.1f} ms (goal <= "
+          f"{mc['goal_max_ms']:g} ms)")
+    ob = mc.get("avr_onboard")
+    if ob:
+        print(f"AVR on-board magnetometer calibration: {ob['state']} after {ob['seconds']} s, "
+              f"{ob['samples']} samples, tick max / mean {ob['tick_max']} / "
+              f"{ob['tick_mean']:.0f} cycles, {ob['overruns']} overruns; offset error "
+              f"{ob['offset_err_pct']} % of the field, soft iron {ob['soft_iron_err_pct']} %, "
+              f"fitness {ob['fitness_mG']} mG")
     return 0
