@@ -50,7 +50,7 @@ def magcal_figures() -> dict[str, Any]:
     rng = np.random.default_rng(0)
     u = rng.normal(size=(1000, 3))
     m = 480.0 * u / np.linalg.norm(u, axis=1)[:, None] @ np.diag([1.05, 0.97, 1.0]).T
-    m += (120.0, -80.0, 50.0) + rng.normal(0.0, 3.0, m.shape)
+    m += np.array([120.0, -80.0, 50.0]) + rng.normal(0.0, 3.0, m.shape)
     fit(m)
     times = []
     for _ in range(7):

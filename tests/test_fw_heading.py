@@ -1,0 +1,89 @@
+"""Firmware heading (flight/heading.c) and the compass in the flight core, through cffi."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from mav_harness import Gcs, boot, mav
+
+from megafc._fc import ffi, lib
+from megafc.plant.rigid_body import rotation_matrix
+
+FIELD_NED = np.array([240.0, 0.0, 415.7])  # mG: 480 mG, dip 60 deg, north
+
+
+def _att(roll: float, pitch: float, yaw: float):
+    a = ffi.new("att_t *")
+    lib.att_init(a)
+    a.roll, a.pitch, a.yaw = roll, pitch, yaw
+    a.sr, a.cr, a.sp, a.cp = math.sin(roll), math.cos(roll), math.sin(pitch), math.cos(pitch)
+    return a
+
+
+def _cfg(decl_deg: float = 0.0, tau: float = 2.0):
+    c = ffi.new("hdg_config_t *")
+    assert lib.hdg_configure(c, 480.0, 0.15, tau, decl_deg, 0.01)
+    return c
+
+
+def _body(roll: float, pitch: float, yaw: float) -> list[float]:
+    r = np.array(rotation_matrix(roll, pitch, yaw))
+    return [float(x) for x in r.T @ FIELD_NED]
+
+
+@pytest.mark.parametrize("roll,pitch,yaw", [(0.0, 0.0, 0.7), (0.4, -0.3, -2.5),
+                                            (-0.6, 0.5, 3.0), (0.2, 0.9, -0.1)])
+def test_tilt_compensated_heading(roll: float, pitch: float, yaw: float):
+    h = ffi.new("hdg_t *")
+    lib.hdg_reset(h)
+    a = _att(roll, pitch, 0.0)
+    assert lib.hdg_update(h, a, _body(roll, pitch, yaw), _cfg())
+    assert a.yaw == pytest.approx(yaw, abs=1e-4)  # first sample: taken outright
+
+
+def test_declination_and_complementary_pull():
+    h = ffi.new("hdg_t *")
+    lib.hdg_reset(h)
+    a = _att(0.0, 0.0, 0.0)
+    cfg = _cfg(decl_deg=10.0, tau=1.0)
+    lib.hdg_update(h, a, _body(0.0, 0.0, 0.0), cfg)
+    assert math.degrees(a.yaw) == pytest.approx(10.0, abs=1e-3)
+    a.yaw = 0.0  # the gyro drifted 10 deg
+    for _ in range(100):  # 1 s of 100 Hz samples with tau 1 s: 1 - e^-1 of the error gone
+        lib.hdg_update(h, a, _body(0.0, 0.0, 0.0), cfg)
+    assert math.degrees(a.yaw) == pytest.approx(10.0 * (1 - math.exp(-1.0)), abs=0.1)
+
+
+def test_disturbed_field_is_rejected():
+    h = ffi.new("hdg_t *")
+    lib.hdg_reset(h)
+    a = _att(0.0, 0.0, 0.3)
+    m = [1.3 * x for x in _body(0.0, 0.0, 2.0)]  # 30 % too strong: a magnet nearby
+    assert not lib.hdg_update(h, a, m, _cfg())
+    assert a.yaw == pytest.approx(0.3) and h.rejected == 1
+    assert not lib.hdg_update(h, a, [math.nan, 0.0, 0.0], _cfg())
+    c = ffi.new("hdg_config_t *")
+    assert not lib.hdg_configure(c, 0.0, 0.15, 2.0, 0.0, 0.01)  # uncalibrated: not used
+
+
+def test_atan2_polynomial():
+    for y, x in [(1.0, 2.0), (-3.0, 0.5), (0.2, -4.0), (-1.0, -1.0), (0.0, -1.0), (5.0, 0.0)]:
+        assert lib.hdg_atan2(y, x) == pytest.approx(math.atan2(y, x), abs=2e-6)
+
+
+def test_arming_cancels_a_calibration_and_start_is_refused_armed():
+    g = Gcs(boot())
+    g.run(2.5)
+    assert g.command(mav.MAV_CMD_DO_START_MAG_CAL, 0, 0, 0).result == mav.MAV_RESULT_ACCEPTED
+    assert lib.fc_state().compass.cal_run.state == lib.MAGCAL_COLLECTING
+    assert g.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1).result == mav.MAV_RESULT_ACCEPTED
+    assert lib.fc_state().compass.cal_run.state == lib.MAGCAL_IDLE
+    assert g.command(mav.MAV_CMD_DO_START_MAG_CAL, 0, 0, 0).result == mav.MAV_RESULT_DENIED
+
+
+def test_mpu6050_has_no_compass_to_calibrate():
+    g = Gcs(boot(imu="mpu6050"))
+    g.run(2.5)
+    assert g.command(mav.MAV_CMD_DO_START_MAG_CAL, 0, 0, 0).result == mav.MAV_RESULT_FAILED
