@@ -31,6 +31,8 @@ def onboard(m: np.ndarray, c0=(0.0, 0.0, 0.0), min_dist: float = 0.0):
     for row in m:
         if lib.magcal_add(c, [float(x) for x in row]):
             taken.append(row)
+        while c.pend and c.state == lib.MAGCAL_COLLECTING:  # the loop's later ticks
+            lib.magcal_step(c)
         if c.state != lib.MAGCAL_COLLECTING:
             break
     steps = 0

@@ -82,7 +82,8 @@ void compass_heading_reset(compass_t *c)
 
 void compass_tick(compass_t *c)
 {
-    if (c->cal_run.state == MAGCAL_SOLVING) {
+    uint8_t st = c->cal_run.state;
+    if (st == MAGCAL_COLLECTING || st == MAGCAL_SOLVING) {
         (void)magcal_step(&c->cal_run);
     }
 }

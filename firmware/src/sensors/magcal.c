@@ -9,9 +9,10 @@
 #define MAGCAL_UNSCALE 512.0f
 
 enum {
-    MAGCAL_STEP_SUBST = 9,
-    MAGCAL_STEP_CENTRE = 10,
-    MAGCAL_STEP_JACOBI = 11,
+    MAGCAL_STEP_FORWARD = 9,
+    MAGCAL_STEP_BACK = 10,
+    MAGCAL_STEP_CENTRE = 11,
+    MAGCAL_STEP_JACOBI = 12,
     MAGCAL_STEP_FINISH = MAGCAL_STEP_JACOBI + MAGCAL_JACOBI_ROTATIONS
 };
 
@@ -87,6 +88,9 @@ bool magcal_add(magcal_t *c, const float m[3])
         return false;
     }
     c->offered++;
+    if (c->pend != 0u) {
+        return false; /* the last one is still being added */
+    }
     if (!isfinite(m[0]) || !isfinite(m[1]) || !isfinite(m[2])) {
         return false;
     }
@@ -117,28 +121,51 @@ bool magcal_add(magcal_t *c, const float m[3])
             c->hi[i] = m[i];
         }
     }
-    c->n++;
 
     float x = (m[0] - c->c0[0]) * MAGCAL_SCALE;
     float y = (m[1] - c->c0[1]) * MAGCAL_SCALE;
     float z = (m[2] - c->c0[2]) * MAGCAL_SCALE;
     float x2 = x * x, y2 = y * y, z2 = z * z;
-    float dsq = x2 + y2 + z2;
-    float phi[9] = {x2 + y2 - 2.0f * z2, x2 + z2 - 2.0f * y2, 2.0f * x * y, 2.0f * x * z,
-                    2.0f * y * z, 2.0f * x, 2.0f * y, 2.0f * z, 1.0f};
-    uint8_t k = 0;
-    for (uint8_t i = 0; i < 9; i++) {
+    float *phi = c->phi;
+    phi[0] = x2 + y2 - 2.0f * z2;
+    phi[1] = x2 + z2 - 2.0f * y2;
+    phi[2] = 2.0f * x * y;
+    phi[3] = 2.0f * x * z;
+    phi[4] = 2.0f * y * z;
+    phi[5] = 2.0f * x;
+    phi[6] = 2.0f * y;
+    phi[7] = 2.0f * z;
+    phi[8] = 1.0f;
+    c->dsq = x2 + y2 + z2;
+    c->pend = 1; /* its rows go into the normal equations over the next magcal_step calls */
+    return true;
+}
+
+/* Rows [lo, hi) of the pending sample's outer product, its right-hand side and d^2: the 45
+ * multiply-adds in three calls of ~15 (about 5,000 AVR cycles each). */
+static void magcal_accumulate(magcal_t *c)
+{
+    static const uint8_t lo[3] = {0, 5, 7}, hi[3] = {5, 7, 9};
+    uint8_t part = (uint8_t)(c->pend - 1u);
+    const float *phi = c->phi;
+    for (uint8_t i = lo[part]; i < hi[part]; i++) {
+        uint8_t k = (uint8_t)(i * (i + 1u) / 2u);
         for (uint8_t j = 0; j <= i; j++) {
-            c->nm[k++] += phi[i] * phi[j];
+            c->nm[k + j] += phi[i] * phi[j];
         }
-        c->rhs[i] += phi[i] * dsq;
+        c->rhs[i] += phi[i] * c->dsq;
     }
-    c->dd += dsq * dsq;
+    if (part < 2u) {
+        c->pend++;
+        return;
+    }
+    c->dd += c->dsq * c->dsq;
+    c->pend = 0;
+    c->n++;
     if (c->visited >= MAGCAL_DONE_SECTORS && c->n >= MAGCAL_MIN_SAMPLES) {
         c->state = MAGCAL_SOLVING;
         c->step = 0;
     }
-    return true;
 }
 
 static bool magcal_fail(magcal_t *c, magcal_fail_t why)
@@ -173,7 +200,8 @@ static bool magcal_ldl_column(magcal_t *c, uint8_t j)
     return true;
 }
 
-static void magcal_substitute(magcal_t *c)
+/* Forward substitution L y = rhs and the diagonal: p = D^-1 y. */
+static void magcal_forward(magcal_t *c)
 {
     const float *a = c->nm;
     float *p = c->p;
@@ -187,6 +215,13 @@ static void magcal_substitute(magcal_t *c)
     for (uint8_t i = 0; i < 9; i++) {
         p[i] /= a[magcal_idx(i, i)];
     }
+}
+
+/* Back substitution L' p = y, and the residual. */
+static void magcal_back(magcal_t *c)
+{
+    const float *a = c->nm;
+    float *p = c->p;
     for (int8_t i = 7; i >= 0; i--) {
         float s = p[i];
         for (uint8_t k = (uint8_t)(i + 1); k < 9; k++) {
@@ -330,18 +365,26 @@ static bool magcal_finish(magcal_t *c)
 
 bool magcal_step(magcal_t *c)
 {
+    if (c->state == MAGCAL_COLLECTING && c->pend != 0u) {
+        magcal_accumulate(c);
+        return false;
+    }
     if (c->state != MAGCAL_SOLVING) {
         return c->state == MAGCAL_SUCCESS || c->state == MAGCAL_FAILED;
     }
     uint8_t s = c->step++;
-    if (s < MAGCAL_STEP_SUBST) {
+    if (s < MAGCAL_STEP_FORWARD) {
         if (!magcal_ldl_column(c, s)) {
             return magcal_fail(c, MAGCAL_FAIL_SINGULAR);
         }
         return false;
     }
-    if (s == MAGCAL_STEP_SUBST) {
-        magcal_substitute(c);
+    if (s == MAGCAL_STEP_FORWARD) {
+        magcal_forward(c);
+        return false;
+    }
+    if (s == MAGCAL_STEP_BACK) {
+        magcal_back(c);
         return false;
     }
     if (s == MAGCAL_STEP_CENTRE) {

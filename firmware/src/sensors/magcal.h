@@ -8,7 +8,7 @@
  * (packed, 45 + 9 floats + the sum of d^2 for the residual), in coordinates centred on a fixed
  * point and scaled by 1/512 so float32 keeps the precision (compared with the host's float64
  * fit on the same samples in tests/test_magcal_onboard.py). The solve runs once, when the coverage is complete, as a
- * sequence of short steps (one per call, a few thousand AVR cycles each) so no loop tick
+ * sequence of short steps (one per call, at most ~10,000 AVR cycles each) so no loop tick
  * overruns: LDL^T factorisation column by column, substitution, the centre, a Jacobi
  * eigen-decomposition of the 3x3 quadric (one rotation per step), and W = its square root,
  * normalised to det W = 1 (the field's scale is not observable from the shape; the strength
@@ -77,6 +77,9 @@ typedef struct {
     float nm[MAGCAL_NM];/* normal matrix, then its LDL^T factor in place */
     float rhs[9];
     float p[9];         /* algebraic parameters */
+    float phi[9];       /* the row of the sample being added */
+    float dsq;          /* its |u|^2 */
+    uint8_t pend;       /* 1..3: part of that row to add next; 0: none pending */
     float q[6];         /* the 3x3 quadric being diagonalised: xx yy zz xy xz yz */
     float v[9];         /* its eigenvectors, row-major, columns are vectors */
     float k;            /* |s| of the quadric normalisation */
@@ -91,11 +94,12 @@ typedef struct {
 /* Starts collecting around centre c0 [mG] (the present offsets, or zero). */
 void magcal_start(magcal_t *c, const float c0[3], float min_dist_mg);
 void magcal_cancel(magcal_t *c);
-/* Offers one raw sample [mG, body axes]; true when it was taken. Moves to SOLVING when the
- * coverage and count are complete. */
+/* Offers one raw sample [mG, body axes]; true when it was taken (its normal-equation rows are
+ * then added by the next three magcal_step calls; samples offered meanwhile are not taken). */
 bool magcal_add(magcal_t *c, const float m[3]);
-/* One bounded piece of the solve (call once per loop tick while SOLVING); true when it
- * finished (SUCCESS or FAILED). */
+/* One bounded piece of work (call once per loop tick while COLLECTING or SOLVING): a third of
+ * a pending sample's rows, or a step of the solve, which starts once the coverage and count
+ * are complete. True when the solve has finished (SUCCESS or FAILED). */
 bool magcal_step(magcal_t *c);
 /* 0..100: the lesser of the sector and sample-count progress. */
 uint8_t magcal_completion(const magcal_t *c);
