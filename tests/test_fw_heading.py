@@ -68,11 +68,6 @@ def test_disturbed_field_is_rejected():
     assert not lib.hdg_configure(c, 0.0, 0.15, 2.0, 0.0, 0.01)  # uncalibrated: not used
 
 
-def test_atan2_polynomial():
-    for y, x in [(1.0, 2.0), (-3.0, 0.5), (0.2, -4.0), (-1.0, -1.0), (0.0, -1.0), (5.0, 0.0)]:
-        assert lib.hdg_atan2(y, x) == pytest.approx(math.atan2(y, x), abs=2e-6)
-
-
 def test_arming_cancels_a_calibration_and_start_is_refused_armed():
     g = Gcs(boot())
     g.run(2.5)

@@ -27,33 +27,6 @@ bool hdg_configure(hdg_config_t *c, float field_mg, float window, float tau_s, f
     return field_mg > 0.0f && tau_s > 0.0f;
 }
 
-float hdg_atan2(float y, float x)
-{
-    float ax = fabsf(x), ay = fabsf(y);
-    float mx = (ax > ay) ? ax : ay;
-    if (!(mx > 0.0f)) {
-        return 0.0f;
-    }
-    float mn = (ax > ay) ? ay : ax;
-    float t = mn / mx;
-    float t2 = t * t;
-    /* atan(t) on [0, 1], degree-11 minimax polynomial */
-    float p = -0.0117212f;
-    p = 0.05265332f + t2 * p;
-    p = -0.11643287f + t2 * p;
-    p = 0.19354346f + t2 * p;
-    p = -0.33262347f + t2 * p;
-    p = 0.99997726f + t2 * p;
-    float r = t * p;
-    if (ay > ax) {
-        r = 0.5f * UNITS_PI - r;
-    }
-    if (x < 0.0f) {
-        r = UNITS_PI - r;
-    }
-    return (y < 0.0f) ? -r : r;
-}
-
 bool hdg_update(hdg_t *h, att_t *a, const float m[3], const hdg_config_t *c)
 {
     h->used = false;
@@ -71,7 +44,7 @@ bool hdg_update(hdg_t *h, att_t *a, const float m[3], const hdg_config_t *c)
         return false;
     }
     /* The field points north: in a vehicle yawed by psi it reads (cos psi, -sin psi). */
-    float psi = units_wrap_pi(hdg_atan2(-yh, xh) + c->decl);
+    float psi = units_wrap_pi(atan2f(-yh, xh) + c->decl);
     h->heading = psi;
     if (!h->aligned) {
         a->yaw = psi;

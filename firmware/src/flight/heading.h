@@ -7,6 +7,11 @@
  * converging from 0. A sample is rejected (yaw stays gyro-only for it) while the field strength
  * is outside the window around the calibrated strength (a motor current, a steel table) or the
  * horizontal part of the field is too small for a direction (nose near vertical).
+ *
+ * Cost on the AVR (measured in simavr): one update 6,300 cycles, of which avr-libc's atan2f is
+ * 2,950; a degree-11 polynomial atan2 measured 2,650 -- not worth its 480 bytes of flash. No
+ * square root: the field window compares squared norms. The flight core runs it on a tick that
+ * carries no other slow work.
  */
 #ifndef HEADING_H
 #define HEADING_H
@@ -40,8 +45,5 @@ bool hdg_configure(hdg_config_t *c, float field_mg, float window, float tau_s, f
                    float period_s);
 /* One calibrated sample m [mG, body FRD]: corrects a->yaw; true when it was used. */
 bool hdg_update(hdg_t *h, att_t *a, const float m[3], const hdg_config_t *c);
-/* atan2 by octant reduction and a minimax polynomial (error < 2e-5 rad): a third of
- * avr-libc's atan2f on the AVR. */
-float hdg_atan2(float y, float x);
 
 #endif
