@@ -70,6 +70,7 @@ def _flight(hover_s: float) -> dict[str, float]:
                 acc["start"] = now_us
             elif not armed and "start" in acc and "stats" not in acc:
                 acc["stats"] = h.stats()
+                acc["heading"] = h.fc_uint("compass.hdg.accepted")
             return esc
 
     backend = Scored()
@@ -89,7 +90,8 @@ def _flight(hover_s: float) -> dict[str, float]:
     return {"ticks": int(st["ticks"]), "tick_max": int(st["tick_max"]),
             "tick_mean": float(st["tick_mean"]), "awake_max": int(st["awake_max"]),
             "awake_mean": float(st["awake_mean"]), "overruns": int(st["overruns"]),
-            "fw_overruns": int(rep["loop_overruns"]), "final_state": rep["final_state"]}
+            "fw_overruns": int(rep["loop_overruns"]), "final_state": rep["final_state"],
+            "heading_samples": int(acc.get("heading", 0))}  # type: ignore[call-overload]
 
 
 def measure(seconds: float = 2.0, build: bool = True, hover_s: float = 4.0
