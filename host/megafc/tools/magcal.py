@@ -15,7 +15,7 @@ Offline: a CSV whose first line names mx,my,mz (mG, body axes as RAW_IMU reports
 MAVLink .tlog (RAW_IMU). The same fit and report.
 
 Exit status: 0 accepted (and applied, with --apply), 1 refused or not applied (the reason is
-printed and in the report; nothing is written to the vehicle), 2 usage error.
+printed and in the report; nothing is written to the vehicle), 2 usage error or no vehicle.
 """
 
 from __future__ import annotations
@@ -294,7 +294,7 @@ def run(args: argparse.Namespace) -> int:
 
         conn = open_link(args)
         if conn is None:
-            return 1
+            return 2  # no vehicle: like the other tools
         try:
             col = Collector(args.min_dist if args.min_dist > 0 else LIVE_MIN_DIST_MG)
             show = not args.json and not args.quiet and sys.stderr.isatty()
