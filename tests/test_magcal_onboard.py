@@ -3,9 +3,11 @@ on the same samples, and ArduPilot's calibration protocol driven as MAVProxy dri
 
 from __future__ import annotations
 
+import contextlib
 import importlib.util
 import math
 import os
+import re
 import subprocess
 import sys
 import time
@@ -232,27 +234,48 @@ def test_protocol_without_autosave_waits_for_accept_and_cancel_stops():
 @pytest.mark.skipif(importlib.util.find_spec("MAVProxy") is None,
                     reason="MAVProxy not installed (pip install --no-deps MAVProxy)")
 def test_mavproxy_magcal_start():
+    import threading
+
     with sil_server(speedup=10.0, extra=("--scenario", "magcal")) as url:
         proc = subprocess.Popen(
             [sys.executable, "-m", "MAVProxy.mavproxy", f"--master={url}", "--no-state",
              "--default-modules=param,cmdlong,calibration"],
             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-        out = ""
+        lines: list[str] = []
+        reader = threading.Thread(target=lambda: lines.extend(iter(proc.stdout.readline, "")),
+                                  daemon=True)
+        reader.start()
+
+        def wait_for(text: str, timeout: float) -> bool:
+            end = time.monotonic() + timeout
+            while time.monotonic() < end:
+                if any(text in line for line in list(lines)):
+                    return True
+                time.sleep(0.5)
+            return False
+
         try:
             assert proc.stdin is not None
-            time.sleep(6)
+            assert wait_for("Detected vehicle", 30), "".join(lines)
+            time.sleep(3)  # MAVProxy's own parameter fetch
             proc.stdin.write("magcal start\n")
             proc.stdin.flush()
-            time.sleep(40)  # ~60 s of turning at 10x, plus the solve
+            # ~75 s of turning at up to 10x real time, then the solve and the report
+            assert wait_for("Calibration of compass 0", 180), "".join(lines)
             proc.stdin.write("param show MAG_FIELD\n")
             proc.stdin.flush()
-            time.sleep(2)
+            assert wait_for("MAG_FIELD ", 20), "".join(lines)
             proc.stdin.write("exit\n")
             proc.stdin.flush()
-            out, _ = proc.communicate(timeout=20)
+            proc.stdin.close()
+            with contextlib.suppress(subprocess.TimeoutExpired):
+                proc.wait(timeout=20)
         finally:
             if proc.poll() is None:
                 proc.kill()
-                out += proc.communicate()[0] or ""
+                proc.wait()
+        out = "".join(lines)
         assert "Calibration of compass 0 SUCCESS" in out, out
-        assert "MAG_FIELD" in out and "MAG_FIELD      0" not in out
+        # MAVProxy's cache follows: the board sent the new values as PARAM_VALUE
+        field = re.findall(r"MAG_FIELD\s+([-0-9.]+)", out)
+        assert field and float(field[-1]) > 150.0, out

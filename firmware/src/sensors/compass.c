@@ -105,24 +105,32 @@ void compass_cal_cancel(compass_t *c)
     magcal_cancel(&c->cal_run);
 }
 
+/* The parameters a calibration writes, in the order of magcal_result_t's values. */
+static const uint8_t compass_cal_ids[COMPASS_CAL_PARAMS] = {
+    P_MAG_OFS_X, P_MAG_OFS_Y, P_MAG_OFS_Z, P_MAG_SI_XX, P_MAG_SI_YY,
+    P_MAG_SI_ZZ, P_MAG_SI_XY, P_MAG_SI_XZ, P_MAG_SI_YZ, P_MAG_FIELD};
+
+uint8_t compass_cal_param(uint8_t i)
+{
+    return compass_cal_ids[i % COMPASS_CAL_PARAMS];
+}
+
 bool compass_cal_apply(compass_t *c)
 {
     if (c->cal_run.state != MAGCAL_SUCCESS) {
         return false;
     }
     const magcal_result_t *r = &c->cal_run.res;
-    const float values[10] = {r->ofs[0], r->ofs[1], r->ofs[2], r->w[0], r->w[1],
-                              r->w[2], r->w[3], r->w[4], r->w[5], r->field};
-    static const uint8_t ids[10] = {P_MAG_OFS_X, P_MAG_OFS_Y, P_MAG_OFS_Z, P_MAG_SI_XX,
-                                    P_MAG_SI_YY, P_MAG_SI_ZZ, P_MAG_SI_XY, P_MAG_SI_XZ,
-                                    P_MAG_SI_YZ, P_MAG_FIELD};
-    for (uint8_t i = 0; i < 10; i++) {
-        if (param_check(ids[i], values[i]) != PARAM_OK) {
+    const float values[COMPASS_CAL_PARAMS] = {r->ofs[0], r->ofs[1], r->ofs[2], r->w[0],
+                                              r->w[1],   r->w[2],   r->w[3],   r->w[4],
+                                              r->w[5],   r->field};
+    for (uint8_t i = 0; i < COMPASS_CAL_PARAMS; i++) {
+        if (param_check(compass_cal_ids[i], values[i]) != PARAM_OK) {
             return false; /* all or nothing */
         }
     }
-    for (uint8_t i = 0; i < 10; i++) {
-        (void)param_set(ids[i], values[i]);
+    for (uint8_t i = 0; i < COMPASS_CAL_PARAMS; i++) {
+        (void)param_set(compass_cal_ids[i], values[i]);
     }
     return true;
 }

@@ -53,5 +53,8 @@ void compass_cal_cancel(compass_t *c);
 /* Writes a successful result into the parameters (not yet to EEPROM); false if there is none
  * or a value is refused. */
 bool compass_cal_apply(compass_t *c);
+enum { COMPASS_CAL_PARAMS = 10 };
+/* Parameter id of the i-th value a calibration writes (MAG_OFS_*, MAG_SI_*, MAG_FIELD). */
+uint8_t compass_cal_param(uint8_t i);
 
 #endif

@@ -946,7 +946,14 @@ static void mav_tx(void)
         mav.ack_head = (uint8_t)((mav.ack_head + 1u) % MAV_ACK_QUEUE);
         mav.ack_count--;
     }
-    /* 2. parameter replies to reads and sets */
+    /* 2. parameter replies to reads and sets (and the values a compass calibration wrote) */
+    while (mav.param_count < MAV_PARAM_QUEUE) {
+        int16_t id = mav_magcal_announce();
+        if (id < 0) {
+            break;
+        }
+        mav_queue_param((uint8_t)id);
+    }
     while (mav.param_count > 0 && mav_room(MAVLINK_MSG_ID_PARAM_VALUE_LEN)) {
         mav_send_param(mav.params[mav.param_head]);
         mav.param_head = (uint8_t)((mav.param_head + 1u) % MAV_PARAM_QUEUE);

@@ -16,6 +16,7 @@ static struct {
     uint8_t reports_left;
     bool autosaved;
     bool reported_state; /* the finished run has had its report sequence started */
+    uint8_t announce;    /* calibration parameters still to be sent as PARAM_VALUE */
 } mmc;
 
 static compass_t *mav_magcal_compass(void)
@@ -29,6 +30,7 @@ void mav_magcal_reset(void)
     mmc.reports_left = 0;
     mmc.autosaved = false;
     mmc.reported_state = false;
+    mmc.announce = 0;
 }
 
 static bool mav_magcal_save(compass_t *c)
@@ -38,7 +40,17 @@ static bool mav_magcal_save(compass_t *c)
     }
     param_save();
     mmc.autosaved = true;
+    mmc.announce = COMPASS_CAL_PARAMS; /* ground stations' parameter caches follow */
     return true;
+}
+
+int16_t mav_magcal_announce(void)
+{
+    if (mmc.announce == 0u) {
+        return -1;
+    }
+    mmc.announce--;
+    return (int16_t)compass_cal_param((uint8_t)(COMPASS_CAL_PARAMS - 1u - mmc.announce));
 }
 
 bool mav_magcal_command(uint16_t command, const float p[7], uint32_t now_us, uint8_t *result)

@@ -43,6 +43,8 @@ void mav_magcal_sent(uint8_t what, uint32_t now_us);
 /* MAG_CAL_STATUS of the running or finished calibration. */
 uint8_t mav_magcal_status(void);
 bool mav_magcal_autosaved(void);
+/* After a calibration was applied: the next parameter id to send as PARAM_VALUE, or -1. */
+int16_t mav_magcal_announce(void);
 void mav_magcal_reset(void);
 
 #endif
