@@ -18,6 +18,7 @@ COMMAND_MODULES = (
     "megafc.tools.arm",
     "megafc.tools.plot",
     "megafc.tools.magcal",
+    "megafc.lab.cli",
 )
 
 
