@@ -8,8 +8,10 @@
  * (packed, 45 + 9 floats + the sum of d^2 for the residual), in coordinates centred on a fixed
  * point and scaled by 1/512 so float32 keeps the precision (compared with the host's float64
  * fit on the same samples in tests/test_magcal_onboard.py). The solve runs once, when the coverage is complete, as a
- * sequence of short steps (one per call, at most ~10,000 AVR cycles each) so no loop tick
- * overruns: LDL^T factorisation column by column, substitution, the centre, a Jacobi
+ * sequence of short steps (one per call; measured in simavr at most ~16,000 AVR cycles each:
+ * taking a sample 4,800, each third of its rows 3,600, an LDL^T column up to 12,900, the
+ * substitutions 10,600 and 13,700, the centre 11,300, a rotation 7,400, the finish 15,800), so
+ * no loop tick overruns: LDL^T factorisation column by column, substitution, the centre, a Jacobi
  * eigen-decomposition of the 3x3 quadric (one rotation per step), and W = its square root,
  * normalised to det W = 1 (the field's scale is not observable from the shape; the strength
  * goes into `field`).
