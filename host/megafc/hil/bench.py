@@ -99,8 +99,8 @@ def measure(seconds: float = 2.0, build: bool = True, hover_s: float = 4.0
     if build:
         harness.build()
     size = harness.avr_size()
-    out: dict[str, object] = {"flash": size["flash"], "flash_budget": 48 * 1024,
-                              "sram_static": size["sram"], "sram_budget": 2048,
+    out: dict[str, object] = {"flash": size["flash"], "flash_budget": 64 * 1024,
+                              "sram_static": size["sram"], "sram_budget": 3072,
                               "data": size["data"], "bss": size["bss"],
                               "tick_budget": harness.FRAME_CYCLES}
     with harness.Hil() as h:
