@@ -27,7 +27,12 @@ AVR_SRAM_MAX := 3072
 AVR_SIMAVR_INC := $(shell pkg-config --variable=includedir simavr 2>/dev/null)
 AVR_MMCU_INC := $(if $(AVR_SIMAVR_INC),-idirafter $(AVR_SIMAVR_INC)/simavr/avr)
 
-AVR_CFLAGS := -mmcu=$(AVR_MCU) -DF_CPU=$(AVR_F_CPU) -Os -g $(FC_CSTD) $(FC_WARN) \
+# FC_ONBOARD_MAGCAL: the on-board compass calibration (MAVLink DO_START_MAG_CAL, ~8 KB of flash,
+# 560 B of SRAM) does not fit next to everything else in 64 KB yet; `make firmware
+# AVR_ONBOARD_MAGCAL=1` builds it in (measured in simavr; see the README).
+AVR_ONBOARD_MAGCAL ?= 0
+AVR_CFLAGS := -mmcu=$(AVR_MCU) -DF_CPU=$(AVR_F_CPU) -DFC_ONBOARD_MAGCAL=$(AVR_ONBOARD_MAGCAL) \
+	-Os -g $(FC_CSTD) $(FC_WARN) \
 	-ffunction-sections -fdata-sections -I$(AVR_SRC_DIR) -isystem $(AVR_ROOT)/build/mavlink \
 	$(AVR_MMCU_INC) -MMD -MP
 AVR_LDFLAGS := -mmcu=$(AVR_MCU) -Wl,--gc-sections \

@@ -3,6 +3,8 @@
 # Paths are relative to firmware/src.
 FC_SRCS := \
 	fc.c \
+	fc_imu.c \
+	fc_safety.c \
 	config/param.c \
 	drivers/mpu.c \
 	rx/rx.c \
@@ -12,12 +14,17 @@ FC_SRCS := \
 	flight/battery.c \
 	flight/arming.c \
 	flight/failsafe.c \
+	flight/vertical.c \
+	flight/land.c \
+	flight/crash.c \
 	flight/offboard.c \
+	flight/imu_health.c \
 	flight/heading.c \
 	sensors/compass.c \
 	sensors/magcal.c \
 	telemetry/mav.c \
 	telemetry/mav_text.c \
+	telemetry/mav_auth.c \
 	telemetry/mav_magcal.c
 
 FC_CSTD := -std=c99

@@ -26,6 +26,10 @@ void fc_layout(void)
     F("rc.pulses", rc.pulses);
     F("rc.glitches", rc.glitches);
     F("imu_status", imu_status);
+    F("imuh.fault", imuh.fault);
+    F("imuh.level", imuh.level);
+    F("mpu.reinits", mpu.reinits);
+    F("imu_blind", imu_blind);
     F("arm.state", arm.state);
     F("arm.last_refusal", arm.last_refusal);
     F("arm.refusals", arm.refusals);
@@ -41,10 +45,13 @@ void fc_layout(void)
     F("sp", sp);
     F("bat", bat);
     F("bat.volts", bat.volts);
+    F("fs.phase", fs.phase);
     F("gyro", gyro);
     F("acc", acc);
+#if FC_ONBOARD_MAGCAL
     F("compass.cal_run.state", compass.cal_run.state);
     F("compass.cal_run.n", compass.cal_run.n);
     F("compass.cal_run.res", compass.cal_run.res);
+#endif
     F("compass.hdg.accepted", compass.hdg.accepted);
 }

@@ -32,6 +32,7 @@
 #include <unistd.h>
 
 #include "avr_eeprom.h"
+#include "avr_extint.h"
 #include "avr_uart.h"
 #include "sim_avr.h"
 #include "sim_irq.h"
@@ -54,6 +55,7 @@
 static avr_t *avr;
 static volatile sig_atomic_t stop;
 static int pty_master = -1;
+static bool port_open; /* a program holds the serial port open */
 
 /* host -> firmware bytes, fed one per byte time of the UART's current baud rate */
 static uint8_t rx_q[4096];
@@ -102,8 +104,9 @@ static void uart_out(struct avr_irq_t *irq, uint32_t value, void *param)
     (void)param;
     uint8_t b = (uint8_t)value;
     tx_count++;
-    /* Nobody listening (port closed) drops the byte, as a USB serial chip does. */
-    if (pty_master >= 0 && write(pty_master, &b, 1) < 0 && errno != EAGAIN && errno != EIO)
+    /* Nobody listening (port closed) drops the byte, as a USB serial chip does; so does a
+     * reader that does not keep up (the pty's buffer is full). */
+    if (port_open && write(pty_master, &b, 1) < 0 && errno != EAGAIN && errno != EIO)
         perror("pty write");
 }
 
@@ -114,9 +117,20 @@ static double now_s(void)
     return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
 }
 
+/* simavr 1.6 polls a low INTn pin every cycle while ISCn selects level triggering (the reset
+ * value); PE4/PE5 are ESC outputs, low most of each frame, so a sleeping CPU could never skip
+ * ahead (the harness measured 0.9x -> 41x). Neither the bootloader nor the application uses
+ * external interrupts; every reset turns the polling back on, so it goes off after each. */
+static void extint_poll_off(void)
+{
+    for (uint8_t i = 0; i < 8; i++)
+        avr_extint_set_strict_lvl_trig(avr, i, 0);
+}
+
 static void board_reset(const char *why)
 {
     avr_reset(avr);
+    extint_poll_off();
     rx_head = rx_tail = 0; /* the USB chip's buffer does not survive the reset either */
     rx_timer_on = false;   /* avr_reset cancelled the cycle timers */
     printf("reset %s at %.3f s\n", why, now_s());
@@ -235,8 +249,9 @@ static void sleep_noop(avr_t *a, avr_cycle_count_t howlong)
 
 static int open_pty(const char *link)
 {
-    int m = posix_openpt(O_RDWR | O_NOCTTY | O_NONBLOCK);
-    if (m < 0 || grantpt(m) < 0 || unlockpt(m) < 0)
+    int m = posix_openpt(O_RDWR | O_NOCTTY);
+    if (m < 0 || grantpt(m) < 0 || unlockpt(m) < 0 ||
+        fcntl(m, F_SETFL, fcntl(m, F_GETFL) | O_NONBLOCK) < 0)
         return -1;
     struct termios t;
     if (tcgetattr(m, &t) == 0) {
@@ -358,6 +373,8 @@ int main(int argc, char **argv)
     while (!stop) {
         uint64_t until = avr->cycle + CHUNK_CYCLES;
         while (avr->cycle < until) {
+            if (avr->pc == BOOT_START)
+                extint_poll_off(); /* also after a watchdog reset inside simavr */
             int st = avr_run(avr);
             if (st == cpu_Crashed || st == cpu_Done) {
                 /* Erased words are not valid opcodes for simavr; a real chip runs over them into
@@ -390,7 +407,7 @@ int main(int argc, char **argv)
                 p += sizeof *ev + ev->len;
             }
         }
-        bool port_open = openers > 0;
+        port_open = openers > 0;
         if (port_open) {
             while ((rx_head + 1u) % sizeof rx_q != rx_tail) {
                 uint8_t b;

@@ -58,9 +58,11 @@ void compass_sample(compass_t *c, const mpu_t *m)
     c->cal[1] = w[3] * d0 + w[1] * d1 + w[5] * d2;
     c->cal[2] = w[4] * d0 + w[5] * d1 + w[2] * d2;
     c->fresh = true;
+#if FC_ONBOARD_MAGCAL
     if (c->cal_run.state == MAGCAL_COLLECTING) {
         (void)magcal_add(&c->cal_run, c->raw);
     }
+#endif
 }
 
 void compass_heading(compass_t *c, att_t *a)
@@ -69,7 +71,7 @@ void compass_heading(compass_t *c, att_t *a)
         return;
     }
     c->fresh = false;
-    if (!c->use || c->cal_run.state == MAGCAL_COLLECTING) {
+    if (!c->use || compass_cal_collecting(c)) {
         return; /* being turned by hand for a calibration: no heading to take from it */
     }
     c->healthy = hdg_update(&c->hdg, a, c->cal, &c->hcfg);
@@ -80,6 +82,17 @@ void compass_heading_reset(compass_t *c)
     hdg_reset(&c->hdg);
 }
 
+bool compass_cal_collecting(const compass_t *c)
+{
+#if FC_ONBOARD_MAGCAL
+    return c->cal_run.state == MAGCAL_COLLECTING;
+#else
+    (void)c;
+    return false;
+#endif
+}
+
+#if FC_ONBOARD_MAGCAL
 void compass_tick(compass_t *c)
 {
     uint8_t st = c->cal_run.state;
@@ -134,3 +147,14 @@ bool compass_cal_apply(compass_t *c)
     }
     return true;
 }
+#else
+void compass_tick(compass_t *c)
+{
+    (void)c;
+}
+
+void compass_cal_cancel(compass_t *c)
+{
+    (void)c;
+}
+#endif

@@ -17,6 +17,14 @@
 #include "flight/heading.h"
 #include "sensors/magcal.h"
 
+/* The on-board calibration (sensors/magcal.c behind MAVLink's DO_START_MAG_CAL) costs about
+ * 8 KB of flash and 560 B of SRAM. A build without the room sets FC_ONBOARD_MAGCAL 0 (see
+ * firmware/avr.mk): the commands then answer UNSUPPORTED; the calibration itself, its use for
+ * the heading and the host's `megafc magcal` are unchanged. */
+#ifndef FC_ONBOARD_MAGCAL
+#define FC_ONBOARD_MAGCAL 1
+#endif
+
 typedef struct {
     float raw[3];        /* mG, body axes, factory ASA applied, before calibration */
     float cal[3];        /* mG, calibrated */
@@ -29,8 +37,10 @@ typedef struct {
     uint16_t gen;        /* parameter generation of the cache */
     bool cached;
     hdg_t hdg;
+#if FC_ONBOARD_MAGCAL
     magcal_t cal_run;    /* on-board calibration */
     bool cal_autosave;
+#endif
 } compass_t;
 
 /* After the parameters are loaded. */
@@ -46,6 +56,8 @@ void compass_heading(compass_t *c, att_t *a);
 void compass_heading_reset(compass_t *c);
 /* One bounded step of an on-board calibration solve, when one is running. */
 void compass_tick(compass_t *c);
+/* An on-board calibration is collecting samples (the vehicle is being turned by hand). */
+bool compass_cal_collecting(const compass_t *c);
 
 /* On-board calibration (telemetry: MAV_CMD_DO_START/ACCEPT/CANCEL_MAG_CAL). */
 bool compass_cal_start(compass_t *c, bool present, bool autosave);

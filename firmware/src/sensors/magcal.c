@@ -28,6 +28,9 @@ static uint8_t magcal_sym(uint8_t i, uint8_t j)
     return map[i][j];
 }
 
+/* Row and column of each xx yy zz xy xz yz entry. */
+static const uint8_t magcal_rr[6] = {0, 1, 2, 0, 0, 1}, magcal_ss[6] = {0, 1, 2, 1, 2, 2};
+
 void magcal_start(magcal_t *c, const float c0[3], float min_dist_mg)
 {
     memset(c, 0, sizeof(*c));
@@ -245,37 +248,42 @@ static void magcal_back(magcal_t *c)
 static bool magcal_centre(magcal_t *c)
 {
     const float *p = c->p;
-    float a00 = p[0] + p[1] - 1.0f, a11 = p[0] - 2.0f * p[1] - 1.0f;
-    float a22 = p[1] - 2.0f * p[0] - 1.0f;
-    float a01 = p[2], a02 = p[3], a12 = p[4];
-    float c00 = a11 * a22 - a12 * a12;
-    float c01 = a02 * a12 - a01 * a22;
-    float c02 = a01 * a12 - a02 * a11;
-    float det = a00 * c00 + a01 * c01 + a02 * c02;
+    float a[3][3], cof[3][3];
+    a[0][0] = p[0] + p[1] - 1.0f;
+    a[1][1] = p[0] - 2.0f * p[1] - 1.0f;
+    a[2][2] = p[1] - 2.0f * p[0] - 1.0f;
+    a[0][1] = a[1][0] = p[2];
+    a[0][2] = a[2][0] = p[3];
+    a[1][2] = a[2][1] = p[4];
+    for (uint8_t i = 0; i < 3; i++) {
+        uint8_t i1 = (uint8_t)((i + 1u) % 3u), i2 = (uint8_t)((i + 2u) % 3u);
+        for (uint8_t j = 0; j < 3; j++) {
+            uint8_t j1 = (uint8_t)((j + 1u) % 3u), j2 = (uint8_t)((j + 2u) % 3u);
+            cof[i][j] = a[i1][j1] * a[i2][j2] - a[i1][j2] * a[i2][j1];
+        }
+    }
+    float det = a[0][0] * cof[0][0] + a[0][1] * cof[0][1] + a[0][2] * cof[0][2];
     if (!(fabsf(det) > 1e-12f)) {
         return false;
     }
-    float c11 = a00 * a22 - a02 * a02;
-    float c12 = a01 * a02 - a00 * a12;
-    float c22 = a00 * a11 - a01 * a01;
-    float inv = 1.0f / det;
-    float g0 = p[5], g1 = p[6], g2 = p[7];
-    float uc[3] = {-(c00 * g0 + c01 * g1 + c02 * g2) * inv,
-                   -(c01 * g0 + c11 * g1 + c12 * g2) * inv,
-                   -(c02 * g0 + c12 * g1 + c22 * g2) * inv};
-    float sq = -(uc[0] * g0 + uc[1] * g1 + uc[2] * g2) - p[8]; /* A uc = -g */
+    /* uc = -A^-1 g (A symmetric: its cofactors are too); s = uc'A uc - h = -uc.g - h */
+    float uc[3], sq = -p[8];
+    for (uint8_t i = 0; i < 3; i++) {
+        float t = 0.0f;
+        for (uint8_t j = 0; j < 3; j++) {
+            t -= cof[i][j] * p[5 + j];
+        }
+        uc[i] = t / det;
+        sq -= uc[i] * p[5 + i];
+    }
     if (!(fabsf(sq) > 1e-12f)) {
         return false;
     }
     c->k = fabsf(sq);
-    float is = 1.0f / sq;
-    c->q[0] = a00 * is;
-    c->q[1] = a11 * is;
-    c->q[2] = a22 * is;
-    c->q[3] = a01 * is;
-    c->q[4] = a02 * is;
-    c->q[5] = a12 * is;
     memset(c->v, 0, sizeof(c->v));
+    for (uint8_t e = 0; e < 6; e++) {
+        c->q[e] = a[magcal_rr[e]][magcal_ss[e]] / sq;
+    }
     for (uint8_t i = 0; i < 3; i++) {
         c->v[i * 4u] = 1.0f;
         c->res.ofs[i] = c->c0[i] + uc[i] * MAGCAL_UNSCALE;
@@ -324,16 +332,21 @@ static bool magcal_finish(magcal_t *c)
         }
         sig[i] = sqrtf(l);
     }
-    /* det W = 1: divide by the geometric mean of the axis gains. */
-    float g = cbrtf(sig[0] * sig[1] * sig[2]);
+    /* det W = 1: divide by the geometric mean of the axis gains, a cube root by Newton's
+     * iteration (the product is near 1 in the scaled coordinates; 12 steps converge from any
+     * sane value, and avr-libc's cbrt would cost 420 bytes). */
+    float prod = sig[0] * sig[1] * sig[2];
+    float g = 1.0f;
+    for (uint8_t i = 0; i < 12; i++) {
+        g -= (g * g * g - prod) / (3.0f * g * g);
+    }
     for (uint8_t i = 0; i < 3; i++) {
         sig[i] /= g;
     }
-    static const uint8_t rr[6] = {0, 1, 2, 0, 0, 1}, ss[6] = {0, 1, 2, 1, 2, 2};
     for (uint8_t e = 0; e < 6; e++) {
         float w = 0.0f;
         for (uint8_t k = 0; k < 3; k++) {
-            w += c->v[rr[e] * 3u + k] * sig[k] * c->v[ss[e] * 3u + k];
+            w += c->v[magcal_rr[e] * 3u + k] * sig[k] * c->v[magcal_ss[e] * 3u + k];
         }
         c->res.w[e] = w;
     }

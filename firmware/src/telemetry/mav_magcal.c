@@ -6,6 +6,8 @@
 #include "config/param.h"
 #include "fc.h"
 
+#if FC_ONBOARD_MAGCAL
+
 enum {
     MAV_MAGCAL_PROGRESS_US = 250000,
     MAV_MAGCAL_REPORT_US = 1000000
@@ -148,3 +150,47 @@ bool mav_magcal_autosaved(void)
 {
     return mmc.autosaved;
 }
+
+#else /* no on-board calibration in this build: the commands are UNSUPPORTED */
+
+bool mav_magcal_command(uint16_t command, const float p[7], uint32_t now_us, uint8_t *result)
+{
+    (void)command;
+    (void)p;
+    (void)now_us;
+    (void)result;
+    return false;
+}
+
+uint8_t mav_magcal_due(uint32_t now_us)
+{
+    (void)now_us;
+    return MAV_MAGCAL_SEND_NONE;
+}
+
+void mav_magcal_sent(uint8_t what, uint32_t now_us)
+{
+    (void)what;
+    (void)now_us;
+}
+
+uint8_t mav_magcal_status(void)
+{
+    return 0;
+}
+
+bool mav_magcal_autosaved(void)
+{
+    return false;
+}
+
+void mav_magcal_reset(void)
+{
+}
+
+int16_t mav_magcal_announce(void)
+{
+    return -1;
+}
+
+#endif
