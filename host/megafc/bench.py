@@ -104,7 +104,9 @@ def main(args: argparse.Namespace) -> int:
     print(f"host magnetometer fit, 1,000 samples: {mc['host_fit_1000_ms']:.1f} ms (goal <= "
           f"{mc['goal_max_ms']:g} ms)")
     ob = mc.get("avr_onboard")
-    if ob:
+    if ob and "samples" not in ob:
+        print(f"AVR on-board magnetometer calibration: {ob['state']}")
+    elif ob:
         print(f"AVR on-board magnetometer calibration: {ob['state']} after {ob['seconds']} s, "
               f"{ob['samples']} samples, tick max / mean {ob['tick_max']} / "
               f"{ob['tick_mean']:.0f} cycles, {ob['overruns']} overruns; offset error "

@@ -18,7 +18,12 @@ MAG_PERIOD_US = 10_000
 
 
 def measure(limit_s: float = 150.0) -> dict[str, object]:
+    from megafc.hil import harness
     from megafc.hil.backend import HilBackend
+
+    if "compass.cal_run.state" not in harness.load_layout():
+        return {"state": "not in this AVR image (build it with make firmware "
+                         "AVR_ONBOARD_MAGCAL=1)"}
 
     sensors = SensorConfig(imu=ImuConfig(model="mpu9250"))
     plant = Quadrotor(get_preset("thesis"), np.random.default_rng(1), sensors=sensors)
