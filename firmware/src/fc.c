@@ -6,13 +6,17 @@
 
 #include "fc_imu.h"
 #include "fc_safety.h"
+#include "flight/accel_cal.h"
 #include "flight/mixer.h"
 #include "flight/units.h"
 #include "hal/hal.h"
+#include "rx/rc_map.h"
 #include "telemetry/mav.h"
+#include "telemetry/mav_setup.h"
 
 /* The one flight-core state; global so the HIL harness can find it by symbol. */
 fc_t fc;
+static uint16_t fc_rc_mapped[RCMAP_CHANNELS]; /* stick widths after rx/rc_map.h, per tick */
 
 #define FC_GYRO_LSB_PER_DPS 65.5f  /* +-500 deg/s */
 #define FC_ACC_LSB_PER_G 4096.0f   /* +-8 g */
@@ -87,11 +91,16 @@ static void fc_reset_controllers(void)
 void fc_init(uint32_t now_us)
 {
     memset(&fc, 0, sizeof(fc));
+    memset(fc_rc_mapped, 0, sizeof(fc_rc_mapped));
     fc.now_us = fc.last_tick_us = now_us;
     param_set_armed_lock(false); /* boots disarmed */
     param_init_defaults();
+    param_store_init();
     fc.param_load = param_load();
-    if (fc.param_load != PARAM_LOAD_OK) {
+    if (fc.param_load == PARAM_LOAD_PARTIAL) {
+        /* an update added rows or changed ranges: the rest of the tune is kept */
+        fc_event_push(FC_EVT_PARAM_PARTIAL, param_load_defaulted());
+    } else if (fc.param_load != PARAM_LOAD_OK) {
         param_init_defaults(); /* nothing of a bad image is kept */
         fc_event_push(FC_EVT_PARAM_DEFAULTS, (uint8_t)fc.param_load);
     }
@@ -127,16 +136,24 @@ static void fc_read_imu(float gyro_raw[3])
 {
     const mpu_t *m = &fc.mpu;
     const float g_scale = UNITS_DEG2RAD / FC_GYRO_LSB_PER_DPS;
-    const float a_scale = UNITS_G / FC_ACC_LSB_PER_G;
     gyro_raw[0] = (float)m->gyro[0] * g_scale;
     gyro_raw[1] = -(float)m->gyro[1] * g_scale;
     gyro_raw[2] = -(float)m->gyro[2] * g_scale;
     for (int i = 0; i < 3; i++) {
         fc.gyro[i] = gyro_raw[i] - fc.gyro_bias[i];
     }
-    fc.acc[0] = (float)m->accel[0] * a_scale - fc_p(P_ACC_TRIM_X) * UNITS_G;
-    fc.acc[1] = -(float)m->accel[1] * a_scale - fc_p(P_ACC_TRIM_Y) * UNITS_G;
-    fc.acc[2] = -(float)m->accel[2] * a_scale;
+    /* six-position calibration and level trims folded into k * counts - c (accel_cal.h);
+     * their parameters change only while disarmed, so an armed tick never pays the rebuild */
+    static acal_coeffs_t acc_k;
+    static uint16_t acc_gen;
+    static bool acc_built;
+    if (!acc_built || (param_generation() != acc_gen && !arm_is_armed(&fc.arm))) {
+        acc_gen = param_generation();
+        acc_built = true;
+        acal_coeffs(&acc_k, &param_values[P_ACC_OFS_X], &param_values[P_ACC_SCL_X],
+                    &param_values[P_ACC_TRIM_X]);
+    }
+    acal_apply(&acc_k, m->accel, fc.acc);
 }
 
 /* cos(ATT_ACC_TILT), recomputed only when the parameter changes (cosf: ~2000 AVR cycles). */
@@ -212,18 +229,48 @@ static float fc_stick(uint16_t width_us, float band, float inv_span)
     return (s > 1.0f) ? 1.0f : ((s < -1.0f) ? -1.0f : s);
 }
 
+/* Stick widths after the endpoint/centre calibration (rx/rc_map.h), updated once per tick
+ * after the receiver edges, and per channel only when a new pulse arrived on it (50 Hz): one
+ * mapping is ~300 AVR cycles. */
+static void fc_rc_map_update(void)
+{
+    static rcmap_t map;
+    static uint16_t gen;
+    static bool built;
+    static uint32_t stamp[RCMAP_CHANNELS];
+    /* the RC_* parameters change only while disarmed: an armed tick never rebuilds (~5,000
+     * AVR cycles of divisions) */
+    bool rebuild = !built || (param_generation() != gen && !arm_is_armed(&fc.arm));
+    if (rebuild) {
+        built = true;
+        gen = param_generation();
+        rcmap_build(&map, &param_values[P_RC_ROLL_MIN]);
+    }
+    for (uint8_t ch = 0; ch < RCMAP_CHANNELS; ch++) {
+        uint32_t t = fc.rc.last_valid_us[ch];
+        if (rebuild || t != stamp[ch] || fc.rc.width_us[ch] == 0u) {
+            stamp[ch] = t;
+            fc_rc_mapped[ch] = rcmap_us(&map, ch, fc.rc.width_us[ch]);
+        }
+    }
+}
+
+uint16_t fc_rc_us(uint8_t ch)
+{
+    return (ch < RCMAP_CHANNELS) ? fc_rc_mapped[ch] : fc.rc.width_us[ch];
+}
+
 static void fc_stick_setpoint(void)
 {
-    const rc_t *rc = &fc.rc;
     float max_angle = fc_p(P_ANGLE_MAX) * UNITS_DEG2RAD;
     float band = fc_p(P_RC_DEADBAND);
     float inv_span = 1.0f / (500.0f - band);
-    fc.sp.roll = fc_stick(rc->width_us[RC_CH_ROLL], band, inv_span) * max_angle;
+    fc.sp.roll = fc_stick(fc_rc_us(RC_CH_ROLL), band, inv_span) * max_angle;
     /* stick forward: nose down */
-    fc.sp.pitch = -fc_stick(rc->width_us[RC_CH_PITCH], band, inv_span) * max_angle;
-    fc.sp.yaw_rate = fc_stick(rc->width_us[RC_CH_YAW], band, inv_span) * fc_p(P_YAW_RATE_MAX) *
+    fc.sp.pitch = -fc_stick(fc_rc_us(RC_CH_PITCH), band, inv_span) * max_angle;
+    fc.sp.yaw_rate = fc_stick(fc_rc_us(RC_CH_YAW), band, inv_span) * fc_p(P_YAW_RATE_MAX) *
                      UNITS_DEG2RAD;
-    float thr = (float)rc->width_us[RC_CH_THROTTLE];
+    float thr = (float)fc_rc_us(RC_CH_THROTTLE);
     float thr_max = fc_p(P_THR_MAX);
     fc.sp.throttle = (thr > thr_max) ? thr_max : thr;
 }
@@ -360,10 +407,10 @@ static void fc_update_trim(void)
 static arm_input_t fc_arm_input(uint32_t now_us, bool rc_ok)
 {
     arm_input_t in;
-    in.throttle = fc.rc.width_us[RC_CH_THROTTLE];
-    in.yaw = fc.rc.width_us[RC_CH_YAW];
+    in.throttle = fc_rc_us(RC_CH_THROTTLE);
+    in.yaw = fc_rc_us(RC_CH_YAW);
     in.rc_ok = rc_ok;
-    in.calibrating = fc.calibrating;
+    in.calibrating = fc.calibrating || mav_setup_calibrating();
     in.sensor_ok = fc_imu_ok();
     in.failsafe = fs_blocks_arming(&fc.fs, now_us);
     in.battery_low = fc.bat.low || fc.bat.under_low;
@@ -485,9 +532,9 @@ static offb_watch_t fc_offb_watch(bool rc_ok)
     offb_watch_t w;
     w.armed = arm_is_armed(&fc.arm);
     w.rc_ok = rc_ok;
-    w.roll_us = fc.rc.width_us[RC_CH_ROLL];
-    w.pitch_us = fc.rc.width_us[RC_CH_PITCH];
-    w.yaw_us = fc.rc.width_us[RC_CH_YAW];
+    w.roll_us = fc_rc_us(RC_CH_ROLL); /* calibrated, like every stick reader */
+    w.pitch_us = fc_rc_us(RC_CH_PITCH);
+    w.yaw_us = fc_rc_us(RC_CH_YAW);
     w.aux_seen = fc.rc.seen[RC_CH_AUX];
     w.aux_us = fc.rc.width_us[RC_CH_AUX];
     w.stick_band_us = fc_p(P_OFFB_STICK_BAND);
@@ -529,6 +576,7 @@ void fc_tick(uint32_t now_us)
             break;
         }
     }
+    fc_rc_map_update();
 
     /* Slow work is spread so no two pieces share a tick: the magnetometer every third tick
      * (its 100 Hz samples), the accelerometer correction (a 10 s loop) and the battery (1 Hz
@@ -659,6 +707,9 @@ void fc_tick(uint32_t now_us)
             fc.motor[i] = FC_ESC_OFF_US;
             fc.esc_us[i] = (uint16_t)FC_ESC_OFF_US;
         }
+        /* The one exception, behind its own guards: a motor test or ESC calibration that a
+         * ground station started and confirmed (flight/motor_test.h). */
+        (void)mav_setup_motor_output(fc.esc_us, now_us);
         fc_reset_controllers();
     }
     hal_esc_write(fc.esc_us);
@@ -666,6 +717,7 @@ void fc_tick(uint32_t now_us)
         compass_sample(&fc.compass, &fc.mpu);
     }
     fc_update_status(rc_ok);
+    mav_idle(); /* last: signature hashing in what the tick leaves over */
 }
 
 void fc_loop_record(uint16_t busy_ticks, uint8_t frames)

@@ -60,6 +60,7 @@ typedef enum {
     FC_EVT_LEVEL_CAL_FAILED = 13, /* trims out of range: the board was not level */
     FC_EVT_IMU_HEALTH = 14,   /* arg: FC_IMU_REPORTED_* << 4 | imuh_cause_t */
     FC_EVT_IMU_RECOVERED = 15, /* a re-initialised IMU read good data: fault cleared */
+    FC_EVT_PARAM_PARTIAL = 16, /* arg: values at default (new, missing or out of range) */
     /* failsafes and guards (fc_safety.c) */
     FC_EVT_CRASH = 20,          /* arg: crash_kind_t; motors off */
     FC_EVT_DISARM_REFUSED = 21, /* arg: 0 sticks, 1 ground station; not landed */
@@ -179,6 +180,9 @@ bool fc_gyro_calibrate(uint32_t now_us);
 /* Starts a calibration that, besides the gyro bias, trims the accelerometer so the board's
  * present attitude reads level (the board must sit level and still); refused while armed. */
 bool fc_level_calibrate(uint32_t now_us);
+/* A stick channel's receiver width after the endpoint/centre calibration and reversal (RC_*
+ * parameters), what setpoints and the arming checks use; 0 before the first pulse. */
+uint16_t fc_rc_us(uint8_t ch);
 /* LED pattern of a state at a time: the blink codes in one place. */
 enum { FC_LED_CYCLE_MS = 3000 };
 bool fc_led_pattern(fc_led_state_t state, uint16_t ms);

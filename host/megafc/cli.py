@@ -17,9 +17,16 @@ COMMAND_MODULES = (
     "megafc.tools.telemetry",
     "megafc.tools.params",
     "megafc.tools.arm",
+    "megafc.tools.signing",
     "megafc.tools.plot",
     "megafc.tools.magcal",
     "megafc.lab.cli",
+    # setup of a new build: receiver, ESCs, accelerometer, motor test, reboot
+    "megafc.tools.radio",
+    "megafc.tools.esc_calibrate",
+    "megafc.tools.calibrate",
+    "megafc.tools.motor_test",
+    "megafc.tools.reboot",
 )
 
 

@@ -19,6 +19,7 @@ static struct {
     bool autosaved;
     bool reported_state; /* the finished run has had its report sequence started */
     uint8_t announce;    /* calibration parameters still to be sent as PARAM_VALUE */
+    bool save_pending;   /* EEPROM save waiting for the store's rate limit */
 } mmc;
 
 static compass_t *mav_magcal_compass(void)
@@ -35,12 +36,20 @@ void mav_magcal_reset(void)
     mmc.announce = 0;
 }
 
-static bool mav_magcal_save(compass_t *c)
+static void mav_magcal_try_save(uint32_t now_us)
+{
+    if (mmc.save_pending && param_save(now_us) != PARAM_SAVE_TOO_SOON) {
+        mmc.save_pending = false;
+    }
+}
+
+static bool mav_magcal_save(compass_t *c, uint32_t now_us)
 {
     if (!compass_cal_apply(c)) {
         return false;
     }
-    param_save();
+    mmc.save_pending = true; /* the store refuses writes too close together: retried */
+    mav_magcal_try_save(now_us);
     mmc.autosaved = true;
     mmc.announce = COMPASS_CAL_PARAMS; /* ground stations' parameter caches follow */
     return true;
@@ -76,7 +85,7 @@ bool mav_magcal_command(uint16_t command, const float p[7], uint32_t now_us, uin
     }
     case MAV_MAGCAL_CMD_ACCEPT:
         if (c->cal_run.state == MAGCAL_SUCCESS) {
-            *result = (mmc.autosaved || mav_magcal_save(c)) ? MAV_MAGCAL_RES_ACCEPTED
+            *result = (mmc.autosaved || mav_magcal_save(c, now_us)) ? MAV_MAGCAL_RES_ACCEPTED
                                                              : MAV_MAGCAL_RES_FAILED;
             mmc.reports_left = 0;
         } else {
@@ -97,6 +106,7 @@ uint8_t mav_magcal_due(uint32_t now_us)
 {
     compass_t *c = mav_magcal_compass();
     uint8_t st = c->cal_run.state;
+    mav_magcal_try_save(now_us);
     if (st == MAGCAL_IDLE) {
         return MAV_MAGCAL_SEND_NONE;
     }
@@ -105,7 +115,7 @@ uint8_t mav_magcal_due(uint32_t now_us)
         mmc.reports_left = MAV_MAGCAL_REPORTS;
         mmc.next_us = now_us;
         if (st == MAGCAL_SUCCESS && c->cal_autosave && !arm_is_armed(&fc_state()->arm)) {
-            (void)mav_magcal_save(c);
+            (void)mav_magcal_save(c, now_us);
         }
     }
     if ((int32_t)(now_us - mmc.next_us) < 0) {

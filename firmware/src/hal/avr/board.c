@@ -57,6 +57,16 @@ void hal_watchdog_kick(void)
     wdt_reset();
 }
 
+/* The shortest watchdog period, interrupts off, wait: a full reset, the bootloader included.
+ * The ESC timer keeps its last pulses until the reset: the caller has them at 1000 us. */
+void hal_reboot(void)
+{
+    cli();
+    wdt_enable(WDTO_15MS);
+    for (;;) {
+    }
+}
+
 void hal_led_set(bool on)
 {
     if (on)
@@ -89,4 +99,18 @@ void hal_eeprom_write(uint16_t addr, const uint8_t *buf, uint16_t len)
         eeprom_update_byte((uint8_t *)(addr + i), buf[i]);
         wdt_reset();
     }
+}
+
+/* The same write as eeprom_update_byte, but the wait for the previous byte becomes a "busy"
+ * answer: the loop never stalls for the 3.4 ms a byte takes. */
+bool hal_eeprom_try_write(uint16_t addr, uint8_t value)
+{
+    if (addr >= HAL_EEPROM_SIZE)
+        return true;
+    if (EECR & _BV(EEPE))
+        return false;
+    if (eeprom_read_byte((const uint8_t *)addr) == value)
+        return true;
+    eeprom_write_byte((uint8_t *)addr, value); /* EEPE was clear: this starts it and returns */
+    return true;
 }
