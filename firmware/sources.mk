@@ -23,11 +23,15 @@ FC_SRCS := \
 	flight/imu_health.c \
 	flight/accel_cal.c \
 	flight/motor_test.c \
+	flight/heading.c \
+	sensors/compass.c \
+	sensors/magcal.c \
 	telemetry/mav.c \
 	telemetry/mav_text.c \
 	telemetry/mav_auth.c \
 	telemetry/mav_setup.c \
 	telemetry/mav_linkq.c \
+	telemetry/mav_magcal.c \
 	crypto/sha256.c
 
 FC_CSTD := -std=c99

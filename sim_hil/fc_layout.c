@@ -62,6 +62,12 @@ void fc_layout(void)
     F("fs.phase", fs.phase);
     F("gyro", gyro);
     F("acc", acc);
+#if FC_ONBOARD_MAGCAL
+    F("compass.cal_run.state", compass.cal_run.state);
+    F("compass.cal_run.n", compass.cal_run.n);
+    F("compass.cal_run.res", compass.cal_run.res);
+#endif
+    F("compass.hdg.accepted", compass.hdg.accepted);
     E(ARM_DISARMED);
     E(ARM_STARTING);
     E(ARM_ARMED);

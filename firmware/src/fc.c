@@ -21,7 +21,7 @@ volatile uint8_t fc_stage; /* loop_stage.h: for the simavr profiler */
 static uint16_t fc_rc_mapped[RCMAP_CHANNELS]; /* stick widths after rx/rc_map.h, per tick */
 
 #define FC_GYRO_LSB_PER_DPS 65.5f  /* +-500 deg/s */
-#define FC_MAG_UT_PER_LSB 0.15f    /* AK8963 16-bit */
+#define FC_ACC_LSB_PER_G 4096.0f   /* +-8 g */
 #define FC_ESC_OFF_US 1000.0f      /* disarmed, start-up, calibration */
 /* The magnetometer samples at 100 Hz; the accelerometer correction is a 10 s loop, so 50 Hz
  * is plenty and saves two atan2f and a sqrtf (~6,000 AVR cycles) on four ticks of five; the
@@ -61,6 +61,11 @@ bool fc_event_pop(fc_event_t *out)
 const fc_t *fc_state(void)
 {
     return &fc;
+}
+
+compass_t *fc_compass(void)
+{
+    return &fc.compass;
 }
 
 static float fc_p(param_id_t id)
@@ -103,6 +108,7 @@ void fc_init(uint32_t now_us)
     }
     rc_init(&fc.rc);
     att_init(&fc.att);
+    compass_init(&fc.compass);
     bat_init(&fc.bat);
     arm_init(&fc.arm);
     fs_init(&fc.fs);
@@ -151,20 +157,6 @@ static void fc_read_imu(float gyro_raw[3])
                     &param_values[P_ACC_TRIM_X]);
     }
     acal_apply(&acc_k, m->accel, fc.acc);
-}
-
-static void fc_read_mag(void)
-{
-    const mpu_t *m = &fc.mpu;
-    float raw[3];
-    for (int i = 0; i < 3; i++) {
-        raw[i] = (float)m->mag[i] * m->mag_asa[i] * FC_MAG_UT_PER_LSB;
-    }
-    /* AK8963 axes: x_b = y_m, y_b = -x_m, z_b = z_m. */
-    float body[3] = {raw[1], -raw[0], raw[2]};
-    fc.mag[0] = (body[0] - fc_p(P_MAG_OFS_X)) * fc_p(P_MAG_SCL_X);
-    fc.mag[1] = (body[1] - fc_p(P_MAG_OFS_Y)) * fc_p(P_MAG_SCL_Y);
-    fc.mag[2] = (body[2] - fc_p(P_MAG_OFS_Z)) * fc_p(P_MAG_SCL_Z);
 }
 
 /* cos(ATT_ACC_TILT), recomputed only when the parameter changes (cosf: ~2000 AVR cycles). */
@@ -221,6 +213,7 @@ static void fc_calibration_step(const float gyro_raw[3], uint32_t now_us)
     }
     /* The averaged accelerometer gives a start attitude without the noise of one sample. */
     att_reset_from_accel(&fc.att, acc_mean);
+    compass_heading_reset(&fc.compass);
     fc_event_push(FC_EVT_GYRO_CAL_DONE, 0);
 }
 
@@ -440,12 +433,16 @@ static void fc_output(float throttle, const float u[3])
     }
 }
 
-/* Integrators start from zero and heading from 0. Roll and pitch keep the filter's at-rest
- * estimate: it is the accelerometer's attitude already, averaged instead of one noisy sample. */
+/* Integrators start from zero and, without a magnetic heading, heading from 0. Roll and pitch
+ * keep the filter's at-rest estimate: it is the accelerometer's attitude already, averaged
+ * instead of one noisy sample. A calibration by hand cannot go on in flight. */
 static void fc_on_armed(void)
 {
     fc_reset_controllers();
-    fc.att.yaw = 0.0f;
+    if (!fc.compass.use) {
+        fc.att.yaw = 0.0f;
+    }
+    compass_cal_cancel(&fc.compass);
     fc.mode = FC_MODE_STABILIZE;
     fc_event_push(FC_EVT_ARMED, 0);
 }
@@ -554,16 +551,20 @@ bool fc_led_pattern(fc_led_state_t state, uint16_t ms)
 
 static void fc_update_status(bool rc_ok)
 {
-    uint32_t present = 0, health = 0;
+    uint32_t present = 0, enabled, health = 0;
     if (fc.mpu.kind != MPU_KIND_NONE) {
         present |= FC_SENSOR_GYRO | FC_SENSOR_ACCEL;
         if (fc_imu_ok()) {
             health |= FC_SENSOR_GYRO | FC_SENSOR_ACCEL;
         }
     }
+    compass_refresh(&fc.compass);
+    /* The magnetometer is enabled when calibrated and used for the heading; healthy when it
+     * reads and its last sample was inside the field window. */
+    bool mag_reads = fc.mpu.mag_present && (fc.mpu.mag_errors == 0 || fc_imu_ok());
     if (fc.mpu.mag_present) {
         present |= FC_SENSOR_MAG;
-        if (fc.mpu.mag_errors == 0 || fc_imu_ok()) {
+        if (mag_reads && (!fc.compass.use || fc.compass.healthy)) {
             health |= FC_SENSOR_MAG;
         }
     }
@@ -579,7 +580,12 @@ static void fc_update_status(bool rc_ok)
             health |= FC_SENSOR_BATTERY;
         }
     }
+    enabled = present & ~(uint32_t)FC_SENSOR_MAG;
+    if (fc.mpu.mag_present && fc.compass.use) {
+        enabled |= FC_SENSOR_MAG;
+    }
     fc.sensors_present = present;
+    fc.sensors_enabled = enabled;
     fc.sensors_health = health;
 
     if (!fc_imu_ok()) {
@@ -656,6 +662,8 @@ void fc_tick(uint32_t now_us)
     bool bat_due = ++fc.bat_phase >= FC_BAT_EVERY && !slot_taken;
     slot_taken = slot_taken || bat_due;
     bool safe_due = ++fc.safe_phase >= FC_SAFE_EVERY && !slot_taken;
+    /* The heading (and a calibration's step) takes a tick none of those use. */
+    bool free_tick = fc.mag_phase != 0 && !slot_taken && !safe_due;
 
     /* The IMU transfer runs on the bus while the loop does the work that does not need it:
      * telemetry (about the previous tick), the receiver, the battery. */
@@ -706,7 +714,13 @@ void fc_tick(uint32_t now_us)
                 att_config_t cfg = {fc_p(P_ATT_TAU), fc_p(P_ATT_ACC_WIN), fc_cos_acc_tilt()};
                 att_correct(&fc.att, fc.acc, fc.acc_dt, &cfg);
             }
+            if (free_tick) {
+                compass_heading(&fc.compass, &fc.att);
+            }
         }
+    }
+    if (free_tick) {
+        compass_tick(&fc.compass);
     }
     if (acc_due && fc.imu_fresh) { /* else the correction is due again next tick */
         fc.acc_phase = 0;
@@ -799,7 +813,7 @@ void fc_tick(uint32_t now_us)
     hal_esc_write(fc.esc_us);
     FC_STAGE(SLOW);
     if (mag_started && mpu_read_mag_finish(&fc.mpu) && fc.mpu.mag_fresh) {
-        fc_read_mag();
+        compass_sample(&fc.compass, &fc.mpu);
     }
     FC_STAGE(STATUS);
     fc_update_status(rc_ok);

@@ -22,6 +22,7 @@
 #include "flight/pid.h"
 #include "flight/vertical.h"
 #include "rx/rx.h"
+#include "sensors/compass.h"
 
 /* Values are ArduCopter's custom_mode numbers (STABILIZE 0, GUIDED_NOGPS 20), so ground stations
  * that decode a quadrotor's HEARTBEAT (pymavlink, MAVProxy, QGroundControl) name them right. */
@@ -128,7 +129,7 @@ typedef struct {
     /* sensors in body FRD, SI units */
     float gyro[3];       /* rad/s, bias removed */
     float acc[3];        /* m/s^2 specific force, trimmed */
-    float mag[3];        /* uT, hard/soft iron corrected */
+    compass_t compass;   /* magnetometer: calibration, heading, on-board calibration */
     float gyro_bias[3];  /* rad/s */
 
     /* gyro calibration */
@@ -149,7 +150,7 @@ typedef struct {
     float bat_gain;
     uint16_t bat_gain_q14; /* bat_gain for the integer mixer path (16384 = 1) */
 
-    uint32_t sensors_present, sensors_health;
+    uint32_t sensors_present, sensors_enabled, sensors_health;
     fc_led_state_t led_state;
     bool led_on;
     uint16_t led_ms;      /* LED pattern time, 0..FC_LED_CYCLE_MS */
@@ -172,6 +173,8 @@ void fc_tick(uint32_t now_us);
 /* Called by the entry point after each tick with the busy time and frames elapsed. */
 void fc_loop_record(uint16_t busy_ticks, uint8_t frames);
 const fc_t *fc_state(void);
+/* The magnetometer, for the calibration protocol (telemetry/mav_magcal.c). */
+compass_t *fc_compass(void);
 
 /* Commands (ground station). */
 /* param2: MAV_CMD_COMPONENT_ARM_DISARM's; ARM_FORCE_CODE forces a disarm in flight. */

@@ -23,6 +23,7 @@ COMMAND_MODULES = (
     "megafc.tools.arm",
     "megafc.tools.signing",
     "megafc.tools.plot",
+    "megafc.tools.magcal",
     "megafc.lab.cli",
     # setup of a new build: receiver, ESCs, accelerometer, motor test, reboot
     "megafc.tools.radio",

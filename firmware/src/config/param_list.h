@@ -96,12 +96,19 @@
     X(RC_THR_MAX,    PARAM_T_INT,   2000.0f, 1700.0f, 2200.0f, PARAM_GROUND) /* us */  \
     X(RC_REV,        PARAM_T_INT,   0.0f,    0.0f, 15.0f, PARAM_GROUND) /* bits: R P T Y */\
     X(MOT_TEST_MAX,  PARAM_T_INT,   15.0f,   0.0f, 50.0f, PARAM_GROUND)  /* %, motor test ceiling */  \
-    X(MAG_OFS_X,     PARAM_T_FLOAT, 0.0f,    -500.0f, 500.0f, PARAM_GROUND) /* uT hard iron */        \
-    X(MAG_OFS_Y,     PARAM_T_FLOAT, 0.0f,    -500.0f, 500.0f, PARAM_GROUND)                           \
-    X(MAG_OFS_Z,     PARAM_T_FLOAT, 0.0f,    -500.0f, 500.0f, PARAM_GROUND)                           \
-    X(MAG_SCL_X,     PARAM_T_FLOAT, 1.0f,    0.2f, 5.0f, PARAM_GROUND)   /* soft iron, diagonal */    \
-    X(MAG_SCL_Y,     PARAM_T_FLOAT, 1.0f,    0.2f, 5.0f, PARAM_GROUND)                                \
-    X(MAG_SCL_Z,     PARAM_T_FLOAT, 1.0f,    0.2f, 5.0f, PARAM_GROUND)                                \
+    X(MAG_OFS_X,     PARAM_T_FLOAT, 0.0f,    -3000.0f, 3000.0f, PARAM_GROUND) /* mG hard iron, body */\
+    X(MAG_OFS_Y,     PARAM_T_FLOAT, 0.0f,    -3000.0f, 3000.0f, PARAM_GROUND) /* mG */                \
+    X(MAG_OFS_Z,     PARAM_T_FLOAT, 0.0f,    -3000.0f, 3000.0f, PARAM_GROUND) /* mG */                \
+    X(MAG_SI_XX,     PARAM_T_FLOAT, 1.0f,    0.2f, 5.0f, PARAM_GROUND)   /* soft iron W, symmetric */ \
+    X(MAG_SI_YY,     PARAM_T_FLOAT, 1.0f,    0.2f, 5.0f, PARAM_GROUND)                                \
+    X(MAG_SI_ZZ,     PARAM_T_FLOAT, 1.0f,    0.2f, 5.0f, PARAM_GROUND)                                \
+    X(MAG_SI_XY,     PARAM_T_FLOAT, 0.0f,    -1.0f, 1.0f, PARAM_GROUND)                               \
+    X(MAG_SI_XZ,     PARAM_T_FLOAT, 0.0f,    -1.0f, 1.0f, PARAM_GROUND)                               \
+    X(MAG_SI_YZ,     PARAM_T_FLOAT, 0.0f,    -1.0f, 1.0f, PARAM_GROUND)                               \
+    X(MAG_FIELD,     PARAM_T_FLOAT, 0.0f,    0.0f, 2000.0f, PARAM_GROUND) /* mG calibrated; 0 none */ \
+    X(MAG_FIELD_WIN, PARAM_T_FLOAT, 0.15f,   0.02f, 1.0f, PARAM_GROUND) /* reject | |m|/field-1 | > */\
+    X(MAG_TAU,       PARAM_T_FLOAT, 2.0f,    0.0f, 100.0f, PARAM_GROUND) /* s heading fusion; 0 off */\
+    X(MAG_DECL,      PARAM_T_FLOAT, 0.0f,    -180.0f, 180.0f, PARAM_GROUND) /* deg declination, E+ */ \
     X(OFFB_TIMEOUT,  PARAM_T_FLOAT, 0.5f,    0.1f, 5.0f, PARAM_GROUND)   /* s setpoint watchdog */    \
     X(OFFB_MAX_TILT, PARAM_T_FLOAT, 30.0f,   5.0f, 60.0f, PARAM_GROUND)  /* deg clamp */              \
     X(MAV_SYSID,     PARAM_T_INT,   1.0f,    1.0f, 250.0f, PARAM_GROUND)                              \

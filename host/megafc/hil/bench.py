@@ -76,6 +76,7 @@ def _flight(hover_s: float, profile: bool = False) -> dict[str, object]:
             elif not armed and "start" in acc and "stats" not in acc:
                 acc["stats"] = h.stats()
                 acc["board"] = self.board_figures()
+                acc["heading"] = h.fc_uint("compass.hdg.accepted")
                 if profile:
                     h.profile(False)
                     acc["funcs"] = h.profile_table("funcs")
@@ -83,9 +84,15 @@ def _flight(hover_s: float, profile: bool = False) -> dict[str, object]:
             return esc
 
     backend = Scored()
+    # Calibrated compass: the heading fusion runs in the measured ticks as it does on a board.
+    from megafc.plant.sensors import MagConfig
+    from megafc.scenario.handheld import calibration_params, true_calibration
+
+    params = calibration_params(true_calibration(MagConfig()))
     cpu0 = os.times()
     try:
-        rep = run(RunConfig(scenario="hover", duration=hover_s), backend).report  # MPU9250
+        rep = run(RunConfig(scenario="hover", duration=hover_s, params=params),
+                  backend).report  # MPU9250
     finally:
         backend.close()
     cpu1 = os.times()
@@ -103,6 +110,7 @@ def _flight(hover_s: float, profile: bool = False) -> dict[str, object]:
         "wall_seconds": rep["wall_seconds"], "realtime_factor": rep["realtime_factor"],
         "cpu_seconds": round(cpu, 2),
         "realtime_factor_cpu": round(float(rep["sim_seconds"]) / cpu, 2) if cpu > 0 else None,
+        "heading_samples": int(acc.get("heading", 0)),  # type: ignore[call-overload]
     }
     if profile:
         out["profile"] = _profile_summary(acc["funcs"], acc["stages"])  # type: ignore[arg-type]

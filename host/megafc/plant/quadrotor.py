@@ -134,6 +134,16 @@ class Quadrotor:
         self.touchdown_speed: float | None = None
         self.touchdown_time: float | None = None
 
+    def hold(self, euler: Vec3, rates: Vec3, steps: int = 4) -> None:
+        """Held in a hand (scenario/handheld.py): placed at this attitude turning at these body
+        rates, still in space; the accelerometer feels the hand holding it up (as on the
+        ground), rotors stopped. Time runs on by `steps` plant steps without the dynamics."""
+        self._s = (self._s[0], self._s[1], -1.0, 0.0, 0.0, 0.0, *euler, *rates)
+        self.on_ground = True
+        self._w = (0.0, 0.0, 0.0, 0.0)
+        self._cmd = self._w
+        self._steps += steps
+
     def rest_at(self, euler: Vec3) -> None:
         """Put the vehicle down at rest in any attitude (held or propped up by a person, as in an
         accelerometer calibration): no motion, the accelerometer feels the ground's push. It

@@ -76,6 +76,12 @@ def add_flight_args(p: argparse.ArgumentParser, imu_default: str = "mpu9250") ->
                    help="write the PNG plot here")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.add_argument("--quiet", action="store_true", help="no progress display")
+    p.add_argument("--mag-distortion", type=a.input_file, metavar="FILE.json",
+                   help='magnetometer distortion {"hard_iron_ut": [3], "soft_iron": [[3]x3]}')
+    p.add_argument("--mag-seed", type=a.seed, metavar="N",
+                   help="random magnetometer distortion from this seed")
+    p.add_argument("--mag-cal", type=a.input_file, metavar="REPORT.json",
+                   help="fly with the calibration of a megafc magcal report")
 
 
 def add_serve_args(p: argparse.ArgumentParser) -> None:
@@ -140,9 +146,22 @@ def fly(args: argparse.Namespace, backend: FirmwareBackend) -> int:
     from megafc.scenario.report import summary_table, write_json
     from megafc.scenario.runner import RunConfig, run
 
+    from megafc.scenario import handheld
+
+    if args.scenario == "magcal":
+        raise a.UsageError("the magcal scenario is a vehicle turned by hand for a ground "
+                           "station: use it with --serve URL and run megafc magcal --connect URL")
+    params = dict(args.param)
+    mag = None
+    if args.mag_distortion is not None or args.mag_seed is not None:
+        from megafc.plant.sensors import SensorConfig
+
+        mag = handheld.distortion(SensorConfig().mag, args.mag_distortion, args.mag_seed)
+    if args.mag_cal is not None:
+        params = {**handheld.report_params(args.mag_cal), **params}
     cfg = RunConfig(scenario=args.scenario, preset=args.preset, seed=args.seed,
                     duration=args.duration, imu=args.imu, frame=args.frame,
-                    params=dict(args.param), soc=args.soc)
+                    params=params, mag=mag, soc=args.soc)
     show = progress_printer(args.scenario, args.quiet)
     try:
         result = run(cfg, backend, progress=show)

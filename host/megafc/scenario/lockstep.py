@@ -35,12 +35,17 @@ class Lockstep:
         self.t_us = 0
         self.esc: tuple[int, int, int, int] = (1000, 1000, 1000, 1000)
         self._next_mag_us = 0
+        # Instead of flying the plant: move it (plant, time [s]) as a hand turns a vehicle
+        self.mover: Callable[[Quadrotor, float], None] | None = None
 
     def step(self, sticks: SticksFn) -> tuple[int, int, int, int]:
         """Advance one tick; ``sticks(t_us)`` gives the receiver's widths for it. Returns the
         firmware's new ESC pulses (the plant flies them from the next tick on)."""
         plant = self.plant
-        plant.advance(self.esc, PLANT_STEPS_PER_TICK)
+        if self.mover is not None:
+            self.mover(plant, (self.t_us + TICK_US) * 1e-6)
+        else:
+            plant.advance(self.esc, PLANT_STEPS_PER_TICK)
         t_us = self.t_us = self.t_us + TICK_US
         widths = sticks(t_us)
         new_mag = t_us >= self._next_mag_us

@@ -7,6 +7,7 @@ the flight log. Same scenario, seed and preset give the same flight on either ba
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -15,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from megafc.plant import ImuConfig, Quadrotor, SensorConfig, get_preset
+from megafc.plant.sensors import MagConfig
 from megafc.scenario import scenarios
 from megafc.scenario.backend import FirmwareBackend
 from megafc.scenario.fault_report import fault_fields, interventions
@@ -39,6 +41,7 @@ class RunConfig:
     frame: str | None = None  # "x" or "plus"; None: the preset's
     params: dict[str, float] = field(default_factory=dict)
     soc: float | None = None  # state of charge at the start, 0..1; None: the scenario's
+    mag: MagConfig | None = None  # another magnetometer distortion; None: the plant's
 
 
 @dataclass
@@ -79,7 +82,11 @@ def run(cfg: RunConfig, backend: FirmwareBackend,
     vehicle = get_preset(cfg.preset, cfg.frame)
     rng = np.random.default_rng(cfg.seed)
     sensors = SensorConfig(imu=ImuConfig(model="mpu9250" if cfg.imu == "mpu9250" else "mpu6050"))
+    if cfg.mag is not None:
+        sensors = SensorConfig(imu=sensors.imu, mag=cfg.mag)
     plant = Quadrotor(vehicle, rng, disturbance=scen.disturbance, sensors=sensors)
+    if scen.initial_yaw_deg:
+        plant.set_state(euler=(0.0, 0.0, math.radians(scen.initial_yaw_deg)))
     soc = scen.initial_soc if cfg.soc is None else cfg.soc
     if soc < 1.0:
         plant.battery.set_charge_used(vehicle.capacity_mah * (1.0 - soc))

@@ -102,15 +102,21 @@ class SimVehicle:
 
     def __init__(self, preset: str = "thesis", seed: int = 1, imu: str = "mpu9250",
                  params: dict[str, float] | None = None, baud: int = 115200,
-                 pilot: Any = None, backend: Any = None) -> None:
+                 pilot: Any = None, backend: Any = None, mag: Any = None,
+                 hand: Any = None) -> None:
         vehicle = get_preset(preset)
         rng = np.random.default_rng(seed)
         sensors = SensorConfig(imu=ImuConfig(model=imu))
+        if mag is not None:  # another magnetometer distortion (megafc.scenario.handheld)
+            sensors = SensorConfig(imu=sensors.imu, mag=mag)
+        self.hand = hand  # turns the disarmed vehicle by hand instead of flying it
         self.plant = Quadrotor(vehicle, rng, sensors=sensors)
         # the native build, or another backend with the same link calls (megafc hil --serve)
         self.backend = backend if backend is not None else SilBackend()
         self.sticks = prepare_backend(self.backend, imu, sensors, vehicle.frame, params or {})
         self.lock = Lockstep(self.plant, self.backend)
+        if hand is not None:
+            self.lock.mover = hand.move
         self.pilot = pilot
         self.pilot_t0_us: int | None = None  # when the pilot started (None: not yet)
         self.override: list[int] = list(CENTRE)
@@ -478,8 +484,11 @@ def serve_main(args: argparse.Namespace, backend: Any = None) -> int:
     `megafc hil --serve URL` (megafc.hil.cli)."""
     cmd = f"megafc {getattr(backend, 'name', 'sil')}"
     try:
+        from megafc.scenario import handheld
+
         vehicle = SimVehicle(preset=args.preset, seed=args.seed, imu=args.imu,
-                             params=dict(args.param), backend=backend)
+                             params=dict(args.param), backend=backend,
+                             **handheld.serve_options(args))
     except ValueError as e:
         print(f"{cmd}: {e}", file=sys.stderr)
         return 2
