@@ -142,11 +142,10 @@ def progress_printer(name: str, quiet: bool) -> Callable[[float, float], None] |
 
 
 def fly(args: argparse.Namespace, backend: FirmwareBackend) -> int:
+    from megafc.scenario import handheld
     from megafc.scenario.backend import FaultUnsupported
     from megafc.scenario.report import summary_table, write_json
     from megafc.scenario.runner import RunConfig, run
-
-    from megafc.scenario import handheld
 
     if args.scenario == "magcal":
         raise a.UsageError("the magcal scenario is a vehicle turned by hand for a ground "
