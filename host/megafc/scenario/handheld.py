@@ -17,6 +17,7 @@ import json
 import math
 from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -90,14 +91,14 @@ def true_calibration(cfg: MagConfig) -> dict[str, object]:
             "field_mG": float(cfg.field_ut * 10.0 / g)}
 
 
-def serve_options(args: object) -> dict[str, object]:
+def serve_options(args: object) -> dict[str, Any]:
     """SimVehicle options of `megafc sil --serve`: with --scenario magcal a person turns the
     vehicle; --mag-distortion FILE / --mag-seed N change the magnetometer's distortion."""
     from megafc.plant.sensors import SensorConfig
 
     file = getattr(args, "mag_distortion", None)
     seed = getattr(args, "mag_seed", None)
-    opts: dict[str, object] = {}
+    opts: dict[str, Any] = {}
     if file is not None or seed is not None:
         opts["mag"] = distortion(SensorConfig().mag, file, seed)
     if getattr(args, "scenario", None) == "magcal":
@@ -113,9 +114,9 @@ def report_params(path: Path) -> dict[str, float]:
     return calibration_params(rep)
 
 
-def calibration_params(rep: dict[str, object]) -> dict[str, float]:
+def calibration_params(rep: dict[str, Any]) -> dict[str, float]:
     """MAG_* parameters of a calibration {offset_mG, soft_iron, field_mG}."""
-    o, w = rep["offset_mG"], rep["soft_iron"]  # type: ignore[index]
+    o, w = rep["offset_mG"], rep["soft_iron"]
     return {"MAG_OFS_X": o[0], "MAG_OFS_Y": o[1], "MAG_OFS_Z": o[2], "MAG_SI_XX": w[0][0],
             "MAG_SI_YY": w[1][1], "MAG_SI_ZZ": w[2][2], "MAG_SI_XY": w[0][1],
             "MAG_SI_XZ": w[0][2], "MAG_SI_YZ": w[1][2], "MAG_FIELD": float(rep["field_mG"])}
