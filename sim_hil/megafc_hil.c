@@ -18,10 +18,30 @@ static void log_stderr(avr_t *a, const int level, const char *fmt, va_list ap)
         vfprintf(stderr, fmt, ap);
 }
 
+/* The application section of a board's flash as the bootloader wrote it (megafc_board's
+ * flash.bin): the code that runs is then what avrdude programmed, not the ELF's sections;
+ * the ELF still gives the symbols and the MCU description. */
+static int hil_load_flash_image(const char *path)
+{
+    enum { BOOT_START = 0x3E000 };
+    FILE *f = fopen(path, "rb");
+    if (!f) {
+        fprintf(stderr, "megafc_hil: cannot open %s\n", path);
+        return -1;
+    }
+    size_t n = fread(hil_avr->flash, 1, BOOT_START, f);
+    fclose(f);
+    if (n != BOOT_START) {
+        fprintf(stderr, "megafc_hil: %s holds %zu bytes, not a 256 KB flash image\n", path, n);
+        return -1;
+    }
+    return 0;
+}
+
 static int usage(const char *argv0)
 {
     fprintf(stderr,
-            "usage: %s [--twi-fast] firmware.elf < commands   (protocol: sim_hil/README.md)\n"
+            "usage: %s [--twi-fast] [--flash flash.bin] firmware.elf < commands   (protocol: sim_hil/README.md)\n"
             "       %s --bare image.elf SECONDS   real-time factor of a plain simavr loop and of\n"
             "                                     the harness loop (profiler off, on) on the image\n",
             argv0, argv0);
@@ -42,9 +62,12 @@ int main(int argc, char **argv)
         printf("bare=%.3f harness=%.3f harness_profile=%.3f\n", bare, loop, prof);
         return bare > 0 ? 0 : 1;
     }
+    const char *flash_image = NULL;
     for (int i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--twi-fast"))
             twi_fast = true;
+        else if (!strcmp(argv[i], "--flash") && i + 1 < argc)
+            flash_image = argv[++i];
         else if (argv[i][0] != '-' && !elf)
             elf = argv[i];
         else
@@ -75,6 +98,8 @@ int main(int argc, char **argv)
     avr_init(hil_avr);
     avr_load_firmware(hil_avr, &fw);
     hil_avr->log = LOG_WARNING;
+    if (flash_image && hil_load_flash_image(flash_image) != 0)
+        return 1;
 
     hil_run_init();
     hil_prof_init();

@@ -156,3 +156,34 @@ def test_make_firmware_refuses_an_image_in_the_boot_section(tmp_path: Path) -> N
     assert r.returncode != 0
     assert "boot section" in r.stderr
     assert not (tmp_path / "avr" / "megafc.hex").exists()
+
+
+def test_hil_flies_the_programmed_image_as_the_elf(tmp_path: Path) -> None:
+    """The HIL hover on the code avrdude wrote through the bootloader gives the report the ELF
+    gives: the same bytes run, so the same flight, to the last digit."""
+    from megafc.hil.backend import HilBackend
+    from megafc.scenario.runner import RunConfig, run
+
+    with flash.EmulatedMega(tmp_path) as board:
+        assert flash.flash_and_boot(board).ok
+    image = tmp_path / "flash.bin"
+    reports = []
+    for flash_image in (None, image):
+        backend = HilBackend(flash_image=flash_image)
+        try:
+            reports.append(run(RunConfig(scenario="hover", duration=4.0), backend).report)
+        finally:
+            backend.close()
+    elf, programmed = reports
+    for key in ("attitude_rms_deg", "attitude_peak_deg", "estimate_error_rms_deg",
+                "altitude_rms_m", "loop_overruns", "max_tilt_deg", "flight_seconds",
+                "final_state", "loop_cycles", "stack_free_min_bytes"):
+        assert programmed[key] == elf[key], key
+    assert programmed["armed"] and not programmed["crashed"]
+    # The option is wired through: a file that is no flash image stops the harness at start.
+    bad = tmp_path / "short.bin"
+    bad.write_bytes(b"\xff" * 100)
+    backend = HilBackend(flash_image=bad)
+    with pytest.raises(harness.HilError, match="did not start"):
+        run(RunConfig(scenario="hover", duration=1.0), backend)
+    backend.close()

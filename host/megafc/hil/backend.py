@@ -15,6 +15,7 @@ from __future__ import annotations
 import struct
 import time
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 from pymavlink.dialects.v20 import common as mavlink2
@@ -54,12 +55,13 @@ class HilBackend:
     # a transfer are not modelled at the harness's byte level.
     imu_faults = frozenset({"absent", "present"})
 
-    def __init__(self, twi_fast: bool = False) -> None:
+    def __init__(self, twi_fast: bool = False, flash_image: Path | None = None) -> None:
         missing = harness.toolchain_missing()
         if missing:
             raise RuntimeError(f"HIL needs the AVR toolchain and simavr: {missing}")
         harness.build()
         self.twi_fast = twi_fast
+        self.flash_image = flash_image  # the code a bootloader programmed (megafc_board)
         self.h: harness.Hil | None = None
         self._out = _Bytes()
         self._gcs = mavlink2.MAVLink(self._out, srcSystem=255, srcComponent=190)
@@ -89,7 +91,7 @@ class HilBackend:
         meanwhile), so parameter sets can be answered before the flight starts."""
         chips = imu_chips(imu, asa)
         self.close()
-        self.h = h = harness.Hil(twi_fast=self.twi_fast)
+        self.h = h = harness.Hil(twi_fast=self.twi_fast, flash_image=self.flash_image)
         for chip in chips:
             h.i2c_dev(chip.addr)
             for reg, value in chip.regs.items():

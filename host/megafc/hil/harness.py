@@ -130,8 +130,11 @@ class Hil:
     """One simulated board. Every method is one protocol exchange and waits for its reply."""
 
     def __init__(self, elf: Path = ELF, twi_fast: bool = False,
-                 layout: Path = LAYOUT) -> None:
-        args = [str(HIL_BIN)] + (["--twi-fast"] if twi_fast else []) + [str(elf)]
+                 layout: Path = LAYOUT, flash_image: Path | None = None) -> None:
+        # flash_image: run the code a bootloader wrote (megafc_board's flash.bin) instead of the
+        # ELF's sections; the ELF still gives the symbols.
+        args = ([str(HIL_BIN)] + (["--twi-fast"] if twi_fast else [])
+                + (["--flash", str(flash_image)] if flash_image is not None else []) + [str(elf)])
         self.p = subprocess.Popen(args, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                   stderr=subprocess.DEVNULL, bufsize=0, env=dict(os.environ))
         self._in = self.p.stdin
