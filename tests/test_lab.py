@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from megafc._fc import lib
 from megafc.lab import controllers, trajectory
 from megafc.lab.controllers.base import ThrustModel, setpoint_from_accel
 from megafc.lab.feedback import Mocap
@@ -151,9 +152,9 @@ def test_firmware_takes_back_when_setpoints_stop() -> None:
     fw = backend.fw
     assert fw is not None
     run(1.0, True)
-    assert fw.state.mode == 1 and fw.state.offb.accepted >= 40
+    assert fw.state.mode == lib.FC_MODE_OFFBOARD and fw.state.offb.accepted >= 40
     run(0.7, False)  # OFFB_TIMEOUT 0.5 s without a setpoint
-    assert fw.state.mode == 0
+    assert fw.state.mode == lib.FC_MODE_STABILIZE
 
 
 def test_cli_single_run_and_bad_arguments(tmp_path: Path) -> None:

@@ -140,7 +140,8 @@ def test_telemetry_asks_for_its_own_stream_rates(url):
     the vehicle's defaults again."""
     from pymavlink import mavutil
 
-    gcs = mavutil.mavlink_connection(url, source_system=254, dialect="ardupilotmega")
+    # sysid 255: the ground station MAV_GCS_SYSID lets change the streams
+    gcs = mavutil.mavlink_connection(url, source_system=255, dialect="ardupilotmega")
     try:
         gcs.wait_heartbeat(timeout=10)
         gcs.mav.request_data_stream_send(1, 1, mavutil.mavlink.MAV_DATA_STREAM_ALL, 4, 1)
@@ -154,7 +155,8 @@ def test_telemetry_asks_for_its_own_stream_rates(url):
         gcs.close()
     r = megafc("telemetry", "--connect", url, "--duration", "3", "--json")
     assert r.returncode == 0, r.stderr
-    assert json.loads(r.stdout)["rates_hz"]["ATTITUDE"] > 60
+    # the default 50 Hz again (more at the SIL's 2x), not the 4 Hz left behind
+    assert json.loads(r.stdout)["rates_hz"]["ATTITUDE"] > 30
 
 
 def test_no_vehicle_is_a_clear_error():

@@ -184,7 +184,7 @@ class SimVehicle:
         if watch is not None:
             watch(out, self.t_us * 1e-6)
             self.pilot.place(self.plant, self.t_us * 1e-6)
-        fw = self.backend.fw
+        fw = getattr(self.backend, "fw", None)  # the native build only (not megafc hil --serve)
         if fw is None:
             return
         if not self._setup_saved and not fw.state.calibrating:

@@ -34,6 +34,7 @@ class Gcs:
         self.texts: list[str] = []
         self.on_text: Callable[[str], None] | None = None
         self._next_hb = 0.0
+        self._types: dict[str, int] = {}  # parameter name -> MAV_PARAM_TYPE, as the vehicle says
         self.heartbeat()
 
     def heartbeat(self) -> None:
@@ -94,15 +95,21 @@ class Gcs:
             m = self.wait(lambda m: m.get_type() == "PARAM_VALUE" and m.param_id == name,
                           timeout)
             if m is not None:
+                self._types[name] = int(m.param_type)
                 return float(m.param_value)
         return None
 
     def set_param(self, name: str, value: float, timeout: float = 2.0) -> float | None:
-        """PARAM_SET, returns the value the vehicle holds afterwards (its PARAM_VALUE)."""
+        """PARAM_SET, returns the value the vehicle holds afterwards (its PARAM_VALUE). The set
+        carries the parameter's own type (the firmware refuses a mismatched one), learnt from
+        the vehicle by a read first."""
         c = self.conn
+        if name not in self._types and self.param(name, timeout) is None:
+            return None
+        ptype = self._types.get(name, mav.MAV_PARAM_TYPE_REAL32)
         for _ in range(3):
             c.send(c.mav.param_set_encode(c.target_system, c.target_component, name.encode(),
-                                          float(value), mav.MAV_PARAM_TYPE_REAL32))
+                                          float(value), ptype))
             m = self.wait(lambda m: m.get_type() == "PARAM_VALUE" and m.param_id == name,
                           timeout)
             if m is not None:

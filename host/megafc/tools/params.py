@@ -199,6 +199,10 @@ class ParamClient:
 
     def save_eeprom(self) -> tuple[bool, str]:
         ack, texts = self.conn.command_long(_M.MAV_CMD_PREFLIGHT_STORAGE, 1)
+        if ack is not None and ack.result == _M.MAV_RESULT_TEMPORARILY_REJECTED:
+            # The board writes its EEPROM at most once per 2 s (endurance): wait and ask again.
+            time.sleep(2.2)
+            ack, texts = self.conn.command_long(_M.MAV_CMD_PREFLIGHT_STORAGE, 1)
         if ack is None:
             return False, "no COMMAND_ACK for the EEPROM save"
         ok = ack.result == _M.MAV_RESULT_ACCEPTED
