@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from megafc import args as a
 from megafc.lab import controllers, trajectory
 from megafc.lab.feedback import FEEDBACK
 from megafc.lab.runner import WINDS, LabConfig, LabError, fly
@@ -35,35 +36,15 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("--wind", default="thesis", choices=WINDS, help="(default: %(default)s)")
     p.add_argument("--feedback", default="mocap", choices=tuple(FEEDBACK),
                    help="position feedback (default: %(default)s)")
-    p.add_argument("--seed", type=_nonneg, default=1, help="(default: %(default)s)")
-    p.add_argument("--seeds", type=_positive, default=1,
+    p.add_argument("--seed", type=a.seed, default=1, help="(default: %(default)s)")
+    p.add_argument("--seeds", type=a.positive_int, default=1,
                    help="fly K seeds from --seed on and report mean and spread")
-    p.add_argument("--jobs", type=_positive, default=1, help="parallel runs (processes)")
+    p.add_argument("--jobs", type=a.positive_int, default=1, help="parallel runs (processes)")
     p.add_argument("--report", type=Path, help="write the JSON report (or table) here")
     p.add_argument("--table", type=Path, help="with --compare: write the Markdown table here")
     p.add_argument("--plot", type=Path, help="write a PNG of the paths here")
     p.add_argument("--json", action="store_true", help="print JSON instead of a summary")
     p.set_defaults(func=main)
-
-
-def _positive(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, got {v}")
-    return v
-
-
-def _nonneg(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"must be 0 or more, got {v}")
-    return v
 
 
 def _fly(cfg: LabConfig) -> tuple[dict[str, object], object]:
