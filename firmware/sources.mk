@@ -1,10 +1,14 @@
 # sources.mk - the flight sources, shared by every build of the firmware.
-# The AVR image adds hal/avr and main_avr.c; the native library adds hal/native.
+# The AVR image adds hal/avr and main_avr.c; the native library adds hal/native and sim/ (the
+# simulated devices the host HAL reads).
 # Paths are relative to firmware/src.
 FC_SRCS := \
+	loop.c \
 	fc.c \
 	fc_imu.c \
 	fc_safety.c \
+	status/status.c \
+	status/events.c \
 	config/param.c \
 	config/param_store.c \
 	drivers/mpu.c \

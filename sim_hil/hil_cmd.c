@@ -9,7 +9,7 @@
 
 #include "avr_eeprom.h"
 
-#include "hal/native/vbus.h"
+#include "sim/vbus.h"
 #include "hil.h"
 
 #define OUT_CAP (1u << 17)

@@ -16,7 +16,7 @@
 #include "avr_uart.h"
 #include "sim_irq.h"
 
-#include "hal/native/vbus.h"
+#include "sim/vbus.h"
 #include "hil.h"
 
 /* ---- ESC capture ------------------------------------------------------------------------------ */

@@ -12,8 +12,8 @@ HIL_CFLAGS := -O2 -g -std=gnu99 -Wall -Wextra -Werror $(shell pkg-config --cflag
 	-I$(AVR_SRC_DIR)
 HIL_LIBS := $(shell pkg-config --libs simavr 2>/dev/null || echo -lsimavr) -lelf
 HIL_SRCS := $(addprefix $(AVR_ROOT)/sim_hil/,megafc_hil.c hil_cmd.c hil_elf.c hil_periph.c \
-	hil_prof.c hil_run.c) $(AVR_SRC_DIR)/hal/native/vbus.c
-HIL_HDRS := $(AVR_ROOT)/sim_hil/hil.h $(AVR_SRC_DIR)/hal/native/vbus.h $(AVR_SRC_DIR)/loop_stage.h
+	hil_prof.c hil_run.c) $(AVR_SRC_DIR)/sim/vbus.c
+HIL_HDRS := $(AVR_ROOT)/sim_hil/hil.h $(AVR_SRC_DIR)/sim/vbus.h $(AVR_SRC_DIR)/loop_stage.h
 HIL_BUSY := $(HIL_BUILD)/busy_loop.elf
 
 BOARD_BIN := $(HIL_BUILD)/megafc_board

@@ -234,7 +234,8 @@ def test_low_battery_event_and_led():
 
 def test_led_patterns_distinct():
     def pattern(state):
-        return tuple(lib.fc_led_pattern(state, ms) for ms in range(0, lib.FC_LED_CYCLE_MS, 10))
+        return tuple(lib.status_led_pattern(state, ms)
+                     for ms in range(0, lib.STATUS_LED_CYCLE_MS, 10))
 
     pats = {s: pattern(s) for s in (lib.FC_LED_CALIBRATING, lib.FC_LED_READY, lib.FC_LED_ARMED,
                                     lib.FC_LED_LOW_BATTERY, lib.FC_LED_FAULT)}

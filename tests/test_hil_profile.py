@@ -68,7 +68,7 @@ def test_float_helpers_get_their_own_cycles(profiled):
     # the whole total (the overlapping-symbol profile gave one helper 99 %).
     total = sum(v[0] for v in funcs.values())
     assert max(v[0] for v in funcs.values()) < 0.5 * total
-    assert "fc_tick" in funcs and "__vector_39" in funcs
+    assert "fc_tick_core" in funcs and "__vector_39" in funcs
 
 
 def test_binary_tick_carries_inputs_and_outputs():

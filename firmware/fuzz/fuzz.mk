@@ -19,7 +19,7 @@ FUZZ_SAN := -fsanitize=address,undefined -fno-sanitize-recover=all
 FUZZ_CFLAGS := -g -O1 $(FC_CSTD) $(FC_WARN) -I$(FUZZ_SRC) -isystem $(abspath $(FUZZ_ROOT)/../build/mavlink) \
 	$(FUZZ_SAN) -fsanitize=fuzzer-no-link -MMD -MP
 FUZZ_LIB_SRCS := $(addprefix $(FUZZ_SRC)/,$(FC_SRCS)) $(FUZZ_SRC)/hal/native/hal_native.c \
-	$(FUZZ_SRC)/hal/native/vbus.c
+	$(FUZZ_SRC)/sim/vbus.c
 FUZZ_LIB_OBJS := $(patsubst $(FUZZ_SRC)/%.c,$(FUZZ_BUILD)/obj/%.o,$(FUZZ_LIB_SRCS))
 FUZZ_BINS := $(addprefix $(FUZZ_BUILD)/fuzz_,$(FUZZ_TARGETS))
 SECONDS ?= 120

@@ -16,7 +16,8 @@
 #include "fc.h"
 #include "hal/hal.h"
 #include "hal/native/sim.h"
-#include "hal/native/vbus.h"
+#include "sim/vbus.h"
+#include "loop.h"
 #include "telemetry/mav.h"
 #include "telemetry/mav_auth.h"
 
@@ -48,7 +49,7 @@ static inline void fuzz_boot(int keep_eeprom)
     d->regs[0x3F] = 0x10; /* +1 g on z (4096 counts) */
     fuzz_now = 0;
     fc_sim_set_time(0);
-    fc_init(0);
+    loop_init(0);
 }
 
 static inline int fuzz_is_armed(void)
@@ -70,7 +71,7 @@ static inline void fuzz_tick(void)
 {
     fuzz_now += HAL_TICK_US;
     fc_sim_set_time(fuzz_now);
-    fc_tick(fuzz_now);
+    loop_tick(fuzz_now);
     if (!fuzz_is_armed()) {
         const fc_sim_hal_t *h = fc_sim_hal();
         for (int i = 0; i < HAL_ESC_COUNT; i++) {

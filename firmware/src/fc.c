@@ -12,13 +12,11 @@
 #include "hal/hal.h"
 #include "loop_stage.h"
 #include "rx/rc_map.h"
-#include "telemetry/mav.h"
-#include "telemetry/mav_setup.h"
+#include "status/status.h"
 
 /* The one flight-core state; global so the HIL harness can find it by symbol. */
 fc_t fc;
-volatile uint8_t fc_stage; /* loop_stage.h: for the simavr profiler */
-static uint16_t fc_rc_mapped[RCMAP_CHANNELS]; /* stick widths after rx/rc_map.h, per tick */
+static const fc_setup_hooks_t *fc_hooks; /* wiring, not state: fc_init() keeps it */
 
 #define FC_GYRO_LSB_PER_DPS 65.5f  /* +-500 deg/s */
 #define FC_ACC_LSB_PER_G 4096.0f   /* +-8 g */
@@ -34,29 +32,6 @@ enum {
     FC_RC_DRAIN_ROUNDS = 4,
     FC_RC_EDGE_BATCH = 16
 };
-
-void fc_event_push(uint8_t code, uint8_t arg)
-{
-    if (fc.ev_count >= FC_EVENT_QUEUE) {
-        fc.ev_dropped++;
-        return;
-    }
-    uint8_t slot = (uint8_t)((fc.ev_head + fc.ev_count) % FC_EVENT_QUEUE);
-    fc.events[slot].code = code;
-    fc.events[slot].arg = arg;
-    fc.ev_count++;
-}
-
-bool fc_event_pop(fc_event_t *out)
-{
-    if (fc.ev_count == 0) {
-        return false;
-    }
-    *out = fc.events[fc.ev_head];
-    fc.ev_head = (uint8_t)((fc.ev_head + 1) % FC_EVENT_QUEUE);
-    fc.ev_count--;
-    return true;
-}
 
 const fc_t *fc_state(void)
 {
@@ -93,7 +68,6 @@ static void fc_reset_controllers(void)
 void fc_init(uint32_t now_us)
 {
     memset(&fc, 0, sizeof(fc));
-    memset(fc_rc_mapped, 0, sizeof(fc_rc_mapped));
     fc.now_us = fc.last_tick_us = now_us;
     param_set_armed_lock(false); /* boots disarmed */
     param_init_defaults();
@@ -131,7 +105,11 @@ void fc_init(uint32_t now_us)
         fc_calibration_start(now_us);
     }
     fc_event_push(FC_EVT_BOOT, 0);
-    mav_init(); /* after the parameters: sysid and stream rates come from them */
+}
+
+void fc_setup_hooks(const fc_setup_hooks_t *hooks)
+{
+    fc_hooks = hooks;
 }
 
 /* Sensor axes (FLU) -> body FRD, SI units; see docs/conventions.md. */
@@ -253,14 +231,14 @@ static void fc_rc_map_update(void)
         uint32_t t = fc.rc.last_valid_us[ch];
         if (rebuild || t != stamp[ch] || fc.rc.width_us[ch] == 0u) {
             stamp[ch] = t;
-            fc_rc_mapped[ch] = rcmap_us(&map, ch, fc.rc.width_us[ch]);
+            fc.rc_mapped[ch] = rcmap_us(&map, ch, fc.rc.width_us[ch]);
         }
     }
 }
 
 uint16_t fc_rc_us(uint8_t ch)
 {
-    return (ch < RCMAP_CHANNELS) ? fc_rc_mapped[ch] : fc.rc.width_us[ch];
+    return (ch < RCMAP_CHANNELS) ? fc.rc_mapped[ch] : fc.rc.width_us[ch];
 }
 
 /* What the stick mapping needs of the parameters, rebuilt when one changed (a division and
@@ -480,7 +458,7 @@ static arm_input_t fc_arm_input(uint32_t now_us, bool rc_ok)
     in.throttle = fc_rc_us(RC_CH_THROTTLE);
     in.yaw = fc_rc_us(RC_CH_YAW);
     in.rc_ok = rc_ok;
-    in.calibrating = fc.calibrating || mav_setup_calibrating();
+    in.calibrating = fc.calibrating || (fc_hooks && fc_hooks->busy());
     in.sensor_ok = fc_imu_ok();
     in.failsafe = fs_blocks_arming(&fc.fs, now_us);
     in.battery_low = fc.bat.low || fc.bat.under_low;
@@ -530,82 +508,6 @@ static void fc_update_arming(uint32_t now_us, bool rc_ok)
     param_set_armed_lock(armed);
 }
 
-bool fc_led_pattern(fc_led_state_t state, uint16_t ms)
-{
-    switch (state) {
-    case FC_LED_CALIBRATING:
-        return (ms % 100u) < 50u;
-    case FC_LED_READY:
-        return (ms % 1000u) < 500u;
-    case FC_LED_ARMED:
-        return true;
-    case FC_LED_LOW_BATTERY: {
-        uint32_t t = ms % 1000u;
-        return t < 100u || (t >= 200u && t < 300u);
-    }
-    case FC_LED_FAULT:
-        return (ms % 300u) < 150u;
-    }
-    return false;
-}
-
-static void fc_update_status(bool rc_ok)
-{
-    uint32_t present = 0, enabled, health = 0;
-    if (fc.mpu.kind != MPU_KIND_NONE) {
-        present |= FC_SENSOR_GYRO | FC_SENSOR_ACCEL;
-        if (fc_imu_ok()) {
-            health |= FC_SENSOR_GYRO | FC_SENSOR_ACCEL;
-        }
-    }
-    compass_refresh(&fc.compass);
-    /* The magnetometer is enabled when calibrated and used for the heading; healthy when it
-     * reads and its last sample was inside the field window. */
-    bool mag_reads = fc.mpu.mag_present && (fc.mpu.mag_errors == 0 || fc_imu_ok());
-    if (fc.mpu.mag_present) {
-        present |= FC_SENSOR_MAG;
-        if (mag_reads && (!fc.compass.use || fc.compass.healthy)) {
-            health |= FC_SENSOR_MAG;
-        }
-    }
-    if (fc.rc.pulses > 0) {
-        present |= FC_SENSOR_RC;
-        if (rc_ok) {
-            health |= FC_SENSOR_RC;
-        }
-    }
-    if (fc.bat.volts > 1.0f) {
-        present |= FC_SENSOR_BATTERY;
-        if (!fc.bat.low) {
-            health |= FC_SENSOR_BATTERY;
-        }
-    }
-    enabled = present & ~(uint32_t)FC_SENSOR_MAG;
-    if (fc.mpu.mag_present && fc.compass.use) {
-        enabled |= FC_SENSOR_MAG;
-    }
-    fc.sensors_present = present;
-    fc.sensors_enabled = enabled;
-    fc.sensors_health = health;
-
-    if (!fc_imu_ok()) {
-        fc.led_state = FC_LED_FAULT;
-    } else if (fc.calibrating) {
-        fc.led_state = FC_LED_CALIBRATING;
-    } else if (fc.bat.low) {
-        fc.led_state = FC_LED_LOW_BATTERY;
-    } else if (arm_is_armed(&fc.arm)) {
-        fc.led_state = FC_LED_ARMED;
-    } else {
-        fc.led_state = FC_LED_READY;
-    }
-    /* LED time runs at 4 ms per tick over a 3 s cycle, a multiple of every pattern's period:
-     * 16-bit arithmetic, no 32-bit division in the loop. */
-    fc.led_ms = (uint16_t)((fc.led_ms + HAL_TICK_US / 1000) % FC_LED_CYCLE_MS);
-    fc.led_on = fc_led_pattern(fc.led_state, fc.led_ms);
-    hal_led_set(fc.led_on);
-}
-
 static offb_watch_t fc_offb_watch(bool rc_ok)
 {
     offb_watch_t w;
@@ -623,7 +525,7 @@ static offb_watch_t fc_offb_watch(bool rc_ok)
     return w;
 }
 
-void fc_tick(uint32_t now_us)
+bool fc_tick_start(uint32_t now_us)
 {
     uint32_t elapsed = now_us - fc.last_tick_us;
     /* dt from the real tick, clamped so a stall or the first tick cannot kick the filters. */
@@ -649,7 +551,7 @@ void fc_tick(uint32_t now_us)
      * (its 100 Hz samples), the accelerometer correction (a 10 s loop), the battery (1 Hz
      * filter) and the safety checks at about 50 Hz each, postponed to the next free tick when
      * their turn is taken. The worst tick then carries one of them, not several; and
-     * telemetry's periodic messages wait a tick when it carries one (mav_hold_streams). */
+     * telemetry's periodic messages wait a tick when it carries one (fc_tick_start's result). */
     if (++fc.mag_phase >= FC_MAG_EVERY) {
         fc.mag_phase = 0; /* byte counters: no 32-bit modulo in the loop */
     }
@@ -666,12 +568,19 @@ void fc_tick(uint32_t now_us)
     bool free_tick = fc.mag_phase != 0 && !slot_taken && !safe_due;
 
     /* The IMU transfer runs on the bus while the loop does the work that does not need it:
-     * telemetry (about the previous tick), the receiver, the battery. */
+     * telemetry (about the previous tick, between the two parts: loop.c), the receiver, the
+     * battery. */
     FC_STAGE(SENSOR);
-    bool imu_reading = fc_imu_read_start();
-    FC_STAGE(MAVLINK);
-    mav_hold_streams(acc_due || bat_due || safe_due);
-    mav_tick(now_us);
+    fc.sched.imu_reading = fc_imu_read_start();
+    fc.sched.acc_due = acc_due;
+    fc.sched.bat_due = bat_due;
+    fc.sched.safe_due = safe_due;
+    fc.sched.free_tick = free_tick;
+    return acc_due || bat_due || safe_due;
+}
+
+void fc_tick_core(uint32_t now_us)
+{
     FC_STAGE(RECEIVER);
 
     hal_rc_edge_t edges[FC_RC_EDGE_BATCH];
@@ -686,7 +595,7 @@ void fc_tick(uint32_t now_us)
     }
     fc_rc_map_update();
 
-    if (bat_due) {
+    if (fc.sched.bat_due) {
         FC_STAGE(BATTERY);
         fc_update_battery();
         if (arm_is_armed(&fc.arm)) {
@@ -695,7 +604,7 @@ void fc_tick(uint32_t now_us)
     }
 
     FC_STAGE(SENSOR);
-    fc.imu_fresh = imu_reading && fc_imu_read_finish(now_us);
+    fc.imu_fresh = fc.sched.imu_reading && fc_imu_read_finish(now_us);
     if (fc.imu_fresh) {
         float gyro_raw[3];
         fc_read_imu(gyro_raw);
@@ -709,24 +618,24 @@ void fc_tick(uint32_t now_us)
                             : fc_clampf((float)fc.imuh.gap_us * 1e-6f, 0.001f, FC_IMU_GAP_MAX_S);
             att_propagate(&fc.att, fc.gyro, gap);
             vert_accumulate(&fc.vert, fc.mpu.accel);
-            if (acc_due) {
+            if (fc.sched.acc_due) {
                 FC_STAGE(SLOW);
                 att_config_t cfg = {fc_p(P_ATT_TAU), fc_p(P_ATT_ACC_WIN), fc_cos_acc_tilt()};
                 att_correct(&fc.att, fc.acc, fc.acc_dt, &cfg);
             }
-            if (free_tick) {
+            if (fc.sched.free_tick) {
                 compass_heading(&fc.compass, &fc.att);
             }
         }
     }
-    if (free_tick) {
+    if (fc.sched.free_tick) {
         compass_tick(&fc.compass);
     }
-    if (acc_due && fc.imu_fresh) { /* else the correction is due again next tick */
+    if (fc.sched.acc_due && fc.imu_fresh) { /* else the correction is due again next tick */
         fc.acc_phase = 0;
         fc.acc_dt = 0.0f;
     }
-    if (safe_due) {
+    if (fc.sched.safe_due) {
         FC_STAGE(SLOW);
         fc_safety_step(&fc, fc.safe_dt);
         fc.safe_phase = 0;
@@ -806,7 +715,9 @@ void fc_tick(uint32_t now_us)
         }
         /* The one exception, behind its own guards: a motor test or ESC calibration that a
          * ground station started and confirmed (flight/motor_test.h). */
-        (void)mav_setup_motor_output(fc.esc_us, now_us);
+        if (fc_hooks) {
+            (void)fc_hooks->motor_output(fc.esc_us, now_us);
+        }
         fc_reset_controllers();
     }
     FC_STAGE(ESC);
@@ -816,10 +727,7 @@ void fc_tick(uint32_t now_us)
         compass_sample(&fc.compass, &fc.mpu);
     }
     FC_STAGE(STATUS);
-    fc_update_status(rc_ok);
-    FC_STAGE(MAVLINK);
-    mav_idle(); /* last: signature hashing in what the tick leaves over */
-    FC_STAGE(LOOP);
+    status_update(rc_ok);
 }
 
 void fc_loop_record(uint16_t busy_ticks, uint8_t frames)

@@ -1,7 +1,9 @@
-/* fc.h - the flight core: fc_init() once, fc_tick() once per 4 ms frame.
+/* fc.h - the flight core: fc_init() once; per 4 ms frame fc_tick_start() and fc_tick_core(),
+ * in the order loop.c sets (the link runs between them, over the IMU transfer).
  *
  * All state lives in one fc_t so telemetry, the SIL and tests read the same thing the loop uses.
- * Time is always passed in; nothing here reads a clock.
+ * Time is always passed in; nothing here reads a clock. The core includes nothing of
+ * telemetry/: what it needs from outside comes through fc_setup_hooks_t.
  */
 #ifndef FC_H
 #define FC_H
@@ -21,6 +23,7 @@
 #include "flight/offboard.h"
 #include "flight/pid.h"
 #include "flight/vertical.h"
+#include "rx/rc_map.h"
 #include "rx/rx.h"
 #include "sensors/compass.h"
 
@@ -87,12 +90,20 @@ typedef struct {
     float throttle;     /* us */
 } fc_setpoint_t;
 
+/* What fc_tick_start() decided for this tick, carried to fc_tick_core(). */
+typedef struct {
+    bool imu_reading;         /* this tick's IMU read was started */
+    bool acc_due, bat_due, safe_due; /* slow work this tick carries (at most one) */
+    bool free_tick;           /* none of it and no magnetometer read: heading, calibration */
+} fc_sched_t;
+
 typedef struct {
     uint32_t now_us;
     uint32_t last_tick_us;
     float dt;                 /* s, measured between ticks, clamped (filters) */
     float ctrl_dt;            /* s, whole frames between ticks (controllers) */
     uint32_t ticks;
+    fc_sched_t sched;
 
     /* loop timing, recorded by the entry point (0.5 us timer ticks) */
     uint32_t overruns;
@@ -101,6 +112,7 @@ typedef struct {
     uint32_t busy_acc;        /* busy_mean * 64, the integer the loop updates */
 
     rc_t rc;
+    uint16_t rc_mapped[RCMAP_CHANNELS]; /* stick widths after rx/rc_map.h, per tick */
     mpu_t mpu;
     mpu_status_t imu_status;
     imuh_t imuh;              /* IMU health (fc_imu.c) */
@@ -153,7 +165,7 @@ typedef struct {
     uint32_t sensors_present, sensors_enabled, sensors_health;
     fc_led_state_t led_state;
     bool led_on;
-    uint16_t led_ms;      /* LED pattern time, 0..FC_LED_CYCLE_MS */
+    uint16_t led_ms;      /* LED pattern time, 0..STATUS_LED_CYCLE_MS (status/status.h) */
     uint8_t mag_phase;    /* ticks since the last magnetometer read */
     uint8_t acc_phase;    /* ticks since the last accelerometer correction */
     uint8_t bat_phase;    /* ticks since the last battery update */
@@ -168,8 +180,24 @@ typedef struct {
     uint16_t ev_dropped;
 } fc_t;
 
+/* A ground-station procedure outside the core that holds arming while it runs and, while
+ * disarmed, may drive the motors behind its own guards (motor test, ESC calibration:
+ * flight/motor_test.h). The entry point connects it (loop.c); without it nothing holds arming
+ * and a disarmed vehicle always gets the stop pulse. */
+typedef struct {
+    bool (*busy)(void);
+    /* Disarmed, every tick: may overwrite the stop pulses; true when it did. */
+    bool (*motor_output)(uint16_t esc_us[4], uint32_t now_us);
+} fc_setup_hooks_t;
+void fc_setup_hooks(const fc_setup_hooks_t *hooks);
+
 void fc_init(uint32_t now_us);
-void fc_tick(uint32_t now_us);
+/* One tick in two parts: the start (tick timing, which slow work this tick carries, the IMU
+ * read put on the bus) and the core (receiver, estimate, arming, control, ESCs, status).
+ * fc_tick_start() is true when this tick carries slow work (accelerometer correction, battery,
+ * safety checks): the link's periodic messages should then wait a tick. */
+bool fc_tick_start(uint32_t now_us);
+void fc_tick_core(uint32_t now_us);
 /* Called by the entry point after each tick with the busy time and frames elapsed. */
 void fc_loop_record(uint16_t busy_ticks, uint8_t frames);
 const fc_t *fc_state(void);
@@ -187,9 +215,6 @@ bool fc_level_calibrate(uint32_t now_us);
 /* A stick channel's receiver width after the endpoint/centre calibration and reversal (RC_*
  * parameters), what setpoints and the arming checks use; 0 before the first pulse. */
 uint16_t fc_rc_us(uint8_t ch);
-/* LED pattern of a state at a time: the blink codes in one place. */
-enum { FC_LED_CYCLE_MS = 3000 };
-bool fc_led_pattern(fc_led_state_t state, uint16_t ms);
 
 /* Offboard (see flight/offboard.h): entering FC_MODE_OFFBOARD needs the vehicle
  * armed and the request from MAV_GCS_SYSID (when set); the sender becomes the owner, and while
@@ -208,6 +233,7 @@ offb_result_t fc_offboard_setpoint(const float q[4], const float rates[3], float
 /* A HEARTBEAT from a peer (the offboard owner's keeps offboard alive). */
 void fc_gcs_heartbeat(uint8_t sysid, uint32_t now_us);
 
+/* The event queue (status/events.c): full, an event is dropped and counted (ev_dropped). */
 bool fc_event_pop(fc_event_t *out);
 void fc_event_push(uint8_t code, uint8_t arg);
 

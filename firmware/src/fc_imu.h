@@ -1,4 +1,4 @@
-/* fc_imu.h - IMU health inside the flight core (fc_imu.c); called from fc_tick only. */
+/* fc_imu.h - IMU health inside the flight core (fc_imu.c); called from the tick only. */
 #ifndef FC_IMU_H
 #define FC_IMU_H
 

@@ -1,8 +1,8 @@
 /* mav.h - the MAVLink 2 link on UART0: telemetry streams, parameters, commands, offboard.
  *
- * fc_init() calls mav_init(); fc_tick() calls mav_tick(now_us) second, right after starting the
- * IMU read, so the link's work overlaps the bus transfer (the streams carry the state of the
- * previous tick). One tick reads what the UART received (bounded), answers it, and sends what
+ * loop.c calls mav_init() after fc_init(), and in every tick mav_tick(now_us) second, right
+ * after fc_tick_start() put the IMU read on the bus, so the link's work overlaps the transfer
+ * (the streams carry the state of the previous tick); mav_idle() ends the tick. One tick reads what the UART received (bounded), answers it, and sends what
  * is due as long as the TX ring has room:
  * the link never waits, a full ring only postpones frames to a later tick. Replies go first
  * (COMMAND_ACK, PARAM_VALUE for reads and sets, MISSION_COUNT, STATUSTEXT), then HEARTBEAT,
@@ -56,14 +56,15 @@ typedef struct {
 
 void mav_init(void);
 void mav_tick(uint32_t now_us);
-/* The flight core's tick scheduler: true for the next mav_tick() when that tick carries slow
- * work (the accelerometer correction, the battery). Periodic streams and the parameter download
+/* The flight core's tick scheduler (fc_tick_start's result, passed on by loop.c): true for the next
+ * mav_tick() when that tick carries slow work (the accelerometer correction, the battery, the
+ * safety checks). Periodic streams and the parameter download
  * then wait one tick (their schedules and rates stay); replies and status texts still go. */
 void mav_hold_streams(bool hold);
 const mav_stats_t *mav_stats(void);
 /* Current interval of a stream in us (0 = off). */
 uint32_t mav_stream_interval(uint8_t stream);
-/* The end of every fc_tick: work that may only use what the tick leaves over (signature
+/* The end of every loop_tick: work that may only use what the tick leaves over (signature
  * hashing, bounded by hal_frame_elapsed_us). */
 void mav_idle(void);
 

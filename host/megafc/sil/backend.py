@@ -61,7 +61,7 @@ class SilBackend:
         fw.now_us = now_us
         t = now_us & 0xFFFFFFFF
         hal.now_us = t
-        lib.fc_tick(t)
+        lib.loop_tick(t)
         e = hal.esc_us
         return (e[0], e[1], e[2], e[3])
 

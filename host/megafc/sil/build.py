@@ -1,8 +1,9 @@
 """cffi build of the native firmware: the flight sources + hal/native as `megafc._fc`.
 
 The source list is firmware/sources.mk's FC_SRCS, the one list the AVR image is built from too,
-so the SIL always flies the same code as the board. Declarations come from preprocessing
-hal/native/sil_api.h, never from a hand-kept copy.
+so the SIL always flies the same code as the board, plus hal/native (the host HAL) and sim/vbus.c
+(the simulated I2C bus the HAL reads). Declarations come from preprocessing sil_api.h, next to
+this file, never from a hand-kept copy.
 
 Test builds of another parameter table (tests/param_variants.py): with MEGAFC_VARIANT=TAG and
 MEGAFC_VARIANT_INC=DIR (holding config/param_list.h) the same sources become the module `_fc_TAG`
@@ -25,7 +26,9 @@ ROOT = HOST.parent
 SRC = ROOT / "firmware" / "src"
 BUILD = ROOT / "build"
 MAVLINK_OUT = BUILD / "mavlink"
-STUBS = Path(__file__).resolve().parent / "cdef_stubs"
+HERE = Path(__file__).resolve().parent
+STUBS = HERE / "cdef_stubs"
+SIL_API = HERE / "sil_api.h"
 VARIANT = os.environ.get("MEGAFC_VARIANT", "")
 VARIANT_INC = os.environ.get("MEGAFC_VARIANT_INC", "")
 EXTRA_INC = ["-I", VARIANT_INC] if VARIANT and VARIANT_INC else []
@@ -62,15 +65,15 @@ def cdef_text() -> str:
     cc = os.environ.get("CC", "cc")
     out = subprocess.run(
         [cc, "-E", "-P", "-nostdinc", "-I", str(STUBS), *EXTRA_INC, "-I", str(SRC),
-         str(SRC / "hal" / "native" / "sil_api.h")],
+         str(SIL_API)],
         capture_output=True, text=True, check=True,
     ).stdout
     return out
 
 
 def native_sources() -> list[Path]:
-    srcs = [SRC / s for s in fc_sources()]
-    return srcs + [SRC / "hal" / "native" / n for n in ("hal_native.c", "vbus.c")]
+    return [*(SRC / s for s in fc_sources()), SRC / "hal" / "native" / "hal_native.c",
+            SRC / "sim" / "vbus.c"]
 
 
 def compile_objects() -> list[str]:
@@ -94,8 +97,8 @@ def make_builder() -> FFI:
     ffi.cdef(cdef_text())
     ffi.set_source(
         MODULE,
-        '#include "hal/native/sil_api.h"\n',
-        include_dirs=[*([VARIANT_INC] if EXTRA_INC else []), str(SRC)],
+        '#include "sil_api.h"\n',
+        include_dirs=[*([VARIANT_INC] if EXTRA_INC else []), str(SRC), str(HERE)],
         extra_compile_args=["-isystem", str(MAVLINK_OUT)],
         extra_objects=compile_objects(),
         libraries=["m"],

@@ -1,7 +1,7 @@
 """The virtual sensor chips on the I2C bus, described once for the SIL and the HIL.
 
-Both backends serve the firmware from the same register-file bus model (firmware/src/hal/
-native/vbus.c): the SIL through cffi, the HIL through the simavr harness's TWI slave. This module
+Both backends serve the firmware from the same register-file bus model (firmware/src/sim/
+vbus.c): the SIL through cffi, the HIL through the simavr harness's TWI slave. This module
 says which devices exist and how they are wired; each backend applies it with its own calls.
 """
 

@@ -51,7 +51,7 @@ class Firmware:
     def boot(self, now_us: int = 0) -> None:
         self.now_us = now_us
         lib.fc_sim_set_time(now_us & 0xFFFFFFFF)
-        lib.fc_init(now_us & 0xFFFFFFFF)
+        lib.loop_init(now_us & 0xFFFFFFFF)
 
     def tick(self, now_us: int | None = None) -> None:
         if now_us is None:
@@ -63,7 +63,7 @@ class Firmware:
             self._mpu_regs[7] ^= 1
         t = now_us & 0xFFFFFFFF
         lib.fc_sim_set_time(t)
-        lib.fc_tick(t)
+        lib.loop_tick(t)
 
     # ---- inputs ----
     def set_imu_bytes(self, data: bytes) -> None:

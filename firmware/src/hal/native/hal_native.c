@@ -3,7 +3,7 @@
 
 #include "hal/hal.h"
 #include "hal/native/sim.h"
-#include "hal/native/vbus.h"
+#include "sim/vbus.h"
 
 static fc_sim_hal_t sim;
 static hal_rc_edge_t rc_ring[FC_SIM_RC_RING];
@@ -112,7 +112,7 @@ uint16_t hal_frame_elapsed_us(void)
 
 uint8_t hal_tick_wait(void)
 {
-    return 1; /* the SIL calls fc_tick itself, in lockstep */
+    return 1; /* the SIL calls loop_tick itself, in lockstep */
 }
 
 void hal_delay_us(uint16_t us)

@@ -9,7 +9,7 @@
 #include <stdbool.h>
 #include <stdint.h>
 
-#include "hal/native/vbus.h"
+#include "sim/vbus.h"
 
 enum { FC_SIM_RC_RING = 64, FC_SIM_UART_RING = 4096 };
 

@@ -38,7 +38,12 @@ typedef struct {
 } vbus_device_t;
 
 /* Result codes match hal_i2c_status_t. */
-typedef enum { VBUS_OK = 0, VBUS_NACK_ADDR = 1, VBUS_NACK_DATA = 2, VBUS_TIMEOUT = 3 } vbus_status_t;
+typedef enum {
+    VBUS_OK = 0,
+    VBUS_NACK_ADDR = 1,
+    VBUS_NACK_DATA = 2,
+    VBUS_TIMEOUT = 3
+} vbus_status_t;
 
 void vbus_reset(void);
 /* Adds (or returns the existing) device at a 7-bit address; NULL when the bus is full. */
@@ -47,7 +52,7 @@ vbus_status_t vbus_write(uint8_t addr, const uint8_t *data, uint8_t len);
 vbus_status_t vbus_read(uint8_t addr, uint8_t reg, uint8_t *buf, uint8_t len);
 
 /* Byte-level access for a bus emulated one byte at a time (the simavr TWI slave). */
-bool vbus_start(uint8_t addr);          /* address phase: true = ACK */
+bool vbus_start(uint8_t addr); /* address phase: true = ACK */
 bool vbus_byte_write(uint8_t addr, uint8_t byte, bool first);
 uint8_t vbus_byte_read(uint8_t addr);
 

@@ -1,6 +1,6 @@
 /* sil_api.h - everything the Python side may call or read, in one header.
  *
- * The cffi build preprocesses this file (with empty standard headers, since cffi knows the
+ * The cffi build (build.py) preprocesses this file (with empty standard headers, since cffi knows the
  * standard types) and hands the result to cffi's cdef, so the Python bindings always match the C
  * declarations. Module headers therefore hold declarations only: no inline code.
  */
@@ -9,14 +9,16 @@
 
 #include "fc.h"
 #include "fc_imu.h"
+#include "loop.h"
 #include "flight/mixer.h"
 #include "hal/hal.h"
 #include "hal/native/sim.h"
-#include "hal/native/vbus.h"
+#include "sim/vbus.h"
 #include "telemetry/mav.h"
 #include "telemetry/mav_auth.h"
 #include "telemetry/mav_setup.h"
 #include "rx/rc_map.h"
+#include "status/status.h"
 #include "crypto/sha256.h"
 
 #endif

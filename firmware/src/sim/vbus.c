@@ -1,5 +1,5 @@
 /* vbus.c - virtual I2C register-file bus. */
-#include "hal/native/vbus.h"
+#include "sim/vbus.h"
 
 #include <string.h>
 
