@@ -12,10 +12,9 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from megafc._fc import lib
 from megafc.link.uart import BaudPacer
-from megafc.sil.native import Firmware
+from megafc.sil.native import TICK_US, Firmware
 from megafc.sil.rc import RcEncoder
 
-TICK_US: int = lib.HAL_TICK_US
 mav = mavlink2
 
 

@@ -1,6 +1,7 @@
 """Two firmware builds with different parameter tables, for the "firmware update" tests.
 
-Both are generated from the real config/param_list.h, so rows other engineers add change nothing:
+Both are generated from the real config/param_list.h, so rows added to the table later change
+nothing:
   A  = every row, plus two rows (OLD_GONE_F, OLD_GONE_I) that B no longer has;
   B  = every row in reverse order (all indexes move), ANGLE_MAX's maximum cut to 40, RC_DEADBAND
        turned from INT to FLOAT (a type change is a new parameter), and two new rows.

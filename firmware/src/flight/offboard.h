@@ -1,15 +1,11 @@
 /* offboard.h - attitude setpoints from a host controller (MAVLink SET_ATTITUDE_TARGET).
  *
  * Pure C like the rest of flight/: the telemetry glue decodes the message and calls
- * offb_accept(); the flight core asks offb_fresh() every tick and, while it holds, takes the
- * setpoint from offb_setpoint() instead of the sticks. When no setpoint has been accepted for
- * OFFB_TIMEOUT seconds the flight core leaves offboard mode: the sticks take over when the
- * receiver is alive, otherwise the receiver failsafe levels the vehicle and descends.
- *
- * Supported type masks (ATTITUDE_TARGET_TYPEMASK): roll and pitch body rates ignored (bits 0, 1
- * set), attitude and throttle used (bits 6, 7 clear), no thrust vector (bit 5 clear). Yaw comes
- * either from body_yaw_rate (bit 2 clear: the quaternion's yaw is ignored) or from the
- * quaternion's yaw through the angle gain (bit 2 set).
+ * offb_accept(); the flight core calls offb_check() every tick and, while it says OFFB_STAY,
+ * takes the setpoint from offb_setpoint() instead of the sticks. When no setpoint has been
+ * accepted for OFFB_TIMEOUT seconds (offb_fresh()) offb_check() ends offboard mode: the sticks
+ * take over when the receiver is alive, otherwise the receiver failsafe levels the vehicle and
+ * descends.
  */
 #ifndef OFFBOARD_H
 #define OFFBOARD_H
@@ -53,6 +49,10 @@ typedef struct {
     bool keep_on_rc_loss;              /* OFFB_RC_LOSS = 1 */
 } offb_watch_t;
 
+/* Supported type masks (ATTITUDE_TARGET_TYPEMASK): roll and pitch body rates ignored (bits 0, 1
+ * set), attitude and throttle used (bits 6, 7 clear), no thrust vector (bit 5 clear). Yaw comes
+ * either from body_yaw_rate (bit 2 clear: the quaternion's yaw is ignored) or from the
+ * quaternion's yaw through the angle gain (bit 2 set). */
 enum {
     OFFB_MASK_ROLL_RATE_IGNORE = 1,
     OFFB_MASK_PITCH_RATE_IGNORE = 2,

@@ -12,9 +12,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from megafc.plant import ImuConfig, Quadrotor, SensorConfig, get_preset
 from megafc.scenario.handheld import Handheld, true_calibration
-
-TICK_US = 4000
-MAG_PERIOD_US = 10_000
+from megafc.scenario.lockstep import MAG_PERIOD_US, TICK_US
 
 
 def measure(limit_s: float = 150.0) -> dict[str, object]:

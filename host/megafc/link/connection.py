@@ -39,7 +39,7 @@ from megafc.link.tlog import TlogWriter
 
 DEFAULT_BAUD = 115200
 GCS_SYSID = 255
-GCS_COMPID = 190  # MAV_COMP_ID_MISSIONPLANNER: what ground stations use
+GCS_COMPID = mavutil.mavlink.MAV_COMP_ID_MISSIONPLANNER  # what ground stations use
 DIALECT = "ardupilotmega"  # a superset of the firmware's dialect (common + mag-cal)
 REOPEN_PERIOD_S = 0.5
 SILENT_S = 3.0

@@ -14,6 +14,7 @@ from megafc.scenario.fault_events import (
 )
 from megafc.scenario.fault_run import FaultRun
 from megafc.scenario.faults import BatteryDrain
+from megafc.scenario.lockstep import TICK_US
 from megafc.scenario.log import FlightLog
 
 if TYPE_CHECKING:
@@ -50,7 +51,7 @@ def interventions(log: FlightLog) -> dict[str, Any]:
     by_fw = int(np.sum(~_pilot_disarm(log)[drops]))
     health = log["health"].astype(np.int64)
     imu_lost = ((health[:-1] & 0x03) == 0x03) & ((health[1:] & 0x03) != 0x03)
-    return {"failsafes": engaged, "failsafe_s": round(float(np.sum(fs != 0)) * 0.004, 3),
+    return {"failsafes": engaged, "failsafe_s": round(float(np.sum(fs != 0)) * TICK_US * 1e-6, 3),
             "disarms_by_firmware": by_fw, "health_lost": int(np.sum(imu_lost))}
 
 

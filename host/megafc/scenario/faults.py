@@ -31,7 +31,7 @@ if TYPE_CHECKING:
     from megafc.scenario.backend import FcSample, FirmwareBackend
 
 HEARTBEAT_PERIOD_S = 1.0
-SEVERITY_WARNING = 4  # MAV_SEVERITY_WARNING: this and more severe count as "says so"
+SEVERITY_WARNING = mav.MAV_SEVERITY_WARNING  # this and more severe count as "says so"
 END_HOLD_S = 2.0  # a fault run ends this long after the vehicle is disarmed on the ground
 POST_CRASH_S = 4.0  # after a plant crash the firmware gets this long to stop the motors
 

@@ -7,6 +7,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from megafc.scenario.lockstep import TICK_US
 from megafc.scenario.log import FlightLog
 
 if TYPE_CHECKING:
@@ -173,7 +174,7 @@ def build_report(cfg: RunConfig, backend: FirmwareBackend, plant: Quadrotor, log
             "min_v": float(np.min(log["vbat"])) if t.size else None,
             "charge_used_mah": round(plant.charge_used_mah, 1),
         },
-        "flight_seconds": round(float(np.sum(airborne)) * 0.004, 2),
+        "flight_seconds": round(float(np.sum(airborne)) * TICK_US * 1e-6, 2),
         "final_state": final_state(plant, log),
     }
     # The board's own figures, measured by the HIL harness; None where there is no board (SIL).

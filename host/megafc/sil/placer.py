@@ -17,7 +17,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from megafc.sil.rc import CENTRE
 
-ACCELCAL_VEHICLE_POS = 42429
+ACCELCAL_VEHICLE_POS = mavlink2.MAV_CMD_ACCELCAL_VEHICLE_POS
 PLACE_DELAY_S = 0.5
 _R = math.pi / 2
 # ZYX Euler (roll, pitch, yaw) of each position; left side down is a roll to the left.

@@ -33,8 +33,8 @@ from megafc.tools.gcs import (
     refusal,
 )
 
-ACCELCAL_VEHICLE_POS = 42429
-POS_SUCCESS, POS_FAILED = 16777215, 16777216
+ACCELCAL_VEHICLE_POS = mav.MAV_CMD_ACCELCAL_VEHICLE_POS
+POS_SUCCESS, POS_FAILED = mav.ACCELCAL_VEHICLE_POS_SUCCESS, mav.ACCELCAL_VEHICLE_POS_FAILED
 POSITIONS = {1: "level", 2: "on its LEFT side", 3: "on its RIGHT side", 4: "nose DOWN",
              5: "nose UP", 6: "on its BACK"}
 ACC_PARAMS = ("ACC_OFS_X", "ACC_OFS_Y", "ACC_OFS_Z", "ACC_SCL_X", "ACC_SCL_Y", "ACC_SCL_Z",

@@ -32,13 +32,14 @@ import numpy as np
 
 from megafc.calib import fit as calfit
 from megafc.calib.samples import SampleError, load
+from megafc.tools.gcs import mav
 
 LIVE_MIN_DIST_MG = 15.0
 LIVE_DONE_COVERAGE = 85.0
 LIVE_DONE_SAMPLES = 300
 LIVE_RATE_HZ = 50.0
-MSG_RAW_IMU, MSG_SCALED_IMU = 27, 26
-SENSOR_MAG = 0x04  # MAV_SYS_STATUS_SENSOR_3D_MAG
+MSG_RAW_IMU, MSG_SCALED_IMU = mav.MAVLINK_MSG_ID_RAW_IMU, mav.MAVLINK_MSG_ID_SCALED_IMU
+SENSOR_MAG = mav.MAV_SYS_STATUS_SENSOR_3D_MAG
 FACES = {(0, 1): "nose", (0, -1): "tail", (1, 1): "right side", (1, -1): "left side",
          (2, 1): "belly", (2, -1): "top"}
 
@@ -115,7 +116,7 @@ def sector_map(visited: np.ndarray) -> str:
 
 # ---- live ------------------------------------------------------------------------------------
 def _set_interval(conn: Any, msgid: int, interval_us: float) -> None:
-    conn.command_long(511, msgid, interval_us, timeout=1.0)  # MAV_CMD_SET_MESSAGE_INTERVAL
+    conn.command_long(mav.MAV_CMD_SET_MESSAGE_INTERVAL, msgid, interval_us, timeout=1.0)
 
 
 def collect_live(conn: Any, col: Collector, duration: float, show: bool) -> str:

@@ -17,12 +17,12 @@ import argparse
 import time
 from typing import Any
 
+from pymavlink.dialects.v20 import ardupilotmega as mav
+
 from megafc.link.connection import Connection, LinkError, load_signing_key
 from megafc.tools.common import add_connect_args, open_link, print_json
 
 EPOCH_2015 = 1420070400
-MAV_CMD_SET_MESSAGE_INTERVAL = 511
-MSG_HEARTBEAT = 0
 
 
 def signing_timestamp() -> int:
@@ -45,8 +45,8 @@ def _texts_until(conn: Connection, wanted: tuple[str, ...], timeout: float) -> l
 def _answers_command(conn: Connection) -> bool:
     """A state-changing command that changes nothing: the HEARTBEAT interval back to its
     default. Read-only requests would pass the board's gate unsigned and prove nothing."""
-    ack, _ = conn.command_long(MAV_CMD_SET_MESSAGE_INTERVAL, MSG_HEARTBEAT, 0, timeout=1.0,
-                               retries=1)
+    ack, _ = conn.command_long(mav.MAV_CMD_SET_MESSAGE_INTERVAL, mav.MAVLINK_MSG_ID_HEARTBEAT, 0,
+                               timeout=1.0, retries=1)
     return ack is not None
 
 
