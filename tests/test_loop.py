@@ -82,3 +82,21 @@ def test_slow_ticks_hold_the_streams_and_the_rate_survives():
     assert sent_on_slow == 0
     # MAV_RATE_ATT (50 Hz by default) is kept: postponed frames are sent on the next free tick
     assert abs(sent - 50 * ticks * 0.004) <= 4
+
+
+def test_param_cache_rebuilds_on_change_and_holds_when_asked():
+    from megafc._fc import ffi, lib
+
+    fw = Firmware(imu="mpu9250", erase_eeprom=True)
+    fw.boot(0)
+    c = ffi.new("param_cache_t *")
+    assert lib.param_cache_stale(c, True)  # a first build is never held
+    assert not lib.param_cache_stale(c, False)
+    i = lib.param_find(b"ANGLE_MAX")
+    assert lib.param_set(i, float(lib.param_values[i]) + 1.0) == lib.PARAM_OK
+    assert not lib.param_cache_stale(c, True)  # held: the old values stay
+    assert lib.param_cache_stale(c, False)
+    assert not lib.param_cache_stale(c, False)
+    # one cache per user: another one is unbuilt until its first call
+    d = ffi.new("param_cache_t *")
+    assert lib.param_cache_stale(d, False)

@@ -140,10 +140,10 @@ static void fc_read_imu(float gyro_raw[3])
 /* cos(ATT_ACC_TILT), recomputed only when the parameter changes (cosf: ~2000 AVR cycles). */
 static float fc_cos_acc_tilt(void)
 {
-    static float deg = -1.0f, cosine = 1.0f;
-    if (fc_p(P_ATT_ACC_TILT) != deg) {
-        deg = fc_p(P_ATT_ACC_TILT);
-        cosine = cosf(deg * UNITS_DEG2RAD);
+    static param_cache_t cache;
+    static float cosine;
+    if (param_cache_stale(&cache, false)) {
+        cosine = cosf(fc_p(P_ATT_ACC_TILT) * UNITS_DEG2RAD);
     }
     return cosine;
 }
@@ -216,15 +216,12 @@ static float fc_stick(uint16_t width_us, float band, float inv_span)
 static void fc_rc_map_update(void)
 {
     static rcmap_t map;
-    static uint16_t gen;
-    static bool built;
+    static param_cache_t cache;
     static uint32_t stamp[RCMAP_CHANNELS];
     /* the RC_* parameters change only while disarmed: an armed tick never rebuilds (~5,000
      * AVR cycles of divisions) */
-    bool rebuild = !built || (param_generation() != gen && !arm_is_armed(&fc.arm));
+    bool rebuild = param_cache_stale(&cache, arm_is_armed(&fc.arm));
     if (rebuild) {
-        built = true;
-        gen = param_generation();
         rcmap_build(&map, &param_values[P_RC_ROLL_MIN]);
     }
     for (uint8_t ch = 0; ch < RCMAP_CHANNELS; ch++) {
@@ -251,18 +248,14 @@ typedef struct {
 static const fc_stick_scale_t *fc_stick_scale(void)
 {
     static fc_stick_scale_t k;
-    static uint16_t gen_done;
-    static bool done;
-    uint16_t gen = param_generation();
-    if (!done || gen != gen_done) {
+    static param_cache_t cache;
+    if (param_cache_stale(&cache, false)) {
         k.band = fc_p(P_RC_DEADBAND);
         k.inv_span = 1.0f / (500.0f - k.band);
         k.max_angle = fc_p(P_ANGLE_MAX) * UNITS_DEG2RAD;
         k.max_yaw_rate = fc_p(P_YAW_RATE_MAX) * UNITS_DEG2RAD;
         k.thr_max = fc_p(P_THR_MAX);
         k.rate_max = fc_p(P_ANGLE_RATE_MAX) * UNITS_DEG2RAD;
-        gen_done = gen;
-        done = true;
     }
     return &k;
 }
@@ -354,16 +347,12 @@ typedef struct {
 static const fc_mix_limits_t *fc_mix_limits(void)
 {
     static fc_mix_limits_t m;
-    static uint16_t gen_done;
-    static bool done;
-    uint16_t gen = param_generation();
-    if (!done || gen != gen_done) {
+    static param_cache_t cache;
+    if (param_cache_stale(&cache, false)) {
         m.idle = fc_q4(fc_p(P_ESC_IDLE));
         m.max = fc_q4(fc_p(P_ESC_MAX));
         m.limit = fc_q4(fc_p(P_ESC_LIMIT));
         m.frame = (fc_p(P_FRAME) >= 0.5f) ? MIX_FRAME_PLUS : MIX_FRAME_X;
-        gen_done = gen;
-        done = true;
     }
     return &m;
 }
@@ -470,13 +459,9 @@ static arm_input_t fc_arm_input(uint32_t now_us, bool rc_ok)
 static uint32_t fc_rx_timeout_us(void)
 {
     static uint32_t us;
-    static uint16_t gen_done;
-    static bool done;
-    uint16_t gen = param_generation();
-    if (!done || gen != gen_done) { /* a float multiplication and conversion, once */
+    static param_cache_t cache;
+    if (param_cache_stale(&cache, false)) { /* a float multiplication and conversion, once */
         us = (uint32_t)(fc_p(P_FS_RX_TIMEOUT) * 1e6f);
-        gen_done = gen;
-        done = true;
     }
     return us;
 }

@@ -15,10 +15,8 @@ static float fcs_p(param_id_t id)
 const fc_safety_cfg_t *fc_safety_config(void)
 {
     static fc_safety_cfg_t c;
-    static bool done;
-    static uint16_t gen_done;
-    uint16_t gen = param_generation();
-    if (done && gen == gen_done) {
+    static param_cache_t cache;
+    if (!param_cache_stale(&cache, false)) {
         return &c;
     }
     c.vert.inv_tau = 1.0f / fcs_p(P_VZ_TAU);
@@ -51,8 +49,6 @@ const fc_safety_cfg_t *fc_safety_config(void)
     c.bat.hyst_v = fcs_p(P_BAT_HYST);
     c.bat.time_s = fcs_p(P_BAT_TIME);
     c.arm_hold_us = (uint32_t)(fcs_p(P_ARM_HOLD) * 1e6f);
-    done = true;
-    gen_done = gen;
     return &c;
 }
 

@@ -36,6 +36,16 @@ void param_touch(void)
     param_gen++;
 }
 
+bool param_cache_stale(param_cache_t *c, bool hold)
+{
+    if (c->built && (c->gen == param_gen || hold)) {
+        return false;
+    }
+    c->gen = param_gen;
+    c->built = true;
+    return true;
+}
+
 static void param_def(uint16_t id, param_def_t *out)
 {
     hal_rom_read(out, &param_defs[id], sizeof(*out));

@@ -74,6 +74,16 @@ const char *param_result_str(param_result_t r);
 uint16_t param_generation(void);
 /* Moves the generation after values changed in place (a load). */
 void param_touch(void);
+/* The one way to cache what is derived from parameters (gains, limits, maps): true when the
+ * values must be (re)built -- on the first call and when a parameter changed since the last
+ * build -- and then counts them built. hold keeps a built cache though a parameter changed (an
+ * armed tick that must not pay for a rebuild of ground-only parameters); a first build is never
+ * held. A zeroed param_cache_t is an unbuilt one. */
+typedef struct {
+    uint16_t gen;
+    bool built;
+} param_cache_t;
+bool param_cache_stale(param_cache_t *c, bool hold);
 
 /* While locked (armed), PARAM_GROUND rows refuse changes and PARAM_FLIGHT_IN rows refuse values
  * outside their in-flight bounds. */

@@ -14,8 +14,7 @@
 
 void compass_refresh(compass_t *c)
 {
-    uint16_t gen = param_generation();
-    if (c->cached && gen == c->gen) {
+    if (!param_cache_stale(&c->cache, false)) {
         return;
     }
     const float *p = param_values;
@@ -34,8 +33,6 @@ void compass_refresh(compass_t *c)
     if (c->use && !was) {
         hdg_reset(&c->hdg); /* newly calibrated: take the heading outright */
     }
-    c->gen = gen;
-    c->cached = true;
 }
 
 void compass_init(compass_t *c)

@@ -12,6 +12,7 @@
 #include <stdbool.h>
 #include <stdint.h>
 
+#include "config/param.h"
 #include "drivers/mpu.h"
 #include "flight/attitude.h"
 #include "flight/heading.h"
@@ -34,8 +35,7 @@ typedef struct {
     float ofs[3];        /* cached parameters */
     float w[6];
     hdg_config_t hcfg;
-    uint16_t gen;        /* parameter generation of the cache */
-    bool cached;
+    param_cache_t cache; /* of ofs, w, hcfg */
     hdg_t hdg;
 #if FC_ONBOARD_MAGCAL
     magcal_t cal_run;    /* on-board calibration */
