@@ -18,6 +18,7 @@
 
 #include "sim/vbus.h"
 #include "hil.h"
+#include "uart_pace.h"
 
 /* ---- ESC capture ------------------------------------------------------------------------------ */
 hil_esc_t hil_esc[HIL_NESC];
@@ -125,9 +126,7 @@ static uint8_t tx_buf[1 << 16]; /* firmware -> host, until taken */
 static size_t tx_len;
 static uint64_t tx_total, tx_lost;
 static uint8_t rx_q[1 << 16]; /* host -> firmware, paced */
-static size_t rx_head, rx_tail;
-static bool rx_timer_on;
-static avr_irq_t *uart_in;
+static uart_pace_t rx;
 /* 10 bits at the firmware's 117647 baud (UBRR 16, U2X): 8 * 17 * 10 cycles. */
 #define UART_BYTE_CYCLES (8u * 17u * 10u)
 
@@ -142,33 +141,9 @@ static void uart_out(struct avr_irq_t *irq, uint32_t value, void *param)
         tx_lost++;
 }
 
-static avr_cycle_count_t uart_rx_timer(avr_t *a, avr_cycle_count_t when, void *param)
-{
-    (void)a;
-    (void)param;
-    if (rx_tail == rx_head) {
-        rx_timer_on = false;
-        return 0;
-    }
-    avr_raise_irq(uart_in, rx_q[rx_tail]);
-    rx_tail = (rx_tail + 1) % sizeof rx_q;
-    return when + UART_BYTE_CYCLES;
-}
-
 long hil_uart_rx(const uint8_t *b, size_t n)
 {
-    for (size_t i = 0; i < n; i++) {
-        size_t next = (rx_head + 1) % sizeof rx_q;
-        if (next == rx_tail)
-            return -1;
-        rx_q[rx_head] = b[i];
-        rx_head = next;
-    }
-    if (n > 0 && !rx_timer_on) {
-        rx_timer_on = true;
-        avr_cycle_timer_register(hil_avr, UART_BYTE_CYCLES, uart_rx_timer, NULL);
-    }
-    return (long)((rx_head + sizeof rx_q - rx_tail) % sizeof rx_q);
+    return uart_pace_push(&rx, b, n);
 }
 
 size_t hil_uart_tx_take(uint8_t *out, size_t max)
@@ -288,13 +263,7 @@ void hil_periph_init(bool fast, bool trace)
     twi_fast = fast;
     twi_trace = trace;
 
-    uint32_t flags = 0;
-    avr_ioctl(avr, AVR_IOCTL_UART_GET_FLAGS('0'), &flags);
-    flags &= ~(uint32_t)(AVR_UART_FLAG_POLL_SLEEP | AVR_UART_FLAG_STDIO);
-    avr_ioctl(avr, AVR_IOCTL_UART_SET_FLAGS('0'), &flags);
-    avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUTPUT),
-                            uart_out, NULL);
-    uart_in = avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_INPUT);
+    uart_pace_init(&rx, avr, rx_q, sizeof rx_q, UART_BYTE_CYCLES, uart_out, NULL);
 
     static const char esc_port[HIL_NESC] = { 'E', 'E', 'E', 'H' };
     static const int esc_pin[HIL_NESC] = { 3, 4, 5, 3 };

@@ -36,6 +36,7 @@
 #include "avr_uart.h"
 #include "sim_avr.h"
 #include "sim_irq.h"
+#include "uart_pace.h"
 
 #define F_CPU_HZ 16000000u
 #define FLASH_SIZE (256u * 1024u)
@@ -45,11 +46,6 @@
 #define FUSE_LOW 0xFFu
 #define FUSE_HIGH 0xD8u
 #define FUSE_EXT 0xFDu
-/* UART0 registers (data-space addresses) the byte time is derived from. */
-#define REG_UCSR0A 0xC0u
-#define REG_UBRR0L 0xC4u
-#define REG_UBRR0H 0xC5u
-#define BIT_U2X0 1u
 #define CHUNK_CYCLES 1600u /* 100 us of emulated time between host I/O and pacing */
 
 static avr_t *avr;
@@ -59,43 +55,13 @@ static bool port_open; /* a program holds the serial port open */
 
 /* host -> firmware bytes, fed one per byte time of the UART's current baud rate */
 static uint8_t rx_q[4096];
-static unsigned rx_head, rx_tail;
-static bool rx_timer_on;
-static avr_irq_t *uart_in;
+static uart_pace_t rx;
 static uint64_t tx_count;
 
 static void on_signal(int sig)
 {
     (void)sig;
     stop = 1;
-}
-
-static uint32_t uart_byte_cycles(void)
-{
-    uint32_t ubrr = ((uint32_t)(avr->data[REG_UBRR0H] & 0x0Fu) << 8) | avr->data[REG_UBRR0L];
-    uint32_t div = (avr->data[REG_UCSR0A] & (1u << BIT_U2X0)) ? 8u : 16u;
-    return div * (ubrr + 1u) * 10u; /* start + 8 data + stop bits */
-}
-
-static avr_cycle_count_t rx_feed(avr_t *a, avr_cycle_count_t when, void *param)
-{
-    (void)a;
-    (void)param;
-    if (rx_tail == rx_head) {
-        rx_timer_on = false;
-        return 0;
-    }
-    avr_raise_irq(uart_in, rx_q[rx_tail]);
-    rx_tail = (rx_tail + 1u) % sizeof rx_q;
-    return when + uart_byte_cycles();
-}
-
-static void rx_kick(void)
-{
-    if (!rx_timer_on && rx_tail != rx_head) {
-        rx_timer_on = true;
-        avr_cycle_timer_register(avr, uart_byte_cycles(), rx_feed, NULL);
-    }
 }
 
 static void uart_out(struct avr_irq_t *irq, uint32_t value, void *param)
@@ -131,8 +97,7 @@ static void board_reset(const char *why)
 {
     avr_reset(avr);
     extint_poll_off();
-    rx_head = rx_tail = 0; /* the USB chip's buffer does not survive the reset either */
-    rx_timer_on = false;   /* avr_reset cancelled the cycle timers */
+    uart_pace_reset(&rx); /* the USB chip's buffer does not survive the reset either */
     printf("reset %s at %.3f s\n", why, now_s());
     fflush(stdout);
 }
@@ -334,13 +299,7 @@ int main(int argc, char **argv)
     avr_eeprom_desc_t ed = {.ee = ee, .offset = 0, .size = sizeof ee};
     avr_ioctl(avr, AVR_IOCTL_EEPROM_SET, &ed);
 
-    uint32_t flags = 0;
-    avr_ioctl(avr, AVR_IOCTL_UART_GET_FLAGS('0'), &flags);
-    flags &= ~(uint32_t)(AVR_UART_FLAG_POLL_SLEEP | AVR_UART_FLAG_STDIO);
-    avr_ioctl(avr, AVR_IOCTL_UART_SET_FLAGS('0'), &flags);
-    avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUTPUT),
-                            uart_out, NULL);
-    uart_in = avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_INPUT);
+    uart_pace_init(&rx, avr, rx_q, sizeof rx_q, 0, uart_out, NULL); /* byte time: the baud set */
 
     pty_master = open_pty(link);
     if (pty_master < 0) {
@@ -409,15 +368,13 @@ int main(int argc, char **argv)
         }
         port_open = openers > 0;
         if (port_open) {
-            while ((rx_head + 1u) % sizeof rx_q != rx_tail) {
+            while (uart_pace_room(&rx) > 0) {
                 uint8_t b;
                 ssize_t n = read(pty_master, &b, 1);
                 if (n != 1)
                     break;
-                rx_q[rx_head] = b;
-                rx_head = (rx_head + 1u) % sizeof rx_q;
+                uart_pace_push(&rx, &b, 1);
             }
-            rx_kick();
         }
         /* Wall-clock pacing: never run ahead of real time (times the speed factor); the wait
          * ends early when bytes arrive or the port is opened or closed. */

@@ -12,8 +12,9 @@ HIL_CFLAGS := -O2 -g -std=gnu99 -Wall -Wextra -Werror $(shell pkg-config --cflag
 	-I$(AVR_SRC_DIR)
 HIL_LIBS := $(shell pkg-config --libs simavr 2>/dev/null || echo -lsimavr) -lelf
 HIL_SRCS := $(addprefix $(AVR_ROOT)/sim_hil/,megafc_hil.c hil_cmd.c hil_elf.c hil_periph.c \
-	hil_prof.c hil_run.c) $(AVR_SRC_DIR)/sim/vbus.c
-HIL_HDRS := $(AVR_ROOT)/sim_hil/hil.h $(AVR_SRC_DIR)/sim/vbus.h $(AVR_SRC_DIR)/loop_stage.h
+	hil_prof.c hil_run.c uart_pace.c) $(AVR_SRC_DIR)/sim/vbus.c
+HIL_HDRS := $(AVR_ROOT)/sim_hil/hil.h $(AVR_ROOT)/sim_hil/uart_pace.h $(AVR_SRC_DIR)/sim/vbus.h \
+	$(AVR_SRC_DIR)/loop_stage.h
 HIL_BUSY := $(HIL_BUILD)/busy_loop.elf
 
 BOARD_BIN := $(HIL_BUILD)/megafc_board
@@ -22,9 +23,10 @@ BOARD_BIN := $(HIL_BUILD)/megafc_board
 board: $(BOARD_BIN)
 
 # The emulated Mega of the flash path (bootloader, pty serial port, persistent flash/EEPROM).
-$(BOARD_BIN): $(AVR_ROOT)/sim_hil/mega_board.c
+BOARD_SRCS := $(addprefix $(AVR_ROOT)/sim_hil/,mega_board.c uart_pace.c)
+$(BOARD_BIN): $(BOARD_SRCS) $(AVR_ROOT)/sim_hil/uart_pace.h
 	@mkdir -p $(dir $@)
-	$(HIL_CC) $(HIL_CFLAGS) $< -o $@ $(HIL_LIBS)
+	$(HIL_CC) $(HIL_CFLAGS) $(BOARD_SRCS) -o $@ $(HIL_LIBS)
 
 sim-hil: $(HIL_BIN) $(HIL_LAYOUT) $(AVR_ELF) $(HIL_BUSY)
 

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import select
 import sys
 import time
 from typing import Any
@@ -32,6 +31,7 @@ from megafc.tools.gcs import (
     open_gcs,
     refusal,
 )
+from megafc.tools.prompt import no_terminal, wait_enter
 
 ACCELCAL_VEHICLE_POS = mav.MAV_CMD_ACCELCAL_VEHICLE_POS
 POS_SUCCESS, POS_FAILED = mav.ACCELCAL_VEHICLE_POS_SUCCESS, mav.ACCELCAL_VEHICLE_POS_FAILED
@@ -63,20 +63,16 @@ def _simple(gcs: Gcs, args: argparse.Namespace, which: str) -> int:
 def _wait_enter(gcs: Gcs, auto: float | None) -> None:
     if auto is not None:
         gcs.pump(auto)
-        return
-    while True:
-        gcs.pump(0.05)
-        r, _, _ = select.select([sys.stdin], [], [], 0.05)
-        if r:
-            sys.stdin.readline()
-            return
+    else:
+        wait_enter(gcs)
 
 
 def _accel(gcs: Gcs, args: argparse.Namespace, console: Console) -> int:
     word = "calibrate accel"
-    if args.auto is None and not sys.stdin.isatty():
-        print(f"{word}: needs a terminal to press Enter, or --auto SECONDS", file=sys.stderr)
-        return EXIT_USAGE
+    if args.auto is None:
+        err = no_terminal(word, "needs a terminal to press Enter, or --auto SECONDS")
+        if err is not None:
+            return err
     ack, texts = gcs.command(mav.MAV_CMD_PREFLIGHT_CALIBRATION, 0, 0, 0, 0, 1, 0, 0)
     if not accepted(ack):
         return refusal(word, ack, texts, args.json)

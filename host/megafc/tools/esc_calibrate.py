@@ -18,9 +18,7 @@ from __future__ import annotations
 
 import argparse
 import json
-import select
 import sys
-import time
 
 from rich.console import Console
 from rich.panel import Panel
@@ -37,20 +35,11 @@ from megafc.tools.gcs import (
     refusal,
     usage_error,
 )
+from megafc.tools.prompt import no_terminal, wait_enter
 
 OFF_US = 1000
 HIGH_MAX_S = 30.0
 LOW_S = 4.0
-
-
-def _enter_pressed(timeout: float) -> bool:
-    if not sys.stdin.isatty():
-        return False
-    r, _, _ = select.select([sys.stdin], [], [], timeout)
-    if r:
-        sys.stdin.readline()
-        return True
-    return False
 
 
 def _abort(gcs: Gcs) -> tuple[int, ...] | None:
@@ -62,8 +51,9 @@ def run(args: argparse.Namespace) -> int:
     word = "esc-calibrate"
     console = Console(stderr=True)
     if not args.props_off:
-        if not sys.stdin.isatty():
-            return usage_error(word, "needs the typed confirmation on a terminal, or --props-off")
+        err = no_terminal(word, "needs the typed confirmation on a terminal, or --props-off")
+        if err is not None:
+            return err
         console.print(Panel("[bold red]REMOVE ALL PROPELLERS.[/]\nBoard on USB, motor battery "
                             "disconnected. The motors will get full-throttle pulses.",
                             title="ESC calibration"))
@@ -91,14 +81,12 @@ def run(args: argparse.Namespace) -> int:
         say(f"[bold]High pulse {high[0] if high else '?'} us on all outputs.[/] Connect the "
             "battery now; when the ESCs have beeped, press Enter"
             + (f" (or wait {args.high_seconds:g} s)" if args.high_seconds else "") + ".")
-        start = time.monotonic()
-        limit = args.high_seconds if args.high_seconds else HIGH_MAX_S
-        while time.monotonic() - start < limit:
-            gcs.pump(0.05)
-            if any(t.startswith("ESC cal ended") for t in gcs.texts):
-                return refusal(word, None, [t for t in gcs.texts if "ended" in t], args.json)
-            if _enter_pressed(0.05):
-                break
+        def ended() -> bool:
+            return any(t.startswith("ESC cal ended") for t in gcs.texts)
+
+        wait_enter(gcs, args.high_seconds if args.high_seconds else HIGH_MAX_S, stop=ended)
+        if ended():
+            return refusal(word, None, [t for t in gcs.texts if "ended" in t], args.json)
         phase = "low"
         ack, texts = gcs.command(mav.MAV_CMD_PREFLIGHT_CALIBRATION, 0, 0, 0, 0, 0, nonce, 1,
                                  retries=0, timeout=3.0)

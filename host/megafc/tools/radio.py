@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import select
 import sys
 import time
 from typing import Any
@@ -27,6 +26,7 @@ from rich.table import Table
 
 from megafc.tools.common import add_connect_args
 from megafc.tools.gcs import EXIT_OK, EXIT_REFUSED, EXIT_USAGE, Gcs, accepted, mav, open_gcs
+from megafc.tools.prompt import enter_pressed, no_terminal
 
 CHANNELS = ("roll", "pitch", "throttle", "yaw", "aux")
 STICKS = ("roll", "pitch", "yaw")
@@ -131,8 +131,7 @@ def _step(gcs: Gcs, rec: Recorder, p: dict[str, float], seconds: float | None,
                 rec.add(widths(m))
                 if live_on:
                     live.update(table(rec.last, rec.lo, rec.hi, p), refresh=True)
-            if end is None and select.select([sys.stdin], [], [], 0)[0]:
-                sys.stdin.readline()
+            if end is None and enter_pressed(0):
                 break
 
 
@@ -197,9 +196,10 @@ def solve(centre: Recorder, sweep: Recorder) -> tuple[dict[str, float], list[str
 
 def calibrate(gcs: Gcs, args: argparse.Namespace, console: Console) -> int:
     word = "radio calibrate"
-    if args.timed is None and not sys.stdin.isatty():
-        print(f"{word}: needs a terminal to press Enter, or --timed SECONDS", file=sys.stderr)
-        return EXIT_USAGE
+    if args.timed is None:
+        err = no_terminal(word, "needs a terminal to press Enter, or --timed SECONDS")
+        if err is not None:
+            return err
     rev = None
     if args.reverse is not None:
         names = [s.strip() for s in args.reverse.split(",") if s.strip()]
