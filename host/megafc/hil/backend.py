@@ -64,7 +64,8 @@ class HilBackend:
         self.flash_image = flash_image  # the code a bootloader programmed (megafc_board)
         self.h: harness.Hil | None = None
         self._out = _Bytes()
-        self._gcs = mavlink2.MAVLink(self._out, srcSystem=255, srcComponent=190)
+        self._gcs = mavlink2.MAVLink(self._out, srcSystem=255,
+                                      srcComponent=mavlink2.MAV_COMP_ID_MISSIONPLANNER)
         self._rx = mavlink2.MAVLink(None)
         self._rx.robust_parsing = True
         self._params: dict[str, float] = {}
@@ -127,8 +128,8 @@ class HilBackend:
         self.last = r
         return r
 
-    def _send(self, msg: object) -> None:
-        self._out.data += msg.pack(self._gcs)  # type: ignore[attr-defined]
+    def _send(self, msg: Any) -> None:  # a pymavlink message (the package has no types)
+        self._out.data += msg.pack(self._gcs)
 
     def level_calibrate(self) -> None:
         """Sent with the first flight tick: the calibration averages the plant's sensors."""

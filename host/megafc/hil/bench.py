@@ -23,6 +23,8 @@ import json
 import os
 import struct
 import sys
+from collections.abc import Sequence
+from typing import Any
 
 from megafc.hil import harness
 
@@ -52,20 +54,21 @@ def _phase(h: harness.Hil, seconds: float) -> dict[str, float]:
     }
 
 
-def _flight(hover_s: float, profile: bool = False) -> dict[str, object]:
+def _flight(hover_s: float | None, profile: bool = False) -> dict[str, Any]:
     """Per-tick harness statistics over the armed part of a HIL hover (and, with `profile`, the
     profiler's tables over the same window), plus the run's speed."""
     from megafc.hil.backend import HilBackend
     from megafc.scenario.runner import RunConfig, run
 
-    acc: dict[str, object] = {}
+    acc: dict[str, Any] = {}
 
     class Scored(HilBackend):
         """Harness statistics from the first armed tick to the first disarmed one after it
         (frame-aligned by the harness itself; resetting them per runner tick would cut ticks)."""
 
-        def tick(self, now_us: int, *args: object) -> tuple[int, int, int, int]:
-            esc = super().tick(now_us, *args)  # type: ignore[arg-type]
+        def tick(self, now_us: int, mpu: bytes, mag: bytes | None, adc: int,
+                 sticks: Sequence[float]) -> tuple[int, int, int, int]:
+            esc = super().tick(now_us, mpu, mag, adc, sticks)
             armed = self.sample().armed
             h = self._hil()
             if armed and "start" not in acc:
@@ -98,10 +101,10 @@ def _flight(hover_s: float, profile: bool = False) -> dict[str, object]:
     cpu1 = os.times()
     cpu = (cpu1.user - cpu0.user + cpu1.system - cpu0.system + cpu1.children_user
            - cpu0.children_user + cpu1.children_system - cpu0.children_system)
-    st: dict[str, str] = acc.get("stats") or {}  # type: ignore[assignment]
+    st: dict[str, str] = acc.get("stats") or {}
     if not st:
         raise RuntimeError(f"HIL hover did not arm and disarm: {rep['final_state']}")
-    out: dict[str, object] = {
+    out: dict[str, Any] = {
         "ticks": int(st["ticks"]), "tick_max": int(st["tick_max"]),
         "tick_mean": float(st["tick_mean"]), "awake_max": int(st["awake_max"]),
         "awake_mean": float(st["awake_mean"]), "overruns": int(st["overruns"]),
@@ -110,15 +113,15 @@ def _flight(hover_s: float, profile: bool = False) -> dict[str, object]:
         "wall_seconds": rep["wall_seconds"], "realtime_factor": rep["realtime_factor"],
         "cpu_seconds": round(cpu, 2),
         "realtime_factor_cpu": round(float(rep["sim_seconds"]) / cpu, 2) if cpu > 0 else None,
-        "heading_samples": int(acc.get("heading", 0)),  # type: ignore[call-overload]
+        "heading_samples": int(acc.get("heading", 0)),
     }
     if profile:
-        out["profile"] = _profile_summary(acc["funcs"], acc["stages"])  # type: ignore[arg-type]
+        out["profile"] = _profile_summary(acc["funcs"], acc["stages"])
     return out
 
 
 def _profile_summary(funcs: tuple[dict[str, int], dict[str, list[int]]],
-                     stages: tuple[dict[str, int], dict[str, list[int]]]) -> dict[str, object]:
+                     stages: tuple[dict[str, int], dict[str, list[int]]]) -> dict[str, Any]:
     """Both tables with their accounting: attributed / busy cycles of the window (1.0 = every
     busy cycle counted once), and the in-tick part against the ticks' measured latencies."""
     head, fn_rows = funcs
@@ -139,25 +142,25 @@ def _profile_summary(funcs: tuple[dict[str, int], dict[str, list[int]]],
     }
 
 
-def profile_tables(p: dict[str, object], top: int = 25) -> str:
+def profile_tables(p: dict[str, Any], top: int = 25) -> str:
     """The two profile tables as text: cycles per armed tick, share of the busy cycles."""
-    ticks = int(p["ticks"]) or 1  # type: ignore[call-overload]
-    busy = int(p["busy_cycles"]) or 1  # type: ignore[call-overload]
+    ticks = int(p["ticks"]) or 1
+    busy = int(p["busy_cycles"]) or 1
     lines = [f"  profile of {ticks} armed ticks: functions {100 * p['functions_vs_busy']:.2f} %, "
              f"stages {100 * p['stages_vs_busy']:.2f} % of {busy} busy cycles; in-tick "
              f"{100 * p['in_tick_vs_tick_sum']:.2f} % of the ticks' latencies",
              f"    {'stage / interrupt vector':<28} {'cycles/tick':>11} {'share':>7} "
              f"{'max/tick':>9} {'in worst':>9} (worst tick {p['worst_tick']})"]
-    stages: dict[str, int] = p["stages"]  # type: ignore[assignment]
-    smax: dict[str, int] = p["stage_max"]  # type: ignore[assignment]
-    sworst: dict[str, int] = p["stage_in_worst"]  # type: ignore[assignment]
+    stages: dict[str, int] = p["stages"]
+    smax: dict[str, int] = p["stage_max"]
+    sworst: dict[str, int] = p["stage_in_worst"]
     for name, c in sorted(stages.items(), key=lambda kv: -kv[1]):
         label = name.split(":", 1)[1].replace("_", " ") if ":" in name else name
         kind = "ISR " if name.startswith("isr:") else ""
         lines.append(f"    {kind + label:<28} {c / ticks:>11.0f} {100 * c / busy:>6.1f}% "
                      f"{smax[name]:>9} {sworst[name]:>9}")
     lines.append(f"    {'function (top ' + str(top) + ')':<28} {'cycles/tick':>11} {'share':>7}")
-    funcs: dict[str, int] = p["functions"]  # type: ignore[assignment]
+    funcs: dict[str, int] = p["functions"]
     rest = 0
     for i, (name, c) in enumerate(sorted(funcs.items(), key=lambda kv: -kv[1])):
         if i < top:
@@ -171,11 +174,11 @@ def profile_tables(p: dict[str, object], top: int = 25) -> str:
 
 
 def measure(seconds: float = 2.0, build: bool = True, hover_s: float | None = None,
-            profile: bool = False) -> dict[str, object]:
+            profile: bool = False) -> dict[str, Any]:
     if build:
         harness.build()
     size = harness.avr_size()
-    out: dict[str, object] = {"flash": size["flash"], "flash_budget": 64 * 1024,
+    out: dict[str, Any] = {"flash": size["flash"], "flash_budget": 64 * 1024,
                               "sram_static": size["sram"], "sram_budget": 3072,
                               "data": size["data"], "bss": size["bss"],
                               "tick_budget": harness.FRAME_CYCLES}
@@ -202,7 +205,7 @@ def measure(seconds: float = 2.0, build: bool = True, hover_s: float | None = No
     return out
 
 
-def table(r: dict[str, object]) -> str:
+def table(r: dict[str, Any]) -> str:
     lines = [
         "AVR (ATmega2560, simavr 1.6)",
         f"  flash          {r['flash']:>7} B of {r['flash_budget']} "

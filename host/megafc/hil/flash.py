@@ -117,6 +117,11 @@ class FlashResult:
         return self.avrdude_rc == 0 and self.avrdude_verified and self.heartbeat is not None
 
 
+def _text(out: bytes | str | None) -> str:
+    """A TimeoutExpired's partial output (str with text=True, bytes by its type) as text."""
+    return out.decode(errors="replace") if isinstance(out, bytes) else (out or "")
+
+
 def run_make_flash(port: str, hex_file: Path | None = None, timeout: float = 120.0) -> tuple[
         int, str, float]:
     """`make flash PORT=port` - the user's avrdude command line - and its output."""
@@ -128,7 +133,7 @@ def run_make_flash(port: str, hex_file: Path | None = None, timeout: float = 120
         p = subprocess.run(cmd, check=False, capture_output=True, text=True, timeout=timeout)
         rc, out = p.returncode, p.stdout + p.stderr
     except subprocess.TimeoutExpired as e:
-        rc, out = 124, f"{e.stdout or ''}{e.stderr or ''}\nmake flash timed out after {timeout} s"
+        rc, out = 124, f"{_text(e.stdout)}{_text(e.stderr)}\nmake flash timed out after {timeout} s"
     return rc, out, time.monotonic() - t0
 
 
@@ -165,7 +170,7 @@ def flash_image(state: Path = STATE) -> bytes:
     return (state / "flash.bin").read_bytes()
 
 
-def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "flash-emulated",
         help="flash an emulated Mega with make flash (stock bootloader) and wait for its HEARTBEAT",

@@ -137,6 +137,8 @@ class Hil:
                 + (["--flash", str(flash_image)] if flash_image is not None else []) + [str(elf)])
         self.p = subprocess.Popen(args, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                   stderr=subprocess.DEVNULL, bufsize=0, env=dict(os.environ))
+        if self.p.stdin is None or self.p.stdout is None:  # both are PIPE: never None
+            raise HilError("harness started without its pipes")
         self._in = self.p.stdin
         self._out = self.p.stdout
         ready = self._out.readline().split()
@@ -212,8 +214,8 @@ class Hil:
         off += 2 + nw
         (nu,) = struct.unpack_from("<H", body, off)
         uart_out = body[off + 2:off + 2 + nu]
-        return TickReply(h[0], h[1], tuple(c / CYCLES_PER_US for c in h[2:6]),  # type: ignore[arg-type]
-                         tuple(c / CYCLES_PER_US for c in h[6:10]),  # type: ignore[arg-type]
+        return TickReply(h[0], h[1], tuple(c / CYCLES_PER_US for c in h[2:6]),
+                         tuple(c / CYCLES_PER_US for c in h[6:10]),
                          h[10], h[11], watched, uart_out)
 
     def profile(self, on: bool) -> None:

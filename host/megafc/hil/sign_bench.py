@@ -70,7 +70,7 @@ def _flood(h: harness.Hil, link: Any, seconds: float, per_100ms: int) -> dict[st
 def measure(seconds: float = 2.0, build: bool = True, signed: bool = True) -> dict[str, Any]:
     if build:
         harness.build()
-    link = mavlink2.MAVLink(None, srcSystem=255, srcComponent=190)
+    link = mavlink2.MAVLink(None, srcSystem=255, srcComponent=mavlink2.MAV_COMP_ID_MISSIONPLANNER)
     ts = int((time.time() - EPOCH_2015) * 1e5)
     out: dict[str, Any] = {}
     with harness.Hil() as h:

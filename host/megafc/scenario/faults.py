@@ -286,7 +286,7 @@ class PeerTakeover(Fault):
 
     def __init__(self, trigger: Trigger, duration_s: float = 3.0) -> None:
         super().__init__(trigger)
-        self.peer = Peer(sysid=self.SYSID, compid=190)
+        self.peer = Peer(sysid=self.SYSID, compid=mav.MAV_COMP_ID_MISSIONPLANNER)
         self.duration_s = duration_s
         self._next_sp = 0.0
         self._next_hb = 0.0

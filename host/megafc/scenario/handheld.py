@@ -17,11 +17,14 @@ import json
 import math
 from dataclasses import replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from megafc.plant.sensors import MagConfig
+from megafc.plant.sensors import MagConfig, Mat3, Vec3
+
+if TYPE_CHECKING:
+    from megafc.plant import Quadrotor
 
 STILL_S = 3.0
 YAW_PERIOD_S = 10.0
@@ -53,9 +56,22 @@ class Handheld:
         wrap = math.remainder
         return (wrap(phi, 2 * math.pi), theta, wrap(psi, 2 * math.pi)), (p, q, r)
 
-    def move(self, plant: object, t: float) -> None:
+    def move(self, plant: Quadrotor, t: float) -> None:
         euler, rates = self.pose(t)
-        plant.hold(euler, rates)  # type: ignore[attr-defined]
+        plant.hold(euler, rates)
+
+
+def _vec3(xs: Any) -> Vec3 | None:
+    v = [float(x) for x in xs]
+    return (v[0], v[1], v[2]) if len(v) == 3 else None
+
+
+def _mat3(rows: Any) -> Mat3 | None:
+    m = [_vec3(r) for r in rows]
+    if len(m) != 3:
+        return None
+    a, b, c = m
+    return None if a is None or b is None or c is None else (a, b, c)
 
 
 def distortion(base: MagConfig, file: Path | None = None, seed: int | None = None) -> MagConfig:
@@ -64,22 +80,22 @@ def distortion(base: MagConfig, file: Path | None = None, seed: int | None = Non
     (offsets up to 30 uT, soft iron within 8 % of identity, symmetric)."""
     if file is not None:
         d = json.loads(Path(file).read_text())
-        hard = tuple(float(x) for x in d.get("hard_iron_ut", base.hard_iron_ut))
-        soft = tuple(tuple(float(x) for x in row) for row in d.get("soft_iron", base.soft_iron))
-        if len(hard) != 3 or len(soft) != 3 or any(len(r) != 3 for r in soft):
+        hard = _vec3(d.get("hard_iron_ut", base.hard_iron_ut))
+        soft = _mat3(d.get("soft_iron", base.soft_iron))
+        if hard is None or soft is None:
             raise ValueError(f"{file}: hard_iron_ut needs 3 values, soft_iron 3x3")
-        return replace(base, hard_iron_ut=hard, soft_iron=soft)  # type: ignore[arg-type]
+        return replace(base, hard_iron_ut=hard, soft_iron=soft)
     if seed is not None:
         rng = np.random.default_rng(seed)
-        hard = tuple(float(x) for x in rng.uniform(-30.0, 30.0, 3))
+        hard = _vec3(rng.uniform(-30.0, 30.0, 3))  # first: a seed keeps its distortion
         a = rng.uniform(-0.08, 0.08, (3, 3))
-        s = np.eye(3) + 0.5 * (a + a.T)
-        soft = tuple(tuple(float(x) for x in row) for row in s)
-        return replace(base, hard_iron_ut=hard, soft_iron=soft)  # type: ignore[arg-type]
+        soft = _mat3(np.eye(3) + 0.5 * (a + a.T))
+        assert hard is not None and soft is not None  # 3 and 3x3 by construction
+        return replace(base, hard_iron_ut=hard, soft_iron=soft)
     return base
 
 
-def true_calibration(cfg: MagConfig) -> dict[str, object]:
+def true_calibration(cfg: MagConfig) -> dict[str, Any]:
     """The calibration that undoes cfg's distortion in the firmware's body axes and units:
     offset b [mG] and W (det 1), with field strength [mG]."""
     p = np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])  # AK8963 -> body
