@@ -1,7 +1,8 @@
 /* fc.h - the flight core: fc_init() once; per 4 ms frame fc_tick_start() and fc_tick_core(),
  * in the order loop.c sets (the link runs between them, over the IMU transfer).
  *
- * All state lives in one fc_t so telemetry, the SIL and tests read the same thing the loop uses.
+ * All state lives in one fc_t so telemetry, the SIL and tests read the same thing the loop uses;
+ * what is derived from parameters is cached next to its user (config/param.h: param_cache_t).
  * Time is always passed in; nothing here reads a clock. The core includes nothing of
  * telemetry/: what it needs from outside comes through fc_setup_hooks_t.
  */
