@@ -12,7 +12,7 @@ from test_fw_core import LEVEL, Bench
 
 from megafc._fc import ffi, lib
 
-TICK = 4000
+TICK: int = lib.HAL_TICK_US
 RATE, LOST = 0.25, 0.1
 
 
