@@ -1,4 +1,4 @@
-/* fc.c - one 4 ms loop iteration: sensors, estimate, arming, control, mixer, ESCs. */
+/* fc.c - the flight core: one tick in two parts (fc.h), sensors, estimate, arming, control, ESCs. */
 #include "fc.h"
 
 #include <math.h>
