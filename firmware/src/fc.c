@@ -1,4 +1,4 @@
-/* fc.c - the flight core: one tick in two parts (fc.h), sensors, estimate, arming, control, ESCs. */
+/* fc.c - the flight core, a tick in two parts (fc.h): sensors, estimate, arming, control, ESCs. */
 #include "fc.h"
 
 #include <math.h>
