@@ -36,12 +36,15 @@ AVR_MMCU_INC := $(if $(AVR_SIMAVR_INC),-idirafter $(AVR_SIMAVR_INC)/simavr/avr)
 # -mcall-prologues: register saves and restores through one shared routine instead of inline
 # push/pop sequences in every function: 2.8 KB less flash for about 1,000 cycles on the worst
 # 4 ms tick (measured in simavr, `make bench`).
+# -mstrict-X: X only as a pointer the way the hardware addresses with it: 574 B less flash and
+# ~150 cycles less on the armed tick. -mrelax (call -> rcall) would save 1.4 KB more, but that
+# image never armed in the calibrated-compass HIL hover (`make bench`): left off.
 # FC_ONBOARD_MAGCAL: the on-board compass calibration (MAVLink DO_START_MAG_CAL, ~8 KB of flash,
 # 560 B of SRAM) does not fit next to everything else in 64 KB yet; `make firmware
 # AVR_ONBOARD_MAGCAL=1` (after rm -r build/avr) builds it in (see the README).
 AVR_ONBOARD_MAGCAL ?= 0
 AVR_CFLAGS := -mmcu=$(AVR_MCU) -DF_CPU=$(AVR_F_CPU) -DFC_ONBOARD_MAGCAL=$(AVR_ONBOARD_MAGCAL) \
-	-Os -g -mcall-prologues $(FC_CSTD) $(FC_WARN) \
+	-Os -g -mcall-prologues -mstrict-X $(FC_CSTD) $(FC_WARN) \
 	-ffunction-sections -fdata-sections $(AVR_EXTRA_INC) -I$(AVR_SRC_DIR) \
 	-isystem $(AVR_ROOT)/build/mavlink \
 	$(AVR_MMCU_INC) -MMD -MP
