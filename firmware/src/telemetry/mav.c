@@ -72,15 +72,9 @@ static inline const mavlink_msg_entry_t *mavlink_get_msg_entry(uint32_t msgid)
     return NULL;
 }
 
-/* Stream id -> message id, and default rate source. */
-static const uint16_t mav_stream_msgid[MAV_STREAM_COUNT] HAL_ROM = {
-    MAVLINK_MSG_ID_HEARTBEAT,        MAVLINK_MSG_ID_SYS_STATUS,     MAVLINK_MSG_ID_ATTITUDE,
-    MAVLINK_MSG_ID_RAW_IMU,          MAVLINK_MSG_ID_RC_CHANNELS,    MAVLINK_MSG_ID_SERVO_OUTPUT_RAW,
-    MAVLINK_MSG_ID_ATTITUDE_TARGET,  MAVLINK_MSG_ID_SCALED_IMU,
-};
-
 /* One-shot messages beyond the streams (REQUEST_MESSAGE). */
 enum { MAV_ONESHOT_AUTOPILOT_VERSION = MAV_STREAM_COUNT };
+static int8_t mav_stream_of(uint32_t msgid);
 
 /* mav_text.h carries MAVLink's severity numbers without the generated headers: keep them equal. */
 typedef char mav_sev_check[((int)MAV_TEXT_SEV_EMERGENCY == (int)MAV_SEVERITY_EMERGENCY &&
@@ -362,18 +356,6 @@ static void mav_apply_param_rates(void)
             mav_set_interval(s, mav_default_interval(s));
         }
     }
-}
-
-static int8_t mav_stream_of(uint32_t msgid)
-{
-    for (uint8_t s = 0; s < MAV_STREAM_COUNT; s++) {
-        uint16_t id;
-        hal_rom_read(&id, &mav_stream_msgid[s], sizeof(id));
-        if (id == msgid) {
-            return (int8_t)s;
-        }
-    }
-    return -1;
 }
 
 /* ---- init -------------------------------------------------------------------------------- */
@@ -965,20 +947,60 @@ static void mav_rx(void)
 }
 
 /* ---- senders ----------------------------------------------------------------------------- */
+/* One send path for every message: the payload struct is filled in place (the packed structs
+ * are the little-endian wire layout) and framed by one out-of-line call. The generated
+ * mavlink_msg_*_send() functions take every field as an argument and were inlined per message:
+ * this path was 2.3 KB smaller on the AVR. */
+static void __attribute__((noinline)) mav_send(uint32_t msgid, const void *payload, uint8_t len,
+                                                uint8_t crc_extra)
+{
+    _mav_finalize_message_chan_send(MAVLINK_COMM_0, msgid, (const char *)payload, len, len,
+                                    crc_extra);
+}
+#define MAV_SEND(NAME, payload)                                                         \
+    mav_send(MAVLINK_MSG_ID_##NAME, (payload), MAVLINK_MSG_ID_##NAME##_LEN,            \
+             MAVLINK_MSG_ID_##NAME##_CRC)
+
+/* Every payload this file sends, filled on the stack. */
+typedef union {
+    mavlink_heartbeat_t hb;
+    mavlink_sys_status_t sys;
+    mavlink_attitude_t att;
+    mavlink_raw_imu_t raw;
+    mavlink_rc_channels_t rc;
+    mavlink_servo_output_raw_t servo;
+    mavlink_attitude_target_t tgt;
+    mavlink_scaled_imu_t imu;
+    mavlink_autopilot_version_t ver;
+    mavlink_statustext_t text;
+    mavlink_param_value_t pv;
+    mavlink_command_ack_t ack;
+    mavlink_mission_count_t mc;
+    mavlink_message_interval_t mi;
+    mavlink_command_long_t cl;
+} mav_payload_t;
+
 static void mav_send_statustext(uint8_t severity, mav_text_t *t)
 {
-    if (t->n < MAV_TEXT_LEN) {
-        memset(&t->s[t->n], 0, (size_t)(MAV_TEXT_LEN - t->n));
-    }
-    mavlink_msg_statustext_send(MAVLINK_COMM_0, severity, t->s, 0, 0);
+    mav_payload_t u;
+    memset(&u.text, 0, sizeof(u.text));
+    u.text.severity = severity;
+    memcpy(u.text.text, t->s, t->n);
+    MAV_SEND(STATUSTEXT, &u.text);
 }
 
 static void mav_send_param(uint8_t id)
 {
+    mav_payload_t u;
     char name[PARAM_NAME_LEN + 1];
     param_name(id, name);
-    uint8_t type = (param_type(id) == PARAM_T_INT) ? MAV_PARAM_TYPE_INT32 : MAV_PARAM_TYPE_REAL32;
-    mavlink_msg_param_value_send(MAVLINK_COMM_0, name, param_values[id], type, PARAM_COUNT, id);
+    memcpy(u.pv.param_id, name, PARAM_NAME_LEN);
+    u.pv.param_value = param_values[id];
+    u.pv.param_count = PARAM_COUNT;
+    u.pv.param_index = id;
+    u.pv.param_type = (param_type(id) == PARAM_T_INT) ? MAV_PARAM_TYPE_INT32
+                                                       : MAV_PARAM_TYPE_REAL32;
+    MAV_SEND(PARAM_VALUE, &u.pv);
 }
 
 static uint8_t mav_system_status(const fc_t *f)
@@ -1008,6 +1030,14 @@ static int16_t mav_i16(float v)
     return (v > 32767.0f) ? 32767 : ((v < -32768.0f) ? -32768 : (int16_t)v);
 }
 
+/* Three floats times one scale into int16 fields (saturated). */
+static void mav_i16x3(int16_t *out, const float *v, float scale)
+{
+    for (uint8_t i = 0; i < 3; i++) {
+        out[i] = mav_i16(v[i] * scale);
+    }
+}
+
 /* Accelerometer counts (+-8 g: 4096 per g) to mG: x * 1000 / 4096 = x * 125 / 512. */
 static int16_t mav_acc_mg(int32_t counts)
 {
@@ -1028,76 +1058,95 @@ static bool mav_attitude_target_wanted(void)
            (mav.override_mask & (1u << MAV_STREAM_ATTITUDE_TARGET)) != 0u;
 }
 
-/* Payload length of a stream's message (for the room check). */
-static uint8_t mav_stream_len(uint8_t s)
+/* Stream (and one-shot) -> message id, payload length and CRC extra. */
+typedef struct {
+    uint16_t msgid;
+    uint8_t len, crc;
+} mav_stream_def_t;
+#define MAV_STREAM_DEF(NAME) \
+    {MAVLINK_MSG_ID_##NAME, MAVLINK_MSG_ID_##NAME##_LEN, MAVLINK_MSG_ID_##NAME##_CRC}
+static const mav_stream_def_t mav_stream_defs[MAV_ONESHOT_AUTOPILOT_VERSION + 1] HAL_ROM = {
+    MAV_STREAM_DEF(HEARTBEAT),       MAV_STREAM_DEF(SYS_STATUS),  MAV_STREAM_DEF(ATTITUDE),
+    MAV_STREAM_DEF(RAW_IMU),         MAV_STREAM_DEF(RC_CHANNELS), MAV_STREAM_DEF(SERVO_OUTPUT_RAW),
+    MAV_STREAM_DEF(ATTITUDE_TARGET), MAV_STREAM_DEF(SCALED_IMU),  MAV_STREAM_DEF(AUTOPILOT_VERSION),
+};
+
+static void mav_stream_def(uint8_t s, mav_stream_def_t *d)
 {
-    switch (s) {
-    case MAV_STREAM_HEARTBEAT:
-        return MAVLINK_MSG_ID_HEARTBEAT_LEN;
-    case MAV_STREAM_SYS_STATUS:
-        return MAVLINK_MSG_ID_SYS_STATUS_LEN;
-    case MAV_STREAM_ATTITUDE:
-        return MAVLINK_MSG_ID_ATTITUDE_LEN;
-    case MAV_STREAM_RAW_IMU:
-        return MAVLINK_MSG_ID_RAW_IMU_LEN;
-    case MAV_STREAM_RC_CHANNELS:
-        return MAVLINK_MSG_ID_RC_CHANNELS_LEN;
-    case MAV_STREAM_SERVO_OUTPUT:
-        return MAVLINK_MSG_ID_SERVO_OUTPUT_RAW_LEN;
-    case MAV_STREAM_ATTITUDE_TARGET:
-        return MAVLINK_MSG_ID_ATTITUDE_TARGET_LEN;
-    case MAV_STREAM_SCALED_IMU:
-        return MAVLINK_MSG_ID_SCALED_IMU_LEN;
-    default:
-        return MAVLINK_MSG_ID_AUTOPILOT_VERSION_LEN;
+    hal_rom_read(d, &mav_stream_defs[s], sizeof(*d));
+}
+
+static int8_t mav_stream_of(uint32_t msgid)
+{
+    for (uint8_t s = 0; s < MAV_STREAM_COUNT; s++) {
+        mav_stream_def_t d;
+        mav_stream_def(s, &d);
+        if (d.msgid == msgid) {
+            return (int8_t)s;
+        }
     }
+    return -1;
 }
 
 static void mav_send_stream(uint8_t s)
 {
     const fc_t *f = fc_state();
     uint32_t ms = mav.now_us / 1000u;
+    mav_payload_t u;
+    memset(&u, 0, sizeof(u));
     switch (s) {
     case MAV_STREAM_HEARTBEAT: {
-        bool armed = arm_is_armed(&f->arm);
         uint8_t base = MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | MAV_MODE_FLAG_STABILIZE_ENABLED;
         base |= (f->mode == FC_MODE_OFFBOARD) ? MAV_MODE_FLAG_GUIDED_ENABLED
                                               : MAV_MODE_FLAG_MANUAL_INPUT_ENABLED;
-        if (armed) {
+        if (arm_is_armed(&f->arm)) {
             base |= MAV_MODE_FLAG_SAFETY_ARMED;
         }
-        mavlink_msg_heartbeat_send(MAVLINK_COMM_0, MAV_TYPE_QUADROTOR, MAV_AUTOPILOT_GENERIC, base,
-                                   (uint32_t)f->mode, mav_system_status(f));
+        u.hb.custom_mode = (uint32_t)f->mode;
+        u.hb.type = MAV_TYPE_QUADROTOR;
+        u.hb.autopilot = MAV_AUTOPILOT_GENERIC;
+        u.hb.base_mode = base;
+        u.hb.system_status = mav_system_status(f);
+        u.hb.mavlink_version = 3;
         break;
     }
     case MAV_STREAM_SYS_STATUS: {
         const mav_stats_t *st = &mav.stats;
+        mavlink_sys_status_t *y = &u.sys;
         /* load in 0.1 %: mean busy time over the 4 ms frame (0.5 us timer ticks) */
         float frame = (float)HAL_TICK_US * (float)HAL_TIMER_TICKS_PER_US;
-        uint16_t load = mav_u16((uint32_t)(f->busy_mean / frame * 1000.0f));
+        y->load = mav_u16((uint32_t)(f->busy_mean / frame * 1000.0f));
         uint32_t bad = st->rx_crc_errors + st->rx_errors + mav_linkq_lost(mav.now_us);
-        uint16_t drop = mav_linkq_drop_permyriad(mav.now_us); /* last 5 s, not lifetime */
-        uint16_t mv = f->bat.valid ? mav_u16((uint32_t)(f->bat.volts * 1000.0f)) : 0xFFFFu;
+        y->drop_rate_comm = mav_linkq_drop_permyriad(mav.now_us); /* last 5 s, not lifetime */
+        y->voltage_battery = f->bat.valid ? mav_u16((uint32_t)(f->bat.volts * 1000.0f)) : 0xFFFFu;
         /* As ground stations read the bits: the control loops are present, enabled and healthy;
          * there is no fence, so it is never breached (MAVProxy says "fence breach" for a
          * missing GEOFENCE health bit); the pre-arm bit is healthy while arming is possible. */
         uint32_t loops = MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL |
                          MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION |
                          MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS | MAV_SYS_STATUS_PREARM_CHECK;
-        uint32_t present = f->sensors_present | loops;
+        y->onboard_control_sensors_present = f->sensors_present | loops;
+        y->onboard_control_sensors_enabled = f->sensors_enabled | loops;
         uint32_t health = f->sensors_health | loops | MAV_SYS_STATUS_GEOFENCE;
         if (f->calibrating || f->led_state == FC_LED_FAULT) {
             health &= ~(uint32_t)MAV_SYS_STATUS_PREARM_CHECK;
         }
-        mavlink_msg_sys_status_send(
-            MAVLINK_COMM_0, present, f->sensors_enabled | loops, health, load, mv,
-            -1, -1, drop, mav_u16(bad), mav_u16(f->overruns), mav_u16(f->mpu.errors),
-            mav_u16(f->rc.glitches), mav_u16((uint32_t)f->ev_dropped + st->tx_dropped), 0, 0, 0);
+        y->onboard_control_sensors_health = health;
+        y->current_battery = -1;
+        y->battery_remaining = -1;
+        y->errors_comm = mav_u16(bad);
+        y->errors_count1 = mav_u16(f->overruns);
+        y->errors_count2 = mav_u16(f->mpu.errors);
+        y->errors_count3 = mav_u16(f->rc.glitches);
+        y->errors_count4 = mav_u16((uint32_t)f->ev_dropped + st->tx_dropped);
         break;
     }
     case MAV_STREAM_ATTITUDE:
-        mavlink_msg_attitude_send(MAVLINK_COMM_0, ms, f->att.roll, f->att.pitch, f->att.yaw,
-                                  f->gyro[0], f->gyro[1], f->gyro[2]);
+        u.att.time_boot_ms = ms;
+        u.att.roll = f->att.roll;
+        u.att.pitch = f->att.pitch;
+        u.att.yaw = f->att.yaw;
+        memcpy(&u.att.rollspeed, f->gyro, 3 * sizeof(float));
         break;
     case MAV_STREAM_RAW_IMU: {
         /* As read, in body axes and SCALED_IMU units: accelerometer and gyro without trims or
@@ -1105,81 +1154,80 @@ static void mav_send_stream(uint8_t s)
          * iron calibration (mGauss) -- what a calibration needs. Integer arithmetic: the float
          * version of this message cost ~4,000 AVR cycles. */
         const mpu_t *m = &f->mpu;
-        int16_t a[3] = {mav_acc_mg(m->accel[0]), mav_acc_mg(-m->accel[1]),
-                        mav_acc_mg(-m->accel[2])};
-        int16_t g[3] = {mav_gyro_mrad(m->gyro[0]), mav_gyro_mrad(-m->gyro[1]),
-                        mav_gyro_mrad(-m->gyro[2])};
+        mavlink_raw_imu_t *y = &u.raw;
+        y->time_usec = (uint64_t)mav.now_us;
+        y->xacc = mav_acc_mg(m->accel[0]);
+        y->yacc = mav_acc_mg(-m->accel[1]);
+        y->zacc = mav_acc_mg(-m->accel[2]);
+        y->xgyro = mav_gyro_mrad(m->gyro[0]);
+        y->ygyro = mav_gyro_mrad(-m->gyro[1]);
+        y->zgyro = mav_gyro_mrad(-m->gyro[2]);
         /* AK8963 -> body: x_b = y_m, y_b = -x_m, z_b = z_m; 0.15 uT = 1.5 mGauss per count. */
-        int16_t mg[3] = {mav_i16((float)m->mag[1] * m->mag_asa[1] * 1.5f),
-                         mav_i16(-(float)m->mag[0] * m->mag_asa[0] * 1.5f),
-                         mav_i16((float)m->mag[2] * m->mag_asa[2] * 1.5f)};
+        y->xmag = mav_i16((float)m->mag[1] * m->mag_asa[1] * 1.5f);
+        y->ymag = mav_i16(-(float)m->mag[0] * m->mag_asa[0] * 1.5f);
+        y->zmag = mav_i16((float)m->mag[2] * m->mag_asa[2] * 1.5f);
         /* cdegC = raw / 340 * 100 + 3653 (MPU6050) or raw / 333.87 * 100 + 2100 (MPU9250) */
-        int32_t t = (m->kind == MPU_KIND_9250) ? (((int32_t)m->temp * 19629) >> 16) + 2100
-                                               : (((int32_t)m->temp * 19275) >> 16) + 3653;
-        mavlink_msg_raw_imu_send(MAVLINK_COMM_0, (uint64_t)mav.now_us, a[0], a[1], a[2], g[0],
-                                 g[1], g[2], mg[0], mg[1], mg[2], 0, (int16_t)t);
+        y->temperature = (int16_t)((m->kind == MPU_KIND_9250)
+                                       ? (((int32_t)m->temp * 19629) >> 16) + 2100
+                                       : (((int32_t)m->temp * 19275) >> 16) + 3653);
         break;
     }
     case MAV_STREAM_RC_CHANNELS: {
-        uint16_t ch[RC_CHANNELS];
-        for (uint8_t i = 0; i < RC_CHANNELS; i++) {
-            ch[i] = f->rc.seen[i] ? f->rc.width_us[i] : 0xFFFFu;
+        uint16_t *ch = &u.rc.chan1_raw;
+        for (uint8_t i = 0; i < 18; i++) {
+            ch[i] = (i < RC_CHANNELS && f->rc.seen[i]) ? f->rc.width_us[i] : 0xFFFFu;
         }
-        const uint16_t none = 0xFFFFu;
-        mavlink_msg_rc_channels_send(MAVLINK_COMM_0, ms, RC_CHANNELS, ch[0], ch[1], ch[2], ch[3],
-                                     ch[4], none, none, none, none, none, none, none, none, none,
-                                     none, none, none, none, 255);
+        u.rc.time_boot_ms = ms;
+        u.rc.chancount = RC_CHANNELS;
+        u.rc.rssi = 255;
         break;
     }
     case MAV_STREAM_SERVO_OUTPUT:
-        mavlink_msg_servo_output_raw_send(MAVLINK_COMM_0, mav.now_us, 0, f->esc_us[0],
-                                          f->esc_us[1], f->esc_us[2], f->esc_us[3], 0, 0, 0, 0, 0,
-                                          0, 0, 0, 0, 0, 0, 0);
+        u.servo.time_usec = mav.now_us;
+        memcpy(&u.servo.servo1_raw, f->esc_us, 4 * sizeof(uint16_t));
         break;
     case MAV_STREAM_ATTITUDE_TARGET: {
+        mavlink_attitude_target_t *y = &u.tgt;
         bool offb = f->mode == FC_MODE_OFFBOARD && f->offb.have;
-        float q[4];
         if (offb) {
-            memcpy(q, f->offb.q, sizeof(q)); /* the tracked target, kept at acceptance */
+            memcpy(y->q, f->offb.q, sizeof(y->q)); /* the tracked target, kept at acceptance */
         } else {
+            float q[4];
             offb_euler_to_quat(f->sp.roll, f->sp.pitch, f->att.yaw, q);
+            memcpy(y->q, q, sizeof(q));
         }
         float thrust = (f->sp.throttle - 1000.0f) * 0.001f;
-        thrust = (thrust < 0.0f) ? 0.0f : ((thrust > 1.0f) ? 1.0f : thrust);
-        uint8_t mask = offb ? f->offb.type_mask
+        y->thrust = (thrust < 0.0f) ? 0.0f : ((thrust > 1.0f) ? 1.0f : thrust);
+        y->type_mask = offb ? f->offb.type_mask
                             : (uint8_t)(OFFB_MASK_ROLL_RATE_IGNORE | OFFB_MASK_PITCH_RATE_IGNORE);
-        mavlink_msg_attitude_target_send(MAVLINK_COMM_0, ms, mask, q, f->rate_sp[0], f->rate_sp[1],
-                                         f->rate_sp[2], thrust);
+        y->time_boot_ms = ms;
+        memcpy(&y->body_roll_rate, f->rate_sp, 3 * sizeof(float));
         break;
     }
-    case MAV_STREAM_SCALED_IMU: {
+    case MAV_STREAM_SCALED_IMU:
         /* Calibrated: accelerometer trimmed, gyro without bias, magnetometer W (m - b), in the
          * same units as RAW_IMU (mG, mrad/s, mG). */
-        const float kg = 1000.0f / UNITS_G;
-        const float *mc = f->compass.cal;
-        mavlink_msg_scaled_imu_send(MAVLINK_COMM_0, ms, mav_i16(f->acc[0] * kg),
-                                    mav_i16(f->acc[1] * kg), mav_i16(f->acc[2] * kg),
-                                    mav_i16(f->gyro[0] * 1000.0f), mav_i16(f->gyro[1] * 1000.0f),
-                                    mav_i16(f->gyro[2] * 1000.0f), mav_i16(mc[0]),
-                                    mav_i16(mc[1]), mav_i16(mc[2]), 0);
+        u.imu.time_boot_ms = ms;
+        mav_i16x3(&u.imu.xacc, f->acc, 1000.0f / UNITS_G);
+        mav_i16x3(&u.imu.xgyro, f->gyro, 1000.0f);
+        mav_i16x3(&u.imu.xmag, f->compass.cal, 1.0f);
         break;
-    }
     default: {
-        static const uint8_t custom[8] HAL_ROM = {'m', 'e', 'g', 'a', 'f', 'c', 0, 0};
-        uint8_t name[8], zero[8], uid2[18];
-        hal_rom_read(name, custom, sizeof(name));
-        memset(zero, 0, sizeof(zero));
-        memset(uid2, 0, sizeof(uid2));
-        uint64_t caps = (uint64_t)MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT |
-                        (uint64_t)MAV_PROTOCOL_CAPABILITY_MAVLINK2 |
-                        (uint64_t)MAV_PROTOCOL_CAPABILITY_SET_ATTITUDE_TARGET |
-                        (uint64_t)MAV_PROTOCOL_CAPABILITY_COMMAND_INT |
-                        (uint64_t)131072u /* MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST */;
-        mavlink_msg_autopilot_version_send(MAVLINK_COMM_0, caps, MAV_FW_VERSION, 0, 0, 2560u, name,
-                                           zero, zero, 0, 0, 0, uid2);
+        static const char custom[8] HAL_ROM = {'m', 'e', 'g', 'a', 'f', 'c', 0, 0};
+        hal_rom_read(u.ver.flight_custom_version, custom, sizeof(custom));
+        u.ver.capabilities = (uint64_t)MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT |
+                             (uint64_t)MAV_PROTOCOL_CAPABILITY_MAVLINK2 |
+                             (uint64_t)MAV_PROTOCOL_CAPABILITY_SET_ATTITUDE_TARGET |
+                             (uint64_t)MAV_PROTOCOL_CAPABILITY_COMMAND_INT |
+                             (uint64_t)131072u /* MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST */;
+        u.ver.flight_sw_version = MAV_FW_VERSION;
+        u.ver.board_version = 2560u;
         break;
     }
     }
+    mav_stream_def_t d;
+    mav_stream_def(s, &d);
+    mav_send(d.msgid, &u, d.len, d.crc);
 }
 
 static void mav_tx(void)
@@ -1187,8 +1235,9 @@ static void mav_tx(void)
     /* 1. command acknowledgements */
     while (mav.ack_count > 0 && mav_reply_room(MAVLINK_MSG_ID_COMMAND_ACK_LEN)) {
         const mav_ack_t *a = &mav.acks[mav.ack_head];
-        mavlink_msg_command_ack_send(MAVLINK_COMM_0, a->command, a->result, 0, a->param2,
-                                     a->target_system, a->target_component);
+        mavlink_command_ack_t y = {a->command, a->result, 0, a->param2, a->target_system,
+                                   a->target_component};
+        MAV_SEND(COMMAND_ACK, &y);
         mav.ack_head = (uint8_t)((mav.ack_head + 1u) % MAV_ACK_QUEUE);
         mav.ack_count--;
     }
@@ -1207,12 +1256,14 @@ static void mav_tx(void)
     }
     /* 3. single replies */
     if (mav.mission_count_due && mav_reply_room(MAVLINK_MSG_ID_MISSION_COUNT_LEN)) {
-        mavlink_msg_mission_count_send(MAVLINK_COMM_0, mav.mission_target_sys,
-                                       mav.mission_target_comp, 0, mav.mission_type);
+        mavlink_mission_count_t y = {0, mav.mission_target_sys, mav.mission_target_comp,
+                                     mav.mission_type};
+        MAV_SEND(MISSION_COUNT, &y);
         mav.mission_count_due = false;
     }
     if (mav.interval_due && mav_reply_room(MAVLINK_MSG_ID_MESSAGE_INTERVAL_LEN)) {
-        mavlink_msg_message_interval_send(MAVLINK_COMM_0, mav.interval_msgid, mav.interval_value);
+        mavlink_message_interval_t y = {mav.interval_value, mav.interval_msgid};
+        MAV_SEND(MESSAGE_INTERVAL, &y);
         mav.interval_due = false;
     }
     /* 4. status texts: our own notes, then the flight core's events */
@@ -1233,8 +1284,9 @@ static void mav_tx(void)
     float pos;
     if (mav_setup_pos_due(mav.now_us, &pos) && mav_room(MAVLINK_MSG_ID_COMMAND_LONG_LEN)) {
         /* the accelerometer calibration asks the ground station for a vehicle position */
-        mavlink_msg_command_long_send(MAVLINK_COMM_0, mav.gcs_sysid, mav.gcs_compid,
-                                      MAV_SETUP_CMD_ACCELCAL_POS, 0, pos, 0, 0, 0, 0, 0, 0);
+        mavlink_command_long_t y = {pos, 0, 0, 0, 0, 0, 0, MAV_SETUP_CMD_ACCELCAL_POS,
+                                    mav.gcs_sysid, mav.gcs_compid, 0};
+        MAV_SEND(COMMAND_LONG, &y);
         mav_setup_pos_sent(mav.now_us);
     }
     if (mav.refused_more != 0u && mav.note_count < MAV_NOTE_QUEUE) {
@@ -1294,7 +1346,9 @@ static void mav_tx(void)
         if (!oneshot && !due) {
             continue;
         }
-        if (!mav_room(mav_stream_len(s))) {
+        mav_stream_def_t d;
+        mav_stream_def(s, &d);
+        if (!mav_room(d.len)) {
             continue; /* stays due: goes out when the ring has drained */
         }
         mav_send_stream(s);
