@@ -7,20 +7,52 @@
 #include "hal/hal.h"
 #include "hal/hal_rom.h"
 
+#include <stddef.h>
+
+/* The table lives in flash on the AVR (names alone would cost ~1 KB of SRAM), packed: names
+ * back to back with their offsets, one byte for type and rule, and in-flight bounds only for
+ * the PARAM_FLIGHT_IN rows. Unpacked (16-byte names, five floats a row) it took 4.0 KB. */
 typedef struct {
-    char name[PARAM_NAME_LEN]; /* not NUL-terminated when exactly 16 characters */
-    uint8_t type;
+    uint8_t kind; /* type | rule << 2 */
     float def, lo, hi;
-    uint8_t rule;              /* PARAM_FL_*: what may change while armed */
-    float flo, fhi;            /* in-flight bounds of a PARAM_FL_RANGE row */
 } param_def_t;
 
-/* The table lives in flash on the AVR: names alone would cost ~800 B of SRAM. */
-static const param_def_t param_defs[PARAM_COUNT] HAL_ROM = {
-#define PARAM_DEF_ENTRY(id, type, def, lo, hi, rule) {#id, type, def, lo, hi, rule},
-    PARAM_LIST(PARAM_DEF_ENTRY)
+/* The row's last column arrives expanded (param.h): rule, in-flight low, in-flight high. */
+#define PARAM_KIND_OF(type, rule, flo, fhi) (uint8_t)((type) | ((rule) << 2))
+#define PARAM_DEF_ENTRY(id, type, def, lo, hi, rule) {PARAM_KIND_OF(type, rule), def, lo, hi},
+static const param_def_t param_defs[PARAM_COUNT] HAL_ROM = {PARAM_LIST(PARAM_DEF_ENTRY)};
 #undef PARAM_DEF_ENTRY
+
+/* Every name with exactly its own length: the member offsets are the names' addresses. */
+typedef struct {
+#define PARAM_NAME_MEMBER(id, type, def, lo, hi, rule) char n_##id[sizeof(#id)];
+    PARAM_LIST(PARAM_NAME_MEMBER)
+#undef PARAM_NAME_MEMBER
+} param_names_t;
+typedef char param_name_len_check[sizeof(param_names_t) < 65535u ? 1 : -1];
+
+static const param_names_t param_names HAL_ROM = {
+#define PARAM_NAME_INIT(id, type, def, lo, hi, rule) #id,
+    PARAM_LIST(PARAM_NAME_INIT)
+#undef PARAM_NAME_INIT
 };
+static const uint16_t param_name_at[PARAM_COUNT] HAL_ROM = {
+#define PARAM_NAME_OFS(id, type, def, lo, hi, rule) (uint16_t)offsetof(param_names_t, n_##id),
+    PARAM_LIST(PARAM_NAME_OFS)
+#undef PARAM_NAME_OFS
+};
+
+/* In-flight bounds of the PARAM_FL_RANGE rows, in table order (the other rows add nothing). */
+typedef struct {
+    float lo, hi;
+} param_bounds_t;
+#define PARAM_BOUNDS_OF(rule, flo, fhi) PARAM_BOUNDS_##rule(flo, fhi)
+#define PARAM_BOUNDS_PARAM_FL_RANGE(flo, fhi) {flo, fhi},
+#define PARAM_BOUNDS_PARAM_FL_ANY(flo, fhi)
+#define PARAM_BOUNDS_PARAM_FL_GROUND(flo, fhi)
+#define PARAM_BOUNDS_ENTRY(id, type, def, lo, hi, rule) PARAM_BOUNDS_OF(rule)
+static const param_bounds_t param_bounds[] HAL_ROM = {PARAM_LIST(PARAM_BOUNDS_ENTRY){0.0f, 0.0f}};
+#undef PARAM_BOUNDS_ENTRY
 
 float param_values[PARAM_COUNT];
 static bool param_locked;
@@ -39,6 +71,25 @@ void param_touch(void)
 static void param_def(uint16_t id, param_def_t *out)
 {
     hal_rom_read(out, &param_defs[id], sizeof(*out));
+}
+
+static uint8_t param_rule_of(const param_def_t *d)
+{
+    return (uint8_t)(d->kind >> 2);
+}
+
+/* The in-flight bounds of a PARAM_FL_RANGE row: its place among those rows. */
+static param_bounds_t param_bounds_of(uint16_t id)
+{
+    uint8_t k = 0;
+    for (uint16_t i = 0; i < id; i++) {
+        param_def_t d;
+        param_def(i, &d);
+        k = (uint8_t)(k + (param_rule_of(&d) == PARAM_FL_RANGE));
+    }
+    param_bounds_t b;
+    hal_rom_read(&b, &param_bounds[k], sizeof(b));
+    return b;
 }
 
 void param_init_defaults(void)
@@ -62,15 +113,19 @@ param_result_t param_check(uint16_t id, float value)
     if (value < d.lo || value > d.hi) {
         return PARAM_ERR_RANGE;
     }
-    if (d.type == PARAM_T_INT && value != floorf(value)) {
+    if ((d.kind & 3u) == PARAM_T_INT && value != floorf(value)) {
         return PARAM_ERR_NOT_INT;
     }
     if (param_locked && value != param_values[id]) {
-        if (d.rule == PARAM_FL_GROUND) {
+        uint8_t rule = param_rule_of(&d);
+        if (rule == PARAM_FL_GROUND) {
             return PARAM_ERR_ARMED;
         }
-        if (d.rule == PARAM_FL_RANGE && (value < d.flo || value > d.fhi)) {
-            return PARAM_ERR_FLIGHT_RANGE;
+        if (rule == PARAM_FL_RANGE) {
+            param_bounds_t b = param_bounds_of(id);
+            if (value < b.lo || value > b.hi) {
+                return PARAM_ERR_FLIGHT_RANGE;
+            }
         }
     }
     return PARAM_OK;
@@ -102,7 +157,16 @@ void param_name(uint16_t id, char *out)
 {
     memset(out, 0, PARAM_NAME_LEN + 1);
     if (id < PARAM_COUNT) {
-        hal_rom_read(out, param_defs[id].name, PARAM_NAME_LEN);
+        uint16_t at;
+        hal_rom_read(&at, &param_name_at[id], sizeof(at));
+        const char *n = (const char *)&param_names + at;
+        for (uint8_t i = 0; i < PARAM_NAME_LEN; i++) {
+            char c = (char)hal_rom_byte(n + i);
+            if (c == '\0') {
+                break;
+            }
+            out[i] = c;
+        }
     }
 }
 
@@ -119,7 +183,7 @@ static bool param_def_of(uint16_t id, param_def_t *d)
 uint8_t param_type(uint16_t id)
 {
     param_def_t d;
-    return param_def_of(id, &d) ? d.type : (uint8_t)PARAM_T_FLOAT;
+    return param_def_of(id, &d) ? (uint8_t)(d.kind & 3u) : (uint8_t)PARAM_T_FLOAT;
 }
 
 float param_default(uint16_t id)
@@ -143,19 +207,17 @@ float param_max(uint16_t id)
 uint8_t param_flight_rule(uint16_t id)
 {
     param_def_t d;
-    return param_def_of(id, &d) ? d.rule : (uint8_t)PARAM_FL_GROUND;
+    return param_def_of(id, &d) ? param_rule_of(&d) : (uint8_t)PARAM_FL_GROUND;
 }
 
 float param_flight_min(uint16_t id)
 {
-    param_def_t d;
-    return param_def_of(id, &d) ? d.flo : 0.0f;
+    return (param_flight_rule(id) == PARAM_FL_RANGE) ? param_bounds_of(id).lo : 0.0f;
 }
 
 float param_flight_max(uint16_t id)
 {
-    param_def_t d;
-    return param_def_of(id, &d) ? d.fhi : 0.0f;
+    return (param_flight_rule(id) == PARAM_FL_RANGE) ? param_bounds_of(id).hi : 0.0f;
 }
 
 const char *param_result_str(param_result_t r)
