@@ -1030,14 +1030,6 @@ static int16_t mav_i16(float v)
     return (v > 32767.0f) ? 32767 : ((v < -32768.0f) ? -32768 : (int16_t)v);
 }
 
-/* Three floats times one scale into int16 fields (saturated). */
-static void mav_i16x3(int16_t *out, const float *v, float scale)
-{
-    for (uint8_t i = 0; i < 3; i++) {
-        out[i] = mav_i16(v[i] * scale);
-    }
-}
-
 /* Accelerometer counts (+-8 g: 4096 per g) to mG: x * 1000 / 4096 = x * 125 / 512. */
 static int16_t mav_acc_mg(int32_t counts)
 {
@@ -1092,8 +1084,10 @@ static void mav_send_stream(uint8_t s)
 {
     const fc_t *f = fc_state();
     uint32_t ms = mav.now_us / 1000u;
+    mav_stream_def_t d;
+    mav_stream_def(s, &d);
     mav_payload_t u;
-    memset(&u, 0, sizeof(u));
+    memset(&u, 0, d.len);
     switch (s) {
     case MAV_STREAM_HEARTBEAT: {
         uint8_t base = MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | MAV_MODE_FLAG_STABILIZE_ENABLED;
@@ -1174,8 +1168,11 @@ static void mav_send_stream(uint8_t s)
     }
     case MAV_STREAM_RC_CHANNELS: {
         uint16_t *ch = &u.rc.chan1_raw;
-        for (uint8_t i = 0; i < 18; i++) {
-            ch[i] = (i < RC_CHANNELS && f->rc.seen[i]) ? f->rc.width_us[i] : 0xFFFFu;
+        memset(ch, 0xFF, 18 * sizeof(uint16_t)); /* UINT16_MAX: channel not present */
+        for (uint8_t i = 0; i < RC_CHANNELS; i++) {
+            if (f->rc.seen[i]) {
+                ch[i] = f->rc.width_us[i];
+            }
         }
         u.rc.time_boot_ms = ms;
         u.rc.chancount = RC_CHANNELS;
@@ -1208,9 +1205,11 @@ static void mav_send_stream(uint8_t s)
         /* Calibrated: accelerometer trimmed, gyro without bias, magnetometer W (m - b), in the
          * same units as RAW_IMU (mG, mrad/s, mG). */
         u.imu.time_boot_ms = ms;
-        mav_i16x3(&u.imu.xacc, f->acc, 1000.0f / UNITS_G);
-        mav_i16x3(&u.imu.xgyro, f->gyro, 1000.0f);
-        mav_i16x3(&u.imu.xmag, f->compass.cal, 1.0f);
+        for (uint8_t i = 0; i < 3; i++) {
+            (&u.imu.xacc)[i] = mav_i16(f->acc[i] * (1000.0f / UNITS_G));
+            (&u.imu.xgyro)[i] = mav_i16(f->gyro[i] * 1000.0f);
+            (&u.imu.xmag)[i] = mav_i16(f->compass.cal[i]); /* already in mG */
+        }
         break;
     default: {
         static const char custom[8] HAL_ROM = {'m', 'e', 'g', 'a', 'f', 'c', 0, 0};
@@ -1225,8 +1224,6 @@ static void mav_send_stream(uint8_t s)
         break;
     }
     }
-    mav_stream_def_t d;
-    mav_stream_def(s, &d);
     mav_send(d.msgid, &u, d.len, d.crc);
 }
 

@@ -21,6 +21,17 @@
 #define MAVLINK_NO_SIGNATURE_CHECK
 #define MAVLINK_USE_CONVENIENCE_FUNCTIONS
 
+/* The frame CRC (CRC-16/MCRF4XX, X.25): on the AVR avr-libc's _crc_ccitt_update is the same
+ * function in hand-written assembly; every byte sent and received goes through it. */
+#ifdef __AVR__
+#include <util/crc16.h>
+#define HAVE_CRC_ACCUMULATE
+static inline void crc_accumulate(uint8_t data, uint16_t *crcAccum)
+{
+    *crcAccum = _crc_ccitt_update(*crcAccum, data);
+}
+#endif
+
 #include "mavlink_types.h"
 
 #endif
