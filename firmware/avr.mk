@@ -39,12 +39,15 @@ AVR_MMCU_INC := $(if $(AVR_SIMAVR_INC),-idirafter $(AVR_SIMAVR_INC)/simavr/avr)
 # -mstrict-X: X only as a pointer the way the hardware addresses with it: 574 B less flash and
 # ~150 cycles less on the armed tick. -mrelax (call -> rcall) would save 1.4 KB more, but that
 # image never armed in the calibrated-compass HIL hover (`make bench`): left off.
+# -fshort-enums: an enum takes the smallest integer type that holds its values (one byte for
+# every enum here): 900 B less flash, 17 B less SRAM. Only the AVR objects are built this way;
+# the harness reads fc_t's layout from this same compiler and these flags (sim_hil.mk).
 # FC_ONBOARD_MAGCAL: the on-board compass calibration (MAVLink DO_START_MAG_CAL, ~8 KB of flash,
 # 560 B of SRAM) does not fit next to everything else in 64 KB yet; `make firmware
 # AVR_ONBOARD_MAGCAL=1` (after rm -r build/avr) builds it in (see the README).
 AVR_ONBOARD_MAGCAL ?= 0
 AVR_CFLAGS := -mmcu=$(AVR_MCU) -DF_CPU=$(AVR_F_CPU) -DFC_ONBOARD_MAGCAL=$(AVR_ONBOARD_MAGCAL) \
-	-Os -g -mcall-prologues -mstrict-X $(FC_CSTD) $(FC_WARN) \
+	-Os -g -mcall-prologues -mstrict-X -fshort-enums $(FC_CSTD) $(FC_WARN) \
 	-ffunction-sections -fdata-sections $(AVR_EXTRA_INC) -I$(AVR_SRC_DIR) \
 	-isystem $(AVR_ROOT)/build/mavlink \
 	$(AVR_MMCU_INC) -MMD -MP
