@@ -478,51 +478,33 @@ static const char *const setup_fail_texts[] HAL_ROM = {
 static const char *const setup_refusal_texts[] HAL_ROM = {st_armed, st_no_imu, st_gyro_cal,
                                                           st_busy};
 
-/* Entry i of a flash table of n texts (the last one for anything out of range). */
-static const char *setup_pick(const char *const *table, uint8_t n, int16_t i)
-{
-    if (i < 0 || i >= (int16_t)n) {
-        i = (int16_t)(n - 1u);
-    }
-    const char *p;
-    hal_rom_read(&p, &table[i], sizeof(p));
-    return p;
-}
-
-/* How each queued text is put together: prefix, then a choice picked by arg (arg - first), then
- * the value as a number, then a suffix; in flash. */
-typedef struct {
-    const char *prefix;
-    const char *const *choices;
-    uint8_t n_choices, first;
-    uint8_t value; /* print the value */
-    const char *suffix;
-    uint8_t sev;
-} setup_text_def_t;
-
-#define SETUP_CHOICES(t) (t), (uint8_t)(sizeof(t) / sizeof((t)[0]))
-static const setup_text_def_t setup_text_defs[] HAL_ROM = {
-    [ST_PLACE] = {st_place, SETUP_CHOICES(setup_pos_texts), 0, 0, st_press, MAV_TEXT_SEV_INFO},
-    [ST_ACAL_OK] = {st_acal_ok, NULL, 0, 0, 1, NULL, MAV_TEXT_SEV_INFO},
-    [ST_ACAL_FAILED] = {st_acal_failed, SETUP_CHOICES(setup_fail_texts), ACAL_FAIL_TIMEOUT, 0,
-                        NULL, MAV_TEXT_SEV_WARNING},
-    [ST_ACAL_REFUSED] = {st_acal_refused, SETUP_CHOICES(setup_refusal_texts), 0, 0, NULL,
-                         MAV_TEXT_SEV_WARNING},
-    [ST_MOT_REFUSED] = {st_mot_refused, SETUP_CHOICES(setup_mtest_texts), MTEST_ERR_ARMED, 0,
-                        NULL, MAV_TEXT_SEV_WARNING},
-    [ST_ESC_REFUSED] = {st_esc_refused, SETUP_CHOICES(setup_mtest_texts), MTEST_ERR_ARMED, 0,
-                        NULL, MAV_TEXT_SEV_WARNING},
-    [ST_MOT_START] = {st_mot_start, NULL, 0, 0, 1, st_us, MAV_TEXT_SEV_NOTICE},
-    [ST_MOT_END] = {st_mot_end, SETUP_CHOICES(setup_end_texts), MTEST_END_DONE, 0, NULL,
-                    MAV_TEXT_SEV_WARNING},
-    [ST_ESC_ASK] = {st_esc_ask, NULL, 0, 0, 0, NULL, MAV_TEXT_SEV_WARNING},
-    [ST_ESC_HIGH] = {st_esc_high, NULL, 0, 0, 1, st_battery, MAV_TEXT_SEV_WARNING},
-    [ST_ESC_LOW] = {st_esc_low, NULL, 0, 0, 0, NULL, MAV_TEXT_SEV_NOTICE},
-    [ST_ESC_END] = {st_esc_end, SETUP_CHOICES(setup_end_texts), MTEST_END_DONE, 0, NULL,
-                    MAV_TEXT_SEV_WARNING},
-    [ST_REBOOT] = {st_reboot, NULL, 0, 0, 0, NULL, MAV_TEXT_SEV_NOTICE},
-    [ST_REBOOT_REFUSED] = {st_reboot_refused, NULL, 0, 0, 0, NULL, MAV_TEXT_SEV_WARNING},
-    [ST_POS_WRONG] = {st_pos_wrong, NULL, 0, 0, 1, NULL, MAV_TEXT_SEV_WARNING},
+/* How each queued text is put together (telemetry/mav_text.h recipes). */
+#define SETUP_WORDS(t) (t), (uint8_t)(sizeof(t) / sizeof((t)[0]))
+#define SETUP_DEF(prefix, words, first, value, suffix, sev) \
+    {prefix, words, first, MAV_TEXT_VAL_##value, suffix, MAV_TEXT_SEV_##sev}
+#define SETUP_NONE NULL, 0
+static const mav_text_def_t setup_text_defs[] HAL_ROM = {
+    [ST_PLACE] = SETUP_DEF(st_place, SETUP_WORDS(setup_pos_texts), 0, NONE, st_press, INFO),
+    [ST_ACAL_OK] = SETUP_DEF(st_acal_ok, SETUP_NONE, 0, FLOAT, NULL, INFO),
+    [ST_ACAL_FAILED] = SETUP_DEF(st_acal_failed, SETUP_WORDS(setup_fail_texts), ACAL_FAIL_TIMEOUT,
+                                 NONE, NULL, WARNING),
+    [ST_ACAL_REFUSED] = SETUP_DEF(st_acal_refused, SETUP_WORDS(setup_refusal_texts), 0, NONE, NULL,
+                                  WARNING),
+    [ST_MOT_REFUSED] = SETUP_DEF(st_mot_refused, SETUP_WORDS(setup_mtest_texts), MTEST_ERR_ARMED,
+                                 NONE, NULL, WARNING),
+    [ST_ESC_REFUSED] = SETUP_DEF(st_esc_refused, SETUP_WORDS(setup_mtest_texts), MTEST_ERR_ARMED,
+                                 NONE, NULL, WARNING),
+    [ST_MOT_START] = SETUP_DEF(st_at, SETUP_NONE, 0, FLOAT, st_us, NOTICE), /* after the motor */
+    [ST_MOT_END] = SETUP_DEF(st_mot_end, SETUP_WORDS(setup_end_texts), MTEST_END_DONE, NONE, NULL,
+                             WARNING),
+    [ST_ESC_ASK] = SETUP_DEF(st_esc_ask, SETUP_NONE, 0, NONE, NULL, WARNING),
+    [ST_ESC_HIGH] = SETUP_DEF(st_esc_high, SETUP_NONE, 0, FLOAT, st_battery, WARNING),
+    [ST_ESC_LOW] = SETUP_DEF(st_esc_low, SETUP_NONE, 0, NONE, NULL, NOTICE),
+    [ST_ESC_END] = SETUP_DEF(st_esc_end, SETUP_WORDS(setup_end_texts), MTEST_END_DONE, NONE, NULL,
+                             WARNING),
+    [ST_REBOOT] = SETUP_DEF(st_reboot, SETUP_NONE, 0, NONE, NULL, NOTICE),
+    [ST_REBOOT_REFUSED] = SETUP_DEF(st_reboot_refused, SETUP_NONE, 0, NONE, NULL, WARNING),
+    [ST_POS_WRONG] = SETUP_DEF(st_pos_wrong, SETUP_NONE, 0, FLOAT, NULL, WARNING),
 };
 
 uint8_t mav_setup_text_pop(mav_text_t *t)
@@ -530,22 +512,11 @@ uint8_t mav_setup_text_pop(mav_text_t *t)
     mav_setup_text_t s = setup.texts[setup.text_head];
     setup.text_head = (uint8_t)((setup.text_head + 1u) % MAV_SETUP_TEXTS);
     setup.text_count--;
-    setup_text_def_t d;
-    hal_rom_read(&d, &setup_text_defs[s.code], sizeof(d));
-    mav_text_add_rom(t, d.prefix);
-    if (d.choices != NULL) {
-        mav_text_add_rom(t, setup_pick(d.choices, d.n_choices, (int16_t)(s.arg - d.first)));
-    }
     if (s.code == ST_MOT_START) {
-        mav_text_add_float(t, (float)s.arg); /* the motor, then the pulse */
-        mav_text_add_rom(t, st_at);
+        mav_text_add_rom(t, st_mot_start); /* the motor, then the pulse */
+        mav_text_add_float(t, (float)s.arg);
     }
-    if (d.value) {
-        mav_text_add_float(t, s.value);
-    }
-    if (d.suffix != NULL) {
-        mav_text_add_rom(t, d.suffix);
-    }
+    uint8_t sev = mav_text_compose(&setup_text_defs[s.code], s.arg, s.value, t);
     bool done = (s.code == ST_MOT_END || s.code == ST_ESC_END) && s.arg == MTEST_END_DONE;
-    return done ? (uint8_t)MAV_TEXT_SEV_INFO : d.sev;
+    return done ? (uint8_t)MAV_TEXT_SEV_INFO : sev;
 }

@@ -1,6 +1,9 @@
 /* mav_text.c - the words of every STATUSTEXT, kept in flash and put together without printf.
  *
- * Pure: events and notes in, a text and its severity out. mav.c sends them.
+ * Pure: events and notes in, a text and its severity out. mav.c sends them. Most texts are a
+ * recipe in flash (mav_text_def_t: prefix, a word picked by a code, a number, a suffix); the
+ * few that need more are put together by hand below. The switch-per-text version of this file
+ * was 1.6 KB larger on the AVR.
  */
 #include "telemetry/mav_text.h"
 
@@ -121,10 +124,15 @@ MAV_TEXT(mav_s_imu_c_bus, "reads fail");
 MAV_TEXT(mav_s_imu_c_frozen, "data frozen");
 MAV_TEXT(mav_s_imu_c_bad, "data implausible");
 MAV_TEXT(mav_s_imu_recovered, "IMU recovered after re-init");
+MAV_TEXT(mav_s_empty, "");
+
 
 
 static void mav_txt_rom(mav_text_t *t, const char *rom)
 {
+    if (rom == NULL) {
+        return;
+    }
     for (;;) {
         char c = (char)hal_rom_byte(rom);
         if (c == '\0' || t->n >= MAV_TEXT_LEN) {
@@ -135,13 +143,6 @@ static void mav_txt_rom(mav_text_t *t, const char *rom)
     }
 }
 
-static void mav_txt_ram(mav_text_t *t, const char *s, uint8_t max)
-{
-    for (uint8_t i = 0; i < max && s[i] != '\0' && t->n < MAV_TEXT_LEN; i++) {
-        t->s[t->n++] = s[i];
-    }
-}
-
 static void mav_txt_char(mav_text_t *t, char c)
 {
     if (t->n < MAV_TEXT_LEN) {
@@ -149,12 +150,13 @@ static void mav_txt_char(mav_text_t *t, char c)
     }
 }
 
-/* Bytes a peer sent: printable ASCII as is, anything else (escape sequences) as '?'. */
-static void mav_txt_peer(mav_text_t *t, const char *s, uint8_t max)
+/* Bytes from RAM, at most max; with peer set, anything but printable ASCII (escape sequences
+ * a peer sent) becomes '?'. */
+static void mav_txt_ram(mav_text_t *t, const char *s, uint8_t max, bool peer)
 {
     for (uint8_t i = 0; i < max && s[i] != '\0'; i++) {
         unsigned char c = (unsigned char)s[i];
-        mav_txt_char(t, (c >= 0x20u && c <= 0x7Eu) ? (char)c : '?');
+        mav_txt_char(t, (!peer || (c >= 0x20u && c <= 0x7Eu)) ? (char)c : '?');
     }
 }
 
@@ -178,7 +180,7 @@ static void mav_txt_uint(mav_text_t *t, uint32_t v, uint8_t min_digits)
 static void mav_txt_float(mav_text_t *t, float v)
 {
     if (isnan(v)) {
-        mav_txt_ram(t, "nan", 3);
+        mav_txt_ram(t, "nan", 3, false);
         return;
     }
     if (v < 0.0f) {
@@ -186,7 +188,7 @@ static void mav_txt_float(mav_text_t *t, float v)
         v = -v;
     }
     if (isinf(v) || v >= 1e9f) {
-        mav_txt_ram(t, "inf", 3);
+        mav_txt_ram(t, "inf", 3, false);
         return;
     }
     if (v >= 1e5f) {
@@ -210,312 +212,211 @@ static void mav_txt_float(mav_text_t *t, float v)
     }
 }
 
-static const char *mav_arm_text(uint8_t r)
+/* ---- word tables (flash), each indexed by a code minus its first value --------------------- */
+#define MAV_WORDS(name, ...) static const char *const name[] HAL_ROM = {__VA_ARGS__}
+#define MAV_PICK(t) (t), (uint8_t)(sizeof(t) / sizeof((t)[0]))
+/* arm_result_t from ARM_REFUSED_CALIBRATING */
+MAV_WORDS(mav_w_arm, mav_s_ar_cal, mav_s_ar_sensor, mav_s_ar_throttle, mav_s_ar_rc,
+          mav_s_ar_failsafe, mav_s_ar_battery, mav_s_disarm_refused);
+/* fs_phase_t from FS_IDLE */
+MAV_WORDS(mav_w_fs, mav_s_fs_idle, mav_s_fs_guard, mav_s_fs_landing, mav_s_fs_touchdown,
+          mav_s_fs_landed);
+/* crash_kind_t from CRASH_ATTITUDE */
+MAV_WORDS(mav_w_crash, mav_s_crash_att, mav_s_crash_inv);
+/* 1: the ground station asked (the force code would have done it) */
+MAV_WORDS(mav_w_disarm, mav_s_empty, mav_s_disarm_force);
+/* mpu error from MPU_ERR_ABSENT */
+MAV_WORDS(mav_w_imu_fault, mav_s_imu_absent, mav_s_imu_whoami, mav_s_imu_bus, mav_s_imu_mag);
+/* param_load_t from PARAM_LOAD_BAD_MAGIC */
+MAV_WORDS(mav_w_load, mav_s_ld_magic, mav_s_ld_layout, mav_s_ld_crc, mav_s_ld_value);
+/* offb_exit_t from OFFB_EXIT_STICKS */
+MAV_WORDS(mav_w_offb_exit, mav_s_oe_sticks, mav_s_oe_aux, mav_s_oe_rc, mav_s_oe_gcs);
+/* FC_IMU_REPORTED_* from DEGRADED, then imuh_cause_t from IMUH_CAUSE_BUS */
+MAV_WORDS(mav_w_imu_what, mav_s_imu_degraded, mav_s_imu_lost, mav_s_imu_blind, mav_s_imu_cut);
+MAV_WORDS(mav_w_imu_cause, mav_s_imu_c_bus, mav_s_imu_c_frozen, mav_s_imu_c_bad);
+/* offb_result_t from OFFB_ERR_NOT_ARMED */
+MAV_WORDS(mav_w_offb, mav_s_of_armed, mav_s_of_mode, mav_s_of_finite, mav_s_of_quat, mav_s_of_mask,
+          mav_s_of_owner);
+/* mav_auth_verdict_t from 2 (unsigned) */
+MAV_WORDS(mav_w_auth, mav_s_auth_unsigned, mav_s_auth_bad, mav_s_auth_replay, mav_s_auth_busy,
+          mav_s_auth_nokey);
+/* mav_sign_note_t from MAV_SIGN_SET */
+MAV_WORDS(mav_w_sign, mav_s_sign_set, mav_s_sign_cleared, mav_s_sign_sticks, mav_s_sign_armed);
+/* mav_text_id_t from MAV_T_CAL_ARMED */
+MAV_WORDS(mav_w_note, mav_s_cal_armed, mav_s_gyro_refused, mav_s_level_refused,
+          mav_s_storage_armed, mav_s_save_failed, mav_s_loaded, mav_s_reset, mav_s_mode_refused,
+          mav_s_mode_offb, mav_s_mode_stab, mav_s_save_soon, mav_s_save_same, mav_s_mode_owned,
+          mav_s_mode_not_gcs, mav_s_mode_failsafe);
+/* param_result_t from PARAM_ERR_NOT_FINITE (the range ones get their bounds after) */
+MAV_WORDS(mav_w_param, mav_s_pr_finite, mav_s_pr_range, mav_s_pr_int, mav_s_pr_armed,
+          mav_s_pr_flight, mav_s_pr_type);
+
+const char *mav_text_pick(const char *const *table, uint8_t n, int16_t i)
 {
-    switch (r) {
-    case ARM_REFUSED_CALIBRATING:
-        return mav_s_ar_cal;
-    case ARM_REFUSED_SENSOR:
-        return mav_s_ar_sensor;
-    case ARM_REFUSED_THROTTLE:
-        return mav_s_ar_throttle;
-    case ARM_REFUSED_RC:
-        return mav_s_ar_rc;
-    case ARM_REFUSED_FAILSAFE:
-        return mav_s_ar_failsafe;
-    case ARM_REFUSED_FLYING:
-        return mav_s_disarm_refused;
-    default:
-        return mav_s_ar_battery;
+    if (i < 0 || i >= (int16_t)n) {
+        i = (int16_t)(n - 1u);
     }
+    const char *p;
+    hal_rom_read(&p, &table[i], sizeof(p));
+    return p;
 }
 
-static const char *mav_load_text(uint8_t r)
+uint8_t mav_text_compose(const mav_text_def_t *def, uint8_t arg, float value, mav_text_t *t)
 {
-    switch (r) {
-    case PARAM_LOAD_BAD_MAGIC:
-        return mav_s_ld_magic;
-    case PARAM_LOAD_BAD_LAYOUT:
-        return mav_s_ld_layout;
-    case PARAM_LOAD_BAD_CRC:
-        return mav_s_ld_crc;
-    default:
-        return mav_s_ld_value;
+    mav_text_def_t d;
+    hal_rom_read(&d, def, sizeof(d));
+    mav_txt_rom(t, d.prefix);
+    if (d.words != NULL) {
+        mav_txt_rom(t, mav_text_pick(d.words, d.n_words, (int16_t)(arg - d.first)));
     }
+    if (d.value == MAV_TEXT_VAL_FLOAT) {
+        mav_txt_float(t, value);
+    } else if (d.value == MAV_TEXT_VAL_UINT) {
+        mav_txt_uint(t, (uint32_t)value, 1);
+    }
+    mav_txt_rom(t, d.suffix);
+    return d.sev;
 }
+
+/* ---- flight-core events -------------------------------------------------------------------- */
+#define MAV_DEF(prefix, words, first, value, suffix, sev) \
+    {prefix, words, first, MAV_TEXT_VAL_##value, suffix, MAV_TEXT_SEV_##sev}
+#define MAV_NONE NULL, 0
+/* by event code; codes 20.. follow 16 (MAV_EVT_HIGH) */
+enum { MAV_EVT_HIGH = FC_EVT_CRASH - FC_EVT_PARAM_PARTIAL - 1 };
+static const mav_text_def_t mav_event_defs[] HAL_ROM = {
+    MAV_DEF(mav_s_event, MAV_NONE, 0, UINT, NULL, INFO), /* 0 and any unknown code */
+    MAV_DEF(mav_s_boot, MAV_NONE, 0, NONE, NULL, INFO),
+    MAV_DEF(mav_s_armed, MAV_NONE, 0, NONE, NULL, INFO),
+    MAV_DEF(mav_s_disarmed, MAV_NONE, 0, NONE, NULL, INFO),
+    MAV_DEF(mav_s_arm_refused, MAV_PICK(mav_w_arm), ARM_REFUSED_CALIBRATING, NONE, NULL, WARNING),
+    MAV_DEF(mav_s_failsafe, MAV_PICK(mav_w_fs), FS_IDLE, NONE, NULL, CRITICAL),
+    MAV_DEF(mav_s_bat_low, MAV_NONE, 0, FLOAT, mav_s_volt, WARNING),
+    MAV_DEF(mav_s_gyro_done, MAV_NONE, 0, NONE, NULL, INFO),
+    MAV_DEF(mav_s_gyro_restart, MAV_NONE, 0, NONE, NULL, NOTICE),
+    MAV_DEF(mav_s_imu_fault, MAV_PICK(mav_w_imu_fault), MPU_ERR_ABSENT, NONE, NULL, ERROR),
+    MAV_DEF(mav_s_defaults, MAV_PICK(mav_w_load), PARAM_LOAD_BAD_MAGIC, NONE, NULL, WARNING),
+    MAV_DEF(mav_s_level_done, MAV_NONE, 0, NONE, NULL, INFO),
+    MAV_DEF(mav_s_offb_end, MAV_PICK(mav_w_offb_exit), OFFB_EXIT_STICKS, NONE, NULL, WARNING),
+    MAV_DEF(mav_s_level_failed, MAV_NONE, 0, NONE, NULL, WARNING),
+    MAV_DEF(mav_s_imu, MAV_PICK(mav_w_imu_what), FC_IMU_REPORTED_DEGRADED, NONE, NULL, CRITICAL),
+    MAV_DEF(mav_s_imu_recovered, MAV_NONE, 0, NONE, NULL, NOTICE),
+    MAV_DEF(mav_s_kept, MAV_NONE, 0, UINT, NULL, NOTICE),
+    MAV_DEF(mav_s_crash, MAV_PICK(mav_w_crash), CRASH_ATTITUDE, NONE, NULL, EMERGENCY),
+    MAV_DEF(mav_s_disarm_refused, MAV_PICK(mav_w_disarm), 0, NONE, NULL, WARNING),
+    MAV_DEF(mav_s_bat_crit, MAV_NONE, 0, FLOAT, mav_s_volt, CRITICAL),
+    MAV_DEF(mav_s_bat_bad, MAV_NONE, 0, NONE, NULL, WARNING),
+    MAV_DEF(mav_s_bat_ok, MAV_NONE, 0, FLOAT, mav_s_volt, INFO),
+};
+static const mav_text_def_t mav_offb_lost_def HAL_ROM =
+    MAV_DEF(mav_s_offb_lost, MAV_NONE, 0, NONE, NULL, WARNING);
 
 uint8_t mav_event_text(const fc_event_t *e, mav_text_t *t)
 {
-    switch (e->code) {
-    case FC_EVT_BOOT:
-        mav_txt_rom(t, mav_s_boot);
-        return MAV_TEXT_SEV_INFO;
-    case FC_EVT_ARMED:
-        mav_txt_rom(t, mav_s_armed);
-        return MAV_TEXT_SEV_INFO;
-    case FC_EVT_DISARMED:
-        mav_txt_rom(t, mav_s_disarmed);
-        return MAV_TEXT_SEV_INFO;
-    case FC_EVT_ARM_REFUSED:
-        mav_txt_rom(t, mav_s_arm_refused);
-        mav_txt_rom(t, mav_arm_text(e->arg));
-        return MAV_TEXT_SEV_WARNING;
-    case FC_EVT_FAILSAFE: {
-        uint8_t phase = e->arg & 0x0Fu;
-        uint8_t cause = (uint8_t)(e->arg >> 4);
-        mav_txt_rom(t, mav_s_failsafe);
-        mav_txt_rom(t, phase == FS_GUARD       ? mav_s_fs_guard
-                       : phase == FS_LANDING   ? mav_s_fs_landing
-                       : phase == FS_TOUCHDOWN ? mav_s_fs_touchdown
-                       : phase == FS_LANDED    ? mav_s_fs_landed
-                                               : mav_s_fs_idle);
+    uint8_t code = e->code, arg = e->arg;
+    uint8_t i = (code <= FC_EVT_PARAM_PARTIAL) ? code
+                : (code >= FC_EVT_CRASH && code <= FC_EVT_BATTERY_OK)
+                    ? (uint8_t)(code - MAV_EVT_HIGH)
+                    : 0u;
+    float value = (i == 0u) ? (float)code : (float)arg;
+    if (code == FC_EVT_LOW_BATTERY || code == FC_EVT_BATTERY_CRIT || code == FC_EVT_BATTERY_OK) {
+        value = (float)(int32_t)(fc_state()->bat.volts * 100.0f) * 0.01f; /* V, two decimals */
+    }
+    const mav_text_def_t *def = &mav_event_defs[i];
+    if (code == FC_EVT_OFFBOARD_LOST && arg == OFFB_EXIT_TIMEOUT) {
+        def = &mav_offb_lost_def;
+    }
+    uint8_t phase = arg & 0x0Fu;
+    if (code == FC_EVT_FAILSAFE || code == FC_EVT_IMU_HEALTH) {
+        arg = (code == FC_EVT_FAILSAFE) ? phase : (uint8_t)(arg >> 4);
+    }
+    uint8_t sev = mav_text_compose(def, arg, value, t);
+    switch (code) {
+    case FC_EVT_FAILSAFE:
         if (phase == FS_LANDING) {
-            mav_txt_rom(t, cause == FS_CAUSE_BATTERY ? mav_s_fs_bat : mav_s_fs_rx);
+            mav_txt_rom(t, (e->arg >> 4) == FS_CAUSE_BATTERY ? mav_s_fs_bat : mav_s_fs_rx);
         }
-        return phase == FS_IDLE ? MAV_TEXT_SEV_NOTICE : MAV_TEXT_SEV_CRITICAL;
-    }
-    case FC_EVT_CRASH:
-        mav_txt_rom(t, mav_s_crash);
-        mav_txt_rom(t, e->arg == CRASH_INVERTED ? mav_s_crash_inv : mav_s_crash_att);
-        return MAV_TEXT_SEV_EMERGENCY;
-    case FC_EVT_DISARM_REFUSED:
-        mav_txt_rom(t, mav_s_disarm_refused);
-        if (e->arg == 1u) {
-            mav_txt_rom(t, mav_s_disarm_force);
-        }
-        return MAV_TEXT_SEV_WARNING;
-    case FC_EVT_BATTERY_CRIT:
-        mav_txt_rom(t, mav_s_bat_crit);
-        mav_txt_float(t, (float)(int32_t)(fc_state()->bat.volts * 100.0f) * 0.01f);
-        mav_txt_rom(t, mav_s_volt);
-        return MAV_TEXT_SEV_CRITICAL;
-    case FC_EVT_BATTERY_BAD:
-        mav_txt_rom(t, mav_s_bat_bad);
-        return MAV_TEXT_SEV_WARNING;
-    case FC_EVT_BATTERY_OK:
-        mav_txt_rom(t, mav_s_bat_ok);
-        mav_txt_float(t, (float)(int32_t)(fc_state()->bat.volts * 100.0f) * 0.01f);
-        mav_txt_rom(t, mav_s_volt);
-        return MAV_TEXT_SEV_INFO;
-    case FC_EVT_LOW_BATTERY:
-        mav_txt_rom(t, mav_s_bat_low);
-        mav_txt_float(t, (float)(int32_t)(fc_state()->bat.volts * 100.0f) * 0.01f);
-        mav_txt_rom(t, mav_s_volt);
-        return MAV_TEXT_SEV_WARNING;
-    case FC_EVT_GYRO_CAL_DONE:
-        mav_txt_rom(t, mav_s_gyro_done);
-        return MAV_TEXT_SEV_INFO;
-    case FC_EVT_GYRO_CAL_RESTART:
-        mav_txt_rom(t, mav_s_gyro_restart);
-        return MAV_TEXT_SEV_NOTICE;
+        return phase == FS_IDLE ? MAV_TEXT_SEV_NOTICE : sev;
     case FC_EVT_IMU_FAULT:
-        mav_txt_rom(t, mav_s_imu_fault);
-        mav_txt_rom(t, e->arg == MPU_ERR_ABSENT   ? mav_s_imu_absent
-                       : e->arg == MPU_ERR_WHOAMI ? mav_s_imu_whoami
-                       : e->arg == MPU_ERR_MAG    ? mav_s_imu_mag
-                                                  : mav_s_imu_bus);
-        return e->arg == MPU_ERR_MAG ? MAV_TEXT_SEV_WARNING : MAV_TEXT_SEV_ERROR;
-    case FC_EVT_PARAM_DEFAULTS:
-        mav_txt_rom(t, mav_s_defaults);
-        mav_txt_rom(t, mav_load_text(e->arg));
-        return MAV_TEXT_SEV_WARNING;
-    case FC_EVT_PARAM_PARTIAL:
-        mav_txt_rom(t, mav_s_kept);
-        mav_txt_uint(t, e->arg, 1);
-        return MAV_TEXT_SEV_NOTICE;
-    case FC_EVT_LEVEL_CAL_DONE:
-        mav_txt_rom(t, mav_s_level_done);
-        return MAV_TEXT_SEV_INFO;
-    case FC_EVT_LEVEL_CAL_FAILED:
-        mav_txt_rom(t, mav_s_level_failed);
-        return MAV_TEXT_SEV_WARNING;
-    case FC_EVT_OFFBOARD_LOST:
-        if (e->arg == OFFB_EXIT_TIMEOUT) {
-            mav_txt_rom(t, mav_s_offb_lost);
-        } else {
-            mav_txt_rom(t, mav_s_offb_end);
-            mav_txt_rom(t, e->arg == OFFB_EXIT_STICKS ? mav_s_oe_sticks
-                           : e->arg == OFFB_EXIT_AUX  ? mav_s_oe_aux
-                           : e->arg == OFFB_EXIT_RC_LOST ? mav_s_oe_rc
-                                                         : mav_s_oe_gcs);
-        }
-        return MAV_TEXT_SEV_WARNING;
-    case FC_EVT_IMU_HEALTH: {
-        uint8_t what = (uint8_t)(e->arg >> 4), cause = (uint8_t)(e->arg & 0x0Fu);
-        mav_txt_rom(t, mav_s_imu);
-        mav_txt_rom(t, what == FC_IMU_REPORTED_DEGRADED ? mav_s_imu_degraded
-                       : what == FC_IMU_REPORTED_LOST   ? mav_s_imu_lost
-                       : what == FC_IMU_REPORTED_BLIND  ? mav_s_imu_blind
-                                                        : mav_s_imu_cut);
-        mav_txt_rom(t, cause == IMUH_CAUSE_FROZEN        ? mav_s_imu_c_frozen
-                       : cause == IMUH_CAUSE_IMPLAUSIBLE ? mav_s_imu_c_bad
-                                                         : mav_s_imu_c_bus);
-        return what == FC_IMU_REPORTED_DEGRADED ? MAV_TEXT_SEV_WARNING : MAV_TEXT_SEV_CRITICAL;
-    }
-    case FC_EVT_IMU_RECOVERED:
-        mav_txt_rom(t, mav_s_imu_recovered);
-        return MAV_TEXT_SEV_NOTICE;
+        return arg == MPU_ERR_MAG ? MAV_TEXT_SEV_WARNING : sev;
+    case FC_EVT_IMU_HEALTH:
+        mav_txt_rom(t, mav_text_pick(MAV_PICK(mav_w_imu_cause), (int16_t)(phase - IMUH_CAUSE_BUS)));
+        return arg == FC_IMU_REPORTED_DEGRADED ? MAV_TEXT_SEV_WARNING : sev;
     default:
-        mav_txt_rom(t, mav_s_event);
-        mav_txt_uint(t, e->code, 1);
-        return MAV_TEXT_SEV_INFO;
+        return sev;
     }
 }
 
-static const char *mav_note_rom(uint8_t id)
-{
-    switch (id) {
-    case MAV_T_CAL_ARMED:
-        return mav_s_cal_armed;
-    case MAV_T_GYRO_REFUSED:
-        return mav_s_gyro_refused;
-    case MAV_T_LEVEL_REFUSED:
-        return mav_s_level_refused;
-    case MAV_T_STORAGE_ARMED:
-        return mav_s_storage_armed;
-    case MAV_T_SAVE_FAILED:
-        return mav_s_save_failed;
-    case MAV_T_LOADED:
-        return mav_s_loaded;
-    case MAV_T_RESET:
-        return mav_s_reset;
-    case MAV_T_MODE_REFUSED:
-        return mav_s_mode_refused;
-    case MAV_T_MODE_OFFB:
-        return mav_s_mode_offb;
-    case MAV_T_SAVE_SOON:
-        return mav_s_save_soon;
-    case MAV_T_SAVE_SAME:
-        return mav_s_save_same;
-    case MAV_T_MODE_OWNED:
-        return mav_s_mode_owned;
-    case MAV_T_MODE_NOT_GCS:
-        return mav_s_mode_not_gcs;
-    case MAV_T_MODE_FAILSAFE:
-        return mav_s_mode_failsafe;
-    default:
-        return mav_s_mode_stab;
-    }
-}
-
-static const char *mav_offb_text(uint8_t r)
-{
-    switch (r) {
-    case OFFB_ERR_NOT_ARMED:
-        return mav_s_of_armed;
-    case OFFB_ERR_NOT_OFFBOARD:
-        return mav_s_of_mode;
-    case OFFB_ERR_NOT_FINITE:
-        return mav_s_of_finite;
-    case OFFB_ERR_QUATERNION:
-        return mav_s_of_quat;
-    case OFFB_ERR_NOT_OWNER:
-        return mav_s_of_owner;
-    default:
-        return mav_s_of_mask;
-    }
-}
+/* ---- telemetry notes ----------------------------------------------------------------------- */
+/* by mav_note_kind_t (PARAM_REFUSED and AUTH are put together in mav_note_text) */
+static const mav_text_def_t mav_note_defs[] HAL_ROM = {
+    [MAV_NOTE_TEXT] = MAV_DEF(NULL, MAV_PICK(mav_w_note), MAV_T_CAL_ARMED, NONE, NULL, WARNING),
+    [MAV_NOTE_PARAM_REFUSED] = MAV_DEF(mav_s_eq, MAV_NONE, 0, FLOAT, mav_s_refused, WARNING),
+    [MAV_NOTE_PARAM_UNKNOWN] = MAV_DEF(mav_s_no_param, MAV_NONE, 0, NONE, NULL, WARNING),
+    [MAV_NOTE_PARAM_INDEX] = MAV_DEF(mav_s_param_idx, MAV_NONE, 0, UINT, mav_s_no_param, WARNING),
+    [MAV_NOTE_OFFBOARD] = MAV_DEF(mav_s_offb_refused, MAV_PICK(mav_w_offb), OFFB_ERR_NOT_ARMED, NONE,
+                                  NULL, WARNING),
+    [MAV_NOTE_LOAD_FAILED] = MAV_DEF(mav_s_load_failed, MAV_PICK(mav_w_load), PARAM_LOAD_BAD_MAGIC,
+                                     NONE, NULL, WARNING),
+    [MAV_NOTE_SAVED] = MAV_DEF(mav_s_saved, MAV_NONE, 0, FLOAT, NULL, INFO),
+    [MAV_NOTE_AUTH] = MAV_DEF(mav_s_auth_gcs, MAV_NONE, 0, FLOAT, mav_s_auth_cmds, WARNING),
+    [MAV_NOTE_SIGN_REFUSED] = MAV_DEF(mav_s_auth_msg, MAV_NONE, 0, UINT, mav_s_refused, WARNING),
+    [MAV_NOTE_MORE_REFUSED] = MAV_DEF(NULL, MAV_NONE, 0, UINT, mav_s_more, WARNING),
+    [MAV_NOTE_SIGNING] = MAV_DEF(NULL, MAV_PICK(mav_w_sign), MAV_SIGN_SET, NONE, NULL, WARNING),
+};
+/* MAV_NOTE_TEXT texts said at INFO (the rest are refusals: WARNING) */
+#define MAV_NOTE_INFO ((1u << MAV_T_LOADED) | (1u << MAV_T_RESET) | (1u << MAV_T_MODE_OFFB) | \
+                       (1u << MAV_T_MODE_STAB) | (1u << MAV_T_SAVE_SAME))
 
 uint8_t mav_note_text(const mav_note_t *n, const char *unknown_name, mav_text_t *t)
 {
     char name[PARAM_NAME_LEN + 1];
-    switch (n->kind) {
-    case MAV_NOTE_PARAM_REFUSED:
+    uint8_t kind = n->kind;
+    if (kind > MAV_NOTE_SIGNING) {
+        kind = MAV_NOTE_TEXT;
+    }
+    /* what comes before the recipe */
+    if (kind == MAV_NOTE_PARAM_REFUSED) {
         param_name(n->id, name);
-        mav_txt_ram(t, name, PARAM_NAME_LEN);
-        mav_txt_rom(t, mav_s_eq);
-        mav_txt_float(t, n->value);
-        mav_txt_rom(t, mav_s_refused);
-        switch (n->code) {
-        case PARAM_ERR_NOT_FINITE:
-            mav_txt_rom(t, mav_s_pr_finite);
-            break;
-        case PARAM_ERR_RANGE:
-            mav_txt_rom(t, mav_s_pr_range);
-            mav_txt_float(t, param_min(n->id));
-            mav_txt_rom(t, mav_s_dotdot);
-            mav_txt_float(t, param_max(n->id));
-            break;
-        case PARAM_ERR_NOT_INT:
-            mav_txt_rom(t, mav_s_pr_int);
-            break;
-        case PARAM_ERR_TYPE:
-            mav_txt_rom(t, mav_s_pr_type);
-            break;
-        case PARAM_ERR_FLIGHT_RANGE:
-            mav_txt_rom(t, mav_s_pr_flight);
-            mav_txt_float(t, param_flight_min(n->id));
-            mav_txt_rom(t, mav_s_dotdot);
-            mav_txt_float(t, param_flight_max(n->id));
-            break;
-        default:
-            mav_txt_rom(t, mav_s_pr_armed);
-            break;
-        }
-        return MAV_TEXT_SEV_WARNING;
-    case MAV_NOTE_PARAM_UNKNOWN:
-        mav_txt_peer(t, unknown_name, PARAM_NAME_LEN);
-        mav_txt_rom(t, mav_s_no_param);
-        return MAV_TEXT_SEV_WARNING;
-    case MAV_NOTE_PARAM_INDEX:
-        mav_txt_rom(t, mav_s_param_idx);
-        mav_txt_uint(t, (uint32_t)(int32_t)n->value, 1); /* an int16 index: exact in a float */
-        mav_txt_rom(t, mav_s_no_param);
-        return MAV_TEXT_SEV_WARNING;
-    case MAV_NOTE_OFFBOARD:
-        mav_txt_rom(t, mav_s_offb_refused);
-        mav_txt_rom(t, mav_offb_text(n->code));
-        return MAV_TEXT_SEV_WARNING;
-    case MAV_NOTE_LOAD_FAILED:
-        mav_txt_rom(t, mav_s_load_failed);
-        mav_txt_rom(t, mav_load_text(n->code));
-        return MAV_TEXT_SEV_WARNING;
-    case MAV_NOTE_AUTH:
+        mav_txt_ram(t, name, PARAM_NAME_LEN, false);
+    } else if (kind == MAV_NOTE_PARAM_UNKNOWN) {
+        mav_txt_ram(t, unknown_name, PARAM_NAME_LEN, true);
+    } else if (kind == MAV_NOTE_AUTH) {
         mav_txt_rom(t, mav_s_auth);
         mav_txt_uint(t, n->id, 1);
-        mav_txt_rom(t, mav_s_auth_gcs);
-        mav_txt_float(t, n->value);
-        mav_txt_rom(t, mav_s_auth_cmds);
-        return MAV_TEXT_SEV_WARNING;
-    case MAV_NOTE_SAVED:
-        mav_txt_rom(t, mav_s_saved);
-        mav_txt_float(t, n->value);
-        return MAV_TEXT_SEV_INFO;
+    }
+    uint8_t sev = mav_text_compose(&mav_note_defs[kind], n->code, n->value, t);
+    switch (kind) {
+    case MAV_NOTE_PARAM_REFUSED: {
+        uint8_t r = n->code;
+        mav_txt_rom(t, mav_text_pick(MAV_PICK(mav_w_param), (int16_t)(r - PARAM_ERR_NOT_FINITE)));
+        if (r == PARAM_ERR_RANGE || r == PARAM_ERR_FLIGHT_RANGE) {
+            bool flight = r == PARAM_ERR_FLIGHT_RANGE;
+            mav_txt_float(t, flight ? param_flight_min(n->id) : param_min(n->id));
+            mav_txt_rom(t, mav_s_dotdot);
+            mav_txt_float(t, flight ? param_flight_max(n->id) : param_max(n->id));
+        }
+        break;
+    }
     case MAV_NOTE_SIGN_REFUSED:
-        mav_txt_rom(t, mav_s_auth_msg);
-        mav_txt_uint(t, (uint32_t)n->value, 1);
-        mav_txt_rom(t, mav_s_refused);
-        mav_txt_rom(t, n->code == 2   ? mav_s_auth_unsigned
-                       : n->code == 3 ? mav_s_auth_bad
-                       : n->code == 4 ? mav_s_auth_replay
-                       : n->code == 5 ? mav_s_auth_busy
-                                      : mav_s_auth_nokey);
+        mav_txt_rom(t, mav_text_pick(MAV_PICK(mav_w_auth), (int16_t)(n->code - 2)));
         if (n->id != 0u) {
             mav_txt_rom(t, mav_s_plus);
             mav_txt_uint(t, n->id, 1);
             mav_txt_rom(t, mav_s_more);
             mav_txt_rom(t, mav_s_close);
         }
-        return MAV_TEXT_SEV_WARNING;
-    case MAV_NOTE_MORE_REFUSED:
-        mav_txt_uint(t, (uint32_t)n->value, 1);
-        mav_txt_rom(t, mav_s_more);
-        return MAV_TEXT_SEV_WARNING;
+        break;
     case MAV_NOTE_SIGNING:
-        mav_txt_rom(t, n->code == MAV_SIGN_SET       ? mav_s_sign_set
-                       : n->code == MAV_SIGN_CLEARED ? mav_s_sign_cleared
-                       : n->code == MAV_SIGN_ARMED   ? mav_s_sign_armed
-                                                     : mav_s_sign_sticks);
-        return n->code == MAV_SIGN_SET ? MAV_TEXT_SEV_NOTICE : MAV_TEXT_SEV_WARNING;
+        return n->code == MAV_SIGN_SET ? MAV_TEXT_SEV_NOTICE : sev;
+    case MAV_NOTE_TEXT:
+        return (n->code < 16u && (MAV_NOTE_INFO & (1u << n->code)) != 0u) ? MAV_TEXT_SEV_INFO
+                                                                          : sev;
     default:
-        mav_txt_rom(t, mav_note_rom(n->code));
-        return (n->code == MAV_T_LOADED || n->code == MAV_T_RESET || n->code == MAV_T_MODE_OFFB ||
-                n->code == MAV_T_MODE_STAB || n->code == MAV_T_SAVE_SAME)
-                   ? MAV_TEXT_SEV_INFO
-                   : MAV_TEXT_SEV_WARNING;
+        break;
     }
+    return sev;
 }
-
 
 void mav_text_add_rom(mav_text_t *t, const char *rom)
 {

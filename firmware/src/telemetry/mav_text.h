@@ -69,6 +69,22 @@ typedef struct {
     float value;
 } mav_note_t;
 
+/* A text as a recipe in flash: the prefix, then words[arg - first] (the last word for a code out
+ * of range), then the value as a number, then the suffix; each part may be absent (NULL / 0). */
+enum { MAV_TEXT_VAL_NONE = 0, MAV_TEXT_VAL_FLOAT = 1, MAV_TEXT_VAL_UINT = 2 };
+typedef struct {
+    const char *prefix;
+    const char *const *words;
+    uint8_t n_words, first;
+    uint8_t value; /* MAV_TEXT_VAL_* */
+    const char *suffix;
+    uint8_t sev;
+} mav_text_def_t;
+/* Appends the text of a recipe (def in flash); returns its severity. */
+uint8_t mav_text_compose(const mav_text_def_t *def, uint8_t arg, float value, mav_text_t *t);
+/* Entry i of a flash table of n flash texts (the last one for anything out of range). */
+const char *mav_text_pick(const char *const *table, uint8_t n, int16_t i);
+
 /* A flight-core event as text; returns the severity. */
 uint8_t mav_event_text(const fc_event_t *e, mav_text_t *t);
 /* A telemetry note (refusals, storage results); unknown_name is the parameter name a request
