@@ -186,3 +186,16 @@ def test_crc16_known_vector():
     # CRC-16/CCITT-FALSE of "123456789" is 0x29B1.
     assert lib.param_crc16(0xFFFF, b"123456789", 9) == 0x29B1
     assert ffi.sizeof("float") == 4
+
+
+def test_verified_save_reads_back_without_touching_the_values():
+    fw = Firmware(erase_eeprom=True)
+    fw.boot(0)
+    fw.set_param("RATE_RP_P", 1.25)
+    gen = lib.param_generation()
+    assert lib.param_save_verified(0) == lib.PARAM_SAVE_OK
+    assert lib.param_save_verified(3_000_000) == lib.PARAM_SAVE_UNCHANGED
+    assert lib.param_generation() == gen  # nothing was loaded over the values in force
+    assert fw.param("RATE_RP_P") == pytest.approx(1.25)
+    fw.set_param("RATE_RP_P", 1.5)
+    assert lib.param_save_verified(3_500_000) == lib.PARAM_SAVE_TOO_SOON

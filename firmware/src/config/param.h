@@ -46,7 +46,8 @@ typedef enum {
     PARAM_SAVE_OK = 0,
     PARAM_SAVE_UNCHANGED = 1, /* the newest copy already holds exactly this: nothing written */
     PARAM_SAVE_TOO_SOON = 2,  /* within PARAM_SAVE_MIN_GAP_US of the last write: refused */
-    PARAM_SAVE_FULL = 3       /* more rows than a copy holds */
+    PARAM_SAVE_FULL = 3,      /* more rows than a copy holds */
+    PARAM_SAVE_VERIFY_FAILED = 4 /* written, but the copy read back does not hold the values */
 } param_save_t;
 
 enum { PARAM_STORE_VERSION = 2, PARAM_STORE_MAGIC = 0x5350 /* "PS" */, PARAM_V1_MAGIC = 0x4D46 };
@@ -91,6 +92,10 @@ void param_store_init(void);
 param_load_t param_load(void);
 uint8_t param_load_defaulted(void);
 param_save_t param_save(uint32_t now_us);
+/* param_save, then the newest intact copy read back record by record against the values in
+ * force (what a load would give): PARAM_SAVE_VERIFY_FAILED when it does not hold them. The
+ * values themselves never change here. */
+param_save_t param_save_verified(uint32_t now_us);
 /* Record key of a row: FNV-1a (32 bit) of the 16-byte name and the type. */
 uint32_t param_key(uint16_t id);
 uint16_t param_image_size(void);

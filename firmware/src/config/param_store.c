@@ -176,6 +176,36 @@ static void param_store_encode(uint16_t id, uint8_t rec[PARAM_STORE_REC])
     memcpy(&rec[4], &param_values[id], 4);
 }
 
+/* True when the copy (intact, header h) holds the current table record for record. */
+static bool param_store_holds(int8_t copy, const param_store_header_t *h)
+{
+    if (copy < 0 || h->count != PARAM_COUNT) {
+        return false;
+    }
+    uint16_t base = param_store_base((uint8_t)copy);
+    for (uint16_t id = 0; id < PARAM_COUNT; id++) {
+        uint8_t want[PARAM_STORE_REC], have[PARAM_STORE_REC];
+        param_store_encode(id, want);
+        hal_eeprom_read((uint16_t)(base + PARAM_STORE_HDR + id * PARAM_STORE_REC), have,
+                        sizeof(have));
+        if (memcmp(want, have, sizeof(want)) != 0) {
+            return false;
+        }
+    }
+    return true;
+}
+
+param_save_t param_save_verified(uint32_t now_us)
+{
+    param_save_t s = param_save(now_us);
+    if (s != PARAM_SAVE_OK && s != PARAM_SAVE_UNCHANGED) {
+        return s;
+    }
+    param_store_header_t h;
+    int8_t newest = param_store_newest(&h);
+    return param_store_holds(newest, &h) ? s : PARAM_SAVE_VERIFY_FAILED;
+}
+
 param_save_t param_save(uint32_t now_us)
 {
     if ((int)PARAM_COUNT > (int)PARAM_STORE_MAX) {
@@ -183,19 +213,8 @@ param_save_t param_save(uint32_t now_us)
     }
     param_store_header_t cur;
     int8_t newest = param_store_newest(&cur);
-    if (newest >= 0 && cur.count == PARAM_COUNT) {
-        uint16_t base = param_store_base((uint8_t)newest);
-        bool same = true;
-        for (uint16_t id = 0; id < PARAM_COUNT && same; id++) {
-            uint8_t want[PARAM_STORE_REC], have[PARAM_STORE_REC];
-            param_store_encode(id, want);
-            hal_eeprom_read((uint16_t)(base + PARAM_STORE_HDR + id * PARAM_STORE_REC), have,
-                            sizeof(have));
-            same = memcmp(want, have, sizeof(want)) == 0;
-        }
-        if (same) {
-            return PARAM_SAVE_UNCHANGED;
-        }
+    if (param_store_holds(newest, &cur)) {
+        return PARAM_SAVE_UNCHANGED;
     }
     if (param_store_saved_once && (uint32_t)(now_us - param_store_last_us) < PARAM_SAVE_MIN_GAP_US) {
         return PARAM_SAVE_TOO_SOON;

@@ -140,6 +140,7 @@ typedef struct {
     uint8_t override_mask; /* streams whose interval a client set */
     uint16_t oneshot_mask; /* requested single sends (stream bits + MAV_ONESHOT_*) */
     float rate_att, rate_str;
+    uint16_t param_gen; /* param_generation() mav_apply_params last saw */
 
     mav_ack_t acks[MAV_ACK_QUEUE];
     uint8_t ack_head, ack_count;
@@ -358,6 +359,22 @@ static void mav_apply_param_rates(void)
     }
 }
 
+/* Everything this file derives from parameters, in one place: the system id and the default
+ * stream rates, redone when a parameter changed (param_generation: sets, loads, defaults). */
+static void mav_apply_params(void)
+{
+    uint16_t gen = param_generation();
+    if (gen == mav.param_gen) {
+        return;
+    }
+    mav.param_gen = gen;
+    mavlink_system.sysid = (uint8_t)param_values[P_MAV_SYSID];
+    if (param_values[P_MAV_RATE_ATT] != mav.rate_att ||
+        param_values[P_MAV_RATE_STR] != mav.rate_str) {
+        mav_apply_param_rates();
+    }
+}
+
 /* ---- init -------------------------------------------------------------------------------- */
 void mav_init(void)
 {
@@ -366,10 +383,11 @@ void mav_init(void)
     mav_auth_init();
     mav_linkq_init();
     mav.reply_credit = MAV_REPLY_BURST;
-    mavlink_system.sysid = (uint8_t)param_values[P_MAV_SYSID];
     mavlink_system.compid = MAV_COMPID;
     mav_setup_init();
-    mav_apply_param_rates();
+    mav.param_gen = (uint16_t)(param_generation() - 1u);
+    mav_apply_params();
+    mav_apply_param_rates(); /* the heartbeat's rate even when the parameters give none */
     mav_magcal_reset();
     /* Spread the first sends over one period so the streams do not all fall on one tick. */
     for (uint8_t s = 0; s < MAV_STREAM_COUNT; s++) {
@@ -499,19 +517,12 @@ static uint8_t mav_cmd_storage(const mav_cmd_t *c)
         }
         mav_note(MAV_NOTE_TEXT, MAV_T_LOADED, 0, 0.0f);
     } else if (action == 1.0f) {
-        param_save_t s = param_save(mav.now_us);
-        if (s == PARAM_SAVE_TOO_SOON || s == PARAM_SAVE_FULL) {
-            mav_note(MAV_NOTE_TEXT, s == PARAM_SAVE_FULL ? MAV_T_SAVE_FAILED : MAV_T_SAVE_SOON,
-                     0, 0.0f);
-            return s == PARAM_SAVE_FULL ? MAV_RESULT_FAILED : MAV_RESULT_TEMPORARILY_REJECTED;
+        param_save_t s = param_save_verified(mav.now_us); /* written and read back */
+        if (s == PARAM_SAVE_TOO_SOON) {
+            mav_note(MAV_NOTE_TEXT, MAV_T_SAVE_SOON, 0, 0.0f);
+            return MAV_RESULT_TEMPORARILY_REJECTED;
         }
-        /* Read back: the image must load and reproduce every value. */
-        float before[PARAM_COUNT];
-        memcpy(before, param_values, sizeof(before));
-        param_load_t r = param_load();
-        if (r != PARAM_LOAD_OK || memcmp(before, param_values, sizeof(before)) != 0) {
-            memcpy(param_values, before, sizeof(before));
-            param_touch();
+        if (s != PARAM_SAVE_OK && s != PARAM_SAVE_UNCHANGED) {
             mav_note(MAV_NOTE_TEXT, MAV_T_SAVE_FAILED, 0, 0.0f);
             return MAV_RESULT_FAILED;
         }
@@ -526,9 +537,7 @@ static uint8_t mav_cmd_storage(const mav_cmd_t *c)
     } else {
         return MAV_RESULT_UNSUPPORTED;
     }
-    mav_apply_param_rates();
-    mavlink_system.sysid = (uint8_t)param_values[P_MAV_SYSID];
-    return MAV_RESULT_ACCEPTED;
+    return MAV_RESULT_ACCEPTED; /* rates and sysid follow in the next mav_tick */
 }
 
 static uint8_t mav_cmd_calibration(const mav_cmd_t *c, uint32_t now_us, int32_t *param2)
@@ -1380,12 +1389,7 @@ void mav_tick(uint32_t now_us)
     mav.now_us = now_us;
     mav.frames_this_tick = 0;
     mav.deferred_this_tick = false;
-    uint8_t sysid = (uint8_t)param_values[P_MAV_SYSID];
-    mavlink_system.sysid = sysid;
-    if (param_values[P_MAV_RATE_ATT] != mav.rate_att ||
-        param_values[P_MAV_RATE_STR] != mav.rate_str) {
-        mav_apply_param_rates();
-    }
+    mav_apply_params();
     mav_setup_tick(now_us);
     if (mav.reply_credit < MAV_REPLY_BURST) {
         mav.reply_credit = (uint16_t)(mav.reply_credit + MAV_REPLY_BYTES_PER_TICK);
@@ -1400,6 +1404,7 @@ void mav_tick(uint32_t now_us)
         mav_note(MAV_NOTE_SIGNING, MAV_SIGN_CLEARED_STICKS, 0, 0.0f);
     }
     mav_rx();
+    mav_apply_params(); /* what a handled set or load changed: the answers go out with it */
     mav_tx();
     if (mav.deferred_this_tick) {
         mav.stats.tx_deferred++;
