@@ -194,8 +194,9 @@ def test_verified_save_reads_back_without_touching_the_values():
     fw.set_param("RATE_RP_P", 1.25)
     gen = lib.param_generation()
     assert lib.param_save_verified(0) == lib.PARAM_SAVE_OK
-    assert lib.param_save_verified(3_000_000) == lib.PARAM_SAVE_UNCHANGED
+    assert lib.param_save_verified(100_000) == lib.PARAM_SAVE_UNCHANGED
     assert lib.param_generation() == gen  # nothing was loaded over the values in force
     assert fw.param("RATE_RP_P") == pytest.approx(1.25)
     fw.set_param("RATE_RP_P", 1.5)
-    assert lib.param_save_verified(3_500_000) == lib.PARAM_SAVE_TOO_SOON
+    assert lib.param_save_verified(500_000) == lib.PARAM_SAVE_TOO_SOON
+    assert lib.param_save_verified(2_500_000) == lib.PARAM_SAVE_OK
