@@ -125,7 +125,15 @@ typedef char mav_auth_id_check[((int)MAV_AUTH_MSG_HEARTBEAT == MAVLINK_MSG_ID_HE
                                    : -1];
 
 /* ---- state ------------------------------------------------------------------------------- */
-enum { MAV_ACK_QUEUE = 4, MAV_PARAM_QUEUE = 8, MAV_NOTE_QUEUE = 4 };
+enum { MAV_ACK_QUEUE = 4, MAV_PARAM_QUEUE = 8, MAV_NOTE_QUEUE = 4, MAV_PERR_QUEUE = 2 };
+
+/* A PARAM_ERROR to send: index < 0 names mav.unknown_name, index >= PARAM_COUNT an index that
+ * does not exist, anything else a row of the table. */
+typedef struct {
+    int16_t index;
+    uint8_t error; /* MAV_PARAM_ERROR */
+    uint8_t target_system, target_component;
+} mav_perr_t;
 
 typedef struct {
     uint16_t command;
@@ -151,6 +159,8 @@ typedef struct {
     mav_note_t notes[MAV_NOTE_QUEUE];
     uint8_t note_head, note_count;
     char unknown_name[PARAM_NAME_LEN + 1];
+    mav_perr_t perrs[MAV_PERR_QUEUE];
+    uint8_t perr_head, perr_count;
 
     bool mission_count_due;
     uint8_t mission_target_sys, mission_target_comp, mission_type;
@@ -259,6 +269,30 @@ static void mav_queue_param(uint8_t id)
     if (slot >= 0) {
         mav.params[slot] = id;
     }
+}
+
+/* The parameter protocol's error answer (the STATUSTEXT says the same in words). */
+static void mav_queue_param_error(int16_t index, uint8_t error, const mavlink_message_t *from)
+{
+    int8_t slot = mav_ring_push(mav.perr_head, &mav.perr_count, MAV_PERR_QUEUE);
+    if (slot >= 0) {
+        mav_perr_t *e = &mav.perrs[slot];
+        e->index = index;
+        e->error = error;
+        e->target_system = from->sysid;
+        e->target_component = from->compid;
+    }
+}
+
+/* A refused set as MAV_PARAM_ERROR: a row with one allowed value is read-only, a ground-only
+ * row while armed is not permitted, every other refusal is about the value. */
+static uint8_t mav_param_error_of(param_result_t r, uint16_t id)
+{
+    if (r == PARAM_ERR_ARMED) {
+        return MAV_PARAM_ERROR_PERMISSION_DENIED;
+    }
+    return (param_min(id) == param_max(id)) ? MAV_PARAM_ERROR_READ_ONLY
+                                             : MAV_PARAM_ERROR_VALUE_OUT_OF_RANGE;
 }
 
 static void mav_note(uint8_t kind, uint8_t code, uint8_t id, float value)
@@ -418,8 +452,8 @@ static bool mav_armed(void)
 }
 
 /* Index of a parameter named in a message (16 chars, maybe unterminated); an unknown name is
- * noted for the STATUSTEXT and gives -1. */
-static int16_t mav_param_lookup(const char *param_id)
+ * answered with PARAM_ERROR (DOES_NOT_EXIST) and a STATUSTEXT, and gives -1. */
+static int16_t mav_param_lookup(const char *param_id, const mavlink_message_t *from)
 {
     char name[PARAM_NAME_LEN + 1];
     memcpy(name, param_id, PARAM_NAME_LEN);
@@ -428,6 +462,7 @@ static int16_t mav_param_lookup(const char *param_id)
     if (id < 0) {
         memcpy(mav.unknown_name, name, sizeof(name));
         mav_note(MAV_NOTE_PARAM_UNKNOWN, 0, 0, 0.0f);
+        mav_queue_param_error(-1, MAV_PARAM_ERROR_DOES_NOT_EXIST, from);
     }
     return id;
 }
@@ -439,7 +474,7 @@ static void mav_handle_param_set(const mavlink_message_t *msg)
     if (!mav_for_us(p.target_system, p.target_component)) {
         return;
     }
-    int16_t id = mav_param_lookup(p.param_id);
+    int16_t id = mav_param_lookup(p.param_id, msg);
     if (id < 0) {
         return;
     }
@@ -449,10 +484,11 @@ static void mav_handle_param_set(const mavlink_message_t *msg)
                                                               : MAV_PARAM_TYPE_REAL32;
     param_result_t r = (p.param_type == want) ? param_set((uint16_t)id, p.param_value)
                                               : PARAM_ERR_TYPE;
+    mav_queue_param((uint8_t)id); /* the value now in force, refused or not */
     if (r != PARAM_OK) {
         mav_note(MAV_NOTE_PARAM_REFUSED, (uint8_t)r, (uint8_t)id, p.param_value);
+        mav_queue_param_error(id, mav_param_error_of(r, (uint16_t)id), msg);
     }
-    mav_queue_param((uint8_t)id); /* the value now in force, refused or not */
 }
 
 static void mav_handle_param_read(const mavlink_message_t *msg)
@@ -467,10 +503,11 @@ static void mav_handle_param_read(const mavlink_message_t *msg)
             mav_queue_param((uint8_t)p.param_index);
         } else {
             mav_note(MAV_NOTE_PARAM_INDEX, 0, 0, (float)p.param_index);
+            mav_queue_param_error(p.param_index, MAV_PARAM_ERROR_DOES_NOT_EXIST, msg);
         }
         return;
     }
-    int16_t id = mav_param_lookup(p.param_id);
+    int16_t id = mav_param_lookup(p.param_id, msg);
     if (id < 0) {
         return;
     }
@@ -778,9 +815,10 @@ static void mav_refuse(const mavlink_message_t *msg, const mav_auth_msg_t *am)
         if (!mav_for_us(p.target_system, p.target_component)) {
             return;
         }
-        int16_t id = mav_param_lookup(p.param_id);
+        int16_t id = mav_param_lookup(p.param_id, msg);
         if (id >= 0) {
             mav_queue_param((uint8_t)id); /* the value in force, unchanged */
+            mav_queue_param_error(id, MAV_PARAM_ERROR_PERMISSION_DENIED, msg);
         }
     }
     if (mav_auth_should_say(msg->sysid, mav.now_us)) {
@@ -1259,6 +1297,25 @@ static void mav_tx(void)
         mav_send_param(mav.params[mav.param_head]);
         mav.param_head = (uint8_t)((mav.param_head + 1u) % MAV_PARAM_QUEUE);
         mav.param_count--;
+    }
+    while (mav.perr_count > 0 && mav_reply_room(MAVLINK_MSG_ID_PARAM_ERROR_LEN)) {
+        const mav_perr_t *e = &mav.perrs[mav.perr_head];
+        mavlink_param_error_t y;
+        memset(&y, 0, sizeof(y));
+        y.param_index = e->index;
+        y.target_system = e->target_system;
+        y.target_component = e->target_component;
+        y.error = e->error;
+        if (e->index < 0) {
+            memcpy(y.param_id, mav.unknown_name, PARAM_NAME_LEN);
+        } else if (e->index < (int16_t)PARAM_COUNT) {
+            char name[PARAM_NAME_LEN + 1];
+            param_name((uint16_t)e->index, name);
+            memcpy(y.param_id, name, PARAM_NAME_LEN);
+        }
+        MAV_SEND(PARAM_ERROR, &y);
+        mav.perr_head = (uint8_t)((mav.perr_head + 1u) % MAV_PERR_QUEUE);
+        mav.perr_count--;
     }
     /* 3. single replies */
     if (mav.mission_count_due && mav_reply_room(MAVLINK_MSG_ID_MISSION_COUNT_LEN)) {
