@@ -63,6 +63,30 @@ def test_params_get_set_refusal(url):
     assert json.loads(r.stdout) == {"ANGLE_MAX": 30.0}
 
 
+def test_param_client_decides_by_the_boards_codes(url):
+    """PARAM_ERROR, not words: an unknown name is known at the first answer (no table
+    download), a refusal carries MAV_PARAM_ERROR; the human reason is the board's text."""
+    from pymavlink import mavutil
+
+    from megafc.link.connection import connect
+    from megafc.link.params import ParamClient, ParamError
+
+    m = mavutil.mavlink
+    with connect(url, log=None) as conn:
+        pc = ParamClient(conn)
+        with pytest.raises(ParamError) as e:
+            pc.get("NO_SUCH_PARAM")
+        assert e.value.error == m.MAV_PARAM_ERROR_DOES_NOT_EXIST
+        assert pc.params == {}  # decided by the code: the vehicle's table was never fetched
+        with pytest.raises(ParamError) as e:
+            pc.set("ANGLE_MAX", 99.0)
+        assert e.value.error == m.MAV_PARAM_ERROR_VALUE_OUT_OF_RANGE
+        assert "out of range 5..60" in str(e.value)
+        with pytest.raises(ParamError) as e:
+            pc.set("ARMING_CHECK", 0.0)
+        assert e.value.error == m.MAV_PARAM_ERROR_READ_ONLY
+
+
 def test_params_save_diff_load(url, tmp_path: Path):
     f = tmp_path / "p.parm"
     assert megafc("params", "--connect", url, "save", str(f)).returncode == 0
@@ -105,6 +129,23 @@ def test_arm_disarm(url):
     assert json.loads(r.stdout)["result"] == "ACCEPTED"
     r = megafc("disarm", "--connect", url)
     assert r.returncode == 0 and "disarm: ACCEPTED" in r.stdout
+
+
+def test_arm_refusal_names_the_firmwares_reason(url):
+    """The COMMAND_ACK decides (result DENIED, result_param2 = arm_result_t, named from the
+    extension's constants); the STATUSTEXT is the reason in words."""
+    assert megafc("params", "--connect", url, "set", "BAT_LOW", "26", "--no-save").returncode == 0
+    try:
+        time.sleep(2.0)  # the low-battery debounce (BAT_TIME)
+        r = megafc("arm", "--connect", url, "--json")
+        assert r.returncode == 1, r.stdout + r.stderr
+        out = json.loads(r.stdout)
+        assert (out["result"], out["refusal"], out["refusal_code"]) == (
+            "DENIED", "battery", lib.ARM_REFUSED_BATTERY)
+        assert any("battery low" in t for t in out["texts"])
+    finally:
+        megafc("params", "--connect", url, "set", "BAT_LOW", "10.5", "--no-save")
+        time.sleep(2.0)
 
 
 def test_telemetry_log_mavlogdump_and_plot(server, tmp_path: Path):

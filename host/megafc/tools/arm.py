@@ -1,7 +1,9 @@
 """`megafc arm` / `megafc disarm --connect URL`: MAV_CMD_COMPONENT_ARM_DISARM with the ACK shown.
 
-Arming by command runs the same checks as the stick gesture; a refusal prints the firmware's
-reason (its STATUSTEXT) and exits 1.
+Arming by command runs the same checks as the stick gesture. The COMMAND_ACK decides: its
+result (MAV_RESULT, pymavlink's names) and, for a refusal, result_param2 = the firmware's
+arm_result_t, named from the firmware extension's own constants (ARM_REFUSED_*). The
+firmware's STATUSTEXT is shown as the reason in words; a refusal exits 1.
 """
 
 from __future__ import annotations
@@ -14,6 +16,19 @@ from megafc.link.connection import result_name
 from megafc.tools.common import add_connect_args, open_link, print_json
 
 _M = mavutil.mavlink
+
+
+def refusal_name(code: int) -> str:
+    """arm_result_t by the firmware's own name (ARM_REFUSED_* from the extension), else the
+    number."""
+    try:
+        from megafc._fc import lib
+    except ImportError:  # the extension is not built: the number alone
+        return str(code)
+    for name in dir(lib):
+        if name.startswith("ARM_REFUSED_") and getattr(lib, name) == code:
+            return name.removeprefix("ARM_REFUSED_").lower()
+    return str(code)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -31,12 +46,16 @@ def run(args: argparse.Namespace) -> int:
                 print(f"{word}: no COMMAND_ACK from the vehicle")
             return 1
         result = result_name(ack.result)
-        # the ACK's result decides; the vehicle's texts around it are shown as the reason
-        reason = texts if ack.result != _M.MAV_RESULT_ACCEPTED else []
+        refused = ack.result != _M.MAV_RESULT_ACCEPTED
+        code = int(getattr(ack, "result_param2", 0) or 0)
+        why = refusal_name(code) if refused and code else None
+        # the ACK decides; the vehicle's texts around it are the reason in words
+        reason = texts if refused else []
         if args.json:
-            print_json({"command": word, "result": result, "texts": texts})
+            print_json({"command": word, "result": result, "refusal": why,
+                        "refusal_code": code if refused else None, "texts": texts})
         else:
-            line = f"{word}: {result}"
+            line = f"{word}: {result}" + (f" [{why}]" if why else "")
             if reason:
                 line += f" ({reason[0]})"
             print(line)
