@@ -6,19 +6,22 @@
 #include "hal/hal.h"
 #include "hal/avr/hal_avr.h"
 
-/* Ring sizes are powers of two; one slot stays empty, so capacity is size - 1.
- * RX 128 B holds 11 ms of a saturated 115200 line (the loop drains it every 4 ms);
- * TX 256 B holds a telemetry burst (a few MAVLink frames) while the line drains ~46 B/tick. */
+/* Ring sizes are powers of two up to 256 (8-bit indices); one slot stays empty, so capacity is
+ * size - 1. RX 128 B holds 11 ms of a saturated 115200 line (the loop drains it every 4 ms).
+ * TX 128 B: the line drains ~46 B a tick, so a ring that mav.c tops up every tick never runs
+ * dry (127 >= 46 + the largest frame, AUTOPILOT_VERSION's 90 B); 256 B bought no throughput
+ * (the parameter-download and stream-rate tests run the same) for 128 B of SRAM. */
 #ifndef HAL_UART_RX_SIZE
 #define HAL_UART_RX_SIZE 128u
 #endif
 #ifndef HAL_UART_TX_SIZE
-#define HAL_UART_TX_SIZE 256u
+#define HAL_UART_TX_SIZE 128u
 #endif
 #define RX_MASK (HAL_UART_RX_SIZE - 1u)
 #define TX_MASK (HAL_UART_TX_SIZE - 1u)
 
-typedef uint16_t idx_t;
+typedef uint8_t idx_t; /* one byte: read and written atomically by the AVR */
+typedef char uart_size_check[(HAL_UART_RX_SIZE <= 256u && HAL_UART_TX_SIZE <= 256u) ? 1 : -1];
 
 static volatile uint8_t s_rx[HAL_UART_RX_SIZE];
 static volatile uint8_t s_tx[HAL_UART_TX_SIZE];
@@ -64,23 +67,20 @@ void hal_avr_uart_init(void)
 
 uint16_t hal_uart_read(uint8_t *buf, uint16_t max)
 {
-    /* Indices are 16-bit: read the ISR-written head atomically, then copy without a lock. */
-    idx_t head;
-    ATOMIC_BLOCK(ATOMIC_RESTORESTATE) { head = s_rx_head; }
+    idx_t head = s_rx_head; /* written by the ISR: read once */
     idx_t tail = s_rx_tail;
     uint16_t n = 0;
     while (tail != head && n < max) {
         buf[n++] = s_rx[tail];
         tail = (idx_t)((tail + 1u) & RX_MASK);
     }
-    ATOMIC_BLOCK(ATOMIC_RESTORESTATE) { s_rx_tail = tail; }
+    s_rx_tail = tail;
     return n;
 }
 
 uint16_t hal_uart_tx_free(void)
 {
-    idx_t tail;
-    ATOMIC_BLOCK(ATOMIC_RESTORESTATE) { tail = s_tx_tail; }
+    idx_t tail = s_tx_tail;
     return (uint16_t)(TX_MASK - ((s_tx_head - tail) & TX_MASK));
 }
 
