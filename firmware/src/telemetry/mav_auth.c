@@ -431,7 +431,8 @@ static void mav_auth_gesture(uint32_t now_us)
         auth.gesture_on = true;
         auth.gesture_since_us = now_us;
     } else if ((uint32_t)(now_us - auth.gesture_since_us) >= MAV_AUTH_GESTURE_HOLD_US) {
-        static const uint8_t zero[MAV_AUTH_KEY_LEN] = {0};
+        uint8_t zero[MAV_AUTH_KEY_LEN]; /* on the stack: a static one would sit in SRAM */
+        memset(zero, 0, sizeof(zero));
         (void)mav_auth_setup(zero, 0);
         auth.gesture_on = false;
         auth.gesture_cleared = true;

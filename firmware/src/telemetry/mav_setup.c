@@ -219,18 +219,16 @@ void mav_setup_tick(uint32_t now_us)
 
 static uint8_t setup_mtest_result(mtest_result_t r)
 {
-    switch (r) {
-    case MTEST_OK:
+    /* if-chain, not a switch: gcc turns that switch into a lookup table in SRAM (.data) */
+    if (r == MTEST_OK) {
         return SETUP_RESULT_ACCEPTED;
-    case MTEST_ERR_TYPE:
-        return SETUP_RESULT_UNSUPPORTED;
-    case MTEST_ERR_LINK:
-    case MTEST_ERR_RC:
-    case MTEST_ERR_BUSY:
-        return SETUP_RESULT_TEMPORARILY_REJECTED;
-    default:
-        return SETUP_RESULT_DENIED;
     }
+    if (r == MTEST_ERR_TYPE) {
+        return SETUP_RESULT_UNSUPPORTED;
+    }
+    return (r == MTEST_ERR_LINK || r == MTEST_ERR_RC || r == MTEST_ERR_BUSY)
+               ? SETUP_RESULT_TEMPORARILY_REJECTED
+               : SETUP_RESULT_DENIED;
 }
 
 /* A MAVLink float parameter rounded to a whole number; MTEST_BAD for NaN, infinity or beyond

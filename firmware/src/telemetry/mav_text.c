@@ -125,6 +125,8 @@ MAV_TEXT(mav_s_imu_c_frozen, "data frozen");
 MAV_TEXT(mav_s_imu_c_bad, "data implausible");
 MAV_TEXT(mav_s_imu_recovered, "IMU recovered after re-init");
 MAV_TEXT(mav_s_empty, "");
+MAV_TEXT(mav_s_nan, "nan");
+MAV_TEXT(mav_s_inf, "inf");
 
 
 
@@ -180,7 +182,7 @@ static void mav_txt_uint(mav_text_t *t, uint32_t v, uint8_t min_digits)
 static void mav_txt_float(mav_text_t *t, float v)
 {
     if (isnan(v)) {
-        mav_txt_ram(t, "nan", 3, false);
+        mav_txt_rom(t, mav_s_nan);
         return;
     }
     if (v < 0.0f) {
@@ -188,7 +190,7 @@ static void mav_txt_float(mav_text_t *t, float v)
         v = -v;
     }
     if (isinf(v) || v >= 1e9f) {
-        mav_txt_ram(t, "inf", 3, false);
+        mav_txt_rom(t, mav_s_inf);
         return;
     }
     if (v >= 1e5f) {
