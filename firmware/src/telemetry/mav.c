@@ -439,6 +439,17 @@ uint32_t mav_stream_interval(uint8_t stream)
     return (stream < MAV_STREAM_COUNT) ? mav.interval_us[stream] : 0u;
 }
 
+/* One decode path: the received payload (zero-extended, as MAVLink 2 trims trailing zeros)
+ * into the message's struct -- what every generated mavlink_msg_*_decode() does inline. */
+static void __attribute__((noinline)) mav_decode(const mavlink_message_t *msg, void *out,
+                                                  uint8_t len)
+{
+    uint8_t n = (msg->len < len) ? msg->len : len;
+    memset(out, 0, len);
+    memcpy(out, _MAV_PAYLOAD(msg), n);
+}
+#define MAV_DECODE(NAME, msg, out) mav_decode((msg), (out), MAVLINK_MSG_ID_##NAME##_LEN)
+
 /* ---- handlers ---------------------------------------------------------------------------- */
 static bool mav_for_us(uint8_t target_system, uint8_t target_component)
 {
@@ -470,7 +481,7 @@ static int16_t mav_param_lookup(const char *param_id, const mavlink_message_t *f
 static void mav_handle_param_set(const mavlink_message_t *msg)
 {
     mavlink_param_set_t p;
-    mavlink_msg_param_set_decode(msg, &p);
+    MAV_DECODE(PARAM_SET, msg, &p);
     if (!mav_for_us(p.target_system, p.target_component)) {
         return;
     }
@@ -494,7 +505,7 @@ static void mav_handle_param_set(const mavlink_message_t *msg)
 static void mav_handle_param_read(const mavlink_message_t *msg)
 {
     mavlink_param_request_read_t p;
-    mavlink_msg_param_request_read_decode(msg, &p);
+    MAV_DECODE(PARAM_REQUEST_READ, msg, &p);
     if (!mav_for_us(p.target_system, p.target_component)) {
         return;
     }
@@ -723,7 +734,7 @@ static void mav_handle_command(const mav_cmd_t *c, uint8_t sys, uint8_t comp)
 static void mav_handle_request_data_stream(const mavlink_message_t *msg)
 {
     mavlink_request_data_stream_t r;
-    mavlink_msg_request_data_stream_decode(msg, &r);
+    MAV_DECODE(REQUEST_DATA_STREAM, msg, &r);
     if (!mav_for_us(r.target_system, r.target_component)) {
         return;
     }
@@ -760,7 +771,7 @@ static void mav_handle_request_data_stream(const mavlink_message_t *msg)
 static void mav_handle_attitude_target(const mavlink_message_t *msg)
 {
     mavlink_set_attitude_target_t t;
-    mavlink_msg_set_attitude_target_decode(msg, &t);
+    MAV_DECODE(SET_ATTITUDE_TARGET, msg, &t);
     if (!mav_for_us(t.target_system, t.target_component)) {
         return;
     }
@@ -780,7 +791,7 @@ static void mav_handle_attitude_target(const mavlink_message_t *msg)
 static void mav_handle_setup_signing(const mavlink_message_t *msg)
 {
     mavlink_setup_signing_t m;
-    mavlink_msg_setup_signing_decode(msg, &m);
+    MAV_DECODE(SETUP_SIGNING, msg, &m);
     if (m.target_system != mavlink_system.sysid ||
         (m.target_component != 0u && m.target_component != MAV_COMPID)) {
         return;
@@ -811,7 +822,7 @@ static void mav_refuse(const mavlink_message_t *msg, const mav_auth_msg_t *am)
         mav_queue_ack(am->command, MAV_RESULT_DENIED, 0, msg->sysid, msg->compid);
     } else if (msg->msgid == MAVLINK_MSG_ID_PARAM_SET) {
         mavlink_param_set_t p;
-        mavlink_msg_param_set_decode(msg, &p);
+        MAV_DECODE(PARAM_SET, msg, &p);
         if (!mav_for_us(p.target_system, p.target_component)) {
             return;
         }
@@ -831,7 +842,7 @@ static void mav_handle(const mavlink_message_t *msg)
     switch (msg->msgid) {
     case MAVLINK_MSG_ID_PARAM_REQUEST_LIST: {
         mavlink_param_request_list_t p;
-        mavlink_msg_param_request_list_decode(msg, &p);
+        MAV_DECODE(PARAM_REQUEST_LIST, msg, &p);
         if (mav_for_us(p.target_system, p.target_component)) {
             mav.list_active = true; /* a new request restarts the download */
             mav.list_next = 0;
@@ -846,7 +857,7 @@ static void mav_handle(const mavlink_message_t *msg)
         break;
     case MAVLINK_MSG_ID_COMMAND_LONG: {
         mavlink_command_long_t c;
-        mavlink_msg_command_long_decode(msg, &c);
+        MAV_DECODE(COMMAND_LONG, msg, &c);
         if (mav_for_us(c.target_system, c.target_component)) {
             mav_cmd_t cmd = {c.command, {c.param1, c.param2, c.param3, c.param4, c.param5,
                                          c.param6, c.param7}};
@@ -856,7 +867,7 @@ static void mav_handle(const mavlink_message_t *msg)
     }
     case MAVLINK_MSG_ID_COMMAND_INT: {
         mavlink_command_int_t c;
-        mavlink_msg_command_int_decode(msg, &c);
+        MAV_DECODE(COMMAND_INT, msg, &c);
         if (mav_for_us(c.target_system, c.target_component)) {
             mav_cmd_t cmd = {c.command, {c.param1, c.param2, c.param3, c.param4, (float)c.x,
                                          (float)c.y, c.z}};
@@ -866,7 +877,7 @@ static void mav_handle(const mavlink_message_t *msg)
     }
     case MAVLINK_MSG_ID_MISSION_REQUEST_LIST: {
         mavlink_mission_request_list_t m;
-        mavlink_msg_mission_request_list_decode(msg, &m);
+        MAV_DECODE(MISSION_REQUEST_LIST, msg, &m);
         if (mav_for_us(m.target_system, m.target_component)) {
             mav.mission_count_due = true;
             mav.mission_target_sys = msg->sysid;
@@ -880,7 +891,7 @@ static void mav_handle(const mavlink_message_t *msg)
         break;
     case MAVLINK_MSG_ID_SET_MODE: {
         mavlink_set_mode_t m;
-        mavlink_msg_set_mode_decode(msg, &m);
+        MAV_DECODE(SET_MODE, msg, &m);
         if (m.target_system == mavlink_system.sysid) {
             (void)mav_set_mode(m.custom_mode, msg->sysid, mav.now_us);
         }
@@ -900,7 +911,7 @@ static void mav_handle(const mavlink_message_t *msg)
         break;
     case MAVLINK_MSG_ID_COMMAND_ACK: {
         mavlink_command_ack_t a;
-        mavlink_msg_command_ack_decode(msg, &a);
+        MAV_DECODE(COMMAND_ACK, msg, &a);
         mav_setup_gcs_ack(a.command, a.result, mav.now_us);
         break;
     }
