@@ -68,6 +68,11 @@ $(AVR_BUILD)/obj/%.o: $(AVR_SRC_DIR)/%.c
 
 # SHA-256 is the one hot loop the loop budget feels (MAVLink signing): speed over size there.
 $(AVR_BUILD)/obj/crypto/sha256.o: AVR_CFLAGS += -O2
+# The link and the parameter table run a few hundred cycles a tick: these passes save flash
+# there (~700 B) for about 100 cycles on the armed hover; on the flight code they cost ~300.
+AVR_SIZE_FLAGS := -fno-gcse -fno-move-loop-invariants -fno-tree-loop-ivcanon
+$(AVR_BUILD)/obj/telemetry/%.o: AVR_CFLAGS += $(AVR_SIZE_FLAGS)
+$(AVR_BUILD)/obj/config/%.o: AVR_CFLAGS += $(AVR_SIZE_FLAGS)
 
 $(AVR_ELF): $(AVR_OBJS)
 	$(AVR_CC) $(AVR_LDFLAGS) $^ -o $@ -Wl,-Map,$(AVR_BUILD)/megafc.map

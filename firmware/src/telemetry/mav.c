@@ -1208,20 +1208,21 @@ static void mav_send_stream(uint8_t s)
         const mpu_t *m = &f->mpu;
         mavlink_raw_imu_t *y = &u.raw;
         y->time_usec = (uint64_t)mav.now_us;
-        y->xacc = mav_acc_mg(m->accel[0]);
-        y->yacc = mav_acc_mg(-m->accel[1]);
-        y->zacc = mav_acc_mg(-m->accel[2]);
-        y->xgyro = mav_gyro_mrad(m->gyro[0]);
-        y->ygyro = mav_gyro_mrad(-m->gyro[1]);
-        y->zgyro = mav_gyro_mrad(-m->gyro[2]);
-        /* AK8963 -> body: x_b = y_m, y_b = -x_m, z_b = z_m; 0.15 uT = 1.5 mGauss per count. */
-        y->xmag = mav_i16((float)m->mag[1] * m->mag_asa[1] * 1.5f);
-        y->ymag = mav_i16(-(float)m->mag[0] * m->mag_asa[0] * 1.5f);
-        y->zmag = mav_i16((float)m->mag[2] * m->mag_asa[2] * 1.5f);
+        for (uint8_t i = 0; i < 3; i++) {
+            /* sensor FLU -> body FRD: y and z change sign */
+            int32_t a = (i == 0u) ? m->accel[0] : -(int32_t)m->accel[i];
+            int32_t g = (i == 0u) ? m->gyro[0] : -(int32_t)m->gyro[i];
+            (&y->xacc)[i] = mav_acc_mg(a);
+            (&y->xgyro)[i] = mav_gyro_mrad(g);
+            /* AK8963 -> body: x_b = y_m, y_b = -x_m, z_b = z_m; 0.15 uT = 1.5 mGauss per count */
+            uint8_t k = (i == 0u) ? 1u : (i == 1u) ? 0u : 2u;
+            float mg = (float)m->mag[k] * m->mag_asa[k] * 1.5f;
+            (&y->xmag)[i] = mav_i16((i == 1u) ? -mg : mg);
+        }
         /* cdegC = raw / 340 * 100 + 3653 (MPU6050) or raw / 333.87 * 100 + 2100 (MPU9250) */
-        y->temperature = (int16_t)((m->kind == MPU_KIND_9250)
-                                       ? (((int32_t)m->temp * 19629) >> 16) + 2100
-                                       : (((int32_t)m->temp * 19275) >> 16) + 3653);
+        bool m9250 = m->kind == MPU_KIND_9250;
+        y->temperature = (int16_t)((((int32_t)m->temp * (m9250 ? 19629 : 19275)) >> 16) +
+                                   (m9250 ? 2100 : 3653));
         break;
     }
     case MAV_STREAM_RC_CHANNELS: {
