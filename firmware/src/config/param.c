@@ -141,13 +141,23 @@ param_result_t param_set(uint16_t id, float value)
     return r;
 }
 
+/* Compares in flash, stopping at the first byte that differs (most names differ in the first
+ * one or two): a lookup by name costs little more than one pass over the table. */
 int16_t param_find(const char *name)
 {
     for (uint16_t i = 0; i < PARAM_COUNT; i++) {
-        char n[PARAM_NAME_LEN + 1];
-        param_name(i, n);
-        if (strncmp(n, name, PARAM_NAME_LEN) == 0) {
-            return (int16_t)i;
+        uint16_t at;
+        hal_rom_read(&at, &param_name_at[i], sizeof(at));
+        const char *n = (const char *)&param_names + at;
+        uint8_t k = 0;
+        for (;;) {
+            char c = (char)hal_rom_byte(n + k);
+            if (c != name[k]) {
+                break;
+            }
+            if (c == '\0' || ++k == PARAM_NAME_LEN) {
+                return (int16_t)i; /* both end here, or both are 16 characters long */
+            }
         }
     }
     return -1;
