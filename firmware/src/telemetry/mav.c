@@ -1006,14 +1006,30 @@ static void mav_rx(void)
 
 /* ---- senders ----------------------------------------------------------------------------- */
 /* One send path for every message: the payload struct is filled in place (the packed structs
- * are the little-endian wire layout) and framed by one out-of-line call. The generated
+ * are the little-endian wire layout) and framed by one out-of-line function. The generated
  * mavlink_msg_*_send() functions take every field as an argument and were inlined per message:
  * this path was 2.3 KB smaller on the AVR. */
 static void __attribute__((noinline)) mav_send(uint32_t msgid, const void *payload, uint8_t len,
                                                 uint8_t crc_extra)
 {
-    _mav_finalize_message_chan_send(MAVLINK_COMM_0, msgid, (const char *)payload, len, len,
-                                    crc_extra);
+    /* The frame _mav_finalize_message_chan_send() writes, without its MAVLink 1 and signing
+     * branches (this board sends neither): STX, header, payload without its trailing zeros,
+     * CRC over header, payload and the message's CRC extra. */
+    const uint8_t *p = (const uint8_t *)payload;
+    while (len > 1u && p[len - 1u] == 0u) {
+        len--;
+    }
+    uint8_t hdr[MAVLINK_NUM_HEADER_BYTES] = {
+        MAVLINK_STX,         len,                   0, 0, m_mavlink_status[0].current_tx_seq++,
+        mavlink_system.sysid, mavlink_system.compid, (uint8_t)msgid, (uint8_t)(msgid >> 8),
+        (uint8_t)(msgid >> 16)};
+    uint16_t crc = crc_calculate(&hdr[1], MAVLINK_CORE_HEADER_LEN);
+    crc_accumulate_buffer(&crc, (const char *)p, len);
+    crc_accumulate(crc_extra, &crc);
+    uint8_t ck[2] = {(uint8_t)crc, (uint8_t)(crc >> 8)};
+    mav_uart_send(hdr, sizeof(hdr));
+    mav_uart_send(p, len);
+    mav_uart_send(ck, sizeof(ck));
 }
 #define MAV_SEND(NAME, payload)                                                         \
     mav_send(MAVLINK_MSG_ID_##NAME, (payload), MAVLINK_MSG_ID_##NAME##_LEN,            \
