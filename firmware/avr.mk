@@ -22,11 +22,20 @@ AVR_OBJCOPY := avr-objcopy
 AVR_SIZE := avr-size
 AVR_MCU := atmega2560
 AVR_F_CPU := 16000000UL
-# Budgets: the goals were 64 KB and 3,072 B (issue 9); the safety, setup, calibration and
-# signing work together need more (README, Benchmarks). The checks stop real growth: flash stays
-# far below the 248 KB the bootloader leaves, and 4 KB of the 8 KB SRAM stay for the stack.
+# Budgets: the goals are 64 KB of flash and 3,072 B of static SRAM (issue 9). The image stands
+# at about 72.4 KB / 3,180 B (README, Benchmarks: what each cut bought and what is left), so the
+# check sits just above that, with room for the work merged alongside (~1.2 KB, ~80 B): it stops
+# growth, not the build. The on-board compass calibration (AVR_ONBOARD_MAGCAL=1, 9.8 KB and
+# 633 B more) is checked against the earlier 96 KB / 4 KB. Flash stays far below the 248 KB the
+# bootloader leaves; at least 4.8 KB of the 8 KB SRAM stay for the stack.
+AVR_ONBOARD_MAGCAL ?= 0
+ifeq ($(AVR_ONBOARD_MAGCAL),0)
+AVR_FLASH_MAX := 75776
+AVR_SRAM_MAX := 3328
+else
 AVR_FLASH_MAX := 98304
 AVR_SRAM_MAX := 4096
+endif
 
 # simavr's avr_mcu_section.h (tags the ELF with MCU and voltages); only its own folder is put on
 # the path, after the system folders, so no other host header can be picked up by avr-gcc.
@@ -42,10 +51,9 @@ AVR_MMCU_INC := $(if $(AVR_SIMAVR_INC),-idirafter $(AVR_SIMAVR_INC)/simavr/avr)
 # -fshort-enums: an enum takes the smallest integer type that holds its values (one byte for
 # every enum here): 900 B less flash, 17 B less SRAM. Only the AVR objects are built this way;
 # the harness reads fc_t's layout from this same compiler and these flags (sim_hil.mk).
-# FC_ONBOARD_MAGCAL: the on-board compass calibration (MAVLink DO_START_MAG_CAL, ~8 KB of flash,
-# 560 B of SRAM) does not fit next to everything else in 64 KB yet; `make firmware
+# FC_ONBOARD_MAGCAL: the on-board compass calibration (MAVLink DO_START_MAG_CAL, 9.8 KB of flash,
+# 633 B of SRAM, measured) does not fit next to everything else in 64 KB; `make firmware
 # AVR_ONBOARD_MAGCAL=1` (after rm -r build/avr) builds it in (see the README).
-AVR_ONBOARD_MAGCAL ?= 0
 AVR_CFLAGS := -mmcu=$(AVR_MCU) -DF_CPU=$(AVR_F_CPU) -DFC_ONBOARD_MAGCAL=$(AVR_ONBOARD_MAGCAL) \
 	-Os -g -mcall-prologues -mstrict-X -fshort-enums $(FC_CSTD) $(FC_WARN) \
 	-ffunction-sections -fdata-sections $(AVR_EXTRA_INC) -I$(AVR_SRC_DIR) \

@@ -6,8 +6,11 @@ import pytest
 
 from megafc.hil import harness
 
-FLASH_MAX = 96 * 1024  # the 64 KB goal is not met since setup and signing; see README
-SRAM_MAX = 4096  # the 3,072 B goal likewise; 4 KB of the 8 KB stay for the stack
+# firmware/avr.mk's budget (AVR_FLASH_MAX / AVR_SRAM_MAX): what the image stands at plus room
+# for work merged alongside. The goals are 64 KB and 3,072 B (issue 9); `make bench` reports
+# the image against them and the README says what is left.
+FLASH_MAX = 74 * 1024
+SRAM_MAX = 3328
 
 _missing = harness.toolchain_missing()
 pytestmark = pytest.mark.skipif(_missing is not None, reason=f"AVR toolchain absent: {_missing}")
