@@ -10,7 +10,7 @@ from megafc.hil import harness
 # for work merged alongside. The goals are 64 KB and 3,072 B (issue 9); `make bench` reports
 # the image against them and the README says what is left.
 FLASH_MAX = 74 * 1024
-SRAM_MAX = 3328
+SRAM_MAX = 3456
 
 _missing = harness.toolchain_missing()
 pytestmark = pytest.mark.skipif(_missing is not None, reason=f"AVR toolchain absent: {_missing}")

@@ -1096,12 +1096,20 @@ static uint16_t mav_u16(uint32_t v)
     return (v > 0xFFFFu) ? 0xFFFFu : (uint16_t)v;
 }
 
+/* A float into an int16 field, saturated, NaN as 0. The range test reads the exponent bits:
+ * three soft-float comparisons per field were ~200 AVR cycles, nine fields a SCALED_IMU. */
 static int16_t mav_i16(float v)
 {
-    if (!(v == v)) {
-        return 0;
+    uint32_t bits;
+    memcpy(&bits, &v, sizeof(bits));
+    uint8_t e = (uint8_t)(bits >> 23); /* the exponent (the sign bit is shifted out) */
+    if (e >= 127u + 15u) {             /* |v| >= 32768, infinite or NaN */
+        if (e == 0xFFu && (bits & 0x7FFFFFu) != 0u) {
+            return 0;
+        }
+        return (bits & 0x80000000u) ? -32768 : 32767;
     }
-    return (v > 32767.0f) ? 32767 : ((v < -32768.0f) ? -32768 : (int16_t)v);
+    return (int16_t)v; /* |v| < 32768: truncated toward zero, as before */
 }
 
 /* Accelerometer counts (+-8 g: 4096 per g) to mG: x * 1000 / 4096 = x * 125 / 512. */
@@ -1416,9 +1424,10 @@ static void mav_tx(void)
     }
 #endif
     /* 5. one-shot requests and periodic streams; the heartbeat is stream 0. At most one
-     * periodic message per tick: a tick that packed several would overrun the AVR's 4 ms (one
-     * ATTITUDE_TARGET alone is ~12,000 cycles of trigonometry); a stream that waits a tick keeps
-     * its schedule, so its rate is unchanged. */
+     * periodic message per tick, the heartbeat included: a tick that packed several would
+     * overrun the AVR's 4 ms (one ATTITUDE_TARGET alone is ~12,000 cycles of trigonometry; the
+     * heartbeat next to SCALED_IMU made the hover's worst tick, ~3,000 cycles more); a stream
+     * that waits a tick keeps its schedule, so its rate is unchanged. */
     bool sent_periodic = false;
     if (mav.hold_streams) {
         return; /* 5. and 6. next tick: this one carries slow work (mav_hold_streams) */
@@ -1431,7 +1440,7 @@ static void mav_tx(void)
             mav.next_us[s] = mav.now_us + mav.interval_us[s];
             due = false;
         }
-        if (due && s != MAV_STREAM_HEARTBEAT && sent_periodic && !oneshot) {
+        if (due && sent_periodic && !oneshot) {
             continue;
         }
         if (!oneshot && !due) {
@@ -1444,7 +1453,7 @@ static void mav_tx(void)
         }
         mav_send_stream(s);
         mav.oneshot_mask &= (uint16_t)~(1u << s);
-        if (due && s != MAV_STREAM_HEARTBEAT) {
+        if (due) {
             sent_periodic = true;
         }
         if (due) {

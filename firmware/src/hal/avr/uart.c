@@ -7,15 +7,16 @@
 #include "hal/avr/hal_avr.h"
 
 /* Ring sizes are powers of two up to 256 (8-bit indices); one slot stays empty, so capacity is
- * size - 1. RX 128 B holds 11 ms of a saturated 115200 line (the loop drains it every 4 ms).
- * TX 128 B: the line drains ~46 B a tick, so a ring that mav.c tops up every tick never runs
- * dry (127 >= 46 + the largest frame, AUTOPILOT_VERSION's 90 B); 256 B bought no throughput
- * (the parameter-download and stream-rate tests run the same) for 128 B of SRAM. */
+ * size - 1. RX 128 B holds 11 ms of a saturated 115200 line (the loop drains it every 4 ms;
+ * measured in simavr under a flood of parameter reads: no byte lost, 64 B lost 867).
+ * TX 256 B: mav.c tops the ring up only on ticks without slow work (three in five hold the
+ * streams, mav_hold_streams), so it must carry ~4 ticks of the ~47 B a tick the line drains:
+ * measured, 128 B let the line idle a third of a parameter download (7.5 against 10.7 kB/s). */
 #ifndef HAL_UART_RX_SIZE
 #define HAL_UART_RX_SIZE 128u
 #endif
 #ifndef HAL_UART_TX_SIZE
-#define HAL_UART_TX_SIZE 128u
+#define HAL_UART_TX_SIZE 256u
 #endif
 #define RX_MASK (HAL_UART_RX_SIZE - 1u)
 #define TX_MASK (HAL_UART_TX_SIZE - 1u)
