@@ -10,6 +10,19 @@ attitude loop's lag) and can be small: 0.5 m/s^2. Measured on the helix (tests/t
 without the input (4 m/s^2) gave 14 cm/s too, which a stiff position loop turns into tilt
 jitter (PID at wn 5 rad/s on the helix in default gusts: 10-18 cm RMS with that filter, 1.0 cm
 with this one).
+
+`gps-ekf` is the thesis's outdoor sensor set (ch. 5.2): a NEO-6M-like GPS at 5 Hz, the IMU and the
+magnetometer, fused on the host: Madgwick + EKF attitude (`lab.estimators`) from the registers
+the firmware read, the specific force rotated to NED drives a position/velocity/accel-bias
+Kalman filter at 250 Hz, GPS position and velocity correct it at 5 Hz. The GPS error is what
+makes a NEO-6M a NEO-6M: a slowly wandering position error (first-order Gauss-Markov, 0.7 m
+horizontal / 1.2 m vertical, 20 s correlation) plus 0.15 m white noise, velocity with 0.08 m/s
+white noise; no filter can remove the wander, so position errors of decimetres are what this
+feedback gives, not centimetres.
+
+With `--connect` (`remote`), the position comes from the server's simulator-truth frames
+(LOCAL_POSITION_NED at the rate the server sends them) as they arrive, through the same Kalman
+filter as `mocap`.
 """
 
 from __future__ import annotations
@@ -17,10 +30,23 @@ from __future__ import annotations
 import math
 from collections import deque
 from collections.abc import Sequence
+from typing import Any, Protocol
 
 import numpy as np
 
+from megafc.lab import estimators
 from megafc.lab.controllers.base import State
+from megafc.plant.sensors import GRAVITY, MagConfig
+
+
+class Feedback(Protocol):
+    name: str
+
+    def command(self, accel: np.ndarray) -> None: ...
+
+    def observe(self, t: float, st: Sequence[float], veh: Any) -> None: ...
+
+    def state(self, t: float) -> State: ...
 
 
 class Truth:
@@ -32,7 +58,7 @@ class Truth:
     def command(self, accel: np.ndarray) -> None:
         del accel
 
-    def observe(self, t: float, st: Sequence[float]) -> None:
+    def observe(self, t: float, st: Sequence[float], veh: Any = None) -> None:
         p = np.array(st[0:3])
         self._s = State(t, p, np.array(st[3:6]), st[6], st[7], st[8], p, t)
 
@@ -65,7 +91,7 @@ class Mocap:
         """The acceleration the controller asked for from now on (the filter's model input)."""
         self._u = np.asarray(accel, float)
 
-    def observe(self, t: float, st: Sequence[float]) -> None:
+    def observe(self, t: float, st: Sequence[float], veh: Any = None) -> None:
         """Plant truth at time t; a camera frame is taken every period, delivered late."""
         if t + 1e-9 >= self._next:
             self._next += self.period
@@ -74,9 +100,15 @@ class Mocap:
             self._frames.append((t + self.latency, p, a))
         while self._frames and self._frames[0][0] <= t + 1e-9:
             t_deliv, p, a = self._frames.popleft()
-            self._update(t_deliv - self.latency, p)
-            self._att = a
-            self._raw = (p, t_deliv - self.latency)
+            self.measure(t_deliv - self.latency, p, a)
+
+    def measure(self, t_meas: float, p: np.ndarray, att: np.ndarray) -> None:
+        """One position (and attitude) measurement taken at t_meas."""
+        if t_meas <= self._t_est:
+            return
+        self._update(t_meas, p)
+        self._att = np.asarray(att, float)
+        self._raw = (np.asarray(p, float), t_meas)
 
     def _update(self, t_meas: float, p: np.ndarray) -> None:
         if self._t_est < 0.0:
@@ -106,4 +138,125 @@ class Mocap:
                      float(self._att[2]), self._raw[0], self._raw[1])
 
 
-FEEDBACK = {"mocap": Mocap, "truth": Truth}
+class Remote(Mocap):
+    """A server's truth frames as they arrive over the link (see the module's docstring)."""
+
+    name = "remote"
+
+    def __init__(self, rng: np.random.Generator) -> None:
+        super().__init__(rng, pos_sigma=2e-3, accel_sigma=1.0)
+
+    def observe(self, t: float, st: Sequence[float], veh: Any = None) -> None:
+        frame = veh.truth_frame() if veh is not None else None
+        if frame is not None:
+            t_meas, pos, att = frame
+            self.measure(t_meas, pos, att)
+
+
+class GpsEkf:
+    """GPS (5 Hz) + IMU + magnetometer, fused on the host (see the module's docstring)."""
+
+    name = "gps-ekf"
+
+    def __init__(self, rng: np.random.Generator, rate_hz: float = 5.0,
+                 wander_xy: float = 0.7, wander_z: float = 1.2, wander_tau: float = 20.0,
+                 white_sigma: float = 0.15, vel_sigma: float = 0.08, rest_s: float = 2.5,
+                 mag_cfg: MagConfig | None = None) -> None:
+        self.rng = rng
+        self.period = 1.0 / rate_hz
+        self.wander_sigma = np.array([wander_xy, wander_xy, wander_z])
+        self.wander_tau = wander_tau
+        self.white = white_sigma
+        self.vel_sigma = vel_sigma
+        self.mag_cfg = mag_cfg if mag_cfg is not None else MagConfig()
+        self.cal = estimators.Calibrated(rest_s)
+        self.att = estimators.MadgwickEkf()
+        self._wander = np.zeros(3)
+        self._next = 0.0
+        self._t = -1.0
+        self._x = np.zeros(9)  # position, velocity, accel bias (NED)
+        self._P = np.diag([1.0] * 3 + [0.1] * 3 + [0.04] * 3)
+        self._q_acc = 0.3**2  # what the IMU's noise and the attitude error add [m^2/s^4 / Hz]
+        self._q_bias = 0.01**2
+        self._euler = (0.0, 0.0, 0.0)
+        self._raw: tuple[np.ndarray | None, float] = (None, 0.0)
+        self._u = np.zeros(3)
+
+    def command(self, accel: np.ndarray) -> None:
+        self._u = np.asarray(accel, float)  # kept only for the prediction before the IMU starts
+
+    def observe(self, t: float, st: Sequence[float], veh: Any = None) -> None:
+        raw = getattr(veh, "raw", None)
+        if raw is None:
+            raise ValueError("gps-ekf feedback needs the vehicle's sensor registers (in-process)")
+        imu = self.cal.feed(estimators.decode(raw.t, raw.mpu, raw.mag, self.mag_cfg))
+        if self._t < 0.0:
+            self._x[0:3] = np.array(st[0:3])  # the GPS fix on the ground before take-off
+            self._t = t
+        if imu is not None:
+            q = self.att.update(imu)
+            self._euler = estimators.quat_to_euler(q)
+            on_ground = bool(getattr(veh, "on_ground", False))
+            a_ned = (np.zeros(3) if on_ground else
+                     estimators.rotation(q) @ imu.acc + np.array([0.0, 0.0, GRAVITY]))
+            self._predict(t - self._t, a_ned)
+        self._t = t
+        if t + 1e-9 >= self._next:
+            self._next += self.period
+            a = math.exp(-self.period / self.wander_tau)
+            self._wander = (a * self._wander + math.sqrt(1 - a * a) * self.wander_sigma
+                            * self.rng.normal(size=3))
+            p = np.array(st[0:3]) + self._wander + self.rng.normal(0.0, self.white, 3)
+            v = np.array(st[3:6]) + self.rng.normal(0.0, self.vel_sigma, 3)
+            self._correct(p, v)
+            self._raw = (p, t)
+
+    def _predict(self, dt: float, a_ned: np.ndarray) -> None:
+        if dt <= 0.0:
+            return
+        f = np.eye(9)
+        f[0:3, 3:6] = np.eye(3) * dt
+        f[3:6, 6:9] = -np.eye(3) * dt
+        f[0:3, 6:9] = -np.eye(3) * dt * dt / 2
+        acc = a_ned - self._x[6:9]
+        self._x[0:3] += self._x[3:6] * dt + acc * dt * dt / 2
+        self._x[3:6] += acc * dt
+        q = np.zeros((9, 9))
+        q[3:6, 3:6] = np.eye(3) * self._q_acc * dt
+        q[6:9, 6:9] = np.eye(3) * self._q_bias * dt
+        self._P = f @ self._P @ f.T + q
+
+    def _correct(self, p: np.ndarray, v: np.ndarray) -> None:
+        h = np.zeros((6, 9))
+        h[0:3, 0:3] = np.eye(3)
+        h[3:6, 3:6] = np.eye(3)
+        # The filter is told the GPS's total position error, wander included: it cannot tell
+        # the wander from the truth, only weight it.
+        r = np.diag([*(self.wander_sigma**2 + self.white**2), *([self.vel_sigma**2] * 3)])
+        s = h @ self._P @ h.T + r
+        k = self._P @ h.T @ np.linalg.inv(s)
+        self._x = self._x + k @ (np.concatenate([p, v]) - h @ self._x)
+        self._P = (np.eye(9) - k @ h) @ self._P
+
+    def state(self, t: float) -> State:
+        r, pch, y = self._euler
+        return State(t, self._x[0:3].copy(), self._x[3:6].copy(), r, pch, y, self._raw[0],
+                     self._raw[1])
+
+
+FEEDBACK = ("mocap", "truth", "gps-ekf")
+
+
+def make_feedback(name: str, rng: np.random.Generator, remote: bool = False) -> Feedback:
+    if remote:
+        if name not in ("mocap", "truth"):
+            raise ValueError(f"--connect flies on the server's truth frames; {name!r} needs "
+                             "the sensor registers of an in-process flight")
+        return Remote(rng)
+    if name == "mocap":
+        return Mocap(rng)
+    if name == "truth":
+        return Truth(rng)
+    if name == "gps-ekf":
+        return GpsEkf(rng)
+    raise ValueError(f"unknown feedback {name!r} ({', '.join(FEEDBACK)})")

@@ -1,54 +1,38 @@
-"""One lab flight: plant + firmware (SIL) in lockstep, a controller flying it over MAVLink.
+"""One lab flight: a controller flying the firmware over MAVLink, from take-off to disarm.
 
 The runner owns everything that is not the controller's: boot and calibration, arming by a
 ground-station command (the receiver sits on the pins, sticks centred, throttle low, as on a
 field), the switch to offboard, the take-off to the trajectory's start (a minimum-jerk climb
 flown by the same controller), the trajectory, the landing and the disarm. The controller only
 turns feedback and a reference into a setpoint, at its own rate.
+
+The vehicle is the in-process SIL (`lab.vehicle.LocalVehicle`: plant and firmware in the
+scenario lockstep) or, with `connect`, a MAVLink server (`lab.remote.RemoteVehicle`: `megafc sil
+--serve`, `megafc hil --serve`); the flight script is the same for both.
 """
 
 from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Any, Protocol
 
 import numpy as np
 
 from megafc.lab import controllers, trajectory
 from megafc.lab.controllers.base import ThrustModel
-from megafc.lab.feedback import FEEDBACK
-from megafc.lab.link import OFFBOARD_MODE, LabLink, mav
-from megafc.plant import Quadrotor, SensorConfig, get_preset
-from megafc.plant.disturbance import DisturbanceConfig
-from megafc.scenario.lockstep import PLANT_STEPS_PER_TICK, TICK_US
-from megafc.scenario.runner import prepare_backend
-from megafc.sil.backend import SilBackend
+from megafc.lab.feedback import make_feedback
+from megafc.lab.link import OFFBOARD_MODE, mav
+from megafc.lab.vehicle import WINDS, LocalVehicle, RawSensors, tilt_deg
+from megafc.plant import get_preset
 
-STICKS = (1500.0, 1500.0, 1000.0, 1500.0)  # receiver present, sticks centred, throttle low
 TAKEOFF_S = 4.0
 SETTLE_S = 1.5
+BOOT_S = 3.0  # the firmware's boot and gyro calibration on the ground
 ProgressFn = Callable[[float, float], None]
-
-
-def wind(name: str, mass: float) -> DisturbanceConfig:
-    """Named winds: the plant's default gusts, strong wind (1 N gusts + 0.6 N steady push,
-    scaled to the airframe's weight from the thesis's 1 kg), or none."""
-    base = DisturbanceConfig()
-    if name == "thesis":
-        return base
-    if name == "strong":
-        s = mass / 1.0
-        return DisturbanceConfig(gust_sigma_xy=1.0 * s, gust_sigma_z=0.3 * s,
-                                 gust_period=base.gust_period, mean_force=(0.6 * s, 0.0, 0.0),
-                                 actuator_noise=base.actuator_noise)
-    if name == "none":
-        return DisturbanceConfig.none()
-    raise ValueError(f"unknown wind {name!r} (thesis, strong, none)")
-
-
-WINDS = ("thesis", "strong", "none")
+__all__ = ["WINDS", "LabConfig", "LabError", "LabLog", "fly"]
 
 
 @dataclass
@@ -59,6 +43,7 @@ class LabConfig:
     wind: str = "thesis"
     feedback: str = "mocap"
     seed: int = 1
+    connect: str | None = None  # a MAVLink server's URL instead of the in-process SIL
 
 
 @dataclass
@@ -71,62 +56,104 @@ class LabLog:
 
 
 class LabError(RuntimeError):
-    """The firmware refused a step the runner needs (arming, offboard)."""
+    """The firmware refused a step the runner needs (arming, offboard), or the link failed."""
+
+
+class Link(Protocol):
+    def setpoint(self, time_boot_ms: int, q: tuple[float, float, float, float],
+                 thrust: float) -> None: ...
+
+    def heartbeat(self) -> None: ...
+
+    def command(self, cmd: int, *params: float) -> None: ...
+
+    def ack(self, cmd: int) -> Any | None: ...
+
+    def texts(self) -> list[str]: ...
+
+
+class Vehicle(Protocol):
+    """What the flight needs of a vehicle, in-process or over a link."""
+
+    backend_name: str
+    link: Link
+
+    @property
+    def t(self) -> float: ...
+
+    def step(self) -> float: ...
+
+    def run_until(self, t_end: float) -> None: ...
+
+    @property
+    def raw(self) -> RawSensors | None: ...
+
+    def truth(self) -> Sequence[float]: ...
+
+    def armed(self) -> bool: ...
+
+    @property
+    def on_ground(self) -> bool: ...
+
+    @property
+    def crashed(self) -> bool: ...
+
+    def param(self, name: str) -> float: ...
+
+    def close(self) -> None: ...
+
+
+def open_vehicle(cfg: LabConfig) -> Vehicle:
+    if cfg.connect is not None:
+        from megafc.lab.remote import RemoteVehicle
+
+        return RemoteVehicle(cfg.connect)
+    return LocalVehicle(cfg.preset, cfg.wind, cfg.seed)
 
 
 def fly(cfg: LabConfig, progress: ProgressFn | None = None) -> tuple[dict[str, object], LabLog]:
-    traj = trajectory.build(cfg.trajectory)
-    vehicle = get_preset(cfg.preset)
-    rng = np.random.default_rng(cfg.seed)
-    sensors = SensorConfig()
-    plant = Quadrotor(vehicle, rng, disturbance=wind(cfg.wind, vehicle.mass), sensors=sensors)
-    backend = SilBackend()
-    prepare_backend(backend, "mpu9250", sensors, vehicle.frame, {})
-    link = LabLink(backend)
-    model = ThrustModel.of(vehicle, backend.param("BAT_V_REF"))
-    model = ThrustModel(model.mass, model.gravity, model.hover_fraction,
-                        math.radians(backend.param("OFFB_MAX_TILT")),
-                        (backend.param("THR_MAX") - 1000.0) / 1000.0)
-    ctrl = controllers.build(cfg.controller, model)
-    fb = FEEDBACK[cfg.feedback](np.random.default_rng(cfg.seed + 1_000_003))
+    traj = trajectory.build(cfg.trajectory, np.random.default_rng(cfg.seed + 2_000_003))
+    veh = open_vehicle(cfg)
+    try:
+        return _fly(cfg, traj, veh, progress)
+    finally:
+        veh.close()
 
-    t_us = 0
-    esc = (1000, 1000, 1000, 1000)
+
+def _fly(cfg: LabConfig, traj: trajectory.Trajectory, veh: Vehicle,
+         progress: ProgressFn | None) -> tuple[dict[str, object], LabLog]:
+    vehicle = get_preset(cfg.preset)
+    base = ThrustModel.of(vehicle, veh.param("BAT_V_REF"))
+    model = ThrustModel(base.mass, base.gravity, base.hover_fraction,
+                        math.radians(veh.param("OFFB_MAX_TILT")),
+                        (veh.param("THR_MAX") - 1000.0) / 1000.0)
+    ctrl = controllers.build(cfg.controller, model)
+    fb = make_feedback(cfg.feedback, np.random.default_rng(cfg.seed + 1_000_003),
+                       remote=cfg.connect is not None)
+    link = veh.link
     log = LabLog()
     solve: list[float] = []
     sat = 0
     n_sp = 0
-    next_hb = 0.0
-    next_ctrl = 3.3
     period = 1.0 / ctrl.rate_hz
 
-    def tick() -> tuple[float, list[float]]:
-        nonlocal t_us, esc
-        plant.advance(esc, PLANT_STEPS_PER_TICK)
-        t_us += TICK_US
-        mpu, mag, adc = plant.sensor_bytes(mag=(t_us % 12_000) == 0)
-        link.before_tick()
-        esc = backend.tick(t_us, mpu, mag, adc, STICKS)
-        link.after_tick()
-        t, st = t_us * 1e-6, plant.state
-        fb.observe(t, st)
+    def tick() -> tuple[float, Sequence[float]]:
+        t = veh.step()
+        st = veh.truth()
+        fb.observe(t, st, veh)
         return t, st
 
-    def run_until(t_end: float) -> None:
-        while t_us * 1e-6 < t_end - 1e-9:
-            tick()
-
     # Boot and calibration on the ground, then arm and enter offboard as a ground station does.
-    run_until(3.0)
+    t_boot = veh.t
+    veh.run_until(t_boot + BOOT_S)
     link.heartbeat()
     link.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1)
-    run_until(3.3)
-    a = link.ack(mav.MAV_CMD_COMPONENT_ARM_DISARM)
-    if a is None or a.result != mav.MAV_RESULT_ACCEPTED:
-        raise LabError(f"arming refused: {_texts(link)}")
+    _wait_ack(veh, mav.MAV_CMD_COMPONENT_ARM_DISARM, "arming")
     link.command(mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, OFFBOARD_MODE)
-    t_off = 3.3
-    start = np.array(plant.state[0:3])
+    t_off = veh.t
+    next_hb = t_off
+    next_ctrl = t_off
+    start = np.array(veh.truth()[0:3])
     # Take-off: straight up to the start altitude, then across to the start point.
     above = np.array([start[0], start[1], traj.start.p[2]])
     climb = trajectory.min_jerk(start, above, TAKEOFF_S)
@@ -135,17 +162,18 @@ def fly(cfg: LabConfig, progress: ProgressFn | None = None) -> tuple[dict[str, o
     t_across = t_off + TAKEOFF_S
     t_traj0 = t_across + across_s + SETTLE_S
     t_traj1 = t_traj0 + traj.duration
-    end_p = traj.sample(traj.duration).p
+    end_p = traj.sample(traj.duration).p if traj.pad is None else start
     land_p = np.array([end_p[0], end_p[1], start[2] + 0.3])  # aim below the ground: touch down
     land_s = max(4.0, 1.9 * float(abs(end_p[2] - start[2])))
     descend = trajectory.min_jerk(end_p, land_p, land_s)
-    t_land1 = t_traj1 + land_s + 3.0
-    total = t_land1
+    t_end = t_traj1 + (land_s + 3.0 if traj.pad is None else 3.0)
     wall0 = time.perf_counter()
     touchdown: float | None = None
+    pad_result: dict[str, object] | None = None
+    last_air: Sequence[float] = veh.truth()
     next_disarm = 0.0
     phase = "takeoff"
-    next_progress = 1.0
+    next_progress = t_off + 1.0
     while True:
         t, st = tick()
         if t >= next_hb:
@@ -155,65 +183,95 @@ def fly(cfg: LabConfig, progress: ProgressFn | None = None) -> tuple[dict[str, o
             phase, ref = "takeoff", climb(t - t_off)
         elif t < t_traj0:
             phase, ref = "takeoff", across(t - t_across)
-        elif t < t_traj1:
+        elif t < t_traj1 and touchdown is None:
             phase, ref = "track", traj.sample(t - t_traj0)
         else:
             phase, ref = "land", descend(t - t_traj1)
         if t + 1e-9 >= next_ctrl:
             next_ctrl += period
+            if next_ctrl < t:  # a remote vehicle's clock may jump: do not catch up in a burst
+                next_ctrl = t + period
             c0 = time.perf_counter()
             sp = ctrl.update(fb.state(t), ref, period)
             solve.append(time.perf_counter() - c0)
             fb.command(np.array(sp.accel))
             if touchdown is not None:
                 sp = sp.__class__(sp.q, 0.0, sp.roll, sp.pitch, sp.yaw, sp.saturated)
-            link.setpoint(int(t * 1000), sp.q, sp.thrust)
+            link.setpoint(int(t * 1000) & 0xFFFFFFFF, sp.q, sp.thrust)
             n_sp += 1
             sat += sp.saturated and phase == "track"
         log.t.append(t)
         log.ref.append(ref.p)
         log.pos.append(np.array(st[0:3]))
-        log.tilt.append(math.degrees(math.acos(max(-1.0, min(1.0, math.cos(st[6]) *
-                                                              math.cos(st[7]))))))
+        log.tilt.append(tilt_deg(st))
         log.phase.append(phase)
-        if phase == "land" and touchdown is None and plant.on_ground:
+        airborne_phase = phase in ("track", "land")
+        if airborne_phase and touchdown is None and veh.on_ground:
             touchdown = next_disarm = t
-        if touchdown is not None and t >= next_disarm and backend.sample().armed:
+            if traj.pad is not None:
+                pad_result = _touchdown(traj.pad, t - t_traj0, last_air, phase)
+                t_end = t + 3.0
+        if not veh.on_ground:
+            last_air = st
+        if touchdown is not None and t >= next_disarm and veh.armed():
             # The firmware refuses a DISARM until its land detector agrees (LAND_TIME after
             # the thrust went down): ask again, as a ground station's user would.
             link.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 0)
             next_disarm = t + 0.25
-        if plant.crashed or t >= t_land1:
+        if veh.crashed or t >= t_end:
             break
         if progress is not None and t >= next_progress:
-            progress(t, total)
+            progress(t - t_boot, t_end - t_boot)
             next_progress += 1.0
     wall = time.perf_counter() - wall0
-    return _report(cfg, traj, log, solve, sat, n_sp, t_traj0, plant, backend, touchdown,
-                   wall, ctrl.rate_hz), log
+    rep = _report(cfg, traj, log, solve, sat, n_sp, t_traj0, veh, touchdown, wall, ctrl.rate_hz,
+                  t_off)
+    if traj.pad is not None:
+        rep["landing"] = pad_result or {"success": False, "reason": "no touchdown"}
+    return rep, log
 
 
-def _texts(link: LabLink) -> str:
-    t = [m.text for m in link.received if m.get_type() == "STATUSTEXT"]
-    return "; ".join(t[-3:]) or "no reason given"
+def _wait_ack(veh: Vehicle, cmd: int, what: str, timeout: float = 1.5) -> None:
+    t_end = veh.t + timeout
+    while veh.t < t_end:
+        veh.step()
+        a = veh.link.ack(cmd)
+        if a is not None:
+            if a.result != mav.MAV_RESULT_ACCEPTED:
+                break
+            return
+    raise LabError(f"{what} refused: {'; '.join(veh.link.texts()[-3:]) or 'no answer'}")
+
+
+def _touchdown(pad: trajectory.Pad, t: float, st: Sequence[float], phase: str
+               ) -> dict[str, object]:
+    """The landing's outcome against the pad at contact: the thesis's success is a touchdown
+    within 10 cm of its centre at <= 0.5 m/s relative speed."""
+    miss = float(np.linalg.norm(np.array(st[0:2]) - pad.position(t)[:2]))
+    rel = float(np.linalg.norm(np.array(st[3:6]) - pad.velocity(t)))
+    ok = miss <= 0.10 and rel <= 0.5 and phase == "track"
+    return {"success": ok, "miss_m": miss, "relative_speed_m_s": rel,
+            "touchdown_s": t, "reason": "" if ok else
+            ("missed the pad" if miss > 0.10 else "too fast" if rel > 0.5 else "late")}
 
 
 def _report(cfg: LabConfig, traj: trajectory.Trajectory, log: LabLog, solve: list[float],
-            sat: int, n_sp: int, t0: float, plant: Quadrotor, backend: SilBackend,
-            touchdown: float | None, wall: float, rate: float) -> dict[str, object]:
+            sat: int, n_sp: int, t0: float, veh: Vehicle, touchdown: float | None, wall: float,
+            rate: float, t_off: float) -> dict[str, object]:
     t = np.array(log.t)
     w0, w1 = t0 + traj.rms_window[0], t0 + traj.rms_window[1]
-    sel = (t >= w0) & (t <= w1)
+    track = np.array([ph == "track" for ph in log.phase], bool)
+    sel = (t >= w0) & (t <= w1) & track
     err = np.array(log.ref)[sel] - np.array(log.pos)[sel]
     rms_axis = np.sqrt(np.mean(err**2, axis=0)) if len(err) else np.full(3, math.nan)
     norm = np.linalg.norm(err, axis=1) if len(err) else np.array([math.nan])
     s_ms = np.array(solve) * 1e3
-    n_track = max(1, round(traj.duration * rate))
-    sim = float(t[-1]) if len(t) else 0.0
+    n_track = max(1, round(float(track.sum()) * (t[1] - t[0] if len(t) > 1 else 0.004) * rate))
+    sim = float(t[-1] - t[0]) if len(t) else 0.0
     return {
         "trajectory": cfg.trajectory, "controller": cfg.controller, "preset": cfg.preset,
-        "wind": cfg.wind, "feedback": cfg.feedback, "seed": cfg.seed, "backend": "sil",
-        "rms_window_s": list(traj.rms_window),
+        "wind": cfg.wind, "feedback": cfg.feedback, "seed": cfg.seed,
+        "backend": veh.backend_name, "rms_window_s": list(traj.rms_window),
         "position_rms_m": {"total": float(np.sqrt(np.mean(norm**2))),
                            "x": float(rms_axis[0]), "y": float(rms_axis[1]),
                            "z": float(rms_axis[2])},
@@ -222,10 +280,10 @@ def _report(cfg: LabConfig, traj: trajectory.Trajectory, log: LabLog, solve: lis
         "thrust_saturation_pct": 100.0 * sat / n_track,
         "solve_ms": {"mean": float(s_ms.mean()), "p95": float(np.percentile(s_ms, 95)),
                      "max": float(s_ms.max())},
-        "setpoint_rate_hz": n_sp / max(sim - 3.3, 1e-9),
-        "crashed": bool(plant.crashed),
+        "setpoint_rate_hz": n_sp / max(float(t[-1]) - t_off, 1e-9) if len(t) else 0.0,
+        "crashed": bool(veh.crashed),
         "touchdown_s": touchdown,
-        "armed_at_end": bool(backend.sample().armed),
+        "armed_at_end": bool(veh.armed()),
         "sim_seconds": sim, "wall_seconds": wall,
         "realtime_factor": sim / wall if wall > 0 else math.inf,
     }
