@@ -96,6 +96,9 @@ class Vehicle(Protocol):
     def on_ground(self) -> bool: ...
 
     @property
+    def contact_time(self) -> float | None: ...
+
+    @property
     def crashed(self) -> bool: ...
 
     def param(self, name: str) -> float: ...
@@ -145,10 +148,11 @@ def _fly(cfg: LabConfig, traj: trajectory.Trajectory, veh: Vehicle,
 
     # Boot and calibration on the ground, then arm and enter offboard as a ground station does.
     t_boot = veh.t
-    veh.run_until(t_boot + BOOT_S)
+    while veh.t < t_boot + BOOT_S - 1e-9:
+        tick()
     link.heartbeat()
     link.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1)
-    _wait_ack(veh, mav.MAV_CMD_COMPONENT_ARM_DISARM, "arming")
+    _wait_ack(veh, tick, mav.MAV_CMD_COMPONENT_ARM_DISARM, "arming")
     link.command(mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, OFFBOARD_MODE)
     t_off = veh.t
     next_hb = t_off
@@ -205,8 +209,9 @@ def _fly(cfg: LabConfig, traj: trajectory.Trajectory, veh: Vehicle,
         log.pos.append(np.array(st[0:3]))
         log.tilt.append(tilt_deg(st))
         log.phase.append(phase)
-        airborne_phase = phase in ("track", "land")
-        if airborne_phase and touchdown is None and veh.on_ground:
+        contact = veh.contact_time
+        if phase in ("track", "land") and touchdown is None and contact is not None and \
+                contact > t_across:
             touchdown = next_disarm = t
             if traj.pad is not None:
                 pad_result = _touchdown(traj.pad, t - t_traj0, last_air, phase)
@@ -231,10 +236,11 @@ def _fly(cfg: LabConfig, traj: trajectory.Trajectory, veh: Vehicle,
     return rep, log
 
 
-def _wait_ack(veh: Vehicle, cmd: int, what: str, timeout: float = 1.5) -> None:
+def _wait_ack(veh: Vehicle, step: Callable[[], object], cmd: int, what: str,
+              timeout: float = 1.5) -> None:
     t_end = veh.t + timeout
     while veh.t < t_end:
-        veh.step()
+        step()
         a = veh.link.ack(cmd)
         if a is not None:
             if a.result != mav.MAV_RESULT_ACCEPTED:

@@ -297,6 +297,8 @@ class Landing:
         self._x = np.zeros((2, 2))  # per horizontal axis: position, velocity of the pad
         self._P = np.tile(np.diag([1.0, 1.0]), (2, 1, 1))
         self._t_pad = -1.0
+        self._target = self.start.copy()
+        self._target_v = np.zeros(3)
         self.speeds: list[tuple[float, float, float]] = []  # (t, V, T) of every re-plan
 
     def _measure_pad(self, t: float) -> None:
@@ -331,6 +333,14 @@ class Landing:
             if not self._frozen and tc >= 0.5:  # a few frames for the pad's velocity first
                 self._replan(tc)
         ref = self._plan(t - self._plan_t0)
+        if self._frozen:
+            # The frozen plan assumed the pad would be at target - v (t_f - t); the camera goes
+            # on measuring it: shift the plan horizontally by what the pad did differently.
+            p_est, _ = self.pad_estimate(t)
+            t_f = self._plan_t0 + self._plan_T
+            assumed = self._target - self._target_v * max(t_f - t, 0.0)
+            shift = np.array([p_est[0] - assumed[0], p_est[1] - assumed[1], 0.0])
+            ref = Ref(ref.p + shift, ref.v, ref.a, ref.j)
         if self._frozen and t - self._plan_t0 >= self._plan_T:
             # Past the plan: keep descending onto the pad as it moves (contact ends the run).
             extra = t - self._plan_t0 - self._plan_T
@@ -353,6 +363,7 @@ class Landing:
         target = pad_p + pad_v * T
         v_end = np.array([pad_v[0], pad_v[1], TOUCH_SPEED])
         self._plan = quintic(now.p, now.v, now.a, target, v_end, np.zeros(3), T)
+        self._target, self._target_v = target, np.array([pad_v[0], pad_v[1], 0.0])
         self._plan_t0, self._plan_T = tc, T
         self.speeds.append((tc, v_avg, T))
 

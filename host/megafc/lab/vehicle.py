@@ -111,6 +111,12 @@ class LocalVehicle:
         return bool(self.plant.on_ground)
 
     @property
+    def contact_time(self) -> float | None:
+        """Plant time of the last ground contact (a touch may lift off within the tick)."""
+        t = self.plant.touchdown_time
+        return None if t is None else float(t)
+
+    @property
     def crashed(self) -> bool:
         return bool(self.plant.crashed)
 

@@ -8,6 +8,7 @@ from megafc.lab.controllers.base import Controller, ThrustModel
 from megafc.lab.controllers.flc import Flc
 from megafc.lab.controllers.ibs import Ibs
 from megafc.lab.controllers.lqr import Lqg, Lqr
+from megafc.lab.controllers.mpc import Mpc
 from megafc.lab.controllers.pid import Pid
 from megafc.lab.controllers.rbfnn import Rbfnn
 from megafc.lab.controllers.se3 import Se3
@@ -17,6 +18,7 @@ FACTORIES: dict[str, Callable[[ThrustModel], Controller]] = {
     "ibs": Ibs,
     "lqr": Lqr,
     "lqg": Lqg,
+    "mpc": Mpc,
     "flc": Flc,
     "rbfnn": Rbfnn,
     "se3": Se3,
@@ -24,7 +26,12 @@ FACTORIES: dict[str, Callable[[ThrustModel], Controller]] = {
 NAMES = tuple(FACTORIES)
 
 
-def build(name: str, model: ThrustModel) -> Controller:
+MPC_SOLVERS = ("osqp", "numpy")
+
+
+def build(name: str, model: ThrustModel, mpc_solver: str = "osqp") -> Controller:
+    if name == "mpc":
+        return Mpc(model, solver=mpc_solver)
     try:
         return FACTORIES[name](model)
     except KeyError:

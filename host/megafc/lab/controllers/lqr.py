@@ -27,6 +27,14 @@ from megafc.lab.trajectory import Ref
 def dlqr(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray,
          iters: int = 5000, tol: float = 1e-10) -> np.ndarray:
     """Gain K of u = -K x for x' = A x + B u, by iterating the discrete Riccati equation."""
+    p = dare(a, b, q, r, iters, tol)
+    bp = b.T @ p
+    return np.linalg.solve(r + bp @ b, bp @ a)
+
+
+def dare(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray,
+         iters: int = 5000, tol: float = 1e-10) -> np.ndarray:
+    """The discrete algebraic Riccati equation's solution P, by iteration."""
     p = q.copy()
     for _ in range(iters):
         bp = b.T @ p
@@ -36,8 +44,7 @@ def dlqr(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray,
             p = p_new
             break
         p = p_new
-    bp = b.T @ p
-    return np.linalg.solve(r + bp @ b, bp @ a)
+    return p
 
 
 def axis_model(dt: float, tau: float) -> tuple[np.ndarray, np.ndarray]:
