@@ -135,7 +135,7 @@ class Calibrated:
 class Madgwick:
     name = "madgwick"
 
-    def __init__(self, beta: float = 0.1) -> None:
+    def __init__(self, beta: float = 0.002) -> None:
         self.beta = beta
         self.q: Quat | None = None
         self.t = 0.0
@@ -185,8 +185,8 @@ class MadgwickEkf:
 
     name = "madgwick+ekf"
 
-    def __init__(self, beta: float = 0.1, gyro_sigma: float = math.radians(0.05),
-                 bias_sigma: float = math.radians(1e-4), meas_sigma: float = 0.003) -> None:
+    def __init__(self, beta: float = 0.002, gyro_sigma: float = math.radians(0.05),
+                 bias_sigma: float = math.radians(1e-4), meas_sigma: float = 0.03) -> None:
         self.madgwick = Madgwick(beta)
         self.q_gyro = gyro_sigma**2
         self.q_bias = bias_sigma**2

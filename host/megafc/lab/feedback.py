@@ -189,7 +189,9 @@ class GpsEkf:
         raw = getattr(veh, "raw", None)
         if raw is None:
             raise ValueError("gps-ekf feedback needs the vehicle's sensor registers (in-process)")
-        imu = self.cal.feed(estimators.decode(raw.t, raw.mpu, raw.mag, self.mag_cfg))
+        cfg = getattr(veh, "sensor_config", None)
+        mag_cfg = cfg.mag if cfg is not None else self.mag_cfg  # the iron model it flies with
+        imu = self.cal.feed(estimators.decode(raw.t, raw.mpu, raw.mag, mag_cfg))
         if self._t < 0.0:
             self._x[0:3] = np.array(st[0:3])  # the GPS fix on the ground before take-off
             self._t = t

@@ -21,7 +21,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from megafc.lab import controllers, trajectory
+from megafc.lab import controllers, estimators, trajectory
 from megafc.lab.controllers.base import ThrustModel
 from megafc.lab.feedback import make_feedback
 from megafc.lab.link import OFFBOARD_MODE, mav
@@ -44,6 +44,8 @@ class LabConfig:
     feedback: str = "mocap"
     seed: int = 1
     connect: str | None = None  # a MAVLink server's URL instead of the in-process SIL
+    mpc_solver: str = "osqp"
+    record_imu: bool = False  # keep the sensor stream for the estimators (in-process only)
 
 
 @dataclass
@@ -53,6 +55,7 @@ class LabLog:
     pos: list[np.ndarray] = field(default_factory=list)
     tilt: list[float] = field(default_factory=list)
     phase: list[str] = field(default_factory=list)
+    imu: estimators.Record | None = None  # with LabConfig.record_imu
 
 
 class LabError(RuntimeError):
@@ -92,6 +95,8 @@ class Vehicle(Protocol):
 
     def armed(self) -> bool: ...
 
+    def firmware(self) -> Any: ...
+
     @property
     def on_ground(self) -> bool: ...
 
@@ -111,7 +116,7 @@ def open_vehicle(cfg: LabConfig) -> Vehicle:
         from megafc.lab.remote import RemoteVehicle
 
         return RemoteVehicle(cfg.connect)
-    return LocalVehicle(cfg.preset, cfg.wind, cfg.seed)
+    return LocalVehicle(cfg.preset, cfg.wind, cfg.seed, mag_calibrated=cfg.record_imu)
 
 
 def fly(cfg: LabConfig, progress: ProgressFn | None = None) -> tuple[dict[str, object], LabLog]:
@@ -130,7 +135,7 @@ def _fly(cfg: LabConfig, traj: trajectory.Trajectory, veh: Vehicle,
     model = ThrustModel(base.mass, base.gravity, base.hover_fraction,
                         math.radians(veh.param("OFFB_MAX_TILT")),
                         (veh.param("THR_MAX") - 1000.0) / 1000.0)
-    ctrl = controllers.build(cfg.controller, model)
+    ctrl = controllers.build(cfg.controller, model, mpc_solver=cfg.mpc_solver)
     fb = make_feedback(cfg.feedback, np.random.default_rng(cfg.seed + 1_000_003),
                        remote=cfg.connect is not None)
     link = veh.link
@@ -140,10 +145,20 @@ def _fly(cfg: LabConfig, traj: trajectory.Trajectory, veh: Vehicle,
     n_sp = 0
     period = 1.0 / ctrl.rate_hz
 
+    rec = estimators.Record([], [], [], []) if cfg.record_imu else None
+    mag_cfg = getattr(veh, "sensor_config", None)
+
     def tick() -> tuple[float, Sequence[float]]:
         t = veh.step()
         st = veh.truth()
         fb.observe(t, st, veh)
+        raw = veh.raw
+        if rec is not None and raw is not None and mag_cfg is not None:
+            rec.imu.append(estimators.decode(raw.t, raw.mpu, raw.mag, mag_cfg.mag))
+            rec.truth.append((st[6], st[7], st[8]))
+            fw = veh.firmware()
+            rec.firmware.append((fw.roll, fw.pitch, fw.yaw))
+            rec.airborne.append(not veh.on_ground)
         return t, st
 
     # Boot and calibration on the ground, then arm and enter offboard as a ground station does.
@@ -233,6 +248,7 @@ def _fly(cfg: LabConfig, traj: trajectory.Trajectory, veh: Vehicle,
                   t_off)
     if traj.pad is not None:
         rep["landing"] = pad_result or {"success": False, "reason": "no touchdown"}
+    log.imu = rec
     return rep, log
 
 
@@ -275,8 +291,12 @@ def _report(cfg: LabConfig, traj: trajectory.Trajectory, log: LabLog, solve: lis
     n_track = max(1, round(float(track.sum()) * (t[1] - t[0] if len(t) > 1 else 0.004) * rate))
     sim = float(t[-1] - t[0]) if len(t) else 0.0
     return {
-        "trajectory": cfg.trajectory, "controller": cfg.controller, "preset": cfg.preset,
-        "wind": cfg.wind, "feedback": cfg.feedback, "seed": cfg.seed,
+        "trajectory": cfg.trajectory, "controller": cfg.controller,
+        # over --connect the server's vehicle and wind fly, and its truth is the feedback
+        "preset": cfg.preset if cfg.connect is None else "server",
+        "wind": cfg.wind if cfg.connect is None else "server",
+        "feedback": cfg.feedback if cfg.connect is None else "server truth",
+        "seed": cfg.seed,
         "backend": veh.backend_name, "rms_window_s": list(traj.rms_window),
         "position_rms_m": {"total": float(np.sqrt(np.mean(norm**2))),
                            "x": float(rms_axis[0]), "y": float(rms_axis[1]),

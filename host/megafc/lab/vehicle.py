@@ -17,6 +17,7 @@ import numpy as np
 
 from megafc.lab.link import LabLink
 from megafc.plant import Quadrotor, SensorConfig, get_preset
+from megafc.plant.sensors import MagConfig
 from megafc.plant.disturbance import DisturbanceConfig
 from megafc.scenario.backend import FcSample
 from megafc.scenario.lockstep import TICK_US, Lockstep
@@ -68,9 +69,19 @@ class LocalVehicle:
 
     backend_name = "sil"
 
-    def __init__(self, preset: str, wind_name: str, seed: int) -> None:
+    def __init__(self, preset: str, wind_name: str, seed: int,
+                 mag_calibrated: bool = False) -> None:
         self.vehicle = get_preset(preset)
         self.sensor_config = SensorConfig()
+        if mag_calibrated:
+            # No hard/soft iron: the firmware (whose MAG_* calibration is at its defaults) and
+            # the host's estimators see the same calibrated field (megafc lab --estimators).
+            m = self.sensor_config.mag
+            self.sensor_config = SensorConfig(
+                imu=self.sensor_config.imu, adc=self.sensor_config.adc,
+                mag=MagConfig(m.field_ut, m.inclination_deg, m.declination_deg,
+                              (0.0, 0.0, 0.0), ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0),
+                                                (0.0, 0.0, 1.0)), m.noise_ut, m.asa))
         self.plant = Quadrotor(self.vehicle, np.random.default_rng(seed),
                                disturbance=wind(wind_name, self.vehicle.mass),
                                sensors=self.sensor_config)
