@@ -68,6 +68,9 @@ class LabLink:
         self.received.extend(m for m in msgs if m.get_type() in ("COMMAND_ACK", "STATUSTEXT"))
         return msgs
 
+    def texts(self) -> list[str]:
+        return [m.text for m in self.received if m.get_type() == "STATUSTEXT"]
+
     def ack(self, cmd: int) -> Any | None:
         for m in reversed(self.received):
             if m.get_type() == "COMMAND_ACK" and m.command == cmd:

@@ -79,7 +79,9 @@ class Vehicle(Protocol):
     """What the flight needs of a vehicle, in-process or over a link."""
 
     backend_name: str
-    link: Link
+
+    @property
+    def link(self) -> Link: ...
 
     @property
     def t(self) -> float: ...

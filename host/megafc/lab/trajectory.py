@@ -8,6 +8,7 @@ runner can take off to the start point and land at the end.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -186,7 +187,7 @@ def cubic_spline(points: Sequence[Vec], times: Sequence[float]) -> Callable[[flo
 
     def f(t: float) -> Ref:
         t = min(max(t, ts[0]), ts[-1])
-        i = int(min(np.searchsorted(ts, t, side="right") - 1, n - 2))
+        i = min(int(np.searchsorted(ts, t, side="right")) - 1, n - 2)
         dt = h[i]
         s = (t - ts[i]) / dt
         p0, p1, v0, v1 = pts[i], pts[i + 1], vel[i] * dt, vel[i + 1] * dt
@@ -205,7 +206,7 @@ def cubic_spline(points: Sequence[Vec], times: Sequence[float]) -> Callable[[flo
 def spline(cruise: float = 1.5) -> Trajectory:
     """The waypoint spline around SPLINE_OBSTACLES, timed by chord length at a cruise speed."""
     pts = [_up(*w) for w in SPLINE_WAYPOINTS_UP]
-    chords = [float(np.linalg.norm(b - a)) for a, b in zip(pts[:-1], pts[1:], strict=True)]
+    chords = [float(np.linalg.norm(b - a)) for a, b in itertools.pairwise(pts)]
     # The end segments take longer: the vehicle starts and stops at rest there.
     seg = [max(1.5, c / cruise) * (1.6 if k in (0, len(chords) - 1) else 1.0)
            for k, c in enumerate(chords)]

@@ -17,8 +17,8 @@ import numpy as np
 
 from megafc.lab.link import LabLink
 from megafc.plant import Quadrotor, SensorConfig, get_preset
-from megafc.plant.sensors import MagConfig
 from megafc.plant.disturbance import DisturbanceConfig
+from megafc.plant.sensors import MagConfig
 from megafc.scenario.backend import FcSample
 from megafc.scenario.lockstep import TICK_US, Lockstep
 from megafc.scenario.runner import prepare_backend

@@ -17,6 +17,7 @@ the disturbance estimate adapts the feed-forward to the conditions.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -128,7 +129,7 @@ class Lqg(Lqr):
     name = "lqg"
 
     def __init__(self, model: ThrustModel, rate_hz: float = 100.0, pos_sigma: float = 1e-3,
-                 accel_sigma: float = 0.5, dist_sigma: float = 2.0, **kw: float) -> None:
+                 accel_sigma: float = 0.5, dist_sigma: float = 2.0, **kw: Any) -> None:
         super().__init__(model, rate_hz=rate_hz, **kw)
         self.pos_sigma = pos_sigma
         self.q_acc = accel_sigma**2
@@ -142,16 +143,18 @@ class Lqg(Lqr):
         self.t_x = 0.0  # time of the estimate in x
         self.u_hist: list[tuple[float, np.ndarray]] = []  # (from time, lagged accel) since t_x
         self.ground_z = 0.0
+        self.a_est_at_meas = np.zeros(3)
 
-    def _predict(self, x: np.ndarray, pc: np.ndarray | None, dt: float,
-                 u: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+    @staticmethod
+    def _predict(x: np.ndarray, dt: float, u: np.ndarray) -> np.ndarray:
         f = np.array([[1.0, dt, dt * dt / 2], [0.0, 1.0, dt], [0.0, 0.0, 1.0]])
         b = np.array([dt * dt / 2, dt, 0.0])
-        x = x @ f.T + np.outer(u, b)
-        if pc is not None:
-            qm = np.diag([0.0, self.q_acc * dt, self.q_dist * dt])
-            pc = f @ pc @ f.T + qm
-        return x, pc
+        return np.asarray(x @ f.T + np.outer(u, b))
+
+    def _predict_cov(self, pc: np.ndarray, dt: float) -> np.ndarray:
+        f = np.array([[1.0, dt, dt * dt / 2], [0.0, 1.0, dt], [0.0, 0.0, 1.0]])
+        qm = np.diag([0.0, self.q_acc * dt, self.q_dist * dt])
+        return np.asarray(f @ pc @ f.T + qm)
 
     def _estimate(self, state: State) -> np.ndarray:
         """The raw, late measurements fused at their own time stamps; the estimate then run
@@ -164,20 +167,25 @@ class Lqg(Lqr):
             self.t_x = state.t_meas
             self.ground_z = float(state.p_meas[2])
         elif state.t_meas > self.t_x + 1e-9:
-            x, pc = self._predict(self.x, self.p_cov, state.t_meas - self.t_x, self.a_est_at_meas)
-            r = self.pos_sigma**2
-            s = pc[:, 0, 0] + r
-            k = pc[:, :, 0] / s[:, None]
-            x = x + k * (state.p_meas - x[:, 0])[:, None]
-            pc = pc - k[:, :, None] * pc[:, None, 0, :]
-            # On the ground the rotors push against the floor: what the commands do not explain
-            # is the floor, not wind, so the disturbance is learned only once airborne.
-            if state.p_meas[2] > self.ground_z - 0.2:
-                x[:, 2] = 0.0
-            self.x, self.p_cov, self.t_x = x, pc, state.t_meas
+            self._fuse(self.x, state.p_meas, state.t_meas)
         self.a_est_at_meas = self.a_est.copy()
-        now, _ = self._predict(self.x, None, max(state.t - self.t_x, 0.0), self.a_est)
-        return now
+        assert self.x is not None
+        return self._predict(self.x, max(state.t - self.t_x, 0.0), self.a_est)
+
+    def _fuse(self, x0: np.ndarray, p_meas: np.ndarray, t_meas: float) -> None:
+        dt_m = t_meas - self.t_x
+        x = self._predict(x0, dt_m, self.a_est_at_meas)
+        pc = self._predict_cov(self.p_cov, dt_m)
+        r = self.pos_sigma**2
+        s = pc[:, 0, 0] + r
+        k = pc[:, :, 0] / s[:, None]
+        x = x + k * (p_meas - x[:, 0])[:, None]
+        pc = pc - k[:, :, None] * pc[:, None, 0, :]
+        # On the ground the rotors push against the floor: what the commands do not explain
+        # is the floor, not wind, so the disturbance is learned only once airborne.
+        if p_meas[2] > self.ground_z - 0.2:
+            x[:, 2] = 0.0
+        self.x, self.p_cov, self.t_x = x, pc, t_meas
 
     def update(self, state: State, ref: Ref, dt: float) -> Setpoint:
         x = self._estimate(state)
