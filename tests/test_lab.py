@@ -13,6 +13,7 @@ import pytest
 
 from megafc._fc import lib
 from megafc.lab import controllers, trajectory
+from megafc.lab.controllers.mpc import have_osqp
 from megafc.lab.controllers.base import ThrustModel, setpoint_from_accel
 from megafc.lab.feedback import Mocap
 from megafc.lab.link import OFFBOARD_MODE, LabLink, mav
@@ -99,9 +100,14 @@ def test_mocap_estimate_on_a_known_stream() -> None:
     assert v_rms < v_blind  # the commanded acceleration is information
 
 
+# Without OSQP (CI installs only the test extra) the mpc flies on the built-in box-QP solver.
+SOLVER = "osqp" if have_osqp() else "numpy"
+
+
 @pytest.mark.parametrize("ctrl", controllers.NAMES)
 def test_controller_holds_a_hover(ctrl: str) -> None:
-    rep, _ = fly(LabConfig("hover", ctrl, wind="none", feedback="truth", seed=2))
+    rep, _ = fly(LabConfig("hover", ctrl, wind="none", feedback="truth", seed=2,
+                           mpc_solver=SOLVER))
     assert not rep["crashed"]
     assert rep["position_rms_m"]["total"] < 0.01, rep["position_rms_m"]
     assert rep["touchdown_s"] is not None and not rep["armed_at_end"]
@@ -109,7 +115,8 @@ def test_controller_holds_a_hover(ctrl: str) -> None:
 
 @pytest.mark.parametrize("ctrl", controllers.NAMES)
 def test_controller_tracks_a_line(ctrl: str) -> None:
-    rep, log = fly(LabConfig("line", ctrl, wind="none", feedback="truth", seed=3))
+    rep, log = fly(LabConfig("line", ctrl, wind="none", feedback="truth", seed=3,
+                             mpc_solver=SOLVER))
     assert not rep["crashed"]
     assert rep["position_rms_m"]["total"] < 0.03, rep["position_rms_m"]
     track = [p for p, ph in zip(log.pos, log.phase, strict=True) if ph == "track"]

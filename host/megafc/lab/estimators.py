@@ -145,8 +145,10 @@ class Madgwick:
         if s.mag is not None:
             self.mag = s.mag
         if self.q is None:
-            self.q, self.t = attitude_from(s.acc, self.mag), s.t
-            return self.q
+            q0 = attitude_from(s.acc, self.mag)
+            if self.mag is not None:  # yaw from the first field sample (the firmware's way)
+                self.q, self.t = q0, s.t
+            return q0
         dt = s.t - self.t
         self.t = s.t
         q = self.q
@@ -201,6 +203,8 @@ class MadgwickEkf:
 
     def update(self, s: Imu) -> Quat:
         zq = self.madgwick.update(s)
+        if self.madgwick.q is None:
+            return zq  # no field sample yet: no heading to start from
         if self.x is None:
             self.x, self.t = np.concatenate([zq, np.zeros(3)]), s.t
             return self.x[:4]

@@ -86,6 +86,7 @@ class _Osqp:
             raise SolverMissing("the mpc controller needs OSQP: pip install -e 'host[lab]' "
                                 "(or the built-in solver: --mpc-solver numpy)") from e
         self.prob = osqp.OSQP()
+        self.h = h
         n = h.shape[0]
         self.prob.setup(sparse.csc_matrix(h), np.zeros(n), sparse.identity(n, format="csc"),
                         -np.ones(n), np.ones(n), verbose=False, eps_abs=1e-7, eps_rel=1e-7,
@@ -93,8 +94,11 @@ class _Osqp:
 
     def solve(self, f: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
         self.prob.update(q=f, l=lo, u=hi)
-        res = self.prob.solve()
-        return np.asarray(res.x, float)
+        res = self.prob.solve(raise_error=False)
+        x = np.asarray(res.x, float)
+        if not np.all(np.isfinite(x)):  # not solved (cannot happen for a feasible box QP)
+            return _Numpy(self.h).solve(f, lo, hi)
+        return x
 
 
 class _Numpy:
