@@ -13,8 +13,8 @@ import pytest
 
 from megafc._fc import lib
 from megafc.lab import controllers, trajectory
-from megafc.lab.controllers.mpc import have_osqp
 from megafc.lab.controllers.base import ThrustModel, setpoint_from_accel
+from megafc.lab.controllers.mpc import have_osqp
 from megafc.lab.feedback import Mocap
 from megafc.lab.link import OFFBOARD_MODE, LabLink, mav
 from megafc.lab.runner import LabConfig, fly

@@ -3,6 +3,8 @@ landing flown on the moving pad."""
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -70,7 +72,7 @@ def test_fuzzy_velocity_rules() -> None:
     assert tr.fuzzy_speed(5.0, 0.0) == pytest.approx(tr.FUZZY_V[2, 0])
     assert tr.fuzzy_speed(0.0, 1.5) == pytest.approx(tr.FUZZY_V[0, 2])
     speeds = [tr.fuzzy_speed(d, 0.5) for d in np.linspace(0.0, 6.0, 25)]
-    assert all(b >= a for a, b in zip(speeds, speeds[1:], strict=False))  # farther: faster
+    assert all(b >= a for a, b in itertools.pairwise(speeds))  # farther: faster
     assert tr.fuzzy_speed(1.0, 0.2) < tr.fuzzy_speed(1.0, 1.2)
 
 

@@ -66,12 +66,49 @@ class Truth:
         return self._s
 
 
+class ImuStream:
+    """The board's acceleration as a telemetry stream would carry it: the IMU's specific force
+    (level-trimmed at rest, as the firmware's calibration does) rotated to NED by the
+    firmware's attitude estimate, plus gravity, averaged over each 20 ms and delivered 50 Hz
+    one period late (SCALED_IMU + ATTITUDE at 50 Hz are ~3.7 kB/s of the 11.5 kB/s line)."""
+
+    def __init__(self, rate_hz: float = 50.0, rest_s: float = 2.5) -> None:
+        self.period = 1.0 / rate_hz
+        self.cal = estimators.Calibrated(rest_s)
+        self._sum = np.zeros(3)
+        self._n = 0
+        self._next = 0.0
+        self._pending: tuple[float, float, np.ndarray] | None = None  # (deliver at, t, a)
+        self.latest: tuple[np.ndarray, float] | None = None
+
+    def observe(self, t: float, veh: Any) -> None:
+        raw = getattr(veh, "raw", None)
+        if raw is None:
+            return
+        imu = self.cal.feed(estimators.decode(raw.t, raw.mpu, None, MagConfig()))
+        if imu is not None:
+            fw = veh.firmware()
+            rot = estimators.rotation(estimators.euler_to_quat(fw.roll, fw.pitch, fw.yaw))
+            self._sum += rot @ imu.acc + np.array([0.0, 0.0, GRAVITY])
+            self._n += 1
+        if self._pending is not None and t + 1e-9 >= self._pending[0]:
+            self.latest = (self._pending[2], self._pending[1])
+            self._pending = None
+        if t + 1e-9 >= self._next:
+            self._next += self.period
+            if self._n:
+                self._pending = (t + self.period, t, self._sum / self._n)
+            self._sum = np.zeros(3)
+            self._n = 0
+
+
 class Mocap:
     name = "mocap"
 
     def __init__(self, rng: np.random.Generator, rate_hz: float = 100.0, pos_sigma: float = 1e-3,
                  att_sigma: float = math.radians(0.2), latency: float = 0.010,
                  accel_sigma: float = 0.5) -> None:
+        self.imu = ImuStream()
         self.rng = rng
         self.period = 1.0 / rate_hz
         self.pos_sigma = pos_sigma
@@ -93,6 +130,8 @@ class Mocap:
 
     def observe(self, t: float, st: Sequence[float], veh: Any = None) -> None:
         """Plant truth at time t; a camera frame is taken every period, delivered late."""
+        if veh is not None:
+            self.imu.observe(t, veh)
         if t + 1e-9 >= self._next:
             self._next += self.period
             p = np.array(st[0:3]) + self.rng.normal(0.0, self.pos_sigma, 3)
@@ -134,8 +173,9 @@ class Mocap:
         """The estimate run forward from the last (late) frame to now."""
         dt = max(t - self._t_est, 0.0)
         p = self._x[:, 0] + self._x[:, 1] * dt + self._u * (dt * dt / 2.0)
+        a_meas, t_acc = self.imu.latest if self.imu.latest is not None else (None, 0.0)
         return State(t, p, self._x[:, 1] + self._u * dt, float(self._att[0]), float(self._att[1]),
-                     float(self._att[2]), self._raw[0], self._raw[1])
+                     float(self._att[2]), self._raw[0], self._raw[1], a_meas, t_acc)
 
 
 class Remote(Mocap):

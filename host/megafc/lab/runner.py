@@ -30,6 +30,7 @@ from megafc.plant import get_preset
 
 TAKEOFF_S = 4.0
 SETTLE_S = 1.5
+RAMP_S = 2.0  # s: a moving trajectory's speed ramps up from rest over this
 BOOT_S = 3.0  # the firmware's boot and gyro calibration on the ground
 ProgressFn = Callable[[float, float], None]
 __all__ = ["WINDS", "LabConfig", "LabError", "LabLog", "fly"]
@@ -55,6 +56,7 @@ class LabLog:
     pos: list[np.ndarray] = field(default_factory=list)
     tilt: list[float] = field(default_factory=list)
     phase: list[str] = field(default_factory=list)
+    tau: list[float] = field(default_factory=list)  # trajectory time in the track phase
     imu: estimators.Record | None = None  # with LabConfig.record_imu
 
 
@@ -182,7 +184,11 @@ def _fly(cfg: LabConfig, traj: trajectory.Trajectory, veh: Vehicle,
     across = trajectory.min_jerk(above, traj.start.p, across_s)
     t_across = t_off + TAKEOFF_S
     t_traj0 = t_across + across_s + SETTLE_S
-    t_traj1 = t_traj0 + traj.duration
+    # A trajectory that starts moving (the helix at 1.9 m/s) is entered through a smooth
+    # time warp from rest instead of a step in the reference's velocity, which would kick
+    # every controller into its limits at the start.
+    warp = trajectory.Warp(RAMP_S if float(np.linalg.norm(traj.start.v)) > 1e-6 else 0.0)
+    t_traj1 = t_traj0 + traj.duration + warp.delay
     end_p = traj.sample(traj.duration).p if traj.pad is None else start
     land_p = np.array([end_p[0], end_p[1], start[2] + 0.3])  # aim below the ground: touch down
     land_s = max(4.0, 1.9 * float(abs(end_p[2] - start[2])))
@@ -194,6 +200,7 @@ def _fly(cfg: LabConfig, traj: trajectory.Trajectory, veh: Vehicle,
     last_air: Sequence[float] = veh.truth()
     next_disarm = 0.0
     phase = "takeoff"
+    tau = -1.0
     next_progress = t_off + 1.0
     while True:
         t, st = tick()
@@ -205,7 +212,8 @@ def _fly(cfg: LabConfig, traj: trajectory.Trajectory, veh: Vehicle,
         elif t < t_traj0:
             phase, ref = "takeoff", across(t - t_across)
         elif t < t_traj1 and touchdown is None:
-            phase, ref = "track", traj.sample(t - t_traj0)
+            tau = warp.tau(t - t_traj0)
+            phase, ref = "track", warp.ref(traj, t - t_traj0)
         else:
             phase, ref = "land", descend(t - t_traj1)
         if t + 1e-9 >= next_ctrl:
@@ -226,12 +234,13 @@ def _fly(cfg: LabConfig, traj: trajectory.Trajectory, veh: Vehicle,
         log.pos.append(np.array(st[0:3]))
         log.tilt.append(tilt_deg(st))
         log.phase.append(phase)
+        log.tau.append(tau if phase == "track" else -1.0)
         contact = veh.contact_time
         if phase in ("track", "land") and touchdown is None and contact is not None and \
                 contact > t_across:
             touchdown = next_disarm = t
             if traj.pad is not None:
-                pad_result = _touchdown(traj.pad, t - t_traj0, last_air, phase)
+                pad_result = _touchdown(traj.pad, tau, last_air, phase)
                 t_end = t + 3.0
         if not veh.on_ground:
             last_air = st
@@ -283,9 +292,9 @@ def _report(cfg: LabConfig, traj: trajectory.Trajectory, log: LabLog, solve: lis
             sat: int, n_sp: int, t0: float, veh: Vehicle, touchdown: float | None, wall: float,
             rate: float, t_off: float) -> dict[str, object]:
     t = np.array(log.t)
-    w0, w1 = t0 + traj.rms_window[0], t0 + traj.rms_window[1]
+    tau = np.array(log.tau)
     track = np.array([ph == "track" for ph in log.phase], bool)
-    sel = (t >= w0) & (t <= w1) & track
+    sel = (tau >= traj.rms_window[0]) & (tau <= traj.rms_window[1]) & track
     err = np.array(log.ref)[sel] - np.array(log.pos)[sel]
     rms_axis = np.sqrt(np.mean(err**2, axis=0)) if len(err) else np.full(3, math.nan)
     norm = np.linalg.norm(err, axis=1) if len(err) else np.array([math.nan])

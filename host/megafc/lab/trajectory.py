@@ -92,6 +92,39 @@ def hover(alt: float = 1.5, duration: float = 8.0) -> Trajectory:
     return Trajectory("hover", duration, f, (1.0, duration), f"hold a point {alt} m up")
 
 
+@dataclass(frozen=True)
+class Warp:
+    """Trajectory time tau(t) that starts at rest and runs at full speed after `ramp` s:
+    dtau/dt = 3 r^2 - 2 r^3 (r = t / ramp) rises smoothly from 0 to 1, so a trajectory that
+    starts moving is entered without a step in velocity or acceleration. After the ramp
+    tau = t - ramp / 2 (`delay`)."""
+
+    ramp: float
+
+    @property
+    def delay(self) -> float:
+        return self.ramp / 2.0
+
+    def tau(self, t: float) -> float:
+        R = self.ramp
+        if R <= 0.0 or t >= R:
+            return t - self.delay
+        t = max(t, 0.0)
+        return t**3 / R**2 - t**4 / (2 * R**3)
+
+    def ref(self, traj: Trajectory, t: float) -> Ref:
+        R = self.ramp
+        r = traj.sample(self.tau(t))
+        if R <= 0.0 or t >= R:
+            return r
+        t = max(t, 0.0)
+        d1 = 3 * t**2 / R**2 - 2 * t**3 / R**3
+        d2 = 6 * t / R**2 - 6 * t**2 / R**3
+        d3 = 6 / R**2 - 12 * t / R**3
+        return Ref(r.p, r.v * d1, r.a * d1 * d1 + r.v * d2,
+                   r.j * d1**3 + 3 * r.a * d1 * d2 + r.v * d3, r.yaw)
+
+
 def min_jerk(p0: Vec, p1: Vec, duration: float) -> Callable[[float], Ref]:
     """Rest-to-rest minimum-jerk segment p0 -> p1 (s = 10 r^3 - 15 r^4 + 6 r^5, r = t / T)."""
     d = np.asarray(p1, float) - np.asarray(p0, float)

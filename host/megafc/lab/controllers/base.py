@@ -32,6 +32,11 @@ class State:
     yaw: float = 0.0
     p_meas: Vec | None = None  # the newest raw position measurement (what the sensor said) ...
     t_meas: float = 0.0  # ... and when it was taken (estimators that want raw data use these)
+    # The board's own acceleration measurement, NED without gravity [m/s^2] (the IMU's specific
+    # force rotated by the firmware's attitude estimate), averaged over the interval that ends
+    # at t_acc; None where the feedback has no IMU stream.
+    a_meas: Vec | None = None
+    t_acc: float = 0.0
 
 
 @dataclass(frozen=True)

@@ -12,11 +12,24 @@ LQG adds the thesis's Kalman estimator: position feedback only (the estimator bu
 velocity), and an extra state per axis for the unknown acceleration that wind and thrust error
 apply, which the control law cancels. That is where the "adaptive" part of adaptive LQG lives:
 the disturbance estimate adapts the feed-forward to the conditions.
+
+The estimator fuses two sensors, as the thesis's observer fuses asynchronous ones: the late
+mocap positions, and, where the feedback carries it, the board's own acceleration (IMU specific
+force rotated by the firmware's attitude, 50 Hz; `feedback.ImuStream`). Measured acceleration
+minus what the commands explain is the disturbance itself, without the lag of differentiating
+positions twice. That includes the thrust model's own error: in flight the rotors' faster
+spin-up than spin-down rectifies the firmware's ESC jitter into ~13 % more thrust than the
+static map gives, and it changes with the manoeuvre. Innovations beyond 3 sigma are rejected
+(a manoeuvre the lag model does not describe is not wind), and nothing is learned while the
+setpoint is clipped (anti-windup) or on the ground. Measured on the helix in strong wind, 15
+seeds: 3.2 cm RMS with positions only, 2.4 cm mean (1.6-3.0 cm, one seed 6.0) with the
+acceleration (README).
 """
 
 from __future__ import annotations
 
 import math
+from collections import deque
 from typing import Any
 
 import numpy as np
@@ -99,6 +112,7 @@ class Lqr:
 
     def reset(self) -> None:
         self.integ = np.zeros(3)
+        self.saturated = False
         self.a_est = np.zeros(3)  # the lagged acceleration the last commands produce
         self.a_cmd = np.zeros(3)
 
@@ -116,6 +130,7 @@ class Lqr:
             acc = acc + extra
         sp = setpoint_from_accel(acc, ref.yaw, self.model)
         self.a_cmd = np.array(sp.accel)
+        self.saturated = sp.saturated
         self.a_est += (self.a_cmd - self.a_est) * (1.0 - np.exp(-dt / self.tau))
         return sp
 
@@ -127,33 +142,48 @@ class Lqg(Lqr):
     """LQR on the state of its own Kalman filter (position in; velocity and wind estimated)."""
 
     name = "lqg"
+    ACC_GATE = 3.0
 
     def __init__(self, model: ThrustModel, rate_hz: float = 100.0, pos_sigma: float = 1e-3,
-                 accel_sigma: float = 0.5, dist_sigma: float = 2.0, **kw: Any) -> None:
+                 accel_sigma: float = 0.5, dist_sigma: float = 2.0,
+                 dist_rate_sigma: float = 0.0, dist_lead: float = 0.0,
+                 acc_meas_sigma: float = 0.3, acc_z: bool = True, **kw: Any) -> None:
+        self.acc_axes = np.array([True, True, acc_z])
+        self.q_rate = dist_rate_sigma**2  # (reset, called by the base class, reads it)
+        self.r_acc = acc_meas_sigma**2 if acc_meas_sigma > 0 else math.inf
         super().__init__(model, rate_hz=rate_hz, **kw)
         self.pos_sigma = pos_sigma
         self.q_acc = accel_sigma**2
         self.q_dist = dist_sigma**2
+        self.dist_lead = dist_lead
         self.reset()
 
     def reset(self) -> None:
         super().reset()
-        self.x: np.ndarray | None = None  # per axis: position, velocity, disturbance accel
-        self.p_cov = np.tile(np.diag([1e-4, 1.0, 1.0]), (3, 1, 1))
+        # per axis: position, velocity, disturbance acceleration and its rate
+        self.x: np.ndarray | None = None
+        self.p_cov = np.tile(np.diag([1e-4, 1.0, 1.0, 1.0 if self.q_rate > 0 else 0.0]),
+                             (3, 1, 1))
         self.t_x = 0.0  # time of the estimate in x
         self.u_hist: list[tuple[float, np.ndarray]] = []  # (from time, lagged accel) since t_x
         self.ground_z = 0.0
         self.a_est_at_meas = np.zeros(3)
+        self.t_acc = 0.0
+        # (t, lagged accel model, the setpoint was clipped) of the last control steps
+        self.a_hist: deque[tuple[float, np.ndarray, bool]] = deque(maxlen=16)
 
     @staticmethod
-    def _predict(x: np.ndarray, dt: float, u: np.ndarray) -> np.ndarray:
-        f = np.array([[1.0, dt, dt * dt / 2], [0.0, 1.0, dt], [0.0, 0.0, 1.0]])
-        b = np.array([dt * dt / 2, dt, 0.0])
-        return np.asarray(x @ f.T + np.outer(u, b))
+    def _f(dt: float) -> np.ndarray:
+        return np.array([[1.0, dt, dt * dt / 2, dt**3 / 6], [0.0, 1.0, dt, dt * dt / 2],
+                         [0.0, 0.0, 1.0, dt], [0.0, 0.0, 0.0, 1.0]])
+
+    def _predict(self, x: np.ndarray, dt: float, u: np.ndarray) -> np.ndarray:
+        b = np.array([dt * dt / 2, dt, 0.0, 0.0])
+        return np.asarray(x @ self._f(dt).T + np.outer(u, b))
 
     def _predict_cov(self, pc: np.ndarray, dt: float) -> np.ndarray:
-        f = np.array([[1.0, dt, dt * dt / 2], [0.0, 1.0, dt], [0.0, 0.0, 1.0]])
-        qm = np.diag([0.0, self.q_acc * dt, self.q_dist * dt])
+        f = self._f(dt)
+        qm = np.diag([0.0, self.q_acc * dt, self.q_dist * dt, self.q_rate * dt])
         return np.asarray(f @ pc @ f.T + qm)
 
     def _estimate(self, state: State) -> np.ndarray:
@@ -162,15 +192,51 @@ class Lqg(Lqr):
         if state.p_meas is None:
             raise ValueError("lqg needs raw position measurements")
         if self.x is None:
-            self.x = np.zeros((3, 3))
+            self.x = np.zeros((3, 4))
             self.x[:, 0] = state.p_meas
             self.t_x = state.t_meas
             self.ground_z = float(state.p_meas[2])
         elif state.t_meas > self.t_x + 1e-9:
             self._fuse(self.x, state.p_meas, state.t_meas)
+        if state.a_meas is not None and state.t_acc > self.t_acc and math.isfinite(self.r_acc):
+            self._fuse_accel(state.a_meas, state.t_acc)
+        self.a_hist.append((state.t, self.a_est.copy(), self.saturated))
         self.a_est_at_meas = self.a_est.copy()
         assert self.x is not None
         return self._predict(self.x, max(state.t - self.t_x, 0.0), self.a_est)
+
+    def _fuse_accel(self, a_meas: np.ndarray, t_acc: float) -> None:
+        """The board's measured acceleration minus what the commands explain (their lagged
+        model, averaged over the measurement's interval) is a direct measurement of the
+        disturbance: no double differentiation of positions, so far less lag."""
+        self.t_acc = t_acc
+        span = [(a, sat) for t, a, sat in self.a_hist
+                if t_acc - 0.02 - 1e-9 <= t <= t_acc + 1e-9]
+        window = [a for a, _ in span]
+        # On the floor the IMU feels the floor's push; while the setpoint is clipped (tilt or
+        # thrust limit) the attitude loop runs outside the lag model, and what the model does
+        # not explain is not wind: learning it there would wind the estimate up.
+        if not window or self._on_ground or any(sat for _, sat in span):
+            return
+        assert self.x is not None
+        z = a_meas - np.mean(window, axis=0)
+        pc = self.p_cov
+        s = pc[:, 2, 2] + self.r_acc
+        innov = z - self.x[:, 2]
+        # Horizontal axes only: vertically the thrust model's own error (10-15 % of the weight,
+        # it changes with the thrust) dominates what the accelerometer says. And an innovation
+        # beyond GATE sigma is a model failure (a manoeuvre the lag model does not describe),
+        # not wind.
+        use = self.acc_axes & (innov**2 < self.ACC_GATE**2 * s)
+        if not use.any():
+            return
+        k = np.where(use[:, None], pc[:, :, 2] / s[:, None], 0.0)
+        self.x = self.x + k * innov[:, None]
+        self.p_cov = pc - k[:, :, None] * pc[:, None, 2, :]
+
+    @property
+    def _on_ground(self) -> bool:
+        return self.x is None or bool(self.x[2, 0] > self.ground_z - 0.2)
 
     def _fuse(self, x0: np.ndarray, p_meas: np.ndarray, t_meas: float) -> None:
         dt_m = t_meas - self.t_x
@@ -184,11 +250,11 @@ class Lqg(Lqr):
         # On the ground the rotors push against the floor: what the commands do not explain
         # is the floor, not wind, so the disturbance is learned only once airborne.
         if p_meas[2] > self.ground_z - 0.2:
-            x[:, 2] = 0.0
+            x[:, 2:] = 0.0
         self.x, self.p_cov, self.t_x = x, pc, t_meas
 
     def update(self, state: State, ref: Ref, dt: float) -> Setpoint:
         x = self._estimate(state)
         e = ref.p - x[:, 0]
         de = ref.v - x[:, 1]
-        return self._law(e, de, ref, dt, extra=-x[:, 2])
+        return self._law(e, de, ref, dt, extra=-(x[:, 2] + self.dist_lead * x[:, 3]))

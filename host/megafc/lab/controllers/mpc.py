@@ -188,6 +188,7 @@ class Mpc(Lqr):
             acc = acc + extra
         sp = setpoint_from_accel(acc, ref.yaw, self.model)
         self.a_cmd = np.array(sp.accel)
+        self.saturated = sp.saturated
         self.a_est += (self.a_cmd - self.a_est) * (1.0 - np.exp(-dt / self.tau))
         return sp
 
