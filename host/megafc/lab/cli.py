@@ -208,7 +208,7 @@ def main(args: argparse.Namespace) -> int:
     if args.plot is not None:
         from megafc.lab.plot import paths
 
-        paths(logs, header, args.plot)
+        paths(logs, header, args.plot, trajectory.build(args.trajectory))
     if args.json:
         print(json.dumps(doc, indent=2))
     else:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -11,13 +12,35 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from megafc.lab.runner import LabLog
+from megafc.lab.trajectory import SPLINE_OBSTACLES, Box, Trajectory
 
 
-def paths(logs: dict[str, LabLog], title: str, out: Path) -> None:
-    """Every controller's flown path (tracking phase) over the reference, z up."""
+def _box(ax: Any, box: Box) -> None:
+    """The edges of an obstacle, z up."""
+    (x0, y0, z0), (x1, y1, z1) = box.lo, box.hi
+    for xs, ys, zs in (([x0, x1], [y0, y0], [z0, z0]), ([x0, x1], [y1, y1], [z0, z0]),
+                       ([x0, x1], [y0, y0], [z1, z1]), ([x0, x1], [y1, y1], [z1, z1]),
+                       ([x0, x0], [y0, y1], [z0, z0]), ([x1, x1], [y0, y1], [z0, z0]),
+                       ([x0, x0], [y0, y1], [z1, z1]), ([x1, x1], [y0, y1], [z1, z1]),
+                       ([x0, x0], [y0, y0], [z0, z1]), ([x1, x1], [y0, y0], [z0, z1]),
+                       ([x0, x0], [y1, y1], [z0, z1]), ([x1, x1], [y1, y1], [z0, z1])):
+        ax.plot(xs, ys, [-z for z in zs], color="tab:red", lw=0.8, alpha=0.7)
+
+
+def paths(logs: dict[str, LabLog], title: str, out: Path,
+          traj: Trajectory | None = None) -> None:
+    """Every controller's flown path (tracking phase) over the reference, z up; the spline's
+    obstacles and the landing pad's track where the trajectory has them."""
     fig = plt.figure(figsize=(11, 5.5))
     ax = fig.add_subplot(1, 2, 1, projection="3d")
     ax_err = fig.add_subplot(1, 2, 2)
+    if traj is not None and traj.name == "spline":
+        for box in SPLINE_OBSTACLES:
+            _box(ax, box)
+    if traj is not None and traj.pad is not None:
+        track = np.array([traj.pad.position(t) for t in np.linspace(0.0, 12.0, 50)])
+        ax.plot(track[:, 0], track[:, 1], -track[:, 2], color="0.5", lw=3, alpha=0.6,
+                label="pad (12 s)")
     ref_drawn = False
     for name, log in logs.items():
         sel = np.array([ph == "track" for ph in log.phase])
