@@ -96,3 +96,19 @@ def test_landing_flight_touches_down_on_the_pad() -> None:
     assert land["success"], land
     assert land["miss_m"] <= 0.10 and land["relative_speed_m_s"] <= 0.5
     assert not rep["crashed"] and not rep["armed_at_end"]
+
+
+def test_warp_enters_a_moving_trajectory_from_rest() -> None:
+    helix = tr.helix()
+    w = tr.Warp(2.0)
+    start = w.ref(helix, 0.0)
+    assert start.p == pytest.approx(helix.sample(0.0).p)
+    assert start.v == pytest.approx(np.zeros(3)) and start.a == pytest.approx(np.zeros(3))
+    for t in (2.0 - 1e-6, 2.0 + 1e-6):  # joins the trajectory at full speed, delayed by 1 s
+        r = w.ref(helix, t)
+        assert r.v == pytest.approx(helix.sample(t - 1.0).v, abs=1e-4)
+        assert r.a == pytest.approx(helix.sample(t - 1.0).a, abs=1e-3)
+    for t in (0.3, 1.1, 1.8):
+        assert _num(lambda s: w.ref(helix, s).p, t) == pytest.approx(w.ref(helix, t).v, abs=1e-5)
+        assert _num(lambda s: w.ref(helix, s).v, t) == pytest.approx(w.ref(helix, t).a, abs=1e-4)
+        assert _num(lambda s: w.ref(helix, s).a, t) == pytest.approx(w.ref(helix, t).j, abs=1e-3)
