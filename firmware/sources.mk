@@ -26,6 +26,7 @@ FC_SRCS := \
 	flight/heading.c \
 	sensors/compass.c \
 	sensors/magcal.c \
+	sensors/imu_scale.c \
 	telemetry/mav.c \
 	telemetry/mav_text.c \
 	telemetry/mav_auth.c \

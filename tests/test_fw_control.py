@@ -1,4 +1,7 @@
-"""PID, mixer and battery compensation as plain functions."""
+"""PID, mixer and battery compensation as plain functions.
+
+The PID runs in fixed point (flight/pid.h): rates in rad/s Q20 in, a pulse in us Q8 out; these
+helpers convert at the boundary so the tests speak in rad/s and us."""
 
 from __future__ import annotations
 
@@ -21,8 +24,17 @@ def coeffs(g, dt=0.004, lpf=0.0):
     return c
 
 
+RATE_ONE = 1 << lib.PID_RATE_Q
+OUT_ONE = 1 << lib.PID_OUT_Q
+INT_ONE = 1 << lib.PID_INT_Q
+
+
+def rate_q(v):
+    return int(round(v * RATE_ONE))
+
+
 def upd(s, g, sp, meas, dt=0.004, lpf=0.0):
-    return lib.pid_update(s, coeffs(g, dt, lpf), sp, meas)
+    return lib.pid_update(s, coeffs(g, dt, lpf), rate_q(sp), rate_q(meas)) / OUT_ONE
 
 
 def new_pid():
@@ -34,6 +46,7 @@ def new_pid():
 def test_pid_proportional_sign():
     s = new_pid()
     assert upd(s, gains(kp=2.0), 10.0, 4.0) == pytest.approx(12.0)
+    assert upd(s, gains(kp=2.0), 4.0, 10.0) == pytest.approx(-12.0)
 
 
 def test_pid_integral_clamped_and_reset():
@@ -42,7 +55,7 @@ def test_pid_integral_clamped_and_reset():
         out = upd(s, g, 10.0, 0.0)
     assert out == pytest.approx(20.0)
     lib.pid_reset(s)
-    assert s.integ == 0.0
+    assert s.integ == 0
     assert upd(s, g, 0.0, 0.0) == 0.0
 
 
@@ -52,7 +65,7 @@ def test_pid_output_clamp_and_no_windup():
         out = upd(s, g, 10.0, 0.0)
     assert out == pytest.approx(50.0)
     # Saturated the whole time: the integrator did not grow behind the clamp.
-    assert s.integ < 1.0
+    assert s.integ / INT_ONE < 1.0
 
 
 def test_pid_derivative_on_measurement_no_setpoint_kick():
@@ -74,13 +87,62 @@ def test_pid_derivative_filter_first_order():
 
 
 def test_pid_rejects_bad_samples():
+    # A float setpoint reaches the PID only through pid_rate_q, which refuses what is not a
+    # finite rate (the loop then holds the controller instead of feeding it).
+    q = ffi.new("int32_t *")
+    for bad in (math.nan, math.inf, -math.inf, 600.0):
+        assert not lib.pid_rate_q(bad, q)
+    assert lib.pid_rate_q(1.5, q) and q[0] == rate_q(1.5)
     s, g = new_pid(), gains(kp=1.0, ki=1.0)
     upd(s, g, 1.0, 0.0)
-    before = s.integ
-    upd(s, g, 1.0, math.nan)
-    assert s.integ == before
+    assert s.integ > 0
     c = ffi.new("pid_coeffs_t *")
     assert not lib.pid_coeffs(c, g, 0.0, 0.0) and not lib.pid_coeffs(c, g, -1.0, 0.0)
+
+
+def test_pid_matches_the_float_reference():
+    """Random gains, filters and rate histories: the fixed-point PID follows the float form it
+    replaced (parallel PID, derivative on the measurement through dt / (RC + dt), clamps,
+    anti-windup) to within 0.02 us plus 0.1 % of the output, with the coefficients it was given
+    (each within half a unit of its int16 format)."""
+    import random
+
+    rnd = random.Random(3)
+    for _ in range(40):
+        kp, ki, kd = rnd.uniform(0, 300), rnd.uniform(0, 2000), rnd.uniform(0, 5)
+        i_lim, o_lim, lpf = rnd.uniform(20, 300), rnd.uniform(100, 500), rnd.choice([0, 60])
+        dt = 0.004
+        c = coeffs(gains(kp, ki, kd, i_lim, o_lim), dt, lpf)
+        s = new_pid()
+        alpha = 1.0 if lpf <= 0 else (lambda w: w / (1 + w))(2 * math.pi * lpf * dt)
+        # the int16 coefficients, each rounded to its format
+        for want_c, got_c, q in ((kp, c.kp, lib.PID_KP_Q), (ki * dt, c.ki_dt, lib.PID_KI_Q),
+                                 (kd / dt, c.kd_inv_dt, lib.PID_KD_Q)):
+            assert abs(got_c / 2**q - want_c) <= 0.5 / 2**q
+        if lpf > 0:
+            assert abs(c.d_alpha / 2**lib.PID_ALPHA_Q - alpha) <= 0.5 / 2**lib.PID_ALPHA_Q
+            alpha = c.d_alpha / 2**lib.PID_ALPHA_Q
+        kp, ki = c.kp / 2**lib.PID_KP_Q, c.ki_dt / 2**lib.PID_KI_Q / dt
+        kd = c.kd_inv_dt / 2**lib.PID_KD_Q * dt
+        integ = d_filt = 0.0
+        prev = None
+        meas = 0.0
+        for _ in range(200):
+            sp = rnd.uniform(-2, 2)
+            meas += rnd.uniform(-0.05, 0.05)
+            got = lib.pid_update(s, c, rate_q(sp), rate_q(meas)) / OUT_ONE
+            err = sp - meas
+            delta = 0.0 if prev is None else prev - meas
+            prev = meas
+            d_filt += alpha * (delta - d_filt)
+            di = ki * dt * err
+            integ = max(-i_lim, min(i_lim, integ + di))
+            out = kp * err + integ + kd / dt * d_filt
+            want = max(-o_lim, min(o_lim, out))
+            if abs(out) > o_lim and (out < 0) == (err < 0):
+                integ = max(-i_lim, min(i_lim, integ - di))
+            assert got == pytest.approx(want, abs=0.02 + 1e-3 * abs(want))
+            integ = s.integ / INT_ONE  # the references stay in step (rounding does not drift)
 
 
 def mix(frame, thr, r, p, y):

@@ -7,11 +7,13 @@
 #include "fc_imu.h"
 #include "fc_safety.h"
 #include "flight/accel_cal.h"
+#include "flight/fxq.h"
 #include "flight/mixer.h"
 #include "flight/units.h"
 #include "hal/hal.h"
 #include "loop_stage.h"
 #include "rx/rc_map.h"
+#include "sensors/imu_scale.h"
 #include "telemetry/mav.h"
 #include "telemetry/mav_setup.h"
 
@@ -20,8 +22,6 @@ fc_t fc;
 volatile uint8_t fc_stage; /* loop_stage.h: for the simavr profiler */
 static uint16_t fc_rc_mapped[RCMAP_CHANNELS]; /* stick widths after rx/rc_map.h, per tick */
 
-#define FC_GYRO_LSB_PER_DPS 65.5f  /* +-500 deg/s */
-#define FC_ACC_LSB_PER_G 4096.0f   /* +-8 g */
 #define FC_ESC_OFF_US 1000.0f      /* disarmed, start-up, calibration */
 /* The magnetometer samples at 100 Hz; the accelerometer correction is a 10 s loop, so 50 Hz
  * is plenty and saves two atan2f and a sqrtf (~6,000 AVR cycles) on four ticks of five; the
@@ -134,17 +134,21 @@ void fc_init(uint32_t now_us)
     mav_init(); /* after the parameters: sysid and stream rates come from them */
 }
 
-/* Sensor axes (FLU) -> body FRD, SI units; see docs/conventions.md. */
-static void fc_read_imu(float gyro_raw[3])
+/* Sensor axes (FLU) -> body FRD (docs/conventions.md): the gyro in integers every tick
+ * (sensors/imu_scale.h), bias removed. */
+static void fc_read_imu(int32_t gyro_raw[3])
+{
+    imus_gyro_q(fc.mpu.gyro, gyro_raw);
+    for (int i = 0; i < 3; i++) {
+        fc.gyro_q[i] = gyro_raw[i] - fc.gyro_bias_q[i];
+    }
+}
+
+/* The accelerometer in m/s^2, only on the ticks that use it (the correction's, a calibration's)
+ * and on every fifth for telemetry: ~1,100 AVR cycles of float work. */
+static void fc_read_acc(void)
 {
     const mpu_t *m = &fc.mpu;
-    const float g_scale = UNITS_DEG2RAD / FC_GYRO_LSB_PER_DPS;
-    gyro_raw[0] = (float)m->gyro[0] * g_scale;
-    gyro_raw[1] = -(float)m->gyro[1] * g_scale;
-    gyro_raw[2] = -(float)m->gyro[2] * g_scale;
-    for (int i = 0; i < 3; i++) {
-        fc.gyro[i] = gyro_raw[i] - fc.gyro_bias[i];
-    }
     /* six-position calibration and level trims folded into k * counts - c (accel_cal.h);
      * their parameters change only while disarmed, so an armed tick never pays the rebuild */
     static acal_coeffs_t acc_k;
@@ -159,6 +163,22 @@ static void fc_read_imu(float gyro_raw[3])
     acal_apply(&acc_k, m->accel, fc.acc);
 }
 
+/* Float copies of the loop's integers that only telemetry reads (its fastest stream is 50 Hz)
+ * are refreshed on one tick of five, not the accelerometer correction's (three conversions,
+ * ~350 AVR cycles). */
+static bool fc_copy_tick(void)
+{
+    return fc.acc_phase == 1u;
+}
+
+/* The gyro in float for the attitude filter (and telemetry). */
+static void fc_float_copies(void)
+{
+    for (int i = 0; i < 3; i++) {
+        fc.gyro[i] = fxq_to_f(fc.gyro_q[i], FXQ_RATE_Q);
+    }
+}
+
 /* cos(ATT_ACC_TILT), recomputed only when the parameter changes (cosf: ~2000 AVR cycles). */
 static float fc_cos_acc_tilt(void)
 {
@@ -170,8 +190,12 @@ static float fc_cos_acc_tilt(void)
     return cosine;
 }
 
-static void fc_calibration_step(const float gyro_raw[3], uint32_t now_us)
+static void fc_calibration_step(const int32_t gyro_raw_q[3], uint32_t now_us)
 {
+    float gyro_raw[3];
+    for (int i = 0; i < 3; i++) {
+        gyro_raw[i] = fxq_to_f(gyro_raw_q[i], FXQ_RATE_Q);
+    }
     if (fc.cal_n == 0) {
         memcpy(fc.cal_first, gyro_raw, sizeof(fc.cal_first));
     }
@@ -195,7 +219,8 @@ static void fc_calibration_step(const float gyro_raw[3], uint32_t now_us)
     float acc_mean[3];
     for (int i = 0; i < 3; i++) {
         fc.gyro_bias[i] = fc.cal_sum[i] / (float)fc.cal_n;
-        fc.gyro[i] = gyro_raw[i] - fc.gyro_bias[i];
+        fc.gyro_bias_q[i] = fxq_from_f_r(fc.gyro_bias[i], FXQ_RATE_Q);
+        fc.gyro_q[i] = gyro_raw_q[i] - fc.gyro_bias_q[i];
         acc_mean[i] = fc.cal_acc_sum[i] / (float)fc.cal_n;
     }
     fc.calibrating = false;
@@ -289,15 +314,29 @@ static const fc_stick_scale_t *fc_stick_scale(void)
     return &k;
 }
 
+/* The stick setpoints change only when a stick pulse (50 Hz) or a parameter does: they are
+ * recomputed then (~25 float operations) and copied on the other four ticks of five. */
 static void fc_stick_setpoint(void)
 {
-    const fc_stick_scale_t *k = fc_stick_scale();
-    fc.sp.roll = fc_stick(fc_rc_us(RC_CH_ROLL), k->band, k->inv_span) * k->max_angle;
-    /* stick forward: nose down */
-    fc.sp.pitch = -fc_stick(fc_rc_us(RC_CH_PITCH), k->band, k->inv_span) * k->max_angle;
-    fc.sp.yaw_rate = fc_stick(fc_rc_us(RC_CH_YAW), k->band, k->inv_span) * k->max_yaw_rate;
-    float thr = (float)fc_rc_us(RC_CH_THROTTLE);
-    fc.sp.throttle = (thr > k->thr_max) ? k->thr_max : thr;
+    static fc_setpoint_t sp;
+    static uint16_t us[4], gen_done;
+    static bool done;
+    uint16_t now[4] = {fc_rc_us(RC_CH_ROLL), fc_rc_us(RC_CH_PITCH), fc_rc_us(RC_CH_YAW),
+                       fc_rc_us(RC_CH_THROTTLE)};
+    uint16_t gen = param_generation();
+    if (!done || gen != gen_done || memcmp(now, us, sizeof(us)) != 0) {
+        const fc_stick_scale_t *k = fc_stick_scale();
+        sp.roll = fc_stick(now[0], k->band, k->inv_span) * k->max_angle;
+        /* stick forward: nose down */
+        sp.pitch = -fc_stick(now[1], k->band, k->inv_span) * k->max_angle;
+        sp.yaw_rate = fc_stick(now[2], k->band, k->inv_span) * k->max_yaw_rate;
+        float thr = (float)now[3];
+        sp.throttle = (thr > k->thr_max) ? k->thr_max : thr;
+        memcpy(us, now, sizeof(us));
+        gen_done = gen;
+        done = true;
+    }
+    fc.sp = sp;
 }
 
 /* Rate gains per radian: the parameters are per degree (the thesis's units), the loop runs in
@@ -319,15 +358,6 @@ static float fc_clampf(float v, float lo, float hi)
     return (v < lo) ? lo : ((v > hi) ? hi : v);
 }
 
-/* v into [-lim, lim] for lim >= 0, by bit tests (units.h); NaN becomes +-lim. */
-static float fc_clamp_sym(float v, float lim)
-{
-    if (!units_abs_above(v, lim)) {
-        return v;
-    }
-    return (units_bits(v) >> 31) ? -lim : lim;
-}
-
 /* A degraded IMU delivers a usable sample only every few frames and the controllers then run
  * at that period: loop gain times period must stay well below 2, so proportional and derivative
  * gains shrink with the period (1 up to two frames; 1/8 at one sample in 16). */
@@ -336,27 +366,62 @@ static float fc_gain_scale(void)
     return (fc.ctrl_dt > 0.0081f) ? 0.008f / fc.ctrl_dt : 1.0f;
 }
 
-/* The rate controllers' coefficients, rebuilt only when a parameter changed or the control
- * period did (it is a whole number of frames): rebuilding costs two divisions and a dozen
- * multiplications, ~3,000 AVR cycles. */
-static const pid_coeffs_t *fc_rate_coeffs(void)
+/* The controllers' integer coefficients: the angle loop's and the three rate PIDs'. */
+typedef struct {
+    pid_coeffs_t rate[3];
+    int16_t kp_angle; /* 1/s, Q9, with the gain scale */
+    int32_t rate_max; /* ANGLE_RATE_MAX, rad/s Q20 */
+} fc_ctrl_coeffs_t;
+
+/* Rebuilt only when a parameter changed or the control period did (it is a whole number of
+ * frames; compared by its bits, no float comparison): rebuilding costs two divisions and a few
+ * dozen float operations, ~4,000 AVR cycles. */
+static const fc_ctrl_coeffs_t *fc_ctrl_coeffs(void)
 {
-    static pid_coeffs_t c[3];
-    static float dt_done = -1.0f;
+    static fc_ctrl_coeffs_t c;
+    static uint32_t dt_done;
     static uint16_t gen_done;
+    static bool done;
     uint16_t gen = param_generation();
-    if (fc.ctrl_dt != dt_done || gen != gen_done) {
+    if (!done || units_bits(fc.ctrl_dt) != dt_done || gen != gen_done) {
         float scale = fc_gain_scale();
         for (int i = 0; i < 3; i++) {
             pid_gains_t g = fc_rate_gains(i);
             g.kp *= scale;
             g.kd *= scale;
-            pid_coeffs(&c[i], &g, fc.ctrl_dt, fc_p(P_RATE_D_LPF));
+            pid_coeffs(&c.rate[i], &g, fc.ctrl_dt, fc_p(P_RATE_D_LPF));
         }
-        dt_done = fc.ctrl_dt;
+        c.kp_angle = fxq_coef(fc_p(P_ANGLE_P) * scale, 9);
+        c.rate_max = fxq_from_f_r(fc_stick_scale()->rate_max, FXQ_RATE_Q);
+        dt_done = units_bits(fc.ctrl_dt);
         gen_done = gen;
+        done = true;
     }
-    return c;
+    return &c;
+}
+
+/* A float setpoint in a Q format, converted again only when its bits changed (it changes with
+ * a stick pulse, 50 Hz, or a failsafe or offboard setpoint). False for NaN, infinity or
+ * |v| >= lim: the controllers then hold. */
+typedef struct {
+    uint32_t bits;
+    int32_t q;
+    bool ok;
+} fc_q_cache_t;
+
+static bool fc_q_cached(fc_q_cache_t *c, float v, int q, float lim)
+{
+    uint32_t b = units_bits(v);
+    if (b == 0u) { /* +0, also the cache's initial bits */
+        c->bits = 0u;
+        c->q = 0;
+        c->ok = true;
+    } else if (b != c->bits) {
+        c->bits = b;
+        c->ok = units_finite(v) && !units_abs_above(v, lim);
+        c->q = c->ok ? fxq_from_f(v, q) : 0;
+    }
+    return c->ok;
 }
 
 /* A pulse in us as 1/16 us (inputs are pulses and PID outputs, |v| < 4000 us). ldexpf scales by
@@ -390,41 +455,65 @@ static const fc_mix_limits_t *fc_mix_limits(void)
     return &m;
 }
 
-static void fc_output(float throttle, const float u[3]);
+static void fc_output(int32_t throttle, const int32_t u[3]);
 
-/* Angle loop (P, self-level) -> rate loop (PID) -> mixer -> battery compensation. */
-static void fc_control(void)
+static int32_t att_roll_q(const att_t *a)
 {
-    float rate_max = fc_stick_scale()->rate_max;
-    float kp_angle = fc_p(P_ANGLE_P) * fc_gain_scale();
-    fc.rate_sp[0] = fc_clamp_sym(kp_angle * (fc.sp.roll - fc.att.roll), rate_max);
-    fc.rate_sp[1] = fc_clamp_sym(kp_angle * (fc.sp.pitch - fc.att.pitch), rate_max);
-    fc.rate_sp[2] = fc.sp.yaw_rate;
-
-    /* On the ground with the throttle down, the integrators would only wind up. */
-    if (fc.sp.throttle < (float)ARM_STICK_LOW) {
-        fc_reset_controllers();
-    }
-    float u[3];
-    const pid_coeffs_t *coeffs = fc_rate_coeffs();
-    for (int i = 0; i < 3; i++) {
-        u[i] = pid_update(&fc.rate_pid[i], &coeffs[i], fc.rate_sp[i], fc.gyro[i]);
-    }
-    fc_output(fc.sp.throttle, u);
+    return fxq_from_f(a->roll, FXQ_ANG_Q);
 }
 
-/* Collective and the three axis commands (us) -> mixer -> battery compensation -> pulses. */
-static void fc_output(float throttle, const float u[3])
+static int32_t att_pitch_q(const att_t *a)
 {
-    /* Mixer and battery compensation in 1/16 us integers (mixer.h): four float-to-integer
-     * conversions instead of ~40 float operations. */
+    return fxq_from_f(a->pitch, FXQ_ANG_Q);
+}
+
+/* Angle loop (P, self-level) -> rate loop (PID) -> mixer -> battery compensation, in fixed
+ * point (flight/fxq.h): rates rad/s Q20, angles rad Q26, pulses us Q8 then Q4. */
+static void fc_control(void)
+{
+    static fc_q_cache_t sp_q[3], thr_q;
+    const fc_ctrl_coeffs_t *c = fc_ctrl_coeffs();
+    bool sp_ok = fc_q_cached(&sp_q[0], fc.sp.roll, FXQ_ANG_Q, 8.0f) &&
+                 fc_q_cached(&sp_q[1], fc.sp.pitch, FXQ_ANG_Q, 8.0f) &&
+                 fc_q_cached(&sp_q[2], fc.sp.yaw_rate, FXQ_RATE_Q, 64.0f);
+    bool thr_ok = fc_q_cached(&thr_q, fc.sp.throttle, MIX_Q_SHIFT, 4000.0f);
+    const int32_t ang[2] = {att_roll_q(&fc.att), att_pitch_q(&fc.att)};
+    for (int i = 0; i < 2; i++) {
+        /* Q26 * Q9 / 2^16 = Q19 */
+        fc.rate_sp_q[i] = fxq_clamp(fxq_mul16(sp_q[i].q - ang[i], c->kp_angle) * 2, c->rate_max);
+    }
+    fc.rate_sp_q[2] = sp_q[2].q;
+    if (fc_copy_tick()) {
+        for (int i = 0; i < 3; i++) {
+            fc.rate_sp[i] = fxq_to_f(fc.rate_sp_q[i], FXQ_RATE_Q);
+        }
+    }
+
+    /* On the ground with the throttle down, the integrators would only wind up. */
+    if (thr_ok && thr_q.q < (int32_t)ARM_STICK_LOW * MIX_Q_ONE) {
+        fc_reset_controllers();
+    }
+    int32_t u[3];
+    for (int i = 0; i < 3; i++) {
+        /* a bad setpoint must not poison the integrators: hold */
+        u[i] = (sp_ok ? pid_update(&fc.rate_pid[i], &c->rate[i], fc.rate_sp_q[i], fc.gyro_q[i])
+                      : fc.rate_pid[i].out) >>
+               (PID_OUT_Q - MIX_Q_SHIFT);
+    }
+    fc_output(thr_ok ? thr_q.q : (int32_t)FC_ESC_OFF_US * MIX_Q_ONE, u);
+}
+
+/* Collective and the three axis commands (us Q4) -> mixer -> battery compensation -> pulses. */
+static void fc_output(int32_t throttle, const int32_t u[3])
+{
+    /* Mixer and battery compensation in 1/16 us integers (mixer.h). */
     FC_STAGE(MIXER);
     const fc_mix_limits_t *lim = fc_mix_limits();
-    int32_t thr = fc_q4(throttle);
+    int32_t thr = throttle;
     if (thr < lim->idle) {
         thr = lim->idle;
     }
-    mix_apply_q(lim->frame, thr, fc_q4(u[0]), fc_q4(u[1]), fc_q4(u[2]), fc.motor);
+    mix_apply_q(lim->frame, thr, u[0], u[1], u[2], fc.motor);
     mix_limit_q(fc.motor, lim->idle, lim->max);
     for (int i = 0; i < 4; i++) {
         int32_t q = bat_compensate_q(fc.motor[i], lim->idle, fc.bat_gain_q14);
@@ -466,8 +555,8 @@ static void fc_update_trim(void)
     }
     if (++fc.trim_n >= 64u) {
         for (int i = 0; i < 3; i++) {
-            fc.trim[i] = fc.trim_sum[i] * (1.0f / 64.0f);
-            fc.trim_sum[i] = 0.0f;
+            fc.trim[i] = fxq_to_f(fc.trim_sum[i], PID_INT_Q + 6); /* mean of 64 */
+            fc.trim_sum[i] = 0;
         }
         fc.trim_n = 0;
     }
@@ -697,8 +786,12 @@ void fc_tick(uint32_t now_us)
     FC_STAGE(SENSOR);
     fc.imu_fresh = imu_reading && fc_imu_read_finish(now_us);
     if (fc.imu_fresh) {
-        float gyro_raw[3];
+        int32_t gyro_raw[3];
         fc_read_imu(gyro_raw);
+        if (acc_due || fc.calibrating) {
+            fc_read_acc();
+        }
+        fc_float_copies();
         FC_STAGE(ESTIMATE);
         if (fc.calibrating) {
             fc_calibration_step(gyro_raw, now_us);
@@ -732,9 +825,11 @@ void fc_tick(uint32_t now_us)
         fc.safe_phase = 0;
         fc.safe_dt = 0.0f;
     }
-    /* The magnetometer is read behind the control computation. */
+    /* The magnetometer is read behind the control computation; not while the IMU is being
+     * re-initialised, whose register writes (fc_imu_disarmed, below) need the bus free. */
     FC_STAGE(SLOW);
-    bool mag_started = fc.mag_phase == 0 && mpu_read_mag_start(&fc.mpu);
+    bool mag_started =
+        fc.mag_phase == 0 && fc.imu_reinit_stage == 0u && mpu_read_mag_start(&fc.mpu);
 
     FC_STAGE(CONTROL);
     bool rc_ok = rc_sticks_fresh(&fc.rc, now_us, fc_rx_timeout_us());
@@ -785,7 +880,8 @@ void fc_tick(uint32_t now_us)
      * missed read holds the pulses instead of feeding the PID a stale gyro. */
     if (arm_is_armed(&fc.arm) && fc.imu_blind) {
         /* No attitude at all: hold the integrators' trims and sink (fc_imu.c). */
-        fc_output(fc.imu_blind_thr, fc.trim);
+        int32_t trim_q[3] = {fc_q4(fc.trim[0]), fc_q4(fc.trim[1]), fc_q4(fc.trim[2])};
+        fc_output(fc_q4(fc.imu_blind_thr), trim_q);
     } else if (arm_is_armed(&fc.arm)) {
         if (fc.imu_fresh) {
             if (fc.ctrl_held_frames > 1u) { /* reads were missed: the period since the last run */

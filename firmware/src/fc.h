@@ -113,7 +113,7 @@ typedef struct {
     uint32_t imu_blind_since_us;
     float imu_blind_thr;      /* us, collective of the blind descent */
     float trim[3];            /* us, rate integrators averaged over ~1.3 s (held when blind) */
-    float trim_sum[3];
+    int32_t trim_sum[3];      /* sums of the integrators, us Q16 (flight/pid.h) */
     uint8_t trim_n;
     uint8_t ctrl_held_frames; /* frames since the controllers last ran */
     att_t att;
@@ -126,9 +126,11 @@ typedef struct {
     crash_kind_t crash_kind; /* set by the crash check: the core disarms */
     pid_state_t rate_pid[3];
 
-    /* sensors in body FRD, SI units */
-    float gyro[3];       /* rad/s, bias removed */
-    float acc[3];        /* m/s^2 specific force, trimmed */
+    /* sensors in body FRD: the loop's integers and float copies in SI units */
+    int32_t gyro_q[3];   /* rad/s Q20 (flight/fxq.h), bias removed: what the loop uses */
+    int32_t gyro_bias_q[3];
+    float gyro[3];       /* rad/s, bias removed (copy of gyro_q for telemetry) */
+    float acc[3];        /* m/s^2 specific force, trimmed (refreshed when the loop needs it) */
     compass_t compass;   /* magnetometer: calibration, heading, on-board calibration */
     float gyro_bias[3];  /* rad/s */
 
@@ -144,7 +146,8 @@ typedef struct {
     fc_mode_t mode;
     offb_t offb;          /* offboard setpoints (telemetry: SET_ATTITUDE_TARGET) */
     fc_setpoint_t sp;
-    float rate_sp[3];     /* rad/s */
+    int32_t rate_sp_q[3]; /* rad/s Q20 */
+    float rate_sp[3];     /* rad/s (copy of rate_sp_q for telemetry) */
     int32_t motor[4];     /* 1/16 us (MIX_Q_ONE), mixed and limited, before battery compensation */
     uint16_t esc_us[4];   /* what was written */
     float bat_gain;

@@ -1,26 +1,23 @@
-/* pid.c - PID controller, parallel form, output in actuator units. */
+/* pid.c - PID controller, parallel form, output in actuator units, in fixed point.
+ *
+ * Three rate PIDs run every tick; in float they cost ~12 soft-float operations each (~1,500 AVR
+ * cycles). Here every product is one fxq_mul16 (an int32 signal times an int16 coefficient, two
+ * 16-bit multiplications) and the rest is int32 additions and comparisons. Resolution: rates
+ * 1e-6 rad/s, the integrator 1.5e-5 us, the output 1/256 us (the ESC pulse is rounded to 1 us);
+ * gains 1/16 us per rad/s (kp), 1/1024 us per rad (ki * dt), 1/4 (kd / dt).
+ */
 #include "flight/pid.h"
 
-#include <math.h>
-
+#include "flight/fxq.h"
 #include "flight/units.h"
-
-/* Limits are parameters >= 0 and v is finite here, so the bit tests of units.h apply. */
-static float pid_clamp(float v, float lim)
-{
-    if (!units_abs_above(v, lim)) {
-        return v;
-    }
-    return (units_bits(v) >> 31) ? -lim : lim;
-}
 
 void pid_reset(pid_state_t *s)
 {
-    s->integ = 0.0f;
-    s->prev_meas = 0.0f;
-    s->d_filt = 0.0f;
+    s->integ = 0;
+    s->prev_meas = 0;
+    s->d_filt = 0;
     s->has_prev = false;
-    s->p = s->i = s->d = s->out = 0.0f;
+    s->p = s->i = s->d = s->out = 0;
 }
 
 bool pid_coeffs(pid_coeffs_t *c, const pid_gains_t *g, float dt, float d_lpf_hz)
@@ -28,55 +25,64 @@ bool pid_coeffs(pid_coeffs_t *c, const pid_gains_t *g, float dt, float d_lpf_hz)
     if (!(dt > 0.0f)) {
         return false;
     }
-    c->kp = g->kp;
-    c->ki_dt = g->ki * dt;
-    c->kd_inv_dt = g->kd / dt;
+    c->kp = fxq_coef(g->kp, PID_KP_Q);
+    c->ki_dt = fxq_coef(g->ki * dt, PID_KI_Q);
+    c->kd_inv_dt = fxq_coef(g->kd / dt, PID_KD_Q);
+    c->d_alpha = 0;
     if (d_lpf_hz > 0.0f) {
         float w = 2.0f * UNITS_PI * d_lpf_hz * dt;
-        c->d_alpha = w / (1.0f + w); /* exact first-order step: dt / (RC + dt) */
-    } else {
-        c->d_alpha = 1.0f;
+        c->d_alpha = fxq_coef(w / (1.0f + w), PID_ALPHA_Q); /* exact first-order step */
     }
-    c->i_limit = g->i_limit;
-    c->out_limit = g->out_limit;
+    c->i_limit = fxq_from_f_r(g->i_limit, PID_INT_Q);
+    c->out_limit = fxq_from_f_r(g->out_limit, PID_OUT_Q);
     return true;
 }
 
-float pid_update(pid_state_t *s, const pid_coeffs_t *c, float setpoint, float measurement)
+bool pid_rate_q(float v, int32_t *out)
 {
-    if (!units_finite(setpoint) || !units_finite(measurement)) {
-        return s->out; /* hold: a bad sample must not poison the integrator */
+    if (!units_finite(v) || units_abs_above(v, 511.0f)) {
+        return false;
     }
-    float err = setpoint - measurement;
-    s->p = c->kp * err;
+    *out = fxq_from_f(v, PID_RATE_Q);
+    return true;
+}
+
+int32_t pid_update(pid_state_t *s, const pid_coeffs_t *c, int32_t setpoint, int32_t measurement)
+{
+    int32_t err = setpoint - measurement;
+    s->p = fxq_mul16(err, c->kp); /* Q20 * Q4 / 2^16 = Q8 */
 
     /* Derivative on the measurement: a setpoint step gives no kick. Without a D gain (yaw's
-     * default) its filter is skipped (five float operations) and starts from zero when a gain
-     * is set. */
-    if (units_bits(c->kd_inv_dt) << 1) { /* kd != +-0 */
-        float delta = s->has_prev ? s->prev_meas - measurement : 0.0f;
-        s->d_filt += c->d_alpha * (delta - s->d_filt);
-        s->d = c->kd_inv_dt * s->d_filt;
+     * default) its filter is skipped and starts from zero when a gain is set. */
+    if (c->kd_inv_dt != 0) {
+        /* |change| below 32 rad/s per update (the gyro ends at 8.7 rad/s): Q24 fits */
+        int32_t delta = s->has_prev ? fxq_clamp(s->prev_meas - measurement, (int32_t)1 << 25) : 0;
+        delta *= 16; /* Q24 */
+        if (c->d_alpha == 0) {
+            s->d_filt = delta;
+        } else {
+            s->d_filt += fxq_mul16(delta - s->d_filt, c->d_alpha) * 2; /* Q24 * Q15 / 2^16 */
+        }
+        s->d = fxq_mul16(s->d_filt, c->kd_inv_dt) >> 2; /* Q24 * Q2 / 2^16 = Q10 */
     } else {
-        s->d_filt = 0.0f;
-        s->d = 0.0f;
+        s->d_filt = 0;
+        s->d = 0;
     }
     s->prev_meas = measurement;
     s->has_prev = true;
 
-    float di = c->ki_dt * err;
-    s->integ = pid_clamp(s->integ + di, c->i_limit);
-    s->i = s->integ;
+    int32_t di = fxq_mul16(err, c->ki_dt) * 4; /* Q20 * Q10 / 2^16 = Q14 */
+    s->integ = fxq_clamp(s->integ + di, c->i_limit);
 
-    float out = s->p + s->i + s->d;
-    bool saturated = units_abs_above(out, c->out_limit);
-    float limited = pid_clamp(out, c->out_limit);
-    /* Anti-windup: when the output saturates, do not keep integrating into the limit. (Signs by
-     * bit: a saturated output is not zero, and with err == 0 there is nothing to undo.) */
-    if (saturated && (units_bits(out) >> 31) == (units_bits(err) >> 31)) {
-        s->integ = pid_clamp(s->integ - di, c->i_limit);
-        s->i = s->integ;
+    int32_t out = s->p + (s->integ >> (PID_INT_Q - PID_OUT_Q)) + s->d;
+    bool saturated = out > c->out_limit || out < -c->out_limit;
+    int32_t limited = fxq_clamp(out, c->out_limit);
+    /* Anti-windup: when the output saturates, do not keep integrating into the limit. (With
+     * err == 0 there is nothing to undo.) */
+    if (saturated && ((out < 0) == (err < 0))) {
+        s->integ = fxq_clamp(s->integ - di, c->i_limit);
     }
+    s->i = s->integ >> (PID_INT_Q - PID_OUT_Q);
     s->out = limited;
     return limited;
 }

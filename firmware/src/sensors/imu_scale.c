@@ -1,0 +1,17 @@
+/* imu_scale.c - MPU counts -> body-frame rates in integers (sensors/imu_scale.h). */
+#include "sensors/imu_scale.h"
+
+/* counts * K / 2^7 with K < 2^16: |counts| <= 2^15, the product below 2^31. The division is an
+ * arithmetic shift (floor): below 1e-6 rad/s. */
+static int32_t imus_scale(int16_t c)
+{
+    return ((int32_t)c * (int32_t)(uint16_t)IMUS_GYRO_K_Q7) >> 7;
+}
+
+void imus_gyro_q(const int16_t counts[3], int32_t out[3])
+{
+    out[0] = imus_scale(counts[0]);
+    /* -(-32768) does not fit an int16: negate after scaling */
+    out[1] = -imus_scale(counts[1]);
+    out[2] = -imus_scale(counts[2]);
+}
