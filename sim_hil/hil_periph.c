@@ -1,7 +1,8 @@
 /* hil_periph.c - the board around the chip: ESC capture, receiver pulses, UART0, ADC0 and the
  * TWI slave glue onto the virtual register-file bus (vbus, the model the SIL uses too).
  *
- *   ESC     edges on PE3/PE4/PE5/PH3 (M1..M4), stamped with avr->cycle -> widths and periods
+ *   ESC     edges on PE3/PE4/PE5/PH3 (M1..M4), stamped with avr->cycle -> widths and periods;
+ *           OCR3A/B/C and OCR4A double-buffered in mode 14 as on the chip (simavr 1.6 is not)
  *   RC      PWM pulses on PB0..PB4, one 2.5 ms slot per channel inside a 50 Hz frame
  *   UART0   bytes both ways, the host->firmware side paced at the line's byte time
  *   ADC0    battery divider input in millivolts
@@ -18,6 +19,67 @@
 
 #include "hal/native/vbus.h"
 #include "hil.h"
+
+/* ---- ESC compare registers -------------------------------------------------------------------
+ * In mode 14 (fast PWM, TOP = ICRn) the ATmega2560 takes a written OCRnx at the next BOTTOM, so a
+ * pulse in flight keeps its width. simavr 1.6 applies the write at once and re-evaluates the
+ * output: a write after a pulse ended but before the new width raised a second, short pulse in
+ * the same frame (seen once the loop's ESC write moved to ~1.5 ms into the frame, inside the
+ * pulse range). The harness holds a written value and hands it to simavr's own handler one cycle
+ * after the next frame start (outside the timer's callback: the handler reschedules it). */
+enum { HIL_NOCR = 4 };
+static const avr_io_addr_t ocr_lo[HIL_NOCR] = { 0x98, 0x9A, 0x9C, 0xA8 }; /* OCR3A/B/C, OCR4A */
+static const avr_io_addr_t ocr_tccra[HIL_NOCR] = { 0x90, 0x90, 0x90, 0xA0 };
+static avr_io_write_t ocr_orig[HIL_NOCR];
+static void *ocr_orig_param[HIL_NOCR];
+static uint8_t ocr_pending;
+static uint8_t ocr_low[HIL_NOCR]; /* the written low bytes, held */
+
+static bool ocr_mode14(int i)
+{
+    uint8_t a = hil_avr->data[ocr_tccra[i]], b = hil_avr->data[ocr_tccra[i] + 1];
+    return ((a & 3u) | (((b >> 3) & 3u) << 2)) == 14u; /* WGMn1:0 in TCCRnA, WGMn3:2 in B */
+}
+
+static void ocr_write(avr_t *avr, avr_io_addr_t addr, uint8_t v, void *param)
+{
+    int i = (int)(intptr_t)param;
+    if (!ocr_mode14(i)) {
+        ocr_orig[i](avr, addr, v, ocr_orig_param[i]);
+        return;
+    }
+    /* The high byte is already in data[] (written first, it has no handler); the low byte waits
+     * here: simavr's handler compares the register's old value with the written one. */
+    (void)addr;
+    (void)avr;
+    ocr_low[i] = v;
+    ocr_pending |= (uint8_t)(1u << i);
+}
+
+static avr_cycle_count_t ocr_apply(avr_t *a, avr_cycle_count_t when, void *param)
+{
+    (void)when;
+    (void)param;
+    uint8_t p = ocr_pending;
+    ocr_pending = 0;
+    for (int i = 0; i < HIL_NOCR; i++)
+        if (p & (1u << i))
+            ocr_orig[i](a, ocr_lo[i], ocr_low[i], ocr_orig_param[i]);
+    return 0;
+}
+
+static void ocr_hook(avr_t *avr)
+{
+    for (intptr_t i = 0; i < HIL_NOCR; i++) {
+        int io = AVR_DATA_TO_IO(ocr_lo[i]);
+        ocr_orig[i] = avr->io[io].w.c;
+        ocr_orig_param[i] = avr->io[io].w.param;
+        if (ocr_orig[i]) {
+            avr->io[io].w.c = ocr_write;
+            avr->io[io].w.param = (void *)i;
+        }
+    }
+}
 
 /* ---- ESC capture ------------------------------------------------------------------------------ */
 hil_esc_t hil_esc[HIL_NESC];
@@ -55,8 +117,11 @@ static void esc_notify(struct avr_irq_t *irq, uint32_t value, void *param)
             }
         }
         e->rise = now;
-        if ((intptr_t)param == 0)
+        if ((intptr_t)param == 0) {
             hil_frame_edge(now);
+            if (ocr_pending)
+                avr_cycle_timer_register(hil_avr, 1, ocr_apply, NULL);
+        }
     } else if (e->rise) {
         e->width = now - e->rise;
         if (e->n == 0 || e->width < e->wmin)
@@ -296,6 +361,7 @@ void hil_periph_init(bool fast, bool trace)
                             uart_out, NULL);
     uart_in = avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_INPUT);
 
+    ocr_hook(avr);
     static const char esc_port[HIL_NESC] = { 'E', 'E', 'E', 'H' };
     static const int esc_pin[HIL_NESC] = { 3, 4, 5, 3 };
     for (intptr_t i = 0; i < HIL_NESC; i++)
