@@ -1,4 +1,7 @@
-"""Complementary filter: convergence, dt, gates, Euler kinematics."""
+"""Complementary filter: convergence, dt, gates, Euler kinematics.
+
+The propagation runs in fixed point (flight/attitude.h): rates in rad/s Q20, dt in us; these
+helpers convert at the boundary so the tests speak in rad/s and seconds."""
 
 from __future__ import annotations
 
@@ -23,6 +26,14 @@ def new_att():
     return a
 
 
+def rates(*w):
+    return ffi.new("int32_t[3]", [int(round(x * (1 << lib.ATT_RATE_Q))) for x in w])
+
+
+def us(dt):
+    return int(round(dt * 1e6))
+
+
 def accel_for(roll, pitch):
     """Specific force at rest for a ZYX attitude (conventions.md)."""
     return ffi.new("float[3]", [G * math.sin(pitch), -G * math.sin(roll) * math.cos(pitch),
@@ -38,13 +49,13 @@ def test_reset_from_accel_signs():
 
 def test_converges_to_accel_with_time_constant():
     a = new_att()
-    gyro = ffi.new("float[3]", [0, 0, 0])
+    gyro = rates(0, 0, 0)
     acc = accel_for(math.radians(10), 0.0)
     for _ in range(250):  # 1 s = one time constant
-        lib.att_update(a, gyro, acc, 0.004, cfg(tau=1.0))
+        lib.att_update(a, gyro, acc, 4000, cfg(tau=1.0))
     assert math.degrees(a.roll) == pytest.approx(10 * (1 - math.exp(-1)), abs=0.1)
     for _ in range(250 * 6):
-        lib.att_update(a, gyro, acc, 0.004, cfg(tau=1.0))
+        lib.att_update(a, gyro, acc, 4000, cfg(tau=1.0))
     assert math.degrees(a.roll) == pytest.approx(10, abs=0.02)
 
 
@@ -52,25 +63,26 @@ def test_dt_is_honoured():
     """The same rate integrated with a different tick gives the same angle."""
     for dt, n in ((0.004, 250), (0.002, 500), (0.010, 100)):
         a = new_att()
-        gyro = ffi.new("float[3]", [math.radians(30), 0, 0])
+        gyro = rates(math.radians(30), 0, 0)
         for _ in range(n):
-            lib.att_update(a, gyro, accel_for(0, 0), dt, cfg(tau=1e9))
+            lib.att_update(a, gyro, accel_for(0, 0), us(dt), cfg(tau=1e9))
         assert math.degrees(a.roll) == pytest.approx(30, abs=0.05)
 
 
 def test_accel_rejected_outside_one_g_window_and_tilt_gate():
     a = new_att()
-    gyro = ffi.new("float[3]", [0, 0, 0])
+    gyro = rates(0, 0, 0)
     acc = accel_for(math.radians(10), 0)
     big = ffi.new("float[3]", [x * 1.5 for x in acc])
     for _ in range(500):
-        lib.att_update(a, gyro, big, 0.004, cfg(tau=0.5))
+        lib.att_update(a, gyro, big, 4000, cfg(tau=0.5))
     assert a.roll == 0.0 and not a.acc_used and a.acc_rejected == 500
     # Estimate tilted beyond the gate: the accelerometer (reading "level") is not trusted.
     a2 = new_att()
-    a2.roll = math.radians(10)
+    lib.att_set(a2, math.radians(10), 0.0, 0.0)
+    lib.att_propagate(a2, gyro, 4000)  # the tilt gate looks at the last propagation
     for _ in range(500):
-        lib.att_update(a2, gyro, accel_for(0, 0), 0.004, cfg(tau=0.5, tilt_deg=5))
+        lib.att_update(a2, gyro, accel_for(0, 0), 4000, cfg(tau=0.5, tilt_deg=5))
     assert math.degrees(a2.roll) == pytest.approx(10, abs=1e-4)
 
 
@@ -78,24 +90,64 @@ def test_yaw_coupling_through_euler_rates():
     """Pitched up 30 deg, a body yaw rate r moves heading by r/cos(theta) and roll by
     r tan(theta) (the coupling the thesis sketch approximates with sin(yaw*dt) terms)."""
     a = new_att()
-    a.pitch = math.radians(30)
+    lib.att_set(a, 0.0, math.radians(30), 0.0)
     r, dt = math.radians(10), 0.004
-    lib.att_update(a, ffi.new("float[3]", [0, 0, r]), accel_for(0, 0), dt, cfg(tau=1e9))
+    lib.att_update(a, rates(0, 0, r), accel_for(0, 0), us(dt), cfg(tau=1e9))
     assert a.yaw == pytest.approx(r / math.cos(math.radians(30)) * dt, rel=1e-4)
     assert a.roll == pytest.approx(r * math.tan(math.radians(30)) * dt, rel=1e-4)
     # Rolled 90 deg, a body yaw rate is a nose-down pitch rate: theta' = -r sin(phi).
     b = new_att()
-    b.roll = math.radians(90)
-    lib.att_update(b, ffi.new("float[3]", [0, 0, r]), accel_for(0, 0), dt, cfg(tau=1e9))
+    lib.att_set(b, math.radians(90), 0.0, 0.0)
+    lib.att_update(b, rates(0, 0, r), accel_for(0, 0), us(dt), cfg(tau=1e9))
     assert b.pitch == pytest.approx(-r * dt, rel=1e-4)
 
 
-def test_nan_gyro_and_zero_dt_ignored():
+def test_zero_dt_ignored():
+    # (NaN rates cannot reach the filter: they are integer counts scaled in integers)
     a = new_att()
-    a.roll = 0.1
-    lib.att_update(a, ffi.new("float[3]", [math.nan, 0, 0]), accel_for(0, 0), 0.004, cfg())
-    lib.att_update(a, ffi.new("float[3]", [1, 0, 0]), accel_for(0, 0), 0.0, cfg())
+    lib.att_set(a, 0.1, 0.0, 0.0)
+    lib.att_update(a, rates(1, 0, 0), accel_for(0, 0), 0, cfg())
+    lib.att_propagate(a, rates(1, 0, 0), 0)
     assert a.roll == pytest.approx(0.1)
+
+
+@pytest.mark.parametrize("seed", [4, 5])
+def test_fixed_point_propagation_matches_the_euler_kinematics(seed):
+    """Random attitudes within +-1 rad and rates up to 8 rad/s (the gyro's end): one step of the
+    integer propagation against the ZYX Euler-rate relation in double precision, within 2e-4 of
+    the rate terms' size (|p| + |q| + |r|) dt / cos(pitch) plus 4e-8 rad; and 2,500 steps (10 s) of a constant rotation against the same
+    relation integrated in double, within 2e-4 rad."""
+    import random
+
+    rnd = random.Random(seed)
+    for _ in range(300):
+        roll, pitch, yaw = rnd.uniform(-0.99, 0.99), rnd.uniform(-0.99, 0.99), rnd.uniform(-3, 3)
+        w = [rnd.uniform(-8, 8) for _ in range(3)]
+        dt = rnd.choice([0.004, 0.004, 0.002, 0.010, 0.05])
+        a = new_att()
+        lib.att_set(a, roll, pitch, yaw)
+        lib.att_propagate(a, rates(*w), us(dt))
+        sr, cr, sp, cp = math.sin(roll), math.cos(roll), math.sin(pitch), math.cos(pitch)
+        qr = w[1] * sr + w[2] * cr
+        want = (roll + (w[0] + qr * sp / cp) * dt, pitch + (w[1] * cr - w[2] * sr) * dt,
+                _wrap(yaw + qr / cp * dt))
+        # Q15 sin/cos, Q14 1/cos: ~3e-5 of each rate term, whatever the terms cancel to
+        scale = sum(abs(x) for x in w) * dt / cp
+        for got, exp in zip((a.roll, a.pitch, a.yaw), want, strict=True):
+            assert abs(_wrap(got - exp)) <= 2e-4 * scale + 4e-8
+    for _ in range(3):
+        w = [rnd.uniform(-0.3, 0.3) for _ in range(3)]
+        a = new_att()
+        r = p = y = 0.0
+        for _ in range(2500):
+            sr, cr, sp, cp = math.sin(r), math.cos(r), math.sin(p), math.cos(p)
+            qr = w[1] * sr + w[2] * cr
+            r, p, y = (r + (w[0] + qr * sp / cp) * 0.004, p + (w[1] * cr - w[2] * sr) * 0.004,
+                       _wrap(y + qr / cp * 0.004))
+            r = _wrap(r)
+            lib.att_propagate(a, rates(*w), 4000)
+        assert abs(_wrap(a.roll - r)) < 2e-4 and abs(a.pitch - p) < 2e-4
+        assert abs(_wrap(a.yaw - y)) < 2e-4
 
 
 def _wrap(x):
@@ -111,13 +163,12 @@ def test_correction_matches_the_atan2_formula(seed):
     import random
 
     rnd = random.Random(seed)
-    gyro = ffi.new("float[3]")
     for _ in range(200):
         a = new_att()
-        a.roll, a.pitch = rnd.uniform(-0.5, 0.5), rnd.uniform(-0.5, 0.5)
-        gyro[0], gyro[1], gyro[2] = (rnd.uniform(-3, 3) for _ in range(3))
-        lib.att_propagate(a, gyro, 0.004)
-        a.roll += rnd.uniform(-0.05, 0.05)  # moved since (a reset, a second propagation)
+        lib.att_set(a, rnd.uniform(-0.5, 0.5), rnd.uniform(-0.5, 0.5), 0.0)
+        lib.att_propagate(a, rates(*(rnd.uniform(-3, 3) for _ in range(3))), 4000)
+        # moved since (a reset, a second propagation)
+        lib.att_set(a, a.roll + rnd.uniform(-0.05, 0.05), a.pitch, a.yaw)
         big = rnd.random() < 0.3
         span = 1.2 if big else 0.15
         acc = accel_for(a.roll + rnd.uniform(-span, span), a.pitch + rnd.uniform(-span, span))

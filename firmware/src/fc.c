@@ -171,8 +171,7 @@ static bool fc_copy_tick(void)
     return fc.acc_phase == 1u;
 }
 
-/* The gyro in float for the attitude filter (and telemetry). */
-static void fc_float_copies(void)
+static void fc_gyro_float(void)
 {
     for (int i = 0; i < 3; i++) {
         fc.gyro[i] = fxq_to_f(fc.gyro_q[i], FXQ_RATE_Q);
@@ -457,15 +456,6 @@ static const fc_mix_limits_t *fc_mix_limits(void)
 
 static void fc_output(int32_t throttle, const int32_t u[3]);
 
-static int32_t att_roll_q(const att_t *a)
-{
-    return fxq_from_f(a->roll, FXQ_ANG_Q);
-}
-
-static int32_t att_pitch_q(const att_t *a)
-{
-    return fxq_from_f(a->pitch, FXQ_ANG_Q);
-}
 
 /* Angle loop (P, self-level) -> rate loop (PID) -> mixer -> battery compensation, in fixed
  * point (flight/fxq.h): rates rad/s Q20, angles rad Q26, pulses us Q8 then Q4. */
@@ -477,7 +467,7 @@ static void fc_control(void)
                  fc_q_cached(&sp_q[1], fc.sp.pitch, FXQ_ANG_Q, 8.0f) &&
                  fc_q_cached(&sp_q[2], fc.sp.yaw_rate, FXQ_RATE_Q, 64.0f);
     bool thr_ok = fc_q_cached(&thr_q, fc.sp.throttle, MIX_Q_SHIFT, 4000.0f);
-    const int32_t ang[2] = {att_roll_q(&fc.att), att_pitch_q(&fc.att)};
+    const int32_t ang[2] = {fc.att.roll_q, fc.att.pitch_q};
     for (int i = 0; i < 2; i++) {
         /* Q26 * Q9 / 2^16 = Q19 */
         fc.rate_sp_q[i] = fxq_clamp(fxq_mul16(sp_q[i].q - ang[i], c->kp_angle) * 2, c->rate_max);
@@ -529,7 +519,7 @@ static void fc_on_armed(void)
 {
     fc_reset_controllers();
     if (!fc.compass.use) {
-        fc.att.yaw = 0.0f;
+        att_set_yaw(&fc.att, 0.0f);
     }
     compass_cal_cancel(&fc.compass);
     fc.mode = FC_MODE_STABILIZE;
@@ -712,6 +702,15 @@ static offb_watch_t fc_offb_watch(bool rc_ok)
     return w;
 }
 
+/* fc.dt in us (the attitude filter's step): the same clamps. */
+static uint32_t fc_dt_us(uint32_t elapsed)
+{
+    return (fc.ticks <= 1u || elapsed == HAL_TICK_US) ? HAL_TICK_US
+           : (elapsed < 1000u)                         ? 1000u
+           : (elapsed > 20000u)                        ? 20000u
+                                                       : elapsed;
+}
+
 void fc_tick(uint32_t now_us)
 {
     uint32_t elapsed = now_us - fc.last_tick_us;
@@ -791,16 +790,20 @@ void fc_tick(uint32_t now_us)
         if (acc_due || fc.calibrating) {
             fc_read_acc();
         }
-        fc_float_copies();
+        if (fc_copy_tick()) {
+            fc_gyro_float();
+        }
         FC_STAGE(ESTIMATE);
         if (fc.calibrating) {
             fc_calibration_step(gyro_raw, now_us);
         } else {
             /* The real time since the last usable sample: a missed read loses no rotation. */
-            float gap = (fc.imuh.gap_us <= HAL_TICK_US * 3u / 2u)
-                            ? fc.dt
-                            : fc_clampf((float)fc.imuh.gap_us * 1e-6f, 0.001f, FC_IMU_GAP_MAX_S);
-            att_propagate(&fc.att, fc.gyro, gap);
+            uint32_t gap = fc.imuh.gap_us;
+            gap = (gap <= HAL_TICK_US * 3u / 2u) ? fc_dt_us(elapsed)
+                  : (gap < 1000u)                ? 1000u
+                  : (gap > FC_IMU_GAP_MAX_US)    ? FC_IMU_GAP_MAX_US
+                                                 : gap;
+            att_propagate(&fc.att, fc.gyro_q, gap);
             vert_accumulate(&fc.vert, fc.mpu.accel);
             if (acc_due) {
                 FC_STAGE(SLOW);
@@ -821,6 +824,8 @@ void fc_tick(uint32_t now_us)
     }
     if (safe_due) {
         FC_STAGE(SLOW);
+        att_float_trig(&fc.att); /* cos_tilt and the rates for the checks */
+        fc_gyro_float();
         fc_safety_step(&fc, fc.safe_dt);
         fc.safe_phase = 0;
         fc.safe_dt = 0.0f;

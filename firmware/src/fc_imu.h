@@ -15,8 +15,8 @@ enum {
 };
 
 /* Upper bound of the time one attitude step integrates (beyond it the IMU is lost anyway). */
-#define FC_IMU_GAP_MAX_S 0.1f
 enum { FC_IMU_GAP_MAX_FRAMES = 25 };
+#define FC_IMU_GAP_MAX_US 100000u
 
 /* IMU present, no latched fault, not being re-initialised: what arming and the health bits
  * ask. */

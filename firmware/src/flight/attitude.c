@@ -6,35 +6,129 @@
  * specific force is close to 1 g, and only while the vehicle is nearly level: a multirotor holding
  * a tilt accelerates sideways, and its accelerometer then reads the thrust axis ("level") instead
  * of gravity, which would drag the estimate back towards zero during every manoeuvre.
+ *
+ * The propagation runs every tick, in fixed point (flight/fxq.h): in float it was ~35 soft-float
+ * operations and a division (~6,000 AVR cycles). Angles are rad Q26 (1.5e-8 rad), sin and cos
+ * Q15 from polynomials evaluated in Q30, 1/cos(pitch) by a Newton step from the last tick's.
+ * Beyond 1 rad of roll or pitch (no hover flies there) the float form below takes over.
  */
 #include "flight/attitude.h"
 
 #include <math.h>
 
+#include "flight/fxq.h"
 #include "flight/units.h"
+
+#define ATT_PI_Q ((int32_t)210828714)     /* pi * 2^26 */
+#define ATT_ONE_RAD_Q ((int32_t)1 << ATT_ANG_Q)
+
+static float att_f(int32_t q)
+{
+    return fxq_to_f(q, ATT_ANG_Q);
+}
+
+static int32_t att_wrap_q(int32_t v)
+{
+    if (v > ATT_PI_Q) {
+        v -= 2 * ATT_PI_Q;
+    } else if (v < -ATT_PI_Q) {
+        v += 2 * ATT_PI_Q;
+    }
+    return v;
+}
 
 void att_init(att_t *a)
 {
     a->roll = a->pitch = a->yaw = 0.0f;
-    a->cos_tilt = 1.0f;
-    a->sr = a->sp = 0.0f;
-    a->cr = a->cp = 1.0f;
+    a->roll_q = a->pitch_q = a->yaw_q = 0;
+    a->sr_q = a->sp_q = 0;
+    a->cr_q = a->cp_q = 32767;
+    a->inv_cp_q = 0;
+    att_float_trig(a);
     a->acc_used = false;
     a->acc_rejected = 0;
 }
 
-void att_reset_from_accel(att_t *a, const float acc[3])
+void att_set(att_t *a, float roll, float pitch, float yaw)
 {
-    a->roll = atan2f(-acc[1], -acc[2]);
-    a->pitch = atan2f(acc[0], sqrtf(acc[1] * acc[1] + acc[2] * acc[2]));
-    a->yaw = 0.0f;
+    roll = units_wrap_pi(roll);
+    yaw = units_wrap_pi(yaw);
+    a->roll_q = fxq_from_f(roll, ATT_ANG_Q);
+    a->pitch_q = fxq_from_f(pitch, ATT_ANG_Q);
+    a->yaw_q = fxq_from_f(yaw, ATT_ANG_Q);
+    a->roll = roll;
+    a->pitch = pitch;
+    a->yaw = yaw;
 }
 
-void att_propagate(att_t *a, const float gyro[3], float dt)
+void att_set_yaw(att_t *a, float yaw)
 {
-    if (!(dt > 0.0f) || !units_finite(gyro[0]) || !units_finite(gyro[1]) ||
-        !units_finite(gyro[2])) {
-        return;
+    yaw = units_wrap_pi(yaw);
+    a->yaw_q = fxq_from_f(yaw, ATT_ANG_Q);
+    a->yaw = yaw;
+}
+
+void att_float_trig(att_t *a)
+{
+    a->sr = fxq_to_f(a->sr_q, ATT_TRIG_Q);
+    a->cr = fxq_to_f(a->cr_q, ATT_TRIG_Q);
+    a->sp = fxq_to_f(a->sp_q, ATT_TRIG_Q);
+    a->cp = fxq_to_f(a->cp_q, ATT_TRIG_Q);
+    a->cos_tilt = a->cr * a->cp;
+}
+
+void att_reset_from_accel(att_t *a, const float acc[3])
+{
+    att_set(a, atan2f(-acc[1], -acc[2]), atan2f(acc[0], sqrtf(acc[1] * acc[1] + acc[2] * acc[2])),
+            0.0f);
+}
+
+static int16_t att_q15(int32_t q30)
+{
+    return fxq_q15_of_q30(q30);
+}
+
+/* sin, cos and 1 - cos of |x| < 1 rad (Q26) in Q15: polynomials of degree 7 and 6 in x^2, least-squares
+ * fitted for the smallest largest error on [-1, 1] (3.5e-8 and 4.9e-7, below Q15's 1.5e-5),
+ * evaluated in Q30 with int16 factors of x^2. */
+static void att_sincos_q(int32_t x_q26, int16_t *s, int16_t *c, int16_t *vc)
+{
+    int32_t x30 = x_q26 * 16;
+    int16_t x15 = fxq_q15_of_q30(x30);
+    int16_t x2 = fxq_q15_of_q30((int32_t)x15 * x15);
+    int32_t ps = -207335;                               /* -1.9309612e-4 * 2^30 */
+    ps = 8944416 + fxq_mul16(ps, x2) * 2;               /* 8.3301370e-3 */
+    ps = -178956353 + fxq_mul16(ps, x2) * 2;            /* -0.16666609 */
+    int32_t t = fxq_mul16(ps, x2) * 2;                  /* x^2 (a1 + a2 x^2 + a3 x^4) */
+    *s = att_q15(x30 + fxq_mul16(t, x15) * 2);
+    int32_t pc = -1443700;                              /* -1.3445503e-3 */
+    pc = 44713539 + fxq_mul16(pc, x2) * 2;              /* 4.1642728e-2 */
+    pc = -536867002 + fxq_mul16(pc, x2) * 2;            /* -0.49999636 */
+    int32_t v = -fxq_mul16(pc, x2) * 2; /* 1 - cos: exact 0 at 0, where cos is 1 (32767) */
+    *c = att_q15(((int32_t)1 << 30) - v);
+    *vc = att_q15(v);
+}
+
+/* 1/cp in Q14 for cp >= 0.5 (Q15): one Newton step y(2 - cp y) from the last tick's value (the
+ * pitch moves little in 4 ms: the error squares to below the format's), a division when there
+ * is none or it is off by more than 1 %. */
+static int16_t att_inv_cp(int16_t cp, int16_t y)
+{
+    if (y > 0) {
+        int32_t e = ((int32_t)1 << 29) - (int32_t)cp * y; /* (1 - cp y) Q29 */
+        if (e < (1L << 22) && e > -(1L << 22)) {
+            return (int16_t)(y + ((fxq_mul16(e, y) + (1L << 12)) >> 13)); /* Q29 * Q14 / 2^16 */
+        }
+    }
+    return (int16_t)(((int32_t)1 << 29) / cp);
+}
+
+/* The float form, for attitudes beyond the polynomials' range (|roll| or |pitch| >= 1 rad). */
+static void att_propagate_float(att_t *a, const int32_t gyro_q[3], float dt)
+{
+    float g[3];
+    for (int i = 0; i < 3; i++) {
+        g[i] = fxq_to_f(gyro_q[i], ATT_RATE_Q);
     }
     float sr, cr, sp, cp;
     units_sincos(a->roll, &sr, &cr);
@@ -43,15 +137,76 @@ void att_propagate(att_t *a, const float gyro[3], float dt)
         cp = (cp < 0.0f) ? -1e-3f : 1e-3f; /* at +-90 deg pitch the Euler rates are singular */
     }
     float inv_cp = 1.0f / cp;
-    float qr = gyro[1] * sr + gyro[2] * cr;
-    a->roll = units_wrap_pi(a->roll + (gyro[0] + qr * sp * inv_cp) * dt);
-    a->pitch += (gyro[1] * cr - gyro[2] * sr) * dt;
-    a->yaw = units_wrap_pi(a->yaw + qr * inv_cp * dt);
-    a->cos_tilt = cr * cp;
-    a->sr = sr;
-    a->cr = cr;
-    a->sp = sp;
-    a->cp = cp;
+    float qr = g[1] * sr + g[2] * cr;
+    att_set(a, a->roll + (g[0] + qr * sp * inv_cp) * dt, a->pitch + (g[1] * cr - g[2] * sr) * dt,
+            a->yaw + qr * inv_cp * dt);
+    a->sr_q = att_q15(fxq_from_f(sr, 30));
+    a->cr_q = att_q15(fxq_from_f(cr, 30));
+    a->sp_q = att_q15(fxq_from_f(sp, 30));
+    a->cp_q = att_q15(fxq_from_f(cp, 30));
+    a->inv_cp_q = 0;
+}
+
+/* dt in us -> the factor that turns a Q20 rate into a Q26 angle step through fxq_mul16:
+ * dt * 2^22 up to 7.8 ms (shift 0), else dt * 2^18 (the step times 16). Cached: the loop's dt
+ * is nearly always the 4 ms frame. */
+static int16_t att_dt_factor(uint32_t dt_us, uint8_t *times16)
+{
+    static uint32_t us_done;
+    static int16_t k;
+    static uint8_t big;
+    if (dt_us != us_done) {
+        us_done = dt_us;
+        big = dt_us > 7800u;
+        uint32_t d = (dt_us > 100000u) ? 100000u : dt_us;
+        k = big ? (int16_t)((d * 17180u + 32768u) >> 16)    /* 2^18 / 1e6 = 0.262144 */
+                : (int16_t)((d * 274878u + 32768u) >> 16);  /* 2^22 / 1e6 = 4.194304 */
+    }
+    *times16 = big;
+    return k;
+}
+
+void att_propagate(att_t *a, const int32_t gyro[3], uint32_t dt_us)
+{
+    if (dt_us == 0u) {
+        return;
+    }
+    if (a->roll_q >= ATT_ONE_RAD_Q || a->roll_q <= -ATT_ONE_RAD_Q ||
+        a->pitch_q >= ATT_ONE_RAD_Q || a->pitch_q <= -ATT_ONE_RAD_Q) {
+        att_propagate_float(a, gyro, (float)dt_us * 1e-6f);
+        return;
+    }
+    int16_t sr, cr, vcr, sp, cp, vcp;
+    att_sincos_q(a->roll_q, &sr, &cr, &vcr);
+    att_sincos_q(a->pitch_q, &sp, &cp, &vcp);
+    int16_t inv_cp = att_inv_cp(cp, a->inv_cp_q); /* |pitch| < 1 rad: cp > 0.54 */
+    /* rates Q20 times Q15 / 2^16 = Q19, times Q14 / 2^16 = Q18; w cos as w - w (1 - cos), so
+     * that level flight multiplies by exactly 1 */
+    int32_t q = gyro[1], r = gyro[2];
+    int32_t qr = fxq_mul16_r(q, sr) * 2 + r - fxq_mul16_r(r, vcr) * 2;
+    int32_t roll_dot = gyro[0] + fxq_mul16_r(fxq_mul16_r(qr, sp) * 2, inv_cp) * 4;
+    int32_t pitch_dot = q - fxq_mul16_r(q, vcr) * 2 - fxq_mul16_r(r, sr) * 2;
+    int32_t yaw_dot = fxq_mul16_r(qr, inv_cp) * 4;
+    uint8_t times16;
+    int16_t k = att_dt_factor(dt_us, &times16);
+    int32_t dr = fxq_mul16_r(roll_dot, k), dp = fxq_mul16_r(pitch_dot, k),
+            dy = fxq_mul16_r(yaw_dot, k);
+    if (times16) {
+        dr *= 16;
+        dp *= 16;
+        dy *= 16;
+    }
+    a->roll_q = att_wrap_q(a->roll_q + dr);
+    a->pitch_q += dp;
+    a->yaw_q = att_wrap_q(a->yaw_q + dy);
+    a->sr_q = sr;
+    a->cr_q = cr;
+    a->sp_q = sp;
+    a->cp_q = cp;
+    a->inv_cp_q = inv_cp;
+    a->roll = att_f(a->roll_q);
+    a->pitch = att_f(a->pitch_q);
+    a->yaw = att_f(a->yaw_q);
 }
 
 void att_correct(att_t *a, const float acc[3], float dt, const att_config_t *cfg)
@@ -66,24 +221,31 @@ void att_correct(att_t *a, const float acc[3], float dt, const att_config_t *cfg
         return;
     }
     float norm_g = sqrtf(n2) * (1.0f / UNITS_G);
-    if (fabsf(norm_g - 1.0f) > cfg->acc_window || a->cos_tilt < cfg->cos_tilt_max) {
+    float cos_tilt = fxq_to_f((int32_t)a->cr_q * a->cp_q, 2 * ATT_TRIG_Q);
+    if (fabsf(norm_g - 1.0f) > cfg->acc_window || cos_tilt < cfg->cos_tilt_max) {
         a->acc_rejected++;
         return;
     }
     float roll_acc = atan2f(-acc[1], -acc[2]);
     float pitch_acc = atan2f(acc[0], sqrtf(acc[1] * acc[1] + acc[2] * acc[2]));
     float k = dt / (cfg->tau + dt);
-    a->roll = units_wrap_pi(a->roll + k * units_wrap_pi(roll_acc - a->roll));
-    a->pitch += k * (pitch_acc - a->pitch);
+    /* roll and pitch only: yaw keeps its Q26 state (a round trip through float would cost it
+     * bits at every correction) */
+    float roll = units_wrap_pi(a->roll + k * units_wrap_pi(roll_acc - a->roll));
+    float pitch = a->pitch + k * (pitch_acc - a->pitch);
+    a->roll_q = fxq_from_f(roll, ATT_ANG_Q);
+    a->pitch_q = fxq_from_f(pitch, ATT_ANG_Q);
+    a->roll = roll;
+    a->pitch = pitch;
     a->acc_used = true;
 }
 
-void att_update(att_t *a, const float gyro[3], const float acc[3], float dt,
+void att_update(att_t *a, const int32_t gyro[3], const float acc[3], uint32_t dt_us,
                 const att_config_t *cfg)
 {
-    if (!(dt > 0.0f) || !isfinite(gyro[0]) || !isfinite(gyro[1]) || !isfinite(gyro[2])) {
+    if (dt_us == 0u) {
         return;
     }
-    att_propagate(a, gyro, dt);
-    att_correct(a, acc, dt, cfg);
+    att_propagate(a, gyro, dt_us);
+    att_correct(a, acc, (float)dt_us * 1e-6f, cfg);
 }

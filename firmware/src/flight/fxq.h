@@ -103,6 +103,32 @@ static inline __attribute__((always_inline)) int32_t fxq_mul16(int32_t a, int16_
     return hi + (lo >> 16);
 }
 
+/* a * b / 2^16 rounded to nearest: for sums of several products, whose floors would add up
+ * to a bias. */
+static inline __attribute__((always_inline)) int32_t fxq_mul16_r(int32_t a, int16_t b)
+{
+    fxq_split_t x;
+    x.w = a;
+    int32_t hi = (int32_t)x.h.hi * b;
+    int32_t lo = (int32_t)x.h.lo * (int32_t)b;
+    return hi + ((lo + 0x8000L) >> 16);
+}
+
+/* v / 2^15 rounded, as an int16 saturated at +-32767: the high word of 2 (v + 2^14), since a
+ * constant shift by 15 is a 15-step loop on the AVR. */
+static inline int16_t fxq_q15_of_q30(int32_t v)
+{
+    if (v >= 1073725440L) { /* (32767.5) * 2^15 */
+        return 32767;
+    }
+    if (v <= -1073725440L) {
+        return -32767;
+    }
+    fxq_split_t x;
+    x.w = (v + 16384) * 2;
+    return x.h.hi;
+}
+
 /* A coefficient in Q format q as an int16, rounded, saturated at +-32767. */
 static inline int16_t fxq_coef(float v, int q)
 {

@@ -47,10 +47,10 @@ bool hdg_update(hdg_t *h, att_t *a, const float m[3], const hdg_config_t *c)
     float psi = units_wrap_pi(atan2f(-yh, xh) + c->decl);
     h->heading = psi;
     if (!h->aligned) {
-        a->yaw = psi;
+        att_set_yaw(a, psi);
         h->aligned = true;
     } else {
-        a->yaw = units_wrap_pi(a->yaw + c->gain * units_wrap_pi(psi - a->yaw));
+        att_set_yaw(a, a->yaw + c->gain * units_wrap_pi(psi - a->yaw));
     }
     h->used = true;
     h->accepted++;
