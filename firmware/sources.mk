@@ -11,6 +11,7 @@ FC_SRCS := \
 	rx/rx.c \
 	rx/rc_map.c \
 	flight/attitude.c \
+	flight/fxq_trig.c \
 	flight/pid.c \
 	flight/mixer.c \
 	flight/battery.c \

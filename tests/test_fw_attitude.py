@@ -35,14 +35,19 @@ def us(dt):
 
 
 def accel_for(roll, pitch):
-    """Specific force at rest for a ZYX attitude (conventions.md)."""
-    return ffi.new("float[3]", [G * math.sin(pitch), -G * math.sin(roll) * math.cos(pitch),
-                                -G * math.cos(roll) * math.cos(pitch)])
+    """Specific force at rest for a ZYX attitude (conventions.md), m/s^2."""
+    return [G * math.sin(pitch), -G * math.sin(roll) * math.cos(pitch),
+            -G * math.cos(roll) * math.cos(pitch)]
+
+
+def acc_q(acc):
+    """m/s^2 -> the filter's g Q26."""
+    return ffi.new("int32_t[3]", [int(round(x / G * (1 << lib.ATT_ACC_Q))) for x in acc])
 
 
 def test_reset_from_accel_signs():
     a = new_att()
-    lib.att_reset_from_accel(a, accel_for(math.radians(20), math.radians(-10)))
+    lib.att_reset_from_accel(a, ffi.new("float[3]", accel_for(math.radians(20), math.radians(-10))))
     assert math.degrees(a.roll) == pytest.approx(20, abs=1e-3)
     assert math.degrees(a.pitch) == pytest.approx(-10, abs=1e-3)
 
@@ -50,7 +55,7 @@ def test_reset_from_accel_signs():
 def test_converges_to_accel_with_time_constant():
     a = new_att()
     gyro = rates(0, 0, 0)
-    acc = accel_for(math.radians(10), 0.0)
+    acc = acc_q(accel_for(math.radians(10), 0.0))
     for _ in range(250):  # 1 s = one time constant
         lib.att_update(a, gyro, acc, 4000, cfg(tau=1.0))
     assert math.degrees(a.roll) == pytest.approx(10 * (1 - math.exp(-1)), abs=0.1)
@@ -65,7 +70,7 @@ def test_dt_is_honoured():
         a = new_att()
         gyro = rates(math.radians(30), 0, 0)
         for _ in range(n):
-            lib.att_update(a, gyro, accel_for(0, 0), us(dt), cfg(tau=1e9))
+            lib.att_update(a, gyro, acc_q(accel_for(0, 0)), us(dt), cfg(tau=1e9))
         assert math.degrees(a.roll) == pytest.approx(30, abs=0.05)
 
 
@@ -73,7 +78,7 @@ def test_accel_rejected_outside_one_g_window_and_tilt_gate():
     a = new_att()
     gyro = rates(0, 0, 0)
     acc = accel_for(math.radians(10), 0)
-    big = ffi.new("float[3]", [x * 1.5 for x in acc])
+    big = acc_q([x * 1.5 for x in acc])
     for _ in range(500):
         lib.att_update(a, gyro, big, 4000, cfg(tau=0.5))
     assert a.roll == 0.0 and not a.acc_used and a.acc_rejected == 500
@@ -82,7 +87,7 @@ def test_accel_rejected_outside_one_g_window_and_tilt_gate():
     lib.att_set(a2, math.radians(10), 0.0, 0.0)
     lib.att_propagate(a2, gyro, 4000)  # the tilt gate looks at the last propagation
     for _ in range(500):
-        lib.att_update(a2, gyro, accel_for(0, 0), 4000, cfg(tau=0.5, tilt_deg=5))
+        lib.att_update(a2, gyro, acc_q(accel_for(0, 0)), 4000, cfg(tau=0.5, tilt_deg=5))
     assert math.degrees(a2.roll) == pytest.approx(10, abs=1e-4)
 
 
@@ -92,13 +97,13 @@ def test_yaw_coupling_through_euler_rates():
     a = new_att()
     lib.att_set(a, 0.0, math.radians(30), 0.0)
     r, dt = math.radians(10), 0.004
-    lib.att_update(a, rates(0, 0, r), accel_for(0, 0), us(dt), cfg(tau=1e9))
+    lib.att_update(a, rates(0, 0, r), acc_q(accel_for(0, 0)), us(dt), cfg(tau=1e9))
     assert a.yaw == pytest.approx(r / math.cos(math.radians(30)) * dt, rel=1e-4)
     assert a.roll == pytest.approx(r * math.tan(math.radians(30)) * dt, rel=1e-4)
     # Rolled 90 deg, a body yaw rate is a nose-down pitch rate: theta' = -r sin(phi).
     b = new_att()
     lib.att_set(b, math.radians(90), 0.0, 0.0)
-    lib.att_update(b, rates(0, 0, r), accel_for(0, 0), us(dt), cfg(tau=1e9))
+    lib.att_update(b, rates(0, 0, r), acc_q(accel_for(0, 0)), us(dt), cfg(tau=1e9))
     assert b.pitch == pytest.approx(-r * dt, rel=1e-4)
 
 
@@ -106,7 +111,7 @@ def test_zero_dt_ignored():
     # (NaN rates cannot reach the filter: they are integer counts scaled in integers)
     a = new_att()
     lib.att_set(a, 0.1, 0.0, 0.0)
-    lib.att_update(a, rates(1, 0, 0), accel_for(0, 0), 0, cfg())
+    lib.att_update(a, rates(1, 0, 0), acc_q(accel_for(0, 0)), 0, cfg())
     lib.att_propagate(a, rates(1, 0, 0), 0)
     assert a.roll == pytest.approx(0.1)
 
@@ -176,7 +181,30 @@ def test_correction_matches_the_atan2_formula(seed):
         k = 0.02 / (1.0 + 0.02)
         want_roll = _wrap(roll0 + k * _wrap(math.atan2(-acc[1], -acc[2]) - roll0))
         want_pitch = pitch0 + k * (math.atan2(acc[0], math.hypot(acc[1], acc[2])) - pitch0)
-        lib.att_correct(a, acc, 0.02, cfg(tau=1.0, tilt_deg=90.0))
+        lib.att_correct(a, acc_q(acc), 20000, cfg(tau=1.0, tilt_deg=90.0))
         assert a.acc_used
         assert a.roll == pytest.approx(want_roll, abs=2e-6)
         assert a.pitch == pytest.approx(want_pitch, abs=2e-6)
+
+
+def test_integer_accelerometer_scaling_matches_the_float_one():
+    """acal_apply_q (g Q26, what the correction takes) against acal_apply (m/s^2) for random
+    calibrations and counts: within 1e-5 g."""
+    import random
+
+    rnd = random.Random(11)
+    c = ffi.new("acal_coeffs_t *")
+    counts = ffi.new("int16_t[3]")
+    ref, got = ffi.new("float[3]"), ffi.new("int32_t[3]")
+    for _ in range(50):
+        ofs = ffi.new("float[3]", [rnd.uniform(-0.5, 0.5) for _ in range(3)])
+        scl = ffi.new("float[3]", [rnd.uniform(0.8, 1.2) for _ in range(3)])
+        trim = ffi.new("float[2]", [rnd.uniform(-0.3, 0.3) for _ in range(2)])
+        lib.acal_coeffs(c, ofs, scl, trim)
+        for _ in range(20):
+            for i in range(3):
+                counts[i] = rnd.randint(-32768, 32767)
+            lib.acal_apply(c, counts, ref)
+            lib.acal_apply_q(c, counts, got)
+            for i in range(3):
+                assert got[i] / (1 << lib.ATT_ACC_Q) == pytest.approx(ref[i] / G, abs=1e-5)

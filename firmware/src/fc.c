@@ -144,11 +144,11 @@ static void fc_read_imu(int32_t gyro_raw[3])
     }
 }
 
-/* The accelerometer in m/s^2, only on the ticks that use it (the correction's, a calibration's)
- * and on every fifth for telemetry: ~1,100 AVR cycles of float work. */
-static void fc_read_acc(void)
+/* The accelerometer's calibration as coefficients: the correction takes its counts in integers
+ * (g Q26, acal_apply_q) on its tick; the m/s^2 copy (fc.acc) is made for a calibration and on
+ * one tick of five for telemetry. */
+static const acal_coeffs_t *fc_acc_coeffs(void)
 {
-    const mpu_t *m = &fc.mpu;
     /* six-position calibration and level trims folded into k * counts - c (accel_cal.h);
      * their parameters change only while disarmed, so an armed tick never pays the rebuild */
     static acal_coeffs_t acc_k;
@@ -160,7 +160,7 @@ static void fc_read_acc(void)
         acal_coeffs(&acc_k, &param_values[P_ACC_OFS_X], &param_values[P_ACC_SCL_X],
                     &param_values[P_ACC_TRIM_X]);
     }
-    acal_apply(&acc_k, m->accel, fc.acc);
+    return &acc_k;
 }
 
 /* Float copies of the loop's integers that only telemetry reads (its fastest stream is 50 Hz)
@@ -529,10 +529,10 @@ static void fc_on_armed(void)
 /* The battery reading (1 Hz filter), its states and the compensation gain (fc_safety.c). */
 static void fc_update_battery(void)
 {
-    fc_safety_battery(&fc, fc.bat_dt);
+    fc_safety_battery(&fc, (float)fc.bat_dt_us * 1e-6f);
     fc.bat_gain_q14 = bat_comp_gain_q14(fc.bat_gain);
     fc.bat_phase = 0;
-    fc.bat_dt = 0.0f;
+    fc.bat_dt_us = 0;
 }
 
 /* The integrators averaged over the last ~1.3 s (64 battery ticks): the torque trims the
@@ -742,9 +742,10 @@ void fc_tick(uint32_t now_us)
         fc.mag_phase = 0; /* byte counters: no 32-bit modulo in the loop */
     }
     bool slot_taken = fc.mag_phase == 0 && fc.mpu.mag_present;
-    fc.acc_dt += fc.dt;
-    fc.bat_dt += fc.dt;
-    fc.safe_dt += fc.dt;
+    uint32_t dt_us = fc_dt_us(elapsed);
+    fc.acc_dt_us += dt_us;
+    fc.bat_dt_us += dt_us;
+    fc.safe_dt_us += dt_us;
     bool acc_due = ++fc.acc_phase >= FC_ACC_EVERY && !slot_taken;
     slot_taken = slot_taken || acc_due;
     bool bat_due = ++fc.bat_phase >= FC_BAT_EVERY && !slot_taken;
@@ -787,8 +788,13 @@ void fc_tick(uint32_t now_us)
     if (fc.imu_fresh) {
         int32_t gyro_raw[3];
         fc_read_imu(gyro_raw);
-        if (acc_due || fc.calibrating) {
-            fc_read_acc();
+        int32_t acc_q[3];
+        const acal_coeffs_t *acc_k = fc_acc_coeffs();
+        if (acc_due) {
+            acal_apply_q(acc_k, fc.mpu.accel, acc_q);
+        }
+        if (fc.calibrating || fc_copy_tick()) {
+            acal_apply(acc_k, fc.mpu.accel, fc.acc);
         }
         if (fc_copy_tick()) {
             fc_gyro_float();
@@ -799,7 +805,7 @@ void fc_tick(uint32_t now_us)
         } else {
             /* The real time since the last usable sample: a missed read loses no rotation. */
             uint32_t gap = fc.imuh.gap_us;
-            gap = (gap <= HAL_TICK_US * 3u / 2u) ? fc_dt_us(elapsed)
+            gap = (gap <= HAL_TICK_US * 3u / 2u) ? dt_us
                   : (gap < 1000u)                ? 1000u
                   : (gap > FC_IMU_GAP_MAX_US)    ? FC_IMU_GAP_MAX_US
                                                  : gap;
@@ -808,7 +814,7 @@ void fc_tick(uint32_t now_us)
             if (acc_due) {
                 FC_STAGE(SLOW);
                 att_config_t cfg = {fc_p(P_ATT_TAU), fc_p(P_ATT_ACC_WIN), fc_cos_acc_tilt()};
-                att_correct(&fc.att, fc.acc, fc.acc_dt, &cfg);
+                att_correct(&fc.att, acc_q, fc.acc_dt_us, &cfg);
             }
             if (free_tick) {
                 compass_heading(&fc.compass, &fc.att);
@@ -820,15 +826,15 @@ void fc_tick(uint32_t now_us)
     }
     if (acc_due && fc.imu_fresh) { /* else the correction is due again next tick */
         fc.acc_phase = 0;
-        fc.acc_dt = 0.0f;
+        fc.acc_dt_us = 0;
     }
     if (safe_due) {
         FC_STAGE(SLOW);
         att_float_trig(&fc.att); /* cos_tilt and the rates for the checks */
         fc_gyro_float();
-        fc_safety_step(&fc, fc.safe_dt);
+        fc_safety_step(&fc, (float)fc.safe_dt_us * 1e-6f);
         fc.safe_phase = 0;
-        fc.safe_dt = 0.0f;
+        fc.safe_dt_us = 0;
     }
     /* The magnetometer is read behind the control computation; not while the IMU is being
      * re-initialised, whose register writes (fc_imu_disarmed, below) need the bus free. */

@@ -160,10 +160,10 @@ typedef struct {
     uint8_t mag_phase;    /* ticks since the last magnetometer read */
     uint8_t acc_phase;    /* ticks since the last accelerometer correction */
     uint8_t bat_phase;    /* ticks since the last battery update */
-    float bat_dt;         /* s since the last battery update */
-    float acc_dt;         /* s since the last accelerometer correction */
+    uint32_t bat_dt_us;   /* since the last battery update (integers: no float addition a tick) */
+    uint32_t acc_dt_us;   /* since the last accelerometer correction */
     uint8_t safe_phase;   /* ticks since the last safety step (fc_safety.c) */
-    float safe_dt;        /* s since the last safety step */
+    uint32_t safe_dt_us;  /* since the last safety step */
     param_load_t param_load;
 
     fc_event_t events[FC_EVENT_QUEUE];

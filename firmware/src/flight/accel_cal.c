@@ -4,6 +4,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "flight/fxq.h"
 #include "flight/units.h"
 #include "hal/hal_rom.h"
 
@@ -203,6 +204,16 @@ void acal_coeffs(acal_coeffs_t *c, const float ofs[3], const float scl[3], const
         float sign = (i == 0) ? 1.0f : -1.0f; /* sensor FLU -> body FRD: y and z flip */
         c->k[i] = sign * scl[i] * (UNITS_G / ACAL_LSB_PER_G);
         c->c[i] = (ofs[i] * scl[i] + t) * UNITS_G;
+        /* 4096 counts per g = 2^12: counts * Q30 / 2^16 = g * 2^26 */
+        c->kq[i] = fxq_from_f_r(sign * scl[i] * (4096.0f / ACAL_LSB_PER_G), 30);
+        c->cq[i] = fxq_from_f_r(ofs[i] * scl[i] + t, 26);
+    }
+}
+
+void acal_apply_q(const acal_coeffs_t *c, const int16_t counts[3], int32_t out[3])
+{
+    for (uint8_t i = 0; i < 3; i++) {
+        out[i] = fxq_mul16(c->kq[i], counts[i]) - c->cq[i];
     }
 }
 

@@ -67,6 +67,8 @@ typedef struct {
 typedef struct {
     float k[3]; /* m/s^2 per count, sign of the sensor -> body axis included */
     float c[3]; /* m/s^2 */
+    int32_t kq[3]; /* the same in integers (acal_apply_q): sign * scale, Q30 */
+    int32_t cq[3]; /* g, Q26 */
 } acal_coeffs_t;
 
 void acal_start(acal_t *a, uint32_t now_us);
@@ -85,5 +87,8 @@ void acal_coeffs(acal_coeffs_t *c, const float ofs[3], const float scl[3], const
 /* MPU counts (sensor axes FLU, +-8 g) -> calibrated, trimmed specific force in body FRD,
  * m/s^2. */
 void acal_apply(const acal_coeffs_t *c, const int16_t counts[3], float out[3]);
+/* The same in g Q26 (counts at 4096 = 2^12 per g times a Q30 factor / 2^16: two 16-bit
+ * multiplications an axis): what the attitude filter's correction takes. */
+void acal_apply_q(const acal_coeffs_t *c, const int16_t counts[3], int32_t out[3]);
 
 #endif

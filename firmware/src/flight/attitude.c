@@ -10,13 +10,17 @@
  * The propagation runs every tick, in fixed point (flight/fxq.h): in float it was ~35 soft-float
  * operations and a division (~6,000 AVR cycles). Angles are rad Q26 (1.5e-8 rad), sin and cos
  * Q15 from polynomials evaluated in Q30, 1/cos(pitch) by a Newton step from the last tick's.
- * Beyond 1 rad of roll or pitch (no hover flies there) the float form below takes over.
+ * Beyond 1 rad of roll or pitch (no hover flies there) the float form below takes over. The
+ * accelerometer correction (50 Hz) is integer too: the 1 g window on the squared norm, atan2 and
+ * the square root of flight/fxq_trig.c (in float: two atan2f, two sqrtf and three divisions,
+ * ~10,000 cycles on its tick).
  */
 #include "flight/attitude.h"
 
 #include <math.h>
 
 #include "flight/fxq.h"
+#include "flight/fxq_trig.h"
 #include "flight/units.h"
 
 #define ATT_PI_Q ((int32_t)210828714)     /* pi * 2^26 */
@@ -209,43 +213,80 @@ void att_propagate(att_t *a, const int32_t gyro[3], uint32_t dt_us)
     a->yaw = att_f(a->yaw_q);
 }
 
-void att_correct(att_t *a, const float acc[3], float dt, const att_config_t *cfg)
+/* The correction's constants from its float configuration, rebuilt when one changes: the 1 g
+ * window as squared norms in Q24 (g^2 = 2^24 in Q12), the tilt gate in Q30, k = dt/(tau + dt)
+ * in Q30. */
+typedef struct {
+    uint32_t win_bits, tilt_bits, tau_bits, dt_us;
+    uint32_t lo2, hi2;
+    int32_t cos_min, k;
+} att_corr_k_t;
+
+static const att_corr_k_t *att_corr_k(const att_config_t *cfg, uint32_t dt_us)
+{
+    static att_corr_k_t c;
+    static bool done;
+    if (!done || units_bits(cfg->acc_window) != c.win_bits) {
+        c.win_bits = units_bits(cfg->acc_window);
+        float lo = 1.0f - cfg->acc_window, hi = 1.0f + cfg->acc_window;
+        c.lo2 = (lo > 0.0f) ? (uint32_t)fxq_from_f_r(lo * lo, 24) : 0u;
+        c.hi2 = (hi < 2.8f) ? (uint32_t)fxq_from_f_r(hi * hi, 24) : 0xFFFFFFFFu;
+    }
+    if (!done || units_bits(cfg->cos_tilt_max) != c.tilt_bits) {
+        c.tilt_bits = units_bits(cfg->cos_tilt_max);
+        c.cos_min = fxq_from_f_r(cfg->cos_tilt_max, 2 * ATT_TRIG_Q);
+    }
+    if (!done || units_bits(cfg->tau) != c.tau_bits || dt_us != c.dt_us) {
+        c.tau_bits = units_bits(cfg->tau);
+        c.dt_us = dt_us;
+        float dt = (float)dt_us * 1e-6f;
+        c.k = fxq_from_f_r(dt / (cfg->tau + dt), 30);
+    }
+    done = true;
+    return &c;
+}
+
+/* v / 2^s as an int16, saturated (beyond the range the window rejects anyway) */
+static int16_t att_i16(int32_t v26, uint8_t s)
+{
+    int32_t v = v26 >> s;
+    return (int16_t)((v > 32767) ? 32767 : ((v < -32767) ? -32767 : v));
+}
+
+void att_correct(att_t *a, const int32_t acc[3], uint32_t dt_us, const att_config_t *cfg)
 {
     a->acc_used = false;
-    if (!(dt > 0.0f)) {
+    if (dt_us == 0u) {
         return;
     }
-    float n2 = acc[0] * acc[0] + acc[1] * acc[1] + acc[2] * acc[2];
-    if (!isfinite(n2)) {
+    const att_corr_k_t *k = att_corr_k(cfg, dt_us);
+    int16_t ax = att_i16(acc[0], 14), ay = att_i16(acc[1], 14), az = att_i16(acc[2], 14); /* Q12 */
+    uint32_t yz2 = (uint32_t)((int32_t)ay * ay) + (uint32_t)((int32_t)az * az);
+    uint32_t n2 = yz2 + (uint32_t)((int32_t)ax * ax); /* < 3 * 2^30 */
+    int32_t cos_tilt = (int32_t)a->cr_q * a->cp_q;
+    if (n2 < k->lo2 || n2 > k->hi2 || cos_tilt < k->cos_min) {
         a->acc_rejected++;
         return;
     }
-    float norm_g = sqrtf(n2) * (1.0f / UNITS_G);
-    float cos_tilt = fxq_to_f((int32_t)a->cr_q * a->cp_q, 2 * ATT_TRIG_Q);
-    if (fabsf(norm_g - 1.0f) > cfg->acc_window || cos_tilt < cfg->cos_tilt_max) {
-        a->acc_rejected++;
-        return;
-    }
-    float roll_acc = atan2f(-acc[1], -acc[2]);
-    float pitch_acc = atan2f(acc[0], sqrtf(acc[1] * acc[1] + acc[2] * acc[2]));
-    float k = dt / (cfg->tau + dt);
-    /* roll and pitch only: yaw keeps its Q26 state (a round trip through float would cost it
-     * bits at every correction) */
-    float roll = units_wrap_pi(a->roll + k * units_wrap_pi(roll_acc - a->roll));
-    float pitch = a->pitch + k * (pitch_acc - a->pitch);
-    a->roll_q = fxq_from_f(roll, ATT_ANG_Q);
-    a->pitch_q = fxq_from_f(pitch, ATT_ANG_Q);
-    a->roll = roll;
-    a->pitch = pitch;
+    /* roll from y and z, pitch from x and the yz norm (accepted: every axis below 2 g) */
+    int32_t roll_acc = fxq_atan2(-acc[1], -acc[2]);
+    int16_t y14 = att_i16(acc[1], 12), z14 = att_i16(acc[2], 12); /* Q14 */
+    uint32_t h = fxq_isqrt((uint32_t)((int32_t)y14 * y14) + (uint32_t)((int32_t)z14 * z14));
+    int32_t pitch_acc = fxq_atan2(acc[0] >> 12, (int32_t)h);
+    /* Q26 * Q30 / 2^32 = Q24 */
+    a->roll_q = att_wrap_q(a->roll_q + fxq_mulhi_r(att_wrap_q(roll_acc - a->roll_q), k->k) * 4);
+    a->pitch_q += fxq_mulhi_r(pitch_acc - a->pitch_q, k->k) * 4;
+    a->roll = att_f(a->roll_q);
+    a->pitch = att_f(a->pitch_q);
     a->acc_used = true;
 }
 
-void att_update(att_t *a, const int32_t gyro[3], const float acc[3], uint32_t dt_us,
+void att_update(att_t *a, const int32_t gyro[3], const int32_t acc[3], uint32_t dt_us,
                 const att_config_t *cfg)
 {
     if (dt_us == 0u) {
         return;
     }
     att_propagate(a, gyro, dt_us);
-    att_correct(a, acc, (float)dt_us * 1e-6f, cfg);
+    att_correct(a, acc, dt_us, cfg);
 }

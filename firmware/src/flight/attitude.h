@@ -1,6 +1,5 @@
-/* attitude.h - complementary filter for roll and pitch, gyro-integrated yaw; the propagation
- * every tick in fixed point (rad Q26 angles, Q15 sin/cos), the 50 Hz accelerometer correction
- * in float. */
+/* attitude.h - complementary filter for roll and pitch, gyro-integrated yaw, in fixed point:
+ * rad Q26 angles, Q15 sin/cos, rates rad/s Q20, the accelerometer in g Q26. */
 #ifndef ATTITUDE_H
 #define ATTITUDE_H
 
@@ -35,7 +34,7 @@ void att_set_yaw(att_t *a, float yaw);
 /* Refreshes the float sin/cos copies and cos_tilt from the last propagation (the heading and
  * the safety checks read them, at 33 and 50 Hz: four conversions instead of every tick). */
 void att_float_trig(att_t *a);
-/* Sets roll and pitch from the accelerometer alone (at rest) and zeroes yaw. */
+/* Sets roll and pitch from the accelerometer alone (at rest, m/s^2) and zeroes yaw. */
 void att_reset_from_accel(att_t *a, const float acc[3]);
 typedef struct {
     float tau;          /* s, time constant of the accelerometer correction */
@@ -43,14 +42,16 @@ typedef struct {
     float cos_tilt_max; /* corrections only while cos(roll)cos(pitch) >= this */
 } att_config_t;
 
-/* gyro in rad/s Q20 body FRD, acc = specific force in m/s^2 body FRD, dt in us (> 0).
+enum { ATT_ACC_Q = 26 }; /* specific force: g * 2^26 (flight/accel_cal.h, acal_apply_q) */
+
+/* gyro in rad/s Q20 body FRD, acc = specific force in g Q26 body FRD, dt in us (> 0).
  * att_update = att_propagate + att_correct over the same dt. */
-void att_update(att_t *a, const int32_t gyro[3], const float acc[3], uint32_t dt_us,
+void att_update(att_t *a, const int32_t gyro[3], const int32_t acc[3], uint32_t dt_us,
                 const att_config_t *cfg);
 /* Integrates the body rates through the Euler kinematics (every tick). |gyro| < 2^29. */
 void att_propagate(att_t *a, const int32_t gyro[3], uint32_t dt_us);
 /* Pulls roll and pitch towards the accelerometer; dt is the time since the last correction, so
  * the correction may run slower than the loop (it is a 10 s loop: 50 Hz loses nothing). */
-void att_correct(att_t *a, const float acc[3], float dt, const att_config_t *cfg);
+void att_correct(att_t *a, const int32_t acc[3], uint32_t dt_us, const att_config_t *cfg);
 
 #endif
