@@ -14,11 +14,17 @@ from megafc.plant.rigid_body import rotation_matrix
 FIELD_NED = np.array([240.0, 0.0, 415.7])  # mG: 480 mG, dip 60 deg, north
 
 
+def _q15(v: float) -> int:
+    return max(-32767, min(32767, round(v * 32768)))
+
+
 def _att(roll: float, pitch: float, yaw: float):
+    """An attitude as the last propagation leaves it: angles and their Q15 sin/cos."""
     a = ffi.new("att_t *")
     lib.att_init(a)
-    a.roll, a.pitch, a.yaw = roll, pitch, yaw
-    a.sr, a.cr, a.sp, a.cp = math.sin(roll), math.cos(roll), math.sin(pitch), math.cos(pitch)
+    lib.att_set(a, roll, pitch, yaw)
+    a.sr_q, a.cr_q = _q15(math.sin(roll)), _q15(math.cos(roll))
+    a.sp_q, a.cp_q = _q15(math.sin(pitch)), _q15(math.cos(pitch))
     return a
 
 
@@ -50,7 +56,7 @@ def test_declination_and_complementary_pull():
     cfg = _cfg(decl_deg=10.0, tau=1.0)
     lib.hdg_update(h, a, _body(0.0, 0.0, 0.0), cfg)
     assert math.degrees(a.yaw) == pytest.approx(10.0, abs=1e-3)
-    a.yaw = 0.0  # the gyro drifted 10 deg
+    lib.att_set_yaw(a, 0.0)  # the gyro drifted 10 deg
     for _ in range(100):  # 1 s of 100 Hz samples with tau 1 s: 1 - e^-1 of the error gone
         lib.hdg_update(h, a, _body(0.0, 0.0, 0.0), cfg)
     assert math.degrees(a.yaw) == pytest.approx(10.0 * (1 - math.exp(-1.0)), abs=0.1)

@@ -8,10 +8,10 @@
  * is outside the window around the calibrated strength (a motor current, a steel table) or the
  * horizontal part of the field is too small for a direction (nose near vertical).
  *
- * Cost on the AVR (measured in simavr): one update 6,300 cycles, of which avr-libc's atan2f is
- * 2,950; a degree-11 polynomial atan2 measured 2,650 -- not worth its 480 bytes of flash. No
- * square root: the field window compares squared norms. The flight core runs it on a tick that
- * carries no other slow work.
+ * In integers (the attitude's Q15 sin/cos, the field in mG Q4, flight/fxq_trig.c's atan2, the
+ * yaw in rad Q26): in float one update cost 6,300 AVR cycles, 2,950 of them avr-libc's atan2f.
+ * No square root: the field window compares squared norms. The flight core runs it on a tick
+ * that carries no other slow work.
  */
 #ifndef HEADING_H
 #define HEADING_H
@@ -34,6 +34,9 @@ typedef struct {
     float horiz2_min;           /* smallest usable horizontal |m|^2, (mG)^2 */
     float gain;                 /* fraction of the error removed per sample: dt / tau */
     float decl;                 /* rad, declination (east positive) */
+    /* the same for the integer update: squared norms of mG Q4, gain Q30, declination Q26 */
+    uint32_t lo2_q, hi2_q, horiz2_min_q;
+    int32_t gain_q, decl_q;
 } hdg_config_t;
 
 void hdg_reset(hdg_t *h);

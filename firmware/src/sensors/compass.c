@@ -74,7 +74,6 @@ void compass_heading(compass_t *c, att_t *a)
     if (!c->use || compass_cal_collecting(c)) {
         return; /* being turned by hand for a calibration: no heading to take from it */
     }
-    att_float_trig(a); /* the tilt of the last propagation, in float */
     c->healthy = hdg_update(&c->hdg, a, c->cal, &c->hcfg);
 }
 
