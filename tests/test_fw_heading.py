@@ -88,3 +88,43 @@ def test_mpu6050_has_no_compass_to_calibrate():
     g = Gcs(boot(imu="mpu6050"))
     g.run(2.5)
     assert g.command(mav.MAV_CMD_DO_START_MAG_CAL, 0, 0, 0).result == mav.MAV_RESULT_FAILED
+
+
+def test_integer_compass_scaling_matches_the_float_calibration():
+    """compass_sample's integer matrix (axis map, ASA, 1.5 mG per count and the soft/hard-iron
+    calibration folded together) against the float formula cal = W (S counts - ofs): within
+    0.02 mG plus 1e-4 of the field."""
+    import random
+
+    rnd = random.Random(5)
+    lib.param_init_defaults()
+    names = ("MAG_OFS_X", "MAG_OFS_Y", "MAG_OFS_Z", "MAG_SI_XX", "MAG_SI_YY", "MAG_SI_ZZ",
+             "MAG_SI_XY", "MAG_SI_XZ", "MAG_SI_YZ")
+    try:
+        for _ in range(20):
+            vals = [rnd.uniform(-150, 150) for _ in range(3)] + \
+                   [rnd.uniform(0.9, 1.1) for _ in range(3)] + [rnd.uniform(-0.05, 0.05) for _ in range(3)]
+            for n, v in zip(names, vals, strict=True):
+                assert lib.param_set(getattr(lib, "P_" + n), v) == lib.PARAM_OK
+            c = ffi.new("compass_t *")
+            lib.compass_init(c)
+            m = ffi.new("mpu_t *")
+            asa = [rnd.uniform(0.95, 1.2) for _ in range(3)]
+            for i in range(3):
+                m.mag_asa[i] = asa[i]
+            ofs, (wxx, wyy, wzz, wxy, wxz, wyz) = vals[:3], vals[3:]
+            w = [[wxx, wxy, wxz], [wxy, wyy, wyz], [wxz, wyz, wzz]]
+            for _ in range(10):
+                counts = [rnd.randint(-600, 600) for _ in range(3)]
+                for i in range(3):
+                    m.mag[i] = counts[i]
+                lib.compass_sample(c, m)
+                raw = [counts[1] * asa[1] * 1.5, -counts[0] * asa[0] * 1.5, counts[2] * asa[2] * 1.5]
+                d = [raw[i] - ofs[i] for i in range(3)]
+                want = [sum(w[i][j] * d[j] for j in range(3)) for i in range(3)]
+                size = math.sqrt(sum(x * x for x in want))
+                for i in range(3):
+                    assert c.cal_q[i] / 8192 == pytest.approx(want[i], abs=0.02 + 1e-4 * size)
+                    assert c.cal[i] == pytest.approx(c.cal_q[i] / 8192, abs=1e-3)
+    finally:
+        lib.param_init_defaults()

@@ -52,39 +52,37 @@ static int32_t hdg_wrap_q(int32_t v)
     return v;
 }
 
-/* mG -> mG Q16; false for what is not finite or beyond 2,000 mG (the field window rejects
- * that anyway). */
-static bool hdg_q16(float v, int32_t *out)
-{
-    if (!units_finite(v) || units_abs_above(v, 2000.0f)) {
-        return false;
-    }
-    *out = fxq_from_f(v, 16);
-    return true;
-}
-
-/* (v / 2^12)^2: mG Q4 squared, for the windows (|v| < 2^27: the Q4 value fits an int16) */
+/* (v / 2^9)^2: mG Q13 -> Q4, squared, for the windows; saturated at 2,048 mG (beyond every
+ * window) */
 static uint32_t hdg_sq(int32_t v)
 {
-    int16_t q = (int16_t)(v >> 12);
+    int32_t w = v >> 9;
+    int16_t q = (int16_t)((w > 32767) ? 32767 : ((w < -32767) ? -32767 : w));
     return (uint32_t)((int32_t)q * q);
 }
 
 bool hdg_update(hdg_t *h, att_t *a, const float m[3], const hdg_config_t *c)
 {
-    h->used = false;
-    int32_t mx, my, mz;
-    if (!hdg_q16(m[0], &mx) || !hdg_q16(m[1], &my) || !hdg_q16(m[2], &mz)) {
-        h->rejected++;
-        return false;
+    int32_t q[3];
+    for (uint8_t i = 0; i < 3; i++) {
+        /* what is not finite or beyond 2,000 mG the window rejects: 2,047 mG stands for it */
+        q[i] = (units_finite(m[i]) && !units_abs_above(m[i], 2000.0f)) ? fxq_from_f(m[i], 13)
+                                                                       : (int32_t)2047 << 13;
     }
+    return hdg_update_q(h, a, q, c);
+}
+
+bool hdg_update_q(hdg_t *h, att_t *a, const int32_t m[3], const hdg_config_t *c)
+{
+    h->used = false;
+    int32_t mx = m[0], my = m[1], mz = m[2];
     uint32_t n2 = hdg_sq(mx) + hdg_sq(my) + hdg_sq(mz);
     if (n2 < c->lo2_q || n2 > c->hi2_q) {
         h->rejected++;
         return false;
     }
     /* Body -> level frame by pitch and roll (yaw left out): the horizontal field components,
-     * mG Q16 times Q15 / 2^16 = mG Q15. */
+     * mG Q13 times Q15 / 2^16 = mG Q12. */
     int32_t t = fxq_mul16(my, a->sr_q) + fxq_mul16(mz, a->cr_q);
     int32_t xh = fxq_mul16(mx, a->cp_q) + fxq_mul16(t * 2, a->sp_q);
     int32_t yh = fxq_mul16(my, a->cr_q) - fxq_mul16(mz, a->sr_q);

@@ -48,5 +48,7 @@ bool hdg_configure(hdg_config_t *c, float field_mg, float window, float tau_s, f
                    float period_s);
 /* One calibrated sample m [mG, body FRD]: corrects a->yaw; true when it was used. */
 bool hdg_update(hdg_t *h, att_t *a, const float m[3], const hdg_config_t *c);
+/* The same with m in mG Q13 (sensors/compass.c's integers). */
+bool hdg_update_q(hdg_t *h, att_t *a, const int32_t m[3], const hdg_config_t *c);
 
 #endif

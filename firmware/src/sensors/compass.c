@@ -4,6 +4,7 @@
 #include <string.h>
 
 #include "config/param.h"
+#include "flight/fxq.h"
 
 /* AK8963 16-bit: 0.15 uT = 1.5 mG per count. */
 #define COMPASS_MG_PER_LSB 1.5f
@@ -45,21 +46,54 @@ void compass_init(compass_t *c)
     compass_refresh(c);
 }
 
+/* The calibration folded with the axis map and the factory sensitivity into one integer matrix:
+ * cal = W (S counts - ofs) = (W S) counts - W ofs, S taking AK8963 axes to body axes
+ * (x_b = y_m, y_b = -x_m, z_b = z_m) with ASA and 1.5 mG per count. Rebuilt per parameter
+ * generation. */
+static void compass_build_q(compass_t *c, const mpu_t *m)
+{
+    const float *w = c->w;
+    const float wm[3][3] = {{w[0], w[3], w[4]}, {w[3], w[1], w[5]}, {w[4], w[5], w[2]}};
+    /* S: body axis 0 <- counts 1, body 1 <- -counts 0, body 2 <- counts 2 */
+    const float s[3] = {-m->mag_asa[0] * COMPASS_MG_PER_LSB, m->mag_asa[1] * COMPASS_MG_PER_LSB,
+                        m->mag_asa[2] * COMPASS_MG_PER_LSB};
+    const uint8_t body_of[3] = {1, 0, 2}; /* counts j feeds body axis body_of[j] */
+    for (uint8_t i = 0; i < 3; i++) {
+        for (uint8_t j = 0; j < 3; j++) {
+            c->mq[3 * i + j] = fxq_coef(wm[i][body_of[j]] * s[j], 13);
+        }
+        c->oq[i] = fxq_from_f_r(wm[i][0] * c->ofs[0] + wm[i][1] * c->ofs[1] + wm[i][2] * c->ofs[2],
+                                13);
+    }
+    c->q_gen = c->gen;
+    c->q_built = true;
+}
+
 void compass_sample(compass_t *c, const mpu_t *m)
 {
     compass_refresh(c);
-    /* AK8963 axes -> body: x_b = y_m, y_b = -x_m, z_b = z_m. */
-    c->raw[0] = (float)m->mag[1] * m->mag_asa[1] * COMPASS_MG_PER_LSB;
-    c->raw[1] = -(float)m->mag[0] * m->mag_asa[0] * COMPASS_MG_PER_LSB;
-    c->raw[2] = (float)m->mag[2] * m->mag_asa[2] * COMPASS_MG_PER_LSB;
-    float d0 = c->raw[0] - c->ofs[0], d1 = c->raw[1] - c->ofs[1], d2 = c->raw[2] - c->ofs[2];
-    const float *w = c->w;
-    c->cal[0] = w[0] * d0 + w[3] * d1 + w[4] * d2;
-    c->cal[1] = w[3] * d0 + w[1] * d1 + w[5] * d2;
-    c->cal[2] = w[4] * d0 + w[5] * d1 + w[2] * d2;
+    if (!c->q_built || c->q_gen != c->gen) {
+        compass_build_q(c, m);
+    }
+    /* beyond +-8191 counts (12 mT) the field window rejects anyway; the sums then stay
+     * below 2^31 */
+    int16_t k[3];
+    for (uint8_t j = 0; j < 3; j++) {
+        int16_t v = m->mag[j];
+        k[j] = (v > 8191) ? 8191 : ((v < -8191) ? -8191 : v);
+    }
+    for (uint8_t i = 0; i < 3; i++) {
+        const int16_t *r = &c->mq[3 * i];
+        c->cal_q[i] = (int32_t)r[0] * k[0] + (int32_t)r[1] * k[1] + (int32_t)r[2] * k[2] - c->oq[i];
+        c->cal[i] = fxq_to_f(c->cal_q[i], 13);
+    }
     c->fresh = true;
 #if FC_ONBOARD_MAGCAL
     if (c->cal_run.state == MAGCAL_COLLECTING) {
+        /* AK8963 axes -> body: x_b = y_m, y_b = -x_m, z_b = z_m. */
+        c->raw[0] = (float)m->mag[1] * m->mag_asa[1] * COMPASS_MG_PER_LSB;
+        c->raw[1] = -(float)m->mag[0] * m->mag_asa[0] * COMPASS_MG_PER_LSB;
+        c->raw[2] = (float)m->mag[2] * m->mag_asa[2] * COMPASS_MG_PER_LSB;
         (void)magcal_add(&c->cal_run, c->raw);
     }
 #endif
@@ -74,7 +108,7 @@ void compass_heading(compass_t *c, att_t *a)
     if (!c->use || compass_cal_collecting(c)) {
         return; /* being turned by hand for a calibration: no heading to take from it */
     }
-    c->healthy = hdg_update(&c->hdg, a, c->cal, &c->hcfg);
+    c->healthy = hdg_update_q(&c->hdg, a, c->cal_q, &c->hcfg);
 }
 
 void compass_heading_reset(compass_t *c)

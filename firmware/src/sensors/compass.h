@@ -26,8 +26,14 @@
 #endif
 
 typedef struct {
-    float raw[3];        /* mG, body axes, factory ASA applied, before calibration */
-    float cal[3];        /* mG, calibrated */
+    float raw[3];        /* mG, body axes, factory ASA applied, before calibration (filled only
+                          * while an on-board calibration collects) */
+    float cal[3];        /* mG, calibrated (float copy of cal_q, for telemetry) */
+    int32_t cal_q[3];    /* mG Q13, calibrated: what the heading takes */
+    int16_t mq[9];       /* counts -> calibrated mG, Q13: W * (axis map, ASA, 1.5 mG) */
+    int32_t oq[3];       /* W * offsets, mG Q13 */
+    uint16_t q_gen;      /* parameter generation of mq/oq */
+    bool q_built;
     bool fresh;          /* raw/cal hold a sample the heading has not used yet */
     bool use;            /* calibrated and enabled: the heading may use the magnetometer */
     bool healthy;        /* the last samples were inside the field window */
@@ -47,8 +53,9 @@ typedef struct {
 void compass_init(compass_t *c);
 /* Re-reads the MAG_* parameters when any parameter changed (a generation compare otherwise). */
 void compass_refresh(compass_t *c);
-/* A new AK8963 sample: raw counts to mG body axes, the calibration, and (collecting) the
- * on-board calibration's sample. */
+/* A new AK8963 sample: raw counts to calibrated mG body axes in integers (one 3 x 3 product of
+ * int16s; in float ~27 operations, ~3,500 AVR cycles), and (collecting) the on-board
+ * calibration's sample. */
 void compass_sample(compass_t *c, const mpu_t *m);
 /* Fuses the last fresh sample into yaw (call on a tick of its own, see fc.c). */
 void compass_heading(compass_t *c, att_t *a);
