@@ -241,19 +241,11 @@ static void fc_calibration_step(const int32_t gyro_raw_q[3], uint32_t now_us)
     fc_event_push(FC_EVT_GYRO_CAL_DONE, 0);
 }
 
-/* Stick deflection in [-1, 1] outside the deadband; inv_span = 1 / (500 - band). */
-static float fc_stick(uint16_t width_us, float band, float inv_span)
+/* A stick's deflection outside the deadband, us Q4 (0 inside it). */
+static int16_t fc_stick_q(uint16_t width_us, int16_t band_q4)
 {
-    float d = (float)width_us - 1500.0f;
-    if (d > band) {
-        d -= band;
-    } else if (d < -band) {
-        d += band;
-    } else {
-        d = 0.0f;
-    }
-    float s = d * inv_span;
-    return (s > 1.0f) ? 1.0f : ((s < -1.0f) ? -1.0f : s);
+    int16_t d = (int16_t)(((int16_t)width_us - 1500) * MIX_Q_ONE);
+    return (d > band_q4) ? (int16_t)(d - band_q4) : ((d < -band_q4) ? (int16_t)(d + band_q4) : 0);
 }
 
 /* Stick widths after the endpoint/centre calibration (rx/rc_map.h), updated once per tick
@@ -290,8 +282,16 @@ uint16_t fc_rc_us(uint8_t ch)
 /* What the stick mapping needs of the parameters, rebuilt when one changed (a division and
  * four multiplications a tick otherwise). */
 typedef struct {
-    float band, inv_span, max_angle, max_yaw_rate, thr_max;
     float rate_max; /* ANGLE_RATE_MAX in rad/s: the angle loop's limit */
+    float thr_max;
+    /* the stick mapping in integers: deflection (us Q4 outside the deadband) times a factor,
+     * clamped at full stick */
+    int16_t band_q4;
+    int32_t k_angle;   /* rad Q26 per us Q4, times 2^14 (fxq_mul16 then * 4) */
+    int32_t k_yaw;     /* rad/s Q20 per us Q4, times 2^14 */
+    int32_t max_angle; /* rad Q26 */
+    int32_t max_yaw;   /* rad/s Q20 */
+    int32_t thr_max_q4;
 } fc_stick_scale_t;
 
 static const fc_stick_scale_t *fc_stick_scale(void)
@@ -301,11 +301,17 @@ static const fc_stick_scale_t *fc_stick_scale(void)
     static bool done;
     uint16_t gen = param_generation();
     if (!done || gen != gen_done) {
-        k.band = fc_p(P_RC_DEADBAND);
-        k.inv_span = 1.0f / (500.0f - k.band);
-        k.max_angle = fc_p(P_ANGLE_MAX) * UNITS_DEG2RAD;
-        k.max_yaw_rate = fc_p(P_YAW_RATE_MAX) * UNITS_DEG2RAD;
+        float band = fc_p(P_RC_DEADBAND);
+        float span_q4 = (500.0f - band) * (float)MIX_Q_ONE;
+        float max_angle = fc_p(P_ANGLE_MAX) * UNITS_DEG2RAD;
+        float max_yaw = fc_p(P_YAW_RATE_MAX) * UNITS_DEG2RAD;
+        k.band_q4 = (int16_t)fxq_from_f_r(band, MIX_Q_SHIFT);
+        k.k_angle = fxq_from_f_r(max_angle / span_q4, FXQ_ANG_Q + 14);
+        k.k_yaw = fxq_from_f_r(max_yaw / span_q4, FXQ_RATE_Q + 14);
+        k.max_angle = fxq_from_f_r(max_angle, FXQ_ANG_Q);
+        k.max_yaw = fxq_from_f_r(max_yaw, FXQ_RATE_Q);
         k.thr_max = fc_p(P_THR_MAX);
+        k.thr_max_q4 = fxq_from_f_r(k.thr_max, MIX_Q_SHIFT);
         k.rate_max = fc_p(P_ANGLE_RATE_MAX) * UNITS_DEG2RAD;
         gen_done = gen;
         done = true;
@@ -313,10 +319,28 @@ static const fc_stick_scale_t *fc_stick_scale(void)
     return &k;
 }
 
+/* The controllers' setpoints in their Q formats, converted from fc.sp only when its bits
+ * changed (fc_control); the stick mapping fills them itself. */
+typedef struct {
+    uint32_t bits;
+    int32_t q;
+    bool ok;
+} fc_q_cache_t;
+static fc_q_cache_t fc_sp_q[3], fc_thr_q; /* roll, pitch (Q26), yaw rate (Q20); throttle Q4 */
+
+static void fc_q_cache_set(fc_q_cache_t *c, float v, int32_t q)
+{
+    c->bits = units_bits(v);
+    c->q = q;
+    c->ok = true;
+}
+
 /* The stick setpoints change only when a stick pulse (50 Hz) or a parameter does: they are
- * recomputed then (~25 float operations) and copied on the other four ticks of five. */
+ * recomputed then, in integers (in float ~25 operations, ~3,000 AVR cycles), and copied on the
+ * other four ticks of five. */
 static void fc_stick_setpoint(void)
 {
+    static int32_t q[4];
     static fc_setpoint_t sp;
     static uint16_t us[4], gen_done;
     static bool done;
@@ -325,15 +349,25 @@ static void fc_stick_setpoint(void)
     uint16_t gen = param_generation();
     if (!done || gen != gen_done || memcmp(now, us, sizeof(us)) != 0) {
         const fc_stick_scale_t *k = fc_stick_scale();
-        sp.roll = fc_stick(now[0], k->band, k->inv_span) * k->max_angle;
+        q[0] = fxq_clamp(fxq_mul16(k->k_angle, fc_stick_q(now[0], k->band_q4)) * 4, k->max_angle);
         /* stick forward: nose down */
-        sp.pitch = -fc_stick(now[1], k->band, k->inv_span) * k->max_angle;
-        sp.yaw_rate = fc_stick(now[2], k->band, k->inv_span) * k->max_yaw_rate;
-        float thr = (float)now[3];
-        sp.throttle = (thr > k->thr_max) ? k->thr_max : thr;
+        q[1] = -fxq_clamp(fxq_mul16(k->k_angle, fc_stick_q(now[1], k->band_q4)) * 4, k->max_angle);
+        q[2] = fxq_clamp(fxq_mul16(k->k_yaw, fc_stick_q(now[2], k->band_q4)) * 4, k->max_yaw);
+        int32_t thr = (int32_t)now[3] * MIX_Q_ONE;
+        q[3] = (thr > k->thr_max_q4) ? k->thr_max_q4 : thr;
+        sp.roll = fxq_to_f(q[0], FXQ_ANG_Q);
+        sp.pitch = fxq_to_f(q[1], FXQ_ANG_Q);
+        sp.yaw_rate = fxq_to_f(q[2], FXQ_RATE_Q);
+        sp.throttle = (thr > k->thr_max_q4) ? k->thr_max : (float)now[3];
         memcpy(us, now, sizeof(us));
         gen_done = gen;
         done = true;
+        /* (a failsafe's or offboard's setpoint in between is converted from its floats, and
+         * the sticks' again from theirs after it: the same values) */
+        fc_q_cache_set(&fc_sp_q[0], sp.roll, q[0]);
+        fc_q_cache_set(&fc_sp_q[1], sp.pitch, q[1]);
+        fc_q_cache_set(&fc_sp_q[2], sp.yaw_rate, q[2]);
+        fc_q_cache_set(&fc_thr_q, sp.throttle, q[3]);
     }
     fc.sp = sp;
 }
@@ -399,15 +433,9 @@ static const fc_ctrl_coeffs_t *fc_ctrl_coeffs(void)
     return &c;
 }
 
-/* A float setpoint in a Q format, converted again only when its bits changed (it changes with
- * a stick pulse, 50 Hz, or a failsafe or offboard setpoint). False for NaN, infinity or
- * |v| >= lim: the controllers then hold. */
-typedef struct {
-    uint32_t bits;
-    int32_t q;
-    bool ok;
-} fc_q_cache_t;
-
+/* A float setpoint in a Q format, converted again only when its bits changed (a failsafe or
+ * offboard setpoint; the sticks' are filled in by fc_stick_setpoint). False for NaN, infinity
+ * or |v| >= lim: the controllers then hold. */
 static bool fc_q_cached(fc_q_cache_t *c, float v, int q, float lim)
 {
     uint32_t b = units_bits(v);
@@ -461,12 +489,12 @@ static void fc_output(int32_t throttle, const int32_t u[3]);
  * point (flight/fxq.h): rates rad/s Q20, angles rad Q26, pulses us Q8 then Q4. */
 static void fc_control(void)
 {
-    static fc_q_cache_t sp_q[3], thr_q;
+    fc_q_cache_t *sp_q = fc_sp_q, *thr = &fc_thr_q;
     const fc_ctrl_coeffs_t *c = fc_ctrl_coeffs();
     bool sp_ok = fc_q_cached(&sp_q[0], fc.sp.roll, FXQ_ANG_Q, 8.0f) &&
                  fc_q_cached(&sp_q[1], fc.sp.pitch, FXQ_ANG_Q, 8.0f) &&
                  fc_q_cached(&sp_q[2], fc.sp.yaw_rate, FXQ_RATE_Q, 64.0f);
-    bool thr_ok = fc_q_cached(&thr_q, fc.sp.throttle, MIX_Q_SHIFT, 4000.0f);
+    bool thr_ok = fc_q_cached(thr, fc.sp.throttle, MIX_Q_SHIFT, 4000.0f);
     const int32_t ang[2] = {fc.att.roll_q, fc.att.pitch_q};
     for (int i = 0; i < 2; i++) {
         /* Q26 * Q9 / 2^16 = Q19 */
@@ -480,7 +508,7 @@ static void fc_control(void)
     }
 
     /* On the ground with the throttle down, the integrators would only wind up. */
-    if (thr_ok && thr_q.q < (int32_t)ARM_STICK_LOW * MIX_Q_ONE) {
+    if (thr_ok && thr->q < (int32_t)ARM_STICK_LOW * MIX_Q_ONE) {
         fc_reset_controllers();
     }
     int32_t u[3];
@@ -490,7 +518,7 @@ static void fc_control(void)
                       : fc.rate_pid[i].out) >>
                (PID_OUT_Q - MIX_Q_SHIFT);
     }
-    fc_output(thr_ok ? thr_q.q : (int32_t)FC_ESC_OFF_US * MIX_Q_ONE, u);
+    fc_output(thr_ok ? thr->q : (int32_t)FC_ESC_OFF_US * MIX_Q_ONE, u);
 }
 
 /* Collective and the three axis commands (us Q4) -> mixer -> battery compensation -> pulses. */
