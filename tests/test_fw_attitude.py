@@ -27,11 +27,11 @@ def new_att():
 
 
 def rates(*w):
-    return ffi.new("int32_t[3]", [int(round(x * (1 << lib.ATT_RATE_Q))) for x in w])
+    return ffi.new("int32_t[3]", [round(x * (1 << lib.ATT_RATE_Q)) for x in w])
 
 
 def us(dt):
-    return int(round(dt * 1e6))
+    return round(dt * 1e6)
 
 
 def accel_for(roll, pitch):
@@ -42,7 +42,7 @@ def accel_for(roll, pitch):
 
 def acc_q(acc):
     """m/s^2 -> the filter's g Q26."""
-    return ffi.new("int32_t[3]", [int(round(x / G * (1 << lib.ATT_ACC_Q))) for x in acc])
+    return ffi.new("int32_t[3]", [round(x / G * (1 << lib.ATT_ACC_Q)) for x in acc])
 
 
 def test_reset_from_accel_signs():
@@ -120,8 +120,8 @@ def test_zero_dt_ignored():
 def test_fixed_point_propagation_matches_the_euler_kinematics(seed):
     """Random attitudes within +-1 rad and rates up to 8 rad/s (the gyro's end): one step of the
     integer propagation against the ZYX Euler-rate relation in double precision, within 2e-4 of
-    the rate terms' size (|p| + |q| + |r|) dt / cos(pitch) plus 4e-8 rad; and 2,500 steps (10 s) of a constant rotation against the same
-    relation integrated in double, within 2e-4 rad."""
+    the rate terms' size (|p| + |q| + |r|) dt / cos(pitch) plus 4e-8 rad; and 2,500 steps (10 s)
+    of a constant rotation against the same relation integrated in double, within 2e-4 rad."""
     import random
 
     rnd = random.Random(seed)

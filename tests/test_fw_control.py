@@ -30,7 +30,7 @@ INT_ONE = 1 << lib.PID_INT_Q
 
 
 def rate_q(v):
-    return int(round(v * RATE_ONE))
+    return round(v * RATE_ONE)
 
 
 def upd(s, g, sp, meas, dt=0.004, lpf=0.0):

@@ -102,8 +102,9 @@ def test_integer_compass_scaling_matches_the_float_calibration():
              "MAG_SI_XY", "MAG_SI_XZ", "MAG_SI_YZ")
     try:
         for _ in range(20):
-            vals = [rnd.uniform(-150, 150) for _ in range(3)] + \
-                   [rnd.uniform(0.9, 1.1) for _ in range(3)] + [rnd.uniform(-0.05, 0.05) for _ in range(3)]
+            vals = ([rnd.uniform(-150, 150) for _ in range(3)]
+                    + [rnd.uniform(0.9, 1.1) for _ in range(3)]
+                    + [rnd.uniform(-0.05, 0.05) for _ in range(3)])
             for n, v in zip(names, vals, strict=True):
                 assert lib.param_set(getattr(lib, "P_" + n), v) == lib.PARAM_OK
             c = ffi.new("compass_t *")
@@ -119,7 +120,8 @@ def test_integer_compass_scaling_matches_the_float_calibration():
                 for i in range(3):
                     m.mag[i] = counts[i]
                 lib.compass_sample(c, m)
-                raw = [counts[1] * asa[1] * 1.5, -counts[0] * asa[0] * 1.5, counts[2] * asa[2] * 1.5]
+                raw = [counts[1] * asa[1] * 1.5, -counts[0] * asa[0] * 1.5,
+                       counts[2] * asa[2] * 1.5]
                 d = [raw[i] - ofs[i] for i in range(3)]
                 want = [sum(w[i][j] * d[j] for j in range(3)) for i in range(3)]
                 size = math.sqrt(sum(x * x for x in want))
