@@ -108,22 +108,25 @@ def test_pid_matches_the_float_reference():
     import random
 
     rnd = random.Random(3)
-    for _ in range(40):
+    for n in range(60):
         kp, ki, kd = rnd.uniform(0, 300), rnd.uniform(0, 2000), rnd.uniform(0, 5)
+        if n >= 40:  # up to the parameters' ends: 20 us per deg/s, 200 us per deg, 2 us per deg/s^2
+            kp, ki, kd = rnd.uniform(0, 1146), rnd.uniform(0, 11459), rnd.uniform(0, 114.6)
         i_lim, o_lim, lpf = rnd.uniform(20, 300), rnd.uniform(100, 500), rnd.choice([0, 60])
         dt = 0.004
         c = coeffs(gains(kp, ki, kd, i_lim, o_lim), dt, lpf)
         s = new_pid()
         alpha = 1.0 if lpf <= 0 else (lambda w: w / (1 + w))(2 * math.pi * lpf * dt)
         # the int16 coefficients, each rounded to its format
-        for want_c, got_c, q in ((kp, c.kp, lib.PID_KP_Q), (ki * dt, c.ki_dt, lib.PID_KI_Q),
-                                 (kd / dt, c.kd_inv_dt, lib.PID_KD_Q)):
+        for want_c, got_c, q in ((kp, c.kp, lib.PID_KP_Q),
+                                 (ki * dt, c.ki_dt, lib.PID_KI_Q - c.ki_sh),
+                                 (kd / dt, c.kd_inv_dt, lib.PID_KD_Q - c.kd_sh)):
             assert abs(got_c / 2**q - want_c) <= 0.5 / 2**q
         if lpf > 0:
             assert abs(c.d_alpha / 2**lib.PID_ALPHA_Q - alpha) <= 0.5 / 2**lib.PID_ALPHA_Q
             alpha = c.d_alpha / 2**lib.PID_ALPHA_Q
-        kp, ki = c.kp / 2**lib.PID_KP_Q, c.ki_dt / 2**lib.PID_KI_Q / dt
-        kd = c.kd_inv_dt / 2**lib.PID_KD_Q * dt
+        kp, ki = c.kp / 2**lib.PID_KP_Q, c.ki_dt / 2 ** (lib.PID_KI_Q - c.ki_sh) / dt
+        kd = c.kd_inv_dt / 2 ** (lib.PID_KD_Q - c.kd_sh) * dt
         integ = d_filt = 0.0
         prev = None
         meas = 0.0

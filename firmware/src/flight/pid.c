@@ -8,6 +8,8 @@
  */
 #include "flight/pid.h"
 
+#include <math.h>
+
 #include "flight/fxq.h"
 #include "flight/units.h"
 
@@ -20,14 +22,27 @@ void pid_reset(pid_state_t *s)
     s->p = s->i = s->d = s->out = 0;
 }
 
+/* v in Q(q - sh) as an int16, sh the fewest bits (up to 12) to drop for it to fit: a large
+ * gain keeps its value and loses resolution instead of saturating. */
+static int16_t pid_coef_sh(float v, int q, uint8_t *sh)
+{
+    float m = fabsf(v);
+    uint8_t n = 0;
+    while (n < 12u && ldexpf(m, q - n) >= 32767.0f) {
+        n++;
+    }
+    *sh = n;
+    return fxq_coef(v, q - n);
+}
+
 bool pid_coeffs(pid_coeffs_t *c, const pid_gains_t *g, float dt, float d_lpf_hz)
 {
     if (!(dt > 0.0f)) {
         return false;
     }
     c->kp = fxq_coef(g->kp, PID_KP_Q);
-    c->ki_dt = fxq_coef(g->ki * dt, PID_KI_Q);
-    c->kd_inv_dt = fxq_coef(g->kd / dt, PID_KD_Q);
+    c->ki_dt = pid_coef_sh(g->ki * dt, PID_KI_Q, &c->ki_sh);
+    c->kd_inv_dt = pid_coef_sh(g->kd / dt, PID_KD_Q, &c->kd_sh);
     c->d_alpha = 0;
     if (d_lpf_hz > 0.0f) {
         float w = 2.0f * UNITS_PI * d_lpf_hz * dt;
@@ -63,7 +78,8 @@ int32_t pid_update(pid_state_t *s, const pid_coeffs_t *c, int32_t setpoint, int3
         } else {
             s->d_filt += fxq_mul16(delta - s->d_filt, c->d_alpha) * 2; /* Q24 * Q15 / 2^16 */
         }
-        s->d = fxq_mul16(s->d_filt, c->kd_inv_dt) >> 2; /* Q24 * Q2 / 2^16 = Q10 */
+        int32_t d = fxq_mul16(s->d_filt, c->kd_inv_dt); /* Q24 * Q2 / 2^16 = Q10 */
+        s->d = (c->kd_sh >= 2u) ? d << (c->kd_sh - 2u) : d >> (2u - c->kd_sh);
     } else {
         s->d_filt = 0;
         s->d = 0;
@@ -71,7 +87,10 @@ int32_t pid_update(pid_state_t *s, const pid_coeffs_t *c, int32_t setpoint, int3
     s->prev_meas = measurement;
     s->has_prev = true;
 
-    int32_t di = fxq_mul16(err, c->ki_dt) * 4; /* Q20 * Q10 / 2^16 = Q14 */
+    int32_t di = fxq_mul16(err, c->ki_dt) * 4; /* Q20 * Q10 / 2^16 = Q14 -> Q16 */
+    if (c->ki_sh != 0u) {
+        di <<= c->ki_sh;
+    }
     s->integ = fxq_clamp(s->integ + di, c->i_limit);
 
     int32_t out = s->p + (s->integ >> (PID_INT_Q - PID_OUT_Q)) + s->d;

@@ -19,7 +19,8 @@ enum {
     PID_RATE_Q = 20, /* setpoint and measurement: rad/s * 2^20 */
     PID_OUT_Q = 8,   /* p, d, out: us * 2^8 */
     PID_INT_Q = 16,  /* integrator: us * 2^16 */
-    /* the coefficients' formats (int16, saturated at 32767: the ranges in brackets) */
+    /* the coefficients' formats (int16: the ranges in brackets); ki*dt and kd/dt beyond them
+     * drop bits of resolution (ki_sh, kd_sh) instead of saturating */
     PID_KP_Q = 4,    /* us per rad/s [2047; RATE_*_P <= 20 us per deg/s is 1146] */
     PID_KI_Q = 10,   /* ki * dt, us per rad [32: RATE_*_I up to 140 us per deg at 4 ms] */
     PID_KD_Q = 2,    /* kd / dt, us per rad/s per update [8191: RATE_*_D up to 0.57 at 4 ms] */
@@ -33,6 +34,7 @@ typedef struct {
     int16_t ki_dt;
     int16_t kd_inv_dt; /* 0 = no derivative */
     int16_t d_alpha;   /* 0 = unfiltered */
+    uint8_t ki_sh, kd_sh; /* ki_dt is in Q(PID_KI_Q - ki_sh), kd_inv_dt in Q(PID_KD_Q - kd_sh) */
     int32_t i_limit;   /* us Q16 */
     int32_t out_limit; /* us Q8 */
 } pid_coeffs_t;
