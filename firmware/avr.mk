@@ -22,11 +22,22 @@ AVR_OBJCOPY := avr-objcopy
 AVR_SIZE := avr-size
 AVR_MCU := atmega2560
 AVR_F_CPU := 16000000UL
-# Budgets: the goals were 64 KB and 3,072 B (issue 9); the safety, setup, calibration and
-# signing work together need more (README, Benchmarks). The checks stop real growth: flash stays
-# far below the 248 KB the bootloader leaves, and 4 KB of the 8 KB SRAM stay for the stack.
+# Budgets: the goals are 64 KB of flash and 3,072 B of static SRAM (issue 9). The image stood
+# at about 72.4 KB / 3,310 B (README, Benchmarks: what each cut bought and what is left); the
+# fixed-point loop (the other half of issue 9: the AVR tick) added ~8.5 KB / ~246 B (inlined
+# 16-bit multiplications, integer and float forms side by side), so the check sits just above
+# the merged image, with room for the work merged alongside (~1.2 KB, ~80 B): it stops growth,
+# not the build. The on-board compass calibration (AVR_ONBOARD_MAGCAL=1, 9.8 KB and
+# 633 B more) is checked against the earlier 96 KB / 4 KB. Flash stays far below the 248 KB the
+# bootloader leaves; at least 4.8 KB of the 8 KB SRAM stay for the stack.
+AVR_ONBOARD_MAGCAL ?= 0
+ifeq ($(AVR_ONBOARD_MAGCAL),0)
+AVR_FLASH_MAX := 82944
+AVR_SRAM_MAX := 3640
+else
 AVR_FLASH_MAX := 98304
 AVR_SRAM_MAX := 4096
+endif
 
 # simavr's avr_mcu_section.h (tags the ELF with MCU and voltages); only its own folder is put on
 # the path, after the system folders, so no other host header can be picked up by avr-gcc.
@@ -36,12 +47,17 @@ AVR_MMCU_INC := $(if $(AVR_SIMAVR_INC),-idirafter $(AVR_SIMAVR_INC)/simavr/avr)
 # -mcall-prologues: register saves and restores through one shared routine instead of inline
 # push/pop sequences in every function: 2.8 KB less flash for about 1,000 cycles on the worst
 # 4 ms tick (measured in simavr, `make bench`).
-# FC_ONBOARD_MAGCAL: the on-board compass calibration (MAVLink DO_START_MAG_CAL, ~8 KB of flash,
-# 560 B of SRAM) does not fit next to everything else in 64 KB yet; `make firmware
+# -mstrict-X: X only as a pointer the way the hardware addresses with it: 574 B less flash and
+# ~150 cycles less on the armed tick. -mrelax (call -> rcall) would save 1.4 KB more, but that
+# image never armed in the calibrated-compass HIL hover (`make bench`): left off.
+# -fshort-enums: an enum takes the smallest integer type that holds its values (one byte for
+# every enum here): 900 B less flash, 17 B less SRAM. Only the AVR objects are built this way;
+# the harness reads fc_t's layout from this same compiler and these flags (sim_hil.mk).
+# FC_ONBOARD_MAGCAL: the on-board compass calibration (MAVLink DO_START_MAG_CAL, 9.8 KB of flash,
+# 633 B of SRAM, measured) does not fit next to everything else in 64 KB; `make firmware
 # AVR_ONBOARD_MAGCAL=1` (after rm -r build/avr) builds it in (see the README).
-AVR_ONBOARD_MAGCAL ?= 0
 AVR_CFLAGS := -mmcu=$(AVR_MCU) -DF_CPU=$(AVR_F_CPU) -DFC_ONBOARD_MAGCAL=$(AVR_ONBOARD_MAGCAL) \
-	-Os -g -mcall-prologues $(FC_CSTD) $(FC_WARN) \
+	-Os -g -mcall-prologues -mstrict-X -fshort-enums $(FC_CSTD) $(FC_WARN) \
 	-ffunction-sections -fdata-sections $(AVR_EXTRA_INC) -I$(AVR_SRC_DIR) \
 	-isystem $(AVR_ROOT)/build/mavlink \
 	$(AVR_MMCU_INC) -MMD -MP
@@ -62,6 +78,11 @@ $(AVR_BUILD)/obj/%.o: $(AVR_SRC_DIR)/%.c
 
 # SHA-256 is the one hot loop the loop budget feels (MAVLink signing): speed over size there.
 $(AVR_BUILD)/obj/crypto/sha256.o: AVR_CFLAGS += -O2
+# The link and the parameter table run a few hundred cycles a tick: these passes save flash
+# there (~700 B) for about 100 cycles on the armed hover; on the flight code they cost ~300.
+AVR_SIZE_FLAGS := -fno-gcse -fno-move-loop-invariants -fno-tree-loop-ivcanon
+$(AVR_BUILD)/obj/telemetry/%.o: AVR_CFLAGS += $(AVR_SIZE_FLAGS)
+$(AVR_BUILD)/obj/config/%.o: AVR_CFLAGS += $(AVR_SIZE_FLAGS)
 
 $(AVR_ELF): $(AVR_OBJS)
 	$(AVR_CC) $(AVR_LDFLAGS) $^ -o $@ -Wl,-Map,$(AVR_BUILD)/megafc.map

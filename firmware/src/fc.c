@@ -1,4 +1,4 @@
-/* fc.c - one 4 ms loop iteration: sensors, estimate, arming, control, mixer, ESCs. */
+/* fc.c - the flight core, a tick in two parts (fc.h): sensors, estimate, arming, control, ESCs. */
 #include "fc.h"
 
 #include <math.h>
@@ -14,13 +14,11 @@
 #include "loop_stage.h"
 #include "rx/rc_map.h"
 #include "sensors/imu_scale.h"
-#include "telemetry/mav.h"
-#include "telemetry/mav_setup.h"
+#include "status/status.h"
 
 /* The one flight-core state; global so the HIL harness can find it by symbol. */
 fc_t fc;
-volatile uint8_t fc_stage; /* loop_stage.h: for the simavr profiler */
-static uint16_t fc_rc_mapped[RCMAP_CHANNELS]; /* stick widths after rx/rc_map.h, per tick */
+static const fc_setup_hooks_t *fc_hooks; /* wiring, not state: fc_init() keeps it */
 
 #define FC_ESC_OFF_US 1000.0f      /* disarmed, start-up, calibration */
 /* The magnetometer samples at 100 Hz; the accelerometer correction is a 10 s loop, so 50 Hz
@@ -34,29 +32,6 @@ enum {
     FC_RC_DRAIN_ROUNDS = 4,
     FC_RC_EDGE_BATCH = 16
 };
-
-void fc_event_push(uint8_t code, uint8_t arg)
-{
-    if (fc.ev_count >= FC_EVENT_QUEUE) {
-        fc.ev_dropped++;
-        return;
-    }
-    uint8_t slot = (uint8_t)((fc.ev_head + fc.ev_count) % FC_EVENT_QUEUE);
-    fc.events[slot].code = code;
-    fc.events[slot].arg = arg;
-    fc.ev_count++;
-}
-
-bool fc_event_pop(fc_event_t *out)
-{
-    if (fc.ev_count == 0) {
-        return false;
-    }
-    *out = fc.events[fc.ev_head];
-    fc.ev_head = (uint8_t)((fc.ev_head + 1) % FC_EVENT_QUEUE);
-    fc.ev_count--;
-    return true;
-}
 
 const fc_t *fc_state(void)
 {
@@ -93,7 +68,6 @@ static void fc_reset_controllers(void)
 void fc_init(uint32_t now_us)
 {
     memset(&fc, 0, sizeof(fc));
-    memset(fc_rc_mapped, 0, sizeof(fc_rc_mapped));
     fc.now_us = fc.last_tick_us = now_us;
     param_set_armed_lock(false); /* boots disarmed */
     param_init_defaults();
@@ -131,7 +105,11 @@ void fc_init(uint32_t now_us)
         fc_calibration_start(now_us);
     }
     fc_event_push(FC_EVT_BOOT, 0);
-    mav_init(); /* after the parameters: sysid and stream rates come from them */
+}
+
+void fc_setup_hooks(const fc_setup_hooks_t *hooks)
+{
+    fc_hooks = hooks;
 }
 
 /* Sensor axes (FLU) -> body FRD (docs/conventions.md): the gyro in integers every tick
@@ -181,10 +159,10 @@ static void fc_gyro_float(void)
 /* cos(ATT_ACC_TILT), recomputed only when the parameter changes (cosf: ~2000 AVR cycles). */
 static float fc_cos_acc_tilt(void)
 {
-    static float deg = -1.0f, cosine = 1.0f;
-    if (fc_p(P_ATT_ACC_TILT) != deg) {
-        deg = fc_p(P_ATT_ACC_TILT);
-        cosine = cosf(deg * UNITS_DEG2RAD);
+    static param_cache_t cache;
+    static float cosine;
+    if (param_cache_stale(&cache, false)) {
+        cosine = cosf(fc_p(P_ATT_ACC_TILT) * UNITS_DEG2RAD);
     }
     return cosine;
 }
@@ -254,29 +232,26 @@ static int16_t fc_stick_q(uint16_t width_us, int16_t band_q4)
 static void fc_rc_map_update(void)
 {
     static rcmap_t map;
-    static uint16_t gen;
-    static bool built;
+    static param_cache_t cache;
     static uint32_t stamp[RCMAP_CHANNELS];
     /* the RC_* parameters change only while disarmed: an armed tick never rebuilds (~5,000
      * AVR cycles of divisions) */
-    bool rebuild = !built || (param_generation() != gen && !arm_is_armed(&fc.arm));
+    bool rebuild = param_cache_stale(&cache, arm_is_armed(&fc.arm));
     if (rebuild) {
-        built = true;
-        gen = param_generation();
         rcmap_build(&map, &param_values[P_RC_ROLL_MIN]);
     }
     for (uint8_t ch = 0; ch < RCMAP_CHANNELS; ch++) {
         uint32_t t = fc.rc.last_valid_us[ch];
         if (rebuild || t != stamp[ch] || fc.rc.width_us[ch] == 0u) {
             stamp[ch] = t;
-            fc_rc_mapped[ch] = rcmap_us(&map, ch, fc.rc.width_us[ch]);
+            fc.rc_mapped[ch] = rcmap_us(&map, ch, fc.rc.width_us[ch]);
         }
     }
 }
 
 uint16_t fc_rc_us(uint8_t ch)
 {
-    return (ch < RCMAP_CHANNELS) ? fc_rc_mapped[ch] : fc.rc.width_us[ch];
+    return (ch < RCMAP_CHANNELS) ? fc.rc_mapped[ch] : fc.rc.width_us[ch];
 }
 
 /* What the stick mapping needs of the parameters, rebuilt when one changed (a division and
@@ -297,10 +272,8 @@ typedef struct {
 static const fc_stick_scale_t *fc_stick_scale(void)
 {
     static fc_stick_scale_t k;
-    static uint16_t gen_done;
-    static bool done;
-    uint16_t gen = param_generation();
-    if (!done || gen != gen_done) {
+    static param_cache_t cache;
+    if (param_cache_stale(&cache, false)) {
         float band = fc_p(P_RC_DEADBAND);
         float span_q4 = (500.0f - band) * (float)MIX_Q_ONE;
         float max_angle = fc_p(P_ANGLE_MAX) * UNITS_DEG2RAD;
@@ -313,8 +286,6 @@ static const fc_stick_scale_t *fc_stick_scale(void)
         k.thr_max = fc_p(P_THR_MAX);
         k.thr_max_q4 = fxq_from_f_r(k.thr_max, MIX_Q_SHIFT);
         k.rate_max = fc_p(P_ANGLE_RATE_MAX) * UNITS_DEG2RAD;
-        gen_done = gen;
-        done = true;
     }
     return &k;
 }
@@ -342,12 +313,12 @@ static void fc_stick_setpoint(void)
 {
     static int32_t q[4];
     static fc_setpoint_t sp;
-    static uint16_t us[4], gen_done;
-    static bool done;
+    static uint16_t us[4];
+    static param_cache_t cache;
     uint16_t now[4] = {fc_rc_us(RC_CH_ROLL), fc_rc_us(RC_CH_PITCH), fc_rc_us(RC_CH_YAW),
                        fc_rc_us(RC_CH_THROTTLE)};
-    uint16_t gen = param_generation();
-    if (!done || gen != gen_done || memcmp(now, us, sizeof(us)) != 0) {
+    bool stale = param_cache_stale(&cache, false);
+    if (stale || memcmp(now, us, sizeof(us)) != 0) {
         const fc_stick_scale_t *k = fc_stick_scale();
         q[0] = fxq_clamp(fxq_mul16(k->k_angle, fc_stick_q(now[0], k->band_q4)) * 4, k->max_angle);
         /* stick forward: nose down */
@@ -360,8 +331,6 @@ static void fc_stick_setpoint(void)
         sp.yaw_rate = fxq_to_f(q[2], FXQ_RATE_Q);
         sp.throttle = (thr > k->thr_max_q4) ? k->thr_max : (float)now[3];
         memcpy(us, now, sizeof(us));
-        gen_done = gen;
-        done = true;
         /* (a failsafe's or offboard's setpoint in between is converted from its floats, and
          * the sticks' again from theirs after it: the same values) */
         fc_q_cache_set(&fc_sp_q[0], sp.roll, q[0]);
@@ -413,10 +382,9 @@ static const fc_ctrl_coeffs_t *fc_ctrl_coeffs(void)
 {
     static fc_ctrl_coeffs_t c;
     static uint32_t dt_done;
-    static uint16_t gen_done;
-    static bool done;
-    uint16_t gen = param_generation();
-    if (!done || units_bits(fc.ctrl_dt) != dt_done || gen != gen_done) {
+    static param_cache_t cache;
+    bool stale = param_cache_stale(&cache, false);
+    if (stale || units_bits(fc.ctrl_dt) != dt_done) {
         float scale = fc_gain_scale();
         for (int i = 0; i < 3; i++) {
             pid_gains_t g = fc_rate_gains(i);
@@ -427,8 +395,6 @@ static const fc_ctrl_coeffs_t *fc_ctrl_coeffs(void)
         c.kp_angle = fxq_coef(fc_p(P_ANGLE_P) * scale, 9);
         c.rate_max = fxq_from_f_r(fc_stick_scale()->rate_max, FXQ_RATE_Q);
         dt_done = units_bits(fc.ctrl_dt);
-        gen_done = gen;
-        done = true;
     }
     return &c;
 }
@@ -468,16 +434,12 @@ typedef struct {
 static const fc_mix_limits_t *fc_mix_limits(void)
 {
     static fc_mix_limits_t m;
-    static uint16_t gen_done;
-    static bool done;
-    uint16_t gen = param_generation();
-    if (!done || gen != gen_done) {
+    static param_cache_t cache;
+    if (param_cache_stale(&cache, false)) {
         m.idle = fc_q4(fc_p(P_ESC_IDLE));
         m.max = fc_q4(fc_p(P_ESC_MAX));
         m.limit = fc_q4(fc_p(P_ESC_LIMIT));
         m.frame = (fc_p(P_FRAME) >= 0.5f) ? MIX_FRAME_PLUS : MIX_FRAME_X;
-        gen_done = gen;
-        done = true;
     }
     return &m;
 }
@@ -587,7 +549,7 @@ static arm_input_t fc_arm_input(uint32_t now_us, bool rc_ok)
     in.throttle = fc_rc_us(RC_CH_THROTTLE);
     in.yaw = fc_rc_us(RC_CH_YAW);
     in.rc_ok = rc_ok;
-    in.calibrating = fc.calibrating || mav_setup_calibrating();
+    in.calibrating = fc.calibrating || (fc_hooks && fc_hooks->busy());
     in.sensor_ok = fc_imu_ok();
     in.failsafe = fs_blocks_arming(&fc.fs, now_us);
     in.battery_low = fc.bat.low || fc.bat.under_low;
@@ -599,13 +561,9 @@ static arm_input_t fc_arm_input(uint32_t now_us, bool rc_ok)
 static uint32_t fc_rx_timeout_us(void)
 {
     static uint32_t us;
-    static uint16_t gen_done;
-    static bool done;
-    uint16_t gen = param_generation();
-    if (!done || gen != gen_done) { /* a float multiplication and conversion, once */
+    static param_cache_t cache;
+    if (param_cache_stale(&cache, false)) { /* a float multiplication and conversion, once */
         us = (uint32_t)(fc_p(P_FS_RX_TIMEOUT) * 1e6f);
-        gen_done = gen;
-        done = true;
     }
     return us;
 }
@@ -637,82 +595,6 @@ static void fc_update_arming(uint32_t now_us, bool rc_ok)
     param_set_armed_lock(armed);
 }
 
-bool fc_led_pattern(fc_led_state_t state, uint16_t ms)
-{
-    switch (state) {
-    case FC_LED_CALIBRATING:
-        return (ms % 100u) < 50u;
-    case FC_LED_READY:
-        return (ms % 1000u) < 500u;
-    case FC_LED_ARMED:
-        return true;
-    case FC_LED_LOW_BATTERY: {
-        uint32_t t = ms % 1000u;
-        return t < 100u || (t >= 200u && t < 300u);
-    }
-    case FC_LED_FAULT:
-        return (ms % 300u) < 150u;
-    }
-    return false;
-}
-
-static void fc_update_status(bool rc_ok)
-{
-    uint32_t present = 0, enabled, health = 0;
-    if (fc.mpu.kind != MPU_KIND_NONE) {
-        present |= FC_SENSOR_GYRO | FC_SENSOR_ACCEL;
-        if (fc_imu_ok()) {
-            health |= FC_SENSOR_GYRO | FC_SENSOR_ACCEL;
-        }
-    }
-    compass_refresh(&fc.compass);
-    /* The magnetometer is enabled when calibrated and used for the heading; healthy when it
-     * reads and its last sample was inside the field window. */
-    bool mag_reads = fc.mpu.mag_present && (fc.mpu.mag_errors == 0 || fc_imu_ok());
-    if (fc.mpu.mag_present) {
-        present |= FC_SENSOR_MAG;
-        if (mag_reads && (!fc.compass.use || fc.compass.healthy)) {
-            health |= FC_SENSOR_MAG;
-        }
-    }
-    if (fc.rc.pulses > 0) {
-        present |= FC_SENSOR_RC;
-        if (rc_ok) {
-            health |= FC_SENSOR_RC;
-        }
-    }
-    if (fc.bat.volts > 1.0f) {
-        present |= FC_SENSOR_BATTERY;
-        if (!fc.bat.low) {
-            health |= FC_SENSOR_BATTERY;
-        }
-    }
-    enabled = present & ~(uint32_t)FC_SENSOR_MAG;
-    if (fc.mpu.mag_present && fc.compass.use) {
-        enabled |= FC_SENSOR_MAG;
-    }
-    fc.sensors_present = present;
-    fc.sensors_enabled = enabled;
-    fc.sensors_health = health;
-
-    if (!fc_imu_ok()) {
-        fc.led_state = FC_LED_FAULT;
-    } else if (fc.calibrating) {
-        fc.led_state = FC_LED_CALIBRATING;
-    } else if (fc.bat.low) {
-        fc.led_state = FC_LED_LOW_BATTERY;
-    } else if (arm_is_armed(&fc.arm)) {
-        fc.led_state = FC_LED_ARMED;
-    } else {
-        fc.led_state = FC_LED_READY;
-    }
-    /* LED time runs at 4 ms per tick over a 3 s cycle, a multiple of every pattern's period:
-     * 16-bit arithmetic, no 32-bit division in the loop. */
-    fc.led_ms = (uint16_t)((fc.led_ms + HAL_TICK_US / 1000) % FC_LED_CYCLE_MS);
-    fc.led_on = fc_led_pattern(fc.led_state, fc.led_ms);
-    hal_led_set(fc.led_on);
-}
-
 static offb_watch_t fc_offb_watch(bool rc_ok)
 {
     offb_watch_t w;
@@ -739,7 +621,7 @@ static uint32_t fc_dt_us(uint32_t elapsed)
                                                        : elapsed;
 }
 
-void fc_tick(uint32_t now_us)
+bool fc_tick_start(uint32_t now_us)
 {
     uint32_t elapsed = now_us - fc.last_tick_us;
     /* dt from the real tick, clamped so a stall or the first tick cannot kick the filters. */
@@ -765,15 +647,15 @@ void fc_tick(uint32_t now_us)
      * (its 100 Hz samples), the accelerometer correction (a 10 s loop), the battery (1 Hz
      * filter) and the safety checks at about 50 Hz each, postponed to the next free tick when
      * their turn is taken. The worst tick then carries one of them, not several; and
-     * telemetry's periodic messages wait a tick when it carries one (mav_hold_streams). */
+     * telemetry's periodic messages wait a tick when it carries one (fc_tick_start's result). */
     if (++fc.mag_phase >= FC_MAG_EVERY) {
         fc.mag_phase = 0; /* byte counters: no 32-bit modulo in the loop */
     }
     bool slot_taken = fc.mag_phase == 0 && fc.mpu.mag_present;
-    uint32_t dt_us = fc_dt_us(elapsed);
-    fc.acc_dt_us += dt_us;
-    fc.bat_dt_us += dt_us;
-    fc.safe_dt_us += dt_us;
+    fc.dt_us = fc_dt_us(elapsed);
+    fc.acc_dt_us += fc.dt_us;
+    fc.bat_dt_us += fc.dt_us;
+    fc.safe_dt_us += fc.dt_us;
     bool acc_due = ++fc.acc_phase >= FC_ACC_EVERY && !slot_taken;
     slot_taken = slot_taken || acc_due;
     bool bat_due = ++fc.bat_phase >= FC_BAT_EVERY && !slot_taken;
@@ -783,12 +665,19 @@ void fc_tick(uint32_t now_us)
     bool free_tick = fc.mag_phase != 0 && !slot_taken && !safe_due;
 
     /* The IMU transfer runs on the bus while the loop does the work that does not need it:
-     * telemetry (about the previous tick), the receiver, the battery. */
+     * telemetry (about the previous tick, between the two parts: loop.c), the receiver, the
+     * battery. */
     FC_STAGE(SENSOR);
-    bool imu_reading = fc_imu_read_start();
-    FC_STAGE(MAVLINK);
-    mav_hold_streams(acc_due || bat_due || safe_due);
-    mav_tick(now_us);
+    fc.sched.imu_reading = fc_imu_read_start();
+    fc.sched.acc_due = acc_due;
+    fc.sched.bat_due = bat_due;
+    fc.sched.safe_due = safe_due;
+    fc.sched.free_tick = free_tick;
+    return acc_due || bat_due || safe_due;
+}
+
+void fc_tick_core(uint32_t now_us)
+{
     FC_STAGE(RECEIVER);
 
     hal_rc_edge_t edges[FC_RC_EDGE_BATCH];
@@ -803,7 +692,7 @@ void fc_tick(uint32_t now_us)
     }
     fc_rc_map_update();
 
-    if (bat_due) {
+    if (fc.sched.bat_due) {
         FC_STAGE(BATTERY);
         fc_update_battery();
         if (arm_is_armed(&fc.arm)) {
@@ -812,13 +701,13 @@ void fc_tick(uint32_t now_us)
     }
 
     FC_STAGE(SENSOR);
-    fc.imu_fresh = imu_reading && fc_imu_read_finish(now_us);
+    fc.imu_fresh = fc.sched.imu_reading && fc_imu_read_finish(now_us);
     if (fc.imu_fresh) {
         int32_t gyro_raw[3];
         fc_read_imu(gyro_raw);
         int32_t acc_q[3];
         const acal_coeffs_t *acc_k = fc_acc_coeffs();
-        if (acc_due) {
+        if (fc.sched.acc_due) {
             acal_apply_q(acc_k, fc.mpu.accel, acc_q);
         }
         if (fc.calibrating || fc_copy_tick()) {
@@ -833,30 +722,30 @@ void fc_tick(uint32_t now_us)
         } else {
             /* The real time since the last usable sample: a missed read loses no rotation. */
             uint32_t gap = fc.imuh.gap_us;
-            gap = (gap <= HAL_TICK_US * 3u / 2u) ? dt_us
+            gap = (gap <= HAL_TICK_US * 3u / 2u) ? fc.dt_us
                   : (gap < 1000u)                ? 1000u
                   : (gap > FC_IMU_GAP_MAX_US)    ? FC_IMU_GAP_MAX_US
                                                  : gap;
             att_propagate(&fc.att, fc.gyro_q, gap);
             vert_accumulate(&fc.vert, fc.mpu.accel);
-            if (acc_due) {
+            if (fc.sched.acc_due) {
                 FC_STAGE(SLOW);
                 att_config_t cfg = {fc_p(P_ATT_TAU), fc_p(P_ATT_ACC_WIN), fc_cos_acc_tilt()};
                 att_correct(&fc.att, acc_q, fc.acc_dt_us, &cfg);
             }
-            if (free_tick) {
+            if (fc.sched.free_tick) {
                 compass_heading(&fc.compass, &fc.att);
             }
         }
     }
-    if (free_tick) {
+    if (fc.sched.free_tick) {
         compass_tick(&fc.compass);
     }
-    if (acc_due && fc.imu_fresh) { /* else the correction is due again next tick */
+    if (fc.sched.acc_due && fc.imu_fresh) { /* else the correction is due again next tick */
         fc.acc_phase = 0;
         fc.acc_dt_us = 0;
     }
-    if (safe_due) {
+    if (fc.sched.safe_due) {
         FC_STAGE(SLOW);
         att_float_trig(&fc.att); /* cos_tilt and the rates for the checks */
         fc_gyro_float();
@@ -941,7 +830,9 @@ void fc_tick(uint32_t now_us)
         }
         /* The one exception, behind its own guards: a motor test or ESC calibration that a
          * ground station started and confirmed (flight/motor_test.h). */
-        (void)mav_setup_motor_output(fc.esc_us, now_us);
+        if (fc_hooks) {
+            (void)fc_hooks->motor_output(fc.esc_us, now_us);
+        }
         fc_reset_controllers();
     }
     FC_STAGE(ESC);
@@ -951,10 +842,7 @@ void fc_tick(uint32_t now_us)
         compass_sample(&fc.compass, &fc.mpu);
     }
     FC_STAGE(STATUS);
-    fc_update_status(rc_ok);
-    FC_STAGE(MAVLINK);
-    mav_idle(); /* last: signature hashing in what the tick leaves over */
-    FC_STAGE(LOOP);
+    status_update(rc_ok);
 }
 
 void fc_loop_record(uint16_t busy_ticks, uint8_t frames)

@@ -74,11 +74,7 @@ void att_set_yaw(att_t *a, float yaw)
 
 void att_float_trig(att_t *a)
 {
-    a->sr = fxq_to_f(a->sr_q, ATT_TRIG_Q);
-    a->cr = fxq_to_f(a->cr_q, ATT_TRIG_Q);
-    a->sp = fxq_to_f(a->sp_q, ATT_TRIG_Q);
-    a->cp = fxq_to_f(a->cp_q, ATT_TRIG_Q);
-    a->cos_tilt = a->cr * a->cp;
+    a->cos_tilt = fxq_to_f((int32_t)a->cr_q * a->cp_q, 2 * ATT_TRIG_Q);
 }
 
 void att_reset_from_accel(att_t *a, const float acc[3])

@@ -8,14 +8,13 @@
 
 typedef struct {
     /* float copies of the state below, for telemetry, the simulators and the slow work; the
-     * angles are refreshed by every update, the trigonometry by att_float_trig() */
+     * angles are refreshed by every update, cos_tilt by att_float_trig() */
     float roll, pitch, yaw; /* rad, ZYX Euler angles */
     float cos_tilt;         /* cos(roll) cos(pitch) at the last propagation */
-    float sr, cr, sp, cp;   /* sin/cos of roll and pitch at the last propagation (the heading
-                             * reuses them: no trigonometry of its own) */
     /* the filter's state */
     int32_t roll_q, pitch_q, yaw_q; /* rad Q26 (ATT_ANG_Q) */
-    int16_t sr_q, cr_q, sp_q, cp_q; /* Q15 (32767 = 1) */
+    int16_t sr_q, cr_q, sp_q, cp_q; /* sin/cos of roll and pitch at the last propagation, Q15
+                                     * (32767 = 1; the heading reuses them) */
     int16_t inv_cp_q;               /* 1/cp Q14, the last one (0 = none yet) */
     bool acc_used;          /* the last update applied the accelerometer correction */
     uint32_t acc_rejected; /* updates where |a| was outside the 1 g window */
@@ -31,8 +30,8 @@ void att_init(att_t *a);
 /* Sets the angles (rad; roll and yaw are wrapped into [-pi, pi]). */
 void att_set(att_t *a, float roll, float pitch, float yaw);
 void att_set_yaw(att_t *a, float yaw);
-/* Refreshes the float sin/cos copies and cos_tilt from the last propagation (the heading and
- * the safety checks read them, at 33 and 50 Hz: four conversions instead of every tick). */
+/* Refreshes cos_tilt from the last propagation (the safety checks read it at 50 Hz: a
+ * conversion there instead of every tick). */
 void att_float_trig(att_t *a);
 /* Sets roll and pitch from the accelerometer alone (at rest, m/s^2) and zeroes yaw. */
 void att_reset_from_accel(att_t *a, const float acc[3]);

@@ -73,18 +73,9 @@ static inline int32_t fxq_from_f(float v, int q)
     return (int32_t)ldexpf(v, q);
 }
 
-/* The same, rounded to nearest: for coefficients built once per parameter change. Saturates. */
-static inline int32_t fxq_from_f_r(float v, int q)
-{
-    float s = ldexpf(v, q);
-    if (!(s < 2147483520.0f)) { /* also NaN */
-        return (s > 0.0f) ? INT32_MAX : 0;
-    }
-    if (s < -2147483520.0f) {
-        return -INT32_MAX;
-    }
-    return (int32_t)((s < 0.0f) ? s - 0.5f : s + 0.5f);
-}
+/* The same, rounded to nearest and saturated: for coefficients built once per parameter
+ * change (flight/fxq.c: one copy of its float work). */
+int32_t fxq_from_f_r(float v, int q);
 
 static inline float fxq_to_f(int32_t v, int q)
 {
@@ -129,11 +120,7 @@ static inline int16_t fxq_q15_of_q30(int32_t v)
     return x.h.hi;
 }
 
-/* A coefficient in Q format q as an int16, rounded, saturated at +-32767. */
-static inline int16_t fxq_coef(float v, int q)
-{
-    int32_t c = fxq_from_f_r(v, q);
-    return (int16_t)((c > 32767) ? 32767 : ((c < -32767) ? -32767 : c));
-}
+/* A coefficient in Q format q as an int16, rounded, saturated at +-32767 (flight/fxq.c). */
+int16_t fxq_coef(float v, int q);
 
 #endif

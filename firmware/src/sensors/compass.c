@@ -15,11 +15,11 @@
 
 void compass_refresh(compass_t *c)
 {
-    uint16_t gen = param_generation();
-    if (c->cached && gen == c->gen) {
+    if (!param_cache_stale(&c->cache, false)) {
         return;
     }
     const float *p = param_values;
+    c->q_built = false; /* compass_sample folds them into its matrix again */
     c->ofs[0] = p[P_MAG_OFS_X];
     c->ofs[1] = p[P_MAG_OFS_Y];
     c->ofs[2] = p[P_MAG_OFS_Z];
@@ -35,8 +35,6 @@ void compass_refresh(compass_t *c)
     if (c->use && !was) {
         hdg_reset(&c->hdg); /* newly calibrated: take the heading outright */
     }
-    c->gen = gen;
-    c->cached = true;
 }
 
 void compass_init(compass_t *c)
@@ -48,8 +46,8 @@ void compass_init(compass_t *c)
 
 /* The calibration folded with the axis map and the factory sensitivity into one integer matrix:
  * cal = W (S counts - ofs) = (W S) counts - W ofs, S taking AK8963 axes to body axes
- * (x_b = y_m, y_b = -x_m, z_b = z_m) with ASA and 1.5 mG per count. Rebuilt per parameter
- * generation. */
+ * (x_b = y_m, y_b = -x_m, z_b = z_m) with ASA and 1.5 mG per count. Rebuilt when a parameter
+ * changed (compass_refresh). */
 static void compass_build_q(compass_t *c, const mpu_t *m)
 {
     const float *w = c->w;
@@ -65,14 +63,13 @@ static void compass_build_q(compass_t *c, const mpu_t *m)
         c->oq[i] = fxq_from_f_r(wm[i][0] * c->ofs[0] + wm[i][1] * c->ofs[1] + wm[i][2] * c->ofs[2],
                                 13);
     }
-    c->q_gen = c->gen;
     c->q_built = true;
 }
 
 void compass_sample(compass_t *c, const mpu_t *m)
 {
     compass_refresh(c);
-    if (!c->q_built || c->q_gen != c->gen) {
+    if (!c->q_built) {
         compass_build_q(c, m);
     }
     /* beyond +-8191 counts (12 mT) the field window rejects anyway; the sums then stay

@@ -12,6 +12,7 @@
 #include <stdbool.h>
 #include <stdint.h>
 
+#include "config/param.h"
 #include "drivers/mpu.h"
 #include "flight/attitude.h"
 #include "flight/heading.h"
@@ -32,16 +33,14 @@ typedef struct {
     int32_t cal_q[3];    /* mG Q13, calibrated: what the heading takes */
     int16_t mq[9];       /* counts -> calibrated mG, Q13: W * (axis map, ASA, 1.5 mG) */
     int32_t oq[3];       /* W * offsets, mG Q13 */
-    uint16_t q_gen;      /* parameter generation of mq/oq */
-    bool q_built;
+    bool q_built;        /* mq/oq hold the present parameters */
     bool fresh;          /* raw/cal hold a sample the heading has not used yet */
     bool use;            /* calibrated and enabled: the heading may use the magnetometer */
     bool healthy;        /* the last samples were inside the field window */
     float ofs[3];        /* cached parameters */
     float w[6];
     hdg_config_t hcfg;
-    uint16_t gen;        /* parameter generation of the cache */
-    bool cached;
+    param_cache_t cache; /* of ofs, w, hcfg */
     hdg_t hdg;
 #if FC_ONBOARD_MAGCAL
     magcal_t cal_run;    /* on-board calibration */

@@ -72,15 +72,9 @@ static inline const mavlink_msg_entry_t *mavlink_get_msg_entry(uint32_t msgid)
     return NULL;
 }
 
-/* Stream id -> message id, and default rate source. */
-static const uint16_t mav_stream_msgid[MAV_STREAM_COUNT] HAL_ROM = {
-    MAVLINK_MSG_ID_HEARTBEAT,        MAVLINK_MSG_ID_SYS_STATUS,     MAVLINK_MSG_ID_ATTITUDE,
-    MAVLINK_MSG_ID_RAW_IMU,          MAVLINK_MSG_ID_RC_CHANNELS,    MAVLINK_MSG_ID_SERVO_OUTPUT_RAW,
-    MAVLINK_MSG_ID_ATTITUDE_TARGET,  MAVLINK_MSG_ID_SCALED_IMU,
-};
-
 /* One-shot messages beyond the streams (REQUEST_MESSAGE). */
 enum { MAV_ONESHOT_AUTOPILOT_VERSION = MAV_STREAM_COUNT };
+static int8_t mav_stream_of(uint32_t msgid);
 
 /* mav_text.h carries MAVLink's severity numbers without the generated headers: keep them equal. */
 typedef char mav_sev_check[((int)MAV_TEXT_SEV_EMERGENCY == (int)MAV_SEVERITY_EMERGENCY &&
@@ -131,7 +125,15 @@ typedef char mav_auth_id_check[((int)MAV_AUTH_MSG_HEARTBEAT == MAVLINK_MSG_ID_HE
                                    : -1];
 
 /* ---- state ------------------------------------------------------------------------------- */
-enum { MAV_ACK_QUEUE = 4, MAV_PARAM_QUEUE = 8, MAV_NOTE_QUEUE = 4 };
+enum { MAV_ACK_QUEUE = 4, MAV_PARAM_QUEUE = 8, MAV_NOTE_QUEUE = 4, MAV_PERR_QUEUE = 2 };
+
+/* A PARAM_ERROR to send: index < 0 names mav.unknown_name, index >= PARAM_COUNT an index that
+ * does not exist, anything else a row of the table. */
+typedef struct {
+    int16_t index;
+    uint8_t error; /* MAV_PARAM_ERROR */
+    uint8_t target_system, target_component;
+} mav_perr_t;
 
 typedef struct {
     uint16_t command;
@@ -146,6 +148,7 @@ typedef struct {
     uint8_t override_mask; /* streams whose interval a client set */
     uint16_t oneshot_mask; /* requested single sends (stream bits + MAV_ONESHOT_*) */
     float rate_att, rate_str;
+    uint16_t param_gen; /* param_generation() mav_apply_params last saw */
 
     mav_ack_t acks[MAV_ACK_QUEUE];
     uint8_t ack_head, ack_count;
@@ -156,6 +159,8 @@ typedef struct {
     mav_note_t notes[MAV_NOTE_QUEUE];
     uint8_t note_head, note_count;
     char unknown_name[PARAM_NAME_LEN + 1];
+    mav_perr_t perrs[MAV_PERR_QUEUE];
+    uint8_t perr_head, perr_count;
 
     bool mission_count_due;
     uint8_t mission_target_sys, mission_target_comp, mission_type;
@@ -266,6 +271,30 @@ static void mav_queue_param(uint8_t id)
     }
 }
 
+/* The parameter protocol's error answer (the STATUSTEXT says the same in words). */
+static void mav_queue_param_error(int16_t index, uint8_t error, const mavlink_message_t *from)
+{
+    int8_t slot = mav_ring_push(mav.perr_head, &mav.perr_count, MAV_PERR_QUEUE);
+    if (slot >= 0) {
+        mav_perr_t *e = &mav.perrs[slot];
+        e->index = index;
+        e->error = error;
+        e->target_system = from->sysid;
+        e->target_component = from->compid;
+    }
+}
+
+/* A refused set as MAV_PARAM_ERROR: a row with one allowed value is read-only, a ground-only
+ * row while armed is not permitted, every other refusal is about the value. */
+static uint8_t mav_param_error_of(param_result_t r, uint16_t id)
+{
+    if (r == PARAM_ERR_ARMED) {
+        return MAV_PARAM_ERROR_PERMISSION_DENIED;
+    }
+    return (param_min(id) == param_max(id)) ? MAV_PARAM_ERROR_READ_ONLY
+                                             : MAV_PARAM_ERROR_VALUE_OUT_OF_RANGE;
+}
+
 static void mav_note(uint8_t kind, uint8_t code, uint8_t id, float value)
 {
     int8_t slot = mav_ring_push(mav.note_head, &mav.note_count, MAV_NOTE_QUEUE);
@@ -364,16 +393,20 @@ static void mav_apply_param_rates(void)
     }
 }
 
-static int8_t mav_stream_of(uint32_t msgid)
+/* Everything this file derives from parameters, in one place: the system id and the default
+ * stream rates, redone when a parameter changed (param_generation: sets, loads, defaults). */
+static void mav_apply_params(void)
 {
-    for (uint8_t s = 0; s < MAV_STREAM_COUNT; s++) {
-        uint16_t id;
-        hal_rom_read(&id, &mav_stream_msgid[s], sizeof(id));
-        if (id == msgid) {
-            return (int8_t)s;
-        }
+    uint16_t gen = param_generation();
+    if (gen == mav.param_gen) {
+        return;
     }
-    return -1;
+    mav.param_gen = gen;
+    mavlink_system.sysid = (uint8_t)param_values[P_MAV_SYSID];
+    if (param_values[P_MAV_RATE_ATT] != mav.rate_att ||
+        param_values[P_MAV_RATE_STR] != mav.rate_str) {
+        mav_apply_param_rates();
+    }
 }
 
 /* ---- init -------------------------------------------------------------------------------- */
@@ -384,10 +417,11 @@ void mav_init(void)
     mav_auth_init();
     mav_linkq_init();
     mav.reply_credit = MAV_REPLY_BURST;
-    mavlink_system.sysid = (uint8_t)param_values[P_MAV_SYSID];
     mavlink_system.compid = MAV_COMPID;
     mav_setup_init();
-    mav_apply_param_rates();
+    mav.param_gen = (uint16_t)(param_generation() - 1u);
+    mav_apply_params();
+    mav_apply_param_rates(); /* the heartbeat's rate even when the parameters give none */
     mav_magcal_reset();
     /* Spread the first sends over one period so the streams do not all fall on one tick. */
     for (uint8_t s = 0; s < MAV_STREAM_COUNT; s++) {
@@ -405,6 +439,17 @@ uint32_t mav_stream_interval(uint8_t stream)
     return (stream < MAV_STREAM_COUNT) ? mav.interval_us[stream] : 0u;
 }
 
+/* One decode path: the received payload (zero-extended, as MAVLink 2 trims trailing zeros)
+ * into the message's struct -- what every generated mavlink_msg_*_decode() does inline. */
+static void __attribute__((noinline)) mav_decode(const mavlink_message_t *msg, void *out,
+                                                  uint8_t len)
+{
+    uint8_t n = (msg->len < len) ? msg->len : len;
+    memset(out, 0, len);
+    memcpy(out, _MAV_PAYLOAD(msg), n);
+}
+#define MAV_DECODE(NAME, msg, out) mav_decode((msg), (out), MAVLINK_MSG_ID_##NAME##_LEN)
+
 /* ---- handlers ---------------------------------------------------------------------------- */
 static bool mav_for_us(uint8_t target_system, uint8_t target_component)
 {
@@ -418,8 +463,8 @@ static bool mav_armed(void)
 }
 
 /* Index of a parameter named in a message (16 chars, maybe unterminated); an unknown name is
- * noted for the STATUSTEXT and gives -1. */
-static int16_t mav_param_lookup(const char *param_id)
+ * answered with PARAM_ERROR (DOES_NOT_EXIST) and a STATUSTEXT, and gives -1. */
+static int16_t mav_param_lookup(const char *param_id, const mavlink_message_t *from)
 {
     char name[PARAM_NAME_LEN + 1];
     memcpy(name, param_id, PARAM_NAME_LEN);
@@ -428,6 +473,7 @@ static int16_t mav_param_lookup(const char *param_id)
     if (id < 0) {
         memcpy(mav.unknown_name, name, sizeof(name));
         mav_note(MAV_NOTE_PARAM_UNKNOWN, 0, 0, 0.0f);
+        mav_queue_param_error(-1, MAV_PARAM_ERROR_DOES_NOT_EXIST, from);
     }
     return id;
 }
@@ -435,11 +481,11 @@ static int16_t mav_param_lookup(const char *param_id)
 static void mav_handle_param_set(const mavlink_message_t *msg)
 {
     mavlink_param_set_t p;
-    mavlink_msg_param_set_decode(msg, &p);
+    MAV_DECODE(PARAM_SET, msg, &p);
     if (!mav_for_us(p.target_system, p.target_component)) {
         return;
     }
-    int16_t id = mav_param_lookup(p.param_id);
+    int16_t id = mav_param_lookup(p.param_id, msg);
     if (id < 0) {
         return;
     }
@@ -449,16 +495,17 @@ static void mav_handle_param_set(const mavlink_message_t *msg)
                                                               : MAV_PARAM_TYPE_REAL32;
     param_result_t r = (p.param_type == want) ? param_set((uint16_t)id, p.param_value)
                                               : PARAM_ERR_TYPE;
+    mav_queue_param((uint8_t)id); /* the value now in force, refused or not */
     if (r != PARAM_OK) {
         mav_note(MAV_NOTE_PARAM_REFUSED, (uint8_t)r, (uint8_t)id, p.param_value);
+        mav_queue_param_error(id, mav_param_error_of(r, (uint16_t)id), msg);
     }
-    mav_queue_param((uint8_t)id); /* the value now in force, refused or not */
 }
 
 static void mav_handle_param_read(const mavlink_message_t *msg)
 {
     mavlink_param_request_read_t p;
-    mavlink_msg_param_request_read_decode(msg, &p);
+    MAV_DECODE(PARAM_REQUEST_READ, msg, &p);
     if (!mav_for_us(p.target_system, p.target_component)) {
         return;
     }
@@ -467,10 +514,11 @@ static void mav_handle_param_read(const mavlink_message_t *msg)
             mav_queue_param((uint8_t)p.param_index);
         } else {
             mav_note(MAV_NOTE_PARAM_INDEX, 0, 0, (float)p.param_index);
+            mav_queue_param_error(p.param_index, MAV_PARAM_ERROR_DOES_NOT_EXIST, msg);
         }
         return;
     }
-    int16_t id = mav_param_lookup(p.param_id);
+    int16_t id = mav_param_lookup(p.param_id, msg);
     if (id < 0) {
         return;
     }
@@ -517,19 +565,12 @@ static uint8_t mav_cmd_storage(const mav_cmd_t *c)
         }
         mav_note(MAV_NOTE_TEXT, MAV_T_LOADED, 0, 0.0f);
     } else if (action == 1.0f) {
-        param_save_t s = param_save(mav.now_us);
-        if (s == PARAM_SAVE_TOO_SOON || s == PARAM_SAVE_FULL) {
-            mav_note(MAV_NOTE_TEXT, s == PARAM_SAVE_FULL ? MAV_T_SAVE_FAILED : MAV_T_SAVE_SOON,
-                     0, 0.0f);
-            return s == PARAM_SAVE_FULL ? MAV_RESULT_FAILED : MAV_RESULT_TEMPORARILY_REJECTED;
+        param_save_t s = param_save_verified(mav.now_us); /* written and read back */
+        if (s == PARAM_SAVE_TOO_SOON) {
+            mav_note(MAV_NOTE_TEXT, MAV_T_SAVE_SOON, 0, 0.0f);
+            return MAV_RESULT_TEMPORARILY_REJECTED;
         }
-        /* Read back: the image must load and reproduce every value. */
-        float before[PARAM_COUNT];
-        memcpy(before, param_values, sizeof(before));
-        param_load_t r = param_load();
-        if (r != PARAM_LOAD_OK || memcmp(before, param_values, sizeof(before)) != 0) {
-            memcpy(param_values, before, sizeof(before));
-            param_touch();
+        if (s != PARAM_SAVE_OK && s != PARAM_SAVE_UNCHANGED) {
             mav_note(MAV_NOTE_TEXT, MAV_T_SAVE_FAILED, 0, 0.0f);
             return MAV_RESULT_FAILED;
         }
@@ -544,9 +585,7 @@ static uint8_t mav_cmd_storage(const mav_cmd_t *c)
     } else {
         return MAV_RESULT_UNSUPPORTED;
     }
-    mav_apply_param_rates();
-    mavlink_system.sysid = (uint8_t)param_values[P_MAV_SYSID];
-    return MAV_RESULT_ACCEPTED;
+    return MAV_RESULT_ACCEPTED; /* rates and sysid follow in the next mav_tick */
 }
 
 static uint8_t mav_cmd_calibration(const mav_cmd_t *c, uint32_t now_us, int32_t *param2)
@@ -695,7 +734,7 @@ static void mav_handle_command(const mav_cmd_t *c, uint8_t sys, uint8_t comp)
 static void mav_handle_request_data_stream(const mavlink_message_t *msg)
 {
     mavlink_request_data_stream_t r;
-    mavlink_msg_request_data_stream_decode(msg, &r);
+    MAV_DECODE(REQUEST_DATA_STREAM, msg, &r);
     if (!mav_for_us(r.target_system, r.target_component)) {
         return;
     }
@@ -732,7 +771,7 @@ static void mav_handle_request_data_stream(const mavlink_message_t *msg)
 static void mav_handle_attitude_target(const mavlink_message_t *msg)
 {
     mavlink_set_attitude_target_t t;
-    mavlink_msg_set_attitude_target_decode(msg, &t);
+    MAV_DECODE(SET_ATTITUDE_TARGET, msg, &t);
     if (!mav_for_us(t.target_system, t.target_component)) {
         return;
     }
@@ -752,7 +791,7 @@ static void mav_handle_attitude_target(const mavlink_message_t *msg)
 static void mav_handle_setup_signing(const mavlink_message_t *msg)
 {
     mavlink_setup_signing_t m;
-    mavlink_msg_setup_signing_decode(msg, &m);
+    MAV_DECODE(SETUP_SIGNING, msg, &m);
     if (m.target_system != mavlink_system.sysid ||
         (m.target_component != 0u && m.target_component != MAV_COMPID)) {
         return;
@@ -783,13 +822,14 @@ static void mav_refuse(const mavlink_message_t *msg, const mav_auth_msg_t *am)
         mav_queue_ack(am->command, MAV_RESULT_DENIED, 0, msg->sysid, msg->compid);
     } else if (msg->msgid == MAVLINK_MSG_ID_PARAM_SET) {
         mavlink_param_set_t p;
-        mavlink_msg_param_set_decode(msg, &p);
+        MAV_DECODE(PARAM_SET, msg, &p);
         if (!mav_for_us(p.target_system, p.target_component)) {
             return;
         }
-        int16_t id = mav_param_lookup(p.param_id);
+        int16_t id = mav_param_lookup(p.param_id, msg);
         if (id >= 0) {
             mav_queue_param((uint8_t)id); /* the value in force, unchanged */
+            mav_queue_param_error(id, MAV_PARAM_ERROR_PERMISSION_DENIED, msg);
         }
     }
     if (mav_auth_should_say(msg->sysid, mav.now_us)) {
@@ -802,7 +842,7 @@ static void mav_handle(const mavlink_message_t *msg)
     switch (msg->msgid) {
     case MAVLINK_MSG_ID_PARAM_REQUEST_LIST: {
         mavlink_param_request_list_t p;
-        mavlink_msg_param_request_list_decode(msg, &p);
+        MAV_DECODE(PARAM_REQUEST_LIST, msg, &p);
         if (mav_for_us(p.target_system, p.target_component)) {
             mav.list_active = true; /* a new request restarts the download */
             mav.list_next = 0;
@@ -817,7 +857,7 @@ static void mav_handle(const mavlink_message_t *msg)
         break;
     case MAVLINK_MSG_ID_COMMAND_LONG: {
         mavlink_command_long_t c;
-        mavlink_msg_command_long_decode(msg, &c);
+        MAV_DECODE(COMMAND_LONG, msg, &c);
         if (mav_for_us(c.target_system, c.target_component)) {
             mav_cmd_t cmd = {c.command, {c.param1, c.param2, c.param3, c.param4, c.param5,
                                          c.param6, c.param7}};
@@ -827,7 +867,7 @@ static void mav_handle(const mavlink_message_t *msg)
     }
     case MAVLINK_MSG_ID_COMMAND_INT: {
         mavlink_command_int_t c;
-        mavlink_msg_command_int_decode(msg, &c);
+        MAV_DECODE(COMMAND_INT, msg, &c);
         if (mav_for_us(c.target_system, c.target_component)) {
             mav_cmd_t cmd = {c.command, {c.param1, c.param2, c.param3, c.param4, (float)c.x,
                                          (float)c.y, c.z}};
@@ -837,7 +877,7 @@ static void mav_handle(const mavlink_message_t *msg)
     }
     case MAVLINK_MSG_ID_MISSION_REQUEST_LIST: {
         mavlink_mission_request_list_t m;
-        mavlink_msg_mission_request_list_decode(msg, &m);
+        MAV_DECODE(MISSION_REQUEST_LIST, msg, &m);
         if (mav_for_us(m.target_system, m.target_component)) {
             mav.mission_count_due = true;
             mav.mission_target_sys = msg->sysid;
@@ -851,7 +891,7 @@ static void mav_handle(const mavlink_message_t *msg)
         break;
     case MAVLINK_MSG_ID_SET_MODE: {
         mavlink_set_mode_t m;
-        mavlink_msg_set_mode_decode(msg, &m);
+        MAV_DECODE(SET_MODE, msg, &m);
         if (m.target_system == mavlink_system.sysid) {
             (void)mav_set_mode(m.custom_mode, msg->sysid, mav.now_us);
         }
@@ -871,7 +911,7 @@ static void mav_handle(const mavlink_message_t *msg)
         break;
     case MAVLINK_MSG_ID_COMMAND_ACK: {
         mavlink_command_ack_t a;
-        mavlink_msg_command_ack_decode(msg, &a);
+        MAV_DECODE(COMMAND_ACK, msg, &a);
         mav_setup_gcs_ack(a.command, a.result, mav.now_us);
         break;
     }
@@ -965,20 +1005,76 @@ static void mav_rx(void)
 }
 
 /* ---- senders ----------------------------------------------------------------------------- */
+/* One send path for every message: the payload struct is filled in place (the packed structs
+ * are the little-endian wire layout) and framed by one out-of-line function. The generated
+ * mavlink_msg_*_send() functions take every field as an argument and were inlined per message:
+ * this path was 2.3 KB smaller on the AVR. */
+static void __attribute__((noinline)) mav_send(uint32_t msgid, const void *payload, uint8_t len,
+                                                uint8_t crc_extra)
+{
+    /* The frame _mav_finalize_message_chan_send() writes, without its MAVLink 1 and signing
+     * branches (this board sends neither): STX, header, payload without its trailing zeros,
+     * CRC over header, payload and the message's CRC extra. */
+    const uint8_t *p = (const uint8_t *)payload;
+    while (len > 1u && p[len - 1u] == 0u) {
+        len--;
+    }
+    uint8_t hdr[MAVLINK_NUM_HEADER_BYTES] = {
+        MAVLINK_STX,         len,                   0, 0, m_mavlink_status[0].current_tx_seq++,
+        mavlink_system.sysid, mavlink_system.compid, (uint8_t)msgid, (uint8_t)(msgid >> 8),
+        (uint8_t)(msgid >> 16)};
+    uint16_t crc = crc_calculate(&hdr[1], MAVLINK_CORE_HEADER_LEN);
+    crc_accumulate_buffer(&crc, (const char *)p, len);
+    crc_accumulate(crc_extra, &crc);
+    uint8_t ck[2] = {(uint8_t)crc, (uint8_t)(crc >> 8)};
+    mav_uart_send(hdr, sizeof(hdr));
+    mav_uart_send(p, len);
+    mav_uart_send(ck, sizeof(ck));
+}
+#define MAV_SEND(NAME, payload)                                                         \
+    mav_send(MAVLINK_MSG_ID_##NAME, (payload), MAVLINK_MSG_ID_##NAME##_LEN,            \
+             MAVLINK_MSG_ID_##NAME##_CRC)
+
+/* Every payload this file sends, filled on the stack. */
+typedef union {
+    mavlink_heartbeat_t hb;
+    mavlink_sys_status_t sys;
+    mavlink_attitude_t att;
+    mavlink_raw_imu_t raw;
+    mavlink_rc_channels_t rc;
+    mavlink_servo_output_raw_t servo;
+    mavlink_attitude_target_t tgt;
+    mavlink_scaled_imu_t imu;
+    mavlink_autopilot_version_t ver;
+    mavlink_statustext_t text;
+    mavlink_param_value_t pv;
+    mavlink_command_ack_t ack;
+    mavlink_mission_count_t mc;
+    mavlink_message_interval_t mi;
+    mavlink_command_long_t cl;
+} mav_payload_t;
+
 static void mav_send_statustext(uint8_t severity, mav_text_t *t)
 {
-    if (t->n < MAV_TEXT_LEN) {
-        memset(&t->s[t->n], 0, (size_t)(MAV_TEXT_LEN - t->n));
-    }
-    mavlink_msg_statustext_send(MAVLINK_COMM_0, severity, t->s, 0, 0);
+    mav_payload_t u;
+    memset(&u.text, 0, sizeof(u.text));
+    u.text.severity = severity;
+    memcpy(u.text.text, t->s, t->n);
+    MAV_SEND(STATUSTEXT, &u.text);
 }
 
 static void mav_send_param(uint8_t id)
 {
+    mav_payload_t u;
     char name[PARAM_NAME_LEN + 1];
     param_name(id, name);
-    uint8_t type = (param_type(id) == PARAM_T_INT) ? MAV_PARAM_TYPE_INT32 : MAV_PARAM_TYPE_REAL32;
-    mavlink_msg_param_value_send(MAVLINK_COMM_0, name, param_values[id], type, PARAM_COUNT, id);
+    memcpy(u.pv.param_id, name, PARAM_NAME_LEN);
+    u.pv.param_value = param_values[id];
+    u.pv.param_count = PARAM_COUNT;
+    u.pv.param_index = id;
+    u.pv.param_type = (param_type(id) == PARAM_T_INT) ? MAV_PARAM_TYPE_INT32
+                                                       : MAV_PARAM_TYPE_REAL32;
+    MAV_SEND(PARAM_VALUE, &u.pv);
 }
 
 static uint8_t mav_system_status(const fc_t *f)
@@ -1000,12 +1096,20 @@ static uint16_t mav_u16(uint32_t v)
     return (v > 0xFFFFu) ? 0xFFFFu : (uint16_t)v;
 }
 
+/* A float into an int16 field, saturated, NaN as 0. The range test reads the exponent bits:
+ * three soft-float comparisons per field were ~200 AVR cycles, nine fields a SCALED_IMU. */
 static int16_t mav_i16(float v)
 {
-    if (!(v == v)) {
-        return 0;
+    uint32_t bits;
+    memcpy(&bits, &v, sizeof(bits));
+    uint8_t e = (uint8_t)(bits >> 23); /* the exponent (the sign bit is shifted out) */
+    if (e >= 127u + 15u) {             /* |v| >= 32768, infinite or NaN */
+        if (e == 0xFFu && (bits & 0x7FFFFFu) != 0u) {
+            return 0;
+        }
+        return (bits & 0x80000000u) ? -32768 : 32767;
     }
-    return (v > 32767.0f) ? 32767 : ((v < -32768.0f) ? -32768 : (int16_t)v);
+    return (int16_t)v; /* |v| < 32768: truncated toward zero, as before */
 }
 
 /* Accelerometer counts (+-8 g: 4096 per g) to mG: x * 1000 / 4096 = x * 125 / 512. */
@@ -1028,76 +1132,97 @@ static bool mav_attitude_target_wanted(void)
            (mav.override_mask & (1u << MAV_STREAM_ATTITUDE_TARGET)) != 0u;
 }
 
-/* Payload length of a stream's message (for the room check). */
-static uint8_t mav_stream_len(uint8_t s)
+/* Stream (and one-shot) -> message id, payload length and CRC extra. */
+typedef struct {
+    uint16_t msgid;
+    uint8_t len, crc;
+} mav_stream_def_t;
+#define MAV_STREAM_DEF(NAME) \
+    {MAVLINK_MSG_ID_##NAME, MAVLINK_MSG_ID_##NAME##_LEN, MAVLINK_MSG_ID_##NAME##_CRC}
+static const mav_stream_def_t mav_stream_defs[MAV_ONESHOT_AUTOPILOT_VERSION + 1] HAL_ROM = {
+    MAV_STREAM_DEF(HEARTBEAT),       MAV_STREAM_DEF(SYS_STATUS),  MAV_STREAM_DEF(ATTITUDE),
+    MAV_STREAM_DEF(RAW_IMU),         MAV_STREAM_DEF(RC_CHANNELS), MAV_STREAM_DEF(SERVO_OUTPUT_RAW),
+    MAV_STREAM_DEF(ATTITUDE_TARGET), MAV_STREAM_DEF(SCALED_IMU),  MAV_STREAM_DEF(AUTOPILOT_VERSION),
+};
+
+static void mav_stream_def(uint8_t s, mav_stream_def_t *d)
 {
-    switch (s) {
-    case MAV_STREAM_HEARTBEAT:
-        return MAVLINK_MSG_ID_HEARTBEAT_LEN;
-    case MAV_STREAM_SYS_STATUS:
-        return MAVLINK_MSG_ID_SYS_STATUS_LEN;
-    case MAV_STREAM_ATTITUDE:
-        return MAVLINK_MSG_ID_ATTITUDE_LEN;
-    case MAV_STREAM_RAW_IMU:
-        return MAVLINK_MSG_ID_RAW_IMU_LEN;
-    case MAV_STREAM_RC_CHANNELS:
-        return MAVLINK_MSG_ID_RC_CHANNELS_LEN;
-    case MAV_STREAM_SERVO_OUTPUT:
-        return MAVLINK_MSG_ID_SERVO_OUTPUT_RAW_LEN;
-    case MAV_STREAM_ATTITUDE_TARGET:
-        return MAVLINK_MSG_ID_ATTITUDE_TARGET_LEN;
-    case MAV_STREAM_SCALED_IMU:
-        return MAVLINK_MSG_ID_SCALED_IMU_LEN;
-    default:
-        return MAVLINK_MSG_ID_AUTOPILOT_VERSION_LEN;
+    hal_rom_read(d, &mav_stream_defs[s], sizeof(*d));
+}
+
+static int8_t mav_stream_of(uint32_t msgid)
+{
+    for (uint8_t s = 0; s < MAV_STREAM_COUNT; s++) {
+        mav_stream_def_t d;
+        mav_stream_def(s, &d);
+        if (d.msgid == msgid) {
+            return (int8_t)s;
+        }
     }
+    return -1;
 }
 
 static void mav_send_stream(uint8_t s)
 {
     const fc_t *f = fc_state();
     uint32_t ms = mav.now_us / 1000u;
+    mav_stream_def_t d;
+    mav_stream_def(s, &d);
+    mav_payload_t u;
+    memset(&u, 0, d.len);
     switch (s) {
     case MAV_STREAM_HEARTBEAT: {
-        bool armed = arm_is_armed(&f->arm);
         uint8_t base = MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | MAV_MODE_FLAG_STABILIZE_ENABLED;
         base |= (f->mode == FC_MODE_OFFBOARD) ? MAV_MODE_FLAG_GUIDED_ENABLED
                                               : MAV_MODE_FLAG_MANUAL_INPUT_ENABLED;
-        if (armed) {
+        if (arm_is_armed(&f->arm)) {
             base |= MAV_MODE_FLAG_SAFETY_ARMED;
         }
-        mavlink_msg_heartbeat_send(MAVLINK_COMM_0, MAV_TYPE_QUADROTOR, MAV_AUTOPILOT_GENERIC, base,
-                                   (uint32_t)f->mode, mav_system_status(f));
+        u.hb.custom_mode = (uint32_t)f->mode;
+        u.hb.type = MAV_TYPE_QUADROTOR;
+        u.hb.autopilot = MAV_AUTOPILOT_GENERIC;
+        u.hb.base_mode = base;
+        u.hb.system_status = mav_system_status(f);
+        u.hb.mavlink_version = 3;
         break;
     }
     case MAV_STREAM_SYS_STATUS: {
         const mav_stats_t *st = &mav.stats;
+        mavlink_sys_status_t *y = &u.sys;
         /* load in 0.1 %: mean busy time over the 4 ms frame (0.5 us timer ticks) */
         float frame = (float)HAL_TICK_US * (float)HAL_TIMER_TICKS_PER_US;
-        uint16_t load = mav_u16((uint32_t)(f->busy_mean / frame * 1000.0f));
+        y->load = mav_u16((uint32_t)(f->busy_mean / frame * 1000.0f));
         uint32_t bad = st->rx_crc_errors + st->rx_errors + mav_linkq_lost(mav.now_us);
-        uint16_t drop = mav_linkq_drop_permyriad(mav.now_us); /* last 5 s, not lifetime */
-        uint16_t mv = f->bat.valid ? mav_u16((uint32_t)(f->bat.volts * 1000.0f)) : 0xFFFFu;
+        y->drop_rate_comm = mav_linkq_drop_permyriad(mav.now_us); /* last 5 s, not lifetime */
+        y->voltage_battery = f->bat.valid ? mav_u16((uint32_t)(f->bat.volts * 1000.0f)) : 0xFFFFu;
         /* As ground stations read the bits: the control loops are present, enabled and healthy;
          * there is no fence, so it is never breached (MAVProxy says "fence breach" for a
          * missing GEOFENCE health bit); the pre-arm bit is healthy while arming is possible. */
         uint32_t loops = MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL |
                          MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION |
                          MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS | MAV_SYS_STATUS_PREARM_CHECK;
-        uint32_t present = f->sensors_present | loops;
+        y->onboard_control_sensors_present = f->sensors_present | loops;
+        y->onboard_control_sensors_enabled = f->sensors_enabled | loops;
         uint32_t health = f->sensors_health | loops | MAV_SYS_STATUS_GEOFENCE;
         if (f->calibrating || f->led_state == FC_LED_FAULT) {
             health &= ~(uint32_t)MAV_SYS_STATUS_PREARM_CHECK;
         }
-        mavlink_msg_sys_status_send(
-            MAVLINK_COMM_0, present, f->sensors_enabled | loops, health, load, mv,
-            -1, -1, drop, mav_u16(bad), mav_u16(f->overruns), mav_u16(f->mpu.errors),
-            mav_u16(f->rc.glitches), mav_u16((uint32_t)f->ev_dropped + st->tx_dropped), 0, 0, 0);
+        y->onboard_control_sensors_health = health;
+        y->current_battery = -1;
+        y->battery_remaining = -1;
+        y->errors_comm = mav_u16(bad);
+        y->errors_count1 = mav_u16(f->overruns);
+        y->errors_count2 = mav_u16(f->mpu.errors);
+        y->errors_count3 = mav_u16(f->rc.glitches);
+        y->errors_count4 = mav_u16((uint32_t)f->ev_dropped + st->tx_dropped);
         break;
     }
     case MAV_STREAM_ATTITUDE:
-        mavlink_msg_attitude_send(MAVLINK_COMM_0, ms, f->att.roll, f->att.pitch, f->att.yaw,
-                                  f->gyro[0], f->gyro[1], f->gyro[2]);
+        u.att.time_boot_ms = ms;
+        u.att.roll = f->att.roll;
+        u.att.pitch = f->att.pitch;
+        u.att.yaw = f->att.yaw;
+        memcpy(&u.att.rollspeed, f->gyro, 3 * sizeof(float));
         break;
     case MAV_STREAM_RAW_IMU: {
         /* As read, in body axes and SCALED_IMU units: accelerometer and gyro without trims or
@@ -1105,81 +1230,84 @@ static void mav_send_stream(uint8_t s)
          * iron calibration (mGauss) -- what a calibration needs. Integer arithmetic: the float
          * version of this message cost ~4,000 AVR cycles. */
         const mpu_t *m = &f->mpu;
-        int16_t a[3] = {mav_acc_mg(m->accel[0]), mav_acc_mg(-m->accel[1]),
-                        mav_acc_mg(-m->accel[2])};
-        int16_t g[3] = {mav_gyro_mrad(m->gyro[0]), mav_gyro_mrad(-m->gyro[1]),
-                        mav_gyro_mrad(-m->gyro[2])};
-        /* AK8963 -> body: x_b = y_m, y_b = -x_m, z_b = z_m; 0.15 uT = 1.5 mGauss per count. */
-        int16_t mg[3] = {mav_i16((float)m->mag[1] * m->mag_asa[1] * 1.5f),
-                         mav_i16(-(float)m->mag[0] * m->mag_asa[0] * 1.5f),
-                         mav_i16((float)m->mag[2] * m->mag_asa[2] * 1.5f)};
+        mavlink_raw_imu_t *y = &u.raw;
+        y->time_usec = (uint64_t)mav.now_us;
+        for (uint8_t i = 0; i < 3; i++) {
+            /* sensor FLU -> body FRD: y and z change sign */
+            int32_t a = (i == 0u) ? m->accel[0] : -(int32_t)m->accel[i];
+            int32_t g = (i == 0u) ? m->gyro[0] : -(int32_t)m->gyro[i];
+            (&y->xacc)[i] = mav_acc_mg(a);
+            (&y->xgyro)[i] = mav_gyro_mrad(g);
+            /* AK8963 -> body: x_b = y_m, y_b = -x_m, z_b = z_m; 0.15 uT = 1.5 mGauss per count */
+            uint8_t k = (i == 0u) ? 1u : (i == 1u) ? 0u : 2u;
+            float mg = (float)m->mag[k] * m->mag_asa[k] * 1.5f;
+            (&y->xmag)[i] = mav_i16((i == 1u) ? -mg : mg);
+        }
         /* cdegC = raw / 340 * 100 + 3653 (MPU6050) or raw / 333.87 * 100 + 2100 (MPU9250) */
-        int32_t t = (m->kind == MPU_KIND_9250) ? (((int32_t)m->temp * 19629) >> 16) + 2100
-                                               : (((int32_t)m->temp * 19275) >> 16) + 3653;
-        mavlink_msg_raw_imu_send(MAVLINK_COMM_0, (uint64_t)mav.now_us, a[0], a[1], a[2], g[0],
-                                 g[1], g[2], mg[0], mg[1], mg[2], 0, (int16_t)t);
+        bool m9250 = m->kind == MPU_KIND_9250;
+        y->temperature = (int16_t)((((int32_t)m->temp * (m9250 ? 19629 : 19275)) >> 16) +
+                                   (m9250 ? 2100 : 3653));
         break;
     }
     case MAV_STREAM_RC_CHANNELS: {
-        uint16_t ch[RC_CHANNELS];
+        uint16_t *ch = &u.rc.chan1_raw;
+        memset(ch, 0xFF, 18 * sizeof(uint16_t)); /* UINT16_MAX: channel not present */
         for (uint8_t i = 0; i < RC_CHANNELS; i++) {
-            ch[i] = f->rc.seen[i] ? f->rc.width_us[i] : 0xFFFFu;
+            if (f->rc.seen[i]) {
+                ch[i] = f->rc.width_us[i];
+            }
         }
-        const uint16_t none = 0xFFFFu;
-        mavlink_msg_rc_channels_send(MAVLINK_COMM_0, ms, RC_CHANNELS, ch[0], ch[1], ch[2], ch[3],
-                                     ch[4], none, none, none, none, none, none, none, none, none,
-                                     none, none, none, none, 255);
+        u.rc.time_boot_ms = ms;
+        u.rc.chancount = RC_CHANNELS;
+        u.rc.rssi = 255;
         break;
     }
     case MAV_STREAM_SERVO_OUTPUT:
-        mavlink_msg_servo_output_raw_send(MAVLINK_COMM_0, mav.now_us, 0, f->esc_us[0],
-                                          f->esc_us[1], f->esc_us[2], f->esc_us[3], 0, 0, 0, 0, 0,
-                                          0, 0, 0, 0, 0, 0, 0);
+        u.servo.time_usec = mav.now_us;
+        memcpy(&u.servo.servo1_raw, f->esc_us, 4 * sizeof(uint16_t));
         break;
     case MAV_STREAM_ATTITUDE_TARGET: {
+        mavlink_attitude_target_t *y = &u.tgt;
         bool offb = f->mode == FC_MODE_OFFBOARD && f->offb.have;
-        float q[4];
         if (offb) {
-            memcpy(q, f->offb.q, sizeof(q)); /* the tracked target, kept at acceptance */
+            memcpy(y->q, f->offb.q, sizeof(y->q)); /* the tracked target, kept at acceptance */
         } else {
+            float q[4];
             offb_euler_to_quat(f->sp.roll, f->sp.pitch, f->att.yaw, q);
+            memcpy(y->q, q, sizeof(q));
         }
         float thrust = (f->sp.throttle - 1000.0f) * 0.001f;
-        thrust = (thrust < 0.0f) ? 0.0f : ((thrust > 1.0f) ? 1.0f : thrust);
-        uint8_t mask = offb ? f->offb.type_mask
+        y->thrust = (thrust < 0.0f) ? 0.0f : ((thrust > 1.0f) ? 1.0f : thrust);
+        y->type_mask = offb ? f->offb.type_mask
                             : (uint8_t)(OFFB_MASK_ROLL_RATE_IGNORE | OFFB_MASK_PITCH_RATE_IGNORE);
-        mavlink_msg_attitude_target_send(MAVLINK_COMM_0, ms, mask, q, f->rate_sp[0], f->rate_sp[1],
-                                         f->rate_sp[2], thrust);
+        y->time_boot_ms = ms;
+        memcpy(&y->body_roll_rate, f->rate_sp, 3 * sizeof(float));
         break;
     }
-    case MAV_STREAM_SCALED_IMU: {
+    case MAV_STREAM_SCALED_IMU:
         /* Calibrated: accelerometer trimmed, gyro without bias, magnetometer W (m - b), in the
          * same units as RAW_IMU (mG, mrad/s, mG). */
-        const float kg = 1000.0f / UNITS_G;
-        const float *mc = f->compass.cal;
-        mavlink_msg_scaled_imu_send(MAVLINK_COMM_0, ms, mav_i16(f->acc[0] * kg),
-                                    mav_i16(f->acc[1] * kg), mav_i16(f->acc[2] * kg),
-                                    mav_i16(f->gyro[0] * 1000.0f), mav_i16(f->gyro[1] * 1000.0f),
-                                    mav_i16(f->gyro[2] * 1000.0f), mav_i16(mc[0]),
-                                    mav_i16(mc[1]), mav_i16(mc[2]), 0);
+        u.imu.time_boot_ms = ms;
+        for (uint8_t i = 0; i < 3; i++) {
+            (&u.imu.xacc)[i] = mav_i16(f->acc[i] * (1000.0f / UNITS_G));
+            (&u.imu.xgyro)[i] = mav_i16(f->gyro[i] * 1000.0f);
+            (&u.imu.xmag)[i] = mav_i16(f->compass.cal[i]); /* already in mG */
+        }
         break;
-    }
     default: {
-        static const uint8_t custom[8] HAL_ROM = {'m', 'e', 'g', 'a', 'f', 'c', 0, 0};
-        uint8_t name[8], zero[8], uid2[18];
-        hal_rom_read(name, custom, sizeof(name));
-        memset(zero, 0, sizeof(zero));
-        memset(uid2, 0, sizeof(uid2));
-        uint64_t caps = (uint64_t)MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT |
-                        (uint64_t)MAV_PROTOCOL_CAPABILITY_MAVLINK2 |
-                        (uint64_t)MAV_PROTOCOL_CAPABILITY_SET_ATTITUDE_TARGET |
-                        (uint64_t)MAV_PROTOCOL_CAPABILITY_COMMAND_INT |
-                        (uint64_t)131072u /* MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST */;
-        mavlink_msg_autopilot_version_send(MAVLINK_COMM_0, caps, MAV_FW_VERSION, 0, 0, 2560u, name,
-                                           zero, zero, 0, 0, 0, uid2);
+        static const char custom[8] HAL_ROM = {'m', 'e', 'g', 'a', 'f', 'c', 0, 0};
+        hal_rom_read(u.ver.flight_custom_version, custom, sizeof(custom));
+        u.ver.capabilities = (uint64_t)MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT |
+                             (uint64_t)MAV_PROTOCOL_CAPABILITY_MAVLINK2 |
+                             (uint64_t)MAV_PROTOCOL_CAPABILITY_SET_ATTITUDE_TARGET |
+                             (uint64_t)MAV_PROTOCOL_CAPABILITY_COMMAND_INT |
+                             (uint64_t)131072u /* MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST */;
+        u.ver.flight_sw_version = MAV_FW_VERSION;
+        u.ver.board_version = 2560u;
         break;
     }
     }
+    mav_send(d.msgid, &u, d.len, d.crc);
 }
 
 static void mav_tx(void)
@@ -1187,8 +1315,9 @@ static void mav_tx(void)
     /* 1. command acknowledgements */
     while (mav.ack_count > 0 && mav_reply_room(MAVLINK_MSG_ID_COMMAND_ACK_LEN)) {
         const mav_ack_t *a = &mav.acks[mav.ack_head];
-        mavlink_msg_command_ack_send(MAVLINK_COMM_0, a->command, a->result, 0, a->param2,
-                                     a->target_system, a->target_component);
+        mavlink_command_ack_t y = {a->command, a->result, 0, a->param2, a->target_system,
+                                   a->target_component};
+        MAV_SEND(COMMAND_ACK, &y);
         mav.ack_head = (uint8_t)((mav.ack_head + 1u) % MAV_ACK_QUEUE);
         mav.ack_count--;
     }
@@ -1205,14 +1334,35 @@ static void mav_tx(void)
         mav.param_head = (uint8_t)((mav.param_head + 1u) % MAV_PARAM_QUEUE);
         mav.param_count--;
     }
+    while (mav.perr_count > 0 && mav_reply_room(MAVLINK_MSG_ID_PARAM_ERROR_LEN)) {
+        const mav_perr_t *e = &mav.perrs[mav.perr_head];
+        mavlink_param_error_t y;
+        memset(&y, 0, sizeof(y));
+        y.param_index = e->index;
+        y.target_system = e->target_system;
+        y.target_component = e->target_component;
+        y.error = e->error;
+        if (e->index < 0) {
+            memcpy(y.param_id, mav.unknown_name, PARAM_NAME_LEN);
+        } else if (e->index < (int16_t)PARAM_COUNT) {
+            char name[PARAM_NAME_LEN + 1];
+            param_name((uint16_t)e->index, name);
+            memcpy(y.param_id, name, PARAM_NAME_LEN);
+        }
+        MAV_SEND(PARAM_ERROR, &y);
+        mav.perr_head = (uint8_t)((mav.perr_head + 1u) % MAV_PERR_QUEUE);
+        mav.perr_count--;
+    }
     /* 3. single replies */
     if (mav.mission_count_due && mav_reply_room(MAVLINK_MSG_ID_MISSION_COUNT_LEN)) {
-        mavlink_msg_mission_count_send(MAVLINK_COMM_0, mav.mission_target_sys,
-                                       mav.mission_target_comp, 0, mav.mission_type);
+        mavlink_mission_count_t y = {0, mav.mission_target_sys, mav.mission_target_comp,
+                                     mav.mission_type};
+        MAV_SEND(MISSION_COUNT, &y);
         mav.mission_count_due = false;
     }
     if (mav.interval_due && mav_reply_room(MAVLINK_MSG_ID_MESSAGE_INTERVAL_LEN)) {
-        mavlink_msg_message_interval_send(MAVLINK_COMM_0, mav.interval_msgid, mav.interval_value);
+        mavlink_message_interval_t y = {mav.interval_value, mav.interval_msgid};
+        MAV_SEND(MESSAGE_INTERVAL, &y);
         mav.interval_due = false;
     }
     /* 4. status texts: our own notes, then the flight core's events */
@@ -1233,8 +1383,9 @@ static void mav_tx(void)
     float pos;
     if (mav_setup_pos_due(mav.now_us, &pos) && mav_room(MAVLINK_MSG_ID_COMMAND_LONG_LEN)) {
         /* the accelerometer calibration asks the ground station for a vehicle position */
-        mavlink_msg_command_long_send(MAVLINK_COMM_0, mav.gcs_sysid, mav.gcs_compid,
-                                      MAV_SETUP_CMD_ACCELCAL_POS, 0, pos, 0, 0, 0, 0, 0, 0);
+        mavlink_command_long_t y = {pos, 0, 0, 0, 0, 0, 0, MAV_SETUP_CMD_ACCELCAL_POS,
+                                    mav.gcs_sysid, mav.gcs_compid, 0};
+        MAV_SEND(COMMAND_LONG, &y);
         mav_setup_pos_sent(mav.now_us);
     }
     if (mav.refused_more != 0u && mav.note_count < MAV_NOTE_QUEUE) {
@@ -1273,9 +1424,10 @@ static void mav_tx(void)
     }
 #endif
     /* 5. one-shot requests and periodic streams; the heartbeat is stream 0. At most one
-     * periodic message per tick: a tick that packed several would overrun the AVR's 4 ms (one
-     * ATTITUDE_TARGET alone is ~12,000 cycles of trigonometry); a stream that waits a tick keeps
-     * its schedule, so its rate is unchanged. */
+     * periodic message per tick, the heartbeat included: a tick that packed several would
+     * overrun the AVR's 4 ms (one ATTITUDE_TARGET alone is ~12,000 cycles of trigonometry; the
+     * heartbeat next to SCALED_IMU made the hover's worst tick, ~3,000 cycles more); a stream
+     * that waits a tick keeps its schedule, so its rate is unchanged. */
     bool sent_periodic = false;
     if (mav.hold_streams) {
         return; /* 5. and 6. next tick: this one carries slow work (mav_hold_streams) */
@@ -1288,18 +1440,20 @@ static void mav_tx(void)
             mav.next_us[s] = mav.now_us + mav.interval_us[s];
             due = false;
         }
-        if (due && s != MAV_STREAM_HEARTBEAT && sent_periodic && !oneshot) {
+        if (due && sent_periodic && !oneshot) {
             continue;
         }
         if (!oneshot && !due) {
             continue;
         }
-        if (!mav_room(mav_stream_len(s))) {
+        mav_stream_def_t d;
+        mav_stream_def(s, &d);
+        if (!mav_room(d.len)) {
             continue; /* stays due: goes out when the ring has drained */
         }
         mav_send_stream(s);
         mav.oneshot_mask &= (uint16_t)~(1u << s);
-        if (due && s != MAV_STREAM_HEARTBEAT) {
+        if (due) {
             sent_periodic = true;
         }
         if (due) {
@@ -1329,12 +1483,7 @@ void mav_tick(uint32_t now_us)
     mav.now_us = now_us;
     mav.frames_this_tick = 0;
     mav.deferred_this_tick = false;
-    uint8_t sysid = (uint8_t)param_values[P_MAV_SYSID];
-    mavlink_system.sysid = sysid;
-    if (param_values[P_MAV_RATE_ATT] != mav.rate_att ||
-        param_values[P_MAV_RATE_STR] != mav.rate_str) {
-        mav_apply_param_rates();
-    }
+    mav_apply_params();
     mav_setup_tick(now_us);
     if (mav.reply_credit < MAV_REPLY_BURST) {
         mav.reply_credit = (uint16_t)(mav.reply_credit + MAV_REPLY_BYTES_PER_TICK);
@@ -1349,6 +1498,7 @@ void mav_tick(uint32_t now_us)
         mav_note(MAV_NOTE_SIGNING, MAV_SIGN_CLEARED_STICKS, 0, 0.0f);
     }
     mav_rx();
+    mav_apply_params(); /* what a handled set or load changed: the answers go out with it */
     mav_tx();
     if (mav.deferred_this_tick) {
         mav.stats.tx_deferred++;
