@@ -11,6 +11,7 @@
 #include "telemetry/mav.h"
 
 #include <math.h>
+#include <stddef.h>
 #include <string.h>
 
 #include "fc.h"
@@ -35,6 +36,11 @@ static inline const mavlink_msg_entry_t *mavlink_get_msg_entry(uint32_t msgid);
 static void mav_uart_send(const uint8_t *buf, uint16_t len);
 
 #include "megafc/mavlink.h"
+
+/* RAW_IMU's xacc..zmag are nine consecutive int16 in the packed struct; they are written through
+ * one copy, not through pointers into a packed struct. */
+typedef char mav_raw_imu_layout_check[(offsetof(mavlink_raw_imu_t, zmag) ==
+                                       offsetof(mavlink_raw_imu_t, xacc) + 16u) ? 1 : -1];
 
 /* ---- message table ---------------------------------------------------------------------- */
 /* Received messages only (sending passes the CRC extra itself). Sorted by id. */
@@ -1232,17 +1238,20 @@ static void mav_send_stream(uint8_t s)
         const mpu_t *m = &f->mpu;
         mavlink_raw_imu_t *y = &u.raw;
         y->time_usec = (uint64_t)mav.now_us;
+        /* xacc..zmag: nine consecutive int16 (checked at the top), filled through a copy */
+        int16_t v[9];
         for (uint8_t i = 0; i < 3; i++) {
             /* sensor FLU -> body FRD: y and z change sign */
             int32_t a = (i == 0u) ? m->accel[0] : -(int32_t)m->accel[i];
             int32_t g = (i == 0u) ? m->gyro[0] : -(int32_t)m->gyro[i];
-            (&y->xacc)[i] = mav_acc_mg(a);
-            (&y->xgyro)[i] = mav_gyro_mrad(g);
+            v[i] = mav_acc_mg(a);
+            v[3u + i] = mav_gyro_mrad(g);
             /* AK8963 -> body: x_b = y_m, y_b = -x_m, z_b = z_m; 0.15 uT = 1.5 mGauss per count */
             uint8_t k = (i == 0u) ? 1u : (i == 1u) ? 0u : 2u;
             float mg = (float)m->mag[k] * m->mag_asa[k] * 1.5f;
-            (&y->xmag)[i] = mav_i16((i == 1u) ? -mg : mg);
+            v[6u + i] = mav_i16((i == 1u) ? -mg : mg);
         }
+        memcpy((uint8_t *)y + offsetof(mavlink_raw_imu_t, xacc), v, sizeof v);
         /* cdegC = raw / 340 * 100 + 3653 (MPU6050) or raw / 333.87 * 100 + 2100 (MPU9250) */
         bool m9250 = m->kind == MPU_KIND_9250;
         y->temperature = (int16_t)((((int32_t)m->temp * (m9250 ? 19629 : 19275)) >> 16) +
