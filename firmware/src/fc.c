@@ -7,19 +7,19 @@
 #include "fc_imu.h"
 #include "fc_safety.h"
 #include "flight/accel_cal.h"
+#include "flight/fxq.h"
 #include "flight/mixer.h"
 #include "flight/units.h"
 #include "hal/hal.h"
 #include "loop_stage.h"
 #include "rx/rc_map.h"
+#include "sensors/imu_scale.h"
 #include "status/status.h"
 
 /* The one flight-core state; global so the HIL harness can find it by symbol. */
 fc_t fc;
 static const fc_setup_hooks_t *fc_hooks; /* wiring, not state: fc_init() keeps it */
 
-#define FC_GYRO_LSB_PER_DPS 65.5f  /* +-500 deg/s */
-#define FC_ACC_LSB_PER_G 4096.0f   /* +-8 g */
 #define FC_ESC_OFF_US 1000.0f      /* disarmed, start-up, calibration */
 /* The magnetometer samples at 100 Hz; the accelerometer correction is a 10 s loop, so 50 Hz
  * is plenty and saves two atan2f and a sqrtf (~6,000 AVR cycles) on four ticks of five; the
@@ -112,17 +112,21 @@ void fc_setup_hooks(const fc_setup_hooks_t *hooks)
     fc_hooks = hooks;
 }
 
-/* Sensor axes (FLU) -> body FRD, SI units; see docs/conventions.md. */
-static void fc_read_imu(float gyro_raw[3])
+/* Sensor axes (FLU) -> body FRD (docs/conventions.md): the gyro in integers every tick
+ * (sensors/imu_scale.h), bias removed. */
+static void fc_read_imu(int32_t gyro_raw[3])
 {
-    const mpu_t *m = &fc.mpu;
-    const float g_scale = UNITS_DEG2RAD / FC_GYRO_LSB_PER_DPS;
-    gyro_raw[0] = (float)m->gyro[0] * g_scale;
-    gyro_raw[1] = -(float)m->gyro[1] * g_scale;
-    gyro_raw[2] = -(float)m->gyro[2] * g_scale;
+    imus_gyro_q(fc.mpu.gyro, gyro_raw);
     for (int i = 0; i < 3; i++) {
-        fc.gyro[i] = gyro_raw[i] - fc.gyro_bias[i];
+        fc.gyro_q[i] = gyro_raw[i] - fc.gyro_bias_q[i];
     }
+}
+
+/* The accelerometer's calibration as coefficients: the correction takes its counts in integers
+ * (g Q26, acal_apply_q) on its tick; the m/s^2 copy (fc.acc) is made for a calibration and on
+ * one tick of five for telemetry. */
+static const acal_coeffs_t *fc_acc_coeffs(void)
+{
     /* six-position calibration and level trims folded into k * counts - c (accel_cal.h);
      * their parameters change only while disarmed, so an armed tick never pays the rebuild */
     static acal_coeffs_t acc_k;
@@ -134,7 +138,22 @@ static void fc_read_imu(float gyro_raw[3])
         acal_coeffs(&acc_k, &param_values[P_ACC_OFS_X], &param_values[P_ACC_SCL_X],
                     &param_values[P_ACC_TRIM_X]);
     }
-    acal_apply(&acc_k, m->accel, fc.acc);
+    return &acc_k;
+}
+
+/* Float copies of the loop's integers that only telemetry reads (its fastest stream is 50 Hz)
+ * are refreshed on one tick of five, not the accelerometer correction's (three conversions,
+ * ~350 AVR cycles). */
+static bool fc_copy_tick(void)
+{
+    return fc.acc_phase == 1u;
+}
+
+static void fc_gyro_float(void)
+{
+    for (int i = 0; i < 3; i++) {
+        fc.gyro[i] = fxq_to_f(fc.gyro_q[i], FXQ_RATE_Q);
+    }
 }
 
 /* cos(ATT_ACC_TILT), recomputed only when the parameter changes (cosf: ~2000 AVR cycles). */
@@ -148,8 +167,12 @@ static float fc_cos_acc_tilt(void)
     return cosine;
 }
 
-static void fc_calibration_step(const float gyro_raw[3], uint32_t now_us)
+static void fc_calibration_step(const int32_t gyro_raw_q[3], uint32_t now_us)
 {
+    float gyro_raw[3];
+    for (int i = 0; i < 3; i++) {
+        gyro_raw[i] = fxq_to_f(gyro_raw_q[i], FXQ_RATE_Q);
+    }
     if (fc.cal_n == 0) {
         memcpy(fc.cal_first, gyro_raw, sizeof(fc.cal_first));
     }
@@ -173,7 +196,8 @@ static void fc_calibration_step(const float gyro_raw[3], uint32_t now_us)
     float acc_mean[3];
     for (int i = 0; i < 3; i++) {
         fc.gyro_bias[i] = fc.cal_sum[i] / (float)fc.cal_n;
-        fc.gyro[i] = gyro_raw[i] - fc.gyro_bias[i];
+        fc.gyro_bias_q[i] = fxq_from_f_r(fc.gyro_bias[i], FXQ_RATE_Q);
+        fc.gyro_q[i] = gyro_raw_q[i] - fc.gyro_bias_q[i];
         acc_mean[i] = fc.cal_acc_sum[i] / (float)fc.cal_n;
     }
     fc.calibrating = false;
@@ -195,19 +219,11 @@ static void fc_calibration_step(const float gyro_raw[3], uint32_t now_us)
     fc_event_push(FC_EVT_GYRO_CAL_DONE, 0);
 }
 
-/* Stick deflection in [-1, 1] outside the deadband; inv_span = 1 / (500 - band). */
-static float fc_stick(uint16_t width_us, float band, float inv_span)
+/* A stick's deflection outside the deadband, us Q4 (0 inside it). */
+static int16_t fc_stick_q(uint16_t width_us, int16_t band_q4)
 {
-    float d = (float)width_us - 1500.0f;
-    if (d > band) {
-        d -= band;
-    } else if (d < -band) {
-        d += band;
-    } else {
-        d = 0.0f;
-    }
-    float s = d * inv_span;
-    return (s > 1.0f) ? 1.0f : ((s < -1.0f) ? -1.0f : s);
+    int16_t d = (int16_t)(((int16_t)width_us - 1500) * MIX_Q_ONE);
+    return (d > band_q4) ? (int16_t)(d - band_q4) : ((d < -band_q4) ? (int16_t)(d + band_q4) : 0);
 }
 
 /* Stick widths after the endpoint/centre calibration (rx/rc_map.h), updated once per tick
@@ -241,8 +257,16 @@ uint16_t fc_rc_us(uint8_t ch)
 /* What the stick mapping needs of the parameters, rebuilt when one changed (a division and
  * four multiplications a tick otherwise). */
 typedef struct {
-    float band, inv_span, max_angle, max_yaw_rate, thr_max;
     float rate_max; /* ANGLE_RATE_MAX in rad/s: the angle loop's limit */
+    float thr_max;
+    /* the stick mapping in integers: deflection (us Q4 outside the deadband) times a factor,
+     * clamped at full stick */
+    int16_t band_q4;
+    int32_t k_angle;   /* rad Q26 per us Q4, times 2^14 (fxq_mul16 then * 4) */
+    int32_t k_yaw;     /* rad/s Q20 per us Q4, times 2^14 */
+    int32_t max_angle; /* rad Q26 */
+    int32_t max_yaw;   /* rad/s Q20 */
+    int32_t thr_max_q4;
 } fc_stick_scale_t;
 
 static const fc_stick_scale_t *fc_stick_scale(void)
@@ -250,25 +274,71 @@ static const fc_stick_scale_t *fc_stick_scale(void)
     static fc_stick_scale_t k;
     static param_cache_t cache;
     if (param_cache_stale(&cache, false)) {
-        k.band = fc_p(P_RC_DEADBAND);
-        k.inv_span = 1.0f / (500.0f - k.band);
-        k.max_angle = fc_p(P_ANGLE_MAX) * UNITS_DEG2RAD;
-        k.max_yaw_rate = fc_p(P_YAW_RATE_MAX) * UNITS_DEG2RAD;
+        float band = fc_p(P_RC_DEADBAND);
+        float span_q4 = (500.0f - band) * (float)MIX_Q_ONE;
+        float max_angle = fc_p(P_ANGLE_MAX) * UNITS_DEG2RAD;
+        float max_yaw = fc_p(P_YAW_RATE_MAX) * UNITS_DEG2RAD;
+        k.band_q4 = (int16_t)fxq_from_f_r(band, MIX_Q_SHIFT);
+        k.k_angle = fxq_from_f_r(max_angle / span_q4, FXQ_ANG_Q + 14);
+        k.k_yaw = fxq_from_f_r(max_yaw / span_q4, FXQ_RATE_Q + 14);
+        k.max_angle = fxq_from_f_r(max_angle, FXQ_ANG_Q);
+        k.max_yaw = fxq_from_f_r(max_yaw, FXQ_RATE_Q);
         k.thr_max = fc_p(P_THR_MAX);
+        k.thr_max_q4 = fxq_from_f_r(k.thr_max, MIX_Q_SHIFT);
         k.rate_max = fc_p(P_ANGLE_RATE_MAX) * UNITS_DEG2RAD;
     }
     return &k;
 }
 
+/* The controllers' setpoints in their Q formats, converted from fc.sp only when its bits
+ * changed (fc_control); the stick mapping fills them itself. */
+typedef struct {
+    uint32_t bits;
+    int32_t q;
+    bool ok;
+} fc_q_cache_t;
+static fc_q_cache_t fc_sp_q[3], fc_thr_q; /* roll, pitch (Q26), yaw rate (Q20); throttle Q4 */
+
+static void fc_q_cache_set(fc_q_cache_t *c, float v, int32_t q)
+{
+    c->bits = units_bits(v);
+    c->q = q;
+    c->ok = true;
+}
+
+/* The stick setpoints change only when a stick pulse (50 Hz) or a parameter does: they are
+ * recomputed then, in integers (in float ~25 operations, ~3,000 AVR cycles), and copied on the
+ * other four ticks of five. */
 static void fc_stick_setpoint(void)
 {
-    const fc_stick_scale_t *k = fc_stick_scale();
-    fc.sp.roll = fc_stick(fc_rc_us(RC_CH_ROLL), k->band, k->inv_span) * k->max_angle;
-    /* stick forward: nose down */
-    fc.sp.pitch = -fc_stick(fc_rc_us(RC_CH_PITCH), k->band, k->inv_span) * k->max_angle;
-    fc.sp.yaw_rate = fc_stick(fc_rc_us(RC_CH_YAW), k->band, k->inv_span) * k->max_yaw_rate;
-    float thr = (float)fc_rc_us(RC_CH_THROTTLE);
-    fc.sp.throttle = (thr > k->thr_max) ? k->thr_max : thr;
+    static int32_t q[4];
+    static fc_setpoint_t sp;
+    static uint16_t us[4];
+    static param_cache_t cache;
+    uint16_t now[4] = {fc_rc_us(RC_CH_ROLL), fc_rc_us(RC_CH_PITCH), fc_rc_us(RC_CH_YAW),
+                       fc_rc_us(RC_CH_THROTTLE)};
+    bool stale = param_cache_stale(&cache, false);
+    if (stale || memcmp(now, us, sizeof(us)) != 0) {
+        const fc_stick_scale_t *k = fc_stick_scale();
+        q[0] = fxq_clamp(fxq_mul16(k->k_angle, fc_stick_q(now[0], k->band_q4)) * 4, k->max_angle);
+        /* stick forward: nose down */
+        q[1] = -fxq_clamp(fxq_mul16(k->k_angle, fc_stick_q(now[1], k->band_q4)) * 4, k->max_angle);
+        q[2] = fxq_clamp(fxq_mul16(k->k_yaw, fc_stick_q(now[2], k->band_q4)) * 4, k->max_yaw);
+        int32_t thr = (int32_t)now[3] * MIX_Q_ONE;
+        q[3] = (thr > k->thr_max_q4) ? k->thr_max_q4 : thr;
+        sp.roll = fxq_to_f(q[0], FXQ_ANG_Q);
+        sp.pitch = fxq_to_f(q[1], FXQ_ANG_Q);
+        sp.yaw_rate = fxq_to_f(q[2], FXQ_RATE_Q);
+        sp.throttle = (thr > k->thr_max_q4) ? k->thr_max : (float)now[3];
+        memcpy(us, now, sizeof(us));
+        /* (a failsafe's or offboard's setpoint in between is converted from its floats, and
+         * the sticks' again from theirs after it: the same values) */
+        fc_q_cache_set(&fc_sp_q[0], sp.roll, q[0]);
+        fc_q_cache_set(&fc_sp_q[1], sp.pitch, q[1]);
+        fc_q_cache_set(&fc_sp_q[2], sp.yaw_rate, q[2]);
+        fc_q_cache_set(&fc_thr_q, sp.throttle, q[3]);
+    }
+    fc.sp = sp;
 }
 
 /* Rate gains per radian: the parameters are per degree (the thesis's units), the loop runs in
@@ -290,15 +360,6 @@ static float fc_clampf(float v, float lo, float hi)
     return (v < lo) ? lo : ((v > hi) ? hi : v);
 }
 
-/* v into [-lim, lim] for lim >= 0, by bit tests (units.h); NaN becomes +-lim. */
-static float fc_clamp_sym(float v, float lim)
-{
-    if (!units_abs_above(v, lim)) {
-        return v;
-    }
-    return (units_bits(v) >> 31) ? -lim : lim;
-}
-
 /* A degraded IMU delivers a usable sample only every few frames and the controllers then run
  * at that period: loop gain times period must stay well below 2, so proportional and derivative
  * gains shrink with the period (1 up to two frames; 1/8 at one sample in 16). */
@@ -307,27 +368,53 @@ static float fc_gain_scale(void)
     return (fc.ctrl_dt > 0.0081f) ? 0.008f / fc.ctrl_dt : 1.0f;
 }
 
-/* The rate controllers' coefficients, rebuilt only when a parameter changed or the control
- * period did (it is a whole number of frames): rebuilding costs two divisions and a dozen
- * multiplications, ~3,000 AVR cycles. */
-static const pid_coeffs_t *fc_rate_coeffs(void)
+/* The controllers' integer coefficients: the angle loop's and the three rate PIDs'. */
+typedef struct {
+    pid_coeffs_t rate[3];
+    int16_t kp_angle; /* 1/s, Q9, with the gain scale */
+    int32_t rate_max; /* ANGLE_RATE_MAX, rad/s Q20 */
+} fc_ctrl_coeffs_t;
+
+/* Rebuilt only when a parameter changed or the control period did (it is a whole number of
+ * frames; compared by its bits, no float comparison): rebuilding costs two divisions and a few
+ * dozen float operations, ~4,000 AVR cycles. */
+static const fc_ctrl_coeffs_t *fc_ctrl_coeffs(void)
 {
-    static pid_coeffs_t c[3];
-    static float dt_done = -1.0f;
-    static uint16_t gen_done;
-    uint16_t gen = param_generation();
-    if (fc.ctrl_dt != dt_done || gen != gen_done) {
+    static fc_ctrl_coeffs_t c;
+    static uint32_t dt_done;
+    static param_cache_t cache;
+    bool stale = param_cache_stale(&cache, false);
+    if (stale || units_bits(fc.ctrl_dt) != dt_done) {
         float scale = fc_gain_scale();
         for (int i = 0; i < 3; i++) {
             pid_gains_t g = fc_rate_gains(i);
             g.kp *= scale;
             g.kd *= scale;
-            pid_coeffs(&c[i], &g, fc.ctrl_dt, fc_p(P_RATE_D_LPF));
+            pid_coeffs(&c.rate[i], &g, fc.ctrl_dt, fc_p(P_RATE_D_LPF));
         }
-        dt_done = fc.ctrl_dt;
-        gen_done = gen;
+        c.kp_angle = fxq_coef(fc_p(P_ANGLE_P) * scale, 9);
+        c.rate_max = fxq_from_f_r(fc_stick_scale()->rate_max, FXQ_RATE_Q);
+        dt_done = units_bits(fc.ctrl_dt);
     }
-    return c;
+    return &c;
+}
+
+/* A float setpoint in a Q format, converted again only when its bits changed (a failsafe or
+ * offboard setpoint; the sticks' are filled in by fc_stick_setpoint). False for NaN, infinity
+ * or |v| >= lim: the controllers then hold. */
+static bool fc_q_cached(fc_q_cache_t *c, float v, int q, float lim)
+{
+    uint32_t b = units_bits(v);
+    if (b == 0u) { /* +0, also the cache's initial bits */
+        c->bits = 0u;
+        c->q = 0;
+        c->ok = true;
+    } else if (b != c->bits) {
+        c->bits = b;
+        c->ok = units_finite(v) && !units_abs_above(v, lim);
+        c->q = c->ok ? fxq_from_f(v, q) : 0;
+    }
+    return c->ok;
 }
 
 /* A pulse in us as 1/16 us (inputs are pulses and PID outputs, |v| < 4000 us). ldexpf scales by
@@ -357,41 +444,56 @@ static const fc_mix_limits_t *fc_mix_limits(void)
     return &m;
 }
 
-static void fc_output(float throttle, const float u[3]);
+static void fc_output(int32_t throttle, const int32_t u[3]);
 
-/* Angle loop (P, self-level) -> rate loop (PID) -> mixer -> battery compensation. */
+
+/* Angle loop (P, self-level) -> rate loop (PID) -> mixer -> battery compensation, in fixed
+ * point (flight/fxq.h): rates rad/s Q20, angles rad Q26, pulses us Q8 then Q4. */
 static void fc_control(void)
 {
-    float rate_max = fc_stick_scale()->rate_max;
-    float kp_angle = fc_p(P_ANGLE_P) * fc_gain_scale();
-    fc.rate_sp[0] = fc_clamp_sym(kp_angle * (fc.sp.roll - fc.att.roll), rate_max);
-    fc.rate_sp[1] = fc_clamp_sym(kp_angle * (fc.sp.pitch - fc.att.pitch), rate_max);
-    fc.rate_sp[2] = fc.sp.yaw_rate;
+    fc_q_cache_t *sp_q = fc_sp_q, *thr = &fc_thr_q;
+    const fc_ctrl_coeffs_t *c = fc_ctrl_coeffs();
+    bool sp_ok = fc_q_cached(&sp_q[0], fc.sp.roll, FXQ_ANG_Q, 8.0f) &&
+                 fc_q_cached(&sp_q[1], fc.sp.pitch, FXQ_ANG_Q, 8.0f) &&
+                 fc_q_cached(&sp_q[2], fc.sp.yaw_rate, FXQ_RATE_Q, 64.0f);
+    bool thr_ok = fc_q_cached(thr, fc.sp.throttle, MIX_Q_SHIFT, 4000.0f);
+    const int32_t ang[2] = {fc.att.roll_q, fc.att.pitch_q};
+    for (int i = 0; i < 2; i++) {
+        /* Q26 * Q9 / 2^16 = Q19 */
+        fc.rate_sp_q[i] = fxq_clamp(fxq_mul16(sp_q[i].q - ang[i], c->kp_angle) * 2, c->rate_max);
+    }
+    fc.rate_sp_q[2] = sp_q[2].q;
+    if (fc_copy_tick()) {
+        for (int i = 0; i < 3; i++) {
+            fc.rate_sp[i] = fxq_to_f(fc.rate_sp_q[i], FXQ_RATE_Q);
+        }
+    }
 
     /* On the ground with the throttle down, the integrators would only wind up. */
-    if (fc.sp.throttle < (float)ARM_STICK_LOW) {
+    if (thr_ok && thr->q < (int32_t)ARM_STICK_LOW * MIX_Q_ONE) {
         fc_reset_controllers();
     }
-    float u[3];
-    const pid_coeffs_t *coeffs = fc_rate_coeffs();
+    int32_t u[3];
     for (int i = 0; i < 3; i++) {
-        u[i] = pid_update(&fc.rate_pid[i], &coeffs[i], fc.rate_sp[i], fc.gyro[i]);
+        /* a bad setpoint must not poison the integrators: hold */
+        u[i] = (sp_ok ? pid_update(&fc.rate_pid[i], &c->rate[i], fc.rate_sp_q[i], fc.gyro_q[i])
+                      : fc.rate_pid[i].out) >>
+               (PID_OUT_Q - MIX_Q_SHIFT);
     }
-    fc_output(fc.sp.throttle, u);
+    fc_output(thr_ok ? thr->q : (int32_t)FC_ESC_OFF_US * MIX_Q_ONE, u);
 }
 
-/* Collective and the three axis commands (us) -> mixer -> battery compensation -> pulses. */
-static void fc_output(float throttle, const float u[3])
+/* Collective and the three axis commands (us Q4) -> mixer -> battery compensation -> pulses. */
+static void fc_output(int32_t throttle, const int32_t u[3])
 {
-    /* Mixer and battery compensation in 1/16 us integers (mixer.h): four float-to-integer
-     * conversions instead of ~40 float operations. */
+    /* Mixer and battery compensation in 1/16 us integers (mixer.h). */
     FC_STAGE(MIXER);
     const fc_mix_limits_t *lim = fc_mix_limits();
-    int32_t thr = fc_q4(throttle);
+    int32_t thr = throttle;
     if (thr < lim->idle) {
         thr = lim->idle;
     }
-    mix_apply_q(lim->frame, thr, fc_q4(u[0]), fc_q4(u[1]), fc_q4(u[2]), fc.motor);
+    mix_apply_q(lim->frame, thr, u[0], u[1], u[2], fc.motor);
     mix_limit_q(fc.motor, lim->idle, lim->max);
     for (int i = 0; i < 4; i++) {
         int32_t q = bat_compensate_q(fc.motor[i], lim->idle, fc.bat_gain_q14);
@@ -407,7 +509,7 @@ static void fc_on_armed(void)
 {
     fc_reset_controllers();
     if (!fc.compass.use) {
-        fc.att.yaw = 0.0f;
+        att_set_yaw(&fc.att, 0.0f);
     }
     compass_cal_cancel(&fc.compass);
     fc.mode = FC_MODE_STABILIZE;
@@ -417,10 +519,10 @@ static void fc_on_armed(void)
 /* The battery reading (1 Hz filter), its states and the compensation gain (fc_safety.c). */
 static void fc_update_battery(void)
 {
-    fc_safety_battery(&fc, fc.bat_dt);
+    fc_safety_battery(&fc, (float)fc.bat_dt_us * 1e-6f);
     fc.bat_gain_q14 = bat_comp_gain_q14(fc.bat_gain);
     fc.bat_phase = 0;
-    fc.bat_dt = 0.0f;
+    fc.bat_dt_us = 0;
 }
 
 /* The integrators averaged over the last ~1.3 s (64 battery ticks): the torque trims the
@@ -433,8 +535,8 @@ static void fc_update_trim(void)
     }
     if (++fc.trim_n >= 64u) {
         for (int i = 0; i < 3; i++) {
-            fc.trim[i] = fc.trim_sum[i] * (1.0f / 64.0f);
-            fc.trim_sum[i] = 0.0f;
+            fc.trim[i] = fxq_to_f(fc.trim_sum[i], PID_INT_Q + 6); /* mean of 64 */
+            fc.trim_sum[i] = 0;
         }
         fc.trim_n = 0;
     }
@@ -510,6 +612,15 @@ static offb_watch_t fc_offb_watch(bool rc_ok)
     return w;
 }
 
+/* fc.dt in us (the attitude filter's step): the same clamps. */
+static uint32_t fc_dt_us(uint32_t elapsed)
+{
+    return (fc.ticks <= 1u || elapsed == HAL_TICK_US) ? HAL_TICK_US
+           : (elapsed < 1000u)                         ? 1000u
+           : (elapsed > 20000u)                        ? 20000u
+                                                       : elapsed;
+}
+
 bool fc_tick_start(uint32_t now_us)
 {
     uint32_t elapsed = now_us - fc.last_tick_us;
@@ -541,9 +652,10 @@ bool fc_tick_start(uint32_t now_us)
         fc.mag_phase = 0; /* byte counters: no 32-bit modulo in the loop */
     }
     bool slot_taken = fc.mag_phase == 0 && fc.mpu.mag_present;
-    fc.acc_dt += fc.dt;
-    fc.bat_dt += fc.dt;
-    fc.safe_dt += fc.dt;
+    fc.dt_us = fc_dt_us(elapsed);
+    fc.acc_dt_us += fc.dt_us;
+    fc.bat_dt_us += fc.dt_us;
+    fc.safe_dt_us += fc.dt_us;
     bool acc_due = ++fc.acc_phase >= FC_ACC_EVERY && !slot_taken;
     slot_taken = slot_taken || acc_due;
     bool bat_due = ++fc.bat_phase >= FC_BAT_EVERY && !slot_taken;
@@ -591,22 +703,35 @@ void fc_tick_core(uint32_t now_us)
     FC_STAGE(SENSOR);
     fc.imu_fresh = fc.sched.imu_reading && fc_imu_read_finish(now_us);
     if (fc.imu_fresh) {
-        float gyro_raw[3];
+        int32_t gyro_raw[3];
         fc_read_imu(gyro_raw);
+        int32_t acc_q[3];
+        const acal_coeffs_t *acc_k = fc_acc_coeffs();
+        if (fc.sched.acc_due) {
+            acal_apply_q(acc_k, fc.mpu.accel, acc_q);
+        }
+        if (fc.calibrating || fc_copy_tick()) {
+            acal_apply(acc_k, fc.mpu.accel, fc.acc);
+        }
+        if (fc_copy_tick()) {
+            fc_gyro_float();
+        }
         FC_STAGE(ESTIMATE);
         if (fc.calibrating) {
             fc_calibration_step(gyro_raw, now_us);
         } else {
             /* The real time since the last usable sample: a missed read loses no rotation. */
-            float gap = (fc.imuh.gap_us <= HAL_TICK_US * 3u / 2u)
-                            ? fc.dt
-                            : fc_clampf((float)fc.imuh.gap_us * 1e-6f, 0.001f, FC_IMU_GAP_MAX_S);
-            att_propagate(&fc.att, fc.gyro, gap);
+            uint32_t gap = fc.imuh.gap_us;
+            gap = (gap <= HAL_TICK_US * 3u / 2u) ? fc.dt_us
+                  : (gap < 1000u)                ? 1000u
+                  : (gap > FC_IMU_GAP_MAX_US)    ? FC_IMU_GAP_MAX_US
+                                                 : gap;
+            att_propagate(&fc.att, fc.gyro_q, gap);
             vert_accumulate(&fc.vert, fc.mpu.accel);
             if (fc.sched.acc_due) {
                 FC_STAGE(SLOW);
                 att_config_t cfg = {fc_p(P_ATT_TAU), fc_p(P_ATT_ACC_WIN), fc_cos_acc_tilt()};
-                att_correct(&fc.att, fc.acc, fc.acc_dt, &cfg);
+                att_correct(&fc.att, acc_q, fc.acc_dt_us, &cfg);
             }
             if (fc.sched.free_tick) {
                 compass_heading(&fc.compass, &fc.att);
@@ -618,17 +743,21 @@ void fc_tick_core(uint32_t now_us)
     }
     if (fc.sched.acc_due && fc.imu_fresh) { /* else the correction is due again next tick */
         fc.acc_phase = 0;
-        fc.acc_dt = 0.0f;
+        fc.acc_dt_us = 0;
     }
     if (fc.sched.safe_due) {
         FC_STAGE(SLOW);
-        fc_safety_step(&fc, fc.safe_dt);
+        att_float_trig(&fc.att); /* cos_tilt and the rates for the checks */
+        fc_gyro_float();
+        fc_safety_step(&fc, (float)fc.safe_dt_us * 1e-6f);
         fc.safe_phase = 0;
-        fc.safe_dt = 0.0f;
+        fc.safe_dt_us = 0;
     }
-    /* The magnetometer is read behind the control computation. */
+    /* The magnetometer is read behind the control computation; not while the IMU is being
+     * re-initialised, whose register writes (fc_imu_disarmed, below) need the bus free. */
     FC_STAGE(SLOW);
-    bool mag_started = fc.mag_phase == 0 && mpu_read_mag_start(&fc.mpu);
+    bool mag_started =
+        fc.mag_phase == 0 && fc.imu_reinit_stage == 0u && mpu_read_mag_start(&fc.mpu);
 
     FC_STAGE(CONTROL);
     bool rc_ok = rc_sticks_fresh(&fc.rc, now_us, fc_rx_timeout_us());
@@ -679,7 +808,8 @@ void fc_tick_core(uint32_t now_us)
      * missed read holds the pulses instead of feeding the PID a stale gyro. */
     if (arm_is_armed(&fc.arm) && fc.imu_blind) {
         /* No attitude at all: hold the integrators' trims and sink (fc_imu.c). */
-        fc_output(fc.imu_blind_thr, fc.trim);
+        int32_t trim_q[3] = {fc_q4(fc.trim[0]), fc_q4(fc.trim[1]), fc_q4(fc.trim[2])};
+        fc_output(fc_q4(fc.imu_blind_thr), trim_q);
     } else if (arm_is_armed(&fc.arm)) {
         if (fc.imu_fresh) {
             if (fc.ctrl_held_frames > 1u) { /* reads were missed: the period since the last run */
