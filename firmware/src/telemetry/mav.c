@@ -1232,17 +1232,19 @@ static void mav_send_stream(uint8_t s)
         const mpu_t *m = &f->mpu;
         mavlink_raw_imu_t *y = &u.raw;
         y->time_usec = (uint64_t)mav.now_us;
+        int16_t v[9]; /* acc, gyro, mag: the packed struct's field order */
         for (uint8_t i = 0; i < 3; i++) {
             /* sensor FLU -> body FRD: y and z change sign */
             int32_t a = (i == 0u) ? m->accel[0] : -(int32_t)m->accel[i];
             int32_t g = (i == 0u) ? m->gyro[0] : -(int32_t)m->gyro[i];
-            (&y->xacc)[i] = mav_acc_mg(a);
-            (&y->xgyro)[i] = mav_gyro_mrad(g);
+            v[i] = mav_acc_mg(a);
+            v[3 + i] = mav_gyro_mrad(g);
             /* AK8963 -> body: x_b = y_m, y_b = -x_m, z_b = z_m; 0.15 uT = 1.5 mGauss per count */
             uint8_t k = (i == 0u) ? 1u : (i == 1u) ? 0u : 2u;
             float mg = (float)m->mag[k] * m->mag_asa[k] * 1.5f;
-            (&y->xmag)[i] = mav_i16((i == 1u) ? -mg : mg);
+            v[6 + i] = mav_i16((i == 1u) ? -mg : mg);
         }
+        memcpy(&y->xacc, v, sizeof(v)); /* xacc .. zmag are contiguous */
         /* cdegC = raw / 340 * 100 + 3653 (MPU6050) or raw / 333.87 * 100 + 2100 (MPU9250) */
         bool m9250 = m->kind == MPU_KIND_9250;
         y->temperature = (int16_t)((((int32_t)m->temp * (m9250 ? 19629 : 19275)) >> 16) +
@@ -1250,13 +1252,14 @@ static void mav_send_stream(uint8_t s)
         break;
     }
     case MAV_STREAM_RC_CHANNELS: {
-        uint16_t *ch = &u.rc.chan1_raw;
-        memset(ch, 0xFF, 18 * sizeof(uint16_t)); /* UINT16_MAX: channel not present */
+        uint16_t ch[18];
+        memset(ch, 0xFF, sizeof(ch)); /* UINT16_MAX: channel not present */
         for (uint8_t i = 0; i < RC_CHANNELS; i++) {
             if (f->rc.seen[i]) {
                 ch[i] = f->rc.width_us[i];
             }
         }
+        memcpy(&u.rc.chan1_raw, ch, sizeof(ch)); /* chan1 .. chan18 are contiguous */
         u.rc.time_boot_ms = ms;
         u.rc.chancount = RC_CHANNELS;
         u.rc.rssi = 255;
@@ -1288,11 +1291,13 @@ static void mav_send_stream(uint8_t s)
         /* Calibrated: accelerometer trimmed, gyro without bias, magnetometer W (m - b), in the
          * same units as RAW_IMU (mG, mrad/s, mG). */
         u.imu.time_boot_ms = ms;
+        int16_t v[9];
         for (uint8_t i = 0; i < 3; i++) {
-            (&u.imu.xacc)[i] = mav_i16(f->acc[i] * (1000.0f / UNITS_G));
-            (&u.imu.xgyro)[i] = mav_i16(f->gyro[i] * 1000.0f);
-            (&u.imu.xmag)[i] = mav_i16(f->compass.cal[i]); /* already in mG */
+            v[i] = mav_i16(f->acc[i] * (1000.0f / UNITS_G));
+            v[3 + i] = mav_i16(f->gyro[i] * 1000.0f);
+            v[6 + i] = mav_i16(f->compass.cal[i]); /* already in mG */
         }
+        memcpy(&u.imu.xacc, v, sizeof(v)); /* xacc .. zmag are contiguous */
         break;
     default: {
         static const char custom[8] HAL_ROM = {'m', 'e', 'g', 'a', 'f', 'c', 0, 0};
