@@ -148,7 +148,7 @@ typedef struct {
     uint8_t override_mask; /* streams whose interval a client set */
     uint16_t oneshot_mask; /* requested single sends (stream bits + MAV_ONESHOT_*) */
     float rate_att, rate_str;
-    uint16_t param_gen; /* param_generation() mav_apply_params last saw */
+    param_cache_t params_seen; /* what mav_apply_params derived from */
 
     mav_ack_t acks[MAV_ACK_QUEUE];
     uint8_t ack_head, ack_count;
@@ -394,14 +394,12 @@ static void mav_apply_param_rates(void)
 }
 
 /* Everything this file derives from parameters, in one place: the system id and the default
- * stream rates, redone when a parameter changed (param_generation: sets, loads, defaults). */
+ * stream rates, redone when a parameter changed (sets, loads, defaults: param_cache_stale). */
 static void mav_apply_params(void)
 {
-    uint16_t gen = param_generation();
-    if (gen == mav.param_gen) {
+    if (!param_cache_stale(&mav.params_seen, false)) {
         return;
     }
-    mav.param_gen = gen;
     mavlink_system.sysid = (uint8_t)param_values[P_MAV_SYSID];
     if (param_values[P_MAV_RATE_ATT] != mav.rate_att ||
         param_values[P_MAV_RATE_STR] != mav.rate_str) {
@@ -419,8 +417,7 @@ void mav_init(void)
     mav.reply_credit = MAV_REPLY_BURST;
     mavlink_system.compid = MAV_COMPID;
     mav_setup_init();
-    mav.param_gen = (uint16_t)(param_generation() - 1u);
-    mav_apply_params();
+    mav_apply_params(); /* mav is zeroed: an unbuilt cache, so this applies */
     mav_apply_param_rates(); /* the heartbeat's rate even when the parameters give none */
     mav_magcal_reset();
     /* Spread the first sends over one period so the streams do not all fall on one tick. */
