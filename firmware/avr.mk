@@ -23,9 +23,9 @@ AVR_SIZE := avr-size
 AVR_MCU := atmega2560
 AVR_F_CPU := 16000000UL
 # Budgets: the goals are 64 KB of flash and 3,072 B of static SRAM (issue 9). The image stands
-# at about 72.4 KB / 3,310 B (README, Benchmarks: what each cut bought and what is left), so the
+# at about 72.3 KB / 3,322 B (README, Benchmarks: what each cut bought and what is left), so the
 # check sits just above that, with room for the work merged alongside (~1.2 KB, ~80 B): it stops
-# growth, not the build. The on-board compass calibration (AVR_ONBOARD_MAGCAL=1, 9.8 KB and
+# growth, not the build. The on-board compass calibration (AVR_ONBOARD_MAGCAL=1, 9.9 KB and
 # 633 B more) is checked against the earlier 96 KB / 4 KB. Flash stays far below the 248 KB the
 # bootloader leaves; at least 4.8 KB of the 8 KB SRAM stay for the stack.
 AVR_ONBOARD_MAGCAL ?= 0
@@ -51,7 +51,7 @@ AVR_MMCU_INC := $(if $(AVR_SIMAVR_INC),-idirafter $(AVR_SIMAVR_INC)/simavr/avr)
 # -fshort-enums: an enum takes the smallest integer type that holds its values (one byte for
 # every enum here): 900 B less flash, 17 B less SRAM. Only the AVR objects are built this way;
 # the harness reads fc_t's layout from this same compiler and these flags (sim_hil.mk).
-# FC_ONBOARD_MAGCAL: the on-board compass calibration (MAVLink DO_START_MAG_CAL, 9.8 KB of flash,
+# FC_ONBOARD_MAGCAL: the on-board compass calibration (MAVLink DO_START_MAG_CAL, 9.9 KB of flash,
 # 633 B of SRAM, measured) does not fit next to everything else in 64 KB; `make firmware
 # AVR_ONBOARD_MAGCAL=1` (after rm -r build/avr) builds it in (see the README).
 AVR_CFLAGS := -mmcu=$(AVR_MCU) -DF_CPU=$(AVR_F_CPU) -DFC_ONBOARD_MAGCAL=$(AVR_ONBOARD_MAGCAL) \
