@@ -53,7 +53,7 @@ AVR_MMCU_INC := $(if $(AVR_SIMAVR_INC),-idirafter $(AVR_SIMAVR_INC)/simavr/avr)
 # -fshort-enums: an enum takes the smallest integer type that holds its values (one byte for
 # every enum here): 900 B less flash, 17 B less SRAM. Only the AVR objects are built this way;
 # the harness reads fc_t's layout from this same compiler and these flags (sim_hil.mk).
-# FC_ONBOARD_MAGCAL: the on-board compass calibration (MAVLink DO_START_MAG_CAL, 9.8 KB of flash,
+# FC_ONBOARD_MAGCAL: the on-board compass calibration (MAVLink DO_START_MAG_CAL, 9.9 KB of flash,
 # 633 B of SRAM, measured) does not fit next to everything else in 64 KB; `make firmware
 # AVR_ONBOARD_MAGCAL=1` (after rm -r build/avr) builds it in (see the README).
 AVR_CFLAGS := -mmcu=$(AVR_MCU) -DF_CPU=$(AVR_F_CPU) -DFC_ONBOARD_MAGCAL=$(AVR_ONBOARD_MAGCAL) \

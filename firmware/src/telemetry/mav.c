@@ -154,7 +154,7 @@ typedef struct {
     uint8_t override_mask; /* streams whose interval a client set */
     uint16_t oneshot_mask; /* requested single sends (stream bits + MAV_ONESHOT_*) */
     float rate_att, rate_str;
-    uint16_t param_gen; /* param_generation() mav_apply_params last saw */
+    param_cache_t params_seen; /* what mav_apply_params derived from */
 
     mav_ack_t acks[MAV_ACK_QUEUE];
     uint8_t ack_head, ack_count;
@@ -400,14 +400,12 @@ static void mav_apply_param_rates(void)
 }
 
 /* Everything this file derives from parameters, in one place: the system id and the default
- * stream rates, redone when a parameter changed (param_generation: sets, loads, defaults). */
+ * stream rates, redone when a parameter changed (sets, loads, defaults: param_cache_stale). */
 static void mav_apply_params(void)
 {
-    uint16_t gen = param_generation();
-    if (gen == mav.param_gen) {
+    if (!param_cache_stale(&mav.params_seen, false)) {
         return;
     }
-    mav.param_gen = gen;
     mavlink_system.sysid = (uint8_t)param_values[P_MAV_SYSID];
     if (param_values[P_MAV_RATE_ATT] != mav.rate_att ||
         param_values[P_MAV_RATE_STR] != mav.rate_str) {
@@ -425,8 +423,7 @@ void mav_init(void)
     mav.reply_credit = MAV_REPLY_BURST;
     mavlink_system.compid = MAV_COMPID;
     mav_setup_init();
-    mav.param_gen = (uint16_t)(param_generation() - 1u);
-    mav_apply_params();
+    mav_apply_params(); /* mav is zeroed: an unbuilt cache, so this applies */
     mav_apply_param_rates(); /* the heartbeat's rate even when the parameters give none */
     mav_magcal_reset();
     /* Spread the first sends over one period so the streams do not all fall on one tick. */
@@ -1259,13 +1256,14 @@ static void mav_send_stream(uint8_t s)
         break;
     }
     case MAV_STREAM_RC_CHANNELS: {
-        uint16_t *ch = &u.rc.chan1_raw;
-        memset(ch, 0xFF, 18 * sizeof(uint16_t)); /* UINT16_MAX: channel not present */
+        uint16_t ch[18];
+        memset(ch, 0xFF, sizeof(ch)); /* UINT16_MAX: channel not present */
         for (uint8_t i = 0; i < RC_CHANNELS; i++) {
             if (f->rc.seen[i]) {
                 ch[i] = f->rc.width_us[i];
             }
         }
+        memcpy(&u.rc.chan1_raw, ch, sizeof(ch)); /* chan1 .. chan18 are contiguous */
         u.rc.time_boot_ms = ms;
         u.rc.chancount = RC_CHANNELS;
         u.rc.rssi = 255;
@@ -1297,11 +1295,13 @@ static void mav_send_stream(uint8_t s)
         /* Calibrated: accelerometer trimmed, gyro without bias, magnetometer W (m - b), in the
          * same units as RAW_IMU (mG, mrad/s, mG). */
         u.imu.time_boot_ms = ms;
+        int16_t v[9];
         for (uint8_t i = 0; i < 3; i++) {
-            (&u.imu.xacc)[i] = mav_i16(f->acc[i] * (1000.0f / UNITS_G));
-            (&u.imu.xgyro)[i] = mav_i16(f->gyro[i] * 1000.0f);
-            (&u.imu.xmag)[i] = mav_i16(f->compass.cal[i]); /* already in mG */
+            v[i] = mav_i16(f->acc[i] * (1000.0f / UNITS_G));
+            v[3 + i] = mav_i16(f->gyro[i] * 1000.0f);
+            v[6 + i] = mav_i16(f->compass.cal[i]); /* already in mG */
         }
+        memcpy(&u.imu.xacc, v, sizeof(v)); /* xacc .. zmag are contiguous */
         break;
     default: {
         static const char custom[8] HAL_ROM = {'m', 'e', 'g', 'a', 'f', 'c', 0, 0};
