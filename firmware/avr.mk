@@ -55,7 +55,7 @@ AVR_MMCU_INC := $(if $(AVR_SIMAVR_INC),-idirafter $(AVR_SIMAVR_INC)/simavr/avr)
 # the harness reads fc_t's layout from this same compiler and these flags (sim_hil.mk).
 # FC_ONBOARD_MAGCAL: the on-board compass calibration (MAVLink DO_START_MAG_CAL, 9.9 KB of flash,
 # 633 B of SRAM, measured) does not fit next to everything else in 64 KB; `make firmware
-# AVR_ONBOARD_MAGCAL=1` (after rm -r build/avr) builds it in (see the README).
+# AVR_ONBOARD_MAGCAL=1` builds it in (see the README).
 AVR_CFLAGS := -mmcu=$(AVR_MCU) -DF_CPU=$(AVR_F_CPU) -DFC_ONBOARD_MAGCAL=$(AVR_ONBOARD_MAGCAL) \
 	-Os -g -mcall-prologues -mstrict-X -fshort-enums $(FC_CSTD) $(FC_WARN) \
 	-ffunction-sections -fdata-sections $(AVR_EXTRA_INC) -I$(AVR_SRC_DIR) \
@@ -68,11 +68,24 @@ AVR_SRCS = $(addprefix $(AVR_SRC_DIR)/,$(FC_SRCS)) \
 	$(sort $(wildcard $(AVR_SRC_DIR)/hal/avr/*.c)) $(AVR_SRC_DIR)/main_avr.c
 AVR_OBJS = $(patsubst $(AVR_SRC_DIR)/%.c,$(AVR_BUILD)/obj/%.o,$(AVR_SRCS))
 
+# (AVR_SIZE_FLAGS: see the telemetry/ and config/ rules below.)
+AVR_SIZE_FLAGS := -fno-gcse -fno-move-loop-invariants -fno-tree-loop-ivcanon
+
+# Objects and the harness's layout depend on the flags: a stamp rewritten only when they change
+# (a flag change such as AVR_ONBOARD_MAGCAL or -fshort-enums left stale objects, and an image
+# that mixed one- and two-byte enums did not arm).
+AVR_FLAGS_STAMP := $(AVR_BUILD)/flags.stamp
+AVR_FLAGS_NOW := $(AVR_CC) $(AVR_CFLAGS) $(AVR_SIZE_FLAGS) $(AVR_LDFLAGS)
+AVR_FLAGS_OLD := $(shell cat $(AVR_FLAGS_STAMP) 2>/dev/null)
+ifneq ($(strip $(AVR_FLAGS_NOW)),$(strip $(AVR_FLAGS_OLD)))
+$(shell mkdir -p $(AVR_BUILD) && printf '%s\n' '$(strip $(AVR_FLAGS_NOW))' > $(AVR_FLAGS_STAMP))
+endif
+
 .PHONY: firmware flash avr-size
 
 firmware: $(AVR_HEX) avr-size
 
-$(AVR_BUILD)/obj/%.o: $(AVR_SRC_DIR)/%.c
+$(AVR_BUILD)/obj/%.o: $(AVR_SRC_DIR)/%.c $(AVR_FLAGS_STAMP)
 	@mkdir -p $(dir $@)
 	$(AVR_CC) $(AVR_CFLAGS) -c $< -o $@
 
@@ -80,7 +93,6 @@ $(AVR_BUILD)/obj/%.o: $(AVR_SRC_DIR)/%.c
 $(AVR_BUILD)/obj/crypto/sha256.o: AVR_CFLAGS += -O2
 # The link and the parameter table run a few hundred cycles a tick: these passes save flash
 # there (~700 B) for about 100 cycles on the armed hover; on the flight code they cost ~300.
-AVR_SIZE_FLAGS := -fno-gcse -fno-move-loop-invariants -fno-tree-loop-ivcanon
 $(AVR_BUILD)/obj/telemetry/%.o: AVR_CFLAGS += $(AVR_SIZE_FLAGS)
 $(AVR_BUILD)/obj/config/%.o: AVR_CFLAGS += $(AVR_SIZE_FLAGS)
 

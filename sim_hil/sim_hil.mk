@@ -41,7 +41,7 @@ $(HIL_BUSY): $(AVR_ROOT)/sim_hil/busy_loop.c
 
 # The layout comes from avr-gcc itself (1-byte alignment, 2-byte pointers): offsetof() values are
 # emitted as assembler comments, the Linux asm-offsets trick, and scraped into a text file.
-$(HIL_BUILD)/fc_layout.s: $(AVR_ROOT)/sim_hil/fc_layout.c $(AVR_SRC_DIR)/fc.h
+$(HIL_BUILD)/fc_layout.s: $(AVR_ROOT)/sim_hil/fc_layout.c $(AVR_SRC_DIR)/fc.h $(AVR_FLAGS_STAMP)
 	@mkdir -p $(dir $@)
 	$(AVR_CC) $(AVR_CFLAGS) -MF $@.d -S $< -o $@
 $(HIL_LAYOUT): $(HIL_BUILD)/fc_layout.s
