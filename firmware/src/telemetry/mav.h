@@ -2,11 +2,12 @@
  *
  * loop.c calls mav_init() after fc_init(), and in every tick mav_tick(now_us) second, right
  * after fc_tick_start() put the IMU read on the bus, so the link's work overlaps the transfer
- * (the streams carry the state of the previous tick); mav_idle() ends the tick. One tick reads what the UART received (bounded), answers it, and sends what
- * is due as long as the TX ring has room:
- * the link never waits, a full ring only postpones frames to a later tick. Replies go first
- * (COMMAND_ACK, PARAM_VALUE for reads and sets, MISSION_COUNT, STATUSTEXT), then HEARTBEAT,
- * requested one-shot messages, the periodic streams, and last the parameter download.
+ * (the streams carry the state of the previous tick); mav_idle() ends the tick. One tick reads
+ * what the UART received (bounded), answers it, and sends what is due as long as the TX ring
+ * has room: the link never waits, a full ring only postpones frames to a later tick. Replies
+ * go first (COMMAND_ACK, PARAM_VALUE for reads and sets, MISSION_COUNT, STATUSTEXT), then
+ * HEARTBEAT, requested one-shot messages, the periodic streams, and last the parameter
+ * download.
  *
  * The generated MAVLink headers are included by mav.c only (they keep per-file state).
  * The header is free of macros in declarations so the cffi build can read it.
