@@ -15,6 +15,8 @@ FC_SRCS := \
 	rx/rx.c \
 	rx/rc_map.c \
 	flight/attitude.c \
+	flight/fxq.c \
+	flight/fxq_trig.c \
 	flight/pid.c \
 	flight/mixer.c \
 	flight/battery.c \
@@ -30,6 +32,7 @@ FC_SRCS := \
 	flight/heading.c \
 	sensors/compass.c \
 	sensors/magcal.c \
+	sensors/imu_scale.c \
 	telemetry/mav.c \
 	telemetry/mav_text.c \
 	telemetry/mav_auth.c \
