@@ -92,7 +92,7 @@ def measure(seconds: float = 2.0, build: bool = True, signed: bool = True) -> di
         h.run_us(1_500_000)
         h.rc(1500, 1500, 1000, 1500)
         h.run_us(1_000_000)
-        if h.fc_uint("arm.state") == 2:
+        if h.fc_uint("arm.state") == h.enums["ARM_ARMED"]:
             h.rc(1500, 1500, 1400, 1500)
             h.run_us(200_000)
             out["armed_tools"] = _flood(h, link, seconds, TOOLS_PER_100MS)
