@@ -65,6 +65,7 @@ def run(args: argparse.Namespace) -> int:
         return EXIT_USAGE
     say = (lambda s: None) if args.json else (lambda s: console.print(s))
     phase = "request"
+    heard = len(gcs.texts)  # texts from before this procedure do not end it
     try:
         ack, texts = gcs.command(mav.MAV_CMD_PREFLIGHT_CALIBRATION, 0, 0, 0, 0, 0, 0, 1,
                                  retries=0, timeout=3.0)
@@ -81,12 +82,19 @@ def run(args: argparse.Namespace) -> int:
         say(f"[bold]High pulse {high[0] if high else '?'} us on all outputs.[/] Connect the "
             "battery now; when the ESCs have beeped, press Enter"
             + (f" (or wait {args.high_seconds:g} s)" if args.high_seconds else "") + ".")
-        def ended() -> bool:
-            return any(t.startswith("ESC cal ended") for t in gcs.texts)
+        def end_text() -> str | None:
+            """The vehicle's own end of this procedure (link lost, arming attempt, ...)."""
+            return next((t for t in gcs.texts[heard:] if t.startswith("ESC cal ended")), None)
 
-        wait_enter(gcs, args.high_seconds if args.high_seconds else HIGH_MAX_S, stop=ended)
-        if ended():
-            return refusal(word, None, [t for t in gcs.texts if "ended" in t], args.json)
+        wait_enter(gcs, args.high_seconds if args.high_seconds else HIGH_MAX_S,
+                   stop=lambda: end_text() is not None)
+        why = end_text()
+        if why is not None:
+            if args.json:
+                print(json.dumps({"command": word, "result": "ENDED", "reason": why}))
+            else:
+                print(f"{word}: ENDED by the vehicle ({why})", file=sys.stderr)
+            return EXIT_REFUSED
         phase = "low"
         ack, texts = gcs.command(mav.MAV_CMD_PREFLIGHT_CALIBRATION, 0, 0, 0, 0, 0, nonce, 1,
                                  retries=0, timeout=3.0)
