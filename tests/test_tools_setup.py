@@ -145,13 +145,15 @@ def test_esc_calibrate_abort_puts_motors_at_1000(url):
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env=dict(os.environ, MAVLINK20="1"))
     with client(url) as c:
-        end = time.monotonic() + 20
-        while time.monotonic() < end and c.outputs() != [2000] * 4:
-            pass
-        assert c.outputs() == [2000] * 4, "high phase not reached"
+        # Ctrl-C as soon as the tool reports the board's high pulse (read back from the board's
+        # SERVO_OUTPUT_RAW): waiting for this client to see it too could outlast the board's own
+        # 30 s high limit at 2x real time, after which the board ends the procedure itself.
+        assert proc.stderr is not None
+        first = proc.stderr.readline()
+        assert "High pulse 2000 us" in first, first + proc.communicate(timeout=20)[1]
         proc.send_signal(signal.SIGINT)
         _, err = proc.communicate(timeout=20)
-        assert proc.returncode == 130, err
+        assert proc.returncode == 130, first + err
         assert "aborted; outputs [1000, 1000, 1000, 1000]" in err
         assert c.latest_outputs() == OFF
 
