@@ -94,6 +94,10 @@ def _summary(runs: list[Report]) -> Report:
         out[k] = _stats(np.array([float(r[k]) for r in runs]))
     out["solve_ms_p95_max"] = float(max(r["solve_ms"]["p95"] for r in runs))
     out["crashed"] = sum(bool(r["crashed"]) for r in runs)
+    out["realtime_factor"] = _stats(np.array([float(r["realtime_factor"]) for r in runs]))
+    lab_share = [r.get("lab_over_lockstep") for r in runs]
+    if all(x is not None for x in lab_share):
+        out["lab_over_lockstep"] = _stats(np.array(lab_share, float))
     if "landing" in runs[0]:
         ok = [bool(r["landing"]["success"]) for r in runs]
         out["landing_success_pct"] = 100.0 * sum(ok) / len(ok)
@@ -213,6 +217,7 @@ def main(args: argparse.Namespace) -> int:
         print(json.dumps(doc, indent=2))
     else:
         print(table)
+        print(_speed(results))
         crashed = [s["controller"] for s in summaries if s["crashed"]]
         if crashed:
             print(f"crashed: {', '.join(map(str, crashed))}")
@@ -246,6 +251,19 @@ def _estimators(args: argparse.Namespace) -> int:
         args.report.write_text(json.dumps(doc, indent=2) + "\n")
     print(json.dumps(doc, indent=2) if args.json else table)
     return 0 if not rep["crashed"] else 1
+
+
+def _speed(results: list[tuple[Report, LabLog]]) -> str:
+    """The runs' real-time factors, and the lockstep's inside them (the machine's speed swings:
+    the ratio is the lab's own cost)."""
+    rt = np.array([float(r["realtime_factor"]) for r, _ in results])
+    line = f"real time: {np.median(rt):.1f}x median ({rt.min():.1f}-{rt.max():.1f}x) per run"
+    share = [r.get("lab_over_lockstep") for r, _ in results]
+    if share and all(x is not None for x in share):
+        lock = np.array([float(r["lockstep_realtime_factor"]) for r, _ in results])
+        line += (f"; the plant + firmware lockstep alone {np.median(lock):.1f}x, the flight kept "
+                 f"{np.median(np.array(share, float)):.2f} of it")
+    return line
 
 
 def _progress(done: int, total: int, cfg: LabConfig, quiet: bool) -> None:

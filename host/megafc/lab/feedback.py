@@ -28,6 +28,7 @@ filter as `mocap`.
 from __future__ import annotations
 
 import math
+import struct
 from collections import deque
 from collections.abc import Sequence
 from typing import Any, Protocol
@@ -36,7 +37,7 @@ import numpy as np
 
 from megafc.lab import estimators
 from megafc.lab.controllers.base import State
-from megafc.plant.sensors import GRAVITY, MagConfig
+from megafc.plant.sensors import ACCEL_LSB_PER_G, GRAVITY, MagConfig
 
 
 class Feedback(Protocol):
@@ -74,22 +75,46 @@ class ImuStream:
 
     def __init__(self, rate_hz: float = 50.0, rest_s: float = 2.5) -> None:
         self.period = 1.0 / rate_hz
-        self.cal = estimators.Calibrated(rest_s)
-        self._sum = np.zeros(3)
+        self.rest_s = rest_s
+        self._rest = [0.0, 0.0, 0.0, 0]  # sum of the specific force at rest, and the count
+        self._trim: tuple[float, float, float] | None = None
+        self._sum = [0.0, 0.0, 0.0]
         self._n = 0
         self._next = 0.0
         self._pending: tuple[float, float, np.ndarray] | None = None  # (deliver at, t, a)
         self.latest: tuple[np.ndarray, float] | None = None
 
     def observe(self, t: float, veh: Any) -> None:
+        # Every tick: plain floats and struct (numpy's per-call cost on 3-vectors was a sixth
+        # of a lab flight). The same arithmetic as estimators.decode / Calibrated / rotation.
         raw = getattr(veh, "raw", None)
         if raw is None:
             return
-        imu = self.cal.feed(estimators.decode(raw.t, raw.mpu, None, MagConfig()))
-        if imu is not None:
+        ax, ay, az = _ACC.unpack_from(raw.mpu)
+        fx, fy, fz = ax * _K_ACC, -ay * _K_ACC, -az * _K_ACC  # MPU FLU -> body FRD
+        trim = self._trim
+        if trim is None:
+            rest = self._rest
+            if raw.t < self.rest_s:
+                rest[0] += fx
+                rest[1] += fy
+                rest[2] += fz
+                rest[3] += 1
+            else:
+                n = rest[3]
+                trim = self._trim = ((rest[0] / n, rest[1] / n, rest[2] / n + GRAVITY) if n
+                                     else (0.0, 0.0, 0.0))  # the board sits level
+        if trim is not None:
+            fx, fy, fz = fx - trim[0], fy - trim[1], fz - trim[2]
             fw = veh.firmware()
-            rot = estimators.rotation(estimators.euler_to_quat(fw.roll, fw.pitch, fw.yaw))
-            self._sum += rot @ imu.acc + np.array([0.0, 0.0, GRAVITY])
+            cr, sr = math.cos(fw.roll), math.sin(fw.roll)
+            cp, sp = math.cos(fw.pitch), math.sin(fw.pitch)
+            cy, sy = math.cos(fw.yaw), math.sin(fw.yaw)
+            # body -> NED (ZYX Euler), plus gravity
+            s = self._sum
+            s[0] += cp * cy * fx + (sr * sp * cy - cr * sy) * fy + (cr * sp * cy + sr * sy) * fz
+            s[1] += cp * sy * fx + (sr * sp * sy + cr * cy) * fy + (cr * sp * sy - sr * cy) * fz
+            s[2] += -sp * fx + sr * cp * fy + cr * cp * fz + GRAVITY
             self._n += 1
         if self._pending is not None and t + 1e-9 >= self._pending[0]:
             self.latest = (self._pending[2], self._pending[1])
@@ -97,9 +122,14 @@ class ImuStream:
         if t + 1e-9 >= self._next:
             self._next += self.period
             if self._n:
-                self._pending = (t + self.period, t, self._sum / self._n)
-            self._sum = np.zeros(3)
+                n = self._n
+                self._pending = (t + self.period, t, np.array(self._sum) / n)
+            self._sum = [0.0, 0.0, 0.0]
             self._n = 0
+
+
+_ACC = struct.Struct(">hhh")
+_K_ACC = GRAVITY / ACCEL_LSB_PER_G
 
 
 class Mocap:
@@ -156,18 +186,24 @@ class Mocap:
             return
         dt = t_meas - self._t_est
         self._t_est = t_meas
-        F = np.array([[1.0, dt], [0.0, 1.0]])
-        B = np.array([dt * dt / 2.0, dt])
-        Q = self.q * np.array([[dt**3 / 3, dt**2 / 2], [dt**2 / 2, dt]])
+        # Per axis, a 2-state filter written out in floats (numpy on 2x2 matrices costs more
+        # in call overhead than in arithmetic): x = F x + B u, P = F P F' + Q, then the update.
+        q11, q12, q22 = self.q * dt**3 / 3, self.q * dt**2 / 2, self.q * dt
         r = self.pos_sigma**2
+        xs, ps = self._x, self._P
         for i in range(3):
-            x = F @ self._x[i] + B * self._u[i]
-            P = F @ self._P[i] @ F.T + Q
-            s = P[0, 0] + r
-            k = P[:, 0] / s
-            x = x + k * (p[i] - x[0])
-            P = P - np.outer(k, P[0, :])
-            self._x[i], self._P[i] = x, P
+            u = float(self._u[i])
+            x0, x1 = float(xs[i, 0]), float(xs[i, 1])
+            x0, x1 = x0 + dt * x1 + 0.5 * dt * dt * u, x1 + dt * u
+            p00, p01, p11 = float(ps[i, 0, 0]), float(ps[i, 0, 1]), float(ps[i, 1, 1])
+            p00, p01, p11 = (p00 + 2 * dt * p01 + dt * dt * p11 + q11, p01 + dt * p11 + q12,
+                             p11 + q22)
+            s_inn = p00 + r
+            k0, k1 = p00 / s_inn, p01 / s_inn
+            innov = float(p[i]) - x0
+            xs[i, 0], xs[i, 1] = x0 + k0 * innov, x1 + k1 * innov
+            ps[i, 0, 0], ps[i, 0, 1], ps[i, 1, 0], ps[i, 1, 1] = (
+                p00 - k0 * p00, p01 - k0 * p01, p01 - k0 * p01, p11 - k1 * p01)
 
     def state(self, t: float) -> State:
         """The estimate run forward from the last (late) frame to now."""

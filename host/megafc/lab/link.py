@@ -32,7 +32,8 @@ class LabLink:
         self.up = BaudPacer()
         self.down = BaudPacer()
         self.pending = bytearray()
-        self.received: list[Any] = []
+        self._received: list[Any] = []
+        self._rx = bytearray()  # downlink bytes not parsed yet
         self.dropped_setpoints = 0
 
     def send(self, msg: Any) -> None:
@@ -62,11 +63,23 @@ class LabLink:
             n = self.backend.uart_rx(bytes(self.pending[:k]))
             del self.pending[:n]
 
-    def after_tick(self) -> list[Any]:
+    def after_tick(self) -> None:
+        # The firmware's telemetry fills most of the line and the flight reads none of it: the
+        # bytes are kept and parsed only when an answer is asked for (parsing every tick cost
+        # a tenth of a lab flight's time).
         out = self.backend.uart_tx(self.down.allow())
-        msgs = list(self.mav.parse_buffer(out) or []) if out else []
-        self.received.extend(m for m in msgs if m.get_type() in ("COMMAND_ACK", "STATUSTEXT"))
-        return msgs
+        if out:
+            self._rx += out
+
+    @property
+    def received(self) -> list[Any]:
+        """The COMMAND_ACK and STATUSTEXT messages the firmware has sent so far."""
+        if self._rx:
+            msgs = self.mav.parse_buffer(bytes(self._rx)) or []
+            self._rx.clear()
+            self._received.extend(m for m in msgs
+                                  if m.get_type() in ("COMMAND_ACK", "STATUSTEXT"))
+        return self._received
 
     def texts(self) -> list[str]:
         return [m.text for m in self.received if m.get_type() == "STATUSTEXT"]

@@ -195,6 +195,7 @@ def _fly(cfg: LabConfig, traj: trajectory.Trajectory, veh: Vehicle,
     descend = trajectory.min_jerk(end_p, land_p, land_s)
     t_end = t_traj1 + (land_s + 3.0 if traj.pad is None else 3.0)
     wall0 = time.perf_counter()
+    lock0 = getattr(veh, "lockstep_wall", None)
     touchdown: float | None = None
     pad_result: dict[str, object] | None = None
     last_air: Sequence[float] = veh.truth()
@@ -255,8 +256,9 @@ def _fly(cfg: LabConfig, traj: trajectory.Trajectory, veh: Vehicle,
             progress(t - t_boot, t_end - t_boot)
             next_progress += 1.0
     wall = time.perf_counter() - wall0
+    lock_wall = None if lock0 is None else float(getattr(veh, "lockstep_wall", lock0)) - lock0
     rep = _report(cfg, traj, log, solve, sat, n_sp, t_traj0, veh, touchdown, wall, ctrl.rate_hz,
-                  t_off)
+                  t_off, lock_wall)
     if traj.pad is not None:
         rep["landing"] = pad_result or {"success": False, "reason": "no touchdown"}
     log.imu = rec
@@ -290,7 +292,7 @@ def _touchdown(pad: trajectory.Pad, t: float, st: Sequence[float], phase: str
 
 def _report(cfg: LabConfig, traj: trajectory.Trajectory, log: LabLog, solve: list[float],
             sat: int, n_sp: int, t0: float, veh: Vehicle, touchdown: float | None, wall: float,
-            rate: float, t_off: float) -> dict[str, object]:
+            rate: float, t_off: float, lock_wall: float | None) -> dict[str, object]:
     t = np.array(log.t)
     tau = np.array(log.tau)
     track = np.array([ph == "track" for ph in log.phase], bool)
@@ -323,4 +325,8 @@ def _report(cfg: LabConfig, traj: trajectory.Trajectory, log: LabLog, solve: lis
         "armed_at_end": bool(veh.armed()),
         "sim_seconds": sim, "wall_seconds": wall,
         "realtime_factor": sim / wall if wall > 0 else math.inf,
+        # The plant + firmware lockstep alone over the same flight (in-process only), and the
+        # share of its speed the whole flight kept: the lab's own cost as a ratio.
+        "lockstep_realtime_factor": (sim / lock_wall if lock_wall else None),
+        "lab_over_lockstep": (lock_wall / wall if lock_wall and wall > 0 else None),
     }

@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from time import perf_counter
 
 import numpy as np
 
@@ -89,6 +90,9 @@ class LocalVehicle:
         prepare_backend(self.backend, "mpu9250", self.sensor_config, self.vehicle.frame, {})
         self.link = LabLink(self.backend)
         self.lock = Lockstep(self.plant, self.backend)
+        # Wall time inside the lockstep (plant + firmware): the reference the lab's own speed
+        # is measured against in the same run (the machine's speed swings, a ratio does not).
+        self.lockstep_wall = 0.0
 
     @property
     def t(self) -> float:
@@ -96,7 +100,9 @@ class LocalVehicle:
 
     def step(self) -> float:
         self.link.before_tick()
-        self.lock.step(lambda _t: STICKS)
+        w0 = perf_counter()
+        self.lock.step(_sticks)
+        self.lockstep_wall += perf_counter() - w0
         self.link.after_tick()
         return self.t
 
@@ -136,6 +142,10 @@ class LocalVehicle:
 
     def close(self) -> None:
         pass
+
+
+def _sticks(_t_us: int) -> tuple[float, float, float, float]:
+    return STICKS
 
 
 def tilt_deg(st: Sequence[float]) -> float:

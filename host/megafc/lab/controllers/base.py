@@ -101,35 +101,44 @@ def setpoint_from_accel(acc: Vec, yaw: float, model: ThrustModel,
     body -z axis, as the geometric controller does). The tilt is limited to the firmware's
     offboard clamp by shortening the horizontal part, so altitude keeps priority.
     """
+    # Plain floats: on 3-vectors numpy's call overhead is most of the cost, and this runs at
+    # every controller step.
     m, g = model.mass, model.gravity
-    f = m * (np.asarray(acc, float) - np.array([0.0, 0.0, g]))
+    fx, fy, fz = (m * float(acc[0]), m * float(acc[1]), m * (float(acc[2]) - g))
     saturated = False
-    if f[2] > -0.1 * m * g:  # never ask for less than 10 % of the weight upwards
-        f[2] = -0.1 * m * g
+    if fz > -0.1 * m * g:  # never ask for less than 10 % of the weight upwards
+        fz = -0.1 * m * g
         saturated = True
-    horiz = math.hypot(f[0], f[1])
-    lim = -f[2] * math.tan(model.max_tilt)
+    horiz = math.hypot(fx, fy)
+    lim = -fz * math.tan(model.max_tilt)
     if horiz > lim:
-        f[0] *= lim / horiz
-        f[1] *= lim / horiz
+        fx *= lim / horiz
+        fy *= lim / horiz
         saturated = True
-    b3 = -f / np.linalg.norm(f)
-    b1c = np.array([math.cos(yaw), math.sin(yaw), 0.0])
-    b2 = np.cross(b3, b1c)
-    b2 /= np.linalg.norm(b2)
-    b1 = np.cross(b2, b3)
+    fn = math.sqrt(fx * fx + fy * fy + fz * fz)
+    b3x, b3y, b3z = -fx / fn, -fy / fn, -fz / fn
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    # b2 = b3 x b1c (b1c = (cos yaw, sin yaw, 0)), normalised; b1 = b2 x b3
+    b2x, b2y, b2z = -b3z * sy, b3z * cy, b3x * sy - b3y * cy
+    n2 = math.sqrt(b2x * b2x + b2y * b2y + b2z * b2z)
+    b2x, b2y, b2z = b2x / n2, b2y / n2, b2z / n2
+    b1x, b1y, b1z = b2y * b3z - b2z * b3y, b2z * b3x - b2x * b3z, b2x * b3y - b2y * b3x
     # R = [b1 b2 b3] (body -> NED); ZYX Euler angles from it.
-    pitch = -math.asin(max(-1.0, min(1.0, b1[2])))
-    roll = math.atan2(b2[2], b3[2])
-    yaw_out = math.atan2(b1[1], b1[0])
-    thrust_n = float(np.linalg.norm(f)) if body_z is None else float(max(-f @ body_z, 0.0))
+    pitch = -math.asin(max(-1.0, min(1.0, b1z)))
+    roll = math.atan2(b2z, b3z)
+    yaw_out = math.atan2(b1y, b1x)
+    if body_z is None:
+        thrust_n = fn
+    else:
+        thrust_n = max(-(fx * float(body_z[0]) + fy * float(body_z[1]) + fz * float(body_z[2])),
+                       0.0)
     frac = model.fraction(thrust_n)
     if frac > model.max_fraction:
         frac = model.max_fraction
         saturated = True
-    a_out = f / m + np.array([0.0, 0.0, g])  # what the clipped force gives
+    # what the clipped force gives
     return Setpoint(euler_to_quat(roll, pitch, yaw_out), frac, roll, pitch, yaw_out, saturated,
-                    (float(a_out[0]), float(a_out[1]), float(a_out[2])))
+                    (fx / m, fy / m, fz / m + g))
 
 
 def body_z_axis(roll: float, pitch: float, yaw: float) -> Vec:

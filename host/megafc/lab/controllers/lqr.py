@@ -115,6 +115,7 @@ class Lqr:
         self.saturated = False
         self.a_est = np.zeros(3)  # the lagged acceleration the last commands produce
         self.a_cmd = np.zeros(3)
+        self._lag_dt, self._lag = math.nan, np.zeros(3)  # the lag's step factor at _lag_dt
 
     def _law(self, e: np.ndarray, de: np.ndarray, ref: Ref, dt: float,
              extra: np.ndarray | None = None) -> Setpoint:
@@ -131,7 +132,9 @@ class Lqr:
         sp = setpoint_from_accel(acc, ref.yaw, self.model)
         self.a_cmd = np.array(sp.accel)
         self.saturated = sp.saturated
-        self.a_est += (self.a_cmd - self.a_est) * (1.0 - np.exp(-dt / self.tau))
+        if dt != self._lag_dt:
+            self._lag_dt, self._lag = dt, 1.0 - np.exp(-dt / self.tau)
+        self.a_est += (self.a_cmd - self.a_est) * self._lag
         return sp
 
     def update(self, state: State, ref: Ref, dt: float) -> Setpoint:
@@ -171,20 +174,28 @@ class Lqg(Lqr):
         self.t_acc = 0.0
         # (t, lagged accel model, the setpoint was clipped) of the last control steps
         self.a_hist: deque[tuple[float, np.ndarray, bool]] = deque(maxlen=16)
+        self._models: dict[float, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
 
-    @staticmethod
-    def _f(dt: float) -> np.ndarray:
-        return np.array([[1.0, dt, dt * dt / 2, dt**3 / 6], [0.0, 1.0, dt, dt * dt / 2],
-                         [0.0, 0.0, 1.0, dt], [0.0, 0.0, 0.0, 1.0]])
+    def _model(self, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(F', B, Q) of a step of dt. The steps are whole ticks and sensor periods, a handful
+        of distinct values, so they are kept (building them cost more than using them)."""
+        m = self._models.get(dt)
+        if m is None:
+            f = np.array([[1.0, dt, dt * dt / 2, dt**3 / 6], [0.0, 1.0, dt, dt * dt / 2],
+                          [0.0, 0.0, 1.0, dt], [0.0, 0.0, 0.0, 1.0]])
+            m = (f.T.copy(), np.array([dt * dt / 2, dt, 0.0, 0.0]),
+                 np.diag([0.0, self.q_acc * dt, self.q_dist * dt, self.q_rate * dt]))
+            if len(self._models) < 256:
+                self._models[dt] = m
+        return m
 
     def _predict(self, x: np.ndarray, dt: float, u: np.ndarray) -> np.ndarray:
-        b = np.array([dt * dt / 2, dt, 0.0, 0.0])
-        return np.asarray(x @ self._f(dt).T + np.outer(u, b))
+        ft, b, _ = self._model(dt)
+        return np.asarray(x @ ft + u[:, None] * b)
 
     def _predict_cov(self, pc: np.ndarray, dt: float) -> np.ndarray:
-        f = self._f(dt)
-        qm = np.diag([0.0, self.q_acc * dt, self.q_dist * dt, self.q_rate * dt])
-        return np.asarray(f @ pc @ f.T + qm)
+        ft, _, qm = self._model(dt)
+        return np.asarray(ft.T @ pc @ ft + qm)
 
     def _estimate(self, state: State) -> np.ndarray:
         """The raw, late measurements fused at their own time stamps; the estimate then run
@@ -219,7 +230,7 @@ class Lqg(Lqr):
         if not window or self._on_ground or any(sat for _, sat in span):
             return
         assert self.x is not None
-        z = a_meas - np.mean(window, axis=0)
+        z = a_meas - sum(window) / len(window)
         pc = self.p_cov
         s = pc[:, 2, 2] + self.r_acc
         innov = z - self.x[:, 2]
