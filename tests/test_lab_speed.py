@@ -27,6 +27,10 @@ def _matrix_setpoint(acc: np.ndarray, yaw: float, model: ThrustModel
     lim = -f[2] * math.tan(model.max_tilt)
     if h > lim:
         f[:2] *= lim / h
+    t_max = model.max_thrust()
+    if np.linalg.norm(f) > t_max:  # past THR_MAX: keep the vertical, shorten the horizontal
+        f[2] = max(f[2], -t_max)
+        f[:2] *= math.sqrt(max(t_max**2 - f[2] ** 2, 0.0)) / math.hypot(f[0], f[1])
     b3 = -f / np.linalg.norm(f)
     b2 = np.cross(b3, [math.cos(yaw), math.sin(yaw), 0.0])
     b2 /= np.linalg.norm(b2)

@@ -74,6 +74,10 @@ class ThrustModel:
     def fraction(self, thrust_n: float) -> float:
         return self.hover_fraction * math.sqrt(max(thrust_n, 0.0) / (self.mass * self.gravity))
 
+    def max_thrust(self) -> float:
+        """The thrust [N] at THR_MAX (the inverse of `fraction`)."""
+        return self.mass * self.gravity * (self.max_fraction / self.hover_fraction) ** 2
+
 
 class Controller(Protocol):
     name: str
@@ -116,6 +120,20 @@ def setpoint_from_accel(acc: Vec, yaw: float, model: ThrustModel,
         fy *= lim / horiz
         saturated = True
     fn = math.sqrt(fx * fx + fy * fy + fz * fz)
+    t_max = model.max_thrust()
+    if body_z is None and fn > t_max:
+        # Past THR_MAX the vertical part keeps priority again: the horizontal part is what is
+        # given up, so the force (and the acceleration reported below, which estimators take
+        # as their model input) is one the clipped throttle can give.
+        saturated = True
+        if -fz >= t_max:
+            fx = fy = 0.0
+            fz = -t_max
+        else:
+            keep = math.sqrt(t_max * t_max - fz * fz) / math.hypot(fx, fy)
+            fx *= keep
+            fy *= keep
+        fn = t_max
     b3x, b3y, b3z = -fx / fn, -fy / fn, -fz / fn
     cy, sy = math.cos(yaw), math.sin(yaw)
     # b2 = b3 x b1c (b1c = (cos yaw, sin yaw, 0)), normalised; b1 = b2 x b3

@@ -20,10 +20,10 @@ minus what the commands explain is the disturbance itself, without the lag of di
 positions twice. That includes the thrust model's own error: in flight the rotors' faster
 spin-up than spin-down rectifies the firmware's ESC jitter into ~13 % more thrust than the
 static map gives, and it changes with the manoeuvre. Innovations beyond 3 sigma are rejected
-(a manoeuvre the lag model does not describe is not wind), and nothing is learned while the
-setpoint is clipped (anti-windup) or on the ground. Measured on the helix in strong wind, 15
-seeds: 3.2 cm RMS with positions only, 2.4 cm mean (1.6-3.0 cm, one seed 6.0) with the
-acceleration (README).
+(a manoeuvre the lag model does not describe is not wind), and nothing is learned on the
+ground or while the thrust is clipped, the disturbance and its covariance held (anti-windup,
+see `_fuse`). Measured on the helix in strong wind, 20 seeds: 2.68 cm mean without the hold
+(three seeds with 19-24 cm episodes), 2.24 cm with it (README).
 """
 
 from __future__ import annotations
@@ -113,6 +113,7 @@ class Lqr:
     def reset(self) -> None:
         self.integ = np.zeros(3)
         self.saturated = False
+        self.thrust_clipped = False
         self.a_est = np.zeros(3)  # the lagged acceleration the last commands produce
         self.a_cmd = np.zeros(3)
         self._lag_dt, self._lag = math.nan, np.zeros(3)  # the lag's step factor at _lag_dt
@@ -132,6 +133,9 @@ class Lqr:
         sp = setpoint_from_accel(acc, ref.yaw, self.model)
         self.a_cmd = np.array(sp.accel)
         self.saturated = sp.saturated
+        m = self.model
+        self.thrust_clipped = (sp.thrust >= m.max_fraction - 1e-9 or
+                               sp.accel[2] >= 0.9 * m.gravity - 1e-9)
         if dt != self._lag_dt:
             self._lag_dt, self._lag = dt, 1.0 - np.exp(-dt / self.tau)
         self.a_est += (self.a_cmd - self.a_est) * self._lag
@@ -150,7 +154,8 @@ class Lqg(Lqr):
     def __init__(self, model: ThrustModel, rate_hz: float = 100.0, pos_sigma: float = 1e-3,
                  accel_sigma: float = 0.5, dist_sigma: float = 2.0,
                  dist_rate_sigma: float = 0.0, dist_lead: float = 0.0,
-                 acc_meas_sigma: float = 0.3, acc_z: bool = True, **kw: Any) -> None:
+                 acc_meas_sigma: float = 0.3, acc_z: bool = True, hold_s: float = 0.15,
+                 **kw: Any) -> None:
         self.acc_axes = np.array([True, True, acc_z])
         self.q_rate = dist_rate_sigma**2  # (reset, called by the base class, reads it)
         self.r_acc = acc_meas_sigma**2 if acc_meas_sigma > 0 else math.inf
@@ -159,6 +164,7 @@ class Lqg(Lqr):
         self.q_acc = accel_sigma**2
         self.q_dist = dist_sigma**2
         self.dist_lead = dist_lead
+        self.hold_s = hold_s  # s: no disturbance learned this long after a clipped thrust
         self.reset()
 
     def reset(self) -> None:
@@ -193,8 +199,11 @@ class Lqg(Lqr):
         ft, b, _ = self._model(dt)
         return np.asarray(x @ ft + u[:, None] * b)
 
-    def _predict_cov(self, pc: np.ndarray, dt: float) -> np.ndarray:
+    def _predict_cov(self, pc: np.ndarray, dt: float, hold: bool = False) -> np.ndarray:
         ft, _, qm = self._model(dt)
+        if hold:  # the disturbance is held: its uncertainty does not grow either
+            qm = qm.copy()
+            qm[2:, 2:] = 0.0
         return np.asarray(ft.T @ pc @ ft + qm)
 
     def _estimate(self, state: State) -> np.ndarray:
@@ -211,7 +220,7 @@ class Lqg(Lqr):
             self._fuse(self.x, state.p_meas, state.t_meas)
         if state.a_meas is not None and state.t_acc > self.t_acc and math.isfinite(self.r_acc):
             self._fuse_accel(state.a_meas, state.t_acc)
-        self.a_hist.append((state.t, self.a_est.copy(), self.saturated))
+        self.a_hist.append((state.t, self.a_est.copy(), self.thrust_clipped))
         self.a_est_at_meas = self.a_est.copy()
         assert self.x is not None
         return self._predict(self.x, max(state.t - self.t_x, 0.0), self.a_est)
@@ -224,9 +233,9 @@ class Lqg(Lqr):
         span = [(a, sat) for t, a, sat in self.a_hist
                 if t_acc - 0.02 - 1e-9 <= t <= t_acc + 1e-9]
         window = [a for a, _ in span]
-        # On the floor the IMU feels the floor's push; while the setpoint is clipped (tilt or
-        # thrust limit) the attitude loop runs outside the lag model, and what the model does
-        # not explain is not wind: learning it there would wind the estimate up.
+        # On the floor the IMU feels the floor's push; while the thrust is clipped the
+        # thrust map is wrong (see _fuse), and what the model does not explain is not wind:
+        # learning it there would wind the estimate up.
         if not window or self._on_ground or any(sat for _, sat in span):
             return
         assert self.x is not None
@@ -245,6 +254,11 @@ class Lqg(Lqr):
         self.x = self.x + k * innov[:, None]
         self.p_cov = pc - k[:, :, None] * pc[:, None, 2, :]
 
+    def _clipped_before(self, t_meas: float) -> bool:
+        """A control step within `hold_s` before the measurement clipped the thrust."""
+        t0 = t_meas - self.hold_s - 1e-9
+        return any(sat for t, _, sat in self.a_hist if t0 <= t <= t_meas + 1e-9)
+
     @property
     def _on_ground(self) -> bool:
         return self.x is None or bool(self.x[2, 0] > self.ground_z - 0.2)
@@ -252,12 +266,30 @@ class Lqg(Lqr):
     def _fuse(self, x0: np.ndarray, p_meas: np.ndarray, t_meas: float) -> None:
         dt_m = t_meas - self.t_x
         x = self._predict(x0, dt_m, self.a_est_at_meas)
-        pc = self._predict_cov(self.p_cov, dt_m)
+        clipped = self._clipped_before(t_meas)
+        pc = self._predict_cov(self.p_cov, dt_m, hold=clipped)
         r = self.pos_sigma**2
         s = pc[:, 0, 0] + r
         k = pc[:, :, 0] / s[:, None]
+        if clipped:
+            # Anti-windup: while the thrust was clipped (THR_MAX, or the floor of 10 % of the
+            # weight) the vehicle did not get what the model input says: the static thrust
+            # map is least right at its ends (strong wind, seed 8: 1-4 m/s^2 up measured at
+            # THR_MAX with 10-15 deg of tilt, where the map promises ~9).
+            # Learning that as wind wound the estimate up by 5-10 m/s^2, and the law then
+            # overshot into the opposite limit (the strong-wind helix's 10-24 cm episodes).
+            # The disturbance and its uncertainty are held (a grown covariance would dump the
+            # whole accumulated error into it on the first step after); position and velocity
+            # still follow the measurement (Joseph form: the gain is not the optimal one).
+            # At the tilt limit learning goes on: the firmware tracks the clipped attitude,
+            # which is what the model input says, and holding there was measured worse
+            # (2.58 cm mean over the 20 seeds against 2.24).
+            k[:, 2:] = 0.0
+            ikh = np.eye(4)[None] - k[:, :, None] * np.eye(4)[0][None, None, :]
+            pc = ikh @ pc @ ikh.transpose(0, 2, 1) + r * k[:, :, None] * k[:, None, :]
+        else:
+            pc = pc - k[:, :, None] * pc[:, None, 0, :]
         x = x + k * (p_meas - x[:, 0])[:, None]
-        pc = pc - k[:, :, None] * pc[:, None, 0, :]
         # On the ground the rotors push against the floor: what the commands do not explain
         # is the floor, not wind, so the disturbance is learned only once airborne.
         if p_meas[2] > self.ground_z - 0.2:
