@@ -85,7 +85,7 @@ class ImuStream:
         self.latest: tuple[np.ndarray, float] | None = None
 
     def observe(self, t: float, veh: Any) -> None:
-        # Every tick: plain floats and struct (numpy's per-call cost on 3-vectors was a sixth
+        # Every tick: plain floats and struct (numpy's per-call cost on 3-vectors was an eighth
         # of a lab flight). The same arithmetic as estimators.decode / Calibrated / rotation.
         raw = getattr(veh, "raw", None)
         if raw is None:

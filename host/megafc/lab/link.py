@@ -65,8 +65,8 @@ class LabLink:
 
     def after_tick(self) -> None:
         # The firmware's telemetry fills most of the line and the flight reads none of it: the
-        # bytes are kept and parsed only when an answer is asked for (parsing every tick cost
-        # a tenth of a lab flight's time).
+        # bytes are kept and parsed only when an answer is asked for (parsing every tick cost 8 %
+        # of a helix flight's time).
         out = self.backend.uart_tx(self.down.allow())
         if out:
             self._rx += out
