@@ -139,11 +139,17 @@ def test_esc_calibrate_needs_confirmation(url):
     assert r.returncode == 2 and "--props-off" in r.stderr
 
 
-def test_esc_calibrate_abort_puts_motors_at_1000(url):
+def _ignore_sigint() -> None:
+    # What a background job of a non-interactive shell (a CI script) inherits.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["sigint", "sigterm"])
+def test_esc_calibrate_abort_puts_motors_at_1000(url, sig):
     proc = subprocess.Popen([sys.executable, "-m", "megafc", "esc-calibrate", "--connect", url,
                              "--props-off", "--high-seconds", "20"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env=dict(os.environ, MAVLINK20="1"))
+                            env=dict(os.environ, MAVLINK20="1"), preexec_fn=_ignore_sigint)
     with client(url) as c:
         # Ctrl-C as soon as the tool reports the board's high pulse (read back from the board's
         # SERVO_OUTPUT_RAW): waiting for this client to see it too could outlast the board's own
@@ -151,7 +157,7 @@ def test_esc_calibrate_abort_puts_motors_at_1000(url):
         assert proc.stderr is not None
         first = proc.stderr.readline()
         assert "High pulse 2000 us" in first, first + proc.communicate(timeout=20)[1]
-        proc.send_signal(signal.SIGINT)
+        proc.send_signal(sig)
         _, err = proc.communicate(timeout=20)
         assert proc.returncode == 130, first + err
         assert "aborted; outputs [1000, 1000, 1000, 1000]" in err

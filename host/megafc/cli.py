@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import os
+import signal
 import sys
 
 from megafc import __version__
@@ -47,6 +48,10 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     prog = f"megafc {args.command}"
+    # A process started in the background by a non-interactive shell inherits SIGINT ignored, and
+    # Python then installs no handler: Ctrl-C or a supervisor's SIGINT would not stop a tool that
+    # drives the motors (esc-calibrate, motor-test) through its abort path. Always take it.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         check_required(args)
         return int(args.func(args))

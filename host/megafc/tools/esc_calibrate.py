@@ -11,14 +11,16 @@ PROPELLERS OFF. With the board on USB and the motor battery disconnected:
   4. the vehicle ends the procedure 4 s later.
 The high pulse never lasts more than 30 s (then 1000 us), and the vehicle drops to 1000 us when
 this tool stops sending heartbeats (3 s), on an arming attempt, or when the receiver throttle is
-raised. Ctrl-C sends an abort (1000 us at once).
+raised. Ctrl-C (or SIGTERM) sends an abort (1000 us at once).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import signal
 import sys
+from types import FrameType
 
 from rich.console import Console
 from rich.panel import Panel
@@ -42,6 +44,10 @@ HIGH_MAX_S = 30.0
 LOW_S = 4.0
 
 
+def _terminated(signum: int, frame: FrameType | None) -> None:
+    raise KeyboardInterrupt  # SIGTERM (a supervisor, `kill`): the same abort as Ctrl-C
+
+
 def _abort(gcs: Gcs) -> tuple[int, ...] | None:
     gcs.command(mav.MAV_CMD_PREFLIGHT_CALIBRATION, 0, 0, 0, 0, 0, -1, 1, retries=1)
     return gcs.servo_outputs(timeout=1.0)
@@ -63,6 +69,7 @@ def run(args: argparse.Namespace) -> int:
     gcs = open_gcs(args)
     if gcs is None:
         return EXIT_USAGE
+    signal.signal(signal.SIGTERM, _terminated)
     say = (lambda s: None) if args.json else (lambda s: console.print(s))
     phase = "request"
     heard = len(gcs.texts)  # texts from before this procedure do not end it
