@@ -110,6 +110,7 @@ void hil_prof_clear(void);
 void hil_prof_tick_end(uint64_t len); /* a tick of this latency ended */
 int hil_prof_funcs(char *out, size_t cap, size_t top);
 int hil_prof_stages(char *out, size_t cap);
+bool hil_prof_dump(const char *path);
 
 /* ---- hil_cmd.c ---- */
 int hil_serve(void); /* stdin -> stdout until quit or EOF */

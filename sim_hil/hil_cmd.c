@@ -276,7 +276,7 @@ static int c_i2c_reg(int argc, char **argv)
 
 static int c_profile(int argc, char **argv)
 {
-    const char *usage = "err usage: profile on|off|clear|funcs [N]|stages";
+    const char *usage = "err usage: profile on|off|clear|funcs [N]|stages|dump PATH";
     if (argc < 2)
         return reply("%s", usage);
     const char *a = argv[1];
@@ -290,6 +290,9 @@ static int c_profile(int argc, char **argv)
     } else if (!strcmp(a, "stages")) {
         out_len = hil_prof_stages(out, OUT_CAP);
         return 1;
+    } else if (!strcmp(a, "dump") && argc > 2) {
+        /* byte address and cycles of every instruction that ran: hot spots inside a function */
+        return hil_prof_dump(argv[2]) ? reply("ok") : reply("err cannot write %s", argv[2]);
     } else {
         return reply("%s", usage);
     }

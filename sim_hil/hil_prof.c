@@ -135,3 +135,15 @@ int hil_prof_stages(char *out, size_t cap)
                   (unsigned long long)hil_prof_worst_len);
     return k;
 }
+
+bool hil_prof_dump(const char *path)
+{
+    FILE *fp = fopen(path, "w");
+    if (!fp)
+        return false;
+    for (uint32_t w = 0; w <= hil_avr->flashend / 2; w++) {
+        if (hil_prof_pc[w])
+            fprintf(fp, "%x %llu\n", (unsigned)(2 * w), (unsigned long long)hil_prof_pc[w]);
+    }
+    return fclose(fp) == 0;
+}

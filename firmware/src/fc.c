@@ -311,7 +311,6 @@ static void fc_q_cache_set(fc_q_cache_t *c, float v, int32_t q)
  * other four ticks of five. */
 static void fc_stick_setpoint(void)
 {
-    static int32_t q[4];
     static fc_setpoint_t sp;
     static uint16_t us[4];
     static param_cache_t cache;
@@ -320,6 +319,7 @@ static void fc_stick_setpoint(void)
     bool stale = param_cache_stale(&cache, false);
     if (stale || memcmp(now, us, sizeof(us)) != 0) {
         const fc_stick_scale_t *k = fc_stick_scale();
+        int32_t q[4];
         q[0] = fxq_clamp(fxq_mul16(k->k_angle, fc_stick_q(now[0], k->band_q4)) * 4, k->max_angle);
         /* stick forward: nose down */
         q[1] = -fxq_clamp(fxq_mul16(k->k_angle, fc_stick_q(now[1], k->band_q4)) * 4, k->max_angle);
@@ -700,6 +700,20 @@ void fc_tick_core(uint32_t now_us)
         }
     }
 
+    /* The safety checks run while the IMU transfer is still on the bus, on the state the last
+     * tick left (its attitude, its accelerometer sums, its setpoints): they used to run right
+     * after this tick's propagation, one tick later in the data, and that is all that moves;
+     * what they decide (landed, crash, the landing throttle) reaches this tick's control as
+     * before. The loop would otherwise spin in the wait for the sample (~2,000 cycles). */
+    if (fc.sched.safe_due) {
+        FC_STAGE(SLOW);
+        att_float_trig(&fc.att); /* cos_tilt and the rates for the checks */
+        fc_gyro_float();
+        fc_safety_step(&fc, (float)fc.safe_dt_us * 1e-6f);
+        fc.safe_phase = 0;
+        fc.safe_dt_us = 0;
+    }
+
     FC_STAGE(SENSOR);
     fc.imu_fresh = fc.sched.imu_reading && fc_imu_read_finish(now_us);
     if (fc.imu_fresh) {
@@ -744,14 +758,6 @@ void fc_tick_core(uint32_t now_us)
     if (fc.sched.acc_due && fc.imu_fresh) { /* else the correction is due again next tick */
         fc.acc_phase = 0;
         fc.acc_dt_us = 0;
-    }
-    if (fc.sched.safe_due) {
-        FC_STAGE(SLOW);
-        att_float_trig(&fc.att); /* cos_tilt and the rates for the checks */
-        fc_gyro_float();
-        fc_safety_step(&fc, (float)fc.safe_dt_us * 1e-6f);
-        fc.safe_phase = 0;
-        fc.safe_dt_us = 0;
     }
     /* The magnetometer is read behind the control computation; not while the IMU is being
      * re-initialised, whose register writes (fc_imu_disarmed, below) need the bus free. */

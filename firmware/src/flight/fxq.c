@@ -19,3 +19,47 @@ int16_t fxq_coef(float v, int q)
     int32_t c = fxq_from_f_r(v, q);
     return (int16_t)((c > 32767) ? 32767 : ((c < -32767) ? -32767 : c));
 }
+
+#if defined(__AVR__)
+/* fxq_mul16 and fxq_mul16_r on the AVR (flight/fxq.h calls them from inline asm, so the
+ * compiler knows the exact registers they touch): a in r25:r22, b in r21:r20, the result in
+ * r25:r22; r0, r18, r19, r26, r27, r30, r31 are clobbered, r1 is zero again on return. The
+ * unsigned 32 x 16 product's bytes 1..5 from eight MULs, then the two's-complement
+ * corrections (b < 0: minus a * 2^16; a < 0: minus b * 2^32); bytes 2..5 are the result. In C
+ * the same product was two libgcc calls with their operand moves and a sign-extended shift,
+ * ~100 cycles; this is ~50 with the call. */
+#define FXQ_MUL16_BODY(round)                                                                  \
+    "clr r18\n\t"                                                                              \
+    "mul r24, r20\n\t" /* A2 B0 at byte 2 */                                                   \
+    "movw r26, r0\n\t"                                                                         \
+    "mul r25, r21\n\t" /* A3 B1 at byte 4 */                                                   \
+    "movw r30, r0\n\t"                                                                         \
+    "mul r22, r20\n\t" /* A0 B0: only its high byte (byte 1) reaches the result */             \
+    "mov r19, r1\n\t" round                                                                    \
+    "mul r22, r21\n\t" /* A0 B1 at byte 1 */                                                   \
+    "add r19, r0\n\tadc r26, r1\n\tadc r27, r18\n\tadc r30, r18\n\tadc r31, r18\n\t"           \
+    "mul r23, r20\n\t" /* A1 B0 at byte 1 */                                                   \
+    "add r19, r0\n\tadc r26, r1\n\tadc r27, r18\n\tadc r30, r18\n\tadc r31, r18\n\t"           \
+    "mul r23, r21\n\t" /* A1 B1 at byte 2 */                                                   \
+    "add r26, r0\n\tadc r27, r1\n\tadc r30, r18\n\tadc r31, r18\n\t"                           \
+    "mul r24, r21\n\t" /* A2 B1 at byte 3 */                                                   \
+    "add r27, r0\n\tadc r30, r1\n\tadc r31, r18\n\t"                                           \
+    "mul r25, r20\n\t" /* A3 B0 at byte 3 */                                                   \
+    "add r27, r0\n\tadc r30, r1\n\tadc r31, r18\n\t"                                           \
+    "sbrs r21, 7\n\trjmp 1f\n\t"                                                               \
+    "sub r26, r22\n\tsbc r27, r23\n\tsbc r30, r24\n\tsbc r31, r25\n"                           \
+    "1:\tsbrs r25, 7\n\trjmp 2f\n\t"                                                           \
+    "sub r30, r20\n\tsbc r31, r21\n"                                                           \
+    "2:\tmovw r22, r26\n\tmovw r24, r30\n\t"                                                   \
+    "clr r1\n\tret\n"
+
+__asm__(".section .text.fxq_mul16_avr,\"ax\",@progbits\n"
+        ".global fxq_mul16_avr\n"
+        "fxq_mul16_avr:\n\t" FXQ_MUL16_BODY("")
+        ".section .text.fxq_mul16r_avr,\"ax\",@progbits\n"
+        ".global fxq_mul16r_avr\n"
+        "fxq_mul16r_avr:\n\t" FXQ_MUL16_BODY(
+            "ldi r18, 0x80\n\tadd r19, r18\n\tclr r18\n\tadc r26, r18\n\tadc r27, r18\n\t"
+            "adc r30, r18\n\tadc r31, r18\n\t") /* + 2^15: rounded */
+        ".text\n");
+#endif

@@ -84,7 +84,33 @@ static inline float fxq_to_f(int32_t v, int q)
 
 /* floor(a * b / 2^16), exact: two 16 x 16 bit products (~60 AVR cycles inline; the four of
  * fxq_mulhi cost as much as a float multiplication). The loop's coefficients are int16 for this:
- * a parameter then has 15 bits of resolution in its format, far finer than it is set. */
+ * a parameter then has 15 bits of resolution in its format, far finer than it is set. On the
+ * AVR a hand-written routine (flight/fxq.c) computes the same product: called from inline asm
+ * with its registers named, it costs the caller no saved registers and ~half the cycles. */
+#if defined(__AVR__)
+#define FXQ_MUL16_AVR(name, a, b)                                                              \
+    do {                                                                                       \
+        register int32_t fxq_r_ __asm__("r22") = (a);                                          \
+        register int16_t fxq_k_ __asm__("r20") = (b);                                          \
+        __asm__("call " name                                                                   \
+                : "+r"(fxq_r_)                                                                 \
+                : "r"(fxq_k_)                                                                  \
+                : "r0", "r18", "r19", "r26", "r27", "r30", "r31");                             \
+        return fxq_r_;                                                                         \
+    } while (0)
+
+static inline __attribute__((always_inline)) int32_t fxq_mul16(int32_t a, int16_t b)
+{
+    FXQ_MUL16_AVR("fxq_mul16_avr", a, b);
+}
+
+/* a * b / 2^16 rounded to nearest: for sums of several products, whose floors would add up
+ * to a bias. */
+static inline __attribute__((always_inline)) int32_t fxq_mul16_r(int32_t a, int16_t b)
+{
+    FXQ_MUL16_AVR("fxq_mul16r_avr", a, b);
+}
+#else
 static inline __attribute__((always_inline)) int32_t fxq_mul16(int32_t a, int16_t b)
 {
     fxq_split_t x;
@@ -104,6 +130,7 @@ static inline __attribute__((always_inline)) int32_t fxq_mul16_r(int32_t a, int1
     int32_t lo = (int32_t)x.h.lo * (int32_t)b;
     return hi + ((lo + 0x8000L) >> 16);
 }
+#endif
 
 /* v / 2^15 rounded, as an int16 saturated at +-32767: the high word of 2 (v + 2^14), since a
  * constant shift by 15 is a 15-step loop on the AVR. */
