@@ -23,75 +23,164 @@
 
 #define CR_GO (_BV(TWINT) | _BV(TWEN) | _BV(TWIE))
 
-static volatile bool s_busy;
-static volatile uint8_t s_progress; /* bumped by every interrupt: the watchdog of a transfer */
-static volatile uint8_t s_result;   /* hal_i2c_status_t */
-static volatile bool s_addr_phase;  /* the last byte sent was SLA+W/R */
-static uint8_t s_sla;               /* 7-bit address << 1 */
-static const uint8_t *s_wbuf;
-static uint8_t s_wlen, s_widx;
-static uint8_t *s_rbuf;
-static uint8_t s_rlen, s_ridx;
-static uint8_t s_reg; /* register address for reads */
+/* The sequencer's state; the interrupt (assembly, below) reads and writes it by name, so
+ * every field is volatile and kept. */
+#define TWI_VAR static volatile __attribute__((used))
+TWI_VAR bool s_busy;
+TWI_VAR uint8_t s_progress;   /* bumped by every interrupt: the watchdog of a transfer */
+TWI_VAR uint8_t s_result;     /* hal_i2c_status_t */
+TWI_VAR bool s_addr_phase;    /* the last byte sent was SLA+W/R */
+TWI_VAR uint8_t s_sla;        /* 7-bit address << 1 */
+TWI_VAR const uint8_t *s_wptr; /* next byte to send, and how many are left */
+TWI_VAR uint8_t s_wleft;
+TWI_VAR uint8_t *s_rptr;       /* where the next byte read goes, and how many are to come */
+TWI_VAR uint8_t s_rleft;
+TWI_VAR uint8_t s_reg;         /* register address for reads (s_wptr points here) */
 
-static void twi_done(uint8_t result)
+/* The TWI interrupt, one per bus step (~20 per IMU sample), in assembly: gcc's version saved
+ * r0, r1, RAMPZ and six registers and walked a binary search of the status codes (~100 cycles
+ * a byte); this one saves four registers, tests the read steps first and keeps pointers
+ * instead of base + index (~60). It uses no r1 (a multiplication may have been interrupted
+ * with r1 non-zero) and no RAMPZ (no ELPM). The same steps as Arduino's Wire master:
+ *   START / repeated START -> SLA+W / SLA+R;  SLA+W or data ACKed -> next byte, or a repeated
+ *   START for the read, or STOP;  SLA+R ACKed -> ACK all but the last byte;  data in -> store,
+ *   ACK or NACK the next;  last byte (NACKed) in -> STOP, OK;  NACKs -> STOP with the cause;
+ *   anything else (arbitration lost, bus error) -> STOP, BUS_ERROR.
+ * A read that arrives with no room left in the caller's buffer ends as a bus error. */
+ISR(TWI_vect, ISR_NAKED)
 {
-    s_result = result;
-    TWCR = _BV(TWINT) | _BV(TWEN) | _BV(TWSTO); /* STOP, interrupt off */
-    s_busy = false;
-}
-
-ISR(TWI_vect)
-{
-    uint8_t st = TW_STATUS;
-    s_progress++;
-    switch (st) {
-    case TW_START:
-    case TW_REP_START:
-        /* the first START carries SLA+W (register or data), the repeated one SLA+R */
-        TWDR = (st == TW_START) ? (uint8_t)(s_sla | TW_WRITE) : (uint8_t)(s_sla | TW_READ);
-        s_addr_phase = true;
-        TWCR = CR_GO;
-        break;
-    case TW_MT_SLA_ACK:
-    case TW_MT_DATA_ACK: /* simavr 1.6 also reports an ACKed SLA+W with 0x28 */
-        s_addr_phase = false;
-        if (s_widx < s_wlen) {
-            TWDR = s_wbuf ? s_wbuf[s_widx] : s_reg;
-            s_widx++;
-            TWCR = CR_GO;
-        } else if (s_rlen) {
-            TWCR = CR_GO | _BV(TWSTA); /* repeated START for the read */
-        } else {
-            twi_done(HAL_I2C_OK);
-        }
-        break;
-    case TW_MT_SLA_NACK:
-        twi_done(HAL_I2C_NACK_ADDR);
-        break;
-    case TW_MT_DATA_NACK: /* simavr 1.6 also reports a NACKed SLA+W with 0x30 */
-        twi_done(s_addr_phase ? HAL_I2C_NACK_ADDR : HAL_I2C_NACK_DATA);
-        break;
-    case TW_MR_SLA_ACK:
-        s_addr_phase = false;
-        /* ACK every byte but the last, which is NACKed to end the read */
-        TWCR = (s_rlen > 1) ? (uint8_t)(CR_GO | _BV(TWEA)) : (uint8_t)CR_GO;
-        break;
-    case TW_MR_DATA_ACK:
-        s_rbuf[s_ridx++] = TWDR;
-        TWCR = ((uint8_t)(s_ridx + 1u) < s_rlen) ? (uint8_t)(CR_GO | _BV(TWEA)) : (uint8_t)CR_GO;
-        break;
-    case TW_MR_DATA_NACK:
-        s_rbuf[s_ridx++] = TWDR;
-        twi_done(HAL_I2C_OK);
-        break;
-    case TW_MR_SLA_NACK:
-        twi_done(HAL_I2C_NACK_ADDR);
-        break;
-    default: /* arbitration lost (0x38), bus error (0x00), anything unexpected */
-        twi_done(HAL_I2C_BUS_ERROR);
-        break;
-    }
+    __asm__ volatile(
+        "push r24\n\t"
+        "in r24, __SREG__\n\t"
+        "push r24\n\t"
+        "push r25\n\t"
+        "push r30\n\t"
+        "push r31\n\t"
+        "lds r24, s_progress\n\t"
+        "subi r24, 0xFF\n\t"
+        "sts s_progress, r24\n\t"
+        "lds r24, %[twsr]\n\t"
+        "andi r24, 0xF8\n\t"
+        "cpi r24, %[mr_data_ack]\n\t" /* the bytes of a read first: most of the steps */
+        "breq .Ltwi_rd\n\t"
+        "cpi r24, %[mr_data_nack]\n\t"
+        "brne .Ltwi_not_rd\n"
+        ".Ltwi_rd:\n\t" /* a byte in: store it, count it */
+        "lds r25, s_rleft\n\t"
+        "tst r25\n\t"
+        "brne 1f\n\t"
+        "rjmp .Ltwi_bus\n"
+        "1:\tdec r25\n\t"
+        "sts s_rleft, r25\n\t"
+        "lds r30, s_rptr\n\t"
+        "lds r31, s_rptr+1\n\t"
+        "lds r25, %[twdr]\n\t"
+        "st Z+, r25\n\t"
+        "sts s_rptr, r30\n\t"
+        "sts s_rptr+1, r31\n\t"
+        "cpi r24, %[mr_data_nack]\n\t"
+        "brne 2f\n\t"
+        "rjmp .Ltwi_ok\n"
+        "2:\tlds r25, s_rleft\n"
+        ".Ltwi_ack:\n\t" /* ACK the next byte unless it is the last */
+        "ldi r24, %[go]\n\t"
+        "cpi r25, 2\n\t"
+        "brlo .Ltwi_go\n\t"
+        "ldi r24, %[go_ack]\n"
+        ".Ltwi_go:\n\t"
+        "sts %[twcr], r24\n"
+        ".Ltwi_out:\n\t"
+        "pop r31\n\t"
+        "pop r30\n\t"
+        "pop r25\n\t"
+        "pop r24\n\t"
+        "out __SREG__, r24\n\t"
+        "pop r24\n\t"
+        "reti\n"
+        ".Ltwi_not_rd:\n\t"
+        "cpi r24, %[mt_data_ack]\n\t" /* simavr 1.6 also reports an ACKed SLA+W with 0x28 */
+        "breq .Ltwi_wr\n\t"
+        "cpi r24, %[mt_sla_ack]\n\t"
+        "breq .Ltwi_wr\n\t"
+        "cpi r24, %[start]\n\t"
+        "breq .Ltwi_start\n\t"
+        "cpi r24, %[rep_start]\n\t"
+        "breq .Ltwi_rstart\n\t"
+        "cpi r24, %[mr_sla_ack]\n\t"
+        "breq .Ltwi_sla_r\n\t"
+        "ldi r25, %[nack_addr]\n\t"
+        "cpi r24, %[mt_sla_nack]\n\t"
+        "breq .Ltwi_done\n\t"
+        "cpi r24, %[mr_sla_nack]\n\t"
+        "breq .Ltwi_done\n\t"
+        "cpi r24, %[mt_data_nack]\n\t" /* simavr 1.6 also reports a NACKed SLA+W with 0x30 */
+        "brne .Ltwi_bus\n\t"
+        "lds r24, s_addr_phase\n\t"
+        "tst r24\n\t"
+        "brne .Ltwi_done\n\t"
+        "ldi r25, %[nack_data]\n\t"
+        "rjmp .Ltwi_done\n"
+        ".Ltwi_bus:\n\t"
+        "ldi r25, %[bus_error]\n\t"
+        "rjmp .Ltwi_done\n"
+        ".Ltwi_ok:\n\t"
+        "clr r25\n"
+        ".Ltwi_done:\n\t" /* r25 = result: STOP, interrupt off, not busy */
+        "sts s_result, r25\n\t"
+        "ldi r24, %[stop]\n\t"
+        "sts %[twcr], r24\n\t"
+        "clr r24\n\t"
+        "sts s_busy, r24\n\t"
+        "rjmp .Ltwi_out\n"
+        ".Ltwi_sla_r:\n\t" /* SLA+R ACKed: ACK every byte but the last */
+        "clr r25\n\t"
+        "sts s_addr_phase, r25\n\t"
+        "lds r25, s_rleft\n\t"
+        "rjmp .Ltwi_ack\n"
+        ".Ltwi_start:\n\t" /* the first START carries SLA+W, the repeated one SLA+R */
+        "lds r25, s_sla\n\t"
+        "rjmp .Ltwi_sla\n"
+        ".Ltwi_rstart:\n\t"
+        "lds r25, s_sla\n\t"
+        "ori r25, 1\n"
+        ".Ltwi_sla:\n\t"
+        "sts %[twdr], r25\n\t"
+        "ldi r25, 1\n\t"
+        "sts s_addr_phase, r25\n\t"
+        "ldi r24, %[go]\n\t"
+        "rjmp .Ltwi_go\n"
+        ".Ltwi_wr:\n\t" /* SLA+W or a byte ACKed: the next byte, the read, or the end */
+        "clr r25\n\t"
+        "sts s_addr_phase, r25\n\t"
+        "lds r25, s_wleft\n\t"
+        "tst r25\n\t"
+        "breq .Ltwi_wr_end\n\t"
+        "dec r25\n\t"
+        "sts s_wleft, r25\n\t"
+        "lds r30, s_wptr\n\t"
+        "lds r31, s_wptr+1\n\t"
+        "ld r25, Z+\n\t"
+        "sts %[twdr], r25\n\t"
+        "sts s_wptr, r30\n\t"
+        "sts s_wptr+1, r31\n\t"
+        "ldi r24, %[go]\n\t"
+        "rjmp .Ltwi_go\n"
+        ".Ltwi_wr_end:\n\t"
+        "lds r25, s_rleft\n\t"
+        "tst r25\n\t"
+        "breq .Ltwi_ok\n\t"
+        "ldi r24, %[go_sta]\n\t" /* repeated START for the read */
+        "rjmp .Ltwi_go\n"
+        :
+        : [twsr] "n"(_SFR_MEM_ADDR(TWSR)), [twdr] "n"(_SFR_MEM_ADDR(TWDR)),
+          [twcr] "n"(_SFR_MEM_ADDR(TWCR)), [start] "M"(TW_START), [rep_start] "M"(TW_REP_START),
+          [mt_sla_ack] "M"(TW_MT_SLA_ACK), [mt_sla_nack] "M"(TW_MT_SLA_NACK),
+          [mt_data_ack] "M"(TW_MT_DATA_ACK), [mt_data_nack] "M"(TW_MT_DATA_NACK),
+          [mr_sla_ack] "M"(TW_MR_SLA_ACK), [mr_sla_nack] "M"(TW_MR_SLA_NACK),
+          [mr_data_ack] "M"(TW_MR_DATA_ACK), [mr_data_nack] "M"(TW_MR_DATA_NACK),
+          [nack_addr] "M"(HAL_I2C_NACK_ADDR), [nack_data] "M"(HAL_I2C_NACK_DATA),
+          [bus_error] "M"(HAL_I2C_BUS_ERROR), [go] "M"(CR_GO), [go_ack] "M"(CR_GO | _BV(TWEA)),
+          [go_sta] "M"(CR_GO | _BV(TWSTA)), [stop] "M"(_BV(TWINT) | _BV(TWEN) | _BV(TWSTO)));
 }
 
 void hal_avr_i2c_init(void)
@@ -130,8 +219,6 @@ static hal_i2c_status_t twi_start(void)
             return HAL_I2C_TIMEOUT;
         }
     }
-    s_widx = 0;
-    s_ridx = 0;
     s_addr_phase = false;
     s_result = HAL_I2C_OK;
     s_busy = true;
@@ -179,9 +266,9 @@ hal_i2c_status_t hal_i2c_write(uint8_t addr, const uint8_t *data, uint8_t len)
         return HAL_I2C_BUSY;
     }
     s_sla = (uint8_t)(addr << 1);
-    s_wbuf = data;
-    s_wlen = len;
-    s_rlen = 0;
+    s_wptr = data;
+    s_wleft = len;
+    s_rleft = 0;
     return twi_run();
 }
 
@@ -189,10 +276,10 @@ static void twi_setup_read(uint8_t addr, uint8_t reg, uint8_t *buf, uint8_t len)
 {
     s_sla = (uint8_t)(addr << 1);
     s_reg = reg;
-    s_wbuf = NULL; /* send s_reg */
-    s_wlen = 1;
-    s_rbuf = buf;
-    s_rlen = len;
+    s_wptr = &s_reg;
+    s_wleft = 1;
+    s_rptr = buf;
+    s_rleft = len;
 }
 
 /* Writes the register address, repeated START, reads len bytes (len 0: just sets the pointer). */
