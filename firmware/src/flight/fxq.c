@@ -14,6 +14,20 @@ int32_t fxq_from_f_r(float v, int q)
     return (int32_t)((s < 0.0f) ? s - 0.5f : s + 0.5f);
 }
 
+#if !defined(__AVR__) /* the AVR's is below, in assembly */
+float fxq_to_f_k(int32_t v, uint16_t q_hi)
+{
+    union {
+        float f;
+        uint16_t h[2]; /* little-endian on both targets: h[1] holds sign and exponent */
+    } x = {(float)v};
+    if (v != 0) {
+        x.h[1] = (uint16_t)(x.h[1] - q_hi);
+    }
+    return x.f;
+}
+#endif
+
 int16_t fxq_coef(float v, int q)
 {
     int32_t c = fxq_from_f_r(v, q);
@@ -61,5 +75,17 @@ __asm__(".section .text.fxq_mul16_avr,\"ax\",@progbits\n"
         "fxq_mul16r_avr:\n\t" FXQ_MUL16_BODY(
             "ldi r18, 0x80\n\tadd r19, r18\n\tclr r18\n\tadc r26, r18\n\tadc r27, r18\n\t"
             "adc r30, r18\n\tadc r31, r18\n\t") /* + 2^15: rounded */
+        /* fxq_to_f_k: v in r25:r22, q << 7 in r21:r20. In C it saved eighteen registers
+         * around the conversion (-mcall-prologues); here only q is kept, on the stack. */
+        ".section .text.fxq_to_f_k,\"ax\",@progbits\n"
+        ".global fxq_to_f_k\n"
+        "fxq_to_f_k:\n\t"
+        "mov r0, r22\n\tor r0, r23\n\tor r0, r24\n\tor r0, r25\n\t"
+        "breq 1f\n\t" /* 0 converts to +0.0: the same bits */
+        "push r20\n\tpush r21\n\t"
+        "call __floatsisf\n\t"
+        "pop r21\n\tpop r20\n\t"
+        "sub r24, r20\n\tsbc r25, r21\n"
+        "1:\tret\n"
         ".text\n");
 #endif

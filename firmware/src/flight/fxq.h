@@ -70,16 +70,30 @@ static inline int32_t fxq_clamp(int32_t v, int32_t lim)
  * towards zero errs by less than one unit of the format). */
 static inline int32_t fxq_from_f(float v, int q)
 {
-    return (int32_t)ldexpf(v, q);
+    /* v * 2^q by the exponent bits (what ldexpf does, without its call and special cases):
+     * exact for a normal v whose result is in range; a zero or denormal v becomes a value
+     * below 1 that truncates to 0, as it should. */
+    union {
+        float f;
+        uint32_t u;
+    } x = {v};
+    x.u += (uint32_t)q << 23;
+    return (int32_t)x.f;
 }
 
 /* The same, rounded to nearest and saturated: for coefficients built once per parameter
  * change (flight/fxq.c: one copy of its float work). */
 int32_t fxq_from_f_r(float v, int q);
 
+/* v / 2^q for 0 <= q <= 30 (the loop's formats): the conversion, then the exponent lowered in
+ * its bits (flight/fxq.c; |v| >= 1 keeps the result normal: exact, as ldexpf would be, and
+ * without its call and special cases). q arrives as q << 7, the exponent's place in the high
+ * half of the float's bits, so that the shift is the compiler's, not the AVR's. */
+float fxq_to_f_k(int32_t v, uint16_t q_hi);
+
 static inline float fxq_to_f(int32_t v, int q)
 {
-    return ldexpf((float)v, -q);
+    return fxq_to_f_k(v, (uint16_t)(q << 7));
 }
 
 /* floor(a * b / 2^16), exact: two 16 x 16 bit products (~60 AVR cycles inline; the four of
