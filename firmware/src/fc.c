@@ -474,11 +474,15 @@ static void fc_control(void)
         fc_reset_controllers();
     }
     int32_t u[3];
+    if (sp_ok) {
+        pid_update3(fc.rate_pid, c->rate, fc.rate_sp_q, fc.gyro_q, u);
+    } else {
+        for (int i = 0; i < 3; i++) {
+            u[i] = fc.rate_pid[i].out; /* a bad setpoint must not poison the integrators: hold */
+        }
+    }
     for (int i = 0; i < 3; i++) {
-        /* a bad setpoint must not poison the integrators: hold */
-        u[i] = (sp_ok ? pid_update(&fc.rate_pid[i], &c->rate[i], fc.rate_sp_q[i], fc.gyro_q[i])
-                      : fc.rate_pid[i].out) >>
-               (PID_OUT_Q - MIX_Q_SHIFT);
+        u[i] >>= PID_OUT_Q - MIX_Q_SHIFT;
     }
     fc_output(thr_ok ? thr->q : (int32_t)FC_ESC_OFF_US * MIX_Q_ONE, u);
 }
@@ -661,7 +665,10 @@ bool fc_tick_start(uint32_t now_us)
     bool bat_due = ++fc.bat_phase >= FC_BAT_EVERY && !slot_taken;
     slot_taken = slot_taken || bat_due;
     bool safe_due = ++fc.safe_phase >= FC_SAFE_EVERY && !slot_taken;
-    /* The heading (and a calibration's step) takes a tick none of those use. */
+    /* A calibration's step takes a tick none of those use. The heading fusion (~2,500 AVR
+     * cycles, after the propagation) takes the battery's tick: the battery runs while the IMU
+     * sample is still on the bus and that tick holds the periodic streams, so after the sample
+     * it carries less than any other; on the free tick the heading met the streams. */
     bool free_tick = fc.mag_phase != 0 && !slot_taken && !safe_due;
 
     /* The IMU transfer runs on the bus while the loop does the work that does not need it:
@@ -673,6 +680,7 @@ bool fc_tick_start(uint32_t now_us)
     fc.sched.bat_due = bat_due;
     fc.sched.safe_due = safe_due;
     fc.sched.free_tick = free_tick;
+    fc.sched.heading_tick = bat_due;
     return acc_due || bat_due || safe_due;
 }
 
@@ -747,7 +755,7 @@ void fc_tick_core(uint32_t now_us)
                 att_config_t cfg = {fc_p(P_ATT_TAU), fc_p(P_ATT_ACC_WIN), fc_cos_acc_tilt()};
                 att_correct(&fc.att, acc_q, fc.acc_dt_us, &cfg);
             }
-            if (fc.sched.free_tick) {
+            if (fc.sched.heading_tick) {
                 compass_heading(&fc.compass, &fc.att);
             }
         }

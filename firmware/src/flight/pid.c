@@ -62,7 +62,10 @@ bool pid_rate_q(float v, int32_t *out)
     return true;
 }
 
-int32_t pid_update(pid_state_t *s, const pid_coeffs_t *c, int32_t setpoint, int32_t measurement)
+static inline __attribute__((always_inline)) int32_t pid_step(pid_state_t *s,
+                                                              const pid_coeffs_t *c,
+                                                              int32_t setpoint,
+                                                              int32_t measurement)
 {
     int32_t err = setpoint - measurement;
     s->p = fxq_mul16(err, c->kp); /* Q20 * Q4 / 2^16 = Q8 */
@@ -104,4 +107,17 @@ int32_t pid_update(pid_state_t *s, const pid_coeffs_t *c, int32_t setpoint, int3
     s->i = s->integ >> (PID_INT_Q - PID_OUT_Q);
     s->out = limited;
     return limited;
+}
+
+int32_t pid_update(pid_state_t *s, const pid_coeffs_t *c, int32_t setpoint, int32_t measurement)
+{
+    return pid_step(s, c, setpoint, measurement);
+}
+
+void pid_update3(pid_state_t s[3], const pid_coeffs_t c[3], const int32_t sp[3],
+                 const int32_t meas[3], int32_t out[3])
+{
+    for (uint8_t i = 0; i < 3; i++) {
+        out[i] = pid_step(&s[i], &c[i], sp[i], meas[i]);
+    }
 }

@@ -52,6 +52,11 @@ void pid_reset(pid_state_t *s);
 bool pid_coeffs(pid_coeffs_t *c, const pid_gains_t *g, float dt, float d_lpf_hz);
 /* setpoint and measurement in rad/s Q20 (|v| < 2^29); returns the output in us Q8. */
 int32_t pid_update(pid_state_t *s, const pid_coeffs_t *c, int32_t setpoint, int32_t measurement);
+/* The three rate PIDs of one tick (roll, pitch, yaw) in one call: the same steps as three
+ * pid_update calls, out[i] = pid_update(&s[i], &c[i], sp[i], meas[i]), with one function entry
+ * (on the AVR each entry saves and restores eighteen registers, ~100 cycles). */
+void pid_update3(pid_state_t s[3], const pid_coeffs_t c[3], const int32_t sp[3],
+                 const int32_t meas[3], int32_t out[3]);
 /* A float rate (rad/s) in the PID's format; false for NaN, infinity or |v| >= 511 rad/s (the
  * caller then holds the controller: a bad sample must not poison the integrator). */
 bool pid_rate_q(float v, int32_t *out);
