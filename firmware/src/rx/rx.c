@@ -15,11 +15,14 @@ void rc_feed(rc_t *rc, uint8_t levels, uint16_t stamp, uint32_t now_us)
     levels &= RC_PIN_MASK;
     uint8_t changed = (uint8_t)(levels ^ rc->levels);
     rc->levels = levels;
-    for (uint8_t ch = 0; ch < RC_CHANNELS; ch++) {
-        uint8_t bit = (uint8_t)(1u << ch);
+    /* Only as far as the highest changed pin, with the bit moved along (1 << ch is a loop of
+     * shifts on the AVR): an edge is one pin. */
+    uint8_t bit = 1u;
+    for (uint8_t ch = 0; changed != 0u; ch++, bit = (uint8_t)(bit << 1)) {
         if (!(changed & bit)) {
             continue;
         }
+        changed &= (uint8_t)~bit;
         if (levels & bit) {
             rc->rise_stamp[ch] = stamp;
             rc->rising |= bit;
