@@ -502,7 +502,9 @@ static void fc_output(int32_t throttle, const int32_t u[3])
     for (int i = 0; i < 4; i++) {
         int32_t q = bat_compensate_q(fc.motor[i], lim->idle, fc.bat_gain_q14);
         q = (q < lim->idle) ? lim->idle : ((q > lim->limit) ? lim->limit : q);
-        fc.esc_us[i] = (uint16_t)((q + MIX_Q_ONE / 2) >> MIX_Q_SHIFT);
+        /* rounded to us in 16 bits: ESC_LIMIT <= 2000 us keeps q + 8 below 2^16 (a 32-bit
+         * shift by 4 is a loop on the AVR) */
+        fc.esc_us[i] = (uint16_t)((uint16_t)((uint16_t)q + MIX_Q_ONE / 2) >> MIX_Q_SHIFT);
     }
 }
 
