@@ -723,17 +723,28 @@ void fc_tick_core(uint32_t now_us)
         fc.safe_phase = 0;
         fc.safe_dt_us = 0;
     }
+    /* The accelerometer correction, too, while the transfer runs: on the last tick's sample
+     * (fc.mpu.accel and fc.imu_fresh still hold it) and the attitude that tick propagated, the
+     * state it used to correct right after that propagation; only that tick's control ran
+     * without it (a 10 s filter, one 4 ms step later). */
+    if (fc.sched.acc_due && fc.imu_fresh) { /* else the correction is due again next tick */
+        if (!fc.calibrating) {
+            FC_STAGE(SLOW);
+            int32_t acc_q[3];
+            acal_apply_q(fc_acc_coeffs(), fc.mpu.accel, acc_q);
+            att_config_t cfg = {fc_p(P_ATT_TAU), fc_p(P_ATT_ACC_WIN), fc_cos_acc_tilt()};
+            att_correct(&fc.att, acc_q, fc.acc_dt_us, &cfg);
+        }
+        fc.acc_phase = 0;
+        fc.acc_dt_us = 0;
+    }
 
     FC_STAGE(SENSOR);
     fc.imu_fresh = fc.sched.imu_reading && fc_imu_read_finish(now_us);
     if (fc.imu_fresh) {
         int32_t gyro_raw[3];
         fc_read_imu(gyro_raw);
-        int32_t acc_q[3];
         const acal_coeffs_t *acc_k = fc_acc_coeffs();
-        if (fc.sched.acc_due) {
-            acal_apply_q(acc_k, fc.mpu.accel, acc_q);
-        }
         if (fc.calibrating || fc_copy_tick()) {
             acal_apply(acc_k, fc.mpu.accel, fc.acc);
         }
@@ -752,11 +763,6 @@ void fc_tick_core(uint32_t now_us)
                                                  : gap;
             att_propagate(&fc.att, fc.gyro_q, gap);
             vert_accumulate(&fc.vert, fc.mpu.accel);
-            if (fc.sched.acc_due) {
-                FC_STAGE(SLOW);
-                att_config_t cfg = {fc_p(P_ATT_TAU), fc_p(P_ATT_ACC_WIN), fc_cos_acc_tilt()};
-                att_correct(&fc.att, acc_q, fc.acc_dt_us, &cfg);
-            }
             if (fc.sched.heading_tick) {
                 compass_heading(&fc.compass, &fc.att);
             }
@@ -764,10 +770,6 @@ void fc_tick_core(uint32_t now_us)
     }
     if (fc.sched.free_tick) {
         compass_tick(&fc.compass);
-    }
-    if (fc.sched.acc_due && fc.imu_fresh) { /* else the correction is due again next tick */
-        fc.acc_phase = 0;
-        fc.acc_dt_us = 0;
     }
     /* The magnetometer is read behind the control computation; not while the IMU is being
      * re-initialised, whose register writes (fc_imu_disarmed, below) need the bus free. */

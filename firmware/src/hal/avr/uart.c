@@ -25,8 +25,10 @@ typedef uint8_t idx_t; /* one byte: read and written atomically by the AVR */
 typedef char uart_size_check[(HAL_UART_RX_SIZE <= 256u && HAL_UART_TX_SIZE <= 256u) ? 1 : -1];
 
 static volatile uint8_t s_rx[HAL_UART_RX_SIZE];
-static volatile uint8_t s_tx[HAL_UART_TX_SIZE];
-static volatile idx_t s_rx_head, s_rx_tail, s_tx_head, s_tx_tail;
+/* the UDRE interrupt (assembly) reads s_tx, s_tx_head and s_tx_tail by name */
+static volatile __attribute__((used)) uint8_t s_tx[HAL_UART_TX_SIZE];
+static volatile idx_t s_rx_head, s_rx_tail;
+static volatile __attribute__((used)) idx_t s_tx_head, s_tx_tail;
 static volatile uint16_t s_rx_overruns;
 
 ISR(USART0_RX_vect)
@@ -42,17 +44,44 @@ ISR(USART0_RX_vect)
     s_rx_head = next;
 }
 
-ISR(USART0_UDRE_vect)
+/* One interrupt per byte sent, in assembly: gcc's saved r0, r1 and RAMPZ besides the four
+ * registers it used (~68 cycles a byte; this is ~57). The tail is written only here. */
+ISR(USART0_UDRE_vect, ISR_NAKED)
 {
-    /* One interrupt per byte sent: the tail (written only here) is read once, not three times
-     * through its volatile (measured: 1,275 cycles a tick in these interrupts before). */
-    idx_t tail = s_tx_tail;
-    if (tail == s_tx_head) {
-        UCSR0B &= (uint8_t)~_BV(UDRIE0);
-        return;
-    }
-    UDR0 = s_tx[tail];
-    s_tx_tail = (idx_t)((tail + 1u) & TX_MASK);
+    __asm__ volatile(
+        "push r24\n\t"
+        "in r24, __SREG__\n\t"
+        "push r24\n\t"
+        "push r25\n\t"
+        "push r30\n\t"
+        "push r31\n\t"
+        "lds r24, s_tx_tail\n\t"
+        "lds r25, s_tx_head\n\t"
+        "cp r24, r25\n\t"
+        "breq 1f\n\t"
+        "mov r30, r24\n\t"
+        "ldi r31, 0\n\t"
+        "subi r30, lo8(-(s_tx))\n\t"
+        "sbci r31, hi8(-(s_tx))\n\t"
+        "ld r25, Z\n\t"
+        "sts %[udr], r25\n\t"
+        "inc r24\n\t"
+        "andi r24, %[mask]\n\t"
+        "sts s_tx_tail, r24\n\t"
+        "rjmp 2f\n"
+        "1:\tlds r24, %[ucsrb]\n\t" /* ring empty: the interrupt turns itself off */
+        "andi r24, %[no_udrie]\n\t"
+        "sts %[ucsrb], r24\n"
+        "2:\tpop r31\n\t"
+        "pop r30\n\t"
+        "pop r25\n\t"
+        "pop r24\n\t"
+        "out __SREG__, r24\n\t"
+        "pop r24\n\t"
+        "reti\n"
+        :
+        : [udr] "n"(_SFR_MEM_ADDR(UDR0)), [ucsrb] "n"(_SFR_MEM_ADDR(UCSR0B)),
+          [mask] "M"(TX_MASK), [no_udrie] "n"(0xFF & ~_BV(UDRIE0)));
 }
 
 void hal_avr_uart_init(void)
