@@ -132,7 +132,7 @@ static const acal_coeffs_t *fc_acc_coeffs(void)
     static acal_coeffs_t acc_k;
     static uint16_t acc_gen;
     static bool acc_built;
-    if (!acc_built || (param_generation() != acc_gen && !arm_is_armed(&fc.arm))) {
+    if (!acc_built || (param_generation() != acc_gen && !ARM_IS_ARMED(&fc.arm))) {
         acc_gen = param_generation();
         acc_built = true;
         acal_coeffs(&acc_k, &param_values[P_ACC_OFS_X], &param_values[P_ACC_SCL_X],
@@ -236,7 +236,7 @@ static void fc_rc_map_update(void)
     static uint32_t stamp[RCMAP_CHANNELS];
     /* the RC_* parameters change only while disarmed: an armed tick never rebuilds (~5,000
      * AVR cycles of divisions) */
-    bool rebuild = param_cache_stale(&cache, arm_is_armed(&fc.arm));
+    bool rebuild = param_cache_stale(&cache, ARM_IS_ARMED(&fc.arm));
     if (rebuild) {
         rcmap_build(&map, &param_values[P_RC_ROLL_MIN]);
     }
@@ -559,7 +559,7 @@ static arm_input_t fc_arm_input(uint32_t now_us, bool rc_ok)
     in.sensor_ok = fc_imu_ok();
     in.failsafe = fs_blocks_arming(&fc.fs, now_us);
     in.battery_low = fc.bat.low || fc.bat.under_low;
-    in.landed = fc.land.landed || !arm_is_armed(&fc.arm);
+    in.landed = fc.land.landed || !ARM_IS_ARMED(&fc.arm);
     in.hold_us = fc_safety_config()->arm_hold_us;
     return in;
 }
@@ -577,22 +577,22 @@ static uint32_t fc_rx_timeout_us(void)
 static void fc_update_arming(uint32_t now_us, bool rc_ok)
 {
     arm_input_t in = fc_arm_input(now_us, rc_ok);
-    bool was_armed = arm_is_armed(&fc.arm);
+    bool was_armed = ARM_IS_ARMED(&fc.arm);
     arm_event_t ev = arm_update(&fc.arm, &in, now_us);
     if (ev == ARM_EVT_REFUSED) {
         fc_event_push(FC_EVT_ARM_REFUSED, (uint8_t)fc.arm.last_refusal);
     } else if (ev == ARM_EVT_DISARM_REFUSED) {
         fc_event_push(FC_EVT_DISARM_REFUSED, 0);
     }
-    if (arm_is_armed(&fc.arm) && fc_imu_cut(now_us)) {
+    if (ARM_IS_ARMED(&fc.arm) && fc_imu_cut(now_us)) {
         /* Without attitude the vehicle cannot be flown: stop the motors. */
         arm_disarm(&fc.arm);
     }
     /* The failsafe landed, or the crash check tripped: motors off. */
-    if (arm_is_armed(&fc.arm) && (fc.fs.phase == FS_LANDED || fc.crash_kind != CRASH_NONE)) {
+    if (ARM_IS_ARMED(&fc.arm) && (fc.fs.phase == FS_LANDED || fc.crash_kind != CRASH_NONE)) {
         arm_disarm(&fc.arm);
     }
-    bool armed = arm_is_armed(&fc.arm);
+    bool armed = ARM_IS_ARMED(&fc.arm);
     if (armed && !was_armed) {
         fc_on_armed();
     } else if (!armed && was_armed) {
@@ -604,7 +604,7 @@ static void fc_update_arming(uint32_t now_us, bool rc_ok)
 static offb_watch_t fc_offb_watch(bool rc_ok)
 {
     offb_watch_t w;
-    w.armed = arm_is_armed(&fc.arm);
+    w.armed = ARM_IS_ARMED(&fc.arm);
     w.rc_ok = rc_ok;
     w.roll_us = fc_rc_us(RC_CH_ROLL); /* calibrated, like every stick reader */
     w.pitch_us = fc_rc_us(RC_CH_PITCH);
@@ -705,7 +705,7 @@ void fc_tick_core(uint32_t now_us)
     if (fc.sched.bat_due) {
         FC_STAGE(BATTERY);
         fc_update_battery();
-        if (arm_is_armed(&fc.arm)) {
+        if (ARM_IS_ARMED(&fc.arm)) {
             fc_update_trim();
         }
     }
@@ -794,7 +794,7 @@ void fc_tick_core(uint32_t now_us)
     }
     bool offboard = fc.mode == FC_MODE_OFFBOARD;
     fs_phase_t before = fc.fs.phase;
-    fs_input_t fsi = {rc_ok || offboard, arm_is_armed(&fc.arm), fc.bat.crit, fc.land.landed,
+    fs_input_t fsi = {rc_ok || offboard, ARM_IS_ARMED(&fc.arm), fc.bat.crit, fc.land.landed,
                       fc.vert.acc_up_lpf};
     fs_phase_t phase = fs_update(&fc.fs, &fsi, now_us, &fc_safety_config()->fs);
     if (phase != before) {
@@ -824,11 +824,11 @@ void fc_tick_core(uint32_t now_us)
 
     /* The controllers run on usable samples only, over the frames since they last ran: a
      * missed read holds the pulses instead of feeding the PID a stale gyro. */
-    if (arm_is_armed(&fc.arm) && fc.imu_blind) {
+    if (ARM_IS_ARMED(&fc.arm) && fc.imu_blind) {
         /* No attitude at all: hold the integrators' trims and sink (fc_imu.c). */
         int32_t trim_q[3] = {fc_q4(fc.trim[0]), fc_q4(fc.trim[1]), fc_q4(fc.trim[2])};
         fc_output(fc_q4(fc.imu_blind_thr), trim_q);
-    } else if (arm_is_armed(&fc.arm)) {
+    } else if (ARM_IS_ARMED(&fc.arm)) {
         if (fc.imu_fresh) {
             if (fc.ctrl_held_frames > 1u) { /* reads were missed: the period since the last run */
                 uint8_t n = (fc.ctrl_held_frames > FC_IMU_GAP_MAX_FRAMES) ? FC_IMU_GAP_MAX_FRAMES
@@ -883,7 +883,7 @@ void fc_loop_record(uint16_t busy_ticks, uint8_t frames)
 arm_result_t fc_arm_request(bool arm, float param2, uint32_t now_us)
 {
     arm_input_t in = fc_arm_input(now_us, rc_sticks_fresh(&fc.rc, now_us, fc_rx_timeout_us()));
-    bool was_armed = arm_is_armed(&fc.arm);
+    bool was_armed = ARM_IS_ARMED(&fc.arm);
     arm_result_t r = arm_request(&fc.arm, arm, param2, &in, now_us);
     if (r == ARM_REFUSED_FLYING) {
         fc_event_push(FC_EVT_DISARM_REFUSED, 1);
@@ -898,13 +898,13 @@ arm_result_t fc_arm_request(bool arm, float param2, uint32_t now_us)
     } else if (!arm && was_armed) {
         fc_event_push(FC_EVT_DISARMED, 0);
     }
-    param_set_armed_lock(arm_is_armed(&fc.arm));
+    param_set_armed_lock(ARM_IS_ARMED(&fc.arm));
     return r;
 }
 
 bool fc_gyro_calibrate(uint32_t now_us)
 {
-    if (arm_is_armed(&fc.arm) || fc.mpu.kind == MPU_KIND_NONE) {
+    if (ARM_IS_ARMED(&fc.arm) || fc.mpu.kind == MPU_KIND_NONE) {
         return false;
     }
     fc_calibration_start(now_us);
@@ -925,7 +925,7 @@ fc_mode_result_t fc_set_mode(fc_mode_t mode, uint8_t sysid, uint32_t now_us)
 {
     if (mode == FC_MODE_OFFBOARD) {
         uint8_t gcs = (uint8_t)fc_p(P_MAV_GCS_SYSID);
-        if (!arm_is_armed(&fc.arm)) {
+        if (!ARM_IS_ARMED(&fc.arm)) {
             return FC_MODE_REFUSED_DISARMED;
         }
         if (gcs != 0u && sysid != gcs) {
@@ -950,7 +950,7 @@ fc_mode_result_t fc_set_mode(fc_mode_t mode, uint8_t sysid, uint32_t now_us)
 offb_result_t fc_offboard_setpoint(const float q[4], const float rates[3], float thrust,
                                    uint8_t type_mask, uint8_t sysid, uint32_t now_us)
 {
-    return offb_accept(&fc.offb, q, rates, thrust, type_mask, arm_is_armed(&fc.arm),
+    return offb_accept(&fc.offb, q, rates, thrust, type_mask, ARM_IS_ARMED(&fc.arm),
                        fc.mode == FC_MODE_OFFBOARD, fc_p(P_OFFB_MAX_TILT) * UNITS_DEG2RAD, sysid,
                        now_us);
 }

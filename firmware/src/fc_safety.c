@@ -77,7 +77,7 @@ static float fcs_max_rate(const float g[3])
 void fc_safety_step(fc_t *f, float dt)
 {
     const fc_safety_cfg_t *c = fc_safety_config();
-    bool armed = arm_is_armed(&f->arm);
+    bool armed = ARM_IS_ARMED(&f->arm);
     bool in_failsafe = f->fs.phase != FS_IDLE;
     /* The raw counts to body FRD m/s^2 as fc_read_imu does it: sensor FLU, +-8 g, trimmed. */
     const float a = UNITS_G / 4096.0f;
@@ -111,7 +111,7 @@ void fc_safety_battery(fc_t *f, float dt)
     const fc_safety_cfg_t *c = fc_safety_config();
     bat_t *b = &f->bat;
     bool had_low = b->low, had_crit = b->crit, had_bad = b->implausible;
-    bat_update(b, hal_adc_battery(), arm_is_armed(&f->arm), &c->bat, dt);
+    bat_update(b, hal_adc_battery(), ARM_IS_ARMED(&f->arm), &c->bat, dt);
     if (b->low && !had_low) {
         fc_event_push(FC_EVT_LOW_BATTERY, 0);
     } else if (!b->low && had_low) {

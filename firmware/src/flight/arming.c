@@ -141,7 +141,7 @@ void arm_disarm(arm_t *a)
 
 bool arm_is_armed(const arm_t *a)
 {
-    return a->state == ARM_ARMED;
+    return ARM_IS_ARMED(a);
 }
 
 const char *arm_result_str(arm_result_t r)

@@ -71,6 +71,9 @@ arm_result_t arm_request(arm_t *a, bool arm, float param2, const arm_input_t *in
 /* Disarm unconditionally (the core's own safety cuts: failsafe landed, crash, IMU loss). */
 void arm_disarm(arm_t *a);
 bool arm_is_armed(const arm_t *a);
+/* The same test where a call would cost more than it does (the flight core asks ~15 times a
+ * tick); a macro, so the SIL's declarations (preprocessed headers) see only the function. */
+#define ARM_IS_ARMED(a) ((a)->state == ARM_ARMED)
 const char *arm_result_str(arm_result_t r);
 
 #endif
