@@ -668,9 +668,9 @@ bool fc_tick_start(uint32_t now_us)
     slot_taken = slot_taken || bat_due;
     bool safe_due = ++fc.safe_phase >= FC_SAFE_EVERY && !slot_taken;
     /* A calibration's step takes a tick none of those use. The heading fusion (~2,500 AVR
-     * cycles, after the propagation) takes the battery's tick: the battery runs while the IMU
-     * sample is still on the bus and that tick holds the periodic streams, so after the sample
-     * it carries less than any other; on the free tick the heading met the streams. */
+     * cycles) runs with the accelerometer correction, while the IMU sample is on the bus: that
+     * tick holds the streams and the correction leaves room in the transfer (on the free tick
+     * the heading met the streams; the battery's float filter alone outlasts the transfer). */
     bool free_tick = fc.mag_phase != 0 && !slot_taken && !safe_due;
 
     /* The IMU transfer runs on the bus while the loop does the work that does not need it:
@@ -682,7 +682,6 @@ bool fc_tick_start(uint32_t now_us)
     fc.sched.bat_due = bat_due;
     fc.sched.safe_due = safe_due;
     fc.sched.free_tick = free_tick;
-    fc.sched.heading_tick = bat_due;
     return acc_due || bat_due || safe_due;
 }
 
@@ -734,6 +733,9 @@ void fc_tick_core(uint32_t now_us)
             acal_apply_q(fc_acc_coeffs(), fc.mpu.accel, acc_q);
             att_config_t cfg = {fc_p(P_ATT_TAU), fc_p(P_ATT_ACC_WIN), fc_cos_acc_tilt()};
             att_correct(&fc.att, acc_q, fc.acc_dt_us, &cfg);
+            /* and the heading fusion, on the same tick and state (fc_tick_start) */
+            FC_STAGE(ESTIMATE);
+            compass_heading(&fc.compass, &fc.att);
         }
         fc.acc_phase = 0;
         fc.acc_dt_us = 0;
@@ -763,9 +765,6 @@ void fc_tick_core(uint32_t now_us)
                                                  : gap;
             att_propagate(&fc.att, fc.gyro_q, gap);
             vert_accumulate(&fc.vert, fc.mpu.accel);
-            if (fc.sched.heading_tick) {
-                compass_heading(&fc.compass, &fc.att);
-            }
         }
     }
     if (fc.sched.free_tick) {

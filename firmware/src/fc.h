@@ -96,7 +96,6 @@ typedef struct {
     bool imu_reading;         /* this tick's IMU read was started */
     bool acc_due, bat_due, safe_due; /* slow work this tick carries (at most one) */
     bool free_tick;           /* none of it and no magnetometer read: a calibration's step */
-    bool heading_tick;        /* the heading fusion's turn (the battery's tick, see fc.c) */
 } fc_sched_t;
 
 typedef struct {
