@@ -132,7 +132,7 @@ static const acal_coeffs_t *fc_acc_coeffs(void)
     static acal_coeffs_t acc_k;
     static uint16_t acc_gen;
     static bool acc_built;
-    if (!acc_built || (param_generation() != acc_gen && !arm_is_armed(&fc.arm))) {
+    if (!acc_built || (param_generation() != acc_gen && !ARM_IS_ARMED(&fc.arm))) {
         acc_gen = param_generation();
         acc_built = true;
         acal_coeffs(&acc_k, &param_values[P_ACC_OFS_X], &param_values[P_ACC_SCL_X],
@@ -236,7 +236,7 @@ static void fc_rc_map_update(void)
     static uint32_t stamp[RCMAP_CHANNELS];
     /* the RC_* parameters change only while disarmed: an armed tick never rebuilds (~5,000
      * AVR cycles of divisions) */
-    bool rebuild = param_cache_stale(&cache, arm_is_armed(&fc.arm));
+    bool rebuild = param_cache_stale(&cache, ARM_IS_ARMED(&fc.arm));
     if (rebuild) {
         rcmap_build(&map, &param_values[P_RC_ROLL_MIN]);
     }
@@ -311,7 +311,6 @@ static void fc_q_cache_set(fc_q_cache_t *c, float v, int32_t q)
  * other four ticks of five. */
 static void fc_stick_setpoint(void)
 {
-    static int32_t q[4];
     static fc_setpoint_t sp;
     static uint16_t us[4];
     static param_cache_t cache;
@@ -320,6 +319,7 @@ static void fc_stick_setpoint(void)
     bool stale = param_cache_stale(&cache, false);
     if (stale || memcmp(now, us, sizeof(us)) != 0) {
         const fc_stick_scale_t *k = fc_stick_scale();
+        int32_t q[4];
         q[0] = fxq_clamp(fxq_mul16(k->k_angle, fc_stick_q(now[0], k->band_q4)) * 4, k->max_angle);
         /* stick forward: nose down */
         q[1] = -fxq_clamp(fxq_mul16(k->k_angle, fc_stick_q(now[1], k->band_q4)) * 4, k->max_angle);
@@ -474,11 +474,15 @@ static void fc_control(void)
         fc_reset_controllers();
     }
     int32_t u[3];
+    if (sp_ok) {
+        pid_update3(fc.rate_pid, c->rate, fc.rate_sp_q, fc.gyro_q, u);
+    } else {
+        for (int i = 0; i < 3; i++) {
+            u[i] = fc.rate_pid[i].out; /* a bad setpoint must not poison the integrators: hold */
+        }
+    }
     for (int i = 0; i < 3; i++) {
-        /* a bad setpoint must not poison the integrators: hold */
-        u[i] = (sp_ok ? pid_update(&fc.rate_pid[i], &c->rate[i], fc.rate_sp_q[i], fc.gyro_q[i])
-                      : fc.rate_pid[i].out) >>
-               (PID_OUT_Q - MIX_Q_SHIFT);
+        u[i] >>= PID_OUT_Q - MIX_Q_SHIFT;
     }
     fc_output(thr_ok ? thr->q : (int32_t)FC_ESC_OFF_US * MIX_Q_ONE, u);
 }
@@ -498,7 +502,9 @@ static void fc_output(int32_t throttle, const int32_t u[3])
     for (int i = 0; i < 4; i++) {
         int32_t q = bat_compensate_q(fc.motor[i], lim->idle, fc.bat_gain_q14);
         q = (q < lim->idle) ? lim->idle : ((q > lim->limit) ? lim->limit : q);
-        fc.esc_us[i] = (uint16_t)((q + MIX_Q_ONE / 2) >> MIX_Q_SHIFT);
+        /* rounded to us in 16 bits: ESC_LIMIT <= 2000 us keeps q + 8 below 2^16 (a 32-bit
+         * shift by 4 is a loop on the AVR) */
+        fc.esc_us[i] = (uint16_t)((uint16_t)((uint16_t)q + MIX_Q_ONE / 2) >> MIX_Q_SHIFT);
     }
 }
 
@@ -553,7 +559,7 @@ static arm_input_t fc_arm_input(uint32_t now_us, bool rc_ok)
     in.sensor_ok = fc_imu_ok();
     in.failsafe = fs_blocks_arming(&fc.fs, now_us);
     in.battery_low = fc.bat.low || fc.bat.under_low;
-    in.landed = fc.land.landed || !arm_is_armed(&fc.arm);
+    in.landed = fc.land.landed || !ARM_IS_ARMED(&fc.arm);
     in.hold_us = fc_safety_config()->arm_hold_us;
     return in;
 }
@@ -571,22 +577,22 @@ static uint32_t fc_rx_timeout_us(void)
 static void fc_update_arming(uint32_t now_us, bool rc_ok)
 {
     arm_input_t in = fc_arm_input(now_us, rc_ok);
-    bool was_armed = arm_is_armed(&fc.arm);
+    bool was_armed = ARM_IS_ARMED(&fc.arm);
     arm_event_t ev = arm_update(&fc.arm, &in, now_us);
     if (ev == ARM_EVT_REFUSED) {
         fc_event_push(FC_EVT_ARM_REFUSED, (uint8_t)fc.arm.last_refusal);
     } else if (ev == ARM_EVT_DISARM_REFUSED) {
         fc_event_push(FC_EVT_DISARM_REFUSED, 0);
     }
-    if (arm_is_armed(&fc.arm) && fc_imu_cut(now_us)) {
+    if (ARM_IS_ARMED(&fc.arm) && fc_imu_cut(now_us)) {
         /* Without attitude the vehicle cannot be flown: stop the motors. */
         arm_disarm(&fc.arm);
     }
     /* The failsafe landed, or the crash check tripped: motors off. */
-    if (arm_is_armed(&fc.arm) && (fc.fs.phase == FS_LANDED || fc.crash_kind != CRASH_NONE)) {
+    if (ARM_IS_ARMED(&fc.arm) && (fc.fs.phase == FS_LANDED || fc.crash_kind != CRASH_NONE)) {
         arm_disarm(&fc.arm);
     }
-    bool armed = arm_is_armed(&fc.arm);
+    bool armed = ARM_IS_ARMED(&fc.arm);
     if (armed && !was_armed) {
         fc_on_armed();
     } else if (!armed && was_armed) {
@@ -598,7 +604,7 @@ static void fc_update_arming(uint32_t now_us, bool rc_ok)
 static offb_watch_t fc_offb_watch(bool rc_ok)
 {
     offb_watch_t w;
-    w.armed = arm_is_armed(&fc.arm);
+    w.armed = ARM_IS_ARMED(&fc.arm);
     w.rc_ok = rc_ok;
     w.roll_us = fc_rc_us(RC_CH_ROLL); /* calibrated, like every stick reader */
     w.pitch_us = fc_rc_us(RC_CH_PITCH);
@@ -661,7 +667,10 @@ bool fc_tick_start(uint32_t now_us)
     bool bat_due = ++fc.bat_phase >= FC_BAT_EVERY && !slot_taken;
     slot_taken = slot_taken || bat_due;
     bool safe_due = ++fc.safe_phase >= FC_SAFE_EVERY && !slot_taken;
-    /* The heading (and a calibration's step) takes a tick none of those use. */
+    /* A calibration's step takes a tick none of those use. The heading fusion (~2,500 AVR
+     * cycles) runs with the accelerometer correction, while the IMU sample is on the bus: that
+     * tick holds the streams and the correction leaves room in the transfer (on the free tick
+     * the heading met the streams; the battery's float filter alone outlasts the transfer). */
     bool free_tick = fc.mag_phase != 0 && !slot_taken && !safe_due;
 
     /* The IMU transfer runs on the bus while the loop does the work that does not need it:
@@ -695,9 +704,41 @@ void fc_tick_core(uint32_t now_us)
     if (fc.sched.bat_due) {
         FC_STAGE(BATTERY);
         fc_update_battery();
-        if (arm_is_armed(&fc.arm)) {
+        if (ARM_IS_ARMED(&fc.arm)) {
             fc_update_trim();
         }
+    }
+
+    /* The safety checks run while the IMU transfer is still on the bus, on the state the last
+     * tick left (its attitude, its accelerometer sums, its setpoints): they used to run right
+     * after this tick's propagation, one tick later in the data, and that is all that moves;
+     * what they decide (landed, crash, the landing throttle) reaches this tick's control as
+     * before. The loop would otherwise spin in the wait for the sample (~2,000 cycles). */
+    if (fc.sched.safe_due) {
+        FC_STAGE(SLOW);
+        att_float_trig(&fc.att); /* cos_tilt and the rates for the checks */
+        fc_gyro_float();
+        fc_safety_step(&fc, (float)fc.safe_dt_us * 1e-6f);
+        fc.safe_phase = 0;
+        fc.safe_dt_us = 0;
+    }
+    /* The accelerometer correction, too, while the transfer runs: on the last tick's sample
+     * (fc.mpu.accel and fc.imu_fresh still hold it) and the attitude that tick propagated, the
+     * state it used to correct right after that propagation; only that tick's control ran
+     * without it (a 10 s filter, one 4 ms step later). */
+    if (fc.sched.acc_due && fc.imu_fresh) { /* else the correction is due again next tick */
+        if (!fc.calibrating) {
+            FC_STAGE(SLOW);
+            int32_t acc_q[3];
+            acal_apply_q(fc_acc_coeffs(), fc.mpu.accel, acc_q);
+            att_config_t cfg = {fc_p(P_ATT_TAU), fc_p(P_ATT_ACC_WIN), fc_cos_acc_tilt()};
+            att_correct(&fc.att, acc_q, fc.acc_dt_us, &cfg);
+            /* and the heading fusion, on the same tick and state (fc_tick_start) */
+            FC_STAGE(ESTIMATE);
+            compass_heading(&fc.compass, &fc.att);
+        }
+        fc.acc_phase = 0;
+        fc.acc_dt_us = 0;
     }
 
     FC_STAGE(SENSOR);
@@ -705,11 +746,7 @@ void fc_tick_core(uint32_t now_us)
     if (fc.imu_fresh) {
         int32_t gyro_raw[3];
         fc_read_imu(gyro_raw);
-        int32_t acc_q[3];
         const acal_coeffs_t *acc_k = fc_acc_coeffs();
-        if (fc.sched.acc_due) {
-            acal_apply_q(acc_k, fc.mpu.accel, acc_q);
-        }
         if (fc.calibrating || fc_copy_tick()) {
             acal_apply(acc_k, fc.mpu.accel, fc.acc);
         }
@@ -728,30 +765,10 @@ void fc_tick_core(uint32_t now_us)
                                                  : gap;
             att_propagate(&fc.att, fc.gyro_q, gap);
             vert_accumulate(&fc.vert, fc.mpu.accel);
-            if (fc.sched.acc_due) {
-                FC_STAGE(SLOW);
-                att_config_t cfg = {fc_p(P_ATT_TAU), fc_p(P_ATT_ACC_WIN), fc_cos_acc_tilt()};
-                att_correct(&fc.att, acc_q, fc.acc_dt_us, &cfg);
-            }
-            if (fc.sched.free_tick) {
-                compass_heading(&fc.compass, &fc.att);
-            }
         }
     }
     if (fc.sched.free_tick) {
         compass_tick(&fc.compass);
-    }
-    if (fc.sched.acc_due && fc.imu_fresh) { /* else the correction is due again next tick */
-        fc.acc_phase = 0;
-        fc.acc_dt_us = 0;
-    }
-    if (fc.sched.safe_due) {
-        FC_STAGE(SLOW);
-        att_float_trig(&fc.att); /* cos_tilt and the rates for the checks */
-        fc_gyro_float();
-        fc_safety_step(&fc, (float)fc.safe_dt_us * 1e-6f);
-        fc.safe_phase = 0;
-        fc.safe_dt_us = 0;
     }
     /* The magnetometer is read behind the control computation; not while the IMU is being
      * re-initialised, whose register writes (fc_imu_disarmed, below) need the bus free. */
@@ -776,7 +793,7 @@ void fc_tick_core(uint32_t now_us)
     }
     bool offboard = fc.mode == FC_MODE_OFFBOARD;
     fs_phase_t before = fc.fs.phase;
-    fs_input_t fsi = {rc_ok || offboard, arm_is_armed(&fc.arm), fc.bat.crit, fc.land.landed,
+    fs_input_t fsi = {rc_ok || offboard, ARM_IS_ARMED(&fc.arm), fc.bat.crit, fc.land.landed,
                       fc.vert.acc_up_lpf};
     fs_phase_t phase = fs_update(&fc.fs, &fsi, now_us, &fc_safety_config()->fs);
     if (phase != before) {
@@ -806,11 +823,11 @@ void fc_tick_core(uint32_t now_us)
 
     /* The controllers run on usable samples only, over the frames since they last ran: a
      * missed read holds the pulses instead of feeding the PID a stale gyro. */
-    if (arm_is_armed(&fc.arm) && fc.imu_blind) {
+    if (ARM_IS_ARMED(&fc.arm) && fc.imu_blind) {
         /* No attitude at all: hold the integrators' trims and sink (fc_imu.c). */
         int32_t trim_q[3] = {fc_q4(fc.trim[0]), fc_q4(fc.trim[1]), fc_q4(fc.trim[2])};
         fc_output(fc_q4(fc.imu_blind_thr), trim_q);
-    } else if (arm_is_armed(&fc.arm)) {
+    } else if (ARM_IS_ARMED(&fc.arm)) {
         if (fc.imu_fresh) {
             if (fc.ctrl_held_frames > 1u) { /* reads were missed: the period since the last run */
                 uint8_t n = (fc.ctrl_held_frames > FC_IMU_GAP_MAX_FRAMES) ? FC_IMU_GAP_MAX_FRAMES
@@ -865,7 +882,7 @@ void fc_loop_record(uint16_t busy_ticks, uint8_t frames)
 arm_result_t fc_arm_request(bool arm, float param2, uint32_t now_us)
 {
     arm_input_t in = fc_arm_input(now_us, rc_sticks_fresh(&fc.rc, now_us, fc_rx_timeout_us()));
-    bool was_armed = arm_is_armed(&fc.arm);
+    bool was_armed = ARM_IS_ARMED(&fc.arm);
     arm_result_t r = arm_request(&fc.arm, arm, param2, &in, now_us);
     if (r == ARM_REFUSED_FLYING) {
         fc_event_push(FC_EVT_DISARM_REFUSED, 1);
@@ -880,13 +897,13 @@ arm_result_t fc_arm_request(bool arm, float param2, uint32_t now_us)
     } else if (!arm && was_armed) {
         fc_event_push(FC_EVT_DISARMED, 0);
     }
-    param_set_armed_lock(arm_is_armed(&fc.arm));
+    param_set_armed_lock(ARM_IS_ARMED(&fc.arm));
     return r;
 }
 
 bool fc_gyro_calibrate(uint32_t now_us)
 {
-    if (arm_is_armed(&fc.arm) || fc.mpu.kind == MPU_KIND_NONE) {
+    if (ARM_IS_ARMED(&fc.arm) || fc.mpu.kind == MPU_KIND_NONE) {
         return false;
     }
     fc_calibration_start(now_us);
@@ -907,7 +924,7 @@ fc_mode_result_t fc_set_mode(fc_mode_t mode, uint8_t sysid, uint32_t now_us)
 {
     if (mode == FC_MODE_OFFBOARD) {
         uint8_t gcs = (uint8_t)fc_p(P_MAV_GCS_SYSID);
-        if (!arm_is_armed(&fc.arm)) {
+        if (!ARM_IS_ARMED(&fc.arm)) {
             return FC_MODE_REFUSED_DISARMED;
         }
         if (gcs != 0u && sysid != gcs) {
@@ -932,7 +949,7 @@ fc_mode_result_t fc_set_mode(fc_mode_t mode, uint8_t sysid, uint32_t now_us)
 offb_result_t fc_offboard_setpoint(const float q[4], const float rates[3], float thrust,
                                    uint8_t type_mask, uint8_t sysid, uint32_t now_us)
 {
-    return offb_accept(&fc.offb, q, rates, thrust, type_mask, arm_is_armed(&fc.arm),
+    return offb_accept(&fc.offb, q, rates, thrust, type_mask, ARM_IS_ARMED(&fc.arm),
                        fc.mode == FC_MODE_OFFBOARD, fc_p(P_OFFB_MAX_TILT) * UNITS_DEG2RAD, sysid,
                        now_us);
 }
