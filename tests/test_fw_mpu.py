@@ -60,6 +60,35 @@ def test_mag_missing_keeps_imu_usable():
     assert m.kind == lib.MPU_KIND_9250 and m.healthy and not m.mag_present
 
 
+def _reinit(fw, m):
+    """A re-initialisation as the loop runs it: one stage per call, the waits returned."""
+    lib.mpu_reinit_begin(m)
+    waits, wait = [], ffi.new("uint32_t *")
+    delayed = fw.hal.delay_us_total
+    for _ in range(20):
+        st = lib.mpu_setup_step(m, wait)
+        if st != lib.MPU_IN_PROGRESS:
+            break
+        waits.append(wait[0])
+    return st, waits, fw.hal.delay_us_total - delayed
+
+
+def test_reinit_staged_never_busy_waits():
+    """In the loop a re-initialisation must not hold a tick: the chip reset's 100 ms and the
+    AK8963's 1 ms waits are returned to the caller, never spent in hal_delay_us."""
+    fw, m, _ = init("mpu9250", asa=(0xB0, 0x80, 0x40))
+    fw.mag.regs[0x0A] = 0x00  # powered down, as after a chip fault
+    m.mag_asa = [1.0, 1.0, 1.0]
+    st, waits, delayed = _reinit(fw, m)
+    assert st == lib.MPU_OK and delayed == 0
+    assert waits[0] == 100000 and waits.count(1000) == 4
+    assert m.healthy and m.mag_present and fw.mag.regs[0x0A] == 0x16
+    assert m.mag_asa[0] == pytest.approx((0xB0 - 128) / 256 + 1)
+    fw.mag.present = False
+    st, _, delayed = _reinit(fw, m)
+    assert st == lib.MPU_ERR_MAG and delayed == 0 and m.healthy and not m.mag_present
+
+
 def test_burst_read_big_endian_axes():
     fw, m, _ = init("mpu6050")
     fw.set_imu_bytes(struct.pack(">7h", 100, -200, 4096, -1234, 655, -6550, 32767))

@@ -66,40 +66,37 @@ static int16_t mpu_le16(const uint8_t *p)
     return (int16_t)(((uint16_t)p[1] << 8) | p[0]);
 }
 
-static bool mpu_init_mag(mpu_t *m)
+/* One AK8963 stage (MPU_SETUP_MAG_*): the next stage and its 1 ms wait, true when the
+ * magnetometer is running, false on the first failure (the IMU stays usable without it). */
+static bool mpu_mag_step(mpu_t *m, uint32_t *wait_us)
 {
     uint8_t v;
-    if (!mpu_read_regs(m, MPU_AK8963_ADDR, AK_WIA, &v, 1) || v != MPU_AK8963_WIA) {
-        return false;
+    uint8_t stage = m->setup_stage;
+    bool ok;
+    if (stage == MPU_SETUP_MAG_RESET) {
+        ok = mpu_read_regs(m, MPU_AK8963_ADDR, AK_WIA, &v, 1) && v == MPU_AK8963_WIA &&
+             mpu_write_reg(m, MPU_AK8963_ADDR, AK_CNTL2, AK_SOFT_RESET);
+    } else if (stage == MPU_SETUP_MAG_FUSE) {
+        /* Sensitivity adjustment values are only readable in fuse-ROM mode. */
+        ok = mpu_write_reg(m, MPU_AK8963_ADDR, AK_CNTL1, AK_MODE_FUSE_ROM);
+    } else if (stage == MPU_SETUP_MAG_ASA) {
+        uint8_t asa[3];
+        ok = mpu_read_regs(m, MPU_AK8963_ADDR, AK_ASAX, asa, 3);
+        for (int i = 0; ok && i < 3; i++) {
+            m->mag_asa[i] = ((float)asa[i] - 128.0f) / 256.0f + 1.0f;
+        }
+        ok = ok && mpu_write_reg(m, MPU_AK8963_ADDR, AK_CNTL1, AK_MODE_POWER_DOWN);
+    } else if (stage == MPU_SETUP_MAG_MODE) {
+        ok = mpu_write_reg(m, MPU_AK8963_ADDR, AK_CNTL1, AK_MODE_CONT2_16BIT);
+    } else {
+        m->setup_stage = MPU_SETUP_RESET;
+        m->mag_present = mpu_read_regs(m, MPU_AK8963_ADDR, AK_CNTL1, &v, 1) &&
+                         v == AK_MODE_CONT2_16BIT;
+        return m->mag_present;
     }
-    if (!mpu_write_reg(m, MPU_AK8963_ADDR, AK_CNTL2, AK_SOFT_RESET)) {
-        return false;
-    }
-    hal_delay_us(1000);
-    /* Sensitivity adjustment values are only readable in fuse-ROM mode. */
-    uint8_t asa[3];
-    if (!mpu_write_reg(m, MPU_AK8963_ADDR, AK_CNTL1, AK_MODE_FUSE_ROM)) {
-        return false;
-    }
-    hal_delay_us(1000);
-    if (!mpu_read_regs(m, MPU_AK8963_ADDR, AK_ASAX, asa, 3)) {
-        return false;
-    }
-    for (int i = 0; i < 3; i++) {
-        m->mag_asa[i] = ((float)asa[i] - 128.0f) / 256.0f + 1.0f;
-    }
-    if (!mpu_write_reg(m, MPU_AK8963_ADDR, AK_CNTL1, AK_MODE_POWER_DOWN)) {
-        return false;
-    }
-    hal_delay_us(1000);
-    if (!mpu_write_reg(m, MPU_AK8963_ADDR, AK_CNTL1, AK_MODE_CONT2_16BIT)) {
-        return false;
-    }
-    hal_delay_us(1000);
-    if (!mpu_read_regs(m, MPU_AK8963_ADDR, AK_CNTL1, &v, 1) || v != AK_MODE_CONT2_16BIT) {
-        return false;
-    }
-    return true;
+    m->setup_stage = ok ? (uint8_t)(stage + 1u) : (uint8_t)MPU_SETUP_RESET;
+    *wait_us = 1000u;
+    return ok;
 }
 
 /* One stage of the configuration; MPU_IN_PROGRESS with *wait_us = how long to wait before the
@@ -108,6 +105,13 @@ static bool mpu_init_mag(mpu_t *m)
 mpu_status_t mpu_setup_step(mpu_t *m, uint32_t *wait_us)
 {
     *wait_us = 0;
+    if (m->setup_stage >= MPU_SETUP_MAG_RESET) {
+        if (!mpu_mag_step(m, wait_us)) {
+            m->mag_present = false;
+            return MPU_ERR_MAG;
+        }
+        return (m->setup_stage == MPU_SETUP_RESET) ? MPU_OK : MPU_IN_PROGRESS;
+    }
     if (m->setup_stage == MPU_SETUP_RESET) {
         uint8_t who;
         hal_i2c_status_t st = hal_i2c_read(MPU_ADDR, REG_WHO_AM_I, &who, 1);
@@ -153,10 +157,9 @@ mpu_status_t mpu_setup_step(mpu_t *m, uint32_t *wait_us)
     m->healthy = true;
     m->consecutive_errors = 0;
     if (m->kind == MPU_KIND_9250) {
-        m->mag_present = mpu_init_mag(m);
-        if (!m->mag_present) {
-            return MPU_ERR_MAG;
-        }
+        m->mag_present = false;
+        m->setup_stage = MPU_SETUP_MAG_RESET;
+        return MPU_IN_PROGRESS; /* at once: the AK8963 needs no wait before its first stage */
     }
     return MPU_OK;
 }

@@ -30,7 +30,17 @@ typedef enum {
     MPU_IN_PROGRESS = 5     /* mpu_setup_step: call again after the wait */
 } mpu_status_t;
 
-enum { MPU_SETUP_RESET = 0, MPU_SETUP_CONFIGURE = 1 };
+/* The AK8963's stages follow the MPU's, each after a 1 ms wait: none of them busy-waits, so a
+ * re-initialisation in the loop never holds a tick. */
+enum {
+    MPU_SETUP_RESET = 0,
+    MPU_SETUP_CONFIGURE = 1,
+    MPU_SETUP_MAG_RESET = 2,
+    MPU_SETUP_MAG_FUSE = 3,
+    MPU_SETUP_MAG_ASA = 4,
+    MPU_SETUP_MAG_MODE = 5,
+    MPU_SETUP_MAG_CHECK = 6
+};
 
 typedef struct {
     mpu_kind_t kind;

@@ -26,6 +26,7 @@ from megafc.sil.chips import AK8963_ADDR, AK_ST1, MPU_ADDR, REG_ACCEL_XOUT_H, ST
 from megafc.sil.native import ParamError
 
 ADC_REF_MV = 5000.0
+REG_TEMP_OUT_L = 0x42  # MPU6050/9250 TEMP_OUT_L
 TICK_CYCLES = harness.FRAME_CYCLES
 BOOT_LIMIT_TICKS = 500  # 2 s: the image reaches its loop after ~0.12 s (IMU reset waits)
 PARAM_REPLY_TICKS = 100  # 0.4 s for a PARAM_VALUE (the link carries one in ~1 ms)
@@ -100,6 +101,11 @@ class HilBackend:
             if chip.gate or chip.clear:
                 h.i2c_wire(chip.addr, chip.gate, chip.clear)
         self._has_mag = any(c.addr == AK8963_ADDR for c in chips)
+        # Until the flight's first tick the registers hold one still sample (boot, parameter
+        # sets: ~100 ticks); bit-identical reads are what a frozen chip gives, and the firmware
+        # faulted and re-initialised the IMU at 0.4 s of every HIL run. A real still board has
+        # noise: the temperature's last bit flips until the plant's samples arrive.
+        h.i2c_noise(MPU_ADDR, REG_TEMP_OUT_L)
         self._params.clear()
         self._armed = h.enums["ARM_ARMED"]
         for f in SAMPLE_FIELDS:
@@ -176,6 +182,7 @@ class HilBackend:
         del now_us  # the harness keeps its own clock
         if not self._flying:
             self._flying = True
+            self._hil().i2c_noise(MPU_ADDR, 0)  # the plant's samples from here on
             self.stats_reset()  # the board figures cover the flight, not the boot
             self._tx.clear()  # the parameter replies of the set-up are not the flight's
         w = self._writes
