@@ -48,8 +48,14 @@ AVR_MMCU_INC := $(if $(AVR_SIMAVR_INC),-idirafter $(AVR_SIMAVR_INC)/simavr/avr)
 # push/pop sequences in every function: 2.8 KB less flash for about 1,000 cycles on the worst
 # 4 ms tick (measured in simavr, `make bench`).
 # -mstrict-X: X only as a pointer the way the hardware addresses with it: 574 B less flash and
-# ~150 cycles less on the armed tick. -mrelax (call -> rcall) would save 1.4 KB more, but that
-# image never armed in the calibrated-compass HIL hover (`make bench`): left off.
+# ~150 cycles less on the armed tick.
+# -mrelax (compiler and linker: call/jmp -> rcall/rjmp where the target is near): 1,302 B less
+# flash and ~130 cycles less on the armed hover. An earlier image built this way never armed in
+# the calibrated-compass HIL hover: not a relaxation fault but a firmware timing dependency that
+# the shifted timing exposed (the IMU's staged re-initialisation read WHO_AM_I while the
+# magnetometer's background read held the bus, took the BUSY for a bus error and retried 2 s
+# later in the same phase; arming saw the IMU fault). fc.c no longer starts a magnetometer read
+# while the IMU is being re-initialised; see the README (Benchmarks).
 # -fshort-enums: an enum takes the smallest integer type that holds its values (one byte for
 # every enum here): 900 B less flash, 17 B less SRAM. Only the AVR objects are built this way;
 # the harness reads fc_t's layout from this same compiler and these flags (sim_hil.mk).
@@ -57,11 +63,11 @@ AVR_MMCU_INC := $(if $(AVR_SIMAVR_INC),-idirafter $(AVR_SIMAVR_INC)/simavr/avr)
 # 633 B of SRAM, measured) does not fit next to everything else in 64 KB; `make firmware
 # AVR_ONBOARD_MAGCAL=1` builds it in (see the README).
 AVR_CFLAGS := -mmcu=$(AVR_MCU) -DF_CPU=$(AVR_F_CPU) -DFC_ONBOARD_MAGCAL=$(AVR_ONBOARD_MAGCAL) \
-	-Os -g -mcall-prologues -mstrict-X -fshort-enums $(FC_CSTD) $(FC_WARN) \
+	-Os -g -mcall-prologues -mrelax -mstrict-X -fshort-enums $(FC_CSTD) $(FC_WARN) \
 	-ffunction-sections -fdata-sections $(AVR_EXTRA_INC) -I$(AVR_SRC_DIR) \
 	-isystem $(AVR_ROOT)/build/mavlink \
 	$(AVR_MMCU_INC) -MMD -MP
-AVR_LDFLAGS := -mmcu=$(AVR_MCU) -Wl,--gc-sections \
+AVR_LDFLAGS := -mmcu=$(AVR_MCU) -mrelax -Wl,--gc-sections \
 	-Wl,--undefined=_mmcu,--section-start=.mmcu=0x910000
 
 AVR_SRCS = $(addprefix $(AVR_SRC_DIR)/,$(FC_SRCS)) \
