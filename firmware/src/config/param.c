@@ -10,18 +10,59 @@
 #include <stddef.h>
 
 /* The table lives in flash on the AVR (names alone would cost ~1 KB of SRAM), packed: names
- * back to back with their offsets, one byte for type and rule, and in-flight bounds only for
- * the PARAM_FLIGHT_IN rows. Unpacked (16-byte names, five floats a row) it took 4.0 KB. */
+ * back to back with their offsets, one byte for type and rule, in-flight bounds only for the
+ * PARAM_FLIGHT_IN rows, and every default and bound as a 16-bit decimal code (below). Unpacked
+ * (16-byte names, five floats a row) it took 4.0 KB; with floats, 2.9 KB. */
+
+/* A decimal code: m * 8 + e for the value m / 10^e (m in -4096..4095, e in 0..4). The compiler
+ * picks the smallest e whose decoding gives back exactly the float the table's literal spells:
+ * m / 10^e rounds the same real number the literal does (one correctly rounded division of two
+ * exact floats), so no value moves by a bit. A literal with no such code stops the build
+ * (param_code_check). Decoding costs an integer-to-float conversion, and a division for a
+ * fraction; it runs only on sets, loads and defaults, never in the loop. */
+#define PARAM_P10(e) ((e) == 0 ? 1.0f : (e) == 1 ? 10.0f : (e) == 2 ? 100.0f : (e) == 3 ? 1000.0f : 10000.0f)
+#define PARAM_RND(x) ((int32_t)((x) < 0.0f ? (x) - 0.5f : (x) + 0.5f))
+#define PARAM_FITS(x, e) \
+    (PARAM_RND((x) * PARAM_P10(e)) >= -4096 && PARAM_RND((x) * PARAM_P10(e)) <= 4095 && \
+     (float)PARAM_RND((x) * PARAM_P10(e)) / PARAM_P10(e) == (x))
+#define PARAM_EXP(x) \
+    (PARAM_FITS(x, 0) ? 0 : PARAM_FITS(x, 1) ? 1 : PARAM_FITS(x, 2) ? 2 : PARAM_FITS(x, 3) ? 3 \
+     : PARAM_FITS(x, 4) ? 4 : 7)
+#define PARAM_CODE(x) ((uint16_t)(PARAM_RND((x) * PARAM_P10(PARAM_EXP(x))) * 8 + PARAM_EXP(x)))
+
 typedef struct {
     uint8_t kind; /* type | rule << 2 */
-    float def, lo, hi;
+    uint16_t def, lo, hi; /* decimal codes */
 } param_def_t;
 
 /* The row's last column arrives expanded (param.h): rule, in-flight low, in-flight high. */
 #define PARAM_KIND_OF(type, rule, flo, fhi) (uint8_t)((type) | ((rule) << 2))
-#define PARAM_DEF_ENTRY(id, type, def, lo, hi, rule) {PARAM_KIND_OF(type, rule), def, lo, hi},
+#define PARAM_DEF_ENTRY(id, type, def, lo, hi, rule) \
+    {PARAM_KIND_OF(type, rule), PARAM_CODE(def), PARAM_CODE(lo), PARAM_CODE(hi)},
 static const param_def_t param_defs[PARAM_COUNT] HAL_ROM = {PARAM_LIST(PARAM_DEF_ENTRY)};
 #undef PARAM_DEF_ENTRY
+
+/* Every literal has a code: exponent 7 (none found) anywhere divides by zero in this constant
+ * initializer, which stops the build (the float comparisons rule out a negative array size). */
+#define PARAM_RULE_OK(rule, flo, fhi) (PARAM_EXP(flo) != 7 && PARAM_EXP(fhi) != 7)
+#define PARAM_CODE_OK(id, type, def, lo, hi, rule) \
+    && PARAM_EXP(def) != 7 && PARAM_EXP(lo) != 7 && PARAM_EXP(hi) != 7 && PARAM_RULE_OK(rule)
+static const uint8_t param_code_check __attribute__((unused)) =
+    1 / (int)(1 PARAM_LIST(PARAM_CODE_OK));
+#undef PARAM_CODE_OK
+
+static float param_decode(uint16_t code)
+{
+    static const float p10[4] HAL_ROM = {10.0f, 100.0f, 1000.0f, 10000.0f};
+    uint8_t e = (uint8_t)(code & 7u);
+    float v = (float)(int16_t)(((int16_t)code - (int16_t)e) / 8);
+    if (e != 0u) {
+        float d;
+        hal_rom_read(&d, &p10[e - 1u], sizeof(d));
+        v /= d;
+    }
+    return v;
+}
 
 /* Every name with exactly its own length: the member offsets are the names' addresses. */
 typedef struct {
@@ -44,14 +85,17 @@ static const uint16_t param_name_at[PARAM_COUNT] HAL_ROM = {
 
 /* In-flight bounds of the PARAM_FL_RANGE rows, in table order (the other rows add nothing). */
 typedef struct {
-    float lo, hi;
+    uint16_t lo, hi; /* decimal codes */
 } param_bounds_t;
+typedef struct {
+    float lo, hi;
+} param_range_t;
 #define PARAM_BOUNDS_OF(rule, flo, fhi) PARAM_BOUNDS_##rule(flo, fhi)
-#define PARAM_BOUNDS_PARAM_FL_RANGE(flo, fhi) {flo, fhi},
+#define PARAM_BOUNDS_PARAM_FL_RANGE(flo, fhi) {PARAM_CODE(flo), PARAM_CODE(fhi)},
 #define PARAM_BOUNDS_PARAM_FL_ANY(flo, fhi)
 #define PARAM_BOUNDS_PARAM_FL_GROUND(flo, fhi)
 #define PARAM_BOUNDS_ENTRY(id, type, def, lo, hi, rule) PARAM_BOUNDS_OF(rule)
-static const param_bounds_t param_bounds[] HAL_ROM = {PARAM_LIST(PARAM_BOUNDS_ENTRY){0.0f, 0.0f}};
+static const param_bounds_t param_bounds[] HAL_ROM = {PARAM_LIST(PARAM_BOUNDS_ENTRY){0u, 0u}};
 #undef PARAM_BOUNDS_ENTRY
 
 float param_values[PARAM_COUNT];
@@ -89,7 +133,7 @@ static uint8_t param_rule_of(const param_def_t *d)
 }
 
 /* The in-flight bounds of a PARAM_FL_RANGE row: its place among those rows. */
-static param_bounds_t param_bounds_of(uint16_t id)
+static param_range_t param_bounds_of(uint16_t id)
 {
     uint8_t k = 0;
     for (uint16_t i = 0; i < id; i++) {
@@ -99,7 +143,8 @@ static param_bounds_t param_bounds_of(uint16_t id)
     }
     param_bounds_t b;
     hal_rom_read(&b, &param_bounds[k], sizeof(b));
-    return b;
+    param_range_t r = {param_decode(b.lo), param_decode(b.hi)};
+    return r;
 }
 
 void param_init_defaults(void)
@@ -120,7 +165,7 @@ param_result_t param_check(uint16_t id, float value)
     }
     param_def_t d;
     param_def(id, &d);
-    if (value < d.lo || value > d.hi) {
+    if (value < param_decode(d.lo) || value > param_decode(d.hi)) {
         return PARAM_ERR_RANGE;
     }
     if ((d.kind & 3u) == PARAM_T_INT && value != floorf(value)) {
@@ -132,7 +177,7 @@ param_result_t param_check(uint16_t id, float value)
             return PARAM_ERR_ARMED;
         }
         if (rule == PARAM_FL_RANGE) {
-            param_bounds_t b = param_bounds_of(id);
+            param_range_t b = param_bounds_of(id);
             if (value < b.lo || value > b.hi) {
                 return PARAM_ERR_FLIGHT_RANGE;
             }
@@ -209,19 +254,19 @@ uint8_t param_type(uint16_t id)
 float param_default(uint16_t id)
 {
     param_def_t d;
-    return param_def_of(id, &d) ? d.def : 0.0f;
+    return param_def_of(id, &d) ? param_decode(d.def) : 0.0f;
 }
 
 float param_min(uint16_t id)
 {
     param_def_t d;
-    return param_def_of(id, &d) ? d.lo : 0.0f;
+    return param_def_of(id, &d) ? param_decode(d.lo) : 0.0f;
 }
 
 float param_max(uint16_t id)
 {
     param_def_t d;
-    return param_def_of(id, &d) ? d.hi : 0.0f;
+    return param_def_of(id, &d) ? param_decode(d.hi) : 0.0f;
 }
 
 uint8_t param_flight_rule(uint16_t id)
