@@ -28,11 +28,16 @@ enum {
 #define MAV_AUTH_GESTURE_HOLD_US 5000000u
 
 /* 1 minute in 10 us units: how far behind the board's clock a new stream may start. */
-#define MAV_AUTH_NEW_STREAM_WINDOW 6000000ull
+#define MAV_AUTH_NEW_STREAM_WINDOW 6000000u
+
+/* Timestamps as the signature carries them: 48 bits, little-endian, in 10 us units. Compared and
+ * advanced byte by byte: 64-bit arithmetic on the AVR is inline and long (each comparison of two
+ * uint64_t in memory was ~90 bytes of code). */
+enum { MAV_TS_LEN = 6 };
 
 typedef struct {
     uint8_t sysid, compid, link;
-    uint64_t ts;
+    uint8_t ts[MAV_TS_LEN]; /* all zero: a free window */
 } mav_auth_stream_t;
 
 typedef struct {
@@ -40,9 +45,9 @@ typedef struct {
     bool have_key;
 
     /* clock */
-    uint64_t ts;          /* board clock */
-    uint64_t floor_ts;    /* persisted before boot: nothing at or below it is accepted */
-    uint64_t saved_ts;    /* last value written to a slot */
+    uint8_t ts[MAV_TS_LEN];       /* board clock */
+    uint8_t floor_ts[MAV_TS_LEN]; /* persisted before boot: nothing at or below it is accepted */
+    uint8_t saved_ts[MAV_TS_LEN]; /* last value written to a slot */
     uint32_t clock_us;    /* now_us the clock was last advanced to */
     uint32_t saved_us;
     uint8_t ts_slot, ts_count;
@@ -101,6 +106,38 @@ static void mav_auth_put48(uint8_t *p, uint64_t v)
     }
 }
 
+/* a > b: 1, a < b: -1, equal: 0. */
+static int8_t mav_ts_cmp(const uint8_t *a, const uint8_t *b)
+{
+    for (uint8_t i = MAV_TS_LEN; i-- > 0;) {
+        if (a[i] != b[i]) {
+            return (a[i] > b[i]) ? 1 : -1;
+        }
+    }
+    return 0;
+}
+
+static bool mav_ts_zero(const uint8_t *a)
+{
+    uint8_t any = 0;
+    for (uint8_t i = 0; i < MAV_TS_LEN; i++) {
+        any |= a[i];
+    }
+    return any == 0u;
+}
+
+/* a += x (48 bits hold 89 years of 10 us units: no overflow). */
+static void mav_ts_add(uint8_t *a, uint32_t x)
+{
+    uint16_t c = 0;
+    for (uint8_t i = 0; i < MAV_TS_LEN; i++) {
+        c = (uint16_t)(c + a[i] + (uint8_t)x);
+        a[i] = (uint8_t)c;
+        c >>= 8;
+        x >>= 8;
+    }
+}
+
 /* Byte i of the key record: magic, key, CRC16 (little-endian), magic again. */
 static uint8_t mav_auth_key_byte(uint8_t i)
 {
@@ -132,14 +169,14 @@ static void mav_auth_load(void)
         if (mav_auth_check8(img, EEMAP_SIGN_TS_LEN - 1u) != img[EEMAP_SIGN_TS_LEN - 1u]) {
             continue;
         }
-        uint64_t ts = mav_auth_get48(img);
-        if (ts >= auth.floor_ts) {
-            auth.floor_ts = ts;
+        if (mav_ts_cmp(img, auth.floor_ts) >= 0) { /* the slot's first 6 bytes: the timestamp */
+            memcpy(auth.floor_ts, img, MAV_TS_LEN);
             auth.ts_slot = s;
             auth.ts_count = img[6];
         }
     }
-    auth.ts = auth.saved_ts = auth.floor_ts;
+    memcpy(auth.ts, auth.floor_ts, MAV_TS_LEN);
+    memcpy(auth.saved_ts, auth.floor_ts, MAV_TS_LEN);
 }
 
 /* Starts writing the current clock into the next slot (older slots stay valid meanwhile). */
@@ -147,13 +184,13 @@ static void mav_auth_save_ts(void)
 {
     auth.ts_slot = (uint8_t)((auth.ts_slot + 1u) % EEMAP_SIGN_TS_SLOTS);
     auth.ts_count++;
-    mav_auth_put48(auth.ts_image, auth.ts);
+    memcpy(auth.ts_image, auth.ts, MAV_TS_LEN);
     auth.ts_image[6] = auth.ts_count;
     auth.ts_image[7] = mav_auth_check8(auth.ts_image, EEMAP_SIGN_TS_LEN - 1u);
     auth.ts_addr = (uint16_t)(EEMAP_SIGN_TS + auth.ts_slot * EEMAP_SIGN_TS_LEN);
     /* The check byte goes first as its complement: a torn slot never reads as valid. */
     auth.ts_write = 1;
-    auth.saved_ts = auth.ts;
+    memcpy(auth.saved_ts, auth.ts, MAV_TS_LEN);
     auth_stats.ts_saves++;
 }
 
@@ -203,7 +240,7 @@ static void mav_auth_clock(uint32_t now_us)
     uint32_t d = now_us - auth.clock_us;
     if (d >= 100000u) { /* 0.1 s steps: one 32-bit division per step, not per tick */
         uint32_t units = d / 10u;
-        auth.ts += units;
+        mav_ts_add(auth.ts, units);
         auth.clock_us += units * 10u;
     }
 }
@@ -260,7 +297,7 @@ static mav_auth_stream_t *mav_auth_stream(const mavlink_message_t *m)
 {
     for (uint8_t i = 0; i < MAV_AUTH_STREAMS; i++) {
         mav_auth_stream_t *s = &auth.streams[i];
-        if (s->ts != 0u && s->sysid == m->sysid && s->compid == m->compid &&
+        if (!mav_ts_zero(s->ts) && s->sysid == m->sysid && s->compid == m->compid &&
             s->link == m->signature[0]) {
             return s;
         }
@@ -271,16 +308,19 @@ static mav_auth_stream_t *mav_auth_stream(const mavlink_message_t *m)
 /* Freshness of a frame's timestamp; the stream's window moves only after a good signature. */
 static bool mav_auth_fresh(const mavlink_message_t *m)
 {
-    uint64_t ts = mav_auth_get48(&m->signature[MAV_AUTH_SIG_OFS_TS]);
+    const uint8_t *ts = &m->signature[MAV_AUTH_SIG_OFS_TS];
     const mav_auth_stream_t *s = mav_auth_stream(m);
     if (s != NULL) {
-        return ts > s->ts;
+        return mav_ts_cmp(ts, s->ts) > 0;
     }
-    if (ts <= auth.floor_ts || ts + MAV_AUTH_NEW_STREAM_WINDOW < auth.ts) {
+    uint8_t late[MAV_TS_LEN]; /* ts + the window: must not be behind the board's clock */
+    memcpy(late, ts, MAV_TS_LEN);
+    mav_ts_add(late, MAV_AUTH_NEW_STREAM_WINDOW);
+    if (mav_ts_cmp(ts, auth.floor_ts) <= 0 || mav_ts_cmp(late, auth.ts) < 0) {
         return false;
     }
     for (uint8_t i = 0; i < MAV_AUTH_STREAMS; i++) {
-        if (auth.streams[i].ts == 0u) {
+        if (mav_ts_zero(auth.streams[i].ts)) {
             return true; /* room for a new stream */
         }
     }
@@ -289,10 +329,10 @@ static bool mav_auth_fresh(const mavlink_message_t *m)
 
 static void mav_auth_accept(const mavlink_message_t *m)
 {
-    uint64_t ts = mav_auth_get48(&m->signature[MAV_AUTH_SIG_OFS_TS]);
+    const uint8_t *ts = &m->signature[MAV_AUTH_SIG_OFS_TS];
     mav_auth_stream_t *s = mav_auth_stream(m);
     for (uint8_t i = 0; s == NULL && i < MAV_AUTH_STREAMS; i++) {
-        if (auth.streams[i].ts == 0u) {
+        if (mav_ts_zero(auth.streams[i].ts)) {
             s = &auth.streams[i];
             s->sysid = m->sysid;
             s->compid = m->compid;
@@ -300,10 +340,10 @@ static void mav_auth_accept(const mavlink_message_t *m)
         }
     }
     if (s != NULL) {
-        s->ts = ts;
+        memcpy(s->ts, ts, MAV_TS_LEN);
     }
-    if (ts > auth.ts) {
-        auth.ts = ts;
+    if (mav_ts_cmp(ts, auth.ts) > 0) {
+        memcpy(auth.ts, ts, MAV_TS_LEN);
     }
     auth_stats.verified++;
 }
@@ -445,7 +485,7 @@ const mavlink_message_t *mav_auth_poll(uint32_t now_us, mav_auth_verdict_t *verd
     mav_auth_clock(now_us);
     mav_auth_eeprom_step();
     mav_auth_gesture(now_us);
-    if (auth.have_key && auth.ts > auth.saved_ts && auth.ts_write == 0u &&
+    if (auth.have_key && mav_ts_cmp(auth.ts, auth.saved_ts) > 0 && auth.ts_write == 0u &&
         auth_stats.verified != 0u && (uint32_t)(now_us - auth.saved_us) >= MAV_AUTH_SAVE_EVERY_US) {
         auth.saved_us = now_us;
         mav_auth_save_ts();
@@ -524,8 +564,10 @@ mav_auth_setup_t mav_auth_setup(const uint8_t key[MAV_AUTH_KEY_LEN], uint64_t in
     memcpy(auth.key, key, MAV_AUTH_KEY_LEN);
     memset(auth.streams, 0, sizeof(auth.streams));
     auth.hashing = false;
-    if (initial_ts > auth.ts) {
-        auth.ts = initial_ts;
+    uint8_t initial[MAV_TS_LEN];
+    mav_auth_put48(initial, initial_ts);
+    if (mav_ts_cmp(initial, auth.ts) > 0) {
+        memcpy(auth.ts, initial, MAV_TS_LEN);
     }
     auth.key_write = 1;
     if (auth.have_key) {
@@ -558,7 +600,7 @@ bool mav_auth_take_gesture_clear(void)
 
 uint64_t mav_auth_timestamp(void)
 {
-    return auth.ts;
+    return mav_auth_get48(auth.ts);
 }
 
 const mav_auth_stats_t *mav_auth_stats(void)
