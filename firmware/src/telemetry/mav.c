@@ -597,12 +597,17 @@ static uint8_t mav_cmd_calibration(const mav_cmd_t *c, uint32_t now_us, int32_t 
     if (mav_setup_command(c->command, c->p, now_us, &setup_result, param2)) {
         return setup_result; /* six-position accelerometer, ESC calibration */
     }
+    /* Gyro (param1 = 1) and board level (param5 = 2, what "level horizon" sends) only: every
+     * other parameter 0 (NaN is not). */
+    for (uint8_t i = 0; i < 7u; i++) {
+        float v = c->p[i];
+        if (v != 0.0f && !(i == 0u && v == 1.0f) && !(i == 4u && v == 2.0f)) {
+            return MAV_RESULT_UNSUPPORTED;
+        }
+    }
     bool gyro = c->p[0] == 1.0f;
-    bool level = c->p[4] == 2.0f; /* board level (what "level horizon" sends) */
-    bool other = c->p[1] != 0.0f || c->p[2] != 0.0f || c->p[3] != 0.0f ||
-                 (c->p[4] != 0.0f && !level) || c->p[5] != 0.0f || c->p[6] != 0.0f ||
-                 (c->p[0] != 0.0f && !gyro);
-    if (other || (!gyro && !level)) {
+    bool level = c->p[4] == 2.0f;
+    if (!gyro && !level) {
         return MAV_RESULT_UNSUPPORTED;
     }
     if (mav_armed()) {
