@@ -41,6 +41,14 @@ static void mav_uart_send(const uint8_t *buf, uint16_t len);
  * one copy, not through pointers into a packed struct. */
 typedef char mav_raw_imu_layout_check[(offsetof(mavlink_raw_imu_t, zmag) ==
                                        offsetof(mavlink_raw_imu_t, xacc) + 16u) ? 1 : -1];
+/* COMMAND_LONG's param1..param7 are its first seven floats, COMMAND_INT's param1..param4 its first
+ * four: copied into mav_cmd_t.p as a block. */
+typedef char mav_cmd_layout_check[(offsetof(mavlink_command_long_t, param1) == 0u &&
+                                   offsetof(mavlink_command_long_t, param7) == 24u &&
+                                   offsetof(mavlink_command_int_t, param1) == 0u &&
+                                   offsetof(mavlink_command_int_t, param4) == 12u)
+                                      ? 1
+                                      : -1];
 
 /* ---- message table ---------------------------------------------------------------------- */
 /* Received messages only (sending passes the CRC extra itself). Sorted by id. */
@@ -847,7 +855,10 @@ static void mav_refuse(const mavlink_message_t *msg, const mav_auth_msg_t *am)
 
 static void mav_handle(const mavlink_message_t *msg)
 {
-    switch (msg->msgid) {
+    if (msg->msgid > 0xFFFFu) {
+        return; /* every message handled here has a 16-bit id: two-byte comparisons below */
+    }
+    switch ((uint16_t)msg->msgid) {
     case MAVLINK_MSG_ID_PARAM_REQUEST_LIST: {
         mavlink_param_request_list_t p;
         MAV_DECODE(PARAM_REQUEST_LIST, msg, &p);
@@ -867,8 +878,9 @@ static void mav_handle(const mavlink_message_t *msg)
         mavlink_command_long_t c;
         MAV_DECODE(COMMAND_LONG, msg, &c);
         if (mav_for_us(c.target_system, c.target_component)) {
-            mav_cmd_t cmd = {c.command, {c.param1, c.param2, c.param3, c.param4, c.param5,
-                                         c.param6, c.param7}};
+            mav_cmd_t cmd;
+            cmd.command = c.command;
+            memcpy(cmd.p, &c, sizeof(cmd.p)); /* param1 .. param7 */
             mav_handle_command(&cmd, msg->sysid, msg->compid);
         }
         break;
@@ -877,8 +889,12 @@ static void mav_handle(const mavlink_message_t *msg)
         mavlink_command_int_t c;
         MAV_DECODE(COMMAND_INT, msg, &c);
         if (mav_for_us(c.target_system, c.target_component)) {
-            mav_cmd_t cmd = {c.command, {c.param1, c.param2, c.param3, c.param4, (float)c.x,
-                                         (float)c.y, c.z}};
+            mav_cmd_t cmd;
+            cmd.command = c.command;
+            memcpy(cmd.p, &c, 4u * sizeof(float)); /* param1 .. param4 */
+            cmd.p[4] = (float)c.x;
+            cmd.p[5] = (float)c.y;
+            cmd.p[6] = c.z;
             mav_handle_command(&cmd, msg->sysid, msg->compid);
         }
         break;
