@@ -77,22 +77,11 @@ static const param_names_t param_names HAL_ROM = {
     PARAM_LIST(PARAM_NAME_INIT)
 #undef PARAM_NAME_INIT
 };
-/* Each name's size with its NUL: a name's place is the sum of the sizes before it (one byte a
- * row, not a two-byte offset; a lookup by index adds up to PARAM_COUNT bytes). */
-static const uint8_t param_name_size[PARAM_COUNT] HAL_ROM = {
-#define PARAM_NAME_SIZE(id, type, def, lo, hi, rule) (uint8_t)sizeof(#id),
-    PARAM_LIST(PARAM_NAME_SIZE)
-#undef PARAM_NAME_SIZE
+static const uint16_t param_name_at[PARAM_COUNT] HAL_ROM = {
+#define PARAM_NAME_OFS(id, type, def, lo, hi, rule) (uint16_t)offsetof(param_names_t, n_##id),
+    PARAM_LIST(PARAM_NAME_OFS)
+#undef PARAM_NAME_OFS
 };
-
-static const char *param_name_at(uint16_t id)
-{
-    uint16_t at = 0;
-    for (uint16_t i = 0; i < id; i++) {
-        at = (uint16_t)(at + hal_rom_byte(&param_name_size[i]));
-    }
-    return (const char *)&param_names + at;
-}
 
 /* In-flight bounds of the PARAM_FL_RANGE rows, in table order (the other rows add nothing). */
 typedef struct {
@@ -211,8 +200,10 @@ param_result_t param_set(uint16_t id, float value)
  * one or two): a lookup by name costs little more than one pass over the table. */
 int16_t param_find(const char *name)
 {
-    const char *n = (const char *)&param_names;
-    for (uint16_t i = 0; i < PARAM_COUNT; n += hal_rom_byte(&param_name_size[i]), i++) {
+    for (uint16_t i = 0; i < PARAM_COUNT; i++) {
+        uint16_t at;
+        hal_rom_read(&at, &param_name_at[i], sizeof(at));
+        const char *n = (const char *)&param_names + at;
         uint8_t k = 0;
         for (;;) {
             char c = (char)hal_rom_byte(n + k);
@@ -231,7 +222,9 @@ void param_name(uint16_t id, char *out)
 {
     memset(out, 0, PARAM_NAME_LEN + 1);
     if (id < PARAM_COUNT) {
-        const char *n = param_name_at(id);
+        uint16_t at;
+        hal_rom_read(&at, &param_name_at[id], sizeof(at));
+        const char *n = (const char *)&param_names + at;
         for (uint8_t i = 0; i < PARAM_NAME_LEN; i++) {
             char c = (char)hal_rom_byte(n + i);
             if (c == '\0') {
