@@ -1519,9 +1519,10 @@ void mav_tick(uint32_t now_us)
         mav.reply_credit = (uint16_t)(mav.reply_credit + MAV_REPLY_BYTES_PER_TICK);
     }
     mav_auth_verdict_t v = MAV_AUTH_ALLOW;
-    mav_auth_msg_t am;
-    const mavlink_message_t *verified = mav_auth_poll(now_us, &v, &am);
+    const mavlink_message_t *verified = mav_auth_poll(now_us, &v);
     if (verified != NULL) {
+        mav_auth_msg_t am;
+        mav_auth_describe(verified, &am); /* as the gate saw it: the same bytes */
         mav_gate(verified, &am, v);
     }
     if (mav_auth_take_gesture_clear()) {

@@ -55,8 +55,7 @@ typedef struct {
     mav_auth_stream_t streams[MAV_AUTH_STREAMS];
 
     /* verifier */
-    mavlink_message_t queue[MAV_AUTH_QUEUE];
-    mav_auth_msg_t queue_am[MAV_AUTH_QUEUE];
+    mavlink_message_t queue[MAV_AUTH_QUEUE]; /* verbatim: mav.c describes them again */
     uint8_t queued;
     bool handed_out;      /* queue[0] was returned by the last poll: drop it on the next */
     sha256_block_t sha;
@@ -383,7 +382,6 @@ mav_auth_verdict_t mav_auth_gate(const mavlink_message_t *msg, const mav_auth_ms
         return mav_auth_refuse(MAV_AUTH_BUSY);
     }
     memcpy(&auth.queue[slot], msg, sizeof(mavlink_message_t));
-    auth.queue_am[slot] = *am;
     auth.queued++;
     return MAV_AUTH_PENDING;
 }
@@ -479,8 +477,7 @@ static void mav_auth_gesture(uint32_t now_us)
     }
 }
 
-const mavlink_message_t *mav_auth_poll(uint32_t now_us, mav_auth_verdict_t *verdict,
-                                       mav_auth_msg_t *am)
+const mavlink_message_t *mav_auth_poll(uint32_t now_us, mav_auth_verdict_t *verdict)
 {
     mav_auth_clock(now_us);
     mav_auth_eeprom_step();
@@ -495,7 +492,6 @@ const mavlink_message_t *mav_auth_poll(uint32_t now_us, mav_auth_verdict_t *verd
         return NULL;
     }
     mavlink_message_t *m = &auth.queue[0];
-    *am = auth.queue_am[0];
     if (!auth.have_key) {
         *verdict = mav_auth_refuse(MAV_AUTH_BAD_SIGNATURE); /* key cleared while it waited */
         auth.hashing = false;
@@ -518,7 +514,6 @@ static void mav_auth_pop(void)
         auth.handed_out = false;
         auth.queued--;
         memmove(&auth.queue[0], &auth.queue[1], auth.queued * sizeof(mavlink_message_t));
-        memmove(&auth.queue_am[0], &auth.queue_am[1], auth.queued * sizeof(mav_auth_msg_t));
     }
 }
 

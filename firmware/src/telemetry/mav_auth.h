@@ -98,11 +98,11 @@ bool mav_auth_should_say(uint8_t sysid, uint32_t now_us);
 /* The sysid that may command (MAV_GCS_SYSID), 0 = anyone. */
 uint8_t mav_auth_gcs(void);
 /* Once per tick, first: returns a queued frame once it is decided, with the verdict (ALLOW:
- * handle it; otherwise refused) and its description, or NULL. The frame stays valid until
- * mav_auth_work(). Also advances the clock, writes EEPROM in the background and watches the
- * stick gesture that clears the key. */
-const struct __mavlink_message *mav_auth_poll(uint32_t now_us, mav_auth_verdict_t *verdict,
-                                              mav_auth_msg_t *am);
+ * handle it; otherwise refused), or NULL. The frame is the one the gate queued, byte for byte
+ * (its description is the caller's to redo). It stays valid until mav_auth_work(). Also
+ * advances the clock, writes EEPROM in the background and watches the stick gesture that
+ * clears the key. */
+const struct __mavlink_message *mav_auth_poll(uint32_t now_us, mav_auth_verdict_t *verdict);
 /* Once per tick, last: hashing in what the tick leaves over. */
 void mav_auth_work(void);
 /* SETUP_SIGNING that passed the gate: an all-zero key clears signing. */
