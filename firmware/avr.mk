@@ -56,6 +56,10 @@ AVR_MMCU_INC := $(if $(AVR_SIMAVR_INC),-idirafter $(AVR_SIMAVR_INC)/simavr/avr)
 # magnetometer's background read held the bus, took the BUSY for a bus error and retried 2 s
 # later in the same phase; arming saw the IMU fault). fc.c no longer starts a magnetometer read
 # while the IMU is being re-initialised; see the README (Benchmarks).
+# -fira-algorithm=priority: the register allocator's priority colouring instead of Chaitin-Briggs
+# (GCC's default): 296 B less flash; armed hover 34,093 / 29,420 cycles against 34,392 / 29,458
+# (the stages move both ways by ~100-180 cycles: control and sensor read up, receiver and
+# estimate down). -fira-region=one saves 82 B, -fno-jump-tables 24 B: left off.
 # -fshort-enums: an enum takes the smallest integer type that holds its values (one byte for
 # every enum here): 900 B less flash, 17 B less SRAM. Only the AVR objects are built this way;
 # the harness reads fc_t's layout from this same compiler and these flags (sim_hil.mk).
@@ -63,7 +67,7 @@ AVR_MMCU_INC := $(if $(AVR_SIMAVR_INC),-idirafter $(AVR_SIMAVR_INC)/simavr/avr)
 # 633 B of SRAM, measured) does not fit next to everything else in 64 KB; `make firmware
 # AVR_ONBOARD_MAGCAL=1` builds it in (see the README).
 AVR_CFLAGS := -mmcu=$(AVR_MCU) -DF_CPU=$(AVR_F_CPU) -DFC_ONBOARD_MAGCAL=$(AVR_ONBOARD_MAGCAL) \
-	-Os -g -mcall-prologues -mrelax -mstrict-X -fshort-enums $(FC_CSTD) $(FC_WARN) \
+	-Os -g -mcall-prologues -mrelax -mstrict-X -fira-algorithm=priority -fshort-enums $(FC_CSTD) $(FC_WARN) \
 	-ffunction-sections -fdata-sections $(AVR_EXTRA_INC) -I$(AVR_SRC_DIR) \
 	-isystem $(AVR_ROOT)/build/mavlink \
 	$(AVR_MMCU_INC) -MMD -MP
