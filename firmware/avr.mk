@@ -99,8 +99,10 @@ $(AVR_BUILD)/obj/%.o: $(AVR_SRC_DIR)/%.c $(AVR_FLAGS_STAMP)
 	@mkdir -p $(dir $@)
 	$(AVR_CC) $(AVR_CFLAGS) -c $< -o $@
 
-# SHA-256 is the one hot loop the loop budget feels (MAVLink signing): speed over size there.
-$(AVR_BUILD)/obj/crypto/sha256.o: AVR_CFLAGS += -O2
+# SHA-256 is the one hot loop the loop budget feels (MAVLink signing): speed over size there
+# (with the priority allocator a block took 46,810 cycles instead of 43,150; -Os: 47,706, and
+# 18 B more).
+$(AVR_BUILD)/obj/crypto/sha256.o: AVR_CFLAGS += -O2 -fira-algorithm=CB
 # The link and the parameter table run a few hundred cycles a tick: these passes save flash
 # there (~700 B) for about 100 cycles on the armed hover; on the flight code they cost ~300.
 $(AVR_BUILD)/obj/telemetry/%.o: AVR_CFLAGS += $(AVR_SIZE_FLAGS)
