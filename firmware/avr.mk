@@ -22,18 +22,16 @@ AVR_OBJCOPY := avr-objcopy
 AVR_SIZE := avr-size
 AVR_MCU := atmega2560
 AVR_F_CPU := 16000000UL
-# Budgets: the goals are 64 KB of flash and 3,072 B of static SRAM (issue 9). The image stood
-# at about 72.4 KB / 3,310 B (README, Benchmarks: what each cut bought and what is left); the
-# fixed-point loop (the other half of issue 9: the AVR tick) added ~8.5 KB / ~246 B (inlined
-# 16-bit multiplications, integer and float forms side by side), so the check sits just above
-# the merged image, with room for the work merged alongside (~1.2 KB, ~80 B): it stops growth,
-# not the build. The on-board compass calibration (AVR_ONBOARD_MAGCAL=1, 9.8 KB and
-# 633 B more) is checked against the earlier 96 KB / 4 KB. Flash stays far below the 248 KB the
-# bootloader leaves; at least 4.8 KB of the 8 KB SRAM stay for the stack.
+# Budgets: the goals are 64 KB of flash and 3,072 B of static SRAM (issue 9). The merged image
+# stands at 78,028 B / 3,519 B (README, Benchmarks: what each cut bought and what is left); the
+# check sits ~1 KB / ~60 B above it for the work merged alongside: it stops growth, not the
+# build. The on-board compass calibration (AVR_ONBOARD_MAGCAL=1, 9.8 KB and 633 B more) is
+# checked against the earlier 96 KB / 4 KB. Flash stays far below the 248 KB the bootloader
+# leaves; at least 4.1 KB of the 8 KB SRAM stay for the stack.
 AVR_ONBOARD_MAGCAL ?= 0
 ifeq ($(AVR_ONBOARD_MAGCAL),0)
-AVR_FLASH_MAX := 82944
-AVR_SRAM_MAX := 3640
+AVR_FLASH_MAX := 79104
+AVR_SRAM_MAX := 3584
 else
 AVR_FLASH_MAX := 98304
 AVR_SRAM_MAX := 4096

@@ -11,8 +11,8 @@ from megafc.hil import harness
 # firmware/avr.mk's budget (AVR_FLASH_MAX / AVR_SRAM_MAX): what the image stands at plus room
 # for work merged alongside. The goals are 64 KB and 3,072 B (issue 9); `make bench` reports
 # the image against them and the README says what is left.
-FLASH_MAX = 81 * 1024
-SRAM_MAX = 3640
+FLASH_MAX = 79104  # 77.25 KiB
+SRAM_MAX = 3584
 
 _missing = harness.toolchain_missing()
 pytestmark = pytest.mark.skipif(_missing is not None, reason=f"AVR toolchain absent: {_missing}")
