@@ -65,8 +65,7 @@ typedef struct {
     /* background EEPROM writes: the key record, then a timestamp slot */
     uint8_t key_write;    /* next step of the key record write; 0 = none */
     uint8_t ts_write;     /* next byte of the slot write + 1; 0 = none */
-    uint8_t ts_image[EEMAP_SIGN_TS_LEN];
-    uint16_t ts_addr;
+    uint8_t ts_check;     /* the slot being written: saved_ts, ts_count, this check byte */
 
     /* clearing gesture */
     uint32_t boot_us, gesture_since_us;
@@ -183,13 +182,13 @@ static void mav_auth_save_ts(void)
 {
     auth.ts_slot = (uint8_t)((auth.ts_slot + 1u) % EEMAP_SIGN_TS_SLOTS);
     auth.ts_count++;
-    memcpy(auth.ts_image, auth.ts, MAV_TS_LEN);
-    auth.ts_image[6] = auth.ts_count;
-    auth.ts_image[7] = mav_auth_check8(auth.ts_image, EEMAP_SIGN_TS_LEN - 1u);
-    auth.ts_addr = (uint16_t)(EEMAP_SIGN_TS + auth.ts_slot * EEMAP_SIGN_TS_LEN);
+    uint8_t img[EEMAP_SIGN_TS_LEN - 1u];
+    memcpy(img, auth.ts, MAV_TS_LEN);
+    img[6] = auth.ts_count;
+    auth.ts_check = mav_auth_check8(img, EEMAP_SIGN_TS_LEN - 1u);
     /* The check byte goes first as its complement: a torn slot never reads as valid. */
     auth.ts_write = 1;
-    memcpy(auth.saved_ts, auth.ts, MAV_TS_LEN);
+    memcpy(auth.saved_ts, auth.ts, MAV_TS_LEN); /* the slot's bytes until the write ends */
     auth_stats.ts_saves++;
 }
 
@@ -218,15 +217,11 @@ static void mav_auth_eeprom_step(void)
     }
     if (auth.ts_write != 0u) {
         uint8_t i = (uint8_t)(auth.ts_write - 1u);
-        uint16_t addr;
-        uint8_t value;
-        if (i == 0u) {
-            addr = (uint16_t)(auth.ts_addr + EEMAP_SIGN_TS_LEN - 1u);
-            value = (uint8_t)~auth.ts_image[EEMAP_SIGN_TS_LEN - 1u];
-        } else {
-            addr = (uint16_t)(auth.ts_addr + (i - 1u));
-            value = auth.ts_image[i - 1u];
-        }
+        uint8_t j = (i == 0u) ? (uint8_t)(EEMAP_SIGN_TS_LEN - 1u) : (uint8_t)(i - 1u);
+        uint8_t value = (j < MAV_TS_LEN) ? auth.saved_ts[j]
+                        : (j == MAV_TS_LEN) ? auth.ts_count
+                                            : ((i == 0u) ? (uint8_t)~auth.ts_check : auth.ts_check);
+        uint16_t addr = (uint16_t)(EEMAP_SIGN_TS + auth.ts_slot * EEMAP_SIGN_TS_LEN + j);
         if (hal_eeprom_try_write(addr, value)) {
             auth.ts_write = (i >= EEMAP_SIGN_TS_LEN) ? 0u : (uint8_t)(i + 2u);
         }
