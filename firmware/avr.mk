@@ -25,16 +25,17 @@ AVR_F_CPU := 16000000UL
 # Budgets: the goals are 64 KB of flash and 3,072 B of static SRAM (issue 9). The merged image
 # stands at 78,028 B / 3,519 B (README, Benchmarks: what each cut bought and what is left); the
 # check sits ~1 KB / ~60 B above it for the work merged alongside: it stops growth, not the
-# build. The on-board compass calibration (AVR_ONBOARD_MAGCAL=1, 9.8 KB and 633 B more) is
-# checked against the earlier 96 KB / 4 KB. Flash stays far below the 248 KB the bootloader
-# leaves; at least 4.1 KB of the 8 KB SRAM stay for the stack.
+# build. The on-board compass calibration (AVR_ONBOARD_MAGCAL=1: 88,016 B / 4,143 B, 10.0 KB
+# and 633 B more) is checked against 96 KB / 4,224 B (4 KB no longer held it once the
+# fixed-point loop was in). Flash stays far below the 248 KB the bootloader leaves; at least
+# 4.1 KB of the 8 KB SRAM stay for the stack (3.5 KB with the compass calibration).
 AVR_ONBOARD_MAGCAL ?= 0
 ifeq ($(AVR_ONBOARD_MAGCAL),0)
 AVR_FLASH_MAX := 79104
 AVR_SRAM_MAX := 3584
 else
 AVR_FLASH_MAX := 98304
-AVR_SRAM_MAX := 4096
+AVR_SRAM_MAX := 4224
 endif
 
 # simavr's avr_mcu_section.h (tags the ELF with MCU and voltages); only its own folder is put on
