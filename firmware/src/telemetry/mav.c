@@ -32,7 +32,7 @@
 mavlink_system_t mavlink_system = {1, MAV_COMPID};
 mavlink_status_t m_mavlink_status[MAVLINK_COMM_NUM_BUFFERS];
 mavlink_message_t m_mavlink_buffer[MAVLINK_COMM_NUM_BUFFERS];
-static inline const mavlink_msg_entry_t *mavlink_get_msg_entry(uint32_t msgid);
+static const mavlink_msg_entry_t *mavlink_get_msg_entry(uint32_t msgid);
 static void mav_uart_send(const uint8_t *buf, uint16_t len);
 
 #include "megafc/mavlink.h"
@@ -75,11 +75,15 @@ enum { MAV_ENTRY_COUNT = sizeof(mav_entries) / sizeof(mav_entries[0]) };
 
 static mavlink_msg_entry_t mav_entry_ram; /* the one looked up last, copied out of flash */
 
-static inline const mavlink_msg_entry_t *mavlink_get_msg_entry(uint32_t msgid)
+/* Out of line (the parser and mav_rx both ask); the id is compared in flash and only the entry
+ * found is copied out. */
+static const mavlink_msg_entry_t *mavlink_get_msg_entry(uint32_t msgid)
 {
     for (uint8_t i = 0; i < MAV_ENTRY_COUNT; i++) {
-        hal_rom_read(&mav_entry_ram, &mav_entries[i], sizeof(mav_entry_ram));
-        if (mav_entry_ram.msgid == msgid) {
+        uint32_t id;
+        hal_rom_read(&id, &mav_entries[i].msgid, sizeof(id));
+        if (id == msgid) {
+            hal_rom_read(&mav_entry_ram, &mav_entries[i], sizeof(mav_entry_ram));
             return &mav_entry_ram;
         }
     }
