@@ -7,7 +7,7 @@
  */
 #include "telemetry/mav_text.h"
 
-#include <math.h>
+#include <string.h>
 
 #include "fc.h"
 #include "fc_imu.h"
@@ -178,29 +178,39 @@ static void mav_txt_uint(mav_text_t *t, uint32_t v, uint8_t min_digits)
     }
 }
 
+/* IEEE-754 single bits of 1e9, 1e5 and 1000: a non-negative float orders as its bits do, so
+ * the range tests below are integer comparisons, not soft-float calls. */
+#define MAV_TXT_BITS_1E9 0x4E6E6B28u
+#define MAV_TXT_BITS_1E5 0x47C35000u
+#define MAV_TXT_BITS_1E3 0x447A0000u
+
 /* Up to four decimals, trailing zeros dropped: 0.072, 25, -0.3. No printf on the AVR. */
 static void mav_txt_float(mav_text_t *t, float v)
 {
-    if (isnan(v)) {
+    uint32_t b;
+    memcpy(&b, &v, sizeof(b));
+    uint32_t mag = b & 0x7FFFFFFFu;
+    if (mag > 0x7F800000u) { /* NaN */
         mav_txt_rom(t, mav_s_nan);
         return;
     }
-    if (v < 0.0f) {
+    if ((b & 0x80000000u) != 0u && mag != 0u) { /* below zero (-0 prints as 0) */
         mav_txt_char(t, '-');
         v = -v;
     }
-    if (isinf(v) || v >= 1e9f) {
+    if (mag >= MAV_TXT_BITS_1E9) { /* infinite, or 1e9 and beyond */
         mav_txt_rom(t, mav_s_inf);
         return;
     }
-    if (v >= 1e5f) {
+    if (mag >= MAV_TXT_BITS_1E5) {
         mav_txt_uint(t, (uint32_t)(v + 0.5f), 1);
         return;
     }
     /* Scaled so the product stays below 2^24, where a float is still exact: 32767 must not come
      * out as 32767.0016. */
-    uint32_t scale = (v < 1000.0f) ? 10000u : 10u;
-    uint8_t digits = (v < 1000.0f) ? 4u : 1u;
+    bool small = mag < MAV_TXT_BITS_1E3;
+    uint32_t scale = small ? 10000u : 10u;
+    uint8_t digits = small ? 4u : 1u;
     uint32_t x = (uint32_t)(v * (float)scale + 0.5f);
     mav_txt_uint(t, x / scale, 1);
     uint32_t frac = x % scale;
