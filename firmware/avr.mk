@@ -56,9 +56,11 @@ AVR_MMCU_INC := $(if $(AVR_SIMAVR_INC),-idirafter $(AVR_SIMAVR_INC)/simavr/avr)
 # later in the same phase; arming saw the IMU fault). fc.c no longer starts a magnetometer read
 # while the IMU is being re-initialised; see the README (Benchmarks).
 # -fira-algorithm=priority: the register allocator's priority colouring instead of Chaitin-Briggs
-# (GCC's default): 296 B less flash; armed hover 34,093 / 29,420 cycles against 34,392 / 29,458
+# (GCC's default): 182 B less flash; armed hover 34,026 / 29,411 cycles against 34,392 / 29,458
 # (the stages move both ways by ~100-180 cycles: control and sensor read up, receiver and
-# estimate down). -fira-region=one saves 82 B, -fno-jump-tables 24 B: left off.
+# estimate down). Not for telemetry/ and config/ (AVR_SIZE_FLAGS below): there it saved 114 B
+# more but cost ~40-60 cycles on the MAVLink stage's heaviest ticks and ~15 on its mean.
+# -fira-region=one saves 82 B, -fno-jump-tables 24 B: left off.
 # -fshort-enums: an enum takes the smallest integer type that holds its values (one byte for
 # every enum here): 900 B less flash, 17 B less SRAM. Only the AVR objects are built this way;
 # the harness reads fc_t's layout from this same compiler and these flags (sim_hil.mk).
@@ -78,7 +80,7 @@ AVR_SRCS = $(addprefix $(AVR_SRC_DIR)/,$(FC_SRCS)) \
 AVR_OBJS = $(patsubst $(AVR_SRC_DIR)/%.c,$(AVR_BUILD)/obj/%.o,$(AVR_SRCS))
 
 # (AVR_SIZE_FLAGS: see the telemetry/ and config/ rules below.)
-AVR_SIZE_FLAGS := -fno-gcse -fno-move-loop-invariants -fno-tree-loop-ivcanon
+AVR_SIZE_FLAGS := -fno-gcse -fno-move-loop-invariants -fno-tree-loop-ivcanon -fira-algorithm=CB
 
 # Objects and the harness's layout depend on the flags: a stamp rewritten only when they change
 # (a flag change such as AVR_ONBOARD_MAGCAL or -fshort-enums left stale objects, and an image

@@ -1220,8 +1220,9 @@ static void mav_send_stream(uint8_t s)
         /* load in 0.1 %: mean busy time over the 4 ms frame (0.5 us timer ticks) */
         float frame = (float)HAL_TICK_US * (float)HAL_TIMER_TICKS_PER_US;
         y->load = mav_u16((uint32_t)(f->busy_mean / frame * 1000.0f));
-        uint32_t bad = st->rx_crc_errors + st->rx_errors + mav_linkq_lost(mav.now_us);
-        y->drop_rate_comm = mav_linkq_drop_permyriad(mav.now_us); /* last 5 s, not lifetime */
+        uint16_t lost;
+        y->drop_rate_comm = mav_linkq_drop_permyriad(mav.now_us, &lost); /* last 5 s */
+        uint32_t bad = st->rx_crc_errors + st->rx_errors + lost;
         y->voltage_battery = f->bat.valid ? mav_u16((uint32_t)(f->bat.volts * 1000.0f)) : 0xFFFFu;
         /* As ground stations read the bits: the control loops are present, enabled and healthy;
          * there is no fence, so it is never breached (MAVProxy says "fence breach" for a

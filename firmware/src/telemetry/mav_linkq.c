@@ -102,10 +102,11 @@ static void mav_linkq_sum(uint32_t now_us, uint32_t *good, uint32_t *lost, uint3
     }
 }
 
-uint16_t mav_linkq_drop_permyriad(uint32_t now_us)
+uint16_t mav_linkq_drop_permyriad(uint32_t now_us, uint16_t *lost_out)
 {
     uint32_t good, lost, bad;
     mav_linkq_sum(now_us, &good, &lost, &bad);
+    *lost_out = (lost > 0xFFFFu) ? 0xFFFFu : (uint16_t)lost;
     uint32_t all = good + lost + bad;
     uint32_t worse = lost + bad;
     while (all > 400000u) { /* keeps worse * 10000 inside 32 bits */
@@ -113,11 +114,4 @@ uint16_t mav_linkq_drop_permyriad(uint32_t now_us)
         worse >>= 1;
     }
     return (all == 0u) ? 0u : (uint16_t)((worse * 10000u) / all);
-}
-
-uint16_t mav_linkq_lost(uint32_t now_us)
-{
-    uint32_t good, lost, bad;
-    mav_linkq_sum(now_us, &good, &lost, &bad);
-    return (lost > 0xFFFFu) ? 0xFFFFu : (uint16_t)lost;
 }

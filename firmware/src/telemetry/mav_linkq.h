@@ -23,9 +23,8 @@ void mav_linkq_init(void);
 void mav_linkq_frame(uint8_t sysid, uint8_t compid, uint8_t seq, uint32_t now_us);
 /* A frame that failed its CRC (or framing). */
 void mav_linkq_error(uint32_t now_us);
-/* Lost and damaged frames per 10,000 over the window (SYS_STATUS drop_rate_comm). */
-uint16_t mav_linkq_drop_permyriad(uint32_t now_us);
-/* Lost frames in the window. */
-uint16_t mav_linkq_lost(uint32_t now_us);
+/* Lost and damaged frames per 10,000 over the window (SYS_STATUS drop_rate_comm); *lost gets
+ * the lost frames in the window (both from one pass over it). */
+uint16_t mav_linkq_drop_permyriad(uint32_t now_us, uint16_t *lost);
 
 #endif
