@@ -82,7 +82,8 @@ MAV_TEXT(mav_s_of_mode, "not in offboard mode");
 MAV_TEXT(mav_s_of_finite, "not finite");
 MAV_TEXT(mav_s_of_quat, "quaternion not unit");
 MAV_TEXT(mav_s_of_mask, "type mask unsupported");
-MAV_TEXT(mav_s_mode_refused, "Offboard mode refused: arm first");
+/* The four offboard-mode refusals follow mav_s_mode_no (mav_note_text). */
+MAV_TEXT(mav_s_mode_refused, "arm first");
 MAV_TEXT(mav_s_mode_offb, "Mode: offboard");
 MAV_TEXT(mav_s_mode_stab, "Mode: stabilize");
 MAV_TEXT(mav_s_save_soon, "Save refused: wait 2 s");
@@ -103,9 +104,10 @@ MAV_TEXT(mav_s_sign_cleared, "Signing key cleared");
 MAV_TEXT(mav_s_sign_sticks, "Signing key cleared (sticks)");
 MAV_TEXT(mav_s_sign_armed, "Signing refused: armed");
 MAV_TEXT(mav_s_pr_flight, "in flight only ");
-MAV_TEXT(mav_s_mode_owned, "Offboard mode refused: another client flies");
-MAV_TEXT(mav_s_mode_not_gcs, "Offboard mode refused: not MAV_GCS_SYSID");
-MAV_TEXT(mav_s_mode_failsafe, "Offboard mode refused: RC failsafe");
+MAV_TEXT(mav_s_mode_owned, "another client flies");
+MAV_TEXT(mav_s_mode_not_gcs, "not MAV_GCS_SYSID");
+MAV_TEXT(mav_s_mode_failsafe, "RC failsafe");
+MAV_TEXT(mav_s_mode_no, "Offboard mode refused: ");
 MAV_TEXT(mav_s_of_owner, "not the offboard owner");
 MAV_TEXT(mav_s_offb_end, "Offboard ended: ");
 MAV_TEXT(mav_s_oe_sticks, "pilot sticks");
@@ -376,6 +378,9 @@ static const mav_text_def_t mav_note_defs[] HAL_ROM = {
     [MAV_NOTE_MORE_REFUSED] = MAV_DEF(NULL, MAV_NONE, 0, UINT, mav_s_more, WARNING),
     [MAV_NOTE_SIGNING] = MAV_DEF(NULL, MAV_PICK(mav_w_sign), MAV_SIGN_SET, NONE, NULL, WARNING),
 };
+/* MAV_NOTE_TEXT texts that start with mav_s_mode_no */
+#define MAV_NOTE_MODE_NO ((1u << MAV_T_MODE_REFUSED) | (1u << MAV_T_MODE_OWNED) | \
+                          (1u << MAV_T_MODE_NOT_GCS) | (1u << MAV_T_MODE_FAILSAFE))
 /* MAV_NOTE_TEXT texts said at INFO (the rest are refusals: WARNING) */
 #define MAV_NOTE_INFO ((1u << MAV_T_LOADED) | (1u << MAV_T_RESET) | (1u << MAV_T_MODE_OFFB) | \
                        (1u << MAV_T_MODE_STAB) | (1u << MAV_T_SAVE_SAME))
@@ -396,6 +401,8 @@ uint8_t mav_note_text(const mav_note_t *n, const char *unknown_name, mav_text_t 
     } else if (kind == MAV_NOTE_AUTH) {
         mav_txt_rom(t, mav_s_auth);
         mav_txt_uint(t, n->id, 1);
+    } else if (kind == MAV_NOTE_TEXT && n->code < 16u && (MAV_NOTE_MODE_NO & (1u << n->code))) {
+        mav_txt_rom(t, mav_s_mode_no);
     }
     uint8_t sev = mav_text_compose(&mav_note_defs[kind], n->code, n->value, t);
     switch (kind) {

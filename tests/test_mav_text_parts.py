@@ -1,6 +1,7 @@
-"""Numbers in STATUSTEXTs (telemetry/mav_text.c's float formatter): its range tests read the
-float's bits, so the edges where a soft-float comparison and a bit comparison could disagree
-are pinned here (NaN, infinities, -0, 1e9, 1e5, 1000, denormals)."""
+"""STATUSTEXTs put together from shared parts (telemetry/mav_text.c), word for word: numbers
+(the float formatter's range tests read the float's bits, so the edges where a soft-float
+comparison and a bit comparison could disagree are pinned here: NaN, infinities, -0, 1e9, 1e5,
+1000, denormals) and the texts that share a prefix kept once in flash."""
 
 from __future__ import annotations
 
@@ -32,3 +33,18 @@ def fmt(bits: int) -> str:
 ])
 def test_float_edges(bits: int, text: str) -> None:
     assert fmt(bits) == text
+
+
+@pytest.mark.parametrize("code,text", [
+    (lib.MAV_T_MODE_REFUSED, "Offboard mode refused: arm first"),
+    (lib.MAV_T_MODE_OWNED, "Offboard mode refused: another client flies"),
+    (lib.MAV_T_MODE_NOT_GCS, "Offboard mode refused: not MAV_GCS_SYSID"),
+    (lib.MAV_T_MODE_FAILSAFE, "Offboard mode refused: RC failsafe"),
+    (lib.MAV_T_MODE_OFFB, "Mode: offboard"),  # the other texts of the table: no prefix
+    (lib.MAV_T_CAL_ARMED, "Calibration refused: armed"),
+])
+def test_offboard_mode_refusals_share_their_prefix(code: int, text: str) -> None:
+    n = ffi.new("mav_note_t *", {"kind": lib.MAV_NOTE_TEXT, "code": code})
+    t = ffi.new("mav_text_t *")
+    lib.mav_note_text(n, ffi.new("char[17]"), t)
+    assert bytes(ffi.buffer(t.s, t.n)).decode() == text
