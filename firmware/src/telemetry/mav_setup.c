@@ -70,7 +70,7 @@ SETUP_TEXT(st_af_cancel, "cancelled");
 SETUP_TEXT(st_acal_refused, "Accel cal refused: ");
 SETUP_TEXT(st_armed, "armed");
 SETUP_TEXT(st_no_imu, "no IMU");
-SETUP_TEXT(st_gyro_cal, "gyro calibrating");
+#define st_gyro_cal mav_text_gyro_calibrating
 SETUP_TEXT(st_busy, "busy");
 SETUP_TEXT(st_mot_refused, "Motor test refused: ");
 SETUP_TEXT(st_esc_refused, "ESC cal refused: ");
@@ -79,7 +79,7 @@ SETUP_TEXT(st_mr_type, "throttle type");
 SETUP_TEXT(st_mr_thr, "throttle above MOT_TEST_MAX");
 SETUP_TEXT(st_mr_time, "bad timeout");
 SETUP_TEXT(st_mr_link, "no GCS heartbeat");
-SETUP_TEXT(st_mr_rc, "throttle not low");
+#define st_mr_rc mav_text_throttle_not_low
 SETUP_TEXT(st_mr_confirm, "no matching request");
 SETUP_TEXT(st_mot_start, "Motor test: motor ");
 SETUP_TEXT(st_at, " at ");

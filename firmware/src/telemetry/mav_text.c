@@ -18,9 +18,11 @@ MAV_TEXT(mav_s_boot, "megafc booted");
 MAV_TEXT(mav_s_armed, "Armed");
 MAV_TEXT(mav_s_disarmed, "Disarmed");
 MAV_TEXT(mav_s_arm_refused, "Arm refused: ");
-MAV_TEXT(mav_s_ar_cal, "gyro calibrating");
+const char mav_text_gyro_calibrating[] HAL_ROM = "gyro calibrating"; /* shared: mav_text.h */
+#define mav_s_ar_cal mav_text_gyro_calibrating
 MAV_TEXT(mav_s_ar_sensor, "IMU not healthy");
-MAV_TEXT(mav_s_ar_throttle, "throttle not low");
+const char mav_text_throttle_not_low[] HAL_ROM = "throttle not low";
+#define mav_s_ar_throttle mav_text_throttle_not_low
 MAV_TEXT(mav_s_ar_rc, "no RC signal");
 MAV_TEXT(mav_s_ar_failsafe, "failsafe active");
 MAV_TEXT(mav_s_ar_battery, "battery low");

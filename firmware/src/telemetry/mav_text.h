@@ -95,6 +95,9 @@ uint8_t mav_note_text(const mav_note_t *n, const char *unknown_name, mav_text_t 
 /* Building blocks for texts composed elsewhere (telemetry/mav_setup.c): a flash string, a
  * number as mav_note_text prints them. */
 void mav_text_add_rom(mav_text_t *t, const char *rom);
+/* Words the setup texts share with the arming refusals (flash strings). */
+extern const char mav_text_gyro_calibrating[];
+extern const char mav_text_throttle_not_low[];
 void mav_text_add_float(mav_text_t *t, float v);
 
 #endif
