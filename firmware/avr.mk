@@ -68,7 +68,8 @@ AVR_MMCU_INC := $(if $(AVR_SIMAVR_INC),-idirafter $(AVR_SIMAVR_INC)/simavr/avr)
 # 633 B of SRAM, measured) does not fit next to everything else in 64 KB; `make firmware
 # AVR_ONBOARD_MAGCAL=1` builds it in (see the README).
 AVR_CFLAGS := -mmcu=$(AVR_MCU) -DF_CPU=$(AVR_F_CPU) -DFC_ONBOARD_MAGCAL=$(AVR_ONBOARD_MAGCAL) \
-	-Os -g -mcall-prologues -mrelax -mstrict-X -fira-algorithm=priority -fshort-enums $(FC_CSTD) $(FC_WARN) \
+	-Os -g -mcall-prologues -mrelax -mstrict-X -fira-algorithm=priority -fshort-enums \
+	$(FC_CSTD) $(FC_WARN) \
 	-ffunction-sections -fdata-sections $(AVR_EXTRA_INC) -I$(AVR_SRC_DIR) \
 	-isystem $(AVR_ROOT)/build/mavlink \
 	$(AVR_MMCU_INC) -MMD -MP

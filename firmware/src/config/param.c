@@ -20,7 +20,8 @@
  * exact floats), so no value moves by a bit. A literal with no such code stops the build
  * (param_code_check). Decoding costs an integer-to-float conversion, and a division for a
  * fraction; it runs only on sets, loads and defaults, never in the loop. */
-#define PARAM_P10(e) ((e) == 0 ? 1.0f : (e) == 1 ? 10.0f : (e) == 2 ? 100.0f : (e) == 3 ? 1000.0f : 10000.0f)
+#define PARAM_P10(e) \
+    ((e) == 0 ? 1.0f : (e) == 1 ? 10.0f : (e) == 2 ? 100.0f : (e) == 3 ? 1000.0f : 10000.0f)
 #define PARAM_RND(x) ((int32_t)((x) < 0.0f ? (x) - 0.5f : (x) + 0.5f))
 #define PARAM_FITS(x, e) \
     (PARAM_RND((x) * PARAM_P10(e)) >= -4096 && PARAM_RND((x) * PARAM_P10(e)) <= 4095 && \
