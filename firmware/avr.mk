@@ -23,7 +23,7 @@ AVR_SIZE := avr-size
 AVR_MCU := atmega2560
 AVR_F_CPU := 16000000UL
 # Budgets: the goals are 64 KB of flash and 3,072 B of static SRAM (issue 9). The merged image
-# stands at 78,088 B / 3,510 B (README, Benchmarks: what each cut bought and what is left); the
+# stands at 78,184 B / 3,516 B (README, Benchmarks: what each cut bought and what is left); the
 # check sits ~1 KB / ~60 B above it for the work merged alongside: it stops growth, not the
 # build. The on-board compass calibration (AVR_ONBOARD_MAGCAL=1: ~88 KB / ~4,140 B, 10 KB
 # and 633 B more) is checked against 96 KB / 4,224 B (4 KB no longer held it once the

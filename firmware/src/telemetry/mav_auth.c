@@ -30,14 +30,15 @@ enum {
 /* 1 minute in 10 us units: how far behind the board's clock a new stream may start. */
 #define MAV_AUTH_NEW_STREAM_WINDOW 6000000u
 
-/* Timestamps as the signature carries them: 48 bits, little-endian, in 10 us units. Compared and
- * advanced byte by byte: 64-bit arithmetic on the AVR is inline and long (each comparison of two
- * uint64_t in memory was ~90 bytes of code). */
-enum { MAV_TS_LEN = 6 };
+/* Timestamps as little-endian bytes, in 10 us units, compared and advanced byte by byte: 64-bit
+ * arithmetic on the AVR is inline and long (each comparison of two uint64_t in memory was ~90
+ * bytes of code). A frame's timestamp and a replay window are the signature's 48 bits; the
+ * board's clock keeps all 64 (SETUP_SIGNING's initial timestamp is a uint64_t). */
+enum { MAV_TS_WIRE = 6, MAV_TS_LEN = 8 };
 
 typedef struct {
     uint8_t sysid, compid, link;
-    uint8_t ts[MAV_TS_LEN]; /* all zero: a free window */
+    uint8_t ts[MAV_TS_WIRE]; /* all zero: a free window */
 } mav_auth_stream_t;
 
 typedef struct {
@@ -88,26 +89,33 @@ static uint8_t mav_auth_check8(const uint8_t *p, uint8_t n)
     return (uint8_t)(param_crc16(0x5A5Au, p, n) ^ 0xA5u);
 }
 
-static uint64_t mav_auth_get48(const uint8_t *p)
+static uint64_t mav_auth_get64(const uint8_t *p)
 {
     uint64_t v = 0;
-    for (uint8_t i = 6; i-- > 0;) {
+    for (uint8_t i = MAV_TS_LEN; i-- > 0;) {
         v = (v << 8) | p[i];
     }
     return v;
 }
 
-static void mav_auth_put48(uint8_t *p, uint64_t v)
+static void mav_auth_put64(uint8_t *p, uint64_t v)
 {
-    for (uint8_t i = 0; i < 6; i++) {
+    for (uint8_t i = 0; i < MAV_TS_LEN; i++) {
         p[i] = (uint8_t)(v >> (8u * i));
     }
 }
 
-/* a > b: 1, a < b: -1, equal: 0. */
-static int8_t mav_ts_cmp(const uint8_t *a, const uint8_t *b)
+/* The 64-bit form of a 48-bit timestamp. */
+static void mav_ts_wide(uint8_t out[MAV_TS_LEN], const uint8_t *ts48)
 {
-    for (uint8_t i = MAV_TS_LEN; i-- > 0;) {
+    memcpy(out, ts48, MAV_TS_WIRE);
+    out[6] = out[7] = 0u;
+}
+
+/* Of n bytes: a > b: 1, a < b: -1, equal: 0. */
+static int8_t mav_ts_cmp(const uint8_t *a, const uint8_t *b, uint8_t n)
+{
+    for (uint8_t i = n; i-- > 0;) {
         if (a[i] != b[i]) {
             return (a[i] > b[i]) ? 1 : -1;
         }
@@ -118,13 +126,13 @@ static int8_t mav_ts_cmp(const uint8_t *a, const uint8_t *b)
 static bool mav_ts_zero(const uint8_t *a)
 {
     uint8_t any = 0;
-    for (uint8_t i = 0; i < MAV_TS_LEN; i++) {
+    for (uint8_t i = 0; i < MAV_TS_WIRE; i++) {
         any |= a[i];
     }
     return any == 0u;
 }
 
-/* a += x (48 bits hold 89 years of 10 us units: no overflow). */
+/* a += x, modulo 2^64 as the uint64_t was. */
 static void mav_ts_add(uint8_t *a, uint32_t x)
 {
     uint16_t c = 0;
@@ -167,8 +175,10 @@ static void mav_auth_load(void)
         if (mav_auth_check8(img, EEMAP_SIGN_TS_LEN - 1u) != img[EEMAP_SIGN_TS_LEN - 1u]) {
             continue;
         }
-        if (mav_ts_cmp(img, auth.floor_ts) >= 0) { /* the slot's first 6 bytes: the timestamp */
-            memcpy(auth.floor_ts, img, MAV_TS_LEN);
+        uint8_t ts[MAV_TS_LEN];
+        mav_ts_wide(ts, img); /* the slot's first 6 bytes: the timestamp */
+        if (mav_ts_cmp(ts, auth.floor_ts, MAV_TS_LEN) >= 0) {
+            memcpy(auth.floor_ts, ts, MAV_TS_LEN);
             auth.ts_slot = s;
             auth.ts_count = img[6];
         }
@@ -183,7 +193,7 @@ static void mav_auth_save_ts(void)
     auth.ts_slot = (uint8_t)((auth.ts_slot + 1u) % EEMAP_SIGN_TS_SLOTS);
     auth.ts_count++;
     uint8_t img[EEMAP_SIGN_TS_LEN - 1u];
-    memcpy(img, auth.ts, MAV_TS_LEN);
+    memcpy(img, auth.ts, MAV_TS_WIRE); /* the low 48 bits */
     img[6] = auth.ts_count;
     auth.ts_check = mav_auth_check8(img, EEMAP_SIGN_TS_LEN - 1u);
     /* The check byte goes first as its complement: a torn slot never reads as valid. */
@@ -218,8 +228,8 @@ static void mav_auth_eeprom_step(void)
     if (auth.ts_write != 0u) {
         uint8_t i = (uint8_t)(auth.ts_write - 1u);
         uint8_t j = (i == 0u) ? (uint8_t)(EEMAP_SIGN_TS_LEN - 1u) : (uint8_t)(i - 1u);
-        uint8_t value = (j < MAV_TS_LEN) ? auth.saved_ts[j]
-                        : (j == MAV_TS_LEN) ? auth.ts_count
+        uint8_t value = (j < MAV_TS_WIRE) ? auth.saved_ts[j]
+                        : (j == MAV_TS_WIRE) ? auth.ts_count
                                             : ((i == 0u) ? (uint8_t)~auth.ts_check : auth.ts_check);
         uint16_t addr = (uint16_t)(EEMAP_SIGN_TS + auth.ts_slot * EEMAP_SIGN_TS_LEN + j);
         if (hal_eeprom_try_write(addr, value)) {
@@ -305,12 +315,14 @@ static bool mav_auth_fresh(const mavlink_message_t *m)
     const uint8_t *ts = &m->signature[MAV_AUTH_SIG_OFS_TS];
     const mav_auth_stream_t *s = mav_auth_stream(m);
     if (s != NULL) {
-        return mav_ts_cmp(ts, s->ts) > 0;
+        return mav_ts_cmp(ts, s->ts, MAV_TS_WIRE) > 0;
     }
-    uint8_t late[MAV_TS_LEN]; /* ts + the window: must not be behind the board's clock */
-    memcpy(late, ts, MAV_TS_LEN);
+    uint8_t wide[MAV_TS_LEN], late[MAV_TS_LEN]; /* ts + the window: not behind the board's clock */
+    mav_ts_wide(wide, ts);
+    memcpy(late, wide, MAV_TS_LEN);
     mav_ts_add(late, MAV_AUTH_NEW_STREAM_WINDOW);
-    if (mav_ts_cmp(ts, auth.floor_ts) <= 0 || mav_ts_cmp(late, auth.ts) < 0) {
+    if (mav_ts_cmp(wide, auth.floor_ts, MAV_TS_LEN) <= 0 ||
+        mav_ts_cmp(late, auth.ts, MAV_TS_LEN) < 0) {
         return false;
     }
     for (uint8_t i = 0; i < MAV_AUTH_STREAMS; i++) {
@@ -334,10 +346,12 @@ static void mav_auth_accept(const mavlink_message_t *m)
         }
     }
     if (s != NULL) {
-        memcpy(s->ts, ts, MAV_TS_LEN);
+        memcpy(s->ts, ts, MAV_TS_WIRE);
     }
-    if (mav_ts_cmp(ts, auth.ts) > 0) {
-        memcpy(auth.ts, ts, MAV_TS_LEN);
+    uint8_t wide[MAV_TS_LEN];
+    mav_ts_wide(wide, ts);
+    if (mav_ts_cmp(wide, auth.ts, MAV_TS_LEN) > 0) {
+        memcpy(auth.ts, wide, MAV_TS_LEN);
     }
     auth_stats.verified++;
 }
@@ -477,7 +491,8 @@ const mavlink_message_t *mav_auth_poll(uint32_t now_us, mav_auth_verdict_t *verd
     mav_auth_clock(now_us);
     mav_auth_eeprom_step();
     mav_auth_gesture(now_us);
-    if (auth.have_key && mav_ts_cmp(auth.ts, auth.saved_ts) > 0 && auth.ts_write == 0u &&
+    if (auth.have_key && mav_ts_cmp(auth.ts, auth.saved_ts, MAV_TS_LEN) > 0 &&
+        auth.ts_write == 0u &&
         auth_stats.verified != 0u && (uint32_t)(now_us - auth.saved_us) >= MAV_AUTH_SAVE_EVERY_US) {
         auth.saved_us = now_us;
         mav_auth_save_ts();
@@ -555,8 +570,8 @@ mav_auth_setup_t mav_auth_setup(const uint8_t key[MAV_AUTH_KEY_LEN], uint64_t in
     memset(auth.streams, 0, sizeof(auth.streams));
     auth.hashing = false;
     uint8_t initial[MAV_TS_LEN];
-    mav_auth_put48(initial, initial_ts);
-    if (mav_ts_cmp(initial, auth.ts) > 0) {
+    mav_auth_put64(initial, initial_ts);
+    if (mav_ts_cmp(initial, auth.ts, MAV_TS_LEN) > 0) {
         memcpy(auth.ts, initial, MAV_TS_LEN);
     }
     auth.key_write = 1;
@@ -590,7 +605,7 @@ bool mav_auth_take_gesture_clear(void)
 
 uint64_t mav_auth_timestamp(void)
 {
-    return mav_auth_get48(auth.ts);
+    return mav_auth_get64(auth.ts);
 }
 
 const mav_auth_stats_t *mav_auth_stats(void)
