@@ -70,21 +70,61 @@ static inline int32_t fxq_clamp(int32_t v, int32_t lim)
  * towards zero errs by less than one unit of the format). */
 static inline int32_t fxq_from_f(float v, int q)
 {
-    return (int32_t)ldexpf(v, q);
+    /* v * 2^q by the exponent bits (what ldexpf does, without its call and special cases):
+     * exact for a normal v whose result is in range; a zero or denormal v becomes a value
+     * below 1 that truncates to 0, as it should. */
+    union {
+        float f;
+        uint32_t u;
+    } x = {v};
+    x.u += (uint32_t)q << 23;
+    return (int32_t)x.f;
 }
 
 /* The same, rounded to nearest and saturated: for coefficients built once per parameter
  * change (flight/fxq.c: one copy of its float work). */
 int32_t fxq_from_f_r(float v, int q);
 
+/* v / 2^q for 0 <= q <= 30 (the loop's formats): the conversion, then the exponent lowered in
+ * its bits (flight/fxq.c; |v| >= 1 keeps the result normal: exact, as ldexpf would be, and
+ * without its call and special cases). q arrives as q << 7, the exponent's place in the high
+ * half of the float's bits, so that the shift is the compiler's, not the AVR's. */
+float fxq_to_f_k(int32_t v, uint16_t q_hi);
+
 static inline float fxq_to_f(int32_t v, int q)
 {
-    return ldexpf((float)v, -q);
+    return fxq_to_f_k(v, (uint16_t)(q << 7));
 }
 
 /* floor(a * b / 2^16), exact: two 16 x 16 bit products (~60 AVR cycles inline; the four of
  * fxq_mulhi cost as much as a float multiplication). The loop's coefficients are int16 for this:
- * a parameter then has 15 bits of resolution in its format, far finer than it is set. */
+ * a parameter then has 15 bits of resolution in its format, far finer than it is set. On the
+ * AVR a hand-written routine (flight/fxq.c) computes the same product: called from inline asm
+ * with its registers named, it costs the caller no saved registers and ~half the cycles. */
+#if defined(__AVR__)
+#define FXQ_MUL16_AVR(name, a, b)                                                              \
+    do {                                                                                       \
+        register int32_t fxq_r_ __asm__("r22") = (a);                                          \
+        register int16_t fxq_k_ __asm__("r20") = (b);                                          \
+        __asm__("call " name                                                                   \
+                : "+r"(fxq_r_)                                                                 \
+                : "r"(fxq_k_)                                                                  \
+                : "r0", "r18", "r19", "r26", "r27", "r30", "r31");                             \
+        return fxq_r_;                                                                         \
+    } while (0)
+
+static inline __attribute__((always_inline)) int32_t fxq_mul16(int32_t a, int16_t b)
+{
+    FXQ_MUL16_AVR("fxq_mul16_avr", a, b);
+}
+
+/* a * b / 2^16 rounded to nearest: for sums of several products, whose floors would add up
+ * to a bias. */
+static inline __attribute__((always_inline)) int32_t fxq_mul16_r(int32_t a, int16_t b)
+{
+    FXQ_MUL16_AVR("fxq_mul16r_avr", a, b);
+}
+#else
 static inline __attribute__((always_inline)) int32_t fxq_mul16(int32_t a, int16_t b)
 {
     fxq_split_t x;
@@ -104,6 +144,7 @@ static inline __attribute__((always_inline)) int32_t fxq_mul16_r(int32_t a, int1
     int32_t lo = (int32_t)x.h.lo * (int32_t)b;
     return hi + ((lo + 0x8000L) >> 16);
 }
+#endif
 
 /* v / 2^15 rounded, as an int16 saturated at +-32767: the high word of 2 (v + 2^14), since a
  * constant shift by 15 is a 15-step loop on the AVR. */
