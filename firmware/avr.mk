@@ -23,7 +23,7 @@ AVR_SIZE := avr-size
 AVR_MCU := atmega2560
 AVR_F_CPU := 16000000UL
 # Budgets: the goals are 64 KB of flash and 3,072 B of static SRAM (issue 9). The merged image
-# stands at 78,184 B / 3,516 B (README, Benchmarks: what each cut bought and what is left); the
+# stands at 76,910 B / 3,514 B (README, Benchmarks: what each cut bought and what is left); the
 # check sits ~1 KB / ~60 B above it for the work merged alongside: it stops growth, not the
 # build. The on-board compass calibration (AVR_ONBOARD_MAGCAL=1: ~88 KB / ~4,140 B, 10 KB
 # and 633 B more) is checked against 96 KB / 4,224 B (4 KB no longer held it once the
@@ -31,7 +31,7 @@ AVR_F_CPU := 16000000UL
 # 4.1 KB of the 8 KB SRAM stay for the stack (3.5 KB with the compass calibration).
 AVR_ONBOARD_MAGCAL ?= 0
 ifeq ($(AVR_ONBOARD_MAGCAL),0)
-AVR_FLASH_MAX := 79104
+AVR_FLASH_MAX := 77952
 AVR_SRAM_MAX := 3584
 else
 AVR_FLASH_MAX := 98304

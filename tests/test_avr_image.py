@@ -11,7 +11,7 @@ from megafc.hil import harness
 # firmware/avr.mk's budget (AVR_FLASH_MAX / AVR_SRAM_MAX): what the image stands at plus room
 # for work merged alongside. The goals are 64 KB and 3,072 B (issue 9); `make bench` reports
 # the image against them and the README says what is left.
-FLASH_MAX = 79104  # 77.25 KiB
+FLASH_MAX = 77952  # 76.125 KiB
 SRAM_MAX = 3584
 
 _missing = harness.toolchain_missing()
