@@ -115,6 +115,10 @@ mpu_status_t mpu_setup_step(mpu_t *m, uint32_t *wait_us)
     if (m->setup_stage == MPU_SETUP_RESET) {
         uint8_t who;
         hal_i2c_status_t st = hal_i2c_read(MPU_ADDR, REG_WHO_AM_I, &who, 1);
+        if (st == HAL_I2C_BUSY) { /* a background read still holds the bus: not the chip's fault */
+            *wait_us = 1000u;
+            return MPU_IN_PROGRESS;
+        }
         if (st != HAL_I2C_OK) {
             m->errors++;
             return (st == HAL_I2C_NACK_ADDR) ? MPU_ERR_ABSENT : MPU_ERR_BUS;
