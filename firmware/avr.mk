@@ -22,21 +22,20 @@ AVR_OBJCOPY := avr-objcopy
 AVR_SIZE := avr-size
 AVR_MCU := atmega2560
 AVR_F_CPU := 16000000UL
-# Budgets: the goals are 64 KB of flash and 3,072 B of static SRAM (issue 9). The image stood
-# at about 72.4 KB / 3,310 B (README, Benchmarks: what each cut bought and what is left); the
-# fixed-point loop (the other half of issue 9: the AVR tick) added ~8.5 KB / ~246 B (inlined
-# 16-bit multiplications, integer and float forms side by side), so the check sits just above
-# the merged image, with room for the work merged alongside (~1.2 KB, ~80 B): it stops growth,
-# not the build. The on-board compass calibration (AVR_ONBOARD_MAGCAL=1, 9.8 KB and
-# 633 B more) is checked against the earlier 96 KB / 4 KB. Flash stays far below the 248 KB the
-# bootloader leaves; at least 4.8 KB of the 8 KB SRAM stay for the stack.
+# Budgets: the goals are 64 KB of flash and 3,072 B of static SRAM (issue 9). The merged image
+# stands at 76,910 B / 3,514 B (README, Benchmarks: what each cut bought and what is left); the
+# check sits ~1 KB / ~60 B above it for the work merged alongside: it stops growth, not the
+# build. The on-board compass calibration (AVR_ONBOARD_MAGCAL=1: ~88 KB / ~4,140 B, 10 KB
+# and 633 B more) is checked against 96 KB / 4,224 B (4 KB no longer held it once the
+# fixed-point loop was in). Flash stays far below the 248 KB the bootloader leaves; at least
+# 4.1 KB of the 8 KB SRAM stay for the stack (3.5 KB with the compass calibration).
 AVR_ONBOARD_MAGCAL ?= 0
 ifeq ($(AVR_ONBOARD_MAGCAL),0)
-AVR_FLASH_MAX := 82944
-AVR_SRAM_MAX := 3640
+AVR_FLASH_MAX := 77952
+AVR_SRAM_MAX := 3584
 else
 AVR_FLASH_MAX := 98304
-AVR_SRAM_MAX := 4096
+AVR_SRAM_MAX := 4224
 endif
 
 # simavr's avr_mcu_section.h (tags the ELF with MCU and voltages); only its own folder is put on
@@ -48,8 +47,20 @@ AVR_MMCU_INC := $(if $(AVR_SIMAVR_INC),-idirafter $(AVR_SIMAVR_INC)/simavr/avr)
 # push/pop sequences in every function: 2.8 KB less flash for about 1,000 cycles on the worst
 # 4 ms tick (measured in simavr, `make bench`).
 # -mstrict-X: X only as a pointer the way the hardware addresses with it: 574 B less flash and
-# ~150 cycles less on the armed tick. -mrelax (call -> rcall) would save 1.4 KB more, but that
-# image never armed in the calibrated-compass HIL hover (`make bench`): left off.
+# ~150 cycles less on the armed tick.
+# -mrelax (compiler and linker: call/jmp -> rcall/rjmp where the target is near): 1,302 B less
+# flash and ~130 cycles less on the armed hover. An earlier image built this way never armed in
+# the calibrated-compass HIL hover: not a relaxation fault but a firmware timing dependency that
+# the shifted timing exposed (the IMU's staged re-initialisation read WHO_AM_I while the
+# magnetometer's background read held the bus, took the BUSY for a bus error and retried 2 s
+# later in the same phase; arming saw the IMU fault). fc.c no longer starts a magnetometer read
+# while the IMU is being re-initialised; see the README (Benchmarks).
+# -fira-algorithm=priority: the register allocator's priority colouring instead of Chaitin-Briggs
+# (GCC's default): 182 B less flash; armed hover 34,026 / 29,411 cycles against 34,392 / 29,458
+# (the stages move both ways by ~100-180 cycles: control and sensor read up, receiver and
+# estimate down). Not for telemetry/ and config/ (AVR_SIZE_FLAGS below): there it saved 114 B
+# more but cost ~40-60 cycles on the MAVLink stage's heaviest ticks and ~15 on its mean.
+# -fira-region=one saves 82 B, -fno-jump-tables 24 B: left off.
 # -fshort-enums: an enum takes the smallest integer type that holds its values (one byte for
 # every enum here): 900 B less flash, 17 B less SRAM. Only the AVR objects are built this way;
 # the harness reads fc_t's layout from this same compiler and these flags (sim_hil.mk).
@@ -57,11 +68,12 @@ AVR_MMCU_INC := $(if $(AVR_SIMAVR_INC),-idirafter $(AVR_SIMAVR_INC)/simavr/avr)
 # 633 B of SRAM, measured) does not fit next to everything else in 64 KB; `make firmware
 # AVR_ONBOARD_MAGCAL=1` builds it in (see the README).
 AVR_CFLAGS := -mmcu=$(AVR_MCU) -DF_CPU=$(AVR_F_CPU) -DFC_ONBOARD_MAGCAL=$(AVR_ONBOARD_MAGCAL) \
-	-Os -g -mcall-prologues -mstrict-X -fshort-enums $(FC_CSTD) $(FC_WARN) \
+	-Os -g -mcall-prologues -mrelax -mstrict-X -fira-algorithm=priority -fshort-enums \
+	$(FC_CSTD) $(FC_WARN) \
 	-ffunction-sections -fdata-sections $(AVR_EXTRA_INC) -I$(AVR_SRC_DIR) \
 	-isystem $(AVR_ROOT)/build/mavlink \
 	$(AVR_MMCU_INC) -MMD -MP
-AVR_LDFLAGS := -mmcu=$(AVR_MCU) -Wl,--gc-sections \
+AVR_LDFLAGS := -mmcu=$(AVR_MCU) -mrelax -Wl,--gc-sections \
 	-Wl,--undefined=_mmcu,--section-start=.mmcu=0x910000
 
 AVR_SRCS = $(addprefix $(AVR_SRC_DIR)/,$(FC_SRCS)) \
@@ -69,7 +81,7 @@ AVR_SRCS = $(addprefix $(AVR_SRC_DIR)/,$(FC_SRCS)) \
 AVR_OBJS = $(patsubst $(AVR_SRC_DIR)/%.c,$(AVR_BUILD)/obj/%.o,$(AVR_SRCS))
 
 # (AVR_SIZE_FLAGS: see the telemetry/ and config/ rules below.)
-AVR_SIZE_FLAGS := -fno-gcse -fno-move-loop-invariants -fno-tree-loop-ivcanon
+AVR_SIZE_FLAGS := -fno-gcse -fno-move-loop-invariants -fno-tree-loop-ivcanon -fira-algorithm=CB
 
 # Objects and the harness's layout depend on the flags: a stamp rewritten only when they change
 # (a flag change such as AVR_ONBOARD_MAGCAL or -fshort-enums left stale objects, and an image
@@ -89,8 +101,10 @@ $(AVR_BUILD)/obj/%.o: $(AVR_SRC_DIR)/%.c $(AVR_FLAGS_STAMP)
 	@mkdir -p $(dir $@)
 	$(AVR_CC) $(AVR_CFLAGS) -c $< -o $@
 
-# SHA-256 is the one hot loop the loop budget feels (MAVLink signing): speed over size there.
-$(AVR_BUILD)/obj/crypto/sha256.o: AVR_CFLAGS += -O2
+# SHA-256 is the one hot loop the loop budget feels (MAVLink signing): speed over size there
+# (with the priority allocator a block took 46,810 cycles instead of 43,150; -Os: 47,706, and
+# 18 B more).
+$(AVR_BUILD)/obj/crypto/sha256.o: AVR_CFLAGS += -O2 -fira-algorithm=CB
 # The link and the parameter table run a few hundred cycles a tick: these passes save flash
 # there (~700 B) for about 100 cycles on the armed hover; on the flight code they cost ~300.
 $(AVR_BUILD)/obj/telemetry/%.o: AVR_CFLAGS += $(AVR_SIZE_FLAGS)

@@ -32,7 +32,7 @@
 mavlink_system_t mavlink_system = {1, MAV_COMPID};
 mavlink_status_t m_mavlink_status[MAVLINK_COMM_NUM_BUFFERS];
 mavlink_message_t m_mavlink_buffer[MAVLINK_COMM_NUM_BUFFERS];
-static inline const mavlink_msg_entry_t *mavlink_get_msg_entry(uint32_t msgid);
+static const mavlink_msg_entry_t *mavlink_get_msg_entry(uint32_t msgid);
 static void mav_uart_send(const uint8_t *buf, uint16_t len);
 
 #include "megafc/mavlink.h"
@@ -41,6 +41,14 @@ static void mav_uart_send(const uint8_t *buf, uint16_t len);
  * one copy, not through pointers into a packed struct. */
 typedef char mav_raw_imu_layout_check[(offsetof(mavlink_raw_imu_t, zmag) ==
                                        offsetof(mavlink_raw_imu_t, xacc) + 16u) ? 1 : -1];
+/* COMMAND_LONG's param1..param7 are its first seven floats, COMMAND_INT's param1..param4 its first
+ * four: copied into mav_cmd_t.p as a block. */
+typedef char mav_cmd_layout_check[(offsetof(mavlink_command_long_t, param1) == 0u &&
+                                   offsetof(mavlink_command_long_t, param7) == 24u &&
+                                   offsetof(mavlink_command_int_t, param1) == 0u &&
+                                   offsetof(mavlink_command_int_t, param4) == 12u)
+                                      ? 1
+                                      : -1];
 
 /* ---- message table ---------------------------------------------------------------------- */
 /* Received messages only (sending passes the CRC extra itself). Sorted by id. */
@@ -67,11 +75,15 @@ enum { MAV_ENTRY_COUNT = sizeof(mav_entries) / sizeof(mav_entries[0]) };
 
 static mavlink_msg_entry_t mav_entry_ram; /* the one looked up last, copied out of flash */
 
-static inline const mavlink_msg_entry_t *mavlink_get_msg_entry(uint32_t msgid)
+/* Out of line (the parser and mav_rx both ask); the id is compared in flash and only the entry
+ * found is copied out. */
+static const mavlink_msg_entry_t *mavlink_get_msg_entry(uint32_t msgid)
 {
     for (uint8_t i = 0; i < MAV_ENTRY_COUNT; i++) {
-        hal_rom_read(&mav_entry_ram, &mav_entries[i], sizeof(mav_entry_ram));
-        if (mav_entry_ram.msgid == msgid) {
+        uint32_t id;
+        hal_rom_read(&id, &mav_entries[i].msgid, sizeof(id));
+        if (id == msgid) {
+            hal_rom_read(&mav_entry_ram, &mav_entries[i], sizeof(mav_entry_ram));
             return &mav_entry_ram;
         }
     }
@@ -597,12 +609,17 @@ static uint8_t mav_cmd_calibration(const mav_cmd_t *c, uint32_t now_us, int32_t 
     if (mav_setup_command(c->command, c->p, now_us, &setup_result, param2)) {
         return setup_result; /* six-position accelerometer, ESC calibration */
     }
+    /* Gyro (param1 = 1) and board level (param5 = 2, what "level horizon" sends) only: every
+     * other parameter 0 (NaN is not). */
+    for (uint8_t i = 0; i < 7u; i++) {
+        float v = c->p[i];
+        if (v != 0.0f && !(i == 0u && v == 1.0f) && !(i == 4u && v == 2.0f)) {
+            return MAV_RESULT_UNSUPPORTED;
+        }
+    }
     bool gyro = c->p[0] == 1.0f;
-    bool level = c->p[4] == 2.0f; /* board level (what "level horizon" sends) */
-    bool other = c->p[1] != 0.0f || c->p[2] != 0.0f || c->p[3] != 0.0f ||
-                 (c->p[4] != 0.0f && !level) || c->p[5] != 0.0f || c->p[6] != 0.0f ||
-                 (c->p[0] != 0.0f && !gyro);
-    if (other || (!gyro && !level)) {
+    bool level = c->p[4] == 2.0f;
+    if (!gyro && !level) {
         return MAV_RESULT_UNSUPPORTED;
     }
     if (mav_armed()) {
@@ -842,7 +859,10 @@ static void mav_refuse(const mavlink_message_t *msg, const mav_auth_msg_t *am)
 
 static void mav_handle(const mavlink_message_t *msg)
 {
-    switch (msg->msgid) {
+    if (msg->msgid > 0xFFFFu) {
+        return; /* every message handled here has a 16-bit id: two-byte comparisons below */
+    }
+    switch ((uint16_t)msg->msgid) {
     case MAVLINK_MSG_ID_PARAM_REQUEST_LIST: {
         mavlink_param_request_list_t p;
         MAV_DECODE(PARAM_REQUEST_LIST, msg, &p);
@@ -862,8 +882,9 @@ static void mav_handle(const mavlink_message_t *msg)
         mavlink_command_long_t c;
         MAV_DECODE(COMMAND_LONG, msg, &c);
         if (mav_for_us(c.target_system, c.target_component)) {
-            mav_cmd_t cmd = {c.command, {c.param1, c.param2, c.param3, c.param4, c.param5,
-                                         c.param6, c.param7}};
+            mav_cmd_t cmd;
+            cmd.command = c.command;
+            memcpy(cmd.p, &c, sizeof(cmd.p)); /* param1 .. param7 */
             mav_handle_command(&cmd, msg->sysid, msg->compid);
         }
         break;
@@ -872,8 +893,12 @@ static void mav_handle(const mavlink_message_t *msg)
         mavlink_command_int_t c;
         MAV_DECODE(COMMAND_INT, msg, &c);
         if (mav_for_us(c.target_system, c.target_component)) {
-            mav_cmd_t cmd = {c.command, {c.param1, c.param2, c.param3, c.param4, (float)c.x,
-                                         (float)c.y, c.z}};
+            mav_cmd_t cmd;
+            cmd.command = c.command;
+            memcpy(cmd.p, &c, 4u * sizeof(float)); /* param1 .. param4 */
+            cmd.p[4] = (float)c.x;
+            cmd.p[5] = (float)c.y;
+            cmd.p[6] = c.z;
             mav_handle_command(&cmd, msg->sysid, msg->compid);
         }
         break;
@@ -1195,8 +1220,9 @@ static void mav_send_stream(uint8_t s)
         /* load in 0.1 %: mean busy time over the 4 ms frame (0.5 us timer ticks) */
         float frame = (float)HAL_TICK_US * (float)HAL_TIMER_TICKS_PER_US;
         y->load = mav_u16((uint32_t)(f->busy_mean / frame * 1000.0f));
-        uint32_t bad = st->rx_crc_errors + st->rx_errors + mav_linkq_lost(mav.now_us);
-        y->drop_rate_comm = mav_linkq_drop_permyriad(mav.now_us); /* last 5 s, not lifetime */
+        uint16_t lost;
+        y->drop_rate_comm = mav_linkq_drop_permyriad(mav.now_us, &lost); /* last 5 s */
+        uint32_t bad = st->rx_crc_errors + st->rx_errors + lost;
         y->voltage_battery = f->bat.valid ? mav_u16((uint32_t)(f->bat.volts * 1000.0f)) : 0xFFFFu;
         /* As ground stations read the bits: the control loops are present, enabled and healthy;
          * there is no fence, so it is never breached (MAVProxy says "fence breach" for a
@@ -1498,9 +1524,10 @@ void mav_tick(uint32_t now_us)
         mav.reply_credit = (uint16_t)(mav.reply_credit + MAV_REPLY_BYTES_PER_TICK);
     }
     mav_auth_verdict_t v = MAV_AUTH_ALLOW;
-    mav_auth_msg_t am;
-    const mavlink_message_t *verified = mav_auth_poll(now_us, &v, &am);
+    const mavlink_message_t *verified = mav_auth_poll(now_us, &v);
     if (verified != NULL) {
+        mav_auth_msg_t am;
+        mav_auth_describe(verified, &am); /* as the gate saw it: the same bytes */
         mav_gate(verified, &am, v);
     }
     if (mav_auth_take_gesture_clear()) {

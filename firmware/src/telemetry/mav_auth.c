@@ -28,11 +28,17 @@ enum {
 #define MAV_AUTH_GESTURE_HOLD_US 5000000u
 
 /* 1 minute in 10 us units: how far behind the board's clock a new stream may start. */
-#define MAV_AUTH_NEW_STREAM_WINDOW 6000000ull
+#define MAV_AUTH_NEW_STREAM_WINDOW 6000000u
+
+/* Timestamps as little-endian bytes, in 10 us units, compared and advanced byte by byte: 64-bit
+ * arithmetic on the AVR is inline and long (each comparison of two uint64_t in memory was ~90
+ * bytes of code). A frame's timestamp and a replay window are the signature's 48 bits; the
+ * board's clock keeps all 64 (SETUP_SIGNING's initial timestamp is a uint64_t). */
+enum { MAV_TS_WIRE = 6, MAV_TS_LEN = 8 };
 
 typedef struct {
     uint8_t sysid, compid, link;
-    uint64_t ts;
+    uint8_t ts[MAV_TS_WIRE]; /* all zero: a free window */
 } mav_auth_stream_t;
 
 typedef struct {
@@ -40,9 +46,9 @@ typedef struct {
     bool have_key;
 
     /* clock */
-    uint64_t ts;          /* board clock */
-    uint64_t floor_ts;    /* persisted before boot: nothing at or below it is accepted */
-    uint64_t saved_ts;    /* last value written to a slot */
+    uint8_t ts[MAV_TS_LEN];       /* board clock */
+    uint8_t floor_ts[MAV_TS_LEN]; /* persisted before boot: nothing at or below it is accepted */
+    uint8_t saved_ts[MAV_TS_LEN]; /* last value written to a slot */
     uint32_t clock_us;    /* now_us the clock was last advanced to */
     uint32_t saved_us;
     uint8_t ts_slot, ts_count;
@@ -50,8 +56,7 @@ typedef struct {
     mav_auth_stream_t streams[MAV_AUTH_STREAMS];
 
     /* verifier */
-    mavlink_message_t queue[MAV_AUTH_QUEUE];
-    mav_auth_msg_t queue_am[MAV_AUTH_QUEUE];
+    mavlink_message_t queue[MAV_AUTH_QUEUE]; /* verbatim: mav.c describes them again */
     uint8_t queued;
     bool handed_out;      /* queue[0] was returned by the last poll: drop it on the next */
     sha256_block_t sha;
@@ -61,8 +66,7 @@ typedef struct {
     /* background EEPROM writes: the key record, then a timestamp slot */
     uint8_t key_write;    /* next step of the key record write; 0 = none */
     uint8_t ts_write;     /* next byte of the slot write + 1; 0 = none */
-    uint8_t ts_image[EEMAP_SIGN_TS_LEN];
-    uint16_t ts_addr;
+    uint8_t ts_check;     /* the slot being written: saved_ts, ts_count, this check byte */
 
     /* clearing gesture */
     uint32_t boot_us, gesture_since_us;
@@ -85,19 +89,58 @@ static uint8_t mav_auth_check8(const uint8_t *p, uint8_t n)
     return (uint8_t)(param_crc16(0x5A5Au, p, n) ^ 0xA5u);
 }
 
-static uint64_t mav_auth_get48(const uint8_t *p)
+static uint64_t mav_auth_get64(const uint8_t *p)
 {
     uint64_t v = 0;
-    for (uint8_t i = 6; i-- > 0;) {
+    for (uint8_t i = MAV_TS_LEN; i-- > 0;) {
         v = (v << 8) | p[i];
     }
     return v;
 }
 
-static void mav_auth_put48(uint8_t *p, uint64_t v)
+static void mav_auth_put64(uint8_t *p, uint64_t v)
 {
-    for (uint8_t i = 0; i < 6; i++) {
+    for (uint8_t i = 0; i < MAV_TS_LEN; i++) {
         p[i] = (uint8_t)(v >> (8u * i));
+    }
+}
+
+/* The 64-bit form of a 48-bit timestamp. */
+static void mav_ts_wide(uint8_t out[MAV_TS_LEN], const uint8_t *ts48)
+{
+    memcpy(out, ts48, MAV_TS_WIRE);
+    out[6] = out[7] = 0u;
+}
+
+/* Of n bytes: a > b: 1, a < b: -1, equal: 0. */
+static int8_t mav_ts_cmp(const uint8_t *a, const uint8_t *b, uint8_t n)
+{
+    for (uint8_t i = n; i-- > 0;) {
+        if (a[i] != b[i]) {
+            return (a[i] > b[i]) ? 1 : -1;
+        }
+    }
+    return 0;
+}
+
+static bool mav_ts_zero(const uint8_t *a)
+{
+    uint8_t any = 0;
+    for (uint8_t i = 0; i < MAV_TS_WIRE; i++) {
+        any |= a[i];
+    }
+    return any == 0u;
+}
+
+/* a += x, modulo 2^64 as the uint64_t was. */
+static void mav_ts_add(uint8_t *a, uint32_t x)
+{
+    uint16_t c = 0;
+    for (uint8_t i = 0; i < MAV_TS_LEN; i++) {
+        c = (uint16_t)(c + a[i] + (uint8_t)x);
+        a[i] = (uint8_t)c;
+        c >>= 8;
+        x >>= 8;
     }
 }
 
@@ -132,14 +175,16 @@ static void mav_auth_load(void)
         if (mav_auth_check8(img, EEMAP_SIGN_TS_LEN - 1u) != img[EEMAP_SIGN_TS_LEN - 1u]) {
             continue;
         }
-        uint64_t ts = mav_auth_get48(img);
-        if (ts >= auth.floor_ts) {
-            auth.floor_ts = ts;
+        uint8_t ts[MAV_TS_LEN];
+        mav_ts_wide(ts, img); /* the slot's first 6 bytes: the timestamp */
+        if (mav_ts_cmp(ts, auth.floor_ts, MAV_TS_LEN) >= 0) {
+            memcpy(auth.floor_ts, ts, MAV_TS_LEN);
             auth.ts_slot = s;
             auth.ts_count = img[6];
         }
     }
-    auth.ts = auth.saved_ts = auth.floor_ts;
+    memcpy(auth.ts, auth.floor_ts, MAV_TS_LEN);
+    memcpy(auth.saved_ts, auth.floor_ts, MAV_TS_LEN);
 }
 
 /* Starts writing the current clock into the next slot (older slots stay valid meanwhile). */
@@ -147,13 +192,13 @@ static void mav_auth_save_ts(void)
 {
     auth.ts_slot = (uint8_t)((auth.ts_slot + 1u) % EEMAP_SIGN_TS_SLOTS);
     auth.ts_count++;
-    mav_auth_put48(auth.ts_image, auth.ts);
-    auth.ts_image[6] = auth.ts_count;
-    auth.ts_image[7] = mav_auth_check8(auth.ts_image, EEMAP_SIGN_TS_LEN - 1u);
-    auth.ts_addr = (uint16_t)(EEMAP_SIGN_TS + auth.ts_slot * EEMAP_SIGN_TS_LEN);
+    uint8_t img[EEMAP_SIGN_TS_LEN - 1u];
+    memcpy(img, auth.ts, MAV_TS_WIRE); /* the low 48 bits */
+    img[6] = auth.ts_count;
+    auth.ts_check = mav_auth_check8(img, EEMAP_SIGN_TS_LEN - 1u);
     /* The check byte goes first as its complement: a torn slot never reads as valid. */
     auth.ts_write = 1;
-    auth.saved_ts = auth.ts;
+    memcpy(auth.saved_ts, auth.ts, MAV_TS_LEN); /* the slot's bytes until the write ends */
     auth_stats.ts_saves++;
 }
 
@@ -182,15 +227,11 @@ static void mav_auth_eeprom_step(void)
     }
     if (auth.ts_write != 0u) {
         uint8_t i = (uint8_t)(auth.ts_write - 1u);
-        uint16_t addr;
-        uint8_t value;
-        if (i == 0u) {
-            addr = (uint16_t)(auth.ts_addr + EEMAP_SIGN_TS_LEN - 1u);
-            value = (uint8_t)~auth.ts_image[EEMAP_SIGN_TS_LEN - 1u];
-        } else {
-            addr = (uint16_t)(auth.ts_addr + (i - 1u));
-            value = auth.ts_image[i - 1u];
-        }
+        uint8_t j = (i == 0u) ? (uint8_t)(EEMAP_SIGN_TS_LEN - 1u) : (uint8_t)(i - 1u);
+        uint8_t value = (j < MAV_TS_WIRE) ? auth.saved_ts[j]
+                        : (j == MAV_TS_WIRE) ? auth.ts_count
+                                            : ((i == 0u) ? (uint8_t)~auth.ts_check : auth.ts_check);
+        uint16_t addr = (uint16_t)(EEMAP_SIGN_TS + auth.ts_slot * EEMAP_SIGN_TS_LEN + j);
         if (hal_eeprom_try_write(addr, value)) {
             auth.ts_write = (i >= EEMAP_SIGN_TS_LEN) ? 0u : (uint8_t)(i + 2u);
         }
@@ -203,7 +244,7 @@ static void mav_auth_clock(uint32_t now_us)
     uint32_t d = now_us - auth.clock_us;
     if (d >= 100000u) { /* 0.1 s steps: one 32-bit division per step, not per tick */
         uint32_t units = d / 10u;
-        auth.ts += units;
+        mav_ts_add(auth.ts, units);
         auth.clock_us += units * 10u;
     }
 }
@@ -260,7 +301,7 @@ static mav_auth_stream_t *mav_auth_stream(const mavlink_message_t *m)
 {
     for (uint8_t i = 0; i < MAV_AUTH_STREAMS; i++) {
         mav_auth_stream_t *s = &auth.streams[i];
-        if (s->ts != 0u && s->sysid == m->sysid && s->compid == m->compid &&
+        if (!mav_ts_zero(s->ts) && s->sysid == m->sysid && s->compid == m->compid &&
             s->link == m->signature[0]) {
             return s;
         }
@@ -271,16 +312,21 @@ static mav_auth_stream_t *mav_auth_stream(const mavlink_message_t *m)
 /* Freshness of a frame's timestamp; the stream's window moves only after a good signature. */
 static bool mav_auth_fresh(const mavlink_message_t *m)
 {
-    uint64_t ts = mav_auth_get48(&m->signature[MAV_AUTH_SIG_OFS_TS]);
+    const uint8_t *ts = &m->signature[MAV_AUTH_SIG_OFS_TS];
     const mav_auth_stream_t *s = mav_auth_stream(m);
     if (s != NULL) {
-        return ts > s->ts;
+        return mav_ts_cmp(ts, s->ts, MAV_TS_WIRE) > 0;
     }
-    if (ts <= auth.floor_ts || ts + MAV_AUTH_NEW_STREAM_WINDOW < auth.ts) {
+    uint8_t wide[MAV_TS_LEN], late[MAV_TS_LEN]; /* ts + the window: not behind the board's clock */
+    mav_ts_wide(wide, ts);
+    memcpy(late, wide, MAV_TS_LEN);
+    mav_ts_add(late, MAV_AUTH_NEW_STREAM_WINDOW);
+    if (mav_ts_cmp(wide, auth.floor_ts, MAV_TS_LEN) <= 0 ||
+        mav_ts_cmp(late, auth.ts, MAV_TS_LEN) < 0) {
         return false;
     }
     for (uint8_t i = 0; i < MAV_AUTH_STREAMS; i++) {
-        if (auth.streams[i].ts == 0u) {
+        if (mav_ts_zero(auth.streams[i].ts)) {
             return true; /* room for a new stream */
         }
     }
@@ -289,10 +335,10 @@ static bool mav_auth_fresh(const mavlink_message_t *m)
 
 static void mav_auth_accept(const mavlink_message_t *m)
 {
-    uint64_t ts = mav_auth_get48(&m->signature[MAV_AUTH_SIG_OFS_TS]);
+    const uint8_t *ts = &m->signature[MAV_AUTH_SIG_OFS_TS];
     mav_auth_stream_t *s = mav_auth_stream(m);
     for (uint8_t i = 0; s == NULL && i < MAV_AUTH_STREAMS; i++) {
-        if (auth.streams[i].ts == 0u) {
+        if (mav_ts_zero(auth.streams[i].ts)) {
             s = &auth.streams[i];
             s->sysid = m->sysid;
             s->compid = m->compid;
@@ -300,10 +346,12 @@ static void mav_auth_accept(const mavlink_message_t *m)
         }
     }
     if (s != NULL) {
-        s->ts = ts;
+        memcpy(s->ts, ts, MAV_TS_WIRE);
     }
-    if (ts > auth.ts) {
-        auth.ts = ts;
+    uint8_t wide[MAV_TS_LEN];
+    mav_ts_wide(wide, ts);
+    if (mav_ts_cmp(wide, auth.ts, MAV_TS_LEN) > 0) {
+        memcpy(auth.ts, wide, MAV_TS_LEN);
     }
     auth_stats.verified++;
 }
@@ -343,7 +391,6 @@ mav_auth_verdict_t mav_auth_gate(const mavlink_message_t *msg, const mav_auth_ms
         return mav_auth_refuse(MAV_AUTH_BUSY);
     }
     memcpy(&auth.queue[slot], msg, sizeof(mavlink_message_t));
-    auth.queue_am[slot] = *am;
     auth.queued++;
     return MAV_AUTH_PENDING;
 }
@@ -439,13 +486,13 @@ static void mav_auth_gesture(uint32_t now_us)
     }
 }
 
-const mavlink_message_t *mav_auth_poll(uint32_t now_us, mav_auth_verdict_t *verdict,
-                                       mav_auth_msg_t *am)
+const mavlink_message_t *mav_auth_poll(uint32_t now_us, mav_auth_verdict_t *verdict)
 {
     mav_auth_clock(now_us);
     mav_auth_eeprom_step();
     mav_auth_gesture(now_us);
-    if (auth.have_key && auth.ts > auth.saved_ts && auth.ts_write == 0u &&
+    if (auth.have_key && mav_ts_cmp(auth.ts, auth.saved_ts, MAV_TS_LEN) > 0 &&
+        auth.ts_write == 0u &&
         auth_stats.verified != 0u && (uint32_t)(now_us - auth.saved_us) >= MAV_AUTH_SAVE_EVERY_US) {
         auth.saved_us = now_us;
         mav_auth_save_ts();
@@ -455,7 +502,6 @@ const mavlink_message_t *mav_auth_poll(uint32_t now_us, mav_auth_verdict_t *verd
         return NULL;
     }
     mavlink_message_t *m = &auth.queue[0];
-    *am = auth.queue_am[0];
     if (!auth.have_key) {
         *verdict = mav_auth_refuse(MAV_AUTH_BAD_SIGNATURE); /* key cleared while it waited */
         auth.hashing = false;
@@ -478,7 +524,6 @@ static void mav_auth_pop(void)
         auth.handed_out = false;
         auth.queued--;
         memmove(&auth.queue[0], &auth.queue[1], auth.queued * sizeof(mavlink_message_t));
-        memmove(&auth.queue_am[0], &auth.queue_am[1], auth.queued * sizeof(mav_auth_msg_t));
     }
 }
 
@@ -524,8 +569,10 @@ mav_auth_setup_t mav_auth_setup(const uint8_t key[MAV_AUTH_KEY_LEN], uint64_t in
     memcpy(auth.key, key, MAV_AUTH_KEY_LEN);
     memset(auth.streams, 0, sizeof(auth.streams));
     auth.hashing = false;
-    if (initial_ts > auth.ts) {
-        auth.ts = initial_ts;
+    uint8_t initial[MAV_TS_LEN];
+    mav_auth_put64(initial, initial_ts);
+    if (mav_ts_cmp(initial, auth.ts, MAV_TS_LEN) > 0) {
+        memcpy(auth.ts, initial, MAV_TS_LEN);
     }
     auth.key_write = 1;
     if (auth.have_key) {
@@ -558,7 +605,7 @@ bool mav_auth_take_gesture_clear(void)
 
 uint64_t mav_auth_timestamp(void)
 {
-    return auth.ts;
+    return mav_auth_get64(auth.ts);
 }
 
 const mav_auth_stats_t *mav_auth_stats(void)

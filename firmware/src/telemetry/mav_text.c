@@ -7,7 +7,7 @@
  */
 #include "telemetry/mav_text.h"
 
-#include <math.h>
+#include <string.h>
 
 #include "fc.h"
 #include "fc_imu.h"
@@ -18,9 +18,11 @@ MAV_TEXT(mav_s_boot, "megafc booted");
 MAV_TEXT(mav_s_armed, "Armed");
 MAV_TEXT(mav_s_disarmed, "Disarmed");
 MAV_TEXT(mav_s_arm_refused, "Arm refused: ");
-MAV_TEXT(mav_s_ar_cal, "gyro calibrating");
+const char mav_text_gyro_calibrating[] HAL_ROM = "gyro calibrating"; /* shared: mav_text.h */
+#define mav_s_ar_cal mav_text_gyro_calibrating
 MAV_TEXT(mav_s_ar_sensor, "IMU not healthy");
-MAV_TEXT(mav_s_ar_throttle, "throttle not low");
+const char mav_text_throttle_not_low[] HAL_ROM = "throttle not low";
+#define mav_s_ar_throttle mav_text_throttle_not_low
 MAV_TEXT(mav_s_ar_rc, "no RC signal");
 MAV_TEXT(mav_s_ar_failsafe, "failsafe active");
 MAV_TEXT(mav_s_ar_battery, "battery low");
@@ -82,7 +84,8 @@ MAV_TEXT(mav_s_of_mode, "not in offboard mode");
 MAV_TEXT(mav_s_of_finite, "not finite");
 MAV_TEXT(mav_s_of_quat, "quaternion not unit");
 MAV_TEXT(mav_s_of_mask, "type mask unsupported");
-MAV_TEXT(mav_s_mode_refused, "Offboard mode refused: arm first");
+/* The four offboard-mode refusals follow mav_s_mode_no (mav_note_text). */
+MAV_TEXT(mav_s_mode_refused, "arm first");
 MAV_TEXT(mav_s_mode_offb, "Mode: offboard");
 MAV_TEXT(mav_s_mode_stab, "Mode: stabilize");
 MAV_TEXT(mav_s_save_soon, "Save refused: wait 2 s");
@@ -103,9 +106,10 @@ MAV_TEXT(mav_s_sign_cleared, "Signing key cleared");
 MAV_TEXT(mav_s_sign_sticks, "Signing key cleared (sticks)");
 MAV_TEXT(mav_s_sign_armed, "Signing refused: armed");
 MAV_TEXT(mav_s_pr_flight, "in flight only ");
-MAV_TEXT(mav_s_mode_owned, "Offboard mode refused: another client flies");
-MAV_TEXT(mav_s_mode_not_gcs, "Offboard mode refused: not MAV_GCS_SYSID");
-MAV_TEXT(mav_s_mode_failsafe, "Offboard mode refused: RC failsafe");
+MAV_TEXT(mav_s_mode_owned, "another client flies");
+MAV_TEXT(mav_s_mode_not_gcs, "not MAV_GCS_SYSID");
+MAV_TEXT(mav_s_mode_failsafe, "RC failsafe");
+MAV_TEXT(mav_s_mode_no, "Offboard mode refused: ");
 MAV_TEXT(mav_s_of_owner, "not the offboard owner");
 MAV_TEXT(mav_s_offb_end, "Offboard ended: ");
 MAV_TEXT(mav_s_oe_sticks, "pilot sticks");
@@ -178,29 +182,39 @@ static void mav_txt_uint(mav_text_t *t, uint32_t v, uint8_t min_digits)
     }
 }
 
+/* IEEE-754 single bits of 1e9, 1e5 and 1000: a non-negative float orders as its bits do, so
+ * the range tests below are integer comparisons, not soft-float calls. */
+#define MAV_TXT_BITS_1E9 0x4E6E6B28u
+#define MAV_TXT_BITS_1E5 0x47C35000u
+#define MAV_TXT_BITS_1E3 0x447A0000u
+
 /* Up to four decimals, trailing zeros dropped: 0.072, 25, -0.3. No printf on the AVR. */
 static void mav_txt_float(mav_text_t *t, float v)
 {
-    if (isnan(v)) {
+    uint32_t b;
+    memcpy(&b, &v, sizeof(b));
+    uint32_t mag = b & 0x7FFFFFFFu;
+    if (mag > 0x7F800000u) { /* NaN */
         mav_txt_rom(t, mav_s_nan);
         return;
     }
-    if (v < 0.0f) {
+    if ((b & 0x80000000u) != 0u && mag != 0u) { /* below zero (-0 prints as 0) */
         mav_txt_char(t, '-');
         v = -v;
     }
-    if (isinf(v) || v >= 1e9f) {
+    if (mag >= MAV_TXT_BITS_1E9) { /* infinite, or 1e9 and beyond */
         mav_txt_rom(t, mav_s_inf);
         return;
     }
-    if (v >= 1e5f) {
+    if (mag >= MAV_TXT_BITS_1E5) {
         mav_txt_uint(t, (uint32_t)(v + 0.5f), 1);
         return;
     }
     /* Scaled so the product stays below 2^24, where a float is still exact: 32767 must not come
      * out as 32767.0016. */
-    uint32_t scale = (v < 1000.0f) ? 10000u : 10u;
-    uint8_t digits = (v < 1000.0f) ? 4u : 1u;
+    bool small = mag < MAV_TXT_BITS_1E3;
+    uint32_t scale = small ? 10000u : 10u;
+    uint8_t digits = small ? 4u : 1u;
     uint32_t x = (uint32_t)(v * (float)scale + 0.5f);
     mav_txt_uint(t, x / scale, 1);
     uint32_t frac = x % scale;
@@ -366,6 +380,9 @@ static const mav_text_def_t mav_note_defs[] HAL_ROM = {
     [MAV_NOTE_MORE_REFUSED] = MAV_DEF(NULL, MAV_NONE, 0, UINT, mav_s_more, WARNING),
     [MAV_NOTE_SIGNING] = MAV_DEF(NULL, MAV_PICK(mav_w_sign), MAV_SIGN_SET, NONE, NULL, WARNING),
 };
+/* MAV_NOTE_TEXT texts that start with mav_s_mode_no */
+#define MAV_NOTE_MODE_NO ((1u << MAV_T_MODE_REFUSED) | (1u << MAV_T_MODE_OWNED) | \
+                          (1u << MAV_T_MODE_NOT_GCS) | (1u << MAV_T_MODE_FAILSAFE))
 /* MAV_NOTE_TEXT texts said at INFO (the rest are refusals: WARNING) */
 #define MAV_NOTE_INFO ((1u << MAV_T_LOADED) | (1u << MAV_T_RESET) | (1u << MAV_T_MODE_OFFB) | \
                        (1u << MAV_T_MODE_STAB) | (1u << MAV_T_SAVE_SAME))
@@ -386,6 +403,8 @@ uint8_t mav_note_text(const mav_note_t *n, const char *unknown_name, mav_text_t 
     } else if (kind == MAV_NOTE_AUTH) {
         mav_txt_rom(t, mav_s_auth);
         mav_txt_uint(t, n->id, 1);
+    } else if (kind == MAV_NOTE_TEXT && n->code < 16u && (MAV_NOTE_MODE_NO & (1u << n->code))) {
+        mav_txt_rom(t, mav_s_mode_no);
     }
     uint8_t sev = mav_text_compose(&mav_note_defs[kind], n->code, n->value, t);
     switch (kind) {
