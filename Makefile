@@ -42,7 +42,8 @@ deps:
 $(VENV)/.stamp: $(ROOT)/host/pyproject.toml $(ROOT)/host/setup.py
 	python3 -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip setuptools wheel
-	$(PY) -m pip install -q -e "$(ROOT)/host[test]"
+	# the lab extra too, so its tests (the MPC on OSQP) run in CI, not skip
+	$(PY) -m pip install -q -e "$(ROOT)/host[test,lab]"
 	# MAVProxy, the independent ground station of the end-to-end tests: without its
 	# dependencies (they pull in vtk and opencv); the modules the tests use need none of them.
 	$(PY) -m pip install -q --no-deps "MAVProxy>=1.8"
