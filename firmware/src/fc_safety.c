@@ -2,14 +2,33 @@
 #include "fc_safety.h"
 
 #include <math.h>
+#include <stddef.h>
 
 #include "flight/units.h"
 #include "hal/hal.h"
+#include "hal/hal_rom.h"
 
 static float fcs_p(param_id_t id)
 {
     return param_values[id];
 }
+
+/* The configuration fields that are a parameter's value as it is: (float index in
+ * fc_safety_cfg_t, parameter), copied by one loop instead of a load and a store each. */
+#define FCS_COPY(field, id) {(uint8_t)(offsetof(fc_safety_cfg_t, field) / sizeof(float)), (uint8_t)(id)}
+static const uint8_t fcs_copies[][2] HAL_ROM = {
+    FCS_COPY(land.acc_max, P_LAND_ACC),     FCS_COPY(land.time_s, P_LAND_TIME),
+    FCS_COPY(crash.time_s, P_CRASH_TIME),   FCS_COPY(crash.inv_time_s, P_CRASH_INV_TIME),
+    FCS_COPY(fs.guard_s, P_FS_GUARD),       FCS_COPY(fs.idle_s, P_FS_IDLE_TIME),
+    FCS_COPY(fs.land_rate, P_FS_LAND_RATE), FCS_COPY(fs.vz_p, P_FS_VZ_P),
+    FCS_COPY(fs.vz_i, P_FS_VZ_I),           FCS_COPY(fs.probe_every, P_FS_PROBE),
+    FCS_COPY(fs.probe_resp, P_LAND_ACC),    FCS_COPY(fs.sink_us, P_FS_SINK),
+    FCS_COPY(fs.thr_min, P_ESC_IDLE),       FCS_COPY(fs.thr_max, P_THR_MAX),
+    FCS_COPY(bat.scale, P_BAT_SCALE),       FCS_COPY(bat.lpf_hz, P_BAT_LPF),
+    FCS_COPY(bat.low_v, P_BAT_LOW),         FCS_COPY(bat.crit_v, P_BAT_CRIT),
+    FCS_COPY(bat.hyst_v, P_BAT_HYST),       FCS_COPY(bat.time_s, P_BAT_TIME),
+};
+#undef FCS_COPY
 
 /* Divisions and trigonometry happen here, once per parameter change, not in the loop. */
 const fc_safety_cfg_t *fc_safety_config(void)
@@ -19,36 +38,24 @@ const fc_safety_cfg_t *fc_safety_config(void)
     if (!param_cache_stale(&cache, false)) {
         return &c;
     }
+    float *w = (float *)(void *)&c;
+    for (uint8_t i = 0; i < sizeof fcs_copies / sizeof fcs_copies[0]; i++) {
+        w[hal_rom_byte(&fcs_copies[i][0])] = fcs_p((param_id_t)hal_rom_byte(&fcs_copies[i][1]));
+    }
     c.vert.inv_tau = 1.0f / fcs_p(P_VZ_TAU);
     c.vert.inv_hover_tc = (fcs_p(P_HOVER_LEARN) >= 0.5f) ? 1.0f / fcs_p(P_HOVER_TC) : 0.0f;
     c.vert.hover_min_us = param_min(P_HOVER_THR);
     c.vert.hover_max_us = param_max(P_HOVER_THR);
     c.vert.cos_level = cosf(5.0f * UNITS_DEG2RAD); /* ArduPilot learns within 5 deg of level */
-    c.land.acc_max = fcs_p(P_LAND_ACC);
     c.land.rate_max = fcs_p(P_LAND_RATE) * UNITS_DEG2RAD;
-    c.land.time_s = fcs_p(P_LAND_TIME);
     c.crash.angle = fcs_p(P_CRASH_ANGLE) * UNITS_DEG2RAD;
-    c.crash.time_s = fcs_p(P_CRASH_TIME);
-    c.crash.inv_time_s = fcs_p(P_CRASH_INV_TIME);
-    c.fs.guard_s = fcs_p(P_FS_GUARD);
-    c.fs.idle_s = fcs_p(P_FS_IDLE_TIME);
-    c.fs.land_rate = fcs_p(P_FS_LAND_RATE);
-    c.fs.vz_p = fcs_p(P_FS_VZ_P);
-    c.fs.vz_i = fcs_p(P_FS_VZ_I);
-    c.fs.probe_every = fcs_p(P_FS_PROBE);
     c.fs.probe_depth = fcs_p(P_LAND_FLOOR) + 15.0f; /* clearly past the floor on the ground */
-    c.fs.probe_resp = fcs_p(P_LAND_ACC);
-    c.fs.sink_us = fcs_p(P_FS_SINK);
     c.fs.inv_tau = c.vert.inv_tau;
-    c.fs.thr_min = fcs_p(P_ESC_IDLE);
-    c.fs.thr_max = fcs_p(P_THR_MAX);
-    c.bat.scale = fcs_p(P_BAT_SCALE);
-    c.bat.lpf_hz = fcs_p(P_BAT_LPF);
-    c.bat.low_v = fcs_p(P_BAT_LOW);
-    c.bat.crit_v = fcs_p(P_BAT_CRIT);
-    c.bat.hyst_v = fcs_p(P_BAT_HYST);
-    c.bat.time_s = fcs_p(P_BAT_TIME);
     c.arm_hold_us = (uint32_t)(fcs_p(P_ARM_HOLD) * 1e6f);
+    c.acc_offset[0] = fcs_p(P_ACC_TRIM_X) * UNITS_G;
+    c.acc_offset[1] = fcs_p(P_ACC_TRIM_Y) * UNITS_G;
+    c.acc_offset[2] = 0.0f;
+    c.crash_check = fcs_p(P_CRASH_CHECK) >= 0.5f;
     return &c;
 }
 
@@ -82,8 +89,7 @@ void fc_safety_step(fc_t *f, float dt)
     /* The raw counts to body FRD m/s^2 as fc_read_imu does it: sensor FLU, +-8 g, trimmed. */
     const float a = UNITS_G / 4096.0f;
     const float scale[3] = {a, -a, -a};
-    const float offset[3] = {fcs_p(P_ACC_TRIM_X) * UNITS_G, fcs_p(P_ACC_TRIM_Y) * UNITS_G, 0.0f};
-    vert_update(&f->vert, scale, offset, f->att.roll, f->att.pitch, f->att.cos_tilt, !armed,
+    vert_update(&f->vert, scale, c->acc_offset, f->att.roll, f->att.pitch, f->att.cos_tilt, !armed,
                 armed && !in_failsafe && !f->land.landed, &c->vert, dt);
     if (!armed) {
         land_init(&f->land, true);
@@ -96,7 +102,7 @@ void fc_safety_step(fc_t *f, float dt)
                 fcs_max_rate(f->gyro), &c->land, dt);
     (void)vert_learn_hover(&f->vert, collective, f->att.cos_tilt,
                            !in_failsafe && !f->land.landed, &c->vert, dt);
-    crash_kind_t k = crash_update(&f->crash, fcs_p(P_CRASH_CHECK) >= 0.5f && !f->land.landed,
+    crash_kind_t k = crash_update(&f->crash, c->crash_check && !f->land.landed,
                                   f->sp.roll - f->att.roll, f->sp.pitch - f->att.pitch,
                                   f->att.cos_tilt, &c->crash, dt);
     if (k != CRASH_NONE && f->crash_kind == CRASH_NONE) {

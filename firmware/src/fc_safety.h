@@ -20,6 +20,8 @@ typedef struct {
     fs_config_t fs;
     bat_config_t bat;
     uint32_t arm_hold_us;
+    float acc_offset[3]; /* m/s^2, the accelerometer trims as vert_update subtracts them */
+    bool crash_check;    /* CRASH_CHECK on */
 } fc_safety_cfg_t;
 
 const fc_safety_cfg_t *fc_safety_config(void);
