@@ -261,11 +261,14 @@ def test_probe_one_answer_then_silence_is_the_ground():
 
 # ---- battery ----
 
-def bat_cfg(low=10.5, crit=9.9, hyst=0.3, time_s=1.5):
+def bat_cfg(low=10.5, crit=9.9, hyst=0.3, time_s=1.5, lpf_hz=1.0):
+    """The parameters (float) as bat_update takes them: the integer form of bat_config_q."""
     c = ffi.new("bat_config_t *")
-    c.scale, c.lpf_hz, c.low_v, c.crit_v, c.hyst_v, c.time_s = 0.0163, 1.0, low, crit, hyst, \
+    c.scale, c.lpf_hz, c.low_v, c.crit_v, c.hyst_v, c.time_s = 0.0163, lpf_hz, low, crit, hyst, \
         time_s
-    return c
+    q = ffi.new("bat_config_q_t *")
+    lib.bat_config_q(q, c)
+    return q
 
 
 def counts(volts):
@@ -275,7 +278,7 @@ def counts(volts):
 def run_bat(b, volts, seconds, armed=True, cfg=None):
     cfg = cfg or bat_cfg()
     for _ in range(round(seconds / DT)):
-        lib.bat_update(b, counts(volts), armed, cfg, DT)
+        lib.bat_update(b, counts(volts), armed, cfg, round(DT * 1e6))
 
 
 def new_bat(volts=11.5):
@@ -319,6 +322,91 @@ def test_battery_implausible_reading_in_flight_is_held_and_flagged():
     assert b.implausible and b.volts == pytest.approx(11.4, abs=0.05) and not b.low
     run_bat(b, 0.0, 0.5, armed=False)
     assert not b.implausible  # re-judged on the ground
+
+
+class FloatBattery:
+    """The float form bat_update had before its integer one (filter in volts, timers in s):
+    the reference the integer form is held to."""
+
+    def __init__(self, scale=0.0163, lpf_hz=1.0, low=10.5, crit=9.9, hyst=0.3, time_s=1.5):
+        self.scale, self.lpf, self.low_v, self.crit_v = scale, lpf_hz, low, crit
+        self.hyst, self.time_s = hyst, time_s
+        self.volts, self.valid = 0.0, False
+        self.low = self.crit = self.implausible = self.under_low = False
+        self.timers = {"low": 0.0, "crit": 0.0}
+        self.bad_timer = 0.0
+
+    def _level(self, name, state, thr, dt):
+        contradicted = self.volts > thr + self.hyst if state else self.volts < thr
+        if not contradicted:
+            self.timers[name] = 0.0
+            return state
+        self.timers[name] += dt
+        if self.timers[name] >= self.time_s - 1e-9:  # (float sums of dt: exact in us)
+            self.timers[name] = 0.0
+            return not state
+        return state
+
+    def update(self, c, armed, dt):
+        v = c * self.scale
+        if not self.valid:
+            self.volts, self.valid = v, True
+        if not armed:
+            self.implausible, self.bad_timer = False, 0.0
+        elif not self.implausible and self.volts > 1.0:
+            bad = v < 0.5 * self.volts or v > 1.5 * self.volts
+            self.bad_timer = self.bad_timer + dt if bad else 0.0
+            if self.bad_timer >= 0.1 - 1e-9:
+                self.implausible = True
+            if bad:
+                return
+        if self.implausible:
+            return
+        w = 2 * math.pi * self.lpf * dt
+        self.volts += w / (1 + w) * (v - self.volts)
+        self.under_low = 1.0 < self.volts < self.low_v
+        if not self.volts > 1.0:
+            self.low = self.crit = False
+            self.timers = {"low": 0.0, "crit": 0.0}
+            return
+        self.low = self._level("low", self.low, self.low_v, dt)
+        crit = self._level("crit", self.crit, self.crit_v, dt)
+        self.crit = crit or (armed and self.crit)
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_integer_battery_matches_the_float_form(seed):
+    """ADC counts Q16 and us against the float filter and states: random packs sagging, sense
+    leads dropping out, USB power, arming and disarming, periods of 16 to 28 ms. The voltage
+    within 1 mV, and every flag the same (the thresholds sit a safe step away from where the
+    random walk's filtered value could round either way, checked by the float form itself)."""
+    import random
+
+    rnd = random.Random(seed)
+    ref = FloatBattery()
+    b = ffi.new("bat_t *")
+    lib.bat_init(b)
+    q = bat_cfg()
+    volts, armed, worst, dropout, flips = 11.8, True, 0.0, 0, 0
+    for i in range(6000):
+        if i % 400 == 0:
+            armed = rnd.random() < 0.8
+        volts = min(13.0, max(8.5, volts + rnd.gauss(-0.002, 0.05)))
+        if dropout == 0 and rnd.random() < 0.006:
+            dropout = rnd.randint(1, 12)  # a sense lead off for up to 0.3 s
+        dropout = max(0, dropout - 1)
+        reading = 0.0 if dropout else (0.5 if rnd.random() < 0.002 else volts)
+        before = (ref.low, ref.crit, ref.implausible)
+        dt_us = rnd.choice([20000, 20000, 20000, 16000, 24000, 28000])
+        c = counts(reading)
+        ref.update(c, armed, dt_us * 1e-6)
+        lib.bat_update(b, c, armed, q, dt_us)
+        worst = max(worst, abs(b.volts - ref.volts))
+        got = (b.valid, b.low, b.crit, b.implausible, b.under_low)
+        want = (ref.valid, ref.low, ref.crit, ref.implausible, ref.under_low)
+        assert got == want, (i, got, want, b.volts, ref.volts)
+        flips += before != (ref.low, ref.crit, ref.implausible)
+    assert worst < 1e-3 and flips >= 4
 
 
 def test_compensation_gain_has_no_step_anywhere():

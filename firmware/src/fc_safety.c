@@ -24,9 +24,6 @@ static const uint8_t fcs_copies[][2] HAL_ROM = {
     FCS_COPY(fs.vz_i, P_FS_VZ_I),           FCS_COPY(fs.probe_every, P_FS_PROBE),
     FCS_COPY(fs.probe_resp, P_LAND_ACC),    FCS_COPY(fs.sink_us, P_FS_SINK),
     FCS_COPY(fs.thr_min, P_ESC_IDLE),       FCS_COPY(fs.thr_max, P_THR_MAX),
-    FCS_COPY(bat.scale, P_BAT_SCALE),       FCS_COPY(bat.lpf_hz, P_BAT_LPF),
-    FCS_COPY(bat.low_v, P_BAT_LOW),         FCS_COPY(bat.crit_v, P_BAT_CRIT),
-    FCS_COPY(bat.hyst_v, P_BAT_HYST),       FCS_COPY(bat.time_s, P_BAT_TIME),
 };
 #undef FCS_COPY
 
@@ -112,12 +109,26 @@ void fc_safety_step(fc_t *f, float dt)
     fs_landing_step(&f->fs, f->vert.vz, f->vert.acc_up, f->vert.hover_us, &c->fs, dt);
 }
 
+/* The battery's integer configuration, built on the battery's own tick: the tick on which a
+ * parameter changes rebuilds every other cache and is the busiest one already. */
+static const bat_config_q_t *fcs_bat_config(void)
+{
+    static bat_config_q_t q;
+    static param_cache_t cache;
+    if (param_cache_stale(&cache, false)) {
+        bat_config_t b = {fcs_p(P_BAT_SCALE), fcs_p(P_BAT_LPF), fcs_p(P_BAT_LOW),
+                          fcs_p(P_BAT_CRIT), fcs_p(P_BAT_HYST), fcs_p(P_BAT_TIME)};
+        bat_config_q(&q, &b);
+    }
+    return &q;
+}
+
 void fc_safety_battery(fc_t *f, float dt)
 {
-    const fc_safety_cfg_t *c = fc_safety_config();
     bat_t *b = &f->bat;
     bool had_low = b->low, had_crit = b->crit, had_bad = b->implausible;
-    bat_update(b, hal_adc_battery(), ARM_IS_ARMED(&f->arm), &c->bat, dt);
+    /* The filter and the states take the period in integers: the loop's own count of it. */
+    bat_update(b, hal_adc_battery(), ARM_IS_ARMED(&f->arm), fcs_bat_config(), f->bat_dt_us);
     if (b->low && !had_low) {
         fc_event_push(FC_EVT_LOW_BATTERY, 0);
     } else if (!b->low && had_low) {

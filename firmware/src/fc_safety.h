@@ -18,7 +18,6 @@ typedef struct {
     land_config_t land;
     crash_config_t crash;
     fs_config_t fs;
-    bat_config_t bat;
     uint32_t arm_hold_us;
     float acc_offset[3]; /* m/s^2, the accelerometer trims as vert_update subtracts them */
     bool crash_check;    /* CRASH_CHECK on */
@@ -28,7 +27,8 @@ const fc_safety_cfg_t *fc_safety_config(void);
 void fc_safety_init(fc_t *f);
 /* The slow step (dt: time since the last one). */
 void fc_safety_step(fc_t *f, float dt);
-/* The battery step (dt: time since the last one): filter, low/crit/implausible, gain. */
+/* The battery step (dt: time since the last one, which is f->bat_dt_us; the filter and the
+ * states take that integer): filter, low/crit/implausible, gain. */
 void fc_safety_battery(fc_t *f, float dt);
 /* The descent floor of the land detector: learned hover minus LAND_FLOOR. */
 float fc_safety_floor_us(const fc_t *f);

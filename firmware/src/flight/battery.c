@@ -6,49 +6,86 @@
 
 #include "flight/units.h"
 
-#define BAT_PRESENT_V 1.0f   /* below: no battery (USB power), no warnings */
-#define BAT_BAD_TIME_S 0.1f  /* implausible readings this long: the reading is not a battery */
+#include "flight/fxq.h"
+
+#define BAT_PRESENT_V 1.0f     /* below: no battery (USB power), no warnings */
+#define BAT_BAD_TIME_US 100000u /* implausible readings this long: the reading is not a battery */
+
+/* The filter and the states run in integers, on ADC counts Q16: in float they were ~30
+ * soft-float operations and a division (~4,000 AVR cycles) on every battery tick. */
 
 void bat_init(bat_t *b)
 {
-    b->volts = b->raw = 0.0f;
+    b->volts = 0.0f;
+    b->volts_q = 0;
     b->valid = false;
     b->low = b->crit = b->implausible = b->under_low = false;
-    b->low_timer = b->crit_timer = b->bad_timer = 0.0f;
+    b->k = 0;
+    b->k_dt_us = 0;
+    b->low_timer = b->crit_timer = b->bad_timer = 0;
 }
 
-/* A debounced threshold with hysteresis: the state flips after `time_s` of contradiction. */
-static bool bat_level(bool state, float *timer, float volts, float thr, float hyst,
-                      float time_s, float dt)
+/* Once per parameter change, but on the tick that rebuilds every cache (the busiest one): one
+ * division, and the thresholds by multiplications and the exponent trick of fxq_from_f. The
+ * parameters' bounds (scale >= 0.001 V, thresholds <= 28 V) keep every count below 2^15. */
+void bat_config_q(bat_config_q_t *q, const bat_config_t *cfg)
+{
+    float inv = (cfg->scale > 0.0f) ? 1.0f / cfg->scale : 0.0f;
+    q->scale = cfg->scale;
+    q->present = fxq_from_f(BAT_PRESENT_V * inv, BAT_Q);
+    q->low = fxq_from_f(cfg->low_v * inv, BAT_Q);
+    q->crit = fxq_from_f(cfg->crit_v * inv, BAT_Q);
+    q->hyst = fxq_from_f(cfg->hyst_v * inv, BAT_Q);
+    q->time_us = (uint32_t)(cfg->time_s * 1e6f);
+    /* rc = 1 / (2 pi lpf) in us: 1e6 / (2 pi) = 159154.94 */
+    q->rc_us = (cfg->lpf_hz > 0.0f) ? (uint32_t)(159154.94f / cfg->lpf_hz) : 1000000000u;
+}
+
+/* A debounced threshold with hysteresis: the state flips after `time_us` of contradiction. */
+static bool bat_level(bool state, uint32_t *timer, int32_t volts, int32_t thr, int32_t hyst,
+                      uint32_t time_us, uint32_t dt_us)
 {
     bool contradicted = state ? (volts > thr + hyst) : (volts < thr);
     if (!contradicted) {
-        *timer = 0.0f;
+        *timer = 0;
         return state;
     }
-    *timer += dt;
-    if (*timer >= time_s) {
-        *timer = 0.0f;
+    *timer += dt_us;
+    if (*timer >= time_us) {
+        *timer = 0;
         return !state;
     }
     return state;
 }
 
-void bat_update(bat_t *b, uint16_t counts, bool armed, const bat_config_t *cfg, float dt)
+/* dt / (rc + dt) in Q15, the exact first-order step; cached for the last dt. */
+static int16_t bat_k(bat_t *b, const bat_config_q_t *cfg, uint32_t dt_us)
 {
-    float v = (float)counts * cfg->scale;
-    b->raw = v;
+    if (dt_us != b->k_dt_us) {
+        b->k_dt_us = dt_us;
+        uint32_t d = (dt_us > 100000u) ? 100000u : dt_us; /* d << 15 fits 32 bits */
+        uint32_t k = ((d << 15) + (cfg->rc_us + d) / 2u) / (cfg->rc_us + d);
+        b->k = (int16_t)((k > 32767u) ? 32767u : k);
+    }
+    return b->k;
+}
+
+void bat_update(bat_t *b, uint16_t counts, bool armed, const bat_config_q_t *cfg,
+                uint32_t dt_us)
+{
+    int32_t v = (int32_t)((uint32_t)counts << BAT_Q);
     if (!b->valid) {
-        b->volts = v;
+        b->volts_q = v; /* (the float copy follows below: a first reading is never suspect) */
         b->valid = true;
     }
     if (!armed) {
         b->implausible = false;
-        b->bad_timer = 0.0f;
-    } else if (!b->implausible && b->volts > BAT_PRESENT_V) {
-        bool bad = v < 0.5f * b->volts || v > 1.5f * b->volts;
-        b->bad_timer = bad ? b->bad_timer + dt : 0.0f;
-        if (b->bad_timer >= BAT_BAD_TIME_S) {
+        b->bad_timer = 0;
+    } else if (!b->implausible && b->volts_q > cfg->present) {
+        /* below half or above 1.5 times the filtered voltage (both < 2^28: no overflow) */
+        bool bad = 2 * v < b->volts_q || 2 * v > 3 * b->volts_q;
+        b->bad_timer = bad ? b->bad_timer + dt_us : 0u;
+        if (b->bad_timer >= BAT_BAD_TIME_US) {
             b->implausible = true;
         }
         if (bad) {
@@ -58,19 +95,21 @@ void bat_update(bat_t *b, uint16_t counts, bool armed, const bat_config_t *cfg, 
     if (b->implausible) {
         return; /* hold the last plausible value */
     }
-    float w = 2.0f * UNITS_PI * cfg->lpf_hz * dt;
-    b->volts += (w / (1.0f + w)) * (v - b->volts); /* dt / (RC + dt), one division */
+    if (dt_us != 0u) {
+        /* Q16 * Q15 / 2^16, rounded: the state settles on the reading to within a unit */
+        b->volts_q += fxq_mul16_r(v - b->volts_q, bat_k(b, cfg, dt_us)) * 2;
+    }
+    b->volts = fxq_to_f(b->volts_q, BAT_Q) * cfg->scale;
 
-    b->under_low = b->volts > BAT_PRESENT_V && b->volts < cfg->low_v;
-    if (!(b->volts > BAT_PRESENT_V)) {
+    int32_t x = b->volts_q;
+    b->under_low = x > cfg->present && x < cfg->low;
+    if (!(x > cfg->present)) {
         b->low = b->crit = false; /* no battery (USB power): no warning */
-        b->low_timer = b->crit_timer = 0.0f;
+        b->low_timer = b->crit_timer = 0;
         return;
     }
-    b->low = bat_level(b->low, &b->low_timer, b->volts, cfg->low_v, cfg->hyst_v, cfg->time_s,
-                       dt);
-    bool crit = bat_level(b->crit, &b->crit_timer, b->volts, cfg->crit_v, cfg->hyst_v,
-                          cfg->time_s, dt);
+    b->low = bat_level(b->low, &b->low_timer, x, cfg->low, cfg->hyst, cfg->time_us, dt_us);
+    bool crit = bat_level(b->crit, &b->crit_timer, x, cfg->crit, cfg->hyst, cfg->time_us, dt_us);
     /* In flight a critical battery stays critical: the landing it started is committed. */
     b->crit = crit || (armed && b->crit);
 }

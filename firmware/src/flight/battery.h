@@ -21,22 +21,37 @@ typedef struct {
     float time_s;     /* debounce */
 } bat_config_t;
 
+/* What bat_update works with, in integers: voltages as ADC counts Q16 (BAT_Q), times in us;
+ * built from a bat_config_t by bat_config_q once per parameter change. */
+enum { BAT_Q = 16 };
 typedef struct {
-    float volts;        /* low-pass filtered */
-    float raw;          /* last raw reading, V */
+    float scale;        /* V per count: the float copy of the filtered voltage */
+    int32_t present;    /* counts Q16 of BAT_PRESENT_V: below, no battery */
+    int32_t low, crit, hyst;
+    uint32_t time_us;   /* debounce */
+    uint32_t rc_us;     /* the filter's time constant 1 / (2 pi lpf_hz) */
+} bat_config_q_t;
+
+typedef struct {
+    float volts;        /* low-pass filtered, V (volts_q * scale) */
+    int32_t volts_q;    /* the filter's state, counts Q16 */
     bool valid;         /* has been initialised from a sample */
     bool low;           /* below the low threshold for a while (debounced, hysteresis) */
     bool crit;          /* below the critical threshold for a while */
     bool implausible;   /* the reading cannot be a battery (armed): held, compensation fades */
     bool under_low;     /* a battery is present and the filtered voltage is below low_v now */
-    float low_timer;    /* s the low state has been contradicted */
-    float crit_timer;
-    float bad_timer;    /* s of implausible raw readings */
+    int16_t k;          /* filter step dt / (rc + dt) Q15 for k_dt_us */
+    uint32_t k_dt_us;   /* (the loop's battery period is nearly always the same) */
+    uint32_t low_timer; /* us the low state has been contradicted */
+    uint32_t crit_timer;
+    uint32_t bad_timer; /* us of implausible raw readings */
 } bat_t;
 
 void bat_init(bat_t *b);
-/* counts: raw ADC; armed: plausibility is judged in flight only. */
-void bat_update(bat_t *b, uint16_t counts, bool armed, const bat_config_t *cfg, float dt);
+void bat_config_q(bat_config_q_t *q, const bat_config_t *cfg);
+/* counts: raw ADC; armed: plausibility is judged in flight only; dt_us: since the last. */
+void bat_update(bat_t *b, uint16_t counts, bool armed, const bat_config_q_t *cfg,
+                uint32_t dt_us);
 /* Gain applied to the part of each pulse above idle: v_ref / volts inside [v_min, v_max],
  * bounded to [1, 1.5], tapering linearly to 1 over `taper` volts beyond each edge of the window
  * (no battery, USB power, an implausible reading: 1). Continuous in volts: no step anywhere. */
