@@ -447,3 +447,26 @@ def test_battery_compensation_inside_window():
     for v in (5.0, 0.0, 16.0, math.nan):
         assert lib.bat_comp_gain(v, 12.4, 9.0, 13.0, 0.5) == 1.0
     assert lib.bat_comp_gain(12.6, 12.4, 9.0, 13.0, 0.5) == 1.0
+
+
+def test_q14_gain_on_the_bits_equals_the_float_rounding():
+    """bat_comp_gain_q14 reads the float's bits: the same as min(max(g, 1), 1.5) * 16384 + 0.5
+    truncated (exact in float for gains in [1, 1.5]), for every gain the mixer may get."""
+    import random
+    import struct
+
+    def f32(x):
+        return struct.unpack("<f", struct.pack("<f", x))[0]
+
+    def want(g):
+        if not g >= 1.0:  # below 1, NaN
+            return 16384
+        return int(min(g, 1.5) * 16384 + 0.5)
+
+    rnd = random.Random(7)
+    gains = [0.0, -1.0, 0.999, 1.0, 1.5, 1.5000001, 2.0, math.inf, -math.inf, math.nan,
+             1.0 + 2**-23, 1.5 - 2**-23, 1.0 + 0.5 / 16384, 1.0 + 1.5 / 16384]
+    gains += [rnd.uniform(0.9, 1.6) for _ in range(20000)]
+    for g in gains:
+        g = f32(g)
+        assert lib.bat_comp_gain_q14(g) == want(g), g

@@ -140,7 +140,7 @@ void fc_safety_battery(fc_t *f, float dt)
     if (b->implausible && !had_bad) {
         fc_event_push(FC_EVT_BATTERY_BAD, 0);
     }
-    float target = (fcs_p(P_BAT_COMP) >= 0.5f)
+    float target = (units_bits(fcs_p(P_BAT_COMP)) >= 0x3F000000u) /* 0 or 1: >= 0.5 */
                        ? bat_comp_gain(b->volts, fcs_p(P_BAT_V_REF), fcs_p(P_BAT_COMP_MIN),
                                        fcs_p(P_BAT_COMP_MAX), fcs_p(P_BAT_COMP_TAPER))
                        : 1.0f;

@@ -114,6 +114,8 @@ void bat_update(bat_t *b, uint16_t counts, bool armed, const bat_config_q_t *cfg
     b->crit = crit || (armed && b->crit);
 }
 
+#define BAT_INF_BITS 0x7F800000u /* float bits at or above: infinite, NaN or negative */
+
 float bat_comp_gain(float volts, float v_ref, float v_min, float v_max, float taper)
 {
     if (!(volts > 0.0f) || !(v_max > v_min)) {
@@ -161,13 +163,16 @@ float bat_compensate(float pulse_us, float idle_us, float gain)
 
 uint16_t bat_comp_gain_q14(float gain)
 {
-    if (!(gain >= 1.0f)) {
+    /* On the bits: gain in [1, 1.5] is (1 + m / 2^23), so gain * 2^14 + 0.5 truncated is
+     * 2^14 + (m + 2^8) / 2^9, exactly what the float operations gave. */
+    uint32_t u = units_bits(gain);
+    if (u < 0x3F800000u || u > BAT_INF_BITS) { /* below 1, negative, NaN */
         return BAT_GAIN_Q14_ONE;
     }
-    if (gain > 1.5f) {
-        gain = 1.5f;
+    if (u >= 0x3FC00000u) {
+        return BAT_GAIN_Q14_ONE * 3u / 2u;
     }
-    return (uint16_t)(gain * (float)BAT_GAIN_Q14_ONE + 0.5f);
+    return (uint16_t)(BAT_GAIN_Q14_ONE + (uint16_t)(((u & 0x7FFFFFu) + 256u) >> 9));
 }
 
 int32_t bat_compensate_q(int32_t pulse, int32_t idle, uint16_t gain_q14)
