@@ -25,18 +25,13 @@ bool hdg_configure(hdg_config_t *c, float field_mg, float window, float tau_s, f
 {
     float lo = field_mg * (1.0f - window);
     float hi = field_mg * (1.0f + window);
-    c->field2_lo = (lo > 0.0f) ? lo * lo : 0.0f;
-    c->field2_hi = hi * hi;
+    c->lo2_q = hdg_sq_q((lo > 0.0f) ? lo * lo : 0.0f);
+    c->hi2_q = hdg_sq_q(hi * hi);
     /* Below ~15 % of the field horizontal (pitch beyond ~80 deg at mid latitudes) the direction
      * is mostly noise. */
-    c->horiz2_min = 0.0225f * field_mg * field_mg;
-    c->gain = (tau_s > 0.0f) ? period_s / (tau_s + period_s) : 0.0f;
-    c->decl = units_wrap_pi(decl_deg * UNITS_DEG2RAD);
-    c->lo2_q = hdg_sq_q(c->field2_lo);
-    c->hi2_q = hdg_sq_q(c->field2_hi);
-    c->horiz2_min_q = hdg_sq_q(c->horiz2_min);
-    c->gain_q = fxq_from_f_r(c->gain, 30);
-    c->decl_q = fxq_from_f_r(c->decl, ATT_ANG_Q);
+    c->horiz2_min_q = hdg_sq_q(0.0225f * field_mg * field_mg);
+    c->gain_q = fxq_from_f_r((tau_s > 0.0f) ? period_s / (tau_s + period_s) : 0.0f, 30);
+    c->decl_q = fxq_from_f_r(units_wrap_pi(decl_deg * UNITS_DEG2RAD), ATT_ANG_Q);
     return field_mg > 0.0f && tau_s > 0.0f;
 }
 

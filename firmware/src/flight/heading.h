@@ -30,11 +30,9 @@ typedef struct {
 } hdg_t;
 
 typedef struct {
-    float field2_lo, field2_hi; /* accepted |m|^2 range, (mG)^2 */
-    float horiz2_min;           /* smallest usable horizontal |m|^2, (mG)^2 */
-    float gain;                 /* fraction of the error removed per sample: dt / tau */
-    float decl;                 /* rad, declination (east positive) */
-    /* the same for the integer update: squared norms of mG Q4, gain Q30, declination Q26 */
+    /* the accepted |m|^2 range and the smallest usable horizontal |m|^2, squared norms of
+     * mG Q4; the fraction of the error removed per sample (period / (tau + period)) Q30; the
+     * declination (east positive), rad Q26 */
     uint32_t lo2_q, hi2_q, horiz2_min_q;
     int32_t gain_q, decl_q;
 } hdg_config_t;
