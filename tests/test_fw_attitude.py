@@ -208,3 +208,27 @@ def test_integer_accelerometer_scaling_matches_the_float_one():
             lib.acal_apply_q(c, counts, got)
             for i in range(3):
                 assert got[i] / (1 << lib.ATT_ACC_Q) == pytest.approx(ref[i] / G, abs=1e-5)
+
+
+def test_q15_sin_cos_within_a_unit_on_both_polynomials():
+    """The propagation's sin and cos (Q15, kept in att_t): below 0.2 rad the short Taylor forms
+    (x - x^3/6, 1 - x^2/2 + x^4/24), beyond them the fitted degree-7/6 ones, and at the switch
+    itself: each within one unit of Q15 of the true value (1.25 on the fitted ones, whose Q30
+    chain rounds a little more), and 1 - cos exactly 0 at 0."""
+    import random
+
+    rnd = random.Random(11)
+    angles = [0.0, 0.2, -0.2, 0.2 - 1e-7, -0.2 + 1e-7, 0.99, -0.99, 1e-6]
+    angles += [rnd.uniform(-0.25, 0.25) for _ in range(3000)]
+    angles += [rnd.uniform(-0.999, 0.999) for _ in range(1000)]
+    for x in angles:
+        a = new_att()
+        lib.att_set(a, x, x, 0.0)
+        lib.att_propagate(a, rates(0, 0, 0), 4000)
+        s, c = math.sin(a.roll), math.cos(a.roll)  # the angle as Q26 holds it
+        tol = 1.0 if abs(x) < 0.2 else 1.25
+        for got, want in ((a.sr_q, s), (a.sp_q, s), (a.cr_q, c), (a.cp_q, c)):
+            assert abs(got - min(32767, want * 32768)) <= tol, (x, got, want * 32768)
+    a = new_att()
+    lib.att_propagate(a, rates(0, 0, math.radians(10)), 4000)
+    assert a.cr_q == a.cp_q == 32767 and a.yaw == pytest.approx(math.radians(10) * 0.004, 1e-4)

@@ -25,6 +25,7 @@
 
 #define ATT_PI_Q ((int32_t)210828714)     /* pi * 2^26 */
 #define ATT_ONE_RAD_Q ((int32_t)1 << ATT_ANG_Q)
+#define ATT_SMALL_Q ((int32_t)13421773)   /* 0.2 rad * 2^26 */
 
 static float att_f(int32_t q)
 {
@@ -96,15 +97,24 @@ static void att_sincos_q(int32_t x_q26, int16_t *s, int16_t *c, int16_t *vc)
     int32_t x30 = x_q26 * 16;
     int16_t x15 = fxq_q15_of_q30(x30);
     int16_t x2 = fxq_q15_of_q30((int32_t)x15 * x15);
-    int32_t ps = -207335;                               /* -1.9309612e-4 * 2^30 */
-    ps = 8944416 + fxq_mul16(ps, x2) * 2;               /* 8.3301370e-3 */
-    ps = -178956353 + fxq_mul16(ps, x2) * 2;            /* -0.16666609 */
-    int32_t t = fxq_mul16(ps, x2) * 2;                  /* x^2 (a1 + a2 x^2 + a3 x^4) */
+    int32_t t, v;
+    if ((uint32_t)(x_q26 + ATT_SMALL_Q) < 2u * ATT_SMALL_Q) {
+        /* |x| < 0.2 rad, where a hover spends its time: x - x^3/6 (the x^5 term is < 2.7e-6,
+         * a tenth of Q15's unit) and x^2/2 - x^4/24 (x^6/720 < 9e-8), four products instead of
+         * seven */
+        t = fxq_mul16(-178956971, x2) * 2;             /* -1/6 * 2^30, times x^2 */
+        v = -fxq_mul16(-536870912 + fxq_mul16(44739243, x2) * 2, x2) * 2; /* -1/2, 1/24 */
+    } else {
+        int32_t ps = -207335;                          /* -1.9309612e-4 * 2^30 */
+        ps = 8944416 + fxq_mul16(ps, x2) * 2;          /* 8.3301370e-3 */
+        ps = -178956353 + fxq_mul16(ps, x2) * 2;       /* -0.16666609 */
+        t = fxq_mul16(ps, x2) * 2;                     /* x^2 (a1 + a2 x^2 + a3 x^4) */
+        int32_t pc = -1443700;                         /* -1.3445503e-3 */
+        pc = 44713539 + fxq_mul16(pc, x2) * 2;         /* 4.1642728e-2 */
+        pc = -536867002 + fxq_mul16(pc, x2) * 2;       /* -0.49999636 */
+        v = -fxq_mul16(pc, x2) * 2; /* 1 - cos: exact 0 at 0, where cos is 1 (32767) */
+    }
     *s = att_q15(x30 + fxq_mul16(t, x15) * 2);
-    int32_t pc = -1443700;                              /* -1.3445503e-3 */
-    pc = 44713539 + fxq_mul16(pc, x2) * 2;              /* 4.1642728e-2 */
-    pc = -536867002 + fxq_mul16(pc, x2) * 2;            /* -0.49999636 */
-    int32_t v = -fxq_mul16(pc, x2) * 2; /* 1 - cos: exact 0 at 0, where cos is 1 (32767) */
     *c = att_q15(((int32_t)1 << 30) - v);
     *vc = att_q15(v);
 }
