@@ -218,7 +218,7 @@ def test_q15_sin_cos_within_a_unit_on_both_polynomials():
     import random
 
     rnd = random.Random(11)
-    angles = [0.0, 0.2, -0.2, 0.2 - 1e-7, -0.2 + 1e-7, 0.99, -0.99, 1e-6]
+    angles = [0.0, 0.2, -0.2, 0.2 - 1e-7, -0.2 + 1e-7, 0.99, -0.99, 1e-6, 0.99999, -0.99999]
     angles += [rnd.uniform(-0.25, 0.25) for _ in range(3000)]
     angles += [rnd.uniform(-0.999, 0.999) for _ in range(1000)]
     for x in angles:

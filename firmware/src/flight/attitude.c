@@ -89,14 +89,23 @@ static int16_t att_q15(int32_t q30)
     return fxq_q15_of_q30(q30);
 }
 
+/* The same inline, without the saturation, for |q30| < 32767.5 * 2^15 (four of the sin/cos
+ * conversions below 1 rad, a function call each otherwise). */
+static inline __attribute__((always_inline)) int16_t att_q15_in(int32_t q30)
+{
+    fxq_split_t x;
+    x.w = (q30 + 16384) * 2;
+    return x.h.hi;
+}
+
 /* sin, cos and 1 - cos of |x| < 1 rad (Q26) in Q15: polynomials of degree 7 and 6 in x^2, least-squares
  * fitted for the smallest largest error on [-1, 1] (3.5e-8 and 4.9e-7, below Q15's 1.5e-5),
  * evaluated in Q30 with int16 factors of x^2. */
 static void att_sincos_q(int32_t x_q26, int16_t *s, int16_t *c, int16_t *vc)
 {
     int32_t x30 = x_q26 * 16;
-    int16_t x15 = fxq_q15_of_q30(x30);
-    int16_t x2 = fxq_q15_of_q30((int32_t)x15 * x15);
+    int16_t x15 = fxq_q15_of_q30(x30);                  /* saturates within 2e-5 of 1 rad */
+    int16_t x2 = att_q15_in((int32_t)x15 * x15);         /* x15^2 < 32767.5 * 2^15 */
     int32_t t, v;
     if ((uint32_t)(x_q26 + ATT_SMALL_Q) < 2u * ATT_SMALL_Q) {
         /* |x| < 0.2 rad, where a hover spends its time: x - x^3/6 (the x^5 term is < 2.7e-6,
@@ -114,9 +123,10 @@ static void att_sincos_q(int32_t x_q26, int16_t *s, int16_t *c, int16_t *vc)
         pc = -536867002 + fxq_mul16(pc, x2) * 2;       /* -0.49999636 */
         v = -fxq_mul16(pc, x2) * 2; /* 1 - cos: exact 0 at 0, where cos is 1 (32767) */
     }
-    *s = att_q15(x30 + fxq_mul16(t, x15) * 2);
-    *c = att_q15(((int32_t)1 << 30) - v);
-    *vc = att_q15(v);
+    *s = att_q15_in(x30 + fxq_mul16(t, x15) * 2);       /* |sin| < 0.85 */
+    /* cos rounds to 1 (saturated: 32767) while 1 - cos is at most half a unit */
+    *c = (v <= 16384) ? 32767 : att_q15_in(((int32_t)1 << 30) - v);
+    *vc = att_q15_in(v);                                 /* 1 - cos < 0.46 */
 }
 
 /* 1/cp in Q14 for cp >= 0.5 (Q15): one Newton step y(2 - cp y) from the last tick's value (the
