@@ -15,6 +15,11 @@
  * the square root of flight/fxq_trig.c (in float: two atan2f, two sqrtf and three divisions,
  * ~10,000 cycles on its tick).
  */
+/* AVR: the Chaitin-Briggs register allocator gives this file smaller code (measured: 62 B, no
+ * cycles lost in the hover). */
+#if defined(__AVR__)
+#pragma GCC optimize("ira-algorithm=CB")
+#endif
 #include "flight/attitude.h"
 
 #include <math.h>

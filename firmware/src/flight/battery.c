@@ -1,5 +1,10 @@
 /* battery.c - voltage filter, low/critical detection, plausibility and ESC compensation
  * (thesis ch. 4). */
+/* AVR: the Chaitin-Briggs register allocator gives this file smaller code (measured: 100 B, no
+ * cycles lost in the hover). */
+#if defined(__AVR__)
+#pragma GCC optimize("ira-algorithm=CB")
+#endif
 #include "flight/battery.h"
 
 #include <math.h>

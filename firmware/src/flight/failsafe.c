@@ -1,4 +1,9 @@
 /* failsafe.c - failsafe phases and the failsafe landing controller. */
+/* AVR: the Chaitin-Briggs register allocator gives this file smaller code (measured: 22 B, no
+ * cycles lost in the hover). */
+#if defined(__AVR__)
+#pragma GCC optimize("ira-algorithm=CB")
+#endif
 #include "flight/failsafe.h"
 
 #include "flight/units.h"

@@ -1,4 +1,9 @@
 /* heading.c - tilt-compensated magnetic heading, complementary with the gyro yaw. */
+/* AVR: no temporary-expression replacement gives this file smaller code (measured: 20 B, no
+ * cycles lost in the hover). */
+#if defined(__AVR__)
+#pragma GCC optimize("no-tree-ter")
+#endif
 #include "flight/heading.h"
 
 #include <math.h>
