@@ -470,3 +470,24 @@ def test_q14_gain_on_the_bits_equals_the_float_rounding():
     for g in gains:
         g = f32(g)
         assert lib.bat_comp_gain_q14(g) == want(g), g
+
+
+def test_q_compensation_equals_its_shift_and_high_word_form():
+    """bat_compensate_q (4 d g + 2^15, high word) against the form it replaced,
+    ((d g + 2^13) << 2) >> 16, and against round(d g / 2^14): pulses in 1/16 us, gains from 1
+    to the 16-bit end."""
+    import random
+
+    rnd = random.Random(5)
+    cases = [(p, 16000, g) for p in (15999, 16000, 16001, 16000 + 16383, 16000 + 20000)
+             for g in (16384, 16385, 20000, 24576, 65535)]
+    cases += [(rnd.randint(16000, 36000), rnd.randint(15000, 16000), rnd.randint(16384, 65535))
+              for _ in range(20000)]
+    for pulse, idle, g in cases:
+        if pulse <= idle:
+            want = pulse
+        else:
+            d = min(pulse - idle, 16383)
+            want = idle + (((d * g + 8192) << 2) & 0xFFFFFFFF) // 65536
+            assert want == idle + (d * g + 8192) // 16384
+        assert lib.bat_compensate_q(pulse, idle, g) == want, (pulse, idle, g)

@@ -186,13 +186,14 @@ int32_t bat_compensate_q(int32_t pulse, int32_t idle, uint16_t gain_q14)
         return pulse;
     }
     /* (2000 - 1000) us in 1/16 us times 1.5 in Q14: 16000 * 24576 < 2^29. A 16 x 16 bit
-     * product, and the shift by 14 as 2 left then the high word (a 14-step loop otherwise). */
+     * product, and the shift by 14 as the high word of 4 d g + 2^15: the 4 on the 16-bit d
+     * (d < 2^14), before the product (a 32-bit shift is a loop on the AVR). */
     int32_t d = pulse - idle;
     uint16_t d16 = (uint16_t)((d > 16383) ? 16383 : d); /* pulses end at 2000 us: d <= 16000 */
     union {
         uint32_t w;
         uint16_t h[2]; /* little-endian: h[1] is the high word */
     } p;
-    p.w = (((uint32_t)d16 * gain_q14) + (BAT_GAIN_Q14_ONE / 2)) << 2;
+    p.w = (uint32_t)(uint16_t)(d16 * 4u) * gain_q14 + 32768u; /* < 2^32 for any gain */
     return idle + (int32_t)p.h[1];
 }
