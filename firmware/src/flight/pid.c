@@ -19,7 +19,7 @@ void pid_reset(pid_state_t *s)
     s->prev_meas = 0;
     s->d_filt = 0;
     s->has_prev = false;
-    s->p = s->i = s->d = s->out = 0;
+    s->out = 0;
 }
 
 /* v in Q(q - sh) as an int16, sh the fewest bits (up to 12) to drop for it to fit: a large
@@ -68,10 +68,11 @@ static inline __attribute__((always_inline)) int32_t pid_step(pid_state_t *s,
                                                               int32_t measurement)
 {
     int32_t err = setpoint - measurement;
-    s->p = fxq_mul16(err, c->kp); /* Q20 * Q4 / 2^16 = Q8 */
+    int32_t p = fxq_mul16(err, c->kp); /* Q20 * Q4 / 2^16 = Q8 */
 
     /* Derivative on the measurement: a setpoint step gives no kick. Without a D gain (yaw's
      * default) its filter is skipped and starts from zero when a gain is set. */
+    int32_t d = 0;
     if (c->kd_inv_dt != 0) {
         /* |change| below 32 rad/s per update (the gyro ends at 8.7 rad/s): Q24 fits */
         int32_t delta = s->has_prev ? fxq_clamp(s->prev_meas - measurement, (int32_t)1 << 25) : 0;
@@ -81,11 +82,10 @@ static inline __attribute__((always_inline)) int32_t pid_step(pid_state_t *s,
         } else {
             s->d_filt += fxq_mul16(delta - s->d_filt, c->d_alpha) * 2; /* Q24 * Q15 / 2^16 */
         }
-        int32_t d = fxq_mul16(s->d_filt, c->kd_inv_dt); /* Q24 * Q2 / 2^16 = Q10 */
-        s->d = (c->kd_sh >= 2u) ? d << (c->kd_sh - 2u) : d >> (2u - c->kd_sh);
+        d = fxq_mul16(s->d_filt, c->kd_inv_dt); /* Q24 * Q2 / 2^16 = Q10 */
+        d = (c->kd_sh >= 2u) ? d << (c->kd_sh - 2u) : d >> (2u - c->kd_sh);
     } else {
         s->d_filt = 0;
-        s->d = 0;
     }
     s->prev_meas = measurement;
     s->has_prev = true;
@@ -96,7 +96,7 @@ static inline __attribute__((always_inline)) int32_t pid_step(pid_state_t *s,
     }
     s->integ = fxq_clamp(s->integ + di, c->i_limit);
 
-    int32_t out = s->p + (s->integ >> (PID_INT_Q - PID_OUT_Q)) + s->d;
+    int32_t out = p + (s->integ >> (PID_INT_Q - PID_OUT_Q)) + d;
     bool saturated = out > c->out_limit || out < -c->out_limit;
     int32_t limited = fxq_clamp(out, c->out_limit);
     /* Anti-windup: when the output saturates, do not keep integrating into the limit. (With
@@ -104,7 +104,6 @@ static inline __attribute__((always_inline)) int32_t pid_step(pid_state_t *s,
     if (saturated && ((out < 0) == (err < 0))) {
         s->integ = fxq_clamp(s->integ - di, c->i_limit);
     }
-    s->i = s->integ >> (PID_INT_Q - PID_OUT_Q);
     s->out = limited;
     return limited;
 }

@@ -44,7 +44,7 @@ typedef struct {
     int32_t prev_meas; /* Q20 */
     int32_t d_filt;    /* low-passed change of the measurement per update, rad/s Q24 */
     bool has_prev;
-    int32_t p, i, d, out; /* last terms, us Q8, for telemetry and tests */
+    int32_t out;       /* last output, us Q8 (the loop holds it over a bad sample) */
 } pid_state_t;
 
 void pid_reset(pid_state_t *s);
