@@ -16,7 +16,6 @@ void hdg_reset(hdg_t *h)
 {
     h->aligned = false;
     h->used = false;
-    h->heading = 0.0f;
 }
 
 static uint32_t hdg_sq_q(float v2)
@@ -92,7 +91,6 @@ bool hdg_update_q(hdg_t *h, att_t *a, const int32_t m[3], const hdg_config_t *c)
     }
     /* The field points north: in a vehicle yawed by psi it reads (cos psi, -sin psi). */
     int32_t psi = hdg_wrap_q(fxq_atan2(-yh, xh) + c->decl_q);
-    h->heading = fxq_to_f(psi, ATT_ANG_Q);
     if (!h->aligned) {
         a->yaw_q = psi;
         h->aligned = true;

@@ -24,7 +24,6 @@
 typedef struct {
     bool aligned;       /* yaw was set from the magnetometer since the last reset */
     bool used;          /* the last sample corrected yaw */
-    float heading;      /* rad, true heading of the last accepted sample */
     uint32_t accepted;  /* samples that corrected yaw */
     uint32_t rejected;  /* samples refused (field strength or geometry) */
 } hdg_t;
