@@ -23,7 +23,6 @@ void vert_init(vert_t *v, float hover_seed_us)
     v->n = 0;
     v->acc_up = v->acc_up_lpf = v->vz = v->bias = 0.0f;
     v->hover_us = hover_seed_us;
-    v->learn_steps = 0;
 }
 
 void vert_accumulate(vert_t *v, const int16_t raw[3])
@@ -83,6 +82,5 @@ bool vert_learn_hover(vert_t *v, float collective_us, float cos_tilt, bool learn
     float h = v->hover_us + (collective_us - v->hover_us) * (dt * cfg->inv_hover_tc);
     v->hover_us = (h < cfg->hover_min_us) ? cfg->hover_min_us
                   : (h > cfg->hover_max_us) ? cfg->hover_max_us : h;
-    v->learn_steps++;
     return true;
 }

@@ -30,7 +30,6 @@ typedef struct {
     float vz;           /* m/s up, leaky integral of acc_up */
     float bias;         /* m/s^2, what acc_up reads at rest (accelerometer z bias) */
     float hover_us;     /* learned hover collective, us */
-    uint32_t learn_steps; /* slow steps the hover learning has run */
 } vert_t;
 
 void vert_init(vert_t *v, float hover_seed_us);
