@@ -167,7 +167,7 @@ bool acal_update(acal_t *a, const int16_t acc[3], const int16_t gyro[3], uint32_
     for (uint8_t i = 0; i < 3; i++) {
         if (acal_abs16((int16_t)(b[i] - a->first[i])) > ACAL_STILL_COUNTS ||
             acal_abs16(gyro[i]) > ACAL_STILL_GYRO) {
-            a->restarts++; /* still being put down: the average starts again */
+            /* still being put down: the average starts again */
             acal_phase(a, ACAL_SAMPLING, now_us);
             return false;
         }

@@ -53,7 +53,6 @@ typedef struct {
     acal_phase_t phase;
     uint8_t pos;            /* acal_pos_t being asked for or sampled */
     uint8_t fail;           /* acal_fail_t */
-    uint8_t restarts;       /* samplings restarted because the vehicle moved */
     uint32_t phase_us;      /* when the present phase started */
     int32_t sum[3];         /* counts, body axes */
     int16_t first[3];

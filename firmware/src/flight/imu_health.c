@@ -94,7 +94,6 @@ bool imuh_update(imuh_t *h, bool read_ok, const uint8_t *raw, uint32_t now_us, u
             h->good_run++;
         }
     } else {
-        h->unusable++;
         h->frozen += (why == IMUH_CAUSE_FROZEN) ? 1u : 0u;
         h->implausible += (why == IMUH_CAUSE_IMPLAUSIBLE) ? 1u : 0u;
         h->last_cause = why;
