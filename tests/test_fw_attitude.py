@@ -232,3 +232,32 @@ def test_q15_sin_cos_within_a_unit_on_both_polynomials():
     a = new_att()
     lib.att_propagate(a, rates(0, 0, math.radians(10)), 4000)
     assert a.cr_q == a.cp_q == 32767 and a.yaw == pytest.approx(math.radians(10) * 0.004, 1e-4)
+
+
+@pytest.mark.parametrize("seed", [6, 7])
+def test_propagation_beyond_one_radian_matches_the_euler_kinematics(seed):
+    """Beyond 1 rad of roll or pitch (a flip, tumbling) the float form with the library's sin
+    and cos: one step against the ZYX Euler-rate relation in double precision."""
+    import random
+
+    rnd = random.Random(seed)
+    for _ in range(300):
+        if rnd.random() < 0.5:
+            roll, pitch = rnd.choice([-1, 1]) * rnd.uniform(1.0, 3.1), rnd.uniform(-1.3, 1.3)
+        else:
+            roll, pitch = rnd.uniform(-3.1, 3.1), rnd.choice([-1, 1]) * rnd.uniform(1.0, 1.4)
+        yaw = rnd.uniform(-3, 3)
+        w = [rnd.uniform(-8, 8) for _ in range(3)]
+        a = new_att()
+        lib.att_set(a, roll, pitch, yaw)
+        roll, pitch, yaw = a.roll, a.pitch, a.yaw  # as float holds them
+        lib.att_propagate(a, rates(*w), 4000)
+        wq = [round(x * (1 << lib.ATT_RATE_Q)) / (1 << lib.ATT_RATE_Q) for x in w]
+        sr, cr, sp, cp = math.sin(roll), math.cos(roll), math.sin(pitch), math.cos(pitch)
+        qr = wq[1] * sr + wq[2] * cr
+        dt = 0.004
+        want = (_wrap(roll + (wq[0] + qr * sp / cp) * dt), pitch + (wq[1] * cr - wq[2] * sr) * dt,
+                _wrap(yaw + qr / cp * dt))
+        scale = sum(abs(x) for x in w) * dt / abs(cp)
+        for got, exp in zip((a.roll, a.pitch, a.yaw), want, strict=True):
+            assert abs(_wrap(got - exp)) <= 1e-5 * scale + 1e-6, (roll, pitch, got, exp)

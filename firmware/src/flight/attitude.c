@@ -155,9 +155,8 @@ static void att_propagate_float(att_t *a, const int32_t gyro_q[3], float dt)
     for (int i = 0; i < 3; i++) {
         g[i] = fxq_to_f(gyro_q[i], ATT_RATE_Q);
     }
-    float sr, cr, sp, cp;
-    units_sincos(a->roll, &sr, &cr);
-    units_sincos(a->pitch, &sp, &cp);
+    /* the library's sin and cos: this runs beyond 1 rad only, where no hover flies */
+    float sr = sinf(a->roll), cr = cosf(a->roll), sp = sinf(a->pitch), cp = cosf(a->pitch);
     if (fabsf(cp) < 1e-3f) {
         cp = (cp < 0.0f) ? -1e-3f : 1e-3f; /* at +-90 deg pitch the Euler rates are singular */
     }
