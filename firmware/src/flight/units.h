@@ -33,19 +33,16 @@ static inline bool units_abs_above(float v, float lim)
     return (units_bits(v) & 0x7FFFFFFFu) > units_bits(lim);
 }
 
+/* The loops of units_wrap_pi, out of line (flight/fxq.c): one copy for its five callers. */
+float units_wrap_pi_loop(float a);
+
 /* Angle into [-pi, pi]. (Internal header, not part of the SIL's cdef: inline is fine here.) */
 static inline float units_wrap_pi(float a)
 {
     if (!units_abs_above(a, UNITS_PI)) {
         return a; /* the usual case, decided without a float comparison (NaN goes on) */
     }
-    while (a > UNITS_PI) {
-        a -= 2.0f * UNITS_PI;
-    }
-    while (a < -UNITS_PI) {
-        a += 2.0f * UNITS_PI;
-    }
-    return a;
+    return units_wrap_pi_loop(a);
 }
 
 #endif
