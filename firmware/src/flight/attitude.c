@@ -37,7 +37,7 @@ static float att_f(int32_t q)
     return fxq_to_f(q, ATT_ANG_Q);
 }
 
-static int32_t att_wrap_q(int32_t v)
+static __attribute__((noinline)) int32_t att_wrap_q(int32_t v)
 {
     if (v > ATT_PI_Q) {
         v -= 2 * ATT_PI_Q;
@@ -267,7 +267,7 @@ static const att_corr_k_t *att_corr_k(const att_config_t *cfg, uint32_t dt_us)
 }
 
 /* v / 2^s as an int16, saturated (beyond the range the window rejects anyway) */
-static int16_t att_i16(int32_t v26, uint8_t s)
+static __attribute__((noinline)) int16_t att_i16(int32_t v26, uint8_t s)
 {
     int32_t v = v26 >> s;
     return (int16_t)((v > 32767) ? 32767 : ((v < -32767) ? -32767 : v));

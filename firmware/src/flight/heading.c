@@ -41,7 +41,7 @@ bool hdg_configure(hdg_config_t *c, float field_mg, float window, float tau_s, f
 
 #define HDG_PI_Q ((int32_t)210828714) /* pi * 2^26 */
 
-static int32_t hdg_wrap_q(int32_t v)
+static __attribute__((noinline)) int32_t hdg_wrap_q(int32_t v)
 {
     if (v > HDG_PI_Q) {
         v -= 2 * HDG_PI_Q;
@@ -53,7 +53,7 @@ static int32_t hdg_wrap_q(int32_t v)
 
 /* (v / 2^9)^2: mG Q13 -> Q4, squared, for the windows; saturated at 2,048 mG (beyond every
  * window) */
-static uint32_t hdg_sq(int32_t v)
+static __attribute__((noinline)) uint32_t hdg_sq(int32_t v)
 {
     int32_t w = v >> 9;
     int16_t q = (int16_t)((w > 32767) ? 32767 : ((w < -32767) ? -32767 : w));
