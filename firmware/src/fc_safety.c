@@ -13,7 +13,7 @@
 #include "hal/hal.h"
 #include "hal/hal_rom.h"
 
-static float fcs_p(param_id_t id)
+static __attribute__((noinline)) float fcs_p(param_id_t id)
 {
     return param_values[id];
 }

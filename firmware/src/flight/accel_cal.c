@@ -23,17 +23,17 @@
 static const uint8_t acal_axes[ACAL_POSITIONS] HAL_ROM = {2, 1, 1, 0, 0, 2};
 static const int8_t acal_signs[ACAL_POSITIONS] HAL_ROM = {-1, 1, -1, -1, 1, 1};
 
-static uint8_t acal_axis(uint8_t k)
+static __attribute__((noinline)) uint8_t acal_axis(uint8_t k)
 {
     return hal_rom_byte(&acal_axes[k]);
 }
 
-static int8_t acal_sign(uint8_t k)
+static __attribute__((noinline)) int8_t acal_sign(uint8_t k)
 {
     return (int8_t)hal_rom_byte(&acal_signs[k]);
 }
 
-static void acal_phase(acal_t *a, acal_phase_t p, uint32_t now_us)
+static __attribute__((noinline)) void acal_phase(acal_t *a, acal_phase_t p, uint32_t now_us)
 {
     a->phase = p;
     a->phase_us = now_us;
@@ -145,7 +145,7 @@ static bool __attribute__((noinline)) acal_solve(acal_t *a)
     return true;
 }
 
-static int16_t acal_abs16(int16_t v)
+static __attribute__((noinline)) int16_t acal_abs16(int16_t v)
 {
     return (v < 0) ? (int16_t)-v : v;
 }

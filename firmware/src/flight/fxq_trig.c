@@ -13,7 +13,7 @@
 
 /* n / d in Q15 for 0 <= n <= d < 2^16, d > 0, rounded: a 16-step restoring division (avr-gcc's
  * 32-bit division runs 32 steps). */
-static int32_t fxq_ratio_q15(uint16_t n, uint16_t d)
+static __attribute__((noinline)) int32_t fxq_ratio_q15(uint16_t n, uint16_t d)
 {
     uint32_t r = n;
     uint16_t q = 0;

@@ -18,7 +18,7 @@ void hdg_reset(hdg_t *h)
     h->used = false;
 }
 
-static uint32_t hdg_sq_q(float v2)
+static __attribute__((noinline)) uint32_t hdg_sq_q(float v2)
 {
     float s = v2 * 256.0f; /* (mG Q4)^2 */
     return (s >= 4.2e9f) ? 0xFFFFFFFFu : (uint32_t)(s + 0.5f);

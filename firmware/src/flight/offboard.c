@@ -30,7 +30,7 @@ void offb_heartbeat(offb_t *o, uint8_t sysid, uint32_t now_us)
     }
 }
 
-static bool offb_beyond(uint16_t width_us, float band_us)
+static __attribute__((noinline)) bool offb_beyond(uint16_t width_us, float band_us)
 {
     float d = (float)width_us - 1500.0f;
     return d > band_us || d < -band_us;
@@ -69,7 +69,7 @@ offb_exit_t offb_check(offb_t *o, const offb_watch_t *w, uint32_t now_us)
     return OFFB_STAY;
 }
 
-static float offb_clampf(float v, float lo, float hi)
+static __attribute__((noinline)) float offb_clampf(float v, float lo, float hi)
 {
     return (v < lo) ? lo : ((v > hi) ? hi : v);
 }
