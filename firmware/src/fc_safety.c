@@ -20,7 +20,8 @@ static __attribute__((noinline)) float fcs_p(param_id_t id)
 
 /* The configuration fields that are a parameter's value as it is: (float index in
  * fc_safety_cfg_t, parameter), copied by one loop instead of a load and a store each. */
-#define FCS_COPY(field, id) {(uint8_t)(offsetof(fc_safety_cfg_t, field) / sizeof(float)), (uint8_t)(id)}
+#define FCS_COPY(field, id)                                                                  \
+    {(uint8_t)(offsetof(fc_safety_cfg_t, field) / sizeof(float)), (uint8_t)(id)}
 static const uint8_t fcs_copies[][2] HAL_ROM = {
     FCS_COPY(land.acc_max, P_LAND_ACC),     FCS_COPY(land.time_s, P_LAND_TIME),
     FCS_COPY(crash.time_s, P_CRASH_TIME),   FCS_COPY(crash.inv_time_s, P_CRASH_INV_TIME),
