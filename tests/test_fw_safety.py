@@ -261,11 +261,14 @@ def test_probe_one_answer_then_silence_is_the_ground():
 
 # ---- battery ----
 
-def bat_cfg(low=10.5, crit=9.9, hyst=0.3, time_s=1.5):
+def bat_cfg(low=10.5, crit=9.9, hyst=0.3, time_s=1.5, lpf_hz=1.0):
+    """The parameters (float) as bat_update takes them: the integer form of bat_config_q."""
     c = ffi.new("bat_config_t *")
-    c.scale, c.lpf_hz, c.low_v, c.crit_v, c.hyst_v, c.time_s = 0.0163, 1.0, low, crit, hyst, \
+    c.scale, c.lpf_hz, c.low_v, c.crit_v, c.hyst_v, c.time_s = 0.0163, lpf_hz, low, crit, hyst, \
         time_s
-    return c
+    q = ffi.new("bat_config_q_t *")
+    lib.bat_config_q(q, c)
+    return q
 
 
 def counts(volts):
@@ -275,7 +278,7 @@ def counts(volts):
 def run_bat(b, volts, seconds, armed=True, cfg=None):
     cfg = cfg or bat_cfg()
     for _ in range(round(seconds / DT)):
-        lib.bat_update(b, counts(volts), armed, cfg, DT)
+        lib.bat_update(b, counts(volts), armed, cfg, round(DT * 1e6))
 
 
 def new_bat(volts=11.5):
@@ -321,6 +324,91 @@ def test_battery_implausible_reading_in_flight_is_held_and_flagged():
     assert not b.implausible  # re-judged on the ground
 
 
+class FloatBattery:
+    """The float form bat_update had before its integer one (filter in volts, timers in s):
+    the reference the integer form is held to."""
+
+    def __init__(self, scale=0.0163, lpf_hz=1.0, low=10.5, crit=9.9, hyst=0.3, time_s=1.5):
+        self.scale, self.lpf, self.low_v, self.crit_v = scale, lpf_hz, low, crit
+        self.hyst, self.time_s = hyst, time_s
+        self.volts, self.valid = 0.0, False
+        self.low = self.crit = self.implausible = self.under_low = False
+        self.timers = {"low": 0.0, "crit": 0.0}
+        self.bad_timer = 0.0
+
+    def _level(self, name, state, thr, dt):
+        contradicted = self.volts > thr + self.hyst if state else self.volts < thr
+        if not contradicted:
+            self.timers[name] = 0.0
+            return state
+        self.timers[name] += dt
+        if self.timers[name] >= self.time_s - 1e-9:  # (float sums of dt: exact in us)
+            self.timers[name] = 0.0
+            return not state
+        return state
+
+    def update(self, c, armed, dt):
+        v = c * self.scale
+        if not self.valid:
+            self.volts, self.valid = v, True
+        if not armed:
+            self.implausible, self.bad_timer = False, 0.0
+        elif not self.implausible and self.volts > 1.0:
+            bad = v < 0.5 * self.volts or v > 1.5 * self.volts
+            self.bad_timer = self.bad_timer + dt if bad else 0.0
+            if self.bad_timer >= 0.1 - 1e-9:
+                self.implausible = True
+            if bad:
+                return
+        if self.implausible:
+            return
+        w = 2 * math.pi * self.lpf * dt
+        self.volts += w / (1 + w) * (v - self.volts)
+        self.under_low = 1.0 < self.volts < self.low_v
+        if not self.volts > 1.0:
+            self.low = self.crit = False
+            self.timers = {"low": 0.0, "crit": 0.0}
+            return
+        self.low = self._level("low", self.low, self.low_v, dt)
+        crit = self._level("crit", self.crit, self.crit_v, dt)
+        self.crit = crit or (armed and self.crit)
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_integer_battery_matches_the_float_form(seed):
+    """ADC counts Q16 and us against the float filter and states: random packs sagging, sense
+    leads dropping out, USB power, arming and disarming, periods of 16 to 28 ms. The voltage
+    within 1 mV, and every flag the same (the thresholds sit a safe step away from where the
+    random walk's filtered value could round either way, checked by the float form itself)."""
+    import random
+
+    rnd = random.Random(seed)
+    ref = FloatBattery()
+    b = ffi.new("bat_t *")
+    lib.bat_init(b)
+    q = bat_cfg()
+    volts, armed, worst, dropout, flips = 11.8, True, 0.0, 0, 0
+    for i in range(6000):
+        if i % 400 == 0:
+            armed = rnd.random() < 0.8
+        volts = min(13.0, max(8.5, volts + rnd.gauss(-0.002, 0.05)))
+        if dropout == 0 and rnd.random() < 0.006:
+            dropout = rnd.randint(1, 12)  # a sense lead off for up to 0.3 s
+        dropout = max(0, dropout - 1)
+        reading = 0.0 if dropout else (0.5 if rnd.random() < 0.002 else volts)
+        before = (ref.low, ref.crit, ref.implausible)
+        dt_us = rnd.choice([20000, 20000, 20000, 16000, 24000, 28000])
+        c = counts(reading)
+        ref.update(c, armed, dt_us * 1e-6)
+        lib.bat_update(b, c, armed, q, dt_us)
+        worst = max(worst, abs(b.volts - ref.volts))
+        got = (b.valid, b.low, b.crit, b.implausible, b.under_low)
+        want = (ref.valid, ref.low, ref.crit, ref.implausible, ref.under_low)
+        assert got == want, (i, got, want, b.volts, ref.volts)
+        flips += before != (ref.low, ref.crit, ref.implausible)
+    assert worst < 1e-3 and flips >= 4
+
+
 def test_compensation_gain_has_no_step_anywhere():
     prev = None
     worst = 0.0
@@ -359,3 +447,47 @@ def test_battery_compensation_inside_window():
     for v in (5.0, 0.0, 16.0, math.nan):
         assert lib.bat_comp_gain(v, 12.4, 9.0, 13.0, 0.5) == 1.0
     assert lib.bat_comp_gain(12.6, 12.4, 9.0, 13.0, 0.5) == 1.0
+
+
+def test_q14_gain_on_the_bits_equals_the_float_rounding():
+    """bat_comp_gain_q14 reads the float's bits: the same as min(max(g, 1), 1.5) * 16384 + 0.5
+    truncated (exact in float for gains in [1, 1.5]), for every gain the mixer may get."""
+    import random
+    import struct
+
+    def f32(x):
+        return struct.unpack("<f", struct.pack("<f", x))[0]
+
+    def want(g):
+        if not g >= 1.0:  # below 1, NaN
+            return 16384
+        return int(min(g, 1.5) * 16384 + 0.5)
+
+    rnd = random.Random(7)
+    gains = [0.0, -1.0, 0.999, 1.0, 1.5, 1.5000001, 2.0, math.inf, -math.inf, math.nan,
+             1.0 + 2**-23, 1.5 - 2**-23, 1.0 + 0.5 / 16384, 1.0 + 1.5 / 16384]
+    gains += [rnd.uniform(0.9, 1.6) for _ in range(20000)]
+    for g in gains:
+        g = f32(g)
+        assert lib.bat_comp_gain_q14(g) == want(g), g
+
+
+def test_q_compensation_equals_its_shift_and_high_word_form():
+    """bat_compensate_q (4 d g + 2^15, high word) against the form it replaced,
+    ((d g + 2^13) << 2) >> 16, and against round(d g / 2^14): pulses in 1/16 us, gains from 1
+    to the 16-bit end."""
+    import random
+
+    rnd = random.Random(5)
+    cases = [(p, 16000, g) for p in (15999, 16000, 16001, 16000 + 16383, 16000 + 20000)
+             for g in (16384, 16385, 20000, 24576, 65535)]
+    cases += [(rnd.randint(16000, 36000), rnd.randint(15000, 16000), rnd.randint(16384, 65535))
+              for _ in range(20000)]
+    for pulse, idle, g in cases:
+        if pulse <= idle:
+            want = pulse
+        else:
+            d = min(pulse - idle, 16383)
+            want = idle + (((d * g + 8192) << 2) & 0xFFFFFFFF) // 65536
+            assert want == idle + (d * g + 8192) // 16384
+        assert lib.bat_compensate_q(pulse, idle, g) == want, (pulse, idle, g)

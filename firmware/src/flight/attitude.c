@@ -15,6 +15,11 @@
  * the square root of flight/fxq_trig.c (in float: two atan2f, two sqrtf and three divisions,
  * ~10,000 cycles on its tick).
  */
+/* AVR: the Chaitin-Briggs register allocator gives this file smaller code (measured: 62 B, no
+ * cycles lost in the hover). */
+#if defined(__AVR__)
+#pragma GCC optimize("ira-algorithm=CB")
+#endif
 #include "flight/attitude.h"
 
 #include <math.h>
@@ -25,13 +30,14 @@
 
 #define ATT_PI_Q ((int32_t)210828714)     /* pi * 2^26 */
 #define ATT_ONE_RAD_Q ((int32_t)1 << ATT_ANG_Q)
+#define ATT_SMALL_Q ((int32_t)13421773)   /* 0.2 rad * 2^26 */
 
 static float att_f(int32_t q)
 {
     return fxq_to_f(q, ATT_ANG_Q);
 }
 
-static int32_t att_wrap_q(int32_t v)
+static __attribute__((noinline)) int32_t att_wrap_q(int32_t v)
 {
     if (v > ATT_PI_Q) {
         v -= 2 * ATT_PI_Q;
@@ -88,25 +94,44 @@ static int16_t att_q15(int32_t q30)
     return fxq_q15_of_q30(q30);
 }
 
+/* The same inline, without the saturation, for |q30| < 32767.5 * 2^15 (four of the sin/cos
+ * conversions below 1 rad, a function call each otherwise). */
+static inline __attribute__((always_inline)) int16_t att_q15_in(int32_t q30)
+{
+    fxq_split_t x;
+    x.w = (q30 + 16384) * 2;
+    return x.h.hi;
+}
+
 /* sin, cos and 1 - cos of |x| < 1 rad (Q26) in Q15: polynomials of degree 7 and 6 in x^2, least-squares
  * fitted for the smallest largest error on [-1, 1] (3.5e-8 and 4.9e-7, below Q15's 1.5e-5),
  * evaluated in Q30 with int16 factors of x^2. */
 static void att_sincos_q(int32_t x_q26, int16_t *s, int16_t *c, int16_t *vc)
 {
     int32_t x30 = x_q26 * 16;
-    int16_t x15 = fxq_q15_of_q30(x30);
-    int16_t x2 = fxq_q15_of_q30((int32_t)x15 * x15);
-    int32_t ps = -207335;                               /* -1.9309612e-4 * 2^30 */
-    ps = 8944416 + fxq_mul16(ps, x2) * 2;               /* 8.3301370e-3 */
-    ps = -178956353 + fxq_mul16(ps, x2) * 2;            /* -0.16666609 */
-    int32_t t = fxq_mul16(ps, x2) * 2;                  /* x^2 (a1 + a2 x^2 + a3 x^4) */
-    *s = att_q15(x30 + fxq_mul16(t, x15) * 2);
-    int32_t pc = -1443700;                              /* -1.3445503e-3 */
-    pc = 44713539 + fxq_mul16(pc, x2) * 2;              /* 4.1642728e-2 */
-    pc = -536867002 + fxq_mul16(pc, x2) * 2;            /* -0.49999636 */
-    int32_t v = -fxq_mul16(pc, x2) * 2; /* 1 - cos: exact 0 at 0, where cos is 1 (32767) */
-    *c = att_q15(((int32_t)1 << 30) - v);
-    *vc = att_q15(v);
+    int16_t x15 = fxq_q15_of_q30(x30);                  /* saturates within 2e-5 of 1 rad */
+    int16_t x2 = att_q15_in((int32_t)x15 * x15);         /* x15^2 < 32767.5 * 2^15 */
+    int32_t t, v;
+    if ((uint32_t)(x_q26 + ATT_SMALL_Q) < 2u * ATT_SMALL_Q) {
+        /* |x| < 0.2 rad, where a hover spends its time: x - x^3/6 (the x^5 term is < 2.7e-6,
+         * a tenth of Q15's unit) and x^2/2 - x^4/24 (x^6/720 < 9e-8), four products instead of
+         * seven */
+        t = fxq_mul16(-178956971, x2) * 2;             /* -1/6 * 2^30, times x^2 */
+        v = -fxq_mul16(-536870912 + fxq_mul16(44739243, x2) * 2, x2) * 2; /* -1/2, 1/24 */
+    } else {
+        int32_t ps = -207335;                          /* -1.9309612e-4 * 2^30 */
+        ps = 8944416 + fxq_mul16(ps, x2) * 2;          /* 8.3301370e-3 */
+        ps = -178956353 + fxq_mul16(ps, x2) * 2;       /* -0.16666609 */
+        t = fxq_mul16(ps, x2) * 2;                     /* x^2 (a1 + a2 x^2 + a3 x^4) */
+        int32_t pc = -1443700;                         /* -1.3445503e-3 */
+        pc = 44713539 + fxq_mul16(pc, x2) * 2;         /* 4.1642728e-2 */
+        pc = -536867002 + fxq_mul16(pc, x2) * 2;       /* -0.49999636 */
+        v = -fxq_mul16(pc, x2) * 2; /* 1 - cos: exact 0 at 0, where cos is 1 (32767) */
+    }
+    *s = att_q15_in(x30 + fxq_mul16(t, x15) * 2);       /* |sin| < 0.85 */
+    /* cos rounds to 1 (saturated: 32767) while 1 - cos is at most half a unit */
+    *c = (v <= 16384) ? 32767 : att_q15_in(((int32_t)1 << 30) - v);
+    *vc = att_q15_in(v);                                 /* 1 - cos < 0.46 */
 }
 
 /* 1/cp in Q14 for cp >= 0.5 (Q15): one Newton step y(2 - cp y) from the last tick's value (the
@@ -130,9 +155,8 @@ static void att_propagate_float(att_t *a, const int32_t gyro_q[3], float dt)
     for (int i = 0; i < 3; i++) {
         g[i] = fxq_to_f(gyro_q[i], ATT_RATE_Q);
     }
-    float sr, cr, sp, cp;
-    units_sincos(a->roll, &sr, &cr);
-    units_sincos(a->pitch, &sp, &cp);
+    /* the library's sin and cos: this runs beyond 1 rad only, where no hover flies */
+    float sr = sinf(a->roll), cr = cosf(a->roll), sp = sinf(a->pitch), cp = cosf(a->pitch);
     if (fabsf(cp) < 1e-3f) {
         cp = (cp < 0.0f) ? -1e-3f : 1e-3f; /* at +-90 deg pitch the Euler rates are singular */
     }
@@ -243,7 +267,7 @@ static const att_corr_k_t *att_corr_k(const att_config_t *cfg, uint32_t dt_us)
 }
 
 /* v / 2^s as an int16, saturated (beyond the range the window rejects anyway) */
-static int16_t att_i16(int32_t v26, uint8_t s)
+static __attribute__((noinline)) int16_t att_i16(int32_t v26, uint8_t s)
 {
     int32_t v = v26 >> s;
     return (int16_t)((v > 32767) ? 32767 : ((v < -32767) ? -32767 : v));
