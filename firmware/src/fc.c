@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "fc_imu.h"
+#include "fc_cache.h"
 #include "fc_safety.h"
 #include "flight/accel_cal.h"
 #include "flight/fxq.h"
@@ -18,6 +19,7 @@
 
 /* The one flight-core state; global so the HIL harness can find it by symbol. */
 fc_t fc;
+uint16_t fc_param_gen; /* fc_imu.h */
 static const fc_setup_hooks_t *fc_hooks; /* wiring, not state: fc_init() keeps it */
 
 #define FC_ESC_OFF_US 1000.0f      /* disarmed, start-up, calibration */
@@ -130,11 +132,8 @@ static const acal_coeffs_t *fc_acc_coeffs(void)
     /* six-position calibration and level trims folded into k * counts - c (accel_cal.h);
      * their parameters change only while disarmed, so an armed tick never pays the rebuild */
     static acal_coeffs_t acc_k;
-    static uint16_t acc_gen;
-    static bool acc_built;
-    if (!acc_built || (param_generation() != acc_gen && !ARM_IS_ARMED(&fc.arm))) {
-        acc_gen = param_generation();
-        acc_built = true;
+    static param_cache_t cache;
+    if (fc_param_stale(&cache, ARM_IS_ARMED(&fc.arm))) {
         acal_coeffs(&acc_k, &param_values[P_ACC_OFS_X], &param_values[P_ACC_SCL_X],
                     &param_values[P_ACC_TRIM_X]);
     }
@@ -161,7 +160,7 @@ static float fc_cos_acc_tilt(void)
 {
     static param_cache_t cache;
     static float cosine;
-    if (param_cache_stale(&cache, false)) {
+    if (fc_param_stale(&cache, false)) {
         cosine = cosf(fc_p(P_ATT_ACC_TILT) * UNITS_DEG2RAD);
     }
     return cosine;
@@ -236,7 +235,7 @@ static void fc_rc_map_update(void)
     static uint32_t stamp[RCMAP_CHANNELS];
     /* the RC_* parameters change only while disarmed: an armed tick never rebuilds (~5,000
      * AVR cycles of divisions) */
-    bool rebuild = param_cache_stale(&cache, ARM_IS_ARMED(&fc.arm));
+    bool rebuild = fc_param_stale(&cache, ARM_IS_ARMED(&fc.arm));
     if (rebuild) {
         rcmap_build(&map, &param_values[P_RC_ROLL_MIN]);
     }
@@ -273,7 +272,7 @@ static const fc_stick_scale_t *fc_stick_scale(void)
 {
     static fc_stick_scale_t k;
     static param_cache_t cache;
-    if (param_cache_stale(&cache, false)) {
+    if (fc_param_stale(&cache, false)) {
         float band = fc_p(P_RC_DEADBAND);
         float span_q4 = (500.0f - band) * (float)MIX_Q_ONE;
         float max_angle = fc_p(P_ANGLE_MAX) * UNITS_DEG2RAD;
@@ -297,7 +296,9 @@ typedef struct {
     int32_t q;
     bool ok;
 } fc_q_cache_t;
-static fc_q_cache_t fc_sp_q[3], fc_thr_q; /* roll, pitch (Q26), yaw rate (Q20); throttle Q4 */
+/* roll, pitch (Q26), yaw rate (Q20); throttle Q4; each starts as the cache of +0 */
+static fc_q_cache_t fc_sp_q[3] = {{0u, 0, true}, {0u, 0, true}, {0u, 0, true}};
+static fc_q_cache_t fc_thr_q = {0u, 0, true};
 
 static void fc_q_cache_set(fc_q_cache_t *c, float v, int32_t q)
 {
@@ -316,7 +317,7 @@ static void fc_stick_setpoint(void)
     static param_cache_t cache;
     uint16_t now[4] = {fc_rc_us(RC_CH_ROLL), fc_rc_us(RC_CH_PITCH), fc_rc_us(RC_CH_YAW),
                        fc_rc_us(RC_CH_THROTTLE)};
-    bool stale = param_cache_stale(&cache, false);
+    bool stale = fc_param_stale(&cache, false);
     if (stale || memcmp(now, us, sizeof(us)) != 0) {
         const fc_stick_scale_t *k = fc_stick_scale();
         int32_t q[4];
@@ -383,7 +384,7 @@ static const fc_ctrl_coeffs_t *fc_ctrl_coeffs(void)
     static fc_ctrl_coeffs_t c;
     static uint32_t dt_done;
     static param_cache_t cache;
-    bool stale = param_cache_stale(&cache, false);
+    bool stale = fc_param_stale(&cache, false);
     if (stale || units_bits(fc.ctrl_dt) != dt_done) {
         float scale = fc_gain_scale();
         for (int i = 0; i < 3; i++) {
@@ -401,20 +402,26 @@ static const fc_ctrl_coeffs_t *fc_ctrl_coeffs(void)
 
 /* A float setpoint in a Q format, converted again only when its bits changed (a failsafe or
  * offboard setpoint; the sticks' are filled in by fc_stick_setpoint). False for NaN, infinity
- * or |v| >= lim: the controllers then hold. */
-static bool fc_q_cached(fc_q_cache_t *c, float v, int q, float lim)
+ * or |v| >= lim: the controllers then hold. The unchanged case is decided inline (a compare of
+ * the bits; the caches start as +0's), the conversion is a call. */
+static bool fc_q_convert(fc_q_cache_t *c, uint32_t b, float v, int q, float lim)
 {
-    uint32_t b = units_bits(v);
-    if (b == 0u) { /* +0, also the cache's initial bits */
+    if (b == 0u) { /* +0 */
         c->bits = 0u;
         c->q = 0;
         c->ok = true;
-    } else if (b != c->bits) {
+    } else {
         c->bits = b;
         c->ok = units_finite(v) && !units_abs_above(v, lim);
         c->q = c->ok ? fxq_from_f(v, q) : 0;
     }
     return c->ok;
+}
+
+static inline __attribute__((always_inline)) bool fc_q_cached(fc_q_cache_t *c, float v, int q, float lim)
+{
+    uint32_t b = units_bits(v);
+    return (b == c->bits) ? c->ok : fc_q_convert(c, b, v, q, lim);
 }
 
 /* A pulse in us as 1/16 us (inputs are pulses and PID outputs, |v| < 4000 us). ldexpf scales by
@@ -435,7 +442,7 @@ static const fc_mix_limits_t *fc_mix_limits(void)
 {
     static fc_mix_limits_t m;
     static param_cache_t cache;
-    if (param_cache_stale(&cache, false)) {
+    if (fc_param_stale(&cache, false)) {
         m.idle = fc_q4(fc_p(P_ESC_IDLE));
         m.max = fc_q4(fc_p(P_ESC_MAX));
         m.limit = fc_q4(fc_p(P_ESC_LIMIT));
@@ -568,7 +575,7 @@ static uint32_t fc_rx_timeout_us(void)
 {
     static uint32_t us;
     static param_cache_t cache;
-    if (param_cache_stale(&cache, false)) { /* a float multiplication and conversion, once */
+    if (fc_param_stale(&cache, false)) { /* a float multiplication and conversion, once */
         us = (uint32_t)(fc_p(P_FS_RX_TIMEOUT) * 1e6f);
     }
     return us;
@@ -629,6 +636,7 @@ static uint32_t fc_dt_us(uint32_t elapsed)
 
 bool fc_tick_start(uint32_t now_us)
 {
+    fc_param_gen = param_generation();
     uint32_t elapsed = now_us - fc.last_tick_us;
     /* dt from the real tick, clamped so a stall or the first tick cannot kick the filters. */
     /* (clamped in integers: two float comparisons less) */
@@ -687,6 +695,7 @@ bool fc_tick_start(uint32_t now_us)
 
 void fc_tick_core(uint32_t now_us)
 {
+    fc_param_gen = param_generation(); /* the link ran since fc_tick_start: sets, loads */
     FC_STAGE(RECEIVER);
 
     hal_rc_edge_t edges[FC_RC_EDGE_BATCH];
@@ -881,6 +890,7 @@ void fc_loop_record(uint16_t busy_ticks, uint8_t frames)
 
 arm_result_t fc_arm_request(bool arm, float param2, uint32_t now_us)
 {
+    fc_param_gen = param_generation();
     arm_input_t in = fc_arm_input(now_us, rc_sticks_fresh(&fc.rc, now_us, fc_rx_timeout_us()));
     bool was_armed = ARM_IS_ARMED(&fc.arm);
     arm_result_t r = arm_request(&fc.arm, arm, param2, &in, now_us);
@@ -922,6 +932,7 @@ bool fc_level_calibrate(uint32_t now_us)
 /* Offboard mode and setpoints, for telemetry (MAVLink DO_SET_MODE / SET_ATTITUDE_TARGET). */
 fc_mode_result_t fc_set_mode(fc_mode_t mode, uint8_t sysid, uint32_t now_us)
 {
+    fc_param_gen = param_generation();
     if (mode == FC_MODE_OFFBOARD) {
         uint8_t gcs = (uint8_t)fc_p(P_MAV_GCS_SYSID);
         if (!ARM_IS_ARMED(&fc.arm)) {

@@ -11,6 +11,7 @@
  * cleared only by a second of good data after that; the gyro calibration then runs again.
  */
 #include "fc_imu.h"
+#include "fc_cache.h"
 
 #include "fc.h"
 
@@ -57,7 +58,7 @@ bool fc_imu_read_finish(uint32_t now_us)
     static param_cache_t cache;
     static uint8_t fail_limit;
     static uint32_t lost_us;
-    if (param_cache_stale(&cache, false)) {
+    if (fc_param_stale(&cache, false)) {
         fail_limit = imuh_fail_limit(param_values[P_IMU_FAIL_RATE]);
         lost_us = (uint32_t)(param_values[P_IMU_LOST_TIME] * 1e6f);
     }

@@ -84,8 +84,12 @@ void status_update(bool rc_ok)
         fc.led_state = FC_LED_READY;
     }
     /* LED time runs at 4 ms per tick over a 3 s cycle, a multiple of every pattern's period:
-     * 16-bit arithmetic, no 32-bit division in the loop. */
-    fc.led_ms = (uint16_t)((fc.led_ms + HAL_TICK_US / 1000) % STATUS_LED_CYCLE_MS);
+     * it stays inside the cycle, so the wrap is a compare (a 16-bit division a tick otherwise). */
+    uint16_t ms = (uint16_t)(fc.led_ms + HAL_TICK_US / 1000);
+    if (ms >= STATUS_LED_CYCLE_MS) {
+        ms = (uint16_t)(ms - STATUS_LED_CYCLE_MS);
+    }
+    fc.led_ms = ms;
     fc.led_on = status_led_pattern(fc.led_state, fc.led_ms);
     hal_led_set(fc.led_on);
 }
