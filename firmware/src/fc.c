@@ -226,23 +226,24 @@ static int16_t fc_stick_q(uint16_t width_us, int16_t band_q4)
 }
 
 /* Stick widths after the endpoint/centre calibration (rx/rc_map.h), updated once per tick
- * after the receiver edges, and per channel only when a new pulse arrived on it (50 Hz): one
- * mapping is ~300 AVR cycles. */
+ * after the receiver edges, and per channel only when a new pulse arrived on it (50 Hz: the
+ * decoder's updated bits): one mapping is ~300 AVR cycles. A channel without a pulse yet maps
+ * to 0, what fc_init leaves. */
 static void fc_rc_map_update(void)
 {
     static rcmap_t map;
     static param_cache_t cache;
-    static uint32_t stamp[RCMAP_CHANNELS];
     /* the RC_* parameters change only while disarmed: an armed tick never rebuilds (~5,000
      * AVR cycles of divisions) */
     bool rebuild = fc_param_stale(&cache, ARM_IS_ARMED(&fc.arm));
     if (rebuild) {
         rcmap_build(&map, &param_values[P_RC_ROLL_MIN]);
     }
-    for (uint8_t ch = 0; ch < RCMAP_CHANNELS; ch++) {
-        uint32_t t = fc.rc.last_valid_us[ch];
-        if (rebuild || t != stamp[ch] || fc.rc.width_us[ch] == 0u) {
-            stamp[ch] = t;
+    uint8_t updated = fc.rc.updated;
+    fc.rc.updated = 0u;
+    uint8_t bit = 1u;
+    for (uint8_t ch = 0; ch < RCMAP_CHANNELS; ch++, bit = (uint8_t)(bit << 1)) {
+        if (rebuild || (updated & bit)) {
             fc.rc_mapped[ch] = rcmap_us(&map, ch, fc.rc.width_us[ch]);
         }
     }
@@ -693,11 +694,11 @@ bool fc_tick_start(uint32_t now_us)
     return acc_due || bat_due || safe_due;
 }
 
-void fc_tick_core(uint32_t now_us)
+/* The receiver's edges since the last tick. Out of line, as are the slow work and the offboard
+ * watch below: their buffers and locals would otherwise enlarge fc_tick_core's frame past the
+ * AVR's 63-byte displacement, and every spill of the hot path would pay for it. */
+static __attribute__((noinline)) void fc_receiver(uint32_t now_us)
 {
-    fc_param_gen = param_generation(); /* the link ran since fc_tick_start: sets, loads */
-    FC_STAGE(RECEIVER);
-
     hal_rc_edge_t edges[FC_RC_EDGE_BATCH];
     for (uint8_t round = 0; round < FC_RC_DRAIN_ROUNDS; round++) {
         uint8_t n = hal_rc_read_edges(edges, FC_RC_EDGE_BATCH);
@@ -708,8 +709,11 @@ void fc_tick_core(uint32_t now_us)
             break;
         }
     }
-    fc_rc_map_update();
+}
 
+/* The slow work fc_tick_start scheduled (at most one piece a tick). */
+static __attribute__((noinline)) void fc_slow_work(void)
+{
     if (fc.sched.bat_due) {
         FC_STAGE(BATTERY);
         fc_update_battery();
@@ -749,6 +753,32 @@ void fc_tick_core(uint32_t now_us)
         fc.acc_phase = 0;
         fc.acc_dt_us = 0;
     }
+}
+
+/* Offboard: the pilot always wins (sticks, aux switch); a lost receiver hands over to the
+ * receiver failsafe (unless OFFB_RC_LOSS keeps a fresh stream flying); a stale stream or a
+ * silent commanding station ends it too. */
+static __attribute__((noinline)) void fc_offboard_watch(bool rc_ok, uint32_t now_us)
+{
+    offb_watch_t w = fc_offb_watch(rc_ok);
+    offb_exit_t why = offb_check(&fc.offb, &w, now_us);
+    if (why != OFFB_STAY) {
+        if (why != OFFB_EXIT_DISARMED) {
+            fc_event_push(FC_EVT_OFFBOARD_LOST, (uint8_t)why);
+        }
+        fc.mode = FC_MODE_STABILIZE;
+    }
+}
+
+void fc_tick_core(uint32_t now_us)
+{
+    fc_param_gen = param_generation(); /* the link ran since fc_tick_start: sets, loads */
+    FC_STAGE(RECEIVER);
+    fc_receiver(now_us);
+    fc_rc_map_update();
+    if (fc.sched.bat_due || fc.sched.safe_due || fc.sched.acc_due) {
+        fc_slow_work();
+    }
 
     FC_STAGE(SENSOR);
     fc.imu_fresh = fc.sched.imu_reading && fc_imu_read_finish(now_us);
@@ -787,18 +817,8 @@ void fc_tick_core(uint32_t now_us)
 
     FC_STAGE(CONTROL);
     bool rc_ok = rc_sticks_fresh(&fc.rc, now_us, fc_rx_timeout_us());
-    /* Offboard: the pilot always wins (sticks, aux switch); a lost receiver
-     * hands over to the receiver failsafe (unless OFFB_RC_LOSS keeps a fresh stream flying); a
-     * stale stream or a silent commanding station ends it too. */
     if (fc.mode == FC_MODE_OFFBOARD) {
-        offb_watch_t w = fc_offb_watch(rc_ok);
-        offb_exit_t why = offb_check(&fc.offb, &w, now_us);
-        if (why != OFFB_STAY) {
-            if (why != OFFB_EXIT_DISARMED) {
-                fc_event_push(FC_EVT_OFFBOARD_LOST, (uint8_t)why);
-            }
-            fc.mode = FC_MODE_STABILIZE;
-        }
+        fc_offboard_watch(rc_ok, now_us);
     }
     bool offboard = fc.mode == FC_MODE_OFFBOARD;
     fs_phase_t before = fc.fs.phase;

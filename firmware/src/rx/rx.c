@@ -42,6 +42,7 @@ void rc_feed(rc_t *rc, uint8_t levels, uint16_t stamp, uint32_t now_us)
         rc->width_us[ch] = width;
         rc->last_valid_us[ch] = now_us;
         rc->seen[ch] = true;
+        rc->updated |= bit;
         rc->pulses++;
     }
 }

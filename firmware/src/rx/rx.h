@@ -27,6 +27,8 @@ typedef struct {
     uint16_t rise_stamp[RC_CHANNELS];
     uint8_t levels;                      /* previous pin levels */
     uint8_t rising;                      /* channels whose rising edge was seen */
+    uint8_t updated;                     /* channels with a valid pulse since the reader last
+                                          * cleared it (one bit per channel) */
     uint32_t pulses;                     /* valid pulses decoded */
     uint32_t glitches;                   /* widths rejected as out of range */
 } rc_t;
