@@ -13,27 +13,25 @@
 /* Samples closer than this to the last one taken add little to a calibration. */
 #define COMPASS_CAL_MIN_DIST_MG 20.0f
 
-void compass_refresh(compass_t *c)
+/* The MAG_* parameters moved: the integer matrix is folded again at the next sample (from
+ * param_values, which the check below has just seen unchanged since), the heading reconfigured.
+ * Out of line: the check that nothing moved, every tick, saves no registers. */
+static void __attribute__((noinline)) compass_reload(compass_t *c)
 {
-    if (!param_cache_stale(&c->cache, false)) {
-        return;
-    }
     const float *p = param_values;
     c->q_built = false; /* compass_sample folds them into its matrix again */
-    c->ofs[0] = p[P_MAG_OFS_X];
-    c->ofs[1] = p[P_MAG_OFS_Y];
-    c->ofs[2] = p[P_MAG_OFS_Z];
-    c->w[0] = p[P_MAG_SI_XX];
-    c->w[1] = p[P_MAG_SI_YY];
-    c->w[2] = p[P_MAG_SI_ZZ];
-    c->w[3] = p[P_MAG_SI_XY];
-    c->w[4] = p[P_MAG_SI_XZ];
-    c->w[5] = p[P_MAG_SI_YZ];
     bool was = c->use;
     c->use = hdg_configure(&c->hcfg, p[P_MAG_FIELD], p[P_MAG_FIELD_WIN], p[P_MAG_TAU],
                            p[P_MAG_DECL], COMPASS_PERIOD_S);
     if (c->use && !was) {
         hdg_reset(&c->hdg); /* newly calibrated: take the heading outright */
+    }
+}
+
+void compass_refresh(compass_t *c)
+{
+    if (param_cache_stale(&c->cache, false)) {
+        compass_reload(c);
     }
 }
 
@@ -48,9 +46,17 @@ void compass_init(compass_t *c)
  * cal = W (S counts - ofs) = (W S) counts - W ofs, S taking AK8963 axes to body axes
  * (x_b = y_m, y_b = -x_m, z_b = z_m) with ASA and 1.5 mG per count. Rebuilt when a parameter
  * changed (compass_refresh). */
+/* compass_build_q reads the calibration as two runs of parameters */
+typedef char compass_param_runs[(P_MAG_OFS_Z == P_MAG_OFS_X + 2 && P_MAG_SI_XX == P_MAG_OFS_X + 3 &&
+                                 P_MAG_SI_YZ == P_MAG_SI_XX + 5)
+                                    ? 1
+                                    : -1];
+
 static void compass_build_q(compass_t *c, const mpu_t *m)
 {
-    const float *w = c->w;
+    /* MAG_OFS_X..Z, then MAG_SI_XX, YY, ZZ, XY, XZ, YZ (config/param_list.h) */
+    const float *ofs = &param_values[P_MAG_OFS_X];
+    const float *w = &param_values[P_MAG_SI_XX];
     const float wm[3][3] = {{w[0], w[3], w[4]}, {w[3], w[1], w[5]}, {w[4], w[5], w[2]}};
     /* S: body axis 0 <- counts 1, body 1 <- -counts 0, body 2 <- counts 2 */
     const float s[3] = {-m->mag_asa[0] * COMPASS_MG_PER_LSB, m->mag_asa[1] * COMPASS_MG_PER_LSB,
@@ -60,8 +66,7 @@ static void compass_build_q(compass_t *c, const mpu_t *m)
         for (uint8_t j = 0; j < 3; j++) {
             c->mq[3 * i + j] = fxq_coef(wm[i][body_of[j]] * s[j], 13);
         }
-        c->oq[i] = fxq_from_f_r(wm[i][0] * c->ofs[0] + wm[i][1] * c->ofs[1] + wm[i][2] * c->ofs[2],
-                                13);
+        c->oq[i] = fxq_from_f_r(wm[i][0] * ofs[0] + wm[i][1] * ofs[1] + wm[i][2] * ofs[2], 13);
     }
     c->q_built = true;
 }
@@ -139,7 +144,7 @@ bool compass_cal_start(compass_t *c, bool present, bool autosave)
     }
     compass_refresh(c);
     /* Centred on the present offsets: near the answer when recalibrating, 0 the first time. */
-    magcal_start(&c->cal_run, c->ofs, COMPASS_CAL_MIN_DIST_MG);
+    magcal_start(&c->cal_run, &param_values[P_MAG_OFS_X], COMPASS_CAL_MIN_DIST_MG);
     c->cal_autosave = autosave;
     return true;
 }

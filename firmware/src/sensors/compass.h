@@ -27,8 +27,6 @@
 #endif
 
 typedef struct {
-    float raw[3];        /* mG, body axes, factory ASA applied, before calibration (filled only
-                          * while an on-board calibration collects) */
     float cal[3];        /* mG, calibrated (float copy of cal_q, for telemetry) */
     int32_t cal_q[3];    /* mG Q13, calibrated: what the heading takes */
     int16_t mq[9];       /* counts -> calibrated mG, Q13: W * (axis map, ASA, 1.5 mG) */
@@ -37,12 +35,12 @@ typedef struct {
     bool fresh;          /* raw/cal hold a sample the heading has not used yet */
     bool use;            /* calibrated and enabled: the heading may use the magnetometer */
     bool healthy;        /* the last samples were inside the field window */
-    float ofs[3];        /* cached parameters */
-    float w[6];
     hdg_config_t hcfg;
-    param_cache_t cache; /* of ofs, w, hcfg */
+    param_cache_t cache; /* of hcfg, use and q_built (mq/oq come from MAG_OFS_*, MAG_SI_*) */
     hdg_t hdg;
 #if FC_ONBOARD_MAGCAL
+    float raw[3];        /* mG, body axes, factory ASA applied, before calibration (filled only
+                          * while an on-board calibration collects) */
     magcal_t cal_run;    /* on-board calibration */
     bool cal_autosave;
 #endif
