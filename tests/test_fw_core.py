@@ -54,7 +54,7 @@ def test_boot_calibrates_then_ready():
 def test_gyro_bias_estimated():
     b = Bench(imu_bytes=struct.pack(">7h", 0, 0, 4096, 0, 131, -65, 33))
     b.run(2.5)
-    bias = [math.degrees(x) for x in b.fw.state.gyro_bias]
+    bias = [math.degrees(x / 2**20) for x in b.fw.state.gyro_bias_q]  # rad/s Q20
     # Sensor FLU -> body FRD: y and z flip sign.
     assert bias == pytest.approx([131 / 65.5, 65 / 65.5, -33 / 65.5], abs=1e-3)
     assert all(abs(g) < 1e-6 for g in b.fw.state.gyro)

@@ -94,7 +94,6 @@ void fc_init(uint32_t now_us)
     fc.bat_gain_q14 = BAT_GAIN_Q14_ONE;
     for (int i = 0; i < 4; i++) {
         fc.esc_us[i] = (uint16_t)FC_ESC_OFF_US;
-        fc.motor[i] = (int32_t)FC_ESC_OFF_US * MIX_Q_ONE;
     }
     hal_esc_write(fc.esc_us);
 
@@ -194,8 +193,7 @@ static void fc_calibration_step(const int32_t gyro_raw_q[3], uint32_t now_us)
     }
     float acc_mean[3];
     for (int i = 0; i < 3; i++) {
-        fc.gyro_bias[i] = fc.cal_sum[i] / (float)fc.cal_n;
-        fc.gyro_bias_q[i] = fxq_from_f_r(fc.gyro_bias[i], FXQ_RATE_Q);
+        fc.gyro_bias_q[i] = fxq_from_f_r(fc.cal_sum[i] / (float)fc.cal_n, FXQ_RATE_Q);
         fc.gyro_q[i] = gyro_raw_q[i] - fc.gyro_bias_q[i];
         acc_mean[i] = fc.cal_acc_sum[i] / (float)fc.cal_n;
     }
@@ -465,15 +463,16 @@ static void fc_control(void)
                  fc_q_cached(&sp_q[1], fc.sp.pitch, FXQ_ANG_Q, 8.0f) &&
                  fc_q_cached(&sp_q[2], fc.sp.yaw_rate, FXQ_RATE_Q, 64.0f);
     bool thr_ok = fc_q_cached(thr, fc.sp.throttle, MIX_Q_SHIFT, 4000.0f);
+    int32_t rate_sp_q[3]; /* rad/s Q20 */
     const int32_t ang[2] = {fc.att.roll_q, fc.att.pitch_q};
     for (int i = 0; i < 2; i++) {
         /* Q26 * Q9 / 2^16 = Q19 */
-        fc.rate_sp_q[i] = fxq_clamp(fxq_mul16(sp_q[i].q - ang[i], c->kp_angle) * 2, c->rate_max);
+        rate_sp_q[i] = fxq_clamp(fxq_mul16(sp_q[i].q - ang[i], c->kp_angle) * 2, c->rate_max);
     }
-    fc.rate_sp_q[2] = sp_q[2].q;
+    rate_sp_q[2] = sp_q[2].q;
     if (fc_copy_tick()) {
         for (int i = 0; i < 3; i++) {
-            fc.rate_sp[i] = fxq_to_f(fc.rate_sp_q[i], FXQ_RATE_Q);
+            fc.rate_sp[i] = fxq_to_f(rate_sp_q[i], FXQ_RATE_Q);
         }
     }
 
@@ -483,7 +482,7 @@ static void fc_control(void)
     }
     int32_t u[3];
     if (sp_ok) {
-        pid_update3(fc.rate_pid, c->rate, fc.rate_sp_q, fc.gyro_q, u);
+        pid_update3(fc.rate_pid, c->rate, rate_sp_q, fc.gyro_q, u);
     } else {
         for (int i = 0; i < 3; i++) {
             u[i] = fc.rate_pid[i].out; /* a bad setpoint must not poison the integrators: hold */
@@ -505,10 +504,11 @@ static void fc_output(int32_t throttle, const int32_t u[3])
     if (thr < lim->idle) {
         thr = lim->idle;
     }
-    mix_apply_q(lim->frame, thr, u[0], u[1], u[2], fc.motor);
-    mix_limit_q(fc.motor, lim->idle, lim->max);
+    int32_t motor[4]; /* mixed and limited, before battery compensation */
+    mix_apply_q(lim->frame, thr, u[0], u[1], u[2], motor);
+    mix_limit_q(motor, lim->idle, lim->max);
     for (int i = 0; i < 4; i++) {
-        int32_t q = bat_compensate_q(fc.motor[i], lim->idle, fc.bat_gain_q14);
+        int32_t q = bat_compensate_q(motor[i], lim->idle, fc.bat_gain_q14);
         q = (q < lim->idle) ? lim->idle : ((q > lim->limit) ? lim->limit : q);
         /* rounded to us in 16 bits: ESC_LIMIT <= 2000 us keeps q + 8 below 2^16 (a 32-bit
          * shift by 4 is a loop on the AVR) */
@@ -626,28 +626,20 @@ static offb_watch_t fc_offb_watch(bool rc_ok)
     return w;
 }
 
-/* fc.dt in us (the attitude filter's step): the same clamps. */
-static uint32_t fc_dt_us(uint32_t elapsed)
-{
-    return (fc.ticks <= 1u || elapsed == HAL_TICK_US) ? HAL_TICK_US
-           : (elapsed < 1000u)                         ? 1000u
-           : (elapsed > 20000u)                        ? 20000u
-                                                       : elapsed;
-}
-
 bool fc_tick_start(uint32_t now_us)
 {
     fc_param_gen = param_generation();
     uint32_t elapsed = now_us - fc.last_tick_us;
-    /* dt from the real tick, clamped so a stall or the first tick cannot kick the filters. */
-    /* (clamped in integers: two float comparisons less) */
-    fc.dt = (fc.ticks == 0 || elapsed == HAL_TICK_US) ? (float)HAL_TICK_US * 1e-6f
-            : (elapsed < 1000u)                      ? 0.001f
-            : (elapsed > 20000u)                     ? 0.02f
-                                                     : (float)elapsed * 1e-6f;
+    bool first = fc.ticks == 0u;
+    /* The attitude filter's step from the real tick, clamped (in integers) so a stall or the
+     * first tick cannot kick the filters. */
+    fc.dt_us = (first || elapsed == HAL_TICK_US) ? HAL_TICK_US
+               : (elapsed < 1000u)               ? 1000u
+               : (elapsed > 20000u)              ? 20000u
+                                                 : elapsed;
     /* The controllers run on whole frames: the ESC pulses change exactly at frame starts, and the
      * few microseconds by which the loop wakes late are not part of the control period. */
-    uint32_t frames = (fc.ticks == 0 || elapsed < HAL_TICK_US * 3u / 2u)
+    uint32_t frames = (first || elapsed < HAL_TICK_US * 3u / 2u)
                           ? 1u
                           : (elapsed + HAL_TICK_US / 2u) / HAL_TICK_US;
     fc.ctrl_dt = (frames == 1u) ? (float)HAL_TICK_US * 1e-6f
@@ -667,7 +659,6 @@ bool fc_tick_start(uint32_t now_us)
         fc.mag_phase = 0; /* byte counters: no 32-bit modulo in the loop */
     }
     bool slot_taken = fc.mag_phase == 0 && fc.mpu.mag_present;
-    fc.dt_us = fc_dt_us(elapsed);
     fc.acc_dt_us += fc.dt_us;
     fc.bat_dt_us += fc.dt_us;
     fc.safe_dt_us += fc.dt_us;
@@ -871,7 +862,6 @@ void fc_tick_core(uint32_t now_us)
         fc.ctrl_held_frames = 0;
         /* Whatever arrived, a disarmed vehicle gets the stop pulse. */
         for (int i = 0; i < 4; i++) {
-            fc.motor[i] = (int32_t)FC_ESC_OFF_US * MIX_Q_ONE;
             fc.esc_us[i] = (uint16_t)FC_ESC_OFF_US;
         }
         /* The one exception, behind its own guards: a motor test or ESC calibration that a

@@ -101,8 +101,7 @@ typedef struct {
 typedef struct {
     uint32_t now_us;
     uint32_t last_tick_us;
-    float dt;                 /* s, measured between ticks, clamped (filters) */
-    uint32_t dt_us;           /* the same in us (the attitude filter) */
+    uint32_t dt_us;           /* measured between ticks, clamped (the attitude filter) */
     float ctrl_dt;            /* s, whole frames between ticks (controllers) */
     uint32_t ticks;
     fc_sched_t sched;
@@ -142,11 +141,10 @@ typedef struct {
 
     /* sensors in body FRD: the loop's integers and float copies in SI units */
     int32_t gyro_q[3];   /* rad/s Q20 (flight/fxq.h), bias removed: what the loop uses */
-    int32_t gyro_bias_q[3];
+    int32_t gyro_bias_q[3]; /* rad/s Q20, the gyro calibration's mean */
     float gyro[3];       /* rad/s, bias removed (copy of gyro_q for telemetry) */
     float acc[3];        /* m/s^2 specific force, trimmed (refreshed when the loop needs it) */
     compass_t compass;   /* magnetometer: calibration, heading, on-board calibration */
-    float gyro_bias[3];  /* rad/s */
 
     /* gyro calibration */
     bool calibrating;
@@ -160,9 +158,7 @@ typedef struct {
     fc_mode_t mode;
     offb_t offb;          /* offboard setpoints (telemetry: SET_ATTITUDE_TARGET) */
     fc_setpoint_t sp;
-    int32_t rate_sp_q[3]; /* rad/s Q20 */
-    float rate_sp[3];     /* rad/s (copy of rate_sp_q for telemetry) */
-    int32_t motor[4];     /* 1/16 us (MIX_Q_ONE), mixed and limited, before battery compensation */
+    float rate_sp[3];     /* rad/s, the angle loop's output (a copy for telemetry) */
     uint16_t esc_us[4];   /* what was written */
     float bat_gain;
     uint16_t bat_gain_q14; /* bat_gain for the integer mixer path (16384 = 1) */
