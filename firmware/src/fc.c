@@ -319,24 +319,28 @@ static void fc_stick_setpoint(void)
     bool stale = fc_param_stale(&cache, false);
     if (stale || memcmp(now, us, sizeof(us)) != 0) {
         const fc_stick_scale_t *k = fc_stick_scale();
-        int32_t q[4];
-        q[0] = fxq_clamp(fxq_mul16(k->k_angle, fc_stick_q(now[0], k->band_q4)) * 4, k->max_angle);
-        /* stick forward: nose down */
-        q[1] = -fxq_clamp(fxq_mul16(k->k_angle, fc_stick_q(now[1], k->band_q4)) * 4, k->max_angle);
-        q[2] = fxq_clamp(fxq_mul16(k->k_yaw, fc_stick_q(now[2], k->band_q4)) * 4, k->max_yaw);
+        /* roll, pitch (rad Q26), yaw rate (rad/s Q20): one loop, the axes differ in their
+         * factors only (and pitch's sign: stick forward, nose down) */
+        float f[3];
+        for (uint8_t i = 0; i < 3u; i++) {
+            bool yaw = i == 2u;
+            int32_t q = fxq_clamp(
+                fxq_mul16(yaw ? k->k_yaw : k->k_angle, fc_stick_q(now[i], k->band_q4)) * 4,
+                yaw ? k->max_yaw : k->max_angle);
+            q = (i == 1u) ? -q : q;
+            f[i] = fxq_to_f(q, yaw ? FXQ_RATE_Q : FXQ_ANG_Q);
+            /* (a failsafe's or offboard's setpoint in between is converted from its floats,
+             * and the sticks' again from theirs after it: the same values) */
+            fc_q_cache_set(&fc_sp_q[i], f[i], q);
+        }
+        sp.roll = f[0];
+        sp.pitch = f[1];
+        sp.yaw_rate = f[2];
         int32_t thr = (int32_t)now[3] * MIX_Q_ONE;
-        q[3] = (thr > k->thr_max_q4) ? k->thr_max_q4 : thr;
-        sp.roll = fxq_to_f(q[0], FXQ_ANG_Q);
-        sp.pitch = fxq_to_f(q[1], FXQ_ANG_Q);
-        sp.yaw_rate = fxq_to_f(q[2], FXQ_RATE_Q);
-        sp.throttle = (thr > k->thr_max_q4) ? k->thr_max : (float)now[3];
+        bool thr_top = thr > k->thr_max_q4;
+        sp.throttle = thr_top ? k->thr_max : (float)now[3];
+        fc_q_cache_set(&fc_thr_q, sp.throttle, thr_top ? k->thr_max_q4 : thr);
         memcpy(us, now, sizeof(us));
-        /* (a failsafe's or offboard's setpoint in between is converted from its floats, and
-         * the sticks' again from theirs after it: the same values) */
-        fc_q_cache_set(&fc_sp_q[0], sp.roll, q[0]);
-        fc_q_cache_set(&fc_sp_q[1], sp.pitch, q[1]);
-        fc_q_cache_set(&fc_sp_q[2], sp.yaw_rate, q[2]);
-        fc_q_cache_set(&fc_thr_q, sp.throttle, q[3]);
     }
     fc.sp = sp;
 }
