@@ -255,8 +255,6 @@ uint16_t fc_rc_us(uint8_t ch)
 /* What the stick mapping needs of the parameters, rebuilt when one changed (a division and
  * four multiplications a tick otherwise). */
 typedef struct {
-    float rate_max; /* ANGLE_RATE_MAX in rad/s: the angle loop's limit */
-    float thr_max;
     /* the stick mapping in integers: deflection (us Q4 outside the deadband) times a factor,
      * clamped at full stick */
     int16_t band_q4;
@@ -281,9 +279,7 @@ static const fc_stick_scale_t *fc_stick_scale(void)
         k.k_yaw = fxq_from_f_r(max_yaw / span_q4, FXQ_RATE_Q + 14);
         k.max_angle = fxq_from_f_r(max_angle, FXQ_ANG_Q);
         k.max_yaw = fxq_from_f_r(max_yaw, FXQ_RATE_Q);
-        k.thr_max = fc_p(P_THR_MAX);
-        k.thr_max_q4 = fxq_from_f_r(k.thr_max, MIX_Q_SHIFT);
-        k.rate_max = fc_p(P_ANGLE_RATE_MAX) * UNITS_DEG2RAD;
+        k.thr_max_q4 = fxq_from_f_r(fc_p(P_THR_MAX), MIX_Q_SHIFT);
     }
     return &k;
 }
@@ -299,6 +295,19 @@ typedef struct {
 static fc_q_cache_t fc_sp_q[3] = {{0u, 0, true}, {0u, 0, true}, {0u, 0, true}};
 static fc_q_cache_t fc_thr_q = {0u, 0, true};
 
+/* The caches hold the sticks' setpoint (fc_stick_setpoint filled them, nothing converted
+ * another since): the sticks' floats are then the caches' bits, and no copy of them is kept. A
+ * failsafe's or offboard's setpoint in between is converted from its floats (fc_q_convert), and
+ * the sticks' are recomputed after it: the same values. */
+static bool fc_sp_sticks;
+
+static float fc_bits_f(uint32_t b)
+{
+    float f;
+    memcpy(&f, &b, sizeof(f));
+    return f;
+}
+
 static void fc_q_cache_set(fc_q_cache_t *c, float v, int32_t q)
 {
     c->bits = units_bits(v);
@@ -311,38 +320,35 @@ static void fc_q_cache_set(fc_q_cache_t *c, float v, int32_t q)
  * other four ticks of five. */
 static void fc_stick_setpoint(void)
 {
-    static fc_setpoint_t sp;
     static uint16_t us[4];
     static param_cache_t cache;
     uint16_t now[4] = {fc_rc_us(RC_CH_ROLL), fc_rc_us(RC_CH_PITCH), fc_rc_us(RC_CH_YAW),
                        fc_rc_us(RC_CH_THROTTLE)};
     bool stale = fc_param_stale(&cache, false);
-    if (stale || memcmp(now, us, sizeof(us)) != 0) {
+    if (stale || !fc_sp_sticks || memcmp(now, us, sizeof(us)) != 0) {
         const fc_stick_scale_t *k = fc_stick_scale();
         /* roll, pitch (rad Q26), yaw rate (rad/s Q20): one loop, the axes differ in their
          * factors only (and pitch's sign: stick forward, nose down) */
-        float f[3];
         for (uint8_t i = 0; i < 3u; i++) {
             bool yaw = i == 2u;
             int32_t q = fxq_clamp(
                 fxq_mul16(yaw ? k->k_yaw : k->k_angle, fc_stick_q(now[i], k->band_q4)) * 4,
                 yaw ? k->max_yaw : k->max_angle);
             q = (i == 1u) ? -q : q;
-            f[i] = fxq_to_f(q, yaw ? FXQ_RATE_Q : FXQ_ANG_Q);
-            /* (a failsafe's or offboard's setpoint in between is converted from its floats,
-             * and the sticks' again from theirs after it: the same values) */
-            fc_q_cache_set(&fc_sp_q[i], f[i], q);
+            fc_q_cache_set(&fc_sp_q[i], fxq_to_f(q, yaw ? FXQ_RATE_Q : FXQ_ANG_Q), q);
         }
-        sp.roll = f[0];
-        sp.pitch = f[1];
-        sp.yaw_rate = f[2];
         int32_t thr = (int32_t)now[3] * MIX_Q_ONE;
         bool thr_top = thr > k->thr_max_q4;
-        sp.throttle = thr_top ? k->thr_max : (float)now[3];
-        fc_q_cache_set(&fc_thr_q, sp.throttle, thr_top ? k->thr_max_q4 : thr);
+        fc_q_cache_set(&fc_thr_q, thr_top ? fc_p(P_THR_MAX) : (float)now[3],
+                       thr_top ? k->thr_max_q4 : thr);
         memcpy(us, now, sizeof(us));
+        fc_sp_sticks = true;
     }
-    fc.sp = sp;
+    /* the setpoint is the caches' floats, bit for bit */
+    fc.sp.roll = fc_bits_f(fc_sp_q[0].bits);
+    fc.sp.pitch = fc_bits_f(fc_sp_q[1].bits);
+    fc.sp.yaw_rate = fc_bits_f(fc_sp_q[2].bits);
+    fc.sp.throttle = fc_bits_f(fc_thr_q.bits);
 }
 
 /* Rate gains per radian: the parameters are per degree (the thesis's units), the loop runs in
@@ -397,7 +403,7 @@ static const fc_ctrl_coeffs_t *fc_ctrl_coeffs(void)
             pid_coeffs(&c.rate[i], &g, fc.ctrl_dt, fc_p(P_RATE_D_LPF));
         }
         c.kp_angle = fxq_coef(fc_p(P_ANGLE_P) * scale, 9);
-        c.rate_max = fxq_from_f_r(fc_stick_scale()->rate_max, FXQ_RATE_Q);
+        c.rate_max = fxq_from_f_r(fc_p(P_ANGLE_RATE_MAX) * UNITS_DEG2RAD, FXQ_RATE_Q);
         dt_done = units_bits(fc.ctrl_dt);
     }
     return &c;
@@ -409,6 +415,7 @@ static const fc_ctrl_coeffs_t *fc_ctrl_coeffs(void)
  * the bits; the caches start as +0's), the conversion is a call. */
 static bool fc_q_convert(fc_q_cache_t *c, uint32_t b, float v, int q, float lim)
 {
+    fc_sp_sticks = false;
     if (b == 0u) { /* +0 */
         c->bits = 0u;
         c->q = 0;
