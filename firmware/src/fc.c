@@ -19,7 +19,8 @@
 
 /* The one flight-core state; global so the HIL harness can find it by symbol. */
 fc_t fc;
-uint16_t fc_param_gen; /* fc_imu.h */
+uint16_t fc_param_gen; /* fc_cache.h */
+uint8_t fc_param_built;
 static const fc_setup_hooks_t *fc_hooks; /* wiring, not state: fc_init() keeps it */
 
 #define FC_ESC_OFF_US 1000.0f      /* disarmed, start-up, calibration */
@@ -157,9 +158,8 @@ static void fc_gyro_float(void)
 /* cos(ATT_ACC_TILT), recomputed only when the parameter changes (cosf: ~2000 AVR cycles). */
 static float fc_cos_acc_tilt(void)
 {
-    static param_cache_t cache;
     static float cosine;
-    if (fc_param_stale(&cache, false)) {
+    if (fc_param_stale_bit(FC_PC_ACC_TILT)) {
         cosine = cosf(fc_p(P_ATT_ACC_TILT) * UNITS_DEG2RAD);
     }
     return cosine;
@@ -268,8 +268,7 @@ typedef struct {
 static const fc_stick_scale_t *fc_stick_scale(void)
 {
     static fc_stick_scale_t k;
-    static param_cache_t cache;
-    if (fc_param_stale(&cache, false)) {
+    if (fc_param_stale_bit(FC_PC_STICK_SCALE)) {
         float band = fc_p(P_RC_DEADBAND);
         float span_q4 = (500.0f - band) * (float)MIX_Q_ONE;
         float max_angle = fc_p(P_ANGLE_MAX) * UNITS_DEG2RAD;
@@ -321,10 +320,9 @@ static void fc_q_cache_set(fc_q_cache_t *c, float v, int32_t q)
 static void fc_stick_setpoint(void)
 {
     static uint16_t us[4];
-    static param_cache_t cache;
     uint16_t now[4] = {fc_rc_us(RC_CH_ROLL), fc_rc_us(RC_CH_PITCH), fc_rc_us(RC_CH_YAW),
                        fc_rc_us(RC_CH_THROTTLE)};
-    bool stale = fc_param_stale(&cache, false);
+    bool stale = fc_param_stale_bit(FC_PC_STICKS);
     if (stale || !fc_sp_sticks || memcmp(now, us, sizeof(us)) != 0) {
         const fc_stick_scale_t *k = fc_stick_scale();
         /* roll, pitch (rad Q26), yaw rate (rad/s Q20): one loop, the axes differ in their
@@ -392,8 +390,7 @@ static const fc_ctrl_coeffs_t *fc_ctrl_coeffs(void)
 {
     static fc_ctrl_coeffs_t c;
     static uint32_t dt_done;
-    static param_cache_t cache;
-    bool stale = fc_param_stale(&cache, false);
+    bool stale = fc_param_stale_bit(FC_PC_CTRL);
     if (stale || units_bits(fc.ctrl_dt) != dt_done) {
         float scale = fc_gain_scale();
         for (int i = 0; i < 3; i++) {
@@ -451,8 +448,7 @@ typedef struct {
 static const fc_mix_limits_t *fc_mix_limits(void)
 {
     static fc_mix_limits_t m;
-    static param_cache_t cache;
-    if (fc_param_stale(&cache, false)) {
+    if (fc_param_stale_bit(FC_PC_MIX)) {
         m.idle = fc_q4(fc_p(P_ESC_IDLE));
         m.max = fc_q4(fc_p(P_ESC_MAX));
         m.limit = fc_q4(fc_p(P_ESC_LIMIT));
@@ -586,8 +582,7 @@ static arm_input_t fc_arm_input(uint32_t now_us, bool rc_ok)
 static uint32_t fc_rx_timeout_us(void)
 {
     static uint32_t us;
-    static param_cache_t cache;
-    if (fc_param_stale(&cache, false)) { /* a float multiplication and conversion, once */
+    if (fc_param_stale_bit(FC_PC_RX_TIMEOUT)) { /* a float multiplication and conversion, once */
         us = (uint32_t)(fc_p(P_FS_RX_TIMEOUT) * 1e6f);
     }
     return us;
@@ -639,7 +634,7 @@ static offb_watch_t fc_offb_watch(bool rc_ok)
 
 bool fc_tick_start(uint32_t now_us)
 {
-    fc_param_gen = param_generation();
+    fc_param_sync();
     uint32_t elapsed = now_us - fc.last_tick_us;
     bool first = fc.ticks == 0u;
     /* The attitude filter's step from the real tick, clamped (in integers) so a stall or the
@@ -774,7 +769,7 @@ static __attribute__((noinline)) void fc_offboard_watch(bool rc_ok, uint32_t now
 
 void fc_tick_core(uint32_t now_us)
 {
-    fc_param_gen = param_generation(); /* the link ran since fc_tick_start: sets, loads */
+    fc_param_sync(); /* the link ran since fc_tick_start: sets, loads */
     FC_STAGE(RECEIVER);
     fc_receiver(now_us);
     fc_rc_map_update();
@@ -911,7 +906,7 @@ void fc_loop_record(uint16_t busy_ticks, uint8_t frames)
 
 arm_result_t fc_arm_request(bool arm, float param2, uint32_t now_us)
 {
-    fc_param_gen = param_generation();
+    fc_param_sync();
     arm_input_t in = fc_arm_input(now_us, rc_sticks_fresh(&fc.rc, now_us, fc_rx_timeout_us()));
     bool was_armed = ARM_IS_ARMED(&fc.arm);
     arm_result_t r = arm_request(&fc.arm, arm, param2, &in, now_us);
@@ -953,7 +948,7 @@ bool fc_level_calibrate(uint32_t now_us)
 /* Offboard mode and setpoints, for telemetry (MAVLink DO_SET_MODE / SET_ATTITUDE_TARGET). */
 fc_mode_result_t fc_set_mode(fc_mode_t mode, uint8_t sysid, uint32_t now_us)
 {
-    fc_param_gen = param_generation();
+    fc_param_sync();
     if (mode == FC_MODE_OFFBOARD) {
         uint8_t gcs = (uint8_t)fc_p(P_MAV_GCS_SYSID);
         if (!ARM_IS_ARMED(&fc.arm)) {

@@ -55,10 +55,9 @@ bool fc_imu_read_finish(uint32_t now_us)
     bool read_ok = fc.imu_started && mpu_read_finish(&fc.mpu);
     bool had_fault = fc.imuh.fault;
     /* the two thresholds in integers, redone only when a parameter changed */
-    static param_cache_t cache;
     static uint8_t fail_limit;
     static uint32_t lost_us;
-    if (fc_param_stale(&cache, false)) {
+    if (fc_param_stale_bit(FC_PC_IMU)) {
         fail_limit = imuh_fail_limit(param_values[P_IMU_FAIL_RATE]);
         lost_us = (uint32_t)(param_values[P_IMU_LOST_TIME] * 1e6f);
     }
