@@ -24,7 +24,8 @@ enum {
     FC_PC_CTRL = 0x08,
     FC_PC_MIX = 0x10,
     FC_PC_RX_TIMEOUT = 0x20,
-    FC_PC_IMU = 0x40
+    FC_PC_IMU = 0x40,
+    FC_PC_COMPASS = 0x80 /* status: compass_refresh once per generation */
 };
 
 static inline __attribute__((always_inline)) void fc_param_sync(void)

@@ -1,6 +1,7 @@
 /* status.c - sensor bits and LED from the core state (status.h). */
 #include "status/status.h"
 
+#include "fc_cache.h"
 #include "fc_imu.h"
 #include "flight/units.h"
 #include "hal/hal.h"
@@ -33,7 +34,10 @@ void status_update(bool rc_ok)
     /* The calls first: the bit work after them then needs no saved registers. */
     bool armed = arm_is_armed(&fc.arm);
     bool imu_ok = fc_imu_ok();
-    compass_refresh(&fc.compass);
+    /* (compass_refresh checks its own cache too: only a moved generation can change use) */
+    if (fc_param_stale_bit(FC_PC_COMPASS)) {
+        compass_refresh(&fc.compass);
+    }
     /* volts > 1.0f by its bits (exact, NaN false): no float library call */
     int32_t vbits = (int32_t)units_bits(fc.bat.volts);
     bool bat_present = vbits > 0x3F800000 && vbits <= 0x7F800000;
