@@ -4,6 +4,7 @@
 #include <string.h>
 
 #include "hal/hal.h"
+#include "hal/hal_rom.h"
 
 enum {
     REG_SMPLRT_DIV = 0x19,
@@ -99,6 +100,14 @@ static bool mpu_mag_step(mpu_t *m, uint32_t *wait_us)
     return ok;
 }
 
+/* The configuration's register writes (register, value). */
+enum { MPU_CONFIG_WRITES = 8, MPU_CONFIG_WRITES_6050 = 5 };
+static const uint8_t mpu_config[MPU_CONFIG_WRITES][2] HAL_ROM = {
+    {REG_PWR_MGMT_1, PWR_CLK_PLL_X}, {REG_SMPLRT_DIV, 0},           {REG_CONFIG, DLPF_42HZ},
+    {REG_GYRO_CONFIG, GYRO_FS_500},  {REG_ACCEL_CONFIG, ACCEL_FS_8G},
+    /* MPU9250 only */
+    {REG_ACCEL_CONFIG2, DLPF_42HZ},  {REG_USER_CTRL, 0},            {REG_INT_PIN_CFG, BYPASS_EN}};
+
 /* One stage of the configuration; MPU_IN_PROGRESS with *wait_us = how long to wait before the
  * next stage. Staged so the loop can re-initialise a faulted IMU without blocking for the 100 ms
  * the chip reset takes. */
@@ -139,18 +148,13 @@ mpu_status_t mpu_setup_step(mpu_t *m, uint32_t *wait_us)
         return MPU_IN_PROGRESS;
     }
     m->setup_stage = MPU_SETUP_RESET; /* whatever follows, a new setup starts from the top */
-    bool ok = mpu_write_reg(m, MPU_ADDR, REG_PWR_MGMT_1, PWR_CLK_PLL_X) &&
-              mpu_write_reg(m, MPU_ADDR, REG_SMPLRT_DIV, 0) &&
-              mpu_write_reg(m, MPU_ADDR, REG_CONFIG, DLPF_42HZ) &&
-              mpu_write_reg(m, MPU_ADDR, REG_GYRO_CONFIG, GYRO_FS_500) &&
-              mpu_write_reg(m, MPU_ADDR, REG_ACCEL_CONFIG, ACCEL_FS_8G);
-    if (ok && m->kind == MPU_KIND_9250) {
-        ok = mpu_write_reg(m, MPU_ADDR, REG_ACCEL_CONFIG2, DLPF_42HZ) &&
-             mpu_write_reg(m, MPU_ADDR, REG_USER_CTRL, 0) &&
-             mpu_write_reg(m, MPU_ADDR, REG_INT_PIN_CFG, BYPASS_EN);
-    }
-    if (!ok) {
-        return MPU_ERR_BUS;
+    /* in order, up to the first failure; the MPU9250 takes the last three too */
+    uint8_t n = (m->kind == MPU_KIND_9250) ? MPU_CONFIG_WRITES : MPU_CONFIG_WRITES_6050;
+    for (uint8_t i = 0; i < n; i++) {
+        if (!mpu_write_reg(m, MPU_ADDR, hal_rom_byte(&mpu_config[i][0]),
+                           hal_rom_byte(&mpu_config[i][1]))) {
+            return MPU_ERR_BUS;
+        }
     }
     /* Read the ranges back: a scale we did not set would silently corrupt every reading. */
     uint8_t cfg[2];
