@@ -92,10 +92,10 @@ typedef struct {
 } fc_setpoint_t;
 
 /* What fc_tick_start() decided for this tick, carried to fc_tick_core(). */
-typedef struct {
-    bool imu_reading;         /* this tick's IMU read was started */
-    bool acc_due, bat_due, safe_due; /* slow work this tick carries (at most one) */
-    bool free_tick;           /* none of it and no magnetometer read: a calibration's step */
+typedef struct {              /* bits: one byte for the five */
+    uint8_t imu_reading : 1;  /* this tick's IMU read was started */
+    uint8_t acc_due : 1, bat_due : 1, safe_due : 1; /* slow work this tick carries (at most one) */
+    uint8_t free_tick : 1;    /* none of it and no magnetometer read: a calibration's step */
 } fc_sched_t;
 
 typedef struct {
