@@ -52,21 +52,28 @@ typedef char compass_param_runs[(P_MAG_OFS_Z == P_MAG_OFS_X + 2 && P_MAG_SI_XX =
                                     ? 1
                                     : -1];
 
+/* W's element (i, j) from its six parameters: the diagonal, then XY, XZ, YZ (i + j + 2). */
+static float compass_w(const float *w, uint8_t i, uint8_t j)
+{
+    return (i == j) ? w[i] : w[i + j + 2u];
+}
+
 static void compass_build_q(compass_t *c, const mpu_t *m)
 {
     /* MAG_OFS_X..Z, then MAG_SI_XX, YY, ZZ, XY, XZ, YZ (config/param_list.h) */
     const float *ofs = &param_values[P_MAG_OFS_X];
     const float *w = &param_values[P_MAG_SI_XX];
-    const float wm[3][3] = {{w[0], w[3], w[4]}, {w[3], w[1], w[5]}, {w[4], w[5], w[2]}};
-    /* S: body axis 0 <- counts 1, body 1 <- -counts 0, body 2 <- counts 2 */
-    const float s[3] = {-m->mag_asa[0] * COMPASS_MG_PER_LSB, m->mag_asa[1] * COMPASS_MG_PER_LSB,
-                        m->mag_asa[2] * COMPASS_MG_PER_LSB};
-    const uint8_t body_of[3] = {1, 0, 2}; /* counts j feeds body axis body_of[j] */
     for (uint8_t i = 0; i < 3; i++) {
+        /* S: counts j feeds body axis 1, 0, 2 (x_b = y_m, y_b = -x_m, z_b = z_m) */
         for (uint8_t j = 0; j < 3; j++) {
-            c->mq[3 * i + j] = fxq_coef(wm[i][body_of[j]] * s[j], 13);
+            float s = m->mag_asa[j] * COMPASS_MG_PER_LSB;
+            uint8_t body = (j < 2u) ? (uint8_t)(1u - j) : 2u;
+            c->mq[3 * i + j] = fxq_coef(compass_w(w, i, body) * ((j == 0u) ? -s : s), 13);
         }
-        c->oq[i] = fxq_from_f_r(wm[i][0] * ofs[0] + wm[i][1] * ofs[1] + wm[i][2] * ofs[2], 13);
+        float o = compass_w(w, i, 0) * ofs[0];
+        o += compass_w(w, i, 1) * ofs[1];
+        o += compass_w(w, i, 2) * ofs[2];
+        c->oq[i] = fxq_from_f_r(o, 13);
     }
     c->q_built = true;
 }
