@@ -288,11 +288,10 @@ static const fc_stick_scale_t *fc_stick_scale(void)
 typedef struct {
     uint32_t bits;
     int32_t q;
-    bool ok;
+    bool bad; /* NaN, infinity or out of range: the controllers hold (zero: the +0 cache) */
 } fc_q_cache_t;
 /* roll, pitch (Q26), yaw rate (Q20); throttle Q4; each starts as the cache of +0 */
-static fc_q_cache_t fc_sp_q[3] = {{0u, 0, true}, {0u, 0, true}, {0u, 0, true}};
-static fc_q_cache_t fc_thr_q = {0u, 0, true};
+static fc_q_cache_t fc_sp_q[3], fc_thr_q;
 
 /* The caches hold the sticks' setpoint (fc_stick_setpoint filled them, nothing converted
  * another since): the sticks' floats are then the caches' bits, and no copy of them is kept. A
@@ -311,7 +310,7 @@ static void fc_q_cache_set(fc_q_cache_t *c, float v, int32_t q)
 {
     c->bits = units_bits(v);
     c->q = q;
-    c->ok = true;
+    c->bad = false;
 }
 
 /* The stick setpoints change only when a stick pulse (50 Hz) or a parameter does: they are
@@ -416,19 +415,19 @@ static bool fc_q_convert(fc_q_cache_t *c, uint32_t b, float v, int q, float lim)
     if (b == 0u) { /* +0 */
         c->bits = 0u;
         c->q = 0;
-        c->ok = true;
+        c->bad = false;
     } else {
         c->bits = b;
-        c->ok = units_finite(v) && !units_abs_above(v, lim);
-        c->q = c->ok ? fxq_from_f(v, q) : 0;
+        c->bad = !units_finite(v) || units_abs_above(v, lim);
+        c->q = c->bad ? 0 : fxq_from_f(v, q);
     }
-    return c->ok;
+    return !c->bad;
 }
 
 static inline __attribute__((always_inline)) bool fc_q_cached(fc_q_cache_t *c, float v, int q, float lim)
 {
     uint32_t b = units_bits(v);
-    return (b == c->bits) ? c->ok : fc_q_convert(c, b, v, q, lim);
+    return (b == c->bits) ? !c->bad : fc_q_convert(c, b, v, q, lim);
 }
 
 /* A pulse in us as 1/16 us (inputs are pulses and PID outputs, |v| < 4000 us). ldexpf scales by
