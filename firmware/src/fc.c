@@ -781,9 +781,8 @@ void fc_tick_core(uint32_t now_us)
     if (fc.imu_fresh) {
         int32_t gyro_raw[3];
         fc_read_imu(gyro_raw);
-        const acal_coeffs_t *acc_k = fc_acc_coeffs();
         if (fc.calibrating || fc_copy_tick()) {
-            acal_apply(acc_k, fc.mpu.accel, fc.acc);
+            acal_apply(fc_acc_coeffs(), fc.mpu.accel, fc.acc);
         }
         if (fc_copy_tick()) {
             fc_gyro_float();
