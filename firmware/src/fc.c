@@ -633,6 +633,14 @@ static offb_watch_t fc_offb_watch(bool rc_ok)
 
 bool fc_tick_start(uint32_t now_us)
 {
+    /* The IMU transfer goes on the bus first: the tick waits for it before the attitude, and
+     * what it costs of the tick is the part the work before that wait does not cover. The
+     * transfer runs while the loop does what does not need it: this tick's bookkeeping,
+     * telemetry (about the previous tick, between the two parts: loop.c), the receiver, the
+     * battery. */
+    FC_STAGE(SENSOR);
+    fc.sched.imu_reading = fc_imu_read_start();
+    FC_STAGE(LOOP);
     fc_param_sync();
     uint32_t elapsed = now_us - fc.last_tick_us;
     bool first = fc.ticks == 0u;
@@ -678,11 +686,6 @@ bool fc_tick_start(uint32_t now_us)
      * the heading met the streams; the battery's float filter alone outlasts the transfer). */
     bool free_tick = fc.mag_phase != 0 && !slot_taken && !safe_due;
 
-    /* The IMU transfer runs on the bus while the loop does the work that does not need it:
-     * telemetry (about the previous tick, between the two parts: loop.c), the receiver, the
-     * battery. */
-    FC_STAGE(SENSOR);
-    fc.sched.imu_reading = fc_imu_read_start();
     fc.sched.acc_due = acc_due;
     fc.sched.bat_due = bat_due;
     fc.sched.safe_due = safe_due;
@@ -775,6 +778,10 @@ void fc_tick_core(uint32_t now_us)
     if (fc.sched.bat_due || fc.sched.safe_due || fc.sched.acc_due) {
         fc_slow_work();
     }
+    /* The receiver verdict needs nothing of the sample: taken before its wait, while the
+     * transfer still runs. */
+    FC_STAGE(CONTROL);
+    bool rc_ok = rc_sticks_fresh(&fc.rc, now_us, fc_rx_timeout_us());
 
     FC_STAGE(SENSOR);
     fc.imu_fresh = fc.sched.imu_reading && fc_imu_read_finish(now_us);
@@ -811,7 +818,6 @@ void fc_tick_core(uint32_t now_us)
         fc.mag_phase == 0 && fc.imu_reinit_stage == 0u && mpu_read_mag_start(&fc.mpu);
 
     FC_STAGE(CONTROL);
-    bool rc_ok = rc_sticks_fresh(&fc.rc, now_us, fc_rx_timeout_us());
     if (fc.mode == FC_MODE_OFFBOARD) {
         fc_offboard_watch(rc_ok, now_us);
     }
