@@ -5,6 +5,7 @@
 
 #include "config/param.h"
 #include "flight/fxq.h"
+#include "hal/hal_rom.h"
 
 /* AK8963 16-bit: 0.15 uT = 1.5 mG per count. */
 #define COMPASS_MG_PER_LSB 1.5f
@@ -46,33 +47,36 @@ void compass_init(compass_t *c)
  * cal = W (S counts - ofs) = (W S) counts - W ofs, S taking AK8963 axes to body axes
  * (x_b = y_m, y_b = -x_m, z_b = z_m) with ASA and 1.5 mG per count. Rebuilt when a parameter
  * changed (compass_refresh). */
-/* compass_build_q reads the calibration as two runs of parameters */
-typedef char compass_param_runs[(P_MAG_OFS_Z == P_MAG_OFS_X + 2 && P_MAG_SI_XX == P_MAG_OFS_X + 3 &&
-                                 P_MAG_SI_YZ == P_MAG_SI_XX + 5)
-                                    ? 1
-                                    : -1];
+/* The calibration's parameters: MAG_OFS_X..Z, then W's diagonal and XY, XZ, YZ. In program
+ * memory, read by index (no copy of the values). */
+static const uint8_t compass_ids[9] HAL_ROM = {P_MAG_OFS_X, P_MAG_OFS_Y, P_MAG_OFS_Z,
+                                               P_MAG_SI_XX, P_MAG_SI_YY, P_MAG_SI_ZZ,
+                                               P_MAG_SI_XY, P_MAG_SI_XZ, P_MAG_SI_YZ};
+typedef char compass_ids_fit[(PARAM_COUNT <= 256) ? 1 : -1];
 
-/* W's element (i, j) from its six parameters: the diagonal, then XY, XZ, YZ (i + j + 2). */
-static float compass_w(const float *w, uint8_t i, uint8_t j)
+static float compass_p(uint8_t k)
 {
-    return (i == j) ? w[i] : w[i + j + 2u];
+    return param_values[hal_rom_byte(&compass_ids[k])];
+}
+
+/* W's element (i, j): the diagonal, then XY, XZ, YZ (i + j + 2). */
+static float compass_w(uint8_t i, uint8_t j)
+{
+    return compass_p((uint8_t)(3u + ((i == j) ? i : (uint8_t)(i + j + 2u))));
 }
 
 static void compass_build_q(compass_t *c, const mpu_t *m)
 {
-    /* MAG_OFS_X..Z, then MAG_SI_XX, YY, ZZ, XY, XZ, YZ (config/param_list.h) */
-    const float *ofs = &param_values[P_MAG_OFS_X];
-    const float *w = &param_values[P_MAG_SI_XX];
     for (uint8_t i = 0; i < 3; i++) {
         /* S: counts j feeds body axis 1, 0, 2 (x_b = y_m, y_b = -x_m, z_b = z_m) */
         for (uint8_t j = 0; j < 3; j++) {
             float s = m->mag_asa[j] * COMPASS_MG_PER_LSB;
             uint8_t body = (j < 2u) ? (uint8_t)(1u - j) : 2u;
-            c->mq[3 * i + j] = fxq_coef(compass_w(w, i, body) * ((j == 0u) ? -s : s), 13);
+            c->mq[3 * i + j] = fxq_coef(compass_w(i, body) * ((j == 0u) ? -s : s), 13);
         }
-        float o = compass_w(w, i, 0) * ofs[0];
-        o += compass_w(w, i, 1) * ofs[1];
-        o += compass_w(w, i, 2) * ofs[2];
+        float o = compass_w(i, 0) * compass_p(0);
+        o += compass_w(i, 1) * compass_p(1);
+        o += compass_w(i, 2) * compass_p(2);
         c->oq[i] = fxq_from_f_r(o, 13);
     }
     c->q_built = true;
@@ -151,7 +155,8 @@ bool compass_cal_start(compass_t *c, bool present, bool autosave)
     }
     compass_refresh(c);
     /* Centred on the present offsets: near the answer when recalibrating, 0 the first time. */
-    magcal_start(&c->cal_run, &param_values[P_MAG_OFS_X], COMPASS_CAL_MIN_DIST_MG);
+    const float ofs[3] = {compass_p(0), compass_p(1), compass_p(2)};
+    magcal_start(&c->cal_run, ofs, COMPASS_CAL_MIN_DIST_MG);
     c->cal_autosave = autosave;
     return true;
 }
