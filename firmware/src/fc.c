@@ -902,7 +902,10 @@ void fc_loop_record(uint16_t busy_ticks, uint8_t frames)
     }
     /* Exponential mean over ~64 ticks, kept in 1/64 timer ticks as an integer (three float
      * operations a tick otherwise); the float copy telemetry reads is refreshed every 16th. */
-    fc.busy_acc += (uint32_t)busy_ticks - (fc.busy_acc >> 6);
+    /* (a >> 6 as (a >> 8) * 4 plus bits 6 and 7: a byte move and two doublings, not a
+     * six-step shift loop) */
+    uint32_t a = fc.busy_acc;
+    fc.busy_acc = a + (uint32_t)busy_ticks - ((a >> 8) * 4u + ((uint8_t)a >> 6));
     if ((fc.ticks & 15u) == 0u) {
         fc.busy_mean = ldexpf((float)fc.busy_acc, -6);
     }
