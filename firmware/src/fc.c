@@ -114,15 +114,6 @@ void fc_setup_hooks(const fc_setup_hooks_t *hooks)
     fc_hooks = hooks;
 }
 
-/* Sensor axes (FLU) -> body FRD (docs/conventions.md): the gyro in integers every tick
- * (sensors/imu_scale.h), bias removed. */
-static void fc_read_imu(int32_t gyro_raw[3])
-{
-    imus_gyro_q(fc.mpu.gyro, gyro_raw);
-    for (int i = 0; i < 3; i++) {
-        fc.gyro_q[i] = gyro_raw[i] - fc.gyro_bias_q[i];
-    }
-}
 
 /* The accelerometer's calibration as coefficients: the correction takes its counts in integers
  * (g Q26, acal_apply_q) on its tick; the m/s^2 copy (fc.acc) is made for a calibration and on
@@ -165,10 +156,13 @@ static float fc_cos_acc_tilt(void)
     return cosine;
 }
 
-static void fc_calibration_step(const int32_t gyro_raw_q[3], uint32_t now_us)
+static void fc_calibration_step(uint32_t now_us)
 {
+    /* the sample with the present bias added back (the loop's gyro_q has it removed) */
+    int32_t gyro_raw_q[3];
     float gyro_raw[3];
     for (int i = 0; i < 3; i++) {
+        gyro_raw_q[i] = fc.gyro_q[i] + fc.gyro_bias_q[i];
         gyro_raw[i] = fxq_to_f(gyro_raw_q[i], FXQ_RATE_Q);
     }
     if (fc.cal_n == 0) {
@@ -786,8 +780,9 @@ void fc_tick_core(uint32_t now_us)
     FC_STAGE(SENSOR);
     fc.imu_fresh = fc.sched.imu_reading && fc_imu_read_finish(now_us);
     if (fc.imu_fresh) {
-        int32_t gyro_raw[3];
-        fc_read_imu(gyro_raw);
+        /* Sensor axes (FLU) -> body FRD (docs/conventions.md): the gyro in integers every
+         * tick (sensors/imu_scale.h), bias removed. */
+        imus_gyro_q(fc.mpu.gyro, fc.gyro_bias_q, fc.gyro_q);
         if (fc.calibrating || fc_copy_tick()) {
             acal_apply(fc_acc_coeffs(), fc.mpu.accel, fc.acc);
         }
@@ -796,7 +791,7 @@ void fc_tick_core(uint32_t now_us)
         }
         FC_STAGE(ESTIMATE);
         if (fc.calibrating) {
-            fc_calibration_step(gyro_raw, now_us);
+            fc_calibration_step(now_us);
         } else {
             /* The real time since the last usable sample: a missed read loses no rotation. */
             uint32_t gap = fc.imuh.gap_us;

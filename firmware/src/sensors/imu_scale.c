@@ -11,10 +11,10 @@ static int32_t imus_scale(int16_t c)
     return (x >> 8) * 2 + (int32_t)((uint8_t)x >> 7);
 }
 
-void imus_gyro_q(const int16_t counts[3], int32_t out[3])
+void imus_gyro_q(const int16_t counts[3], const int32_t bias[3], int32_t out[3])
 {
-    out[0] = imus_scale(counts[0]);
+    out[0] = imus_scale(counts[0]) - bias[0];
     /* -(-32768) does not fit an int16: negate after scaling */
-    out[1] = -imus_scale(counts[1]);
-    out[2] = -imus_scale(counts[2]);
+    out[1] = -imus_scale(counts[1]) - bias[1];
+    out[2] = -imus_scale(counts[2]) - bias[2];
 }

@@ -11,9 +11,9 @@ enum {
     IMUS_GYRO_K_Q7 = 35763
 };
 
-/* Gyro counts (sensor axes) -> body FRD rad/s Q20, bias not removed: one 16 x 16 bit
+/* Gyro counts (sensor axes) -> body FRD rad/s Q20, minus bias (rad/s Q20): one 16 x 16 bit
  * multiplication per axis instead of a conversion, a multiplication and a subtraction in float
  * (~400 AVR cycles each). */
-void imus_gyro_q(const int16_t counts[3], int32_t out[3]);
+void imus_gyro_q(const int16_t counts[3], const int32_t bias[3], int32_t out[3]);
 
 #endif
