@@ -906,9 +906,15 @@ void fc_loop_record(uint16_t busy_ticks, uint8_t frames)
     }
 }
 
-arm_result_t fc_arm_request(bool arm, float param2, uint32_t now_us)
+/* The commands' entry (not the tick's): the generation check out of line. */
+static __attribute__((noinline)) void fc_command_sync(void)
 {
     fc_param_sync();
+}
+
+arm_result_t fc_arm_request(bool arm, float param2, uint32_t now_us)
+{
+    fc_command_sync();
     arm_input_t in = fc_arm_input(now_us, rc_sticks_fresh(&fc.rc, now_us, fc_rx_timeout_us()));
     bool was_armed = ARM_IS_ARMED(&fc.arm);
     arm_result_t r = arm_request(&fc.arm, arm, param2, &in, now_us);
@@ -950,7 +956,7 @@ bool fc_level_calibrate(uint32_t now_us)
 /* Offboard mode and setpoints, for telemetry (MAVLink DO_SET_MODE / SET_ATTITUDE_TARGET). */
 fc_mode_result_t fc_set_mode(fc_mode_t mode, uint8_t sysid, uint32_t now_us)
 {
-    fc_param_sync();
+    fc_command_sync();
     if (mode == FC_MODE_OFFBOARD) {
         uint8_t gcs = (uint8_t)fc_p(P_MAV_GCS_SYSID);
         if (!ARM_IS_ARMED(&fc.arm)) {

@@ -13,8 +13,9 @@ static int32_t imus_scale(int16_t c)
 
 void imus_gyro_q(const int16_t counts[3], const int32_t bias[3], int32_t out[3])
 {
-    out[0] = imus_scale(counts[0]) - bias[0];
-    /* -(-32768) does not fit an int16: negate after scaling */
-    out[1] = -imus_scale(counts[1]) - bias[1];
-    out[2] = -imus_scale(counts[2]) - bias[2];
+    for (uint8_t i = 0; i < 3u; i++) {
+        int32_t v = imus_scale(counts[i]);
+        /* FLU -> FRD: y and z flip (after scaling: -(-32768) does not fit an int16) */
+        out[i] = ((i == 0u) ? v : -v) - bias[i];
+    }
 }
