@@ -114,7 +114,6 @@ void fc_setup_hooks(const fc_setup_hooks_t *hooks)
     fc_hooks = hooks;
 }
 
-
 /* The accelerometer's calibration as coefficients: the correction takes its counts in integers
  * (g Q26, acal_apply_q) on its tick; the m/s^2 copy (fc.acc) is made for a calibration and on
  * one tick of five for telemetry. */
@@ -418,7 +417,8 @@ static bool fc_q_convert(fc_q_cache_t *c, uint32_t b, float v, int q, float lim)
     return !c->bad;
 }
 
-static inline __attribute__((always_inline)) bool fc_q_cached(fc_q_cache_t *c, float v, int q, float lim)
+static inline __attribute__((always_inline)) bool fc_q_cached(fc_q_cache_t *c, float v, int q,
+                                                              float lim)
 {
     uint32_t b = units_bits(v);
     return (b == c->bits) ? !c->bad : fc_q_convert(c, b, v, q, lim);
