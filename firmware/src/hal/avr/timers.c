@@ -177,26 +177,29 @@ void hal_delay_us(uint16_t us)
     }
 }
 
+/* Last line of defence: whatever the flight code computed, the pin never leaves the ESC's
+ * range. */
+static inline __attribute__((always_inline)) uint16_t hal_esc_ocr(uint16_t v)
+{
+    if (v < ESC_MIN_US)
+        v = ESC_MIN_US;
+    if (v > ESC_MAX_US)
+        v = ESC_MAX_US;
+    return ESC_OCR(v);
+}
+
 void hal_esc_write(const uint16_t us[HAL_ESC_COUNT])
 {
-    uint16_t ocr[HAL_ESC_COUNT];
-    for (uint8_t i = 0; i < HAL_ESC_COUNT; i++) {
-        uint16_t v = us[i];
-        /* Last line of defence: whatever the flight code computed, the pin never leaves the
-         * ESC's range. */
-        if (v < ESC_MIN_US)
-            v = ESC_MIN_US;
-        if (v > ESC_MAX_US)
-            v = ESC_MAX_US;
-        ocr[i] = ESC_OCR(v);
-    }
+    /* four values in registers (an array here lived in a stack frame) */
+    uint16_t a = hal_esc_ocr(us[0]), b = hal_esc_ocr(us[1]), c = hal_esc_ocr(us[2]),
+             d = hal_esc_ocr(us[3]);
     /* Mode 14 double-buffers OCRnx: the values take effect at the next BOTTOM, so a pulse in
      * flight is never cut short or stretched. Writes are atomic because 16-bit register
      * access shares the TEMP latch with ISRs. */
     ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
-        OCR3A = ocr[0];
-        OCR3B = ocr[1];
-        OCR3C = ocr[2];
-        OCR4A = ocr[3];
+        OCR3A = a;
+        OCR3B = b;
+        OCR3C = c;
+        OCR4A = d;
     }
 }
