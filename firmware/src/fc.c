@@ -312,10 +312,13 @@ static void fc_q_cache_set(fc_q_cache_t *c, float v, int32_t q)
 static void fc_stick_setpoint(void)
 {
     static uint16_t us[4];
-    uint16_t now[4] = {fc_rc_us(RC_CH_ROLL), fc_rc_us(RC_CH_PITCH), fc_rc_us(RC_CH_YAW),
-                       fc_rc_us(RC_CH_THROTTLE)};
+    /* the widths compared one by one in registers (an array and memcmp cost a stack frame and
+     * a call every tick) */
+    uint16_t r = fc_rc_us(RC_CH_ROLL), p = fc_rc_us(RC_CH_PITCH), y = fc_rc_us(RC_CH_YAW),
+             t = fc_rc_us(RC_CH_THROTTLE);
     bool stale = fc_param_stale_bit(FC_PC_STICKS);
-    if (stale || !fc_sp_sticks || memcmp(now, us, sizeof(us)) != 0) {
+    if (stale || !fc_sp_sticks || r != us[0] || p != us[1] || y != us[2] || t != us[3]) {
+        const uint16_t now[4] = {r, p, y, t};
         const fc_stick_scale_t *k = fc_stick_scale();
         /* roll, pitch (rad Q26), yaw rate (rad/s Q20): one loop, the axes differ in their
          * factors only (and pitch's sign: stick forward, nose down) */
