@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "fc_imu.h"
+#include "fc_cache.h"
 #include "fc_safety.h"
 #include "flight/accel_cal.h"
 #include "flight/fxq.h"
@@ -18,6 +19,8 @@
 
 /* The one flight-core state; global so the HIL harness can find it by symbol. */
 fc_t fc;
+uint16_t fc_param_gen; /* fc_cache.h */
+uint8_t fc_param_built;
 static const fc_setup_hooks_t *fc_hooks; /* wiring, not state: fc_init() keeps it */
 
 #define FC_ESC_OFF_US 1000.0f      /* disarmed, start-up, calibration */
@@ -92,7 +95,6 @@ void fc_init(uint32_t now_us)
     fc.bat_gain_q14 = BAT_GAIN_Q14_ONE;
     for (int i = 0; i < 4; i++) {
         fc.esc_us[i] = (uint16_t)FC_ESC_OFF_US;
-        fc.motor[i] = (int32_t)FC_ESC_OFF_US * MIX_Q_ONE;
     }
     hal_esc_write(fc.esc_us);
 
@@ -112,16 +114,6 @@ void fc_setup_hooks(const fc_setup_hooks_t *hooks)
     fc_hooks = hooks;
 }
 
-/* Sensor axes (FLU) -> body FRD (docs/conventions.md): the gyro in integers every tick
- * (sensors/imu_scale.h), bias removed. */
-static void fc_read_imu(int32_t gyro_raw[3])
-{
-    imus_gyro_q(fc.mpu.gyro, gyro_raw);
-    for (int i = 0; i < 3; i++) {
-        fc.gyro_q[i] = gyro_raw[i] - fc.gyro_bias_q[i];
-    }
-}
-
 /* The accelerometer's calibration as coefficients: the correction takes its counts in integers
  * (g Q26, acal_apply_q) on its tick; the m/s^2 copy (fc.acc) is made for a calibration and on
  * one tick of five for telemetry. */
@@ -130,11 +122,8 @@ static const acal_coeffs_t *fc_acc_coeffs(void)
     /* six-position calibration and level trims folded into k * counts - c (accel_cal.h);
      * their parameters change only while disarmed, so an armed tick never pays the rebuild */
     static acal_coeffs_t acc_k;
-    static uint16_t acc_gen;
-    static bool acc_built;
-    if (!acc_built || (param_generation() != acc_gen && !ARM_IS_ARMED(&fc.arm))) {
-        acc_gen = param_generation();
-        acc_built = true;
+    static param_cache_t cache;
+    if (fc_param_stale(&cache, ARM_IS_ARMED(&fc.arm))) {
         acal_coeffs(&acc_k, &param_values[P_ACC_OFS_X], &param_values[P_ACC_SCL_X],
                     &param_values[P_ACC_TRIM_X]);
     }
@@ -159,18 +148,20 @@ static void fc_gyro_float(void)
 /* cos(ATT_ACC_TILT), recomputed only when the parameter changes (cosf: ~2000 AVR cycles). */
 static float fc_cos_acc_tilt(void)
 {
-    static param_cache_t cache;
     static float cosine;
-    if (param_cache_stale(&cache, false)) {
+    if (fc_param_stale_bit(FC_PC_ACC_TILT)) {
         cosine = cosf(fc_p(P_ATT_ACC_TILT) * UNITS_DEG2RAD);
     }
     return cosine;
 }
 
-static void fc_calibration_step(const int32_t gyro_raw_q[3], uint32_t now_us)
+static void fc_calibration_step(uint32_t now_us)
 {
+    /* the sample with the present bias added back (the loop's gyro_q has it removed) */
+    int32_t gyro_raw_q[3];
     float gyro_raw[3];
     for (int i = 0; i < 3; i++) {
+        gyro_raw_q[i] = fc.gyro_q[i] + fc.gyro_bias_q[i];
         gyro_raw[i] = fxq_to_f(gyro_raw_q[i], FXQ_RATE_Q);
     }
     if (fc.cal_n == 0) {
@@ -195,8 +186,7 @@ static void fc_calibration_step(const int32_t gyro_raw_q[3], uint32_t now_us)
     }
     float acc_mean[3];
     for (int i = 0; i < 3; i++) {
-        fc.gyro_bias[i] = fc.cal_sum[i] / (float)fc.cal_n;
-        fc.gyro_bias_q[i] = fxq_from_f_r(fc.gyro_bias[i], FXQ_RATE_Q);
+        fc.gyro_bias_q[i] = fxq_from_f_r(fc.cal_sum[i] / (float)fc.cal_n, FXQ_RATE_Q);
         fc.gyro_q[i] = gyro_raw_q[i] - fc.gyro_bias_q[i];
         acc_mean[i] = fc.cal_acc_sum[i] / (float)fc.cal_n;
     }
@@ -227,23 +217,24 @@ static int16_t fc_stick_q(uint16_t width_us, int16_t band_q4)
 }
 
 /* Stick widths after the endpoint/centre calibration (rx/rc_map.h), updated once per tick
- * after the receiver edges, and per channel only when a new pulse arrived on it (50 Hz): one
- * mapping is ~300 AVR cycles. */
+ * after the receiver edges, and per channel only when a new pulse arrived on it (50 Hz: the
+ * decoder's updated bits): one mapping is ~300 AVR cycles. A channel without a pulse yet maps
+ * to 0, what fc_init leaves. */
 static void fc_rc_map_update(void)
 {
     static rcmap_t map;
     static param_cache_t cache;
-    static uint32_t stamp[RCMAP_CHANNELS];
     /* the RC_* parameters change only while disarmed: an armed tick never rebuilds (~5,000
      * AVR cycles of divisions) */
-    bool rebuild = param_cache_stale(&cache, ARM_IS_ARMED(&fc.arm));
+    bool rebuild = fc_param_stale(&cache, ARM_IS_ARMED(&fc.arm));
     if (rebuild) {
         rcmap_build(&map, &param_values[P_RC_ROLL_MIN]);
     }
-    for (uint8_t ch = 0; ch < RCMAP_CHANNELS; ch++) {
-        uint32_t t = fc.rc.last_valid_us[ch];
-        if (rebuild || t != stamp[ch] || fc.rc.width_us[ch] == 0u) {
-            stamp[ch] = t;
+    uint8_t updated = fc.rc.updated;
+    fc.rc.updated = 0u;
+    uint8_t bit = 1u;
+    for (uint8_t ch = 0; ch < RCMAP_CHANNELS; ch++, bit = (uint8_t)(bit << 1)) {
+        if (rebuild || (updated & bit)) {
             fc.rc_mapped[ch] = rcmap_us(&map, ch, fc.rc.width_us[ch]);
         }
     }
@@ -257,8 +248,6 @@ uint16_t fc_rc_us(uint8_t ch)
 /* What the stick mapping needs of the parameters, rebuilt when one changed (a division and
  * four multiplications a tick otherwise). */
 typedef struct {
-    float rate_max; /* ANGLE_RATE_MAX in rad/s: the angle loop's limit */
-    float thr_max;
     /* the stick mapping in integers: deflection (us Q4 outside the deadband) times a factor,
      * clamped at full stick */
     int16_t band_q4;
@@ -272,8 +261,7 @@ typedef struct {
 static const fc_stick_scale_t *fc_stick_scale(void)
 {
     static fc_stick_scale_t k;
-    static param_cache_t cache;
-    if (param_cache_stale(&cache, false)) {
+    if (fc_param_stale_bit(FC_PC_STICK_SCALE)) {
         float band = fc_p(P_RC_DEADBAND);
         float span_q4 = (500.0f - band) * (float)MIX_Q_ONE;
         float max_angle = fc_p(P_ANGLE_MAX) * UNITS_DEG2RAD;
@@ -283,9 +271,7 @@ static const fc_stick_scale_t *fc_stick_scale(void)
         k.k_yaw = fxq_from_f_r(max_yaw / span_q4, FXQ_RATE_Q + 14);
         k.max_angle = fxq_from_f_r(max_angle, FXQ_ANG_Q);
         k.max_yaw = fxq_from_f_r(max_yaw, FXQ_RATE_Q);
-        k.thr_max = fc_p(P_THR_MAX);
-        k.thr_max_q4 = fxq_from_f_r(k.thr_max, MIX_Q_SHIFT);
-        k.rate_max = fc_p(P_ANGLE_RATE_MAX) * UNITS_DEG2RAD;
+        k.thr_max_q4 = fxq_from_f_r(fc_p(P_THR_MAX), MIX_Q_SHIFT);
     }
     return &k;
 }
@@ -295,15 +281,29 @@ static const fc_stick_scale_t *fc_stick_scale(void)
 typedef struct {
     uint32_t bits;
     int32_t q;
-    bool ok;
+    bool bad; /* NaN, infinity or out of range: the controllers hold (zero: the +0 cache) */
 } fc_q_cache_t;
-static fc_q_cache_t fc_sp_q[3], fc_thr_q; /* roll, pitch (Q26), yaw rate (Q20); throttle Q4 */
+/* roll, pitch (Q26), yaw rate (Q20); throttle Q4; each starts as the cache of +0 */
+static fc_q_cache_t fc_sp_q[3], fc_thr_q;
+
+/* The caches hold the sticks' setpoint (fc_stick_setpoint filled them, nothing converted
+ * another since): the sticks' floats are then the caches' bits, and no copy of them is kept. A
+ * failsafe's or offboard's setpoint in between is converted from its floats (fc_q_convert), and
+ * the sticks' are recomputed after it: the same values. */
+static bool fc_sp_sticks;
+
+static float fc_bits_f(uint32_t b)
+{
+    float f;
+    memcpy(&f, &b, sizeof(f));
+    return f;
+}
 
 static void fc_q_cache_set(fc_q_cache_t *c, float v, int32_t q)
 {
     c->bits = units_bits(v);
     c->q = q;
-    c->ok = true;
+    c->bad = false;
 }
 
 /* The stick setpoints change only when a stick pulse (50 Hz) or a parameter does: they are
@@ -311,34 +311,37 @@ static void fc_q_cache_set(fc_q_cache_t *c, float v, int32_t q)
  * other four ticks of five. */
 static void fc_stick_setpoint(void)
 {
-    static fc_setpoint_t sp;
     static uint16_t us[4];
-    static param_cache_t cache;
-    uint16_t now[4] = {fc_rc_us(RC_CH_ROLL), fc_rc_us(RC_CH_PITCH), fc_rc_us(RC_CH_YAW),
-                       fc_rc_us(RC_CH_THROTTLE)};
-    bool stale = param_cache_stale(&cache, false);
-    if (stale || memcmp(now, us, sizeof(us)) != 0) {
+    /* the widths compared one by one in registers (an array and memcmp cost a stack frame and
+     * a call every tick) */
+    uint16_t r = fc_rc_us(RC_CH_ROLL), p = fc_rc_us(RC_CH_PITCH), y = fc_rc_us(RC_CH_YAW),
+             t = fc_rc_us(RC_CH_THROTTLE);
+    bool stale = fc_param_stale_bit(FC_PC_STICKS);
+    if (stale || !fc_sp_sticks || r != us[0] || p != us[1] || y != us[2] || t != us[3]) {
+        const uint16_t now[4] = {r, p, y, t};
         const fc_stick_scale_t *k = fc_stick_scale();
-        int32_t q[4];
-        q[0] = fxq_clamp(fxq_mul16(k->k_angle, fc_stick_q(now[0], k->band_q4)) * 4, k->max_angle);
-        /* stick forward: nose down */
-        q[1] = -fxq_clamp(fxq_mul16(k->k_angle, fc_stick_q(now[1], k->band_q4)) * 4, k->max_angle);
-        q[2] = fxq_clamp(fxq_mul16(k->k_yaw, fc_stick_q(now[2], k->band_q4)) * 4, k->max_yaw);
+        /* roll, pitch (rad Q26), yaw rate (rad/s Q20): one loop, the axes differ in their
+         * factors only (and pitch's sign: stick forward, nose down) */
+        for (uint8_t i = 0; i < 3u; i++) {
+            bool yaw = i == 2u;
+            int32_t q = fxq_clamp(
+                fxq_mul16(yaw ? k->k_yaw : k->k_angle, fc_stick_q(now[i], k->band_q4)) * 4,
+                yaw ? k->max_yaw : k->max_angle);
+            q = (i == 1u) ? -q : q;
+            fc_q_cache_set(&fc_sp_q[i], fxq_to_f(q, yaw ? FXQ_RATE_Q : FXQ_ANG_Q), q);
+        }
         int32_t thr = (int32_t)now[3] * MIX_Q_ONE;
-        q[3] = (thr > k->thr_max_q4) ? k->thr_max_q4 : thr;
-        sp.roll = fxq_to_f(q[0], FXQ_ANG_Q);
-        sp.pitch = fxq_to_f(q[1], FXQ_ANG_Q);
-        sp.yaw_rate = fxq_to_f(q[2], FXQ_RATE_Q);
-        sp.throttle = (thr > k->thr_max_q4) ? k->thr_max : (float)now[3];
+        bool thr_top = thr > k->thr_max_q4;
+        fc_q_cache_set(&fc_thr_q, thr_top ? fc_p(P_THR_MAX) : (float)now[3],
+                       thr_top ? k->thr_max_q4 : thr);
         memcpy(us, now, sizeof(us));
-        /* (a failsafe's or offboard's setpoint in between is converted from its floats, and
-         * the sticks' again from theirs after it: the same values) */
-        fc_q_cache_set(&fc_sp_q[0], sp.roll, q[0]);
-        fc_q_cache_set(&fc_sp_q[1], sp.pitch, q[1]);
-        fc_q_cache_set(&fc_sp_q[2], sp.yaw_rate, q[2]);
-        fc_q_cache_set(&fc_thr_q, sp.throttle, q[3]);
+        fc_sp_sticks = true;
     }
-    fc.sp = sp;
+    /* the setpoint is the caches' floats, bit for bit */
+    fc.sp.roll = fc_bits_f(fc_sp_q[0].bits);
+    fc.sp.pitch = fc_bits_f(fc_sp_q[1].bits);
+    fc.sp.yaw_rate = fc_bits_f(fc_sp_q[2].bits);
+    fc.sp.throttle = fc_bits_f(fc_thr_q.bits);
 }
 
 /* Rate gains per radian: the parameters are per degree (the thesis's units), the loop runs in
@@ -382,8 +385,7 @@ static const fc_ctrl_coeffs_t *fc_ctrl_coeffs(void)
 {
     static fc_ctrl_coeffs_t c;
     static uint32_t dt_done;
-    static param_cache_t cache;
-    bool stale = param_cache_stale(&cache, false);
+    bool stale = fc_param_stale_bit(FC_PC_CTRL);
     if (stale || units_bits(fc.ctrl_dt) != dt_done) {
         float scale = fc_gain_scale();
         for (int i = 0; i < 3; i++) {
@@ -393,7 +395,7 @@ static const fc_ctrl_coeffs_t *fc_ctrl_coeffs(void)
             pid_coeffs(&c.rate[i], &g, fc.ctrl_dt, fc_p(P_RATE_D_LPF));
         }
         c.kp_angle = fxq_coef(fc_p(P_ANGLE_P) * scale, 9);
-        c.rate_max = fxq_from_f_r(fc_stick_scale()->rate_max, FXQ_RATE_Q);
+        c.rate_max = fxq_from_f_r(fc_p(P_ANGLE_RATE_MAX) * UNITS_DEG2RAD, FXQ_RATE_Q);
         dt_done = units_bits(fc.ctrl_dt);
     }
     return &c;
@@ -401,20 +403,28 @@ static const fc_ctrl_coeffs_t *fc_ctrl_coeffs(void)
 
 /* A float setpoint in a Q format, converted again only when its bits changed (a failsafe or
  * offboard setpoint; the sticks' are filled in by fc_stick_setpoint). False for NaN, infinity
- * or |v| >= lim: the controllers then hold. */
-static bool fc_q_cached(fc_q_cache_t *c, float v, int q, float lim)
+ * or |v| >= lim: the controllers then hold. The unchanged case is decided inline (a compare of
+ * the bits; the caches start as +0's), the conversion is a call. */
+static bool fc_q_convert(fc_q_cache_t *c, uint32_t b, float v, int q, float lim)
 {
-    uint32_t b = units_bits(v);
-    if (b == 0u) { /* +0, also the cache's initial bits */
+    fc_sp_sticks = false;
+    if (b == 0u) { /* +0 */
         c->bits = 0u;
         c->q = 0;
-        c->ok = true;
-    } else if (b != c->bits) {
+        c->bad = false;
+    } else {
         c->bits = b;
-        c->ok = units_finite(v) && !units_abs_above(v, lim);
-        c->q = c->ok ? fxq_from_f(v, q) : 0;
+        c->bad = !units_finite(v) || units_abs_above(v, lim);
+        c->q = c->bad ? 0 : fxq_from_f(v, q);
     }
-    return c->ok;
+    return !c->bad;
+}
+
+static inline __attribute__((always_inline)) bool fc_q_cached(fc_q_cache_t *c, float v, int q,
+                                                              float lim)
+{
+    uint32_t b = units_bits(v);
+    return (b == c->bits) ? !c->bad : fc_q_convert(c, b, v, q, lim);
 }
 
 /* A pulse in us as 1/16 us (inputs are pulses and PID outputs, |v| < 4000 us). ldexpf scales by
@@ -434,8 +444,7 @@ typedef struct {
 static const fc_mix_limits_t *fc_mix_limits(void)
 {
     static fc_mix_limits_t m;
-    static param_cache_t cache;
-    if (param_cache_stale(&cache, false)) {
+    if (fc_param_stale_bit(FC_PC_MIX)) {
         m.idle = fc_q4(fc_p(P_ESC_IDLE));
         m.max = fc_q4(fc_p(P_ESC_MAX));
         m.limit = fc_q4(fc_p(P_ESC_LIMIT));
@@ -457,15 +466,16 @@ static void fc_control(void)
                  fc_q_cached(&sp_q[1], fc.sp.pitch, FXQ_ANG_Q, 8.0f) &&
                  fc_q_cached(&sp_q[2], fc.sp.yaw_rate, FXQ_RATE_Q, 64.0f);
     bool thr_ok = fc_q_cached(thr, fc.sp.throttle, MIX_Q_SHIFT, 4000.0f);
+    int32_t rate_sp_q[3]; /* rad/s Q20 */
     const int32_t ang[2] = {fc.att.roll_q, fc.att.pitch_q};
     for (int i = 0; i < 2; i++) {
         /* Q26 * Q9 / 2^16 = Q19 */
-        fc.rate_sp_q[i] = fxq_clamp(fxq_mul16(sp_q[i].q - ang[i], c->kp_angle) * 2, c->rate_max);
+        rate_sp_q[i] = fxq_clamp(fxq_mul16(sp_q[i].q - ang[i], c->kp_angle) * 2, c->rate_max);
     }
-    fc.rate_sp_q[2] = sp_q[2].q;
+    rate_sp_q[2] = sp_q[2].q;
     if (fc_copy_tick()) {
         for (int i = 0; i < 3; i++) {
-            fc.rate_sp[i] = fxq_to_f(fc.rate_sp_q[i], FXQ_RATE_Q);
+            fc.rate_sp[i] = fxq_to_f(rate_sp_q[i], FXQ_RATE_Q);
         }
     }
 
@@ -475,7 +485,7 @@ static void fc_control(void)
     }
     int32_t u[3];
     if (sp_ok) {
-        pid_update3(fc.rate_pid, c->rate, fc.rate_sp_q, fc.gyro_q, u);
+        pid_update3(fc.rate_pid, c->rate, rate_sp_q, fc.gyro_q, u);
     } else {
         for (int i = 0; i < 3; i++) {
             u[i] = fc.rate_pid[i].out; /* a bad setpoint must not poison the integrators: hold */
@@ -497,10 +507,11 @@ static void fc_output(int32_t throttle, const int32_t u[3])
     if (thr < lim->idle) {
         thr = lim->idle;
     }
-    mix_apply_q(lim->frame, thr, u[0], u[1], u[2], fc.motor);
-    mix_limit_q(fc.motor, lim->idle, lim->max);
+    int32_t motor[4]; /* mixed and limited, before battery compensation */
+    mix_apply_q(lim->frame, thr, u[0], u[1], u[2], motor);
+    mix_limit_q(motor, lim->idle, lim->max);
     for (int i = 0; i < 4; i++) {
-        int32_t q = bat_compensate_q(fc.motor[i], lim->idle, fc.bat_gain_q14);
+        int32_t q = bat_compensate_q(motor[i], lim->idle, fc.bat_gain_q14);
         q = (q < lim->idle) ? lim->idle : ((q > lim->limit) ? lim->limit : q);
         /* rounded to us in 16 bits: ESC_LIMIT <= 2000 us keeps q + 8 below 2^16 (a 32-bit
          * shift by 4 is a loop on the AVR) */
@@ -567,8 +578,7 @@ static arm_input_t fc_arm_input(uint32_t now_us, bool rc_ok)
 static uint32_t fc_rx_timeout_us(void)
 {
     static uint32_t us;
-    static param_cache_t cache;
-    if (param_cache_stale(&cache, false)) { /* a float multiplication and conversion, once */
+    if (fc_param_stale_bit(FC_PC_RX_TIMEOUT)) { /* a float multiplication and conversion, once */
         us = (uint32_t)(fc_p(P_FS_RX_TIMEOUT) * 1e6f);
     }
     return us;
@@ -618,27 +628,28 @@ static offb_watch_t fc_offb_watch(bool rc_ok)
     return w;
 }
 
-/* fc.dt in us (the attitude filter's step): the same clamps. */
-static uint32_t fc_dt_us(uint32_t elapsed)
-{
-    return (fc.ticks <= 1u || elapsed == HAL_TICK_US) ? HAL_TICK_US
-           : (elapsed < 1000u)                         ? 1000u
-           : (elapsed > 20000u)                        ? 20000u
-                                                       : elapsed;
-}
-
 bool fc_tick_start(uint32_t now_us)
 {
+    /* The IMU transfer goes on the bus first: the tick waits for it before the attitude, and
+     * what it costs of the tick is the part the work before that wait does not cover. The
+     * transfer runs while the loop does what does not need it: this tick's bookkeeping,
+     * telemetry (about the previous tick, between the two parts: loop.c), the receiver, the
+     * battery. */
+    FC_STAGE(SENSOR);
+    fc.sched.imu_reading = fc_imu_read_start();
+    FC_STAGE(LOOP);
+    fc_param_sync();
     uint32_t elapsed = now_us - fc.last_tick_us;
-    /* dt from the real tick, clamped so a stall or the first tick cannot kick the filters. */
-    /* (clamped in integers: two float comparisons less) */
-    fc.dt = (fc.ticks == 0 || elapsed == HAL_TICK_US) ? (float)HAL_TICK_US * 1e-6f
-            : (elapsed < 1000u)                      ? 0.001f
-            : (elapsed > 20000u)                     ? 0.02f
-                                                     : (float)elapsed * 1e-6f;
+    bool first = fc.ticks == 0u;
+    /* The attitude filter's step from the real tick, clamped (in integers) so a stall or the
+     * first tick cannot kick the filters. */
+    fc.dt_us = (first || elapsed == HAL_TICK_US) ? HAL_TICK_US
+               : (elapsed < 1000u)               ? 1000u
+               : (elapsed > 20000u)              ? 20000u
+                                                 : elapsed;
     /* The controllers run on whole frames: the ESC pulses change exactly at frame starts, and the
      * few microseconds by which the loop wakes late are not part of the control period. */
-    uint32_t frames = (fc.ticks == 0 || elapsed < HAL_TICK_US * 3u / 2u)
+    uint32_t frames = (first || elapsed < HAL_TICK_US * 3u / 2u)
                           ? 1u
                           : (elapsed + HAL_TICK_US / 2u) / HAL_TICK_US;
     fc.ctrl_dt = (frames == 1u) ? (float)HAL_TICK_US * 1e-6f
@@ -658,7 +669,6 @@ bool fc_tick_start(uint32_t now_us)
         fc.mag_phase = 0; /* byte counters: no 32-bit modulo in the loop */
     }
     bool slot_taken = fc.mag_phase == 0 && fc.mpu.mag_present;
-    fc.dt_us = fc_dt_us(elapsed);
     fc.acc_dt_us += fc.dt_us;
     fc.bat_dt_us += fc.dt_us;
     fc.safe_dt_us += fc.dt_us;
@@ -673,11 +683,6 @@ bool fc_tick_start(uint32_t now_us)
      * the heading met the streams; the battery's float filter alone outlasts the transfer). */
     bool free_tick = fc.mag_phase != 0 && !slot_taken && !safe_due;
 
-    /* The IMU transfer runs on the bus while the loop does the work that does not need it:
-     * telemetry (about the previous tick, between the two parts: loop.c), the receiver, the
-     * battery. */
-    FC_STAGE(SENSOR);
-    fc.sched.imu_reading = fc_imu_read_start();
     fc.sched.acc_due = acc_due;
     fc.sched.bat_due = bat_due;
     fc.sched.safe_due = safe_due;
@@ -685,10 +690,11 @@ bool fc_tick_start(uint32_t now_us)
     return acc_due || bat_due || safe_due;
 }
 
-void fc_tick_core(uint32_t now_us)
+/* The receiver's edges since the last tick. Out of line, as are the slow work and the offboard
+ * watch below: their buffers and locals would otherwise enlarge fc_tick_core's frame past the
+ * AVR's 63-byte displacement, and every spill of the hot path would pay for it. */
+static __attribute__((noinline)) void fc_receiver(uint32_t now_us)
 {
-    FC_STAGE(RECEIVER);
-
     hal_rc_edge_t edges[FC_RC_EDGE_BATCH];
     for (uint8_t round = 0; round < FC_RC_DRAIN_ROUNDS; round++) {
         uint8_t n = hal_rc_read_edges(edges, FC_RC_EDGE_BATCH);
@@ -699,8 +705,11 @@ void fc_tick_core(uint32_t now_us)
             break;
         }
     }
-    fc_rc_map_update();
+}
 
+/* The slow work fc_tick_start scheduled (at most one piece a tick). */
+static __attribute__((noinline)) void fc_slow_work(void)
+{
     if (fc.sched.bat_due) {
         FC_STAGE(BATTERY);
         fc_update_battery();
@@ -740,22 +749,52 @@ void fc_tick_core(uint32_t now_us)
         fc.acc_phase = 0;
         fc.acc_dt_us = 0;
     }
+}
+
+/* Offboard: the pilot always wins (sticks, aux switch); a lost receiver hands over to the
+ * receiver failsafe (unless OFFB_RC_LOSS keeps a fresh stream flying); a stale stream or a
+ * silent commanding station ends it too. */
+static __attribute__((noinline)) void fc_offboard_watch(bool rc_ok, uint32_t now_us)
+{
+    offb_watch_t w = fc_offb_watch(rc_ok);
+    offb_exit_t why = offb_check(&fc.offb, &w, now_us);
+    if (why != OFFB_STAY) {
+        if (why != OFFB_EXIT_DISARMED) {
+            fc_event_push(FC_EVT_OFFBOARD_LOST, (uint8_t)why);
+        }
+        fc.mode = FC_MODE_STABILIZE;
+    }
+}
+
+void fc_tick_core(uint32_t now_us)
+{
+    fc_param_sync(); /* the link ran since fc_tick_start: sets, loads */
+    FC_STAGE(RECEIVER);
+    fc_receiver(now_us);
+    fc_rc_map_update();
+    if (fc.sched.bat_due || fc.sched.safe_due || fc.sched.acc_due) {
+        fc_slow_work();
+    }
+    /* The receiver verdict needs nothing of the sample: taken before its wait, while the
+     * transfer still runs. */
+    FC_STAGE(CONTROL);
+    bool rc_ok = rc_sticks_fresh(&fc.rc, now_us, fc_rx_timeout_us());
 
     FC_STAGE(SENSOR);
     fc.imu_fresh = fc.sched.imu_reading && fc_imu_read_finish(now_us);
     if (fc.imu_fresh) {
-        int32_t gyro_raw[3];
-        fc_read_imu(gyro_raw);
-        const acal_coeffs_t *acc_k = fc_acc_coeffs();
+        /* Sensor axes (FLU) -> body FRD (docs/conventions.md): the gyro in integers every
+         * tick (sensors/imu_scale.h), bias removed. */
+        imus_gyro_q(fc.mpu.gyro, fc.gyro_bias_q, fc.gyro_q);
         if (fc.calibrating || fc_copy_tick()) {
-            acal_apply(acc_k, fc.mpu.accel, fc.acc);
+            acal_apply(fc_acc_coeffs(), fc.mpu.accel, fc.acc);
         }
         if (fc_copy_tick()) {
             fc_gyro_float();
         }
         FC_STAGE(ESTIMATE);
         if (fc.calibrating) {
-            fc_calibration_step(gyro_raw, now_us);
+            fc_calibration_step(now_us);
         } else {
             /* The real time since the last usable sample: a missed read loses no rotation. */
             uint32_t gap = fc.imuh.gap_us;
@@ -777,19 +816,8 @@ void fc_tick_core(uint32_t now_us)
         fc.mag_phase == 0 && fc.imu_reinit_stage == 0u && mpu_read_mag_start(&fc.mpu);
 
     FC_STAGE(CONTROL);
-    bool rc_ok = rc_sticks_fresh(&fc.rc, now_us, fc_rx_timeout_us());
-    /* Offboard: the pilot always wins (sticks, aux switch); a lost receiver
-     * hands over to the receiver failsafe (unless OFFB_RC_LOSS keeps a fresh stream flying); a
-     * stale stream or a silent commanding station ends it too. */
     if (fc.mode == FC_MODE_OFFBOARD) {
-        offb_watch_t w = fc_offb_watch(rc_ok);
-        offb_exit_t why = offb_check(&fc.offb, &w, now_us);
-        if (why != OFFB_STAY) {
-            if (why != OFFB_EXIT_DISARMED) {
-                fc_event_push(FC_EVT_OFFBOARD_LOST, (uint8_t)why);
-            }
-            fc.mode = FC_MODE_STABILIZE;
-        }
+        fc_offboard_watch(rc_ok, now_us);
     }
     bool offboard = fc.mode == FC_MODE_OFFBOARD;
     fs_phase_t before = fc.fs.phase;
@@ -842,7 +870,6 @@ void fc_tick_core(uint32_t now_us)
         fc.ctrl_held_frames = 0;
         /* Whatever arrived, a disarmed vehicle gets the stop pulse. */
         for (int i = 0; i < 4; i++) {
-            fc.motor[i] = (int32_t)FC_ESC_OFF_US * MIX_Q_ONE;
             fc.esc_us[i] = (uint16_t)FC_ESC_OFF_US;
         }
         /* The one exception, behind its own guards: a motor test or ESC calibration that a
@@ -873,14 +900,24 @@ void fc_loop_record(uint16_t busy_ticks, uint8_t frames)
     }
     /* Exponential mean over ~64 ticks, kept in 1/64 timer ticks as an integer (three float
      * operations a tick otherwise); the float copy telemetry reads is refreshed every 16th. */
-    fc.busy_acc += (uint32_t)busy_ticks - (fc.busy_acc >> 6);
+    /* (a >> 6 as (a >> 8) * 4 plus bits 6 and 7: a byte move and two doublings, not a
+     * six-step shift loop) */
+    uint32_t a = fc.busy_acc;
+    fc.busy_acc = a + (uint32_t)busy_ticks - ((a >> 8) * 4u + ((uint8_t)a >> 6));
     if ((fc.ticks & 15u) == 0u) {
         fc.busy_mean = ldexpf((float)fc.busy_acc, -6);
     }
 }
 
+/* The commands' entry (not the tick's): the generation check out of line. */
+static __attribute__((noinline)) void fc_command_sync(void)
+{
+    fc_param_sync();
+}
+
 arm_result_t fc_arm_request(bool arm, float param2, uint32_t now_us)
 {
+    fc_command_sync();
     arm_input_t in = fc_arm_input(now_us, rc_sticks_fresh(&fc.rc, now_us, fc_rx_timeout_us()));
     bool was_armed = ARM_IS_ARMED(&fc.arm);
     arm_result_t r = arm_request(&fc.arm, arm, param2, &in, now_us);
@@ -922,6 +959,7 @@ bool fc_level_calibrate(uint32_t now_us)
 /* Offboard mode and setpoints, for telemetry (MAVLink DO_SET_MODE / SET_ATTITUDE_TARGET). */
 fc_mode_result_t fc_set_mode(fc_mode_t mode, uint8_t sysid, uint32_t now_us)
 {
+    fc_command_sync();
     if (mode == FC_MODE_OFFBOARD) {
         uint8_t gcs = (uint8_t)fc_p(P_MAV_GCS_SYSID);
         if (!ARM_IS_ARMED(&fc.arm)) {

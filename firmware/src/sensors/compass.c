@@ -5,6 +5,7 @@
 
 #include "config/param.h"
 #include "flight/fxq.h"
+#include "hal/hal_rom.h"
 
 /* AK8963 16-bit: 0.15 uT = 1.5 mG per count. */
 #define COMPASS_MG_PER_LSB 1.5f
@@ -13,27 +14,25 @@
 /* Samples closer than this to the last one taken add little to a calibration. */
 #define COMPASS_CAL_MIN_DIST_MG 20.0f
 
-void compass_refresh(compass_t *c)
+/* The MAG_* parameters moved: the integer matrix is folded again at the next sample (from
+ * param_values, which the check below has just seen unchanged since), the heading reconfigured.
+ * Out of line: the check that nothing moved, every tick, saves no registers. */
+static void __attribute__((noinline)) compass_reload(compass_t *c)
 {
-    if (!param_cache_stale(&c->cache, false)) {
-        return;
-    }
     const float *p = param_values;
     c->q_built = false; /* compass_sample folds them into its matrix again */
-    c->ofs[0] = p[P_MAG_OFS_X];
-    c->ofs[1] = p[P_MAG_OFS_Y];
-    c->ofs[2] = p[P_MAG_OFS_Z];
-    c->w[0] = p[P_MAG_SI_XX];
-    c->w[1] = p[P_MAG_SI_YY];
-    c->w[2] = p[P_MAG_SI_ZZ];
-    c->w[3] = p[P_MAG_SI_XY];
-    c->w[4] = p[P_MAG_SI_XZ];
-    c->w[5] = p[P_MAG_SI_YZ];
     bool was = c->use;
     c->use = hdg_configure(&c->hcfg, p[P_MAG_FIELD], p[P_MAG_FIELD_WIN], p[P_MAG_TAU],
                            p[P_MAG_DECL], COMPASS_PERIOD_S);
     if (c->use && !was) {
         hdg_reset(&c->hdg); /* newly calibrated: take the heading outright */
+    }
+}
+
+void compass_refresh(compass_t *c)
+{
+    if (param_cache_stale(&c->cache, false)) {
+        compass_reload(c);
     }
 }
 
@@ -48,20 +47,37 @@ void compass_init(compass_t *c)
  * cal = W (S counts - ofs) = (W S) counts - W ofs, S taking AK8963 axes to body axes
  * (x_b = y_m, y_b = -x_m, z_b = z_m) with ASA and 1.5 mG per count. Rebuilt when a parameter
  * changed (compass_refresh). */
+/* The calibration's parameters: MAG_OFS_X..Z, then W's diagonal and XY, XZ, YZ. In program
+ * memory, read by index (no copy of the values). */
+static const uint8_t compass_ids[9] HAL_ROM = {P_MAG_OFS_X, P_MAG_OFS_Y, P_MAG_OFS_Z,
+                                               P_MAG_SI_XX, P_MAG_SI_YY, P_MAG_SI_ZZ,
+                                               P_MAG_SI_XY, P_MAG_SI_XZ, P_MAG_SI_YZ};
+typedef char compass_ids_fit[(PARAM_COUNT <= 256) ? 1 : -1];
+
+static float compass_p(uint8_t k)
+{
+    return param_values[hal_rom_byte(&compass_ids[k])];
+}
+
+/* W's element (i, j): the diagonal, then XY, XZ, YZ (i + j + 2). */
+static float compass_w(uint8_t i, uint8_t j)
+{
+    return compass_p((uint8_t)(3u + ((i == j) ? i : (uint8_t)(i + j + 2u))));
+}
+
 static void compass_build_q(compass_t *c, const mpu_t *m)
 {
-    const float *w = c->w;
-    const float wm[3][3] = {{w[0], w[3], w[4]}, {w[3], w[1], w[5]}, {w[4], w[5], w[2]}};
-    /* S: body axis 0 <- counts 1, body 1 <- -counts 0, body 2 <- counts 2 */
-    const float s[3] = {-m->mag_asa[0] * COMPASS_MG_PER_LSB, m->mag_asa[1] * COMPASS_MG_PER_LSB,
-                        m->mag_asa[2] * COMPASS_MG_PER_LSB};
-    const uint8_t body_of[3] = {1, 0, 2}; /* counts j feeds body axis body_of[j] */
     for (uint8_t i = 0; i < 3; i++) {
+        /* S: counts j feeds body axis 1, 0, 2 (x_b = y_m, y_b = -x_m, z_b = z_m) */
         for (uint8_t j = 0; j < 3; j++) {
-            c->mq[3 * i + j] = fxq_coef(wm[i][body_of[j]] * s[j], 13);
+            float s = m->mag_asa[j] * COMPASS_MG_PER_LSB;
+            uint8_t body = (j < 2u) ? (uint8_t)(1u - j) : 2u;
+            c->mq[3 * i + j] = fxq_coef(compass_w(i, body) * ((j == 0u) ? -s : s), 13);
         }
-        c->oq[i] = fxq_from_f_r(wm[i][0] * c->ofs[0] + wm[i][1] * c->ofs[1] + wm[i][2] * c->ofs[2],
-                                13);
+        float o = compass_w(i, 0) * compass_p(0);
+        o += compass_w(i, 1) * compass_p(1);
+        o += compass_w(i, 2) * compass_p(2);
+        c->oq[i] = fxq_from_f_r(o, 13);
     }
     c->q_built = true;
 }
@@ -139,7 +155,8 @@ bool compass_cal_start(compass_t *c, bool present, bool autosave)
     }
     compass_refresh(c);
     /* Centred on the present offsets: near the answer when recalibrating, 0 the first time. */
-    magcal_start(&c->cal_run, c->ofs, COMPASS_CAL_MIN_DIST_MG);
+    const float ofs[3] = {compass_p(0), compass_p(1), compass_p(2)};
+    magcal_start(&c->cal_run, ofs, COMPASS_CAL_MIN_DIST_MG);
     c->cal_autosave = autosave;
     return true;
 }
