@@ -213,6 +213,8 @@ static void mav_inc(uint32_t *c)
 }
 
 /* ---- output plumbing -------------------------------------------------------------------- */
+/* The generated senders' byte path (the compass calibration's messages); mav_send writes its
+ * frames itself. */
 static void mav_uart_send(const uint8_t *buf, uint16_t len)
 {
     /* mav_room() checked the whole frame fits: this never truncates. */
@@ -1033,37 +1035,7 @@ static void mav_rx(void)
 }
 
 /* ---- senders ----------------------------------------------------------------------------- */
-/* One send path for every message: the payload struct is filled in place (the packed structs
- * are the little-endian wire layout) and framed by one out-of-line function. The generated
- * mavlink_msg_*_send() functions take every field as an argument and were inlined per message:
- * this path was 2.3 KB smaller on the AVR. */
-static void __attribute__((noinline)) mav_send(uint32_t msgid, const void *payload, uint8_t len,
-                                                uint8_t crc_extra)
-{
-    /* The frame _mav_finalize_message_chan_send() writes, without its MAVLink 1 and signing
-     * branches (this board sends neither): STX, header, payload without its trailing zeros,
-     * CRC over header, payload and the message's CRC extra. */
-    const uint8_t *p = (const uint8_t *)payload;
-    while (len > 1u && p[len - 1u] == 0u) {
-        len--;
-    }
-    uint8_t hdr[MAVLINK_NUM_HEADER_BYTES] = {
-        MAVLINK_STX,         len,                   0, 0, m_mavlink_status[0].current_tx_seq++,
-        mavlink_system.sysid, mavlink_system.compid, (uint8_t)msgid, (uint8_t)(msgid >> 8),
-        (uint8_t)(msgid >> 16)};
-    uint16_t crc = crc_calculate(&hdr[1], MAVLINK_CORE_HEADER_LEN);
-    crc_accumulate_buffer(&crc, (const char *)p, len);
-    crc_accumulate(crc_extra, &crc);
-    uint8_t ck[2] = {(uint8_t)crc, (uint8_t)(crc >> 8)};
-    mav_uart_send(hdr, sizeof(hdr));
-    mav_uart_send(p, len);
-    mav_uart_send(ck, sizeof(ck));
-}
-#define MAV_SEND(NAME, payload)                                                         \
-    mav_send(MAVLINK_MSG_ID_##NAME, (payload), MAVLINK_MSG_ID_##NAME##_LEN,            \
-             MAVLINK_MSG_ID_##NAME##_CRC)
-
-/* Every payload this file sends, filled on the stack. */
+/* Every payload this file sends. */
 typedef union {
     mavlink_heartbeat_t hb;
     mavlink_sys_status_t sys;
@@ -1080,29 +1052,109 @@ typedef union {
     mavlink_mission_count_t mc;
     mavlink_message_interval_t mi;
     mavlink_command_long_t cl;
+    mavlink_param_error_t perr;
 } mav_payload_t;
+
+/* A frame as it goes on the wire, filled on the stack: the header, the payload struct (the
+ * structs are the little-endian wire layout) and room for the checksum behind the longest
+ * payload. Built in one buffer, the frame is checksummed in one pass and written to the UART
+ * ring in one call (three calls a frame and a call a CRC byte were ~600 cycles a tick). The pad
+ * puts the header right before the payload where the payload is aligned (1 B on the AVR, 6 on
+ * a 64-bit host). */
+typedef struct {
+    char c;
+    mav_payload_t u;
+} mav_payload_align_t;
+enum {
+    MAV_PAYLOAD_ALIGN = offsetof(mav_payload_align_t, u),
+    MAV_FRAME_PAD = MAV_PAYLOAD_ALIGN - MAVLINK_NUM_HEADER_BYTES % MAV_PAYLOAD_ALIGN
+};
+typedef struct {
+    uint8_t pad[MAV_FRAME_PAD];
+    uint8_t hdr[MAVLINK_NUM_HEADER_BYTES];
+    mav_payload_t u;
+    uint8_t ck[MAVLINK_NUM_CHECKSUM_BYTES];
+} mav_frame_t;
+typedef char mav_frame_layout_check[(offsetof(mav_frame_t, u) ==
+                                     offsetof(mav_frame_t, hdr) + MAVLINK_NUM_HEADER_BYTES)
+                                        ? 1
+                                        : -1];
+
+/* CRC-16/MCRF4XX over a block (the frame CRC). On the AVR avr-libc's _crc_ccitt_update, inlined
+ * in this one loop (as a function it cost a call per byte). */
+#ifdef __AVR__
+static __inline__ uint16_t _crc_ccitt_update(uint16_t crc, uint8_t data)
+    __attribute__((always_inline));
+#endif
+static uint16_t mav_crc_block(uint16_t crc, const uint8_t *p, uint8_t n)
+{
+    while (n-- != 0u) {
+#ifdef __AVR__
+        crc = _crc_ccitt_update(crc, *p++);
+#else
+        crc_accumulate(*p++, &crc);
+#endif
+    }
+    return crc;
+}
+
+/* One send path for every message, framed by one out-of-line function (the generated
+ * mavlink_msg_*_send() functions take every field as an argument and were inlined per message:
+ * this path was 2.3 KB smaller on the AVR). The frame _mav_finalize_message_chan_send() writes,
+ * without its MAVLink 1 and signing branches (this board sends neither): STX, header, payload
+ * without its trailing zeros, CRC over header, payload and the message's CRC extra. */
+static void __attribute__((noinline)) mav_send(mav_frame_t *f, uint32_t msgid, uint8_t len,
+                                                uint8_t crc_extra)
+{
+    /* header, payload and checksum are contiguous bytes of the frame */
+    uint8_t *b = (uint8_t *)f + offsetof(mav_frame_t, hdr);
+    while (len > 1u && b[MAVLINK_NUM_HEADER_BYTES + len - 1u] == 0u) {
+        len--;
+    }
+    b[0] = MAVLINK_STX;
+    b[1] = len;
+    b[2] = 0;
+    b[3] = 0;
+    b[4] = m_mavlink_status[0].current_tx_seq++;
+    b[5] = mavlink_system.sysid;
+    b[6] = mavlink_system.compid;
+    b[7] = (uint8_t)msgid;
+    b[8] = (uint8_t)(msgid >> 8);
+    b[9] = (uint8_t)(msgid >> 16);
+    uint8_t n = (uint8_t)(MAVLINK_CORE_HEADER_LEN + len);
+    b[1u + n] = crc_extra; /* checksummed behind the payload, then overwritten by the CRC */
+    uint16_t crc = mav_crc_block(X25_INIT_CRC, &b[1], (uint8_t)(n + 1u));
+    b[1u + n] = (uint8_t)crc;
+    b[2u + n] = (uint8_t)(crc >> 8);
+    /* mav_room() checked the whole frame fits: this never truncates. */
+    mav.stats.tx_bytes += hal_uart_write(b, (uint16_t)(n + 3u));
+}
+#define MAV_SEND(NAME, frame)                                                            \
+    mav_send((frame), MAVLINK_MSG_ID_##NAME, MAVLINK_MSG_ID_##NAME##_LEN,               \
+             MAVLINK_MSG_ID_##NAME##_CRC)
 
 static void mav_send_statustext(uint8_t severity, mav_text_t *t)
 {
-    mav_payload_t u;
-    memset(&u.text, 0, sizeof(u.text));
-    u.text.severity = severity;
-    memcpy(u.text.text, t->s, t->n);
-    MAV_SEND(STATUSTEXT, &u.text);
+    mav_frame_t fr;
+    memset(&fr.u.text, 0, sizeof(fr.u.text));
+    fr.u.text.severity = severity;
+    memcpy(fr.u.text.text, t->s, t->n);
+    MAV_SEND(STATUSTEXT, &fr);
 }
 
 static void mav_send_param(uint8_t id)
 {
-    mav_payload_t u;
+    mav_frame_t fr;
+    mavlink_param_value_t *y = &fr.u.pv;
     char name[PARAM_NAME_LEN + 1];
     param_name(id, name);
-    memcpy(u.pv.param_id, name, PARAM_NAME_LEN);
-    u.pv.param_value = param_values[id];
-    u.pv.param_count = PARAM_COUNT;
-    u.pv.param_index = id;
-    u.pv.param_type = (param_type(id) == PARAM_T_INT) ? MAV_PARAM_TYPE_INT32
-                                                       : MAV_PARAM_TYPE_REAL32;
-    MAV_SEND(PARAM_VALUE, &u.pv);
+    memcpy(y->param_id, name, PARAM_NAME_LEN);
+    y->param_value = param_values[id];
+    y->param_count = PARAM_COUNT;
+    y->param_index = id;
+    y->param_type = (param_type(id) == PARAM_T_INT) ? MAV_PARAM_TYPE_INT32
+                                                     : MAV_PARAM_TYPE_REAL32;
+    MAV_SEND(PARAM_VALUE, &fr);
 }
 
 static uint8_t mav_system_status(const fc_t *f)
@@ -1196,8 +1248,8 @@ static void mav_send_stream(uint8_t s)
     uint32_t ms = mav.now_us / 1000u;
     mav_stream_def_t d;
     mav_stream_def(s, &d);
-    mav_payload_t u;
-    memset(&u, 0, d.len);
+    mav_frame_t fr;
+    memset(&fr.u, 0, d.len);
     switch (s) {
     case MAV_STREAM_HEARTBEAT: {
         uint8_t base = MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | MAV_MODE_FLAG_STABILIZE_ENABLED;
@@ -1206,17 +1258,17 @@ static void mav_send_stream(uint8_t s)
         if (arm_is_armed(&f->arm)) {
             base |= MAV_MODE_FLAG_SAFETY_ARMED;
         }
-        u.hb.custom_mode = (uint32_t)f->mode;
-        u.hb.type = MAV_TYPE_QUADROTOR;
-        u.hb.autopilot = MAV_AUTOPILOT_GENERIC;
-        u.hb.base_mode = base;
-        u.hb.system_status = mav_system_status(f);
-        u.hb.mavlink_version = 3;
+        fr.u.hb.custom_mode = (uint32_t)f->mode;
+        fr.u.hb.type = MAV_TYPE_QUADROTOR;
+        fr.u.hb.autopilot = MAV_AUTOPILOT_GENERIC;
+        fr.u.hb.base_mode = base;
+        fr.u.hb.system_status = mav_system_status(f);
+        fr.u.hb.mavlink_version = 3;
         break;
     }
     case MAV_STREAM_SYS_STATUS: {
         const mav_stats_t *st = &mav.stats;
-        mavlink_sys_status_t *y = &u.sys;
+        mavlink_sys_status_t *y = &fr.u.sys;
         /* load in 0.1 %: mean busy time over the 4 ms frame (0.5 us timer ticks) */
         float frame = (float)HAL_TICK_US * (float)HAL_TIMER_TICKS_PER_US;
         y->load = mav_u16((uint32_t)(f->busy_mean / frame * 1000.0f));
@@ -1247,11 +1299,11 @@ static void mav_send_stream(uint8_t s)
         break;
     }
     case MAV_STREAM_ATTITUDE:
-        u.att.time_boot_ms = ms;
-        u.att.roll = f->att.roll;
-        u.att.pitch = f->att.pitch;
-        u.att.yaw = f->att.yaw;
-        memcpy(&u.att.rollspeed, f->gyro, 3 * sizeof(float));
+        fr.u.att.time_boot_ms = ms;
+        fr.u.att.roll = f->att.roll;
+        fr.u.att.pitch = f->att.pitch;
+        fr.u.att.yaw = f->att.yaw;
+        memcpy(&fr.u.att.rollspeed, f->gyro, 3 * sizeof(float));
         break;
     case MAV_STREAM_RAW_IMU: {
         /* As read, in body axes and SCALED_IMU units: accelerometer and gyro without trims or
@@ -1259,7 +1311,7 @@ static void mav_send_stream(uint8_t s)
          * iron calibration (mGauss) -- what a calibration needs. Integer arithmetic: the float
          * version of this message cost ~4,000 AVR cycles. */
         const mpu_t *m = &f->mpu;
-        mavlink_raw_imu_t *y = &u.raw;
+        mavlink_raw_imu_t *y = &fr.u.raw;
         y->time_usec = (uint64_t)mav.now_us;
         /* xacc..zmag: nine consecutive int16 (checked at the top), filled through a copy */
         int16_t v[9];
@@ -1289,18 +1341,18 @@ static void mav_send_stream(uint8_t s)
                 ch[i] = f->rc.width_us[i];
             }
         }
-        memcpy(&u.rc.chan1_raw, ch, sizeof(ch)); /* chan1 .. chan18 are contiguous */
-        u.rc.time_boot_ms = ms;
-        u.rc.chancount = RC_CHANNELS;
-        u.rc.rssi = 255;
+        memcpy(&fr.u.rc.chan1_raw, ch, sizeof(ch)); /* chan1 .. chan18 are contiguous */
+        fr.u.rc.time_boot_ms = ms;
+        fr.u.rc.chancount = RC_CHANNELS;
+        fr.u.rc.rssi = 255;
         break;
     }
     case MAV_STREAM_SERVO_OUTPUT:
-        u.servo.time_usec = mav.now_us;
-        memcpy(&u.servo.servo1_raw, f->esc_us, 4 * sizeof(uint16_t));
+        fr.u.servo.time_usec = mav.now_us;
+        memcpy(&fr.u.servo.servo1_raw, f->esc_us, 4 * sizeof(uint16_t));
         break;
     case MAV_STREAM_ATTITUDE_TARGET: {
-        mavlink_attitude_target_t *y = &u.tgt;
+        mavlink_attitude_target_t *y = &fr.u.tgt;
         bool offb = f->mode == FC_MODE_OFFBOARD && f->offb.have;
         if (offb) {
             memcpy(y->q, f->offb.q, sizeof(y->q)); /* the tracked target, kept at acceptance */
@@ -1320,29 +1372,29 @@ static void mav_send_stream(uint8_t s)
     case MAV_STREAM_SCALED_IMU:
         /* Calibrated: accelerometer trimmed, gyro without bias, magnetometer W (m - b), in the
          * same units as RAW_IMU (mG, mrad/s, mG). */
-        u.imu.time_boot_ms = ms;
+        fr.u.imu.time_boot_ms = ms;
         int16_t v[9];
         for (uint8_t i = 0; i < 3; i++) {
             v[i] = mav_i16(f->acc[i] * (1000.0f / UNITS_G));
             v[3 + i] = mav_i16(f->gyro[i] * 1000.0f);
             v[6 + i] = mav_i16(f->compass.cal[i]); /* already in mG */
         }
-        memcpy(&u.imu.xacc, v, sizeof(v)); /* xacc .. zmag are contiguous */
+        memcpy(&fr.u.imu.xacc, v, sizeof(v)); /* xacc .. zmag are contiguous */
         break;
     default: {
         static const char custom[8] HAL_ROM = {'m', 'e', 'g', 'a', 'f', 'c', 0, 0};
-        hal_rom_read(u.ver.flight_custom_version, custom, sizeof(custom));
-        u.ver.capabilities = (uint64_t)MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT |
+        hal_rom_read(fr.u.ver.flight_custom_version, custom, sizeof(custom));
+        fr.u.ver.capabilities = (uint64_t)MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT |
                              (uint64_t)MAV_PROTOCOL_CAPABILITY_MAVLINK2 |
                              (uint64_t)MAV_PROTOCOL_CAPABILITY_SET_ATTITUDE_TARGET |
                              (uint64_t)MAV_PROTOCOL_CAPABILITY_COMMAND_INT |
                              (uint64_t)131072u /* MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST */;
-        u.ver.flight_sw_version = MAV_FW_VERSION;
-        u.ver.board_version = 2560u;
+        fr.u.ver.flight_sw_version = MAV_FW_VERSION;
+        fr.u.ver.board_version = 2560u;
         break;
     }
     }
-    mav_send(d.msgid, &u, d.len, d.crc);
+    mav_send(&fr, d.msgid, d.len, d.crc);
 }
 
 static void mav_tx(void)
@@ -1350,9 +1402,10 @@ static void mav_tx(void)
     /* 1. command acknowledgements */
     while (mav.ack_count > 0 && mav_reply_room(MAVLINK_MSG_ID_COMMAND_ACK_LEN)) {
         const mav_ack_t *a = &mav.acks[mav.ack_head];
-        mavlink_command_ack_t y = {a->command, a->result, 0, a->param2, a->target_system,
-                                   a->target_component};
-        MAV_SEND(COMMAND_ACK, &y);
+        mav_frame_t fr;
+        fr.u.ack = (mavlink_command_ack_t){a->command, a->result, 0, a->param2,
+                                           a->target_system, a->target_component};
+        MAV_SEND(COMMAND_ACK, &fr);
         mav.ack_head = (uint8_t)((mav.ack_head + 1u) % MAV_ACK_QUEUE);
         mav.ack_count--;
     }
@@ -1371,33 +1424,36 @@ static void mav_tx(void)
     }
     while (mav.perr_count > 0 && mav_reply_room(MAVLINK_MSG_ID_PARAM_ERROR_LEN)) {
         const mav_perr_t *e = &mav.perrs[mav.perr_head];
-        mavlink_param_error_t y;
-        memset(&y, 0, sizeof(y));
-        y.param_index = e->index;
-        y.target_system = e->target_system;
-        y.target_component = e->target_component;
-        y.error = e->error;
+        mav_frame_t fr;
+        mavlink_param_error_t *y = &fr.u.perr;
+        memset(y, 0, sizeof(*y));
+        y->param_index = e->index;
+        y->target_system = e->target_system;
+        y->target_component = e->target_component;
+        y->error = e->error;
         if (e->index < 0) {
-            memcpy(y.param_id, mav.unknown_name, PARAM_NAME_LEN);
+            memcpy(y->param_id, mav.unknown_name, PARAM_NAME_LEN);
         } else if (e->index < (int16_t)PARAM_COUNT) {
             char name[PARAM_NAME_LEN + 1];
             param_name((uint16_t)e->index, name);
-            memcpy(y.param_id, name, PARAM_NAME_LEN);
+            memcpy(y->param_id, name, PARAM_NAME_LEN);
         }
-        MAV_SEND(PARAM_ERROR, &y);
+        MAV_SEND(PARAM_ERROR, &fr);
         mav.perr_head = (uint8_t)((mav.perr_head + 1u) % MAV_PERR_QUEUE);
         mav.perr_count--;
     }
     /* 3. single replies */
     if (mav.mission_count_due && mav_reply_room(MAVLINK_MSG_ID_MISSION_COUNT_LEN)) {
-        mavlink_mission_count_t y = {0, mav.mission_target_sys, mav.mission_target_comp,
-                                     mav.mission_type};
-        MAV_SEND(MISSION_COUNT, &y);
+        mav_frame_t fr;
+        fr.u.mc = (mavlink_mission_count_t){0, mav.mission_target_sys, mav.mission_target_comp,
+                                            mav.mission_type};
+        MAV_SEND(MISSION_COUNT, &fr);
         mav.mission_count_due = false;
     }
     if (mav.interval_due && mav_reply_room(MAVLINK_MSG_ID_MESSAGE_INTERVAL_LEN)) {
-        mavlink_message_interval_t y = {mav.interval_value, mav.interval_msgid};
-        MAV_SEND(MESSAGE_INTERVAL, &y);
+        mav_frame_t fr;
+        fr.u.mi = (mavlink_message_interval_t){mav.interval_value, mav.interval_msgid};
+        MAV_SEND(MESSAGE_INTERVAL, &fr);
         mav.interval_due = false;
     }
     /* 4. status texts: our own notes, then the flight core's events */
@@ -1418,9 +1474,10 @@ static void mav_tx(void)
     float pos;
     if (mav_setup_pos_due(mav.now_us, &pos) && mav_room(MAVLINK_MSG_ID_COMMAND_LONG_LEN)) {
         /* the accelerometer calibration asks the ground station for a vehicle position */
-        mavlink_command_long_t y = {pos, 0, 0, 0, 0, 0, 0, MAV_SETUP_CMD_ACCELCAL_POS,
-                                    mav.gcs_sysid, mav.gcs_compid, 0};
-        MAV_SEND(COMMAND_LONG, &y);
+        mav_frame_t fr;
+        fr.u.cl = (mavlink_command_long_t){pos, 0, 0, 0, 0, 0, 0, MAV_SETUP_CMD_ACCELCAL_POS,
+                                           mav.gcs_sysid, mav.gcs_compid, 0};
+        MAV_SEND(COMMAND_LONG, &fr);
         mav_setup_pos_sent(mav.now_us);
     }
     if (mav.refused_more != 0u && mav.note_count < MAV_NOTE_QUEUE) {

@@ -3,6 +3,8 @@
 #include <avr/io.h>
 #include <util/atomic.h>
 
+#include <string.h>
+
 #include "hal/hal.h"
 #include "hal/avr/hal_avr.h"
 
@@ -114,20 +116,29 @@ uint16_t hal_uart_tx_free(void)
     return (uint16_t)(TX_MASK - ((s_tx_head - tail) & TX_MASK));
 }
 
+/* The bytes go into the ring as at most two block copies (up to the end of the ring, then from
+ * its start) and the head moves once: a frame is one call (a loop with a masked index per byte
+ * was ~10 cycles a byte). The slots written are beyond the head, which the interrupt does not
+ * read until the head is published below (the atomic block is a compiler barrier). */
 uint16_t hal_uart_write(const uint8_t *buf, uint16_t len)
 {
     uint16_t free = hal_uart_tx_free();
     uint16_t n = len < free ? len : free;
-    idx_t head = s_tx_head;
-    for (uint16_t i = 0; i < n; i++) {
-        s_tx[head] = buf[i];
-        head = (idx_t)((head + 1u) & TX_MASK);
+    if (n == 0u) {
+        return 0;
     }
-    if (n > 0) {
-        ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
-            s_tx_head = head;
-            UCSR0B |= _BV(UDRIE0); /* the UDRE ISR drains the ring and turns itself off */
-        }
+    idx_t head = s_tx_head;
+    uint16_t first = HAL_UART_TX_SIZE - head; /* slots up to the end of the ring */
+    if (first > n) {
+        first = n;
+    }
+    uint8_t *ring = (uint8_t *)s_tx; /* not volatile while the slots are unpublished */
+    memcpy(ring + head, buf, first);
+    memcpy(ring, buf + first, n - first);
+    head = (idx_t)((head + n) & TX_MASK);
+    ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
+        s_tx_head = head;
+        UCSR0B |= _BV(UDRIE0); /* the UDRE ISR drains the ring and turns itself off */
     }
     return n;
 }
