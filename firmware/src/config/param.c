@@ -123,7 +123,8 @@ bool param_cache_stale(param_cache_t *c, bool hold)
     return true;
 }
 
-static void param_def(uint16_t id, param_def_t *out)
+/* Out of line: inlined into its callers it cost 152 B. */
+static __attribute__((noinline)) void param_def(uint16_t id, param_def_t *out)
 {
     hal_rom_read(out, &param_defs[id], sizeof(*out));
 }

@@ -263,8 +263,9 @@ static int8_t mav_ring_push(uint8_t head, uint8_t *count, uint8_t size)
     return (int8_t)((head + (*count)++) % size);
 }
 
-static void mav_queue_ack(uint16_t command, uint8_t result, int32_t param2, uint8_t sys,
-                          uint8_t comp)
+/* Out of line: inlined into its three callers it was 64 B larger. */
+static void __attribute__((noinline))
+mav_queue_ack(uint16_t command, uint8_t result, int32_t param2, uint8_t sys, uint8_t comp)
 {
     int8_t slot = mav_ring_push(mav.ack_head, &mav.ack_count, MAV_ACK_QUEUE);
     if (slot < 0) {
@@ -953,7 +954,8 @@ static void mav_handle(const mavlink_message_t *msg)
 }
 
 /* What the gate looks at in a frame. */
-static void mav_auth_describe(const mavlink_message_t *msg, mav_auth_msg_t *am)
+static void __attribute__((noinline)) mav_auth_describe(const mavlink_message_t *msg,
+                                                       mav_auth_msg_t *am)
 {
     am->msgid = msg->msgid;
     am->command = 0;
@@ -1182,7 +1184,9 @@ static int16_t mav_i16(float v)
 {
     uint32_t bits;
     memcpy(&bits, &v, sizeof(bits));
-    uint8_t e = (uint8_t)(bits >> 23); /* the exponent (the sign bit is shifted out) */
+    /* the exponent (the sign bit is shifted out), from the top two bytes: a shift by 23 was a
+     * 23-step loop on the AVR */
+    uint8_t e = (uint8_t)(((uint8_t)(bits >> 24) << 1) | ((uint8_t)(bits >> 16) >> 7));
     if (e >= 127u + 15u) {             /* |v| >= 32768, infinite or NaN */
         if (e == 0xFFu && (bits & 0x7FFFFFu) != 0u) {
             return 0;
@@ -1242,7 +1246,7 @@ static int8_t mav_stream_of(uint32_t msgid)
     return -1;
 }
 
-static void mav_send_stream(uint8_t s)
+static void __attribute__((noinline)) mav_send_stream(uint8_t s)
 {
     const fc_t *f = fc_state();
     uint32_t ms = mav.now_us / 1000u;
@@ -1397,7 +1401,8 @@ static void mav_send_stream(uint8_t s)
     mav_send(&fr, d.msgid, d.len, d.crc);
 }
 
-static void mav_tx(void)
+static void mav_tx_streams(void);
+static void __attribute__((noinline)) mav_tx(void)
 {
     /* 1. command acknowledgements */
     while (mav.ack_count > 0 && mav_reply_room(MAVLINK_MSG_ID_COMMAND_ACK_LEN)) {
@@ -1515,27 +1520,41 @@ static void mav_tx(void)
         mav_magcal_sent(cal, mav.now_us);
     }
 #endif
-    /* 5. one-shot requests and periodic streams; the heartbeat is stream 0. At most one
-     * periodic message per tick, the heartbeat included: a tick that packed several would
-     * overrun the AVR's 4 ms (one ATTITUDE_TARGET alone is ~12,000 cycles of trigonometry; the
-     * heartbeat next to SCALED_IMU made the hover's worst tick, ~3,000 cycles more); a stream
-     * that waits a tick keeps its schedule, so its rate is unchanged. */
-    bool sent_periodic = false;
     if (mav.hold_streams) {
         return; /* 5. and 6. next tick: this one carries slow work (mav_hold_streams) */
     }
-    for (uint8_t s = 0; s <= MAV_ONESHOT_AUTOPILOT_VERSION; s++) {
-        bool oneshot = (mav.oneshot_mask & (1u << s)) != 0u;
-        bool due = s < MAV_STREAM_COUNT && mav.interval_us[s] != 0u &&
-                   (int32_t)(mav.now_us - mav.next_us[s]) >= 0;
-        if (due && s == MAV_STREAM_ATTITUDE_TARGET && !mav_attitude_target_wanted()) {
-            mav.next_us[s] = mav.now_us + mav.interval_us[s];
-            due = false;
+    mav_tx_streams();
+}
+
+/* 5. one-shot requests and periodic streams; the heartbeat is stream 0. At most one periodic
+ * message per tick, the heartbeat included: a tick that packed several would overrun the AVR's
+ * 4 ms (one ATTITUDE_TARGET alone is ~12,000 cycles of trigonometry; the heartbeat next to
+ * SCALED_IMU made the hover's worst tick, ~3,000 cycles more); a stream that waits a tick keeps
+ * its schedule, so its rate is unchanged. Out of mav_tx (the replies' frames made its stack
+ * frame and register saves dearer) and walked with a bit and pointers: the loop ran ~1,300
+ * cycles a pass. */
+static void __attribute__((noinline)) mav_tx_streams(void)
+{
+    const uint32_t now = mav.now_us;
+    bool sent_periodic = false;
+    uint16_t bit = 1u;
+    for (uint8_t s = 0; s <= MAV_ONESHOT_AUTOPILOT_VERSION; s++, bit = (uint16_t)(bit << 1)) {
+        bool oneshot = (mav.oneshot_mask & bit) != 0u;
+        bool due = false;
+        uint32_t *next = &mav.next_us[0];
+        uint32_t interval = 0;
+        if (s < MAV_STREAM_COUNT) {
+            next = &mav.next_us[s];
+            interval = mav.interval_us[s];
+            if (interval != 0u && (int32_t)(now - *next) >= 0) {
+                due = true;
+                if (s == MAV_STREAM_ATTITUDE_TARGET && !mav_attitude_target_wanted()) {
+                    *next = now + interval;
+                    due = false;
+                }
+            }
         }
-        if (due && sent_periodic && !oneshot) {
-            continue;
-        }
-        if (!oneshot && !due) {
+        if (!oneshot && (!due || sent_periodic)) {
             continue;
         }
         mav_stream_def_t d;
@@ -1544,14 +1563,12 @@ static void mav_tx(void)
             continue; /* stays due: goes out when the ring has drained */
         }
         mav_send_stream(s);
-        mav.oneshot_mask &= (uint16_t)~(1u << s);
+        mav.oneshot_mask &= (uint16_t)~bit;
         if (due) {
             sent_periodic = true;
-        }
-        if (due) {
-            mav.next_us[s] += mav.interval_us[s];
-            if ((int32_t)(mav.now_us - mav.next_us[s]) >= 0) {
-                mav.next_us[s] = mav.now_us + mav.interval_us[s]; /* fell behind: no burst */
+            *next += interval;
+            if ((int32_t)(now - *next) >= 0) {
+                *next = now + interval; /* fell behind: no burst */
             }
         }
     }

@@ -84,7 +84,8 @@ static mav_auth_state_t auth;
 static mav_auth_stats_t auth_stats;
 
 /* ---- EEPROM images ---------------------------------------------------------------------- */
-static uint8_t mav_auth_check8(const uint8_t *p, uint8_t n)
+/* The noinline helpers of this file: each is smaller out of line (12, 12 and 28 B). */
+static __attribute__((noinline)) uint8_t mav_auth_check8(const uint8_t *p, uint8_t n)
 {
     return (uint8_t)(param_crc16(0x5A5Au, p, n) ^ 0xA5u);
 }
@@ -106,7 +107,7 @@ static void mav_auth_put64(uint8_t *p, uint64_t v)
 }
 
 /* The 64-bit form of a 48-bit timestamp. */
-static void mav_ts_wide(uint8_t out[MAV_TS_LEN], const uint8_t *ts48)
+static __attribute__((noinline)) void mav_ts_wide(uint8_t out[MAV_TS_LEN], const uint8_t *ts48)
 {
     memcpy(out, ts48, MAV_TS_WIRE);
     out[6] = out[7] = 0u;
@@ -133,7 +134,7 @@ static bool mav_ts_zero(const uint8_t *a)
 }
 
 /* a += x, modulo 2^64 as the uint64_t was. */
-static void mav_ts_add(uint8_t *a, uint32_t x)
+static __attribute__((noinline)) void mav_ts_add(uint8_t *a, uint32_t x)
 {
     uint16_t c = 0;
     for (uint8_t i = 0; i < MAV_TS_LEN; i++) {

@@ -128,7 +128,8 @@ bool mav_setup_calibrating(void)
     return acal_active(&setup.acal);
 }
 
-static bool setup_link_ok(uint32_t now_us)
+/* Out of line: 8 B smaller. */
+static __attribute__((noinline)) bool setup_link_ok(uint32_t now_us)
 {
     return setup.gcs_seen && (uint32_t)(now_us - setup.gcs_heartbeat_us) < MAV_SETUP_LINK_US;
 }

@@ -182,7 +182,8 @@ static void mav_txt_rom(mav_text_t *t, const char *rom)
     }
 }
 
-static void mav_txt_char(mav_text_t *t, char c)
+/* mav_txt_char and mav_txt_ram out of line: inlined where they are called they cost 80 B. */
+static __attribute__((noinline)) void mav_txt_char(mav_text_t *t, char c)
 {
     if (t->n < MAV_TEXT_LEN) {
         t->s[t->n++] = c;
@@ -191,7 +192,8 @@ static void mav_txt_char(mav_text_t *t, char c)
 
 /* Bytes from RAM, at most max; with peer set, anything but printable ASCII (escape sequences
  * a peer sent) becomes '?'. */
-static void mav_txt_ram(mav_text_t *t, const char *s, uint8_t max, bool peer)
+static __attribute__((noinline)) void mav_txt_ram(mav_text_t *t, const char *s, uint8_t max,
+                                                  bool peer)
 {
     for (uint8_t i = 0; i < max && s[i] != '\0'; i++) {
         unsigned char c = (unsigned char)s[i];
