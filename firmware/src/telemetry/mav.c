@@ -373,7 +373,8 @@ static uint32_t mav_rate_to_interval(uint8_t s, float hz)
 
 /* An untrusted float that must be a whole number in [0, max]: checked before the cast, so both
  * builds give the same answer for the same bytes (a cast of NaN or 1e10 is undefined in C). */
-static bool mav_whole(float v, uint32_t max, uint32_t *out)
+/* Out of line: 34 B smaller than inlined at its callers. */
+static __attribute__((noinline)) bool mav_whole(float v, uint32_t max, uint32_t *out)
 {
     if (!(v >= 0.0f) || !(v <= (float)max) || v != floorf(v)) {
         return false;
@@ -1173,7 +1174,8 @@ static uint8_t mav_system_status(const fc_t *f)
     return arm_is_armed(&f->arm) ? MAV_STATE_ACTIVE : MAV_STATE_STANDBY;
 }
 
-static uint16_t mav_u16(uint32_t v)
+/* Out of line: 62 B smaller than inlined at its callers. */
+static __attribute__((noinline)) uint16_t mav_u16(uint32_t v)
 {
     return (v > 0xFFFFu) ? 0xFFFFu : (uint16_t)v;
 }
@@ -1229,7 +1231,8 @@ static const mav_stream_def_t mav_stream_defs[MAV_ONESHOT_AUTOPILOT_VERSION + 1]
     MAV_STREAM_DEF(ATTITUDE_TARGET), MAV_STREAM_DEF(SCALED_IMU),  MAV_STREAM_DEF(AUTOPILOT_VERSION),
 };
 
-static void mav_stream_def(uint8_t s, mav_stream_def_t *d)
+/* Out of line: 34 B smaller than inlined at its callers. */
+static __attribute__((noinline)) void mav_stream_def(uint8_t s, mav_stream_def_t *d)
 {
     hal_rom_read(d, &mav_stream_defs[s], sizeof(*d));
 }

@@ -178,7 +178,7 @@ static void setup_acal_finished(void)
     }
 }
 
-void mav_setup_tick(uint32_t now_us)
+static __attribute__((noinline)) void setup_tick(uint32_t now_us)
 {
     const fc_t *f = fc_state();
     if (setup.save_pending && param_save(now_us) != PARAM_SAVE_TOO_SOON) {
@@ -216,6 +216,18 @@ void mav_setup_tick(uint32_t now_us)
             hal_reboot(); /* the board does not come back from here; the SIL re-initialises */
         }
     }
+}
+
+/* Every tick: nothing to do unless a save waits, a procedure runs or a reboot is due, tested on
+ * the state bytes before any register is saved (what acal_active and mtest_active test). */
+void mav_setup_tick(uint32_t now_us)
+{
+    if (!setup.save_pending && setup.acal.phase != ACAL_WAITING &&
+        setup.acal.phase != ACAL_SAMPLING && setup.mtest.phase == MTEST_IDLE &&
+        !setup.reboot_due) {
+        return;
+    }
+    setup_tick(now_us);
 }
 
 static uint8_t setup_mtest_result(mtest_result_t r)
@@ -438,7 +450,7 @@ bool mav_setup_motor_output(uint16_t esc[4], uint32_t now_us)
     return mtest_output(&setup.mtest, now_us, esc);
 }
 
-bool mav_setup_pos_due(uint32_t now_us, float *pos)
+static __attribute__((noinline)) bool setup_pos_due(uint32_t now_us, float *pos)
 {
     if (!setup.pos_due && !(setup.pos_repeat && acal_active(&setup.acal) &&
                             setup.acal.phase == ACAL_WAITING &&
@@ -447,6 +459,12 @@ bool mav_setup_pos_due(uint32_t now_us, float *pos)
     }
     *pos = setup.pos_value;
     return true;
+}
+
+/* Asked every tick: the common answer before any register is saved (~30 cycles a tick). */
+bool mav_setup_pos_due(uint32_t now_us, float *pos)
+{
+    return (setup.pos_due || setup.pos_repeat) && setup_pos_due(now_us, pos);
 }
 
 void mav_setup_pos_sent(uint32_t now_us)
