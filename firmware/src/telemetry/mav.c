@@ -51,12 +51,18 @@ typedef char mav_cmd_layout_check[(offsetof(mavlink_command_long_t, param1) == 0
                                       : -1];
 
 /* ---- message table ---------------------------------------------------------------------- */
-/* Received messages only (sending passes the CRC extra itself). Sorted by id. */
+/* Received messages only (sending passes the CRC extra itself). Sorted by id. Kept in flash as
+ * five bytes a message (every id handled here has 16 bits; flags and target offsets are 0):
+ * the parser's mavlink_msg_entry_t is filled from the one found (130 B of table before). */
+typedef struct {
+    uint16_t msgid;
+    uint8_t crc_extra, min_len, max_len;
+} mav_entry_t;
 #define MAV_ENTRY(NAME) \
     {MAVLINK_MSG_ID_##NAME, MAVLINK_MSG_ID_##NAME##_CRC, MAVLINK_MSG_ID_##NAME##_MIN_LEN, \
-     MAVLINK_MSG_ID_##NAME##_LEN, 0, 0, 0}
+     MAVLINK_MSG_ID_##NAME##_LEN}
 
-static const mavlink_msg_entry_t mav_entries[] HAL_ROM = {
+static const mav_entry_t mav_entries[] HAL_ROM = {
     MAV_ENTRY(HEARTBEAT),
     MAV_ENTRY(SET_MODE),
     MAV_ENTRY(PARAM_REQUEST_READ),
@@ -73,18 +79,24 @@ static const mavlink_msg_entry_t mav_entries[] HAL_ROM = {
 };
 enum { MAV_ENTRY_COUNT = sizeof(mav_entries) / sizeof(mav_entries[0]) };
 
-static mavlink_msg_entry_t mav_entry_ram; /* the one looked up last, copied out of flash */
+static mavlink_msg_entry_t mav_entry_ram; /* the one looked up last, as the parser reads it */
 
 /* Out of line (the parser and mav_rx both ask); the id is compared in flash and only the entry
  * found is copied out. */
 static const mavlink_msg_entry_t *mavlink_get_msg_entry(uint32_t msgid)
 {
+    if (msgid > 0xFFFFu) {
+        return NULL;
+    }
     for (uint8_t i = 0; i < MAV_ENTRY_COUNT; i++) {
-        uint32_t id;
-        hal_rom_read(&id, &mav_entries[i].msgid, sizeof(id));
-        if (id == msgid) {
-            hal_rom_read(&mav_entry_ram, &mav_entries[i], sizeof(mav_entry_ram));
-            return &mav_entry_ram;
+        mav_entry_t e;
+        hal_rom_read(&e, &mav_entries[i], sizeof(e));
+        if (e.msgid == (uint16_t)msgid) {
+            mav_entry_ram.msgid = msgid;
+            mav_entry_ram.crc_extra = e.crc_extra;
+            mav_entry_ram.min_msg_len = e.min_len;
+            mav_entry_ram.max_msg_len = e.max_len;
+            return &mav_entry_ram; /* flags and target offsets stay 0 (zero-initialised) */
         }
     }
     return NULL;

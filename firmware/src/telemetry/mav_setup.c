@@ -498,7 +498,7 @@ static const char *const setup_refusal_texts[] HAL_ROM = {st_armed, st_no_imu, s
 /* How each queued text is put together (telemetry/mav_text.h recipes). */
 #define SETUP_WORDS(t) (t), (uint8_t)(sizeof(t) / sizeof((t)[0]))
 #define SETUP_DEF(prefix, words, first, value, suffix, sev) \
-    {prefix, words, first, MAV_TEXT_VAL_##value, suffix, MAV_TEXT_SEV_##sev}
+    {prefix, words, first, suffix, MAV_TEXT_VAL_##value, MAV_TEXT_SEV_##sev}
 #define SETUP_NONE NULL, 0
 static const mav_text_def_t setup_text_defs[] HAL_ROM = {
     [ST_PLACE] = SETUP_DEF(st_place, SETUP_WORDS(setup_pos_texts), 0, NONE, st_press, INFO),

@@ -331,7 +331,7 @@ uint8_t mav_text_compose(const mav_text_def_t *def, uint8_t arg, float value, ma
 
 /* ---- flight-core events -------------------------------------------------------------------- */
 #define MAV_DEF(prefix, words, first, value, suffix, sev) \
-    {prefix, words, first, MAV_TEXT_VAL_##value, suffix, MAV_TEXT_SEV_##sev}
+    {prefix, words, first, suffix, MAV_TEXT_VAL_##value, MAV_TEXT_SEV_##sev}
 #define MAV_NONE NULL, 0
 /* by event code; codes 20.. follow 16 (MAV_EVT_HIGH) */
 enum { MAV_EVT_HIGH = FC_EVT_CRASH - FC_EVT_PARAM_PARTIAL - 1 };

@@ -100,9 +100,9 @@ typedef struct {
     const char *prefix;
     const char *const *words;
     uint8_t n_words, first;
-    uint8_t value; /* MAV_TEXT_VAL_* */
     const char *suffix;
-    uint8_t sev;
+    uint8_t value : 4; /* MAV_TEXT_VAL_*; with the severity one byte a recipe */
+    uint8_t sev : 4;
 } mav_text_def_t;
 /* Appends the text of a recipe (def in flash); returns its severity. */
 uint8_t mav_text_compose(const mav_text_def_t *def, uint8_t arg, float value, mav_text_t *t);
