@@ -47,7 +47,7 @@ ISR(USART0_RX_vect)
 }
 
 /* One interrupt per byte sent, in assembly: gcc's saved r0, r1 and RAMPZ besides the four
- * registers it used (~68 cycles a byte; this is ~57). The tail is written only here. */
+ * registers it used (~68 cycles a byte; this is ~56). The tail is written only here. */
 ISR(USART0_UDRE_vect, ISR_NAKED)
 {
     __asm__ volatile(
@@ -68,7 +68,9 @@ ISR(USART0_UDRE_vect, ISR_NAKED)
         "ld r25, Z\n\t"
         "sts %[udr], r25\n\t"
         "inc r24\n\t"
+        ".if %[mask] - 255\n\t" /* a 256-byte ring wraps with the 8-bit index itself */
         "andi r24, %[mask]\n\t"
+        ".endif\n\t"
         "sts s_tx_tail, r24\n\t"
         "rjmp 2f\n"
         "1:\tlds r24, %[ucsrb]\n\t" /* ring empty: the interrupt turns itself off */
