@@ -61,44 +61,44 @@ SETUP_TEXT(st_p_right, "on its RIGHT side");
 SETUP_TEXT(st_p_down, "nose DOWN");
 SETUP_TEXT(st_p_up, "nose UP");
 SETUP_TEXT(st_p_back, "on its BACK");
-SETUP_TEXT(st_acal_ok, "Accel calibrated, saved; error g ");
-SETUP_TEXT(st_acal_failed, "Accel cal FAILED: ");
+SETUP_TEXT(st_acal_ok, "Accel" MAV_D_CALIBRAT "ed, saved; error g ");
+SETUP_TEXT(st_acal_failed, MAV_D_ACCEL_CAL " FAILED: ");
 SETUP_TEXT(st_af_timeout, "timeout");
 SETUP_TEXT(st_af_position, "wrong position");
 SETUP_TEXT(st_af_fit, "out of bounds");
 SETUP_TEXT(st_af_cancel, "cancelled");
-SETUP_TEXT(st_acal_refused, "Accel cal refused: ");
-SETUP_TEXT(st_armed, "armed");
-SETUP_TEXT(st_no_imu, "no IMU");
+SETUP_TEXT(st_acal_refused, MAV_D_ACCEL_CAL MAV_D_REFUSED);
+SETUP_TEXT(st_armed, MAV_D_ARMED);
+SETUP_TEXT(st_no_imu, MAV_D_NO "IMU");
 #define st_gyro_cal mav_text_gyro_calibrating
 SETUP_TEXT(st_busy, "busy");
-SETUP_TEXT(st_mot_refused, "Motor test refused: ");
-SETUP_TEXT(st_esc_refused, "ESC cal refused: ");
-SETUP_TEXT(st_mr_motor, "bad motor number");
-SETUP_TEXT(st_mr_type, "throttle type");
-SETUP_TEXT(st_mr_thr, "throttle above MOT_TEST_MAX");
+SETUP_TEXT(st_mot_refused, "M" MAV_D_OTOR " test" MAV_D_REFUSED);
+SETUP_TEXT(st_esc_refused, MAV_D_ESC_CAL MAV_D_REFUSED);
+SETUP_TEXT(st_mr_motor, "bad m" MAV_D_OTOR " number");
+SETUP_TEXT(st_mr_type, MAV_D_THROTTLE "type");
+SETUP_TEXT(st_mr_thr, MAV_D_THROTTLE "above MOT_TEST_MAX");
 SETUP_TEXT(st_mr_time, "bad timeout");
-SETUP_TEXT(st_mr_link, "no GCS heartbeat");
+SETUP_TEXT(st_mr_link, MAV_D_NO MAV_D_GCS_HB);
 #define st_mr_rc mav_text_throttle_not_low
-SETUP_TEXT(st_mr_confirm, "no matching request");
-SETUP_TEXT(st_mot_start, "Motor test: motor ");
+SETUP_TEXT(st_mr_confirm, MAV_D_NO "matching request");
+SETUP_TEXT(st_mot_start, "M" MAV_D_OTOR " test: m" MAV_D_OTOR " ");
 SETUP_TEXT(st_at, " at ");
 SETUP_TEXT(st_us, " us");
 SETUP_TEXT(st_battery, " us, connect battery");
-SETUP_TEXT(st_mot_end, "Motor test ended: ");
-SETUP_TEXT(st_esc_end, "ESC cal ended: ");
-SETUP_TEXT(st_e_done, "done, 1000 us");
-SETUP_TEXT(st_e_link, "link lost, 1000 us");
-SETUP_TEXT(st_e_arming, "arming attempt, 1000 us");
-SETUP_TEXT(st_e_rc, "throttle raised, 1000 us");
-SETUP_TEXT(st_e_abort, "stopped, 1000 us");
-SETUP_TEXT(st_e_confirm, "not confirmed");
-SETUP_TEXT(st_esc_ask, "ESC cal: props off? Confirm within 15 s");
-SETUP_TEXT(st_esc_high, "ESC cal: high ");
-SETUP_TEXT(st_esc_low, "ESC cal: low pulse");
+SETUP_TEXT(st_mot_end, "M" MAV_D_OTOR " test ended: ");
+SETUP_TEXT(st_esc_end, MAV_D_ESC_CAL " ended: ");
+SETUP_TEXT(st_e_done, "done" MAV_D_US1000);
+SETUP_TEXT(st_e_link, "link" MAV_D_LOST MAV_D_US1000);
+SETUP_TEXT(st_e_arming, "arming attempt" MAV_D_US1000);
+SETUP_TEXT(st_e_rc, MAV_D_THROTTLE "raised" MAV_D_US1000);
+SETUP_TEXT(st_e_abort, "stopped" MAV_D_US1000);
+SETUP_TEXT(st_e_confirm, MAV_D_NOT "confirmed");
+SETUP_TEXT(st_esc_ask, MAV_D_ESC_CAL ": props off? Confirm within 15 s");
+SETUP_TEXT(st_esc_high, MAV_D_ESC_CAL ": high ");
+SETUP_TEXT(st_esc_low, MAV_D_ESC_CAL ": low pulse");
 SETUP_TEXT(st_reboot, "Rebooting");
-SETUP_TEXT(st_reboot_refused, "Reboot refused: armed");
-SETUP_TEXT(st_pos_wrong, "Accel cal: not waiting for position ");
+SETUP_TEXT(st_reboot_refused, "Reboot" MAV_D_REFUSED MAV_D_ARMED);
+SETUP_TEXT(st_pos_wrong, MAV_D_ACCEL_CAL ": " MAV_D_NOT "waiting for position ");
 
 static void setup_text(uint8_t code, uint8_t arg, float value)
 {
@@ -128,7 +128,8 @@ bool mav_setup_calibrating(void)
     return acal_active(&setup.acal);
 }
 
-static bool setup_link_ok(uint32_t now_us)
+/* Out of line: 8 B smaller. */
+static __attribute__((noinline)) bool setup_link_ok(uint32_t now_us)
 {
     return setup.gcs_seen && (uint32_t)(now_us - setup.gcs_heartbeat_us) < MAV_SETUP_LINK_US;
 }
@@ -177,7 +178,7 @@ static void setup_acal_finished(void)
     }
 }
 
-void mav_setup_tick(uint32_t now_us)
+static __attribute__((noinline)) void setup_tick(uint32_t now_us)
 {
     const fc_t *f = fc_state();
     if (setup.save_pending && param_save(now_us) != PARAM_SAVE_TOO_SOON) {
@@ -215,6 +216,18 @@ void mav_setup_tick(uint32_t now_us)
             hal_reboot(); /* the board does not come back from here; the SIL re-initialises */
         }
     }
+}
+
+/* Every tick: nothing to do unless a save waits, a procedure runs or a reboot is due, tested on
+ * the state bytes before any register is saved (what acal_active and mtest_active test). */
+void mav_setup_tick(uint32_t now_us)
+{
+    if (!setup.save_pending && setup.acal.phase != ACAL_WAITING &&
+        setup.acal.phase != ACAL_SAMPLING && setup.mtest.phase == MTEST_IDLE &&
+        !setup.reboot_due) {
+        return;
+    }
+    setup_tick(now_us);
 }
 
 static uint8_t setup_mtest_result(mtest_result_t r)
@@ -437,7 +450,7 @@ bool mav_setup_motor_output(uint16_t esc[4], uint32_t now_us)
     return mtest_output(&setup.mtest, now_us, esc);
 }
 
-bool mav_setup_pos_due(uint32_t now_us, float *pos)
+static __attribute__((noinline)) bool setup_pos_due(uint32_t now_us, float *pos)
 {
     if (!setup.pos_due && !(setup.pos_repeat && acal_active(&setup.acal) &&
                             setup.acal.phase == ACAL_WAITING &&
@@ -446,6 +459,12 @@ bool mav_setup_pos_due(uint32_t now_us, float *pos)
     }
     *pos = setup.pos_value;
     return true;
+}
+
+/* Asked every tick: the common answer before any register is saved (~30 cycles a tick). */
+bool mav_setup_pos_due(uint32_t now_us, float *pos)
+{
+    return (setup.pos_due || setup.pos_repeat) && setup_pos_due(now_us, pos);
 }
 
 void mav_setup_pos_sent(uint32_t now_us)
@@ -479,7 +498,7 @@ static const char *const setup_refusal_texts[] HAL_ROM = {st_armed, st_no_imu, s
 /* How each queued text is put together (telemetry/mav_text.h recipes). */
 #define SETUP_WORDS(t) (t), (uint8_t)(sizeof(t) / sizeof((t)[0]))
 #define SETUP_DEF(prefix, words, first, value, suffix, sev) \
-    {prefix, words, first, MAV_TEXT_VAL_##value, suffix, MAV_TEXT_SEV_##sev}
+    {prefix, words, first, suffix, MAV_TEXT_VAL_##value, MAV_TEXT_SEV_##sev}
 #define SETUP_NONE NULL, 0
 static const mav_text_def_t setup_text_defs[] HAL_ROM = {
     [ST_PLACE] = SETUP_DEF(st_place, SETUP_WORDS(setup_pos_texts), 0, NONE, st_press, INFO),
