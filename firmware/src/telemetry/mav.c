@@ -30,8 +30,24 @@
 #define MAVLINK_SEND_UART_BYTES(chan, buf, len) mav_uart_send((buf), (len))
 
 mavlink_system_t mavlink_system = {1, MAV_COMPID};
-mavlink_status_t m_mavlink_status[MAVLINK_COMM_NUM_BUFFERS];
+/* The frame being received (mav_parse; the generated parser is not used). */
 mavlink_message_t m_mavlink_buffer[MAVLINK_COMM_NUM_BUFFERS];
+/* The generated senders' channel status: only the compass calibration's messages use it, and
+ * then it also carries the sequence mav_send numbers its frames with. Elsewhere the sequence is
+ * one byte (the 17-byte status was the generated parser's). */
+#define MAVLINK_GET_CHANNEL_STATUS
+static mavlink_status_t mav_gen_status;
+static inline mavlink_status_t *mavlink_get_channel_status(uint8_t chan)
+{
+    (void)chan;
+    return &mav_gen_status;
+}
+#if FC_ONBOARD_MAGCAL
+#define MAV_TX_SEQ (mav_gen_status.current_tx_seq)
+#else
+static uint8_t mav_tx_seq;
+#define MAV_TX_SEQ mav_tx_seq
+#endif
 static const mavlink_msg_entry_t *mavlink_get_msg_entry(uint32_t msgid);
 static void mav_uart_send(const uint8_t *buf, uint16_t len);
 
@@ -79,27 +95,35 @@ static const mav_entry_t mav_entries[] HAL_ROM = {
 };
 enum { MAV_ENTRY_COUNT = sizeof(mav_entries) / sizeof(mav_entries[0]) };
 
-static mavlink_msg_entry_t mav_entry_ram; /* the one looked up last, as the parser reads it */
-
-/* Out of line (the parser and mav_rx both ask); the id is compared in flash and only the entry
- * found is copied out. */
-static const mavlink_msg_entry_t *mavlink_get_msg_entry(uint32_t msgid)
+/* The received-message entry of msgid into *e: false for a message outside the dialect. */
+static __attribute__((noinline)) bool mav_entry_find(uint32_t msgid, mav_entry_t *e)
 {
     if (msgid > 0xFFFFu) {
-        return NULL;
+        return false;
     }
     for (uint8_t i = 0; i < MAV_ENTRY_COUNT; i++) {
-        mav_entry_t e;
-        hal_rom_read(&e, &mav_entries[i], sizeof(e));
-        if (e.msgid == (uint16_t)msgid) {
-            mav_entry_ram.msgid = msgid;
-            mav_entry_ram.crc_extra = e.crc_extra;
-            mav_entry_ram.min_msg_len = e.min_len;
-            mav_entry_ram.max_msg_len = e.max_len;
-            return &mav_entry_ram; /* flags and target offsets stay 0 (zero-initialised) */
+        hal_rom_read(e, &mav_entries[i], sizeof(*e));
+        if (e->msgid == (uint16_t)msgid) {
+            return true;
         }
     }
-    return NULL;
+    return false;
+}
+
+/* For the generated headers' inline helpers that ask for it (none of them is called: they and
+ * this are not emitted). */
+static const mavlink_msg_entry_t *mavlink_get_msg_entry(uint32_t msgid)
+{
+    static mavlink_msg_entry_t ram;
+    mav_entry_t e;
+    if (!mav_entry_find(msgid, &e)) {
+        return NULL;
+    }
+    ram.msgid = msgid;
+    ram.crc_extra = e.crc_extra;
+    ram.min_msg_len = e.min_len;
+    ram.max_msg_len = e.max_len;
+    return &ram;
 }
 
 /* One-shot messages beyond the streams (REQUEST_MESSAGE). */
@@ -215,6 +239,32 @@ typedef struct {
 } mav_state_t;
 
 static mav_state_t mav;
+
+/* The receiver's parser state (mav_parse). */
+enum {
+    MAV_P_IDLE = 0,
+    MAV_P_LEN,
+    MAV_P_INCOMPAT,
+    MAV_P_COMPAT,
+    MAV_P_SEQ,
+    MAV_P_SYSID,
+    MAV_P_COMPID,
+    MAV_P_MSGID0,
+    MAV_P_MSGID1,
+    MAV_P_MSGID2,
+    MAV_P_PAYLOAD,
+    MAV_P_CK0,
+    MAV_P_CK1,
+    MAV_P_CK1_BAD,
+    MAV_P_SIG,
+    MAV_P_SIG_BAD
+};
+enum { MAV_PARSE_DROP = 3 }; /* besides MAVLINK_FRAMING_INCOMPLETE / _OK / _BAD_CRC */
+
+static struct {
+    uint8_t state;
+    uint8_t idx; /* payload byte, then signature byte */
+} mav_rxp;
 
 /* Counters saturate instead of wrapping: a long flood must not read as a clean link. */
 static void mav_inc(uint32_t *c)
@@ -445,7 +495,11 @@ static void mav_apply_params(void)
 void mav_init(void)
 {
     memset(&mav, 0, sizeof(mav));
-    memset(m_mavlink_status, 0, sizeof(m_mavlink_status));
+#if FC_ONBOARD_MAGCAL
+    memset(&mav_gen_status, 0, sizeof(mav_gen_status));
+#endif
+    mav_rxp.state = MAV_P_IDLE;
+    MAV_TX_SEQ = 0;
     mav_auth_init();
     mav_linkq_init();
     mav.reply_credit = MAV_REPLY_BURST;
@@ -1009,6 +1063,142 @@ static void mav_gate(const mavlink_message_t *m, const mav_auth_msg_t *am, mav_a
     mav.auth_more = 0;
 }
 
+/* ---- the receiver's parser ---------------------------------------------------------------- */
+/* A byte-at-a-time MAVLink 1/2 framer into m_mavlink_buffer, with the generated parser's
+ * outcomes byte for byte (its 17-byte status and ~800 B of inline code replaced by two bytes):
+ * a length above MAVLINK_MAX_PAYLOAD_LEN or an unknown incompat flag drops the frame (a parse
+ * error); a message outside the table or a checksum mismatch ends as BAD_CRC; a short payload is
+ * zero-filled up to the message's length; a signed frame's 13 signature bytes follow the
+ * checksum (checked by mav_auth.c), and a signed frame with a bad checksum reports BAD_CRC at its
+ * checksum and again after its signature, as the generated parser did. */
+
+static uint8_t mav_parse(uint8_t c)
+{
+    mavlink_message_t *m = &m_mavlink_buffer[0];
+    uint8_t st = mav_rxp.state;
+    uint8_t r = MAVLINK_FRAMING_INCOMPLETE;
+    switch (st) {
+    case MAV_P_IDLE:
+        if (c == MAVLINK_STX || c == MAVLINK_STX_MAVLINK1) {
+            m->len = 0;
+            m->magic = c;
+            mavlink_start_checksum(m);
+            st = MAV_P_LEN;
+        }
+        break;
+    case MAV_P_LEN:
+        if (c > MAVLINK_MAX_PAYLOAD_LEN) {
+            st = MAV_P_IDLE;
+            r = MAV_PARSE_DROP;
+            break;
+        }
+        m->len = c;
+        mav_rxp.idx = 0;
+        mavlink_update_checksum(m, c);
+        if (m->magic == MAVLINK_STX_MAVLINK1) {
+            m->incompat_flags = 0;
+            m->compat_flags = 0;
+            st = MAV_P_SEQ;
+        } else {
+            st = MAV_P_INCOMPAT;
+        }
+        break;
+    case MAV_P_INCOMPAT:
+        m->incompat_flags = c;
+        if ((c & ~MAVLINK_IFLAG_MASK) != 0) {
+            st = MAV_P_IDLE;
+            r = MAV_PARSE_DROP;
+            break;
+        }
+        mavlink_update_checksum(m, c);
+        st = MAV_P_COMPAT;
+        break;
+    case MAV_P_COMPAT:
+        m->compat_flags = c;
+        mavlink_update_checksum(m, c);
+        st = MAV_P_SEQ;
+        break;
+    case MAV_P_SEQ:
+        m->seq = c;
+        mavlink_update_checksum(m, c);
+        st = MAV_P_SYSID;
+        break;
+    case MAV_P_SYSID:
+        m->sysid = c;
+        mavlink_update_checksum(m, c);
+        st = MAV_P_COMPID;
+        break;
+    case MAV_P_COMPID:
+        m->compid = c;
+        mavlink_update_checksum(m, c);
+        st = MAV_P_MSGID0;
+        break;
+    case MAV_P_MSGID0:
+    case MAV_P_MSGID1:
+    case MAV_P_MSGID2:
+        if (st == MAV_P_MSGID0) {
+            m->msgid = c;
+        } else {
+            m->msgid |= (uint32_t)c << (st == MAV_P_MSGID1 ? 8 : 16);
+        }
+        mavlink_update_checksum(m, c);
+        if (st == MAV_P_MSGID2 || m->magic == MAVLINK_STX_MAVLINK1) {
+            st = m->len > 0u ? MAV_P_PAYLOAD : MAV_P_CK0;
+        } else {
+            st++;
+        }
+        break;
+    case MAV_P_PAYLOAD:
+        _MAV_PAYLOAD_NON_CONST(m)[mav_rxp.idx++] = (char)c;
+        mavlink_update_checksum(m, c);
+        if (mav_rxp.idx == m->len) {
+            st = MAV_P_CK0;
+        }
+        break;
+    case MAV_P_CK0: {
+        mav_entry_t e;
+        m->ck[0] = c;
+        st = MAV_P_CK1_BAD;
+        if (mav_entry_find(m->msgid, &e)) {
+            mavlink_update_checksum(m, e.crc_extra);
+            if (c == (uint8_t)m->checksum) {
+                st = MAV_P_CK1;
+            }
+            uint8_t fill = e.max_len < MAVLINK_MAX_PAYLOAD_LEN ? e.max_len : MAVLINK_MAX_PAYLOAD_LEN;
+            if (mav_rxp.idx < fill) {
+                memset(&_MAV_PAYLOAD_NON_CONST(m)[mav_rxp.idx], 0, (size_t)(fill - mav_rxp.idx));
+            }
+        }
+        break;
+    }
+    case MAV_P_CK1:
+    case MAV_P_CK1_BAD:
+        m->ck[1] = c;
+        r = (st == MAV_P_CK1 && c == (uint8_t)(m->checksum >> 8)) ? MAVLINK_FRAMING_OK
+                                                                   : MAVLINK_FRAMING_BAD_CRC;
+        st = MAV_P_IDLE;
+        if ((m->incompat_flags & MAVLINK_IFLAG_SIGNED) != 0u) {
+            mav_rxp.idx = 0;
+            if (r == MAVLINK_FRAMING_OK) {
+                st = MAV_P_SIG;
+                r = MAVLINK_FRAMING_INCOMPLETE;
+            } else {
+                st = MAV_P_SIG_BAD;
+            }
+        }
+        break;
+    default: /* MAV_P_SIG, MAV_P_SIG_BAD */
+        m->signature[mav_rxp.idx++] = c;
+        if (mav_rxp.idx == MAVLINK_SIGNATURE_BLOCK_LEN) {
+            r = st == MAV_P_SIG ? MAVLINK_FRAMING_OK : MAVLINK_FRAMING_BAD_CRC;
+            st = MAV_P_IDLE;
+        }
+        break;
+    }
+    mav_rxp.state = st;
+    return r;
+}
+
 static void mav_rx(void)
 {
     uint8_t buf[16];
@@ -1020,11 +1210,9 @@ static void mav_rx(void)
         }
         total = (uint16_t)(total + n);
         for (uint16_t i = 0; i < n; i++) {
-            mavlink_status_t rs;
-            uint8_t r = mavlink_frame_char_buffer(&m_mavlink_buffer[0], &m_mavlink_status[0],
-                                                  buf[i], NULL, &rs);
+            uint8_t r = mav_parse(buf[i]);
             const mavlink_message_t *m = &m_mavlink_buffer[0];
-            if (rs.packet_rx_drop_count != 0) {
+            if (r == MAV_PARSE_DROP) {
                 mav_inc(&mav.stats.rx_errors); /* oversized payload or bad flags */
                 mav_linkq_error(mav.now_us);
             }
@@ -1035,7 +1223,8 @@ static void mav_rx(void)
                 mav_auth_describe(m, &am);
                 mav_gate(m, &am, mav_auth_gate(m, &am));
             } else if (r == MAVLINK_FRAMING_BAD_CRC) {
-                if (mavlink_get_msg_entry(m->msgid) != NULL) {
+                mav_entry_t e;
+                if (mav_entry_find(m->msgid, &e)) {
                     mav_inc(&mav.stats.rx_crc_errors);
                     mav_linkq_error(mav.now_us);
                 } else {
@@ -1130,7 +1319,7 @@ static void __attribute__((noinline)) mav_send(mav_frame_t *f, uint32_t msgid, u
     b[1] = len;
     b[2] = 0;
     b[3] = 0;
-    b[4] = m_mavlink_status[0].current_tx_seq++;
+    b[4] = MAV_TX_SEQ++;
     b[5] = mavlink_system.sysid;
     b[6] = mavlink_system.compid;
     b[7] = (uint8_t)msgid;
