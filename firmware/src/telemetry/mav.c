@@ -3,9 +3,10 @@
  * Memory plan for the ATmega2560 (8 KB SRAM): one channel, a receive buffer trimmed to the
  * largest message we accept (mav_config.h), signatures checked by mav_auth.c, and a PROGMEM
  * table holding the CRC extras of only the messages handled here (the generated table would cost
- * 2-3 KB of SRAM).
- * Frames are written straight into the UART ring by the generated _send functions after a check
- * that the whole frame fits, so no frame buffer exists and nothing ever waits for the UART.
+ * 2-3 KB of SRAM). Frames are received by mav_parse (two bytes of state; the generated parser's
+ * status was 17) into the one receive buffer.
+ * Frames are built on the stack and written into the UART ring in one call after a check that
+ * the whole frame fits, so nothing ever waits for the UART.
  * Every text sent in a STATUSTEXT lives in flash.
  */
 #include "telemetry/mav.h"
