@@ -3,7 +3,8 @@
 #   make fuzz [SECONDS=N]    every target in turn for N seconds in total (default 120), one core:
 #                            executions, coverage of telemetry/, crashes (kept in build/fuzz/crashes)
 #   make fuzz-smoke          the CI smoke of `make test` (>= 100,000 executions, fails on a finding)
-# Targets: mavlink (byte stream: parser, gate, handlers), rx (receiver edges), eeprom (loaders),
+# Targets: mavlink (byte stream: parser, gate, handlers; -DMAV_PARSE_CHECK runs the generated
+# MAVLink parser beside the firmware's own on every byte and stops at a difference), rx (receiver edges), eeprom (loaders),
 # lockstep (firmware + small plant). Crash inputs worth keeping go to tests/fuzz_regressions/<t>/,
 # which every run replays first.
 
@@ -16,7 +17,7 @@ FUZZ_CC := clang-14
 FUZZ_TARGETS := mavlink rx eeprom lockstep
 FUZZ_APT_PKGS := clang-14 libclang-rt-14-dev libfuzzer-14-dev llvm-14
 FUZZ_SAN := -fsanitize=address,undefined -fno-sanitize-recover=all
-FUZZ_CFLAGS := -g -O1 $(FC_CSTD) $(FC_WARN) -I$(FUZZ_SRC) -isystem $(abspath $(FUZZ_ROOT)/../build/mavlink) \
+FUZZ_CFLAGS := -g -O1 $(FC_CSTD) $(FC_WARN) -DMAV_PARSE_CHECK -I$(FUZZ_SRC) -isystem $(abspath $(FUZZ_ROOT)/../build/mavlink) \
 	$(FUZZ_SAN) -fsanitize=fuzzer-no-link -MMD -MP
 FUZZ_LIB_SRCS := $(addprefix $(FUZZ_SRC)/,$(FC_SRCS)) $(FUZZ_SRC)/hal/native/hal_native.c \
 	$(FUZZ_SRC)/sim/vbus.c

@@ -266,6 +266,11 @@ static struct {
     uint8_t state;
     uint8_t idx; /* payload byte, then signature byte */
 } mav_rxp;
+#ifdef MAV_PARSE_CHECK
+/* The generated parser's frame and state, beside mav_parse's (mav_parse_check). */
+static mavlink_message_t mav_ref_msg;
+static mavlink_status_t mav_ref_status;
+#endif
 
 /* Counters saturate instead of wrapping: a long flood must not read as a clean link. */
 static void mav_inc(uint32_t *c)
@@ -500,6 +505,10 @@ void mav_init(void)
     memset(&mav_gen_status, 0, sizeof(mav_gen_status));
 #endif
     mav_rxp.state = MAV_P_IDLE;
+#ifdef MAV_PARSE_CHECK
+    memset(&mav_ref_msg, 0, sizeof(mav_ref_msg));
+    memset(&mav_ref_status, 0, sizeof(mav_ref_status));
+#endif
     MAV_TX_SEQ = 0;
     mav_auth_init();
     mav_linkq_init();
@@ -1200,6 +1209,47 @@ static uint8_t mav_parse(uint8_t c)
     return r;
 }
 
+#ifdef MAV_PARSE_CHECK
+/* The fuzz build (firmware/fuzz/fuzz.mk) runs the generated parser beside mav_parse on every
+ * byte and stops at the first difference in outcome or frame: mav_parse stands in for it and
+ * claims its outcomes byte for byte. */
+#include <stdio.h>
+#include <stdlib.h>
+static void mav_parse_check(uint8_t c, uint8_t r)
+{
+    mavlink_status_t rs;
+    uint8_t ref = mavlink_frame_char_buffer(&mav_ref_msg, &mav_ref_status, c, NULL, &rs);
+    if (rs.packet_rx_drop_count != 0u) {
+        ref = MAV_PARSE_DROP;
+    }
+    const mavlink_message_t *m = &m_mavlink_buffer[0];
+    const mavlink_message_t *g = &mav_ref_msg;
+    bool same = r == ref;
+    if (same && (r == MAVLINK_FRAMING_OK || r == MAVLINK_FRAMING_BAD_CRC)) {
+        mav_entry_t e;
+        uint8_t n = m->len;
+        if (mav_entry_find(m->msgid, &e) && e.max_len > n) {
+            n = e.max_len < MAVLINK_MAX_PAYLOAD_LEN ? e.max_len : MAVLINK_MAX_PAYLOAD_LEN;
+        }
+        same = m->magic == g->magic && m->len == g->len &&
+               m->incompat_flags == g->incompat_flags && m->compat_flags == g->compat_flags &&
+               m->seq == g->seq && m->sysid == g->sysid && m->compid == g->compid &&
+               m->msgid == g->msgid && m->ck[0] == g->ck[0] && m->ck[1] == g->ck[1] &&
+               memcmp(_MAV_PAYLOAD(m), _MAV_PAYLOAD(g), n) == 0;
+        /* The signature counts where the verifier reads it: on a whole frame (a signed frame
+         * with a bad checksum is reported before its signature has arrived). */
+        if (same && r == MAVLINK_FRAMING_OK && (m->incompat_flags & MAVLINK_IFLAG_SIGNED) != 0u) {
+            same = memcmp(m->signature, g->signature, MAVLINK_SIGNATURE_BLOCK_LEN) == 0;
+        }
+    }
+    if (!same) {
+        fprintf(stderr, "mav_parse: outcome %u where the generated parser gives %u (msgid %lu)\n",
+                (unsigned)r, (unsigned)ref, (unsigned long)g->msgid);
+        abort();
+    }
+}
+#endif
+
 static void mav_rx(void)
 {
     uint8_t buf[16];
@@ -1212,6 +1262,9 @@ static void mav_rx(void)
         total = (uint16_t)(total + n);
         for (uint16_t i = 0; i < n; i++) {
             uint8_t r = mav_parse(buf[i]);
+#ifdef MAV_PARSE_CHECK
+            mav_parse_check(buf[i], r);
+#endif
             const mavlink_message_t *m = &m_mavlink_buffer[0];
             if (r == MAV_PARSE_DROP) {
                 mav_inc(&mav.stats.rx_errors); /* oversized payload or bad flags */
