@@ -188,26 +188,32 @@ def test_correction_matches_the_atan2_formula(seed):
 
 
 def test_integer_accelerometer_scaling_matches_the_float_one():
-    """acal_apply_q (g Q26, what the correction takes) against acal_apply (m/s^2) for random
+    """acal_apply_q (g Q26, what the correction takes) and acal_apply (its m/s^2 copy) against
+    the float calibration (counts * sign * scale / 4096 - (offset * scale + trim)) for random
     calibrations and counts: within 1e-5 g."""
     import random
 
     rnd = random.Random(11)
     c = ffi.new("acal_coeffs_t *")
     counts = ffi.new("int16_t[3]")
-    ref, got = ffi.new("float[3]"), ffi.new("int32_t[3]")
+    ms2, got = ffi.new("float[3]"), ffi.new("int32_t[3]")
     for _ in range(50):
-        ofs = ffi.new("float[3]", [rnd.uniform(-0.5, 0.5) for _ in range(3)])
-        scl = ffi.new("float[3]", [rnd.uniform(0.8, 1.2) for _ in range(3)])
-        trim = ffi.new("float[2]", [rnd.uniform(-0.3, 0.3) for _ in range(2)])
+        o = [rnd.uniform(-0.5, 0.5) for _ in range(3)]
+        s = [rnd.uniform(0.8, 1.2) for _ in range(3)]
+        t = [rnd.uniform(-0.3, 0.3) for _ in range(2)] + [0.0]
+        ofs, scl, trim = ffi.new("float[3]", o), ffi.new("float[3]", s), ffi.new("float[2]", t[:2])
+        o, s, t = list(ofs), list(scl), list(trim) + [0.0]  # as the firmware holds them
         lib.acal_coeffs(c, ofs, scl, trim)
         for _ in range(20):
             for i in range(3):
                 counts[i] = rnd.randint(-32768, 32767)
-            lib.acal_apply(c, counts, ref)
+            lib.acal_apply(c, counts, ms2)
             lib.acal_apply_q(c, counts, got)
             for i in range(3):
-                assert got[i] / (1 << lib.ATT_ACC_Q) == pytest.approx(ref[i] / G, abs=1e-5)
+                sign = 1.0 if i == 0 else -1.0  # sensor FLU -> body FRD
+                ref = counts[i] * sign * s[i] / 4096.0 - (o[i] * s[i] + t[i])
+                assert got[i] / (1 << lib.ATT_ACC_Q) == pytest.approx(ref, abs=1e-5)
+                assert ms2[i] / G == pytest.approx(ref, abs=1e-5)
 
 
 def test_q15_sin_cos_within_a_unit_on_both_polynomials():

@@ -202,8 +202,6 @@ void acal_coeffs(acal_coeffs_t *c, const float ofs[3], const float scl[3], const
     for (uint8_t i = 0; i < 3; i++) {
         float t = (i < 2) ? trim[i] : 0.0f;
         float sign = (i == 0) ? 1.0f : -1.0f; /* sensor FLU -> body FRD: y and z flip */
-        c->k[i] = sign * scl[i] * (UNITS_G / ACAL_LSB_PER_G);
-        c->c[i] = (ofs[i] * scl[i] + t) * UNITS_G;
         /* 4096 counts per g = 2^12: counts * Q30 / 2^16 = g * 2^26 */
         c->kq[i] = fxq_from_f_r(sign * scl[i] * (4096.0f / ACAL_LSB_PER_G), 30);
         c->cq[i] = fxq_from_f_r(ofs[i] * scl[i] + t, 26);
@@ -217,9 +215,13 @@ void acal_apply_q(const acal_coeffs_t *c, const int16_t counts[3], int32_t out[3
     }
 }
 
+/* The m/s^2 copy from the integer form: no float coefficients kept beside the integers (24 B
+ * of RAM), within 1e-5 g of the float product (tests/test_fw_attitude.py). */
 void acal_apply(const acal_coeffs_t *c, const int16_t counts[3], float out[3])
 {
+    int32_t q[3];
+    acal_apply_q(c, counts, q);
     for (uint8_t i = 0; i < 3; i++) {
-        out[i] = (float)counts[i] * c->k[i] - c->c[i];
+        out[i] = fxq_to_f(q[i], 26) * UNITS_G;
     }
 }

@@ -64,10 +64,8 @@ typedef struct {
 } acal_t;
 
 typedef struct {
-    float k[3]; /* m/s^2 per count, sign of the sensor -> body axis included */
-    float c[3]; /* m/s^2 */
-    int32_t kq[3]; /* the same in integers (acal_apply_q): sign * scale, Q30 */
-    int32_t cq[3]; /* g, Q26 */
+    int32_t kq[3]; /* g per count (sign of the sensor -> body axis included) * 4096, Q30 */
+    int32_t cq[3]; /* g, Q26: counts * kq / 2^16 - cq is g Q26 */
 } acal_coeffs_t;
 
 void acal_start(acal_t *a, uint32_t now_us);
