@@ -4,6 +4,7 @@
 #include <math.h>
 
 #include "flight/units.h"
+#include "hal/hal_rom.h"
 
 #define VERT_ACC_LPF_K 0.33f     /* acc_up_lpf: ~40 ms at 50 Hz (dt / (tau + dt)) */
 #define VERT_BIAS_REST_TAU 1.0f  /* s: at rest the bias settles in seconds */
@@ -11,8 +12,9 @@
 #define VERT_LEARN_VZ 0.6f       /* m/s: ArduPilot learns hover below 60 cm/s climb */
 #define VERT_LEARN_ACC 0.5f      /* m/s^2: and unaccelerated */
 
-/* 1/n for the few sample counts a slow period holds: no division in the loop. */
-static const float vert_inv_n[9] = {0.0f, 1.0f, 0.5f, 1.0f / 3.0f, 0.25f, 0.2f,
+/* 1/n for the few sample counts a slow period holds: no division in the loop (in program
+ * memory: 36 B of SRAM otherwise). */
+static const float vert_inv_n[9] HAL_ROM = {0.0f, 1.0f, 0.5f, 1.0f / 3.0f, 0.25f, 0.2f,
                                     1.0f / 6.0f, 1.0f / 7.0f, 0.125f};
 
 void vert_init(vert_t *v, float hover_seed_us)
@@ -43,7 +45,8 @@ void vert_update(vert_t *v, const float scale[3], const float offset[3], float r
     if (v->n == 0u || !(dt > 0.0f)) {
         return;
     }
-    float k = vert_inv_n[v->n];
+    float k;
+    hal_rom_read(&k, &vert_inv_n[v->n], sizeof(k));
     float f[3];
     for (int i = 0; i < 3; i++) {
         f[i] = (float)v->raw_sum[i] * k * scale[i] - offset[i];
