@@ -71,7 +71,7 @@ static void fc_reset_controllers(void)
 void fc_init(uint32_t now_us)
 {
     memset(&fc, 0, sizeof(fc));
-    fc.now_us = fc.last_tick_us = now_us;
+    fc.now_us = now_us;
     param_set_armed_lock(false); /* boots disarmed */
     param_init_defaults();
     param_store_init();
@@ -639,7 +639,7 @@ bool fc_tick_start(uint32_t now_us)
     fc.sched.imu_reading = fc_imu_read_start();
     FC_STAGE(LOOP);
     fc_param_sync();
-    uint32_t elapsed = now_us - fc.last_tick_us;
+    uint32_t elapsed = now_us - fc.now_us; /* the last tick's start */
     bool first = fc.ticks == 0u;
     /* The attitude filter's step from the real tick, clamped (in integers) so a stall or the
      * first tick cannot kick the filters. */
@@ -657,7 +657,6 @@ bool fc_tick_start(uint32_t now_us)
                                  : (float)frames * ((float)HAL_TICK_US * 1e-6f);
     fc.ctrl_held_frames = (uint8_t)(fc.ctrl_held_frames + ((frames > 25u) ? 25u : frames));
     fc.now_us = now_us;
-    fc.last_tick_us = now_us;
     fc.ticks++;
 
     /* Slow work is spread so no two pieces share a tick: the magnetometer every third tick

@@ -96,11 +96,11 @@ typedef struct {              /* bits: one byte for the five */
     uint8_t imu_reading : 1;  /* this tick's IMU read was started */
     uint8_t acc_due : 1, bat_due : 1, safe_due : 1; /* slow work this tick carries (at most one) */
     uint8_t free_tick : 1;    /* none of it and no magnetometer read: a calibration's step */
+    uint8_t imu_started : 1;  /* the read's transfer is on the bus (fc_imu.c) */
 } fc_sched_t;
 
 typedef struct {
     uint32_t now_us;
-    uint32_t last_tick_us;
     uint32_t dt_us;           /* measured between ticks, clamped (the attitude filter) */
     float ctrl_dt;            /* s, whole frames between ticks (controllers) */
     uint32_t ticks;
@@ -117,7 +117,6 @@ typedef struct {
     mpu_t mpu;
     mpu_status_t imu_status;
     imuh_t imuh;              /* IMU health (fc_imu.c) */
-    bool imu_started;         /* this tick's read was started */
     bool imu_fresh;           /* this tick brought a usable sample */
     uint8_t imu_reported;     /* FC_IMU_REPORTED_* of the present episode */
     uint8_t imu_reinit_stage; /* 0 = none, else a staged re-initialisation runs */

@@ -37,7 +37,7 @@ bool fc_imu_read_start(void)
     if (fc.imu_reinit_stage != 0u || fc.mpu.kind == MPU_KIND_NONE) {
         return false;
     }
-    fc.imu_started = mpu_read_start(&fc.mpu);
+    fc.sched.imu_started = mpu_read_start(&fc.mpu);
     return true;
 }
 
@@ -52,7 +52,7 @@ static void fc_imu_report(uint8_t what)
 
 bool fc_imu_read_finish(uint32_t now_us)
 {
-    bool read_ok = fc.imu_started && mpu_read_finish(&fc.mpu);
+    bool read_ok = fc.sched.imu_started && mpu_read_finish(&fc.mpu);
     bool had_fault = fc.imuh.fault;
     /* the two thresholds in integers, redone only when a parameter changed */
     static uint8_t fail_limit;

@@ -95,7 +95,6 @@ bool imuh_update(imuh_t *h, bool read_ok, const uint8_t *raw, uint32_t now_us, u
         }
     } else {
         h->frozen += (why == IMUH_CAUSE_FROZEN) ? 1u : 0u;
-        h->implausible += (why == IMUH_CAUSE_IMPLAUSIBLE) ? 1u : 0u;
         h->last_cause = why;
         h->good_run = 0;
     }

@@ -106,7 +106,6 @@ offb_result_t offb_accept(offb_t *o, const float q[4], const float rates[3], flo
         }
     }
     if (r != OFFB_OK) {
-        o->refused++;
         return r;
     }
     float w = q[0], x = q[1], y = q[2], z = q[3];
