@@ -198,7 +198,7 @@ def test_degraded_in_flight_keeps_flying_and_says_so():
             b.fw.i2c_fault(0x68, "nack", after=3, count=1)
         b.run(0.004)
         if b.fw.state.imu_fresh:
-            dts.append(b.fw.state.ctrl_dt)
+            dts.append(b.fw.state.ctrl_frames * 0.004)  # the controllers' period, frames
     assert b.fw.armed and b.fw.esc() != (1000, 1000, 1000, 1000)
     ev = b.fw.events()
     degraded = (lib.FC_IMU_REPORTED_DEGRADED << 4) | lib.IMUH_CAUSE_BUS

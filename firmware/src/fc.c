@@ -366,9 +366,9 @@ static float fc_clampf(float v, float lo, float hi)
 /* A degraded IMU delivers a usable sample only every few frames and the controllers then run
  * at that period: loop gain times period must stay well below 2, so proportional and derivative
  * gains shrink with the period (1 up to two frames; 1/8 at one sample in 16). */
-static float fc_gain_scale(void)
+static float fc_gain_scale(float dt)
 {
-    return (fc.ctrl_dt > 0.0081f) ? 0.008f / fc.ctrl_dt : 1.0f;
+    return (dt > 0.0081f) ? 0.008f / dt : 1.0f;
 }
 
 /* The controllers' integer coefficients: the angle loop's and the three rate PIDs'. */
@@ -378,25 +378,25 @@ typedef struct {
     int32_t rate_max; /* ANGLE_RATE_MAX, rad/s Q20 */
 } fc_ctrl_coeffs_t;
 
-/* Rebuilt only when a parameter changed or the control period did (it is a whole number of
- * frames; compared by its bits, no float comparison): rebuilding costs two divisions and a few
- * dozen float operations, ~4,000 AVR cycles. */
+/* Rebuilt only when a parameter changed or the control period did (a whole number of frames):
+ * rebuilding costs two divisions and a few dozen float operations, ~4,000 AVR cycles. */
 static const fc_ctrl_coeffs_t *fc_ctrl_coeffs(void)
 {
     static fc_ctrl_coeffs_t c;
-    static uint32_t dt_done;
+    static uint8_t frames_done;
     bool stale = fc_param_stale_bit(FC_PC_CTRL);
-    if (stale || units_bits(fc.ctrl_dt) != dt_done) {
-        float scale = fc_gain_scale();
+    if (stale || fc.ctrl_frames != frames_done) {
+        float dt = (float)fc.ctrl_frames * ((float)HAL_TICK_US * 1e-6f);
+        float scale = fc_gain_scale(dt);
         for (int i = 0; i < 3; i++) {
             pid_gains_t g = fc_rate_gains(i);
             g.kp *= scale;
             g.kd *= scale;
-            pid_coeffs(&c.rate[i], &g, fc.ctrl_dt, fc_p(P_RATE_D_LPF));
+            pid_coeffs(&c.rate[i], &g, dt, fc_p(P_RATE_D_LPF));
         }
         c.kp_angle = fxq_coef(fc_p(P_ANGLE_P) * scale, 9);
         c.rate_max = fxq_from_f_r(fc_p(P_ANGLE_RATE_MAX) * UNITS_DEG2RAD, FXQ_RATE_Q);
-        dt_done = units_bits(fc.ctrl_dt);
+        frames_done = fc.ctrl_frames;
     }
     return &c;
 }
@@ -652,9 +652,7 @@ bool fc_tick_start(uint32_t now_us)
     uint32_t frames = (first || elapsed < HAL_TICK_US * 3u / 2u)
                           ? 1u
                           : (elapsed + HAL_TICK_US / 2u) / HAL_TICK_US;
-    fc.ctrl_dt = (frames == 1u) ? (float)HAL_TICK_US * 1e-6f
-                 : (frames > 5u) ? 0.02f
-                                 : (float)frames * ((float)HAL_TICK_US * 1e-6f);
+    fc.ctrl_frames = (uint8_t)((frames > 5u) ? 5u : frames);
     fc.ctrl_held_frames = (uint8_t)(fc.ctrl_held_frames + ((frames > 25u) ? 25u : frames));
     fc.now_us = now_us;
     fc.ticks++;
@@ -859,7 +857,7 @@ void fc_tick_core(uint32_t now_us)
             if (fc.ctrl_held_frames > 1u) { /* reads were missed: the period since the last run */
                 uint8_t n = (fc.ctrl_held_frames > FC_IMU_GAP_MAX_FRAMES) ? FC_IMU_GAP_MAX_FRAMES
                                                                          : fc.ctrl_held_frames;
-                fc.ctrl_dt = (float)n * ((float)HAL_TICK_US * 1e-6f);
+                fc.ctrl_frames = n;
             }
             fc.ctrl_held_frames = 0;
             fc_control();

@@ -102,7 +102,6 @@ typedef struct {              /* bits: one byte for the five */
 typedef struct {
     uint32_t now_us;
     uint32_t dt_us;           /* measured between ticks, clamped (the attitude filter) */
-    float ctrl_dt;            /* s, whole frames between ticks (controllers) */
     uint32_t ticks;
     fc_sched_t sched;
 
@@ -128,6 +127,7 @@ typedef struct {
     int32_t trim_sum[3];      /* sums of the integrators, us Q16 (flight/pid.h) */
     uint8_t trim_n;
     uint8_t ctrl_held_frames; /* frames since the controllers last ran */
+    uint8_t ctrl_frames;      /* the controllers' period in whole frames (1..16) */
     att_t att;
     bat_t bat;
     arm_t arm;
