@@ -1,5 +1,5 @@
-/* fc_cache.h - the flight core's parameter-cache check, inline (fc.c, fc_imu.c only: an
- * internal header, not part of the SIL's cdef). */
+/* fc_cache.h - the flight core's parameter-cache check, inline (fc.c, fc_imu.c, fc_safety.c
+ * only: an internal header, not part of the SIL's cdef). */
 #ifndef FC_CACHE_H
 #define FC_CACHE_H
 

@@ -6,6 +6,8 @@
 #endif
 #include "fc_safety.h"
 
+#include "fc_cache.h"
+
 #include <math.h>
 #include <stddef.h>
 
@@ -33,12 +35,14 @@ static const uint8_t fcs_copies[][2] HAL_ROM = {
 };
 #undef FCS_COPY
 
-/* Divisions and trigonometry happen here, once per parameter change, not in the loop. */
+/* Divisions and trigonometry happen here, once per parameter change, not in the loop. The
+ * core's entries call it (a tick part, a command) after their generation snapshot
+ * (fc_cache.h): the unchanged case is a compare inline, no call. */
 const fc_safety_cfg_t *fc_safety_config(void)
 {
     static fc_safety_cfg_t c;
     static param_cache_t cache;
-    if (!param_cache_stale(&cache, false)) {
+    if (!fc_param_stale(&cache, false)) {
         return &c;
     }
     float *w = (float *)(void *)&c;
@@ -121,7 +125,7 @@ static const bat_config_q_t *fcs_bat_config(void)
 {
     static bat_config_q_t q;
     static param_cache_t cache;
-    if (param_cache_stale(&cache, false)) {
+    if (fc_param_stale(&cache, false)) {
         bat_config_t b = {fcs_p(P_BAT_SCALE), fcs_p(P_BAT_LPF), fcs_p(P_BAT_LOW),
                           fcs_p(P_BAT_CRIT), fcs_p(P_BAT_HYST), fcs_p(P_BAT_TIME)};
         bat_config_q(&q, &b);
