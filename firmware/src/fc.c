@@ -552,7 +552,8 @@ static void fc_update_trim(void)
     }
     if (++fc.trim_n >= 64u) {
         for (int i = 0; i < 3; i++) {
-            fc.trim[i] = fxq_to_f(fc.trim_sum[i], PID_INT_Q + 6); /* mean of 64 */
+            /* mean of 64, as the blind descent's Q4 commands */
+            fc.trim_q4[i] = (int16_t)fc_q4(fxq_to_f(fc.trim_sum[i], PID_INT_Q + 6));
             fc.trim_sum[i] = 0;
         }
         fc.trim_n = 0;
@@ -850,7 +851,7 @@ void fc_tick_core(uint32_t now_us)
      * missed read holds the pulses instead of feeding the PID a stale gyro. */
     if (ARM_IS_ARMED(&fc.arm) && fc.imu_blind) {
         /* No attitude at all: hold the integrators' trims and sink (fc_imu.c). */
-        int32_t trim_q[3] = {fc_q4(fc.trim[0]), fc_q4(fc.trim[1]), fc_q4(fc.trim[2])};
+        int32_t trim_q[3] = {fc.trim_q4[0], fc.trim_q4[1], fc.trim_q4[2]};
         fc_output(fc_q4(fc.imu_blind_thr), trim_q);
     } else if (ARM_IS_ARMED(&fc.arm)) {
         if (fc.imu_fresh) {

@@ -123,7 +123,8 @@ typedef struct {
     bool imu_blind;           /* blind descent (frozen or implausible data in flight) */
     uint32_t imu_blind_since_us;
     float imu_blind_thr;      /* us, collective of the blind descent */
-    float trim[3];            /* us, rate integrators averaged over ~1.3 s (held when blind) */
+    int16_t trim_q4[3];       /* us Q4, rate integrators averaged over ~1.3 s (held when blind;
+                               * |RATE_I_MAX| <= 400 us fits) */
     int32_t trim_sum[3];      /* sums of the integrators, us Q16 (flight/pid.h) */
     uint8_t trim_n;
     uint8_t ctrl_held_frames; /* frames since the controllers last ran */
