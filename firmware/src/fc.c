@@ -1,4 +1,9 @@
 /* fc.c - the flight core, a tick in two parts (fc.h): sensors, estimate, arming, control, ESCs. */
+/* AVR: without global common-subexpression elimination this file is ~250 B smaller (measured;
+ * the hover's mean pays ~70 cycles, in fc_output and fc_tick_start: flash is the scarcer). */
+#if defined(__AVR__)
+#pragma GCC optimize("no-gcse")
+#endif
 #include "fc.h"
 
 #include <math.h>
