@@ -1,4 +1,8 @@
 /* mpu.c - MPU6050 / MPU9250 and AK8963 driver. */
+/* AVR: the Chaitin-Briggs register allocator gives this file smaller code (measured: 60 B). */
+#if defined(__AVR__)
+#pragma GCC optimize("ira-algorithm=CB")
+#endif
 #include "drivers/mpu.h"
 
 #include <string.h>

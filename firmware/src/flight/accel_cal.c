@@ -1,4 +1,9 @@
 /* accel_cal.c - six-position accelerometer calibration (see accel_cal.h). */
+/* AVR: without temporary expression replacement this file is smaller (measured: 26 B; the
+ * calibration and the coefficients are parameter-time code). */
+#if defined(__AVR__)
+#pragma GCC optimize("no-tree-ter")
+#endif
 #include "flight/accel_cal.h"
 
 #include <math.h>
