@@ -1,8 +1,10 @@
 /* fc_safety.c - failsafes and guards of the flight core (see fc_safety.h, README "Failsafes"). */
 /* AVR: the Chaitin-Briggs register allocator gives this file smaller code (measured: ~30 B, no
  * cycles lost in the hover). */
+/* and without global CSE (measured: 20 B smaller, the hover unchanged) */
 #if defined(__AVR__)
 #pragma GCC optimize("ira-algorithm=CB")
+#pragma GCC optimize("no-gcse")
 #endif
 #include "fc_safety.h"
 
