@@ -1,4 +1,9 @@
 /* vertical.c - vertical acceleration, leaky vertical speed, hover-throttle learning. */
+/* AVR: without TER (temporary expression replacement) this file is smaller (measured: 22 B;
+ * the hover unchanged). */
+#if defined(__AVR__)
+#pragma GCC optimize("no-tree-ter")
+#endif
 #include "flight/vertical.h"
 
 #include <math.h>
