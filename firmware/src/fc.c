@@ -1,8 +1,10 @@
 /* fc.c - the flight core, a tick in two parts (fc.h): sensors, estimate, arming, control, ESCs. */
 /* AVR: without global common-subexpression elimination this file is ~250 B smaller (measured;
- * the hover's mean pays ~70 cycles, in fc_output and fc_tick_start: flash is the scarcer). */
+ * the hover's mean pays ~70 cycles, in fc_output and fc_tick_start: flash is the scarcer), and
+ * without the loop-count canonicalisation 34 B more (no cycles). */
 #if defined(__AVR__)
 #pragma GCC optimize("no-gcse")
+#pragma GCC optimize("no-tree-loop-ivcanon")
 #endif
 #include "fc.h"
 
