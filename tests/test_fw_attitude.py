@@ -200,9 +200,9 @@ def test_integer_accelerometer_scaling_matches_the_float_one():
     for _ in range(50):
         o = [rnd.uniform(-0.5, 0.5) for _ in range(3)]
         s = [rnd.uniform(0.8, 1.2) for _ in range(3)]
-        t = [rnd.uniform(-0.3, 0.3) for _ in range(2)] + [0.0]
-        ofs, scl, trim = ffi.new("float[3]", o), ffi.new("float[3]", s), ffi.new("float[2]", t[:2])
-        o, s, t = list(ofs), list(scl), list(trim) + [0.0]  # as the firmware holds them
+        t = [rnd.uniform(-0.3, 0.3) for _ in range(2)]
+        ofs, scl, trim = ffi.new("float[3]", o), ffi.new("float[3]", s), ffi.new("float[2]", t)
+        o, s, t = list(ofs), list(scl), [*trim, 0.0]  # as the firmware holds them
         lib.acal_coeffs(c, ofs, scl, trim)
         for _ in range(20):
             for i in range(3):
