@@ -263,6 +263,14 @@ bool mpu_read(mpu_t *m)
     return mpu_read_start(m) && mpu_read_finish(m);
 }
 
+/* Saturating: the status only asks whether there was any (no wrap back to none). */
+static void mpu_mag_error(mpu_t *m)
+{
+    if (m->mag_errors != UINT8_MAX) {
+        m->mag_errors++;
+    }
+}
+
 bool mpu_read_mag_start(mpu_t *m)
 {
     m->mag_fresh = false;
@@ -271,7 +279,7 @@ bool mpu_read_mag_start(mpu_t *m)
     }
     /* ST1, six data bytes, ST2 in one transfer: reading ST2 releases the data registers. */
     if (hal_i2c_read_start(MPU_AK8963_ADDR, AK_ST1, m->xfer, 8) != HAL_I2C_OK) {
-        m->mag_errors++;
+        mpu_mag_error(m);
         return false;
     }
     m->pending = MPU_PENDING_MAG;
@@ -285,7 +293,7 @@ bool mpu_read_mag_finish(mpu_t *m)
     }
     m->pending = MPU_PENDING_NONE;
     if (mpu_wait() != HAL_I2C_OK) {
-        m->mag_errors++;
+        mpu_mag_error(m);
         return false;
     }
     const uint8_t *b = m->xfer;

@@ -56,8 +56,8 @@ typedef struct {
     uint8_t consecutive_errors;
     uint32_t reads;
     uint32_t errors;       /* failed bus transactions of any kind */
-    uint32_t mag_errors;
-    uint32_t mag_overflows;/* AK8963 HOFL: field beyond range, sample dropped */
+    uint8_t mag_errors;    /* failed magnetometer transfers, saturating (status: any at all) */
+    uint16_t mag_overflows;/* AK8963 HOFL: field beyond range, sample dropped (tests) */
     uint8_t xfer[14];      /* bus buffer of a started read */
     uint8_t pending;       /* MPU_PENDING_* of the started read, 0 if none */
     uint8_t setup_stage;   /* MPU_SETUP_* of a staged (re-)initialisation */

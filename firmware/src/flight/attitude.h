@@ -17,7 +17,7 @@ typedef struct {
                                      * (32767 = 1; the heading reuses them) */
     int16_t inv_cp_q;               /* 1/cp Q14, the last one (0 = none yet) */
     bool acc_used;          /* the last update applied the accelerometer correction */
-    uint32_t acc_rejected; /* updates where |a| was outside the 1 g window */
+    uint16_t acc_rejected; /* updates where |a| was outside the 1 g window (tests) */
 } att_t;
 
 enum {

@@ -48,7 +48,7 @@ typedef struct {
     bool fault;             /* latched: DEGRADED or LOST was reached */
     bool rearmed;           /* the chip was re-initialised: good data may clear the fault */
     uint16_t good_run;      /* usable samples in a row */
-    uint32_t frozen;        /* frozen samples seen (tests) */
+    uint16_t frozen;        /* frozen samples seen (tests) */
 } imuh_t;
 
 void imuh_init(imuh_t *h, uint32_t now_us);
