@@ -25,7 +25,7 @@ typedef struct {
     bool aligned;       /* yaw was set from the magnetometer since the last reset */
     bool used;          /* the last sample corrected yaw */
     uint32_t accepted;  /* samples that corrected yaw */
-    uint32_t rejected;  /* samples refused (field strength or geometry) */
+    uint16_t rejected;  /* samples refused (field strength or geometry; tests) */
 } hdg_t;
 
 typedef struct {

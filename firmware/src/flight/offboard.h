@@ -73,7 +73,7 @@ typedef struct {
     uint8_t type_mask;      /* as received */
     bool have;              /* a setpoint was accepted since offb_enter() */
     uint32_t last_us;       /* when the last setpoint was accepted (or offboard entered) */
-    uint32_t accepted;      /* setpoints taken (tests, the lab) */
+    uint16_t accepted;      /* setpoints taken (tests, the lab) */
     uint8_t owner;          /* sysid that entered offboard: only its setpoints are taken */
     bool hb_seen;           /* the owner's HEARTBEAT arrived since entry: its watchdog runs */
     uint32_t hb_us;
