@@ -443,7 +443,7 @@ static int32_t fc_q4(float us)
 }
 
 typedef struct {
-    int32_t idle, max, limit; /* ESC_IDLE, ESC_MAX, ESC_LIMIT in 1/16 us */
+    int16_t idle, max, limit; /* ESC_IDLE, ESC_MAX, ESC_LIMIT in 1/16 us (<= 2000 us: 16 bits) */
     mix_frame_t frame;
 } fc_mix_limits_t;
 
@@ -452,9 +452,9 @@ static const fc_mix_limits_t *fc_mix_limits(void)
 {
     static fc_mix_limits_t m;
     if (fc_param_stale_bit(FC_PC_MIX)) {
-        m.idle = fc_q4(fc_p(P_ESC_IDLE));
-        m.max = fc_q4(fc_p(P_ESC_MAX));
-        m.limit = fc_q4(fc_p(P_ESC_LIMIT));
+        m.idle = (int16_t)fc_q4(fc_p(P_ESC_IDLE));
+        m.max = (int16_t)fc_q4(fc_p(P_ESC_MAX));
+        m.limit = (int16_t)fc_q4(fc_p(P_ESC_LIMIT));
         m.frame = (fc_p(P_FRAME) >= 0.5f) ? MIX_FRAME_PLUS : MIX_FRAME_X;
     }
     return &m;
