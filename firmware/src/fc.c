@@ -262,7 +262,7 @@ typedef struct {
     int32_t k_yaw;     /* rad/s Q20 per us Q4, times 2^14 */
     int32_t max_angle; /* rad Q26 */
     int32_t max_yaw;   /* rad/s Q20 */
-    int32_t thr_max_q4;
+    int16_t thr_max_q4; /* THR_MAX <= 2000 us: 16 bits */
 } fc_stick_scale_t;
 
 static const fc_stick_scale_t *fc_stick_scale(void)
@@ -278,7 +278,7 @@ static const fc_stick_scale_t *fc_stick_scale(void)
         k.k_yaw = fxq_from_f_r(max_yaw / span_q4, FXQ_RATE_Q + 14);
         k.max_angle = fxq_from_f_r(max_angle, FXQ_ANG_Q);
         k.max_yaw = fxq_from_f_r(max_yaw, FXQ_RATE_Q);
-        k.thr_max_q4 = fxq_from_f_r(fc_p(P_THR_MAX), MIX_Q_SHIFT);
+        k.thr_max_q4 = (int16_t)fxq_from_f_r(fc_p(P_THR_MAX), MIX_Q_SHIFT);
     }
     return &k;
 }
