@@ -1,4 +1,11 @@
 /* fc.c - the flight core, a tick in two parts (fc.h): sensors, estimate, arming, control, ESCs. */
+/* AVR: without global common-subexpression elimination this file is ~250 B smaller (measured;
+ * the hover's mean pays ~70 cycles, in fc_output and fc_tick_start: flash is the scarcer), and
+ * without the loop-count canonicalisation 34 B more (no cycles). */
+#if defined(__AVR__)
+#pragma GCC optimize("no-gcse")
+#pragma GCC optimize("no-tree-loop-ivcanon")
+#endif
 #include "fc.h"
 
 #include <math.h>
@@ -71,7 +78,7 @@ static void fc_reset_controllers(void)
 void fc_init(uint32_t now_us)
 {
     memset(&fc, 0, sizeof(fc));
-    fc.now_us = fc.last_tick_us = now_us;
+    fc.now_us = now_us;
     param_set_armed_lock(false); /* boots disarmed */
     param_init_defaults();
     param_store_init();
@@ -255,7 +262,7 @@ typedef struct {
     int32_t k_yaw;     /* rad/s Q20 per us Q4, times 2^14 */
     int32_t max_angle; /* rad Q26 */
     int32_t max_yaw;   /* rad/s Q20 */
-    int32_t thr_max_q4;
+    int16_t thr_max_q4; /* THR_MAX <= 2000 us: 16 bits */
 } fc_stick_scale_t;
 
 static const fc_stick_scale_t *fc_stick_scale(void)
@@ -271,7 +278,7 @@ static const fc_stick_scale_t *fc_stick_scale(void)
         k.k_yaw = fxq_from_f_r(max_yaw / span_q4, FXQ_RATE_Q + 14);
         k.max_angle = fxq_from_f_r(max_angle, FXQ_ANG_Q);
         k.max_yaw = fxq_from_f_r(max_yaw, FXQ_RATE_Q);
-        k.thr_max_q4 = fxq_from_f_r(fc_p(P_THR_MAX), MIX_Q_SHIFT);
+        k.thr_max_q4 = (int16_t)fxq_from_f_r(fc_p(P_THR_MAX), MIX_Q_SHIFT);
     }
     return &k;
 }
@@ -366,9 +373,9 @@ static float fc_clampf(float v, float lo, float hi)
 /* A degraded IMU delivers a usable sample only every few frames and the controllers then run
  * at that period: loop gain times period must stay well below 2, so proportional and derivative
  * gains shrink with the period (1 up to two frames; 1/8 at one sample in 16). */
-static float fc_gain_scale(void)
+static float fc_gain_scale(float dt)
 {
-    return (fc.ctrl_dt > 0.0081f) ? 0.008f / fc.ctrl_dt : 1.0f;
+    return (dt > 0.0081f) ? 0.008f / dt : 1.0f;
 }
 
 /* The controllers' integer coefficients: the angle loop's and the three rate PIDs'. */
@@ -378,25 +385,25 @@ typedef struct {
     int32_t rate_max; /* ANGLE_RATE_MAX, rad/s Q20 */
 } fc_ctrl_coeffs_t;
 
-/* Rebuilt only when a parameter changed or the control period did (it is a whole number of
- * frames; compared by its bits, no float comparison): rebuilding costs two divisions and a few
- * dozen float operations, ~4,000 AVR cycles. */
+/* Rebuilt only when a parameter changed or the control period did (a whole number of frames):
+ * rebuilding costs two divisions and a few dozen float operations, ~4,000 AVR cycles. */
 static const fc_ctrl_coeffs_t *fc_ctrl_coeffs(void)
 {
     static fc_ctrl_coeffs_t c;
-    static uint32_t dt_done;
+    static uint8_t frames_done;
     bool stale = fc_param_stale_bit(FC_PC_CTRL);
-    if (stale || units_bits(fc.ctrl_dt) != dt_done) {
-        float scale = fc_gain_scale();
+    if (stale || fc.ctrl_frames != frames_done) {
+        float dt = (float)fc.ctrl_frames * ((float)HAL_TICK_US * 1e-6f);
+        float scale = fc_gain_scale(dt);
         for (int i = 0; i < 3; i++) {
             pid_gains_t g = fc_rate_gains(i);
             g.kp *= scale;
             g.kd *= scale;
-            pid_coeffs(&c.rate[i], &g, fc.ctrl_dt, fc_p(P_RATE_D_LPF));
+            pid_coeffs(&c.rate[i], &g, dt, fc_p(P_RATE_D_LPF));
         }
         c.kp_angle = fxq_coef(fc_p(P_ANGLE_P) * scale, 9);
         c.rate_max = fxq_from_f_r(fc_p(P_ANGLE_RATE_MAX) * UNITS_DEG2RAD, FXQ_RATE_Q);
-        dt_done = units_bits(fc.ctrl_dt);
+        frames_done = fc.ctrl_frames;
     }
     return &c;
 }
@@ -436,7 +443,7 @@ static int32_t fc_q4(float us)
 }
 
 typedef struct {
-    int32_t idle, max, limit; /* ESC_IDLE, ESC_MAX, ESC_LIMIT in 1/16 us */
+    int16_t idle, max, limit; /* ESC_IDLE, ESC_MAX, ESC_LIMIT in 1/16 us (<= 2000 us: 16 bits) */
     mix_frame_t frame;
 } fc_mix_limits_t;
 
@@ -445,9 +452,9 @@ static const fc_mix_limits_t *fc_mix_limits(void)
 {
     static fc_mix_limits_t m;
     if (fc_param_stale_bit(FC_PC_MIX)) {
-        m.idle = fc_q4(fc_p(P_ESC_IDLE));
-        m.max = fc_q4(fc_p(P_ESC_MAX));
-        m.limit = fc_q4(fc_p(P_ESC_LIMIT));
+        m.idle = (int16_t)fc_q4(fc_p(P_ESC_IDLE));
+        m.max = (int16_t)fc_q4(fc_p(P_ESC_MAX));
+        m.limit = (int16_t)fc_q4(fc_p(P_ESC_LIMIT));
         m.frame = (fc_p(P_FRAME) >= 0.5f) ? MIX_FRAME_PLUS : MIX_FRAME_X;
     }
     return &m;
@@ -552,7 +559,8 @@ static void fc_update_trim(void)
     }
     if (++fc.trim_n >= 64u) {
         for (int i = 0; i < 3; i++) {
-            fc.trim[i] = fxq_to_f(fc.trim_sum[i], PID_INT_Q + 6); /* mean of 64 */
+            /* mean of 64, as the blind descent's Q4 commands */
+            fc.trim_q4[i] = (int16_t)fc_q4(fxq_to_f(fc.trim_sum[i], PID_INT_Q + 6));
             fc.trim_sum[i] = 0;
         }
         fc.trim_n = 0;
@@ -639,7 +647,7 @@ bool fc_tick_start(uint32_t now_us)
     fc.sched.imu_reading = fc_imu_read_start();
     FC_STAGE(LOOP);
     fc_param_sync();
-    uint32_t elapsed = now_us - fc.last_tick_us;
+    uint32_t elapsed = now_us - fc.now_us; /* the last tick's start */
     bool first = fc.ticks == 0u;
     /* The attitude filter's step from the real tick, clamped (in integers) so a stall or the
      * first tick cannot kick the filters. */
@@ -652,12 +660,9 @@ bool fc_tick_start(uint32_t now_us)
     uint32_t frames = (first || elapsed < HAL_TICK_US * 3u / 2u)
                           ? 1u
                           : (elapsed + HAL_TICK_US / 2u) / HAL_TICK_US;
-    fc.ctrl_dt = (frames == 1u) ? (float)HAL_TICK_US * 1e-6f
-                 : (frames > 5u) ? 0.02f
-                                 : (float)frames * ((float)HAL_TICK_US * 1e-6f);
+    fc.ctrl_frames = (uint8_t)((frames > 5u) ? 5u : frames);
     fc.ctrl_held_frames = (uint8_t)(fc.ctrl_held_frames + ((frames > 25u) ? 25u : frames));
     fc.now_us = now_us;
-    fc.last_tick_us = now_us;
     fc.ticks++;
 
     /* Slow work is spread so no two pieces share a tick: the magnetometer every third tick
@@ -853,14 +858,14 @@ void fc_tick_core(uint32_t now_us)
      * missed read holds the pulses instead of feeding the PID a stale gyro. */
     if (ARM_IS_ARMED(&fc.arm) && fc.imu_blind) {
         /* No attitude at all: hold the integrators' trims and sink (fc_imu.c). */
-        int32_t trim_q[3] = {fc_q4(fc.trim[0]), fc_q4(fc.trim[1]), fc_q4(fc.trim[2])};
+        int32_t trim_q[3] = {fc.trim_q4[0], fc.trim_q4[1], fc.trim_q4[2]};
         fc_output(fc_q4(fc.imu_blind_thr), trim_q);
     } else if (ARM_IS_ARMED(&fc.arm)) {
         if (fc.imu_fresh) {
             if (fc.ctrl_held_frames > 1u) { /* reads were missed: the period since the last run */
                 uint8_t n = (fc.ctrl_held_frames > FC_IMU_GAP_MAX_FRAMES) ? FC_IMU_GAP_MAX_FRAMES
                                                                          : fc.ctrl_held_frames;
-                fc.ctrl_dt = (float)n * ((float)HAL_TICK_US * 1e-6f);
+                fc.ctrl_frames = n;
             }
             fc.ctrl_held_frames = 0;
             fc_control();
