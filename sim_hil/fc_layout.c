@@ -23,7 +23,7 @@ void fc_layout(void)
     F("overruns", overruns);
     F("busy_last", busy_last);
     F("busy_max", busy_max);
-    F("busy_mean", busy_mean);
+    F("busy_acc", busy_acc);
     F("rc", rc);
     F("rc.width_us", rc.width_us);
     F("rc.last_valid_us", rc.last_valid_us);
@@ -60,8 +60,6 @@ void fc_layout(void)
     F("mpu.consecutive_errors", mpu.consecutive_errors);
     F("mpu.healthy", mpu.healthy);
     F("fs.phase", fs.phase);
-    F("gyro", gyro);
-    F("acc", acc);
 #if FC_ONBOARD_MAGCAL
     F("compass.cal_run.state", compass.cal_run.state);
     F("compass.cal_run.n", compass.cal_run.n);

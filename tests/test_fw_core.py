@@ -57,7 +57,7 @@ def test_gyro_bias_estimated():
     bias = [math.degrees(x / 2**20) for x in b.fw.state.gyro_bias_q]  # rad/s Q20
     # Sensor FLU -> body FRD: y and z flip sign.
     assert bias == pytest.approx([131 / 65.5, 65 / 65.5, -33 / 65.5], abs=1e-3)
-    assert all(abs(g) < 1e-6 for g in b.fw.state.gyro)
+    assert all(abs(g / 2**20) < 1e-6 for g in b.fw.state.gyro_q)
 
 
 def test_gyro_calibration_restarts_when_board_moves():
@@ -249,4 +249,4 @@ def test_loop_statistics():
     lib.fc_loop_record(9000, 3)
     s = b.fw.state
     assert s.overruns == 2 and s.busy_max == 9000 and s.busy_last == 9000
-    assert 0 < s.busy_mean < 9000
+    assert 0 < lib.fc_busy_mean() < 9000

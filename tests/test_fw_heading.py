@@ -127,6 +127,6 @@ def test_integer_compass_scaling_matches_the_float_calibration():
                 size = math.sqrt(sum(x * x for x in want))
                 for i in range(3):
                     assert c.cal_q[i] / 8192 == pytest.approx(want[i], abs=0.02 + 1e-4 * size)
-                    assert c.cal[i] == pytest.approx(c.cal_q[i] / 8192, abs=1e-3)
+                    assert lib.compass_cal_mg(c, i) == pytest.approx(c.cal_q[i] / 8192, abs=1e-3)
     finally:
         lib.param_init_defaults()

@@ -336,7 +336,8 @@ def test_accelcal_six_positions_recover_offset_and_scale(gcs: SetupGcs, answer, 
     # now reads 1 g straight down
     gcs.fw.set_imu_bytes(imu_bytes((0, 0, -1), tilt))
     gcs.run(0.1)
-    acc = list(gcs.fw.state.acc)
+    acc = ffi.new("float[3]")
+    lib.fc_acc_mps2(acc)
     assert acc[0] == pytest.approx(0, abs=0.03) and acc[1] == pytest.approx(0, abs=0.03)
     assert acc[2] == pytest.approx(9.80665 * placed((0, 0, -1), tilt)[2], abs=0.03)
     # saved: a reboot keeps them

@@ -122,8 +122,8 @@ void fc_setup_hooks(const fc_setup_hooks_t *hooks)
 }
 
 /* The accelerometer's calibration as coefficients: the correction takes its counts in integers
- * (g Q26, acal_apply_q) on its tick; the m/s^2 copy (fc.acc) is made for a calibration and on
- * one tick of five for telemetry. */
+ * (g Q26, acal_apply_q) on its tick; the m/s^2 form (fc_acc_mps2) is made for a calibration
+ * step and when telemetry reads it. */
 static const acal_coeffs_t *fc_acc_coeffs(void)
 {
     /* six-position calibration and level trims folded into k * counts - c (accel_cal.h);
@@ -137,19 +137,28 @@ static const acal_coeffs_t *fc_acc_coeffs(void)
     return &acc_k;
 }
 
-/* Float copies of the loop's integers that only telemetry reads (its fastest stream is 50 Hz)
- * are refreshed on one tick of five, not the accelerometer correction's (three conversions,
- * ~350 AVR cycles). */
+/* The float copy of the rate setpoint that only telemetry reads (its fastest stream is 50 Hz)
+ * is refreshed on one tick of five, not the accelerometer correction's (three conversions). */
 static bool fc_copy_tick(void)
 {
     return fc.acc_phase == 1u;
 }
 
-static void fc_gyro_float(void)
+void fc_gyro_rads(float out[3])
 {
     for (int i = 0; i < 3; i++) {
-        fc.gyro[i] = fxq_to_f(fc.gyro_q[i], FXQ_RATE_Q);
+        out[i] = fxq_to_f(fc.gyro_q[i], FXQ_RATE_Q);
     }
+}
+
+void fc_acc_mps2(float out[3])
+{
+    acal_apply(fc_acc_coeffs(), fc.mpu.accel, out);
+}
+
+float fc_busy_mean(void)
+{
+    return ldexpf((float)fc.busy_acc, -6);
 }
 
 /* cos(ATT_ACC_TILT), recomputed only when the parameter changes (cosf: ~2000 AVR cycles). */
@@ -182,9 +191,11 @@ static void fc_calibration_step(uint32_t now_us)
             return;
         }
     }
+    float acc[3];
+    fc_acc_mps2(acc);
     for (int i = 0; i < 3; i++) {
         fc.cal_sum[i] += gyro_raw[i];
-        fc.cal_acc_sum[i] += fc.acc[i];
+        fc.cal_acc_sum[i] += acc[i];
     }
     fc.cal_n++;
     float elapsed = (float)(uint32_t)(now_us - fc.cal_start_us) * 1e-6f;
@@ -731,7 +742,6 @@ static __attribute__((noinline)) void fc_slow_work(void)
     if (fc.sched.safe_due) {
         FC_STAGE(SLOW);
         att_float_trig(&fc.att); /* cos_tilt and the rates for the checks */
-        fc_gyro_float();
         fc_safety_step(&fc, (float)fc.safe_dt_us * 1e-6f);
         fc.safe_phase = 0;
         fc.safe_dt_us = 0;
@@ -791,12 +801,6 @@ void fc_tick_core(uint32_t now_us)
         /* Sensor axes (FLU) -> body FRD (docs/conventions.md): the gyro in integers every
          * tick (sensors/imu_scale.h), bias removed. */
         imus_gyro_q(fc.mpu.gyro, fc.gyro_bias_q, fc.gyro_q);
-        if (fc.calibrating || fc_copy_tick()) {
-            acal_apply(fc_acc_coeffs(), fc.mpu.accel, fc.acc);
-        }
-        if (fc_copy_tick()) {
-            fc_gyro_float();
-        }
         FC_STAGE(ESTIMATE);
         if (fc.calibrating) {
             fc_calibration_step(now_us);
@@ -909,9 +913,6 @@ void fc_loop_record(uint16_t busy_ticks, uint8_t frames)
      * six-step shift loop) */
     uint32_t a = fc.busy_acc;
     fc.busy_acc = a + (uint32_t)busy_ticks - ((a >> 8) * 4u + ((uint8_t)a >> 6));
-    if ((fc.ticks & 15u) == 0u) {
-        fc.busy_mean = ldexpf((float)fc.busy_acc, -6);
-    }
 }
 
 /* The commands' entry (not the tick's): the generation check out of line. */

@@ -108,8 +108,7 @@ typedef struct {
     /* loop timing, recorded by the entry point (0.5 us timer ticks) */
     uint32_t overruns;
     uint16_t busy_last, busy_max;
-    float busy_mean;
-    uint32_t busy_acc;        /* busy_mean * 64, the integer the loop updates */
+    uint32_t busy_acc;        /* the mean busy time * 64 (exponential, ~64 ticks) */
 
     rc_t rc;
     uint16_t rc_mapped[RCMAP_CHANNELS]; /* stick widths after rx/rc_map.h, per tick */
@@ -142,8 +141,6 @@ typedef struct {
     /* sensors in body FRD: the loop's integers and float copies in SI units */
     int32_t gyro_q[3];   /* rad/s Q20 (flight/fxq.h), bias removed: what the loop uses */
     int32_t gyro_bias_q[3]; /* rad/s Q20, the gyro calibration's mean */
-    float gyro[3];       /* rad/s, bias removed (copy of gyro_q for telemetry) */
-    float acc[3];        /* m/s^2 specific force, trimmed (refreshed when the loop needs it) */
     compass_t compass;   /* magnetometer: calibration, heading, on-board calibration */
 
     /* gyro calibration */
@@ -201,6 +198,12 @@ bool fc_tick_start(uint32_t now_us);
 void fc_tick_core(uint32_t now_us);
 /* Called by the entry point after each tick with the busy time and frames elapsed. */
 void fc_loop_record(uint16_t busy_ticks, uint8_t frames);
+/* Telemetry's float forms of the loop's integers, converted when read (the loop keeps none):
+ * the gyro in rad/s (body FRD, bias removed), the accelerometer in m/s^2 (trimmed) and the
+ * mean busy time in timer ticks. */
+void fc_gyro_rads(float out[3]);
+void fc_acc_mps2(float out[3]);
+float fc_busy_mean(void);
 const fc_t *fc_state(void);
 /* The magnetometer, for the calibration protocol (telemetry/mav_magcal.c). */
 compass_t *fc_compass(void);

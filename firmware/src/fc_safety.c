@@ -13,6 +13,7 @@
 #include <math.h>
 #include <stddef.h>
 
+#include "flight/fxq.h"
 #include "flight/units.h"
 #include "hal/hal.h"
 #include "hal/hal_rom.h"
@@ -81,13 +82,16 @@ float fc_safety_floor_us(const fc_t *f)
     return f->vert.hover_us - fcs_p(P_LAND_FLOOR);
 }
 
-static float fcs_max_rate(const float g[3])
+/* The largest body rate in rad/s, from the gyro's integers (the float of the largest |q| is
+ * the largest float: the conversion is monotonic and symmetric). */
+static float fcs_max_rate(const int32_t g[3])
 {
-    float m = fabsf(g[0]);
-    float y = fabsf(g[1]);
-    float z = fabsf(g[2]);
-    m = (y > m) ? y : m;
-    return (z > m) ? z : m;
+    int32_t m = 0;
+    for (uint8_t i = 0; i < 3; i++) {
+        int32_t v = (g[i] < 0) ? -g[i] : g[i];
+        m = (v > m) ? v : m;
+    }
+    return fxq_to_f(m, FXQ_RATE_Q);
 }
 
 void fc_safety_step(fc_t *f, float dt)
@@ -108,7 +112,7 @@ void fc_safety_step(fc_t *f, float dt)
     }
     float collective = f->sp.throttle;
     land_update(&f->land, collective, fc_safety_floor_us(f), f->vert.acc_up_lpf,
-                fcs_max_rate(f->gyro), &c->land, dt);
+                fcs_max_rate(f->gyro_q), &c->land, dt);
     (void)vert_learn_hover(&f->vert, collective, f->att.cos_tilt,
                            !in_failsafe && !f->land.landed, &c->vert, dt);
     crash_kind_t k = crash_update(&f->crash, c->crash_check && !f->land.landed,

@@ -103,7 +103,6 @@ void compass_sample(compass_t *c, const mpu_t *m)
     for (uint8_t i = 0; i < 3; i++) {
         const int16_t *r = &c->mq[3 * i];
         c->cal_q[i] = (int32_t)r[0] * k[0] + (int32_t)r[1] * k[1] + (int32_t)r[2] * k[2] - c->oq[i];
-        c->cal[i] = fxq_to_f(c->cal_q[i], 13);
     }
     c->fresh = true;
 #if FC_ONBOARD_MAGCAL
@@ -115,6 +114,11 @@ void compass_sample(compass_t *c, const mpu_t *m)
         (void)magcal_add(&c->cal_run, c->raw);
     }
 #endif
+}
+
+float compass_cal_mg(const compass_t *c, uint8_t i)
+{
+    return fxq_to_f(c->cal_q[i], 13);
 }
 
 void compass_heading(compass_t *c, att_t *a)

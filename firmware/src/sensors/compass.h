@@ -27,7 +27,6 @@
 #endif
 
 typedef struct {
-    float cal[3];        /* mG, calibrated (float copy of cal_q, for telemetry) */
     int32_t cal_q[3];    /* mG Q13, calibrated: what the heading takes */
     int16_t mq[9];       /* counts -> calibrated mG, Q13: W * (axis map, ASA, 1.5 mG) */
     int32_t oq[3];       /* W * offsets, mG Q13 */
@@ -54,6 +53,8 @@ void compass_refresh(compass_t *c);
  * int16s; in float ~27 operations, ~3,500 AVR cycles), and (collecting) the on-board
  * calibration's sample. */
 void compass_sample(compass_t *c, const mpu_t *m);
+/* Axis i of the last calibrated sample in mG (cal_q as a float, for telemetry). */
+float compass_cal_mg(const compass_t *c, uint8_t i);
 /* Fuses the last fresh sample into yaw (call on a tick of its own, see fc.c). */
 void compass_heading(compass_t *c, att_t *a);
 /* Yaw was reset (gyro calibration): the next sample sets it outright. */

@@ -1533,7 +1533,7 @@ static void __attribute__((noinline)) mav_send_stream(uint8_t s)
         mavlink_sys_status_t *y = &fr.u.sys;
         /* load in 0.1 %: mean busy time over the 4 ms frame (0.5 us timer ticks) */
         float frame = (float)HAL_TICK_US * (float)HAL_TIMER_TICKS_PER_US;
-        y->load = mav_u16((uint32_t)(f->busy_mean / frame * 1000.0f));
+        y->load = mav_u16((uint32_t)(fc_busy_mean() / frame * 1000.0f));
         uint16_t lost;
         y->drop_rate_comm = mav_linkq_drop_permyriad(mav.now_us, &lost); /* last 5 s */
         uint32_t bad = st->rx_crc_errors + st->rx_errors + lost;
@@ -1565,7 +1565,9 @@ static void __attribute__((noinline)) mav_send_stream(uint8_t s)
         fr.u.att.roll = f->att.roll;
         fr.u.att.pitch = f->att.pitch;
         fr.u.att.yaw = f->att.yaw;
-        memcpy(&fr.u.att.rollspeed, f->gyro, 3 * sizeof(float));
+        float rate[3];
+        fc_gyro_rads(rate);
+        memcpy(&fr.u.att.rollspeed, rate, 3 * sizeof(float));
         break;
     case MAV_STREAM_RAW_IMU: {
         /* As read, in body axes and SCALED_IMU units: accelerometer and gyro without trims or
@@ -1636,10 +1638,13 @@ static void __attribute__((noinline)) mav_send_stream(uint8_t s)
          * same units as RAW_IMU (mG, mrad/s, mG). */
         fr.u.imu.time_boot_ms = ms;
         int16_t v[9];
+        float acc[3], w[3];
+        fc_acc_mps2(acc);
+        fc_gyro_rads(w);
         for (uint8_t i = 0; i < 3; i++) {
-            v[i] = mav_i16(f->acc[i] * (1000.0f / UNITS_G));
-            v[3 + i] = mav_i16(f->gyro[i] * 1000.0f);
-            v[6 + i] = mav_i16(f->compass.cal[i]); /* already in mG */
+            v[i] = mav_i16(acc[i] * (1000.0f / UNITS_G));
+            v[3 + i] = mav_i16(w[i] * 1000.0f);
+            v[6 + i] = mav_i16(compass_cal_mg(&f->compass, i));
         }
         memcpy(&fr.u.imu.xacc, v, sizeof(v)); /* xacc .. zmag are contiguous */
         break;

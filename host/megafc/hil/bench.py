@@ -12,7 +12,7 @@ worst tick by ~10 %); its armed ticks are scored. Numbers are cycles measured by
   tick   = from the frame start (Timer3 wrap, seen as the M1 rising edge) until the CPU sleeps
            again in hal_tick_wait: the loop's latency, every ISR that ran meanwhile included;
   awake  = cycles the CPU was not asleep in each 4 ms frame (loop + all ISRs);
-  fw     = the firmware's own fc.busy_max / fc.busy_mean (Timer5, 0.5 us = 8 cycles).
+  fw     = the firmware's own fc.busy_max / fc.busy_acc / 64 (Timer5, 0.5 us = 8 cycles).
 Run by `megafc bench` (or: python -m megafc.hil.bench [--json] [--seconds S] [--no-build]).
 """
 
@@ -50,7 +50,7 @@ def _phase(h: harness.Hil, seconds: float) -> dict[str, float]:
         "overruns": int(st["overruns"]),
         "fw_overruns": h.fc_uint("overruns") - o0,
         "fw_busy_max": h.fc_uint("busy_max") * 8,
-        "fw_busy_mean": round(h.fc_float("busy_mean") * 8, 1),
+        "fw_busy_mean": round(h.fc_uint("busy_acc") / 64 * 8, 1),
     }
 
 
