@@ -590,7 +590,7 @@ static arm_input_t fc_arm_input(uint32_t now_us, bool rc_ok)
     in.failsafe = fs_blocks_arming(&fc.fs, now_us);
     in.battery_low = fc.bat.low || fc.bat.under_low;
     in.landed = fc.land.landed || !ARM_IS_ARMED(&fc.arm);
-    in.hold_us = fc_safety_config()->arm_hold_us;
+    in.hold_us = fc_safety_arm_hold_us();
     return in;
 }
 
@@ -832,7 +832,7 @@ void fc_tick_core(uint32_t now_us)
     fs_phase_t before = fc.fs.phase;
     fs_input_t fsi = {rc_ok || offboard, ARM_IS_ARMED(&fc.arm), fc.bat.crit, fc.land.landed,
                       fc.vert.acc_up_lpf};
-    fs_phase_t phase = fs_update(&fc.fs, &fsi, now_us, &fc_safety_config()->fs);
+    fs_phase_t phase = fc_safety_fs_update(&fc.fs, &fsi, now_us);
     if (phase != before) {
         fc_event_push(FC_EVT_FAILSAFE, FC_EVT_FS_ARG(phase, fc.fs.cause));
     }

@@ -23,50 +23,66 @@ static __attribute__((noinline)) float fcs_p(param_id_t id)
     return param_values[id];
 }
 
-/* The configuration fields that are a parameter's value as it is: (float index in
- * fc_safety_cfg_t, parameter), copied by one loop instead of a load and a store each. */
-#define FCS_COPY(field, id)                                                                  \
-    {(uint8_t)(offsetof(fc_safety_cfg_t, field) / sizeof(float)), (uint8_t)(id)}
-static const uint8_t fcs_copies[][2] HAL_ROM = {
-    FCS_COPY(land.acc_max, P_LAND_ACC),     FCS_COPY(land.time_s, P_LAND_TIME),
-    FCS_COPY(crash.time_s, P_CRASH_TIME),   FCS_COPY(crash.inv_time_s, P_CRASH_INV_TIME),
-    FCS_COPY(fs.guard_s, P_FS_GUARD),       FCS_COPY(fs.idle_s, P_FS_IDLE_TIME),
-    FCS_COPY(fs.land_rate, P_FS_LAND_RATE), FCS_COPY(fs.vz_p, P_FS_VZ_P),
-    FCS_COPY(fs.vz_i, P_FS_VZ_I),           FCS_COPY(fs.probe_every, P_FS_PROBE),
-    FCS_COPY(fs.probe_resp, P_LAND_ACC),    FCS_COPY(fs.sink_us, P_FS_SINK),
-    FCS_COPY(fs.thr_min, P_ESC_IDLE),       FCS_COPY(fs.thr_max, P_THR_MAX),
+/* The configurations are built on the stack of the step that uses them, from param_values
+ * (held statically they cost ~100 B of SRAM); only what needs a division or a conversion is
+ * kept, rebuilt on a parameter change. Each step builds its own in a function of its own: an
+ * AVR frame beyond 64 bytes costs a longer access to every local in it. */
+
+/* The failsafe configuration's fields that are a parameter's value as it is: (float index,
+ * parameter), copied by one loop instead of a load and a store each. */
+#define FCS_COPY(field, id) {(uint8_t)(offsetof(fs_config_t, field) / sizeof(float)), (uint8_t)(id)}
+static const uint8_t fcs_fs_copies[][2] HAL_ROM = {
+    FCS_COPY(guard_s, P_FS_GUARD),       FCS_COPY(idle_s, P_FS_IDLE_TIME),
+    FCS_COPY(land_rate, P_FS_LAND_RATE), FCS_COPY(vz_p, P_FS_VZ_P),
+    FCS_COPY(vz_i, P_FS_VZ_I),           FCS_COPY(probe_every, P_FS_PROBE),
+    FCS_COPY(probe_resp, P_LAND_ACC),    FCS_COPY(sink_us, P_FS_SINK),
+    FCS_COPY(thr_min, P_ESC_IDLE),       FCS_COPY(thr_max, P_THR_MAX),
 };
 #undef FCS_COPY
 
-/* Divisions and trigonometry happen here, once per parameter change, not in the loop. The
- * core's entries call it (a tick part, a command) after their generation snapshot
- * (fc_cache.h): the unchanged case is a compare inline, no call. */
-const fc_safety_cfg_t *fc_safety_config(void)
+/* The core's entries call these after their generation snapshot (fc_cache.h): the unchanged
+ * case is a compare inline, no call. */
+static struct {
+    float inv_tau;      /* 1 / VZ_TAU */
+    float inv_hover_tc; /* 1 / HOVER_TC, 0: learning off */
+    uint32_t arm_hold_us;
+    param_cache_t cache;
+} fcs_d;
+
+static void fcs_derive(void)
 {
-    static fc_safety_cfg_t c;
-    static param_cache_t cache;
-    if (!fc_param_stale(&cache, false)) {
-        return &c;
+    if (!fc_param_stale(&fcs_d.cache, false)) {
+        return;
     }
-    float *w = (float *)(void *)&c;
-    for (uint8_t i = 0; i < sizeof fcs_copies / sizeof fcs_copies[0]; i++) {
-        w[hal_rom_byte(&fcs_copies[i][0])] = fcs_p((param_id_t)hal_rom_byte(&fcs_copies[i][1]));
+    fcs_d.inv_tau = 1.0f / fcs_p(P_VZ_TAU);
+    fcs_d.inv_hover_tc = (fcs_p(P_HOVER_LEARN) >= 0.5f) ? 1.0f / fcs_p(P_HOVER_TC) : 0.0f;
+    fcs_d.arm_hold_us = (uint32_t)(fcs_p(P_ARM_HOLD) * 1e6f);
+}
+
+static void fcs_fs_config(fs_config_t *fs)
+{
+    fcs_derive();
+    float *w = (float *)(void *)fs;
+    for (uint8_t i = 0; i < sizeof fcs_fs_copies / sizeof fcs_fs_copies[0]; i++) {
+        w[hal_rom_byte(&fcs_fs_copies[i][0])] = param_values[hal_rom_byte(&fcs_fs_copies[i][1])];
     }
-    c.vert.inv_tau = 1.0f / fcs_p(P_VZ_TAU);
-    c.vert.inv_hover_tc = (fcs_p(P_HOVER_LEARN) >= 0.5f) ? 1.0f / fcs_p(P_HOVER_TC) : 0.0f;
-    c.vert.hover_min_us = param_min(P_HOVER_THR);
-    c.vert.hover_max_us = param_max(P_HOVER_THR);
-    c.vert.cos_level = cosf(5.0f * UNITS_DEG2RAD); /* ArduPilot learns within 5 deg of level */
-    c.land.rate_max = fcs_p(P_LAND_RATE) * UNITS_DEG2RAD;
-    c.crash.angle = fcs_p(P_CRASH_ANGLE) * UNITS_DEG2RAD;
-    c.fs.probe_depth = fcs_p(P_LAND_FLOOR) + 15.0f; /* clearly past the floor on the ground */
-    c.fs.inv_tau = c.vert.inv_tau;
-    c.arm_hold_us = (uint32_t)(fcs_p(P_ARM_HOLD) * 1e6f);
-    c.acc_offset[0] = fcs_p(P_ACC_TRIM_X) * UNITS_G;
-    c.acc_offset[1] = fcs_p(P_ACC_TRIM_Y) * UNITS_G;
-    c.acc_offset[2] = 0.0f;
-    c.crash_check = fcs_p(P_CRASH_CHECK) >= 0.5f;
-    return &c;
+    fs->probe_depth = fcs_p(P_LAND_FLOOR) + 15.0f; /* clearly past the floor on the ground */
+    fs->inv_tau = fcs_d.inv_tau;
+}
+
+fs_phase_t fc_safety_fs_update(fs_t *fs, const fs_input_t *in, uint32_t now_us)
+{
+    fs_config_t c; /* built only when fs_update reads it (~800 cycles) */
+    if (fs_needs_config(fs, in)) {
+        fcs_fs_config(&c);
+    }
+    return fs_update(fs, in, now_us, &c);
+}
+
+uint32_t fc_safety_arm_hold_us(void)
+{
+    fcs_derive();
+    return fcs_d.arm_hold_us;
 }
 
 void fc_safety_init(fc_t *f)
@@ -94,35 +110,62 @@ static float fcs_max_rate(const int32_t g[3])
     return fxq_to_f(m, FXQ_RATE_Q);
 }
 
+/* Armed: the land detector, the hover learning and the crash check. */
+static __attribute__((noinline)) void fcs_armed(fc_t *f, const vert_config_t *vc,
+                                                bool in_failsafe, float dt)
+{
+    land_config_t lc = {fcs_p(P_LAND_ACC), fcs_p(P_LAND_RATE) * UNITS_DEG2RAD,
+                        fcs_p(P_LAND_TIME)};
+    float collective = f->sp.throttle;
+    land_update(&f->land, collective, fc_safety_floor_us(f), f->vert.acc_up_lpf,
+                fcs_max_rate(f->gyro_q), &lc, dt);
+    (void)vert_learn_hover(&f->vert, collective, f->att.cos_tilt,
+                           !in_failsafe && !f->land.landed, vc, dt);
+    crash_config_t cc = {fcs_p(P_CRASH_ANGLE) * UNITS_DEG2RAD, fcs_p(P_CRASH_TIME),
+                         fcs_p(P_CRASH_INV_TIME)};
+    bool check = fcs_p(P_CRASH_CHECK) >= 0.5f; /* CRASH_CHECK on */
+    crash_kind_t k = crash_update(&f->crash, check && !f->land.landed, f->sp.roll - f->att.roll,
+                                  f->sp.pitch - f->att.pitch, f->att.cos_tilt, &cc, dt);
+    if (k != CRASH_NONE && f->crash_kind == CRASH_NONE) {
+        f->crash_kind = k;
+        fc_event_push(FC_EVT_CRASH, (uint8_t)k);
+    }
+}
+
+static __attribute__((noinline)) void fcs_fs_landing(fc_t *f, float dt)
+{
+    if (f->fs.phase != FS_LANDING) {
+        return; /* fs_landing_step does nothing then: no configuration to build */
+    }
+    fs_config_t c;
+    fcs_fs_config(&c);
+    fs_landing_step(&f->fs, f->vert.vz, f->vert.acc_up, f->vert.hover_us, &c, dt);
+}
+
 void fc_safety_step(fc_t *f, float dt)
 {
-    const fc_safety_cfg_t *c = fc_safety_config();
+    fcs_derive();
+    vert_config_t vc = {fcs_d.inv_tau, fcs_d.inv_hover_tc, param_min(P_HOVER_THR),
+                        param_max(P_HOVER_THR),
+                        cosf(5.0f * UNITS_DEG2RAD)}; /* ArduPilot learns within 5 deg of level */
     bool armed = ARM_IS_ARMED(&f->arm);
     bool in_failsafe = f->fs.phase != FS_IDLE;
-    /* The raw counts to body FRD m/s^2 as fc_read_imu does it: sensor FLU, +-8 g, trimmed. */
+    /* The raw counts to body FRD m/s^2 as fc_read_imu does it: sensor FLU, +-8 g, trimmed;
+     * the trims as vert_update subtracts them (m/s^2). */
     const float a = UNITS_G / 4096.0f;
     const float scale[3] = {a, -a, -a};
-    vert_update(&f->vert, scale, c->acc_offset, f->att.roll, f->att.pitch, f->att.cos_tilt, !armed,
-                armed && !in_failsafe && !f->land.landed, &c->vert, dt);
+    const float acc_offset[3] = {fcs_p(P_ACC_TRIM_X) * UNITS_G, fcs_p(P_ACC_TRIM_Y) * UNITS_G,
+                                 0.0f};
+    vert_update(&f->vert, scale, acc_offset, f->att.roll, f->att.pitch, f->att.cos_tilt, !armed,
+                armed && !in_failsafe && !f->land.landed, &vc, dt);
     if (!armed) {
         land_init(&f->land, true);
         crash_init(&f->crash);
         f->crash_kind = CRASH_NONE;
         return;
     }
-    float collective = f->sp.throttle;
-    land_update(&f->land, collective, fc_safety_floor_us(f), f->vert.acc_up_lpf,
-                fcs_max_rate(f->gyro_q), &c->land, dt);
-    (void)vert_learn_hover(&f->vert, collective, f->att.cos_tilt,
-                           !in_failsafe && !f->land.landed, &c->vert, dt);
-    crash_kind_t k = crash_update(&f->crash, c->crash_check && !f->land.landed,
-                                  f->sp.roll - f->att.roll, f->sp.pitch - f->att.pitch,
-                                  f->att.cos_tilt, &c->crash, dt);
-    if (k != CRASH_NONE && f->crash_kind == CRASH_NONE) {
-        f->crash_kind = k;
-        fc_event_push(FC_EVT_CRASH, (uint8_t)k);
-    }
-    fs_landing_step(&f->fs, f->vert.vz, f->vert.acc_up, f->vert.hover_us, &c->fs, dt);
+    fcs_armed(f, &vc, in_failsafe, dt);
+    fcs_fs_landing(f, dt);
 }
 
 /* The battery's integer configuration, built on the battery's own tick: the tick on which a

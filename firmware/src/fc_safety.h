@@ -12,18 +12,10 @@
 
 #include "fc.h"
 
-/* Configurations derived from the parameters, rebuilt when a parameter changes. */
-typedef struct {
-    vert_config_t vert;
-    land_config_t land;
-    crash_config_t crash;
-    fs_config_t fs;
-    uint32_t arm_hold_us;
-    float acc_offset[3]; /* m/s^2, the accelerometer trims as vert_update subtracts them */
-    bool crash_check;    /* CRASH_CHECK on */
-} fc_safety_cfg_t;
-
-const fc_safety_cfg_t *fc_safety_config(void);
+/* The failsafe phases' step (fs_update) with its configuration from the parameters, and the
+ * arming hold time. */
+fs_phase_t fc_safety_fs_update(fs_t *fs, const fs_input_t *in, uint32_t now_us);
+uint32_t fc_safety_arm_hold_us(void);
 void fc_safety_init(fc_t *f);
 /* The slow step (dt: time since the last one). */
 void fc_safety_step(fc_t *f, float dt);

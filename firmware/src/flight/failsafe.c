@@ -53,7 +53,7 @@ fs_phase_t fs_update(fs_t *f, const fs_input_t *in, uint32_t now_us, const fs_co
         f->signal_back_us = now_us;
     }
     f->signal_was_ok = signal_ok;
-    if (f->phase == FS_IDLE && (!in->armed || (signal_ok && !in->bat_crit))) {
+    if (!fs_needs_config(f, in)) {
         return FS_IDLE; /* the loop's usual case, without the float work below */
     }
     float in_phase_s = (float)(uint32_t)(now_us - f->phase_since_us) * 1e-6f;
