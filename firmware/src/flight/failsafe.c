@@ -46,6 +46,11 @@ static void fs_start_landing(fs_t *f, uint32_t now_us, const fs_config_t *cfg)
     f->ff_us_per_mps2 = -1.0f; /* marks "first step" */
 }
 
+bool fs_needs_config(const fs_t *f, const fs_input_t *in)
+{
+    return !(f->phase == FS_IDLE && (!in->armed || (in->signal_ok && !in->bat_crit)));
+}
+
 fs_phase_t fs_update(fs_t *f, const fs_input_t *in, uint32_t now_us, const fs_config_t *cfg)
 {
     bool signal_ok = in->signal_ok;

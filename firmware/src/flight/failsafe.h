@@ -81,10 +81,7 @@ typedef struct {
 void fs_init(fs_t *f);
 /* False on the loop's usual case (idle; disarmed, or signal and battery fine): fs_update then
  * reads no configuration, and the core skips building it. */
-static inline bool fs_needs_config(const fs_t *f, const fs_input_t *in)
-{
-    return !(f->phase == FS_IDLE && (!in->armed || (in->signal_ok && !in->bat_crit)));
-}
+bool fs_needs_config(const fs_t *f, const fs_input_t *in);
 /* One loop step of the phases. Returns the phase after this step. */
 fs_phase_t fs_update(fs_t *f, const fs_input_t *in, uint32_t now_us, const fs_config_t *cfg);
 /* Slow step of the landing collective (LANDING; TOUCHDOWN idles): vz is the leaky vertical
