@@ -22,20 +22,20 @@ AVR_OBJCOPY := avr-objcopy
 AVR_SIZE := avr-size
 AVR_MCU := atmega2560
 AVR_F_CPU := 16000000UL
-# Budgets: the goals are 64 KB of flash and 3,072 B of static SRAM (issue 9). The merged image
-# stands at 76,910 B / 3,514 B (README, Benchmarks: what each cut bought and what is left); the
-# check sits ~1 KB / ~60 B above it for the work merged alongside: it stops growth, not the
-# build. The on-board compass calibration (AVR_ONBOARD_MAGCAL=1: ~88 KB / ~4,140 B, 10 KB
-# and 633 B more) is checked against 96 KB / 4,224 B (4 KB no longer held it once the
-# fixed-point loop was in). Flash stays far below the 248 KB the bootloader leaves; at least
-# 4.1 KB of the 8 KB SRAM stay for the stack (3.5 KB with the compass calibration).
+# Budgets: the goals are 64 KB of flash and 3,072 B of static SRAM (issue 9). Static SRAM is
+# checked at the goal itself (the image stands at 3,048 B). Flash is not there yet: the image
+# stands at 71,366 B (README, Benchmarks: what each cut bought and what is left) and the check
+# sits ~1.3 KB above it: it stops growth, not the build. The on-board compass calibration
+# (AVR_ONBOARD_MAGCAL=1: 81,510 B / 3,709 B, 10 KB and 661 B more) is checked against 84 KB /
+# 3,840 B. Flash stays far below the 248 KB the bootloader leaves; at least 4.6 KB of the 8 KB
+# SRAM stay for the stack (4 KB with the compass calibration).
 AVR_ONBOARD_MAGCAL ?= 0
 ifeq ($(AVR_ONBOARD_MAGCAL),0)
-AVR_FLASH_MAX := 77952
-AVR_SRAM_MAX := 3584
+AVR_FLASH_MAX := 72704
+AVR_SRAM_MAX := 3072
 else
-AVR_FLASH_MAX := 98304
-AVR_SRAM_MAX := 4224
+AVR_FLASH_MAX := 86016
+AVR_SRAM_MAX := 3840
 endif
 
 # simavr's avr_mcu_section.h (tags the ELF with MCU and voltages); only its own folder is put on

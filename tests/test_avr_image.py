@@ -8,11 +8,11 @@ import pytest
 
 from megafc.hil import harness
 
-# firmware/avr.mk's budget (AVR_FLASH_MAX / AVR_SRAM_MAX): what the image stands at plus room
-# for work merged alongside. The goals are 64 KB and 3,072 B (issue 9); `make bench` reports
-# the image against them and the README says what is left.
-FLASH_MAX = 77952  # 76.125 KiB
-SRAM_MAX = 3584
+# firmware/avr.mk's budget (AVR_FLASH_MAX / AVR_SRAM_MAX). The goals are 64 KB and 3,072 B
+# (issue 9): static SRAM is held to the goal; flash to what the image stands at plus ~1.3 KB
+# (`make bench` reports the image against 64 KB and the README says what is left).
+FLASH_MAX = 72704  # 71 KiB
+SRAM_MAX = 3072
 
 _missing = harness.toolchain_missing()
 pytestmark = pytest.mark.skipif(_missing is not None, reason=f"AVR toolchain absent: {_missing}")
