@@ -25,4 +25,22 @@ void hal_avr_adc_init(void);
 /* Starts one battery conversion if none is running (called from the frame ISR). */
 void hal_avr_adc_start(void);
 
+/* Entry and exit of the naked assembly ISRs (TWI, USART0 UDRE): SREG and the four registers
+ * they use (r24, r25, Z), nothing else (no r0/r1/RAMPZ: their code uses neither). */
+#define HAL_AVR_ISR_SAVE4 \
+    "push r24\n\t" \
+    "in r24, __SREG__\n\t" \
+    "push r24\n\t" \
+    "push r25\n\t" \
+    "push r30\n\t" \
+    "push r31\n\t"
+#define HAL_AVR_ISR_RESTORE4_RETI \
+    "pop r31\n\t" \
+    "pop r30\n\t" \
+    "pop r25\n\t" \
+    "pop r24\n\t" \
+    "out __SREG__, r24\n\t" \
+    "pop r24\n\t" \
+    "reti\n"
+
 #endif

@@ -50,12 +50,7 @@ TWI_VAR uint8_t s_reg;         /* register address for reads (s_wptr points here
 ISR(TWI_vect, ISR_NAKED)
 {
     __asm__ volatile(
-        "push r24\n\t"
-        "in r24, __SREG__\n\t"
-        "push r24\n\t"
-        "push r25\n\t"
-        "push r30\n\t"
-        "push r31\n\t"
+        HAL_AVR_ISR_SAVE4
         "lds r24, s_progress\n\t"
         "subi r24, 0xFF\n\t"
         "sts s_progress, r24\n\t"
@@ -90,13 +85,7 @@ ISR(TWI_vect, ISR_NAKED)
         ".Ltwi_go:\n\t"
         "sts %[twcr], r24\n"
         ".Ltwi_out:\n\t"
-        "pop r31\n\t"
-        "pop r30\n\t"
-        "pop r25\n\t"
-        "pop r24\n\t"
-        "out __SREG__, r24\n\t"
-        "pop r24\n\t"
-        "reti\n"
+        HAL_AVR_ISR_RESTORE4_RETI
         ".Ltwi_not_rd:\n\t"
         "cpi r24, %[mt_data_ack]\n\t" /* simavr 1.6 also reports an ACKed SLA+W with 0x28 */
         "breq .Ltwi_wr\n\t"

@@ -51,12 +51,7 @@ ISR(USART0_RX_vect)
 ISR(USART0_UDRE_vect, ISR_NAKED)
 {
     __asm__ volatile(
-        "push r24\n\t"
-        "in r24, __SREG__\n\t"
-        "push r24\n\t"
-        "push r25\n\t"
-        "push r30\n\t"
-        "push r31\n\t"
+        HAL_AVR_ISR_SAVE4
         "lds r24, s_tx_tail\n\t"
         "lds r25, s_tx_head\n\t"
         "cp r24, r25\n\t"
@@ -76,13 +71,8 @@ ISR(USART0_UDRE_vect, ISR_NAKED)
         "1:\tlds r24, %[ucsrb]\n\t" /* ring empty: the interrupt turns itself off */
         "andi r24, %[no_udrie]\n\t"
         "sts %[ucsrb], r24\n"
-        "2:\tpop r31\n\t"
-        "pop r30\n\t"
-        "pop r25\n\t"
-        "pop r24\n\t"
-        "out __SREG__, r24\n\t"
-        "pop r24\n\t"
-        "reti\n"
+        "2:\t"
+        HAL_AVR_ISR_RESTORE4_RETI
         :
         : [udr] "n"(_SFR_MEM_ADDR(UDR0)), [ucsrb] "n"(_SFR_MEM_ADDR(UCSR0B)),
           [mask] "M"(TX_MASK), [no_udrie] "n"(0xFF & ~_BV(UDRIE0)));
