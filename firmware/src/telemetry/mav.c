@@ -260,6 +260,18 @@ enum {
     MAV_P_SIG,
     MAV_P_SIG_BAD
 };
+/* mav_parse stores the four header bytes after the flags by their state's distance from
+ * MAV_P_COMPAT. */
+typedef char mav_rx_hdr_check[(offsetof(mavlink_message_t, seq) ==
+                                   offsetof(mavlink_message_t, compat_flags) + 1u &&
+                               offsetof(mavlink_message_t, sysid) ==
+                                   offsetof(mavlink_message_t, compat_flags) + 2u &&
+                               offsetof(mavlink_message_t, compid) ==
+                                   offsetof(mavlink_message_t, compat_flags) + 3u &&
+                               MAV_P_SEQ == MAV_P_COMPAT + 1 && MAV_P_SYSID == MAV_P_COMPAT + 2 &&
+                               MAV_P_COMPID == MAV_P_COMPAT + 3 && MAV_P_MSGID0 == MAV_P_COMPAT + 4)
+                                  ? 1
+                                  : -1];
 enum { MAV_PARSE_DROP = 3 }; /* besides MAVLINK_FRAMING_INCOMPLETE / _OK / _BAD_CRC */
 
 static struct {
@@ -1124,24 +1136,14 @@ static uint8_t mav_parse(uint8_t c)
         st = MAV_P_COMPAT;
         break;
     case MAV_P_COMPAT:
-        m->compat_flags = c;
-        mavlink_update_checksum(m, c);
-        st = MAV_P_SEQ;
-        break;
     case MAV_P_SEQ:
-        m->seq = c;
-        mavlink_update_checksum(m, c);
-        st = MAV_P_SYSID;
-        break;
     case MAV_P_SYSID:
-        m->sysid = c;
-        mavlink_update_checksum(m, c);
-        st = MAV_P_COMPID;
-        break;
     case MAV_P_COMPID:
-        m->compid = c;
+        /* compat_flags, seq, sysid, compid: consecutive bytes of the frame (mav_rx_hdr_check),
+         * received in the order of these states */
+        ((uint8_t *)m + offsetof(mavlink_message_t, compat_flags))[st - MAV_P_COMPAT] = c;
         mavlink_update_checksum(m, c);
-        st = MAV_P_MSGID0;
+        st++;
         break;
     case MAV_P_MSGID0:
     case MAV_P_MSGID1:
