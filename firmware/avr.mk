@@ -24,8 +24,8 @@ AVR_MCU := atmega2560
 AVR_F_CPU := 16000000UL
 # Budgets: the goals are 64 KB of flash and 3,072 B of static SRAM (issue 9). Static SRAM is
 # checked at the goal itself (the image stands at 3,048 B). Flash is not there yet: the image
-# stands at 71,366 B (README, Benchmarks: what each cut bought and what is left) and the check
-# sits ~1.3 KB above it: it stops growth, not the build. The on-board compass calibration
+# stands at 71,324 B (README, Benchmarks: what each cut bought and what is left) and the check
+# sits ~1.4 KB above it: it stops growth, not the build. The on-board compass calibration
 # (AVR_ONBOARD_MAGCAL=1: 81,510 B / 3,709 B, 10 KB and 661 B more) is checked against 84 KB /
 # 3,840 B. Flash stays far below the 248 KB the bootloader leaves; at least 4.6 KB of the 8 KB
 # SRAM stay for the stack (4 KB with the compass calibration).
