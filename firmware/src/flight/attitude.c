@@ -25,6 +25,7 @@
 #include "flight/attitude.h"
 
 #include <math.h>
+#include <string.h>
 
 #include "flight/fxq.h"
 #include "flight/fxq_trig.h"
@@ -91,7 +92,7 @@ void att_reset_from_accel(att_t *a, const float acc[3])
             0.0f);
 }
 
-static int16_t att_q15(int32_t q30)
+static __attribute__((noinline)) int16_t att_q15(int32_t q30)
 {
     return fxq_q15_of_q30(q30);
 }
@@ -111,7 +112,7 @@ static inline __attribute__((always_inline)) int16_t att_q15_in(int32_t q30)
 static void att_sincos_q(int32_t x_q26, int16_t *s, int16_t *c, int16_t *vc)
 {
     int32_t x30 = x_q26 * 16;
-    int16_t x15 = fxq_q15_of_q30(x30);                  /* saturates within 2e-5 of 1 rad */
+    int16_t x15 = att_q15(x30);                         /* saturates within 2e-5 of 1 rad */
     int16_t x2 = att_q15_in((int32_t)x15 * x15);         /* x15^2 < 32767.5 * 2^15 */
     int32_t t, v;
     if ((uint32_t)(x_q26 + ATT_SMALL_Q) < 2u * ATT_SMALL_Q) {
@@ -150,6 +151,12 @@ static int16_t att_inv_cp(int16_t cp, int16_t y)
     return (int16_t)(((int32_t)1 << 29) / cp);
 }
 
+/* |v| <= 1 in Q15 (out of line: four calls in the float form) */
+static __attribute__((noinline)) int16_t att_q15_f(float v)
+{
+    return att_q15(fxq_from_f(v, 30));
+}
+
 /* The float form, for attitudes beyond the polynomials' range (|roll| or |pitch| >= 1 rad). */
 static void att_propagate_float(att_t *a, const int32_t gyro_q[3], float dt)
 {
@@ -166,10 +173,10 @@ static void att_propagate_float(att_t *a, const int32_t gyro_q[3], float dt)
     float qr = g[1] * sr + g[2] * cr;
     att_set(a, a->roll + (g[0] + qr * sp * inv_cp) * dt, a->pitch + (g[1] * cr - g[2] * sr) * dt,
             a->yaw + qr * inv_cp * dt);
-    a->sr_q = att_q15(fxq_from_f(sr, 30));
-    a->cr_q = att_q15(fxq_from_f(cr, 30));
-    a->sp_q = att_q15(fxq_from_f(sp, 30));
-    a->cp_q = att_q15(fxq_from_f(cp, 30));
+    a->sr_q = att_q15_f(sr);
+    a->cr_q = att_q15_f(cr);
+    a->sp_q = att_q15_f(sp);
+    a->cp_q = att_q15_f(cp);
     a->inv_cp_q = 0;
 }
 
@@ -235,11 +242,13 @@ void att_propagate(att_t *a, const int32_t gyro[3], uint32_t dt_us)
     a->yaw = att_f(a->yaw_q);
 }
 
-/* The correction's constants from its float configuration, rebuilt when one changes: the 1 g
- * window as squared norms in Q24 (g^2 = 2^24 in Q12), the tilt gate in Q30, k = dt/(tau + dt)
- * in Q30. */
+/* The correction's constants from its float configuration, rebuilt when it changes (one
+ * comparison of the whole configuration: the window, gate and time constant are set
+ * together): the 1 g window as squared norms in Q24 (g^2 = 2^24 in Q12), the tilt gate in
+ * Q30, k = dt/(tau + dt) in Q30 (also when dt changes). */
 typedef struct {
-    uint32_t win_bits, tilt_bits, tau_bits, dt_us;
+    att_config_t cfg; /* the configuration these were built from */
+    uint32_t dt_us;   /* the dt of k (0: none, as att_correct never passes 0) */
     uint32_t lo2, hi2;
     int32_t cos_min, k;
 } att_corr_k_t;
@@ -248,23 +257,20 @@ static const att_corr_k_t *att_corr_k(const att_config_t *cfg, uint32_t dt_us)
 {
     static att_corr_k_t c;
     static bool done;
-    if (!done || units_bits(cfg->acc_window) != c.win_bits) {
-        c.win_bits = units_bits(cfg->acc_window);
+    if (!done || memcmp(&c.cfg, cfg, sizeof(c.cfg)) != 0) {
+        done = true;
+        c.cfg = *cfg;
+        c.dt_us = 0u;
         float lo = 1.0f - cfg->acc_window, hi = 1.0f + cfg->acc_window;
         c.lo2 = (lo > 0.0f) ? (uint32_t)fxq_from_f_r(lo * lo, 24) : 0u;
         c.hi2 = (hi < 2.8f) ? (uint32_t)fxq_from_f_r(hi * hi, 24) : 0xFFFFFFFFu;
-    }
-    if (!done || units_bits(cfg->cos_tilt_max) != c.tilt_bits) {
-        c.tilt_bits = units_bits(cfg->cos_tilt_max);
         c.cos_min = fxq_from_f_r(cfg->cos_tilt_max, 2 * ATT_TRIG_Q);
     }
-    if (!done || units_bits(cfg->tau) != c.tau_bits || dt_us != c.dt_us) {
-        c.tau_bits = units_bits(cfg->tau);
+    if (dt_us != c.dt_us) {
         c.dt_us = dt_us;
         float dt = (float)dt_us * 1e-6f;
         c.k = fxq_from_f_r(dt / (cfg->tau + dt), 30);
     }
-    done = true;
     return &c;
 }
 
