@@ -79,6 +79,15 @@ static __attribute__((noinline)) float offb_clampf(float v, float lo, float hi)
     return (v < lo) ? lo : ((v > hi) ? hi : v);
 }
 
+/* asin or acos of u clamped to [-1, 1], through atan2 with the other side sqrt(1 - u^2): one
+ * library inverse for the three (the library's asin and acos are ~130 B more). */
+static __attribute__((noinline)) float offb_asin_acos(float u, bool acos_of)
+{
+    u = offb_clampf(u, -1.0f, 1.0f);
+    float other = sqrtf(1.0f - u * u);
+    return acos_of ? atan2f(other, u) : atan2f(u, other);
+}
+
 offb_result_t offb_accept(offb_t *o, const float q[4], const float rates[3], float thrust,
                           uint8_t type_mask, bool armed, bool offboard, float max_tilt_rad,
                           uint8_t sysid, uint32_t now_us)
@@ -96,12 +105,17 @@ offb_result_t offb_accept(offb_t *o, const float q[4], const float rates[3], flo
         r = OFFB_ERR_NOT_OWNER;
     } else if ((type_mask & need_set) != need_set || (type_mask & need_clear) != 0) {
         r = OFFB_ERR_TYPE_MASK;
-    } else if (!isfinite(q[0]) || !isfinite(q[1]) || !isfinite(q[2]) || !isfinite(q[3]) ||
-               !isfinite(thrust) || (!track_yaw && !isfinite(rates[2]))) {
+    } else if (!units_finite(thrust) || (!track_yaw && !units_finite(rates[2]))) {
         r = OFFB_ERR_NOT_FINITE;
     } else {
-        float n = sqrtf(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
-        if (fabsf(n - 1.0f) > OFFB_QUAT_TOL) {
+        float n2 = 0.0f;
+        for (uint8_t i = 0; i < 4; i++) {
+            if (!units_finite(q[i])) {
+                return OFFB_ERR_NOT_FINITE;
+            }
+            n2 += q[i] * q[i];
+        }
+        if (fabsf(sqrtf(n2) - 1.0f) > OFFB_QUAT_TOL) {
             r = OFFB_ERR_QUATERNION;
         }
     }
@@ -110,12 +124,12 @@ offb_result_t offb_accept(offb_t *o, const float q[4], const float rates[3], flo
     }
     float w = q[0], x = q[1], y = q[2], z = q[3];
     float roll = atan2f(2.0f * (w * x + y * z), 1.0f - 2.0f * (x * x + y * y));
-    float pitch = asinf(offb_clampf(2.0f * (w * y - z * x), -1.0f, 1.0f));
+    float pitch = offb_asin_acos(2.0f * (w * y - z * x), false);
     float yaw = atan2f(2.0f * (w * z + x * y), 1.0f - 2.0f * (y * y + z * z));
     /* Tilt of the body z axis from vertical, cos(roll) cos(pitch) = 1 - 2 (x^2 + y^2) straight
      * from the quaternion; scale roll and pitch together so the direction of the lean is kept
      * when the magnitude is clamped. */
-    float tilt = acosf(offb_clampf(1.0f - 2.0f * (x * x + y * y), -1.0f, 1.0f));
+    float tilt = offb_asin_acos(1.0f - 2.0f * (x * x + y * y), true);
     memcpy(o->q, q, sizeof(o->q));
     if (tilt > max_tilt_rad && tilt > 0.0f) {
         float s = max_tilt_rad / tilt;
@@ -136,15 +150,29 @@ offb_result_t offb_accept(offb_t *o, const float q[4], const float rates[3], flo
     return OFFB_OK;
 }
 
+/* (u cos + v sin, u sin - v cos) of the half yaw: the yaw rotation's share of two components */
+static __attribute__((noinline)) void offb_yaw_pair(float u, float v, const float cs[2],
+                                                    float *first, float *second)
+{
+    *first = u * cs[0] + v * cs[1];
+    *second = u * cs[1] - v * cs[0];
+}
+
 void offb_euler_to_quat(float roll, float pitch, float yaw, float q[4])
 {
-    float cr = cosf(roll * 0.5f), sr = sinf(roll * 0.5f);
-    float cp = cosf(pitch * 0.5f), sp = sinf(pitch * 0.5f);
-    float cy = cosf(yaw * 0.5f), sy = sinf(yaw * 0.5f);
-    q[0] = cr * cp * cy + sr * sp * sy;
-    q[1] = sr * cp * cy - cr * sp * sy;
-    q[2] = cr * sp * cy + sr * cp * sy;
-    q[3] = cr * cp * sy - sr * sp * cy;
+    /* cos and sin of the half angles, roll, pitch, yaw */
+    float ang[3] = {roll, pitch, yaw}, cs[3][2];
+    for (uint8_t i = 0; i < 3; i++) {
+        float h = ang[i] * 0.5f;
+        cs[i][0] = cosf(h);
+        cs[i][1] = sinf(h);
+    }
+    float cr = cs[0][0], sr = cs[0][1], cp = cs[1][0], sp = cs[1][1];
+    /* qz(yaw) * qy(pitch) * qx(roll): w, z from (cr cp, sr sp), y, -x from (cr sp, sr cp) */
+    float mx;
+    offb_yaw_pair(cr * cp, sr * sp, cs[2], &q[0], &q[3]);
+    offb_yaw_pair(cr * sp, sr * cp, cs[2], &q[2], &mx);
+    q[1] = -mx;
 }
 
 bool offb_fresh(const offb_t *o, uint32_t now_us, float timeout_s)
