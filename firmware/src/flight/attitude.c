@@ -31,23 +31,12 @@
 #include "flight/fxq_trig.h"
 #include "flight/units.h"
 
-#define ATT_PI_Q ((int32_t)210828714)     /* pi * 2^26 */
 #define ATT_ONE_RAD_Q ((int32_t)1 << ATT_ANG_Q)
 #define ATT_SMALL_Q ((int32_t)13421773)   /* 0.2 rad * 2^26 */
 
 static float att_f(int32_t q)
 {
     return fxq_to_f(q, ATT_ANG_Q);
-}
-
-static __attribute__((noinline)) int32_t att_wrap_q(int32_t v)
-{
-    if (v > ATT_PI_Q) {
-        v -= 2 * ATT_PI_Q;
-    } else if (v < -ATT_PI_Q) {
-        v += 2 * ATT_PI_Q;
-    }
-    return v;
 }
 
 void att_init(att_t *a)
@@ -229,9 +218,9 @@ void att_propagate(att_t *a, const int32_t gyro[3], uint32_t dt_us)
         dp *= 16;
         dy *= 16;
     }
-    a->roll_q = att_wrap_q(a->roll_q + dr);
+    a->roll_q = fxq_wrap_pi_q(a->roll_q + dr);
     a->pitch_q += dp;
-    a->yaw_q = att_wrap_q(a->yaw_q + dy);
+    a->yaw_q = fxq_wrap_pi_q(a->yaw_q + dy);
     a->sr_q = sr;
     a->cr_q = cr;
     a->sp_q = sp;
@@ -302,8 +291,8 @@ void att_correct(att_t *a, const int32_t acc[3], uint32_t dt_us, const att_confi
     uint32_t h = fxq_isqrt((uint32_t)((int32_t)y14 * y14) + (uint32_t)((int32_t)z14 * z14));
     int32_t pitch_acc = fxq_atan2(acc[0] >> 12, (int32_t)h);
     /* Q26 * Q30 / 2^32 = Q24 */
-    a->roll_q = att_wrap_q(a->roll_q + fxq_mulhi_r(att_wrap_q(roll_acc - a->roll_q), k->k) * 4);
-    a->pitch_q += fxq_mulhi_r(pitch_acc - a->pitch_q, k->k) * 4;
+    a->roll_q = fxq_wrap_pi_q(a->roll_q + fxq_mulhi_r_out(fxq_wrap_pi_q(roll_acc - a->roll_q), k->k) * 4);
+    a->pitch_q += fxq_mulhi_r_out(pitch_acc - a->pitch_q, k->k) * 4;
     a->roll = att_f(a->roll_q);
     a->pitch = att_f(a->pitch_q);
     a->acc_used = true;

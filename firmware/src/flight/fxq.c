@@ -16,6 +16,27 @@ float units_wrap_pi_loop(float a)
     return a;
 }
 
+/* AVR: the Chaitin-Briggs allocator makes this product 70 B shorter (measured) */
+#if defined(__AVR__)
+__attribute__((optimize("ira-algorithm=CB")))
+#endif
+int32_t fxq_mulhi_r_out(int32_t a, int32_t b)
+{
+    return fxq_mulhi_r(a, b);
+}
+
+#define FXQ_PI_Q26 ((int32_t)210828714) /* pi * 2^26 */
+
+int32_t fxq_wrap_pi_q(int32_t v)
+{
+    if (v > FXQ_PI_Q26) {
+        v -= 2 * FXQ_PI_Q26;
+    } else if (v < -FXQ_PI_Q26) {
+        v += 2 * FXQ_PI_Q26;
+    }
+    return v;
+}
+
 int32_t fxq_from_f_r(float v, int q)
 {
     float s = ldexpf(v, q);

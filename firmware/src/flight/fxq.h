@@ -61,6 +61,11 @@ static inline int32_t fxq_mulhi_r(int32_t a, int32_t b)
     return fxq_mulhi_b(a, b, 0x8000u);
 }
 
+/* fxq_mulhi_r out of line, and an angle in rad Q26 (FXQ_ANG_Q) brought back into [-pi, pi]
+ * from within one turn of it: one copy for the estimators' slow steps (flight/fxq.c). */
+int32_t fxq_mulhi_r_out(int32_t a, int32_t b);
+int32_t fxq_wrap_pi_q(int32_t v);
+
 static inline int32_t fxq_clamp(int32_t v, int32_t lim)
 {
     return (v > lim) ? lim : ((v < -lim) ? -lim : v);

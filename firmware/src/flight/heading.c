@@ -39,18 +39,6 @@ bool hdg_configure(hdg_config_t *c, float field_mg, float window, float tau_s, f
     return field_mg > 0.0f && tau_s > 0.0f;
 }
 
-#define HDG_PI_Q ((int32_t)210828714) /* pi * 2^26 */
-
-static __attribute__((noinline)) int32_t hdg_wrap_q(int32_t v)
-{
-    if (v > HDG_PI_Q) {
-        v -= 2 * HDG_PI_Q;
-    } else if (v < -HDG_PI_Q) {
-        v += 2 * HDG_PI_Q;
-    }
-    return v;
-}
-
 /* (v / 2^9)^2: mG Q13 -> Q4, squared, for the windows; saturated at 2,048 mG (beyond every
  * window) */
 static __attribute__((noinline)) uint32_t hdg_sq(int32_t v)
@@ -90,12 +78,12 @@ bool hdg_update_q(hdg_t *h, att_t *a, const int32_t m[3], const hdg_config_t *c)
         return false;
     }
     /* The field points north: in a vehicle yawed by psi it reads (cos psi, -sin psi). */
-    int32_t psi = hdg_wrap_q(fxq_atan2(-yh, xh) + c->decl_q);
+    int32_t psi = fxq_wrap_pi_q(fxq_atan2(-yh, xh) + c->decl_q);
     if (!h->aligned) {
         a->yaw_q = psi;
         h->aligned = true;
     } else {
-        a->yaw_q = hdg_wrap_q(a->yaw_q + fxq_mulhi_r(hdg_wrap_q(psi - a->yaw_q), c->gain_q) * 4);
+        a->yaw_q = fxq_wrap_pi_q(a->yaw_q + fxq_mulhi_r_out(fxq_wrap_pi_q(psi - a->yaw_q), c->gain_q) * 4);
     }
     a->yaw = fxq_to_f(a->yaw_q, ATT_ANG_Q);
     h->used = true;
