@@ -126,9 +126,7 @@ float bat_comp_gain(float volts, float v_ref, float v_min, float v_max, float ta
     if (!(volts > 0.0f) || !(v_max > v_min)) {
         return 1.0f;
     }
-    float edge = (volts < v_min) ? v_min : (volts > v_max) ? v_max : volts;
-    float g = v_ref / edge;
-    g = (g < 1.0f) ? 1.0f : (g > 1.5f) ? 1.5f : g;
+    float g = units_clampf(v_ref / units_clampf(volts, v_min, v_max), 1.0f, 1.5f);
     float beyond = (volts < v_min) ? v_min - volts : (volts > v_max) ? volts - v_max : 0.0f;
     if (beyond <= 0.0f) {
         return g;

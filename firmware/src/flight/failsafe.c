@@ -182,13 +182,10 @@ void fs_landing_step(fs_t *f, float vz, float acc_up, float hover_us, const fs_c
     /* The integrator takes up what the learned hover and the drag leave: without it the
      * proportional term would hold a steady speed error, which the leak turns into a slow
      * drift of the real speed. */
-    f->vz_integ -= cfg->vz_i * err * dt;
-    f->vz_integ = (f->vz_integ > FS_INTEG_MAX) ? FS_INTEG_MAX
-                  : (f->vz_integ < -FS_INTEG_MAX) ? -FS_INTEG_MAX : f->vz_integ;
+    f->vz_integ = units_clampf(f->vz_integ - cfg->vz_i * err * dt, -FS_INTEG_MAX, FS_INTEG_MAX);
     float thr = hover_us + plan_acc * f->ff_us_per_mps2 - cfg->vz_p * err + f->vz_integ -
                 f->probe_us - cfg->sink_us;
-    f->throttle_us = (thr < cfg->thr_min) ? cfg->thr_min
-                     : (thr > cfg->thr_max) ? cfg->thr_max : thr;
+    f->throttle_us = units_clampf(thr, cfg->thr_min, cfg->thr_max);
 }
 
 bool fs_blocks_arming(const fs_t *f, uint32_t now_us)

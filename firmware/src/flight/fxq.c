@@ -37,6 +37,11 @@ int32_t fxq_wrap_pi_q(int32_t v)
     return v;
 }
 
+float units_clampf(float v, float lo, float hi)
+{
+    return (v < lo) ? lo : ((v > hi) ? hi : v);
+}
+
 int32_t fxq_from_f_r(float v, int q)
 {
     float s = ldexpf(v, q);

@@ -74,16 +74,11 @@ offb_exit_t offb_check(offb_t *o, const offb_watch_t *w, uint32_t now_us)
     return OFFB_STAY;
 }
 
-static __attribute__((noinline)) float offb_clampf(float v, float lo, float hi)
-{
-    return (v < lo) ? lo : ((v > hi) ? hi : v);
-}
-
 /* asin or acos of u clamped to [-1, 1], through atan2 with the other side sqrt(1 - u^2): one
  * library inverse for the three (the library's asin and acos are ~130 B more). */
 static __attribute__((noinline)) float offb_asin_acos(float u, bool acos_of)
 {
-    u = offb_clampf(u, -1.0f, 1.0f);
+    u = units_clampf(u, -1.0f, 1.0f);
     float other = sqrtf(1.0f - u * u);
     return acos_of ? atan2f(other, u) : atan2f(u, other);
 }
@@ -141,7 +136,7 @@ offb_result_t offb_accept(offb_t *o, const float q[4], const float rates[3], flo
     o->pitch = pitch;
     o->yaw = yaw;
     o->yaw_rate = track_yaw ? 0.0f : rates[2];
-    o->thrust = offb_clampf(thrust, 0.0f, 1.0f);
+    o->thrust = units_clampf(thrust, 0.0f, 1.0f);
     o->track_yaw = track_yaw;
     o->type_mask = type_mask;
     o->have = true;
@@ -190,7 +185,7 @@ bool offb_setpoint(const offb_t *o, float yaw_now, float angle_p, float yaw_rate
     *roll = o->roll;
     *pitch = o->pitch;
     float yr = o->track_yaw ? angle_p * units_wrap_pi(o->yaw - yaw_now) : o->yaw_rate;
-    *yaw_rate = offb_clampf(yr, -yaw_rate_max, yaw_rate_max);
+    *yaw_rate = units_clampf(yr, -yaw_rate_max, yaw_rate_max);
     *throttle = 1000.0f + 1000.0f * o->thrust;
     return true;
 }

@@ -33,6 +33,10 @@ static inline bool units_abs_above(float v, float lim)
     return (units_bits(v) & 0x7FFFFFFFu) > units_bits(lim);
 }
 
+/* v limited to [lo, hi] (lo when v < lo, else hi when v > hi; NaN passes), out of line
+ * (flight/fxq.c): one copy for the float clamps of the slow flight code. */
+float units_clampf(float v, float lo, float hi);
+
 /* The loops of units_wrap_pi, out of line (flight/fxq.c): one copy for its five callers. */
 float units_wrap_pi_loop(float a);
 

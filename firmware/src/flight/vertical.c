@@ -88,7 +88,6 @@ bool vert_learn_hover(vert_t *v, float collective_us, float cos_tilt, bool learn
         return false;
     }
     float h = v->hover_us + (collective_us - v->hover_us) * (dt * cfg->inv_hover_tc);
-    v->hover_us = (h < cfg->hover_min_us) ? cfg->hover_min_us
-                  : (h > cfg->hover_max_us) ? cfg->hover_max_us : h;
+    v->hover_us = units_clampf(h, cfg->hover_min_us, cfg->hover_max_us);
     return true;
 }
