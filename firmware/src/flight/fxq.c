@@ -1,11 +1,11 @@
 /* fxq.c - the parameter-time conversions of flight/fxq.h, out of line: they run once per
- * parameter change, and a copy in every module would cost flash (so do units_wrap_pi's
- * loops, flight/units.h). */
+ * parameter change, and a copy in every module would cost flash (so does units_wrap_pi,
+ * flight/units.h). */
 #include "flight/fxq.h"
 
 #include "flight/units.h"
 
-float units_wrap_pi_loop(float a)
+float units_wrap_pi(float a)
 {
     while (a > UNITS_PI) {
         a -= 2.0f * UNITS_PI;

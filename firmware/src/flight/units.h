@@ -37,16 +37,8 @@ static inline bool units_abs_above(float v, float lim)
  * (flight/fxq.c): one copy for the float clamps of the slow flight code. */
 float units_clampf(float v, float lo, float hi);
 
-/* The loops of units_wrap_pi, out of line (flight/fxq.c): one copy for its five callers. */
-float units_wrap_pi_loop(float a);
-
-/* Angle into [-pi, pi]. (Internal header, not part of the SIL's cdef: inline is fine here.) */
-static inline float units_wrap_pi(float a)
-{
-    if (!units_abs_above(a, UNITS_PI)) {
-        return a; /* the usual case, decided without a float comparison (NaN goes on) */
-    }
-    return units_wrap_pi_loop(a);
-}
+/* Angle into [-pi, pi] (flight/fxq.c; out of line: its callers are parameter-time or
+ * command-time code, where the call costs nothing that matters and a copy costs flash). */
+float units_wrap_pi(float a);
 
 #endif
