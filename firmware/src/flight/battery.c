@@ -126,8 +126,9 @@ float bat_comp_gain(float volts, float v_ref, float v_min, float v_max, float ta
     if (!(volts > 0.0f) || !(v_max > v_min)) {
         return 1.0f;
     }
-    float g = units_clampf(v_ref / units_clampf(volts, v_min, v_max), 1.0f, 1.5f);
-    float beyond = (volts < v_min) ? v_min - volts : (volts > v_max) ? volts - v_max : 0.0f;
+    float edge = units_clampf(volts, v_min, v_max);
+    float g = units_clampf(v_ref / edge, 1.0f, 1.5f);
+    float beyond = fabsf(volts - edge); /* how far outside [v_min, v_max] (exact) */
     if (beyond <= 0.0f) {
         return g;
     }
