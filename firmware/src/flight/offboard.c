@@ -35,10 +35,10 @@ void offb_heartbeat(offb_t *o, uint8_t sysid, uint32_t now_us)
     }
 }
 
+/* |width - 1500 us| > band, compared on the bits (band >= 0: OFFB_STICK_BAND's range) */
 static __attribute__((noinline)) bool offb_beyond(uint16_t width_us, float band_us)
 {
-    float d = (float)width_us - 1500.0f;
-    return d > band_us || d < -band_us;
+    return units_abs_above((float)width_us - 1500.0f, band_us);
 }
 
 offb_exit_t offb_check(offb_t *o, const offb_watch_t *w, uint32_t now_us)
