@@ -142,7 +142,7 @@ static bool __attribute__((noinline)) acal_solve(acal_t *a)
         }
     }
     for (uint8_t i = 0; i < 3; i++) {
-        if (!(fabsf(a->ofs[i]) <= ACAL_OFS_MAX && a->scl[i] >= ACAL_SCL_MIN &&
+        if (!(!units_abs_above(a->ofs[i], ACAL_OFS_MAX) && a->scl[i] >= ACAL_SCL_MIN &&
               a->scl[i] <= ACAL_SCL_MAX)) {
             return false;
         }

@@ -18,9 +18,10 @@ void hdg_reset(hdg_t *h)
     h->used = false;
 }
 
-static __attribute__((noinline)) uint32_t hdg_sq_q(float v2)
+/* v^2 (mG^2) as a squared norm of mG Q4 */
+static __attribute__((noinline)) uint32_t hdg_sq_q(float v, float w)
 {
-    float s = v2 * 256.0f; /* (mG Q4)^2 */
+    float s = v * w * 256.0f; /* (mG Q4)^2 */
     return (s >= 4.2e9f) ? 0xFFFFFFFFu : (uint32_t)(s + 0.5f);
 }
 
@@ -29,11 +30,14 @@ bool hdg_configure(hdg_config_t *c, float field_mg, float window, float tau_s, f
 {
     float lo = field_mg * (1.0f - window);
     float hi = field_mg * (1.0f + window);
-    c->lo2_q = hdg_sq_q((lo > 0.0f) ? lo * lo : 0.0f);
-    c->hi2_q = hdg_sq_q(hi * hi);
+    if (!(lo > 0.0f)) {
+        lo = 0.0f;
+    }
+    c->lo2_q = hdg_sq_q(lo, lo);
+    c->hi2_q = hdg_sq_q(hi, hi);
     /* Below ~15 % of the field horizontal (pitch beyond ~80 deg at mid latitudes) the direction
      * is mostly noise. */
-    c->horiz2_min_q = hdg_sq_q(0.0225f * field_mg * field_mg);
+    c->horiz2_min_q = hdg_sq_q(0.0225f * field_mg, field_mg);
     c->gain_q = fxq_from_f_r((tau_s > 0.0f) ? period_s / (tau_s + period_s) : 0.0f, 30);
     c->decl_q = fxq_from_f_r(units_wrap_pi(decl_deg * UNITS_DEG2RAD), ATT_ANG_Q);
     return field_mg > 0.0f && tau_s > 0.0f;
@@ -62,8 +66,11 @@ bool hdg_update(hdg_t *h, att_t *a, const float m[3], const hdg_config_t *c)
 bool hdg_update_q(hdg_t *h, att_t *a, const int32_t m[3], const hdg_config_t *c)
 {
     h->used = false;
+    uint32_t n2 = 0;
+    for (uint8_t i = 0; i < 3; i++) {
+        n2 += hdg_sq(m[i]);
+    }
     int32_t mx = m[0], my = m[1], mz = m[2];
-    uint32_t n2 = hdg_sq(mx) + hdg_sq(my) + hdg_sq(mz);
     if (n2 < c->lo2_q || n2 > c->hi2_q) {
         h->rejected++;
         return false;
