@@ -54,8 +54,11 @@ int32_t fxq_atan2(int32_t y, int32_t x)
     if (ax == 0u && ay == 0u) {
         return 0;
     }
-    int32_t a = (ay <= ax) ? fxq_atan_unit(fxq_ratio_q15(ay, ax))
-                           : FXQ_PI_2_Q26 - fxq_atan_unit(fxq_ratio_q15(ax, ay));
+    uint8_t steep = ay > ax; /* beyond 45 deg: pi/2 - atan(x / y) */
+    int32_t a = fxq_atan_unit(steep ? fxq_ratio_q15(ax, ay) : fxq_ratio_q15(ay, ax));
+    if (steep) {
+        a = FXQ_PI_2_Q26 - a;
+    }
     if (x < 0) {
         a = FXQ_PI_Q26 - a;
     }
