@@ -7,15 +7,11 @@
 #endif
 #include "flight/arming.h"
 
+#include <string.h>
+
 void arm_init(arm_t *a)
 {
-    a->state = ARM_DISARMED;
-    a->last_refusal = ARM_OK;
-    a->armed_at_us = 0;
-    a->refusals = 0;
-    a->gesture_since_us = 0;
-    a->gesture_held = false;
-    a->disarm_refused = false;
+    memset(a, 0, sizeof(*a)); /* ARM_DISARMED, ARM_OK, zero times and counts */
 }
 
 arm_result_t arm_check(const arm_input_t *in)

@@ -41,14 +41,9 @@ static float att_f(int32_t q)
 
 void att_init(att_t *a)
 {
-    a->roll = a->pitch = a->yaw = 0.0f;
-    a->roll_q = a->pitch_q = a->yaw_q = 0;
-    a->sr_q = a->sp_q = 0;
+    memset(a, 0, sizeof(*a)); /* zero angles, sines and counts (0.0f is all zero bits) */
     a->cr_q = a->cp_q = 32767;
-    a->inv_cp_q = 0;
     att_float_trig(a);
-    a->acc_used = false;
-    a->acc_rejected = 0;
 }
 
 void att_set(att_t *a, float roll, float pitch, float yaw)

@@ -7,6 +7,8 @@
 #endif
 #include "flight/battery.h"
 
+#include <string.h>
+
 #include <math.h>
 
 #include "flight/units.h"
@@ -21,13 +23,7 @@
 
 void bat_init(bat_t *b)
 {
-    b->volts = 0.0f;
-    b->volts_q = 0;
-    b->valid = false;
-    b->low = b->crit = b->implausible = b->under_low = false;
-    b->k = 0;
-    b->k_dt_us = 0;
-    b->low_timer = b->crit_timer = b->bad_timer = 0;
+    memset(b, 0, sizeof(*b)); /* every field starts at zero (0.0f is all zero bits) */
 }
 
 /* Once per parameter change, but on the tick that rebuilds every cache (the busiest one): one

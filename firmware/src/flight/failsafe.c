@@ -6,6 +6,8 @@
 #endif
 #include "flight/failsafe.h"
 
+#include <string.h>
+
 #include "flight/units.h"
 
 #define FS_RECOVERY_US 1000000u /* signal must be back this long before arming again */
@@ -21,19 +23,8 @@ static void fs_enter(fs_t *f, fs_phase_t p, uint32_t now_us)
 
 void fs_init(fs_t *f)
 {
-    f->phase = FS_IDLE;
-    f->cause = FS_CAUSE_NONE;
-    f->phase_since_us = 0;
-    f->signal_back_us = 0;
-    f->signal_was_ok = false;
-    f->events = 0;
+    memset(f, 0, sizeof(*f)); /* FS_IDLE, no cause, zero timers and plan (0.0f: zero bits) */
     f->throttle_us = 1000.0f;
-    f->plan_vz = f->plan_est = 0.0f;
-    f->probe_us = 0.0f;
-    f->probe_wait = f->probe_err = 0.0f;
-    f->ff_us_per_mps2 = 0.0f;
-    f->vz_integ = 0.0f;
-    f->probes = 0;
 }
 
 /* The landing starts from what the vehicle does now: the plan begins at the estimated speed. */

@@ -1,14 +1,12 @@
 /* motor_test.c - motor test and ESC calibration state machine (see motor_test.h). */
 #include "flight/motor_test.h"
 
+#include <string.h>
+
 void mtest_init(mtest_t *m)
 {
-    m->phase = MTEST_IDLE;
-    m->motor = m->last = 0;
+    memset(m, 0, sizeof(*m)); /* MTEST_IDLE, MTEST_END_NONE, motor 0, no times */
     m->pulse_us = MTEST_OFF_US;
-    m->step_us = m->until_us = 0;
-    m->nonce = 0;
-    m->end = MTEST_END_NONE;
 }
 
 bool mtest_active(const mtest_t *m)

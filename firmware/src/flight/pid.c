@@ -8,6 +8,8 @@
  */
 #include "flight/pid.h"
 
+#include <string.h>
+
 #include <math.h>
 
 #include "flight/fxq.h"
@@ -15,11 +17,7 @@
 
 void pid_reset(pid_state_t *s)
 {
-    s->integ = 0;
-    s->prev_meas = 0;
-    s->d_filt = 0;
-    s->has_prev = false;
-    s->out = 0;
+    memset(s, 0, sizeof(*s));
 }
 
 /* v in Q(q - sh) as an int16, sh the fewest bits (up to 12) to drop for it to fit: a large

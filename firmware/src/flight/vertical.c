@@ -6,6 +6,8 @@
 #endif
 #include "flight/vertical.h"
 
+#include <string.h>
+
 #include <math.h>
 
 #include "flight/units.h"
@@ -24,11 +26,7 @@ static const float vert_inv_n[9] HAL_ROM = {0.0f, 1.0f, 0.5f, 1.0f / 3.0f, 0.25f
 
 void vert_init(vert_t *v, float hover_seed_us)
 {
-    for (int i = 0; i < 3; i++) {
-        v->raw_sum[i] = 0;
-    }
-    v->n = 0;
-    v->acc_up = v->acc_up_lpf = v->vz = v->bias = 0.0f;
+    memset(v, 0, sizeof(*v)); /* no samples, zero estimates (0.0f is all zero bits) */
     v->hover_us = hover_seed_us;
 }
 
