@@ -43,7 +43,7 @@ static __attribute__((noinline)) void acal_phase(acal_t *a, acal_phase_t p, uint
     a->phase = p;
     a->phase_us = now_us;
     a->n = 0;
-    a->sum[0] = a->sum[1] = a->sum[2] = 0;
+    memset(a->sum, 0, sizeof(a->sum));
 }
 
 void acal_start(acal_t *a, uint32_t now_us)

@@ -258,11 +258,13 @@ static const att_corr_k_t *att_corr_k(const att_config_t *cfg, uint32_t dt_us)
     return &c;
 }
 
-/* v / 2^s as an int16, saturated (beyond the range the window rejects anyway) */
-static __attribute__((noinline)) int16_t att_i16(int32_t v26, uint8_t s)
+/* (v / 2^s)^2 of v / 2^s as an int16, saturated (beyond the range the window rejects
+ * anyway) */
+static __attribute__((noinline)) uint32_t att_sq16(int32_t v26, uint8_t s)
 {
     int32_t v = v26 >> s;
-    return (int16_t)((v > 32767) ? 32767 : ((v < -32767) ? -32767 : v));
+    int16_t c = (int16_t)((v > 32767) ? 32767 : ((v < -32767) ? -32767 : v));
+    return (uint32_t)((int32_t)c * c);
 }
 
 void att_correct(att_t *a, const int32_t acc[3], uint32_t dt_us, const att_config_t *cfg)
@@ -272,9 +274,8 @@ void att_correct(att_t *a, const int32_t acc[3], uint32_t dt_us, const att_confi
         return;
     }
     const att_corr_k_t *k = att_corr_k(cfg, dt_us);
-    int16_t ax = att_i16(acc[0], 14), ay = att_i16(acc[1], 14), az = att_i16(acc[2], 14); /* Q12 */
-    uint32_t yz2 = (uint32_t)((int32_t)ay * ay) + (uint32_t)((int32_t)az * az);
-    uint32_t n2 = yz2 + (uint32_t)((int32_t)ax * ax); /* < 3 * 2^30 */
+    /* Q12 squared: < 3 * 2^30 */
+    uint32_t n2 = att_sq16(acc[0], 14) + att_sq16(acc[1], 14) + att_sq16(acc[2], 14);
     int32_t cos_tilt = (int32_t)a->cr_q * a->cp_q;
     if (n2 < k->lo2 || n2 > k->hi2 || cos_tilt < k->cos_min) {
         a->acc_rejected++;
@@ -282,11 +283,11 @@ void att_correct(att_t *a, const int32_t acc[3], uint32_t dt_us, const att_confi
     }
     /* roll from y and z, pitch from x and the yz norm (accepted: every axis below 2 g) */
     int32_t roll_acc = fxq_atan2(-acc[1], -acc[2]);
-    int16_t y14 = att_i16(acc[1], 12), z14 = att_i16(acc[2], 12); /* Q14 */
-    uint32_t h = fxq_isqrt((uint32_t)((int32_t)y14 * y14) + (uint32_t)((int32_t)z14 * z14));
+    uint32_t h = fxq_isqrt(att_sq16(acc[1], 12) + att_sq16(acc[2], 12)); /* Q14 */
     int32_t pitch_acc = fxq_atan2(acc[0] >> 12, (int32_t)h);
     /* Q26 * Q30 / 2^32 = Q24 */
-    a->roll_q = fxq_wrap_pi_q(a->roll_q + fxq_mulhi_r_out(fxq_wrap_pi_q(roll_acc - a->roll_q), k->k) * 4);
+    a->roll_q = fxq_wrap_pi_q(a->roll_q +
+                              fxq_mulhi_r_out(fxq_wrap_pi_q(roll_acc - a->roll_q), k->k) * 4);
     a->pitch_q += fxq_mulhi_r_out(pitch_acc - a->pitch_q, k->k) * 4;
     a->roll = att_f(a->roll_q);
     a->pitch = att_f(a->pitch_q);
