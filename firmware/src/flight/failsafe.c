@@ -54,59 +54,60 @@ fs_phase_t fs_update(fs_t *f, const fs_input_t *in, uint32_t now_us, const fs_co
     }
     float in_phase_s = (float)(uint32_t)(now_us - f->phase_since_us) * 1e-6f;
 
-    switch (f->phase) {
-    case FS_IDLE:
-        if (!in->armed) {
+    /* disarmed while guarding, landing or idling after touchdown: landed */
+    if (!in->armed && f->phase != FS_IDLE && f->phase != FS_LANDED) {
+        fs_enter(f, FS_LANDED, now_us);
+    } else {
+        switch (f->phase) {
+        case FS_IDLE:
+            if (!in->armed) {
+                break;
+            }
+            if (in->bat_crit) {
+                f->events++;
+                f->cause = FS_CAUSE_BATTERY;
+                fs_start_landing(f, now_us, cfg);
+            } else if (!signal_ok) {
+                f->events++;
+                f->cause = FS_CAUSE_RX;
+                fs_enter(f, FS_GUARD, now_us);
+            }
+            break;
+        case FS_GUARD:
+            if (in->bat_crit) {
+                f->cause = FS_CAUSE_BATTERY;
+                fs_start_landing(f, now_us, cfg);
+            } else if (signal_ok) {
+                f->cause = FS_CAUSE_NONE;
+                fs_enter(f, FS_IDLE, now_us); /* short dropout: the pilot has it again */
+            } else if (in->landed) {
+                fs_enter(f, FS_TOUCHDOWN, now_us); /* already on the ground: nothing to land */
+            } else if (in_phase_s >= cfg->guard_s) {
+                fs_start_landing(f, now_us, cfg);
+            }
+            break;
+        case FS_LANDING:
+            if (in->landed) {
+                fs_enter(f, FS_TOUCHDOWN, now_us);
+            }
+            break;
+        case FS_TOUCHDOWN:
+            if (in_phase_s >= cfg->idle_s) {
+                fs_enter(f, FS_LANDED, now_us);
+            } else if (in->acc_up < -FS_FALL_ACC * cfg->probe_resp) {
+                /* Falling at idle: that was no touchdown. Land again from here. */
+                fs_start_landing(f, now_us, cfg);
+            }
+            break;
+        case FS_LANDED:
+            if (!in->armed && (f->cause != FS_CAUSE_RX ||
+                               (signal_ok && (uint32_t)(now_us - f->signal_back_us) >=
+                                                 FS_RECOVERY_US))) {
+                f->cause = FS_CAUSE_NONE;
+                fs_enter(f, FS_IDLE, now_us);
+            }
             break;
         }
-        if (in->bat_crit) {
-            f->events++;
-            f->cause = FS_CAUSE_BATTERY;
-            fs_start_landing(f, now_us, cfg);
-        } else if (!signal_ok) {
-            f->events++;
-            f->cause = FS_CAUSE_RX;
-            fs_enter(f, FS_GUARD, now_us);
-        }
-        break;
-    case FS_GUARD:
-        if (!in->armed) {
-            fs_enter(f, FS_LANDED, now_us);
-        } else if (in->bat_crit) {
-            f->cause = FS_CAUSE_BATTERY;
-            fs_start_landing(f, now_us, cfg);
-        } else if (signal_ok) {
-            f->cause = FS_CAUSE_NONE;
-            fs_enter(f, FS_IDLE, now_us); /* short dropout: the pilot has it again */
-        } else if (in->landed) {
-            fs_enter(f, FS_TOUCHDOWN, now_us); /* already on the ground: nothing to land */
-        } else if (in_phase_s >= cfg->guard_s) {
-            fs_start_landing(f, now_us, cfg);
-        }
-        break;
-    case FS_LANDING:
-        if (!in->armed) {
-            fs_enter(f, FS_LANDED, now_us);
-        } else if (in->landed) {
-            fs_enter(f, FS_TOUCHDOWN, now_us);
-        }
-        break;
-    case FS_TOUCHDOWN:
-        if (!in->armed || in_phase_s >= cfg->idle_s) {
-            fs_enter(f, FS_LANDED, now_us);
-        } else if (in->acc_up < -FS_FALL_ACC * cfg->probe_resp) {
-            /* Falling at idle: that was no touchdown. Land again from here. */
-            fs_start_landing(f, now_us, cfg);
-        }
-        break;
-    case FS_LANDED:
-        if (!in->armed && (f->cause != FS_CAUSE_RX ||
-                           (signal_ok && (uint32_t)(now_us - f->signal_back_us) >=
-                                             FS_RECOVERY_US))) {
-            f->cause = FS_CAUSE_NONE;
-            fs_enter(f, FS_IDLE, now_us);
-        }
-        break;
     }
     if (f->phase == FS_TOUCHDOWN || f->phase == FS_LANDED) {
         f->throttle_us = 1000.0f; /* the core clamps this to idle while armed */
