@@ -50,16 +50,17 @@ void vert_update(vert_t *v, const float scale[3], const float offset[3], float r
     }
     float k;
     hal_rom_read(&k, &vert_inv_n[v->n], sizeof(k));
-    float f[3];
+    /* Body down axis in body coordinates is (-sin p, sin r cos p, cos r cos p). The horizontal
+     * body components of the specific force are small (drag, gusts), so sin p ~ p and
+     * sin r cos p ~ r cost nothing measurable; cos_tilt comes from the attitude filter. The
+     * specific force's mean along it, summed in the order -p f_x + r f_y + cos_tilt f_z. */
+    const float down[3] = {-pitch, roll, cos_tilt};
+    float f_down = 0.0f;
     for (int i = 0; i < 3; i++) {
-        f[i] = (float)v->raw_sum[i] * k * scale[i] - offset[i];
+        f_down += ((float)v->raw_sum[i] * k * scale[i] - offset[i]) * down[i];
         v->raw_sum[i] = 0;
     }
     v->n = 0;
-    /* Body down axis in body coordinates is (-sin p, sin r cos p, cos r cos p). The horizontal
-     * body components of the specific force are small (drag, gusts), so sin p ~ p and
-     * sin r cos p ~ r cost nothing measurable; cos_tilt comes from the attitude filter. */
-    float f_down = -pitch * f[0] + roll * f[1] + cos_tilt * f[2];
     /* Specific force = a - g: along the down axis it reads -g at rest; up is minus down. */
     float raw = -f_down - UNITS_G;
     if (!isfinite(raw)) {
