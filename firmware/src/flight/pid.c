@@ -8,8 +8,6 @@
  */
 #include "flight/pid.h"
 
-#include <string.h>
-
 #include <math.h>
 
 #include "flight/fxq.h"
@@ -17,7 +15,12 @@
 
 void pid_reset(pid_state_t *s)
 {
-    memset(s, 0, sizeof(*s));
+    /* field by field, not memset: a disarmed tick resets the three PIDs */
+    s->integ = 0;
+    s->prev_meas = 0;
+    s->d_filt = 0;
+    s->has_prev = false;
+    s->out = 0;
 }
 
 /* v in Q(q - sh) as an int16, sh the fewest bits (up to 12) to drop for it to fit: a large
