@@ -38,6 +38,12 @@ static __attribute__((noinline)) int8_t acal_sign(uint8_t k)
     return (int8_t)hal_rom_byte(&acal_signs[k]);
 }
 
+/* v times position k's sign (+-1: a negation, exact) */
+static __attribute__((noinline)) float acal_signed(uint8_t k, float v)
+{
+    return (acal_sign(k) < 0) ? -v : v;
+}
+
 static __attribute__((noinline)) void acal_phase(acal_t *a, acal_phase_t p, uint32_t now_us)
 {
     a->phase = p;
@@ -108,7 +114,7 @@ static bool __attribute__((noinline)) acal_solve(acal_t *a)
 {
     float expect[ACAL_POSITIONS];
     for (uint8_t k = 0; k < ACAL_POSITIONS; k++) {
-        expect[k] = (float)acal_sign(k);
+        expect[k] = acal_signed(k, 1.0f);
     }
     for (uint8_t pass = 0; pass <= ACAL_REFINE; pass++) {
         for (uint8_t i = 0; i < 3; i++) {
@@ -125,7 +131,7 @@ static bool __attribute__((noinline)) acal_solve(acal_t *a)
         }
         for (uint8_t k = 0; k < ACAL_POSITIONS; k++) {
             float off = acal_len2(a, k, acal_axis(k));
-            expect[k] = (float)acal_sign(k) * sqrtf((off < 1.0f) ? 1.0f - off : 0.0f);
+            expect[k] = acal_signed(k, sqrtf((off < 1.0f) ? 1.0f - off : 0.0f));
         }
     }
     a->worst_g = 0.0f;
@@ -187,7 +193,7 @@ bool acal_update(acal_t *a, const int16_t acc[3], const int16_t gyro[3], uint32_
     for (uint8_t i = 0; i < 3; i++) {
         m[i] = (float)a->sum[i] * k;
     }
-    if (m[acal_axis(a->pos)] * (float)acal_sign(a->pos) < ACAL_ON_AXIS_G) {
+    if (acal_signed(a->pos, m[acal_axis(a->pos)]) < ACAL_ON_AXIS_G) {
         return acal_fail(a, ACAL_FAIL_POSITION, now_us);
     }
     if (a->pos + 1u < ACAL_POSITIONS) {
@@ -206,9 +212,9 @@ void acal_coeffs(acal_coeffs_t *c, const float ofs[3], const float scl[3], const
 {
     for (uint8_t i = 0; i < 3; i++) {
         float t = (i < 2) ? trim[i] : 0.0f;
-        float sign = (i == 0) ? 1.0f : -1.0f; /* sensor FLU -> body FRD: y and z flip */
+        float s = (i == 0) ? scl[i] : -scl[i]; /* sensor FLU -> body FRD: y and z flip */
         /* 4096 counts per g = 2^12: counts * Q30 / 2^16 = g * 2^26 */
-        c->kq[i] = fxq_from_f_r(sign * scl[i] * (4096.0f / ACAL_LSB_PER_G), 30);
+        c->kq[i] = fxq_from_f_r(s * (4096.0f / ACAL_LSB_PER_G), 30);
         c->cq[i] = fxq_from_f_r(ofs[i] * scl[i] + t, 26);
     }
 }
