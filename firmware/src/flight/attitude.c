@@ -46,23 +46,21 @@ void att_init(att_t *a)
     att_float_trig(a);
 }
 
-void att_set(att_t *a, float roll, float pitch, float yaw)
-{
-    roll = units_wrap_pi(roll);
-    yaw = units_wrap_pi(yaw);
-    a->roll_q = fxq_from_f(roll, ATT_ANG_Q);
-    a->pitch_q = fxq_from_f(pitch, ATT_ANG_Q);
-    a->yaw_q = fxq_from_f(yaw, ATT_ANG_Q);
-    a->roll = roll;
-    a->pitch = pitch;
-    a->yaw = yaw;
-}
-
 void att_set_yaw(att_t *a, float yaw)
 {
     yaw = units_wrap_pi(yaw);
     a->yaw_q = fxq_from_f(yaw, ATT_ANG_Q);
     a->yaw = yaw;
+}
+
+void att_set(att_t *a, float roll, float pitch, float yaw)
+{
+    roll = units_wrap_pi(roll);
+    a->roll_q = fxq_from_f(roll, ATT_ANG_Q);
+    a->pitch_q = fxq_from_f(pitch, ATT_ANG_Q);
+    a->roll = roll;
+    a->pitch = pitch;
+    att_set_yaw(a, yaw);
 }
 
 void att_float_trig(att_t *a)
