@@ -74,10 +74,6 @@ void att_reset_from_accel(att_t *a, const float acc[3])
             0.0f);
 }
 
-static __attribute__((noinline)) int16_t att_q15(int32_t q30)
-{
-    return fxq_q15_of_q30(q30);
-}
 
 /* The same inline, without the saturation, for |q30| < 32767.5 * 2^15 (four of the sin/cos
  * conversions below 1 rad, a function call each otherwise). */
@@ -94,7 +90,7 @@ static inline __attribute__((always_inline)) int16_t att_q15_in(int32_t q30)
 static void att_sincos_q(int32_t x_q26, int16_t *s, int16_t *c, int16_t *vc)
 {
     int32_t x30 = x_q26 * 16;
-    int16_t x15 = att_q15(x30);                         /* saturates within 2e-5 of 1 rad */
+    int16_t x15 = fxq_q15_of_q30_out(x30); /* saturates within 2e-5 of 1 rad */
     int16_t x2 = att_q15_in((int32_t)x15 * x15);         /* x15^2 < 32767.5 * 2^15 */
     int32_t t, v;
     if ((uint32_t)(x_q26 + ATT_SMALL_Q) < 2u * ATT_SMALL_Q) {
@@ -136,7 +132,7 @@ static int16_t att_inv_cp(int16_t cp, int16_t y)
 /* |v| <= 1 in Q15 (out of line: four calls in the float form) */
 static __attribute__((noinline)) int16_t att_q15_f(float v)
 {
-    return att_q15(fxq_from_f(v, 30));
+    return fxq_q15_of_q30_out(fxq_from_f(v, 30));
 }
 
 /* The float form, for attitudes beyond the polynomials' range (|roll| or |pitch| >= 1 rad). */

@@ -42,6 +42,11 @@ float units_clampf(float v, float lo, float hi)
     return (v < lo) ? lo : ((v > hi) ? hi : v);
 }
 
+int16_t fxq_q15_of_q30_out(int32_t v)
+{
+    return fxq_q15_of_q30(v);
+}
+
 int32_t fxq_from_f_r(float v, int q)
 {
     float s = ldexpf(v, q);

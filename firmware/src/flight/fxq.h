@@ -166,6 +166,9 @@ static inline int16_t fxq_q15_of_q30(int32_t v)
     return x.h.hi;
 }
 
+/* The same out of line (flight/fxq.c): one copy for the estimators' slow steps. */
+int16_t fxq_q15_of_q30_out(int32_t v);
+
 /* A coefficient in Q format q as an int16, rounded, saturated at +-32767 (flight/fxq.c). */
 int16_t fxq_coef(float v, int q);
 

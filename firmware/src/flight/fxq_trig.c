@@ -33,7 +33,7 @@ static __attribute__((noinline)) int32_t fxq_ratio_q15(uint16_t n, uint16_t d)
 static int32_t fxq_atan_unit(int32_t t15)
 {
     int16_t t = (int16_t)((t15 > 32767) ? 32767 : t15);
-    int16_t t2 = fxq_q15_of_q30((int32_t)t * t);
+    int16_t t2 = fxq_q15_of_q30_out((int32_t)t * t);
     int32_t p = 23350267;               /*  0.021746631 * 2^30 */
     p = -93364116 + fxq_mul16(p, t2) * 2; /* -0.086952109 */
     p = 194692705 + fxq_mul16(p, t2) * 2; /*  0.181321711 */
