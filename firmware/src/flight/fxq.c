@@ -56,7 +56,11 @@ int32_t fxq_from_f_r(float v, int q)
     if (s < -2147483520.0f) {
         return -INT32_MAX;
     }
-    return (int32_t)((s < 0.0f) ? s - 0.5f : s + 0.5f);
+    /* s + 0.5 away from zero: the half with s's sign bit (s - 0.5 is s + -0.5) */
+    uint32_t h = units_bits(0.5f) | (units_bits(s) & 0x80000000u);
+    float half;
+    memcpy(&half, &h, sizeof(half));
+    return (int32_t)(s + half);
 }
 
 #if !defined(__AVR__) /* the AVR's is below, in assembly */
