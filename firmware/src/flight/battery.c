@@ -125,7 +125,7 @@ float bat_comp_gain(float volts, float v_ref, float v_min, float v_max, float ta
     float edge = units_clampf(volts, v_min, v_max);
     float g = units_clampf(v_ref / edge, 1.0f, 1.5f);
     float beyond = fabsf(volts - edge); /* how far outside [v_min, v_max] (exact) */
-    if (beyond <= 0.0f) {
+    if (units_bits(beyond) == 0u) { /* inside the band (beyond is |.|: never -0 or < 0) */
         return g;
     }
     if (!(taper > 0.0f) || beyond >= taper) {
