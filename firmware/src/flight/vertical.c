@@ -82,8 +82,9 @@ void vert_update(vert_t *v, const float scale[3], const float offset[3], float r
 bool vert_learn_hover(vert_t *v, float collective_us, float cos_tilt, bool learn,
                       const vert_config_t *cfg, float dt)
 {
+    /* |vz| and |acc_up_lpf| on the bits: vert_update keeps both finite */
     if (!learn || cfg->inv_hover_tc <= 0.0f || cos_tilt < cfg->cos_level ||
-        fabsf(v->vz) > VERT_LEARN_VZ || fabsf(v->acc_up_lpf) > VERT_LEARN_ACC) {
+        units_abs_above(v->vz, VERT_LEARN_VZ) || units_abs_above(v->acc_up_lpf, VERT_LEARN_ACC)) {
         return false;
     }
     float h = v->hover_us + (collective_us - v->hover_us) * (dt * cfg->inv_hover_tc);
