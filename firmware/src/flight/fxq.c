@@ -1,6 +1,7 @@
-/* fxq.c - the parameter-time conversions of flight/fxq.h, out of line: they run once per
- * parameter change, and a copy in every module would cost flash (so does units_wrap_pi,
- * flight/units.h). */
+/* fxq.c - the out-of-line parts of flight/fxq.h and flight/units.h: the parameter-time
+ * conversions (they run once per parameter change, and a copy in every module would cost
+ * flash), and the helpers several modules' slow steps share (angle wraps, the rounded high
+ * product, the Q15 conversion, the float clamp): one copy each instead of one per caller. */
 #include "flight/fxq.h"
 
 #include "flight/units.h"
