@@ -25,12 +25,12 @@
 #include "flight/attitude.h"
 
 #include <math.h>
+#include <string.h>
 
 #include "flight/fxq.h"
 #include "flight/fxq_trig.h"
 #include "flight/units.h"
 
-#define ATT_PI_Q ((int32_t)210828714)     /* pi * 2^26 */
 #define ATT_ONE_RAD_Q ((int32_t)1 << ATT_ANG_Q)
 #define ATT_SMALL_Q ((int32_t)13421773)   /* 0.2 rad * 2^26 */
 
@@ -39,38 +39,11 @@ static float att_f(int32_t q)
     return fxq_to_f(q, ATT_ANG_Q);
 }
 
-static __attribute__((noinline)) int32_t att_wrap_q(int32_t v)
-{
-    if (v > ATT_PI_Q) {
-        v -= 2 * ATT_PI_Q;
-    } else if (v < -ATT_PI_Q) {
-        v += 2 * ATT_PI_Q;
-    }
-    return v;
-}
-
 void att_init(att_t *a)
 {
-    a->roll = a->pitch = a->yaw = 0.0f;
-    a->roll_q = a->pitch_q = a->yaw_q = 0;
-    a->sr_q = a->sp_q = 0;
+    memset(a, 0, sizeof(*a)); /* zero angles, sines and counts (0.0f is all zero bits) */
     a->cr_q = a->cp_q = 32767;
-    a->inv_cp_q = 0;
     att_float_trig(a);
-    a->acc_used = false;
-    a->acc_rejected = 0;
-}
-
-void att_set(att_t *a, float roll, float pitch, float yaw)
-{
-    roll = units_wrap_pi(roll);
-    yaw = units_wrap_pi(yaw);
-    a->roll_q = fxq_from_f(roll, ATT_ANG_Q);
-    a->pitch_q = fxq_from_f(pitch, ATT_ANG_Q);
-    a->yaw_q = fxq_from_f(yaw, ATT_ANG_Q);
-    a->roll = roll;
-    a->pitch = pitch;
-    a->yaw = yaw;
 }
 
 void att_set_yaw(att_t *a, float yaw)
@@ -78,6 +51,16 @@ void att_set_yaw(att_t *a, float yaw)
     yaw = units_wrap_pi(yaw);
     a->yaw_q = fxq_from_f(yaw, ATT_ANG_Q);
     a->yaw = yaw;
+}
+
+void att_set(att_t *a, float roll, float pitch, float yaw)
+{
+    roll = units_wrap_pi(roll);
+    a->roll_q = fxq_from_f(roll, ATT_ANG_Q);
+    a->pitch_q = fxq_from_f(pitch, ATT_ANG_Q);
+    a->roll = roll;
+    a->pitch = pitch;
+    att_set_yaw(a, yaw);
 }
 
 void att_float_trig(att_t *a)
@@ -91,10 +74,6 @@ void att_reset_from_accel(att_t *a, const float acc[3])
             0.0f);
 }
 
-static int16_t att_q15(int32_t q30)
-{
-    return fxq_q15_of_q30(q30);
-}
 
 /* The same inline, without the saturation, for |q30| < 32767.5 * 2^15 (four of the sin/cos
  * conversions below 1 rad, a function call each otherwise). */
@@ -111,7 +90,7 @@ static inline __attribute__((always_inline)) int16_t att_q15_in(int32_t q30)
 static void att_sincos_q(int32_t x_q26, int16_t *s, int16_t *c, int16_t *vc)
 {
     int32_t x30 = x_q26 * 16;
-    int16_t x15 = fxq_q15_of_q30(x30);                  /* saturates within 2e-5 of 1 rad */
+    int16_t x15 = fxq_q15_of_q30_out(x30); /* saturates within 2e-5 of 1 rad */
     int16_t x2 = att_q15_in((int32_t)x15 * x15);         /* x15^2 < 32767.5 * 2^15 */
     int32_t t, v;
     if ((uint32_t)(x_q26 + ATT_SMALL_Q) < 2u * ATT_SMALL_Q) {
@@ -150,6 +129,12 @@ static int16_t att_inv_cp(int16_t cp, int16_t y)
     return (int16_t)(((int32_t)1 << 29) / cp);
 }
 
+/* |v| <= 1 in Q15 (out of line: four calls in the float form) */
+static __attribute__((noinline)) int16_t att_q15_f(float v)
+{
+    return fxq_q15_of_q30_out(fxq_from_f(v, 30));
+}
+
 /* The float form, for attitudes beyond the polynomials' range (|roll| or |pitch| >= 1 rad). */
 static void att_propagate_float(att_t *a, const int32_t gyro_q[3], float dt)
 {
@@ -166,10 +151,10 @@ static void att_propagate_float(att_t *a, const int32_t gyro_q[3], float dt)
     float qr = g[1] * sr + g[2] * cr;
     att_set(a, a->roll + (g[0] + qr * sp * inv_cp) * dt, a->pitch + (g[1] * cr - g[2] * sr) * dt,
             a->yaw + qr * inv_cp * dt);
-    a->sr_q = att_q15(fxq_from_f(sr, 30));
-    a->cr_q = att_q15(fxq_from_f(cr, 30));
-    a->sp_q = att_q15(fxq_from_f(sp, 30));
-    a->cp_q = att_q15(fxq_from_f(cp, 30));
+    a->sr_q = att_q15_f(sr);
+    a->cr_q = att_q15_f(cr);
+    a->sp_q = att_q15_f(sp);
+    a->cp_q = att_q15_f(cp);
     a->inv_cp_q = 0;
 }
 
@@ -222,9 +207,9 @@ void att_propagate(att_t *a, const int32_t gyro[3], uint32_t dt_us)
         dp *= 16;
         dy *= 16;
     }
-    a->roll_q = att_wrap_q(a->roll_q + dr);
+    a->roll_q = fxq_wrap_pi_q(a->roll_q + dr);
     a->pitch_q += dp;
-    a->yaw_q = att_wrap_q(a->yaw_q + dy);
+    a->yaw_q = fxq_wrap_pi_q(a->yaw_q + dy);
     a->sr_q = sr;
     a->cr_q = cr;
     a->sp_q = sp;
@@ -235,11 +220,13 @@ void att_propagate(att_t *a, const int32_t gyro[3], uint32_t dt_us)
     a->yaw = att_f(a->yaw_q);
 }
 
-/* The correction's constants from its float configuration, rebuilt when one changes: the 1 g
- * window as squared norms in Q24 (g^2 = 2^24 in Q12), the tilt gate in Q30, k = dt/(tau + dt)
- * in Q30. */
+/* The correction's constants from its float configuration, rebuilt when it changes (one
+ * comparison of the whole configuration: the window, gate and time constant are set
+ * together): the 1 g window as squared norms in Q24 (g^2 = 2^24 in Q12), the tilt gate in
+ * Q30, k = dt/(tau + dt) in Q30 (also when dt changes). */
 typedef struct {
-    uint32_t win_bits, tilt_bits, tau_bits, dt_us;
+    att_config_t cfg; /* the configuration these were built from */
+    uint32_t dt_us;   /* the dt of k (0: none, as att_correct never passes 0) */
     uint32_t lo2, hi2;
     int32_t cos_min, k;
 } att_corr_k_t;
@@ -248,31 +235,30 @@ static const att_corr_k_t *att_corr_k(const att_config_t *cfg, uint32_t dt_us)
 {
     static att_corr_k_t c;
     static bool done;
-    if (!done || units_bits(cfg->acc_window) != c.win_bits) {
-        c.win_bits = units_bits(cfg->acc_window);
+    if (!done || memcmp(&c.cfg, cfg, sizeof(c.cfg)) != 0) {
+        done = true;
+        c.cfg = *cfg;
+        c.dt_us = 0u;
         float lo = 1.0f - cfg->acc_window, hi = 1.0f + cfg->acc_window;
         c.lo2 = (lo > 0.0f) ? (uint32_t)fxq_from_f_r(lo * lo, 24) : 0u;
         c.hi2 = (hi < 2.8f) ? (uint32_t)fxq_from_f_r(hi * hi, 24) : 0xFFFFFFFFu;
-    }
-    if (!done || units_bits(cfg->cos_tilt_max) != c.tilt_bits) {
-        c.tilt_bits = units_bits(cfg->cos_tilt_max);
         c.cos_min = fxq_from_f_r(cfg->cos_tilt_max, 2 * ATT_TRIG_Q);
     }
-    if (!done || units_bits(cfg->tau) != c.tau_bits || dt_us != c.dt_us) {
-        c.tau_bits = units_bits(cfg->tau);
+    if (dt_us != c.dt_us) {
         c.dt_us = dt_us;
         float dt = (float)dt_us * 1e-6f;
         c.k = fxq_from_f_r(dt / (cfg->tau + dt), 30);
     }
-    done = true;
     return &c;
 }
 
-/* v / 2^s as an int16, saturated (beyond the range the window rejects anyway) */
-static __attribute__((noinline)) int16_t att_i16(int32_t v26, uint8_t s)
+/* (v / 2^s)^2 of v / 2^s as an int16, saturated (beyond the range the window rejects
+ * anyway) */
+static __attribute__((noinline)) uint32_t att_sq16(int32_t v26, uint8_t s)
 {
     int32_t v = v26 >> s;
-    return (int16_t)((v > 32767) ? 32767 : ((v < -32767) ? -32767 : v));
+    int16_t c = (int16_t)((v > 32767) ? 32767 : ((v < -32767) ? -32767 : v));
+    return (uint32_t)((int32_t)c * c);
 }
 
 void att_correct(att_t *a, const int32_t acc[3], uint32_t dt_us, const att_config_t *cfg)
@@ -282,9 +268,8 @@ void att_correct(att_t *a, const int32_t acc[3], uint32_t dt_us, const att_confi
         return;
     }
     const att_corr_k_t *k = att_corr_k(cfg, dt_us);
-    int16_t ax = att_i16(acc[0], 14), ay = att_i16(acc[1], 14), az = att_i16(acc[2], 14); /* Q12 */
-    uint32_t yz2 = (uint32_t)((int32_t)ay * ay) + (uint32_t)((int32_t)az * az);
-    uint32_t n2 = yz2 + (uint32_t)((int32_t)ax * ax); /* < 3 * 2^30 */
+    /* Q12 squared: < 3 * 2^30 */
+    uint32_t n2 = att_sq16(acc[0], 14) + att_sq16(acc[1], 14) + att_sq16(acc[2], 14);
     int32_t cos_tilt = (int32_t)a->cr_q * a->cp_q;
     if (n2 < k->lo2 || n2 > k->hi2 || cos_tilt < k->cos_min) {
         a->acc_rejected++;
@@ -292,12 +277,12 @@ void att_correct(att_t *a, const int32_t acc[3], uint32_t dt_us, const att_confi
     }
     /* roll from y and z, pitch from x and the yz norm (accepted: every axis below 2 g) */
     int32_t roll_acc = fxq_atan2(-acc[1], -acc[2]);
-    int16_t y14 = att_i16(acc[1], 12), z14 = att_i16(acc[2], 12); /* Q14 */
-    uint32_t h = fxq_isqrt((uint32_t)((int32_t)y14 * y14) + (uint32_t)((int32_t)z14 * z14));
+    uint32_t h = fxq_isqrt(att_sq16(acc[1], 12) + att_sq16(acc[2], 12)); /* Q14 */
     int32_t pitch_acc = fxq_atan2(acc[0] >> 12, (int32_t)h);
     /* Q26 * Q30 / 2^32 = Q24 */
-    a->roll_q = att_wrap_q(a->roll_q + fxq_mulhi_r(att_wrap_q(roll_acc - a->roll_q), k->k) * 4);
-    a->pitch_q += fxq_mulhi_r(pitch_acc - a->pitch_q, k->k) * 4;
+    a->roll_q = fxq_wrap_pi_q(a->roll_q +
+                              fxq_mulhi_r_out(fxq_wrap_pi_q(roll_acc - a->roll_q), k->k) * 4);
+    a->pitch_q += fxq_mulhi_r_out(pitch_acc - a->pitch_q, k->k) * 4;
     a->roll = att_f(a->roll_q);
     a->pitch = att_f(a->pitch_q);
     a->acc_used = true;

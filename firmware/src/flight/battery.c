@@ -7,6 +7,8 @@
 #endif
 #include "flight/battery.h"
 
+#include <string.h>
+
 #include <math.h>
 
 #include "flight/units.h"
@@ -21,13 +23,7 @@
 
 void bat_init(bat_t *b)
 {
-    b->volts = 0.0f;
-    b->volts_q = 0;
-    b->valid = false;
-    b->low = b->crit = b->implausible = b->under_low = false;
-    b->k = 0;
-    b->k_dt_us = 0;
-    b->low_timer = b->crit_timer = b->bad_timer = 0;
+    memset(b, 0, sizeof(*b)); /* every field starts at zero (0.0f is all zero bits) */
 }
 
 /* Once per parameter change, but on the tick that rebuilds every cache (the busiest one): one
@@ -126,11 +122,10 @@ float bat_comp_gain(float volts, float v_ref, float v_min, float v_max, float ta
     if (!(volts > 0.0f) || !(v_max > v_min)) {
         return 1.0f;
     }
-    float edge = (volts < v_min) ? v_min : (volts > v_max) ? v_max : volts;
-    float g = v_ref / edge;
-    g = (g < 1.0f) ? 1.0f : (g > 1.5f) ? 1.5f : g;
-    float beyond = (volts < v_min) ? v_min - volts : (volts > v_max) ? volts - v_max : 0.0f;
-    if (beyond <= 0.0f) {
+    float edge = units_clampf(volts, v_min, v_max);
+    float g = units_clampf(v_ref / edge, 1.0f, 1.5f);
+    float beyond = fabsf(volts - edge); /* how far outside [v_min, v_max] (exact) */
+    if (units_bits(beyond) == 0u) { /* inside the band (beyond is |.|: never -0 or < 0) */
         return g;
     }
     if (!(taper > 0.0f) || beyond >= taper) {

@@ -6,6 +6,8 @@
 #endif
 #include "flight/failsafe.h"
 
+#include <string.h>
+
 #include "flight/units.h"
 
 #define FS_RECOVERY_US 1000000u /* signal must be back this long before arming again */
@@ -21,19 +23,8 @@ static void fs_enter(fs_t *f, fs_phase_t p, uint32_t now_us)
 
 void fs_init(fs_t *f)
 {
-    f->phase = FS_IDLE;
-    f->cause = FS_CAUSE_NONE;
-    f->phase_since_us = 0;
-    f->signal_back_us = 0;
-    f->signal_was_ok = false;
-    f->events = 0;
+    memset(f, 0, sizeof(*f)); /* FS_IDLE, no cause, zero timers and plan (0.0f: zero bits) */
     f->throttle_us = 1000.0f;
-    f->plan_vz = f->plan_est = 0.0f;
-    f->probe_us = 0.0f;
-    f->probe_wait = f->probe_err = 0.0f;
-    f->ff_us_per_mps2 = 0.0f;
-    f->vz_integ = 0.0f;
-    f->probes = 0;
 }
 
 /* The landing starts from what the vehicle does now: the plan begins at the estimated speed. */
@@ -63,59 +54,60 @@ fs_phase_t fs_update(fs_t *f, const fs_input_t *in, uint32_t now_us, const fs_co
     }
     float in_phase_s = (float)(uint32_t)(now_us - f->phase_since_us) * 1e-6f;
 
-    switch (f->phase) {
-    case FS_IDLE:
-        if (!in->armed) {
+    /* disarmed while guarding, landing or idling after touchdown: landed */
+    if (!in->armed && f->phase != FS_IDLE && f->phase != FS_LANDED) {
+        fs_enter(f, FS_LANDED, now_us);
+    } else {
+        switch (f->phase) {
+        case FS_IDLE:
+            if (!in->armed) {
+                break;
+            }
+            if (in->bat_crit) {
+                f->events++;
+                f->cause = FS_CAUSE_BATTERY;
+                fs_start_landing(f, now_us, cfg);
+            } else if (!signal_ok) {
+                f->events++;
+                f->cause = FS_CAUSE_RX;
+                fs_enter(f, FS_GUARD, now_us);
+            }
+            break;
+        case FS_GUARD:
+            if (in->bat_crit) {
+                f->cause = FS_CAUSE_BATTERY;
+                fs_start_landing(f, now_us, cfg);
+            } else if (signal_ok) {
+                f->cause = FS_CAUSE_NONE;
+                fs_enter(f, FS_IDLE, now_us); /* short dropout: the pilot has it again */
+            } else if (in->landed) {
+                fs_enter(f, FS_TOUCHDOWN, now_us); /* already on the ground: nothing to land */
+            } else if (in_phase_s >= cfg->guard_s) {
+                fs_start_landing(f, now_us, cfg);
+            }
+            break;
+        case FS_LANDING:
+            if (in->landed) {
+                fs_enter(f, FS_TOUCHDOWN, now_us);
+            }
+            break;
+        case FS_TOUCHDOWN:
+            if (in_phase_s >= cfg->idle_s) {
+                fs_enter(f, FS_LANDED, now_us);
+            } else if (in->acc_up < -FS_FALL_ACC * cfg->probe_resp) {
+                /* Falling at idle: that was no touchdown. Land again from here. */
+                fs_start_landing(f, now_us, cfg);
+            }
+            break;
+        case FS_LANDED:
+            if (!in->armed && (f->cause != FS_CAUSE_RX ||
+                               (signal_ok && (uint32_t)(now_us - f->signal_back_us) >=
+                                                 FS_RECOVERY_US))) {
+                f->cause = FS_CAUSE_NONE;
+                fs_enter(f, FS_IDLE, now_us);
+            }
             break;
         }
-        if (in->bat_crit) {
-            f->events++;
-            f->cause = FS_CAUSE_BATTERY;
-            fs_start_landing(f, now_us, cfg);
-        } else if (!signal_ok) {
-            f->events++;
-            f->cause = FS_CAUSE_RX;
-            fs_enter(f, FS_GUARD, now_us);
-        }
-        break;
-    case FS_GUARD:
-        if (!in->armed) {
-            fs_enter(f, FS_LANDED, now_us);
-        } else if (in->bat_crit) {
-            f->cause = FS_CAUSE_BATTERY;
-            fs_start_landing(f, now_us, cfg);
-        } else if (signal_ok) {
-            f->cause = FS_CAUSE_NONE;
-            fs_enter(f, FS_IDLE, now_us); /* short dropout: the pilot has it again */
-        } else if (in->landed) {
-            fs_enter(f, FS_TOUCHDOWN, now_us); /* already on the ground: nothing to land */
-        } else if (in_phase_s >= cfg->guard_s) {
-            fs_start_landing(f, now_us, cfg);
-        }
-        break;
-    case FS_LANDING:
-        if (!in->armed) {
-            fs_enter(f, FS_LANDED, now_us);
-        } else if (in->landed) {
-            fs_enter(f, FS_TOUCHDOWN, now_us);
-        }
-        break;
-    case FS_TOUCHDOWN:
-        if (!in->armed || in_phase_s >= cfg->idle_s) {
-            fs_enter(f, FS_LANDED, now_us);
-        } else if (in->acc_up < -FS_FALL_ACC * cfg->probe_resp) {
-            /* Falling at idle: that was no touchdown. Land again from here. */
-            fs_start_landing(f, now_us, cfg);
-        }
-        break;
-    case FS_LANDED:
-        if (!in->armed && (f->cause != FS_CAUSE_RX ||
-                           (signal_ok && (uint32_t)(now_us - f->signal_back_us) >=
-                                             FS_RECOVERY_US))) {
-            f->cause = FS_CAUSE_NONE;
-            fs_enter(f, FS_IDLE, now_us);
-        }
-        break;
     }
     if (f->phase == FS_TOUCHDOWN || f->phase == FS_LANDED) {
         f->throttle_us = 1000.0f; /* the core clamps this to idle while armed */
@@ -182,13 +174,10 @@ void fs_landing_step(fs_t *f, float vz, float acc_up, float hover_us, const fs_c
     /* The integrator takes up what the learned hover and the drag leave: without it the
      * proportional term would hold a steady speed error, which the leak turns into a slow
      * drift of the real speed. */
-    f->vz_integ -= cfg->vz_i * err * dt;
-    f->vz_integ = (f->vz_integ > FS_INTEG_MAX) ? FS_INTEG_MAX
-                  : (f->vz_integ < -FS_INTEG_MAX) ? -FS_INTEG_MAX : f->vz_integ;
+    f->vz_integ = units_clampf(f->vz_integ - cfg->vz_i * err * dt, -FS_INTEG_MAX, FS_INTEG_MAX);
     float thr = hover_us + plan_acc * f->ff_us_per_mps2 - cfg->vz_p * err + f->vz_integ -
                 f->probe_us - cfg->sink_us;
-    f->throttle_us = (thr < cfg->thr_min) ? cfg->thr_min
-                     : (thr > cfg->thr_max) ? cfg->thr_max : thr;
+    f->throttle_us = units_clampf(thr, cfg->thr_min, cfg->thr_max);
 }
 
 bool fs_blocks_arming(const fs_t *f, uint32_t now_us)

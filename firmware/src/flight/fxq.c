@@ -1,11 +1,12 @@
-/* fxq.c - the parameter-time conversions of flight/fxq.h, out of line: they run once per
- * parameter change, and a copy in every module would cost flash (so do units_wrap_pi's
- * loops, flight/units.h). */
+/* fxq.c - the out-of-line parts of flight/fxq.h and flight/units.h: the parameter-time
+ * conversions (they run once per parameter change, and a copy in every module would cost
+ * flash), and the helpers several modules' slow steps share (angle wraps, the rounded high
+ * product, the Q15 conversion, the float clamp): one copy each instead of one per caller. */
 #include "flight/fxq.h"
 
 #include "flight/units.h"
 
-float units_wrap_pi_loop(float a)
+float units_wrap_pi(float a)
 {
     while (a > UNITS_PI) {
         a -= 2.0f * UNITS_PI;
@@ -14,6 +15,37 @@ float units_wrap_pi_loop(float a)
         a += 2.0f * UNITS_PI;
     }
     return a;
+}
+
+/* AVR: the Chaitin-Briggs allocator makes this product 70 B shorter (measured) */
+#if defined(__AVR__)
+__attribute__((optimize("ira-algorithm=CB")))
+#endif
+int32_t fxq_mulhi_r_out(int32_t a, int32_t b)
+{
+    return fxq_mulhi_r(a, b);
+}
+
+#define FXQ_PI_Q26 ((int32_t)210828714) /* pi * 2^26 */
+
+int32_t fxq_wrap_pi_q(int32_t v)
+{
+    if (v > FXQ_PI_Q26) {
+        v -= 2 * FXQ_PI_Q26;
+    } else if (v < -FXQ_PI_Q26) {
+        v += 2 * FXQ_PI_Q26;
+    }
+    return v;
+}
+
+float units_clampf(float v, float lo, float hi)
+{
+    return (v < lo) ? lo : ((v > hi) ? hi : v);
+}
+
+int16_t fxq_q15_of_q30_out(int32_t v)
+{
+    return fxq_q15_of_q30(v);
 }
 
 int32_t fxq_from_f_r(float v, int q)
@@ -25,7 +57,11 @@ int32_t fxq_from_f_r(float v, int q)
     if (s < -2147483520.0f) {
         return -INT32_MAX;
     }
-    return (int32_t)((s < 0.0f) ? s - 0.5f : s + 0.5f);
+    /* s + 0.5 away from zero: the half with s's sign bit (s - 0.5 is s + -0.5) */
+    uint32_t h = units_bits(0.5f) | (units_bits(s) & 0x80000000u);
+    float half;
+    memcpy(&half, &h, sizeof(half));
+    return (int32_t)(s + half);
 }
 
 #if !defined(__AVR__) /* the AVR's is below, in assembly */

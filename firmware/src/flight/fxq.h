@@ -61,6 +61,11 @@ static inline int32_t fxq_mulhi_r(int32_t a, int32_t b)
     return fxq_mulhi_b(a, b, 0x8000u);
 }
 
+/* fxq_mulhi_r out of line, and an angle in rad Q26 (FXQ_ANG_Q) brought back into [-pi, pi]
+ * from within one turn of it: one copy for the estimators' slow steps (flight/fxq.c). */
+int32_t fxq_mulhi_r_out(int32_t a, int32_t b);
+int32_t fxq_wrap_pi_q(int32_t v);
+
 static inline int32_t fxq_clamp(int32_t v, int32_t lim)
 {
     return (v > lim) ? lim : ((v < -lim) ? -lim : v);
@@ -160,6 +165,9 @@ static inline int16_t fxq_q15_of_q30(int32_t v)
     x.w = (v + 16384) * 2;
     return x.h.hi;
 }
+
+/* The same out of line (flight/fxq.c): one copy for the estimators' slow steps. */
+int16_t fxq_q15_of_q30_out(int32_t v);
 
 /* A coefficient in Q format q as an int16, rounded, saturated at +-32767 (flight/fxq.c). */
 int16_t fxq_coef(float v, int q);

@@ -33,7 +33,7 @@ static __attribute__((noinline)) int32_t fxq_ratio_q15(uint16_t n, uint16_t d)
 static int32_t fxq_atan_unit(int32_t t15)
 {
     int16_t t = (int16_t)((t15 > 32767) ? 32767 : t15);
-    int16_t t2 = fxq_q15_of_q30((int32_t)t * t);
+    int16_t t2 = fxq_q15_of_q30_out((int32_t)t * t);
     int32_t p = 23350267;               /*  0.021746631 * 2^30 */
     p = -93364116 + fxq_mul16(p, t2) * 2; /* -0.086952109 */
     p = 194692705 + fxq_mul16(p, t2) * 2; /*  0.181321711 */
@@ -54,8 +54,11 @@ int32_t fxq_atan2(int32_t y, int32_t x)
     if (ax == 0u && ay == 0u) {
         return 0;
     }
-    int32_t a = (ay <= ax) ? fxq_atan_unit(fxq_ratio_q15(ay, ax))
-                           : FXQ_PI_2_Q26 - fxq_atan_unit(fxq_ratio_q15(ax, ay));
+    uint8_t steep = ay > ax; /* beyond 45 deg: pi/2 - atan(x / y) */
+    int32_t a = fxq_atan_unit(steep ? fxq_ratio_q15(ax, ay) : fxq_ratio_q15(ay, ax));
+    if (steep) {
+        a = FXQ_PI_2_Q26 - a;
+    }
     if (x < 0) {
         a = FXQ_PI_Q26 - a;
     }

@@ -15,6 +15,7 @@
 
 void pid_reset(pid_state_t *s)
 {
+    /* field by field, not memset: a disarmed tick resets the three PIDs */
     s->integ = 0;
     s->prev_meas = 0;
     s->d_filt = 0;

@@ -6,6 +6,8 @@
 #endif
 #include "flight/vertical.h"
 
+#include <string.h>
+
 #include <math.h>
 
 #include "flight/units.h"
@@ -24,11 +26,7 @@ static const float vert_inv_n[9] HAL_ROM = {0.0f, 1.0f, 0.5f, 1.0f / 3.0f, 0.25f
 
 void vert_init(vert_t *v, float hover_seed_us)
 {
-    for (int i = 0; i < 3; i++) {
-        v->raw_sum[i] = 0;
-    }
-    v->n = 0;
-    v->acc_up = v->acc_up_lpf = v->vz = v->bias = 0.0f;
+    memset(v, 0, sizeof(*v)); /* no samples, zero estimates (0.0f is all zero bits) */
     v->hover_us = hover_seed_us;
 }
 
@@ -52,16 +50,17 @@ void vert_update(vert_t *v, const float scale[3], const float offset[3], float r
     }
     float k;
     hal_rom_read(&k, &vert_inv_n[v->n], sizeof(k));
-    float f[3];
+    /* Body down axis in body coordinates is (-sin p, sin r cos p, cos r cos p). The horizontal
+     * body components of the specific force are small (drag, gusts), so sin p ~ p and
+     * sin r cos p ~ r cost nothing measurable; cos_tilt comes from the attitude filter. The
+     * specific force's mean along it, summed in the order -p f_x + r f_y + cos_tilt f_z. */
+    const float down[3] = {-pitch, roll, cos_tilt};
+    float f_down = 0.0f;
     for (int i = 0; i < 3; i++) {
-        f[i] = (float)v->raw_sum[i] * k * scale[i] - offset[i];
+        f_down += ((float)v->raw_sum[i] * k * scale[i] - offset[i]) * down[i];
         v->raw_sum[i] = 0;
     }
     v->n = 0;
-    /* Body down axis in body coordinates is (-sin p, sin r cos p, cos r cos p). The horizontal
-     * body components of the specific force are small (drag, gusts), so sin p ~ p and
-     * sin r cos p ~ r cost nothing measurable; cos_tilt comes from the attitude filter. */
-    float f_down = -pitch * f[0] + roll * f[1] + cos_tilt * f[2];
     /* Specific force = a - g: along the down axis it reads -g at rest; up is minus down. */
     float raw = -f_down - UNITS_G;
     if (!isfinite(raw)) {
@@ -83,12 +82,12 @@ void vert_update(vert_t *v, const float scale[3], const float offset[3], float r
 bool vert_learn_hover(vert_t *v, float collective_us, float cos_tilt, bool learn,
                       const vert_config_t *cfg, float dt)
 {
+    /* |vz| and |acc_up_lpf| on the bits: vert_update keeps both finite */
     if (!learn || cfg->inv_hover_tc <= 0.0f || cos_tilt < cfg->cos_level ||
-        fabsf(v->vz) > VERT_LEARN_VZ || fabsf(v->acc_up_lpf) > VERT_LEARN_ACC) {
+        units_abs_above(v->vz, VERT_LEARN_VZ) || units_abs_above(v->acc_up_lpf, VERT_LEARN_ACC)) {
         return false;
     }
     float h = v->hover_us + (collective_us - v->hover_us) * (dt * cfg->inv_hover_tc);
-    v->hover_us = (h < cfg->hover_min_us) ? cfg->hover_min_us
-                  : (h > cfg->hover_max_us) ? cfg->hover_max_us : h;
+    v->hover_us = units_clampf(h, cfg->hover_min_us, cfg->hover_max_us);
     return true;
 }
