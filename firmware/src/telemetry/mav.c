@@ -652,26 +652,21 @@ static bool mav_set_mode(uint32_t custom_mode, uint8_t sysid, uint32_t now_us)
     return ok;
 }
 
-typedef struct {
-    uint16_t command;
-    float p[7];
-} mav_cmd_t;
-
 static uint8_t mav_cmd_storage(const mav_cmd_t *c)
 {
     if (mav_armed()) {
         mav_note(MAV_NOTE_TEXT, MAV_T_STORAGE_ARMED, 0, 0.0f);
         return MAV_RESULT_DENIED;
     }
-    float action = c->p[0];
-    if (action == 0.0f) {
+    int16_t action = c->w[0];
+    if (action == 0) {
         param_load_t r = param_load(); /* with no intact copy no value changes */
         if (r != PARAM_LOAD_OK && r != PARAM_LOAD_PARTIAL) {
             mav_note(MAV_NOTE_LOAD_FAILED, (uint8_t)r, 0, 0.0f);
             return MAV_RESULT_FAILED;
         }
         mav_note(MAV_NOTE_TEXT, MAV_T_LOADED, 0, 0.0f);
-    } else if (action == 1.0f) {
+    } else if (action == 1) {
         param_save_t s = param_save_verified(mav.now_us); /* written and read back */
         if (s == PARAM_SAVE_TOO_SOON) {
             mav_note(MAV_NOTE_TEXT, MAV_T_SAVE_SOON, 0, 0.0f);
@@ -686,7 +681,7 @@ static uint8_t mav_cmd_storage(const mav_cmd_t *c)
         } else {
             mav_note(MAV_NOTE_SAVED, 0, 0, (float)PARAM_COUNT);
         }
-    } else if (action == 2.0f) {
+    } else if (action == 2) {
         param_init_defaults();
         mav_note(MAV_NOTE_TEXT, MAV_T_RESET, 0, 0.0f);
     } else {
@@ -698,19 +693,19 @@ static uint8_t mav_cmd_storage(const mav_cmd_t *c)
 static uint8_t mav_cmd_calibration(const mav_cmd_t *c, uint32_t now_us, int32_t *param2)
 {
     uint8_t setup_result;
-    if (mav_setup_command(c->command, c->p, now_us, &setup_result, param2)) {
+    if (mav_setup_command(c, now_us, &setup_result, param2)) {
         return setup_result; /* six-position accelerometer, ESC calibration */
     }
     /* Gyro (param1 = 1) and board level (param5 = 2, what "level horizon" sends) only: every
      * other parameter 0 (NaN is not). */
     for (uint8_t i = 0; i < 7u; i++) {
-        float v = c->p[i];
-        if (v != 0.0f && !(i == 0u && v == 1.0f) && !(i == 4u && v == 2.0f)) {
+        int16_t v = c->w[i];
+        if (v != 0 && !(i == 0u && v == 1) && !(i == 4u && v == 2)) {
             return MAV_RESULT_UNSUPPORTED;
         }
     }
-    bool gyro = c->p[0] == 1.0f;
-    bool level = c->p[4] == 2.0f;
+    bool gyro = c->w[0] == 1;
+    bool level = c->w[4] == 2;
     if (!gyro && !level) {
         return MAV_RESULT_UNSUPPORTED;
     }
@@ -780,14 +775,15 @@ static void mav_handle_command(const mav_cmd_t *c, uint8_t sys, uint8_t comp)
     int32_t param2 = 0;
     switch (c->command) {
     case MAV_CMD_COMPONENT_ARM_DISARM: {
-        if (!isfinite(c->p[0]) || (c->p[0] != 0.0f && c->p[0] != 1.0f)) {
+        int16_t arm = c->w[0];
+        if (arm != 0 && arm != 1) {
             result = MAV_RESULT_DENIED;
             break;
         }
-        if (c->p[0] == 1.0f) {
+        if (arm == 1) {
             mav_setup_arming_attempt(); /* a motor test or ESC calibration stops here */
         }
-        arm_result_t r = fc_arm_request(c->p[0] == 1.0f, c->p[1], now); /* refusals: STATUSTEXT */
+        arm_result_t r = fc_arm_request(arm == 1, c->p[1], now); /* refusals: STATUSTEXT */
         param2 = (int32_t)r;
         result = (r == ARM_OK) ? MAV_RESULT_ACCEPTED
                  : (r == ARM_REFUSED_CALIBRATING) ? MAV_RESULT_TEMPORARILY_REJECTED
@@ -828,15 +824,15 @@ static void mav_handle_command(const mav_cmd_t *c, uint8_t sys, uint8_t comp)
         break;
     }
     case MAV_CMD_DO_SET_MODE: {
-        uint32_t mode;
-        result = (mav_whole(c->p[1], (uint32_t)FC_MODE_OFFBOARD, &mode) && mav_set_mode(mode, sys, now))
+        uint16_t mode = (uint16_t)c->w[1]; /* not whole or below 0: beyond FC_MODE_OFFBOARD */
+        result = (mode <= (uint16_t)FC_MODE_OFFBOARD && mav_set_mode(mode, sys, now))
                      ? MAV_RESULT_ACCEPTED
                      : MAV_RESULT_DENIED;
         break;
     }
     default:
         if (!mav_magcal_command(c->command, c->p, now, &result)) { /* compass calibration */
-            (void)mav_setup_command(c->command, c->p, now, &result, &param2);
+            (void)mav_setup_command(c, now, &result, &param2);
         }
         break;
     }
@@ -977,6 +973,7 @@ static void mav_handle(const mavlink_message_t *msg)
             mav_cmd_t cmd;
             cmd.command = c.command;
             memcpy(cmd.p, &c, sizeof(cmd.p)); /* param1 .. param7 */
+            mav_setup_cmd_whole(&cmd);
             mav_handle_command(&cmd, msg->sysid, msg->compid);
         }
         break;
@@ -991,6 +988,7 @@ static void mav_handle(const mavlink_message_t *msg)
             cmd.p[4] = (float)c.x;
             cmd.p[5] = (float)c.y;
             cmd.p[6] = c.z;
+            mav_setup_cmd_whole(&cmd);
             mav_handle_command(&cmd, msg->sysid, msg->compid);
         }
         break;

@@ -259,21 +259,31 @@ static int16_t setup_whole(float v)
     return ((float)k == v) ? k : (int16_t)MTEST_BAD;
 }
 
-static uint8_t setup_motor_test(const float p[7], uint32_t now_us)
+typedef char setup_not_whole_check[((int)MAV_SETUP_NOT_WHOLE == (int)MTEST_BAD) ? 1 : -1];
+
+void mav_setup_cmd_whole(mav_cmd_t *c)
 {
+    for (uint8_t i = 0; i < 7u; i++) {
+        c->w[i] = setup_whole(c->p[i]);
+    }
+}
+
+static uint8_t setup_motor_test(const mav_cmd_t *c, uint32_t now_us)
+{
+    const float *p = c->p;
     if (acal_active(&setup.acal)) {
         setup_text(ST_MOT_REFUSED, MTEST_ERR_BUSY, 0.0f);
         return SETUP_RESULT_TEMPORARILY_REJECTED;
     }
     mtest_guard_t g = setup_guard(now_us);
-    int16_t type = setup_whole(p[1]);
+    int16_t type = c->w[1];
     /* percent of the 1000..2000 us range, or a pulse width */
     int16_t pulse = setup_round((type == 0) ? 1000.0f + p[2] * 10.0f : p[2]);
     uint32_t time_us = (p[3] > 0.0f && p[3] <= (float)MTEST_MAX_TIME_S)
                            ? (uint32_t)(p[3] * 1e6f) : 0u;
     int16_t top = (int16_t)(MTEST_OFF_US + 10 * (int16_t)param_values[P_MOT_TEST_MAX]);
-    mtest_result_t r = mtest_start(&setup.mtest, &g, setup_whole(p[0]), type, pulse, time_us,
-                                   setup_whole(p[4]), top, now_us);
+    mtest_result_t r = mtest_start(&setup.mtest, &g, c->w[0], type, pulse, time_us, c->w[4], top,
+                                   now_us);
     if (r != MTEST_OK) {
         setup_text(ST_MOT_REFUSED, (uint8_t)r, 0.0f);
     } else {
@@ -283,15 +293,16 @@ static uint8_t setup_motor_test(const float p[7], uint32_t now_us)
 }
 
 /* PREFLIGHT_CALIBRATION param7 = 1: request (param6 = 0) or confirmation (param6 = number). */
-static uint8_t setup_esc_cal(const float p[7], uint32_t now_us, int32_t *param2)
+static uint8_t setup_esc_cal(const mav_cmd_t *c, uint32_t now_us, int32_t *param2)
 {
+    const float *p = c->p;
     if (acal_active(&setup.acal)) {
         setup_text(ST_ESC_REFUSED, MTEST_ERR_BUSY, 0.0f);
         return SETUP_RESULT_TEMPORARILY_REJECTED;
     }
     mtest_guard_t g = setup_guard(now_us);
     mtest_result_t r;
-    if (p[5] == 0.0f) {
+    if (c->w[5] == 0) {
         uint16_t nonce = 0;
         r = mtest_esc_request(&setup.mtest, &g, now_us, &nonce);
         if (r == MTEST_OK) {
@@ -315,7 +326,7 @@ static uint8_t setup_esc_cal(const float p[7], uint32_t now_us, int32_t *param2)
             }
         } else if (before != MTEST_IDLE && !mtest_active(&setup.mtest)) {
             setup_text(ST_ESC_END, MTEST_END_ABORT, 0.0f);
-            return (p[5] == -1.0f) ? SETUP_RESULT_ACCEPTED : SETUP_RESULT_DENIED; /* abort */
+            return (c->w[5] == -1) ? SETUP_RESULT_ACCEPTED : SETUP_RESULT_DENIED; /* abort */
         }
     }
     if (r != MTEST_OK) {
@@ -348,22 +359,22 @@ static uint8_t setup_accel_cal(uint32_t now_us)
     return SETUP_RESULT_ACCEPTED;
 }
 
-static bool setup_zero(const float *p, uint8_t n)
+static bool setup_zero(const int16_t *w, uint8_t n)
 {
     for (uint8_t i = 0; i < n; i++) {
-        if (p[i] != 0.0f) {
+        if (w[i] != 0) {
             return false;
         }
     }
     return true;
 }
 
-static uint8_t setup_reboot(const float p[7], uint32_t now_us)
+static uint8_t setup_reboot(const int16_t w[7], uint32_t now_us)
 {
-    if (p[0] == 0.0f) {
+    if (w[0] == 0) {
         return SETUP_RESULT_ACCEPTED; /* "do nothing" for the autopilot */
     }
-    if (p[0] != 1.0f) {
+    if (w[0] != 1) {
         return SETUP_RESULT_UNSUPPORTED; /* shutdown, bootloader: not on this board */
     }
     if (fc_state()->arm.state != ARM_DISARMED) {
@@ -378,18 +389,18 @@ static uint8_t setup_reboot(const float p[7], uint32_t now_us)
     return SETUP_RESULT_ACCEPTED;
 }
 
-bool mav_setup_command(uint16_t command, const float p[7], uint32_t now_us, uint8_t *result,
-                       int32_t *param2)
+bool mav_setup_command(const mav_cmd_t *c, uint32_t now_us, uint8_t *result, int32_t *param2)
 {
-    switch (command) {
+    const int16_t *w = c->w;
+    switch (c->command) {
     case SETUP_CMD_DO_MOTOR_TEST:
-        *result = setup_motor_test(p, now_us);
+        *result = setup_motor_test(c, now_us);
         return true;
     case SETUP_CMD_REBOOT:
-        *result = setup_reboot(p, now_us);
+        *result = setup_reboot(w, now_us);
         return true;
     case MAV_SETUP_CMD_ACCELCAL_POS: {
-        float pos = p[0];
+        float pos = c->p[0];
         bool ok = isfinite(pos) && pos >= 1.0f && pos <= (float)ACAL_POSITIONS &&
                   acal_in_place(&setup.acal, (uint8_t)(pos - 1.0f), now_us);
         if (ok) {
@@ -402,13 +413,13 @@ bool mav_setup_command(uint16_t command, const float p[7], uint32_t now_us, uint
     }
     case SETUP_CMD_PREFLIGHT_CALIBRATION:
         /* accelerometer six-position: param5 = 1, nothing else */
-        if (p[4] == 1.0f && setup_zero(p, 4) && setup_zero(&p[5], 2)) {
+        if (w[4] == 1 && setup_zero(w, 4) && setup_zero(&w[5], 2)) {
             *result = setup_accel_cal(now_us);
             return true;
         }
         /* ESC calibration: param7 = 1, param6 the confirmation number, nothing else */
-        if (p[6] == 1.0f && setup_zero(p, 5)) {
-            *result = setup_esc_cal(p, now_us, param2);
+        if (w[6] == 1 && setup_zero(w, 5)) {
+            *result = setup_esc_cal(c, now_us, param2);
             return true;
         }
         return false;

@@ -51,12 +51,23 @@ typedef struct {
     uint8_t text_head, text_count;
 } mav_setup_t;
 
+/* A COMMAND_LONG / COMMAND_INT as the handlers see it: param1..param7 as sent, and each as the
+ * whole number it is (mav_setup_cmd_whole), so the many "param is 0 / 1 / 2" checks are integer
+ * comparisons instead of a soft-float call each. */
+enum { MAV_SETUP_NOT_WHOLE = -32768 }; /* equals MTEST_BAD */
+typedef struct {
+    uint16_t command;
+    float p[7];
+    int16_t w[7]; /* p[i] if it is a whole number within +-30000, else MAV_SETUP_NOT_WHOLE */
+} mav_cmd_t;
+/* Fills c->w from c->p. */
+void mav_setup_cmd_whole(mav_cmd_t *c);
+
 void mav_setup_init(void);
 /* Once per tick from mav_tick, before the received bytes are handled. */
 void mav_setup_tick(uint32_t now_us);
 /* A COMMAND_LONG / COMMAND_INT this module owns: true, with the ACK's result and param2. */
-bool mav_setup_command(uint16_t command, const float p[7], uint32_t now_us, uint8_t *result,
-                       int32_t *param2);
+bool mav_setup_command(const mav_cmd_t *c, uint32_t now_us, uint8_t *result, int32_t *param2);
 void mav_setup_heartbeat(uint32_t now_us);
 /* A COMMAND_ACK from the ground station (MAVProxy's accelcal answers with these). */
 void mav_setup_gcs_ack(uint16_t command, uint8_t result, uint32_t now_us);
