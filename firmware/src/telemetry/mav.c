@@ -69,31 +69,52 @@ typedef char mav_cmd_layout_check[(offsetof(mavlink_command_long_t, param1) == 0
 
 /* ---- message table ---------------------------------------------------------------------- */
 /* Received messages only (sending passes the CRC extra itself). Sorted by id. Kept in flash as
- * five bytes a message (every id handled here has 16 bits; flags and target offsets are 0):
- * the parser's mavlink_msg_entry_t is filled from the one found (130 B of table before). */
+ * six bytes a message (every id handled here has 16 bits; flags are 0): the parser's
+ * mavlink_msg_entry_t is filled from the one found (130 B of table before), and the handlers'
+ * addressee check reads `target` (one check for every message, mav_open). */
 typedef struct {
     uint16_t msgid;
     uint8_t crc_extra, min_len, max_len;
+    uint8_t target; /* MAV_TGT_* << 6 | the offset of target_system in the payload */
 } mav_entry_t;
-#define MAV_ENTRY(NAME) \
+/* How a message names its addressee: not at all; target_system and target_component, each 0
+ * for "any"; the system exactly and the component 0 or ours (SETUP_SIGNING); the system exactly,
+ * no component (SET_MODE). target_component is the byte after target_system (checked below). */
+enum { MAV_TGT_NONE = 0, MAV_TGT_ANY = 1, MAV_TGT_SYS_COMP = 2, MAV_TGT_SYS = 3 };
+#define MAV_ENTRY_T(NAME, TARGET) \
     {MAVLINK_MSG_ID_##NAME, MAVLINK_MSG_ID_##NAME##_CRC, MAVLINK_MSG_ID_##NAME##_MIN_LEN, \
-     MAVLINK_MSG_ID_##NAME##_LEN}
+     MAVLINK_MSG_ID_##NAME##_LEN, (TARGET)}
+#define MAV_ENTRY(NAME) MAV_ENTRY_T(NAME, 0)
+#define MAV_TGT(MODE, type) \
+    ((uint8_t)((MAV_TGT_##MODE << 6) | offsetof(mavlink_##type##_t, target_system)))
 
 static const mav_entry_t mav_entries[] HAL_ROM = {
     MAV_ENTRY(HEARTBEAT),
-    MAV_ENTRY(SET_MODE),
-    MAV_ENTRY(PARAM_REQUEST_READ),
-    MAV_ENTRY(PARAM_REQUEST_LIST),
-    MAV_ENTRY(PARAM_SET),
-    MAV_ENTRY(MISSION_REQUEST_LIST),
-    MAV_ENTRY(REQUEST_DATA_STREAM),
-    MAV_ENTRY(RC_CHANNELS_OVERRIDE),
-    MAV_ENTRY(COMMAND_INT),
-    MAV_ENTRY(COMMAND_LONG),
+    MAV_ENTRY_T(SET_MODE, MAV_TGT(SYS, set_mode)),
+    MAV_ENTRY_T(PARAM_REQUEST_READ, MAV_TGT(ANY, param_request_read)),
+    MAV_ENTRY_T(PARAM_REQUEST_LIST, MAV_TGT(ANY, param_request_list)),
+    MAV_ENTRY_T(PARAM_SET, MAV_TGT(ANY, param_set)),
+    MAV_ENTRY_T(MISSION_REQUEST_LIST, MAV_TGT(ANY, mission_request_list)),
+    MAV_ENTRY_T(REQUEST_DATA_STREAM, MAV_TGT(ANY, request_data_stream)),
+    MAV_ENTRY(RC_CHANNELS_OVERRIDE), /* not acted on: its target is not looked at */
+    MAV_ENTRY_T(COMMAND_INT, MAV_TGT(ANY, command_int)),
+    MAV_ENTRY_T(COMMAND_LONG, MAV_TGT(ANY, command_long)),
     MAV_ENTRY(COMMAND_ACK), /* the ground station's answers in the accelerometer calibration */
-    MAV_ENTRY(SET_ATTITUDE_TARGET),
-    MAV_ENTRY(SETUP_SIGNING),
+    MAV_ENTRY_T(SET_ATTITUDE_TARGET, MAV_TGT(ANY, set_attitude_target)),
+    MAV_ENTRY_T(SETUP_SIGNING, MAV_TGT(SYS_COMP, setup_signing)),
 };
+#define MAV_TGT_NEXT(type) \
+    (offsetof(mavlink_##type##_t, target_component) == \
+         offsetof(mavlink_##type##_t, target_system) + 1u && \
+     offsetof(mavlink_##type##_t, target_system) < 64u)
+typedef char mav_tgt_check[(MAV_TGT_NEXT(param_request_read) && MAV_TGT_NEXT(param_request_list) &&
+                            MAV_TGT_NEXT(param_set) && MAV_TGT_NEXT(mission_request_list) &&
+                            MAV_TGT_NEXT(request_data_stream) && MAV_TGT_NEXT(command_int) &&
+                            MAV_TGT_NEXT(command_long) && MAV_TGT_NEXT(set_attitude_target) &&
+                            MAV_TGT_NEXT(setup_signing) &&
+                            offsetof(mavlink_set_mode_t, target_system) < 64u)
+                               ? 1
+                               : -1];
 enum { MAV_ENTRY_COUNT = sizeof(mav_entries) / sizeof(mav_entries[0]) };
 
 /* The received-message entry of msgid into *e: false for a message outside the dialect. */
@@ -555,15 +576,45 @@ static void __attribute__((noinline)) mav_decode(const mavlink_message_t *msg, v
     memset(out, 0, len);
     memcpy(out, _MAV_PAYLOAD(msg), n);
 }
-#define MAV_DECODE(NAME, msg, out) mav_decode((msg), (out), MAVLINK_MSG_ID_##NAME##_LEN)
 
-/* ---- handlers ---------------------------------------------------------------------------- */
-static bool mav_for_us(uint8_t target_system, uint8_t target_component)
+/* Every payload this file receives. */
+typedef union {
+    mavlink_heartbeat_t hb;
+    mavlink_set_mode_t sm;
+    mavlink_param_request_read_t prr;
+    mavlink_param_request_list_t prl;
+    mavlink_param_set_t ps;
+    mavlink_mission_request_list_t mrl;
+    mavlink_request_data_stream_t rds;
+    mavlink_rc_channels_override_t rco;
+    mavlink_command_int_t ci;
+    mavlink_command_long_t cl;
+    mavlink_command_ack_t ack;
+    mavlink_set_attitude_target_t sat;
+    mavlink_setup_signing_t ss;
+} mav_rx_t;
+
+/* A received frame's payload into *u, and whether it is for us (as its table entry says how it
+ * names its addressee); false too for a message outside the table. */
+static __attribute__((noinline)) bool mav_open(const mavlink_message_t *msg, mav_rx_t *u)
 {
-    return (target_system == 0u || target_system == mavlink_system.sysid) &&
-           (target_component == 0u || target_component == MAV_COMPID);
+    mav_entry_t e;
+    if (!mav_entry_find(msg->msgid, &e)) {
+        return false;
+    }
+    mav_decode(msg, u, e.max_len);
+    uint8_t mode = (uint8_t)(e.target >> 6);
+    if (mode == MAV_TGT_NONE) {
+        return true;
+    }
+    const uint8_t *t = (const uint8_t *)u + (e.target & 0x3Fu);
+    if (t[0] != mavlink_system.sysid && !(mode == MAV_TGT_ANY && t[0] == 0u)) {
+        return false;
+    }
+    return mode == MAV_TGT_SYS || t[1] == 0u || t[1] == MAV_COMPID;
 }
 
+/* ---- handlers ---------------------------------------------------------------------------- */
 static bool mav_armed(void)
 {
     return arm_is_armed(&fc_state()->arm);
@@ -585,14 +636,9 @@ static int16_t mav_param_lookup(const char *param_id, const mavlink_message_t *f
     return id;
 }
 
-static void mav_handle_param_set(const mavlink_message_t *msg)
+static void mav_handle_param_set(const mavlink_param_set_t *p, const mavlink_message_t *msg)
 {
-    mavlink_param_set_t p;
-    MAV_DECODE(PARAM_SET, msg, &p);
-    if (!mav_for_us(p.target_system, p.target_component)) {
-        return;
-    }
-    int16_t id = mav_param_lookup(p.param_id, msg);
+    int16_t id = mav_param_lookup(p->param_id, msg);
     if (id < 0) {
         return;
     }
@@ -600,32 +646,28 @@ static void mav_handle_param_set(const mavlink_message_t *msg)
      * type named must be the parameter's own (INT32 for integers, REAL32 for the rest). */
     uint8_t want = (param_type((uint16_t)id) == PARAM_T_INT) ? MAV_PARAM_TYPE_INT32
                                                               : MAV_PARAM_TYPE_REAL32;
-    param_result_t r = (p.param_type == want) ? param_set((uint16_t)id, p.param_value)
+    param_result_t r = (p->param_type == want) ? param_set((uint16_t)id, p->param_value)
                                               : PARAM_ERR_TYPE;
     mav_queue_param((uint8_t)id); /* the value now in force, refused or not */
     if (r != PARAM_OK) {
-        mav_note(MAV_NOTE_PARAM_REFUSED, (uint8_t)r, (uint8_t)id, p.param_value);
+        mav_note(MAV_NOTE_PARAM_REFUSED, (uint8_t)r, (uint8_t)id, p->param_value);
         mav_queue_param_error(id, mav_param_error_of(r, (uint16_t)id), msg);
     }
 }
 
-static void mav_handle_param_read(const mavlink_message_t *msg)
+static void mav_handle_param_read(const mavlink_param_request_read_t *p,
+                                  const mavlink_message_t *msg)
 {
-    mavlink_param_request_read_t p;
-    MAV_DECODE(PARAM_REQUEST_READ, msg, &p);
-    if (!mav_for_us(p.target_system, p.target_component)) {
-        return;
-    }
-    if (p.param_index >= 0) {
-        if (p.param_index < (int16_t)PARAM_COUNT) {
-            mav_queue_param((uint8_t)p.param_index);
+    if (p->param_index >= 0) {
+        if (p->param_index < (int16_t)PARAM_COUNT) {
+            mav_queue_param((uint8_t)p->param_index);
         } else {
-            mav_note(MAV_NOTE_PARAM_INDEX, 0, 0, (float)p.param_index);
-            mav_queue_param_error(p.param_index, MAV_PARAM_ERROR_DOES_NOT_EXIST, msg);
+            mav_note(MAV_NOTE_PARAM_INDEX, 0, 0, (float)p->param_index);
+            mav_queue_param_error(p->param_index, MAV_PARAM_ERROR_DOES_NOT_EXIST, msg);
         }
         return;
     }
-    int16_t id = mav_param_lookup(p.param_id, msg);
+    int16_t id = mav_param_lookup(p->param_id, msg);
     if (id < 0) {
         return;
     }
@@ -839,15 +881,10 @@ static void mav_handle_command(const mav_cmd_t *c, uint8_t sys, uint8_t comp)
     mav_queue_ack(c->command, result, param2, sys, comp);
 }
 
-static void mav_handle_request_data_stream(const mavlink_message_t *msg)
+static void mav_handle_request_data_stream(const mavlink_request_data_stream_t *r)
 {
-    mavlink_request_data_stream_t r;
-    MAV_DECODE(REQUEST_DATA_STREAM, msg, &r);
-    if (!mav_for_us(r.target_system, r.target_component)) {
-        return;
-    }
     uint8_t mask = 0;
-    switch (r.req_stream_id) {
+    switch (r->req_stream_id) {
     case MAV_DATA_STREAM_ALL:
         mask = (uint8_t)(((1u << MAV_STREAM_COUNT) - 1u) & ~(1u << MAV_STREAM_HEARTBEAT));
         break;
@@ -869,23 +906,19 @@ static void mav_handle_request_data_stream(const mavlink_message_t *msg)
     for (uint8_t s = 0; s < MAV_STREAM_COUNT; s++) {
         if (mask & (1u << s)) {
             mav.override_mask |= (uint8_t)(1u << s);
-            mav_set_interval(s, (r.start_stop && r.req_message_rate > 0)
-                                    ? mav_rate_to_interval(s, (float)r.req_message_rate)
+            mav_set_interval(s, (r->start_stop && r->req_message_rate > 0)
+                                    ? mav_rate_to_interval(s, (float)r->req_message_rate)
                                     : 0u);
         }
     }
 }
 
-static void mav_handle_attitude_target(const mavlink_message_t *msg)
+static void mav_handle_attitude_target(const mavlink_set_attitude_target_t *t,
+                                       const mavlink_message_t *msg)
 {
-    mavlink_set_attitude_target_t t;
-    MAV_DECODE(SET_ATTITUDE_TARGET, msg, &t);
-    if (!mav_for_us(t.target_system, t.target_component)) {
-        return;
-    }
-    float rates[3] = {t.body_roll_rate, t.body_pitch_rate, t.body_yaw_rate};
+    float rates[3] = {t->body_roll_rate, t->body_pitch_rate, t->body_yaw_rate};
     offb_result_t r =
-        fc_offboard_setpoint(t.q, rates, t.thrust, t.type_mask, msg->sysid, mav.now_us);
+        fc_offboard_setpoint(t->q, rates, t->thrust, t->type_mask, msg->sysid, mav.now_us);
     if (r != OFFB_OK) {
         /* A refused stream would flood the link: say it on change, else once a second. */
         if (r != mav.offb_last_refusal || (uint32_t)(mav.now_us - mav.offb_refusal_us) > 1000000u) {
@@ -896,15 +929,9 @@ static void mav_handle_attitude_target(const mavlink_message_t *msg)
     mav.offb_last_refusal = (uint8_t)r;
 }
 
-static void mav_handle_setup_signing(const mavlink_message_t *msg)
+static void mav_handle_setup_signing(const mavlink_setup_signing_t *m)
 {
-    mavlink_setup_signing_t m;
-    MAV_DECODE(SETUP_SIGNING, msg, &m);
-    if (m.target_system != mavlink_system.sysid ||
-        (m.target_component != 0u && m.target_component != MAV_COMPID)) {
-        return;
-    }
-    mav_auth_setup_t r = mav_auth_setup(m.secret_key, m.initial_timestamp);
+    mav_auth_setup_t r = mav_auth_setup(m->secret_key, m->initial_timestamp);
     mav_note(MAV_NOTE_SIGNING,
              r == MAV_AUTH_SETUP_SET       ? MAV_SIGN_SET
              : r == MAV_AUTH_SETUP_CLEARED ? MAV_SIGN_CLEARED
@@ -917,27 +944,20 @@ static void mav_handle_setup_signing(const mavlink_message_t *msg)
  * (at most once a second) says why. */
 static void mav_refuse(const mavlink_message_t *msg, const mav_auth_msg_t *am)
 {
-    if (msg->msgid == MAVLINK_MSG_ID_COMMAND_LONG || msg->msgid == MAVLINK_MSG_ID_COMMAND_INT) {
-        uint8_t ts = (msg->msgid == MAVLINK_MSG_ID_COMMAND_LONG)
-                         ? mavlink_msg_command_long_get_target_system(msg)
-                         : mavlink_msg_command_int_get_target_system(msg);
-        uint8_t tc = (msg->msgid == MAVLINK_MSG_ID_COMMAND_LONG)
-                         ? mavlink_msg_command_long_get_target_component(msg)
-                         : mavlink_msg_command_int_get_target_component(msg);
-        if (!mav_for_us(ts, tc)) {
+    bool cmd = msg->msgid == MAVLINK_MSG_ID_COMMAND_LONG || msg->msgid == MAVLINK_MSG_ID_COMMAND_INT;
+    if (cmd || msg->msgid == MAVLINK_MSG_ID_PARAM_SET) {
+        mav_rx_t u;
+        if (!mav_open(msg, &u)) {
             return;
         }
-        mav_queue_ack(am->command, MAV_RESULT_DENIED, 0, msg->sysid, msg->compid);
-    } else if (msg->msgid == MAVLINK_MSG_ID_PARAM_SET) {
-        mavlink_param_set_t p;
-        MAV_DECODE(PARAM_SET, msg, &p);
-        if (!mav_for_us(p.target_system, p.target_component)) {
-            return;
-        }
-        int16_t id = mav_param_lookup(p.param_id, msg);
-        if (id >= 0) {
-            mav_queue_param((uint8_t)id); /* the value in force, unchanged */
-            mav_queue_param_error(id, MAV_PARAM_ERROR_PERMISSION_DENIED, msg);
+        if (cmd) {
+            mav_queue_ack(am->command, MAV_RESULT_DENIED, 0, msg->sysid, msg->compid);
+        } else {
+            int16_t id = mav_param_lookup(u.ps.param_id, msg);
+            if (id >= 0) {
+                mav_queue_param((uint8_t)id); /* the value in force, unchanged */
+                mav_queue_param_error(id, MAV_PARAM_ERROR_PERMISSION_DENIED, msg);
+            }
         }
     }
     if (mav_auth_should_say(msg->sysid, mav.now_us)) {
@@ -947,79 +967,53 @@ static void mav_refuse(const mavlink_message_t *msg, const mav_auth_msg_t *am)
 
 static void mav_handle(const mavlink_message_t *msg)
 {
-    if (msg->msgid > 0xFFFFu) {
-        return; /* every message handled here has a 16-bit id: two-byte comparisons below */
+    mav_rx_t u;
+    if (!mav_open(msg, &u)) {
+        return; /* not for us; every message in the table has a 16-bit id */
     }
     switch ((uint16_t)msg->msgid) {
-    case MAVLINK_MSG_ID_PARAM_REQUEST_LIST: {
-        mavlink_param_request_list_t p;
-        MAV_DECODE(PARAM_REQUEST_LIST, msg, &p);
-        if (mav_for_us(p.target_system, p.target_component)) {
-            mav.list_active = true; /* a new request restarts the download */
-            mav.list_next = 0;
-        }
+    case MAVLINK_MSG_ID_PARAM_REQUEST_LIST:
+        mav.list_active = true; /* a new request restarts the download */
+        mav.list_next = 0;
         break;
-    }
     case MAVLINK_MSG_ID_PARAM_REQUEST_READ:
-        mav_handle_param_read(msg);
+        mav_handle_param_read(&u.prr, msg);
         break;
     case MAVLINK_MSG_ID_PARAM_SET:
-        mav_handle_param_set(msg);
+        mav_handle_param_set(&u.ps, msg);
         break;
-    case MAVLINK_MSG_ID_COMMAND_LONG: {
-        mavlink_command_long_t c;
-        MAV_DECODE(COMMAND_LONG, msg, &c);
-        if (mav_for_us(c.target_system, c.target_component)) {
-            mav_cmd_t cmd;
-            cmd.command = c.command;
-            memcpy(cmd.p, &c, sizeof(cmd.p)); /* param1 .. param7 */
-            mav_setup_cmd_whole(&cmd);
-            mav_handle_command(&cmd, msg->sysid, msg->compid);
-        }
-        break;
-    }
+    case MAVLINK_MSG_ID_COMMAND_LONG:
     case MAVLINK_MSG_ID_COMMAND_INT: {
-        mavlink_command_int_t c;
-        MAV_DECODE(COMMAND_INT, msg, &c);
-        if (mav_for_us(c.target_system, c.target_component)) {
-            mav_cmd_t cmd;
-            cmd.command = c.command;
-            memcpy(cmd.p, &c, 4u * sizeof(float)); /* param1 .. param4 */
-            cmd.p[4] = (float)c.x;
-            cmd.p[5] = (float)c.y;
-            cmd.p[6] = c.z;
-            mav_setup_cmd_whole(&cmd);
-            mav_handle_command(&cmd, msg->sysid, msg->compid);
+        mav_cmd_t cmd;
+        memcpy(cmd.p, &u, sizeof(cmd.p)); /* COMMAND_LONG's param1 .. param7 */
+        cmd.command = u.cl.command;
+        if (msg->msgid == MAVLINK_MSG_ID_COMMAND_INT) { /* param1 .. param4 the same */
+            cmd.command = u.ci.command;
+            cmd.p[4] = (float)u.ci.x;
+            cmd.p[5] = (float)u.ci.y;
+            cmd.p[6] = u.ci.z;
         }
+        mav_setup_cmd_whole(&cmd);
+        mav_handle_command(&cmd, msg->sysid, msg->compid);
         break;
     }
-    case MAVLINK_MSG_ID_MISSION_REQUEST_LIST: {
-        mavlink_mission_request_list_t m;
-        MAV_DECODE(MISSION_REQUEST_LIST, msg, &m);
-        if (mav_for_us(m.target_system, m.target_component)) {
-            mav.mission_count_due = true;
-            mav.mission_target_sys = msg->sysid;
-            mav.mission_target_comp = msg->compid;
-            mav.mission_type = m.mission_type;
-        }
+    case MAVLINK_MSG_ID_MISSION_REQUEST_LIST:
+        mav.mission_count_due = true;
+        mav.mission_target_sys = msg->sysid;
+        mav.mission_target_comp = msg->compid;
+        mav.mission_type = u.mrl.mission_type;
         break;
-    }
     case MAVLINK_MSG_ID_REQUEST_DATA_STREAM:
-        mav_handle_request_data_stream(msg);
+        mav_handle_request_data_stream(&u.rds);
         break;
-    case MAVLINK_MSG_ID_SET_MODE: {
-        mavlink_set_mode_t m;
-        MAV_DECODE(SET_MODE, msg, &m);
-        if (m.target_system == mavlink_system.sysid) {
-            (void)mav_set_mode(m.custom_mode, msg->sysid, mav.now_us);
-        }
+    case MAVLINK_MSG_ID_SET_MODE:
+        (void)mav_set_mode(u.sm.custom_mode, msg->sysid, mav.now_us);
         break;
-    }
     case MAVLINK_MSG_ID_SET_ATTITUDE_TARGET:
-        mav_handle_attitude_target(msg);
+        mav_handle_attitude_target(&u.sat, msg);
         break;
     case MAVLINK_MSG_ID_SETUP_SIGNING:
-        mav_handle_setup_signing(msg);
+        mav_handle_setup_signing(&u.ss);
         break;
     case MAVLINK_MSG_ID_HEARTBEAT:
         fc_gcs_heartbeat(msg->sysid, mav.now_us); /* the offboard owner's link watchdog */
@@ -1027,12 +1021,9 @@ static void mav_handle(const mavlink_message_t *msg)
             mav_setup_heartbeat(mav.now_us); /* the commanding station's link: motor procedures */
         }
         break;
-    case MAVLINK_MSG_ID_COMMAND_ACK: {
-        mavlink_command_ack_t a;
-        MAV_DECODE(COMMAND_ACK, msg, &a);
-        mav_setup_gcs_ack(a.command, a.result, mav.now_us);
+    case MAVLINK_MSG_ID_COMMAND_ACK:
+        mav_setup_gcs_ack(u.ack.command, u.ack.result, mav.now_us);
         break;
-    }
     default:
         /* RC_CHANNELS_OVERRIDE (the SIL server takes it before the firmware sees it; a board
          * has real sticks): nothing to do. */
