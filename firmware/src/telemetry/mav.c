@@ -434,6 +434,19 @@ static void mav_note(uint8_t kind, uint8_t code, uint8_t id, float value)
     n->value = value;
 }
 
+/* The notes without a number (most of them), and those whose number is a whole one: the
+ * arguments and the conversion once here, not at every call. */
+static __attribute__((noinline)) void mav_say(uint8_t kind, uint8_t code)
+{
+    mav_note(kind, code, 0, 0.0f);
+}
+
+static __attribute__((noinline)) void mav_note_n(uint8_t kind, uint8_t code, uint8_t id,
+                                                 uint32_t n)
+{
+    mav_note(kind, code, id, (float)n);
+}
+
 /* ---- rates ------------------------------------------------------------------------------- */
 /* Interval bounds per stream, us: the heartbeat stays 0.5-10 Hz (ground stations drop a vehicle
  * without it, and faster only costs link time); ATTITUDE up to 100 Hz, the rest up to 50 Hz;
@@ -630,7 +643,7 @@ static int16_t mav_param_lookup(const char *param_id, const mavlink_message_t *f
     int16_t id = param_find(name);
     if (id < 0) {
         memcpy(mav.unknown_name, name, sizeof(name));
-        mav_note(MAV_NOTE_PARAM_UNKNOWN, 0, 0, 0.0f);
+        mav_say(MAV_NOTE_PARAM_UNKNOWN, 0);
         mav_queue_param_error(-1, MAV_PARAM_ERROR_DOES_NOT_EXIST, from);
     }
     return id;
@@ -662,7 +675,7 @@ static void mav_handle_param_read(const mavlink_param_request_read_t *p,
         if (p->param_index < (int16_t)PARAM_COUNT) {
             mav_queue_param((uint8_t)p->param_index);
         } else {
-            mav_note(MAV_NOTE_PARAM_INDEX, 0, 0, (float)p->param_index);
+            mav_note_n(MAV_NOTE_PARAM_INDEX, 0, 0, (uint16_t)p->param_index);
             mav_queue_param_error(p->param_index, MAV_PARAM_ERROR_DOES_NOT_EXIST, msg);
         }
         return;
@@ -682,14 +695,12 @@ static bool mav_set_mode(uint32_t custom_mode, uint8_t sysid, uint32_t now_us)
     fc_mode_result_t r = fc_set_mode((fc_mode_t)custom_mode, sysid, now_us);
     bool ok = r == FC_MODE_OK;
     if (!ok) {
-        mav_note(MAV_NOTE_TEXT,
-                 r == FC_MODE_REFUSED_DISARMED   ? MAV_T_MODE_REFUSED
+        mav_say(MAV_NOTE_TEXT, r == FC_MODE_REFUSED_DISARMED   ? MAV_T_MODE_REFUSED
                  : r == FC_MODE_REFUSED_OWNED    ? MAV_T_MODE_OWNED
                  : r == FC_MODE_REFUSED_FAILSAFE ? MAV_T_MODE_FAILSAFE
-                                                 : MAV_T_MODE_NOT_GCS,
-                 0, 0.0f);
+                                                 : MAV_T_MODE_NOT_GCS);
     } else {
-        mav_note(MAV_NOTE_TEXT, custom_mode ? MAV_T_MODE_OFFB : MAV_T_MODE_STAB, 0, 0.0f);
+        mav_say(MAV_NOTE_TEXT, custom_mode ? MAV_T_MODE_OFFB : MAV_T_MODE_STAB);
     }
     return ok;
 }
@@ -697,35 +708,35 @@ static bool mav_set_mode(uint32_t custom_mode, uint8_t sysid, uint32_t now_us)
 static uint8_t mav_cmd_storage(const mav_cmd_t *c)
 {
     if (mav_armed()) {
-        mav_note(MAV_NOTE_TEXT, MAV_T_STORAGE_ARMED, 0, 0.0f);
+        mav_say(MAV_NOTE_TEXT, MAV_T_STORAGE_ARMED);
         return MAV_RESULT_DENIED;
     }
     int16_t action = c->w[0];
     if (action == 0) {
         param_load_t r = param_load(); /* with no intact copy no value changes */
         if (r != PARAM_LOAD_OK && r != PARAM_LOAD_PARTIAL) {
-            mav_note(MAV_NOTE_LOAD_FAILED, (uint8_t)r, 0, 0.0f);
+            mav_say(MAV_NOTE_LOAD_FAILED, (uint8_t)r);
             return MAV_RESULT_FAILED;
         }
-        mav_note(MAV_NOTE_TEXT, MAV_T_LOADED, 0, 0.0f);
+        mav_say(MAV_NOTE_TEXT, MAV_T_LOADED);
     } else if (action == 1) {
         param_save_t s = param_save_verified(mav.now_us); /* written and read back */
         if (s == PARAM_SAVE_TOO_SOON) {
-            mav_note(MAV_NOTE_TEXT, MAV_T_SAVE_SOON, 0, 0.0f);
+            mav_say(MAV_NOTE_TEXT, MAV_T_SAVE_SOON);
             return MAV_RESULT_TEMPORARILY_REJECTED;
         }
         if (s != PARAM_SAVE_OK && s != PARAM_SAVE_UNCHANGED) {
-            mav_note(MAV_NOTE_TEXT, MAV_T_SAVE_FAILED, 0, 0.0f);
+            mav_say(MAV_NOTE_TEXT, MAV_T_SAVE_FAILED);
             return MAV_RESULT_FAILED;
         }
         if (s == PARAM_SAVE_UNCHANGED) {
-            mav_note(MAV_NOTE_TEXT, MAV_T_SAVE_SAME, 0, 0.0f);
+            mav_say(MAV_NOTE_TEXT, MAV_T_SAVE_SAME);
         } else {
-            mav_note(MAV_NOTE_SAVED, 0, 0, (float)PARAM_COUNT);
+            mav_note_n(MAV_NOTE_SAVED, 0, 0, PARAM_COUNT);
         }
     } else if (action == 2) {
         param_init_defaults();
-        mav_note(MAV_NOTE_TEXT, MAV_T_RESET, 0, 0.0f);
+        mav_say(MAV_NOTE_TEXT, MAV_T_RESET);
     } else {
         return MAV_RESULT_UNSUPPORTED;
     }
@@ -752,13 +763,13 @@ static uint8_t mav_cmd_calibration(const mav_cmd_t *c, uint32_t now_us, int32_t 
         return MAV_RESULT_UNSUPPORTED;
     }
     if (mav_armed()) {
-        mav_note(MAV_NOTE_TEXT, MAV_T_CAL_ARMED, 0, 0.0f);
+        mav_say(MAV_NOTE_TEXT, MAV_T_CAL_ARMED);
         return MAV_RESULT_DENIED;
     }
     /* Both run in the background; the result comes as a STATUSTEXT (calibrated / failed). The
      * level calibration includes the gyro one. */
     if (level ? !fc_level_calibrate(now_us) : !fc_gyro_calibrate(now_us)) {
-        mav_note(MAV_NOTE_TEXT, level ? MAV_T_LEVEL_REFUSED : MAV_T_GYRO_REFUSED, 0, 0.0f);
+        mav_say(MAV_NOTE_TEXT, level ? MAV_T_LEVEL_REFUSED : MAV_T_GYRO_REFUSED);
         return MAV_RESULT_DENIED;
     }
     return MAV_RESULT_ACCEPTED;
@@ -922,7 +933,7 @@ static void mav_handle_attitude_target(const mavlink_set_attitude_target_t *t,
     if (r != OFFB_OK) {
         /* A refused stream would flood the link: say it on change, else once a second. */
         if (r != mav.offb_last_refusal || (uint32_t)(mav.now_us - mav.offb_refusal_us) > 1000000u) {
-            mav_note(MAV_NOTE_OFFBOARD, (uint8_t)r, 0, 0.0f);
+            mav_say(MAV_NOTE_OFFBOARD, (uint8_t)r);
             mav.offb_refusal_us = mav.now_us;
         }
     }
@@ -932,11 +943,9 @@ static void mav_handle_attitude_target(const mavlink_set_attitude_target_t *t,
 static void mav_handle_setup_signing(const mavlink_setup_signing_t *m)
 {
     mav_auth_setup_t r = mav_auth_setup(m->secret_key, m->initial_timestamp);
-    mav_note(MAV_NOTE_SIGNING,
-             r == MAV_AUTH_SETUP_SET       ? MAV_SIGN_SET
+    mav_say(MAV_NOTE_SIGNING, r == MAV_AUTH_SETUP_SET       ? MAV_SIGN_SET
              : r == MAV_AUTH_SETUP_CLEARED ? MAV_SIGN_CLEARED
-                                           : MAV_SIGN_ARMED,
-             0, 0.0f);
+                                           : MAV_SIGN_ARMED);
 }
 
 /* A state-changing message from a peer that is not the commanding ground station: commands
@@ -961,7 +970,7 @@ static void mav_refuse(const mavlink_message_t *msg, const mav_auth_msg_t *am)
         }
     }
     if (mav_auth_should_say(msg->sysid, mav.now_us)) {
-        mav_note(MAV_NOTE_AUTH, 0, msg->sysid, (float)mav_auth_gcs());
+        mav_note_n(MAV_NOTE_AUTH, 0, msg->sysid, mav_auth_gcs());
     }
 }
 
@@ -1070,7 +1079,7 @@ static void mav_gate(const mavlink_message_t *m, const mav_auth_msg_t *am, mav_a
         return;
     }
     mav.auth_note_us = mav.now_us | 1u; /* 0 means "never" */
-    mav_note(MAV_NOTE_SIGN_REFUSED, (uint8_t)v, mav.auth_more, (float)m->msgid);
+    mav_note_n(MAV_NOTE_SIGN_REFUSED, (uint8_t)v, mav.auth_more, m->msgid);
     mav.auth_more = 0;
 }
 
@@ -1742,7 +1751,7 @@ static void __attribute__((noinline)) mav_tx(void)
     if (mav.refused_more != 0u && mav.note_count < MAV_NOTE_QUEUE) {
         uint8_t more = mav.refused_more;
         mav.refused_more = 0;
-        mav_note(MAV_NOTE_MORE_REFUSED, 0, 0, (float)more); /* goes out next tick */
+        mav_note_n(MAV_NOTE_MORE_REFUSED, 0, 0, more); /* goes out next tick */
     }
     while (fc_state()->ev_count > 0 && mav_reply_room(MAVLINK_MSG_ID_STATUSTEXT_LEN)) {
         fc_event_t e;
@@ -1859,7 +1868,7 @@ void mav_tick(uint32_t now_us)
         mav_gate(verified, &am, v);
     }
     if (mav_auth_take_gesture_clear()) {
-        mav_note(MAV_NOTE_SIGNING, MAV_SIGN_CLEARED_STICKS, 0, 0.0f);
+        mav_say(MAV_NOTE_SIGNING, MAV_SIGN_CLEARED_STICKS);
     }
     mav_rx();
     mav_apply_params(); /* what a handled set or load changed: the answers go out with it */
