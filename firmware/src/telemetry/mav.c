@@ -56,6 +56,10 @@ static void mav_uart_send(const uint8_t *buf, uint16_t len);
 
 /* RAW_IMU's xacc..zmag are nine consecutive int16 in the packed struct; they are written through
  * one copy, not through pointers into a packed struct. */
+typedef char mav_sat_layout_check[(offsetof(mavlink_set_attitude_target_t, body_yaw_rate) ==
+                                   offsetof(mavlink_set_attitude_target_t, body_roll_rate) + 8u)
+                                      ? 1
+                                      : -1];
 typedef char mav_raw_imu_layout_check[(offsetof(mavlink_raw_imu_t, zmag) ==
                                        offsetof(mavlink_raw_imu_t, xacc) + 16u) ? 1 : -1];
 /* COMMAND_LONG's param1..param7 are its first seven floats, COMMAND_INT's param1..param4 its first
@@ -81,8 +85,25 @@ typedef struct {
  * for "any"; the system exactly and the component 0 or ours (SETUP_SIGNING); the system exactly,
  * no component (SET_MODE). target_component is the byte after target_system (checked below). */
 enum { MAV_TGT_NONE = 0, MAV_TGT_ANY = 1, MAV_TGT_SYS_COMP = 2, MAV_TGT_SYS = 3 };
+/* The handlers dispatch on a message's row (mav_open), not on its 16-bit id. */
+enum {
+    MAV_RX_HEARTBEAT,
+    MAV_RX_SET_MODE,
+    MAV_RX_PARAM_REQUEST_READ,
+    MAV_RX_PARAM_REQUEST_LIST,
+    MAV_RX_PARAM_SET,
+    MAV_RX_MISSION_REQUEST_LIST,
+    MAV_RX_REQUEST_DATA_STREAM,
+    MAV_RX_RC_CHANNELS_OVERRIDE,
+    MAV_RX_COMMAND_INT,
+    MAV_RX_COMMAND_LONG,
+    MAV_RX_COMMAND_ACK,
+    MAV_RX_SET_ATTITUDE_TARGET,
+    MAV_RX_SETUP_SIGNING,
+    MAV_ENTRY_COUNT
+};
 #define MAV_ENTRY_T(NAME, TARGET) \
-    {MAVLINK_MSG_ID_##NAME, MAVLINK_MSG_ID_##NAME##_CRC, MAVLINK_MSG_ID_##NAME##_MIN_LEN, \
+    [MAV_RX_##NAME] = {MAVLINK_MSG_ID_##NAME, MAVLINK_MSG_ID_##NAME##_CRC, MAVLINK_MSG_ID_##NAME##_MIN_LEN, \
      MAVLINK_MSG_ID_##NAME##_LEN, (TARGET)}
 #define MAV_ENTRY(NAME) MAV_ENTRY_T(NAME, 0)
 #define MAV_TGT(MODE, type) \
@@ -115,21 +136,24 @@ typedef char mav_tgt_check[(MAV_TGT_NEXT(param_request_read) && MAV_TGT_NEXT(par
                             offsetof(mavlink_set_mode_t, target_system) < 64u)
                                ? 1
                                : -1];
-enum { MAV_ENTRY_COUNT = sizeof(mav_entries) / sizeof(mav_entries[0]) };
+typedef char mav_entries_check[(sizeof(mav_entries) / sizeof(mav_entries[0]) == MAV_ENTRY_COUNT)
+                                    ? 1
+                                    : -1];
 
-/* The received-message entry of msgid into *e: false for a message outside the dialect. */
-static __attribute__((noinline)) bool mav_entry_find(uint32_t msgid, mav_entry_t *e)
+/* The received-message entry of msgid into *e and its row (MAV_RX_*): -1 for a message outside
+ * the dialect. */
+static __attribute__((noinline)) int8_t mav_entry_find(uint32_t msgid, mav_entry_t *e)
 {
     if (msgid > 0xFFFFu) {
-        return false;
+        return -1;
     }
     for (uint8_t i = 0; i < MAV_ENTRY_COUNT; i++) {
         hal_rom_read(e, &mav_entries[i], sizeof(*e));
         if (e->msgid == (uint16_t)msgid) {
-            return true;
+            return (int8_t)i;
         }
     }
-    return false;
+    return -1;
 }
 
 /* For the generated headers' inline helpers that ask for it (none of them is called: they and
@@ -138,7 +162,7 @@ static const mavlink_msg_entry_t *mavlink_get_msg_entry(uint32_t msgid)
 {
     static mavlink_msg_entry_t ram;
     mav_entry_t e;
-    if (!mav_entry_find(msgid, &e)) {
+    if (mav_entry_find(msgid, &e) < 0) {
         return NULL;
     }
     ram.msgid = msgid;
@@ -605,26 +629,28 @@ typedef union {
     mavlink_command_ack_t ack;
     mavlink_set_attitude_target_t sat;
     mavlink_setup_signing_t ss;
+    uint32_t align; /* the packed structs align to 1: q, key and the like are read in place */
 } mav_rx_t;
 
-/* A received frame's payload into *u, and whether it is for us (as its table entry says how it
- * names its addressee); false too for a message outside the table. */
-static __attribute__((noinline)) bool mav_open(const mavlink_message_t *msg, mav_rx_t *u)
+/* A received frame's payload into *u and its row (MAV_RX_*) when it is for us (as its table
+ * entry says how it names its addressee); -1 when not, or for a message outside the table. */
+static __attribute__((noinline)) int8_t mav_open(const mavlink_message_t *msg, mav_rx_t *u)
 {
     mav_entry_t e;
-    if (!mav_entry_find(msg->msgid, &e)) {
-        return false;
+    int8_t row = mav_entry_find(msg->msgid, &e);
+    if (row < 0) {
+        return -1;
     }
     mav_decode(msg, u, e.max_len);
     uint8_t mode = (uint8_t)(e.target >> 6);
     if (mode == MAV_TGT_NONE) {
-        return true;
+        return row;
     }
     const uint8_t *t = (const uint8_t *)u + (e.target & 0x3Fu);
     if (t[0] != mavlink_system.sysid && !(mode == MAV_TGT_ANY && t[0] == 0u)) {
-        return false;
+        return -1;
     }
-    return mode == MAV_TGT_SYS || t[1] == 0u || t[1] == MAV_COMPID;
+    return (mode == MAV_TGT_SYS || t[1] == 0u || t[1] == MAV_COMPID) ? row : -1;
 }
 
 /* ---- handlers ---------------------------------------------------------------------------- */
@@ -927,7 +953,10 @@ static void mav_handle_request_data_stream(const mavlink_request_data_stream_t *
 static void mav_handle_attitude_target(const mavlink_set_attitude_target_t *t,
                                        const mavlink_message_t *msg)
 {
-    float rates[3] = {t->body_roll_rate, t->body_pitch_rate, t->body_yaw_rate};
+    /* body_roll .. body_yaw_rate, in place (mav_rx_t aligns them) */
+    const float *rates = (const float *)(const void *)((const uint8_t *)t +
+                                                       offsetof(mavlink_set_attitude_target_t,
+                                                                body_roll_rate));
     offb_result_t r =
         fc_offboard_setpoint(t->q, rates, t->thrust, t->type_mask, msg->sysid, mav.now_us);
     if (r != OFFB_OK) {
@@ -956,7 +985,7 @@ static void mav_refuse(const mavlink_message_t *msg, const mav_auth_msg_t *am)
     bool cmd = msg->msgid == MAVLINK_MSG_ID_COMMAND_LONG || msg->msgid == MAVLINK_MSG_ID_COMMAND_INT;
     if (cmd || msg->msgid == MAVLINK_MSG_ID_PARAM_SET) {
         mav_rx_t u;
-        if (!mav_open(msg, &u)) {
+        if (mav_open(msg, &u) < 0) {
             return;
         }
         if (cmd) {
@@ -977,22 +1006,19 @@ static void mav_refuse(const mavlink_message_t *msg, const mav_auth_msg_t *am)
 static void mav_handle(const mavlink_message_t *msg)
 {
     mav_rx_t u;
-    if (!mav_open(msg, &u)) {
-        return; /* not for us; every message in the table has a 16-bit id */
-    }
-    switch ((uint16_t)msg->msgid) {
-    case MAVLINK_MSG_ID_PARAM_REQUEST_LIST:
+    switch (mav_open(msg, &u)) { /* -1: not for us */
+    case MAV_RX_PARAM_REQUEST_LIST:
         mav.list_active = true; /* a new request restarts the download */
         mav.list_next = 0;
         break;
-    case MAVLINK_MSG_ID_PARAM_REQUEST_READ:
+    case MAV_RX_PARAM_REQUEST_READ:
         mav_handle_param_read(&u.prr, msg);
         break;
-    case MAVLINK_MSG_ID_PARAM_SET:
+    case MAV_RX_PARAM_SET:
         mav_handle_param_set(&u.ps, msg);
         break;
-    case MAVLINK_MSG_ID_COMMAND_LONG:
-    case MAVLINK_MSG_ID_COMMAND_INT: {
+    case MAV_RX_COMMAND_LONG:
+    case MAV_RX_COMMAND_INT: {
         mav_cmd_t cmd;
         memcpy(cmd.p, &u, sizeof(cmd.p)); /* COMMAND_LONG's param1 .. param7 */
         cmd.command = u.cl.command;
@@ -1006,31 +1032,31 @@ static void mav_handle(const mavlink_message_t *msg)
         mav_handle_command(&cmd, msg->sysid, msg->compid);
         break;
     }
-    case MAVLINK_MSG_ID_MISSION_REQUEST_LIST:
+    case MAV_RX_MISSION_REQUEST_LIST:
         mav.mission_count_due = true;
         mav.mission_target_sys = msg->sysid;
         mav.mission_target_comp = msg->compid;
         mav.mission_type = u.mrl.mission_type;
         break;
-    case MAVLINK_MSG_ID_REQUEST_DATA_STREAM:
+    case MAV_RX_REQUEST_DATA_STREAM:
         mav_handle_request_data_stream(&u.rds);
         break;
-    case MAVLINK_MSG_ID_SET_MODE:
+    case MAV_RX_SET_MODE:
         (void)mav_set_mode(u.sm.custom_mode, msg->sysid, mav.now_us);
         break;
-    case MAVLINK_MSG_ID_SET_ATTITUDE_TARGET:
+    case MAV_RX_SET_ATTITUDE_TARGET:
         mav_handle_attitude_target(&u.sat, msg);
         break;
-    case MAVLINK_MSG_ID_SETUP_SIGNING:
+    case MAV_RX_SETUP_SIGNING:
         mav_handle_setup_signing(&u.ss);
         break;
-    case MAVLINK_MSG_ID_HEARTBEAT:
+    case MAV_RX_HEARTBEAT:
         fc_gcs_heartbeat(msg->sysid, mav.now_us); /* the offboard owner's link watchdog */
         if (mav_auth_gcs() == 0u || msg->sysid == mav_auth_gcs()) {
             mav_setup_heartbeat(mav.now_us); /* the commanding station's link: motor procedures */
         }
         break;
-    case MAVLINK_MSG_ID_COMMAND_ACK:
+    case MAV_RX_COMMAND_ACK:
         mav_setup_gcs_ack(u.ack.command, u.ack.result, mav.now_us);
         break;
     default:
@@ -1169,7 +1195,7 @@ static uint8_t mav_parse(uint8_t c)
         mav_entry_t e;
         m->ck[0] = c;
         st = MAV_P_CK1_BAD;
-        if (mav_entry_find(m->msgid, &e)) {
+        if (mav_entry_find(m->msgid, &e) >= 0) {
             mavlink_update_checksum(m, e.crc_extra);
             if (c == (uint8_t)m->checksum) {
                 st = MAV_P_CK1;
@@ -1228,7 +1254,7 @@ static void mav_parse_check(uint8_t c, uint8_t r)
     if (same && (r == MAVLINK_FRAMING_OK || r == MAVLINK_FRAMING_BAD_CRC)) {
         mav_entry_t e;
         uint8_t n = m->len;
-        if (mav_entry_find(m->msgid, &e) && e.max_len > n) {
+        if (mav_entry_find(m->msgid, &e) >= 0 && e.max_len > n) {
             n = e.max_len < MAVLINK_MAX_PAYLOAD_LEN ? e.max_len : MAVLINK_MAX_PAYLOAD_LEN;
         }
         same = m->magic == g->magic && m->len == g->len &&
@@ -1278,7 +1304,7 @@ static void mav_rx(void)
                 mav_gate(m, &am, mav_auth_gate(m, &am));
             } else if (r == MAVLINK_FRAMING_BAD_CRC) {
                 mav_entry_t e;
-                if (mav_entry_find(m->msgid, &e)) {
+                if (mav_entry_find(m->msgid, &e) >= 0) {
                     mav_inc(&mav.stats.rx_crc_errors);
                     mav_linkq_error(mav.now_us);
                 } else {
