@@ -509,18 +509,6 @@ static uint32_t mav_rate_to_interval(uint8_t s, float hz)
     return mav_clamp_interval(s, (hz < 1e-3f) ? 1e9f : 1e6f / hz);
 }
 
-/* An untrusted float that must be a whole number in [0, max]: checked before the cast, so both
- * builds give the same answer for the same bytes (a cast of NaN or 1e10 is undefined in C). */
-/* Out of line: 34 B smaller than inlined at its callers. */
-static __attribute__((noinline)) bool mav_whole(float v, uint32_t max, uint32_t *out)
-{
-    if (!(v >= 0.0f) || !(v <= (float)max) || v != floorf(v)) {
-        return false;
-    }
-    *out = (uint32_t)v;
-    return true;
-}
-
 static uint32_t mav_default_interval(uint8_t s)
 {
     switch (s) {
@@ -737,7 +725,7 @@ static uint8_t mav_cmd_storage(const mav_cmd_t *c)
         mav_say(MAV_NOTE_TEXT, MAV_T_STORAGE_ARMED);
         return MAV_RESULT_DENIED;
     }
-    int16_t action = c->w[0];
+    int32_t action = c->w[0];
     if (action == 0) {
         param_load_t r = param_load(); /* with no intact copy no value changes */
         if (r != PARAM_LOAD_OK && r != PARAM_LOAD_PARTIAL) {
@@ -778,7 +766,7 @@ static uint8_t mav_cmd_calibration(const mav_cmd_t *c, uint32_t now_us, int32_t 
     /* Gyro (param1 = 1) and board level (param5 = 2, what "level horizon" sends) only: every
      * other parameter 0 (NaN is not). */
     for (uint8_t i = 0; i < 7u; i++) {
-        int16_t v = c->w[i];
+        int32_t v = c->w[i];
         if (v != 0 && !(i == 0u && v == 1) && !(i == 4u && v == 2)) {
             return MAV_RESULT_UNSUPPORTED;
         }
@@ -803,11 +791,10 @@ static uint8_t mav_cmd_calibration(const mav_cmd_t *c, uint32_t now_us, int32_t 
 
 static uint8_t mav_cmd_interval(const mav_cmd_t *c)
 {
-    uint32_t msgid;
-    if (!mav_whole(c->p[0], 0xFFFFFFu, &msgid)) {
+    if (c->w[0] < 0) {
         return MAV_RESULT_DENIED; /* NaN, negative, fractional or beyond 24 bits */
     }
-    int8_t s = mav_stream_of(msgid);
+    int8_t s = mav_stream_of((uint32_t)c->w[0]);
     if (s < 0) {
         return MAV_RESULT_UNSUPPORTED;
     }
@@ -854,7 +841,7 @@ static void mav_handle_command(const mav_cmd_t *c, uint8_t sys, uint8_t comp)
     int32_t param2 = 0;
     switch (c->command) {
     case MAV_CMD_COMPONENT_ARM_DISARM: {
-        int16_t arm = c->w[0];
+        int32_t arm = c->w[0];
         if (arm != 0 && arm != 1) {
             result = MAV_RESULT_DENIED;
             break;
@@ -875,12 +862,9 @@ static void mav_handle_command(const mav_cmd_t *c, uint8_t sys, uint8_t comp)
     case MAV_CMD_PREFLIGHT_STORAGE:
         result = mav_cmd_storage(c);
         break;
-    case MAV_CMD_REQUEST_MESSAGE: {
-        uint32_t msgid;
-        result = mav_whole(c->p[0], 0xFFFFFFu, &msgid) ? mav_cmd_request(msgid)
-                                                        : MAV_RESULT_DENIED;
+    case MAV_CMD_REQUEST_MESSAGE: /* a 24-bit id: whole numbers reach 0xFFFFFF */
+        result = (c->w[0] >= 0) ? mav_cmd_request((uint32_t)c->w[0]) : MAV_RESULT_DENIED;
         break;
-    }
     case MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:
         result = mav_cmd_request(MAVLINK_MSG_ID_AUTOPILOT_VERSION);
         break;
@@ -888,8 +872,8 @@ static void mav_handle_command(const mav_cmd_t *c, uint8_t sys, uint8_t comp)
         result = mav_cmd_interval(c);
         break;
     case MAV_CMD_GET_MESSAGE_INTERVAL: {
-        uint32_t msgid;
-        if (!mav_whole(c->p[0], 0xFFFFu, &msgid)) { /* MESSAGE_INTERVAL has a 16-bit id */
+        int32_t msgid = c->w[0];
+        if (msgid < 0 || msgid > 0xFFFF) { /* MESSAGE_INTERVAL has a 16-bit id */
             result = MAV_RESULT_DENIED;
             break;
         }
@@ -903,8 +887,8 @@ static void mav_handle_command(const mav_cmd_t *c, uint8_t sys, uint8_t comp)
         break;
     }
     case MAV_CMD_DO_SET_MODE: {
-        uint16_t mode = (uint16_t)c->w[1]; /* not whole or below 0: beyond FC_MODE_OFFBOARD */
-        result = (mode <= (uint16_t)FC_MODE_OFFBOARD && mav_set_mode(mode, sys, now))
+        uint32_t mode = (uint32_t)c->w[1]; /* not whole or below 0: beyond FC_MODE_OFFBOARD */
+        result = (mode <= (uint32_t)FC_MODE_OFFBOARD && mav_set_mode(mode, sys, now))
                      ? MAV_RESULT_ACCEPTED
                      : MAV_RESULT_DENIED;
         break;

@@ -252,20 +252,25 @@ static int16_t setup_round(float v)
                                              : (int16_t)MTEST_BAD;
 }
 
-/* The same for a parameter that must already be whole (motor number, count, type). */
-static int16_t setup_whole(float v)
-{
-    int16_t k = setup_round(v);
-    return ((float)k == v) ? k : (int16_t)MTEST_BAD;
-}
-
-typedef char setup_not_whole_check[((int)MAV_SETUP_NOT_WHOLE == (int)MTEST_BAD) ? 1 : -1];
-
+/* Every float below 2^24 is exact, so a whole one within +-0xFFFFFF (the 24-bit message ids)
+ * survives the cast; checked before it (a cast of NaN or 1e10 is undefined in C). */
 void mav_setup_cmd_whole(mav_cmd_t *c)
 {
     for (uint8_t i = 0; i < 7u; i++) {
-        c->w[i] = setup_whole(c->p[i]);
+        float v = c->p[i];
+        int32_t k = MAV_SETUP_NOT_WHOLE;
+        if (v >= -16777215.0f && v <= 16777215.0f && (float)(int32_t)v == v) {
+            k = (int32_t)v;
+        }
+        c->w[i] = k;
     }
+}
+
+/* A parameter that must be whole (motor number, count, type) as mtest takes it: MTEST_BAD for
+ * anything else or beyond +-30000 (as setup_round). */
+static int16_t setup_i16(int32_t w)
+{
+    return (w >= -30000 && w <= 30000) ? (int16_t)w : (int16_t)MTEST_BAD;
 }
 
 static uint8_t setup_motor_test(const mav_cmd_t *c, uint32_t now_us)
@@ -276,14 +281,14 @@ static uint8_t setup_motor_test(const mav_cmd_t *c, uint32_t now_us)
         return SETUP_RESULT_TEMPORARILY_REJECTED;
     }
     mtest_guard_t g = setup_guard(now_us);
-    int16_t type = c->w[1];
+    int16_t type = setup_i16(c->w[1]);
     /* percent of the 1000..2000 us range, or a pulse width */
     int16_t pulse = setup_round((type == 0) ? 1000.0f + p[2] * 10.0f : p[2]);
     uint32_t time_us = (p[3] > 0.0f && p[3] <= (float)MTEST_MAX_TIME_S)
                            ? (uint32_t)(p[3] * 1e6f) : 0u;
     int16_t top = (int16_t)(MTEST_OFF_US + 10 * (int16_t)param_values[P_MOT_TEST_MAX]);
-    mtest_result_t r = mtest_start(&setup.mtest, &g, c->w[0], type, pulse, time_us, c->w[4], top,
-                                   now_us);
+    mtest_result_t r = mtest_start(&setup.mtest, &g, setup_i16(c->w[0]), type, pulse, time_us,
+                                   setup_i16(c->w[4]), top, now_us);
     if (r != MTEST_OK) {
         setup_text(ST_MOT_REFUSED, (uint8_t)r, 0.0f);
     } else {
@@ -295,7 +300,6 @@ static uint8_t setup_motor_test(const mav_cmd_t *c, uint32_t now_us)
 /* PREFLIGHT_CALIBRATION param7 = 1: request (param6 = 0) or confirmation (param6 = number). */
 static uint8_t setup_esc_cal(const mav_cmd_t *c, uint32_t now_us, int32_t *param2)
 {
-    const float *p = c->p;
     if (acal_active(&setup.acal)) {
         setup_text(ST_ESC_REFUSED, MTEST_ERR_BUSY, 0.0f);
         return SETUP_RESULT_TEMPORARILY_REJECTED;
@@ -313,10 +317,7 @@ static uint8_t setup_esc_cal(const mav_cmd_t *c, uint32_t now_us, int32_t *param
         mtest_phase_t before = setup.mtest.phase;
         uint16_t high = (uint16_t)param_values[P_ESC_LIMIT];
         /* the number is below 65536; -1 aborts; anything else is a wrong number */
-        int32_t nonce = (p[5] >= -1.0f && p[5] <= 65535.0f) ? (int32_t)p[5] : -2;
-        if ((float)nonce != p[5]) {
-            nonce = -2;
-        }
+        int32_t nonce = (c->w[5] >= -1 && c->w[5] <= 65535) ? c->w[5] : -2;
         r = mtest_esc_confirm(&setup.mtest, &g, nonce, high, now_us);
         if (r == MTEST_OK) {
             if (before == MTEST_ESC_PENDING) {
@@ -359,7 +360,7 @@ static uint8_t setup_accel_cal(uint32_t now_us)
     return SETUP_RESULT_ACCEPTED;
 }
 
-static bool setup_zero(const int16_t *w, uint8_t n)
+static bool setup_zero(const int32_t *w, uint8_t n)
 {
     for (uint8_t i = 0; i < n; i++) {
         if (w[i] != 0) {
@@ -369,7 +370,7 @@ static bool setup_zero(const int16_t *w, uint8_t n)
     return true;
 }
 
-static uint8_t setup_reboot(const int16_t w[7], uint32_t now_us)
+static uint8_t setup_reboot(const int32_t w[7], uint32_t now_us)
 {
     if (w[0] == 0) {
         return SETUP_RESULT_ACCEPTED; /* "do nothing" for the autopilot */
@@ -391,7 +392,7 @@ static uint8_t setup_reboot(const int16_t w[7], uint32_t now_us)
 
 bool mav_setup_command(const mav_cmd_t *c, uint32_t now_us, uint8_t *result, int32_t *param2)
 {
-    const int16_t *w = c->w;
+    const int32_t *w = c->w;
     switch (c->command) {
     case SETUP_CMD_DO_MOTOR_TEST:
         *result = setup_motor_test(c, now_us);

@@ -54,11 +54,11 @@ typedef struct {
 /* A COMMAND_LONG / COMMAND_INT as the handlers see it: param1..param7 as sent, and each as the
  * whole number it is (mav_setup_cmd_whole), so the many "param is 0 / 1 / 2" checks are integer
  * comparisons instead of a soft-float call each. */
-enum { MAV_SETUP_NOT_WHOLE = -32768 }; /* equals MTEST_BAD */
+#define MAV_SETUP_NOT_WHOLE INT32_MIN
 typedef struct {
     uint16_t command;
     float p[7];
-    int16_t w[7]; /* p[i] if it is a whole number within +-30000, else MAV_SETUP_NOT_WHOLE */
+    int32_t w[7]; /* p[i] if it is a whole number within +-0xFFFFFF, else MAV_SETUP_NOT_WHOLE */
 } mav_cmd_t;
 /* Fills c->w from c->p. */
 void mav_setup_cmd_whole(mav_cmd_t *c);
