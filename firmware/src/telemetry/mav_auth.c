@@ -8,6 +8,7 @@
  */
 #include "telemetry/mav_auth.h"
 
+#include <stddef.h>
 #include <string.h>
 
 #include "config/eeprom_map.h"
@@ -80,6 +81,14 @@ typedef struct {
 } mav_auth_state_t;
 
 static mav_auth_state_t auth;
+/* mav_auth_begin_block copies the header and the CRC with the signature's start as blocks. */
+typedef char mav_auth_layout_check[(offsetof(mavlink_message_t, payload64) ==
+                                        offsetof(mavlink_message_t, magic) + MAV_AUTH_HDR_LEN &&
+                                    offsetof(mavlink_message_t, signature) ==
+                                        offsetof(mavlink_message_t, ck) + 2u)
+                                       ? 1
+                                       : -1];
+typedef char mav_auth_queue_check[(MAV_AUTH_QUEUE == 2) ? 1 : -1]; /* mav_auth_pop */
 /* Separate from auth so the AVR bench finds the counters by symbol. */
 static mav_auth_stats_t auth_stats;
 
@@ -405,23 +414,14 @@ static void mav_auth_begin_block(const mavlink_message_t *m)
     uint8_t n = 0;
     memcpy(msg, auth.key, MAV_AUTH_KEY_LEN);
     n = MAV_AUTH_KEY_LEN;
-    msg[n++] = m->magic;
-    msg[n++] = m->len;
-    msg[n++] = m->incompat_flags;
-    msg[n++] = m->compat_flags;
-    msg[n++] = m->seq;
-    msg[n++] = m->sysid;
-    msg[n++] = m->compid;
-    msg[n++] = (uint8_t)m->msgid;
-    msg[n++] = (uint8_t)(m->msgid >> 8);
-    msg[n++] = (uint8_t)(m->msgid >> 16);
+    /* magic .. the 24-bit msgid: the header as sent, ten consecutive bytes of the frame */
+    memcpy(&msg[n], &m->magic, MAV_AUTH_HDR_LEN);
+    n = (uint8_t)(n + MAV_AUTH_HDR_LEN);
     uint8_t len = m->len <= MAVLINK_MAX_PAYLOAD_LEN ? m->len : MAVLINK_MAX_PAYLOAD_LEN;
     memcpy(&msg[n], _MAV_PAYLOAD(m), len);
     n = (uint8_t)(n + len);
-    msg[n++] = m->ck[0];
-    msg[n++] = m->ck[1];
-    memcpy(&msg[n], m->signature, 7); /* link id, timestamp */
-    n = (uint8_t)(n + 7u);
+    memcpy(&msg[n], m->ck, 2u + 7u); /* the CRC, then the link id and timestamp */
+    n = (uint8_t)(n + 9u);
 
     uint8_t buf[SHA256_BLOCK_LEN];
     uint8_t base = (uint8_t)(auth.block * SHA256_BLOCK_LEN);
@@ -524,7 +524,9 @@ static void mav_auth_pop(void)
     if (auth.handed_out) {
         auth.handed_out = false;
         auth.queued--;
-        memmove(&auth.queue[0], &auth.queue[1], auth.queued * sizeof(mavlink_message_t));
+        if (auth.queued != 0u) { /* the second frame to the front: two slots, no overlap */
+            memcpy(&auth.queue[0], &auth.queue[1], sizeof(mavlink_message_t));
+        }
     }
 }
 
