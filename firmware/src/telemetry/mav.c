@@ -525,8 +525,9 @@ static void mav_set_interval(uint8_t s, uint32_t interval_us)
 {
     bool was_off = mav.interval_us[s] == 0u;
     mav.interval_us[s] = interval_us;
-    if (was_off || (int32_t)(mav.next_us[s] - (mav.now_us + interval_us)) > 0) {
-        mav.next_us[s] = mav.now_us + interval_us;
+    uint32_t at = mav.now_us + interval_us;
+    if (was_off || (int32_t)(mav.next_us[s] - at) > 0) {
+        mav.next_us[s] = at;
     }
 }
 
@@ -719,7 +720,7 @@ static bool mav_set_mode(uint32_t custom_mode, uint8_t sysid, uint32_t now_us)
     return ok;
 }
 
-static uint8_t mav_cmd_storage(const mav_cmd_t *c)
+static uint8_t mav_cmd_storage(const mav_cmd_t *c, uint32_t now_us)
 {
     if (mav_armed()) {
         mav_say(MAV_NOTE_TEXT, MAV_T_STORAGE_ARMED);
@@ -734,7 +735,7 @@ static uint8_t mav_cmd_storage(const mav_cmd_t *c)
         }
         mav_say(MAV_NOTE_TEXT, MAV_T_LOADED);
     } else if (action == 1) {
-        param_save_t s = param_save_verified(mav.now_us); /* written and read back */
+        param_save_t s = param_save_verified(now_us); /* written and read back */
         if (s == PARAM_SAVE_TOO_SOON) {
             mav_say(MAV_NOTE_TEXT, MAV_T_SAVE_SOON);
             return MAV_RESULT_TEMPORARILY_REJECTED;
@@ -832,9 +833,8 @@ static uint8_t mav_cmd_request(uint32_t msgid)
     return MAV_RESULT_ACCEPTED;
 }
 
-static void mav_handle_command(const mav_cmd_t *c, uint8_t sys, uint8_t comp)
+static void mav_handle_command(const mav_cmd_t *c, uint8_t sys, uint8_t comp, uint32_t now)
 {
-    uint32_t now = mav.now_us;
     mav.gcs_sysid = sys;
     mav.gcs_compid = comp;
     uint8_t result = MAV_RESULT_UNSUPPORTED;
@@ -860,7 +860,7 @@ static void mav_handle_command(const mav_cmd_t *c, uint8_t sys, uint8_t comp)
         result = mav_cmd_calibration(c, now, &param2);
         break;
     case MAV_CMD_PREFLIGHT_STORAGE:
-        result = mav_cmd_storage(c);
+        result = mav_cmd_storage(c, now);
         break;
     case MAV_CMD_REQUEST_MESSAGE: /* a 24-bit id: whole numbers reach 0xFFFFFF */
         result = (c->w[0] >= 0) ? mav_cmd_request((uint32_t)c->w[0]) : MAV_RESULT_DENIED;
@@ -935,19 +935,19 @@ static void mav_handle_request_data_stream(const mavlink_request_data_stream_t *
 }
 
 static void mav_handle_attitude_target(const mavlink_set_attitude_target_t *t,
-                                       const mavlink_message_t *msg)
+                                       const mavlink_message_t *msg, uint32_t now_us)
 {
     /* body_roll .. body_yaw_rate, in place (mav_rx_t aligns them) */
     const float *rates = (const float *)(const void *)((const uint8_t *)t +
                                                        offsetof(mavlink_set_attitude_target_t,
                                                                 body_roll_rate));
     offb_result_t r =
-        fc_offboard_setpoint(t->q, rates, t->thrust, t->type_mask, msg->sysid, mav.now_us);
+        fc_offboard_setpoint(t->q, rates, t->thrust, t->type_mask, msg->sysid, now_us);
     if (r != OFFB_OK) {
         /* A refused stream would flood the link: say it on change, else once a second. */
-        if (r != mav.offb_last_refusal || (uint32_t)(mav.now_us - mav.offb_refusal_us) > 1000000u) {
+        if (r != mav.offb_last_refusal || (uint32_t)(now_us - mav.offb_refusal_us) > 1000000u) {
             mav_say(MAV_NOTE_OFFBOARD, (uint8_t)r);
-            mav.offb_refusal_us = mav.now_us;
+            mav.offb_refusal_us = now_us;
         }
     }
     mav.offb_last_refusal = (uint8_t)r;
@@ -964,7 +964,7 @@ static void mav_handle_setup_signing(const mavlink_setup_signing_t *m)
 /* A state-changing message from a peer that is not the commanding ground station: commands
  * are acknowledged DENIED, a PARAM_SET is answered with the unchanged value, and a STATUSTEXT
  * (at most once a second) says why. */
-static void mav_refuse(const mavlink_message_t *msg, const mav_auth_msg_t *am)
+static void mav_refuse(const mavlink_message_t *msg, const mav_auth_msg_t *am, uint32_t now_us)
 {
     bool cmd = msg->msgid == MAVLINK_MSG_ID_COMMAND_LONG || msg->msgid == MAVLINK_MSG_ID_COMMAND_INT;
     if (cmd || msg->msgid == MAVLINK_MSG_ID_PARAM_SET) {
@@ -982,12 +982,12 @@ static void mav_refuse(const mavlink_message_t *msg, const mav_auth_msg_t *am)
             }
         }
     }
-    if (mav_auth_should_say(msg->sysid, mav.now_us)) {
+    if (mav_auth_should_say(msg->sysid, now_us)) {
         mav_note_n(MAV_NOTE_AUTH, 0, msg->sysid, mav_auth_gcs());
     }
 }
 
-static void mav_handle(const mavlink_message_t *msg)
+static void mav_handle(const mavlink_message_t *msg, uint32_t now_us)
 {
     mav_rx_t u;
     switch (mav_open(msg, &u)) { /* -1: not for us */
@@ -1013,7 +1013,7 @@ static void mav_handle(const mavlink_message_t *msg)
             cmd.p[6] = u.ci.z;
         }
         mav_setup_cmd_whole(&cmd);
-        mav_handle_command(&cmd, msg->sysid, msg->compid);
+        mav_handle_command(&cmd, msg->sysid, msg->compid, now_us);
         break;
     }
     case MAV_RX_MISSION_REQUEST_LIST:
@@ -1026,22 +1026,22 @@ static void mav_handle(const mavlink_message_t *msg)
         mav_handle_request_data_stream(&u.rds);
         break;
     case MAV_RX_SET_MODE:
-        (void)mav_set_mode(u.sm.custom_mode, msg->sysid, mav.now_us);
+        (void)mav_set_mode(u.sm.custom_mode, msg->sysid, now_us);
         break;
     case MAV_RX_SET_ATTITUDE_TARGET:
-        mav_handle_attitude_target(&u.sat, msg);
+        mav_handle_attitude_target(&u.sat, msg, now_us);
         break;
     case MAV_RX_SETUP_SIGNING:
         mav_handle_setup_signing(&u.ss);
         break;
     case MAV_RX_HEARTBEAT:
-        fc_gcs_heartbeat(msg->sysid, mav.now_us); /* the offboard owner's link watchdog */
+        fc_gcs_heartbeat(msg->sysid, now_us); /* the offboard owner's link watchdog */
         if (mav_auth_gcs() == 0u || msg->sysid == mav_auth_gcs()) {
-            mav_setup_heartbeat(mav.now_us); /* the commanding station's link: motor procedures */
+            mav_setup_heartbeat(now_us); /* the commanding station's link: motor procedures */
         }
         break;
     case MAV_RX_COMMAND_ACK:
-        mav_setup_gcs_ack(u.ack.command, u.ack.result, mav.now_us);
+        mav_setup_gcs_ack(u.ack.command, u.ack.result, now_us);
         break;
     default:
         /* RC_CHANNELS_OVERRIDE (the SIL server takes it before the firmware sees it; a board
@@ -1070,8 +1070,10 @@ static void __attribute__((noinline)) mav_auth_describe(const mavlink_message_t 
  * a signing refusal gets a STATUSTEXT at most once a second ("(+N more)" counts the rest). */
 static void mav_gate(const mavlink_message_t *m, const mav_auth_msg_t *am, mav_auth_verdict_t v)
 {
+    /* read once: mav is reloaded after every call the handlers make, 4 lds a time */
+    const uint32_t now = mav.now_us;
     if (v == MAV_AUTH_ALLOW) {
-        mav_handle(m);
+        mav_handle(m, now);
         return;
     }
     if (v == MAV_AUTH_PENDING) {
@@ -1079,16 +1081,16 @@ static void mav_gate(const mavlink_message_t *m, const mav_auth_msg_t *am, mav_a
     }
     mav_inc(&mav.stats.rx_refused);
     if (v == MAV_AUTH_NOT_GCS) {
-        mav_refuse(m, am);
+        mav_refuse(m, am, now);
         return;
     }
-    if (mav.auth_note_us != 0u && (uint32_t)(mav.now_us - mav.auth_note_us) < 1000000u) {
+    if (mav.auth_note_us != 0u && (uint32_t)(now - mav.auth_note_us) < 1000000u) {
         if (mav.auth_more < 255u) {
             mav.auth_more++;
         }
         return;
     }
-    mav.auth_note_us = mav.now_us | 1u; /* 0 means "never" */
+    mav.auth_note_us = now | 1u; /* 0 means "never" */
     mav_note_n(MAV_NOTE_SIGN_REFUSED, (uint8_t)v, mav.auth_more, m->msgid);
     mav.auth_more = 0;
 }
@@ -1260,7 +1262,7 @@ static void mav_parse_check(uint8_t c, uint8_t r)
 }
 #endif
 
-static void mav_rx(void)
+static void mav_rx(uint32_t now_us)
 {
     uint8_t buf[16];
     uint16_t total = 0;
@@ -1278,11 +1280,11 @@ static void mav_rx(void)
             const mavlink_message_t *m = &m_mavlink_buffer[0];
             if (r == MAV_PARSE_DROP) {
                 mav_inc(&mav.stats.rx_errors); /* oversized payload or bad flags */
-                mav_linkq_error(mav.now_us);
+                mav_linkq_error(now_us);
             }
             if (r == MAVLINK_FRAMING_OK) {
                 mav_inc(&mav.stats.rx_frames);
-                mav_linkq_frame(m->sysid, m->compid, m->seq, mav.now_us);
+                mav_linkq_frame(m->sysid, m->compid, m->seq, now_us);
                 mav_auth_msg_t am;
                 mav_auth_describe(m, &am);
                 mav_gate(m, &am, mav_auth_gate(m, &am));
@@ -1290,12 +1292,12 @@ static void mav_rx(void)
                 mav_entry_t e;
                 if (mav_entry_find(m->msgid, &e) >= 0) {
                     mav_inc(&mav.stats.rx_crc_errors);
-                    mav_linkq_error(mav.now_us);
+                    mav_linkq_error(now_us);
                 } else {
                     /* Outside the dialect: no CRC extra to check it with, but its sequence
                      * number is the sender's, so it is not loss. */
                     mav_inc(&mav.stats.rx_unknown);
-                    mav_linkq_frame(m->sysid, m->compid, m->seq, mav.now_us);
+                    mav_linkq_frame(m->sysid, m->compid, m->seq, now_us);
                 }
             }
         }
@@ -1517,7 +1519,8 @@ static int8_t mav_stream_of(uint32_t msgid)
 static void __attribute__((noinline)) mav_send_stream(uint8_t s)
 {
     const fc_t *f = fc_state();
-    uint32_t ms = mav.now_us / 1000u;
+    const uint32_t now = mav.now_us;
+    uint32_t ms = now / 1000u;
     mav_stream_def_t d;
     mav_stream_def(s, &d);
     mav_frame_t fr;
@@ -1545,7 +1548,7 @@ static void __attribute__((noinline)) mav_send_stream(uint8_t s)
         float frame = (float)HAL_TICK_US * (float)HAL_TIMER_TICKS_PER_US;
         y->load = mav_u16((uint32_t)(fc_busy_mean() / frame * 1000.0f));
         uint16_t lost;
-        y->drop_rate_comm = mav_linkq_drop_permyriad(mav.now_us, &lost); /* last 5 s */
+        y->drop_rate_comm = mav_linkq_drop_permyriad(now, &lost); /* last 5 s */
         uint32_t bad = st->rx_crc_errors + st->rx_errors + lost;
         y->voltage_battery = f->bat.valid ? mav_u16((uint32_t)(f->bat.volts * 1000.0f)) : 0xFFFFu;
         /* As ground stations read the bits: the control loops are present, enabled and healthy;
@@ -1586,7 +1589,7 @@ static void __attribute__((noinline)) mav_send_stream(uint8_t s)
          * version of this message cost ~4,000 AVR cycles. */
         const mpu_t *m = &f->mpu;
         mavlink_raw_imu_t *y = &fr.u.raw;
-        y->time_usec = (uint64_t)mav.now_us;
+        y->time_usec = (uint64_t)now;
         /* xacc..zmag: nine consecutive int16 (checked at the top), filled through a copy */
         int16_t v[9];
         for (uint8_t i = 0; i < 3; i++) {
@@ -1622,7 +1625,7 @@ static void __attribute__((noinline)) mav_send_stream(uint8_t s)
         break;
     }
     case MAV_STREAM_SERVO_OUTPUT:
-        fr.u.servo.time_usec = mav.now_us;
+        fr.u.servo.time_usec = now;
         memcpy(&fr.u.servo.servo1_raw, f->esc_us, 4 * sizeof(uint16_t));
         break;
     case MAV_STREAM_ATTITUDE_TARGET: {
@@ -1880,7 +1883,7 @@ void mav_tick(uint32_t now_us)
     if (mav_auth_take_gesture_clear()) {
         mav_say(MAV_NOTE_SIGNING, MAV_SIGN_CLEARED_STICKS);
     }
-    mav_rx();
+    mav_rx(now_us);
     mav_apply_params(); /* what a handled set or load changed: the answers go out with it */
     mav_tx();
     if (mav.deferred_this_tick) {
