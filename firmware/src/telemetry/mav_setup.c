@@ -112,6 +112,12 @@ static void setup_text(uint8_t code, uint8_t arg, float value)
     setup.text_count++;
 }
 
+/* The texts without a number (most): the zero once here, not at every call. */
+static __attribute__((noinline)) void setup_say(uint8_t code, uint8_t arg)
+{
+    setup_text(code, arg, 0.0f);
+}
+
 void mav_setup_init(void)
 {
     memset(&setup, 0, sizeof(setup));
@@ -149,7 +155,7 @@ static mtest_guard_t setup_guard(uint32_t now_us)
 
 static void setup_ask_position(uint8_t pos)
 {
-    setup_text(ST_PLACE, pos, 0.0f);
+    setup_say(ST_PLACE, pos);
     setup.pos_value = (float)(pos + 1u);
     setup.pos_due = true;
     setup.pos_repeat = true;
@@ -174,7 +180,7 @@ static void setup_acal_finished(void)
         setup_text(ST_ACAL_OK, 0, a->worst_g);
     } else {
         setup.pos_value = SETUP_POS_FAILED;
-        setup_text(ST_ACAL_FAILED, a->fail, 0.0f);
+        setup_say(ST_ACAL_FAILED, a->fail);
     }
 }
 
@@ -204,9 +210,9 @@ static __attribute__((noinline)) void setup_tick(uint32_t now_us)
         mtest_phase_t before = setup.mtest.phase;
         mtest_end_t end = mtest_update(&setup.mtest, &g, now_us);
         if (end != MTEST_END_NONE) {
-            setup_text(esc ? ST_ESC_END : ST_MOT_END, (uint8_t)end, 0.0f);
+            setup_say(esc ? ST_ESC_END : ST_MOT_END, (uint8_t)end);
         } else if (before == MTEST_ESC_HIGH && setup.mtest.phase == MTEST_ESC_LOW) {
-            setup_text(ST_ESC_LOW, 0, 0.0f);
+            setup_say(ST_ESC_LOW, 0);
         }
     }
     if (setup.reboot_due && (int32_t)(now_us - setup.reboot_at_us) >= 0) {
@@ -268,7 +274,8 @@ void mav_setup_cmd_whole(mav_cmd_t *c)
 
 /* A parameter that must be whole (motor number, count, type) as mtest takes it: MTEST_BAD for
  * anything else or beyond +-30000 (as setup_round). */
-static int16_t setup_i16(int32_t w)
+/* Out of line: 24 B smaller than inlined at its three callers. */
+static __attribute__((noinline)) int16_t setup_i16(int32_t w)
 {
     return (w >= -30000 && w <= 30000) ? (int16_t)w : (int16_t)MTEST_BAD;
 }
@@ -277,7 +284,7 @@ static uint8_t setup_motor_test(const mav_cmd_t *c, uint32_t now_us)
 {
     const float *p = c->p;
     if (acal_active(&setup.acal)) {
-        setup_text(ST_MOT_REFUSED, MTEST_ERR_BUSY, 0.0f);
+        setup_say(ST_MOT_REFUSED, MTEST_ERR_BUSY);
         return SETUP_RESULT_TEMPORARILY_REJECTED;
     }
     mtest_guard_t g = setup_guard(now_us);
@@ -290,7 +297,7 @@ static uint8_t setup_motor_test(const mav_cmd_t *c, uint32_t now_us)
     mtest_result_t r = mtest_start(&setup.mtest, &g, setup_i16(c->w[0]), type, pulse, time_us,
                                    setup_i16(c->w[4]), top, now_us);
     if (r != MTEST_OK) {
-        setup_text(ST_MOT_REFUSED, (uint8_t)r, 0.0f);
+        setup_say(ST_MOT_REFUSED, (uint8_t)r);
     } else {
         setup_text(ST_MOT_START, (uint8_t)(setup.mtest.motor + 1u), (float)setup.mtest.pulse_us);
     }
@@ -301,7 +308,7 @@ static uint8_t setup_motor_test(const mav_cmd_t *c, uint32_t now_us)
 static uint8_t setup_esc_cal(const mav_cmd_t *c, uint32_t now_us, int32_t *param2)
 {
     if (acal_active(&setup.acal)) {
-        setup_text(ST_ESC_REFUSED, MTEST_ERR_BUSY, 0.0f);
+        setup_say(ST_ESC_REFUSED, MTEST_ERR_BUSY);
         return SETUP_RESULT_TEMPORARILY_REJECTED;
     }
     mtest_guard_t g = setup_guard(now_us);
@@ -311,7 +318,7 @@ static uint8_t setup_esc_cal(const mav_cmd_t *c, uint32_t now_us, int32_t *param
         r = mtest_esc_request(&setup.mtest, &g, now_us, &nonce);
         if (r == MTEST_OK) {
             *param2 = (int32_t)nonce;
-            setup_text(ST_ESC_ASK, 0, 0.0f);
+            setup_say(ST_ESC_ASK, 0);
         }
     } else {
         mtest_phase_t before = setup.mtest.phase;
@@ -323,15 +330,15 @@ static uint8_t setup_esc_cal(const mav_cmd_t *c, uint32_t now_us, int32_t *param
             if (before == MTEST_ESC_PENDING) {
                 setup_text(ST_ESC_HIGH, 0, (float)high);
             } else {
-                setup_text(ST_ESC_LOW, 0, 0.0f);
+                setup_say(ST_ESC_LOW, 0);
             }
         } else if (before != MTEST_IDLE && !mtest_active(&setup.mtest)) {
-            setup_text(ST_ESC_END, MTEST_END_ABORT, 0.0f);
+            setup_say(ST_ESC_END, MTEST_END_ABORT);
             return (c->w[5] == -1) ? SETUP_RESULT_ACCEPTED : SETUP_RESULT_DENIED; /* abort */
         }
     }
     if (r != MTEST_OK) {
-        setup_text(ST_ESC_REFUSED, (uint8_t)r, 0.0f);
+        setup_say(ST_ESC_REFUSED, (uint8_t)r);
     }
     return setup_mtest_result(r);
 }
@@ -352,7 +359,7 @@ static uint8_t setup_accel_cal(uint32_t now_us)
         result = SETUP_RESULT_TEMPORARILY_REJECTED;
     }
     if (why != 0xFF) {
-        setup_text(ST_ACAL_REFUSED, why, 0.0f);
+        setup_say(ST_ACAL_REFUSED, why);
         return result;
     }
     acal_start(&setup.acal, now_us); /* a new start replaces a running calibration */
@@ -379,14 +386,14 @@ static uint8_t setup_reboot(const int32_t w[7], uint32_t now_us)
         return SETUP_RESULT_UNSUPPORTED; /* shutdown, bootloader: not on this board */
     }
     if (fc_state()->arm.state != ARM_DISARMED) {
-        setup_text(ST_REBOOT_REFUSED, 0, 0.0f);
+        setup_say(ST_REBOOT_REFUSED, 0);
         return SETUP_RESULT_DENIED;
     }
     mtest_stop(&setup.mtest, MTEST_END_ABORT);
     acal_cancel(&setup.acal);
     setup.reboot_due = true;
     setup.reboot_at_us = now_us + MAV_SETUP_REBOOT_DELAY_US;
-    setup_text(ST_REBOOT, 0, 0.0f);
+    setup_say(ST_REBOOT, 0);
     return SETUP_RESULT_ACCEPTED;
 }
 
@@ -450,7 +457,7 @@ void mav_setup_arming_attempt(void)
     if (mtest_active(&setup.mtest)) {
         bool esc = setup.mtest.phase != MTEST_RUN;
         mtest_stop(&setup.mtest, MTEST_END_ARMING);
-        setup_text(esc ? ST_ESC_END : ST_MOT_END, MTEST_END_ARMING, 0.0f);
+        setup_say(esc ? ST_ESC_END : ST_MOT_END, MTEST_END_ARMING);
     }
 }
 
