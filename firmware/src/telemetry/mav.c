@@ -285,6 +285,14 @@ typedef struct {
 } mav_state_t;
 
 static mav_state_t mav;
+#define MAV_RING_PAIR(q) (offsetof(mav_state_t, q##_count) == offsetof(mav_state_t, q##_head) + 1u)
+typedef char mav_ring_check[(MAV_RING_PAIR(ack) && MAV_RING_PAIR(param) && MAV_RING_PAIR(perr) &&
+                             MAV_RING_PAIR(note) && (MAV_ACK_QUEUE & (MAV_ACK_QUEUE - 1)) == 0 &&
+                             (MAV_PARAM_QUEUE & (MAV_PARAM_QUEUE - 1)) == 0 &&
+                             (MAV_PERR_QUEUE & (MAV_PERR_QUEUE - 1)) == 0 &&
+                             (MAV_NOTE_QUEUE & (MAV_NOTE_QUEUE - 1)) == 0)
+                                ? 1
+                                : -1];
 
 /* The receiver's parser state (mav_parse). */
 enum {
@@ -386,6 +394,14 @@ static int8_t mav_ring_push(uint8_t head, uint8_t *count, uint8_t size)
         return -1;
     }
     return (int8_t)((head + (*count)++) % size);
+}
+
+/* The oldest entry of a queue sent: hc is the queue's head, its count the next byte, size a
+ * power of two (mav_ring_check). Out of line: four copies inline were 62 B larger. */
+static __attribute__((noinline)) void mav_ring_pop(uint8_t *hc, uint8_t size)
+{
+    hc[0] = (uint8_t)((hc[0] + 1u) & (size - 1u));
+    hc[1]--;
 }
 
 /* Out of line: inlined into its three callers it was 64 B larger. */
@@ -1687,8 +1703,7 @@ static void __attribute__((noinline)) mav_tx(void)
         fr.u.ack = (mavlink_command_ack_t){a->command, a->result, 0, a->param2,
                                            a->target_system, a->target_component};
         MAV_SEND(COMMAND_ACK, &fr);
-        mav.ack_head = (uint8_t)((mav.ack_head + 1u) % MAV_ACK_QUEUE);
-        mav.ack_count--;
+        mav_ring_pop(&mav.ack_head, MAV_ACK_QUEUE);
     }
     /* 2. parameter replies to reads and sets (and the values a compass calibration wrote) */
     while (mav.param_count < MAV_PARAM_QUEUE) {
@@ -1700,8 +1715,7 @@ static void __attribute__((noinline)) mav_tx(void)
     }
     while (mav.param_count > 0 && mav_reply_room(MAVLINK_MSG_ID_PARAM_VALUE_LEN)) {
         mav_send_param(mav.params[mav.param_head]);
-        mav.param_head = (uint8_t)((mav.param_head + 1u) % MAV_PARAM_QUEUE);
-        mav.param_count--;
+        mav_ring_pop(&mav.param_head, MAV_PARAM_QUEUE);
     }
     while (mav.perr_count > 0 && mav_reply_room(MAVLINK_MSG_ID_PARAM_ERROR_LEN)) {
         const mav_perr_t *e = &mav.perrs[mav.perr_head];
@@ -1720,8 +1734,7 @@ static void __attribute__((noinline)) mav_tx(void)
             memcpy(y->param_id, name, PARAM_NAME_LEN);
         }
         MAV_SEND(PARAM_ERROR, &fr);
-        mav.perr_head = (uint8_t)((mav.perr_head + 1u) % MAV_PERR_QUEUE);
-        mav.perr_count--;
+        mav_ring_pop(&mav.perr_head, MAV_PERR_QUEUE);
     }
     /* 3. single replies */
     if (mav.mission_count_due && mav_reply_room(MAVLINK_MSG_ID_MISSION_COUNT_LEN)) {
@@ -1743,8 +1756,7 @@ static void __attribute__((noinline)) mav_tx(void)
         t.n = 0;
         uint8_t sev = mav_note_text(&mav.notes[mav.note_head], mav.unknown_name, &t);
         mav_send_statustext(sev, &t);
-        mav.note_head = (uint8_t)((mav.note_head + 1u) % MAV_NOTE_QUEUE);
-        mav.note_count--;
+        mav_ring_pop(&mav.note_head, MAV_NOTE_QUEUE);
     }
     while (mav_setup_text_pending() && mav_room(MAVLINK_MSG_ID_STATUSTEXT_LEN)) {
         mav_text_t t;
