@@ -235,12 +235,24 @@ typedef struct {
     uint8_t target_system, target_component;
 } mav_perr_t;
 
-typedef struct {
+/* A COMMAND_ACK to send, in its payload's layout without the progress byte (mav_ack_layout_check):
+ * copied as two blocks around it. */
+typedef struct __attribute__((packed)) {
     uint16_t command;
     uint8_t result;
-    uint8_t target_system, target_component;
     int32_t param2;
+    uint8_t target_system, target_component;
 } mav_ack_t;
+typedef char mav_ack_layout_check[(offsetof(mav_ack_t, param2) == 3u &&
+                                   offsetof(mav_ack_t, target_component) == 8u &&
+                                   offsetof(mavlink_command_ack_t, result) == 2u &&
+                                   offsetof(mavlink_command_ack_t, progress) == 3u &&
+                                   offsetof(mavlink_command_ack_t, result_param2) == 4u &&
+                                   offsetof(mavlink_command_ack_t, target_system) == 8u &&
+                                   offsetof(mavlink_command_ack_t, target_component) == 9u &&
+                                   MAVLINK_MSG_ID_COMMAND_ACK_LEN == 10)
+                                      ? 1
+                                      : -1];
 
 typedef struct {
     uint32_t interval_us[MAV_STREAM_COUNT];
@@ -1700,8 +1712,10 @@ static void __attribute__((noinline)) mav_tx(void)
     while (mav.ack_count > 0 && mav_reply_room(MAVLINK_MSG_ID_COMMAND_ACK_LEN)) {
         const mav_ack_t *a = &mav.acks[mav.ack_head];
         mav_frame_t fr;
-        fr.u.ack = (mavlink_command_ack_t){a->command, a->result, 0, a->param2,
-                                           a->target_system, a->target_component};
+        uint8_t *y = (uint8_t *)&fr.u.ack;
+        memcpy(y, a, 3u);                          /* command, result */
+        y[3] = 0;                                  /* progress */
+        memcpy(&y[4], (const uint8_t *)a + 3u, 6u); /* result_param2, target system / component */
         MAV_SEND(COMMAND_ACK, &fr);
         mav_ring_pop(&mav.ack_head, MAV_ACK_QUEUE);
     }
@@ -1768,8 +1782,11 @@ static void __attribute__((noinline)) mav_tx(void)
     if (mav_setup_pos_due(mav.now_us, &pos) && mav_room(MAVLINK_MSG_ID_COMMAND_LONG_LEN)) {
         /* the accelerometer calibration asks the ground station for a vehicle position */
         mav_frame_t fr;
-        fr.u.cl = (mavlink_command_long_t){pos, 0, 0, 0, 0, 0, 0, MAV_SETUP_CMD_ACCELCAL_POS,
-                                           mav.gcs_sysid, mav.gcs_compid, 0};
+        memset(&fr.u.cl, 0, sizeof(fr.u.cl));
+        fr.u.cl.param1 = pos;
+        fr.u.cl.command = MAV_SETUP_CMD_ACCELCAL_POS;
+        fr.u.cl.target_system = mav.gcs_sysid;
+        fr.u.cl.target_component = mav.gcs_compid;
         MAV_SEND(COMMAND_LONG, &fr);
         mav_setup_pos_sent(mav.now_us);
     }
