@@ -831,29 +831,29 @@ static uint8_t mav_cmd_interval(const mav_cmd_t *c)
     if (!isfinite(us)) {
         return MAV_RESULT_DENIED;
     }
+    uint8_t bit = (uint8_t)(1u << s);
+    uint32_t interval;
     if (us < 0.0f) {
         if (s == MAV_STREAM_HEARTBEAT) {
             return MAV_RESULT_DENIED; /* without heartbeats the ground station loses us */
         }
-        mav.override_mask |= (uint8_t)(1u << s);
-        mav_set_interval((uint8_t)s, 0);
+        interval = 0;
     } else if (us == 0.0f) {
+        bit = 0; /* back to the parameters' rate */
         mav.override_mask &= (uint8_t)~(1u << s);
-        mav_set_interval((uint8_t)s, mav_default_interval((uint8_t)s));
+        interval = mav_default_interval((uint8_t)s);
     } else {
-        mav.override_mask |= (uint8_t)(1u << s);
-        mav_set_interval((uint8_t)s, mav_clamp_interval((uint8_t)s, us));
+        interval = mav_clamp_interval((uint8_t)s, us);
     }
+    mav.override_mask |= bit;
+    mav_set_interval((uint8_t)s, interval);
     return MAV_RESULT_ACCEPTED;
 }
 
 static uint8_t mav_cmd_request(uint32_t msgid)
 {
-    if (msgid == MAVLINK_MSG_ID_AUTOPILOT_VERSION) {
-        mav.oneshot_mask |= (uint16_t)(1u << MAV_ONESHOT_AUTOPILOT_VERSION);
-        return MAV_RESULT_ACCEPTED;
-    }
-    int8_t s = mav_stream_of(msgid);
+    int8_t s = (msgid == MAVLINK_MSG_ID_AUTOPILOT_VERSION) ? (int8_t)MAV_ONESHOT_AUTOPILOT_VERSION
+                                                            : mav_stream_of(msgid);
     if (s < 0) {
         return MAV_RESULT_UNSUPPORTED;
     }
@@ -952,12 +952,13 @@ static void mav_handle_request_data_stream(const mavlink_request_data_stream_t *
     default:
         return;
     }
-    for (uint8_t s = 0; s < MAV_STREAM_COUNT; s++) {
-        if (mask & (1u << s)) {
-            mav.override_mask |= (uint8_t)(1u << s);
-            mav_set_interval(s, (r->start_stop && r->req_message_rate > 0)
-                                    ? mav_rate_to_interval(s, (float)r->req_message_rate)
-                                    : 0u);
+    /* stop, or a rate of 0: off (mav_rate_to_interval gives 0 for a rate not above 0) */
+    float hz = r->start_stop ? (float)r->req_message_rate : 0.0f;
+    uint8_t bit = 1u;
+    for (uint8_t s = 0; s < MAV_STREAM_COUNT; s++, bit = (uint8_t)(bit << 1)) {
+        if (mask & bit) {
+            mav.override_mask |= bit;
+            mav_set_interval(s, mav_rate_to_interval(s, hz));
         }
     }
 }
