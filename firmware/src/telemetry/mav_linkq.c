@@ -57,9 +57,15 @@ void mav_linkq_frame(uint8_t sysid, uint8_t compid, uint8_t seq, uint32_t now_us
     mav_linkq_bucket_t *b = mav_linkq_at(now_us);
     b->good = mav_linkq_sat(b->good, 1);
     mav_linkq_sender_t *s = NULL;
+    mav_linkq_sender_t *unused = NULL; /* the first free slot, for a new sender */
     for (uint8_t i = 0; i < MAV_LINKQ_SENDERS; i++) {
-        if (lq.senders[i].used && lq.senders[i].sysid == sysid && lq.senders[i].compid == compid) {
-            s = &lq.senders[i];
+        mav_linkq_sender_t *q = &lq.senders[i];
+        if (!q->used) {
+            if (unused == NULL) {
+                unused = q;
+            }
+        } else if (q->sysid == sysid && q->compid == compid) {
+            s = q;
             break;
         }
     }
@@ -69,11 +75,7 @@ void mav_linkq_frame(uint8_t sysid, uint8_t compid, uint8_t seq, uint32_t now_us
             b->lost = mav_linkq_sat(b->lost, gap);
         }
     } else {
-        for (uint8_t i = 0; i < MAV_LINKQ_SENDERS && s == NULL; i++) {
-            if (!lq.senders[i].used) {
-                s = &lq.senders[i];
-            }
-        }
+        s = unused;
         if (s == NULL) {
             s = &lq.senders[lq.next_victim];
             lq.next_victim = (uint8_t)((lq.next_victim + 1u) % MAV_LINKQ_SENDERS);
