@@ -407,10 +407,12 @@ mav_auth_verdict_t mav_auth_gate(const mavlink_message_t *msg, const mav_auth_ms
 
 /* ---- the verifier ------------------------------------------------------------------------ */
 /* Block `auth.block` of what is hashed (key, header as sent, payload, CRC, link id,
- * timestamp; then the FIPS padding), copied piecewise: no per-byte call. */
+ * timestamp; then the FIPS padding), all of it put together in one zeroed buffer of two blocks:
+ * the block is handed over from there (sha256_block_begin copies it). */
 static void mav_auth_begin_block(const mavlink_message_t *m)
 {
-    uint8_t msg[MAV_AUTH_KEY_LEN + MAV_AUTH_HDR_LEN + MAVLINK_MAX_PAYLOAD_LEN + 2u + 7u];
+    uint8_t msg[2u * SHA256_BLOCK_LEN];
+    memset(msg, 0, sizeof(msg));
     uint8_t n = 0;
     memcpy(msg, auth.key, MAV_AUTH_KEY_LEN);
     n = MAV_AUTH_KEY_LEN;
@@ -422,26 +424,19 @@ static void mav_auth_begin_block(const mavlink_message_t *m)
     n = (uint8_t)(n + len);
     memcpy(&msg[n], m->ck, 2u + 7u); /* the CRC, then the link id and timestamp */
     n = (uint8_t)(n + 9u);
-
-    uint8_t buf[SHA256_BLOCK_LEN];
-    uint8_t base = (uint8_t)(auth.block * SHA256_BLOCK_LEN);
-    uint8_t take = (n > base) ? (uint8_t)(n - base) : 0u;
-    if (take > SHA256_BLOCK_LEN) {
-        take = SHA256_BLOCK_LEN;
-    }
-    memcpy(buf, &msg[base], take);
-    memset(&buf[take], 0, (size_t)(SHA256_BLOCK_LEN - take));
-    if (take < SHA256_BLOCK_LEN && base + take == n) {
-        buf[take] = 0x80u; /* the padding starts in this block */
-    }
-    if (auth.block == auth.blocks - 1u) {
-        uint16_t bits = (uint16_t)(n * 8u);
-        buf[SHA256_BLOCK_LEN - 2u] = (uint8_t)(bits >> 8);
-        buf[SHA256_BLOCK_LEN - 1u] = (uint8_t)bits;
-    }
-    sha256_block_begin(&auth.sha, buf);
+    msg[n] = 0x80u; /* the padding, then the length in bits at the end of the last block */
+    uint16_t bits = (uint16_t)(n * 8u);
+    uint8_t end = (uint8_t)(auth.blocks * SHA256_BLOCK_LEN);
+    msg[end - 2u] = (uint8_t)(bits >> 8);
+    msg[end - 1u] = (uint8_t)bits;
+    sha256_block_begin(&auth.sha, &msg[auth.block * SHA256_BLOCK_LEN]);
     auth_stats.blocks++;
 }
+/* The longest frame hashed, with its padding, fits the two blocks (mav_auth_work counts them). */
+typedef char mav_auth_block_check[(MAV_AUTH_KEY_LEN + MAV_AUTH_HDR_LEN + MAVLINK_MAX_PAYLOAD_LEN +
+                                       2 + 7 + 9 <= 2 * SHA256_BLOCK_LEN)
+                                      ? 1
+                                      : -1];
 
 static void mav_auth_pop(void);
 
