@@ -172,9 +172,10 @@ static void mav_auth_load(void)
     uint8_t rec[EEMAP_SIGN_KEY_LEN];
     hal_eeprom_read(EEMAP_SIGN_KEY, rec, sizeof(rec));
     uint16_t crc = param_crc16(0xFFFFu, &rec[1], MAV_AUTH_KEY_LEN);
+    uint16_t stored = (uint16_t)(rec[MAV_AUTH_KEY_LEN + 1u] |
+                                 ((uint16_t)rec[MAV_AUTH_KEY_LEN + 2u] << 8)); /* little-endian */
     auth.have_key = rec[0] == MAV_AUTH_KEY_MAGIC && rec[EEMAP_SIGN_KEY_LEN - 1u] == MAV_AUTH_KEY_MAGIC &&
-                    rec[MAV_AUTH_KEY_LEN + 1u] == (uint8_t)crc &&
-                    rec[MAV_AUTH_KEY_LEN + 2u] == (uint8_t)(crc >> 8);
+                    stored == crc;
     if (auth.have_key) {
         memcpy(auth.key, &rec[1], MAV_AUTH_KEY_LEN);
     }
@@ -319,6 +320,17 @@ static mav_auth_stream_t *mav_auth_stream(const mavlink_message_t *m)
     return NULL;
 }
 
+/* The first free replay window, or NULL. */
+static mav_auth_stream_t *mav_auth_free_window(void)
+{
+    for (uint8_t i = 0; i < MAV_AUTH_STREAMS; i++) {
+        if (mav_ts_zero(auth.streams[i].ts)) {
+            return &auth.streams[i];
+        }
+    }
+    return NULL;
+}
+
 /* Freshness of a frame's timestamp; the stream's window moves only after a good signature. */
 static bool mav_auth_fresh(const mavlink_message_t *m)
 {
@@ -335,21 +347,16 @@ static bool mav_auth_fresh(const mavlink_message_t *m)
         mav_ts_cmp(late, auth.ts, MAV_TS_LEN) < 0) {
         return false;
     }
-    for (uint8_t i = 0; i < MAV_AUTH_STREAMS; i++) {
-        if (mav_ts_zero(auth.streams[i].ts)) {
-            return true; /* room for a new stream */
-        }
-    }
-    return false;
+    return mav_auth_free_window() != NULL; /* room for a new stream */
 }
 
 static void mav_auth_accept(const mavlink_message_t *m)
 {
     const uint8_t *ts = &m->signature[MAV_AUTH_SIG_OFS_TS];
     mav_auth_stream_t *s = mav_auth_stream(m);
-    for (uint8_t i = 0; s == NULL && i < MAV_AUTH_STREAMS; i++) {
-        if (mav_ts_zero(auth.streams[i].ts)) {
-            s = &auth.streams[i];
+    if (s == NULL) {
+        s = mav_auth_free_window();
+        if (s != NULL) {
             s->sysid = m->sysid;
             s->compid = m->compid;
             s->link = m->signature[0];
