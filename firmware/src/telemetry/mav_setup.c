@@ -259,13 +259,18 @@ static int16_t setup_round(float v)
 }
 
 /* Every float below 2^24 is exact, so a whole one within +-0xFFFFFF (the 24-bit message ids)
- * survives the cast; checked before it (a cast of NaN or 1e10 is undefined in C). */
+ * survives the cast; checked before it (a cast of NaN or 1e10 is undefined in C). |v| < 2^24
+ * is the biased exponent below 127 + 24 (NaN and infinity have 255), read from the top two
+ * bytes as mav.c's mav_i16 does: no soft-float comparison. */
 void mav_setup_cmd_whole(mav_cmd_t *c)
 {
     for (uint8_t i = 0; i < 7u; i++) {
         float v = c->p[i];
+        uint32_t bits;
+        memcpy(&bits, &v, sizeof(bits));
+        uint8_t e = (uint8_t)(((uint8_t)(bits >> 24) << 1) | ((uint8_t)(bits >> 16) >> 7));
         int32_t k = MAV_SETUP_NOT_WHOLE;
-        if (v >= -16777215.0f && v <= 16777215.0f && (float)(int32_t)v == v) {
+        if (e < 127u + 24u && (float)(int32_t)v == v) {
             k = (int32_t)v;
         }
         c->w[i] = k;
