@@ -1634,9 +1634,13 @@ static void __attribute__((noinline)) mav_send_stream(uint8_t s)
         }
         memcpy((uint8_t *)y + offsetof(mavlink_raw_imu_t, xacc), v, sizeof v);
         /* cdegC = raw / 340 * 100 + 3653 (MPU6050) or raw / 333.87 * 100 + 2100 (MPU9250) */
-        bool m9250 = m->kind == MPU_KIND_9250;
-        y->temperature = (int16_t)((((int32_t)m->temp * (m9250 ? 19629 : 19275)) >> 16) +
-                                   (m9250 ? 2100 : 3653));
+        int32_t scale = 19275;
+        int16_t zero = 3653;
+        if (m->kind == MPU_KIND_9250) {
+            scale = 19629;
+            zero = 2100;
+        }
+        y->temperature = (int16_t)((((int32_t)m->temp * scale) >> 16) + zero);
         break;
     }
     case MAV_STREAM_RC_CHANNELS: {
