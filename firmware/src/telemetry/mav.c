@@ -1623,8 +1623,12 @@ static void __attribute__((noinline)) mav_send_stream(uint8_t s)
         int16_t v[9];
         for (uint8_t i = 0; i < 3; i++) {
             /* sensor FLU -> body FRD: y and z change sign */
-            int32_t a = (i == 0u) ? m->accel[0] : -(int32_t)m->accel[i];
-            int32_t g = (i == 0u) ? m->gyro[0] : -(int32_t)m->gyro[i];
+            int32_t a = m->accel[i];
+            int32_t g = m->gyro[i];
+            if (i != 0u) {
+                a = -a;
+                g = -g;
+            }
             v[i] = mav_acc_mg(a);
             v[3u + i] = mav_gyro_mrad(g);
             /* AK8963 -> body: x_b = y_m, y_b = -x_m, z_b = z_m; 0.15 uT = 1.5 mGauss per count */
