@@ -1456,7 +1456,7 @@ static void mav_send_param(uint8_t id)
     MAV_SEND(PARAM_VALUE, &fr);
 }
 
-static uint8_t mav_system_status(const fc_t *f)
+static uint8_t mav_system_status(const fc_t *f, bool armed)
 {
     if (f->calibrating) {
         return MAV_STATE_CALIBRATING;
@@ -1465,9 +1465,9 @@ static uint8_t mav_system_status(const fc_t *f)
         return MAV_STATE_CRITICAL;
     }
     if (!fc_imu_ok()) { /* no chip, a latched health fault, or being re-initialised */
-        return arm_is_armed(&f->arm) ? MAV_STATE_EMERGENCY : MAV_STATE_CRITICAL;
+        return armed ? MAV_STATE_EMERGENCY : MAV_STATE_CRITICAL;
     }
-    return arm_is_armed(&f->arm) ? MAV_STATE_ACTIVE : MAV_STATE_STANDBY;
+    return armed ? MAV_STATE_ACTIVE : MAV_STATE_STANDBY;
 }
 
 /* Out of line: 62 B smaller than inlined at its callers. */
@@ -1559,14 +1559,15 @@ static void __attribute__((noinline)) mav_send_stream(uint8_t s)
         uint8_t base = MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | MAV_MODE_FLAG_STABILIZE_ENABLED;
         base |= (f->mode == FC_MODE_OFFBOARD) ? MAV_MODE_FLAG_GUIDED_ENABLED
                                               : MAV_MODE_FLAG_MANUAL_INPUT_ENABLED;
-        if (arm_is_armed(&f->arm)) {
+        bool armed = arm_is_armed(&f->arm);
+        if (armed) {
             base |= MAV_MODE_FLAG_SAFETY_ARMED;
         }
         fr.u.hb.custom_mode = (uint32_t)f->mode;
         fr.u.hb.type = MAV_TYPE_QUADROTOR;
         fr.u.hb.autopilot = MAV_AUTOPILOT_GENERIC;
         fr.u.hb.base_mode = base;
-        fr.u.hb.system_status = mav_system_status(f);
+        fr.u.hb.system_status = mav_system_status(f, armed);
         fr.u.hb.mavlink_version = 3;
         break;
     }
