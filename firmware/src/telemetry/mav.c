@@ -1668,18 +1668,17 @@ static void __attribute__((noinline)) mav_send_stream(uint8_t s)
         break;
     case MAV_STREAM_ATTITUDE_TARGET: {
         mavlink_attitude_target_t *y = &fr.u.tgt;
-        bool offb = f->mode == FC_MODE_OFFBOARD && f->offb.have;
-        if (offb) {
+        if (f->mode == FC_MODE_OFFBOARD && f->offb.have) {
             memcpy(y->q, f->offb.q, sizeof(y->q)); /* the tracked target, kept at acceptance */
+            y->type_mask = f->offb.type_mask;
         } else {
             float q[4];
             offb_euler_to_quat(f->sp.roll, f->sp.pitch, f->att.yaw, q);
             memcpy(y->q, q, sizeof(q));
+            y->type_mask = (uint8_t)(OFFB_MASK_ROLL_RATE_IGNORE | OFFB_MASK_PITCH_RATE_IGNORE);
         }
         float thrust = (f->sp.throttle - 1000.0f) * 0.001f;
         y->thrust = (thrust < 0.0f) ? 0.0f : ((thrust > 1.0f) ? 1.0f : thrust);
-        y->type_mask = offb ? f->offb.type_mask
-                            : (uint8_t)(OFFB_MASK_ROLL_RATE_IGNORE | OFFB_MASK_PITCH_RATE_IGNORE);
         y->time_boot_ms = ms;
         memcpy(&y->body_roll_rate, f->rate_sp, 3 * sizeof(float));
         break;
