@@ -56,6 +56,10 @@ static void mav_uart_send(const uint8_t *buf, uint16_t len);
 
 /* RAW_IMU's xacc..zmag are nine consecutive int16 in the packed struct; they are written through
  * one copy, not through pointers into a packed struct. */
+typedef char mav_sat_layout_check[(offsetof(mavlink_set_attitude_target_t, body_yaw_rate) ==
+                                   offsetof(mavlink_set_attitude_target_t, body_roll_rate) + 8u)
+                                      ? 1
+                                      : -1];
 typedef char mav_raw_imu_layout_check[(offsetof(mavlink_raw_imu_t, zmag) ==
                                        offsetof(mavlink_raw_imu_t, xacc) + 16u) ? 1 : -1];
 /* COMMAND_LONG's param1..param7 are its first seven floats, COMMAND_INT's param1..param4 its first
@@ -69,46 +73,87 @@ typedef char mav_cmd_layout_check[(offsetof(mavlink_command_long_t, param1) == 0
 
 /* ---- message table ---------------------------------------------------------------------- */
 /* Received messages only (sending passes the CRC extra itself). Sorted by id. Kept in flash as
- * five bytes a message (every id handled here has 16 bits; flags and target offsets are 0):
- * the parser's mavlink_msg_entry_t is filled from the one found (130 B of table before). */
+ * six bytes a message (every id handled here has 16 bits; flags are 0): the parser's
+ * mavlink_msg_entry_t is filled from the one found (130 B of table before), and the handlers'
+ * addressee check reads `target` (one check for every message, mav_open). */
 typedef struct {
     uint16_t msgid;
     uint8_t crc_extra, min_len, max_len;
+    uint8_t target; /* MAV_TGT_* << 6 | the offset of target_system in the payload */
 } mav_entry_t;
-#define MAV_ENTRY(NAME) \
-    {MAVLINK_MSG_ID_##NAME, MAVLINK_MSG_ID_##NAME##_CRC, MAVLINK_MSG_ID_##NAME##_MIN_LEN, \
-     MAVLINK_MSG_ID_##NAME##_LEN}
+/* How a message names its addressee: not at all; target_system and target_component, each 0
+ * for "any"; the system exactly and the component 0 or ours (SETUP_SIGNING); the system exactly,
+ * no component (SET_MODE). target_component is the byte after target_system (checked below). */
+enum { MAV_TGT_NONE = 0, MAV_TGT_ANY = 1, MAV_TGT_SYS_COMP = 2, MAV_TGT_SYS = 3 };
+/* The handlers dispatch on a message's row (mav_open), not on its 16-bit id. */
+enum {
+    MAV_RX_HEARTBEAT,
+    MAV_RX_SET_MODE,
+    MAV_RX_PARAM_REQUEST_READ,
+    MAV_RX_PARAM_REQUEST_LIST,
+    MAV_RX_PARAM_SET,
+    MAV_RX_MISSION_REQUEST_LIST,
+    MAV_RX_REQUEST_DATA_STREAM,
+    MAV_RX_RC_CHANNELS_OVERRIDE,
+    MAV_RX_COMMAND_INT,
+    MAV_RX_COMMAND_LONG,
+    MAV_RX_COMMAND_ACK,
+    MAV_RX_SET_ATTITUDE_TARGET,
+    MAV_RX_SETUP_SIGNING,
+    MAV_ENTRY_COUNT
+};
+#define MAV_ENTRY_T(NAME, TARGET) \
+    [MAV_RX_##NAME] = {MAVLINK_MSG_ID_##NAME, MAVLINK_MSG_ID_##NAME##_CRC, MAVLINK_MSG_ID_##NAME##_MIN_LEN, \
+     MAVLINK_MSG_ID_##NAME##_LEN, (TARGET)}
+#define MAV_ENTRY(NAME) MAV_ENTRY_T(NAME, 0)
+#define MAV_TGT(MODE, type) \
+    ((uint8_t)((MAV_TGT_##MODE << 6) | offsetof(mavlink_##type##_t, target_system)))
 
 static const mav_entry_t mav_entries[] HAL_ROM = {
     MAV_ENTRY(HEARTBEAT),
-    MAV_ENTRY(SET_MODE),
-    MAV_ENTRY(PARAM_REQUEST_READ),
-    MAV_ENTRY(PARAM_REQUEST_LIST),
-    MAV_ENTRY(PARAM_SET),
-    MAV_ENTRY(MISSION_REQUEST_LIST),
-    MAV_ENTRY(REQUEST_DATA_STREAM),
-    MAV_ENTRY(RC_CHANNELS_OVERRIDE),
-    MAV_ENTRY(COMMAND_INT),
-    MAV_ENTRY(COMMAND_LONG),
+    MAV_ENTRY_T(SET_MODE, MAV_TGT(SYS, set_mode)),
+    MAV_ENTRY_T(PARAM_REQUEST_READ, MAV_TGT(ANY, param_request_read)),
+    MAV_ENTRY_T(PARAM_REQUEST_LIST, MAV_TGT(ANY, param_request_list)),
+    MAV_ENTRY_T(PARAM_SET, MAV_TGT(ANY, param_set)),
+    MAV_ENTRY_T(MISSION_REQUEST_LIST, MAV_TGT(ANY, mission_request_list)),
+    MAV_ENTRY_T(REQUEST_DATA_STREAM, MAV_TGT(ANY, request_data_stream)),
+    MAV_ENTRY(RC_CHANNELS_OVERRIDE), /* not acted on: its target is not looked at */
+    MAV_ENTRY_T(COMMAND_INT, MAV_TGT(ANY, command_int)),
+    MAV_ENTRY_T(COMMAND_LONG, MAV_TGT(ANY, command_long)),
     MAV_ENTRY(COMMAND_ACK), /* the ground station's answers in the accelerometer calibration */
-    MAV_ENTRY(SET_ATTITUDE_TARGET),
-    MAV_ENTRY(SETUP_SIGNING),
+    MAV_ENTRY_T(SET_ATTITUDE_TARGET, MAV_TGT(ANY, set_attitude_target)),
+    MAV_ENTRY_T(SETUP_SIGNING, MAV_TGT(SYS_COMP, setup_signing)),
 };
-enum { MAV_ENTRY_COUNT = sizeof(mav_entries) / sizeof(mav_entries[0]) };
+#define MAV_TGT_NEXT(type) \
+    (offsetof(mavlink_##type##_t, target_component) == \
+         offsetof(mavlink_##type##_t, target_system) + 1u && \
+     offsetof(mavlink_##type##_t, target_system) < 64u)
+typedef char mav_tgt_check[(MAV_TGT_NEXT(param_request_read) && MAV_TGT_NEXT(param_request_list) &&
+                            MAV_TGT_NEXT(param_set) && MAV_TGT_NEXT(mission_request_list) &&
+                            MAV_TGT_NEXT(request_data_stream) && MAV_TGT_NEXT(command_int) &&
+                            MAV_TGT_NEXT(command_long) && MAV_TGT_NEXT(set_attitude_target) &&
+                            MAV_TGT_NEXT(setup_signing) &&
+                            offsetof(mavlink_set_mode_t, target_system) < 64u)
+                               ? 1
+                               : -1];
+typedef char mav_entries_check[(sizeof(mav_entries) / sizeof(mav_entries[0]) == MAV_ENTRY_COUNT)
+                                    ? 1
+                                    : -1];
 
-/* The received-message entry of msgid into *e: false for a message outside the dialect. */
-static __attribute__((noinline)) bool mav_entry_find(uint32_t msgid, mav_entry_t *e)
+/* The received-message entry of msgid into *e and its row (MAV_RX_*): -1 for a message outside
+ * the dialect. */
+static __attribute__((noinline)) int8_t mav_entry_find(uint32_t msgid, mav_entry_t *e)
 {
     if (msgid > 0xFFFFu) {
-        return false;
+        return -1;
     }
     for (uint8_t i = 0; i < MAV_ENTRY_COUNT; i++) {
         hal_rom_read(e, &mav_entries[i], sizeof(*e));
         if (e->msgid == (uint16_t)msgid) {
-            return true;
+            return (int8_t)i;
         }
     }
-    return false;
+    return -1;
 }
 
 /* For the generated headers' inline helpers that ask for it (none of them is called: they and
@@ -117,7 +162,7 @@ static const mavlink_msg_entry_t *mavlink_get_msg_entry(uint32_t msgid)
 {
     static mavlink_msg_entry_t ram;
     mav_entry_t e;
-    if (!mav_entry_find(msgid, &e)) {
+    if (mav_entry_find(msgid, &e) < 0) {
         return NULL;
     }
     ram.msgid = msgid;
@@ -190,12 +235,24 @@ typedef struct {
     uint8_t target_system, target_component;
 } mav_perr_t;
 
-typedef struct {
+/* A COMMAND_ACK to send, in its payload's layout without the progress byte (mav_ack_layout_check):
+ * copied as two blocks around it. */
+typedef struct __attribute__((packed)) {
     uint16_t command;
     uint8_t result;
-    uint8_t target_system, target_component;
     int32_t param2;
+    uint8_t target_system, target_component;
 } mav_ack_t;
+typedef char mav_ack_layout_check[(offsetof(mav_ack_t, param2) == 3u &&
+                                   offsetof(mav_ack_t, target_component) == 8u &&
+                                   offsetof(mavlink_command_ack_t, result) == 2u &&
+                                   offsetof(mavlink_command_ack_t, progress) == 3u &&
+                                   offsetof(mavlink_command_ack_t, result_param2) == 4u &&
+                                   offsetof(mavlink_command_ack_t, target_system) == 8u &&
+                                   offsetof(mavlink_command_ack_t, target_component) == 9u &&
+                                   MAVLINK_MSG_ID_COMMAND_ACK_LEN == 10)
+                                      ? 1
+                                      : -1];
 
 typedef struct {
     uint32_t interval_us[MAV_STREAM_COUNT];
@@ -240,6 +297,14 @@ typedef struct {
 } mav_state_t;
 
 static mav_state_t mav;
+#define MAV_RING_PAIR(q) (offsetof(mav_state_t, q##_count) == offsetof(mav_state_t, q##_head) + 1u)
+typedef char mav_ring_check[(MAV_RING_PAIR(ack) && MAV_RING_PAIR(param) && MAV_RING_PAIR(perr) &&
+                             MAV_RING_PAIR(note) && (MAV_ACK_QUEUE & (MAV_ACK_QUEUE - 1)) == 0 &&
+                             (MAV_PARAM_QUEUE & (MAV_PARAM_QUEUE - 1)) == 0 &&
+                             (MAV_PERR_QUEUE & (MAV_PERR_QUEUE - 1)) == 0 &&
+                             (MAV_NOTE_QUEUE & (MAV_NOTE_QUEUE - 1)) == 0)
+                                ? 1
+                                : -1];
 
 /* The receiver's parser state (mav_parse). */
 enum {
@@ -343,6 +408,14 @@ static int8_t mav_ring_push(uint8_t head, uint8_t *count, uint8_t size)
     return (int8_t)((head + (*count)++) % size);
 }
 
+/* The oldest entry of a queue sent: hc is the queue's head, its count the next byte, size a
+ * power of two (mav_ring_check). Out of line: four copies inline were 62 B larger. */
+static __attribute__((noinline)) void mav_ring_pop(uint8_t *hc, uint8_t size)
+{
+    hc[0] = (uint8_t)((hc[0] + 1u) & (size - 1u));
+    hc[1]--;
+}
+
 /* Out of line: inlined into its three callers it was 64 B larger. */
 static void __attribute__((noinline))
 mav_queue_ack(uint16_t command, uint8_t result, int32_t param2, uint8_t sys, uint8_t comp)
@@ -413,6 +486,19 @@ static void mav_note(uint8_t kind, uint8_t code, uint8_t id, float value)
     n->value = value;
 }
 
+/* The notes without a number (most of them), and those whose number is a whole one: the
+ * arguments and the conversion once here, not at every call. */
+static __attribute__((noinline)) void mav_say(uint8_t kind, uint8_t code)
+{
+    mav_note(kind, code, 0, 0.0f);
+}
+
+static __attribute__((noinline)) void mav_note_n(uint8_t kind, uint8_t code, uint8_t id,
+                                                 uint32_t n)
+{
+    mav_note(kind, code, id, (float)n);
+}
+
 /* ---- rates ------------------------------------------------------------------------------- */
 /* Interval bounds per stream, us: the heartbeat stays 0.5-10 Hz (ground stations drop a vehicle
  * without it, and faster only costs link time); ATTITUDE up to 100 Hz, the rest up to 50 Hz;
@@ -451,18 +537,6 @@ static uint32_t mav_rate_to_interval(uint8_t s, float hz)
     return mav_clamp_interval(s, (hz < 1e-3f) ? 1e9f : 1e6f / hz);
 }
 
-/* An untrusted float that must be a whole number in [0, max]: checked before the cast, so both
- * builds give the same answer for the same bytes (a cast of NaN or 1e10 is undefined in C). */
-/* Out of line: 34 B smaller than inlined at its callers. */
-static __attribute__((noinline)) bool mav_whole(float v, uint32_t max, uint32_t *out)
-{
-    if (!(v >= 0.0f) || !(v <= (float)max) || v != floorf(v)) {
-        return false;
-    }
-    *out = (uint32_t)v;
-    return true;
-}
-
 static uint32_t mav_default_interval(uint8_t s)
 {
     switch (s) {
@@ -479,8 +553,9 @@ static void mav_set_interval(uint8_t s, uint32_t interval_us)
 {
     bool was_off = mav.interval_us[s] == 0u;
     mav.interval_us[s] = interval_us;
-    if (was_off || (int32_t)(mav.next_us[s] - (mav.now_us + interval_us)) > 0) {
-        mav.next_us[s] = mav.now_us + interval_us;
+    uint32_t at = mav.now_us + interval_us;
+    if (was_off || (int32_t)(mav.next_us[s] - at) > 0) {
+        mav.next_us[s] = at;
     }
 }
 
@@ -555,15 +630,47 @@ static void __attribute__((noinline)) mav_decode(const mavlink_message_t *msg, v
     memset(out, 0, len);
     memcpy(out, _MAV_PAYLOAD(msg), n);
 }
-#define MAV_DECODE(NAME, msg, out) mav_decode((msg), (out), MAVLINK_MSG_ID_##NAME##_LEN)
 
-/* ---- handlers ---------------------------------------------------------------------------- */
-static bool mav_for_us(uint8_t target_system, uint8_t target_component)
+/* Every payload this file receives. */
+typedef union {
+    mavlink_heartbeat_t hb;
+    mavlink_set_mode_t sm;
+    mavlink_param_request_read_t prr;
+    mavlink_param_request_list_t prl;
+    mavlink_param_set_t ps;
+    mavlink_mission_request_list_t mrl;
+    mavlink_request_data_stream_t rds;
+    mavlink_rc_channels_override_t rco;
+    mavlink_command_int_t ci;
+    mavlink_command_long_t cl;
+    mavlink_command_ack_t ack;
+    mavlink_set_attitude_target_t sat;
+    mavlink_setup_signing_t ss;
+    uint32_t align; /* the packed structs align to 1: q, key and the like are read in place */
+} mav_rx_t;
+
+/* A received frame's payload into *u and its row (MAV_RX_*) when it is for us (as its table
+ * entry says how it names its addressee); -1 when not, or for a message outside the table. */
+static __attribute__((noinline)) int8_t mav_open(const mavlink_message_t *msg, mav_rx_t *u)
 {
-    return (target_system == 0u || target_system == mavlink_system.sysid) &&
-           (target_component == 0u || target_component == MAV_COMPID);
+    mav_entry_t e;
+    int8_t row = mav_entry_find(msg->msgid, &e);
+    if (row < 0) {
+        return -1;
+    }
+    mav_decode(msg, u, e.max_len);
+    uint8_t mode = (uint8_t)(e.target >> 6);
+    if (mode == MAV_TGT_NONE) {
+        return row;
+    }
+    const uint8_t *t = (const uint8_t *)u + (e.target & 0x3Fu);
+    if (t[0] != mavlink_system.sysid && !(mode == MAV_TGT_ANY && t[0] == 0u)) {
+        return -1;
+    }
+    return (mode == MAV_TGT_SYS || t[1] == 0u || t[1] == MAV_COMPID) ? row : -1;
 }
 
+/* ---- handlers ---------------------------------------------------------------------------- */
 static bool mav_armed(void)
 {
     return arm_is_armed(&fc_state()->arm);
@@ -579,20 +686,15 @@ static int16_t mav_param_lookup(const char *param_id, const mavlink_message_t *f
     int16_t id = param_find(name);
     if (id < 0) {
         memcpy(mav.unknown_name, name, sizeof(name));
-        mav_note(MAV_NOTE_PARAM_UNKNOWN, 0, 0, 0.0f);
+        mav_say(MAV_NOTE_PARAM_UNKNOWN, 0);
         mav_queue_param_error(-1, MAV_PARAM_ERROR_DOES_NOT_EXIST, from);
     }
     return id;
 }
 
-static void mav_handle_param_set(const mavlink_message_t *msg)
+static void mav_handle_param_set(const mavlink_param_set_t *p, const mavlink_message_t *msg)
 {
-    mavlink_param_set_t p;
-    MAV_DECODE(PARAM_SET, msg, &p);
-    if (!mav_for_us(p.target_system, p.target_component)) {
-        return;
-    }
-    int16_t id = mav_param_lookup(p.param_id, msg);
+    int16_t id = mav_param_lookup(p->param_id, msg);
     if (id < 0) {
         return;
     }
@@ -600,32 +702,28 @@ static void mav_handle_param_set(const mavlink_message_t *msg)
      * type named must be the parameter's own (INT32 for integers, REAL32 for the rest). */
     uint8_t want = (param_type((uint16_t)id) == PARAM_T_INT) ? MAV_PARAM_TYPE_INT32
                                                               : MAV_PARAM_TYPE_REAL32;
-    param_result_t r = (p.param_type == want) ? param_set((uint16_t)id, p.param_value)
+    param_result_t r = (p->param_type == want) ? param_set((uint16_t)id, p->param_value)
                                               : PARAM_ERR_TYPE;
     mav_queue_param((uint8_t)id); /* the value now in force, refused or not */
     if (r != PARAM_OK) {
-        mav_note(MAV_NOTE_PARAM_REFUSED, (uint8_t)r, (uint8_t)id, p.param_value);
+        mav_note(MAV_NOTE_PARAM_REFUSED, (uint8_t)r, (uint8_t)id, p->param_value);
         mav_queue_param_error(id, mav_param_error_of(r, (uint16_t)id), msg);
     }
 }
 
-static void mav_handle_param_read(const mavlink_message_t *msg)
+static void mav_handle_param_read(const mavlink_param_request_read_t *p,
+                                  const mavlink_message_t *msg)
 {
-    mavlink_param_request_read_t p;
-    MAV_DECODE(PARAM_REQUEST_READ, msg, &p);
-    if (!mav_for_us(p.target_system, p.target_component)) {
-        return;
-    }
-    if (p.param_index >= 0) {
-        if (p.param_index < (int16_t)PARAM_COUNT) {
-            mav_queue_param((uint8_t)p.param_index);
+    if (p->param_index >= 0) {
+        if (p->param_index < (int16_t)PARAM_COUNT) {
+            mav_queue_param((uint8_t)p->param_index);
         } else {
-            mav_note(MAV_NOTE_PARAM_INDEX, 0, 0, (float)p.param_index);
-            mav_queue_param_error(p.param_index, MAV_PARAM_ERROR_DOES_NOT_EXIST, msg);
+            mav_note_n(MAV_NOTE_PARAM_INDEX, 0, 0, (uint16_t)p->param_index);
+            mav_queue_param_error(p->param_index, MAV_PARAM_ERROR_DOES_NOT_EXIST, msg);
         }
         return;
     }
-    int16_t id = mav_param_lookup(p.param_id, msg);
+    int16_t id = mav_param_lookup(p->param_id, msg);
     if (id < 0) {
         return;
     }
@@ -640,55 +738,48 @@ static bool mav_set_mode(uint32_t custom_mode, uint8_t sysid, uint32_t now_us)
     fc_mode_result_t r = fc_set_mode((fc_mode_t)custom_mode, sysid, now_us);
     bool ok = r == FC_MODE_OK;
     if (!ok) {
-        mav_note(MAV_NOTE_TEXT,
-                 r == FC_MODE_REFUSED_DISARMED   ? MAV_T_MODE_REFUSED
+        mav_say(MAV_NOTE_TEXT, r == FC_MODE_REFUSED_DISARMED   ? MAV_T_MODE_REFUSED
                  : r == FC_MODE_REFUSED_OWNED    ? MAV_T_MODE_OWNED
                  : r == FC_MODE_REFUSED_FAILSAFE ? MAV_T_MODE_FAILSAFE
-                                                 : MAV_T_MODE_NOT_GCS,
-                 0, 0.0f);
+                                                 : MAV_T_MODE_NOT_GCS);
     } else {
-        mav_note(MAV_NOTE_TEXT, custom_mode ? MAV_T_MODE_OFFB : MAV_T_MODE_STAB, 0, 0.0f);
+        mav_say(MAV_NOTE_TEXT, custom_mode ? MAV_T_MODE_OFFB : MAV_T_MODE_STAB);
     }
     return ok;
 }
 
-typedef struct {
-    uint16_t command;
-    float p[7];
-} mav_cmd_t;
-
-static uint8_t mav_cmd_storage(const mav_cmd_t *c)
+static uint8_t mav_cmd_storage(const mav_cmd_t *c, uint32_t now_us)
 {
     if (mav_armed()) {
-        mav_note(MAV_NOTE_TEXT, MAV_T_STORAGE_ARMED, 0, 0.0f);
+        mav_say(MAV_NOTE_TEXT, MAV_T_STORAGE_ARMED);
         return MAV_RESULT_DENIED;
     }
-    float action = c->p[0];
-    if (action == 0.0f) {
+    int32_t action = c->w[0];
+    if (action == 0) {
         param_load_t r = param_load(); /* with no intact copy no value changes */
         if (r != PARAM_LOAD_OK && r != PARAM_LOAD_PARTIAL) {
-            mav_note(MAV_NOTE_LOAD_FAILED, (uint8_t)r, 0, 0.0f);
+            mav_say(MAV_NOTE_LOAD_FAILED, (uint8_t)r);
             return MAV_RESULT_FAILED;
         }
-        mav_note(MAV_NOTE_TEXT, MAV_T_LOADED, 0, 0.0f);
-    } else if (action == 1.0f) {
-        param_save_t s = param_save_verified(mav.now_us); /* written and read back */
+        mav_say(MAV_NOTE_TEXT, MAV_T_LOADED);
+    } else if (action == 1) {
+        param_save_t s = param_save_verified(now_us); /* written and read back */
         if (s == PARAM_SAVE_TOO_SOON) {
-            mav_note(MAV_NOTE_TEXT, MAV_T_SAVE_SOON, 0, 0.0f);
+            mav_say(MAV_NOTE_TEXT, MAV_T_SAVE_SOON);
             return MAV_RESULT_TEMPORARILY_REJECTED;
         }
         if (s != PARAM_SAVE_OK && s != PARAM_SAVE_UNCHANGED) {
-            mav_note(MAV_NOTE_TEXT, MAV_T_SAVE_FAILED, 0, 0.0f);
+            mav_say(MAV_NOTE_TEXT, MAV_T_SAVE_FAILED);
             return MAV_RESULT_FAILED;
         }
         if (s == PARAM_SAVE_UNCHANGED) {
-            mav_note(MAV_NOTE_TEXT, MAV_T_SAVE_SAME, 0, 0.0f);
+            mav_say(MAV_NOTE_TEXT, MAV_T_SAVE_SAME);
         } else {
-            mav_note(MAV_NOTE_SAVED, 0, 0, (float)PARAM_COUNT);
+            mav_note_n(MAV_NOTE_SAVED, 0, 0, PARAM_COUNT);
         }
-    } else if (action == 2.0f) {
+    } else if (action == 2) {
         param_init_defaults();
-        mav_note(MAV_NOTE_TEXT, MAV_T_RESET, 0, 0.0f);
+        mav_say(MAV_NOTE_TEXT, MAV_T_RESET);
     } else {
         return MAV_RESULT_UNSUPPORTED;
     }
@@ -698,30 +789,30 @@ static uint8_t mav_cmd_storage(const mav_cmd_t *c)
 static uint8_t mav_cmd_calibration(const mav_cmd_t *c, uint32_t now_us, int32_t *param2)
 {
     uint8_t setup_result;
-    if (mav_setup_command(c->command, c->p, now_us, &setup_result, param2)) {
+    if (mav_setup_command(c, now_us, &setup_result, param2)) {
         return setup_result; /* six-position accelerometer, ESC calibration */
     }
     /* Gyro (param1 = 1) and board level (param5 = 2, what "level horizon" sends) only: every
      * other parameter 0 (NaN is not). */
     for (uint8_t i = 0; i < 7u; i++) {
-        float v = c->p[i];
-        if (v != 0.0f && !(i == 0u && v == 1.0f) && !(i == 4u && v == 2.0f)) {
+        int32_t v = c->w[i];
+        if (v != 0 && !(i == 0u && v == 1) && !(i == 4u && v == 2)) {
             return MAV_RESULT_UNSUPPORTED;
         }
     }
-    bool gyro = c->p[0] == 1.0f;
-    bool level = c->p[4] == 2.0f;
+    bool gyro = c->w[0] == 1;
+    bool level = c->w[4] == 2;
     if (!gyro && !level) {
         return MAV_RESULT_UNSUPPORTED;
     }
     if (mav_armed()) {
-        mav_note(MAV_NOTE_TEXT, MAV_T_CAL_ARMED, 0, 0.0f);
+        mav_say(MAV_NOTE_TEXT, MAV_T_CAL_ARMED);
         return MAV_RESULT_DENIED;
     }
     /* Both run in the background; the result comes as a STATUSTEXT (calibrated / failed). The
      * level calibration includes the gyro one. */
     if (level ? !fc_level_calibrate(now_us) : !fc_gyro_calibrate(now_us)) {
-        mav_note(MAV_NOTE_TEXT, level ? MAV_T_LEVEL_REFUSED : MAV_T_GYRO_REFUSED, 0, 0.0f);
+        mav_say(MAV_NOTE_TEXT, level ? MAV_T_LEVEL_REFUSED : MAV_T_GYRO_REFUSED);
         return MAV_RESULT_DENIED;
     }
     return MAV_RESULT_ACCEPTED;
@@ -729,11 +820,10 @@ static uint8_t mav_cmd_calibration(const mav_cmd_t *c, uint32_t now_us, int32_t 
 
 static uint8_t mav_cmd_interval(const mav_cmd_t *c)
 {
-    uint32_t msgid;
-    if (!mav_whole(c->p[0], 0xFFFFFFu, &msgid)) {
+    if (c->w[0] < 0) {
         return MAV_RESULT_DENIED; /* NaN, negative, fractional or beyond 24 bits */
     }
-    int8_t s = mav_stream_of(msgid);
+    int8_t s = mav_stream_of((uint32_t)c->w[0]);
     if (s < 0) {
         return MAV_RESULT_UNSUPPORTED;
     }
@@ -741,29 +831,29 @@ static uint8_t mav_cmd_interval(const mav_cmd_t *c)
     if (!isfinite(us)) {
         return MAV_RESULT_DENIED;
     }
+    uint8_t bit = (uint8_t)(1u << s);
+    uint32_t interval;
     if (us < 0.0f) {
         if (s == MAV_STREAM_HEARTBEAT) {
             return MAV_RESULT_DENIED; /* without heartbeats the ground station loses us */
         }
-        mav.override_mask |= (uint8_t)(1u << s);
-        mav_set_interval((uint8_t)s, 0);
+        interval = 0;
     } else if (us == 0.0f) {
+        bit = 0; /* back to the parameters' rate */
         mav.override_mask &= (uint8_t)~(1u << s);
-        mav_set_interval((uint8_t)s, mav_default_interval((uint8_t)s));
+        interval = mav_default_interval((uint8_t)s);
     } else {
-        mav.override_mask |= (uint8_t)(1u << s);
-        mav_set_interval((uint8_t)s, mav_clamp_interval((uint8_t)s, us));
+        interval = mav_clamp_interval((uint8_t)s, us);
     }
+    mav.override_mask |= bit;
+    mav_set_interval((uint8_t)s, interval);
     return MAV_RESULT_ACCEPTED;
 }
 
 static uint8_t mav_cmd_request(uint32_t msgid)
 {
-    if (msgid == MAVLINK_MSG_ID_AUTOPILOT_VERSION) {
-        mav.oneshot_mask |= (uint16_t)(1u << MAV_ONESHOT_AUTOPILOT_VERSION);
-        return MAV_RESULT_ACCEPTED;
-    }
-    int8_t s = mav_stream_of(msgid);
+    int8_t s = (msgid == MAVLINK_MSG_ID_AUTOPILOT_VERSION) ? (int8_t)MAV_ONESHOT_AUTOPILOT_VERSION
+                                                            : mav_stream_of(msgid);
     if (s < 0) {
         return MAV_RESULT_UNSUPPORTED;
     }
@@ -771,23 +861,23 @@ static uint8_t mav_cmd_request(uint32_t msgid)
     return MAV_RESULT_ACCEPTED;
 }
 
-static void mav_handle_command(const mav_cmd_t *c, uint8_t sys, uint8_t comp)
+static void mav_handle_command(const mav_cmd_t *c, uint8_t sys, uint8_t comp, uint32_t now)
 {
-    uint32_t now = mav.now_us;
     mav.gcs_sysid = sys;
     mav.gcs_compid = comp;
     uint8_t result = MAV_RESULT_UNSUPPORTED;
     int32_t param2 = 0;
     switch (c->command) {
     case MAV_CMD_COMPONENT_ARM_DISARM: {
-        if (!isfinite(c->p[0]) || (c->p[0] != 0.0f && c->p[0] != 1.0f)) {
+        int32_t arm = c->w[0];
+        if (arm != 0 && arm != 1) {
             result = MAV_RESULT_DENIED;
             break;
         }
-        if (c->p[0] == 1.0f) {
+        if (arm == 1) {
             mav_setup_arming_attempt(); /* a motor test or ESC calibration stops here */
         }
-        arm_result_t r = fc_arm_request(c->p[0] == 1.0f, c->p[1], now); /* refusals: STATUSTEXT */
+        arm_result_t r = fc_arm_request(arm == 1, c->p[1], now); /* refusals: STATUSTEXT */
         param2 = (int32_t)r;
         result = (r == ARM_OK) ? MAV_RESULT_ACCEPTED
                  : (r == ARM_REFUSED_CALIBRATING) ? MAV_RESULT_TEMPORARILY_REJECTED
@@ -798,14 +888,11 @@ static void mav_handle_command(const mav_cmd_t *c, uint8_t sys, uint8_t comp)
         result = mav_cmd_calibration(c, now, &param2);
         break;
     case MAV_CMD_PREFLIGHT_STORAGE:
-        result = mav_cmd_storage(c);
+        result = mav_cmd_storage(c, now);
         break;
-    case MAV_CMD_REQUEST_MESSAGE: {
-        uint32_t msgid;
-        result = mav_whole(c->p[0], 0xFFFFFFu, &msgid) ? mav_cmd_request(msgid)
-                                                        : MAV_RESULT_DENIED;
+    case MAV_CMD_REQUEST_MESSAGE: /* a 24-bit id: whole numbers reach 0xFFFFFF */
+        result = (c->w[0] >= 0) ? mav_cmd_request((uint32_t)c->w[0]) : MAV_RESULT_DENIED;
         break;
-    }
     case MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:
         result = mav_cmd_request(MAVLINK_MSG_ID_AUTOPILOT_VERSION);
         break;
@@ -813,8 +900,8 @@ static void mav_handle_command(const mav_cmd_t *c, uint8_t sys, uint8_t comp)
         result = mav_cmd_interval(c);
         break;
     case MAV_CMD_GET_MESSAGE_INTERVAL: {
-        uint32_t msgid;
-        if (!mav_whole(c->p[0], 0xFFFFu, &msgid)) { /* MESSAGE_INTERVAL has a 16-bit id */
+        int32_t msgid = c->w[0];
+        if (msgid < 0 || msgid > 0xFFFF) { /* MESSAGE_INTERVAL has a 16-bit id */
             result = MAV_RESULT_DENIED;
             break;
         }
@@ -828,30 +915,25 @@ static void mav_handle_command(const mav_cmd_t *c, uint8_t sys, uint8_t comp)
         break;
     }
     case MAV_CMD_DO_SET_MODE: {
-        uint32_t mode;
-        result = (mav_whole(c->p[1], (uint32_t)FC_MODE_OFFBOARD, &mode) && mav_set_mode(mode, sys, now))
+        uint32_t mode = (uint32_t)c->w[1]; /* not whole or below 0: beyond FC_MODE_OFFBOARD */
+        result = (mode <= (uint32_t)FC_MODE_OFFBOARD && mav_set_mode(mode, sys, now))
                      ? MAV_RESULT_ACCEPTED
                      : MAV_RESULT_DENIED;
         break;
     }
     default:
         if (!mav_magcal_command(c->command, c->p, now, &result)) { /* compass calibration */
-            (void)mav_setup_command(c->command, c->p, now, &result, &param2);
+            (void)mav_setup_command(c, now, &result, &param2);
         }
         break;
     }
     mav_queue_ack(c->command, result, param2, sys, comp);
 }
 
-static void mav_handle_request_data_stream(const mavlink_message_t *msg)
+static void mav_handle_request_data_stream(const mavlink_request_data_stream_t *r)
 {
-    mavlink_request_data_stream_t r;
-    MAV_DECODE(REQUEST_DATA_STREAM, msg, &r);
-    if (!mav_for_us(r.target_system, r.target_component)) {
-        return;
-    }
     uint8_t mask = 0;
-    switch (r.req_stream_id) {
+    switch (r->req_stream_id) {
     case MAV_DATA_STREAM_ALL:
         mask = (uint8_t)(((1u << MAV_STREAM_COUNT) - 1u) & ~(1u << MAV_STREAM_HEARTBEAT));
         break;
@@ -870,171 +952,126 @@ static void mav_handle_request_data_stream(const mavlink_message_t *msg)
     default:
         return;
     }
-    for (uint8_t s = 0; s < MAV_STREAM_COUNT; s++) {
-        if (mask & (1u << s)) {
-            mav.override_mask |= (uint8_t)(1u << s);
-            mav_set_interval(s, (r.start_stop && r.req_message_rate > 0)
-                                    ? mav_rate_to_interval(s, (float)r.req_message_rate)
-                                    : 0u);
+    /* stop, or a rate of 0: off (mav_rate_to_interval gives 0 for a rate not above 0) */
+    float hz = r->start_stop ? (float)r->req_message_rate : 0.0f;
+    uint8_t bit = 1u;
+    for (uint8_t s = 0; s < MAV_STREAM_COUNT; s++, bit = (uint8_t)(bit << 1)) {
+        if (mask & bit) {
+            mav.override_mask |= bit;
+            mav_set_interval(s, mav_rate_to_interval(s, hz));
         }
     }
 }
 
-static void mav_handle_attitude_target(const mavlink_message_t *msg)
+static void mav_handle_attitude_target(const mavlink_set_attitude_target_t *t,
+                                       const mavlink_message_t *msg, uint32_t now_us)
 {
-    mavlink_set_attitude_target_t t;
-    MAV_DECODE(SET_ATTITUDE_TARGET, msg, &t);
-    if (!mav_for_us(t.target_system, t.target_component)) {
-        return;
-    }
-    float rates[3] = {t.body_roll_rate, t.body_pitch_rate, t.body_yaw_rate};
+    /* body_roll .. body_yaw_rate, in place (mav_rx_t aligns them) */
+    const float *rates = (const float *)(const void *)((const uint8_t *)t +
+                                                       offsetof(mavlink_set_attitude_target_t,
+                                                                body_roll_rate));
     offb_result_t r =
-        fc_offboard_setpoint(t.q, rates, t.thrust, t.type_mask, msg->sysid, mav.now_us);
+        fc_offboard_setpoint(t->q, rates, t->thrust, t->type_mask, msg->sysid, now_us);
     if (r != OFFB_OK) {
         /* A refused stream would flood the link: say it on change, else once a second. */
-        if (r != mav.offb_last_refusal || (uint32_t)(mav.now_us - mav.offb_refusal_us) > 1000000u) {
-            mav_note(MAV_NOTE_OFFBOARD, (uint8_t)r, 0, 0.0f);
-            mav.offb_refusal_us = mav.now_us;
+        if (r != mav.offb_last_refusal || (uint32_t)(now_us - mav.offb_refusal_us) > 1000000u) {
+            mav_say(MAV_NOTE_OFFBOARD, (uint8_t)r);
+            mav.offb_refusal_us = now_us;
         }
     }
     mav.offb_last_refusal = (uint8_t)r;
 }
 
-static void mav_handle_setup_signing(const mavlink_message_t *msg)
+static void mav_handle_setup_signing(const mavlink_setup_signing_t *m)
 {
-    mavlink_setup_signing_t m;
-    MAV_DECODE(SETUP_SIGNING, msg, &m);
-    if (m.target_system != mavlink_system.sysid ||
-        (m.target_component != 0u && m.target_component != MAV_COMPID)) {
-        return;
-    }
-    mav_auth_setup_t r = mav_auth_setup(m.secret_key, m.initial_timestamp);
-    mav_note(MAV_NOTE_SIGNING,
-             r == MAV_AUTH_SETUP_SET       ? MAV_SIGN_SET
+    mav_auth_setup_t r = mav_auth_setup(m->secret_key, m->initial_timestamp);
+    mav_say(MAV_NOTE_SIGNING, r == MAV_AUTH_SETUP_SET       ? MAV_SIGN_SET
              : r == MAV_AUTH_SETUP_CLEARED ? MAV_SIGN_CLEARED
-                                           : MAV_SIGN_ARMED,
-             0, 0.0f);
+                                           : MAV_SIGN_ARMED);
 }
 
 /* A state-changing message from a peer that is not the commanding ground station: commands
  * are acknowledged DENIED, a PARAM_SET is answered with the unchanged value, and a STATUSTEXT
  * (at most once a second) says why. */
-static void mav_refuse(const mavlink_message_t *msg, const mav_auth_msg_t *am)
+static void mav_refuse(const mavlink_message_t *msg, const mav_auth_msg_t *am, uint32_t now_us)
 {
-    if (msg->msgid == MAVLINK_MSG_ID_COMMAND_LONG || msg->msgid == MAVLINK_MSG_ID_COMMAND_INT) {
-        uint8_t ts = (msg->msgid == MAVLINK_MSG_ID_COMMAND_LONG)
-                         ? mavlink_msg_command_long_get_target_system(msg)
-                         : mavlink_msg_command_int_get_target_system(msg);
-        uint8_t tc = (msg->msgid == MAVLINK_MSG_ID_COMMAND_LONG)
-                         ? mavlink_msg_command_long_get_target_component(msg)
-                         : mavlink_msg_command_int_get_target_component(msg);
-        if (!mav_for_us(ts, tc)) {
+    bool cmd = msg->msgid == MAVLINK_MSG_ID_COMMAND_LONG || msg->msgid == MAVLINK_MSG_ID_COMMAND_INT;
+    if (cmd || msg->msgid == MAVLINK_MSG_ID_PARAM_SET) {
+        mav_rx_t u;
+        if (mav_open(msg, &u) < 0) {
             return;
         }
-        mav_queue_ack(am->command, MAV_RESULT_DENIED, 0, msg->sysid, msg->compid);
-    } else if (msg->msgid == MAVLINK_MSG_ID_PARAM_SET) {
-        mavlink_param_set_t p;
-        MAV_DECODE(PARAM_SET, msg, &p);
-        if (!mav_for_us(p.target_system, p.target_component)) {
-            return;
-        }
-        int16_t id = mav_param_lookup(p.param_id, msg);
-        if (id >= 0) {
-            mav_queue_param((uint8_t)id); /* the value in force, unchanged */
-            mav_queue_param_error(id, MAV_PARAM_ERROR_PERMISSION_DENIED, msg);
+        if (cmd) {
+            mav_queue_ack(am->command, MAV_RESULT_DENIED, 0, msg->sysid, msg->compid);
+        } else {
+            int16_t id = mav_param_lookup(u.ps.param_id, msg);
+            if (id >= 0) {
+                mav_queue_param((uint8_t)id); /* the value in force, unchanged */
+                mav_queue_param_error(id, MAV_PARAM_ERROR_PERMISSION_DENIED, msg);
+            }
         }
     }
-    if (mav_auth_should_say(msg->sysid, mav.now_us)) {
-        mav_note(MAV_NOTE_AUTH, 0, msg->sysid, (float)mav_auth_gcs());
+    if (mav_auth_should_say(msg->sysid, now_us)) {
+        mav_note_n(MAV_NOTE_AUTH, 0, msg->sysid, mav_auth_gcs());
     }
 }
 
-static void mav_handle(const mavlink_message_t *msg)
+static void mav_handle(const mavlink_message_t *msg, uint32_t now_us)
 {
-    if (msg->msgid > 0xFFFFu) {
-        return; /* every message handled here has a 16-bit id: two-byte comparisons below */
-    }
-    switch ((uint16_t)msg->msgid) {
-    case MAVLINK_MSG_ID_PARAM_REQUEST_LIST: {
-        mavlink_param_request_list_t p;
-        MAV_DECODE(PARAM_REQUEST_LIST, msg, &p);
-        if (mav_for_us(p.target_system, p.target_component)) {
-            mav.list_active = true; /* a new request restarts the download */
-            mav.list_next = 0;
+    mav_rx_t u;
+    switch (mav_open(msg, &u)) { /* -1: not for us */
+    case MAV_RX_PARAM_REQUEST_LIST:
+        mav.list_active = true; /* a new request restarts the download */
+        mav.list_next = 0;
+        break;
+    case MAV_RX_PARAM_REQUEST_READ:
+        mav_handle_param_read(&u.prr, msg);
+        break;
+    case MAV_RX_PARAM_SET:
+        mav_handle_param_set(&u.ps, msg);
+        break;
+    case MAV_RX_COMMAND_LONG:
+    case MAV_RX_COMMAND_INT: {
+        mav_cmd_t cmd;
+        memcpy(cmd.p, &u, sizeof(cmd.p)); /* COMMAND_LONG's param1 .. param7 */
+        cmd.command = u.cl.command;
+        if (msg->msgid == MAVLINK_MSG_ID_COMMAND_INT) { /* param1 .. param4 the same */
+            cmd.command = u.ci.command;
+            cmd.p[4] = (float)u.ci.x;
+            cmd.p[5] = (float)u.ci.y;
+            cmd.p[6] = u.ci.z;
         }
+        mav_setup_cmd_whole(&cmd);
+        mav_handle_command(&cmd, msg->sysid, msg->compid, now_us);
         break;
     }
-    case MAVLINK_MSG_ID_PARAM_REQUEST_READ:
-        mav_handle_param_read(msg);
+    case MAV_RX_MISSION_REQUEST_LIST:
+        mav.mission_count_due = true;
+        mav.mission_target_sys = msg->sysid;
+        mav.mission_target_comp = msg->compid;
+        mav.mission_type = u.mrl.mission_type;
         break;
-    case MAVLINK_MSG_ID_PARAM_SET:
-        mav_handle_param_set(msg);
+    case MAV_RX_REQUEST_DATA_STREAM:
+        mav_handle_request_data_stream(&u.rds);
         break;
-    case MAVLINK_MSG_ID_COMMAND_LONG: {
-        mavlink_command_long_t c;
-        MAV_DECODE(COMMAND_LONG, msg, &c);
-        if (mav_for_us(c.target_system, c.target_component)) {
-            mav_cmd_t cmd;
-            cmd.command = c.command;
-            memcpy(cmd.p, &c, sizeof(cmd.p)); /* param1 .. param7 */
-            mav_handle_command(&cmd, msg->sysid, msg->compid);
-        }
+    case MAV_RX_SET_MODE:
+        (void)mav_set_mode(u.sm.custom_mode, msg->sysid, now_us);
         break;
-    }
-    case MAVLINK_MSG_ID_COMMAND_INT: {
-        mavlink_command_int_t c;
-        MAV_DECODE(COMMAND_INT, msg, &c);
-        if (mav_for_us(c.target_system, c.target_component)) {
-            mav_cmd_t cmd;
-            cmd.command = c.command;
-            memcpy(cmd.p, &c, 4u * sizeof(float)); /* param1 .. param4 */
-            cmd.p[4] = (float)c.x;
-            cmd.p[5] = (float)c.y;
-            cmd.p[6] = c.z;
-            mav_handle_command(&cmd, msg->sysid, msg->compid);
-        }
+    case MAV_RX_SET_ATTITUDE_TARGET:
+        mav_handle_attitude_target(&u.sat, msg, now_us);
         break;
-    }
-    case MAVLINK_MSG_ID_MISSION_REQUEST_LIST: {
-        mavlink_mission_request_list_t m;
-        MAV_DECODE(MISSION_REQUEST_LIST, msg, &m);
-        if (mav_for_us(m.target_system, m.target_component)) {
-            mav.mission_count_due = true;
-            mav.mission_target_sys = msg->sysid;
-            mav.mission_target_comp = msg->compid;
-            mav.mission_type = m.mission_type;
-        }
+    case MAV_RX_SETUP_SIGNING:
+        mav_handle_setup_signing(&u.ss);
         break;
-    }
-    case MAVLINK_MSG_ID_REQUEST_DATA_STREAM:
-        mav_handle_request_data_stream(msg);
-        break;
-    case MAVLINK_MSG_ID_SET_MODE: {
-        mavlink_set_mode_t m;
-        MAV_DECODE(SET_MODE, msg, &m);
-        if (m.target_system == mavlink_system.sysid) {
-            (void)mav_set_mode(m.custom_mode, msg->sysid, mav.now_us);
-        }
-        break;
-    }
-    case MAVLINK_MSG_ID_SET_ATTITUDE_TARGET:
-        mav_handle_attitude_target(msg);
-        break;
-    case MAVLINK_MSG_ID_SETUP_SIGNING:
-        mav_handle_setup_signing(msg);
-        break;
-    case MAVLINK_MSG_ID_HEARTBEAT:
-        fc_gcs_heartbeat(msg->sysid, mav.now_us); /* the offboard owner's link watchdog */
+    case MAV_RX_HEARTBEAT:
+        fc_gcs_heartbeat(msg->sysid, now_us); /* the offboard owner's link watchdog */
         if (mav_auth_gcs() == 0u || msg->sysid == mav_auth_gcs()) {
-            mav_setup_heartbeat(mav.now_us); /* the commanding station's link: motor procedures */
+            mav_setup_heartbeat(now_us); /* the commanding station's link: motor procedures */
         }
         break;
-    case MAVLINK_MSG_ID_COMMAND_ACK: {
-        mavlink_command_ack_t a;
-        MAV_DECODE(COMMAND_ACK, msg, &a);
-        mav_setup_gcs_ack(a.command, a.result, mav.now_us);
+    case MAV_RX_COMMAND_ACK:
+        mav_setup_gcs_ack(u.ack.command, u.ack.result, now_us);
         break;
-    }
     default:
         /* RC_CHANNELS_OVERRIDE (the SIL server takes it before the firmware sees it; a board
          * has real sticks): nothing to do. */
@@ -1062,8 +1099,10 @@ static void __attribute__((noinline)) mav_auth_describe(const mavlink_message_t 
  * a signing refusal gets a STATUSTEXT at most once a second ("(+N more)" counts the rest). */
 static void mav_gate(const mavlink_message_t *m, const mav_auth_msg_t *am, mav_auth_verdict_t v)
 {
+    /* read once: mav is reloaded after every call the handlers make, 4 lds a time */
+    const uint32_t now = mav.now_us;
     if (v == MAV_AUTH_ALLOW) {
-        mav_handle(m);
+        mav_handle(m, now);
         return;
     }
     if (v == MAV_AUTH_PENDING) {
@@ -1071,17 +1110,17 @@ static void mav_gate(const mavlink_message_t *m, const mav_auth_msg_t *am, mav_a
     }
     mav_inc(&mav.stats.rx_refused);
     if (v == MAV_AUTH_NOT_GCS) {
-        mav_refuse(m, am);
+        mav_refuse(m, am, now);
         return;
     }
-    if (mav.auth_note_us != 0u && (uint32_t)(mav.now_us - mav.auth_note_us) < 1000000u) {
+    if (mav.auth_note_us != 0u && (uint32_t)(now - mav.auth_note_us) < 1000000u) {
         if (mav.auth_more < 255u) {
             mav.auth_more++;
         }
         return;
     }
-    mav.auth_note_us = mav.now_us | 1u; /* 0 means "never" */
-    mav_note(MAV_NOTE_SIGN_REFUSED, (uint8_t)v, mav.auth_more, (float)m->msgid);
+    mav.auth_note_us = now | 1u; /* 0 means "never" */
+    mav_note_n(MAV_NOTE_SIGN_REFUSED, (uint8_t)v, mav.auth_more, m->msgid);
     mav.auth_more = 0;
 }
 
@@ -1171,7 +1210,7 @@ static uint8_t mav_parse(uint8_t c)
         mav_entry_t e;
         m->ck[0] = c;
         st = MAV_P_CK1_BAD;
-        if (mav_entry_find(m->msgid, &e)) {
+        if (mav_entry_find(m->msgid, &e) >= 0) {
             mavlink_update_checksum(m, e.crc_extra);
             if (c == (uint8_t)m->checksum) {
                 st = MAV_P_CK1;
@@ -1230,7 +1269,7 @@ static void mav_parse_check(uint8_t c, uint8_t r)
     if (same && (r == MAVLINK_FRAMING_OK || r == MAVLINK_FRAMING_BAD_CRC)) {
         mav_entry_t e;
         uint8_t n = m->len;
-        if (mav_entry_find(m->msgid, &e) && e.max_len > n) {
+        if (mav_entry_find(m->msgid, &e) >= 0 && e.max_len > n) {
             n = e.max_len < MAVLINK_MAX_PAYLOAD_LEN ? e.max_len : MAVLINK_MAX_PAYLOAD_LEN;
         }
         same = m->magic == g->magic && m->len == g->len &&
@@ -1252,7 +1291,7 @@ static void mav_parse_check(uint8_t c, uint8_t r)
 }
 #endif
 
-static void mav_rx(void)
+static void mav_rx(uint32_t now_us)
 {
     uint8_t buf[16];
     uint16_t total = 0;
@@ -1270,24 +1309,24 @@ static void mav_rx(void)
             const mavlink_message_t *m = &m_mavlink_buffer[0];
             if (r == MAV_PARSE_DROP) {
                 mav_inc(&mav.stats.rx_errors); /* oversized payload or bad flags */
-                mav_linkq_error(mav.now_us);
+                mav_linkq_error(now_us);
             }
             if (r == MAVLINK_FRAMING_OK) {
                 mav_inc(&mav.stats.rx_frames);
-                mav_linkq_frame(m->sysid, m->compid, m->seq, mav.now_us);
+                mav_linkq_frame(m->sysid, m->compid, m->seq, now_us);
                 mav_auth_msg_t am;
                 mav_auth_describe(m, &am);
                 mav_gate(m, &am, mav_auth_gate(m, &am));
             } else if (r == MAVLINK_FRAMING_BAD_CRC) {
                 mav_entry_t e;
-                if (mav_entry_find(m->msgid, &e)) {
+                if (mav_entry_find(m->msgid, &e) >= 0) {
                     mav_inc(&mav.stats.rx_crc_errors);
-                    mav_linkq_error(mav.now_us);
+                    mav_linkq_error(now_us);
                 } else {
                     /* Outside the dialect: no CRC extra to check it with, but its sequence
                      * number is the sender's, so it is not loss. */
                     mav_inc(&mav.stats.rx_unknown);
-                    mav_linkq_frame(m->sysid, m->compid, m->seq, mav.now_us);
+                    mav_linkq_frame(m->sysid, m->compid, m->seq, now_us);
                 }
             }
         }
@@ -1417,7 +1456,7 @@ static void mav_send_param(uint8_t id)
     MAV_SEND(PARAM_VALUE, &fr);
 }
 
-static uint8_t mav_system_status(const fc_t *f)
+static uint8_t mav_system_status(const fc_t *f, bool armed)
 {
     if (f->calibrating) {
         return MAV_STATE_CALIBRATING;
@@ -1426,9 +1465,9 @@ static uint8_t mav_system_status(const fc_t *f)
         return MAV_STATE_CRITICAL;
     }
     if (!fc_imu_ok()) { /* no chip, a latched health fault, or being re-initialised */
-        return arm_is_armed(&f->arm) ? MAV_STATE_EMERGENCY : MAV_STATE_CRITICAL;
+        return armed ? MAV_STATE_EMERGENCY : MAV_STATE_CRITICAL;
     }
-    return arm_is_armed(&f->arm) ? MAV_STATE_ACTIVE : MAV_STATE_STANDBY;
+    return armed ? MAV_STATE_ACTIVE : MAV_STATE_STANDBY;
 }
 
 /* Out of line: 62 B smaller than inlined at its callers. */
@@ -1509,7 +1548,8 @@ static int8_t mav_stream_of(uint32_t msgid)
 static void __attribute__((noinline)) mav_send_stream(uint8_t s)
 {
     const fc_t *f = fc_state();
-    uint32_t ms = mav.now_us / 1000u;
+    const uint32_t now = mav.now_us;
+    uint32_t ms = now / 1000u;
     mav_stream_def_t d;
     mav_stream_def(s, &d);
     mav_frame_t fr;
@@ -1519,14 +1559,15 @@ static void __attribute__((noinline)) mav_send_stream(uint8_t s)
         uint8_t base = MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | MAV_MODE_FLAG_STABILIZE_ENABLED;
         base |= (f->mode == FC_MODE_OFFBOARD) ? MAV_MODE_FLAG_GUIDED_ENABLED
                                               : MAV_MODE_FLAG_MANUAL_INPUT_ENABLED;
-        if (arm_is_armed(&f->arm)) {
+        bool armed = arm_is_armed(&f->arm);
+        if (armed) {
             base |= MAV_MODE_FLAG_SAFETY_ARMED;
         }
         fr.u.hb.custom_mode = (uint32_t)f->mode;
         fr.u.hb.type = MAV_TYPE_QUADROTOR;
         fr.u.hb.autopilot = MAV_AUTOPILOT_GENERIC;
         fr.u.hb.base_mode = base;
-        fr.u.hb.system_status = mav_system_status(f);
+        fr.u.hb.system_status = mav_system_status(f, armed);
         fr.u.hb.mavlink_version = 3;
         break;
     }
@@ -1537,7 +1578,7 @@ static void __attribute__((noinline)) mav_send_stream(uint8_t s)
         float frame = (float)HAL_TICK_US * (float)HAL_TIMER_TICKS_PER_US;
         y->load = mav_u16((uint32_t)(fc_busy_mean() / frame * 1000.0f));
         uint16_t lost;
-        y->drop_rate_comm = mav_linkq_drop_permyriad(mav.now_us, &lost); /* last 5 s */
+        y->drop_rate_comm = mav_linkq_drop_permyriad(now, &lost); /* last 5 s */
         uint32_t bad = st->rx_crc_errors + st->rx_errors + lost;
         y->voltage_battery = f->bat.valid ? mav_u16((uint32_t)(f->bat.volts * 1000.0f)) : 0xFFFFu;
         /* As ground stations read the bits: the control loops are present, enabled and healthy;
@@ -1578,13 +1619,17 @@ static void __attribute__((noinline)) mav_send_stream(uint8_t s)
          * version of this message cost ~4,000 AVR cycles. */
         const mpu_t *m = &f->mpu;
         mavlink_raw_imu_t *y = &fr.u.raw;
-        y->time_usec = (uint64_t)mav.now_us;
+        y->time_usec = (uint64_t)now;
         /* xacc..zmag: nine consecutive int16 (checked at the top), filled through a copy */
         int16_t v[9];
         for (uint8_t i = 0; i < 3; i++) {
             /* sensor FLU -> body FRD: y and z change sign */
-            int32_t a = (i == 0u) ? m->accel[0] : -(int32_t)m->accel[i];
-            int32_t g = (i == 0u) ? m->gyro[0] : -(int32_t)m->gyro[i];
+            int32_t a = m->accel[i];
+            int32_t g = m->gyro[i];
+            if (i != 0u) {
+                a = -a;
+                g = -g;
+            }
             v[i] = mav_acc_mg(a);
             v[3u + i] = mav_gyro_mrad(g);
             /* AK8963 -> body: x_b = y_m, y_b = -x_m, z_b = z_m; 0.15 uT = 1.5 mGauss per count */
@@ -1594,9 +1639,13 @@ static void __attribute__((noinline)) mav_send_stream(uint8_t s)
         }
         memcpy((uint8_t *)y + offsetof(mavlink_raw_imu_t, xacc), v, sizeof v);
         /* cdegC = raw / 340 * 100 + 3653 (MPU6050) or raw / 333.87 * 100 + 2100 (MPU9250) */
-        bool m9250 = m->kind == MPU_KIND_9250;
-        y->temperature = (int16_t)((((int32_t)m->temp * (m9250 ? 19629 : 19275)) >> 16) +
-                                   (m9250 ? 2100 : 3653));
+        int32_t scale = 19275;
+        int16_t zero = 3653;
+        if (m->kind == MPU_KIND_9250) {
+            scale = 19629;
+            zero = 2100;
+        }
+        y->temperature = (int16_t)((((int32_t)m->temp * scale) >> 16) + zero);
         break;
     }
     case MAV_STREAM_RC_CHANNELS: {
@@ -1614,23 +1663,22 @@ static void __attribute__((noinline)) mav_send_stream(uint8_t s)
         break;
     }
     case MAV_STREAM_SERVO_OUTPUT:
-        fr.u.servo.time_usec = mav.now_us;
+        fr.u.servo.time_usec = now;
         memcpy(&fr.u.servo.servo1_raw, f->esc_us, 4 * sizeof(uint16_t));
         break;
     case MAV_STREAM_ATTITUDE_TARGET: {
         mavlink_attitude_target_t *y = &fr.u.tgt;
-        bool offb = f->mode == FC_MODE_OFFBOARD && f->offb.have;
-        if (offb) {
+        if (f->mode == FC_MODE_OFFBOARD && f->offb.have) {
             memcpy(y->q, f->offb.q, sizeof(y->q)); /* the tracked target, kept at acceptance */
+            y->type_mask = f->offb.type_mask;
         } else {
             float q[4];
             offb_euler_to_quat(f->sp.roll, f->sp.pitch, f->att.yaw, q);
             memcpy(y->q, q, sizeof(q));
+            y->type_mask = (uint8_t)(OFFB_MASK_ROLL_RATE_IGNORE | OFFB_MASK_PITCH_RATE_IGNORE);
         }
         float thrust = (f->sp.throttle - 1000.0f) * 0.001f;
         y->thrust = (thrust < 0.0f) ? 0.0f : ((thrust > 1.0f) ? 1.0f : thrust);
-        y->type_mask = offb ? f->offb.type_mask
-                            : (uint8_t)(OFFB_MASK_ROLL_RATE_IGNORE | OFFB_MASK_PITCH_RATE_IGNORE);
         y->time_boot_ms = ms;
         memcpy(&y->body_roll_rate, f->rate_sp, 3 * sizeof(float));
         break;
@@ -1673,11 +1721,12 @@ static void __attribute__((noinline)) mav_tx(void)
     while (mav.ack_count > 0 && mav_reply_room(MAVLINK_MSG_ID_COMMAND_ACK_LEN)) {
         const mav_ack_t *a = &mav.acks[mav.ack_head];
         mav_frame_t fr;
-        fr.u.ack = (mavlink_command_ack_t){a->command, a->result, 0, a->param2,
-                                           a->target_system, a->target_component};
+        uint8_t *y = (uint8_t *)&fr.u.ack;
+        memcpy(y, a, 3u);                          /* command, result */
+        y[3] = 0;                                  /* progress */
+        memcpy(&y[4], (const uint8_t *)a + 3u, 6u); /* result_param2, target system / component */
         MAV_SEND(COMMAND_ACK, &fr);
-        mav.ack_head = (uint8_t)((mav.ack_head + 1u) % MAV_ACK_QUEUE);
-        mav.ack_count--;
+        mav_ring_pop(&mav.ack_head, MAV_ACK_QUEUE);
     }
     /* 2. parameter replies to reads and sets (and the values a compass calibration wrote) */
     while (mav.param_count < MAV_PARAM_QUEUE) {
@@ -1689,8 +1738,7 @@ static void __attribute__((noinline)) mav_tx(void)
     }
     while (mav.param_count > 0 && mav_reply_room(MAVLINK_MSG_ID_PARAM_VALUE_LEN)) {
         mav_send_param(mav.params[mav.param_head]);
-        mav.param_head = (uint8_t)((mav.param_head + 1u) % MAV_PARAM_QUEUE);
-        mav.param_count--;
+        mav_ring_pop(&mav.param_head, MAV_PARAM_QUEUE);
     }
     while (mav.perr_count > 0 && mav_reply_room(MAVLINK_MSG_ID_PARAM_ERROR_LEN)) {
         const mav_perr_t *e = &mav.perrs[mav.perr_head];
@@ -1709,8 +1757,7 @@ static void __attribute__((noinline)) mav_tx(void)
             memcpy(y->param_id, name, PARAM_NAME_LEN);
         }
         MAV_SEND(PARAM_ERROR, &fr);
-        mav.perr_head = (uint8_t)((mav.perr_head + 1u) % MAV_PERR_QUEUE);
-        mav.perr_count--;
+        mav_ring_pop(&mav.perr_head, MAV_PERR_QUEUE);
     }
     /* 3. single replies */
     if (mav.mission_count_due && mav_reply_room(MAVLINK_MSG_ID_MISSION_COUNT_LEN)) {
@@ -1732,8 +1779,7 @@ static void __attribute__((noinline)) mav_tx(void)
         t.n = 0;
         uint8_t sev = mav_note_text(&mav.notes[mav.note_head], mav.unknown_name, &t);
         mav_send_statustext(sev, &t);
-        mav.note_head = (uint8_t)((mav.note_head + 1u) % MAV_NOTE_QUEUE);
-        mav.note_count--;
+        mav_ring_pop(&mav.note_head, MAV_NOTE_QUEUE);
     }
     while (mav_setup_text_pending() && mav_room(MAVLINK_MSG_ID_STATUSTEXT_LEN)) {
         mav_text_t t;
@@ -1745,15 +1791,18 @@ static void __attribute__((noinline)) mav_tx(void)
     if (mav_setup_pos_due(mav.now_us, &pos) && mav_room(MAVLINK_MSG_ID_COMMAND_LONG_LEN)) {
         /* the accelerometer calibration asks the ground station for a vehicle position */
         mav_frame_t fr;
-        fr.u.cl = (mavlink_command_long_t){pos, 0, 0, 0, 0, 0, 0, MAV_SETUP_CMD_ACCELCAL_POS,
-                                           mav.gcs_sysid, mav.gcs_compid, 0};
+        memset(&fr.u.cl, 0, sizeof(fr.u.cl));
+        fr.u.cl.param1 = pos;
+        fr.u.cl.command = MAV_SETUP_CMD_ACCELCAL_POS;
+        fr.u.cl.target_system = mav.gcs_sysid;
+        fr.u.cl.target_component = mav.gcs_compid;
         MAV_SEND(COMMAND_LONG, &fr);
         mav_setup_pos_sent(mav.now_us);
     }
     if (mav.refused_more != 0u && mav.note_count < MAV_NOTE_QUEUE) {
         uint8_t more = mav.refused_more;
         mav.refused_more = 0;
-        mav_note(MAV_NOTE_MORE_REFUSED, 0, 0, (float)more); /* goes out next tick */
+        mav_note_n(MAV_NOTE_MORE_REFUSED, 0, 0, more); /* goes out next tick */
     }
     while (fc_state()->ev_count > 0 && mav_reply_room(MAVLINK_MSG_ID_STATUSTEXT_LEN)) {
         fc_event_t e;
@@ -1870,9 +1919,9 @@ void mav_tick(uint32_t now_us)
         mav_gate(verified, &am, v);
     }
     if (mav_auth_take_gesture_clear()) {
-        mav_note(MAV_NOTE_SIGNING, MAV_SIGN_CLEARED_STICKS, 0, 0.0f);
+        mav_say(MAV_NOTE_SIGNING, MAV_SIGN_CLEARED_STICKS);
     }
-    mav_rx();
+    mav_rx(now_us);
     mav_apply_params(); /* what a handled set or load changed: the answers go out with it */
     mav_tx();
     if (mav.deferred_this_tick) {

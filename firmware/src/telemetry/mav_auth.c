@@ -8,6 +8,7 @@
  */
 #include "telemetry/mav_auth.h"
 
+#include <stddef.h>
 #include <string.h>
 
 #include "config/eeprom_map.h"
@@ -80,6 +81,14 @@ typedef struct {
 } mav_auth_state_t;
 
 static mav_auth_state_t auth;
+/* mav_auth_begin_block copies the header and the CRC with the signature's start as blocks. */
+typedef char mav_auth_layout_check[(offsetof(mavlink_message_t, payload64) ==
+                                        offsetof(mavlink_message_t, magic) + MAV_AUTH_HDR_LEN &&
+                                    offsetof(mavlink_message_t, signature) ==
+                                        offsetof(mavlink_message_t, ck) + 2u)
+                                       ? 1
+                                       : -1];
+typedef char mav_auth_queue_check[(MAV_AUTH_QUEUE == 2) ? 1 : -1]; /* mav_auth_pop */
 /* Separate from auth so the AVR bench finds the counters by symbol. */
 static mav_auth_stats_t auth_stats;
 
@@ -163,9 +172,10 @@ static void mav_auth_load(void)
     uint8_t rec[EEMAP_SIGN_KEY_LEN];
     hal_eeprom_read(EEMAP_SIGN_KEY, rec, sizeof(rec));
     uint16_t crc = param_crc16(0xFFFFu, &rec[1], MAV_AUTH_KEY_LEN);
+    uint16_t stored = (uint16_t)(rec[MAV_AUTH_KEY_LEN + 1u] |
+                                 ((uint16_t)rec[MAV_AUTH_KEY_LEN + 2u] << 8)); /* little-endian */
     auth.have_key = rec[0] == MAV_AUTH_KEY_MAGIC && rec[EEMAP_SIGN_KEY_LEN - 1u] == MAV_AUTH_KEY_MAGIC &&
-                    rec[MAV_AUTH_KEY_LEN + 1u] == (uint8_t)crc &&
-                    rec[MAV_AUTH_KEY_LEN + 2u] == (uint8_t)(crc >> 8);
+                    stored == crc;
     if (auth.have_key) {
         memcpy(auth.key, &rec[1], MAV_AUTH_KEY_LEN);
     }
@@ -310,6 +320,17 @@ static mav_auth_stream_t *mav_auth_stream(const mavlink_message_t *m)
     return NULL;
 }
 
+/* The first free replay window, or NULL. */
+static mav_auth_stream_t *mav_auth_free_window(void)
+{
+    for (uint8_t i = 0; i < MAV_AUTH_STREAMS; i++) {
+        if (mav_ts_zero(auth.streams[i].ts)) {
+            return &auth.streams[i];
+        }
+    }
+    return NULL;
+}
+
 /* Freshness of a frame's timestamp; the stream's window moves only after a good signature. */
 static bool mav_auth_fresh(const mavlink_message_t *m)
 {
@@ -326,21 +347,16 @@ static bool mav_auth_fresh(const mavlink_message_t *m)
         mav_ts_cmp(late, auth.ts, MAV_TS_LEN) < 0) {
         return false;
     }
-    for (uint8_t i = 0; i < MAV_AUTH_STREAMS; i++) {
-        if (mav_ts_zero(auth.streams[i].ts)) {
-            return true; /* room for a new stream */
-        }
-    }
-    return false;
+    return mav_auth_free_window() != NULL; /* room for a new stream */
 }
 
 static void mav_auth_accept(const mavlink_message_t *m)
 {
     const uint8_t *ts = &m->signature[MAV_AUTH_SIG_OFS_TS];
     mav_auth_stream_t *s = mav_auth_stream(m);
-    for (uint8_t i = 0; s == NULL && i < MAV_AUTH_STREAMS; i++) {
-        if (mav_ts_zero(auth.streams[i].ts)) {
-            s = &auth.streams[i];
+    if (s == NULL) {
+        s = mav_auth_free_window();
+        if (s != NULL) {
             s->sysid = m->sysid;
             s->compid = m->compid;
             s->link = m->signature[0];
@@ -398,50 +414,36 @@ mav_auth_verdict_t mav_auth_gate(const mavlink_message_t *msg, const mav_auth_ms
 
 /* ---- the verifier ------------------------------------------------------------------------ */
 /* Block `auth.block` of what is hashed (key, header as sent, payload, CRC, link id,
- * timestamp; then the FIPS padding), copied piecewise: no per-byte call. */
+ * timestamp; then the FIPS padding), all of it put together in one zeroed buffer of two blocks:
+ * the block is handed over from there (sha256_block_begin copies it). */
 static void mav_auth_begin_block(const mavlink_message_t *m)
 {
-    uint8_t msg[MAV_AUTH_KEY_LEN + MAV_AUTH_HDR_LEN + MAVLINK_MAX_PAYLOAD_LEN + 2u + 7u];
+    uint8_t msg[2u * SHA256_BLOCK_LEN];
+    memset(msg, 0, sizeof(msg));
     uint8_t n = 0;
     memcpy(msg, auth.key, MAV_AUTH_KEY_LEN);
     n = MAV_AUTH_KEY_LEN;
-    msg[n++] = m->magic;
-    msg[n++] = m->len;
-    msg[n++] = m->incompat_flags;
-    msg[n++] = m->compat_flags;
-    msg[n++] = m->seq;
-    msg[n++] = m->sysid;
-    msg[n++] = m->compid;
-    msg[n++] = (uint8_t)m->msgid;
-    msg[n++] = (uint8_t)(m->msgid >> 8);
-    msg[n++] = (uint8_t)(m->msgid >> 16);
+    /* magic .. the 24-bit msgid: the header as sent, ten consecutive bytes of the frame */
+    memcpy(&msg[n], &m->magic, MAV_AUTH_HDR_LEN);
+    n = (uint8_t)(n + MAV_AUTH_HDR_LEN);
     uint8_t len = m->len <= MAVLINK_MAX_PAYLOAD_LEN ? m->len : MAVLINK_MAX_PAYLOAD_LEN;
     memcpy(&msg[n], _MAV_PAYLOAD(m), len);
     n = (uint8_t)(n + len);
-    msg[n++] = m->ck[0];
-    msg[n++] = m->ck[1];
-    memcpy(&msg[n], m->signature, 7); /* link id, timestamp */
-    n = (uint8_t)(n + 7u);
-
-    uint8_t buf[SHA256_BLOCK_LEN];
-    uint8_t base = (uint8_t)(auth.block * SHA256_BLOCK_LEN);
-    uint8_t take = (n > base) ? (uint8_t)(n - base) : 0u;
-    if (take > SHA256_BLOCK_LEN) {
-        take = SHA256_BLOCK_LEN;
-    }
-    memcpy(buf, &msg[base], take);
-    memset(&buf[take], 0, (size_t)(SHA256_BLOCK_LEN - take));
-    if (take < SHA256_BLOCK_LEN && base + take == n) {
-        buf[take] = 0x80u; /* the padding starts in this block */
-    }
-    if (auth.block == auth.blocks - 1u) {
-        uint16_t bits = (uint16_t)(n * 8u);
-        buf[SHA256_BLOCK_LEN - 2u] = (uint8_t)(bits >> 8);
-        buf[SHA256_BLOCK_LEN - 1u] = (uint8_t)bits;
-    }
-    sha256_block_begin(&auth.sha, buf);
+    memcpy(&msg[n], m->ck, 2u + 7u); /* the CRC, then the link id and timestamp */
+    n = (uint8_t)(n + 9u);
+    msg[n] = 0x80u; /* the padding, then the length in bits at the end of the last block */
+    uint16_t bits = (uint16_t)(n * 8u);
+    uint8_t end = (uint8_t)(auth.blocks * SHA256_BLOCK_LEN);
+    msg[end - 2u] = (uint8_t)(bits >> 8);
+    msg[end - 1u] = (uint8_t)bits;
+    sha256_block_begin(&auth.sha, &msg[auth.block * SHA256_BLOCK_LEN]);
     auth_stats.blocks++;
 }
+/* The longest frame hashed, with its padding, fits the two blocks (mav_auth_work counts them). */
+typedef char mav_auth_block_check[(MAV_AUTH_KEY_LEN + MAV_AUTH_HDR_LEN + MAVLINK_MAX_PAYLOAD_LEN +
+                                       2 + 7 + 9 <= 2 * SHA256_BLOCK_LEN)
+                                      ? 1
+                                      : -1];
 
 static void mav_auth_pop(void);
 
@@ -524,7 +526,9 @@ static void mav_auth_pop(void)
     if (auth.handed_out) {
         auth.handed_out = false;
         auth.queued--;
-        memmove(&auth.queue[0], &auth.queue[1], auth.queued * sizeof(mavlink_message_t));
+        if (auth.queued != 0u) { /* the second frame to the front: two slots, no overlap */
+            memcpy(&auth.queue[0], &auth.queue[1], sizeof(mavlink_message_t));
+        }
     }
 }
 

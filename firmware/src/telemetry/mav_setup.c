@@ -112,6 +112,12 @@ static void setup_text(uint8_t code, uint8_t arg, float value)
     setup.text_count++;
 }
 
+/* The texts without a number (most): the zero once here, not at every call. */
+static __attribute__((noinline)) void setup_say(uint8_t code, uint8_t arg)
+{
+    setup_text(code, arg, 0.0f);
+}
+
 void mav_setup_init(void)
 {
     memset(&setup, 0, sizeof(setup));
@@ -149,7 +155,7 @@ static mtest_guard_t setup_guard(uint32_t now_us)
 
 static void setup_ask_position(uint8_t pos)
 {
-    setup_text(ST_PLACE, pos, 0.0f);
+    setup_say(ST_PLACE, pos);
     setup.pos_value = (float)(pos + 1u);
     setup.pos_due = true;
     setup.pos_repeat = true;
@@ -174,7 +180,7 @@ static void setup_acal_finished(void)
         setup_text(ST_ACAL_OK, 0, a->worst_g);
     } else {
         setup.pos_value = SETUP_POS_FAILED;
-        setup_text(ST_ACAL_FAILED, a->fail, 0.0f);
+        setup_say(ST_ACAL_FAILED, a->fail);
     }
 }
 
@@ -204,9 +210,9 @@ static __attribute__((noinline)) void setup_tick(uint32_t now_us)
         mtest_phase_t before = setup.mtest.phase;
         mtest_end_t end = mtest_update(&setup.mtest, &g, now_us);
         if (end != MTEST_END_NONE) {
-            setup_text(esc ? ST_ESC_END : ST_MOT_END, (uint8_t)end, 0.0f);
+            setup_say(esc ? ST_ESC_END : ST_MOT_END, (uint8_t)end);
         } else if (before == MTEST_ESC_HIGH && setup.mtest.phase == MTEST_ESC_LOW) {
-            setup_text(ST_ESC_LOW, 0, 0.0f);
+            setup_say(ST_ESC_LOW, 0);
         }
     }
     if (setup.reboot_due && (int32_t)(now_us - setup.reboot_at_us) >= 0) {
@@ -252,30 +258,51 @@ static int16_t setup_round(float v)
                                              : (int16_t)MTEST_BAD;
 }
 
-/* The same for a parameter that must already be whole (motor number, count, type). */
-static int16_t setup_whole(float v)
+/* Every float below 2^24 is exact, so a whole one within +-0xFFFFFF (the 24-bit message ids)
+ * survives the cast; checked before it (a cast of NaN or 1e10 is undefined in C). |v| < 2^24
+ * is the biased exponent below 127 + 24 (NaN and infinity have 255), read from the top two
+ * bytes as mav.c's mav_i16 does: no soft-float comparison. */
+void mav_setup_cmd_whole(mav_cmd_t *c)
 {
-    int16_t k = setup_round(v);
-    return ((float)k == v) ? k : (int16_t)MTEST_BAD;
+    for (uint8_t i = 0; i < 7u; i++) {
+        float v = c->p[i];
+        uint32_t bits;
+        memcpy(&bits, &v, sizeof(bits));
+        uint8_t e = (uint8_t)(((uint8_t)(bits >> 24) << 1) | ((uint8_t)(bits >> 16) >> 7));
+        int32_t k = MAV_SETUP_NOT_WHOLE;
+        if (e < 127u + 24u && (float)(int32_t)v == v) {
+            k = (int32_t)v;
+        }
+        c->w[i] = k;
+    }
 }
 
-static uint8_t setup_motor_test(const float p[7], uint32_t now_us)
+/* A parameter that must be whole (motor number, count, type) as mtest takes it: MTEST_BAD for
+ * anything else or beyond +-30000 (as setup_round). */
+/* Out of line: 24 B smaller than inlined at its three callers. */
+static __attribute__((noinline)) int16_t setup_i16(int32_t w)
 {
+    return (w >= -30000 && w <= 30000) ? (int16_t)w : (int16_t)MTEST_BAD;
+}
+
+static uint8_t setup_motor_test(const mav_cmd_t *c, uint32_t now_us)
+{
+    const float *p = c->p;
     if (acal_active(&setup.acal)) {
-        setup_text(ST_MOT_REFUSED, MTEST_ERR_BUSY, 0.0f);
+        setup_say(ST_MOT_REFUSED, MTEST_ERR_BUSY);
         return SETUP_RESULT_TEMPORARILY_REJECTED;
     }
     mtest_guard_t g = setup_guard(now_us);
-    int16_t type = setup_whole(p[1]);
+    int16_t type = setup_i16(c->w[1]);
     /* percent of the 1000..2000 us range, or a pulse width */
     int16_t pulse = setup_round((type == 0) ? 1000.0f + p[2] * 10.0f : p[2]);
     uint32_t time_us = (p[3] > 0.0f && p[3] <= (float)MTEST_MAX_TIME_S)
                            ? (uint32_t)(p[3] * 1e6f) : 0u;
     int16_t top = (int16_t)(MTEST_OFF_US + 10 * (int16_t)param_values[P_MOT_TEST_MAX]);
-    mtest_result_t r = mtest_start(&setup.mtest, &g, setup_whole(p[0]), type, pulse, time_us,
-                                   setup_whole(p[4]), top, now_us);
+    mtest_result_t r = mtest_start(&setup.mtest, &g, setup_i16(c->w[0]), type, pulse, time_us,
+                                   setup_i16(c->w[4]), top, now_us);
     if (r != MTEST_OK) {
-        setup_text(ST_MOT_REFUSED, (uint8_t)r, 0.0f);
+        setup_say(ST_MOT_REFUSED, (uint8_t)r);
     } else {
         setup_text(ST_MOT_START, (uint8_t)(setup.mtest.motor + 1u), (float)setup.mtest.pulse_us);
     }
@@ -283,43 +310,40 @@ static uint8_t setup_motor_test(const float p[7], uint32_t now_us)
 }
 
 /* PREFLIGHT_CALIBRATION param7 = 1: request (param6 = 0) or confirmation (param6 = number). */
-static uint8_t setup_esc_cal(const float p[7], uint32_t now_us, int32_t *param2)
+static uint8_t setup_esc_cal(const mav_cmd_t *c, uint32_t now_us, int32_t *param2)
 {
     if (acal_active(&setup.acal)) {
-        setup_text(ST_ESC_REFUSED, MTEST_ERR_BUSY, 0.0f);
+        setup_say(ST_ESC_REFUSED, MTEST_ERR_BUSY);
         return SETUP_RESULT_TEMPORARILY_REJECTED;
     }
     mtest_guard_t g = setup_guard(now_us);
     mtest_result_t r;
-    if (p[5] == 0.0f) {
+    if (c->w[5] == 0) {
         uint16_t nonce = 0;
         r = mtest_esc_request(&setup.mtest, &g, now_us, &nonce);
         if (r == MTEST_OK) {
             *param2 = (int32_t)nonce;
-            setup_text(ST_ESC_ASK, 0, 0.0f);
+            setup_say(ST_ESC_ASK, 0);
         }
     } else {
         mtest_phase_t before = setup.mtest.phase;
         uint16_t high = (uint16_t)param_values[P_ESC_LIMIT];
         /* the number is below 65536; -1 aborts; anything else is a wrong number */
-        int32_t nonce = (p[5] >= -1.0f && p[5] <= 65535.0f) ? (int32_t)p[5] : -2;
-        if ((float)nonce != p[5]) {
-            nonce = -2;
-        }
+        int32_t nonce = (c->w[5] >= -1 && c->w[5] <= 65535) ? c->w[5] : -2;
         r = mtest_esc_confirm(&setup.mtest, &g, nonce, high, now_us);
         if (r == MTEST_OK) {
             if (before == MTEST_ESC_PENDING) {
                 setup_text(ST_ESC_HIGH, 0, (float)high);
             } else {
-                setup_text(ST_ESC_LOW, 0, 0.0f);
+                setup_say(ST_ESC_LOW, 0);
             }
         } else if (before != MTEST_IDLE && !mtest_active(&setup.mtest)) {
-            setup_text(ST_ESC_END, MTEST_END_ABORT, 0.0f);
-            return (p[5] == -1.0f) ? SETUP_RESULT_ACCEPTED : SETUP_RESULT_DENIED; /* abort */
+            setup_say(ST_ESC_END, MTEST_END_ABORT);
+            return (c->w[5] == -1) ? SETUP_RESULT_ACCEPTED : SETUP_RESULT_DENIED; /* abort */
         }
     }
     if (r != MTEST_OK) {
-        setup_text(ST_ESC_REFUSED, (uint8_t)r, 0.0f);
+        setup_say(ST_ESC_REFUSED, (uint8_t)r);
     }
     return setup_mtest_result(r);
 }
@@ -340,7 +364,7 @@ static uint8_t setup_accel_cal(uint32_t now_us)
         result = SETUP_RESULT_TEMPORARILY_REJECTED;
     }
     if (why != 0xFF) {
-        setup_text(ST_ACAL_REFUSED, why, 0.0f);
+        setup_say(ST_ACAL_REFUSED, why);
         return result;
     }
     acal_start(&setup.acal, now_us); /* a new start replaces a running calibration */
@@ -348,48 +372,48 @@ static uint8_t setup_accel_cal(uint32_t now_us)
     return SETUP_RESULT_ACCEPTED;
 }
 
-static bool setup_zero(const float *p, uint8_t n)
+static bool setup_zero(const int32_t *w, uint8_t n)
 {
     for (uint8_t i = 0; i < n; i++) {
-        if (p[i] != 0.0f) {
+        if (w[i] != 0) {
             return false;
         }
     }
     return true;
 }
 
-static uint8_t setup_reboot(const float p[7], uint32_t now_us)
+static uint8_t setup_reboot(const int32_t w[7], uint32_t now_us)
 {
-    if (p[0] == 0.0f) {
+    if (w[0] == 0) {
         return SETUP_RESULT_ACCEPTED; /* "do nothing" for the autopilot */
     }
-    if (p[0] != 1.0f) {
+    if (w[0] != 1) {
         return SETUP_RESULT_UNSUPPORTED; /* shutdown, bootloader: not on this board */
     }
     if (fc_state()->arm.state != ARM_DISARMED) {
-        setup_text(ST_REBOOT_REFUSED, 0, 0.0f);
+        setup_say(ST_REBOOT_REFUSED, 0);
         return SETUP_RESULT_DENIED;
     }
     mtest_stop(&setup.mtest, MTEST_END_ABORT);
     acal_cancel(&setup.acal);
     setup.reboot_due = true;
     setup.reboot_at_us = now_us + MAV_SETUP_REBOOT_DELAY_US;
-    setup_text(ST_REBOOT, 0, 0.0f);
+    setup_say(ST_REBOOT, 0);
     return SETUP_RESULT_ACCEPTED;
 }
 
-bool mav_setup_command(uint16_t command, const float p[7], uint32_t now_us, uint8_t *result,
-                       int32_t *param2)
+bool mav_setup_command(const mav_cmd_t *c, uint32_t now_us, uint8_t *result, int32_t *param2)
 {
-    switch (command) {
+    const int32_t *w = c->w;
+    switch (c->command) {
     case SETUP_CMD_DO_MOTOR_TEST:
-        *result = setup_motor_test(p, now_us);
+        *result = setup_motor_test(c, now_us);
         return true;
     case SETUP_CMD_REBOOT:
-        *result = setup_reboot(p, now_us);
+        *result = setup_reboot(w, now_us);
         return true;
     case MAV_SETUP_CMD_ACCELCAL_POS: {
-        float pos = p[0];
+        float pos = c->p[0];
         bool ok = isfinite(pos) && pos >= 1.0f && pos <= (float)ACAL_POSITIONS &&
                   acal_in_place(&setup.acal, (uint8_t)(pos - 1.0f), now_us);
         if (ok) {
@@ -402,13 +426,13 @@ bool mav_setup_command(uint16_t command, const float p[7], uint32_t now_us, uint
     }
     case SETUP_CMD_PREFLIGHT_CALIBRATION:
         /* accelerometer six-position: param5 = 1, nothing else */
-        if (p[4] == 1.0f && setup_zero(p, 4) && setup_zero(&p[5], 2)) {
+        if (w[4] == 1 && setup_zero(w, 4) && setup_zero(&w[5], 2)) {
             *result = setup_accel_cal(now_us);
             return true;
         }
         /* ESC calibration: param7 = 1, param6 the confirmation number, nothing else */
-        if (p[6] == 1.0f && setup_zero(p, 5)) {
-            *result = setup_esc_cal(p, now_us, param2);
+        if (w[6] == 1 && setup_zero(w, 5)) {
+            *result = setup_esc_cal(c, now_us, param2);
             return true;
         }
         return false;
@@ -438,7 +462,7 @@ void mav_setup_arming_attempt(void)
     if (mtest_active(&setup.mtest)) {
         bool esc = setup.mtest.phase != MTEST_RUN;
         mtest_stop(&setup.mtest, MTEST_END_ARMING);
-        setup_text(esc ? ST_ESC_END : ST_MOT_END, MTEST_END_ARMING, 0.0f);
+        setup_say(esc ? ST_ESC_END : ST_MOT_END, MTEST_END_ARMING);
     }
 }
 
