@@ -9,6 +9,7 @@
 #include "fc.h"
 
 #include <math.h>
+#include <stddef.h>
 #include <string.h>
 
 #include "fc_imu.h"
@@ -363,18 +364,25 @@ static void fc_stick_setpoint(void)
 }
 
 /* Rate gains per radian: the parameters are per degree (the thesis's units), the loop runs in
- * radians. */
-static pid_gains_t fc_rate_gains(int axis)
+ * radians. P, I, D of an axis are three rows in a row (RATE_RP_* for roll and pitch, RATE_Y_*
+ * for yaw), then the two limits: one loop, proportional and derivative gains scaled. */
+static void fc_rate_gains(pid_gains_t *g, int axis, float scale)
 {
-    pid_gains_t g;
-    bool yaw = (axis == 2);
-    g.kp = fc_p(yaw ? P_RATE_Y_P : P_RATE_RP_P) * UNITS_RAD2DEG;
-    g.ki = fc_p(yaw ? P_RATE_Y_I : P_RATE_RP_I) * UNITS_RAD2DEG;
-    g.kd = fc_p(yaw ? P_RATE_Y_D : P_RATE_RP_D) * UNITS_RAD2DEG;
-    g.i_limit = fc_p(P_RATE_I_MAX);
-    g.out_limit = fc_p(P_RATE_OUT_MAX);
-    return g;
+    const float *p = &param_values[(axis == 2) ? P_RATE_Y_P : P_RATE_RP_P];
+    float *k = &g->kp;
+    for (uint8_t j = 0; j < 3u; j++) {
+        float v = p[j] * UNITS_RAD2DEG;
+        k[j] = (j == 1u) ? v : v * scale;
+    }
+    g->i_limit = fc_p(P_RATE_I_MAX);
+    g->out_limit = fc_p(P_RATE_OUT_MAX);
 }
+_Static_assert(P_RATE_RP_I == P_RATE_RP_P + 1 && P_RATE_RP_D == P_RATE_RP_P + 2 &&
+                   P_RATE_Y_I == P_RATE_Y_P + 1 && P_RATE_Y_D == P_RATE_Y_P + 2,
+               "the rate gains are three rows in a row");
+_Static_assert(offsetof(pid_gains_t, ki) == offsetof(pid_gains_t, kp) + sizeof(float) &&
+                   offsetof(pid_gains_t, kd) == offsetof(pid_gains_t, kp) + 2 * sizeof(float),
+               "kp, ki, kd in a row");
 
 static float fc_clampf(float v, float lo, float hi)
 {
@@ -407,9 +415,8 @@ static const fc_ctrl_coeffs_t *fc_ctrl_coeffs(void)
         float dt = (float)fc.ctrl_frames * ((float)HAL_TICK_US * 1e-6f);
         float scale = fc_gain_scale(dt);
         for (int i = 0; i < 3; i++) {
-            pid_gains_t g = fc_rate_gains(i);
-            g.kp *= scale;
-            g.kd *= scale;
+            pid_gains_t g;
+            fc_rate_gains(&g, i, scale);
             pid_coeffs(&c.rate[i], &g, dt, fc_p(P_RATE_D_LPF));
         }
         c.kp_angle = fxq_coef(fc_p(P_ANGLE_P) * scale, 9);
