@@ -28,17 +28,45 @@ static __attribute__((noinline)) float fcs_p(param_id_t id)
  * kept, rebuilt on a parameter change. Each step builds its own in a function of its own: an
  * AVR frame beyond 64 bytes costs a longer access to every local in it. */
 
-/* The failsafe configuration's fields that are a parameter's value as it is: (float index,
- * parameter), copied by one loop instead of a load and a store each. */
-#define FCS_COPY(field, id) {(uint8_t)(offsetof(fs_config_t, field) / sizeof(float)), (uint8_t)(id)}
+/* The configurations' fields that are a parameter's value as it is: (float index, parameter),
+ * copied by one loop instead of a load and a store each. */
+#define FCS_COPY(type, field, id) \
+    {(uint8_t)(offsetof(type, field) / sizeof(float)), (uint8_t)(id)}
+#define FCS_FS(field, id) FCS_COPY(fs_config_t, field, id)
 static const uint8_t fcs_fs_copies[][2] HAL_ROM = {
-    FCS_COPY(guard_s, P_FS_GUARD),       FCS_COPY(idle_s, P_FS_IDLE_TIME),
-    FCS_COPY(land_rate, P_FS_LAND_RATE), FCS_COPY(vz_p, P_FS_VZ_P),
-    FCS_COPY(vz_i, P_FS_VZ_I),           FCS_COPY(probe_every, P_FS_PROBE),
-    FCS_COPY(probe_resp, P_LAND_ACC),    FCS_COPY(sink_us, P_FS_SINK),
-    FCS_COPY(thr_min, P_ESC_IDLE),       FCS_COPY(thr_max, P_THR_MAX),
+    FCS_FS(guard_s, P_FS_GUARD),       FCS_FS(idle_s, P_FS_IDLE_TIME),
+    FCS_FS(land_rate, P_FS_LAND_RATE), FCS_FS(vz_p, P_FS_VZ_P),
+    FCS_FS(vz_i, P_FS_VZ_I),           FCS_FS(probe_every, P_FS_PROBE),
+    FCS_FS(probe_resp, P_LAND_ACC),    FCS_FS(sink_us, P_FS_SINK),
+    FCS_FS(thr_min, P_ESC_IDLE),       FCS_FS(thr_max, P_THR_MAX),
+};
+#undef FCS_FS
+/* the land detector's and the crash check's (their angles scaled where they are built) */
+static const uint8_t fcs_land_copies[][2] HAL_ROM = {
+    FCS_COPY(land_config_t, acc_max, P_LAND_ACC),
+    FCS_COPY(land_config_t, rate_max, P_LAND_RATE),
+    FCS_COPY(land_config_t, time_s, P_LAND_TIME),
+};
+static const uint8_t fcs_crash_copies[][2] HAL_ROM = {
+    FCS_COPY(crash_config_t, angle, P_CRASH_ANGLE),
+    FCS_COPY(crash_config_t, time_s, P_CRASH_TIME),
+    FCS_COPY(crash_config_t, inv_time_s, P_CRASH_INV_TIME),
+};
+static const uint8_t fcs_bat_copies[][2] HAL_ROM = {
+    FCS_COPY(bat_config_t, scale, P_BAT_SCALE), FCS_COPY(bat_config_t, lpf_hz, P_BAT_LPF),
+    FCS_COPY(bat_config_t, low_v, P_BAT_LOW),   FCS_COPY(bat_config_t, crit_v, P_BAT_CRIT),
+    FCS_COPY(bat_config_t, hyst_v, P_BAT_HYST), FCS_COPY(bat_config_t, time_s, P_BAT_TIME),
 };
 #undef FCS_COPY
+#define FCS_ROWS(t) (uint8_t)(sizeof(t) / sizeof((t)[0]))
+
+static __attribute__((noinline)) void fcs_copy(void *cfg, const uint8_t (*t)[2], uint8_t n)
+{
+    float *w = (float *)cfg;
+    for (uint8_t i = 0; i < n; i++) {
+        w[hal_rom_byte(&t[i][0])] = param_values[hal_rom_byte(&t[i][1])];
+    }
+}
 
 /* The core's entries call these after their generation snapshot (fc_cache.h): the unchanged
  * case is a compare inline, no call. */
@@ -62,10 +90,7 @@ static void fcs_derive(void)
 static void fcs_fs_config(fs_config_t *fs)
 {
     fcs_derive();
-    float *w = (float *)(void *)fs;
-    for (uint8_t i = 0; i < sizeof fcs_fs_copies / sizeof fcs_fs_copies[0]; i++) {
-        w[hal_rom_byte(&fcs_fs_copies[i][0])] = param_values[hal_rom_byte(&fcs_fs_copies[i][1])];
-    }
+    fcs_copy(fs, fcs_fs_copies, FCS_ROWS(fcs_fs_copies));
     fs->probe_depth = fcs_p(P_LAND_FLOOR) + 15.0f; /* clearly past the floor on the ground */
     fs->inv_tau = fcs_d.inv_tau;
 }
@@ -114,15 +139,17 @@ static float fcs_max_rate(const int32_t g[3])
 static __attribute__((noinline)) void fcs_armed(fc_t *f, const vert_config_t *vc,
                                                 bool in_failsafe, float dt)
 {
-    land_config_t lc = {fcs_p(P_LAND_ACC), fcs_p(P_LAND_RATE) * UNITS_DEG2RAD,
-                        fcs_p(P_LAND_TIME)};
+    land_config_t lc;
+    fcs_copy(&lc, fcs_land_copies, FCS_ROWS(fcs_land_copies));
+    lc.rate_max *= UNITS_DEG2RAD;
     float collective = f->sp.throttle;
     land_update(&f->land, collective, fc_safety_floor_us(f), f->vert.acc_up_lpf,
                 fcs_max_rate(f->gyro_q), &lc, dt);
     (void)vert_learn_hover(&f->vert, collective, f->att.cos_tilt,
                            !in_failsafe && !f->land.landed, vc, dt);
-    crash_config_t cc = {fcs_p(P_CRASH_ANGLE) * UNITS_DEG2RAD, fcs_p(P_CRASH_TIME),
-                         fcs_p(P_CRASH_INV_TIME)};
+    crash_config_t cc;
+    fcs_copy(&cc, fcs_crash_copies, FCS_ROWS(fcs_crash_copies));
+    cc.angle *= UNITS_DEG2RAD;
     bool check = fcs_p(P_CRASH_CHECK) >= 0.5f; /* CRASH_CHECK on */
     crash_kind_t k = crash_update(&f->crash, check && !f->land.landed, f->sp.roll - f->att.roll,
                                   f->sp.pitch - f->att.pitch, f->att.cos_tilt, &cc, dt);
@@ -175,8 +202,8 @@ static const bat_config_q_t *fcs_bat_config(void)
     static bat_config_q_t q;
     static param_cache_t cache;
     if (fc_param_stale(&cache, false)) {
-        bat_config_t b = {fcs_p(P_BAT_SCALE), fcs_p(P_BAT_LPF), fcs_p(P_BAT_LOW),
-                          fcs_p(P_BAT_CRIT), fcs_p(P_BAT_HYST), fcs_p(P_BAT_TIME)};
+        bat_config_t b;
+        fcs_copy(&b, fcs_bat_copies, FCS_ROWS(fcs_bat_copies));
         bat_config_q(&q, &b);
     }
     return &q;
