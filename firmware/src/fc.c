@@ -20,6 +20,7 @@
 #include "flight/mixer.h"
 #include "flight/units.h"
 #include "hal/hal.h"
+#include "hal/hal_rom.h"
 #include "loop_stage.h"
 #include "rx/rc_map.h"
 #include "sensors/imu_scale.h"
@@ -364,22 +365,20 @@ static void fc_stick_setpoint(void)
 }
 
 /* Rate gains per radian: the parameters are per degree (the thesis's units), the loop runs in
- * radians. P, I, D of an axis are three rows in a row (RATE_RP_* for roll and pitch, RATE_Y_*
- * for yaw), then the two limits: one loop, proportional and derivative gains scaled. */
+ * radians. One loop over an axis's P, I and D rows (RATE_RP_* for roll and pitch, RATE_Y_* for
+ * yaw), proportional and derivative gains scaled. */
 static void fc_rate_gains(pid_gains_t *g, int axis, float scale)
 {
-    const float *p = &param_values[(axis == 2) ? P_RATE_Y_P : P_RATE_RP_P];
+    static const uint8_t rows[2][3] HAL_ROM = {{P_RATE_RP_P, P_RATE_RP_I, P_RATE_RP_D},
+                                               {P_RATE_Y_P, P_RATE_Y_I, P_RATE_Y_D}};
     float *k = &g->kp;
     for (uint8_t j = 0; j < 3u; j++) {
-        float v = p[j] * UNITS_RAD2DEG;
+        float v = fc_p((param_id_t)hal_rom_byte(&rows[axis == 2][j])) * UNITS_RAD2DEG;
         k[j] = (j == 1u) ? v : v * scale;
     }
     g->i_limit = fc_p(P_RATE_I_MAX);
     g->out_limit = fc_p(P_RATE_OUT_MAX);
 }
-_Static_assert(P_RATE_RP_I == P_RATE_RP_P + 1 && P_RATE_RP_D == P_RATE_RP_P + 2 &&
-                   P_RATE_Y_I == P_RATE_Y_P + 1 && P_RATE_Y_D == P_RATE_Y_P + 2,
-               "the rate gains are three rows in a row");
 _Static_assert(offsetof(pid_gains_t, ki) == offsetof(pid_gains_t, kp) + sizeof(float) &&
                    offsetof(pid_gains_t, kd) == offsetof(pid_gains_t, kp) + 2 * sizeof(float),
                "kp, ki, kd in a row");
