@@ -65,6 +65,46 @@ static float param_decode(uint16_t code)
     return v;
 }
 
+#if defined(__AVR__)
+/* AVR: the names 6 bits a character (1.2 KB as text, 0.8 KB so), packed by the build
+ * (firmware/tools/param_names.py, from this same PARAM_LIST): character k is bits 6k..6k+5 of
+ * the name's bytes, coded c - 47 ('0'..'_'), and a 0 code or the end of the bytes ends it. The
+ * header's name lengths are checked against the table's own names (a stale or foreign header
+ * does not build); tests/test_avr_mavlink.py compares every name the image sends with the
+ * native build's. Each name's end is kept as its low byte: the names are walked from the first
+ * (a name is shorter than 256 bytes, so a smaller low byte is a carry). */
+#include "param_names_packed.h"
+static const uint8_t param_names[] HAL_ROM = PARAM_PACKED_NAMES;
+static const uint8_t param_name_at[PARAM_COUNT + 1] HAL_ROM = PARAM_PACKED_AT; /* low bytes */
+#define PARAM_PACKED_OK(id, type, def, lo, hi, rule) &&PARAM_PACKED_LEN_##id == sizeof(#id) - 1u
+typedef char param_packed_check[(PARAM_PACKED_COUNT == PARAM_COUNT PARAM_LIST(PARAM_PACKED_OK))
+                                    ? 1 : -1];
+#undef PARAM_PACKED_OK
+
+/* One past the last byte of row id's name, which starts at at. */
+static uint16_t param_name_end(uint16_t at, uint16_t id)
+{
+    uint8_t lo = hal_rom_byte(&param_name_at[id + 1u]);
+    uint16_t end = (uint16_t)((at & 0xff00u) | lo);
+    return (lo < (uint8_t)at) ? (uint16_t)(end + 256u) : end;
+}
+
+/* Character k of the name in [at, end), '\0' past its end. */
+static char param_name_char(uint16_t at, uint16_t end, uint8_t k)
+{
+    uint8_t bit = (uint8_t)(k * 6u); /* k < 16, a name <= 12 bytes: all in a byte */
+    if ((uint8_t)(bit + 6u) > (uint8_t)((uint8_t)(end - at) * 8u)) {
+        return '\0';
+    }
+    const uint8_t *p = &param_names[at + (bit >> 3)];
+    uint16_t w = hal_rom_byte(p);
+    if ((bit & 7u) > 2u) {
+        w |= (uint16_t)((uint16_t)hal_rom_byte(p + 1) << 8);
+    }
+    uint8_t c = (uint8_t)((uint8_t)(w >> (bit & 7u)) & 63u);
+    return (c != 0u) ? (char)(c + 47u) : '\0';
+}
+#else
 /* Every name with exactly its own length: the member offsets are the names' addresses. */
 typedef struct {
 #define PARAM_NAME_MEMBER(id, type, def, lo, hi, rule) char n_##id[sizeof(#id)];
@@ -73,16 +113,28 @@ typedef struct {
 } param_names_t;
 typedef char param_name_len_check[sizeof(param_names_t) < 65535u ? 1 : -1];
 
-static const param_names_t param_names HAL_ROM = {
+static const param_names_t param_names = {
 #define PARAM_NAME_INIT(id, type, def, lo, hi, rule) #id,
     PARAM_LIST(PARAM_NAME_INIT)
 #undef PARAM_NAME_INIT
 };
-static const uint16_t param_name_at[PARAM_COUNT] HAL_ROM = {
+static const uint16_t param_name_at[PARAM_COUNT + 1] = {
 #define PARAM_NAME_OFS(id, type, def, lo, hi, rule) (uint16_t)offsetof(param_names_t, n_##id),
     PARAM_LIST(PARAM_NAME_OFS)
 #undef PARAM_NAME_OFS
-};
+    (uint16_t)sizeof(param_names_t)};
+
+static uint16_t param_name_end(uint16_t at, uint16_t id)
+{
+    (void)at;
+    return param_name_at[id + 1u];
+}
+
+static char param_name_char(uint16_t at, uint16_t end, uint8_t k)
+{
+    return (at + k < end) ? ((const char *)&param_names)[at + k] : '\0';
+}
+#endif
 
 /* In-flight bounds of the PARAM_FL_RANGE rows, in table order (the other rows add nothing). */
 typedef struct {
@@ -198,17 +250,16 @@ param_result_t param_set(uint16_t id, float value)
     return r;
 }
 
-/* Compares in flash, stopping at the first byte that differs (most names differ in the first
- * one or two): a lookup by name costs little more than one pass over the table. */
+/* Compares in flash, stopping at the first character that differs (most names differ in the
+ * first one or two): a lookup by name costs little more than one pass over the table. */
 int16_t param_find(const char *name)
 {
+    uint16_t at = 0;
     for (uint16_t i = 0; i < PARAM_COUNT; i++) {
-        uint16_t at;
-        hal_rom_read(&at, &param_name_at[i], sizeof(at));
-        const char *n = (const char *)&param_names + at;
+        uint16_t end = param_name_end(at, i);
         uint8_t k = 0;
         for (;;) {
-            char c = (char)hal_rom_byte(n + k);
+            char c = param_name_char(at, end, k);
             if (c != name[k]) {
                 break;
             }
@@ -216,6 +267,7 @@ int16_t param_find(const char *name)
                 return (int16_t)i; /* both end here, or both are 16 characters long */
             }
         }
+        at = end;
     }
     return -1;
 }
@@ -224,11 +276,13 @@ void param_name(uint16_t id, char *out)
 {
     memset(out, 0, PARAM_NAME_LEN + 1);
     if (id < PARAM_COUNT) {
-        uint16_t at;
-        hal_rom_read(&at, &param_name_at[id], sizeof(at));
-        const char *n = (const char *)&param_names + at;
+        uint16_t at = 0;
+        for (uint16_t i = 0; i < id; i++) {
+            at = param_name_end(at, i);
+        }
+        uint16_t end = param_name_end(at, id);
         for (uint8_t i = 0; i < PARAM_NAME_LEN; i++) {
-            char c = (char)hal_rom_byte(n + i);
+            char c = param_name_char(at, end, i);
             if (c == '\0') {
                 break;
             }
