@@ -12,6 +12,7 @@
 
 #include <math.h>
 #include <stddef.h>
+#include <string.h>
 
 #include "flight/fxq.h"
 #include "flight/units.h"
@@ -62,9 +63,9 @@ static const uint8_t fcs_bat_copies[][2] HAL_ROM = {
 
 static __attribute__((noinline)) void fcs_copy(void *cfg, const uint8_t (*t)[2], uint8_t n)
 {
-    float *w = (float *)cfg;
     for (uint8_t i = 0; i < n; i++) {
-        w[hal_rom_byte(&t[i][0])] = param_values[hal_rom_byte(&t[i][1])];
+        memcpy((float *)cfg + hal_rom_byte(&t[i][0]), &param_values[hal_rom_byte(&t[i][1])],
+               sizeof(float));
     }
 }
 
