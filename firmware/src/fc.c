@@ -306,6 +306,11 @@ typedef struct {
 /* roll, pitch (Q26), yaw rate (Q20); throttle Q4; each starts as the cache of +0 */
 static fc_q_cache_t fc_sp_q[3], fc_thr_q;
 
+/* fc.sp's setpoints in a row (one clear in fc_tick_core) */
+_Static_assert(offsetof(fc_setpoint_t, pitch) == sizeof(float) &&
+                   offsetof(fc_setpoint_t, yaw_rate) == 2 * sizeof(float),
+               "FC_SP_CHECK: fc.sp starts with roll, pitch, yaw rate in a row");
+
 /* The caches hold the sticks' setpoint (fc_stick_setpoint filled them, nothing converted
  * another since): the sticks' floats are then the caches' bits, and no copy of them is kept. A
  * failsafe's or offboard's setpoint in between is converted from its floats (fc_q_convert), and
@@ -850,7 +855,7 @@ void fc_tick_core(uint32_t now_us)
         if (fc.fs.cause == FS_CAUSE_BATTERY && rc_ok && !offboard) {
             fc_stick_setpoint();
         } else {
-            fc.sp.roll = fc.sp.pitch = fc.sp.yaw_rate = 0.0f;
+            memset(&fc.sp, 0, 3 * sizeof(float)); /* roll, pitch, yaw rate: +0 (FC_SP_CHECK) */
         }
         if (fs_owns_throttle(&fc.fs)) {
             fc.sp.throttle = fc.fs.throttle_us;
@@ -868,7 +873,10 @@ void fc_tick_core(uint32_t now_us)
      * missed read holds the pulses instead of feeding the PID a stale gyro. */
     if (ARM_IS_ARMED(&fc.arm) && fc.imu_blind) {
         /* No attitude at all: hold the integrators' trims and sink (fc_imu.c). */
-        int32_t trim_q[3] = {fc.trim_q4[0], fc.trim_q4[1], fc.trim_q4[2]};
+        int32_t trim_q[3];
+        for (uint8_t i = 0; i < 3u; i++) {
+            trim_q[i] = fc.trim_q4[i];
+        }
         fc_output(fc_q4(fc.imu_blind_thr), trim_q);
     } else if (ARM_IS_ARMED(&fc.arm)) {
         if (fc.imu_fresh) {
