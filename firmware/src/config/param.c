@@ -301,44 +301,66 @@ static bool param_def_of(uint16_t id, param_def_t *d)
     return true;
 }
 
-uint8_t param_type(uint16_t id)
+/* The row's kind byte; an unknown id answers a float ground-only row. */
+static __attribute__((noinline)) uint8_t param_kind(uint16_t id)
 {
     param_def_t d;
-    return param_def_of(id, &d) ? (uint8_t)(d.kind & 3u) : (uint8_t)PARAM_T_FLOAT;
+    return param_def_of(id, &d) ? d.kind : PARAM_KIND_OF(PARAM_T_FLOAT, PARAM_FL_GROUND, 0, 0);
+}
+
+uint8_t param_type(uint16_t id)
+{
+    return (uint8_t)(param_kind(id) & 3u);
+}
+
+/* The row's default (f 0), minimum (1) or maximum (2): one decoder behind the three accessors. */
+_Static_assert(offsetof(param_def_t, lo) == offsetof(param_def_t, def) + sizeof(uint16_t) &&
+                   offsetof(param_def_t, hi) == offsetof(param_def_t, def) + 2 * sizeof(uint16_t),
+               "param_def_t: def, lo, hi in a row");
+static __attribute__((noinline)) float param_field(uint16_t id, uint8_t f)
+{
+    param_def_t d;
+    return param_def_of(id, &d) ? param_decode((&d.def)[f]) : 0.0f;
 }
 
 float param_default(uint16_t id)
 {
-    param_def_t d;
-    return param_def_of(id, &d) ? param_decode(d.def) : 0.0f;
+    return param_field(id, 0);
 }
 
 float param_min(uint16_t id)
 {
-    param_def_t d;
-    return param_def_of(id, &d) ? param_decode(d.lo) : 0.0f;
+    return param_field(id, 1);
 }
 
 float param_max(uint16_t id)
 {
-    param_def_t d;
-    return param_def_of(id, &d) ? param_decode(d.hi) : 0.0f;
+    return param_field(id, 2);
 }
 
 uint8_t param_flight_rule(uint16_t id)
 {
-    param_def_t d;
-    return param_def_of(id, &d) ? param_rule_of(&d) : (uint8_t)PARAM_FL_GROUND;
+    return (uint8_t)(param_kind(id) >> 2);
+}
+
+/* The in-flight bound (hi: the maximum) of a PARAM_FL_RANGE row, 0 for the others. */
+static __attribute__((noinline)) float param_flight_bound(uint16_t id, bool hi)
+{
+    if (param_flight_rule(id) != PARAM_FL_RANGE) {
+        return 0.0f;
+    }
+    param_range_t r = param_bounds_of(id);
+    return hi ? r.hi : r.lo;
 }
 
 float param_flight_min(uint16_t id)
 {
-    return (param_flight_rule(id) == PARAM_FL_RANGE) ? param_bounds_of(id).lo : 0.0f;
+    return param_flight_bound(id, false);
 }
 
 float param_flight_max(uint16_t id)
 {
-    return (param_flight_rule(id) == PARAM_FL_RANGE) ? param_bounds_of(id).hi : 0.0f;
+    return param_flight_bound(id, true);
 }
 
 const char *param_result_str(param_result_t r)
