@@ -79,9 +79,11 @@ static void compass_build_q(compass_t *c, const mpu_t *m)
             uint8_t body = (j < 2u) ? (uint8_t)(1u - j) : 2u;
             c->mq[3 * i + j] = fxq_coef(compass_w(i, body) * ((j == 0u) ? -s : s), 13);
         }
-        float o = compass_w(i, 0) * compass_p(0);
-        o += compass_w(i, 1) * compass_p(1);
-        o += compass_w(i, 2) * compass_p(2);
+        /* (0 + a is a, but for a zero's sign, which the conversion drops) */
+        float o = 0.0f;
+        for (uint8_t b = 0; b < 3; b++) {
+            o += compass_w(i, b) * compass_p(b);
+        }
         c->oq[i] = fxq_from_f_r(o, 13);
     }
     c->q_built = true;
