@@ -45,6 +45,14 @@ enum {
     FC_RC_EDGE_BATCH = 16
 };
 
+_Static_assert(offsetof(fc_t, bat_phase) == offsetof(fc_t, acc_phase) + 1 &&
+                   offsetof(fc_t, safe_phase) == offsetof(fc_t, acc_phase) + 2 &&
+                   offsetof(fc_t, bat_dt_us) == offsetof(fc_t, acc_dt_us) + sizeof(uint32_t) &&
+                   offsetof(fc_t, safe_dt_us) == offsetof(fc_t, acc_dt_us) + 2 * sizeof(uint32_t),
+               "fc_tick_start walks the slow work's phases and periods in a row");
+_Static_assert(FC_BAT_EVERY == FC_ACC_EVERY && FC_SAFE_EVERY == FC_ACC_EVERY,
+               "the slow work shares one period");
+
 const fc_t *fc_state(void)
 {
     return &fc;
@@ -696,25 +704,30 @@ bool fc_tick_start(uint32_t now_us)
         fc.mag_phase = 0; /* byte counters: no 32-bit modulo in the loop */
     }
     bool slot_taken = fc.mag_phase == 0 && fc.mpu.mag_present;
-    fc.acc_dt_us += fc.dt_us;
-    fc.bat_dt_us += fc.dt_us;
-    fc.safe_dt_us += fc.dt_us;
-    bool acc_due = ++fc.acc_phase >= FC_ACC_EVERY && !slot_taken;
-    slot_taken = slot_taken || acc_due;
-    bool bat_due = ++fc.bat_phase >= FC_BAT_EVERY && !slot_taken;
-    slot_taken = slot_taken || bat_due;
-    bool safe_due = ++fc.safe_phase >= FC_SAFE_EVERY && !slot_taken;
+    /* the accelerometer correction, the battery, the safety checks in turn (one loop: their
+     * phases and periods are in a row in fc_t, and they share one period) */
+    uint8_t *phase = &fc.acc_phase;
+    uint32_t *dt = &fc.acc_dt_us;
+    uint8_t due = 0;
+    for (uint8_t k = 0, bit = 1u; k < 3u; k++, bit = (uint8_t)(bit << 1)) {
+        dt[k] += fc.dt_us;
+        if (++phase[k] >= FC_ACC_EVERY && !slot_taken) {
+            due |= bit;
+            slot_taken = true;
+        }
+    }
+    bool acc_due = due & 1u, bat_due = due & 2u, safe_due = due & 4u;
     /* A calibration's step takes a tick none of those use. The heading fusion (~2,500 AVR
      * cycles) runs with the accelerometer correction, while the IMU sample is on the bus: that
      * tick holds the streams and the correction leaves room in the transfer (on the free tick
      * the heading met the streams; the battery's float filter alone outlasts the transfer). */
-    bool free_tick = fc.mag_phase != 0 && !slot_taken && !safe_due;
+    bool free_tick = fc.mag_phase != 0 && !slot_taken; /* (taken includes the safety step) */
 
     fc.sched.acc_due = acc_due;
     fc.sched.bat_due = bat_due;
     fc.sched.safe_due = safe_due;
     fc.sched.free_tick = free_tick;
-    return acc_due || bat_due || safe_due;
+    return due != 0u;
 }
 
 /* The receiver's edges since the last tick. Out of line, as are the slow work and the offboard

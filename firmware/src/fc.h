@@ -165,11 +165,12 @@ typedef struct {
     bool led_on;
     uint16_t led_ms;      /* LED pattern time, 0..STATUS_LED_CYCLE_MS (status/status.h) */
     uint8_t mag_phase;    /* ticks since the last magnetometer read */
+    /* the slow work's phases and periods, in fc_tick_start's order (it walks them in a row) */
     uint8_t acc_phase;    /* ticks since the last accelerometer correction */
     uint8_t bat_phase;    /* ticks since the last battery update */
-    uint32_t bat_dt_us;   /* since the last battery update (integers: no float addition a tick) */
-    uint32_t acc_dt_us;   /* since the last accelerometer correction */
     uint8_t safe_phase;   /* ticks since the last safety step (fc_safety.c) */
+    uint32_t acc_dt_us;   /* since the last accelerometer correction */
+    uint32_t bat_dt_us;   /* since the last battery update (integers: no float addition a tick) */
     uint32_t safe_dt_us;  /* since the last safety step */
     param_load_t param_load;
 
