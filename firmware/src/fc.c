@@ -78,6 +78,20 @@ void fc_calibration_start(uint32_t now_us)
     }
 }
 
+/* Microseconds as seconds (a float conversion and multiplication: one copy of the calls). */
+static __attribute__((noinline)) float fc_us_s(uint32_t us)
+{
+    return (float)us * 1e-6f;
+}
+
+/* Every ESC the stop pulse. */
+static __attribute__((noinline)) void fc_esc_off(void)
+{
+    for (int i = 0; i < 4; i++) {
+        fc.esc_us[i] = (uint16_t)FC_ESC_OFF_US;
+    }
+}
+
 static void fc_reset_controllers(void)
 {
     for (int i = 0; i < 3; i++) {
@@ -110,9 +124,7 @@ void fc_init(uint32_t now_us)
     fc_reset_controllers();
     fc.bat_gain = 1.0f;
     fc.bat_gain_q14 = BAT_GAIN_Q14_ONE;
-    for (int i = 0; i < 4; i++) {
-        fc.esc_us[i] = (uint16_t)FC_ESC_OFF_US;
-    }
+    fc_esc_off();
     hal_esc_write(fc.esc_us);
 
     fc.imu_status = mpu_init(&fc.mpu);
@@ -208,7 +220,7 @@ static void fc_calibration_step(uint32_t now_us)
         fc.cal_acc_sum[i] += acc[i];
     }
     fc.cal_n++;
-    float elapsed = (float)(uint32_t)(now_us - fc.cal_start_us) * 1e-6f;
+    float elapsed = fc_us_s(now_us - fc.cal_start_us);
     if (elapsed < fc_p(P_GYRO_CAL_TIME)) {
         return;
     }
@@ -573,7 +585,7 @@ static void fc_on_armed(void)
 /* The battery reading (1 Hz filter), its states and the compensation gain (fc_safety.c). */
 static void fc_update_battery(void)
 {
-    fc_safety_battery(&fc, (float)fc.bat_dt_us * 1e-6f);
+    fc_safety_battery(&fc, fc_us_s(fc.bat_dt_us));
     fc.bat_gain_q14 = bat_comp_gain_q14(fc.bat_gain);
     fc.bat_phase = 0;
     fc.bat_dt_us = 0;
@@ -766,7 +778,7 @@ static __attribute__((noinline)) void fc_slow_work(void)
     if (fc.sched.safe_due) {
         FC_STAGE(SLOW);
         att_float_trig(&fc.att); /* cos_tilt and the rates for the checks */
-        fc_safety_step(&fc, (float)fc.safe_dt_us * 1e-6f);
+        fc_safety_step(&fc, fc_us_s(fc.safe_dt_us));
         fc.safe_phase = 0;
         fc.safe_dt_us = 0;
     }
@@ -905,9 +917,7 @@ void fc_tick_core(uint32_t now_us)
         fc_imu_disarmed(now_us);
         fc.ctrl_held_frames = 0;
         /* Whatever arrived, a disarmed vehicle gets the stop pulse. */
-        for (int i = 0; i < 4; i++) {
-            fc.esc_us[i] = (uint16_t)FC_ESC_OFF_US;
-        }
+        fc_esc_off();
         /* The one exception, behind its own guards: a motor test or ESC calibration that a
          * ground station started and confirmed (flight/motor_test.h). */
         if (fc_hooks) {
