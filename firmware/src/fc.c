@@ -68,6 +68,12 @@ static float fc_p(param_id_t id)
     return param_values[id];
 }
 
+/* A parameter in degrees as radians (one copy of the multiplication's call). */
+static __attribute__((noinline)) float fc_p_rad(param_id_t id)
+{
+    return fc_p(id) * UNITS_DEG2RAD;
+}
+
 void fc_calibration_start(uint32_t now_us)
 {
     fc.calibrating = true;
@@ -188,7 +194,7 @@ static float fc_cos_acc_tilt(void)
 {
     static float cosine;
     if (fc_param_stale_bit(FC_PC_ACC_TILT)) {
-        cosine = cosf(fc_p(P_ATT_ACC_TILT) * UNITS_DEG2RAD);
+        cosine = cosf(fc_p_rad(P_ATT_ACC_TILT));
     }
     return cosine;
 }
@@ -205,7 +211,7 @@ static void fc_calibration_step(uint32_t now_us)
     if (fc.cal_n == 0) {
         memcpy(fc.cal_first, gyro_raw, sizeof(fc.cal_first));
     }
-    float move = fc_p(P_GYRO_CAL_MOVE) * UNITS_DEG2RAD;
+    float move = fc_p_rad(P_GYRO_CAL_MOVE);
     for (int i = 0; i < 3; i++) {
         if (fabsf(gyro_raw[i] - fc.cal_first[i]) > move) {
             fc_event_push(FC_EVT_GYRO_CAL_RESTART, 0); /* board moved: the average is no bias */
@@ -304,8 +310,8 @@ static const fc_stick_scale_t *fc_stick_scale(void)
     if (fc_param_stale_bit(FC_PC_STICK_SCALE)) {
         float band = fc_p(P_RC_DEADBAND);
         float span_q4 = (500.0f - band) * (float)MIX_Q_ONE;
-        float max_angle = fc_p(P_ANGLE_MAX) * UNITS_DEG2RAD;
-        float max_yaw = fc_p(P_YAW_RATE_MAX) * UNITS_DEG2RAD;
+        float max_angle = fc_p_rad(P_ANGLE_MAX);
+        float max_yaw = fc_p_rad(P_YAW_RATE_MAX);
         k.band_q4 = (int16_t)fxq_from_f_r(band, MIX_Q_SHIFT);
         k.k_angle = fxq_from_f_r(max_angle / span_q4, FXQ_ANG_Q + 14);
         k.k_yaw = fxq_from_f_r(max_yaw / span_q4, FXQ_RATE_Q + 14);
@@ -444,7 +450,7 @@ static const fc_ctrl_coeffs_t *fc_ctrl_coeffs(void)
             pid_coeffs(&c.rate[i], &g, dt, fc_p(P_RATE_D_LPF));
         }
         c.kp_angle = fxq_coef(fc_p(P_ANGLE_P) * scale, 9);
-        c.rate_max = fxq_from_f_r(fc_p(P_ANGLE_RATE_MAX) * UNITS_DEG2RAD, FXQ_RATE_Q);
+        c.rate_max = fxq_from_f_r(fc_p_rad(P_ANGLE_RATE_MAX), FXQ_RATE_Q);
         frames_done = fc.ctrl_frames;
     }
     return &c;
@@ -887,7 +893,7 @@ void fc_tick_core(uint32_t now_us)
         }
     } else if (offboard) {
         (void)offb_setpoint(&fc.offb, fc.att.yaw, fc_p(P_ANGLE_P),
-                            fc_p(P_YAW_RATE_MAX) * UNITS_DEG2RAD, &fc.sp.roll, &fc.sp.pitch,
+                            fc_p_rad(P_YAW_RATE_MAX), &fc.sp.roll, &fc.sp.pitch,
                             &fc.sp.yaw_rate, &fc.sp.throttle);
         fc.sp.throttle = fc_clampf(fc.sp.throttle, FC_ESC_OFF_US, fc_p(P_THR_MAX));
     } else if (rc_ok) {
@@ -1031,7 +1037,7 @@ offb_result_t fc_offboard_setpoint(const float q[4], const float rates[3], float
                                    uint8_t type_mask, uint8_t sysid, uint32_t now_us)
 {
     return offb_accept(&fc.offb, q, rates, thrust, type_mask, ARM_IS_ARMED(&fc.arm),
-                       fc.mode == FC_MODE_OFFBOARD, fc_p(P_OFFB_MAX_TILT) * UNITS_DEG2RAD, sysid,
+                       fc.mode == FC_MODE_OFFBOARD, fc_p_rad(P_OFFB_MAX_TILT), sysid,
                        now_us);
 }
 
