@@ -68,6 +68,11 @@ static float fc_p(param_id_t id)
     return param_values[id];
 }
 
+bool fc_param_on(param_id_t id)
+{
+    return fc_p(id) >= 0.5f;
+}
+
 /* A parameter in degrees as radians (one copy of the multiplication's call). */
 static __attribute__((noinline)) float fc_p_rad(param_id_t id)
 {
@@ -503,7 +508,7 @@ static const fc_mix_limits_t *fc_mix_limits(void)
         m.idle = (int16_t)fc_q4(fc_p(P_ESC_IDLE));
         m.max = (int16_t)fc_q4(fc_p(P_ESC_MAX));
         m.limit = (int16_t)fc_q4(fc_p(P_ESC_LIMIT));
-        m.frame = (fc_p(P_FRAME) >= 0.5f) ? MIX_FRAME_PLUS : MIX_FRAME_X;
+        m.frame = fc_param_on(P_FRAME) ? MIX_FRAME_PLUS : MIX_FRAME_X;
     }
     return &m;
 }
@@ -680,7 +685,7 @@ static offb_watch_t fc_offb_watch(bool rc_ok)
     w.stick_band_us = fc_p(P_OFFB_STICK_BAND);
     w.setpoint_timeout_s = fc_p(P_OFFB_TIMEOUT);
     w.gcs_timeout_s = fc_p(P_OFFB_GCS_TIMEOUT);
-    w.keep_on_rc_loss = fc_p(P_OFFB_RC_LOSS) >= 0.5f;
+    w.keep_on_rc_loss = fc_param_on(P_OFFB_RC_LOSS);
     return w;
 }
 
@@ -1021,7 +1026,7 @@ fc_mode_result_t fc_set_mode(fc_mode_t mode, uint8_t sysid, uint32_t now_us)
             return FC_MODE_REFUSED_OWNED; /* one client at a time */
         }
         bool rc_ok = rc_sticks_fresh(&fc.rc, now_us, fc_rx_timeout_us());
-        if (fc.fs.phase != FS_IDLE || (!rc_ok && fc_p(P_OFFB_RC_LOSS) < 0.5f)) {
+        if (fc.fs.phase != FS_IDLE || (!rc_ok && !fc_param_on(P_OFFB_RC_LOSS))) {
             return FC_MODE_REFUSED_FAILSAFE; /* the receiver failsafe flies until landed */
         }
         if (fc.mode != FC_MODE_OFFBOARD) {

@@ -56,4 +56,8 @@ static inline __attribute__((always_inline)) bool fc_param_stale(param_cache_t *
     return param_cache_stale(c, hold);
 }
 
+/* A switch parameter (0 or 1) is on: its value >= 0.5 (fc.c; one copy of the float compare's
+ * call; the values are finite, param_check sees to it). */
+bool fc_param_on(param_id_t id);
+
 #endif

@@ -76,7 +76,7 @@ bool fc_imu_cut(uint32_t now_us)
     if (fc.imuh.level != IMUH_LOST && !fc.imu_blind) {
         return false;
     }
-    if (!fc.imu_blind && (fc_imu_data_fault() || param_values[P_IMU_LOST_ACT] >= 0.5f)) {
+    if (!fc.imu_blind && (fc_imu_data_fault() || fc_param_on(P_IMU_LOST_ACT))) {
         fc.imu_blind = true;
         fc.imu_blind_since_us = now_us;
         fc.imu_blind_thr = fc.sp.throttle - param_values[P_IMU_BLIND_DROP];

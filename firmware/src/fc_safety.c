@@ -1,9 +1,8 @@
 /* fc_safety.c - failsafes and guards of the flight core (see fc_safety.h, README "Failsafes"). */
-/* AVR: the Chaitin-Briggs register allocator gives this file smaller code (measured: ~30 B, no
- * cycles lost in the hover). */
-/* and without global CSE (measured: 20 B smaller, the hover unchanged) */
+/* AVR: without global CSE (measured: 20 B smaller, the hover unchanged). The Chaitin-Briggs
+ * register allocator was ~30 B smaller here once; since the configurations are copied by
+ * table the priority allocator is 8 B smaller. */
 #if defined(__AVR__)
-#pragma GCC optimize("ira-algorithm=CB")
 #pragma GCC optimize("no-gcse")
 #endif
 #include "fc_safety.h"
@@ -84,7 +83,7 @@ static void fcs_derive(void)
         return;
     }
     fcs_d.inv_tau = 1.0f / fcs_p(P_VZ_TAU);
-    fcs_d.inv_hover_tc = (fcs_p(P_HOVER_LEARN) >= 0.5f) ? 1.0f / fcs_p(P_HOVER_TC) : 0.0f;
+    fcs_d.inv_hover_tc = fc_param_on(P_HOVER_LEARN) ? 1.0f / fcs_p(P_HOVER_TC) : 0.0f;
     fcs_d.arm_hold_us = (uint32_t)(fcs_p(P_ARM_HOLD) * 1e6f);
 }
 
@@ -151,7 +150,7 @@ static __attribute__((noinline)) void fcs_armed(fc_t *f, const vert_config_t *vc
     crash_config_t cc;
     fcs_copy(&cc, fcs_crash_copies, FCS_ROWS(fcs_crash_copies));
     cc.angle *= UNITS_DEG2RAD;
-    bool check = fcs_p(P_CRASH_CHECK) >= 0.5f; /* CRASH_CHECK on */
+    bool check = fc_param_on(P_CRASH_CHECK); /* CRASH_CHECK on */
     crash_kind_t k = crash_update(&f->crash, check && !f->land.landed, f->sp.roll - f->att.roll,
                                   f->sp.pitch - f->att.pitch, f->att.cos_tilt, &cc, dt);
     if (k != CRASH_NONE && f->crash_kind == CRASH_NONE) {
