@@ -110,7 +110,8 @@ $(AVR_BUILD)/obj/crypto/sha256.o: AVR_CFLAGS += -O2 -fira-algorithm=CB
 $(AVR_BUILD)/obj/telemetry/%.o: AVR_CFLAGS += $(AVR_SIZE_FLAGS)
 $(AVR_BUILD)/obj/config/%.o: AVR_CFLAGS += $(AVR_SIZE_FLAGS)
 
-# The parameter names packed 6 bits a character for flash (config/param.c): made from the
+# The parameter names packed 6 bits a character, and the rows' literals shared, for flash
+# (config/param.c): made from the
 # compiler's own expansion of PARAM_LIST on the firmware's include path (a test build's
 # AVR_EXTRA_INC table is packed as its own).
 AVR_GEN := $(AVR_BUILD)/gen
@@ -118,7 +119,7 @@ AVR_PARAM_NAMES := $(AVR_GEN)/param_names_packed.h
 $(AVR_PARAM_NAMES): $(AVR_ROOT)/firmware/tools/param_names.py $(AVR_FLAGS_STAMP) \
 		$(wildcard $(AVR_SRC_DIR)/config/param_list.h $(patsubst -I%,%/config/param_list.h,$(AVR_EXTRA_INC)))
 	@mkdir -p $(dir $@)
-	printf '#include "config/param_list.h"\n#define PARAM_NAME_ROW(id, t, d, l, h, r) PARAM_NAME id\nPARAM_LIST(PARAM_NAME_ROW)\n' \
+	printf '#include "config/param_list.h"\n#define PARAM_NAME_ROW(id, t, d, l, h, r) PARAM_NAME id PARAM_LIT d PARAM_LIT l PARAM_LIT h\nPARAM_LIST(PARAM_NAME_ROW)\n' \
 	  | $(AVR_CC) -E -P -x c $(AVR_EXTRA_INC) -I$(AVR_SRC_DIR) - \
 	  | python3 $(AVR_ROOT)/firmware/tools/param_names.py $@.tmp && mv $@.tmp $@
 $(AVR_BUILD)/obj/config/param.o: $(AVR_PARAM_NAMES)

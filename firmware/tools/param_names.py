@@ -1,15 +1,19 @@
-"""The parameter names packed 6 bits a character, for the AVR image's flash (config/param.c).
+"""The parameter table's packed forms for the AVR image's flash (config/param.c).
 
-Reads the C preprocessor's expansion of PARAM_LIST (one "PARAM_NAME <id>" line per row, in
-table order: avr.mk runs the compiler on the same include path as the firmware, so a test
-build's table is packed as its own) and writes a header with:
+Reads the C preprocessor's expansion of PARAM_LIST ("PARAM_NAME <id> PARAM_LIT <default>
+PARAM_LIT <min> PARAM_LIT <max>" per row, in table order: avr.mk runs the compiler on the same
+include path as the firmware, so a test build's table is packed as its own) and writes a header
+with:
   PARAM_PACKED_NAMES   the names' bytes: character k of a name is bits 6k..6k+5 of its bytes
                        (least significant first), coded c - 47 ('0'..'_' -> 1..48), the rest 0;
                        a name takes ceil(6 * length / 8) bytes, so a 0 code, or the end of its
                        bytes, ends it;
   PARAM_PACKED_AT      each name's first byte, and one past the last, as its low byte;
   PARAM_PACKED_COUNT   the rows;
-  PARAM_PACKED_LEN_<id> each name's length (param.c checks them against the table's names).
+  PARAM_PACKED_LEN_<id> each name's length (param.c checks them against the table's names);
+  PARAM_LITS(X)        X(<literal>) for each distinct default/min/max literal, as its text: the
+                       compiler codes each (PARAM_CODE), as it did per row;
+  PARAM_LIT_IDX_<id>   the row's default, min and max as indexes into PARAM_LITS.
 Usage: python3 param_names.py OUT.h < expansion
 """
 
@@ -45,7 +49,7 @@ def unpack(data: bytes) -> str:
     return out
 
 
-def header(names: list[str]) -> str:
+def header(names: list[str], lits: list[tuple[str, str, str]]) -> str:
     data = bytearray()
     at = []
     for n in names:
@@ -68,16 +72,32 @@ def header(names: list[str]) -> str:
         lines.append("    " + ", ".join(str(a & 255) for a in at[i:i + 12]) + ", \\")
     lines.append("}")
     lines += [f"#define PARAM_PACKED_LEN_{n} {len(n)}" for n in names]
+    distinct: list[str] = []
+    for row in lits:
+        distinct += [t for t in row if t not in distinct]
+    if len(distinct) > 255:
+        raise SystemExit("param_names: more than 255 distinct literals")
+    lines.append(f"#define PARAM_LIT_COUNT {len(distinct)}")
+    lines.append("#define PARAM_LITS(X) \\")
+    lines += [f"    X({t}) \\" for t in distinct]
+    lines.append("")
+    for n, row in zip(names, lits, strict=True):
+        idx = ", ".join(str(distinct.index(t)) for t in row)
+        lines.append(f"#define PARAM_LIT_IDX_{n} {idx}")
     lines.append("#endif")
     return "\n".join(lines) + "\n"
 
 
 def main() -> None:
-    names = re.findall(r"\bPARAM_NAME\s+(\w+)", sys.stdin.read())
-    if not names:
+    text = sys.stdin.read()
+    rows = re.findall(r"\bPARAM_NAME\s+(\w+)\s+PARAM_LIT\s+(.*?)\s+PARAM_LIT\s+(.*?)"
+                      r"\s+PARAM_LIT\s+(.*?)\s*(?=\bPARAM_NAME\b|$)", text, re.S)
+    if not rows:
         raise SystemExit("param_names: no rows in the expansion")
+    names = [r[0] for r in rows]
+    lits = [tuple(" ".join(t.split()) for t in r[1:]) for r in rows]
     with open(sys.argv[1], "w") as f:
-        f.write(header(names))
+        f.write(header(names, lits))
 
 
 if __name__ == "__main__":

@@ -38,10 +38,28 @@ typedef struct {
 
 /* The row's last column arrives expanded (param.h): rule, in-flight low, in-flight high. */
 #define PARAM_KIND_OF(type, rule, flo, fhi) (uint8_t)((type) | ((rule) << 2))
+#if defined(__AVR__)
+/* AVR: a row keeps its kind and three indexes into one list of the table's distinct literals
+ * (firmware/tools/param_names.py, from this same PARAM_LIST; 70 for 318 values), each coded
+ * here as the rows were: 4 bytes a row and 2 a literal instead of 7 a row.
+ * tests/test_avr_image.py compares every default and bound the image decodes with the native
+ * build's. */
+#include "param_names_packed.h"
+typedef struct {
+    uint8_t kind, def, lo, hi; /* indexes into param_lits */
+} param_row_t;
+#define PARAM_LIT_CODE(x) PARAM_CODE(x),
+static const uint16_t param_lits[PARAM_LIT_COUNT] HAL_ROM = {PARAM_LITS(PARAM_LIT_CODE)};
+#undef PARAM_LIT_CODE
+#define PARAM_ROW_ENTRY(id, type, def, lo, hi, rule) {PARAM_KIND_OF(type, rule), PARAM_LIT_IDX_##id},
+static const param_row_t param_rows[PARAM_COUNT] HAL_ROM = {PARAM_LIST(PARAM_ROW_ENTRY)};
+#undef PARAM_ROW_ENTRY
+#else
 #define PARAM_DEF_ENTRY(id, type, def, lo, hi, rule) \
     {PARAM_KIND_OF(type, rule), PARAM_CODE(def), PARAM_CODE(lo), PARAM_CODE(hi)},
 static const param_def_t param_defs[PARAM_COUNT] HAL_ROM = {PARAM_LIST(PARAM_DEF_ENTRY)};
 #undef PARAM_DEF_ENTRY
+#endif
 
 /* Every literal has a code: exponent 7 (none found) anywhere divides by zero in this constant
  * initializer, which stops the build (the float comparisons rule out a negative array size). */
@@ -178,7 +196,28 @@ bool param_cache_stale(param_cache_t *c, bool hold)
 /* Out of line: inlined into its callers it cost 152 B. */
 static __attribute__((noinline)) void param_def(uint16_t id, param_def_t *out)
 {
+#if defined(__AVR__)
+    const uint8_t *row = &param_rows[id].kind;
+    out->kind = hal_rom_byte(row);
+    uint16_t *code = &out->def;
+    for (uint8_t k = 0; k < 3u; k++) {
+        /* def, lo, hi: the indexes after the kind; each code little-endian */
+        const uint8_t *c = (const uint8_t *)&param_lits[hal_rom_byte(row + 1 + k)];
+        code[k] = (uint16_t)(hal_rom_byte(c) | (uint16_t)hal_rom_byte(c + 1) << 8);
+    }
+#else
     hal_rom_read(out, &param_defs[id], sizeof(*out));
+#endif
+}
+
+/* Row id's kind byte alone (id < PARAM_COUNT). */
+static uint8_t param_kind_at(uint16_t id)
+{
+#if defined(__AVR__)
+    return hal_rom_byte(&param_rows[id].kind);
+#else
+    return param_defs[id].kind;
+#endif
 }
 
 static uint8_t param_rule_of(const param_def_t *d)
@@ -191,9 +230,7 @@ static param_range_t param_bounds_of(uint16_t id)
 {
     uint8_t k = 0;
     for (uint16_t i = 0; i < id; i++) {
-        param_def_t d;
-        param_def(i, &d);
-        k = (uint8_t)(k + (param_rule_of(&d) == PARAM_FL_RANGE));
+        k = (uint8_t)(k + ((param_kind_at(i) >> 2) == PARAM_FL_RANGE));
     }
     param_bounds_t b;
     hal_rom_read(&b, &param_bounds[k], sizeof(b));
@@ -304,8 +341,8 @@ static bool param_def_of(uint16_t id, param_def_t *d)
 /* The row's kind byte; an unknown id answers a float ground-only row. */
 static __attribute__((noinline)) uint8_t param_kind(uint16_t id)
 {
-    param_def_t d;
-    return param_def_of(id, &d) ? d.kind : PARAM_KIND_OF(PARAM_T_FLOAT, PARAM_FL_GROUND, 0, 0);
+    return (id < PARAM_COUNT) ? param_kind_at(id)
+                              : PARAM_KIND_OF(PARAM_T_FLOAT, PARAM_FL_GROUND, 0, 0);
 }
 
 uint8_t param_type(uint16_t id)
