@@ -5,29 +5,39 @@
 #include "fc_imu.h"
 #include "flight/units.h"
 #include "hal/hal.h"
+#include "hal/hal_rom.h"
 #include "sensors/compass.h"
 
 /* Direct addressing on the AVR: a pointer into the large fc_t costs an offset per field. */
 extern fc_t fc;
 
+/* Each state's period and on-time, ms (FC_LED_* order; steady on is answered before); the
+ * double flash is on for the first and third tenth of its second. */
+#define STATUS_LED_T(period, on) ((uint32_t)(period) | (uint32_t)(on) << 16)
+static const uint32_t status_led_times[5] HAL_ROM = {
+    STATUS_LED_T(100u, 50u), STATUS_LED_T(1000u, 500u), STATUS_LED_T(1u, 1u) /* unused */,
+    STATUS_LED_T(1000u, 100u), STATUS_LED_T(300u, 150u)};
+#undef STATUS_LED_T
+
 bool status_led_pattern(fc_led_state_t state, uint16_t ms)
 {
-    switch (state) {
-    case FC_LED_CALIBRATING:
-        return (ms % 100u) < 50u;
-    case FC_LED_READY:
-        return (ms % 1000u) < 500u;
-    case FC_LED_ARMED:
-        return true;
-    case FC_LED_LOW_BATTERY: {
-        uint32_t t = ms % 1000u;
-        return t < 100u || (t >= 200u && t < 300u);
+    if (state == FC_LED_ARMED) {
+        return true; /* steady, and the flight's state: no division */
     }
-    case FC_LED_FAULT:
-        return (ms % 300u) < 150u;
+    if ((unsigned)state > (unsigned)FC_LED_FAULT) {
+        return false;
     }
-    return false;
+    uint32_t t = hal_rom_u32(&status_led_times[state]);
+    uint16_t at = (uint16_t)(ms % (uint16_t)t);
+    if (state == FC_LED_LOW_BATTERY && at >= 200u) {
+        at = (uint16_t)(at - 200u); /* the second flash */
+    }
+    return at < (uint16_t)(t >> 16);
 }
+typedef char status_led_order_check[(FC_LED_CALIBRATING == 0 && FC_LED_READY == 1 &&
+                                     FC_LED_ARMED == 2 && FC_LED_LOW_BATTERY == 3 &&
+                                     FC_LED_FAULT == 4)
+                                        ? 1 : -1];
 
 void status_update(bool rc_ok)
 {
