@@ -88,7 +88,8 @@ static bool mpu_mag_step(mpu_t *m, uint32_t *wait_us)
         uint8_t asa[3];
         ok = mpu_read_regs(m, MPU_AK8963_ADDR, AK_ASAX, asa, 3);
         for (int i = 0; ok && i < 3; i++) {
-            m->mag_asa[i] = ((float)asa[i] - 128.0f) / 256.0f + 1.0f;
+            /* (asa - 128) / 256 + 1, exactly: every step of either form is exact */
+            m->mag_asa[i] = (float)(asa[i] + 128) * (1.0f / 256.0f);
         }
         ok = ok && mpu_write_reg(m, MPU_AK8963_ADDR, AK_CNTL1, AK_MODE_POWER_DOWN);
     } else if (stage == MPU_SETUP_MAG_MODE) {
