@@ -236,10 +236,11 @@ static void fc_calibration_step(uint32_t now_us)
         return;
     }
     float acc_mean[3];
+    float n = (float)fc.cal_n;
     for (int i = 0; i < 3; i++) {
-        fc.gyro_bias_q[i] = fxq_from_f_r(fc.cal_sum[i] / (float)fc.cal_n, FXQ_RATE_Q);
+        fc.gyro_bias_q[i] = fxq_from_f_r(fc.cal_sum[i] / n, FXQ_RATE_Q);
         fc.gyro_q[i] = gyro_raw_q[i] - fc.gyro_bias_q[i];
-        acc_mean[i] = fc.cal_acc_sum[i] / (float)fc.cal_n;
+        acc_mean[i] = fc.cal_acc_sum[i] / n;
     }
     fc.calibrating = false;
     if (fc.cal_level) {
@@ -621,19 +622,18 @@ static void fc_update_trim(void)
 }
 
 /* What the arming checks look at, the same for the sticks and for a ground-station command. */
-static arm_input_t fc_arm_input(uint32_t now_us, bool rc_ok)
+/* (filled in place: a returned struct was copied once more) */
+static void fc_arm_input(arm_input_t *in, uint32_t now_us, bool rc_ok)
 {
-    arm_input_t in;
-    in.throttle = fc_rc_us(RC_CH_THROTTLE);
-    in.yaw = fc_rc_us(RC_CH_YAW);
-    in.rc_ok = rc_ok;
-    in.calibrating = fc.calibrating || (fc_hooks && fc_hooks->busy());
-    in.sensor_ok = fc_imu_ok();
-    in.failsafe = fs_blocks_arming(&fc.fs, now_us);
-    in.battery_low = fc.bat.low || fc.bat.under_low;
-    in.landed = fc.land.landed || !ARM_IS_ARMED(&fc.arm);
-    in.hold_us = fc_safety_arm_hold_us();
-    return in;
+    in->throttle = fc_rc_us(RC_CH_THROTTLE);
+    in->yaw = fc_rc_us(RC_CH_YAW);
+    in->rc_ok = rc_ok;
+    in->calibrating = fc.calibrating || (fc_hooks && fc_hooks->busy());
+    in->sensor_ok = fc_imu_ok();
+    in->failsafe = fs_blocks_arming(&fc.fs, now_us);
+    in->battery_low = fc.bat.low || fc.bat.under_low;
+    in->landed = fc.land.landed || !ARM_IS_ARMED(&fc.arm);
+    in->hold_us = fc_safety_arm_hold_us();
 }
 
 static uint32_t fc_rx_timeout_us(void)
@@ -647,7 +647,8 @@ static uint32_t fc_rx_timeout_us(void)
 
 static void fc_update_arming(uint32_t now_us, bool rc_ok)
 {
-    arm_input_t in = fc_arm_input(now_us, rc_ok);
+    arm_input_t in;
+    fc_arm_input(&in, now_us, rc_ok);
     bool was_armed = ARM_IS_ARMED(&fc.arm);
     arm_event_t ev = arm_update(&fc.arm, &in, now_us);
     if (ev == ARM_EVT_REFUSED) {
@@ -672,21 +673,20 @@ static void fc_update_arming(uint32_t now_us, bool rc_ok)
     param_set_armed_lock(armed);
 }
 
-static offb_watch_t fc_offb_watch(bool rc_ok)
+/* (filled in place, as fc_arm_input) */
+static void fc_offb_watch(offb_watch_t *w, bool rc_ok)
 {
-    offb_watch_t w;
-    w.armed = ARM_IS_ARMED(&fc.arm);
-    w.rc_ok = rc_ok;
-    w.roll_us = fc_rc_us(RC_CH_ROLL); /* calibrated, like every stick reader */
-    w.pitch_us = fc_rc_us(RC_CH_PITCH);
-    w.yaw_us = fc_rc_us(RC_CH_YAW);
-    w.aux_seen = fc.rc.seen[RC_CH_AUX];
-    w.aux_us = fc.rc.width_us[RC_CH_AUX];
-    w.stick_band_us = fc_p(P_OFFB_STICK_BAND);
-    w.setpoint_timeout_s = fc_p(P_OFFB_TIMEOUT);
-    w.gcs_timeout_s = fc_p(P_OFFB_GCS_TIMEOUT);
-    w.keep_on_rc_loss = fc_param_on(P_OFFB_RC_LOSS);
-    return w;
+    w->armed = ARM_IS_ARMED(&fc.arm);
+    w->rc_ok = rc_ok;
+    w->roll_us = fc_rc_us(RC_CH_ROLL); /* calibrated, like every stick reader */
+    w->pitch_us = fc_rc_us(RC_CH_PITCH);
+    w->yaw_us = fc_rc_us(RC_CH_YAW);
+    w->aux_seen = fc.rc.seen[RC_CH_AUX];
+    w->aux_us = fc.rc.width_us[RC_CH_AUX];
+    w->stick_band_us = fc_p(P_OFFB_STICK_BAND);
+    w->setpoint_timeout_s = fc_p(P_OFFB_TIMEOUT);
+    w->gcs_timeout_s = fc_p(P_OFFB_GCS_TIMEOUT);
+    w->keep_on_rc_loss = fc_param_on(P_OFFB_RC_LOSS);
 }
 
 bool fc_tick_start(uint32_t now_us)
@@ -818,7 +818,8 @@ static __attribute__((noinline)) void fc_slow_work(void)
  * silent commanding station ends it too. */
 static __attribute__((noinline)) void fc_offboard_watch(bool rc_ok, uint32_t now_us)
 {
-    offb_watch_t w = fc_offb_watch(rc_ok);
+    offb_watch_t w;
+    fc_offb_watch(&w, rc_ok);
     offb_exit_t why = offb_check(&fc.offb, &w, now_us);
     if (why != OFFB_STAY) {
         if (why != OFFB_EXIT_DISARMED) {
@@ -972,7 +973,8 @@ static __attribute__((noinline)) void fc_command_sync(void)
 arm_result_t fc_arm_request(bool arm, float param2, uint32_t now_us)
 {
     fc_command_sync();
-    arm_input_t in = fc_arm_input(now_us, rc_sticks_fresh(&fc.rc, now_us, fc_rx_timeout_us()));
+    arm_input_t in;
+    fc_arm_input(&in, now_us, rc_sticks_fresh(&fc.rc, now_us, fc_rx_timeout_us()));
     bool was_armed = ARM_IS_ARMED(&fc.arm);
     arm_result_t r = arm_request(&fc.arm, arm, param2, &in, now_us);
     if (r == ARM_REFUSED_FLYING) {
