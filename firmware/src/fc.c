@@ -491,7 +491,8 @@ static inline __attribute__((always_inline)) bool fc_q_cached(fc_q_cache_t *c, f
 /* A pulse in us as 1/16 us (inputs are pulses and PID outputs, |v| < 4000 us). ldexpf scales by
  * the exponent alone, and truncation errs by less than 1/16 us: a multiplication, an addition
  * and a comparison less per value than rounding would cost. */
-static int32_t fc_q4(float us)
+/* (out of line: the mixer limits, the trims and the blind descent each had a copy) */
+static __attribute__((noinline)) int32_t fc_q4(float us)
 {
     return (int32_t)ldexpf(us, MIX_Q_SHIFT);
 }
