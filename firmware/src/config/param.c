@@ -1,4 +1,9 @@
 /* param.c - parameter table and validation (the EEPROM store is config/param_store.c). */
+/* AVR: config/ is built with AVR_SIZE_FLAGS (avr.mk); for this file the priority allocator is
+ * smaller than their Chaitin-Briggs one (measured: 18 B). */
+#if defined(__AVR__)
+#pragma GCC optimize("ira-algorithm=priority")
+#endif
 #include "config/param.h"
 
 #include <math.h>

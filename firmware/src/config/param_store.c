@@ -10,6 +10,12 @@
  * short leaves that copy invalid and the other one intact. Identical saves write nothing;
  * writes closer than PARAM_SAVE_MIN_GAP_US are refused (EEPROM endurance: 100,000 cycles).
  */
+/* AVR: config/ is built with AVR_SIZE_FLAGS (avr.mk); this file is smaller with global CSE and
+ * the loop-invariant motion back on (measured: 6 B). */
+#if defined(__AVR__)
+#pragma GCC optimize("gcse")
+#pragma GCC optimize("move-loop-invariants")
+#endif
 #include <string.h>
 
 #include "config/eeprom_map.h"
