@@ -466,8 +466,10 @@ static const fc_ctrl_coeffs_t *fc_ctrl_coeffs(void)
  * offboard setpoint; the sticks' are filled in by fc_stick_setpoint). False for NaN, infinity
  * or |v| >= lim: the controllers then hold. The unchanged case is decided inline (a compare of
  * the bits; the caches start as +0's), the conversion is a call. */
-static bool fc_q_convert(fc_q_cache_t *c, uint32_t b, float v, int q, float lim)
+static bool fc_q_convert(fc_q_cache_t *c, uint32_t b, int q, float lim)
 {
+    float v; /* the float of the bits (one argument less to set up at each of four calls) */
+    memcpy(&v, &b, sizeof(v));
     fc_sp_sticks = false;
     if (b == 0u) { /* +0 */
         c->bits = 0u;
@@ -485,7 +487,7 @@ static inline __attribute__((always_inline)) bool fc_q_cached(fc_q_cache_t *c, f
                                                               float lim)
 {
     uint32_t b = units_bits(v);
-    return (b == c->bits) ? !c->bad : fc_q_convert(c, b, v, q, lim);
+    return (b == c->bits) ? !c->bad : fc_q_convert(c, b, q, lim);
 }
 
 /* A pulse in us as 1/16 us (inputs are pulses and PID outputs, |v| < 4000 us). ldexpf scales by
@@ -529,7 +531,7 @@ static void fc_control(void)
                  fc_q_cached(&sp_q[2], fc.sp.yaw_rate, FXQ_RATE_Q, 64.0f);
     bool thr_ok = fc_q_cached(thr, fc.sp.throttle, MIX_Q_SHIFT, 4000.0f);
     int32_t rate_sp_q[3]; /* rad/s Q20 */
-    const int32_t ang[2] = {fc.att.roll_q, fc.att.pitch_q};
+    const int32_t *ang = &fc.att.roll_q; /* roll, pitch in a row (checked below) */
     for (int i = 0; i < 2; i++) {
         /* Q26 * Q9 / 2^16 = Q19 */
         rate_sp_q[i] = fxq_clamp(fxq_mul16(sp_q[i].q - ang[i], c->kp_angle) * 2, c->rate_max);
@@ -558,6 +560,9 @@ static void fc_control(void)
     }
     fc_output(thr_ok ? thr->q : (int32_t)FC_ESC_OFF_US * MIX_Q_ONE, u);
 }
+
+_Static_assert(offsetof(att_t, pitch_q) == offsetof(att_t, roll_q) + sizeof(int32_t),
+               "fc_control reads the attitude's roll and pitch in a row");
 
 /* Collective and the three axis commands (us Q4) -> mixer -> battery compensation -> pulses. */
 static void fc_output(int32_t throttle, const int32_t u[3])
