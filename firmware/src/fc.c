@@ -509,13 +509,19 @@ static const fc_mix_limits_t *fc_mix_limits(void)
 {
     static fc_mix_limits_t m;
     if (fc_param_stale_bit(FC_PC_MIX)) {
-        m.idle = (int16_t)fc_q4(fc_p(P_ESC_IDLE));
-        m.max = (int16_t)fc_q4(fc_p(P_ESC_MAX));
-        m.limit = (int16_t)fc_q4(fc_p(P_ESC_LIMIT));
+        static const uint8_t rows[3] HAL_ROM = {P_ESC_IDLE, P_ESC_MAX, P_ESC_LIMIT};
+        int16_t *q = &m.idle; /* idle, max, limit in a row (checked below) */
+        for (uint8_t i = 0; i < 3u; i++) {
+            q[i] = (int16_t)fc_q4(fc_p((param_id_t)hal_rom_byte(&rows[i])));
+        }
         m.frame = fc_param_on(P_FRAME) ? MIX_FRAME_PLUS : MIX_FRAME_X;
     }
     return &m;
 }
+
+_Static_assert(offsetof(fc_mix_limits_t, max) == sizeof(int16_t) &&
+                   offsetof(fc_mix_limits_t, limit) == 2 * sizeof(int16_t),
+               "fc_mix_limits fills idle, max, limit in a row");
 
 static void fc_output(int32_t throttle, const int32_t u[3]);
 
