@@ -2,6 +2,7 @@
  * the free-running 0.5 us timer (Timer5) and bounded delays. */
 #include <avr/interrupt.h>
 #include <avr/io.h>
+#include <avr/pgmspace.h>
 #include <avr/sleep.h>
 #include <avr/wdt.h>
 #include <util/atomic.h>
@@ -37,6 +38,42 @@ ISR(TIMER3_OVF_vect, ISR_NOBLOCK)
     hal_avr_adc_start();
 }
 
+/* The timers' initialisation as (register, value) writes, in this order: a table and one loop
+ * instead of a load and a store each. A 16-bit register is its high byte, then its low one
+ * (the order the hardware's TEMP register needs). */
+typedef struct {
+    uint16_t addr; /* data-space address */
+    uint8_t val;
+} timers_reg_t;
+#define TIMERS_W(reg, v) {_SFR_MEM_ADDR(reg), (uint8_t)(v)}
+#define TIMERS_W16(reg, v) TIMERS_W(reg##H, (v) >> 8), TIMERS_W(reg##L, (v) & 0xFFu)
+static const timers_reg_t timers_init_writes[] PROGMEM = {
+    /* Compare values first, in normal mode (WGM = 0), where OCRnx is written directly: in
+     * mode 14 it is double-buffered until the next BOTTOM, so the very first frame would run
+     * with OCR = 0 (a 0.5 us runt pulse). */
+    TIMERS_W(TCCR3A, 0), TIMERS_W(TCCR3B, 0), TIMERS_W(TCCR4A, 0), TIMERS_W(TCCR4B, 0),
+    TIMERS_W16(OCR3A, ESC_OCR(ESC_MIN_US)), TIMERS_W16(OCR3B, ESC_OCR(ESC_MIN_US)),
+    TIMERS_W16(OCR3C, ESC_OCR(ESC_MIN_US)), TIMERS_W16(OCR4A, ESC_OCR(ESC_MIN_US)),
+    TIMERS_W16(ICR3, FRAME_TOP), TIMERS_W16(ICR4, FRAME_TOP),
+    TIMERS_W16(TCNT3, 0u), TIMERS_W16(TCNT4, 0u),
+    /* Timer3: mode 14 (WGM33:0 = 1110), non-inverting on A/B/C; Timer4 the same on OC4A. */
+    TIMERS_W(TCCR3A, _BV(COM3A1) | _BV(COM3B1) | _BV(COM3C1) | _BV(WGM31)),
+    TIMERS_W(TCCR3B, _BV(WGM33) | _BV(WGM32)),
+    TIMERS_W(TCCR4A, _BV(COM4A1) | _BV(WGM41)),
+    TIMERS_W(TCCR4B, _BV(WGM43) | _BV(WGM42)),
+    TIMERS_W(TIFR3, 0xFF), TIMERS_W(TIMSK3, _BV(TOIE3)), TIMERS_W(TIMSK4, 0),
+    /* Timer5: normal mode, free running. */
+    TIMERS_W(TCCR5A, 0), TIMERS_W(TCCR5B, 0), TIMERS_W16(TCNT5, 0u), TIMERS_W(TIMSK5, 0),
+    /* Clocks on (the /8 prescaler is shared by timers 0,1,3,4,5 and is still halted): the
+     * mode bits written above and CS31 / CS41 / CS51. */
+    TIMERS_W(TCCR3B, _BV(WGM33) | _BV(WGM32) | _BV(CS31)),
+    TIMERS_W(TCCR4B, _BV(WGM43) | _BV(WGM42) | _BV(CS41)),
+    TIMERS_W(TCCR5B, _BV(CS51)),
+    TIMERS_W(GTCCR, 0), /* release: all three count from 0 on the same prescaler edge */
+};
+#undef TIMERS_W16
+#undef TIMERS_W
+
 void hal_avr_timers_init(void)
 {
     /* Halt the prescalers so Timer3 and Timer4 start in step (TSM + PSRSYNC). */
@@ -48,42 +85,10 @@ void hal_avr_timers_init(void)
     PORTH &= (uint8_t)~_BV(PH3);
     DDRH |= _BV(PH3);
 
-    /* Compare values first, in normal mode (WGM = 0), where OCRnx is written directly: in
-     * mode 14 it is double-buffered until the next BOTTOM, so the very first frame would run
-     * with OCR = 0 (a 0.5 us runt pulse). */
-    TCCR3A = 0;
-    TCCR3B = 0;
-    TCCR4A = 0;
-    TCCR4B = 0;
-    OCR3A = ESC_OCR(ESC_MIN_US);
-    OCR3B = ESC_OCR(ESC_MIN_US);
-    OCR3C = ESC_OCR(ESC_MIN_US);
-    OCR4A = ESC_OCR(ESC_MIN_US);
-    ICR3 = FRAME_TOP;
-    ICR4 = FRAME_TOP;
-    TCNT3 = 0;
-    TCNT4 = 0;
-
-    /* Timer3: mode 14 (WGM33:0 = 1110), non-inverting on A/B/C; Timer4 the same on OC4A. */
-    TCCR3A = _BV(COM3A1) | _BV(COM3B1) | _BV(COM3C1) | _BV(WGM31);
-    TCCR3B = _BV(WGM33) | _BV(WGM32);
-    TCCR4A = _BV(COM4A1) | _BV(WGM41);
-    TCCR4B = _BV(WGM43) | _BV(WGM42);
-    TIFR3 = 0xFF;
-    TIMSK3 = _BV(TOIE3);
-    TIMSK4 = 0;
-
-    /* Timer5: normal mode, free running. */
-    TCCR5A = 0;
-    TCCR5B = 0;
-    TCNT5 = 0;
-    TIMSK5 = 0;
-
-    /* Clocks on (the /8 prescaler is shared by timers 0,1,3,4,5 and is still halted). */
-    TCCR3B |= _BV(CS31);
-    TCCR4B |= _BV(CS41);
-    TCCR5B = _BV(CS51);
-    GTCCR = 0; /* release: all three count from 0 on the same prescaler edge */
+    for (uint8_t i = 0; i < sizeof(timers_init_writes) / sizeof(timers_init_writes[0]); i++) {
+        *(volatile uint8_t *)pgm_read_word(&timers_init_writes[i].addr) =
+            pgm_read_byte(&timers_init_writes[i].val);
+    }
 
     s_base_us = 0;
     s_frames = 0;
