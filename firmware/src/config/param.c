@@ -89,13 +89,14 @@ static float param_decode(uint16_t code)
 }
 
 #if defined(__AVR__)
-/* AVR: the names 6 bits a character (1.2 KB as text, 0.8 KB so), packed by the build
- * (firmware/tools/param_names.py, from this same PARAM_LIST): character k is bits 6k..6k+5 of
- * the name's bytes, coded c - 47 ('0'..'_'), and a 0 code or the end of the bytes ends it. The
- * header's name lengths are checked against the table's own names (a stale or foreign header
- * does not build); tests/test_avr_mavlink.py compares every name the image sends with the
- * native build's. Each name's end is kept as its low byte: the names are walked from the first
- * (a name is shorter than 256 bytes, so a smaller low byte is a carry). */
+/* AVR: the names front-coded, 6 bits a character (1.2 KB as text, 0.56 KB so), packed by the
+ * build (firmware/tools/param_names.py, from this same PARAM_LIST): the low 4 bits of a name's
+ * bytes say how many leading characters it shares with the row before it, then character j of
+ * the rest is bits 4 + 6j.. of the bytes, coded c - 47 ('0'..'_'), and a 0 code or the end of
+ * the bytes ends it. The header's name lengths are checked against the table's own names (a
+ * stale or foreign header does not build); tests/test_avr_mavlink.py compares every name the
+ * image sends with the native build's. Each name's end is kept as its low byte: the names are
+ * walked from the first (a name is shorter than 256 bytes, so a smaller low byte is a carry). */
 #include "param_names_packed.h"
 static const uint8_t param_names[] HAL_ROM = PARAM_PACKED_NAMES;
 static const uint8_t param_name_at[PARAM_COUNT + 1] HAL_ROM = PARAM_PACKED_AT; /* low bytes */
@@ -112,10 +113,24 @@ static uint16_t param_name_end(uint16_t at, uint16_t id)
     return (lo < (uint8_t)at) ? (uint16_t)(end + 256u) : end;
 }
 
-/* Character k of the name in [at, end), '\0' past its end. */
-static char param_name_char(uint16_t at, uint16_t end, uint8_t k)
+/* The first byte of row id's name, which ends at end. */
+static uint16_t param_name_start(uint16_t end, uint16_t id)
 {
-    uint8_t bit = (uint8_t)(k * 6u); /* k < 16, a name <= 12 bytes: all in a byte */
+    uint8_t lo = hal_rom_byte(&param_name_at[id]);
+    uint16_t at = (uint16_t)((end & 0xff00u) | lo);
+    return (lo > (uint8_t)end) ? (uint16_t)(at - 256u) : at;
+}
+
+/* The leading characters the name at at shares with the row before it. */
+static uint8_t param_name_shared(uint16_t at)
+{
+    return (uint8_t)(hal_rom_byte(&param_names[at]) & 15u);
+}
+
+/* Character j after the shared ones of the name in [at, end), '\0' past its end. */
+static char param_name_char(uint16_t at, uint16_t end, uint8_t j)
+{
+    uint8_t bit = (uint8_t)(4u + j * 6u); /* j < 16, a name <= 13 bytes: all in a byte */
     if ((uint8_t)(bit + 6u) > (uint8_t)((uint8_t)(end - at) * 8u)) {
         return '\0';
     }
@@ -153,9 +168,22 @@ static uint16_t param_name_end(uint16_t at, uint16_t id)
     return param_name_at[id + 1u];
 }
 
-static char param_name_char(uint16_t at, uint16_t end, uint8_t k)
+static uint16_t param_name_start(uint16_t end, uint16_t id)
 {
-    return (at + k < end) ? ((const char *)&param_names)[at + k] : '\0';
+    (void)end;
+    return param_name_at[id];
+}
+
+/* (whole names: nothing shared) */
+static uint8_t param_name_shared(uint16_t at)
+{
+    (void)at;
+    return 0u;
+}
+
+static char param_name_char(uint16_t at, uint16_t end, uint8_t j)
+{
+    return (at + j < end) ? ((const char *)&param_names)[at + j] : '\0';
 }
 #endif
 
@@ -293,20 +321,26 @@ param_result_t param_set(uint16_t id, float value)
 }
 
 /* Compares in flash, stopping at the first character that differs (most names differ in the
- * first one or two): a lookup by name costs little more than one pass over the table. */
+ * first one or two): a lookup by name costs little more than one pass over the table. m counts
+ * the leading characters the row before shares with name: a row that shares more with that row
+ * differs from name where it did, and is passed over unread. */
 int16_t param_find(const char *name)
 {
     uint16_t at = 0;
+    uint8_t m = 0;
     for (uint16_t i = 0; i < PARAM_COUNT; i++) {
         uint16_t end = param_name_end(at, i);
-        uint8_t k = 0;
-        for (;;) {
-            char c = param_name_char(at, end, k);
-            if (c != name[k]) {
-                break;
-            }
-            if (c == '\0' || ++k == PARAM_NAME_LEN) {
-                return (int16_t)i; /* both end here, or both are 16 characters long */
+        uint8_t k = param_name_shared(at);
+        if (k <= m) { /* the first k characters are name's: compare the rest */
+            m = k;
+            for (uint8_t j = 0;; j++) {
+                char c = param_name_char(at, end, j);
+                if (c != name[m]) {
+                    break;
+                }
+                if (c == '\0' || ++m == PARAM_NAME_LEN) {
+                    return (int16_t)i; /* both end here, or both are 16 characters long */
+                }
             }
         }
         at = end;
@@ -314,22 +348,35 @@ int16_t param_find(const char *name)
     return -1;
 }
 
+/* The row's own characters, then, walking back, those of the rows its prefix comes from (each
+ * character is read once). */
 void param_name(uint16_t id, char *out)
 {
     memset(out, 0, PARAM_NAME_LEN + 1);
-    if (id < PARAM_COUNT) {
-        uint16_t at = 0;
-        for (uint16_t i = 0; i < id; i++) {
-            at = param_name_end(at, i);
-        }
-        uint16_t end = param_name_end(at, id);
-        for (uint8_t i = 0; i < PARAM_NAME_LEN; i++) {
-            char c = param_name_char(at, end, i);
+    if (id >= PARAM_COUNT) {
+        return;
+    }
+    uint16_t at = 0;
+    for (uint16_t i = 0; i < id; i++) {
+        at = param_name_end(at, i);
+    }
+    uint16_t end = param_name_end(at, id);
+    uint8_t need = PARAM_NAME_LEN; /* out[0, need) not known yet: row r holds them too */
+    for (uint16_t r = id;; r--) {
+        uint8_t k = param_name_shared(at);
+        for (uint8_t p = k; p < need; p++) {
+            char c = param_name_char(at, end, (uint8_t)(p - k));
             if (c == '\0') {
-                break;
+                break; /* the name's end (the first row only: the others are long enough) */
             }
-            out[i] = c;
+            out[p] = c;
         }
+        need = (k < need) ? k : need;
+        if (need == 0u || r == 0u) {
+            break;
+        }
+        end = at;
+        at = param_name_start(end, (uint16_t)(r - 1u));
     }
 }
 
