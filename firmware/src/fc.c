@@ -9,6 +9,7 @@
 #include "fc.h"
 
 #include <math.h>
+#include <stddef.h>
 #include <string.h>
 
 #include "fc_imu.h"
@@ -19,6 +20,7 @@
 #include "flight/mixer.h"
 #include "flight/units.h"
 #include "hal/hal.h"
+#include "hal/hal_rom.h"
 #include "loop_stage.h"
 #include "rx/rc_map.h"
 #include "sensors/imu_scale.h"
@@ -43,6 +45,14 @@ enum {
     FC_RC_EDGE_BATCH = 16
 };
 
+_Static_assert(offsetof(fc_t, bat_phase) == offsetof(fc_t, acc_phase) + 1 &&
+                   offsetof(fc_t, safe_phase) == offsetof(fc_t, acc_phase) + 2 &&
+                   offsetof(fc_t, bat_dt_us) == offsetof(fc_t, acc_dt_us) + sizeof(uint32_t) &&
+                   offsetof(fc_t, safe_dt_us) == offsetof(fc_t, acc_dt_us) + 2 * sizeof(uint32_t),
+               "fc_tick_start walks the slow work's phases and periods in a row");
+_Static_assert(FC_BAT_EVERY == FC_ACC_EVERY && FC_SAFE_EVERY == FC_ACC_EVERY,
+               "the slow work shares one period");
+
 const fc_t *fc_state(void)
 {
     return &fc;
@@ -58,6 +68,17 @@ static float fc_p(param_id_t id)
     return param_values[id];
 }
 
+bool fc_param_on(param_id_t id)
+{
+    return fc_p(id) >= 0.5f;
+}
+
+/* A parameter in degrees as radians (one copy of the multiplication's call). */
+static __attribute__((noinline)) float fc_p_rad(param_id_t id)
+{
+    return fc_p(id) * UNITS_DEG2RAD;
+}
+
 void fc_calibration_start(uint32_t now_us)
 {
     fc.calibrating = true;
@@ -65,6 +86,20 @@ void fc_calibration_start(uint32_t now_us)
     fc.cal_n = 0;
     for (int i = 0; i < 3; i++) {
         fc.cal_sum[i] = fc.cal_acc_sum[i] = 0.0f;
+    }
+}
+
+/* Microseconds as seconds (a float conversion and multiplication: one copy of the calls). */
+static __attribute__((noinline)) float fc_us_s(uint32_t us)
+{
+    return (float)us * 1e-6f;
+}
+
+/* Every ESC the stop pulse. */
+static __attribute__((noinline)) void fc_esc_off(void)
+{
+    for (int i = 0; i < 4; i++) {
+        fc.esc_us[i] = (uint16_t)FC_ESC_OFF_US;
     }
 }
 
@@ -100,9 +135,7 @@ void fc_init(uint32_t now_us)
     fc_reset_controllers();
     fc.bat_gain = 1.0f;
     fc.bat_gain_q14 = BAT_GAIN_Q14_ONE;
-    for (int i = 0; i < 4; i++) {
-        fc.esc_us[i] = (uint16_t)FC_ESC_OFF_US;
-    }
+    fc_esc_off();
     hal_esc_write(fc.esc_us);
 
     fc.imu_status = mpu_init(&fc.mpu);
@@ -166,7 +199,7 @@ static float fc_cos_acc_tilt(void)
 {
     static float cosine;
     if (fc_param_stale_bit(FC_PC_ACC_TILT)) {
-        cosine = cosf(fc_p(P_ATT_ACC_TILT) * UNITS_DEG2RAD);
+        cosine = cosf(fc_p_rad(P_ATT_ACC_TILT));
     }
     return cosine;
 }
@@ -183,7 +216,7 @@ static void fc_calibration_step(uint32_t now_us)
     if (fc.cal_n == 0) {
         memcpy(fc.cal_first, gyro_raw, sizeof(fc.cal_first));
     }
-    float move = fc_p(P_GYRO_CAL_MOVE) * UNITS_DEG2RAD;
+    float move = fc_p_rad(P_GYRO_CAL_MOVE);
     for (int i = 0; i < 3; i++) {
         if (fabsf(gyro_raw[i] - fc.cal_first[i]) > move) {
             fc_event_push(FC_EVT_GYRO_CAL_RESTART, 0); /* board moved: the average is no bias */
@@ -198,15 +231,16 @@ static void fc_calibration_step(uint32_t now_us)
         fc.cal_acc_sum[i] += acc[i];
     }
     fc.cal_n++;
-    float elapsed = (float)(uint32_t)(now_us - fc.cal_start_us) * 1e-6f;
+    float elapsed = fc_us_s(now_us - fc.cal_start_us);
     if (elapsed < fc_p(P_GYRO_CAL_TIME)) {
         return;
     }
     float acc_mean[3];
+    float n = (float)fc.cal_n;
     for (int i = 0; i < 3; i++) {
-        fc.gyro_bias_q[i] = fxq_from_f_r(fc.cal_sum[i] / (float)fc.cal_n, FXQ_RATE_Q);
+        fc.gyro_bias_q[i] = fxq_from_f_r(fc.cal_sum[i] / n, FXQ_RATE_Q);
         fc.gyro_q[i] = gyro_raw_q[i] - fc.gyro_bias_q[i];
-        acc_mean[i] = fc.cal_acc_sum[i] / (float)fc.cal_n;
+        acc_mean[i] = fc.cal_acc_sum[i] / n;
     }
     fc.calibrating = false;
     if (fc.cal_level) {
@@ -282,8 +316,8 @@ static const fc_stick_scale_t *fc_stick_scale(void)
     if (fc_param_stale_bit(FC_PC_STICK_SCALE)) {
         float band = fc_p(P_RC_DEADBAND);
         float span_q4 = (500.0f - band) * (float)MIX_Q_ONE;
-        float max_angle = fc_p(P_ANGLE_MAX) * UNITS_DEG2RAD;
-        float max_yaw = fc_p(P_YAW_RATE_MAX) * UNITS_DEG2RAD;
+        float max_angle = fc_p_rad(P_ANGLE_MAX);
+        float max_yaw = fc_p_rad(P_YAW_RATE_MAX);
         k.band_q4 = (int16_t)fxq_from_f_r(band, MIX_Q_SHIFT);
         k.k_angle = fxq_from_f_r(max_angle / span_q4, FXQ_ANG_Q + 14);
         k.k_yaw = fxq_from_f_r(max_yaw / span_q4, FXQ_RATE_Q + 14);
@@ -303,6 +337,11 @@ typedef struct {
 } fc_q_cache_t;
 /* roll, pitch (Q26), yaw rate (Q20); throttle Q4; each starts as the cache of +0 */
 static fc_q_cache_t fc_sp_q[3], fc_thr_q;
+
+/* fc.sp's setpoints in a row (one clear in fc_tick_core) */
+_Static_assert(offsetof(fc_setpoint_t, pitch) == sizeof(float) &&
+                   offsetof(fc_setpoint_t, yaw_rate) == 2 * sizeof(float),
+               "FC_SP_CHECK: fc.sp starts with roll, pitch, yaw rate in a row");
 
 /* The caches hold the sticks' setpoint (fc_stick_setpoint filled them, nothing converted
  * another since): the sticks' floats are then the caches' bits, and no copy of them is kept. A
@@ -363,18 +402,23 @@ static void fc_stick_setpoint(void)
 }
 
 /* Rate gains per radian: the parameters are per degree (the thesis's units), the loop runs in
- * radians. */
-static pid_gains_t fc_rate_gains(int axis)
+ * radians. One loop over an axis's P, I and D rows (RATE_RP_* for roll and pitch, RATE_Y_* for
+ * yaw), proportional and derivative gains scaled. */
+static void fc_rate_gains(pid_gains_t *g, int axis, float scale)
 {
-    pid_gains_t g;
-    bool yaw = (axis == 2);
-    g.kp = fc_p(yaw ? P_RATE_Y_P : P_RATE_RP_P) * UNITS_RAD2DEG;
-    g.ki = fc_p(yaw ? P_RATE_Y_I : P_RATE_RP_I) * UNITS_RAD2DEG;
-    g.kd = fc_p(yaw ? P_RATE_Y_D : P_RATE_RP_D) * UNITS_RAD2DEG;
-    g.i_limit = fc_p(P_RATE_I_MAX);
-    g.out_limit = fc_p(P_RATE_OUT_MAX);
-    return g;
+    static const uint8_t rows[2][3] HAL_ROM = {{P_RATE_RP_P, P_RATE_RP_I, P_RATE_RP_D},
+                                               {P_RATE_Y_P, P_RATE_Y_I, P_RATE_Y_D}};
+    float *k = &g->kp;
+    for (uint8_t j = 0; j < 3u; j++) {
+        float v = fc_p((param_id_t)hal_rom_byte(&rows[axis == 2][j])) * UNITS_RAD2DEG;
+        k[j] = (j == 1u) ? v : v * scale;
+    }
+    g->i_limit = fc_p(P_RATE_I_MAX);
+    g->out_limit = fc_p(P_RATE_OUT_MAX);
 }
+_Static_assert(offsetof(pid_gains_t, ki) == offsetof(pid_gains_t, kp) + sizeof(float) &&
+                   offsetof(pid_gains_t, kd) == offsetof(pid_gains_t, kp) + 2 * sizeof(float),
+               "kp, ki, kd in a row");
 
 static float fc_clampf(float v, float lo, float hi)
 {
@@ -407,13 +451,12 @@ static const fc_ctrl_coeffs_t *fc_ctrl_coeffs(void)
         float dt = (float)fc.ctrl_frames * ((float)HAL_TICK_US * 1e-6f);
         float scale = fc_gain_scale(dt);
         for (int i = 0; i < 3; i++) {
-            pid_gains_t g = fc_rate_gains(i);
-            g.kp *= scale;
-            g.kd *= scale;
+            pid_gains_t g;
+            fc_rate_gains(&g, i, scale);
             pid_coeffs(&c.rate[i], &g, dt, fc_p(P_RATE_D_LPF));
         }
         c.kp_angle = fxq_coef(fc_p(P_ANGLE_P) * scale, 9);
-        c.rate_max = fxq_from_f_r(fc_p(P_ANGLE_RATE_MAX) * UNITS_DEG2RAD, FXQ_RATE_Q);
+        c.rate_max = fxq_from_f_r(fc_p_rad(P_ANGLE_RATE_MAX), FXQ_RATE_Q);
         frames_done = fc.ctrl_frames;
     }
     return &c;
@@ -423,8 +466,10 @@ static const fc_ctrl_coeffs_t *fc_ctrl_coeffs(void)
  * offboard setpoint; the sticks' are filled in by fc_stick_setpoint). False for NaN, infinity
  * or |v| >= lim: the controllers then hold. The unchanged case is decided inline (a compare of
  * the bits; the caches start as +0's), the conversion is a call. */
-static bool fc_q_convert(fc_q_cache_t *c, uint32_t b, float v, int q, float lim)
+static bool fc_q_convert(fc_q_cache_t *c, uint32_t b, int q, float lim)
 {
+    float v; /* the float of the bits (one argument less to set up at each of four calls) */
+    memcpy(&v, &b, sizeof(v));
     fc_sp_sticks = false;
     if (b == 0u) { /* +0 */
         c->bits = 0u;
@@ -442,13 +487,14 @@ static inline __attribute__((always_inline)) bool fc_q_cached(fc_q_cache_t *c, f
                                                               float lim)
 {
     uint32_t b = units_bits(v);
-    return (b == c->bits) ? !c->bad : fc_q_convert(c, b, v, q, lim);
+    return (b == c->bits) ? !c->bad : fc_q_convert(c, b, q, lim);
 }
 
 /* A pulse in us as 1/16 us (inputs are pulses and PID outputs, |v| < 4000 us). ldexpf scales by
  * the exponent alone, and truncation errs by less than 1/16 us: a multiplication, an addition
  * and a comparison less per value than rounding would cost. */
-static int32_t fc_q4(float us)
+/* (out of line: the mixer limits, the trims and the blind descent each had a copy) */
+static __attribute__((noinline)) int32_t fc_q4(float us)
 {
     return (int32_t)ldexpf(us, MIX_Q_SHIFT);
 }
@@ -463,13 +509,19 @@ static const fc_mix_limits_t *fc_mix_limits(void)
 {
     static fc_mix_limits_t m;
     if (fc_param_stale_bit(FC_PC_MIX)) {
-        m.idle = (int16_t)fc_q4(fc_p(P_ESC_IDLE));
-        m.max = (int16_t)fc_q4(fc_p(P_ESC_MAX));
-        m.limit = (int16_t)fc_q4(fc_p(P_ESC_LIMIT));
-        m.frame = (fc_p(P_FRAME) >= 0.5f) ? MIX_FRAME_PLUS : MIX_FRAME_X;
+        static const uint8_t rows[3] HAL_ROM = {P_ESC_IDLE, P_ESC_MAX, P_ESC_LIMIT};
+        int16_t *q = &m.idle; /* idle, max, limit in a row (checked below) */
+        for (uint8_t i = 0; i < 3u; i++) {
+            q[i] = (int16_t)fc_q4(fc_p((param_id_t)hal_rom_byte(&rows[i])));
+        }
+        m.frame = fc_param_on(P_FRAME) ? MIX_FRAME_PLUS : MIX_FRAME_X;
     }
     return &m;
 }
+
+_Static_assert(offsetof(fc_mix_limits_t, max) == sizeof(int16_t) &&
+                   offsetof(fc_mix_limits_t, limit) == 2 * sizeof(int16_t),
+               "fc_mix_limits fills idle, max, limit in a row");
 
 static void fc_output(int32_t throttle, const int32_t u[3]);
 
@@ -485,7 +537,7 @@ static void fc_control(void)
                  fc_q_cached(&sp_q[2], fc.sp.yaw_rate, FXQ_RATE_Q, 64.0f);
     bool thr_ok = fc_q_cached(thr, fc.sp.throttle, MIX_Q_SHIFT, 4000.0f);
     int32_t rate_sp_q[3]; /* rad/s Q20 */
-    const int32_t ang[2] = {fc.att.roll_q, fc.att.pitch_q};
+    const int32_t *ang = &fc.att.roll_q; /* roll, pitch in a row (checked below) */
     for (int i = 0; i < 2; i++) {
         /* Q26 * Q9 / 2^16 = Q19 */
         rate_sp_q[i] = fxq_clamp(fxq_mul16(sp_q[i].q - ang[i], c->kp_angle) * 2, c->rate_max);
@@ -514,6 +566,9 @@ static void fc_control(void)
     }
     fc_output(thr_ok ? thr->q : (int32_t)FC_ESC_OFF_US * MIX_Q_ONE, u);
 }
+
+_Static_assert(offsetof(att_t, pitch_q) == offsetof(att_t, roll_q) + sizeof(int32_t),
+               "fc_control reads the attitude's roll and pitch in a row");
 
 /* Collective and the three axis commands (us Q4) -> mixer -> battery compensation -> pulses. */
 static void fc_output(int32_t throttle, const int32_t u[3])
@@ -554,7 +609,7 @@ static void fc_on_armed(void)
 /* The battery reading (1 Hz filter), its states and the compensation gain (fc_safety.c). */
 static void fc_update_battery(void)
 {
-    fc_safety_battery(&fc, (float)fc.bat_dt_us * 1e-6f);
+    fc_safety_battery(&fc, fc_us_s(fc.bat_dt_us));
     fc.bat_gain_q14 = bat_comp_gain_q14(fc.bat_gain);
     fc.bat_phase = 0;
     fc.bat_dt_us = 0;
@@ -579,19 +634,18 @@ static void fc_update_trim(void)
 }
 
 /* What the arming checks look at, the same for the sticks and for a ground-station command. */
-static arm_input_t fc_arm_input(uint32_t now_us, bool rc_ok)
+/* (filled in place: a returned struct was copied once more) */
+static void fc_arm_input(arm_input_t *in, uint32_t now_us, bool rc_ok)
 {
-    arm_input_t in;
-    in.throttle = fc_rc_us(RC_CH_THROTTLE);
-    in.yaw = fc_rc_us(RC_CH_YAW);
-    in.rc_ok = rc_ok;
-    in.calibrating = fc.calibrating || (fc_hooks && fc_hooks->busy());
-    in.sensor_ok = fc_imu_ok();
-    in.failsafe = fs_blocks_arming(&fc.fs, now_us);
-    in.battery_low = fc.bat.low || fc.bat.under_low;
-    in.landed = fc.land.landed || !ARM_IS_ARMED(&fc.arm);
-    in.hold_us = fc_safety_arm_hold_us();
-    return in;
+    in->throttle = fc_rc_us(RC_CH_THROTTLE);
+    in->yaw = fc_rc_us(RC_CH_YAW);
+    in->rc_ok = rc_ok;
+    in->calibrating = fc.calibrating || (fc_hooks && fc_hooks->busy());
+    in->sensor_ok = fc_imu_ok();
+    in->failsafe = fs_blocks_arming(&fc.fs, now_us);
+    in->battery_low = fc.bat.low || fc.bat.under_low;
+    in->landed = fc.land.landed || !ARM_IS_ARMED(&fc.arm);
+    in->hold_us = fc_safety_arm_hold_us();
 }
 
 static uint32_t fc_rx_timeout_us(void)
@@ -605,7 +659,8 @@ static uint32_t fc_rx_timeout_us(void)
 
 static void fc_update_arming(uint32_t now_us, bool rc_ok)
 {
-    arm_input_t in = fc_arm_input(now_us, rc_ok);
+    arm_input_t in;
+    fc_arm_input(&in, now_us, rc_ok);
     bool was_armed = ARM_IS_ARMED(&fc.arm);
     arm_event_t ev = arm_update(&fc.arm, &in, now_us);
     if (ev == ARM_EVT_REFUSED) {
@@ -630,21 +685,20 @@ static void fc_update_arming(uint32_t now_us, bool rc_ok)
     param_set_armed_lock(armed);
 }
 
-static offb_watch_t fc_offb_watch(bool rc_ok)
+/* (filled in place, as fc_arm_input) */
+static void fc_offb_watch(offb_watch_t *w, bool rc_ok)
 {
-    offb_watch_t w;
-    w.armed = ARM_IS_ARMED(&fc.arm);
-    w.rc_ok = rc_ok;
-    w.roll_us = fc_rc_us(RC_CH_ROLL); /* calibrated, like every stick reader */
-    w.pitch_us = fc_rc_us(RC_CH_PITCH);
-    w.yaw_us = fc_rc_us(RC_CH_YAW);
-    w.aux_seen = fc.rc.seen[RC_CH_AUX];
-    w.aux_us = fc.rc.width_us[RC_CH_AUX];
-    w.stick_band_us = fc_p(P_OFFB_STICK_BAND);
-    w.setpoint_timeout_s = fc_p(P_OFFB_TIMEOUT);
-    w.gcs_timeout_s = fc_p(P_OFFB_GCS_TIMEOUT);
-    w.keep_on_rc_loss = fc_p(P_OFFB_RC_LOSS) >= 0.5f;
-    return w;
+    w->armed = ARM_IS_ARMED(&fc.arm);
+    w->rc_ok = rc_ok;
+    w->roll_us = fc_rc_us(RC_CH_ROLL); /* calibrated, like every stick reader */
+    w->pitch_us = fc_rc_us(RC_CH_PITCH);
+    w->yaw_us = fc_rc_us(RC_CH_YAW);
+    w->aux_seen = fc.rc.seen[RC_CH_AUX];
+    w->aux_us = fc.rc.width_us[RC_CH_AUX];
+    w->stick_band_us = fc_p(P_OFFB_STICK_BAND);
+    w->setpoint_timeout_s = fc_p(P_OFFB_TIMEOUT);
+    w->gcs_timeout_s = fc_p(P_OFFB_GCS_TIMEOUT);
+    w->keep_on_rc_loss = fc_param_on(P_OFFB_RC_LOSS);
 }
 
 bool fc_tick_start(uint32_t now_us)
@@ -685,25 +739,30 @@ bool fc_tick_start(uint32_t now_us)
         fc.mag_phase = 0; /* byte counters: no 32-bit modulo in the loop */
     }
     bool slot_taken = fc.mag_phase == 0 && fc.mpu.mag_present;
-    fc.acc_dt_us += fc.dt_us;
-    fc.bat_dt_us += fc.dt_us;
-    fc.safe_dt_us += fc.dt_us;
-    bool acc_due = ++fc.acc_phase >= FC_ACC_EVERY && !slot_taken;
-    slot_taken = slot_taken || acc_due;
-    bool bat_due = ++fc.bat_phase >= FC_BAT_EVERY && !slot_taken;
-    slot_taken = slot_taken || bat_due;
-    bool safe_due = ++fc.safe_phase >= FC_SAFE_EVERY && !slot_taken;
+    /* the accelerometer correction, the battery, the safety checks in turn (one loop: their
+     * phases and periods are in a row in fc_t, and they share one period) */
+    uint8_t *phase = &fc.acc_phase;
+    uint32_t *dt = &fc.acc_dt_us;
+    uint8_t due = 0;
+    for (uint8_t k = 0, bit = 1u; k < 3u; k++, bit = (uint8_t)(bit << 1)) {
+        dt[k] += fc.dt_us;
+        if (++phase[k] >= FC_ACC_EVERY && !slot_taken) {
+            due |= bit;
+            slot_taken = true;
+        }
+    }
+    bool acc_due = due & 1u, bat_due = due & 2u, safe_due = due & 4u;
     /* A calibration's step takes a tick none of those use. The heading fusion (~2,500 AVR
      * cycles) runs with the accelerometer correction, while the IMU sample is on the bus: that
      * tick holds the streams and the correction leaves room in the transfer (on the free tick
      * the heading met the streams; the battery's float filter alone outlasts the transfer). */
-    bool free_tick = fc.mag_phase != 0 && !slot_taken && !safe_due;
+    bool free_tick = fc.mag_phase != 0 && !slot_taken; /* (taken includes the safety step) */
 
     fc.sched.acc_due = acc_due;
     fc.sched.bat_due = bat_due;
     fc.sched.safe_due = safe_due;
     fc.sched.free_tick = free_tick;
-    return acc_due || bat_due || safe_due;
+    return due != 0u;
 }
 
 /* The receiver's edges since the last tick. Out of line, as are the slow work and the offboard
@@ -742,7 +801,7 @@ static __attribute__((noinline)) void fc_slow_work(void)
     if (fc.sched.safe_due) {
         FC_STAGE(SLOW);
         att_float_trig(&fc.att); /* cos_tilt and the rates for the checks */
-        fc_safety_step(&fc, (float)fc.safe_dt_us * 1e-6f);
+        fc_safety_step(&fc, fc_us_s(fc.safe_dt_us));
         fc.safe_phase = 0;
         fc.safe_dt_us = 0;
     }
@@ -771,7 +830,8 @@ static __attribute__((noinline)) void fc_slow_work(void)
  * silent commanding station ends it too. */
 static __attribute__((noinline)) void fc_offboard_watch(bool rc_ok, uint32_t now_us)
 {
-    offb_watch_t w = fc_offb_watch(rc_ok);
+    offb_watch_t w;
+    fc_offb_watch(&w, rc_ok);
     offb_exit_t why = offb_check(&fc.offb, &w, now_us);
     if (why != OFFB_STAY) {
         if (why != OFFB_EXIT_DISARMED) {
@@ -844,14 +904,14 @@ void fc_tick_core(uint32_t now_us)
         if (fc.fs.cause == FS_CAUSE_BATTERY && rc_ok && !offboard) {
             fc_stick_setpoint();
         } else {
-            fc.sp.roll = fc.sp.pitch = fc.sp.yaw_rate = 0.0f;
+            memset(&fc.sp, 0, 3 * sizeof(float)); /* roll, pitch, yaw rate: +0 (FC_SP_CHECK) */
         }
         if (fs_owns_throttle(&fc.fs)) {
             fc.sp.throttle = fc.fs.throttle_us;
         }
     } else if (offboard) {
         (void)offb_setpoint(&fc.offb, fc.att.yaw, fc_p(P_ANGLE_P),
-                            fc_p(P_YAW_RATE_MAX) * UNITS_DEG2RAD, &fc.sp.roll, &fc.sp.pitch,
+                            fc_p_rad(P_YAW_RATE_MAX), &fc.sp.roll, &fc.sp.pitch,
                             &fc.sp.yaw_rate, &fc.sp.throttle);
         fc.sp.throttle = fc_clampf(fc.sp.throttle, FC_ESC_OFF_US, fc_p(P_THR_MAX));
     } else if (rc_ok) {
@@ -862,7 +922,10 @@ void fc_tick_core(uint32_t now_us)
      * missed read holds the pulses instead of feeding the PID a stale gyro. */
     if (ARM_IS_ARMED(&fc.arm) && fc.imu_blind) {
         /* No attitude at all: hold the integrators' trims and sink (fc_imu.c). */
-        int32_t trim_q[3] = {fc.trim_q4[0], fc.trim_q4[1], fc.trim_q4[2]};
+        int32_t trim_q[3];
+        for (uint8_t i = 0; i < 3u; i++) {
+            trim_q[i] = fc.trim_q4[i];
+        }
         fc_output(fc_q4(fc.imu_blind_thr), trim_q);
     } else if (ARM_IS_ARMED(&fc.arm)) {
         if (fc.imu_fresh) {
@@ -878,9 +941,7 @@ void fc_tick_core(uint32_t now_us)
         fc_imu_disarmed(now_us);
         fc.ctrl_held_frames = 0;
         /* Whatever arrived, a disarmed vehicle gets the stop pulse. */
-        for (int i = 0; i < 4; i++) {
-            fc.esc_us[i] = (uint16_t)FC_ESC_OFF_US;
-        }
+        fc_esc_off();
         /* The one exception, behind its own guards: a motor test or ESC calibration that a
          * ground station started and confirmed (flight/motor_test.h). */
         if (fc_hooks) {
@@ -924,7 +985,8 @@ static __attribute__((noinline)) void fc_command_sync(void)
 arm_result_t fc_arm_request(bool arm, float param2, uint32_t now_us)
 {
     fc_command_sync();
-    arm_input_t in = fc_arm_input(now_us, rc_sticks_fresh(&fc.rc, now_us, fc_rx_timeout_us()));
+    arm_input_t in;
+    fc_arm_input(&in, now_us, rc_sticks_fresh(&fc.rc, now_us, fc_rx_timeout_us()));
     bool was_armed = ARM_IS_ARMED(&fc.arm);
     arm_result_t r = arm_request(&fc.arm, arm, param2, &in, now_us);
     if (r == ARM_REFUSED_FLYING) {
@@ -978,7 +1040,7 @@ fc_mode_result_t fc_set_mode(fc_mode_t mode, uint8_t sysid, uint32_t now_us)
             return FC_MODE_REFUSED_OWNED; /* one client at a time */
         }
         bool rc_ok = rc_sticks_fresh(&fc.rc, now_us, fc_rx_timeout_us());
-        if (fc.fs.phase != FS_IDLE || (!rc_ok && fc_p(P_OFFB_RC_LOSS) < 0.5f)) {
+        if (fc.fs.phase != FS_IDLE || (!rc_ok && !fc_param_on(P_OFFB_RC_LOSS))) {
             return FC_MODE_REFUSED_FAILSAFE; /* the receiver failsafe flies until landed */
         }
         if (fc.mode != FC_MODE_OFFBOARD) {
@@ -994,7 +1056,7 @@ offb_result_t fc_offboard_setpoint(const float q[4], const float rates[3], float
                                    uint8_t type_mask, uint8_t sysid, uint32_t now_us)
 {
     return offb_accept(&fc.offb, q, rates, thrust, type_mask, ARM_IS_ARMED(&fc.arm),
-                       fc.mode == FC_MODE_OFFBOARD, fc_p(P_OFFB_MAX_TILT) * UNITS_DEG2RAD, sysid,
+                       fc.mode == FC_MODE_OFFBOARD, fc_p_rad(P_OFFB_MAX_TILT), sysid,
                        now_us);
 }
 

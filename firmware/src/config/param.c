@@ -1,4 +1,9 @@
 /* param.c - parameter table and validation (the EEPROM store is config/param_store.c). */
+/* AVR: config/ is built with AVR_SIZE_FLAGS (avr.mk); for this file the priority allocator is
+ * smaller than their Chaitin-Briggs one (measured: 18 B). */
+#if defined(__AVR__)
+#pragma GCC optimize("ira-algorithm=priority")
+#endif
 #include "config/param.h"
 
 #include <math.h>
@@ -38,10 +43,28 @@ typedef struct {
 
 /* The row's last column arrives expanded (param.h): rule, in-flight low, in-flight high. */
 #define PARAM_KIND_OF(type, rule, flo, fhi) (uint8_t)((type) | ((rule) << 2))
+#if defined(__AVR__)
+/* AVR: a row keeps its kind and three indexes into one list of the table's distinct literals
+ * (firmware/tools/param_names.py, from this same PARAM_LIST; 70 for 318 values), each coded
+ * here as the rows were: 4 bytes a row and 2 a literal instead of 7 a row.
+ * tests/test_avr_image.py compares every default and bound the image decodes with the native
+ * build's. */
+#include "param_names_packed.h"
+typedef struct {
+    uint8_t kind, def, lo, hi; /* indexes into param_lits */
+} param_row_t;
+#define PARAM_LIT_CODE(x) PARAM_CODE(x),
+static const uint16_t param_lits[PARAM_LIT_COUNT] HAL_ROM = {PARAM_LITS(PARAM_LIT_CODE)};
+#undef PARAM_LIT_CODE
+#define PARAM_ROW_ENTRY(id, type, def, lo, hi, rule) {PARAM_KIND_OF(type, rule), PARAM_LIT_IDX_##id},
+static const param_row_t param_rows[PARAM_COUNT] HAL_ROM = {PARAM_LIST(PARAM_ROW_ENTRY)};
+#undef PARAM_ROW_ENTRY
+#else
 #define PARAM_DEF_ENTRY(id, type, def, lo, hi, rule) \
     {PARAM_KIND_OF(type, rule), PARAM_CODE(def), PARAM_CODE(lo), PARAM_CODE(hi)},
 static const param_def_t param_defs[PARAM_COUNT] HAL_ROM = {PARAM_LIST(PARAM_DEF_ENTRY)};
 #undef PARAM_DEF_ENTRY
+#endif
 
 /* Every literal has a code: exponent 7 (none found) anywhere divides by zero in this constant
  * initializer, which stops the build (the float comparisons rule out a negative array size). */
@@ -65,6 +88,61 @@ static float param_decode(uint16_t code)
     return v;
 }
 
+#if defined(__AVR__)
+/* AVR: the names front-coded, 6 bits a character (1.2 KB as text, 0.56 KB so), packed by the
+ * build (firmware/tools/param_names.py, from this same PARAM_LIST): the low 4 bits of a name's
+ * bytes say how many leading characters it shares with the row before it, then character j of
+ * the rest is bits 4 + 6j.. of the bytes, coded c - 47 ('0'..'_'), and a 0 code or the end of
+ * the bytes ends it. The header's name lengths are checked against the table's own names (a
+ * stale or foreign header does not build); tests/test_avr_mavlink.py compares every name the
+ * image sends with the native build's. Each name's end is kept as its low byte: the names are
+ * walked from the first (a name is shorter than 256 bytes, so a smaller low byte is a carry). */
+#include "param_names_packed.h"
+static const uint8_t param_names[] HAL_ROM = PARAM_PACKED_NAMES;
+static const uint8_t param_name_at[PARAM_COUNT + 1] HAL_ROM = PARAM_PACKED_AT; /* low bytes */
+#define PARAM_PACKED_OK(id, type, def, lo, hi, rule) &&PARAM_PACKED_LEN_##id == sizeof(#id) - 1u
+typedef char param_packed_check[(PARAM_PACKED_COUNT == PARAM_COUNT PARAM_LIST(PARAM_PACKED_OK))
+                                    ? 1 : -1];
+#undef PARAM_PACKED_OK
+
+/* One past the last byte of row id's name, which starts at at. */
+static uint16_t param_name_end(uint16_t at, uint16_t id)
+{
+    uint8_t lo = hal_rom_byte(&param_name_at[id + 1u]);
+    uint16_t end = (uint16_t)((at & 0xff00u) | lo);
+    return (lo < (uint8_t)at) ? (uint16_t)(end + 256u) : end;
+}
+
+/* The first byte of row id's name, which ends at end. */
+static uint16_t param_name_start(uint16_t end, uint16_t id)
+{
+    uint8_t lo = hal_rom_byte(&param_name_at[id]);
+    uint16_t at = (uint16_t)((end & 0xff00u) | lo);
+    return (lo > (uint8_t)end) ? (uint16_t)(at - 256u) : at;
+}
+
+/* The leading characters the name at at shares with the row before it. */
+static uint8_t param_name_shared(uint16_t at)
+{
+    return (uint8_t)(hal_rom_byte(&param_names[at]) & 15u);
+}
+
+/* Character j after the shared ones of the name in [at, end), '\0' past its end. */
+static char param_name_char(uint16_t at, uint16_t end, uint8_t j)
+{
+    uint8_t bit = (uint8_t)(4u + j * 6u); /* j < 16, a name <= 13 bytes: all in a byte */
+    if ((uint8_t)(bit + 6u) > (uint8_t)((uint8_t)(end - at) * 8u)) {
+        return '\0';
+    }
+    const uint8_t *p = &param_names[at + (bit >> 3)];
+    uint16_t w = hal_rom_byte(p);
+    if ((bit & 7u) > 2u) {
+        w |= (uint16_t)((uint16_t)hal_rom_byte(p + 1) << 8);
+    }
+    uint8_t c = (uint8_t)((uint8_t)(w >> (bit & 7u)) & 63u);
+    return (c != 0u) ? (char)(c + 47u) : '\0';
+}
+#else
 /* Every name with exactly its own length: the member offsets are the names' addresses. */
 typedef struct {
 #define PARAM_NAME_MEMBER(id, type, def, lo, hi, rule) char n_##id[sizeof(#id)];
@@ -73,16 +151,41 @@ typedef struct {
 } param_names_t;
 typedef char param_name_len_check[sizeof(param_names_t) < 65535u ? 1 : -1];
 
-static const param_names_t param_names HAL_ROM = {
+static const param_names_t param_names = {
 #define PARAM_NAME_INIT(id, type, def, lo, hi, rule) #id,
     PARAM_LIST(PARAM_NAME_INIT)
 #undef PARAM_NAME_INIT
 };
-static const uint16_t param_name_at[PARAM_COUNT] HAL_ROM = {
+static const uint16_t param_name_at[PARAM_COUNT + 1] = {
 #define PARAM_NAME_OFS(id, type, def, lo, hi, rule) (uint16_t)offsetof(param_names_t, n_##id),
     PARAM_LIST(PARAM_NAME_OFS)
 #undef PARAM_NAME_OFS
-};
+    (uint16_t)sizeof(param_names_t)};
+
+static uint16_t param_name_end(uint16_t at, uint16_t id)
+{
+    (void)at;
+    return param_name_at[id + 1u];
+}
+
+static uint16_t param_name_start(uint16_t end, uint16_t id)
+{
+    (void)end;
+    return param_name_at[id];
+}
+
+/* (whole names: nothing shared) */
+static uint8_t param_name_shared(uint16_t at)
+{
+    (void)at;
+    return 0u;
+}
+
+static char param_name_char(uint16_t at, uint16_t end, uint8_t j)
+{
+    return (at + j < end) ? ((const char *)&param_names)[at + j] : '\0';
+}
+#endif
 
 /* In-flight bounds of the PARAM_FL_RANGE rows, in table order (the other rows add nothing). */
 typedef struct {
@@ -126,7 +229,28 @@ bool param_cache_stale(param_cache_t *c, bool hold)
 /* Out of line: inlined into its callers it cost 152 B. */
 static __attribute__((noinline)) void param_def(uint16_t id, param_def_t *out)
 {
+#if defined(__AVR__)
+    const uint8_t *row = &param_rows[id].kind;
+    out->kind = hal_rom_byte(row);
+    uint16_t *code = &out->def;
+    for (uint8_t k = 0; k < 3u; k++) {
+        /* def, lo, hi: the indexes after the kind; each code little-endian */
+        const uint8_t *c = (const uint8_t *)&param_lits[hal_rom_byte(row + 1 + k)];
+        code[k] = (uint16_t)(hal_rom_byte(c) | (uint16_t)hal_rom_byte(c + 1) << 8);
+    }
+#else
     hal_rom_read(out, &param_defs[id], sizeof(*out));
+#endif
+}
+
+/* Row id's kind byte alone (id < PARAM_COUNT). */
+static uint8_t param_kind_at(uint16_t id)
+{
+#if defined(__AVR__)
+    return hal_rom_byte(&param_rows[id].kind);
+#else
+    return param_defs[id].kind;
+#endif
 }
 
 static uint8_t param_rule_of(const param_def_t *d)
@@ -139,9 +263,7 @@ static param_range_t param_bounds_of(uint16_t id)
 {
     uint8_t k = 0;
     for (uint16_t i = 0; i < id; i++) {
-        param_def_t d;
-        param_def(i, &d);
-        k = (uint8_t)(k + (param_rule_of(&d) == PARAM_FL_RANGE));
+        k = (uint8_t)(k + ((param_kind_at(i) >> 2) == PARAM_FL_RANGE));
     }
     param_bounds_t b;
     hal_rom_read(&b, &param_bounds[k], sizeof(b));
@@ -198,42 +320,63 @@ param_result_t param_set(uint16_t id, float value)
     return r;
 }
 
-/* Compares in flash, stopping at the first byte that differs (most names differ in the first
- * one or two): a lookup by name costs little more than one pass over the table. */
+/* Compares in flash, stopping at the first character that differs (most names differ in the
+ * first one or two): a lookup by name costs little more than one pass over the table. m counts
+ * the leading characters the row before shares with name: a row that shares more with that row
+ * differs from name where it did, and is passed over unread. */
 int16_t param_find(const char *name)
 {
+    uint16_t at = 0;
+    uint8_t m = 0;
     for (uint16_t i = 0; i < PARAM_COUNT; i++) {
-        uint16_t at;
-        hal_rom_read(&at, &param_name_at[i], sizeof(at));
-        const char *n = (const char *)&param_names + at;
-        uint8_t k = 0;
-        for (;;) {
-            char c = (char)hal_rom_byte(n + k);
-            if (c != name[k]) {
-                break;
-            }
-            if (c == '\0' || ++k == PARAM_NAME_LEN) {
-                return (int16_t)i; /* both end here, or both are 16 characters long */
+        uint16_t end = param_name_end(at, i);
+        uint8_t k = param_name_shared(at);
+        if (k <= m) { /* the first k characters are name's: compare the rest */
+            m = k;
+            for (uint8_t j = 0;; j++) {
+                char c = param_name_char(at, end, j);
+                if (c != name[m]) {
+                    break;
+                }
+                if (c == '\0' || ++m == PARAM_NAME_LEN) {
+                    return (int16_t)i; /* both end here, or both are 16 characters long */
+                }
             }
         }
+        at = end;
     }
     return -1;
 }
 
+/* The row's own characters, then, walking back, those of the rows its prefix comes from (each
+ * character is read once). */
 void param_name(uint16_t id, char *out)
 {
     memset(out, 0, PARAM_NAME_LEN + 1);
-    if (id < PARAM_COUNT) {
-        uint16_t at;
-        hal_rom_read(&at, &param_name_at[id], sizeof(at));
-        const char *n = (const char *)&param_names + at;
-        for (uint8_t i = 0; i < PARAM_NAME_LEN; i++) {
-            char c = (char)hal_rom_byte(n + i);
+    if (id >= PARAM_COUNT) {
+        return;
+    }
+    uint16_t at = 0;
+    for (uint16_t i = 0; i < id; i++) {
+        at = param_name_end(at, i);
+    }
+    uint16_t end = param_name_end(at, id);
+    uint8_t need = PARAM_NAME_LEN; /* out[0, need) not known yet: row r holds them too */
+    for (uint16_t r = id;; r--) {
+        uint8_t k = param_name_shared(at);
+        for (uint8_t p = k; p < need; p++) {
+            char c = param_name_char(at, end, (uint8_t)(p - k));
             if (c == '\0') {
-                break;
+                break; /* the name's end (the first row only: the others are long enough) */
             }
-            out[i] = c;
+            out[p] = c;
         }
+        need = (k < need) ? k : need;
+        if (need == 0u || r == 0u) {
+            break;
+        }
+        end = at;
+        at = param_name_start(end, (uint16_t)(r - 1u));
     }
 }
 
@@ -247,44 +390,66 @@ static bool param_def_of(uint16_t id, param_def_t *d)
     return true;
 }
 
+/* The row's kind byte; an unknown id answers a float ground-only row. */
+static __attribute__((noinline)) uint8_t param_kind(uint16_t id)
+{
+    return (id < PARAM_COUNT) ? param_kind_at(id)
+                              : PARAM_KIND_OF(PARAM_T_FLOAT, PARAM_FL_GROUND, 0, 0);
+}
+
 uint8_t param_type(uint16_t id)
 {
+    return (uint8_t)(param_kind(id) & 3u);
+}
+
+/* The row's default (f 0), minimum (1) or maximum (2): one decoder behind the three accessors. */
+_Static_assert(offsetof(param_def_t, lo) == offsetof(param_def_t, def) + sizeof(uint16_t) &&
+                   offsetof(param_def_t, hi) == offsetof(param_def_t, def) + 2 * sizeof(uint16_t),
+               "param_def_t: def, lo, hi in a row");
+static __attribute__((noinline)) float param_field(uint16_t id, uint8_t f)
+{
     param_def_t d;
-    return param_def_of(id, &d) ? (uint8_t)(d.kind & 3u) : (uint8_t)PARAM_T_FLOAT;
+    return param_def_of(id, &d) ? param_decode((&d.def)[f]) : 0.0f;
 }
 
 float param_default(uint16_t id)
 {
-    param_def_t d;
-    return param_def_of(id, &d) ? param_decode(d.def) : 0.0f;
+    return param_field(id, 0);
 }
 
 float param_min(uint16_t id)
 {
-    param_def_t d;
-    return param_def_of(id, &d) ? param_decode(d.lo) : 0.0f;
+    return param_field(id, 1);
 }
 
 float param_max(uint16_t id)
 {
-    param_def_t d;
-    return param_def_of(id, &d) ? param_decode(d.hi) : 0.0f;
+    return param_field(id, 2);
 }
 
 uint8_t param_flight_rule(uint16_t id)
 {
-    param_def_t d;
-    return param_def_of(id, &d) ? param_rule_of(&d) : (uint8_t)PARAM_FL_GROUND;
+    return (uint8_t)(param_kind(id) >> 2);
+}
+
+/* The in-flight bound (hi: the maximum) of a PARAM_FL_RANGE row, 0 for the others. */
+static __attribute__((noinline)) float param_flight_bound(uint16_t id, bool hi)
+{
+    if (param_flight_rule(id) != PARAM_FL_RANGE) {
+        return 0.0f;
+    }
+    param_range_t r = param_bounds_of(id);
+    return hi ? r.hi : r.lo;
 }
 
 float param_flight_min(uint16_t id)
 {
-    return (param_flight_rule(id) == PARAM_FL_RANGE) ? param_bounds_of(id).lo : 0.0f;
+    return param_flight_bound(id, false);
 }
 
 float param_flight_max(uint16_t id)
 {
-    return (param_flight_rule(id) == PARAM_FL_RANGE) ? param_bounds_of(id).hi : 0.0f;
+    return param_flight_bound(id, true);
 }
 
 const char *param_result_str(param_result_t r)
