@@ -77,8 +77,9 @@ AVR_LDFLAGS := -mmcu=$(AVR_MCU) -mrelax -Wl,--gc-sections \
 	-Wl,--undefined=_mmcu,--section-start=.mmcu=0x910000
 
 AVR_SRCS = $(addprefix $(AVR_SRC_DIR)/,$(FC_SRCS)) \
-	$(sort $(wildcard $(AVR_SRC_DIR)/hal/avr/*.c)) $(AVR_SRC_DIR)/main_avr.c
-AVR_OBJS = $(patsubst $(AVR_SRC_DIR)/%.c,$(AVR_BUILD)/obj/%.o,$(AVR_SRCS))
+	$(sort $(wildcard $(AVR_SRC_DIR)/hal/avr/*.c)) $(AVR_SRC_DIR)/main_avr.c \
+	$(AVR_SRC_DIR)/crypto/sha256_avr.S
+AVR_OBJS = $(patsubst $(AVR_SRC_DIR)/%.S,$(AVR_BUILD)/obj/%.o,$(patsubst $(AVR_SRC_DIR)/%.c,$(AVR_BUILD)/obj/%.o,$(AVR_SRCS)))
 
 # (AVR_SIZE_FLAGS: see the telemetry/ and config/ rules below.)
 AVR_SIZE_FLAGS := -fno-gcse -fno-move-loop-invariants -fno-tree-loop-ivcanon -fira-algorithm=CB
@@ -101,10 +102,10 @@ $(AVR_BUILD)/obj/%.o: $(AVR_SRC_DIR)/%.c $(AVR_FLAGS_STAMP)
 	@mkdir -p $(dir $@)
 	$(AVR_CC) $(AVR_CFLAGS) -c $< -o $@
 
-# SHA-256 is the one hot loop the loop budget feels (MAVLink signing): speed over size there
-# (with the priority allocator a block took 46,810 cycles instead of 43,150; -Os: 47,706, and
-# 18 B more).
-$(AVR_BUILD)/obj/crypto/sha256.o: AVR_CFLAGS += -O2 -fira-algorithm=CB
+# The AVR's SHA-256 rounds (MAVLink signing) are assembly: crypto/sha256_avr.S.
+$(AVR_BUILD)/obj/%.o: $(AVR_SRC_DIR)/%.S $(AVR_FLAGS_STAMP)
+	@mkdir -p $(dir $@)
+	$(AVR_CC) $(AVR_CFLAGS) -c $< -o $@
 # The link and the parameter table run a few hundred cycles a tick: these passes save flash
 # there (~700 B) for about 100 cycles on the armed hover; on the flight code they cost ~300.
 $(AVR_BUILD)/obj/telemetry/%.o: AVR_CFLAGS += $(AVR_SIZE_FLAGS)

@@ -1,6 +1,7 @@
 /* sha256.c - SHA-256 (FIPS 180-4) with a resumable compression function.
  *
- * Plain C for both builds. The round constants live in flash on the AVR (256 B of SRAM saved);
+ * C for both builds, but for the rounds, which the AVR runs in assembly (sha256_avr.S; the C
+ * form below is the native build's and the reference a test compares with). The round constants live in flash on the AVR (256 B of SRAM saved);
  * the schedule is the 16-word rolling form, so one block needs 64 B of schedule, not 256.
  * Rotations are built from byte rotates and one-bit rotates, the two the AVR does cheaply (it
  * has no barrel shifter).
@@ -11,7 +12,13 @@
 
 #include "hal/hal_rom.h"
 
+/* The AVR's assembly rounds (crypto/sha256_avr.S) read the round constants by name. */
+#ifdef __AVR__
+extern const uint32_t sha256_k[SHA256_ROUNDS] HAL_ROM;
+const uint32_t sha256_k[SHA256_ROUNDS] HAL_ROM = {
+#else
 static const uint32_t sha256_k[SHA256_ROUNDS] HAL_ROM = {
+#endif
     0x428a2f98u, 0x71374491u, 0xb5c0fbcfu, 0xe9b5dba5u, 0x3956c25bu, 0x59f111f1u, 0x923f82a4u,
     0xab1c5ed5u, 0xd807aa98u, 0x12835b01u, 0x243185beu, 0x550c7dc3u, 0x72be5d74u, 0x80deb1feu,
     0x9bdc06a7u, 0xc19bf174u, 0xe49b69c1u, 0xefbe4786u, 0x0fc19dc6u, 0x240ca1ccu, 0x2de92c6fu,
@@ -108,6 +115,9 @@ void sha256_block_begin(sha256_block_t *b, const uint8_t block[SHA256_BLOCK_LEN]
     b->round = 0;
 }
 
+/* The reference form, and the native build's; the AVR runs the same rounds in assembly
+ * (crypto/sha256_avr.S: less than half the flash of this compiled form, and faster). */
+#ifndef __AVR__
 bool sha256_block_rounds(sha256_block_t *b, uint8_t n)
 {
     uint32_t *v = b->v;
@@ -145,6 +155,7 @@ bool sha256_block_rounds(sha256_block_t *b, uint8_t n)
     }
     return true;
 }
+#endif
 
 void sha256_digest(const sha256_block_t *b, uint8_t *out, uint8_t n)
 {
