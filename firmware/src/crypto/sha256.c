@@ -95,10 +95,17 @@ static inline uint32_t sha256_small1(uint32_t x) /* ror 17 ^ ror 19 ^ shr 10 */
     return r17 ^ r19 ^ (((x >> 8) >> 1) >> 1);
 }
 
+/* On a little-endian target (the AVR and the host) byte i of a big-endian stream of words is
+ * byte i ^ 3 of the words in memory: byte loops instead of 32-bit shifts by a variable count. */
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+#define SHA256_LE 1
+#else
+#define SHA256_LE 0
 static uint32_t sha256_be32(const uint8_t *p)
 {
     return ((uint32_t)p[0] << 24) | ((uint32_t)p[1] << 16) | ((uint32_t)p[2] << 8) | p[3];
 }
+#endif
 
 void sha256_reset(sha256_block_t *b)
 {
@@ -108,9 +115,16 @@ void sha256_reset(sha256_block_t *b)
 
 void sha256_block_begin(sha256_block_t *b, const uint8_t block[SHA256_BLOCK_LEN])
 {
+#if SHA256_LE
+    uint8_t *w = (uint8_t *)b->w;
+    for (uint8_t i = 0; i < SHA256_BLOCK_LEN; i++) {
+        w[i ^ 3u] = block[i];
+    }
+#else
     for (uint8_t i = 0; i < 16; i++) {
         b->w[i] = sha256_be32(&block[4u * i]);
     }
+#endif
     memcpy(b->v, b->h, sizeof(b->v));
     b->round = 0;
 }
@@ -159,9 +173,16 @@ bool sha256_block_rounds(sha256_block_t *b, uint8_t n)
 
 void sha256_digest(const sha256_block_t *b, uint8_t *out, uint8_t n)
 {
+#if SHA256_LE
+    const uint8_t *h = (const uint8_t *)b->h;
+    for (uint8_t i = 0; i < n && i < SHA256_DIGEST_LEN; i++) {
+        out[i] = h[i ^ 3u];
+    }
+#else
     for (uint8_t i = 0; i < n && i < SHA256_DIGEST_LEN; i++) {
         out[i] = (uint8_t)(b->h[i >> 2] >> (24u - 8u * (i & 3u)));
     }
+#endif
 }
 
 static void sha256_compress(sha256_block_t *b, const uint8_t *block)
