@@ -226,31 +226,58 @@ sha256_block_rounds:
     adc A1, R2
     adc A2, R3
     adc A3, R0
-    /* Ch(e, f, g) = g ^ (e & (f ^ g)), byte by byte; eor/and leave the carry alone */
+    /* Ch(e, f, g) = g ^ (e & (f ^ g)), byte by byte, moving e, f, g on to f, g, h as it reads
+     * them (h was added above); ldd/std/eor/and leave the carry alone */
     ldd r0, Y+OFF_V+20
     ldd r14, Y+OFF_V+24
+    std Y+OFF_V+28, r14
+    std Y+OFF_V+24, r0
+    std Y+OFF_V+20, Q0
     eor r0, r14
     and r0, Q0
     eor r0, r14
     add A0, r0
     ldd r0, Y+OFF_V+21
     ldd r14, Y+OFF_V+25
+    std Y+OFF_V+29, r14
+    std Y+OFF_V+25, r0
+    std Y+OFF_V+21, Q1
     eor r0, r14
     and r0, Q1
     eor r0, r14
     adc A1, r0
     ldd r0, Y+OFF_V+22
     ldd r14, Y+OFF_V+26
+    std Y+OFF_V+30, r14
+    std Y+OFF_V+26, r0
+    std Y+OFF_V+22, Q2
     eor r0, r14
     and r0, Q2
     eor r0, r14
     adc A2, r0
     ldd r0, Y+OFF_V+23
     ldd r14, Y+OFF_V+27
+    std Y+OFF_V+31, r14
+    std Y+OFF_V+27, r0
+    std Y+OFF_V+23, Q3
     eor r0, r14
     and r0, Q3
     eor r0, r14
     adc A3, r0
+
+    /* e := d + t1 (e is in f already) */
+    ldd r0, Y+OFF_V+12
+    add r0, A0
+    std Y+OFF_V+16, r0
+    ldd r0, Y+OFF_V+13
+    adc r0, A1
+    std Y+OFF_V+17, r0
+    ldd r0, Y+OFF_V+14
+    adc r0, A2
+    std Y+OFF_V+18, r0
+    ldd r0, Y+OFF_V+15
+    adc r0, A3
+    std Y+OFF_V+19, r0
 
     /* R := t2 = S0(a) + Maj(a, b, c); S0(a) = ror2 ^ ror13 ^ ror22 */
     ldd R0, Y+OFF_V+0
@@ -276,9 +303,13 @@ sha256_block_rounds:
     eor R1, S0
     eor R2, S1
     eor R3, S2
-    /* Maj(a, b, c) = (a & (b | c)) | (b & c), byte by byte; or/and leave the carry alone */
+    /* Maj(a, b, c) = (a & (b | c)) | (b & c), byte by byte, moving a, b, c on to b, c, d as it
+     * reads them (d is in e already); ldd/std/or/and leave the carry alone */
     ldd r0, Y+OFF_V+4
     ldd r14, Y+OFF_V+8
+    std Y+OFF_V+12, r14
+    std Y+OFF_V+8, r0
+    std Y+OFF_V+4, Q0
     mov r15, r0
     or r15, r14
     and r15, Q0
@@ -287,6 +318,9 @@ sha256_block_rounds:
     add R0, r0
     ldd r0, Y+OFF_V+5
     ldd r14, Y+OFF_V+9
+    std Y+OFF_V+13, r14
+    std Y+OFF_V+9, r0
+    std Y+OFF_V+5, Q1
     mov r15, r0
     or r15, r14
     and r15, Q1
@@ -295,6 +329,9 @@ sha256_block_rounds:
     adc R1, r0
     ldd r0, Y+OFF_V+6
     ldd r14, Y+OFF_V+10
+    std Y+OFF_V+14, r14
+    std Y+OFF_V+10, r0
+    std Y+OFF_V+6, Q2
     mov r15, r0
     or r15, r14
     and r15, Q2
@@ -303,6 +340,9 @@ sha256_block_rounds:
     adc R2, r0
     ldd r0, Y+OFF_V+7
     ldd r14, Y+OFF_V+11
+    std Y+OFF_V+15, r14
+    std Y+OFF_V+11, r0
+    std Y+OFF_V+7, Q3
     mov r15, r0
     or r15, r14
     and r15, Q3
@@ -310,34 +350,7 @@ sha256_block_rounds:
     or r0, r15
     adc R3, r0
 
-    /* v[7..1] := v[6..0], from the top down */
-    movw r30, r28
-    adiw r30, OFF_V+28
-    ldi CNT, 7
-1:
-    ld r0, -Z
-    std Z+4, r0
-    ld r0, -Z
-    std Z+4, r0
-    ld r0, -Z
-    std Z+4, r0
-    ld r0, -Z
-    std Z+4, r0
-    dec CNT
-    brne 1b
-    /* e := d + t1 (d now sits in v[4]); a := t1 + t2 */
-    ldd r0, Y+OFF_V+16
-    add r0, A0
-    std Y+OFF_V+16, r0
-    ldd r0, Y+OFF_V+17
-    adc r0, A1
-    std Y+OFF_V+17, r0
-    ldd r0, Y+OFF_V+18
-    adc r0, A2
-    std Y+OFF_V+18, r0
-    ldd r0, Y+OFF_V+19
-    adc r0, A3
-    std Y+OFF_V+19, r0
+    /* a := t1 + t2 */
     add A0, R0
     adc A1, R1
     adc A2, R2
