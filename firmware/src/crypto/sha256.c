@@ -8,12 +8,19 @@
  */
 #include "crypto/sha256.h"
 
+#include <stddef.h>
 #include <string.h>
 
 #include "hal/hal_rom.h"
 
-/* The AVR's assembly rounds (crypto/sha256_avr.S) read the round constants by name. */
+/* The AVR's assembly rounds (crypto/sha256_avr.S) read the round constants by name and
+ * sha256_block_t at fixed offsets. */
 #ifdef __AVR__
+typedef char sha256_avr_layout_check[(offsetof(sha256_block_t, v) == 32 &&
+                                      offsetof(sha256_block_t, w) == 64 &&
+                                      offsetof(sha256_block_t, round) == 128)
+                                         ? 1
+                                         : -1];
 extern const uint32_t sha256_k[SHA256_ROUNDS] HAL_ROM;
 const uint32_t sha256_k[SHA256_ROUNDS] HAL_ROM = {
 #else

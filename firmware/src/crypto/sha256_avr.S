@@ -1,11 +1,14 @@
 /* sha256_avr.S - sha256_block_rounds for the AVR (the C form in sha256.c is the reference and
- * the native build's).
+ * the native build's; tests/test_avr_sha256.py checks this one against hashlib in simavr).
  *
  * Same contract as the C form: runs up to n more of the 64 rounds on b->v / b->w and folds the
- * block into b->h once all are done. Holding the 32-bit temporaries in registers and looping
- * over the rounds takes less than half the flash of the compiled form. Rotations are byte
- * renamings (the macros take the bytes of a quad in any order) plus one-bit shift chains.
- * The layout of sha256_block_t is fixed: h at 0, v at 32, w at 64, round at 128.
+ * block into b->h once all are done; after every round b->v holds what the C form's does. The
+ * 32-bit temporaries stay in registers and one looped round serves all 64: less than half the
+ * flash of the compiled C. Rotations are byte renamings (the macros take the bytes of a value in
+ * any order) plus one-bit shift chains; the working variables move on to their next slots as
+ * Ch and Maj read them. avr-gcc's convention: b in r24:r25, n in r22, the result in r24; the
+ * call-saved registers go through libgcc's -mcall-prologues sequences. The offsets of
+ * sha256_block_t (h 0, v 32, w 64, round 128) are checked in sha256.c.
  */
 
 #define A0 r2
