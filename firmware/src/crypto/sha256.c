@@ -1,17 +1,31 @@
 /* sha256.c - SHA-256 (FIPS 180-4) with a resumable compression function.
  *
- * Plain C for both builds. The round constants live in flash on the AVR (256 B of SRAM saved);
+ * C for both builds, but for the rounds, which the AVR runs in assembly (sha256_avr.S; the C
+ * form below is the native build's and the reference a test compares with). The round constants live in flash on the AVR (256 B of SRAM saved);
  * the schedule is the 16-word rolling form, so one block needs 64 B of schedule, not 256.
  * Rotations are built from byte rotates and one-bit rotates, the two the AVR does cheaply (it
  * has no barrel shifter).
  */
 #include "crypto/sha256.h"
 
+#include <stddef.h>
 #include <string.h>
 
 #include "hal/hal_rom.h"
 
+/* The AVR's assembly rounds (crypto/sha256_avr.S) read the round constants by name and
+ * sha256_block_t at fixed offsets. */
+#ifdef __AVR__
+typedef char sha256_avr_layout_check[(offsetof(sha256_block_t, v) == 32 &&
+                                      offsetof(sha256_block_t, w) == 64 &&
+                                      offsetof(sha256_block_t, round) == 128)
+                                         ? 1
+                                         : -1];
+extern const uint32_t sha256_k[SHA256_ROUNDS] HAL_ROM;
+const uint32_t sha256_k[SHA256_ROUNDS] HAL_ROM = {
+#else
 static const uint32_t sha256_k[SHA256_ROUNDS] HAL_ROM = {
+#endif
     0x428a2f98u, 0x71374491u, 0xb5c0fbcfu, 0xe9b5dba5u, 0x3956c25bu, 0x59f111f1u, 0x923f82a4u,
     0xab1c5ed5u, 0xd807aa98u, 0x12835b01u, 0x243185beu, 0x550c7dc3u, 0x72be5d74u, 0x80deb1feu,
     0x9bdc06a7u, 0xc19bf174u, 0xe49b69c1u, 0xefbe4786u, 0x0fc19dc6u, 0x240ca1ccu, 0x2de92c6fu,
@@ -88,10 +102,17 @@ static inline uint32_t sha256_small1(uint32_t x) /* ror 17 ^ ror 19 ^ shr 10 */
     return r17 ^ r19 ^ (((x >> 8) >> 1) >> 1);
 }
 
+/* On a little-endian target (the AVR and the host) byte i of a big-endian stream of words is
+ * byte i ^ 3 of the words in memory: byte loops instead of 32-bit shifts by a variable count. */
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+#define SHA256_LE 1
+#else
+#define SHA256_LE 0
 static uint32_t sha256_be32(const uint8_t *p)
 {
     return ((uint32_t)p[0] << 24) | ((uint32_t)p[1] << 16) | ((uint32_t)p[2] << 8) | p[3];
 }
+#endif
 
 void sha256_reset(sha256_block_t *b)
 {
@@ -101,13 +122,23 @@ void sha256_reset(sha256_block_t *b)
 
 void sha256_block_begin(sha256_block_t *b, const uint8_t block[SHA256_BLOCK_LEN])
 {
+#if SHA256_LE
+    uint8_t *w = (uint8_t *)b->w;
+    for (uint8_t i = 0; i < SHA256_BLOCK_LEN; i++) {
+        w[i ^ 3u] = block[i];
+    }
+#else
     for (uint8_t i = 0; i < 16; i++) {
         b->w[i] = sha256_be32(&block[4u * i]);
     }
+#endif
     memcpy(b->v, b->h, sizeof(b->v));
     b->round = 0;
 }
 
+/* The reference form, and the native build's; the AVR runs the same rounds in assembly
+ * (crypto/sha256_avr.S: less than half the flash of this compiled form, and faster). */
+#ifndef __AVR__
 bool sha256_block_rounds(sha256_block_t *b, uint8_t n)
 {
     uint32_t *v = b->v;
@@ -145,12 +176,20 @@ bool sha256_block_rounds(sha256_block_t *b, uint8_t n)
     }
     return true;
 }
+#endif
 
 void sha256_digest(const sha256_block_t *b, uint8_t *out, uint8_t n)
 {
+#if SHA256_LE
+    const uint8_t *h = (const uint8_t *)b->h;
+    for (uint8_t i = 0; i < n && i < SHA256_DIGEST_LEN; i++) {
+        out[i] = h[i ^ 3u];
+    }
+#else
     for (uint8_t i = 0; i < n && i < SHA256_DIGEST_LEN; i++) {
         out[i] = (uint8_t)(b->h[i >> 2] >> (24u - 8u * (i & 3u)));
     }
+#endif
 }
 
 static void sha256_compress(sha256_block_t *b, const uint8_t *block)
