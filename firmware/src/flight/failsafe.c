@@ -6,6 +6,7 @@
 #endif
 #include "flight/failsafe.h"
 
+#include <math.h>
 #include <string.h>
 
 #include "flight/units.h"
@@ -134,12 +135,10 @@ void fs_landing_step(fs_t *f, float vz, float acc_up, float hover_us, const fs_c
     float step = FS_PLAN_ACC * dt;
     float d = target - f->plan_vz;
     float plan_acc = 0.0f;
-    if (d > step) {
-        plan_acc = FS_PLAN_ACC;
-        f->plan_vz += step;
-    } else if (d < -step) {
-        plan_acc = -FS_PLAN_ACC;
-        f->plan_vz -= step;
+    if (fabsf(d) > step) {
+        /* +-FS_PLAN_ACC * dt is +-step exactly (the same product, an exact negation) */
+        plan_acc = (d > 0.0f) ? FS_PLAN_ACC : -FS_PLAN_ACC;
+        f->plan_vz += plan_acc * dt;
     } else {
         f->plan_vz = target; /* the last fraction of a step: no feed-forward needed */
     }
