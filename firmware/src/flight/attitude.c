@@ -135,22 +135,24 @@ static __attribute__((noinline)) int16_t att_q15_f(float v)
     return fxq_q15_of_q30_out(fxq_from_f(v, 30));
 }
 
-/* The float form, for attitudes beyond the polynomials' range (|roll| or |pitch| >= 1 rad). */
+/* The float form, for attitudes beyond the polynomials' range (|roll| or |pitch| >= 1 rad).
+ * The rates are taken times dt first and qr dt / cos(pitch) once for the roll and the yaw:
+ * six products and a division instead of ten and a division (float rounding apart, the same
+ * terms: tests/test_fw_attitude.py holds them to 1e-5 of their size). */
 static void att_propagate_float(att_t *a, const int32_t gyro_q[3], float dt)
 {
     float g[3];
     for (int i = 0; i < 3; i++) {
-        g[i] = fxq_to_f(gyro_q[i], ATT_RATE_Q);
+        g[i] = fxq_to_f(gyro_q[i], ATT_RATE_Q) * dt; /* rad per step */
     }
     /* the library's sin and cos: this runs beyond 1 rad only, where no hover flies */
     float sr = sinf(a->roll), cr = cosf(a->roll), sp = sinf(a->pitch), cp = cosf(a->pitch);
     if (fabsf(cp) < 1e-3f) {
         cp = (cp < 0.0f) ? -1e-3f : 1e-3f; /* at +-90 deg pitch the Euler rates are singular */
     }
-    float inv_cp = 1.0f / cp;
-    float qr = g[1] * sr + g[2] * cr;
-    att_set(a, a->roll + (g[0] + qr * sp * inv_cp) * dt, a->pitch + (g[1] * cr - g[2] * sr) * dt,
-            a->yaw + qr * inv_cp * dt);
+    float qr_cp = (g[1] * sr + g[2] * cr) / cp;
+    att_set(a, a->roll + (g[0] + qr_cp * sp), a->pitch + (g[1] * cr - g[2] * sr),
+            a->yaw + qr_cp);
     a->sr_q = att_q15_f(sr);
     a->cr_q = att_q15_f(cr);
     a->sp_q = att_q15_f(sp);
