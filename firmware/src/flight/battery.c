@@ -26,6 +26,12 @@ void bat_init(bat_t *b)
     memset(b, 0, sizeof(*b)); /* every field starts at zero (0.0f is all zero bits) */
 }
 
+/* volts times counts per volt, in counts Q16 (out of line: four thresholds) */
+static __attribute__((noinline)) int32_t bat_counts_q(float volts, float inv)
+{
+    return fxq_from_f(volts * inv, BAT_Q);
+}
+
 /* Once per parameter change, but on the tick that rebuilds every cache (the busiest one): one
  * division, and the thresholds by multiplications and the exponent trick of fxq_from_f. The
  * parameters' bounds (scale >= 0.001 V, thresholds <= 28 V) keep every count below 2^15. */
@@ -33,10 +39,10 @@ void bat_config_q(bat_config_q_t *q, const bat_config_t *cfg)
 {
     float inv = (cfg->scale > 0.0f) ? 1.0f / cfg->scale : 0.0f;
     q->scale = cfg->scale;
-    q->present = fxq_from_f(BAT_PRESENT_V * inv, BAT_Q);
-    q->low = fxq_from_f(cfg->low_v * inv, BAT_Q);
-    q->crit = fxq_from_f(cfg->crit_v * inv, BAT_Q);
-    q->hyst = fxq_from_f(cfg->hyst_v * inv, BAT_Q);
+    q->present = bat_counts_q(BAT_PRESENT_V, inv);
+    q->low = bat_counts_q(cfg->low_v, inv);
+    q->crit = bat_counts_q(cfg->crit_v, inv);
+    q->hyst = bat_counts_q(cfg->hyst_v, inv);
     q->time_us = (uint32_t)(cfg->time_s * 1e6f);
     /* rc = 1 / (2 pi lpf) in us: 1e6 / (2 pi) = 159154.94 */
     q->rc_us = (cfg->lpf_hz > 0.0f) ? (uint32_t)(159154.94f / cfg->lpf_hz) : 1000000000u;
