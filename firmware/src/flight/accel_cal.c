@@ -141,13 +141,14 @@ static bool __attribute__((noinline)) acal_solve(acal_t *a)
             a->worst_g = err;
         }
     }
-    for (uint8_t i = 0; i < 2; i++) {
-        a->trim[i] = acal_cal(a, ACAL_LEVEL, i);
-        if (fabsf(a->trim[i]) > ACAL_TRIM_MAX) {
-            return false;
-        }
-    }
+    /* the bounds, per axis (a failed fit's trims are never read: only a success is kept) */
     for (uint8_t i = 0; i < 3; i++) {
+        if (i < 2) {
+            a->trim[i] = acal_cal(a, ACAL_LEVEL, i);
+            if (fabsf(a->trim[i]) > ACAL_TRIM_MAX) {
+                return false;
+            }
+        }
         if (!(!units_abs_above(a->ofs[i], ACAL_OFS_MAX) && a->scl[i] >= ACAL_SCL_MIN &&
               a->scl[i] <= ACAL_SCL_MAX)) {
             return false;
