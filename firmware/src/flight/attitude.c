@@ -147,8 +147,10 @@ static void att_propagate_float(att_t *a, const int32_t gyro_q[3], float dt)
     }
     /* the library's sin and cos: this runs beyond 1 rad only, where no hover flies */
     float sr = sinf(a->roll), cr = cosf(a->roll), sp = sinf(a->pitch), cp = cosf(a->pitch);
-    if (fabsf(cp) < 1e-3f) {
-        cp = (cp < 0.0f) ? -1e-3f : 1e-3f; /* at +-90 deg pitch the Euler rates are singular */
+    if (!units_abs_above(cp, 1e-3f)) {
+        /* at +-90 deg pitch the Euler rates are singular: |cp| at least 1e-3, its sign kept
+         * (on the bits: |cp| = 1e-3 is set to itself; cp is finite, as the angles are) */
+        cp = copysignf(1e-3f, cp);
     }
     float qr_cp = (g[1] * sr + g[2] * cr) / cp;
     att_set(a, a->roll + (g[0] + qr_cp * sp), a->pitch + (g[1] * cr - g[2] * sr),
