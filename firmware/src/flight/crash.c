@@ -3,6 +3,8 @@
 
 #include <math.h>
 
+#include "flight/units.h"
+
 void crash_init(crash_t *c)
 {
     c->timer = c->inv_timer = 0.0f;
@@ -21,8 +23,11 @@ crash_kind_t crash_update(crash_t *c, bool active, float err_roll, float err_pit
         err = ep;
     }
     c->timer = (err > cfg->angle) ? c->timer + dt : 0.0f;
-    c->inv_timer = (cos_tilt < 0.0f) ? c->inv_timer + dt : 0.0f;
-    if (cos_tilt < 0.0f && c->inv_timer >= cfg->inv_time_s) {
+    /* upside down: cos_tilt < 0, on its sign bit (att_t's cos_tilt is a converted integer
+     * product, never -0 or NaN) */
+    bool inverted = (int32_t)units_bits(cos_tilt) < 0;
+    c->inv_timer = inverted ? c->inv_timer + dt : 0.0f;
+    if (inverted && c->inv_timer >= cfg->inv_time_s) {
         return CRASH_INVERTED;
     }
     if (c->timer >= cfg->time_s) {

@@ -22,7 +22,8 @@ typedef struct {
 } crash_t;
 
 void crash_init(crash_t *c);
-/* active: armed, not landed, check enabled. err_roll/err_pitch: setpoint - estimate, rad. */
+/* active: armed, not landed, check enabled. err_roll/err_pitch: setpoint - estimate, rad.
+ * cos_tilt: att_t's (inverted below 0; never -0 or NaN, the sign bit is what is tested). */
 crash_kind_t crash_update(crash_t *c, bool active, float err_roll, float err_pitch,
                           float cos_tilt, const crash_config_t *cfg, float dt);
 
