@@ -136,8 +136,9 @@ void fs_landing_step(fs_t *f, float vz, float acc_up, float hover_us, const fs_c
     float d = target - f->plan_vz;
     float plan_acc = 0.0f;
     if (fabsf(d) > step) {
-        /* +-FS_PLAN_ACC * dt is +-step exactly (the same product, an exact negation) */
-        plan_acc = (d > 0.0f) ? FS_PLAN_ACC : -FS_PLAN_ACC;
+        /* +-FS_PLAN_ACC * dt is +-step exactly (the same product, an exact negation); d is
+         * neither 0 nor NaN here, so its sign bit is d > 0 */
+        plan_acc = copysignf(FS_PLAN_ACC, d);
         f->plan_vz += plan_acc * dt;
     } else {
         f->plan_vz = target; /* the last fraction of a step: no feed-forward needed */
@@ -148,7 +149,7 @@ void fs_landing_step(fs_t *f, float vz, float acc_up, float hover_us, const fs_c
     /* Ground probe: the collective steps down past the descent floor until the vehicle
      * answers with a downward acceleration. The speed loop holds its correction meanwhile, so
      * in the air the full step shows at once; afterwards it recovers what the probe cost. */
-    if (f->probe_us > 0.0f) {
+    if (units_pos(f->probe_us)) {
         err = f->probe_err;
         /* The answer must last: a vehicle floating a millimetre above the ground answers once
          * (it sits down), one in the air keeps answering while the collective stays low. */
@@ -160,7 +161,7 @@ void fs_landing_step(fs_t *f, float vz, float acc_up, float hover_us, const fs_c
         }
     } else {
         f->probe_wait -= dt;
-        if (f->probe_wait <= 0.0f) {
+        if (!units_pos(f->probe_wait)) {
             f->probe_us = cfg->probe_depth;
             f->probe_err = err;
             f->probe_answers = 0;

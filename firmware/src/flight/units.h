@@ -27,6 +27,13 @@ static inline bool units_finite(float v)
     return (units_bits(v) & 0x7F800000u) != 0x7F800000u;
 }
 
+/* v > 0 for v not NaN (the configuration's and the failsafe's timers): the bits as a signed
+ * integer order like the float, -0 included. */
+static inline bool units_pos(float v)
+{
+    return (int32_t)units_bits(v) > 0;
+}
+
 /* |v| > lim for finite v and lim >= 0: non-negative floats order like their bit patterns. */
 static inline bool units_abs_above(float v, float lim)
 {
