@@ -82,8 +82,11 @@ void vert_update(vert_t *v, const float scale[3], const float offset[3], float r
 bool vert_learn_hover(vert_t *v, float collective_us, float cos_tilt, bool learn,
                       const vert_config_t *cfg, float dt)
 {
-    /* |vz| and |acc_up_lpf| on the bits: vert_update keeps both finite */
-    if (!learn || cfg->inv_hover_tc <= 0.0f || cos_tilt < cfg->cos_level ||
+    /* |vz| and |acc_up_lpf| on the bits: vert_update keeps both finite; so are the time
+     * constant's inverse (> 0) and cos_tilt < cos_level, which is positive (cos 5 deg), and
+     * cos_tilt (att_t's) never NaN or -0 */
+    if (!learn || !units_pos(cfg->inv_hover_tc) ||
+        (int32_t)units_bits(cos_tilt) < (int32_t)units_bits(cfg->cos_level) ||
         units_abs_above(v->vz, VERT_LEARN_VZ) || units_abs_above(v->acc_up_lpf, VERT_LEARN_ACC)) {
         return false;
     }

@@ -19,7 +19,7 @@ typedef struct {
     float inv_tau;      /* 1/s, leak of the speed estimate (1 / VZ_TAU) */
     float inv_hover_tc; /* 1/s, hover learning rate (1 / HOVER_TC), 0: learning off */
     float hover_min_us, hover_max_us; /* band the learned hover stays in */
-    float cos_level;    /* learning only while cos(roll) cos(pitch) is above this */
+    float cos_level;    /* learning only while cos(roll) cos(pitch) is above this (> 0) */
 } vert_config_t;
 
 typedef struct {
