@@ -17,12 +17,10 @@ crash_kind_t crash_update(crash_t *c, bool active, float err_roll, float err_pit
         crash_init(c);
         return CRASH_NONE;
     }
-    float err = fabsf(err_roll);
-    float ep = fabsf(err_pitch);
-    if (ep > err) {
-        err = ep;
-    }
-    c->timer = (err > cfg->angle) ? c->timer + dt : 0.0f;
+    /* the larger |error| beyond the angle, on the bits: both errors are finite (differences
+     * of finite angles), the angle a positive parameter */
+    uint32_t er = units_bits(err_roll) & 0x7FFFFFFFu, ep = units_bits(err_pitch) & 0x7FFFFFFFu;
+    c->timer = (er > units_bits(cfg->angle) || ep > units_bits(cfg->angle)) ? c->timer + dt : 0.0f;
     /* upside down: cos_tilt < 0, on its sign bit (att_t's cos_tilt is a converted integer
      * product, never -0 or NaN) */
     bool inverted = (int32_t)units_bits(cos_tilt) < 0;
