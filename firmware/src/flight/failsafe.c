@@ -6,6 +6,7 @@
 #endif
 #include "flight/failsafe.h"
 
+#include <math.h>
 #include <string.h>
 
 #include "flight/units.h"
@@ -134,12 +135,11 @@ void fs_landing_step(fs_t *f, float vz, float acc_up, float hover_us, const fs_c
     float step = FS_PLAN_ACC * dt;
     float d = target - f->plan_vz;
     float plan_acc = 0.0f;
-    if (d > step) {
-        plan_acc = FS_PLAN_ACC;
-        f->plan_vz += step;
-    } else if (d < -step) {
-        plan_acc = -FS_PLAN_ACC;
-        f->plan_vz -= step;
+    if (fabsf(d) > step) {
+        /* +-FS_PLAN_ACC * dt is +-step exactly (the same product, an exact negation); d is
+         * neither 0 nor NaN here, so its sign bit is d > 0 */
+        plan_acc = copysignf(FS_PLAN_ACC, d);
+        f->plan_vz += plan_acc * dt;
     } else {
         f->plan_vz = target; /* the last fraction of a step: no feed-forward needed */
     }
@@ -149,7 +149,7 @@ void fs_landing_step(fs_t *f, float vz, float acc_up, float hover_us, const fs_c
     /* Ground probe: the collective steps down past the descent floor until the vehicle
      * answers with a downward acceleration. The speed loop holds its correction meanwhile, so
      * in the air the full step shows at once; afterwards it recovers what the probe cost. */
-    if (f->probe_us > 0.0f) {
+    if (units_pos(f->probe_us)) {
         err = f->probe_err;
         /* The answer must last: a vehicle floating a millimetre above the ground answers once
          * (it sits down), one in the air keeps answering while the collective stays low. */
@@ -161,7 +161,7 @@ void fs_landing_step(fs_t *f, float vz, float acc_up, float hover_us, const fs_c
         }
     } else {
         f->probe_wait -= dt;
-        if (f->probe_wait <= 0.0f) {
+        if (!units_pos(f->probe_wait)) {
             f->probe_us = cfg->probe_depth;
             f->probe_err = err;
             f->probe_answers = 0;
