@@ -110,6 +110,15 @@ $(AVR_BUILD)/obj/crypto/sha256.o: AVR_CFLAGS += -O2 -fira-algorithm=CB
 $(AVR_BUILD)/obj/telemetry/%.o: AVR_CFLAGS += $(AVR_SIZE_FLAGS)
 $(AVR_BUILD)/obj/config/%.o: AVR_CFLAGS += $(AVR_SIZE_FLAGS)
 
+# The STATUSTEXT texts in their encoded form (telemetry/gen_text.py), next to the MAVLink headers.
+# -MMD leaves -isystem headers out of the dependency files, so they are named here; the script
+# rewrites the header only when it changes.
+AVR_TEXT_GEN := $(AVR_ROOT)/build/mavlink/mav_text_gen.h
+$(AVR_TEXT_GEN): $(AVR_SRC_DIR)/telemetry/gen_text.py $(AVR_SRC_DIR)/telemetry/mav_text.c \
+		$(AVR_SRC_DIR)/telemetry/mav_setup.c
+	@python3 $< $(dir $@)
+$(AVR_BUILD)/obj/telemetry/mav_text.o $(AVR_BUILD)/obj/telemetry/mav_setup.o: $(AVR_TEXT_GEN)
+
 $(AVR_ELF): $(AVR_OBJS)
 	$(AVR_CC) $(AVR_LDFLAGS) $^ -o $@ -Wl,-Map,$(AVR_BUILD)/megafc.map
 

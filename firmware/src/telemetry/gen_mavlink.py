@@ -25,6 +25,9 @@ import sys
 import tempfile
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import gen_text  # next to this script
+
 HERE = Path(__file__).resolve().parent
 DIALECT = HERE / "megafc.xml"
 STAMP = ".megafc-mavlink-stamp"
@@ -101,14 +104,15 @@ def main(argv: list[str] | None = None) -> int:
         print(f"gen_mavlink: no common.xml in {xml_dir}", file=sys.stderr)
         return 1
     digest = input_hash(xml_dir)
-    if not args.force and up_to_date(out, digest):
-        return 0
     with open(out.parent / (out.name + ".lock"), "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
         if args.force or not up_to_date(out, digest):
             if not args.quiet:
                 print(f"gen_mavlink: generating MAVLink 2 C headers into {out}", file=sys.stderr)
             generate(out, xml_dir, digest, args.quiet)
+        # The STATUSTEXT texts' encoded header goes next to them (every build that generates
+        # these headers compiles the texts too); rewritten only when it changes.
+        gen_text.write(out)
     return 0
 
 

@@ -14,6 +14,7 @@
 #include "fc.h"
 #include "hal/hal.h"
 #include "hal/hal_rom.h"
+#include "mav_text_gen.h"
 
 /* MAVLink numbers (common.xml / ardupilotmega.xml); mav.c asserts they match. */
 enum {
@@ -52,7 +53,8 @@ enum { SR_ARMED = 0, SR_NO_IMU = 1, SR_GYRO = 2, SR_BUSY = 3 };
 
 static mav_setup_t setup;
 
-#define SETUP_TEXT(name, s) static const char name[] HAL_ROM = s
+/* readable texts, encoded by gen_text.py (as mav_text.c's MAV_TEXT) */
+#define SETUP_TEXT(name, s) static const char name[] HAL_ROM = MAV_TX_##name
 SETUP_TEXT(st_place, "Place vehicle ");
 SETUP_TEXT(st_press, " and press any key.");
 SETUP_TEXT(st_p_level, "level");
@@ -61,44 +63,44 @@ SETUP_TEXT(st_p_right, "on its RIGHT side");
 SETUP_TEXT(st_p_down, "nose DOWN");
 SETUP_TEXT(st_p_up, "nose UP");
 SETUP_TEXT(st_p_back, "on its BACK");
-SETUP_TEXT(st_acal_ok, "Accel" MAV_D_CALIBRAT "ed, saved; error g ");
-SETUP_TEXT(st_acal_failed, MAV_D_ACCEL_CAL " FAILED: ");
+SETUP_TEXT(st_acal_ok, "Accel calibrated, saved; error g ");
+SETUP_TEXT(st_acal_failed, "Accel cal FAILED: ");
 SETUP_TEXT(st_af_timeout, "timeout");
 SETUP_TEXT(st_af_position, "wrong position");
 SETUP_TEXT(st_af_fit, "out of bounds");
 SETUP_TEXT(st_af_cancel, "cancelled");
-SETUP_TEXT(st_acal_refused, MAV_D_ACCEL_CAL MAV_D_REFUSED);
-SETUP_TEXT(st_armed, MAV_D_ARMED);
-SETUP_TEXT(st_no_imu, MAV_D_NO "IMU");
+SETUP_TEXT(st_acal_refused, "Accel cal refused: ");
+SETUP_TEXT(st_armed, "armed");
+SETUP_TEXT(st_no_imu, "no IMU");
 #define st_gyro_cal mav_text_gyro_calibrating
 SETUP_TEXT(st_busy, "busy");
-SETUP_TEXT(st_mot_refused, "M" MAV_D_OTOR " test" MAV_D_REFUSED);
-SETUP_TEXT(st_esc_refused, MAV_D_ESC_CAL MAV_D_REFUSED);
-SETUP_TEXT(st_mr_motor, "bad m" MAV_D_OTOR " number");
-SETUP_TEXT(st_mr_type, MAV_D_THROTTLE "type");
-SETUP_TEXT(st_mr_thr, MAV_D_THROTTLE "above MOT_TEST_MAX");
+SETUP_TEXT(st_mot_refused, "Motor test refused: ");
+SETUP_TEXT(st_esc_refused, "ESC cal refused: ");
+SETUP_TEXT(st_mr_motor, "bad motor number");
+SETUP_TEXT(st_mr_type, "throttle type");
+SETUP_TEXT(st_mr_thr, "throttle above MOT_TEST_MAX");
 SETUP_TEXT(st_mr_time, "bad timeout");
-SETUP_TEXT(st_mr_link, MAV_D_NO MAV_D_GCS_HB);
+SETUP_TEXT(st_mr_link, "no GCS heartbeat");
 #define st_mr_rc mav_text_throttle_not_low
-SETUP_TEXT(st_mr_confirm, MAV_D_NO "matching request");
-SETUP_TEXT(st_mot_start, "M" MAV_D_OTOR " test: m" MAV_D_OTOR " ");
+SETUP_TEXT(st_mr_confirm, "no matching request");
+SETUP_TEXT(st_mot_start, "Motor test: motor ");
 SETUP_TEXT(st_at, " at ");
 SETUP_TEXT(st_us, " us");
 SETUP_TEXT(st_battery, " us, connect battery");
-SETUP_TEXT(st_mot_end, "M" MAV_D_OTOR " test ended: ");
-SETUP_TEXT(st_esc_end, MAV_D_ESC_CAL " ended: ");
-SETUP_TEXT(st_e_done, "done" MAV_D_US1000);
-SETUP_TEXT(st_e_link, "link" MAV_D_LOST MAV_D_US1000);
-SETUP_TEXT(st_e_arming, "arming attempt" MAV_D_US1000);
-SETUP_TEXT(st_e_rc, MAV_D_THROTTLE "raised" MAV_D_US1000);
-SETUP_TEXT(st_e_abort, "stopped" MAV_D_US1000);
-SETUP_TEXT(st_e_confirm, MAV_D_NOT "confirmed");
-SETUP_TEXT(st_esc_ask, MAV_D_ESC_CAL ": props off? Confirm within 15 s");
-SETUP_TEXT(st_esc_high, MAV_D_ESC_CAL ": high ");
-SETUP_TEXT(st_esc_low, MAV_D_ESC_CAL ": low pulse");
+SETUP_TEXT(st_mot_end, "Motor test ended: ");
+SETUP_TEXT(st_esc_end, "ESC cal ended: ");
+SETUP_TEXT(st_e_done, "done, 1000 us");
+SETUP_TEXT(st_e_link, "link lost, 1000 us");
+SETUP_TEXT(st_e_arming, "arming attempt, 1000 us");
+SETUP_TEXT(st_e_rc, "throttle raised, 1000 us");
+SETUP_TEXT(st_e_abort, "stopped, 1000 us");
+SETUP_TEXT(st_e_confirm, "not confirmed");
+SETUP_TEXT(st_esc_ask, "ESC cal: props off? Confirm within 15 s");
+SETUP_TEXT(st_esc_high, "ESC cal: high ");
+SETUP_TEXT(st_esc_low, "ESC cal: low pulse");
 SETUP_TEXT(st_reboot, "Rebooting");
-SETUP_TEXT(st_reboot_refused, "Reboot" MAV_D_REFUSED MAV_D_ARMED);
-SETUP_TEXT(st_pos_wrong, MAV_D_ACCEL_CAL ": " MAV_D_NOT "waiting for position ");
+SETUP_TEXT(st_reboot_refused, "Reboot refused: armed");
+SETUP_TEXT(st_pos_wrong, "Accel cal: not waiting for position ");
 
 static void setup_text(uint8_t code, uint8_t arg, float value)
 {

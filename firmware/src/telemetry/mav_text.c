@@ -12,86 +12,91 @@
 #include "fc.h"
 #include "fc_imu.h"
 #include "hal/hal_rom.h"
+#include "mav_text_gen.h"
 
-#define MAV_TEXT(name, s) static const char name[] HAL_ROM = s
+/* Each text is written readably here; gen_text.py reads these lines and the compiler takes its
+ * encoded form, MAV_TX_<name> (build/mavlink/mav_text_gen.h), instead of the literal. */
+#define MAV_TEXT(name, s) static const char name[] HAL_ROM = MAV_TX_##name
+#define MAV_TEXT_SHARED(name, s) const char name[] HAL_ROM = MAV_TX_##name
+static const char mav_dict[] HAL_ROM = MAV_TEXT_DICT;
 MAV_TEXT(mav_s_boot, "megafc booted");
 MAV_TEXT(mav_s_armed, "Armed");
-MAV_TEXT(mav_s_disarmed, "Dis" MAV_D_ARMED);
-MAV_TEXT(mav_s_arm_refused, "Arm" MAV_D_REFUSED);
-const char mav_text_gyro_calibrating[] HAL_ROM = "gyro" MAV_D_CALIBRAT "ing"; /* shared: mav_text.h */
+MAV_TEXT(mav_s_disarmed, "Disarmed");
+MAV_TEXT(mav_s_arm_refused, "Arm refused: ");
+MAV_TEXT_SHARED(mav_text_gyro_calibrating, "gyro calibrating"); /* shared: mav_text.h */
 #define mav_s_ar_cal mav_text_gyro_calibrating
-MAV_TEXT(mav_s_ar_sensor, "IMU " MAV_D_NOT "healthy");
-const char mav_text_throttle_not_low[] HAL_ROM = MAV_D_THROTTLE MAV_D_NOT "low";
+MAV_TEXT(mav_s_ar_sensor, "IMU not healthy");
+MAV_TEXT_SHARED(mav_text_throttle_not_low, "throttle not low");
 #define mav_s_ar_throttle mav_text_throttle_not_low
-MAV_TEXT(mav_s_ar_rc, MAV_D_NO "RC signal");
+MAV_TEXT(mav_s_ar_rc, "no RC signal");
 MAV_TEXT(mav_s_ar_failsafe, "failsafe active");
-MAV_TEXT(mav_s_ar_battery, "b" MAV_D_ATTERY "low");
+MAV_TEXT(mav_s_ar_battery, "battery low");
 MAV_TEXT(mav_s_failsafe, "Failsafe: ");
 MAV_TEXT(mav_s_fs_idle, "cleared");
-MAV_TEXT(mav_s_fs_guard, "RC" MAV_D_LOST ", levelling");
+MAV_TEXT(mav_s_fs_guard, "RC lost, levelling");
 MAV_TEXT(mav_s_fs_landing, "landing");
-MAV_TEXT(mav_s_fs_touchdown, "touchdown, m" MAV_D_OTOR "s idle");
-MAV_TEXT(mav_s_fs_landed, "landed, m" MAV_D_OTOR "s off");
-MAV_TEXT(mav_s_fs_rx, " (RC" MAV_D_LOST ")");
-MAV_TEXT(mav_s_fs_bat, " (b" MAV_D_ATTERY "critical)");
-MAV_TEXT(mav_s_crash, "Crash: m" MAV_D_OTOR "s off, dis" MAV_D_ARMED ": ");
+MAV_TEXT(mav_s_fs_touchdown, "touchdown, motors idle");
+MAV_TEXT(mav_s_fs_landed, "landed, motors off");
+MAV_TEXT(mav_s_fs_rx, " (RC lost)");
+MAV_TEXT(mav_s_fs_bat, " (battery critical)");
+MAV_TEXT(mav_s_crash, "Crash: motors off, disarmed: ");
 MAV_TEXT(mav_s_crash_att, "attitude error");
 MAV_TEXT(mav_s_crash_inv, "inverted");
-MAV_TEXT(mav_s_disarm_refused, "Disarm" MAV_D_REFUSED MAV_D_NOT "landed");
+MAV_TEXT(mav_s_disarm_refused, "Disarm refused: not landed");
 MAV_TEXT(mav_s_disarm_force, " (force: param2 21196)");
-MAV_TEXT(mav_s_bat_crit, "B" MAV_D_ATTERY "critical: landing at ");
-MAV_TEXT(mav_s_bat_bad, "B" MAV_D_ATTERY "reading implausible: compensation fading out");
-MAV_TEXT(mav_s_bat_ok, "B" MAV_D_ATTERY "above low again: ");
-MAV_TEXT(mav_s_bat_low, "B" MAV_D_ATTERY "low: ");
+MAV_TEXT(mav_s_bat_crit, "Battery critical: landing at ");
+MAV_TEXT(mav_s_bat_bad, "Battery reading implausible: compensation fading out");
+MAV_TEXT(mav_s_bat_ok, "Battery above low again: ");
+MAV_TEXT(mav_s_bat_low, "Battery low: ");
 MAV_TEXT(mav_s_volt, " V");
-MAV_TEXT(mav_s_gyro_done, "Gyro" MAV_D_CALIBRAT "ed");
-MAV_TEXT(mav_s_gyro_restart, "Gyro" MAV_D_CALIBRAT "ion restarted: board moved");
+MAV_TEXT(mav_s_gyro_done, "Gyro calibrated");
+MAV_TEXT(mav_s_gyro_restart, "Gyro calibration restarted: board moved");
 MAV_TEXT(mav_s_imu_fault, "IMU fault: ");
-MAV_TEXT(mav_s_imu_absent, MAV_D_NO "MPU at 0x68");
+MAV_TEXT(mav_s_imu_absent, "no MPU at 0x68");
 MAV_TEXT(mav_s_imu_whoami, "unknown WHO_AM_I");
 MAV_TEXT(mav_s_imu_bus, "I2C bus error");
 MAV_TEXT(mav_s_imu_mag, "AK8963 magnetometer missing");
-MAV_TEXT(mav_s_defaults, MAV_D_PARAMS "at" MAV_D_DEFAULT "s: " MAV_D_EEPROM " ");
+MAV_TEXT(mav_s_defaults, "Params at defaults: EEPROM ");
 MAV_TEXT(mav_s_ld_magic, "blank");
 MAV_TEXT(mav_s_ld_layout, "of another layout");
 MAV_TEXT(mav_s_ld_crc, "CRC bad");
 MAV_TEXT(mav_s_ld_value, "holds a bad value");
-MAV_TEXT(mav_s_level_done, "Level" MAV_D_CALIBRAT "ed");
-MAV_TEXT(mav_s_level_failed, "Level" MAV_D_CALIBRAT "ion" MAV_D_FAIL "ed: board " MAV_D_NOT "level");
-MAV_TEXT(mav_s_offb_lost, "O" MAV_D_FFBOARD MAV_D_LOST ": setpoint timeout");
+MAV_TEXT(mav_s_level_done, "Level calibrated");
+MAV_TEXT(mav_s_level_failed, "Level calibration failed: board not level");
+MAV_TEXT(mav_s_offb_lost, "Offboard lost: setpoint timeout");
 MAV_TEXT(mav_s_event, "Event ");
-MAV_TEXT(mav_s_refused, MAV_D_REFUSED);
-MAV_TEXT(mav_s_pr_finite, MAV_D_NOT "a finite number");
+MAV_TEXT(mav_s_refused, " refused: ");
+MAV_TEXT(mav_s_pr_finite, "not a finite number");
 MAV_TEXT(mav_s_pr_range, "out of range ");
-MAV_TEXT(mav_s_pr_int, MAV_D_NOT "an integer");
-MAV_TEXT(mav_s_pr_armed, "only while dis" MAV_D_ARMED);
-MAV_TEXT(mav_s_no_param, ": " MAV_D_NO "such parameter");
+MAV_TEXT(mav_s_pr_int, "not an integer");
+MAV_TEXT(mav_s_pr_armed, "only while disarmed");
+MAV_TEXT(mav_s_no_param, ": no such parameter");
 MAV_TEXT(mav_s_param_idx, "Param #");
 MAV_TEXT(mav_s_dotdot, "..");
 MAV_TEXT(mav_s_eq, "=");
-MAV_TEXT(mav_s_cal_armed, "Calibration" MAV_D_REFUSED MAV_D_ARMED);
-MAV_TEXT(mav_s_gyro_refused, "Gyro" MAV_D_CALIBRAT "ion" MAV_D_REFUSED MAV_D_NO "IMU");
-MAV_TEXT(mav_s_level_refused, "Level" MAV_D_CALIBRAT "ion" MAV_D_REFUSED MAV_D_NO "IMU");
-MAV_TEXT(mav_s_storage_armed, "Storage" MAV_D_REFUSED MAV_D_ARMED);
-MAV_TEXT(mav_s_saved, MAV_D_PARAMS "saved to " MAV_D_EEPROM ": ");
-MAV_TEXT(mav_s_save_failed, MAV_D_EEPROM " write verify" MAV_D_FAIL "ed");
-MAV_TEXT(mav_s_loaded, MAV_D_PARAMS "loaded from " MAV_D_EEPROM);
-MAV_TEXT(mav_s_load_failed, MAV_D_EEPROM " load" MAV_D_FAIL "ed, values kept: ");
-MAV_TEXT(mav_s_reset, MAV_D_PARAMS "reset to" MAV_D_DEFAULT "s (" MAV_D_NOT "saved)");
-MAV_TEXT(mav_s_offb_refused, "O" MAV_D_FFBOARD " setpoint" MAV_D_REFUSED);
-MAV_TEXT(mav_s_of_armed, MAV_D_NOT MAV_D_ARMED);
-MAV_TEXT(mav_s_of_mode, MAV_D_NOT "in o" MAV_D_FFBOARD " mode");
-MAV_TEXT(mav_s_of_finite, MAV_D_NOT "finite");
-MAV_TEXT(mav_s_of_quat, "quaternion " MAV_D_NOT "unit");
+MAV_TEXT(mav_s_cal_armed, "Calibration refused: armed");
+MAV_TEXT(mav_s_gyro_refused, "Gyro calibration refused: no IMU");
+MAV_TEXT(mav_s_level_refused, "Level calibration refused: no IMU");
+MAV_TEXT(mav_s_storage_armed, "Storage refused: armed");
+MAV_TEXT(mav_s_saved, "Params saved to EEPROM: ");
+MAV_TEXT(mav_s_save_failed, "EEPROM write verify failed");
+MAV_TEXT(mav_s_loaded, "Params loaded from EEPROM");
+MAV_TEXT(mav_s_load_failed, "EEPROM load failed, values kept: ");
+MAV_TEXT(mav_s_reset, "Params reset to defaults (not saved)");
+MAV_TEXT(mav_s_offb_refused, "Offboard setpoint refused: ");
+MAV_TEXT(mav_s_of_armed, "not armed");
+MAV_TEXT(mav_s_of_mode, "not in offboard mode");
+MAV_TEXT(mav_s_of_finite, "not finite");
+MAV_TEXT(mav_s_of_quat, "quaternion not unit");
 MAV_TEXT(mav_s_of_mask, "type mask unsupported");
 /* The four offboard-mode refusals follow mav_s_mode_no (mav_note_text). */
 MAV_TEXT(mav_s_mode_refused, "arm first");
-MAV_TEXT(mav_s_mode_offb, "Mode: o" MAV_D_FFBOARD);
+MAV_TEXT(mav_s_mode_offb, "Mode: offboard");
 MAV_TEXT(mav_s_mode_stab, "Mode: stabilize");
-MAV_TEXT(mav_s_save_soon, "Save" MAV_D_REFUSED "wait 2 s");
-MAV_TEXT(mav_s_save_same, MAV_D_PARAMS "unchanged, " MAV_D_NOT "rewritten");
-MAV_TEXT(mav_s_pr_type, "param_type does " MAV_D_NOT "match");
-MAV_TEXT(mav_s_kept, MAV_D_PARAMS "loaded, at" MAV_D_DEFAULT ": ");
+MAV_TEXT(mav_s_save_soon, "Save refused: wait 2 s");
+MAV_TEXT(mav_s_save_same, "Params unchanged, not rewritten");
+MAV_TEXT(mav_s_pr_type, "param_type does not match");
+MAV_TEXT(mav_s_kept, "Params loaded, at default: ");
 MAV_TEXT(mav_s_more, " more refused");
 MAV_TEXT(mav_s_plus, " (+");
 MAV_TEXT(mav_s_close, ")");
@@ -100,22 +105,22 @@ MAV_TEXT(mav_s_auth_unsigned, "unsigned");
 MAV_TEXT(mav_s_auth_bad, "bad signature");
 MAV_TEXT(mav_s_auth_replay, "old timestamp");
 MAV_TEXT(mav_s_auth_busy, "verifier busy");
-MAV_TEXT(mav_s_auth_nokey, MAV_D_NO "key set");
-MAV_TEXT(mav_s_sign_set, MAV_D_SIGNING "key set");
-MAV_TEXT(mav_s_sign_cleared, MAV_D_SIGNING "key cleared");
-MAV_TEXT(mav_s_sign_sticks, MAV_D_SIGNING "key cleared (sticks)");
-MAV_TEXT(mav_s_sign_armed, "Signing" MAV_D_REFUSED MAV_D_ARMED);
+MAV_TEXT(mav_s_auth_nokey, "no key set");
+MAV_TEXT(mav_s_sign_set, "Signing key set");
+MAV_TEXT(mav_s_sign_cleared, "Signing key cleared");
+MAV_TEXT(mav_s_sign_sticks, "Signing key cleared (sticks)");
+MAV_TEXT(mav_s_sign_armed, "Signing refused: armed");
 MAV_TEXT(mav_s_pr_flight, "in flight only ");
 MAV_TEXT(mav_s_mode_owned, "another client flies");
-MAV_TEXT(mav_s_mode_not_gcs, MAV_D_NOT "MAV_GCS_SYSID");
-MAV_TEXT(mav_s_mode_failsafe, "RC" MAV_D_FAIL "safe");
-MAV_TEXT(mav_s_mode_no, "O" MAV_D_FFBOARD " mode" MAV_D_REFUSED);
-MAV_TEXT(mav_s_of_owner, MAV_D_NOT "the o" MAV_D_FFBOARD " owner");
-MAV_TEXT(mav_s_offb_end, "O" MAV_D_FFBOARD " ended: ");
+MAV_TEXT(mav_s_mode_not_gcs, "not MAV_GCS_SYSID");
+MAV_TEXT(mav_s_mode_failsafe, "RC failsafe");
+MAV_TEXT(mav_s_mode_no, "Offboard mode refused: ");
+MAV_TEXT(mav_s_of_owner, "not the offboard owner");
+MAV_TEXT(mav_s_offb_end, "Offboard ended: ");
 MAV_TEXT(mav_s_oe_sticks, "pilot sticks");
 MAV_TEXT(mav_s_oe_aux, "pilot aux switch");
-MAV_TEXT(mav_s_oe_rc, "RC" MAV_D_LOST "," MAV_D_FAIL "safe");
-MAV_TEXT(mav_s_oe_gcs, MAV_D_GCS_HB MAV_D_LOST);
+MAV_TEXT(mav_s_oe_rc, "RC lost, failsafe");
+MAV_TEXT(mav_s_oe_gcs, "GCS heartbeat lost");
 MAV_TEXT(mav_s_auth, "Refused sysid ");
 MAV_TEXT(mav_s_auth_gcs, ": only MAV_GCS_SYSID ");
 MAV_TEXT(mav_s_auth_cmds, " commands");
@@ -123,8 +128,8 @@ MAV_TEXT(mav_s_imu, "IMU ");
 MAV_TEXT(mav_s_imu_degraded, "degraded: ");
 MAV_TEXT(mav_s_imu_lost, "lost: ");
 MAV_TEXT(mav_s_imu_blind, "blind descent: ");
-MAV_TEXT(mav_s_imu_cut, "m" MAV_D_OTOR "s stopped: ");
-MAV_TEXT(mav_s_imu_c_bus, "reads" MAV_D_FAIL);
+MAV_TEXT(mav_s_imu_cut, "motors stopped: ");
+MAV_TEXT(mav_s_imu_c_bus, "reads fail");
 MAV_TEXT(mav_s_imu_c_frozen, "data frozen");
 MAV_TEXT(mav_s_imu_c_bad, "data implausible");
 MAV_TEXT(mav_s_imu_recovered, "IMU recovered after re-init");
@@ -134,31 +139,9 @@ MAV_TEXT(mav_s_inf, "inf");
 
 
 
-/* The words of MAV_D_* (mav_text.h) back to back, in their order: 164 B that take ~660 B out of
- * the texts (the image 496 B smaller with the lookup). */
-static const char mav_dict[] HAL_ROM =
-    " refused: \0" /* MAV_D_REFUSED */
-    " calibrat\0" /* MAV_D_CALIBRAT */
-    "not \0" /* MAV_D_NOT */
-    "ffboard\0" /* MAV_D_FFBOARD */
-    ", 1000 us\0" /* MAV_D_US1000 */
-    "armed\0" /* MAV_D_ARMED */
-    "Params \0" /* MAV_D_PARAMS */
-    "attery \0" /* MAV_D_ATTERY */
-    "otor\0" /* MAV_D_OTOR */
-    "throttle \0" /* MAV_D_THROTTLE */
-    "ESC cal\0" /* MAV_D_ESC_CAL */
-    " fail\0" /* MAV_D_FAIL */
-    " lost\0" /* MAV_D_LOST */
-    "EEPROM\0" /* MAV_D_EEPROM */
-    "Signing \0" /* MAV_D_SIGNING */
-    "Accel cal\0" /* MAV_D_ACCEL_CAL */
-    " default\0" /* MAV_D_DEFAULT */
-    "GCS heartbeat\0" /* MAV_D_GCS_HB */
-    "no \0" /* MAV_D_NO */;
-enum { MAV_DICT_FIRST = 0x80 };
-
-/* A flash text, its dictionary bytes spelled out (a word holds none itself). */
+/* A flash text spelled out (gen_text.py's encoding: a byte from MAV_TEXT_PAIR_FIRST is a
+ * character and a space, one from MAV_TEXT_DICT_FIRST a word of MAV_TEXT_DICT, which holds only
+ * the first kind). */
 static void mav_txt_rom(mav_text_t *t, const char *rom)
 {
     if (rom == NULL) {
@@ -169,9 +152,15 @@ static void mav_txt_rom(mav_text_t *t, const char *rom)
         if (c == 0u || t->n >= MAV_TEXT_LEN) {
             return;
         }
-        if (c >= MAV_DICT_FIRST) {
+        if (c >= MAV_TEXT_PAIR_FIRST) {
+            t->s[t->n++] = (char)(c - (MAV_TEXT_PAIR_FIRST - MAV_TEXT_PAIR_LOW));
+            if (t->n >= MAV_TEXT_LEN) {
+                return;
+            }
+            c = ' ';
+        } else if (c >= MAV_TEXT_DICT_FIRST) {
             const char *w = mav_dict;
-            for (uint8_t k = (uint8_t)(c - MAV_DICT_FIRST); k != 0u; k--) {
+            for (uint8_t k = (uint8_t)(c - MAV_TEXT_DICT_FIRST); k != 0u; k--) {
                 while (hal_rom_byte(w++) != 0u) {
                 }
             }

@@ -8,30 +8,6 @@
 
 enum { MAV_TEXT_LEN = 50 };
 
-/* Words many texts share, kept once in flash (mav_text.c's dictionary): a byte from 0x80 in a
- * flash text stands for the word of that number (the texts are ASCII). Written between the
- * literals of a text, e.g. "Arm" MAV_D_REFUSED: each is a literal of its own, so no hex escape
- * runs into the letters after it. */
-#define MAV_D_REFUSED    "\x80" /* " refused: " */
-#define MAV_D_CALIBRAT   "\x81" /* " calibrat" */
-#define MAV_D_NOT        "\x82" /* "not " */
-#define MAV_D_FFBOARD    "\x83" /* "ffboard" */
-#define MAV_D_US1000     "\x84" /* ", 1000 us" */
-#define MAV_D_ARMED      "\x85" /* "armed" */
-#define MAV_D_PARAMS     "\x86" /* "Params " */
-#define MAV_D_ATTERY     "\x87" /* "attery " */
-#define MAV_D_OTOR       "\x88" /* "otor" */
-#define MAV_D_THROTTLE   "\x89" /* "throttle " */
-#define MAV_D_ESC_CAL    "\x8A" /* "ESC cal" */
-#define MAV_D_FAIL       "\x8B" /* " fail" */
-#define MAV_D_LOST       "\x8C" /* " lost" */
-#define MAV_D_EEPROM     "\x8D" /* "EEPROM" */
-#define MAV_D_SIGNING    "\x8E" /* "Signing " */
-#define MAV_D_ACCEL_CAL  "\x8F" /* "Accel cal" */
-#define MAV_D_DEFAULT    "\x90" /* " default" */
-#define MAV_D_GCS_HB     "\x91" /* "GCS heartbeat" */
-#define MAV_D_NO         "\x92" /* "no " */
-
 typedef struct {
     char s[MAV_TEXT_LEN];
     uint8_t n;
