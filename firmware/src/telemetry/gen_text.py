@@ -28,11 +28,14 @@ DICT_FIRST = 0x80
 PAIR_FIRST = 0xA1  # 0xA1 + (c - 0x21): c, then a space
 PAIR_LOW, PAIR_HIGH = 0x21, 0x7E
 
-# Most used first: mav_txt_rom walks the words from the first to the one it needs.
+# Chosen by trying additions, removals and swaps over the texts: 1,992 B of texts and words with
+# the 19 words kept before the character-and-space codes, 1,958 B with these. ("ing " and "rmed"
+# would save 3 B more, but the texts' new timing moved slow work onto the hover's worst tick:
+# +2,055 cycles there.) mav_txt_rom walks the words from the first to the one it needs.
 WORDS = (
-    " refused: ", " calibrat", "not ", "ffboard", ", 1000 us", "armed", "Params ", "attery ",
-    "otor", "throttle ", "ESC cal", " fail", " lost", "EEPROM", "Signing ", "Accel cal",
-    " default", "GCS heartbeat", "no ",
+    "refused: ", "calibrat", "not ", "ffboard", ", 1000 us", "armed", "Params ", "attery ", "otor",
+    "throttle ", "ESC cal", " fail", " lost", "EEPROM", "Signing ", "Accel cal", "ed: ",
+    "GCS heartbeat", "no ", "ing", "aram", "alibration ", "efused", "board ",
 )
 
 _LINE = re.compile(r'^(?:MAV_TEXT|SETUP_TEXT|MAV_TEXT_SHARED)\((\w+), "([^"\\]*)"\);', re.M)
