@@ -139,9 +139,17 @@ MAV_TEXT(mav_s_inf, "inf");
 
 
 
+/* mav_txt_char and mav_txt_ram out of line: inlined where they are called they cost 80 B. */
+static __attribute__((noinline)) void mav_txt_char(mav_text_t *t, char c)
+{
+    if (t->n < MAV_TEXT_LEN) {
+        t->s[t->n++] = c;
+    }
+}
+
 /* A flash text spelled out (gen_text.py's encoding: a byte from MAV_TEXT_PAIR_FIRST is a
  * character and a space, one from MAV_TEXT_DICT_FIRST a word of MAV_TEXT_DICT, which holds only
- * the first kind). */
+ * the first kind). A full text reads on to the end and keeps nothing more. */
 static void mav_txt_rom(mav_text_t *t, const char *rom)
 {
     if (rom == NULL) {
@@ -149,14 +157,11 @@ static void mav_txt_rom(mav_text_t *t, const char *rom)
     }
     for (;;) {
         uint8_t c = hal_rom_byte(rom++);
-        if (c == 0u || t->n >= MAV_TEXT_LEN) {
+        if (c == 0u) {
             return;
         }
         if (c >= MAV_TEXT_PAIR_FIRST) {
-            t->s[t->n++] = (char)(c - (MAV_TEXT_PAIR_FIRST - MAV_TEXT_PAIR_LOW));
-            if (t->n >= MAV_TEXT_LEN) {
-                return;
-            }
+            mav_txt_char(t, (char)(c - (MAV_TEXT_PAIR_FIRST - MAV_TEXT_PAIR_LOW)));
             c = ' ';
         } else if (c >= MAV_TEXT_DICT_FIRST) {
             const char *w = mav_dict;
@@ -167,15 +172,7 @@ static void mav_txt_rom(mav_text_t *t, const char *rom)
             mav_txt_rom(t, w);
             continue;
         }
-        t->s[t->n++] = (char)c;
-    }
-}
-
-/* mav_txt_char and mav_txt_ram out of line: inlined where they are called they cost 80 B. */
-static __attribute__((noinline)) void mav_txt_char(mav_text_t *t, char c)
-{
-    if (t->n < MAV_TEXT_LEN) {
-        t->s[t->n++] = c;
+        mav_txt_char(t, (char)c);
     }
 }
 
