@@ -70,3 +70,13 @@ def test_truncates_at_the_limit(name: str, text: str) -> None:
     for used in range(max(0, room - len(text)), room + 1):
         out = decode(gen.encode(text), "x" * used)
         assert out == ("x" * used + text)[:room]
+
+
+def test_tails_point_at_their_text() -> None:
+    # a text that ends another is a pointer into it: the bytes from there decode to the text
+    tails = gen.tails()
+    assert tails  # e.g. "cleared" in "Signing key cleared"
+    source = dict(TEXTS)
+    for name, (host, k) in tails.items():
+        assert host not in tails
+        assert decode(gen.encode(source[host])[k:]) == source[name][:50]

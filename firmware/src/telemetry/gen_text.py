@@ -3,7 +3,8 @@
 
 The texts are written readably in mav_text.c and mav_setup.c (MAV_TEXT / SETUP_TEXT /
 MAV_TEXT_SHARED lines, one plain literal each). This script reads them and writes
-OUTDIR/mav_text_gen.h: MAV_TX_<name>, the encoded literal the compiler takes instead, and
+OUTDIR/mav_text_gen.h: MAV_TEXT_DEF_<name>, the definition the compiler takes instead (the
+encoded literal, or for a text whose encoding ends another's a pointer into that one), and
 MAV_TEXT_DICT, the words. mav_text.c's mav_txt_rom spells an encoded text out again:
 
   0x01-0x7F  the character itself
@@ -38,14 +39,20 @@ WORDS = (
     "GCS heartbeat", "no ", "ing", "aram", "alibration ", "efused", "board ",
 )
 
-_LINE = re.compile(r'^(?:MAV_TEXT|SETUP_TEXT|MAV_TEXT_SHARED)\((\w+), "([^"\\]*)"\);', re.M)
+_LINE = re.compile(r'^(MAV_TEXT|SETUP_TEXT|MAV_TEXT_SHARED)\((\w+), "([^"\\]*)"\);', re.M)
+
+
+def _lines() -> list[tuple[str, str, str, str]]:
+    """(file, macro, name, text) of every flash text, in source order."""
+    out: list[tuple[str, str, str, str]] = []
+    for src in SOURCES:
+        out += [(src, *m) for m in _LINE.findall((HERE / src).read_text())]
+    return out
 
 
 def texts() -> list[tuple[str, str]]:
     """(name, text) of every flash text, in source order."""
-    out: list[tuple[str, str]] = []
-    for src in SOURCES:
-        out += _LINE.findall((HERE / src).read_text())
+    out = [(name, s) for _, _, name, s in _lines()]
     names = [n for n, _ in out]
     if len(set(names)) != len(names):
         raise ValueError("gen_text: a text name twice")
@@ -90,6 +97,26 @@ def _literal(b: bytes) -> str:
     return '"' + "".join(out) + '"'
 
 
+def tails() -> dict[str, tuple[str, int]]:
+    """Texts whose encoding ends another's: name -> (host, offset); they take no flash of their
+    own. A host is a text with its own storage, of the same file where one fits; the texts
+    shared through mav_text.h keep their own symbol."""
+    lines = _lines()
+    enc = {name: encode(s) for _, _, name, s in lines}
+    out: dict[str, tuple[str, int]] = {}
+    for src, macro, name, _ in lines:
+        if macro == "MAV_TEXT_SHARED":
+            continue
+        e = enc[name]
+        hosts = [(h_src != src, h) for h_src, _, h, _ in lines
+                 if h != name and h not in out and len(enc[h]) > len(e) and enc[h].endswith(e)]
+        if hosts:
+            host = min(hosts)[1]
+            out[name] = (host, len(enc[host]) - len(e))
+    # a host of a host is not one (each tail points into a text with storage)
+    return {n: (h, k) for n, (h, k) in out.items() if h not in out}
+
+
 def header_text() -> str:
     if len(WORDS) > PAIR_FIRST - DICT_FIRST:
         raise ValueError("gen_text: too many words")
@@ -103,7 +130,23 @@ def header_text() -> str:
         f"#define MAV_TEXT_PAIR_LOW 0x{PAIR_LOW:02X}u",
         f"#define MAV_TEXT_DICT {_literal(dictionary())}",
     ]
-    lines += [f"#define MAV_TX_{name} {_literal(encode(s))}" for name, s in texts()]
+    tail = tails()
+    file_of = {name: src for src, _, name, _ in _lines()}
+    order = {name: i for i, (_, _, name, _) in enumerate(_lines())}
+    # a host of another file, or defined after its tail (whose extern declaration comes first),
+    # has external linkage
+    exported = {h for n, (h, _) in tail.items() if file_of[h] != file_of[n] or order[h] > order[n]}
+    # MAV_TEXT(name, s) expands to MAV_TEXT_DEF_<name>: the text's storage, or for a tail a
+    # declaration of its host and the name as a pointer into it.
+    for _, macro, name, s in _lines():
+        if name in tail:
+            host, k = tail[name]
+            lines.append(f"#define MAV_TEXT_DEF_{name} extern const char {host}[]")
+            lines.append(f"#define {name} ({host} + {k})")
+        else:
+            link = "" if macro == "MAV_TEXT_SHARED" or name in exported else "static "
+            lines.append(f"#define MAV_TEXT_DEF_{name} {link}const char {name}[] HAL_ROM = "
+                         f"{_literal(encode(s))}")
     lines.append("#endif")
     return "\n".join(lines) + "\n"
 

@@ -54,7 +54,7 @@ enum { SR_ARMED = 0, SR_NO_IMU = 1, SR_GYRO = 2, SR_BUSY = 3 };
 static mav_setup_t setup;
 
 /* readable texts, encoded by gen_text.py (as mav_text.c's MAV_TEXT) */
-#define SETUP_TEXT(name, s) static const char name[] HAL_ROM = MAV_TX_##name
+#define SETUP_TEXT(name, s) MAV_TEXT_DEF_##name
 SETUP_TEXT(st_place, "Place vehicle ");
 SETUP_TEXT(st_press, " and press any key.");
 SETUP_TEXT(st_p_level, "level");

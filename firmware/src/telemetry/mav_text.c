@@ -14,10 +14,11 @@
 #include "hal/hal_rom.h"
 #include "mav_text_gen.h"
 
-/* Each text is written readably here; gen_text.py reads these lines and the compiler takes its
- * encoded form, MAV_TX_<name> (build/mavlink/mav_text_gen.h), instead of the literal. */
-#define MAV_TEXT(name, s) static const char name[] HAL_ROM = MAV_TX_##name
-#define MAV_TEXT_SHARED(name, s) const char name[] HAL_ROM = MAV_TX_##name
+/* Each text is written readably here; gen_text.py reads these lines and the compiler takes
+ * MAV_TEXT_DEF_<name> (build/mavlink/mav_text_gen.h) instead: the encoded text, or, for a text
+ * that ends another, a pointer into that one. */
+#define MAV_TEXT(name, s) MAV_TEXT_DEF_##name
+#define MAV_TEXT_SHARED(name, s) MAV_TEXT_DEF_##name
 static const char mav_dict[] HAL_ROM = MAV_TEXT_DICT;
 MAV_TEXT(mav_s_boot, "megafc booted");
 MAV_TEXT(mav_s_armed, "Armed");
