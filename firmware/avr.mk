@@ -114,9 +114,8 @@ $(AVR_BUILD)/obj/telemetry/%.o: AVR_CFLAGS += $(AVR_SIZE_FLAGS)
 $(AVR_BUILD)/obj/config/%.o: AVR_CFLAGS += $(AVR_SIZE_FLAGS)
 
 # The parameter names packed 6 bits a character, and the rows' literals shared, for flash
-# (config/param.c): made from the
-# compiler's own expansion of PARAM_LIST on the firmware's include path (a test build's
-# AVR_EXTRA_INC table is packed as its own).
+# (config/param.c): made from the compiler's own expansion of PARAM_LIST on the firmware's
+# include path (a test build's AVR_EXTRA_INC table is packed as its own).
 AVR_GEN := $(AVR_BUILD)/gen
 AVR_PARAM_NAMES := $(AVR_GEN)/param_names_packed.h
 $(AVR_PARAM_NAMES): $(AVR_ROOT)/firmware/tools/param_names.py $(AVR_FLAGS_STAMP) \
@@ -127,6 +126,15 @@ $(AVR_PARAM_NAMES): $(AVR_ROOT)/firmware/tools/param_names.py $(AVR_FLAGS_STAMP)
 	  | python3 $(AVR_ROOT)/firmware/tools/param_names.py $@.tmp && mv $@.tmp $@
 $(AVR_BUILD)/obj/config/param.o: $(AVR_PARAM_NAMES)
 $(AVR_BUILD)/obj/config/param.o: AVR_CFLAGS += -I$(AVR_GEN)
+
+# The STATUSTEXT texts in their encoded form (telemetry/gen_text.py), next to the MAVLink headers.
+# -MMD leaves -isystem headers out of the dependency files, so they are named here; the script
+# rewrites the header only when it changes.
+AVR_TEXT_GEN := $(AVR_ROOT)/build/mavlink/mav_text_gen.h
+$(AVR_TEXT_GEN): $(AVR_SRC_DIR)/telemetry/gen_text.py $(AVR_SRC_DIR)/telemetry/mav_text.c \
+		$(AVR_SRC_DIR)/telemetry/mav_setup.c
+	@python3 $< $(dir $@)
+$(AVR_BUILD)/obj/telemetry/mav_text.o $(AVR_BUILD)/obj/telemetry/mav_setup.o: $(AVR_TEXT_GEN)
 
 $(AVR_ELF): $(AVR_OBJS)
 	$(AVR_CC) $(AVR_LDFLAGS) $^ -o $@ -Wl,-Map,$(AVR_BUILD)/megafc.map

@@ -1,0 +1,175 @@
+#!/usr/bin/env python3
+"""Encode the firmware's STATUSTEXT texts for flash: gen_text.py OUTDIR.
+
+The texts are written readably in mav_text.c and mav_setup.c (MAV_TEXT / SETUP_TEXT /
+MAV_TEXT_SHARED lines, one plain literal each). This script reads them and writes
+OUTDIR/mav_text_gen.h: MAV_TEXT_DEF_<name>, the definition the compiler takes instead (the
+encoded literal, or for a text whose encoding ends another's a pointer into that one), and
+MAV_TEXT_DICT, the words. mav_text.c's mav_txt_rom spells an encoded text out again:
+
+  0x01-0x7F  the character itself
+  0x80-0xA0  a word of WORDS (by its index)
+  0xA1-0xFE  the character 0x21-0x7E followed by a space
+
+Every text is encoded by the shortest parse over these (the words themselves use only the
+character-and-space bytes). The header is rewritten only when it changes. The AVR build runs this
+from firmware/avr.mk, the native build through gen_mavlink.py (both into build/mavlink).
+"""
+from __future__ import annotations
+
+import re
+import sys
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+SOURCES = ("mav_text.c", "mav_setup.c")
+HEADER = "mav_text_gen.h"
+
+DICT_FIRST = 0x80
+PAIR_FIRST = 0xA1  # 0xA1 + (c - 0x21): c, then a space
+PAIR_LOW, PAIR_HIGH = 0x21, 0x7E
+
+# Chosen by trying additions, removals and swaps over the texts: 1,992 B of texts and words with
+# the 19 words kept before the character-and-space codes, 1,958 B with these. ("ing " and "rmed"
+# would save 3 B more, but the texts' new timing moved slow work onto the hover's worst tick:
+# +2,055 cycles there.) mav_txt_rom walks the words from the first to the one it needs.
+WORDS = (
+    "refused: ", "calibrat", "not ", "ffboard", ", 1000 us", "armed", "Params ", "attery ", "otor",
+    "throttle ", "ESC cal", " fail", " lost", "EEPROM", "Signing ", "Accel cal", "ed: ",
+    "GCS heartbeat", "no ", "ing", "aram", "alibration ", "efused", "board ",
+)
+
+_LINE = re.compile(r'^(MAV_TEXT|SETUP_TEXT|MAV_TEXT_SHARED)\((\w+), "([^"\\]*)"\);', re.M)
+
+
+def _lines() -> list[tuple[str, str, str, str]]:
+    """(file, macro, name, text) of every flash text, in source order."""
+    out: list[tuple[str, str, str, str]] = []
+    for src in SOURCES:
+        out += [(src, *m) for m in _LINE.findall((HERE / src).read_text())]
+    return out
+
+
+def texts() -> list[tuple[str, str]]:
+    """(name, text) of every flash text, in source order."""
+    out = [(name, s) for _, _, name, s in _lines()]
+    names = [n for n, _ in out]
+    if len(set(names)) != len(names):
+        raise ValueError("gen_text: a text name twice")
+    for name, s in out:
+        if any(not 0x20 <= ord(c) <= 0x7E for c in s):
+            raise ValueError(f"gen_text: {name} is not printable ASCII")
+    return out
+
+
+def _encode(s: str, words: tuple[str, ...]) -> bytes:
+    """The shortest encoding of s (ties: the earliest choice below, so the result is fixed)."""
+    n = len(s)
+    best: list[bytes] = [b""] * (n + 1)
+    for i in range(n - 1, -1, -1):
+        c = ord(s[i])
+        choices = [bytes([c]) + best[i + 1]]
+        if PAIR_LOW <= c <= PAIR_HIGH and s.startswith(" ", i + 1):
+            choices.append(bytes([PAIR_FIRST + c - PAIR_LOW]) + best[i + 2])
+        for k, w in enumerate(words):
+            if s.startswith(w, i):
+                choices.append(bytes([DICT_FIRST + k]) + best[i + len(w)])
+        best[i] = min(choices, key=len)
+    return best[0]
+
+
+def encode(s: str) -> bytes:
+    return _encode(s, WORDS)
+
+
+def dictionary() -> bytes:
+    return b"".join(_encode(w, ()) + b"\0" for w in WORDS)
+
+
+def _literal(b: bytes) -> str:
+    """A C literal of b: octal escapes (never more than three digits) for the coded bytes."""
+    out = []
+    for x in b:
+        if x == 0 or x >= 0x7F or chr(x) in '"\\?':
+            out.append(f"\\{x:03o}")
+        else:
+            out.append(chr(x))
+    return '"' + "".join(out) + '"'
+
+
+def tails() -> dict[str, tuple[str, int]]:
+    """Texts whose encoding ends another's: name -> (host, offset); they take no flash of their
+    own. A host is a text with its own storage, of the same file where one fits; the texts
+    shared through mav_text.h keep their own symbol."""
+    lines = _lines()
+    enc = {name: encode(s) for _, _, name, s in lines}
+    out: dict[str, tuple[str, int]] = {}
+    for src, macro, name, _ in lines:
+        if macro == "MAV_TEXT_SHARED":
+            continue
+        e = enc[name]
+        hosts = [(h_src != src, h) for h_src, _, h, _ in lines
+                 if h != name and h not in out and len(enc[h]) > len(e) and enc[h].endswith(e)]
+        if hosts:
+            host = min(hosts)[1]
+            out[name] = (host, len(enc[host]) - len(e))
+    # a host of a host is not one (each tail points into a text with storage)
+    return {n: (h, k) for n, (h, k) in out.items() if h not in out}
+
+
+def header_text() -> str:
+    if len(WORDS) > PAIR_FIRST - DICT_FIRST:
+        raise ValueError("gen_text: too many words")
+    lines = [
+        "/* Generated by firmware/src/telemetry/gen_text.py from "
+        + " and ".join(SOURCES) + ": do not edit. */",
+        "#ifndef MAV_TEXT_GEN_H",
+        "#define MAV_TEXT_GEN_H",
+        f"#define MAV_TEXT_DICT_FIRST 0x{DICT_FIRST:02X}u",
+        f"#define MAV_TEXT_PAIR_FIRST 0x{PAIR_FIRST:02X}u",
+        f"#define MAV_TEXT_PAIR_LOW 0x{PAIR_LOW:02X}u",
+        f"#define MAV_TEXT_DICT {_literal(dictionary())}",
+    ]
+    tail = tails()
+    file_of = {name: src for src, _, name, _ in _lines()}
+    order = {name: i for i, (_, _, name, _) in enumerate(_lines())}
+    # a host of another file, or defined after its tail (whose extern declaration comes first),
+    # has external linkage
+    exported = {h for n, (h, _) in tail.items() if file_of[h] != file_of[n] or order[h] > order[n]}
+    # MAV_TEXT(name, s) expands to MAV_TEXT_DEF_<name>: the text's storage, or for a tail a
+    # declaration of its host and the name as a pointer into it.
+    for _, macro, name, s in _lines():
+        if name in tail:
+            host, k = tail[name]
+            lines.append(f"#define MAV_TEXT_DEF_{name} extern const char {host}[]")
+            lines.append(f"#define {name} ({host} + {k})")
+        else:
+            link = "" if macro == "MAV_TEXT_SHARED" or name in exported else "static "
+            lines.append(f"#define MAV_TEXT_DEF_{name} {link}const char {name}[] HAL_ROM = "
+                         f"{_literal(encode(s))}")
+    lines.append("#endif")
+    return "\n".join(lines) + "\n"
+
+
+def write(outdir: Path) -> None:
+    outdir.mkdir(parents=True, exist_ok=True)
+    path = outdir / HEADER
+    text = header_text()
+    if path.exists() and path.read_text() == text:
+        return
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(text)
+    tmp.replace(path)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = sys.argv[1:] if argv is None else argv
+    if len(args) != 1:
+        print(__doc__.splitlines()[0], file=sys.stderr)
+        return 2
+    write(Path(args[0]))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
