@@ -69,8 +69,7 @@ EVENTS = [
     (lib.FC_EVT_IMU_HEALTH, (lib.FC_IMU_REPORTED_CUT << 4) | lib.IMUH_CAUSE_FROZEN,
      "IMU motors stopped: data frozen", CRIT),
     (lib.FC_EVT_IMU_RECOVERED, 0, "IMU recovered after re-init", NOTICE),
-    # 50 characters at most (the STATUSTEXT field): the end is cut
-    (lib.FC_EVT_BATTERY_BAD, 0, "Battery reading implausible: compensation fading o", WARN),
+    (lib.FC_EVT_BATTERY_BAD, 0, "Battery implausible: compensation fading out", WARN),
     (lib.FC_EVT_LEVEL_CAL_FAILED, 0, "Level calibration failed: board not level", WARN),
     (99, 0, "Event 99", INFO),
 ]

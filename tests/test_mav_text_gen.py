@@ -54,6 +54,11 @@ def test_decodes_to_source(name: str, text: str) -> None:
     assert decode(gen.encode(text)) == text[:50]
 
 
+def test_no_text_is_cut() -> None:
+    # a text or part of one longer than STATUSTEXT's 50 characters reaches the ground cut off
+    assert [name for name, text in TEXTS if len(text) > 50] == []
+
+
 def test_codes_are_used() -> None:
     # the encoding is shorter than the text, and both kinds of code occur
     coded = b"".join(gen.encode(s) for _, s in TEXTS)

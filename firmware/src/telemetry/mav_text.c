@@ -46,7 +46,7 @@ MAV_TEXT(mav_s_crash_inv, "inverted");
 MAV_TEXT(mav_s_disarm_refused, "Disarm refused: not landed");
 MAV_TEXT(mav_s_disarm_force, " (force: param2 21196)");
 MAV_TEXT(mav_s_bat_crit, "Battery critical: landing at ");
-MAV_TEXT(mav_s_bat_bad, "Battery reading implausible: compensation fading out");
+MAV_TEXT(mav_s_bat_bad, "Battery implausible: compensation fading out");
 MAV_TEXT(mav_s_bat_ok, "Battery above low again: ");
 MAV_TEXT(mav_s_bat_low, "Battery low: ");
 MAV_TEXT(mav_s_volt, " V");
