@@ -48,6 +48,25 @@ def test_integer_parameter_refuses_fraction(fw):
         fw.set_param("ESC_IDLE", 1100.5)
 
 
+def test_integer_check_on_every_int_parameter(fw):
+    # param_check tests whole numbers by a round trip through int32_t, exact within +-2^24:
+    # every int parameter's range must lie there, and the check must hold over its whole range
+    ints = [i for i in range(lib.PARAM_COUNT) if lib.param_type(i) == lib.PARAM_T_INT]
+    assert ints
+    for i in ints:
+        lo, hi = lib.param_min(i), lib.param_max(i)
+        assert -(2.0 ** 24) < lo <= hi < 2.0 ** 24
+        assert lib.param_check(i, lo) == lib.param_check(i, hi) == lib.PARAM_OK
+        if hi - lo >= 1.0:
+            for frac in (lo + 0.5, hi - 0.5, math.nextafter(hi, -math.inf),
+                         math.nextafter(lo, math.inf)):
+                f32 = struct.unpack("<f", struct.pack("<f", frac))[0]
+                if f32 != math.floor(f32):
+                    assert lib.param_check(i, frac) == lib.PARAM_ERR_NOT_INT, (i, frac)
+        if lo <= 0.0 <= hi:
+            assert lib.param_check(i, -0.0) == lib.PARAM_OK
+
+
 def test_unknown_index(fw):
     assert lib.param_set(lib.PARAM_COUNT, 1.0) == lib.PARAM_ERR_UNKNOWN
 

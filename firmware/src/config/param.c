@@ -292,7 +292,10 @@ param_result_t param_check(uint16_t id, float value)
     if (value < param_decode(d.lo) || value > param_decode(d.hi)) {
         return PARAM_ERR_RANGE;
     }
-    if ((d.kind & 3u) == PARAM_T_INT && value != floorf(value)) {
+    /* In range, an int parameter's value is within +-2^24 (tests/test_fw_params.py checks the
+     * table's bounds), where the round trip through int32_t is exact for whole numbers: no
+     * floorf in the image. */
+    if ((d.kind & 3u) == PARAM_T_INT && value != (float)(int32_t)value) {
         return PARAM_ERR_NOT_INT;
     }
     if (param_locked && value != param_values[id]) {
