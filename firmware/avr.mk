@@ -22,19 +22,18 @@ AVR_OBJCOPY := avr-objcopy
 AVR_SIZE := avr-size
 AVR_MCU := atmega2560
 AVR_F_CPU := 16000000UL
-# Budgets: the goals are 64 KB of flash and 3,072 B of static SRAM (issue 9). Static SRAM is
-# checked at the goal itself (the image stands at 3,048 B). Flash is not there yet: the image
-# stands at 71,324 B (README, Benchmarks: what each cut bought and what is left) and the check
-# sits ~1.4 KB above it: it stops growth, not the build. The on-board compass calibration
-# (AVR_ONBOARD_MAGCAL=1: 81,510 B / 3,709 B, 10 KB and 661 B more) is checked against 84 KB /
-# 3,840 B. Flash stays far below the 248 KB the bootloader leaves; at least 4.6 KB of the 8 KB
-# SRAM stay for the stack (4 KB with the compass calibration).
+# Budgets: the goals of issue 9, 64 KB of flash and 3,072 B of static SRAM, checked as they
+# are (the image stands at 65,490 B and 3,048 B; README, Benchmarks: what each cut bought).
+# The on-board compass calibration (AVR_ONBOARD_MAGCAL=1: 75,654 B / 3,709 B, 10 KB and 661 B
+# more) is checked against 76 KB / 3,840 B. Flash stays far below the 248 KB the bootloader
+# leaves; at least 4.6 KB of the 8 KB SRAM stay for the stack (4 KB with the compass
+# calibration).
 AVR_ONBOARD_MAGCAL ?= 0
 ifeq ($(AVR_ONBOARD_MAGCAL),0)
-AVR_FLASH_MAX := 72704
+AVR_FLASH_MAX := 65536
 AVR_SRAM_MAX := 3072
 else
-AVR_FLASH_MAX := 86016
+AVR_FLASH_MAX := 77824
 AVR_SRAM_MAX := 3840
 endif
 
@@ -64,8 +63,8 @@ AVR_MMCU_INC := $(if $(AVR_SIMAVR_INC),-idirafter $(AVR_SIMAVR_INC)/simavr/avr)
 # -fshort-enums: an enum takes the smallest integer type that holds its values (one byte for
 # every enum here): 900 B less flash, 17 B less SRAM. Only the AVR objects are built this way;
 # the harness reads fc_t's layout from this same compiler and these flags (sim_hil.mk).
-# FC_ONBOARD_MAGCAL: the on-board compass calibration (MAVLink DO_START_MAG_CAL, 9.9 KB of flash,
-# 633 B of SRAM, measured) does not fit next to everything else in 64 KB; `make firmware
+# FC_ONBOARD_MAGCAL: the on-board compass calibration (MAVLink DO_START_MAG_CAL, 10.2 KB of
+# flash, 661 B of SRAM, measured) does not fit next to everything else in 64 KB; `make firmware
 # AVR_ONBOARD_MAGCAL=1` builds it in (see the README).
 AVR_CFLAGS := -mmcu=$(AVR_MCU) -DF_CPU=$(AVR_F_CPU) -DFC_ONBOARD_MAGCAL=$(AVR_ONBOARD_MAGCAL) \
 	-Os -g -mcall-prologues -mrelax -mstrict-X -fira-algorithm=priority -fshort-enums \

@@ -8,10 +8,9 @@ import pytest
 
 from megafc.hil import harness
 
-# firmware/avr.mk's budget (AVR_FLASH_MAX / AVR_SRAM_MAX). The goals are 64 KB and 3,072 B
-# (issue 9): static SRAM is held to the goal; flash to what the image stands at plus ~1.3 KB
-# (`make bench` reports the image against 64 KB and the README says what is left).
-FLASH_MAX = 72704  # 71 KiB
+# firmware/avr.mk's budget (AVR_FLASH_MAX / AVR_SRAM_MAX): the goals of issue 9, 64 KB of
+# flash and 3,072 B of static SRAM.
+FLASH_MAX = 65536  # 64 KiB
 SRAM_MAX = 3072
 
 _missing = harness.toolchain_missing()
