@@ -4,8 +4,6 @@ fault clears on good data; the loop never stalls meanwhile."""
 
 from __future__ import annotations
 
-import struct
-
 import pytest
 
 from megafc.hil import harness
@@ -24,10 +22,7 @@ def _built() -> None:
 
 def test_reinit_on_the_ground_and_clear_on_good_data() -> None:
     with harness.Hil() as h:
-        h.i2c_dev(0x68)
-        h.i2c_set(0x68, 0x75, bytes([0x68]))
-        h.i2c_set(0x68, 0x3B, struct.pack(">7h", 0, 0, 4096, 0, 0, 0, 0))
-        h.i2c_noise(0x68, 0x42)
+        h.still_mpu6050()
         h.rc(1500, 1500, 1000, 1500)
         h.run_us(3_000_000)
         assert h.fc_uint("calibrating") == 0 and h.fc_uint("led_state") == LED_READY

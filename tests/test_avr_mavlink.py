@@ -7,7 +7,6 @@ wrong: the PROGMEM message table, the 24-bit message id, the UART rings and thei
 from __future__ import annotations
 
 import math
-import struct
 
 import pytest
 from pymavlink.dialects.v20 import common as mavlink2
@@ -43,10 +42,7 @@ class AvrGcs:
 def gcs():
     harness.build()
     h = harness.Hil()
-    h.i2c_dev(0x68)
-    h.i2c_set(0x68, 0x75, bytes([0x68]))
-    h.i2c_set(0x68, 0x3B, struct.pack(">7h", 0, 0, 4096, 0, 0, 0, 0))
-    h.i2c_noise(0x68, 0x42)  # TEMP_OUT_L: not frozen
+    h.still_mpu6050()
     h.rc(1500, 1500, 1000, 1500)
     g = AvrGcs(h)
     g.run(2.5)  # boot, calibration; the ground station sends nothing before the first HEARTBEAT

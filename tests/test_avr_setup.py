@@ -3,8 +3,6 @@ and the reboot through the watchdog -- what only the board's build can get wrong
 
 from __future__ import annotations
 
-import struct
-
 import pytest
 from pymavlink.dialects.v20 import common as mavlink2
 from test_avr_mavlink import AvrGcs
@@ -19,9 +17,7 @@ pytestmark = pytest.mark.skipif(_missing is not None, reason=f"AVR toolchain abs
 def gcs():
     harness.build()
     h = harness.Hil()
-    h.i2c_dev(0x68)
-    h.i2c_set(0x68, 0x75, bytes([0x68]))
-    h.i2c_set(0x68, 0x3B, struct.pack(">7h", 0, 0, 4096, 0, 0, 0, 0))
+    h.still_mpu6050(noise=False)
     h.rc(1500, 1500, 1000, 1500)
     g = AvrGcs(h)
     g.run(2.5)

@@ -21,6 +21,7 @@ os.environ.setdefault("MAVLINK20", "1")
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from megafc.hil import harness
+from megafc.hil.sign_bench import start_signing
 
 _missing = harness.toolchain_missing()
 pytestmark = pytest.mark.skipif(_missing is not None, reason=f"AVR toolchain absent: {_missing}")
@@ -46,20 +47,11 @@ def _chaining_bytes(digest: bytes) -> bytes:
 def board():
     harness.build()
     h = harness.Hil()
-    h.i2c_dev(0x68)
-    h.i2c_set(0x68, 0x75, bytes([0x68]))
-    h.i2c_set(0x68, 0x3B, struct.pack(">7h", 0, 0, 4096, 0, 0, 0, 0))
-    h.i2c_noise(0x68, 0x42)  # TEMP_OUT_L: not frozen
+    h.still_mpu6050()
     h.rc(1500, 1500, 1000, 1500)
     h.run_us(6_000_000)  # boot + gyro calibration
     link = mavlink2.MAVLink(None, srcSystem=255, srcComponent=mavlink2.MAV_COMP_ID_MISSIONPLANNER)
-    ts = int((time.time() - EPOCH_2015) * 1e5)
-    h.uart_rx(link.setup_signing_encode(1, 1, list(KEY), ts).pack(link))
-    h.run_us(500_000)
-    h.uart_tx()
-    link.signing.secret_key = KEY
-    link.signing.sign_outgoing = True
-    link.signing.timestamp = ts + 1
+    start_signing(h, link, KEY, int((time.time() - EPOCH_2015) * 1e5))
     yield h, link
     h.close()
 

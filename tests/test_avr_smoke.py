@@ -4,8 +4,6 @@ no motor output without an IMU, and with a virtual MPU6050 on TWI the normal arm
 
 from __future__ import annotations
 
-import struct
-
 import pytest
 
 from megafc.hil import harness
@@ -101,17 +99,8 @@ def test_no_imu_motors_stay_off_through_arming_gesture(hil: harness.Hil) -> None
     _assert_alive(hil)
 
 
-def _virtual_mpu6050(h: harness.Hil) -> None:
-    """A level, still MPU6050 on the native HAL's register-file bus (reads: accel z = +1 g)."""
-    h.i2c_dev(0x68)
-    h.i2c_set(0x68, 0x75, bytes([0x68]))  # WHO_AM_I
-    # ACCEL_XOUT_H..GYRO_ZOUT_L, big-endian: ax ay az temp gx gy gz
-    h.i2c_set(0x68, 0x3B, struct.pack(">7h", 0, 0, 4096, 0, 0, 0, 0))
-    h.i2c_noise(0x68, 0x42)  # TEMP_OUT_L: not frozen
-
-
 def test_virtual_imu_on_twi_and_arming_path(hil: harness.Hil) -> None:
-    _virtual_mpu6050(hil)
+    hil.still_mpu6050()
     hil.rc(1500, 1500, 1000, 1500)
     hil.run_us(300_000)
     assert hil.fc_uint("imu_status") == MPU_OK

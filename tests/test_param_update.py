@@ -5,8 +5,6 @@ the boot text says how many. Native build (two cffi modules) and AVR images in s
 
 from __future__ import annotations
 
-import struct
-
 import pytest
 from param_variants import NARROWED, avr_elf, native, survivors, value_for, variant_rows
 
@@ -100,10 +98,7 @@ def test_avr_update_keeps_every_surviving_value():
             h.eeprom_set(eeprom[:2048])
             h.eeprom_set(eeprom[2048:], 2048)
             assert h.eeprom_get(0, 2048) + h.eeprom_get(2048, 2048) == eeprom
-        h.i2c_dev(0x68)
-        h.i2c_set(0x68, 0x75, bytes([0x68]))
-        h.i2c_set(0x68, 0x3B, struct.pack(">7h", 0, 0, 4096, 0, 0, 0, 0))
-        h.i2c_noise(0x68, 0x42)  # TEMP_OUT_L moves: the IMU is not frozen
+        h.still_mpu6050()
         h.rc(1500, 1500, 1000, 1500)
         return h
 

@@ -21,19 +21,11 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import struct
 import sys
 from collections.abc import Sequence
 from typing import Any
 
 from megafc.hil import harness
-
-
-def _mpu6050(h: harness.Hil) -> None:
-    h.i2c_dev(0x68)
-    h.i2c_set(0x68, 0x75, bytes([0x68]))
-    h.i2c_set(0x68, 0x3B, struct.pack(">7h", 0, 0, 4096, 0, 0, 0, 0))
-    h.i2c_noise(0x68, 0x42)  # TEMP_OUT_L: not frozen
 
 
 def _phase(h: harness.Hil, seconds: float) -> dict[str, float]:
@@ -183,7 +175,7 @@ def measure(seconds: float = 2.0, build: bool = True, hover_s: float | None = No
                               "data": size["data"], "bss": size["bss"],
                               "tick_budget": harness.FRAME_CYCLES}
     with harness.Hil() as h:
-        _mpu6050(h)
+        h.still_mpu6050()
         h.rc(1500, 1500, 1000, 1500)
         h.run_us(6_000_000)  # boot + gyro calibration
         out["disarmed"] = _phase(h, seconds)

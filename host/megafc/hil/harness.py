@@ -327,6 +327,16 @@ class Hil:
     def i2c_set(self, addr: int, reg: int, data: bytes) -> None:
         self.cmd(f"i2c_set {addr} {reg} {data.hex()}")
 
+    def still_mpu6050(self, noise: bool = True) -> None:
+        """A level, still MPU6050 at 0x68 (accel z = +1 g, no rotation); with `noise`, TEMP_OUT_L's
+        lowest bit moves as a real chip's does (without it the firmware calls the data frozen)."""
+        self.i2c_dev(0x68)
+        self.i2c_set(0x68, 0x75, bytes([0x68]))  # WHO_AM_I
+        # ACCEL_XOUT_H..GYRO_ZOUT_L, big-endian: ax ay az temp gx gy gz
+        self.i2c_set(0x68, 0x3B, struct.pack(">7h", 0, 0, 4096, 0, 0, 0, 0))
+        if noise:
+            self.i2c_noise(0x68, 0x42)  # TEMP_OUT_L
+
     # -- fc_t fields (little-endian AVR layout from fc_layout.txt) ------------------------------
     def fc_bytes(self, field: str) -> bytes:
         off, size = self.layout[field]

@@ -67,6 +67,17 @@ def _flood(h: harness.Hil, link: Any, seconds: float, per_100ms: int) -> dict[st
             "cycles_per_frame": auth / d["verified"] if d["verified"] else 0, "counters": d}
 
 
+def start_signing(h: harness.Hil, link: mavlink2.MAVLink, key: bytes, ts: int) -> None:
+    """Gives the board `key` by SETUP_SIGNING (from the USB side, as a ground station's first
+    setup does) and signs what `link` sends from then on, from timestamp `ts` + 1."""
+    h.uart_rx(link.setup_signing_encode(1, 1, list(key), ts).pack(link))
+    h.run_us(500_000)
+    h.uart_tx()
+    link.signing.secret_key = key
+    link.signing.sign_outgoing = True
+    link.signing.timestamp = ts + 1
+
+
 def measure(seconds: float = 2.0, build: bool = True, signed: bool = True) -> dict[str, Any]:
     if build:
         harness.build()
@@ -74,18 +85,11 @@ def measure(seconds: float = 2.0, build: bool = True, signed: bool = True) -> di
     ts = int((time.time() - EPOCH_2015) * 1e5)
     out: dict[str, Any] = {}
     with harness.Hil() as h:
-        from megafc.hil.bench import _mpu6050
-
-        _mpu6050(h)  # level, still, TEMP_OUT_L moving (not a frozen IMU)
+        h.still_mpu6050()
         h.rc(1500, 1500, 1000, 1500)
         h.run_us(6_000_000)  # boot + gyro calibration
         if signed:
-            h.uart_rx(link.setup_signing_encode(1, 1, list(KEY), ts).pack(link))
-            h.run_us(500_000)
-            h.uart_tx()
-            link.signing.secret_key = KEY
-            link.signing.sign_outgoing = True
-            link.signing.timestamp = ts + 1
+            start_signing(h, link, KEY, ts)
         out["disarmed_tools"] = _flood(h, link, seconds, TOOLS_PER_100MS)
         out["disarmed_line"] = _flood(h, link, seconds, LINE_PER_100MS)
         h.rc(1500, 1500, 1000, 1000)  # arming gesture, longer than ARM_HOLD (1 s)
