@@ -45,13 +45,16 @@ enum {
     FC_RC_EDGE_BATCH = 16
 };
 
-_Static_assert(offsetof(fc_t, bat_phase) == offsetof(fc_t, acc_phase) + 1 &&
-                   offsetof(fc_t, safe_phase) == offsetof(fc_t, acc_phase) + 2 &&
-                   offsetof(fc_t, bat_dt_us) == offsetof(fc_t, acc_dt_us) + sizeof(uint32_t) &&
-                   offsetof(fc_t, safe_dt_us) == offsetof(fc_t, acc_dt_us) + 2 * sizeof(uint32_t),
-               "fc_tick_start walks the slow work's phases and periods in a row");
-_Static_assert(FC_BAT_EVERY == FC_ACC_EVERY && FC_SAFE_EVERY == FC_ACC_EVERY,
-               "the slow work shares one period");
+/* fc_tick_start walks the slow work's phases and periods in a row, on one period */
+#define FC_FOLLOWS(f, g, n) (offsetof(fc_t, f) == offsetof(fc_t, g) + (n))
+typedef char fc_slow_row_check[(FC_FOLLOWS(bat_phase, acc_phase, 1) &&
+                                FC_FOLLOWS(safe_phase, acc_phase, 2) &&
+                                FC_FOLLOWS(bat_dt_us, acc_dt_us, sizeof(uint32_t)) &&
+                                FC_FOLLOWS(safe_dt_us, acc_dt_us, 2 * sizeof(uint32_t)) &&
+                                FC_BAT_EVERY == FC_ACC_EVERY && FC_SAFE_EVERY == FC_ACC_EVERY)
+                                   ? 1
+                                   : -1];
+#undef FC_FOLLOWS
 
 const fc_t *fc_state(void)
 {
@@ -339,9 +342,11 @@ typedef struct {
 static fc_q_cache_t fc_sp_q[3], fc_thr_q;
 
 /* fc.sp's setpoints in a row (one clear in fc_tick_core) */
-_Static_assert(offsetof(fc_setpoint_t, pitch) == sizeof(float) &&
-                   offsetof(fc_setpoint_t, yaw_rate) == 2 * sizeof(float),
-               "FC_SP_CHECK: fc.sp starts with roll, pitch, yaw rate in a row");
+/* fc.sp starts with roll, pitch, yaw rate in a row (one clear in fc_tick_core) */
+typedef char fc_sp_row_check[(offsetof(fc_setpoint_t, pitch) == sizeof(float) &&
+                              offsetof(fc_setpoint_t, yaw_rate) == 2 * sizeof(float))
+                                 ? 1
+                                 : -1];
 
 /* The caches hold the sticks' setpoint (fc_stick_setpoint filled them, nothing converted
  * another since): the sticks' floats are then the caches' bits, and no copy of them is kept. A
@@ -416,9 +421,12 @@ static void fc_rate_gains(pid_gains_t *g, int axis, float scale)
     g->i_limit = fc_p(P_RATE_I_MAX);
     g->out_limit = fc_p(P_RATE_OUT_MAX);
 }
-_Static_assert(offsetof(pid_gains_t, ki) == offsetof(pid_gains_t, kp) + sizeof(float) &&
-                   offsetof(pid_gains_t, kd) == offsetof(pid_gains_t, kp) + 2 * sizeof(float),
-               "kp, ki, kd in a row");
+/* fc_rate_gains fills kp, ki, kd in a row */
+#define FC_GAIN_AT(f, n) (offsetof(pid_gains_t, f) == offsetof(pid_gains_t, kp) + (n) * 4u)
+typedef char fc_gains_row_check[(FC_GAIN_AT(ki, 1) && FC_GAIN_AT(kd, 2) && sizeof(float) == 4u)
+                                    ? 1
+                                    : -1];
+#undef FC_GAIN_AT
 
 static float fc_clampf(float v, float lo, float hi)
 {
@@ -519,9 +527,11 @@ static const fc_mix_limits_t *fc_mix_limits(void)
     return &m;
 }
 
-_Static_assert(offsetof(fc_mix_limits_t, max) == sizeof(int16_t) &&
-                   offsetof(fc_mix_limits_t, limit) == 2 * sizeof(int16_t),
-               "fc_mix_limits fills idle, max, limit in a row");
+/* fc_mix_limits fills idle, max, limit in a row */
+typedef char fc_mix_row_check[(offsetof(fc_mix_limits_t, max) == sizeof(int16_t) &&
+                               offsetof(fc_mix_limits_t, limit) == 2 * sizeof(int16_t))
+                                  ? 1
+                                  : -1];
 
 static void fc_output(int32_t throttle, const int32_t u[3]);
 
@@ -567,8 +577,8 @@ static void fc_control(void)
     fc_output(thr_ok ? thr->q : (int32_t)FC_ESC_OFF_US * MIX_Q_ONE, u);
 }
 
-_Static_assert(offsetof(att_t, pitch_q) == offsetof(att_t, roll_q) + sizeof(int32_t),
-               "fc_control reads the attitude's roll and pitch in a row");
+/* fc_control reads the attitude's roll and pitch in a row */
+typedef char fc_att_row_check[(offsetof(att_t, pitch_q) == offsetof(att_t, roll_q) + 4u) ? 1 : -1];
 
 /* Collective and the three axis commands (us Q4) -> mixer -> battery compensation -> pulses. */
 static void fc_output(int32_t throttle, const int32_t u[3])
@@ -904,7 +914,7 @@ void fc_tick_core(uint32_t now_us)
         if (fc.fs.cause == FS_CAUSE_BATTERY && rc_ok && !offboard) {
             fc_stick_setpoint();
         } else {
-            memset(&fc.sp, 0, 3 * sizeof(float)); /* roll, pitch, yaw rate: +0 (FC_SP_CHECK) */
+            memset(&fc.sp, 0, 3 * sizeof(float)); /* roll, pitch, yaw rate: +0 (fc_sp_row_check) */
         }
         if (fs_owns_throttle(&fc.fs)) {
             fc.sp.throttle = fc.fs.throttle_us;

@@ -405,10 +405,14 @@ uint8_t param_type(uint16_t id)
     return (uint8_t)(param_kind(id) & 3u);
 }
 
+/* param_def_t: def, lo, hi in a row */
+#define PARAM_DEF_AT(f, n) (offsetof(param_def_t, f) == offsetof(param_def_t, def) + (n) * 2u)
+typedef char param_def_row_check[(PARAM_DEF_AT(lo, 1) && PARAM_DEF_AT(hi, 2))
+                                     ? 1
+                                     : -1];
+#undef PARAM_DEF_AT
+
 /* The row's default (f 0), minimum (1) or maximum (2): one decoder behind the three accessors. */
-_Static_assert(offsetof(param_def_t, lo) == offsetof(param_def_t, def) + sizeof(uint16_t) &&
-                   offsetof(param_def_t, hi) == offsetof(param_def_t, def) + 2 * sizeof(uint16_t),
-               "param_def_t: def, lo, hi in a row");
 static __attribute__((noinline)) float param_field(uint16_t id, uint8_t f)
 {
     param_def_t d;
