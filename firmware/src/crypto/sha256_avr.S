@@ -75,6 +75,36 @@
     brne 1b
 .endm
 
+/* Byte i of Ch(e, f, g) = g ^ (e & (f ^ g)) added (op: add for byte 0, adc after) into acc; e's
+ * byte is in q. The bytes of f and g move on to g and h, e's to f, as they are read. */
+.macro CH_BYTE i, q, op, acc
+    ldd r0, Y+OFF_V+20+\i
+    ldd r14, Y+OFF_V+24+\i
+    std Y+OFF_V+28+\i, r14
+    std Y+OFF_V+24+\i, r0
+    std Y+OFF_V+20+\i, \q
+    eor r0, r14
+    and r0, \q
+    eor r0, r14
+    \op \acc, r0
+.endm
+
+/* Byte i of Maj(a, b, c) = (a & (b | c)) | (b & c) added into acc as CH_BYTE does; a's byte is
+ * in q, and a, b, c move on to b, c, d. */
+.macro MAJ_BYTE i, q, op, acc
+    ldd r0, Y+OFF_V+4+\i
+    ldd r14, Y+OFF_V+8+\i
+    std Y+OFF_V+12+\i, r14
+    std Y+OFF_V+8+\i, r0
+    std Y+OFF_V+4+\i, \q
+    mov r15, r0
+    or r15, r14
+    and r15, \q
+    and r0, r14
+    or r0, r15
+    \op \acc, r0
+.endm
+
     .section .text.sha256_block_rounds, "ax", @progbits
 
     .global sha256_block_rounds
@@ -231,42 +261,10 @@ sha256_block_rounds:
     adc A3, R0
     /* Ch(e, f, g) = g ^ (e & (f ^ g)), byte by byte, moving e, f, g on to f, g, h as it reads
      * them (h was added above); ldd/std/eor/and leave the carry alone */
-    ldd r0, Y+OFF_V+20
-    ldd r14, Y+OFF_V+24
-    std Y+OFF_V+28, r14
-    std Y+OFF_V+24, r0
-    std Y+OFF_V+20, Q0
-    eor r0, r14
-    and r0, Q0
-    eor r0, r14
-    add A0, r0
-    ldd r0, Y+OFF_V+21
-    ldd r14, Y+OFF_V+25
-    std Y+OFF_V+29, r14
-    std Y+OFF_V+25, r0
-    std Y+OFF_V+21, Q1
-    eor r0, r14
-    and r0, Q1
-    eor r0, r14
-    adc A1, r0
-    ldd r0, Y+OFF_V+22
-    ldd r14, Y+OFF_V+26
-    std Y+OFF_V+30, r14
-    std Y+OFF_V+26, r0
-    std Y+OFF_V+22, Q2
-    eor r0, r14
-    and r0, Q2
-    eor r0, r14
-    adc A2, r0
-    ldd r0, Y+OFF_V+23
-    ldd r14, Y+OFF_V+27
-    std Y+OFF_V+31, r14
-    std Y+OFF_V+27, r0
-    std Y+OFF_V+23, Q3
-    eor r0, r14
-    and r0, Q3
-    eor r0, r14
-    adc A3, r0
+    CH_BYTE 0, Q0, add, A0
+    CH_BYTE 1, Q1, adc, A1
+    CH_BYTE 2, Q2, adc, A2
+    CH_BYTE 3, Q3, adc, A3
 
     /* e := d + t1 (e is in f already) */
     ldd r0, Y+OFF_V+12
@@ -308,50 +306,10 @@ sha256_block_rounds:
     eor R3, S2
     /* Maj(a, b, c) = (a & (b | c)) | (b & c), byte by byte, moving a, b, c on to b, c, d as it
      * reads them (d is in e already); ldd/std/or/and leave the carry alone */
-    ldd r0, Y+OFF_V+4
-    ldd r14, Y+OFF_V+8
-    std Y+OFF_V+12, r14
-    std Y+OFF_V+8, r0
-    std Y+OFF_V+4, Q0
-    mov r15, r0
-    or r15, r14
-    and r15, Q0
-    and r0, r14
-    or r0, r15
-    add R0, r0
-    ldd r0, Y+OFF_V+5
-    ldd r14, Y+OFF_V+9
-    std Y+OFF_V+13, r14
-    std Y+OFF_V+9, r0
-    std Y+OFF_V+5, Q1
-    mov r15, r0
-    or r15, r14
-    and r15, Q1
-    and r0, r14
-    or r0, r15
-    adc R1, r0
-    ldd r0, Y+OFF_V+6
-    ldd r14, Y+OFF_V+10
-    std Y+OFF_V+14, r14
-    std Y+OFF_V+10, r0
-    std Y+OFF_V+6, Q2
-    mov r15, r0
-    or r15, r14
-    and r15, Q2
-    and r0, r14
-    or r0, r15
-    adc R2, r0
-    ldd r0, Y+OFF_V+7
-    ldd r14, Y+OFF_V+11
-    std Y+OFF_V+15, r14
-    std Y+OFF_V+11, r0
-    std Y+OFF_V+7, Q3
-    mov r15, r0
-    or r15, r14
-    and r15, Q3
-    and r0, r14
-    or r0, r15
-    adc R3, r0
+    MAJ_BYTE 0, Q0, add, R0
+    MAJ_BYTE 1, Q1, adc, R1
+    MAJ_BYTE 2, Q2, adc, R2
+    MAJ_BYTE 3, Q3, adc, R3
 
     /* a := t1 + t2 */
     add A0, R0
